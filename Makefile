@@ -1,0 +1,31 @@
+# taperarm — every target bootstraps .venv when it is missing.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: setup derive test bench reproduce clean
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[dev]'
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+# Regenerates generated/ deterministically (fixed hash seed: SymPy's CSE order depends on it).
+derive: $(STAMP)
+	PYTHONHASHSEED=0 $(PY) -m derive
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+bench: $(STAMP)
+	$(VENV)/bin/taperarm bench
+
+reproduce: $(STAMP)
+	$(VENV)/bin/taperarm reproduce --out reproduce/
+
+clean:
+	rm -rf $(VENV) build *.egg-info

@@ -1,0 +1,6 @@
+"""CLI sub-commands.  Each module defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and
+``run(args) -> int``; add the module name to ``COMMANDS`` to expose it as ``taperarm NAME``."""
+
+COMMANDS = [
+    "bench",
+]
