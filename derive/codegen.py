@@ -100,15 +100,19 @@ def inertia_load_function() -> ca.Function:
                        ["rho", "A1", "L", "alpha", "a0", "a1"], ["f"])
 
 
-def rotation_components_function() -> ca.Function:
-    """(k0, kc, ks, kc2, ks2)(k): T(th)^T k T(th) = k0 + kc cos th + ks sin th + kc2 cos 2th + ks2 sin 2th."""
-    parts, ksym = te.rotation_components_symbolic()
+def rotation_components_function(nodes=(1, 2)) -> ca.Function:
+    """(k0, kc, ks, kc2, ks2)(k): T(th)^T k T(th) = k0 + kc cos th + ks sin th + kc2 cos 2th + ks2 sin 2th.
+
+    nodes=(1, 2): the thesis' T (Eq. 2.12); nodes=(1,): only node 1's translations rotated
+    (``rotation_components_node1``, link 2's first element with the elbow kept in link 1's axes)."""
+    parts, ksym = te.rotation_components_symbolic(nodes)
     k = ca.SX.sym("k", 6, 6)
     syms = [ksym[i, j] for i in range(6) for j in range(i, 6)]
     vals = [k[i, j] for i in range(6) for j in range(i, 6)]
     outs = [_matrix_to_casadi(p, syms, vals) for p in parts]
     names = ["k0", "kc", "ks", "kc2", "ks2"]
-    return ca.Function("rotation_components", [k], outs, ["k"], names)
+    name = "rotation_components" if tuple(nodes) == (1, 2) else "rotation_components_node" + "".join(map(str, nodes))
+    return ca.Function(name, [k], outs, ["k"], names)
 
 
 def _matrix_to_casadi(M: sp.Matrix, syms, vals):
@@ -122,7 +126,7 @@ def _matrix_to_casadi(M: sp.Matrix, syms, vals):
 
 def all_functions() -> list[ca.Function]:
     return [*(stiffness_function(n) for n in SECTION_EXPONENTS), mass_function(),
-            inertia_load_function(), rotation_components_function()]
+            inertia_load_function(), rotation_components_function(), rotation_components_function((1,))]
 
 
 def source_hash(derive_dir: Path) -> str:

@@ -199,31 +199,28 @@ theta = sp.Symbol("theta", real=True)
 TRIG_BASIS = ("1", "cos", "sin", "cos2", "sin2")
 
 
-def rotation_matrix(th=theta) -> sp.Matrix:
-    """Eq. 2.12: local = T * global."""
+def rotation_matrix(th=theta, nodes=(1, 2)) -> sp.Matrix:
+    """Eq. 2.12: local = T * global.  ``nodes`` selects which nodes' translations are rotated:
+    (1, 2) is the thesis' T; (1,) rotates node 1 only — the first element of link 2 when the elbow's
+    translations are kept in link 1's axes (then th is the relative angle of link 2)."""
     c, sn = sp.cos(th), sp.sin(th)
-    return sp.Matrix(
-        [
-            [c, sn, 0, 0, 0, 0],
-            [-sn, c, 0, 0, 0, 0],
-            [0, 0, 1, 0, 0, 0],
-            [0, 0, 0, c, sn, 0],
-            [0, 0, 0, -sn, c, 0],
-            [0, 0, 0, 0, 0, 1],
-        ]
-    )
+    T = sp.eye(6)
+    for node in nodes:
+        b = 3 * (node - 1)
+        T[b : b + 2, b : b + 2] = sp.Matrix([[c, sn], [-sn, c]])
+    return T
 
 
 @lru_cache(maxsize=None)
-def rotation_components_symbolic() -> tuple[sp.Matrix, ...]:
+def rotation_components_symbolic(nodes=(1, 2)) -> tuple[sp.Matrix, ...]:
     """Tᵀ(θ) k T(θ) = k0 + k_c cosθ + k_s sinθ + k_c2 cos2θ + k_s2 sin2θ for a symmetric 6x6 k.
 
     Translation-translation blocks are quadratic in (cos θ, sin θ), hence in {1, cos2θ, sin2θ};
     translation-rotation blocks are linear, hence in {cosθ, sinθ}; rotation-rotation entries are
     constant.  Returns the five 6x6 coefficient matrices as linear expressions in the entries of a
-    generic symmetric k (symbols k_ij, i <= j)."""
+    generic symmetric k (symbols k_ij, i <= j).  ``nodes`` as in :func:`rotation_matrix`."""
     ksym = sp.Matrix(6, 6, lambda i, j: sp.Symbol(f"k_{min(i, j)}{max(i, j)}"))
-    T = rotation_matrix()
+    T = rotation_matrix(nodes=nodes)
     full = (T.T * ksym * T).applyfunc(lambda e: sp.expand(sp.expand_trig(e)))
     c, sn = sp.cos(theta), sp.sin(theta)
     parts = [sp.zeros(6, 6) for _ in TRIG_BASIS]

@@ -34,6 +34,7 @@ extern "C" {
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
+#define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_log1p CASADI_PREFIX(log1p)
 #define casadi_s0 CASADI_PREFIX(s0)
@@ -3017,6 +3018,323 @@ CASADI_SYMBOL_EXPORT int rotation_components_work(casadi_int *sz_arg, casadi_int
 }
 
 CASADI_SYMBOL_EXPORT int rotation_components_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* rotation_components_node1:(k[6x6])->(k0[6x6],kc[6x6],ks[6x6],kc2[6x6],ks2[6x6]) */
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12;
+  a00=5.0000000000000000e-01;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=(a00*a01);
+  a03=arg[0]? arg[0][7] : 0;
+  a04=(a00*a03);
+  a02=(a02+a04);
+  if (res[0]!=0) res[0][0]=a02;
+  a02=0.;
+  if (res[0]!=0) res[0][1]=a02;
+  if (res[0]!=0) res[0][2]=a02;
+  if (res[0]!=0) res[0][3]=a02;
+  if (res[0]!=0) res[0][4]=a02;
+  if (res[0]!=0) res[0][5]=a02;
+  if (res[0]!=0) res[0][6]=a02;
+  a04=(a00*a01);
+  a05=(a00*a03);
+  a04=(a04+a05);
+  if (res[0]!=0) res[0][7]=a04;
+  if (res[0]!=0) res[0][8]=a02;
+  if (res[0]!=0) res[0][9]=a02;
+  if (res[0]!=0) res[0][10]=a02;
+  if (res[0]!=0) res[0][11]=a02;
+  if (res[0]!=0) res[0][12]=a02;
+  if (res[0]!=0) res[0][13]=a02;
+  a04=arg[0]? arg[0][14] : 0;
+  if (res[0]!=0) res[0][14]=a04;
+  a04=arg[0]? arg[0][20] : 0;
+  if (res[0]!=0) res[0][15]=a04;
+  a05=arg[0]? arg[0][26] : 0;
+  if (res[0]!=0) res[0][16]=a05;
+  a06=arg[0]? arg[0][32] : 0;
+  if (res[0]!=0) res[0][17]=a06;
+  if (res[0]!=0) res[0][18]=a02;
+  if (res[0]!=0) res[0][19]=a02;
+  if (res[0]!=0) res[0][20]=a04;
+  a04=arg[0]? arg[0][21] : 0;
+  if (res[0]!=0) res[0][21]=a04;
+  a04=arg[0]? arg[0][27] : 0;
+  if (res[0]!=0) res[0][22]=a04;
+  a07=arg[0]? arg[0][33] : 0;
+  if (res[0]!=0) res[0][23]=a07;
+  if (res[0]!=0) res[0][24]=a02;
+  if (res[0]!=0) res[0][25]=a02;
+  if (res[0]!=0) res[0][26]=a05;
+  if (res[0]!=0) res[0][27]=a04;
+  a04=arg[0]? arg[0][28] : 0;
+  if (res[0]!=0) res[0][28]=a04;
+  a04=arg[0]? arg[0][34] : 0;
+  if (res[0]!=0) res[0][29]=a04;
+  if (res[0]!=0) res[0][30]=a02;
+  if (res[0]!=0) res[0][31]=a02;
+  if (res[0]!=0) res[0][32]=a06;
+  if (res[0]!=0) res[0][33]=a07;
+  if (res[0]!=0) res[0][34]=a04;
+  a04=arg[0]? arg[0][35] : 0;
+  if (res[0]!=0) res[0][35]=a04;
+  if (res[1]!=0) res[1][0]=a02;
+  if (res[1]!=0) res[1][1]=a02;
+  a04=arg[0]? arg[0][12] : 0;
+  if (res[1]!=0) res[1][2]=a04;
+  a07=arg[0]? arg[0][18] : 0;
+  if (res[1]!=0) res[1][3]=a07;
+  a06=arg[0]? arg[0][24] : 0;
+  if (res[1]!=0) res[1][4]=a06;
+  a05=arg[0]? arg[0][30] : 0;
+  if (res[1]!=0) res[1][5]=a05;
+  if (res[1]!=0) res[1][6]=a02;
+  if (res[1]!=0) res[1][7]=a02;
+  a08=arg[0]? arg[0][13] : 0;
+  if (res[1]!=0) res[1][8]=a08;
+  a09=arg[0]? arg[0][19] : 0;
+  if (res[1]!=0) res[1][9]=a09;
+  a10=arg[0]? arg[0][25] : 0;
+  if (res[1]!=0) res[1][10]=a10;
+  a11=arg[0]? arg[0][31] : 0;
+  if (res[1]!=0) res[1][11]=a11;
+  if (res[1]!=0) res[1][12]=a04;
+  if (res[1]!=0) res[1][13]=a08;
+  if (res[1]!=0) res[1][14]=a02;
+  if (res[1]!=0) res[1][15]=a02;
+  if (res[1]!=0) res[1][16]=a02;
+  if (res[1]!=0) res[1][17]=a02;
+  if (res[1]!=0) res[1][18]=a07;
+  if (res[1]!=0) res[1][19]=a09;
+  if (res[1]!=0) res[1][20]=a02;
+  if (res[1]!=0) res[1][21]=a02;
+  if (res[1]!=0) res[1][22]=a02;
+  if (res[1]!=0) res[1][23]=a02;
+  if (res[1]!=0) res[1][24]=a06;
+  if (res[1]!=0) res[1][25]=a10;
+  if (res[1]!=0) res[1][26]=a02;
+  if (res[1]!=0) res[1][27]=a02;
+  if (res[1]!=0) res[1][28]=a02;
+  if (res[1]!=0) res[1][29]=a02;
+  if (res[1]!=0) res[1][30]=a05;
+  if (res[1]!=0) res[1][31]=a11;
+  if (res[1]!=0) res[1][32]=a02;
+  if (res[1]!=0) res[1][33]=a02;
+  if (res[1]!=0) res[1][34]=a02;
+  if (res[1]!=0) res[1][35]=a02;
+  if (res[2]!=0) res[2][0]=a02;
+  if (res[2]!=0) res[2][1]=a02;
+  a12=(-a08);
+  if (res[2]!=0) res[2][2]=a12;
+  a12=(-a09);
+  if (res[2]!=0) res[2][3]=a12;
+  a12=(-a10);
+  if (res[2]!=0) res[2][4]=a12;
+  a12=(-a11);
+  if (res[2]!=0) res[2][5]=a12;
+  if (res[2]!=0) res[2][6]=a02;
+  if (res[2]!=0) res[2][7]=a02;
+  if (res[2]!=0) res[2][8]=a04;
+  if (res[2]!=0) res[2][9]=a07;
+  if (res[2]!=0) res[2][10]=a06;
+  if (res[2]!=0) res[2][11]=a05;
+  a08=(-a08);
+  if (res[2]!=0) res[2][12]=a08;
+  if (res[2]!=0) res[2][13]=a04;
+  if (res[2]!=0) res[2][14]=a02;
+  if (res[2]!=0) res[2][15]=a02;
+  if (res[2]!=0) res[2][16]=a02;
+  if (res[2]!=0) res[2][17]=a02;
+  a09=(-a09);
+  if (res[2]!=0) res[2][18]=a09;
+  if (res[2]!=0) res[2][19]=a07;
+  if (res[2]!=0) res[2][20]=a02;
+  if (res[2]!=0) res[2][21]=a02;
+  if (res[2]!=0) res[2][22]=a02;
+  if (res[2]!=0) res[2][23]=a02;
+  a10=(-a10);
+  if (res[2]!=0) res[2][24]=a10;
+  if (res[2]!=0) res[2][25]=a06;
+  if (res[2]!=0) res[2][26]=a02;
+  if (res[2]!=0) res[2][27]=a02;
+  if (res[2]!=0) res[2][28]=a02;
+  if (res[2]!=0) res[2][29]=a02;
+  a11=(-a11);
+  if (res[2]!=0) res[2][30]=a11;
+  if (res[2]!=0) res[2][31]=a05;
+  if (res[2]!=0) res[2][32]=a02;
+  if (res[2]!=0) res[2][33]=a02;
+  if (res[2]!=0) res[2][34]=a02;
+  if (res[2]!=0) res[2][35]=a02;
+  a05=(a00*a01);
+  a11=(a00*a03);
+  a05=(a05-a11);
+  if (res[3]!=0) res[3][0]=a05;
+  a05=arg[0]? arg[0][6] : 0;
+  if (res[3]!=0) res[3][1]=a05;
+  if (res[3]!=0) res[3][2]=a02;
+  if (res[3]!=0) res[3][3]=a02;
+  if (res[3]!=0) res[3][4]=a02;
+  if (res[3]!=0) res[3][5]=a02;
+  if (res[3]!=0) res[3][6]=a05;
+  a11=-5.0000000000000000e-01;
+  a11=(a11*a01);
+  a06=(a00*a03);
+  a11=(a11+a06);
+  if (res[3]!=0) res[3][7]=a11;
+  if (res[3]!=0) res[3][8]=a02;
+  if (res[3]!=0) res[3][9]=a02;
+  if (res[3]!=0) res[3][10]=a02;
+  if (res[3]!=0) res[3][11]=a02;
+  if (res[3]!=0) res[3][12]=a02;
+  if (res[3]!=0) res[3][13]=a02;
+  if (res[3]!=0) res[3][14]=a02;
+  if (res[3]!=0) res[3][15]=a02;
+  if (res[3]!=0) res[3][16]=a02;
+  if (res[3]!=0) res[3][17]=a02;
+  if (res[3]!=0) res[3][18]=a02;
+  if (res[3]!=0) res[3][19]=a02;
+  if (res[3]!=0) res[3][20]=a02;
+  if (res[3]!=0) res[3][21]=a02;
+  if (res[3]!=0) res[3][22]=a02;
+  if (res[3]!=0) res[3][23]=a02;
+  if (res[3]!=0) res[3][24]=a02;
+  if (res[3]!=0) res[3][25]=a02;
+  if (res[3]!=0) res[3][26]=a02;
+  if (res[3]!=0) res[3][27]=a02;
+  if (res[3]!=0) res[3][28]=a02;
+  if (res[3]!=0) res[3][29]=a02;
+  if (res[3]!=0) res[3][30]=a02;
+  if (res[3]!=0) res[3][31]=a02;
+  if (res[3]!=0) res[3][32]=a02;
+  if (res[3]!=0) res[3][33]=a02;
+  if (res[3]!=0) res[3][34]=a02;
+  if (res[3]!=0) res[3][35]=a02;
+  a11=(-a05);
+  if (res[4]!=0) res[4][0]=a11;
+  a11=(a00*a01);
+  a06=(a00*a03);
+  a11=(a11-a06);
+  if (res[4]!=0) res[4][1]=a11;
+  if (res[4]!=0) res[4][2]=a02;
+  if (res[4]!=0) res[4][3]=a02;
+  if (res[4]!=0) res[4][4]=a02;
+  if (res[4]!=0) res[4][5]=a02;
+  a01=(a00*a01);
+  a00=(a00*a03);
+  a01=(a01-a00);
+  if (res[4]!=0) res[4][6]=a01;
+  if (res[4]!=0) res[4][7]=a05;
+  if (res[4]!=0) res[4][8]=a02;
+  if (res[4]!=0) res[4][9]=a02;
+  if (res[4]!=0) res[4][10]=a02;
+  if (res[4]!=0) res[4][11]=a02;
+  if (res[4]!=0) res[4][12]=a02;
+  if (res[4]!=0) res[4][13]=a02;
+  if (res[4]!=0) res[4][14]=a02;
+  if (res[4]!=0) res[4][15]=a02;
+  if (res[4]!=0) res[4][16]=a02;
+  if (res[4]!=0) res[4][17]=a02;
+  if (res[4]!=0) res[4][18]=a02;
+  if (res[4]!=0) res[4][19]=a02;
+  if (res[4]!=0) res[4][20]=a02;
+  if (res[4]!=0) res[4][21]=a02;
+  if (res[4]!=0) res[4][22]=a02;
+  if (res[4]!=0) res[4][23]=a02;
+  if (res[4]!=0) res[4][24]=a02;
+  if (res[4]!=0) res[4][25]=a02;
+  if (res[4]!=0) res[4][26]=a02;
+  if (res[4]!=0) res[4][27]=a02;
+  if (res[4]!=0) res[4][28]=a02;
+  if (res[4]!=0) res[4][29]=a02;
+  if (res[4]!=0) res[4][30]=a02;
+  if (res[4]!=0) res[4][31]=a02;
+  if (res[4]!=0) res[4][32]=a02;
+  if (res[4]!=0) res[4][33]=a02;
+  if (res[4]!=0) res[4][34]=a02;
+  if (res[4]!=0) res[4][35]=a02;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int rotation_components_node1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f5(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int rotation_components_node1_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void rotation_components_node1_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void rotation_components_node1_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void rotation_components_node1_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int rotation_components_node1_n_in(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_int rotation_components_node1_n_out(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_real rotation_components_node1_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* rotation_components_node1_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "k";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* rotation_components_node1_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "k0";
+    case 1: return "kc";
+    case 2: return "ks";
+    case 3: return "kc2";
+    case 4: return "ks2";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* rotation_components_node1_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* rotation_components_node1_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s1;
+    case 3: return casadi_s1;
+    case 4: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int rotation_components_node1_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int rotation_components_node1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 5*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);

@@ -107,6 +107,24 @@ int rotation_components_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casad
 #define rotation_components_SZ_RES 5
 #define rotation_components_SZ_IW 0
 #define rotation_components_SZ_W 0
+int rotation_components_node1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int rotation_components_node1_checkout(void);
+void rotation_components_node1_release(int mem);
+void rotation_components_node1_incref(void);
+void rotation_components_node1_decref(void);
+casadi_int rotation_components_node1_n_in(void);
+casadi_int rotation_components_node1_n_out(void);
+casadi_real rotation_components_node1_default_in(casadi_int i);
+const char* rotation_components_node1_name_in(casadi_int i);
+const char* rotation_components_node1_name_out(casadi_int i);
+const casadi_int* rotation_components_node1_sparsity_in(casadi_int i);
+const casadi_int* rotation_components_node1_sparsity_out(casadi_int i);
+int rotation_components_node1_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int rotation_components_node1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define rotation_components_node1_SZ_ARG 1
+#define rotation_components_node1_SZ_RES 5
+#define rotation_components_node1_SZ_IW 0
+#define rotation_components_node1_SZ_W 0
 void taperarm_kernels_casadi_version(int* major, int* minor, int* patch);
 int taperarm_kernels_casadi_int_size(void);
 int taperarm_kernels_casadi_real_size(void);

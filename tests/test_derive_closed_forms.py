@@ -105,9 +105,10 @@ def test_inertia_load_resultant_is_mass_times_mean_acceleration():
     assert sp.simplify(f[1] + f[4] - total_y) == 0
 
 
-def test_rotation_components_reconstruct_the_rotated_matrix():
-    parts, ksym = te.rotation_components_symbolic()
-    T = te.rotation_matrix()
+@pytest.mark.parametrize("nodes", [(1, 2), (1,)])
+def test_rotation_components_reconstruct_the_rotated_matrix(nodes):
+    parts, ksym = te.rotation_components_symbolic(nodes)
+    T = te.rotation_matrix(nodes=nodes)
     th = te.theta
     basis = [1, sp.cos(th), sp.sin(th), sp.cos(2 * th), sp.sin(2 * th)]
     recon = sum((b * p for b, p in zip(basis, parts)), sp.zeros(6, 6))

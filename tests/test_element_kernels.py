@@ -122,6 +122,9 @@ def test_to_global_equals_explicit_rotation():
         T[3:5, 3:5] = R
         T[2, 2] = T[5, 5] = 1
         np.testing.assert_allclose(element.to_global(K, th), T.T @ K @ T, rtol=0, atol=1e-12 * np.abs(K).max())
+        T[3:5, 3:5] = np.eye(2)  # node 1 only
+        np.testing.assert_allclose(element.to_global(K, th, nodes=(1,)), T.T @ K @ T, rtol=0,
+                                   atol=1e-12 * np.abs(K).max())
 
 
 @pytest.mark.parametrize("call, word", [

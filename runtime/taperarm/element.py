@@ -93,16 +93,21 @@ def inertia_load(rho, A1, L, alpha, a0, a1) -> np.ndarray:
     return _evaluate("inertia_load", shape, cols, 6, 1, vecs)[..., 0]
 
 
-def rotation_components(k) -> tuple[np.ndarray, ...]:
+def rotation_components(k, nodes: tuple[int, ...] = (1, 2)) -> tuple[np.ndarray, ...]:
     """(k0, kc, ks, kc2, ks2) with Tᵀ(θ) k T(θ) = k0 + kc cos θ + ks sin θ + kc2 cos 2θ + ks2 sin 2θ.
 
-    T is the rotation of Eq. 2.12; k a symmetric 6x6 local matrix (or a stack of them)."""
+    T is the rotation of Eq. 2.12; k a symmetric 6x6 local matrix (or a stack of them).
+    ``nodes=(1,)`` rotates only node 1's translations: the first element of link 2 seen with the
+    elbow's translations in link 1's axes, θ being the relative angle of link 2."""
+    names = {(1, 2): "rotation_components", (1,): "rotation_components_node1"}
+    if tuple(nodes) not in names:
+        raise ValueError(f"nodes must be (1, 2) or (1,), got {nodes!r}")
     k = np.asarray(k, dtype=float)
     if k.shape[-2:] != (6, 6):
         raise ValueError(f"k must be 6x6 (or a stack of 6x6), got shape {k.shape}")
     if not np.allclose(k, np.swapaxes(k, -1, -2), rtol=1e-12, atol=0.0):
         raise ValueError("k must be symmetric")
-    f = _kernels.function("rotation_components")
+    f = _kernels.function(names[tuple(nodes)])
     flat = k.reshape(-1, 6, 6)
     outs = [np.empty_like(flat) for _ in range(5)]
     for b, kb in enumerate(flat):
@@ -111,9 +116,9 @@ def rotation_components(k) -> tuple[np.ndarray, ...]:
     return tuple(o.reshape(k.shape) for o in outs)
 
 
-def to_global(k, theta) -> np.ndarray:
+def to_global(k, theta, nodes: tuple[int, ...] = (1, 2)) -> np.ndarray:
     """Tᵀ(θ) k T(θ) (Eq. 2.14) of a symmetric local 6x6 matrix at element angle θ (rad)."""
-    k0, kc, ks, kc2, ks2 = rotation_components(k)
+    k0, kc, ks, kc2, ks2 = rotation_components(k, nodes)
     return k0 + kc * np.cos(theta) + ks * np.sin(theta) + kc2 * np.cos(2 * theta) + ks2 * np.sin(2 * theta)
 
 
