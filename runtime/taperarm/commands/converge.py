@@ -1,0 +1,36 @@
+"""``taperarm converge``: f1 at F, S, R against the number of elements per link, both models."""
+from __future__ import annotations
+
+import json
+
+NAME = "converge"
+HELP = "mesh convergence of f1 at F, S, R for the stepped and exact models"
+
+
+def add_arguments(p):
+    p.add_argument("--system", default="sy1", help="packaged system name or path to a .toml file")
+    p.add_argument("--counts", default=None, metavar="N1,N2,...", help="elements per link (default 1..400)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def run(args) -> int:
+    from ..convergence import DEFAULT_COUNTS, convergence_table, markdown_table
+    from ..errors import TaperarmError
+    from ..system import load_system
+
+    counts = DEFAULT_COUNTS
+    if args.counts is not None:
+        try:
+            counts = tuple(int(c) for c in args.counts.split(","))
+        except ValueError:
+            raise TaperarmError(f"counts must be integers separated by commas, got {args.counts!r}") from None
+        if any(c < 1 for c in counts):
+            raise TaperarmError(f"element counts must be >= 1, got {args.counts!r}")
+    system = load_system(args.system)
+    table = convergence_table(system, counts)
+    if args.json:
+        print(json.dumps({"system": system.name, "f1_hz": {m: {str(n): r for n, r in rows.items()}
+                                                          for m, rows in table.items()}}))
+    else:
+        print(markdown_table(table))
+    return 0

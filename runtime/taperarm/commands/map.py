@@ -1,0 +1,73 @@
+"""``taperarm map``: f1 and f2 over the workspace, theta3 from -180 to 180 degrees."""
+from __future__ import annotations
+
+import json
+
+NAME = "map"
+HELP = "first two natural frequencies over theta3 in [-180, 180] deg (theta2 does not change them)"
+
+
+def add_arguments(p):
+    from ._common import add_model_arguments
+
+    add_model_arguments(p, default_model="exact")
+    p.add_argument("--step", type=float, default=5.0, help="theta3 step in degrees, dividing 360 (default 5)")
+    p.add_argument("--theta2", type=float, default=0.0, help="link-1 angle in degrees (default 0)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--csv", default=None, metavar="FILE.csv", help="write theta3_deg,f1_hz,f2_hz")
+    p.add_argument("--plot", default=None, metavar="FILE.png", help="write a plot of f1 and f2 against theta3")
+
+
+def theta3_grid_deg(step: float):
+    import math
+
+    import numpy as np
+
+    from ..errors import TaperarmError
+
+    if not (math.isfinite(step) and 0 < step <= 360):
+        raise TaperarmError(f"step must be in (0, 360] degrees, got {step!r}")
+    count = 360.0 / step
+    if abs(count - round(count)) > 1e-9:
+        raise TaperarmError(f"step must divide 360 degrees, got {step!r}")
+    return np.linspace(-180.0, 180.0, int(round(count)) + 1)
+
+
+def run(args) -> int:
+    import math
+
+    import numpy as np
+
+    from ..errors import TaperarmError
+    from ..io import write_text_atomic
+    from ..modal import frequency_map
+    from ..model import build_model
+    from ._common import plot_path
+
+    grid = theta3_grid_deg(args.step)
+    if not math.isfinite(args.theta2):
+        raise TaperarmError(f"theta2 must be finite, got {args.theta2!r}")
+    plot = plot_path(args.plot)
+    if args.csv is not None and not str(args.csv).lower().endswith(".csv"):
+        raise TaperarmError(f"csv file must end in .csv, got {args.csv!r}")
+    model = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
+    theta2 = math.radians(args.theta2)
+    freqs = frequency_map(model, np.radians(grid), theta2=theta2, n_modes=2)
+    if args.csv is not None:
+        lines = ["theta3_deg,f1_hz,f2_hz"] + [f"{t:g},{a:.9g},{b:.9g}" for t, (a, b) in zip(grid, freqs)]
+        write_text_atomic(args.csv, "\n".join(lines) + "\n")
+    if plot is not None:
+        from ..modal_plots import plot_frequency_map
+
+        plot_frequency_map(model, theta2, grid, freqs, plot)
+    if args.json:
+        print(json.dumps({"system": model.system.name, "model": model.model, "thesis": model.thesis,
+                          "elements": [model.layout.ne2, model.layout.ne3], "theta2_deg": args.theta2,
+                          "theta3_deg": grid.tolist(), "f1_hz": freqs[:, 0].tolist(),
+                          "f2_hz": freqs[:, 1].tolist()}))
+    else:
+        print(f"{model.describe()}, theta2 = {args.theta2:g} deg")
+        print(f"{'theta3 (deg)':>12}  {'f1 (Hz)':>10}  {'f2 (Hz)':>10}")
+        for t, (a, b) in zip(grid, freqs):
+            print(f"{t:12g}  {a:10.5f}  {b:10.5f}")
+    return 0
