@@ -45,8 +45,40 @@ def natural_modes(model: ArmModel, theta2: float, theta3: float, n_modes: int = 
     """
     n_modes = _check_count(model, n_modes)
     Mb, Kb = model.banded_mk(theta2, theta3)
+    if start is None and method == "auto":
+        start = reference_start(model, theta2, theta3, n_modes)
     w, X = banded_generalized_eigh(Kb, Mb, n_modes, vectors=shapes, method=method, start=start)
     return ModalResult(float(theta2), float(theta3), _to_hz(w), X)
+
+
+def link_axes_rotation(model: ArmModel, X: np.ndarray, theta2: float, theta3: float) -> np.ndarray:
+    """Vectors given in link axes (each node's (u, v) along/across its link) expressed in global axes at the
+    pose; rotation DOFs unchanged.  The elbow (u, v) belongs to link 1."""
+    lay = model.layout
+    p1, p2 = model.link_angles(theta2, theta3)
+    out = np.array(X, dtype=float, copy=True)
+    for phi, nodes in ((p1, [lay.link1_node(j) for j in range(1, lay.ne2 + 1)]),
+                       (p2, [lay.link2_node(j) for j in range(1, lay.ne3 + 1)])):
+        iu = np.array([n[0] for n in nodes])
+        iv = np.array([n[1] for n in nodes])
+        c, s = np.cos(phi), np.sin(phi)
+        u, v = X[iu], X[iv]
+        out[iu], out[iv] = c * u - s * v, s * u + c * v
+    return out
+
+
+def reference_start(model: ArmModel, theta2: float, theta3: float, n_modes: int) -> np.ndarray:
+    """A starting block for the iterative solver: the modes of the stretched pose (0, 0), where global and
+    link axes coincide, computed once per model and block size, rotated into the link axes of the pose.
+    The shapes in link axes change little over the workspace, so this halves the iterations of a cold start."""
+    block = n_modes + max(n_modes, 5)
+    if block >= model.n_dofs // 2:
+        return None
+    cache = model.__dict__.setdefault("_modal_reference_start", {})
+    if block not in cache:
+        Mb, Kb = model.banded_mk(0.0, 0.0)
+        cache[block] = banded_generalized_eigh(Kb, Mb, block, vectors=True, method="subspace")[1]
+    return link_axes_rotation(model, cache[block], theta2, theta3)
 
 
 def natural_frequencies(model: ArmModel, theta2: float, theta3: float, n_modes: int = 5) -> np.ndarray:
