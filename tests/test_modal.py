@@ -179,3 +179,21 @@ def test_small_model_all_modes_through_the_direct_path(sy1):
     arm = build_model(sy1, "exact", elements=(1, 1))
     np.testing.assert_allclose(natural_frequencies(arm, 0.3, 0.4, arm.n_dofs),
                                natural_frequencies_dense(arm, 0.3, 0.4, arm.n_dofs), rtol=ROUNDOFF)
+
+
+def test_mode_shape_curves_follow_the_nodes(sy1):
+    from taperarm.mode_shapes import deformed_links
+
+    arm = build_model(sy1, "exact", elements=(3, 4))
+    pose = POSES["S"]
+    q = natural_modes(arm, *pose, 1).shapes[:, 0]
+    (u1, d1), (u2, d2) = deformed_links(arm, *pose, q, scale=0.01, points_per_element=5)
+    n1, n2 = arm.node_positions(*pose)
+    np.testing.assert_allclose(u1[::5], n1, atol=1e-15)
+    np.testing.assert_allclose(u2[::5], n2, atol=1e-15)
+    tu, tv, _ = arm.layout.tip
+    np.testing.assert_allclose(d2[-1], n2[-1] + 0.01 * q[[tu, tv]], atol=1e-14)
+    eu, ev = arm.layout.elbow
+    np.testing.assert_allclose(d1[-1], d2[0], atol=1e-14)  # the elbow is shared
+    np.testing.assert_allclose(d1[-1], n1[-1] + 0.01 * q[[eu, ev]], atol=1e-14)
+    np.testing.assert_allclose(d1[0], [0.0, 0.0], atol=1e-15)  # shoulder translations fixed

@@ -1,7 +1,8 @@
 """Benchmarks of modal analysis (registered in :mod:`taperarm.bench`).
 
 * ``modal_pose_ms`` — one 5-mode analysis (frequencies and mode shapes, assembly included) of sy1
-  ``exact`` 20 + 40 elements at pose S, banded subspace iteration, cold start;
+  ``exact`` 20 + 40 elements at pose S, banded subspace iteration started from the model's stretched-pose
+  modes (computed once per model, during the warm-up call);
 * ``modal_pose_ref_ms`` — the same pose by dense ``scipy.linalg.eigh`` of the full (M, K) in the same run;
 * ``modal_pose_speedup`` — ref / ours;
 * ``map_ms`` — the 73-pose workspace map (theta3 = -180..180 step 5 deg, f1 and f2).
