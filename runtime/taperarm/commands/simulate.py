@@ -1,0 +1,67 @@
+"""``taperarm simulate``: one move, its sensor signal and residual RMS (thesis §2.5-2.9)."""
+from __future__ import annotations
+
+import json
+
+NAME = "simulate"
+HELP = "simulate a trapezoidal move and report the residual vibration at the sensor"
+
+
+def add_common(p):
+    p.add_argument("--system", default="sy1", help="packaged system name or TOML path (default sy1)")
+    p.add_argument("--model", default="stepped", choices=("stepped", "exact"))
+    p.add_argument("--thesis", action="store_true", help="the appendix code's reading, quirks included")
+    p.add_argument("--tm", type=float, default=3.0, help="motion time (s, default 3)")
+    p.add_argument("--tres", type=float, default=5.0, help="residual window after the stop (s, default 5)")
+    p.add_argument("--elements", default=None, help="element counts 'ne2,ne3'")
+    p.add_argument("--triangular", action="store_true", help="triangular profile (tcon = 0)")
+    p.add_argument("--backend", default="fast", choices=("fast", "reference"))
+
+
+def add_arguments(p):
+    add_common(p)
+    p.add_argument("--case", default="FF", help="FF, FS, FR or SR (default FF)")
+    p.add_argument("--k", type=float, default=1.0, help="tdec = k * T1h (default 1)")
+    p.add_argument("--from", dest="start", default=None, help="start pose 'theta2,theta3' (degrees)")
+    p.add_argument("--move", default=None, help="motor rotations 'phi2,phi3' (degrees)")
+    p.add_argument("--tacc", type=float, default=None, help="explicit acceleration time (s)")
+    p.add_argument("--tcon", type=float, default=None, help="explicit constant-speed time (s)")
+    p.add_argument("--tdec", type=float, default=None, help="explicit deceleration time (s)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--csv", default=None, help="write t, signal, tip deflection, joint torques")
+    p.add_argument("--plot", default=None, help="write the signal plot (PNG)")
+
+
+def run(args) -> int:
+    import numpy as np
+
+    from ..io import atomic_path
+    from ..profiles import explicit_profile
+    from ..transient import simulate
+
+    profile = None
+    if any(x is not None for x in (args.tacc, args.tcon, args.tdec)):
+        profile = explicit_profile(args.tacc, args.tcon, args.tdec, tm=args.tm)
+    r = simulate(args.system, model=args.model, case=args.case, k=args.k, thesis=args.thesis, tm=args.tm,
+                 tres=args.tres, start=args.start, move=args.move, profile=profile, triangular=args.triangular,
+                 elements=args.elements, backend=args.backend)
+    if args.csv:
+        shoulder, elbow = r.joint_torques
+        data = np.column_stack([r.t, r.signal, r.tip_deflection, shoulder, elbow])
+        with atomic_path(args.csv) as tmp:
+            np.savetxt(tmp, data, delimiter=",", header="t_s,sensor_acc_m_s2,tip_deflection_m,"
+                       "shoulder_torque_Nm,elbow_torque_Nm", comments="")
+    if args.plot:
+        from ..plots import plot_signal
+
+        plot_signal(r, args.plot)
+    s = r.summary()
+    if args.json:
+        print(json.dumps(s, sort_keys=True))
+    else:
+        print(f"{s['system']} {s['model']}{' --thesis' if s['thesis'] else ''} case {s['case']} "
+              f"k = {args.k:g}: RMS residual = {s['rms_residual']:.4f} m/s^2")
+        print(f"f1(target) = {s['f1_target_hz']:.4f} Hz, T1h = {s['t1h']:.5f} s; tacc = {s['tacc']:.5f} s, "
+              f"tcon = {s['tcon']:.5f} s, tdec = {s['tdec']:.5f} s; peak speeds "
+              f"{s['peak_speed_2']:.4f}, {s['peak_speed_3']:.4f} rad/s")
+    return 0

@@ -1,0 +1,36 @@
+"""``taperarm table``: the Table 5.10-style grid of residual RMS (cases x k)."""
+from __future__ import annotations
+
+import json
+
+from .simulate import add_common
+
+NAME = "table"
+HELP = "residual RMS for the cases FF, FS, FR, SR and tdec = k*T1h, k = 1..4 (Table 5.10)"
+
+
+def add_arguments(p):
+    add_common(p)
+    p.add_argument("--json", action="store_true", help='print {"cases": {"FF": [k=1..4], ...}}')
+    p.add_argument("--plot", default=None, help="RMS against k (PNG, like Figs. 5.21-5.22)")
+
+
+def run(args) -> int:
+    from ..transient import residual_table
+
+    table = residual_table(args.system, model=args.model, thesis=args.thesis, tm=args.tm, tres=args.tres,
+                           elements=args.elements, backend=args.backend, triangular=args.triangular)
+    if args.plot:
+        from ..plots import plot_table
+
+        plot_table(table, args.plot, title=f"{args.system} {args.model}{' --thesis' if args.thesis else ''}")
+    if args.json:
+        print(json.dumps({"cases": table, "system": args.system, "model": args.model, "thesis": args.thesis,
+                          "tm": args.tm, "tres": args.tres, "k": [1, 2, 3, 4]}, sort_keys=True))
+    else:
+        print(f"RMS residual (m/s^2), {args.system} {args.model}{' --thesis' if args.thesis else ''}, "
+              f"tm = {args.tm:g} s, tres = {args.tres:g} s")
+        print("case " + "".join(f"{'k=' + str(k):>10}" for k in (1, 2, 3, 4)))
+        for name, row in table.items():
+            print(f"{name:<5}" + "".join(f"{v:10.4f}" for v in row))
+    return 0

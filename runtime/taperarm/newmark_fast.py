@@ -1,0 +1,421 @@
+"""Fast Newmark path: the recurrence of :mod:`taperarm.newmark` computed in the links' own axes.
+
+Why it is cheap
+---------------
+* **Link axes.**  Express every node's (u, v) in the axes of its link (link 1's nodes and the elbow A at
+  theta2, link 2's nodes at theta3): ``u_link = P(t) u_global`` with P orthogonal and block-diagonal.
+  Then ``P M(theta) P^T`` is *constant* except for the entries coupling the elbow's (u, v) with link 2's
+  first element, which depend only on the relative angle ``phi = theta3 - theta2`` through the rotation
+  R(phi) (Eq. 2.12) — every other element sits in its own link's axes, and the point masses are isotropic.
+  The same holds for K and C.  Since P is orthogonal, solving ``S x = b`` as ``P^T (P S P^T)^-1 P b`` is
+  exact, so the recurrence is the reference's, only computed differently.
+* **Bordered factorisation.**  Order the elbow's (u, v) last.  The leading block A (all other DOFs) is
+  constant: it is factored once, ``A = L D L^T`` (sparse; inside a link the axial and bending DOFs are not
+  coupled in link axes, so L has ~6 entries per node).  The border ``B(phi) = B0 + B1 R(phi)`` enters
+  only through ``Y = L^-1 B`` (nonzero on the few DOFs next to the elbow, precomputed as ``Y0 + Y1 R``) and
+  the 2x2 Schur complement ``D_e(phi) - Y^T D^-1 Y``: one step costs one sparse triangular solve pair.
+* **Acceleration form.**  Each step solves ``(M + delta dt C + alpha dt^2 K) u''[n+1] = f[n+1] - C v~ - K u~``
+  with the Newmark predictors ``u~ = u + dt u' + (1/2 - alpha) dt^2 u''``, ``v~ = u' + (1 - delta) dt u''``
+  (algebraically the listings' displacement form); with Rayleigh ``C = aM + bK`` the right-hand side needs
+  one sparse product with K (plus one with M if a != 0).  The state is carried in the link axes of the
+  current step and rotated by the joint increments (theta[n+1] - theta[n]) when the arm moves.
+
+The step loop is C (``newmark_step.c``, compiled once into the cache of :mod:`taperarm._kernels`); without a
+compiler the same algorithm runs in numpy (slower) — :func:`backend_name` says which.
+"""
+from __future__ import annotations
+
+import ctypes
+import functools
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import weakref
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg as sla
+
+from .dofs import FIXED
+from .newmark import NewmarkCoefficients, NewmarkHistory
+
+C_SOURCE = "newmark_step.c"
+CFLAGS = ["-O3", "-fPIC", "-shared", "-fno-fast-math"]
+
+
+# ---------------------------------------------------------------------------------------------- setup
+@dataclass(eq=False)
+class LinkFramePlan:
+    """Everything constant for one model and one set of Newmark coefficients (see the module docstring)."""
+
+    n: int
+    perm: np.ndarray  #: perm[p] = global DOF at permuted position p (elbow u, v last)
+    pos: np.ndarray  #: inverse permutation: pos[global] = permuted position
+    pairs1: np.ndarray  #: (m1, 2) permuted (u, v) positions of link-1 nodes (elbow included)
+    pairs2: np.ndarray  #: (m2, 2) ... of link-2 nodes
+    K: tuple  #: CSR (indptr, indices, data) of the constant part of K in link axes (permuted)
+    M: tuple | None  #: same for M, only when the Rayleigh alpha is nonzero
+    edofs: np.ndarray  #: (6,) permuted positions of link 2's first element (elbow u, v first)
+    ke: np.ndarray  #: (6, 6) that element's local K
+    me: np.ndarray  #: (6, 6) its local M
+    L: tuple  #: CSR of the strictly lower unit factor of A (n-2 x n-2)
+    D: np.ndarray  #: (n-2,) diagonal of A's factor
+    support: np.ndarray  #: rows where Y0, Y1 are nonzero
+    Y0: np.ndarray  #: (ns, 2)
+    Y1: np.ndarray  #: (ns, 2)
+    De0: np.ndarray  #: (2, 2) constant part of the elbow block of S
+    se: np.ndarray  #: (6, 6) that element's S block, cm me + ck ke
+    cm: float
+    ck: float
+    rayleigh: tuple[float, float]
+    coeffs: NewmarkCoefficients
+
+
+def _rot(c: float, s: float) -> np.ndarray:
+    return np.array([[c, s], [-s, c]])
+
+
+def _csr(a: np.ndarray) -> tuple:
+    import scipy.sparse as sp
+
+    m = sp.csr_matrix(a)
+    m.sort_indices()
+    return (m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data.astype(np.float64))
+
+
+def _ordering(layout) -> np.ndarray:
+    """DOF order: link 1 from the shoulder, link 2 from the tip, the DOFs coupled to the elbow's (u, v),
+    then the elbow's (u, v) (see the module docstring)."""
+    ne2, ne3 = layout.ne2, layout.ne3
+    eu, ev = layout.elbow
+    near = []
+    if ne2 >= 2:
+        near += list(layout.link1_node(ne2 - 1))
+    else:
+        near.append(layout.shoulder_rotation)
+    near += [layout.elbow_rotation_link1, layout.elbow_rotation_link2, *layout.link2_node(1)]
+    head = [layout.shoulder_rotation] if ne2 >= 2 else []
+    for j in range(1, ne2 - 1):
+        head += list(layout.link1_node(j))
+    for j in range(ne3, 1, -1):
+        head += list(layout.link2_node(j))
+    order = head + near + [eu, ev]
+    assert sorted(order) == list(range(layout.n_dofs))
+    return np.array(order)
+
+
+def _assemble_link_axes(model, local: np.ndarray, entries, skip: int) -> np.ndarray:
+    """Dense matrix in link axes (global DOF order), element ``skip`` left out."""
+    n = model.n_dofs
+    out = np.zeros((n, n))
+    for e, dofs in enumerate(model.element_dofs):
+        if e == skip:
+            continue
+        keep = dofs != FIXED
+        idx = dofs[keep]
+        out[np.ix_(idx, idx)] += local[e][np.ix_(keep, keep)]
+    for i, j, v in entries:
+        out[i, j] += v
+    return out
+
+
+def build_plan(model, coeffs: NewmarkCoefficients) -> LinkFramePlan:
+    from . import assembly
+
+    lay, sysm = model.layout, model.system
+    ra, rb = sysm.rayleigh_alpha, sysm.rayleigh_beta
+    al, de, dt = coeffs.alpha, coeffs.delta, coeffs.dt
+    cm = 1.0 + de * dt * ra
+    ck = de * dt * rb + al * dt * dt
+    estar = lay.ne2  # link 2's first element
+    Kr = _assemble_link_axes(model, model.k_local, assembly.joint_springs(lay, sysm), estar)
+    Mr = _assemble_link_axes(model, model.m_local, assembly.point_masses(lay, sysm), estar)
+    perm = _ordering(lay)
+    pos = np.empty_like(perm)
+    pos[perm] = np.arange(perm.size)
+    n = perm.size
+    Kp, Mp = Kr[np.ix_(perm, perm)], Mr[np.ix_(perm, perm)]
+    edofs = pos[model.element_dofs[estar]]
+    assert edofs[0] == n - 2 and edofs[1] == n - 1
+    ke, me = model.k_local[estar], model.m_local[estar]
+    se = cm * me + ck * ke
+    S = cm * Mp + ck * Kp
+    # the element's entries that do not touch the elbow's (u, v) are constant
+    S[np.ix_(edofs[2:], edofs[2:])] += se[2:, 2:]
+    nA = n - 2
+    A = S[:nA, :nA]
+    C = np.linalg.cholesky(A)
+    d = np.diag(C).copy()
+    Lfull = C / d[None, :]
+    D = d * d
+    Lstrict = np.tril(Lfull, -1)
+    B0 = S[:nA, nA:]
+    B1 = np.zeros((nA, 2))
+    B1[edofs[2:] - 0, :] = se[2:, :2]
+    Lunit = Lstrict + np.eye(nA)
+    Y0 = sla.solve_triangular(Lunit, B0, lower=True, unit_diagonal=True)
+    Y1 = sla.solve_triangular(Lunit, B1, lower=True, unit_diagonal=True)
+    support = np.flatnonzero(np.any(Y0 != 0, axis=1) | np.any(Y1 != 0, axis=1))
+    pairs1 = np.array([pos[list(lay.link1_node(j)[:2])] for j in range(1, lay.ne2 + 1)])
+    pairs2 = np.array([pos[list(lay.link2_node(j)[:2])] for j in range(1, lay.ne3 + 1)])
+    return LinkFramePlan(
+        n=n, perm=perm, pos=pos, pairs1=pairs1, pairs2=pairs2, K=_csr(Kp), M=_csr(Mp) if ra != 0 else None,
+        edofs=edofs, ke=ke.copy(), me=me.copy(), L=_csr(Lstrict), D=D, support=support,
+        Y0=Y0[support].copy(), Y1=Y1[support].copy(), De0=S[nA:, nA:].copy(), se=se, cm=cm, ck=ck,
+        rayleigh=(ra, rb), coeffs=coeffs)
+
+
+_PLANS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def plan_for(model, coeffs: NewmarkCoefficients) -> LinkFramePlan:
+    """The cached :class:`LinkFramePlan` of ``model`` for ``coeffs``."""
+    per_model = _PLANS.setdefault(model, {})
+    if coeffs not in per_model:
+        per_model[coeffs] = build_plan(model, coeffs)
+    return per_model[coeffs]
+
+
+# ---------------------------------------------------------------------------------------------- inputs
+def _to_link_axes(vectors: np.ndarray, model, theta2: np.ndarray, theta3_abs: np.ndarray) -> np.ndarray:
+    """Rotate (n_times, n_dofs) global vectors into link axes (global DOF order)."""
+    lay = model.layout
+    out = np.array(vectors, dtype=float, copy=True)
+    for nodes, th in (([lay.link1_node(j) for j in range(1, lay.ne2 + 1)], theta2),
+                      ([lay.link2_node(j) for j in range(1, lay.ne3 + 1)], theta3_abs)):
+        iu = np.array([nd[0] for nd in nodes])
+        iv = np.array([nd[1] for nd in nodes])
+        c, s = np.cos(th)[:, None], np.sin(th)[:, None]
+        gu, gv = vectors[:, iu], vectors[:, iv]
+        out[:, iu] = c * gu + s * gv
+        out[:, iv] = -s * gu + c * gv
+    return out
+
+
+def _from_link_axes_columns(plan: LinkFramePlan, model, rec_global: np.ndarray, hist: np.ndarray,
+                            theta2: np.ndarray, theta3_abs: np.ndarray) -> np.ndarray:
+    """Global-axes values of the recorded DOFs from the recorded link-axes columns (which include each
+    translational DOF's partner)."""
+    lay = model.layout
+    col = {int(g): i for i, g in enumerate(rec_global)}
+    out = hist.copy()
+    partner = {}
+    for nodes, th in (([lay.link1_node(j) for j in range(1, lay.ne2 + 1)], theta2),
+                      ([lay.link2_node(j) for j in range(1, lay.ne3 + 1)], theta3_abs)):
+        for u, v, _ in nodes:
+            partner[u] = (u, v, th)
+            partner[v] = (u, v, th)
+    for g, i in col.items():
+        if g in partner:
+            u, v, th = partner[g]
+            lu, lv = hist[:, col[u]], hist[:, col[v]]
+            c, s = np.cos(th), np.sin(th)
+            out[:, i] = c * lu - s * lv if g == u else s * lu + c * lv
+    return out
+
+
+def _expand_recorded(model, dofs: np.ndarray) -> np.ndarray:
+    lay = model.layout
+    extra = set(int(d) for d in dofs)
+    for j in range(1, lay.ne2 + 1):
+        u, v, _ = lay.link1_node(j)
+        if u in extra or v in extra:
+            extra |= {u, v}
+    for j in range(1, lay.ne3 + 1):
+        u, v, _ = lay.link2_node(j)
+        if u in extra or v in extra:
+            extra |= {u, v}
+    return np.array(sorted(extra))
+
+
+# ---------------------------------------------------------------------------------------------- numpy path
+def _run_numpy(plan: LinkFramePlan, F: np.ndarray, nload: int, nt: int, cphi, sphi, d2, d3,
+               a_init: np.ndarray, rec: np.ndarray):
+    import scipy.sparse as sp
+
+    n, nA = plan.n, plan.n - 2
+    al, de, dt = plan.coeffs.alpha, plan.coeffs.delta, plan.coeffs.dt
+    ra, rb = plan.rayleigh
+    K = sp.csr_matrix((plan.K[2], plan.K[1], plan.K[0]), shape=(n, n))
+    M = sp.csr_matrix((plan.M[2], plan.M[1], plan.M[0]), shape=(n, n)) if plan.M is not None else None
+    L = sp.csr_matrix((plan.L[2], plan.L[1], plan.L[0]), shape=(nA, nA)) + sp.eye(nA, format="csr")
+    LT = L.T.tocsr()
+    from scipy.sparse.linalg import spsolve_triangular
+
+    u = np.zeros(n)
+    v = np.zeros(n)
+    a = a_init.copy()
+    U, V, A = (np.zeros((nt, rec.size)) for _ in range(3))
+    A[0] = a[rec]
+    ed = plan.edofs
+    for i in range(1, nt):
+        ut = u + dt * v + (0.5 - al) * dt * dt * a
+        vt = v + (1.0 - de) * dt * a
+        for pairs, (c, s) in ((plan.pairs1, d2[i]), (plan.pairs2, d3[i])):
+            if s != 0.0 or c != 1.0:
+                for x in (ut, vt):
+                    xu, xv = x[pairs[:, 0]].copy(), x[pairs[:, 1]].copy()
+                    x[pairs[:, 0]] = c * xu + s * xv
+                    x[pairs[:, 1]] = -s * xu + c * xv
+        R = _rot(cphi[i], sphi[i])
+        xk = ut + rb * vt
+        r = (F[i].copy() if i < nload else np.zeros(n)) - K @ xk
+        G = lambda x: np.concatenate([R @ x[ed[:2]], x[ed[2:]]])  # noqa: E731
+        ye = plan.ke @ G(xk)
+        if M is not None:
+            r -= ra * (M @ vt)
+            ye = ye + ra * (plan.me @ G(vt))
+        r[ed[:2]] -= R.T @ ye[:2]
+        r[ed[2:]] -= ye[2:]
+        # bordered solve
+        Y = plan.Y0 + plan.Y1 @ R
+        Sb = plan.De0 + R.T @ plan.se[:2, :2] @ R - Y.T @ (Y / plan.D[plan.support, None])
+        z = spsolve_triangular(L, r[:nA], lower=True, unit_diagonal=True)
+        w = z / plan.D
+        zb = r[nA:] - Y.T @ w[plan.support]
+        xb = np.linalg.solve(Sb, zb)
+        w[plan.support] -= (Y @ xb) / plan.D[plan.support]
+        xa = spsolve_triangular(LT, w, lower=False, unit_diagonal=True)
+        a = np.concatenate([xa, xb])
+        u = ut + al * dt * dt * a
+        v = vt + de * dt * a
+        U[i], V[i], A[i] = u[rec], v[rec], a[rec]
+    return U, V, A
+
+
+# ---------------------------------------------------------------------------------------------- C path
+def _compiler() -> str | None:
+    return os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+
+
+@functools.lru_cache(maxsize=1)
+def _library():
+    """ctypes handle of the compiled step loop, or None (no compiler / TAPERARM_NO_COMPILE=1)."""
+    if os.environ.get("TAPERARM_NO_COMPILE") == "1":
+        return None
+    cc = _compiler()
+    if cc is None:
+        return None
+    from ._kernels import cache_dir
+
+    src = resources.files("taperarm").joinpath(C_SOURCE).read_bytes()
+    try:
+        version = subprocess.run([cc, "--version"], capture_output=True, text=True, check=True).stdout
+        key = hashlib.sha256(src + b"\0" + " ".join([cc, *CFLAGS]).encode() + b"\0" + version.encode())
+        lib = cache_dir() / f"libnewmark_step_{key.hexdigest()[:12]}.so"
+        if not lib.exists():
+            lib.parent.mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
+                s = Path(tmp) / C_SOURCE
+                s.write_bytes(src)
+                out = Path(tmp) / lib.name
+                subprocess.run([cc, *CFLAGS, str(s), "-o", str(out), "-lm"], check=True, capture_output=True)
+                os.replace(out, lib)
+        handle = ctypes.CDLL(str(lib))
+    except (OSError, subprocess.CalledProcessError) as exc:
+        print(f"taperarm: compiling {C_SOURCE} failed ({type(exc).__name__}); using the numpy step loop",
+              file=sys.stderr)
+        return None
+    fn = handle.newmark_link_axes
+    fn.restype = ctypes.c_int
+    fn.argtypes = [ctypes.c_void_p]
+    return fn
+
+
+def backend_name() -> str:
+    """"compiled" or "numpy": which step loop :func:`integrate_fast` uses."""
+    return "compiled" if _library() is not None else "numpy"
+
+
+class _Args(ctypes.Structure):
+    _fields_ = [(name, ctypes.c_void_p) for name in (
+        "Kp", "Ki", "Kx", "Mp", "Mi", "Mx", "Lp", "Li", "Lx", "D", "edofs", "ke", "me", "se", "De0",
+        "support", "Y0", "Y1", "pairs1", "pairs2", "F", "cphi", "sphi", "d2", "d3", "a_init", "rec",
+        "U", "V", "A", "work")] + [
+        ("n", ctypes.c_long), ("nsupport", ctypes.c_long), ("npairs1", ctypes.c_long),
+        ("npairs2", ctypes.c_long), ("nload", ctypes.c_long), ("nt", ctypes.c_long), ("nrec", ctypes.c_long),
+        ("has_mass", ctypes.c_long),
+        ("alpha", ctypes.c_double), ("delta", ctypes.c_double), ("dt", ctypes.c_double),
+        ("ra", ctypes.c_double), ("rb", ctypes.c_double)]
+
+
+def _ptr(a: np.ndarray) -> int:
+    return a.ctypes.data
+
+
+def _run_c(fn, plan: LinkFramePlan, F, nload, nt, cphi, sphi, d2, d3, a_init, rec):
+    n = plan.n
+    keep = []
+
+    def arr(x, dtype=np.float64):
+        y = np.ascontiguousarray(x, dtype=dtype)
+        keep.append(y)
+        return _ptr(y)
+
+    U, V, A = (np.zeros((nt, rec.size)) for _ in range(3))
+    M = plan.M if plan.M is not None else (np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros(1))
+    work = np.zeros(8 * n + 64)
+    args = _Args(
+        arr(plan.K[0], np.int64), arr(plan.K[1], np.int64), arr(plan.K[2]),
+        arr(M[0], np.int64), arr(M[1], np.int64), arr(M[2]),
+        arr(plan.L[0], np.int64), arr(plan.L[1], np.int64), arr(plan.L[2]), arr(plan.D),
+        arr(plan.edofs, np.int64), arr(plan.ke), arr(plan.me), arr(plan.se), arr(plan.De0),
+        arr(plan.support, np.int64), arr(plan.Y0), arr(plan.Y1),
+        arr(plan.pairs1, np.int64), arr(plan.pairs2, np.int64),
+        arr(F if F.size else np.zeros((1, n))), arr(cphi), arr(sphi), arr(d2), arr(d3), arr(a_init),
+        arr(rec, np.int64), _ptr(U), _ptr(V), _ptr(A), _ptr(work),
+        n, plan.support.size, len(plan.pairs1), len(plan.pairs2), nload, nt, rec.size,
+        1 if plan.M is not None else 0,
+        plan.coeffs.alpha, plan.coeffs.delta, plan.coeffs.dt, plan.rayleigh[0], plan.rayleigh[1])
+    status = fn(ctypes.byref(args))
+    if status != 0:
+        raise RuntimeError(f"newmark_link_axes failed (status {status})")
+    return U, V, A
+
+
+# ---------------------------------------------------------------------------------------------- API
+def integrate_fast(model, relative_angles: tuple[np.ndarray, np.ndarray], loads: np.ndarray,
+                   coeffs: NewmarkCoefficients, a_initial: np.ndarray | None = None, dofs=None,
+                   force_numpy: bool = False, link_axes_loads: bool = False) -> NewmarkHistory:
+    """Same inputs and result as :func:`taperarm.newmark.integrate_reference`, computed in link axes.
+
+    ``loads`` may have fewer rows than there are samples (the rest is zero); with ``link_axes_loads`` they
+    are already in link axes (:func:`taperarm.loads.link_axes_inertia_loads`)."""
+    theta2, rel = (np.asarray(x, float) for x in relative_angles)
+    theta3 = theta2 + rel
+    nt = theta2.size
+    n = loads.shape[1]
+    dofs = np.arange(n) if dofs is None else np.asarray(dofs, int)
+    plan = plan_for(model, coeffs)
+    rec_global = _expand_recorded(model, dofs)
+    rec = plan.pos[rec_global]
+    nonzero = np.flatnonzero(np.any(loads != 0, axis=1))
+    nload = int(nonzero[-1]) + 1 if nonzero.size else 0
+    F = loads[:nload] if link_axes_loads else _to_link_axes(loads[:nload], model, theta2[:nload], theta3[:nload])
+    F = F[:, plan.perm]
+    F = np.ascontiguousarray(F)
+    cphi, sphi = np.cos(rel), np.sin(rel)
+    d2 = np.zeros((nt, 2))
+    d3 = np.zeros((nt, 2))
+    d2[:, 0] = 1.0
+    d3[:, 0] = 1.0
+    inc2, inc3 = np.diff(theta2), np.diff(theta3)
+    d2[1:, 0], d2[1:, 1] = np.cos(inc2), np.sin(inc2)
+    d3[1:, 0], d3[1:, 1] = np.cos(inc3), np.sin(inc3)
+    d2[1:][inc2 == 0] = (1.0, 0.0)
+    d3[1:][inc3 == 0] = (1.0, 0.0)
+    a0 = np.zeros(n) if a_initial is None else np.asarray(a_initial, float)
+    a0 = _to_link_axes(a0[None, :], model, theta2[:1], theta3[:1])[0][plan.perm]
+    fn = None if force_numpy else _library()
+    if fn is None:
+        U, V, A = _run_numpy(plan, F, nload, nt, cphi, sphi, d2, d3, a0, rec)
+    else:
+        U, V, A = _run_c(fn, plan, F, nload, nt, cphi, sphi, d2, d3, a0, rec)
+    U, V, A = (_from_link_axes_columns(plan, model, rec_global, X, theta2, theta3) for X in (U, V, A))
+    sel = np.searchsorted(rec_global, dofs)
+    return NewmarkHistory(dofs, U[:, sel], V[:, sel], A[:, sel])

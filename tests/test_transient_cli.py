@@ -1,0 +1,36 @@
+"""CLI: taperarm simulate / table."""
+import json
+import subprocess
+import sys
+
+from taperarm.cli import main
+
+
+def test_simulate_json_csv_plot(tmp_path, capsys):
+    csv, png = tmp_path / "s.csv", tmp_path / "s.png"
+    assert main(["simulate", "--model", "exact", "--case", "FS", "--k", "2", "--thesis", "--tres", "1",
+                 "--json", "--csv", str(csv), "--plot", str(png)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("rms_residual", "f1_target_hz", "t1h", "tacc", "tcon", "tdec", "peak_speed_2", "peak_speed_3"):
+        assert key in out
+    assert out["f1_target_hz"] == 3.4033 and out["tdec"] == 2 * out["t1h"]
+    lines = csv.read_text().splitlines()
+    assert lines[0].startswith("t_s,sensor_acc") and len(lines) == 1 + round(4.0 / 0.0025) + 1
+    assert png.stat().st_size > 1000
+
+
+def test_table_json(capsys, tmp_path):
+    assert main(["table", "--model", "exact", "--thesis", "--tres", "0.5", "--json",
+                 "--plot", str(tmp_path / "t.png")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out["cases"]) == {"FF", "FS", "FR", "SR"} and all(len(v) == 4 for v in out["cases"].values())
+
+
+def test_custom_move_and_infeasible_profile():
+    ok = subprocess.run([sys.executable, "-m", "taperarm.cli", "simulate", "--from", "0,0", "--move", "30,20",
+                         "--tres", "0.5", "--json"], capture_output=True, text=True)
+    assert ok.returncode == 0 and json.loads(ok.stdout)["move_deg"] == [30.0, 20.0]
+    bad = subprocess.run([sys.executable, "-m", "taperarm.cli", "simulate", "--k", "20"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2
+    assert bad.stderr.count("\n") == 1 and "tacc" in bad.stderr and "<= 0" in bad.stderr

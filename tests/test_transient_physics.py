@@ -1,0 +1,59 @@
+"""Physics checks of the transient analysis (issue 4 acceptance)."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from taperarm.model import build_model
+from taperarm.modal import first_natural_frequency
+from taperarm.system import load_system
+from taperarm.transient import simulate
+
+
+def test_free_vibration_conserves_energy_without_damping():
+    s = dataclasses.replace(load_system("sy1"), rayleigh_alpha=0.0, rayleigh_beta=0.0, newmark_gamma=0.0)
+    arm = build_model(s, "stepped")
+    r = simulate(s, "stepped", "FS", 1, tres=5.0, arm=arm, full_history=True)
+    th2, th3 = r.case.target
+    M, K, _ = arm.matrices(th2, th3)
+    first = r.window[0]
+    u, v = r.history.u[first:], r.history.v[first:]
+    energy = 0.5 * np.einsum("ti,ij,tj->t", v, M, v) + 0.5 * np.einsum("ti,ij,tj->t", u, K, u)
+    assert energy[0] > 0
+    assert np.abs(energy - energy[0]).max() <= 1e-6 * energy[0]
+
+
+@pytest.fixture(scope="module")
+def ff_k1():
+    return simulate("sy1", "stepped", "FF", 1)
+
+
+def test_halving_dt_changes_rms_below_1_percent(ff_k1):
+    r = simulate("sy1", "stepped", "FF", 1, dt=0.00125, arm=ff_k1.model)
+    assert abs(r.rms_residual - ff_k1.rms_residual) < 0.01 * ff_k1.rms_residual
+
+
+def test_doubling_elements_changes_rms_below_1_percent(ff_k1):
+    r = simulate("sy1", "stepped", "FF", 1, elements=(40, 80))
+    assert abs(r.rms_residual - ff_k1.rms_residual) < 0.01 * ff_k1.rms_residual
+
+
+def test_stiff_limit_has_no_residual_vibration(ff_k1):
+    base = load_system("sy1")
+    stiff = dataclasses.replace(base, E=base.E * 1e4, kmot2=base.kmot2 * 1e4, kmot3=base.kmot3 * 1e4)
+    r = simulate(stiff, "stepped", "FF", 1)
+    assert r.rms_residual < 1e-3 * ff_k1.rms_residual
+
+
+@pytest.mark.parametrize("case", ["FF", "FR"])
+def test_free_vibration_at_target_f1(case):
+    r = simulate("sy1", "exact", case, 1, tres=20.0)
+    first = r.window[0]
+    y = r.signal[first:] * np.hanning(r.signal.size - first)
+    dt = r.t[1] - r.t[0]
+    nfft = 1 << 20
+    spec = np.abs(np.fft.rfft(y, nfft))
+    freqs = np.fft.rfftfreq(nfft, dt)
+    peak = freqs[np.argmax(spec)]
+    f1 = first_natural_frequency(r.model, *r.case.target)
+    assert abs(peak - f1) < 0.01 * f1
