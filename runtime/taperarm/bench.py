@@ -42,5 +42,6 @@ def run_all(quick: bool = False) -> dict:
 
 #: modules whose import registers benchmarks
 BENCH_MODULES: list[str] = [
+    "taperarm.transient_bench",
 
 ]

@@ -3,4 +3,6 @@
 
 COMMANDS = [
     "bench",
+    "simulate",
+    "table",
 ]
