@@ -200,13 +200,12 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
     arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
     mcase = make_case(case, start, move)
     target = mcase.target
-    if f1 is None:
-        if thesis and pose_name(mcase.target_deg) is not None:
-            from .thesis import typed_f1
+    if f1 is None and thesis and pose_name(mcase.target_deg) is not None:
+        from .thesis import typed_f1
 
-            f1 = typed_f1(arm.model, pose_name(mcase.target_deg))
-        else:
-            f1 = first_natural_frequency(arm, *target)
+        f1 = typed_f1(arm.model, pose_name(mcase.target_deg), arm.system.name)
+    if f1 is None:
+        f1 = first_natural_frequency(arm, *target)
     if profile is None:
         profile = deceleration_time_profile(tm, f1, k, triangular=triangular)
     tm = profile.tm
@@ -266,7 +265,11 @@ def residual_table(system, model: str = "stepped", thesis: bool = False, tm: flo
         for k in ks:
             key = c.target_deg[1]
             f1 = None
-            if not thesis or pose_name(c.target_deg) is None:
+            if thesis and pose_name(c.target_deg) is not None:
+                from .thesis import typed_f1
+
+                f1 = typed_f1(arm.model, pose_name(c.target_deg), arm.system.name)
+            if f1 is None:
                 if key not in f1_cache:
                     f1_cache[key] = first_natural_frequency(arm, *c.target)
                 f1 = f1_cache[key]
