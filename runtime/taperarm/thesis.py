@@ -110,12 +110,16 @@ TRANSIENT_QUIRKS = (
 )
 
 
-def typed_f1(model: str, target: str) -> float:
-    """The listing's typed f1 (Hz) for ``model`` at the target pose ``target`` ("F", "S", "R")."""
-    try:
-        return TYPED_F1_HZ[model][target]
-    except KeyError:
-        raise ValueError(f"the listings type no f1 for model {model!r} at pose {target!r}") from None
+#: the system the listings were written for; for any other system ``--thesis`` takes f1 from the modal analysis
+TYPED_F1_SYSTEM = "sy1"
+
+
+def typed_f1(model: str, target: str, system: str = TYPED_F1_SYSTEM) -> float | None:
+    """The listing's typed f1 (Hz) for ``model`` at the target pose ``target`` ("F", "S", "R"), or None
+    when the listings type none (another system, another pose)."""
+    if system != TYPED_F1_SYSTEM:
+        return None
+    return TYPED_F1_HZ.get(model, {}).get(target)
 
 
 def thesis_residual_indices(tm: float, tres: float, dt: float) -> tuple[int, int]:
