@@ -1,3 +1,9 @@
+import os
+
+# Single-threaded BLAS: the dense reference solves of 182x182 systems thrash with OpenBLAS threads on
+# this 2-core machine; set before numpy is first imported.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import sys
 from pathlib import Path
 

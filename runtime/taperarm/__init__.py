@@ -3,7 +3,9 @@
 SI units throughout the API; degrees only at the CLI and in system/config files.
 """
 from .errors import TaperarmError
+from .system import System, load_system
+from .model import ArmModel, build_model
 
 __version__ = "0.1.0"
 
-__all__ = ["TaperarmError", "__version__"]
+__all__ = ["TaperarmError", "__version__", "System", "load_system", "ArmModel", "build_model"]

@@ -43,5 +43,5 @@ def run_all(quick: bool = False) -> dict:
 #: modules whose import registers benchmarks
 BENCH_MODULES: list[str] = [
     "taperarm.transient_bench",
-
+    "taperarm.modal_bench",
 ]

@@ -5,4 +5,7 @@ COMMANDS = [
     "bench",
     "simulate",
     "table",
+    "modal",
+    "map",
+    "converge",
 ]

@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import json
+import os
+import sys
 
 NAME = "bench"
 HELP = "time the kernels against reference implementations run in the same process"
@@ -13,6 +15,14 @@ def add_arguments(p):
 
 
 def run(args) -> int:
+    # Both the fast paths and the dense references run single-threaded: OpenBLAS threads thrash on the
+    # reference's 182x182 solves on a 2-core machine and would inflate the ratios.  The variable must be
+    # set before numpy is imported, hence the re-exec.
+    if os.environ.get("OPENBLAS_NUM_THREADS") != "1":
+        env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+        argv = [sys.executable, "-m", "taperarm.cli", "bench"] + ["--json"] * args.json + ["--quick"] * args.quick
+        sys.stdout.flush()
+        os.execve(sys.executable, argv, env)
     from ..bench import run_all
 
     results = run_all(quick=args.quick)
