@@ -8,4 +8,7 @@ COMMANDS = [
     "modal",
     "map",
     "converge",
+    "calibrate",
+    "sweep",
+    "reproduce",
 ]

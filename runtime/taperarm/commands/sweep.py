@@ -1,0 +1,43 @@
+"""``taperarm sweep``: grids over poses, k, tm and design parameters, local pool or Dask, resumable."""
+from __future__ import annotations
+
+NAME = "sweep"
+HELP = "run a grid (poses, k, tm, taper, thickness, ...) on a process pool or a Dask cluster; resumable"
+
+
+def add_arguments(p):
+    p.add_argument("grid", nargs="?", default=None, help="grid file (TOML, see taperarm.sweep_grid)")
+    p.add_argument("--out", default=None, metavar="RESULTS.parquet|.csv",
+                   help="results file; rows stream in as they finish, a restart skips finished rows")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on this Dask scheduler")
+    p.add_argument("--chunk", type=int, default=4, help="rows per task (default 4)")
+    p.add_argument("--plot", default=None, metavar="PREFIX",
+                   help="draw the standard views as PREFIX_rms.png, PREFIX_f1map.png, PREFIX_f1mass.png "
+                        "(after the run; without a grid, from the --out results file)")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def run(args) -> int:
+    from ..errors import TaperarmError
+
+    if args.out is None:
+        raise TaperarmError("give --out RESULTS.parquet or RESULTS.csv")
+    if args.grid is None and args.plot is None:
+        raise TaperarmError("give a grid file to run, or --plot PREFIX to draw the views of --out")
+    if args.grid is not None:
+        from ..sweep_grid import load_grid
+        from ..sweep_run import run_sweep
+
+        grid = load_grid(args.grid)
+        s = run_sweep(grid, args.out, workers=args.workers, scheduler=args.scheduler, chunk=args.chunk,
+                      quiet=args.quiet)
+        print(f"{args.out}: {s.total} rows ({s.skipped} already present, {s.computed} computed, "
+              f"{s.infeasible} infeasible)")
+    if args.plot is not None:
+        from ..sweep_plots import plot_views
+        from ..sweep_store import read_results
+
+        for path in plot_views(read_results(args.out), args.plot):
+            print(f"wrote {path}")
+    return 0

@@ -1,0 +1,99 @@
+"""A Markdown report with a CSV per table and PNG figures, built in a staging directory and moved into place
+only when complete: a failed or interrupted run leaves the previous report (or nothing) — never half of one."""
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (no display needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def fmt(value, digits: int = 4) -> str:
+    """A table cell: numbers to ``digits`` decimals, missing values as an en dash."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "–"
+    if isinstance(value, bool):
+        return str(value)
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return f"{value:.{digits}f}"
+    return str(value)
+
+
+class Report:
+    def __init__(self, directory: Path, title: str):
+        self.dir = Path(directory)
+        self.parts: list[str] = [f"# {title}\n"]
+        self.files: list[str] = []
+
+    def text(self, markdown: str) -> None:
+        self.parts.append(markdown.rstrip() + "\n")
+
+    def heading(self, title: str, level: int = 2) -> None:
+        self.parts.append(f"{'#' * level} {title}\n")
+
+    def csv(self, name: str, header: list[str], rows: list[list]) -> str:
+        """``<name>.csv`` with full precision; returns its file name."""
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(header)
+        for r in rows:
+            w.writerow(["" if v is None else (repr(float(v)) if isinstance(v, float) else v) for v in r])
+        self._write(f"{name}.csv", buf.getvalue())
+        return f"{name}.csv"
+
+    def table(self, name: str, header: list[str], rows: list[list], digits: int = 4, caption: str = "") -> None:
+        """A Markdown table in the report and ``<name>.csv`` with full precision."""
+        self.csv(name, header, rows)
+        md = ["| " + " | ".join(header) + " |",
+              "|" + "|".join("---" if i == 0 else "---:" for i in range(len(header))) + "|"]
+        md += ["| " + " | ".join(fmt(v, digits) for v in r) + " |" for r in rows]
+        self.parts.append("\n".join(md) + f"\n\n{caption + ' ' if caption else ''}(CSV: [{name}.csv]({name}.csv))\n")
+
+    def figure(self, name: str, caption: str) -> Path:
+        """Reserve ``<name>.png`` (the caller draws it) and reference it in the report."""
+        self.files.append(f"{name}.png")
+        self.parts.append(f"![{caption}]({name}.png)\n\n*{caption}*\n")
+        return self.dir / f"{name}.png"
+
+    def _write(self, relname: str, text: str) -> None:
+        (self.dir / relname).write_text(text)
+        self.files.append(relname)
+
+    def save(self) -> None:
+        self._write("report.md", "\n".join(self.parts))
+
+
+@contextlib.contextmanager
+def staged_directory(out):
+    """Yield an empty staging directory next to ``out``; on success it replaces ``out``."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        yield stage
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    old = None
+    if out.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+        os.replace(out, old / out.name)
+    os.replace(stage, out)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)

@@ -1,0 +1,101 @@
+"""Running a sweep: rows not yet in the results file, on a local process pool (default), in this process
+(``workers=1``), or on a Dask cluster (``scheduler="tcp://host:port"``, needs ``dask[distributed]``).
+
+Rows go out in chunks (one task each, :func:`taperarm.sweep_row.evaluate_rows`) with a bounded number in
+flight, and every finished row is written at once (:mod:`taperarm.sweep_store`).  A row whose move is
+infeasible (e.g. k too large for tm) is a finished row with its reason in ``status``, not a failure.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+from .errors import TaperarmError
+from .progress import Progress
+from .sweep_grid import Grid
+from .sweep_row import evaluate_rows
+from .sweep_store import ResultStore
+
+
+@dataclass(frozen=True)
+class SweepSummary:
+    total: int
+    skipped: int  #: rows already in the results file
+    computed: int
+    infeasible: int  #: computed rows with a status other than "ok"
+
+
+def _chunks(rows: list, size: int):
+    for i in range(0, len(rows), size):
+        yield rows[i:i + size]
+
+
+def _local(grid: Grid, chunks, workers: int):
+    import concurrent.futures as cf
+    import multiprocessing
+
+    # fork: workers inherit the imported modules; single-threaded BLAS in each (they run side by side)
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    ctx = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        pending = set()
+        it = iter(chunks)
+        for chunk in it:
+            pending.add(pool.submit(evaluate_rows, grid.settings(), chunk, grid.design_names))
+            if len(pending) >= 4 * workers:
+                break
+        while pending:
+            done, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+            for fut in done:
+                yield fut.result()
+                nxt = next(it, None)
+                if nxt is not None:
+                    pending.add(pool.submit(evaluate_rows, grid.settings(), nxt, grid.design_names))
+
+
+def _dask(grid: Grid, chunks, scheduler: str):
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise TaperarmError("--scheduler needs dask.distributed: pip install 'taperarm[sweep]'") from None
+    try:
+        client = Client(scheduler, timeout=10)
+    except (OSError, TimeoutError) as exc:
+        raise TaperarmError(f"cannot connect to the Dask scheduler {scheduler}: {exc}") from None
+    try:
+        futures = [client.submit(evaluate_rows, grid.settings(), c, grid.design_names, pure=False) for c in chunks]
+        for fut in as_completed(futures):
+            yield fut.result()
+    finally:
+        client.close()
+
+
+def run_sweep(grid: Grid, out, workers: int | None = None, scheduler: str | None = None, chunk: int = 4,
+              quiet: bool = False) -> SweepSummary:
+    """Compute every row of ``grid`` missing from ``out`` and stream it there (see the module docstring)."""
+    if workers is not None and workers < 1:
+        raise TaperarmError(f"workers must be >= 1, got {workers}")
+    if chunk < 1:
+        raise TaperarmError(f"chunk must be >= 1, got {chunk}")
+    store = ResultStore(out, grid)
+    try:
+        todo = [r for r in grid.rows() if r["row"] not in store.done]
+        skipped = len(grid) - len(todo)
+        chunks = list(_chunks(todo, chunk))
+        if scheduler:
+            results = _dask(grid, chunks, scheduler)
+        elif (workers or os.cpu_count() or 1) == 1 or len(chunks) <= 1:
+            results = (evaluate_rows(grid.settings(), c, grid.design_names) for c in chunks)
+        else:
+            results = _local(grid, chunks, min(workers or os.cpu_count() or 1, len(chunks)))
+        infeasible = 0
+        with Progress(len(todo), f"sweep {out}", quiet=quiet, every=max(1, len(todo) // 20)) as bar:
+            for rows in results:
+                for row in rows:
+                    store.append(row)
+                    infeasible += row["status"] != "ok"
+                bar.advance(f"row {rows[-1]['row']}", len(rows))
+        store.finish()
+    finally:
+        store.close()
+    return SweepSummary(len(grid), skipped, len(todo), infeasible)

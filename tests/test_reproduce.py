@@ -1,0 +1,111 @@
+"""``taperarm reproduce``: one run of the whole report (without the optimal-profile section, which has its own
+tests), its tables against the library and the thesis, atomic output, the errata what-if."""
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from taperarm import build_model, load_system
+from taperarm.cli import main
+from taperarm.errata_effect import derived_entries, printed_entries, with_printed_mass
+from taperarm.modal import first_natural_frequency, natural_frequencies
+
+DATA = Path(__file__).parent / "data"
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rep") / "reproduce"
+    out.mkdir()
+    (out / "stale.txt").write_text("from an earlier run")
+    code = main(["reproduce", "--out", str(out), "--no-optimal", "--quiet", "--json"])
+    assert code == 0
+    return out
+
+
+def _csv(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_report_sections_and_files(report):
+    text = (report / "report.md").read_text()
+    for heading in ("Tables 5.1–5.3", "f1 workspace map", "Thesis errata", "Model updating", "Table 5.10: sy1",
+                    "Table 5.11", "Table 5.13", "RMS against k", "Sensor signals", "Optimal motion profiles"):
+        assert heading in text, heading
+    for name in ("f1_map", "rms_vs_k", "signal_FF", "signal_FS", "signal_FR", "signal_SR"):
+        assert (report / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert f"({name}.png)" in text
+    for link in [w.split("](")[1].rstrip(")") for w in text.split() if ".csv)" in w]:
+        assert (report / link.rstrip(")")).exists(), link
+    assert not (report / "stale.txt").exists()  # the directory was replaced, not merged
+    assert not list(report.parent.glob(".reproduce.*"))  # no staging left behind
+
+
+def test_modal_table_is_the_library_and_the_thesis(report):
+    rows = {(r["system"], r["pose"][0]): r for r in _csv(report / "table_5_1_to_5_3.csv")}
+    published = json.load(open(DATA / "thesis_modal_tables.json"))["table_5_1_to_5_3_f1_hz"]
+    for pose, (t2, t3) in (("F", (0, 0)), ("S", (45, 90)), ("R", (90, 170))):
+        r = rows[("sy1", pose)]
+        assert float(r["thesis Sim-M1"]) == published["sy1"]["Sim1_M1_stepped"][pose]
+        assert float(r["stepped"]) == pytest.approx(published["sy1"]["Sim1_M1_stepped"][pose], abs=5e-5)
+        assert float(r["exact --thesis"]) == pytest.approx(published["sy1"]["Sim1_M2_exact"][pose], abs=5e-5)
+        arm = build_model("sy1", "exact")
+        assert float(r["exact"]) == first_natural_frequency(arm, math.radians(t2), math.radians(t3))
+        assert abs(float(r["continuum"]) / float(r["exact"]) - 1) < 1e-4
+        assert float(r["experiment"]) == published["sy1"]["Exp1"][pose]
+
+
+def test_table_5_10_reproduces_the_published_model_ii_column(report):
+    rows = _csv(report / "table_5_10.csv")
+    assert len(rows) == 16
+    published = json.load(open(DATA / "transient_tables.json"))["table_5_10"]
+    col = published["columns"].index("Sim1_M2")
+    for r in rows:
+        value = published[r["case"]][int(r["k"]) - 1][col]
+        assert float(r["published Sim1_M2"]) == value
+        assert float(r["exact --thesis"]) == pytest.approx(value, abs=6e-5)
+    deviation = {r["column"]: float(r["RMS of (column − Exp1) (m/s²)"]) for r in _csv(report / "table_5_10_vs_exp1.csv")}
+    assert deviation["exact --thesis"] == pytest.approx(deviation["published Sim1_M2"], abs=1e-3)
+    assert any(k.startswith("cal.") for k in deviation)
+
+
+def test_calibration_table_names_the_fits(report):
+    rows = _csv(report / "calibration.csv")
+    assert {r["system"] for r in rows} == {"sy1", "sy3"}
+    joints = next(r for r in rows if r["fit"].endswith("(kmot2,kmot3)"))
+    after = [float(x) for x in joints["residual after (Hz)"].split()]
+    assert after[1] < -0.1 and after[2] < -0.1  # rigid joints cannot reach Exp-1
+
+
+def test_failed_run_leaves_the_previous_report(tmp_path, monkeypatch):
+    out = tmp_path / "rep"
+    out.mkdir()
+    (out / "report.md").write_text("previous")
+    import taperarm.report_calibration as rc
+
+    def broken(*a, **k):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(rc, "compute", broken)
+    from taperarm.reproduce import reproduce
+
+    with pytest.raises(RuntimeError):
+        reproduce(out, workers=1, quiet=True, optimal=False)
+    assert (out / "report.md").read_text() == "previous" and sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
+
+
+def test_errata_what_if_changes_only_the_printed_entries():
+    arm = build_model(load_system("sy1"), "exact")
+    alt = with_printed_mass(arm)
+    diff = np.argwhere(np.any(alt.m_local != arm.m_local, axis=0))
+    assert sorted(map(tuple, diff)) == [(3, 3), (4, 5), (5, 4)]
+    p22, p34 = printed_entries(arm.elements)
+    d22, d34 = derived_entries(arm.elements)
+    assert np.all(p22 < d22) and np.all(alt.m_local[:, 4, 5] == p34)
+    assert np.array_equal(arm.k_local, alt.k_local)
+    f, g = (natural_frequencies(a, math.radians(45), math.radians(90), 1)[0] for a in (arm, alt))
+    assert g > f  # less axial mass -> higher f1 at S, where link 2's axis carries the vibration
