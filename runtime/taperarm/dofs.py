@@ -13,6 +13,7 @@ All indices are 0-based (the thesis is 1-based).  With ``ne2`` elements on link 
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -92,3 +93,18 @@ class DofLayout:
     def element_dof_table(self) -> np.ndarray:
         """(n_elements, 6) table of :meth:`element_dofs`."""
         return np.array([self.element_dofs(e) for e in range(self.n_elements)], dtype=int)
+
+    def node_pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """((ne2, 2) global (u, v) of link 1's nodes 1..ne2, elbow last; (ne3, 2) of link 2's nodes 1..ne3,
+        tip last) — the translations a rotation into a link's axes acts on (read-only arrays)."""
+        return _node_pairs(self.ne2, self.ne3)
+
+
+@functools.lru_cache(maxsize=64)
+def _node_pairs(ne2: int, ne3: int) -> tuple[np.ndarray, np.ndarray]:
+    lay = DofLayout(ne2, ne3)
+    n1 = np.array([lay.link1_node(j)[:2] for j in range(1, ne2 + 1)])
+    n2 = np.array([lay.link2_node(j)[:2] for j in range(1, ne3 + 1)])
+    for a in (n1, n2):
+        a.flags.writeable = False
+    return n1, n2

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .profiles import TrapezoidalProfile, profile_state
+from .profiles import TrapezoidalProfile
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,11 +48,9 @@ def rigid_motion(profile: TrapezoidalProfile, start: tuple[float, float], move: 
                  t) -> RigidMotion:
     """Both joints moving by ``move`` = (Phi2, Phi3) rad from the pose ``start`` = (theta2, theta3 relative)
     with the shared ``profile`` (appendix: ``th2 = fis2 + th``, ``th3 = th2 + fis3 + th``)."""
-    t = np.asarray(t, dtype=float)
-    p2, w2, a2 = profile_state(profile, move[0], t)
-    p3, w3, a3 = profile_state(profile, move[1], t)
-    theta2 = start[0] + p2
-    return RigidMotion(t, theta2, theta2 + start[1] + p3, w2, w2 + w3, a2, a2 + a3)
+    from .motions import rigid_motion_of, trapezoid_motion  # motions builds on this module
+
+    return rigid_motion_of(trapezoid_motion(profile, move), start, t)
 
 
 def link1_point_acceleration(motion: RigidMotion, x) -> tuple[np.ndarray, np.ndarray]:

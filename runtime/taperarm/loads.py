@@ -113,18 +113,11 @@ def inertia_loads_direct(model, motion: RigidMotion) -> np.ndarray:
     return distributed_inertia_loads(model, motion) + point_mass_loads(model, motion)
 
 
-def _link_nodes(layout: DofLayout):
-    """((u, v) index arrays of link 1's nodes incl. the elbow), (... of link 2's nodes)."""
-    n1 = np.array([layout.link1_node(j)[:2] for j in range(1, layout.ne2 + 1)])
-    n2 = np.array([layout.link2_node(j)[:2] for j in range(1, layout.ne3 + 1)])
-    return n1, n2
-
-
 def rotate_node_pairs(model, vectors: np.ndarray, theta2, theta3, inverse: bool = False) -> np.ndarray:
     """Rotate the nodal (u, v) of (n_times, n_dofs) vectors: global -> link axes (link 1's nodes and the
-    elbow by theta2, link 2's by theta3), or back with ``inverse``."""
+    elbow by theta2, link 2's by theta3; local = T global, Eq. 2.12), or back with ``inverse``."""
     out = np.array(vectors, dtype=float, copy=True)
-    for pairs, th in zip(_link_nodes(model.layout), (theta2, theta3)):
+    for pairs, th in zip(model.layout.node_pairs(), (theta2, theta3)):
         c = np.cos(th)[:, None]
         s = np.sin(th)[:, None] * (-1.0 if inverse else 1.0)
         gu, gv = vectors[:, pairs[:, 0]], vectors[:, pairs[:, 1]]

@@ -19,6 +19,9 @@ Why it is cheap
   (algebraically the listings' displacement form); with Rayleigh ``C = aM + bK`` the right-hand side needs
   one sparse product with K (plus one with M if a != 0).  The state is carried in the link axes of the
   current step and rotated by the joint increments (theta[n+1] - theta[n]) when the arm moves.
+* **Inputs and outputs.**  The loads stay in global DOF order (link axes; the loop gathers each step's row
+  through the permutation); only the recorded DOFs and their (u, v) partners are rotated back to global
+  axes at the end.  The constant inputs of the C loop and the recording layout are built once per plan.
 
 The step loop is C (``newmark_step.c``, compiled once into the cache of :mod:`taperarm._kernels`); without a
 compiler the same algorithm runs in numpy (slower) — :func:`backend_name` says which.
@@ -34,7 +37,7 @@ import subprocess
 import sys
 import tempfile
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
@@ -42,6 +45,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .dofs import FIXED
+from .loads import rotate_node_pairs
 from .newmark import NewmarkCoefficients, NewmarkHistory
 
 C_SOURCE = "newmark_step.c"
@@ -74,6 +78,8 @@ class LinkFramePlan:
     ck: float
     rayleigh: tuple[float, float]
     coeffs: NewmarkCoefficients
+    c_args: tuple | None = None  #: (pointers, arrays kept alive) of the constant C inputs, built once
+    recordings: dict = field(default_factory=dict)  #: requested DOFs (bytes) -> :class:`_Recording`
 
 
 def _rot(c: float, s: float) -> np.ndarray:
@@ -161,8 +167,7 @@ def build_plan(model, coeffs: NewmarkCoefficients) -> LinkFramePlan:
     Y0 = sla.solve_triangular(Lunit, B0, lower=True, unit_diagonal=True)
     Y1 = sla.solve_triangular(Lunit, B1, lower=True, unit_diagonal=True)
     support = np.flatnonzero(np.any(Y0 != 0, axis=1) | np.any(Y1 != 0, axis=1))
-    pairs1 = np.array([pos[list(lay.link1_node(j)[:2])] for j in range(1, lay.ne2 + 1)])
-    pairs2 = np.array([pos[list(lay.link2_node(j)[:2])] for j in range(1, lay.ne3 + 1)])
+    pairs1, pairs2 = (pos[p] for p in lay.node_pairs())
     return LinkFramePlan(
         n=n, perm=perm, pos=pos, pairs1=pairs1, pairs2=pairs2, K=_csr(Kp), M=_csr(Mp) if ra != 0 else None,
         edofs=edofs, ke=ke.copy(), me=me.copy(), L=_csr(Lstrict), D=D, support=support,
@@ -182,55 +187,54 @@ def plan_for(model, coeffs: NewmarkCoefficients) -> LinkFramePlan:
 
 
 # ---------------------------------------------------------------------------------------------- inputs
-def _to_link_axes(vectors: np.ndarray, model, theta2: np.ndarray, theta3_abs: np.ndarray) -> np.ndarray:
-    """Rotate (n_times, n_dofs) global vectors into link axes (global DOF order)."""
-    lay = model.layout
-    out = np.array(vectors, dtype=float, copy=True)
-    for nodes, th in (([lay.link1_node(j) for j in range(1, lay.ne2 + 1)], theta2),
-                      ([lay.link2_node(j) for j in range(1, lay.ne3 + 1)], theta3_abs)):
-        iu = np.array([nd[0] for nd in nodes])
-        iv = np.array([nd[1] for nd in nodes])
-        c, s = np.cos(th)[:, None], np.sin(th)[:, None]
-        gu, gv = vectors[:, iu], vectors[:, iv]
-        out[:, iu] = c * gu + s * gv
-        out[:, iv] = -s * gu + c * gv
+@dataclass(frozen=True, eq=False)
+class _Recording:
+    """Which link-axes columns a run records for the requested global DOFs, and how to rotate them back.
+
+    A recorded translation needs its node's partner (the rotation mixes u and v), so the recorded set is the
+    requested DOFs plus the partners; only those columns are rotated back (Eq. 2.12, global = T^T local)."""
+
+    rec_global: np.ndarray  #: sorted global DOFs recorded (requested + partners)
+    rec: np.ndarray  #: their permuted positions (what the step loop records)
+    sel: np.ndarray  #: columns of ``rec_global`` that were requested, in the requested order
+    cols: tuple  #: per link: ((k, 2) columns of (u, v) pairs in ``rec_global``)
+
+
+def _recording(plan: LinkFramePlan, model, dofs: np.ndarray) -> _Recording:
+    key = dofs.tobytes()
+    hit = plan.recordings.get(key)
+    if hit is not None:
+        return hit
+    wanted = {int(d) for d in dofs}
+    pairs = model.layout.node_pairs()
+    keep = [p[np.isin(p, list(wanted)).any(axis=1)] for p in pairs]
+    rec_global = np.array(sorted(wanted | {int(x) for p in keep for x in p.ravel()}))
+    cols = tuple(np.searchsorted(rec_global, p) for p in keep)
+    out = _Recording(rec_global, plan.pos[rec_global], np.searchsorted(rec_global, dofs), cols)
+    plan.recordings[key] = out
     return out
 
 
-def _from_link_axes_columns(plan: LinkFramePlan, model, rec_global: np.ndarray, hist: np.ndarray,
-                            theta2: np.ndarray, theta3_abs: np.ndarray) -> np.ndarray:
-    """Global-axes values of the recorded DOFs from the recorded link-axes columns (which include each
-    translational DOF's partner)."""
-    lay = model.layout
-    col = {int(g): i for i, g in enumerate(rec_global)}
+def _from_link_axes_columns(recording: _Recording, hist: np.ndarray, trig) -> np.ndarray:
+    """Global-axes values of the recorded columns (link-axes history ``hist``); ``trig`` = ((cos, sin) of
+    theta2, (cos, sin) of theta3) per sample."""
     out = hist.copy()
-    partner = {}
-    for nodes, th in (([lay.link1_node(j) for j in range(1, lay.ne2 + 1)], theta2),
-                      ([lay.link2_node(j) for j in range(1, lay.ne3 + 1)], theta3_abs)):
-        for u, v, _ in nodes:
-            partner[u] = (u, v, th)
-            partner[v] = (u, v, th)
-    for g, i in col.items():
-        if g in partner:
-            u, v, th = partner[g]
-            lu, lv = hist[:, col[u]], hist[:, col[v]]
-            c, s = np.cos(th), np.sin(th)
-            out[:, i] = c * lu - s * lv if g == u else s * lu + c * lv
+    for cols, (c, s) in zip(recording.cols, trig):
+        if cols.size == 0:
+            continue
+        iu, iv = cols[:, 0], cols[:, 1]
+        lu, lv = hist[:, iu], hist[:, iv]
+        out[:, iu] = c[:, None] * lu - s[:, None] * lv
+        out[:, iv] = s[:, None] * lu + c[:, None] * lv
     return out
 
 
-def _expand_recorded(model, dofs: np.ndarray) -> np.ndarray:
-    lay = model.layout
-    extra = set(int(d) for d in dofs)
-    for j in range(1, lay.ne2 + 1):
-        u, v, _ = lay.link1_node(j)
-        if u in extra or v in extra:
-            extra |= {u, v}
-    for j in range(1, lay.ne3 + 1):
-        u, v, _ = lay.link2_node(j)
-        if u in extra or v in extra:
-            extra |= {u, v}
-    return np.array(sorted(extra))
+def _last_load_row(loads: np.ndarray) -> int:
+    """Number of leading rows up to the last nonzero one (the loads are zero once the arm is at rest)."""
+    if loads.shape[0] == 0 or np.any(loads[-1] != 0):
+        return loads.shape[0]
+    nonzero = np.flatnonzero(np.any(loads != 0, axis=1))
+    return int(nonzero[-1]) + 1 if nonzero.size else 0
 
 
 # ---------------------------------------------------------------------------------------------- numpy path
@@ -335,7 +339,7 @@ def backend_name() -> str:
 class _Args(ctypes.Structure):
     _fields_ = [(name, ctypes.c_void_p) for name in (
         "Kp", "Ki", "Kx", "Mp", "Mi", "Mx", "Lp", "Li", "Lx", "D", "edofs", "ke", "me", "se", "De0",
-        "support", "Y0", "Y1", "pairs1", "pairs2", "F", "cphi", "sphi", "d2", "d3", "a_init", "rec",
+        "support", "Y0", "Y1", "pairs1", "pairs2", "perm", "F", "cphi", "sphi", "d2", "d3", "a_init", "rec",
         "U", "V", "A", "work")] + [
         ("n", ctypes.c_long), ("nsupport", ctypes.c_long), ("npairs1", ctypes.c_long),
         ("npairs2", ctypes.c_long), ("nload", ctypes.c_long), ("nt", ctypes.c_long), ("nrec", ctypes.c_long),
@@ -348,7 +352,24 @@ def _ptr(a: np.ndarray) -> int:
     return a.ctypes.data
 
 
+def _constant_c_args(plan: LinkFramePlan) -> tuple:
+    """Pointers to the plan's constant arrays (the first 21 fields of :class:`_Args`), built once per plan;
+    the arrays are kept alive with the plan."""
+    if plan.c_args is None:
+        M = plan.M if plan.M is not None else (np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros(1))
+        i, f = np.int64, np.float64
+        arrays = [np.ascontiguousarray(x, dtype=t) for x, t in (
+            (plan.K[0], i), (plan.K[1], i), (plan.K[2], f), (M[0], i), (M[1], i), (M[2], f),
+            (plan.L[0], i), (plan.L[1], i), (plan.L[2], f), (plan.D, f), (plan.edofs, i), (plan.ke, f),
+            (plan.me, f), (plan.se, f), (plan.De0, f), (plan.support, i), (plan.Y0, f), (plan.Y1, f),
+            (plan.pairs1, i), (plan.pairs2, i), (plan.perm, i))]
+        plan.c_args = (tuple(_ptr(x) for x in arrays), arrays)
+    return plan.c_args[0]
+
+
 def _run_c(fn, plan: LinkFramePlan, F, nload, nt, cphi, sphi, d2, d3, a_init, rec):
+    """The compiled step loop; ``F`` (nload, n) in link axes and *global* DOF order (the loop gathers
+    through ``perm``)."""
     n = plan.n
     keep = []
 
@@ -357,16 +378,10 @@ def _run_c(fn, plan: LinkFramePlan, F, nload, nt, cphi, sphi, d2, d3, a_init, re
         keep.append(y)
         return _ptr(y)
 
-    U, V, A = (np.zeros((nt, rec.size)) for _ in range(3))
-    M = plan.M if plan.M is not None else (np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros(1))
-    work = np.zeros(8 * n + 64)
+    U, V, A = (np.empty((nt, rec.size)) for _ in range(3))
+    work = np.empty(8 * n + 64)
     args = _Args(
-        arr(plan.K[0], np.int64), arr(plan.K[1], np.int64), arr(plan.K[2]),
-        arr(M[0], np.int64), arr(M[1], np.int64), arr(M[2]),
-        arr(plan.L[0], np.int64), arr(plan.L[1], np.int64), arr(plan.L[2]), arr(plan.D),
-        arr(plan.edofs, np.int64), arr(plan.ke), arr(plan.me), arr(plan.se), arr(plan.De0),
-        arr(plan.support, np.int64), arr(plan.Y0), arr(plan.Y1),
-        arr(plan.pairs1, np.int64), arr(plan.pairs2, np.int64),
+        *_constant_c_args(plan),
         arr(F if F.size else np.zeros((1, n))), arr(cphi), arr(sphi), arr(d2), arr(d3), arr(a_init),
         arr(rec, np.int64), _ptr(U), _ptr(V), _ptr(A), _ptr(work),
         n, plan.support.size, len(plan.pairs1), len(plan.pairs2), nload, nt, rec.size,
@@ -392,13 +407,9 @@ def integrate_fast(model, relative_angles: tuple[np.ndarray, np.ndarray], loads:
     n = loads.shape[1]
     dofs = np.arange(n) if dofs is None else np.asarray(dofs, int)
     plan = plan_for(model, coeffs)
-    rec_global = _expand_recorded(model, dofs)
-    rec = plan.pos[rec_global]
-    nonzero = np.flatnonzero(np.any(loads != 0, axis=1))
-    nload = int(nonzero[-1]) + 1 if nonzero.size else 0
-    F = loads[:nload] if link_axes_loads else _to_link_axes(loads[:nload], model, theta2[:nload], theta3[:nload])
-    F = F[:, plan.perm]
-    F = np.ascontiguousarray(F)
+    recording = _recording(plan, model, dofs)
+    nload = _last_load_row(loads)
+    F = loads[:nload] if link_axes_loads else rotate_node_pairs(model, loads[:nload], theta2[:nload], theta3[:nload])
     cphi, sphi = np.cos(rel), np.sin(rel)
     d2 = np.zeros((nt, 2))
     d3 = np.zeros((nt, 2))
@@ -410,12 +421,13 @@ def integrate_fast(model, relative_angles: tuple[np.ndarray, np.ndarray], loads:
     d2[1:][inc2 == 0] = (1.0, 0.0)
     d3[1:][inc3 == 0] = (1.0, 0.0)
     a0 = np.zeros(n) if a_initial is None else np.asarray(a_initial, float)
-    a0 = _to_link_axes(a0[None, :], model, theta2[:1], theta3[:1])[0][plan.perm]
+    a0 = rotate_node_pairs(model, a0[None, :], theta2[:1], theta3[:1])[0][plan.perm]
     fn = None if force_numpy else _library()
     if fn is None:
-        U, V, A = _run_numpy(plan, F, nload, nt, cphi, sphi, d2, d3, a0, rec)
+        U, V, A = _run_numpy(plan, F[:, plan.perm], nload, nt, cphi, sphi, d2, d3, a0, recording.rec)
     else:
-        U, V, A = _run_c(fn, plan, F, nload, nt, cphi, sphi, d2, d3, a0, rec)
-    U, V, A = (_from_link_axes_columns(plan, model, rec_global, X, theta2, theta3) for X in (U, V, A))
-    sel = np.searchsorted(rec_global, dofs)
+        U, V, A = _run_c(fn, plan, F, nload, nt, cphi, sphi, d2, d3, a0, recording.rec)
+    trig = ((np.cos(theta2), np.sin(theta2)), (np.cos(theta3), np.sin(theta3)))
+    U, V, A = (_from_link_axes_columns(recording, X, trig) for X in (U, V, A))
+    sel = recording.sel
     return NewmarkHistory(dofs, U[:, sel], V[:, sel], A[:, sel])

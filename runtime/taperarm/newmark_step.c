@@ -3,7 +3,7 @@
  * Per step i = 1 .. nt-1 (all vectors in the permuted link-axes order, elbow (u, v) last):
  *   u~ = u + dt v + (1/2 - alpha) dt^2 a,   v~ = v + (1 - delta) dt a      (Newmark predictors)
  *   rotate the (u, v) pairs of link 1 / link 2 by the joint increments d2[i], d3[i]
- *   r  = f[i] - K(phi) (u~ + rb v~) - ra M(phi) v~        (K = constant CSR + link 2's first element)
+ *   r  = f[i] (gathered through perm) - K(phi) (u~ + rb v~) - ra M(phi) v~        (K = constant CSR + link 2's first element)
  *   S(phi) a = r, S = [A B(phi); B^T D_e(phi)], A = L D L^T constant, L^-1 B = Y0 + Y1 R(phi)
  *   u = u~ + alpha dt^2 a,  v = v~ + delta dt a
  * R(phi) = [[c, s], [-s, c]] (thesis Eq. 2.12) with phi the relative angle of link 2 at step i.
@@ -16,7 +16,7 @@ typedef struct {
     const long *Lp, *Li; const double *Lx; const double *D;
     const long *edofs; const double *ke, *me, *se, *De0;
     const long *support; const double *Y0, *Y1;
-    const long *pairs1, *pairs2;
+    const long *pairs1, *pairs2, *perm;
     const double *F, *cphi, *sphi, *d2, *d3, *a_init;
     const long *rec;
     double *U, *V, *A, *work;
@@ -82,7 +82,7 @@ int newmark_link_axes(Args *p) {
         }
         for (long j = 0; j < n; ++j) {
             xk[j] = ut[j] + p->rb * vt[j];
-            r[j] = (i < p->nload) ? p->F[i * n + j] : 0.0;
+            r[j] = (i < p->nload) ? p->F[i * n + p->perm[j]] : 0.0;  /* F in global DOF order */
         }
         csr_sub(r, p->Kp, p->Ki, p->Kx, xk, 1.0, n);
         element_sub(r, p->edofs, p->ke, xk, cp, sp, 1.0);

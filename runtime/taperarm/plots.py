@@ -22,12 +22,13 @@ def plot_signal(result, path) -> None:
     first, last = result.window
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharey=True)
     ax1.plot(result.t, result.signal, color="tab:red", lw=1)
-    ax1.axvline(result.profile.tm, color="k", ls="--", lw=1, label=f"stop, tm = {result.profile.tm:g} s")
+    ax1.axvline(result.tm, color="k", ls="--", lw=1, label=f"stop, tm = {result.tm:g} s")
     ax1.set_ylabel("acceleration (m/s$^2$)")
     ax1.legend(loc="upper right")
     s = result.summary()
-    ax1.set_title(f"{s['system']} {s['model']}{' --thesis' if s['thesis'] else ''}, case {s['case']}, "
-                  f"tdec = {result.profile.tdec / result.t1h:g} T1h")
+    what = (f"case {s['case']}, tdec = {result.profile.tdec / result.t1h:g} T1h" if result.profile is not None
+            else f"{s['case']} ({s['motion']}, tm = {result.tm:g} s)")
+    ax1.set_title(f"{s['system']} {s['model']}{' --thesis' if s['thesis'] else ''}, {what}")
     ax2.plot(result.t[first:last + 1], result.signal[first:last + 1], color="k", lw=1)
     ax2.set_xlabel("time (s)")
     ax2.set_ylabel("acceleration (m/s$^2$)")

@@ -110,13 +110,16 @@ def profile_state(profile: TrapezoidalProfile, move: float, t) -> tuple[np.ndarr
     acc = t < tacc
     con = ~acc & (t <= td - tdec)
     dec = ~acc & ~con & (t < td)
-    rest = ~(acc | con | dec)
-    th = np.select(
-        [acc, con, dec],
-        [w0 * t**2 / (2 * tacc), w0 * tacc / 2 + w0 * (t - tacc), move - w0 * (td - t) ** 2 / (2 * tdec)],
-        default=move)
-    w = np.select([acc, con, dec], [w0 * t / tacc, np.full_like(t, w0), w0 * (td - t) / tdec], default=0.0)
-    al = np.select([acc, con, dec], [np.full_like(t, w0 / tacc), np.zeros_like(t), np.full_like(t, -w0 / tdec)],
-                   default=0.0)
-    del rest
+    th = np.full_like(t, move)  # at rest after the move
+    w = np.zeros_like(t)
+    al = np.zeros_like(t)
+    ta, tc, tb = t[acc], t[con], td - t[dec]
+    th[acc] = w0 * ta**2 / (2 * tacc)
+    th[con] = w0 * tacc / 2 + w0 * (tc - tacc)
+    th[dec] = move - w0 * tb**2 / (2 * tdec)
+    w[acc] = w0 * ta / tacc
+    w[con] = w0
+    w[dec] = w0 * tb / tdec
+    al[acc] = w0 / tacc
+    al[dec] = -w0 / tdec
     return th, w, al

@@ -129,6 +129,28 @@ def thesis_residual_indices(tm: float, tres: float, dt: float) -> tuple[int, int
     return ns1 - 1, ns2 - 1
 
 
+def _element_forces(dm, aex, aey, c, s):
+    """The listings' element forces from the point accelerations (aex, aey) (n_times, n_el) and the link's
+    (cos, sin): (qx, qy) = -dm (aex, aey) and the transverse one qyt = -dm (-s aex + c aey)."""
+    return -dm * aex, -dm * aey, -dm * (-s[:, None] * aex + c[:, None] * aey)
+
+
+def _add_element_forces(f, starts, ends, forces, weights, moment_lengths) -> None:
+    """The listings' ``fs`` assembly, element by element: (qx, qy) times ``weights[0]`` on the start node's
+    (u, v) and ``weights[1]`` on the end node's, qyt*h/12 on both nodes' rotations (the same sign at both
+    ends).  A start node with ``u = None`` (the fixed shoulder) gets only the moment."""
+    qx, qy, qyt = forces
+    w_start, w_end = weights
+    for j, ((u1, v1, th1), (u2, v2, th2), h) in enumerate(zip(starts, ends, moment_lengths)):
+        if u1 is not None:
+            f[:, u1] += qx[:, j] * w_start
+            f[:, v1] += qy[:, j] * w_start
+        f[:, th1] += qyt[:, j] * h / 12
+        f[:, u2] += qx[:, j] * w_end
+        f[:, v2] += qy[:, j] * w_end
+        f[:, th2] += qyt[:, j] * h / 12
+
+
 def _appendix_loads(model, motion, scheme: str) -> np.ndarray:
     """The listings' force vector ``fs`` at every sample of ``motion``, (n_times, n_dofs), global axes."""
     sysm, lay = model.system, model.layout
@@ -172,21 +194,9 @@ def _appendix_loads(model, motion, scheme: str) -> np.ndarray:
     # link 1 (member 2): q = -dm * a(re), a from Eq. 2.17
     aex = -r2[None] * (w2[:, None] * c2[:, None] + a2[:, None] * s2[:, None])
     aey = -r2[None] * (w2[:, None] * s2[:, None] - a2[:, None] * c2[:, None])
-    qx, qy = -dm2 * aex, -dm2 * aey
-    qyt = -dm2 * (-s2[:, None] * aex + c2[:, None] * aey)
-    for k in range(1, ne2 + 1):
-        j = k - 1
-        if k == 1:
-            f[:, lay.shoulder_rotation] += qyt[:, j] * he2 / 12
-        else:
-            u, v, th = lay.link1_node(k - 1)
-            f[:, u] += qx[:, j] * n1w2
-            f[:, v] += qy[:, j] * n1w2
-            f[:, th] += qyt[:, j] * he2 / 12
-        u, v, th = lay.link1_node(k)
-        f[:, u] += qx[:, j] * n2w2
-        f[:, v] += qy[:, j] * n2w2
-        f[:, th] += qyt[:, j] * he2 / 12
+    starts = [(None, None, lay.shoulder_rotation)] + [lay.link1_node(k - 1) for k in range(2, ne2 + 1)]
+    ends = [lay.link1_node(k) for k in range(1, ne2 + 1)]
+    _add_element_forces(f, starts, ends, _element_forces(dm2, aex, aey, c2, s2), (n1w2, n2w2), [he2] * ne2)
     # elbow motor
     abx = -l1.length * (w2 * c2 + a2 * s2)
     aby = -l1.length * (w2 * s2 - a2 * c2)
@@ -197,23 +207,11 @@ def _appendix_loads(model, motion, scheme: str) -> np.ndarray:
     # link 2 (member 3)
     aex = abx[:, None] - r3[None] * (w3[:, None] * c3[:, None] + a3[:, None] * s3[:, None])
     aey = aby[:, None] - r3[None] * (w3[:, None] * s3[:, None] - a3[:, None] * c3[:, None])
-    qx, qy = -dm3 * aex, -dm3 * aey
-    qyt = -dm3 * (-s3[:, None] * aex + c3[:, None] * aey)
-    for k in range(1, ne3 + 1):
-        j = k - 1
-        hm = he3 if k == 1 else he2  # quirk: he2 in the link-2 loop's moments
-        if k == 1:
-            u, v = lay.elbow
-            th = lay.elbow_rotation_link2
-        else:
-            u, v, th = lay.link2_node(k - 1)
-        f[:, u] += qx[:, j] * n1w3
-        f[:, v] += qy[:, j] * n1w3
-        f[:, th] += qyt[:, j] * hm / 12
-        u, v, th = lay.link2_node(k)
-        f[:, u] += qx[:, j] * n2w3
-        f[:, v] += qy[:, j] * n2w3
-        f[:, th] += qyt[:, j] * hm / 12
+    starts = [(*lay.elbow, lay.elbow_rotation_link2)] + [lay.link2_node(k - 1) for k in range(2, ne3 + 1)]
+    ends = [lay.link2_node(k) for k in range(1, ne3 + 1)]
+    # quirk: link 1's element length he2 in the link-2 loop's moments, except its first element's (he3)
+    _add_element_forces(f, starts, ends, _element_forces(dm3, aex, aey, c3, s3), (n1w3, n2w3),
+                        [he3] + [he2] * (ne3 - 1))
     # payload: x from the tip's acceleration, y from the stale aey of the last link-2 element
     tip_ax = abx - l2.length * (w3 * c3 + a3 * s3)
     tu, tv, tth = lay.tip

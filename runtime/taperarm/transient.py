@@ -1,27 +1,33 @@
-"""Transient analysis of a move (thesis §2.5-2.9, §5): residual vibration after a trapezoidal move.
+"""Transient analysis of a move (thesis §2.5-2.9, §5): the residual vibration a joint motion leaves.
 
 ::
 
-    from taperarm.transient import simulate, residual_table
+    from taperarm.transient import simulate, simulate_motion, residual_table
     r = simulate("sy1", model="exact", case="FF", k=2, thesis=True)      # tm = 3 s, tres = 5 s
-    r.rms_residual, r.f1_target_hz, r.t1h, r.profile, r.peak_speeds, r.signal, r.t
+    r.rms_residual, r.f1_target_hz, r.t1h, r.profile, r.peak_speeds, r.peak_accels, r.signal, r.t
+    q = simulate_motion(arm, motion, start)      # any taperarm.motions.JointMotion from start = (th2, th3) rad
     residual_table("sy1", model="stepped")        # {"FF": [rms k=1..4], "FS": ..., "FR": ..., "SR": ...}
 
-Steps: f1 at the target pose (modal analysis; ``--thesis``: the value typed in the listing), the
-deceleration-time rule (:func:`taperarm.profiles.deceleration_time_profile`), the rigid motion
-(:mod:`taperarm.kinematics`), the inertia loads (:mod:`taperarm.loads`; ``--thesis``:
-:func:`taperarm.thesis.appendix_loads`), Newmark with M, C, K at the current pose
-(:mod:`taperarm.newmark`, fast compiled path by default, ``backend="reference"`` for the dense oracle), and
-the sensor signal with its RMS (:mod:`taperarm.residual`).
+:func:`simulate_motion` is the one simulation core: the rigid motion of the joint motion
+(:func:`taperarm.motions.rigid_motion_of`, Eq. 2.17 in :mod:`taperarm.kinematics`), the inertia loads
+(:mod:`taperarm.loads`; ``thesis``: :func:`taperarm.thesis.appendix_loads`), Newmark with M, C, K at the current
+pose (:mod:`taperarm.newmark`, fast compiled path by default, ``backend="reference"`` for the dense oracle), and
+the sensor signal with its RMS (:mod:`taperarm.residual`).  :func:`simulate` is the thesis's trapezoidal move:
+f1 at the target pose (:func:`target_f1`: modal analysis, cached per model and pose; ``--thesis``: the value typed
+in the listing), the deceleration-time rule (:func:`taperarm.profiles.deceleration_time_profile`), the trapezoid
+as a joint motion (:func:`taperarm.motions.trapezoid_motion`), then :func:`simulate_motion`.
 
 Default vs ``thesis``: besides the model quirks (:mod:`taperarm.thesis`), the default mode starts from the
 consistent initial acceleration ``M^-1 f(0)`` and uses the window tm <= t <= tm + tres; the thesis mode
 starts from rest with zero acceleration and uses the listings' window (one sample earlier).
+
+Models are treated as immutable once built: f1, the Newmark plans and the load bases are cached per model.
 """
 from __future__ import annotations
 
 import functools
 import tomllib
+import weakref
 from dataclasses import dataclass, field
 from importlib import resources
 
@@ -30,7 +36,8 @@ import scipy.linalg
 
 from . import residual
 from .errors import TaperarmError
-from .kinematics import RigidMotion, rigid_motion
+from .kinematics import RigidMotion
+from .motions import JointMotion, rigid_motion_of, trapezoid_motion
 from .newmark import NewmarkCoefficients, NewmarkHistory, integrate_reference
 from .profiles import TrapezoidalProfile, deceleration_time_profile
 
@@ -125,21 +132,55 @@ def first_natural_frequency(model, theta2: float, theta3: float) -> float:
     return float(modal.first_natural_frequency(model, theta2, theta3))
 
 
+#: model -> {(theta2, theta3 relative) rad: f1 Hz}; dropped with the model
+_F1_CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def target_f1(arm, case: MotionCase, thesis: bool = False) -> float:
+    """f1 (Hz) at the target pose of ``case``: with ``thesis`` the value typed in the listing when it types
+    one (:func:`taperarm.thesis.typed_f1`: sy1 and a named target pose), otherwise the modal analysis at the
+    target, computed once per model and pose (the same arithmetic on the same inputs, so the cache does not
+    change a digit)."""
+    if thesis:
+        from .thesis import typed_f1
+
+        name = pose_name(case.target_deg)
+        typed = typed_f1(arm.model, name, arm.system.name) if name is not None else None
+        if typed is not None:
+            return typed
+    per_model = _F1_CACHE.setdefault(arm, {})
+    key = tuple(float(x) for x in case.target)
+    if key not in per_model:
+        per_model[key] = first_natural_frequency(arm, *key)
+    return per_model[key]
+
+
 @dataclass(frozen=True, eq=False)
 class TransientResult:
+    """One simulated move.  ``profile`` is the trapezoid when the move is one (else None); ``peak_speeds``
+    are signed (the direction of the move: the trapezoid's w0 of Eqs. 2.18-2.19, else the sampled speed of
+    largest magnitude), ``peak_accels`` magnitudes; joint 3 is the elbow motor (relative rotation)."""
+
     t: np.ndarray  #: sample times (s)
     signal: np.ndarray  #: sensor acceleration normal to link 2's final direction (m/s^2)
     rms_residual: float  #: RMS of ``signal`` over ``window`` (m/s^2)
     window: tuple[int, int]  #: first and last sample index of the residual window
     f1_target_hz: float
     t1h: float
-    profile: TrapezoidalProfile
-    peak_speeds: tuple[float, float]  #: (motor 2, motor 3) peak speeds (rad/s)
+    profile: TrapezoidalProfile | None
+    peak_speeds: tuple[float, float]  #: (motor 2, motor 3) peak speeds (rad/s), signed
+    peak_accels: tuple[float, float]  #: (motor 2, motor 3) peak |acceleration| (rad/s^2)
     case: MotionCase
     thesis: bool
     history: NewmarkHistory = field(repr=False)
-    motion: RigidMotion = field(repr=False)
+    motion: RigidMotion = field(repr=False)  #: the sampled rigid motion (absolute link angles)
     model: object = field(repr=False)
+    joint_motion: JointMotion = field(repr=False, default=None)  #: the motor command that was simulated
+
+    @property
+    def tm(self) -> float:
+        """Motion time (s): the joints are at rest from tm on."""
+        return self.joint_motion.tm
 
     def _global(self, dof: int) -> np.ndarray:
         return self.history.u[:, self.history.column(dof)]
@@ -161,61 +202,91 @@ class TransientResult:
 
     def summary(self) -> dict:
         first, last = self.window
+        times = self.profile.as_dict() if self.profile is not None else {"tm": self.tm}
         return {
             "system": self.model.system.name, "model": self.model.model, "thesis": self.thesis,
-            "case": self.case.name, "start_deg": list(self.case.start_deg), "move_deg": list(self.case.move_deg),
+            "case": self.case.name, "motion": self.joint_motion.name,
+            "start_deg": list(self.case.start_deg), "move_deg": list(self.case.move_deg),
             "rms_residual": self.rms_residual, "f1_target_hz": self.f1_target_hz, "t1h": self.t1h,
-            **self.profile.as_dict(),
+            **times,
             "peak_speed_2": self.peak_speeds[0], "peak_speed_3": self.peak_speeds[1],
+            "peak_accel_2": self.peak_accels[0], "peak_accel_3": self.peak_accels[1],
             "residual_window_s": [float(self.t[first]), float(self.t[last])],
             "dt": float(self.t[1] - self.t[0]), "n_steps": int(self.t.size - 1),
         }
 
 
+@functools.lru_cache(maxsize=32)
+def _recorded_dofs(layout, sensor_distance: float, link2_length: float) -> np.ndarray:
+    su, sv = residual.sensor_dofs(layout, sensor_distance, link2_length)
+    tu, tv, _ = layout.tip
+    out = np.array(sorted({su, sv, tu, tv, layout.shoulder_rotation, layout.elbow_rotation_link1,
+                           layout.elbow_rotation_link2}))
+    out.flags.writeable = False
+    return out
+
+
 def recorded_dofs(model) -> np.ndarray:
     """The DOFs every run records: sensor and tip (u, v), shoulder and both elbow rotations."""
-    lay, s = model.layout, model.system
-    su, sv = residual.sensor_dofs(lay, s.sensor_distance, s.link2.length)
-    tu, tv, _ = lay.tip
-    return np.array(sorted({su, sv, tu, tv, lay.shoulder_rotation, lay.elbow_rotation_link1,
-                            lay.elbow_rotation_link2}))
+    s = model.system
+    return _recorded_dofs(model.layout, s.sensor_distance, s.link2.length)
 
 
-def simulate(system, model: str = "stepped", case: str | None = "FF", k: float = 1.0, thesis: bool = False,
-             tm: float = 3.0, tres: float = 5.0, start=None, move=None, profile: TrapezoidalProfile | None = None,
-             triangular: bool = False, f1: float | None = None, dt: float | None = None,
-             gamma: float | None = None, elements=None, backend: str = "fast", full_history: bool = False,
-             arm=None) -> TransientResult:
-    """Simulate one move and measure its residual vibration (see the module docstring).
-
-    ``profile`` overrides the deceleration-time rule (explicit times; then ``tm`` is the profile's);
-    ``f1`` overrides the target-pose frequency; ``arm`` passes a prebuilt :class:`~taperarm.model.ArmModel`.
-    """
-    from .model import build_model
-
+def _check_run_options(backend: str, tres: float) -> None:
     if backend not in BACKENDS:
         raise TaperarmError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
     if not (np.isfinite(tres) and tres > 0):
         raise TaperarmError(f"residual window tres must be > 0 s, got {tres!r}")
-    arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
-    mcase = make_case(case, start, move)
-    target = mcase.target
-    if f1 is None and thesis and pose_name(mcase.target_deg) is not None:
-        from .thesis import typed_f1
 
-        f1 = typed_f1(arm.model, pose_name(mcase.target_deg), arm.system.name)
+
+def _sampled_peaks(motion: JointMotion, t: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(signed peak speeds, peak |accelerations|) per joint of ``motion`` on the samples t <= tm."""
+    _, w, a = motion.sample(t[t <= motion.tm])
+    iw = np.argmax(np.abs(w), axis=1)
+    speeds = tuple(float(w[j, iw[j]]) for j in range(2))
+    accels = tuple(float(x) for x in np.max(np.abs(a), axis=1))
+    return speeds, accels
+
+
+def _trapezoid_peaks(profile: TrapezoidalProfile, move) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(w0 per joint, Eqs. 2.18-2.19; |w0| / min(tacc, tdec) per joint)."""
+    speeds = tuple(profile.peak_speed(m) for m in move)
+    return speeds, tuple(abs(w) / min(profile.tacc, profile.tdec) for w in speeds)
+
+
+def simulate_motion(arm, motion: JointMotion, start: tuple[float, float], tres: float = 5.0,
+                    thesis: bool = False, backend: str = "fast", full_history: bool = False,
+                    f1: float | None = None, dt: float | None = None, gamma: float | None = None,
+                    case: MotionCase | None = None, profile: TrapezoidalProfile | None = None) -> TransientResult:
+    """Simulate the joint motion ``motion`` from the pose ``start`` = (theta2, theta3 relative; rad) with the
+    model ``arm`` and measure the residual vibration after its stop (see the module docstring).
+
+    The samples are t = i dt, i = 0 .. round((tm + tres)/dt).  The joints are at rest from ``motion.tm`` on
+    (the :class:`~taperarm.motions.JointMotion` contract), so the inertia loads are built for t < tm only.
+    Loads: consistent (§2.6, :func:`taperarm.loads.link_axes_inertia_loads`) with the initial acceleration
+    M(0)^-1 f(0); with ``thesis`` the listings' (:func:`taperarm.thesis.appendix_loads`) from rest.  Newmark
+    §2.9 with M, C, K at the current pose; the sensor signal and its RMS (§2.7, :mod:`taperarm.residual`).
+
+    ``f1`` (reported as ``f1_target_hz``/``t1h``) defaults to :func:`target_f1` at the final pose;
+    ``case`` labels the run and gives the final direction of link 2 for the sensor projection (default:
+    built from ``start`` and the motion's rotation at tm); ``profile`` is the trapezoid ``motion`` samples,
+    if it is one (then the peak speeds are its w0)."""
+    _check_run_options(backend, tres)
+    sysm = arm.system
+    tm = motion.tm
+    if case is None:
+        move = motion.sample(np.array([tm]))[0][:, 0]
+        case = MotionCase(motion.name, tuple(float(x) for x in np.rad2deg(start)),
+                          tuple(float(x) for x in np.rad2deg(move)))
     if f1 is None:
-        f1 = first_natural_frequency(arm, *target)
-    if profile is None:
-        profile = deceleration_time_profile(tm, f1, k, triangular=triangular)
-    tm = profile.tm
-    dt = arm.system.dt if dt is None else float(dt)
-    coeffs = NewmarkCoefficients(arm.system.newmark_gamma if gamma is None else float(gamma), dt)
+        f1 = target_f1(arm, case, thesis)
+    dt = sysm.dt if dt is None else float(dt)
+    coeffs = NewmarkCoefficients(sysm.newmark_gamma if gamma is None else float(gamma), dt)
     nt = residual.round_half_away((tm + tres) / dt) + 1
     t = np.arange(nt) * dt
-    motion = rigid_motion(profile, mcase.start, mcase.move, t)
+    rigid = rigid_motion_of(motion, start, t)
     nload = int(np.count_nonzero(t < tm))  # at rest from tm on: no inertia load
-    moving = motion.at(slice(0, nload))
+    moving = rigid.at(slice(0, nload))
     link_axes = False
     if thesis:
         from .thesis import appendix_loads, thesis_residual_indices
@@ -229,26 +300,51 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
         f = link_axes_inertia_loads(arm, moving)
         window = residual.residual_indices(tm, tres, dt)
         f0 = link_axes_to_global(arm, f[:1], moving.theta2[:1], moving.theta3[:1])[0]
-        a_init = scipy.linalg.solveh_banded(arm.mass(motion.theta2[0], motion.relative_angle[0], "banded"), f0)
+        a_init = scipy.linalg.solveh_banded(arm.mass(rigid.theta2[0], rigid.relative_angle[0], "banded"), f0)
         if backend == "fast":
             link_axes = True
         else:
             f = link_axes_to_global(arm, f, moving.theta2, moving.theta3)
     dofs = np.arange(arm.n_dofs) if full_history else recorded_dofs(arm)
-    angles = (motion.theta2, motion.relative_angle)
+    angles = (rigid.theta2, rigid.relative_angle)
     if backend == "reference":
         hist = integrate_reference(arm, angles, f, coeffs, a_init, dofs)
     else:
         from .newmark_fast import integrate_fast
 
         hist = integrate_fast(arm, angles, f, coeffs, a_init, dofs, link_axes_loads=link_axes)
-    su, sv = residual.sensor_dofs(arm.layout, arm.system.sensor_distance, arm.system.link2.length)
-    theta3_final = target[0] + target[1]
-    sig = residual.sensor_signal(hist.a[:, hist.column(su)], hist.a[:, hist.column(sv)], theta3_final)
+    su, sv = residual.sensor_dofs(arm.layout, sysm.sensor_distance, sysm.link2.length)
+    target = case.target
+    sig = residual.sensor_signal(hist.a[:, hist.column(su)], hist.a[:, hist.column(sv)], target[0] + target[1])
     rms = residual.residual_rms(sig, window)
-    speeds = (profile.peak_speed(mcase.move[0]), profile.peak_speed(mcase.move[1]))
-    return TransientResult(t, sig, rms, window, float(f1), 0.5 / float(f1), profile, speeds, mcase,
-                           bool(thesis), hist, motion, arm)
+    speeds, accels = _trapezoid_peaks(profile, case.move) if profile is not None else _sampled_peaks(motion, t)
+    return TransientResult(t, sig, rms, window, float(f1), 0.5 / float(f1), profile, speeds, accels, case,
+                           bool(thesis), hist, rigid, arm, motion)
+
+
+def simulate(system, model: str = "stepped", case: str | None = "FF", k: float = 1.0, thesis: bool = False,
+             tm: float = 3.0, tres: float = 5.0, start=None, move=None, profile: TrapezoidalProfile | None = None,
+             triangular: bool = False, f1: float | None = None, dt: float | None = None,
+             gamma: float | None = None, elements=None, backend: str = "fast", full_history: bool = False,
+             arm=None) -> TransientResult:
+    """Simulate one trapezoidal move and measure its residual vibration (see the module docstring).
+
+    The profile follows the deceleration-time rule (§2.8: tcon = T1h, tdec = k T1h, T1h = 0.5/f1 at the
+    target pose, :func:`target_f1`); ``profile`` overrides it (explicit times; then ``tm`` is the
+    profile's); ``f1`` overrides the target-pose frequency; ``arm`` passes a prebuilt
+    :class:`~taperarm.model.ArmModel`.  The run itself is :func:`simulate_motion`."""
+    from .model import build_model
+
+    _check_run_options(backend, tres)
+    arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
+    mcase = make_case(case, start, move)
+    if f1 is None:
+        f1 = target_f1(arm, mcase, thesis)
+    if profile is None:
+        profile = deceleration_time_profile(tm, f1, k, triangular=triangular)
+    motion = trapezoid_motion(profile, mcase.move)
+    return simulate_motion(arm, motion, mcase.start, tres, thesis, backend, full_history, f1=f1, dt=dt,
+                           gamma=gamma, case=mcase, profile=profile)
 
 
 def residual_table(system, model: str = "stepped", thesis: bool = False, tm: float = 3.0, tres: float = 5.0,
@@ -257,23 +353,10 @@ def residual_table(system, model: str = "stepped", thesis: bool = False, tm: flo
     from .model import build_model
 
     arm = build_model(system, model=model, thesis=thesis, elements=elements)
-    f1_cache: dict = {}
     out = {}
     for name in cases:
         c = load_case(name)
-        row = []
-        for k in ks:
-            key = c.target_deg[1]
-            f1 = None
-            if thesis and pose_name(c.target_deg) is not None:
-                from .thesis import typed_f1
-
-                f1 = typed_f1(arm.model, pose_name(c.target_deg), arm.system.name)
-            if f1 is None:
-                if key not in f1_cache:
-                    f1_cache[key] = first_natural_frequency(arm, *c.target)
-                f1 = f1_cache[key]
-            r = simulate(arm.system, model, name, k, thesis, tm, tres, f1=f1, backend=backend, arm=arm, **kw)
-            row.append(r.rms_residual)
-        out[name] = row
+        f1 = target_f1(arm, c, thesis)
+        out[name] = [simulate(arm.system, model, name, k, thesis, tm, tres, f1=f1, backend=backend, arm=arm,
+                              **kw).rms_residual for k in ks]
     return out

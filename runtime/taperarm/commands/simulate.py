@@ -1,10 +1,17 @@
-"""``taperarm simulate``: one move, its sensor signal and residual RMS (thesis §2.5-2.9)."""
+"""``taperarm simulate``: one move, its sensor signal and residual RMS (thesis §2.5-2.9).
+
+The move is a trapezoid (the deceleration-time rule or explicit times) or, with ``--profile``, a saved
+profile replayed as it is (:mod:`taperarm.motion_file`: start pose from its first row, tm its last t)."""
 from __future__ import annotations
 
 import json
 
 NAME = "simulate"
-HELP = "simulate a trapezoidal move and report the residual vibration at the sensor"
+HELP = "simulate a trapezoidal move (or replay a saved profile) and report the residual vibration"
+
+#: the options that shape a trapezoid, and their defaults (None in the parser, to see what was given)
+TRAPEZOID_OPTIONS = {"case": "FF", "k": 1.0, "tm": 3.0, "start": None, "move": None, "tacc": None, "tcon": None,
+                     "tdec": None, "triangular": False}
 
 
 def add_common(p):
@@ -30,21 +37,48 @@ def add_arguments(p):
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", default=None, help="write t, signal, tip deflection, joint torques")
     p.add_argument("--plot", default=None, help="write the signal plot (PNG)")
+    p.add_argument("--profile", default=None, metavar="PROFILE.CSV",
+                   help="replay a saved profile (CSV t,theta2,theta3,omega2,omega3: s, deg, deg/s) instead of a "
+                        "trapezoid")
+    p.set_defaults(case=None, k=None, tm=None)
+
+
+def _option_name(dest: str) -> str:
+    return {"start": "--from"}.get(dest, "--" + dest)
 
 
 def run(args) -> int:
     import numpy as np
 
+    from ..errors import TaperarmError
     from ..io import atomic_path
     from ..profiles import explicit_profile
-    from ..transient import simulate
+    from ..transient import simulate, simulate_motion
 
-    profile = None
-    if any(x is not None for x in (args.tacc, args.tcon, args.tdec)):
-        profile = explicit_profile(args.tacc, args.tcon, args.tdec, tm=args.tm)
-    r = simulate(args.system, model=args.model, case=args.case, k=args.k, thesis=args.thesis, tm=args.tm,
-                 tres=args.tres, start=args.start, move=args.move, profile=profile, triangular=args.triangular,
-                 elements=args.elements, backend=args.backend)
+    given = [d for d, default in TRAPEZOID_OPTIONS.items() if getattr(args, d) not in (None, False)]
+    if args.profile is not None:
+        if given:
+            raise TaperarmError(f"--profile replays a saved move; it cannot be combined with "
+                                f"{', '.join(_option_name(d) for d in given)}")
+        from ..model import build_model
+        from ..motion_file import read_profile
+        from ..transient import MotionCase
+
+        saved = read_profile(args.profile)
+        arm = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
+        case = MotionCase(saved.motion.name, saved.start_deg, saved.move_deg)
+        r = simulate_motion(arm, saved.motion, saved.start, args.tres, thesis=args.thesis, backend=args.backend,
+                            case=case)
+    else:
+        for d, default in TRAPEZOID_OPTIONS.items():
+            if getattr(args, d) is None:
+                setattr(args, d, default)
+        profile = None
+        if any(x is not None for x in (args.tacc, args.tcon, args.tdec)):
+            profile = explicit_profile(args.tacc, args.tcon, args.tdec, tm=args.tm)
+        r = simulate(args.system, model=args.model, case=args.case, k=args.k, thesis=args.thesis, tm=args.tm,
+                     tres=args.tres, start=args.start, move=args.move, profile=profile, triangular=args.triangular,
+                     elements=args.elements, backend=args.backend)
     if args.csv:
         shoulder, elbow = r.joint_torques
         data = np.column_stack([r.t, r.signal, r.tip_deflection, shoulder, elbow])
@@ -58,10 +92,18 @@ def run(args) -> int:
     s = r.summary()
     if args.json:
         print(json.dumps(s, sort_keys=True))
-    else:
-        print(f"{s['system']} {s['model']}{' --thesis' if s['thesis'] else ''} case {s['case']} "
-              f"k = {args.k:g}: RMS residual = {s['rms_residual']:.4f} m/s^2")
+        return 0
+    mode = f"{s['system']} {s['model']}{' --thesis' if s['thesis'] else ''}"
+    if r.profile is not None:
+        print(f"{mode} case {s['case']} k = {args.k:g}: RMS residual = {s['rms_residual']:.4f} m/s^2")
         print(f"f1(target) = {s['f1_target_hz']:.4f} Hz, T1h = {s['t1h']:.5f} s; tacc = {s['tacc']:.5f} s, "
               f"tcon = {s['tcon']:.5f} s, tdec = {s['tdec']:.5f} s; peak speeds "
               f"{s['peak_speed_2']:.4f}, {s['peak_speed_3']:.4f} rad/s")
+    else:
+        print(f"{mode} profile {s['case']} (from {s['start_deg'][0]:g},{s['start_deg'][1]:g} deg, move "
+              f"{s['move_deg'][0]:g},{s['move_deg'][1]:g} deg, tm = {s['tm']:g} s): "
+              f"RMS residual = {s['rms_residual']:.4f} m/s^2")
+        print(f"f1(target) = {s['f1_target_hz']:.4f} Hz; peak speeds {s['peak_speed_2']:.4f}, "
+              f"{s['peak_speed_3']:.4f} rad/s; peak accelerations {s['peak_accel_2']:.4f}, "
+              f"{s['peak_accel_3']:.4f} rad/s^2")
     return 0
