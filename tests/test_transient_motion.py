@@ -158,3 +158,13 @@ def test_profile_cli_errors(tmp_path, capsys):
     assert main(["simulate", "--profile", str(tmp_path / "ok.csv"), "--case", "FF", "--tm", "2"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "cannot be combined with --case, --tm" in err
+
+
+def test_simulate_motion_bad_input(arm):
+    m = poly7_motion(1.0, (0.1, 0.2))
+    with pytest.raises(TaperarmError, match="start pose must be two finite angles"):
+        simulate_motion(arm, m, (0.0, np.nan))
+    with pytest.raises(TaperarmError, match="tres must be > 0"):
+        simulate_motion(arm, m, (0.0, 0.0), tres=0.0)
+    with pytest.raises(TaperarmError, match="unknown backend"):
+        simulate_motion(arm, m, (0.0, 0.0), backend="gpu")

@@ -27,7 +27,7 @@ def plot_signal(result, path) -> None:
     ax1.legend(loc="upper right")
     s = result.summary()
     what = (f"case {s['case']}, tdec = {result.profile.tdec / result.t1h:g} T1h" if result.profile is not None
-            else f"{s['case']} ({s['motion']}, tm = {result.tm:g} s)")
+            else f"{s['case']}{'' if s['motion'] == s['case'] else ' (' + s['motion'] + ')'}, tm = {result.tm:g} s")
     ax1.set_title(f"{s['system']} {s['model']}{' --thesis' if s['thesis'] else ''}, {what}")
     ax2.plot(result.t[first:last + 1], result.signal[first:last + 1], color="k", lw=1)
     ax2.set_xlabel("time (s)")

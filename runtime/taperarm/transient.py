@@ -274,6 +274,11 @@ def simulate_motion(arm, motion: JointMotion, start: tuple[float, float], tres: 
     _check_run_options(backend, tres)
     sysm = arm.system
     tm = motion.tm
+    if not (np.isfinite(tm) and tm > 0):
+        raise TaperarmError(f"motion time tm must be > 0 s, got {tm!r}")
+    start = tuple(float(x) for x in start)
+    if len(start) != 2 or not all(np.isfinite(start)):
+        raise TaperarmError(f"start pose must be two finite angles (theta2, theta3) in rad, got {start!r}")
     if case is None:
         move = motion.sample(np.array([tm]))[0][:, 0]
         case = MotionCase(motion.name, tuple(float(x) for x in np.rad2deg(start)),
