@@ -5,7 +5,7 @@
  *   rotate the (u, v) pairs of link 1 / link 2 by the joint increments d2[i], d3[i]
  *   r  = f[i] (gathered through perm) - K(phi) (u~ + rb v~) - ra M(phi) v~        (K = constant CSR + link 2's first element)
  *   S(phi) a = r, S = [A B(phi); B^T D_e(phi)], A = L D L^T constant, L^-1 B = Y0 + Y1 R(phi)
- *   u = u~ + alpha dt^2 a,  v = v~ + delta dt a
+ *   u = u~ + alpha dt^2 a,  v = v~ + delta dt a   (then the next step's u~, v~)
  * R(phi) = [[c, s], [-s, c]] (thesis Eq. 2.12) with phi the relative angle of link 2 at step i.
  */
 #include <stddef.h>
@@ -59,30 +59,45 @@ static void element_sub(double *r, const long *ed, const double *k, const double
     for (int j = 2; j < 6; ++j) r[ed[j]] -= ye[j];
 }
 
+/* The loop fuses passes without changing a single operation or its order (the numbers are bit-identical
+ * to the plain sequence above): the division by D is done as each forward row is final (w = z / D, kept
+ * beside z), and the corrector u = u~ + alpha dt^2 a, v = v~ + delta dt a and the next step's predictors are
+ * done as each backward row is final. */
+static void correct_and_predict(double *u, double *v, double *a, double *ut, double *vt, long j, double x,
+                                double dt, double c1, double c2, double c3, double c4) {
+    a[j] = x;
+    u[j] = ut[j] + c3 * x;
+    v[j] = vt[j] + c4 * x;
+    ut[j] = u[j] + dt * v[j] + c1 * a[j];
+    vt[j] = v[j] + c2 * a[j];
+}
+
 int newmark_link_axes(Args *p) {
     const long n = p->n, nA = n - 2, ns = p->nsupport;
-    double *u = p->work, *v = u + n, *a = v + n, *ut = a + n, *vt = ut + n, *xk = vt + n, *r = xk + n;
+    double *u = p->work, *v = u + n, *a = v + n, *ut = a + n, *vt = ut + n, *xk = vt + n, *r = xk + n, *w = r + n;
     const double dt = p->dt, al = p->alpha, de = p->delta;
     const double c1 = (0.5 - al) * dt * dt, c2 = (1.0 - de) * dt, c3 = al * dt * dt, c4 = de * dt;
     double Y[2 * 64];
     if (ns > 64) return 1;
-    for (long j = 0; j < n; ++j) { u[j] = 0.0; v[j] = 0.0; a[j] = p->a_init[j]; }
+    for (long j = 0; j < n; ++j) {
+        u[j] = 0.0; v[j] = 0.0; a[j] = p->a_init[j];
+        ut[j] = u[j] + dt * v[j] + c1 * a[j];
+        vt[j] = v[j] + c2 * a[j];
+    }
     for (long j = 0; j < p->nrec; ++j) { p->U[j] = 0.0; p->V[j] = 0.0; p->A[j] = a[p->rec[j]]; }
     for (long i = 1; i < p->nt; ++i) {
         const double cp = p->cphi[i], sp = p->sphi[i];
-        for (long j = 0; j < n; ++j) {
-            ut[j] = u[j] + dt * v[j] + c1 * a[j];
-            vt[j] = v[j] + c2 * a[j];
-        }
         {
             double c = p->d2[2 * i], s = p->d2[2 * i + 1];
             if (s != 0.0 || c != 1.0) { rotate_pairs(ut, p->pairs1, p->npairs1, c, s); rotate_pairs(vt, p->pairs1, p->npairs1, c, s); }
             c = p->d3[2 * i]; s = p->d3[2 * i + 1];
             if (s != 0.0 || c != 1.0) { rotate_pairs(ut, p->pairs2, p->npairs2, c, s); rotate_pairs(vt, p->pairs2, p->npairs2, c, s); }
         }
-        for (long j = 0; j < n; ++j) {
-            xk[j] = ut[j] + p->rb * vt[j];
-            r[j] = (i < p->nload) ? p->F[i * n + p->perm[j]] : 0.0;  /* F in global DOF order */
+        if (i < p->nload) {
+            const double *Fi = p->F + i * n;  /* F in global DOF order */
+            for (long j = 0; j < n; ++j) { xk[j] = ut[j] + p->rb * vt[j]; r[j] = Fi[p->perm[j]]; }
+        } else {
+            for (long j = 0; j < n; ++j) { xk[j] = ut[j] + p->rb * vt[j]; r[j] = 0.0; }
         }
         csr_sub(r, p->Kp, p->Ki, p->Kx, xk, 1.0, n);
         element_sub(r, p->edofs, p->ke, xk, cp, sp, 1.0);
@@ -110,35 +125,32 @@ int newmark_link_axes(Args *p) {
             Y[2 * k] = q0; Y[2 * k + 1] = q1;
             s00 -= q0 * q0 * dinv; s01 -= q0 * q1 * dinv; s11 -= q1 * q1 * dinv;
         }
-        /* forward: z = L^-1 r_A (in place in r) */
+        /* forward: z = L^-1 r_A (in place in r), w = D^-1 z */
         for (long row = 0; row < nA; ++row) {
             double acc = r[row];
             for (long q = p->Lp[row]; q < p->Lp[row + 1]; ++q) acc -= p->Lx[q] * r[p->Li[q]];
             r[row] = acc;
+            w[row] = acc / p->D[row];
         }
-        for (long row = 0; row < nA; ++row) r[row] /= p->D[row];
         double zb0 = r[nA], zb1 = r[nA + 1];
         for (long k = 0; k < ns; ++k) {
-            double w = r[p->support[k]];
-            zb0 -= Y[2 * k] * w; zb1 -= Y[2 * k + 1] * w;
+            double wk = w[p->support[k]];
+            zb0 -= Y[2 * k] * wk; zb1 -= Y[2 * k + 1] * wk;
         }
         double det = s00 * s11 - s01 * s01;
         double xb0 = (s11 * zb0 - s01 * zb1) / det, xb1 = (s00 * zb1 - s01 * zb0) / det;
         for (long k = 0; k < ns; ++k) {
             long row = p->support[k];
-            r[row] -= (Y[2 * k] * xb0 + Y[2 * k + 1] * xb1) / p->D[row];
+            w[row] -= (Y[2 * k] * xb0 + Y[2 * k + 1] * xb1) / p->D[row];
         }
-        /* backward: L^T x = w, using the rows of L */
+        /* backward: L^T x = w, using the rows of L; each row is final when reached */
         for (long row = nA - 1; row >= 0; --row) {
-            double xr = r[row];
-            for (long q = p->Lp[row]; q < p->Lp[row + 1]; ++q) r[p->Li[q]] -= p->Lx[q] * xr;
+            double xr = w[row];
+            for (long q = p->Lp[row]; q < p->Lp[row + 1]; ++q) w[p->Li[q]] -= p->Lx[q] * xr;
+            correct_and_predict(u, v, a, ut, vt, row, xr, dt, c1, c2, c3, c4);
         }
-        r[nA] = xb0; r[nA + 1] = xb1;
-        for (long j = 0; j < n; ++j) {
-            a[j] = r[j];
-            u[j] = ut[j] + c3 * a[j];
-            v[j] = vt[j] + c4 * a[j];
-        }
+        correct_and_predict(u, v, a, ut, vt, nA, xb0, dt, c1, c2, c3, c4);
+        correct_and_predict(u, v, a, ut, vt, nA + 1, xb1, dt, c1, c2, c3, c4);
         double *Ui = p->U + i * p->nrec, *Vi = p->V + i * p->nrec, *Ai = p->A + i * p->nrec;
         for (long j = 0; j < p->nrec; ++j) { long q = p->rec[j]; Ui[j] = u[q]; Vi[j] = v[q]; Ai[j] = a[q]; }
     }
