@@ -6,9 +6,11 @@ thesis errata and their effect (:mod:`taperarm.report_errata`), model updating o
 (:mod:`taperarm.report_transient`, using the calibrated systems), and the optimal profiles against the
 trapezoids and shapers (:mod:`taperarm.report_optimal`, when :mod:`taperarm.optimal` is available).
 
-The sections' computations run on a local process pool (``workers``; the optimal-profile cases are the long
-ones and go first), the rendering in this process, into a staging directory that replaces ``out`` only when
-everything succeeded (:func:`taperarm.report_doc.staged_directory`).  Progress on stderr.
+The sections' computations run on a local process pool (``workers``); the optimal-profile cases, the long
+ones, start first on a pool of their own that is terminated at ``[optimal] budget_s`` (a case not finished by
+then is reported as not computed, so ``make reproduce`` stays under 3 minutes).  Rendering happens in this
+process, into a staging directory that replaces ``out`` only when everything succeeded
+(:func:`taperarm.report_doc.staged_directory`).  Progress on stderr.
 """
 from __future__ import annotations
 
@@ -65,37 +67,42 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
     opt_mod = None
     if optimal and optimal_available():
         from . import report_optimal as opt_mod
+    opt_tasks = opt_mod.tasks(cfg["optimal"]) if opt_mod else []
+    opt_pool = _optimal_pool(workers) if opt_tasks else None
     pool = _pool(workers) or _Inline()
     timings: dict = {}
     try:
-        futures = {}
-        started = {}
+        opt_async = [(t, opt_pool.apply_async(opt_mod.compute_case, (t,))) if opt_pool else (t, None)
+                     for t in opt_tasks]
+        futures, started = {}, {}
 
         def submit(name, fn, *args):
             started[name] = time.perf_counter()
             futures[name] = pool.submit(fn, *args)
 
-        opt_tasks = opt_mod.tasks(cfg["optimal"]) if opt_mod else []
-        for i, task in enumerate(opt_tasks):
-            submit(f"optimal {task['case']}", opt_mod.compute_case, task)
         submit("calibration", report_calibration.compute, cfg["calibration"])
         submit("modal", report_modal.compute, cfg["modal"])
         submit("errata", report_errata.compute)
-        total = len(futures) + 1
         results: dict = {}
-        with Progress(total, "reproduce", quiet=quiet) as bar:
+        with Progress(len(futures) + 1 + len(opt_tasks), "reproduce", quiet=quiet) as bar:
             pending = dict(futures)
             while pending:
                 done, _ = cf.wait(list(pending.values()), return_when=cf.FIRST_COMPLETED)
                 for name in [n for n, f in pending.items() if f in done]:
-                    fut = pending.pop(name)
-                    results[name] = fut.result() if not name.startswith("optimal") else _outcome(fut)
+                    results[name] = pending.pop(name).result()
                     timings[name] = time.perf_counter() - started[name]
                     bar.advance(f"{name} ({timings[name]:.1f} s)")
                     if name == "calibration":
                         calibrated = report_calibration.calibrated_systems(results["calibration"])
                         submit("transient", report_transient.compute, cfg["transient"], calibrated)
                         pending["transient"] = futures["transient"]
+            budget = float(cfg["optimal"]["budget_s"])
+            opt_results = []
+            for task, handle in opt_async:
+                opt_results.append(_optimal_outcome(task, handle, opt_mod, t0 + budget))
+                bar.advance(f"optimal {task['case']}")
+        if opt_async:
+            timings["optimal"] = time.perf_counter() - t0
         t_render = time.perf_counter()
         with staged_directory(out) as stage:
             report = Report(stage, "taperarm: the study of the thesis, reproduced")
@@ -105,10 +112,11 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
             report_calibration.render(report, results["calibration"])
             report_transient.render(report, results["transient"])
             if opt_mod is not None:
-                opt_mod.render(report, cfg["optimal"], [results[f"optimal {t['case']}"] for t in opt_tasks])
+                opt_mod.render(report, cfg["optimal"], opt_results)
             else:
                 report.heading("Optimal motion profiles")
-                report.text("Not in this report: `taperarm.optimal` is not installed in this tree.")
+                report.text("Not in this report: " + ("`taperarm.optimal` is not installed in this tree (issue 5)."
+                                                      if optimal else "left out by --no-optimal."))
             timings["render"] = time.perf_counter() - t_render
             seconds = time.perf_counter() - t0
             report.text(_timings(timings, seconds, workers))
@@ -116,13 +124,29 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
             files = list(report.files)
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+        if opt_pool is not None:
+            opt_pool.terminate()
+            opt_pool.join()
     return {"seconds": seconds, "sections": timings, "files": files, "out": str(Path(out))}
 
 
-def _outcome(fut):
-    """An optimal-profile case: its result, or the error it raised (reported, never hidden)."""
+def _optimal_pool(workers: int):
+    """A separate pool for the optimal-profile cases (multiprocessing.Pool: it can be terminated when a case
+    overruns the time budget)."""
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    ctx = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
+    return (ctx or multiprocessing).Pool(processes=max(1, workers))
+
+
+def _optimal_outcome(task, handle, opt_mod, deadline: float):
+    """The case's result, or the exception it raised, or a TimeoutError past the budget (reported, never hidden)."""
     try:
-        return fut.result()
+        if handle is None:
+            return opt_mod.compute_case(task)
+        return handle.get(timeout=max(0.0, deadline - time.perf_counter()))
+    except multiprocessing.TimeoutError:
+        return TimeoutError(f"case {task['case']}: not finished within the time budget of the report "
+                            f"(reproduce.toml [optimal] budget_s)")
     except Exception as exc:  # noqa: BLE001 - the report states the failure
         return exc
 
