@@ -136,19 +136,27 @@ def _element_forces(dm, aex, aey, c, s):
 
 
 def _add_element_forces(f, starts, ends, forces, weights, moment_lengths) -> None:
-    """The listings' ``fs`` assembly, element by element: (qx, qy) times ``weights[0]`` on the start node's
-    (u, v) and ``weights[1]`` on the end node's, qyt*h/12 on both nodes' rotations (the same sign at both
-    ends).  A start node with ``u = None`` (the fixed shoulder) gets only the moment."""
+    """The listings' ``fs`` assembly: element j's (qx, qy) times ``weights[0]`` on its start node's (u, v) and
+    ``weights[1]`` on its end node's, qyt*h/12 on both nodes' rotations (the same sign at both ends).  A start
+    node with ``u = None`` (the fixed shoulder) gets only the moment.
+
+    Vectorised over the elements: all end nodes, then all start nodes.  Every node is the end of one element
+    and the start of the next, so each DOF receives its terms in the listings' loop order (end, then start)
+    and the sums are the loop's to the last bit."""
     qx, qy, qyt = forces
     w_start, w_end = weights
-    for j, ((u1, v1, th1), (u2, v2, th2), h) in enumerate(zip(starts, ends, moment_lengths)):
-        if u1 is not None:
-            f[:, u1] += qx[:, j] * w_start
-            f[:, v1] += qy[:, j] * w_start
-        f[:, th1] += qyt[:, j] * h / 12
-        f[:, u2] += qx[:, j] * w_end
-        f[:, v2] += qy[:, j] * w_end
-        f[:, th2] += qyt[:, j] * h / 12
+    moment = qyt * np.asarray(moment_lengths, float)[None, :] / 12  # (q h)/12, as the listings
+    u2, v2, th2 = (np.array(x) for x in zip(*ends))
+    f[:, u2] += qx * w_end
+    f[:, v2] += qy * w_end
+    f[:, th2] += moment
+    trans = np.array([s[0] is not None for s in starts])
+    u1 = np.array([s[0] for s in starts if s[0] is not None], dtype=int)
+    v1 = np.array([s[1] for s in starts if s[0] is not None], dtype=int)
+    th1 = np.array([s[2] for s in starts])
+    f[:, u1] += qx[:, trans] * w_start
+    f[:, v1] += qy[:, trans] * w_start
+    f[:, th1] += moment
 
 
 def _appendix_loads(model, motion, scheme: str) -> np.ndarray:
