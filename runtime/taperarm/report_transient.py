@@ -74,7 +74,7 @@ def _side_by_side(published: dict, runs: dict, cases, pub_cols, exp_col):
 
 
 def _deviation(report, name: str, dev, exp_col: str) -> None:
-    report.table(name, ["column", f"RMS of (column − {exp_col}) (m/s²)", f"mean |column / {exp_col} − 1| (%)"], dev,
+    report.table(name, ["column", f"RMS of (column − {exp_col}) (m/s²)", f"mean abs(column / {exp_col} − 1) (%)"], dev,
                  digits=3)
 
 
