@@ -135,3 +135,11 @@ def test_cli_text_and_errors(tmp_path, capsys):
         err = capsys.readouterr().err
         assert code == 2 and err.startswith("taperarm: ") and err.count("\n") == 1
     assert not list(tmp_path.iterdir())
+
+
+def test_calibration_benchmark_keys():
+    from taperarm.calibration_bench import calibration_benchmarks
+
+    result = calibration_benchmarks(quick=True)
+    assert set(result) == {"sensitivity_ms", "sensitivity_fd_ref_ms", "sensitivity_speedup"}
+    assert all(v > 0 for v in result.values())

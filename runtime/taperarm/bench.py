@@ -44,4 +44,5 @@ def run_all(quick: bool = False) -> dict:
 BENCH_MODULES: list[str] = [
     "taperarm.transient_bench",
     "taperarm.modal_bench",
+    "taperarm.calibration_bench",
 ]

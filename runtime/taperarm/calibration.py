@@ -11,11 +11,12 @@ generalised eigenproblem, never finite differences).  Default bounds: ``calibrat
 
 Identifiability of parameter j (reported at the fitted point): with the log-sensitivity matrix
 S_ij = (df_i/dp_j) p_j / f_i (p_j replaced by its scale when the fit puts it at 0), the norm of the part of
-column j orthogonal to the columns of the other fitted parameters, ||(I - P_others) S_j||_2.  It is the
-relative change of the measured frequencies (2-norm over the measurements) that a 1 % -> 0.01 relative change of
-p_j causes and no change of the other parameters can compensate: 0 means the data cannot tell p_j apart from the
-others (always the case when more parameters than measurements are fitted); compare it with the measurement
-precision (four digits of a ~3 Hz frequency: ~3e-5 relative).
+column j orthogonal to the columns of the other fitted parameters, ||(I - P_others) S_j||_2: the relative change
+of the measured frequencies (2-norm over the measurements) per relative change of p_j that no change of the other
+fitted parameters can compensate (identifiability 0.1: a 1 % change of p_j moves the frequencies by 0.1 % in a way
+the others cannot undo).  0 means the data cannot tell p_j apart from the others (always the case when more
+parameters than measurements are fitted); compare it with the measurement precision (four digits of a ~3 Hz
+frequency: ~3e-5 relative).
 """
 from __future__ import annotations
 
