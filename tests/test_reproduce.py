@@ -20,6 +20,7 @@ DATA = Path(__file__).parent / "data"
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("rep") / "reproduce"
     out.mkdir()
+    (out / "report.md").write_text("an earlier report")
     (out / "stale.txt").write_text("from an earlier run")
     code = main(["reproduce", "--out", str(out), "--no-optimal", "--quiet", "--json"])
     assert code == 0
@@ -79,6 +80,17 @@ def test_calibration_table_names_the_fits(report):
     joints = next(r for r in rows if r["fit"].endswith("(kmot2,kmot3)"))
     after = [float(x) for x in joints["residual after (Hz)"].split()]
     assert after[1] < -0.1 and after[2] < -0.1  # rigid joints cannot reach Exp-1
+
+
+def test_refuses_to_replace_what_is_not_a_report(tmp_path, capsys):
+    (tmp_path / "work").mkdir()
+    (tmp_path / "work" / "notes.txt").write_text("mine")
+    (tmp_path / "file").write_text("mine")
+    for out in ("work", "file"):
+        code = main(["reproduce", "--out", str(tmp_path / out), "--no-optimal", "--quiet"])
+        err = capsys.readouterr().err
+        assert code == 2 and err.startswith("taperarm: ") and err.count("\n") == 1
+    assert (tmp_path / "work" / "notes.txt").read_text() == "mine" and (tmp_path / "file").read_text() == "mine"
 
 
 def test_failed_run_leaves_the_previous_report(tmp_path, monkeypatch):

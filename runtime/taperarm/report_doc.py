@@ -79,10 +79,26 @@ class Report:
         self._write("report.md", "\n".join(self.parts))
 
 
+def check_output_directory(out) -> None:
+    """Refuse an output that is a file, or a non-empty directory that is not a previous report."""
+    from .errors import TaperarmError
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise TaperarmError(f"output {str(out)!r} exists and is not a directory")
+    if out.is_dir() and any(out.iterdir()) and not (out / "report.md").is_file():
+        raise TaperarmError(f"output directory {str(out)!r} is not empty and holds no report.md: "
+                            "refusing to replace it (choose a new or a previous report's directory)")
+
+
 @contextlib.contextmanager
 def staged_directory(out):
-    """Yield an empty staging directory next to ``out``; on success it replaces ``out``."""
-    out = Path(out)
+    """Yield an empty staging directory next to ``out``; on success it replaces ``out``.
+
+    ``out`` must be absent, empty, or a previous report (it holds ``report.md``): anything else is refused
+    before any work, so ``--out .`` can never replace a working directory."""
+    out = Path(out).resolve()
+    check_output_directory(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:

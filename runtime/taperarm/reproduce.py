@@ -25,7 +25,7 @@ from pathlib import Path
 
 from . import report_calibration, report_errata, report_modal, report_transient
 from .progress import Progress
-from .report_doc import Report, staged_directory
+from .report_doc import Report, check_output_directory, staged_directory
 
 
 def load_config() -> dict:
@@ -62,6 +62,7 @@ class _Inline:
 def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: bool = True) -> dict:
     """Write the report to ``out``; returns {"seconds": wall time, "sections": {name: seconds}, "files": [...]}."""
     cfg = load_config()
+    check_output_directory(out)
     workers = workers or os.cpu_count() or 1
     t0 = time.perf_counter()
     opt_mod = None
