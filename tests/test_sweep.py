@@ -168,7 +168,7 @@ def test_plots_and_cli_errors(grid_file, tmp_path, capsys):
     for name in ("v_rms.png", "v_f1mass.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     wmap = tmp_path / "map.toml"
-    wmap.write_text('outputs = ["f1"]\n[axes]\ntarget = [[0, -90], [0, 0], [0, 90], [0, 180]]\n')
+    wmap.write_text('outputs = ["f1"]\n[axes]\ntarget = [[0, -90], [0, -45], [0, 0], [0, 90], [0, 180]]\n')
     assert main(["sweep", str(wmap), "--out", str(tmp_path / "m.csv"), "--plot", str(tmp_path / "m"), "--quiet"]) == 0
     assert (tmp_path / "m_f1map.png").exists()
     capsys.readouterr()

@@ -76,7 +76,7 @@ def plot_views(rows: list[dict], prefix) -> list[Path]:
             ax.set_ylabel("RMS residual (m/s$^2$)")
             ax.legend(fontsize=8)
         written.append(_save(fig, stem.with_name(stem.name + "_rms.png"), plt))
-    if len({r["target_theta3_deg"] for r in ok}) > 2:
+    if len({r["target_theta3_deg"] for r in ok}) >= 5:  # a map needs more than the thesis's three poses
         fig, ax = plt.subplots(figsize=(7, 4))
         groups = defaultdict(dict)
         for r in ok:
@@ -92,19 +92,28 @@ def plot_views(rows: list[dict], prefix) -> list[Path]:
             ax.legend(fontsize=8)
         written.append(_save(fig, stem.with_name(stem.name + "_f1map.png"), plt))
     if design and len({tuple(r[d] for d in design) for r in ok}) > 1:
-        fig, ax = plt.subplots(figsize=(6, 4))
-        by_pose = defaultdict(dict)
+        # one line per target pose and combination of the other design values, tracing the first design axis
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        lines = defaultdict(dict)
         for r in ok:
-            by_pose[r["target_theta3_deg"]][tuple(r[d] for d in design)] = (r["mass_kg"], r["f1_target_hz"])
-        for th3, pts in sorted(by_pose.items())[:6]:
-            vals = [pts[k] for k in sorted(pts)]
-            ax.plot([v[0] for v in vals], [v[1] for v in vals], marker="o", label=f"target θ3 = {th3:g}°")
-        names = ", ".join(f"{d} ({DESIGN_DERIVED.get(d, 'system parameter')})" for d in design)
-        ax.set_title(f"design sweep: {names}", fontsize=8)
+            key = (r["target_theta3_deg"], tuple(r[d] for d in design[1:]))
+            lines[key][r[design[0]]] = (r["mass_kg"], r["f1_target_hz"])
+        poses = sorted({k[0] for k in lines})[:6]
+        styles = ["-", "--", ":", "-."]
+        others = sorted({k[1] for k in lines})
+        for (th3, rest), pts in sorted(lines.items()):
+            if th3 not in poses:
+                continue
+            vals = [pts[v] for v in sorted(pts)]
+            label = f"target θ3 = {th3:g}°" + "".join(f", {d} = {v:g}" for d, v in zip(design[1:], rest))
+            ax.plot([v[0] for v in vals], [v[1] for v in vals], marker="o", ms=3, color=f"C{poses.index(th3)}",
+                    ls=styles[others.index(rest) % len(styles)], label=label)
+        ax.set_title(f"design sweep along {design[0]} ({DESIGN_DERIVED.get(design[0], 'system parameter')})",
+                     fontsize=9)
         ax.set_xlabel("arm mass, links + point masses (kg)")
         ax.set_ylabel("f1 (Hz)")
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7)
         written.append(_save(fig, stem.with_name(stem.name + "_f1mass.png"), plt))
     if not written:
         raise TaperarmError("the results vary along no axis of a standard view (k, target theta3, design)")

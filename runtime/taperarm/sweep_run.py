@@ -79,7 +79,9 @@ def run_sweep(grid: Grid, out, workers: int | None = None, scheduler: str | None
         raise TaperarmError(f"chunk must be >= 1, got {chunk}")
     store = ResultStore(out, grid)
     try:
-        todo = [r for r in grid.rows() if r["row"] not in store.done]
+        # rows of one design together: each worker builds a design's model once (sweep_row caches a few)
+        todo = sorted((r for r in grid.rows() if r["row"] not in store.done),
+                      key=lambda r: tuple(r[n] for n in grid.design_names))
         skipped = len(grid) - len(todo)
         chunks = list(_chunks(todo, chunk))
         if scheduler:
