@@ -174,7 +174,9 @@ def test_plots_and_cli_errors(grid_file, tmp_path, capsys):
     capsys.readouterr()
     for argv in ([str(grid_file)], [str(grid_file), "--out", str(tmp_path / "x.json")],
                  [str(tmp_path / "none.toml"), "--out", str(tmp_path / "y.csv")],
-                 [str(grid_file), "--out", str(out), "--workers", "0"]):
+                 [str(grid_file), "--out", str(out), "--workers", "0"],
+                 [str(grid_file), "--out", str(tmp_path / "z.csv"), "--scheduler", "bogus"]):
         code = main(["sweep", *argv, "--quiet"])
         err = capsys.readouterr().err
         assert code == 2 and err.startswith("taperarm: ") and err.count("\n") == 1, err
+    assert not (tmp_path / "z.csv").exists() and not (tmp_path / "z.csv.sweep.json").exists()

@@ -8,6 +8,7 @@ infeasible (e.g. k too large for tm) is a finished row with its reason in ``stat
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass
 
 from .errors import TaperarmError
@@ -53,21 +54,29 @@ def _local(grid: Grid, chunks, workers: int):
                     pending.add(pool.submit(evaluate_rows, grid.settings(), nxt, grid.design_names))
 
 
-def _dask(grid: Grid, chunks, scheduler: str):
+_ADDRESS = re.compile(r"^(tcp|tls|ucx)://[^:/\s]+:[0-9]{1,5}$")
+
+
+def connect(scheduler: str):
+    """A dask.distributed Client for ``tcp://host:port`` (validated first; one-line errors)."""
+    if not _ADDRESS.match(scheduler):
+        raise TaperarmError(f"scheduler must be tcp://HOST:PORT (or tls://, ucx://), got {scheduler!r}")
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError:
         raise TaperarmError("--scheduler needs dask.distributed: pip install 'taperarm[sweep]'") from None
     try:
-        client = Client(scheduler, timeout=10)
-    except (OSError, TimeoutError) as exc:
-        raise TaperarmError(f"cannot connect to the Dask scheduler {scheduler}: {exc}") from None
-    try:
-        futures = [client.submit(evaluate_rows, grid.settings(), c, grid.design_names, pure=False) for c in chunks]
-        for fut in as_completed(futures):
-            yield fut.result()
-    finally:
-        client.close()
+        return Client(scheduler, timeout=10)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise TaperarmError(f"cannot connect to the Dask scheduler {scheduler}: {str(exc).splitlines()[0]}") from None
+
+
+def _dask(grid: Grid, chunks, client):
+    from distributed import as_completed
+
+    futures = [client.submit(evaluate_rows, grid.settings(), c, grid.design_names, pure=False) for c in chunks]
+    for fut in as_completed(futures):
+        yield fut.result()
 
 
 def run_sweep(grid: Grid, out, workers: int | None = None, scheduler: str | None = None, chunk: int = 4,
@@ -77,15 +86,21 @@ def run_sweep(grid: Grid, out, workers: int | None = None, scheduler: str | None
         raise TaperarmError(f"workers must be >= 1, got {workers}")
     if chunk < 1:
         raise TaperarmError(f"chunk must be >= 1, got {chunk}")
-    store = ResultStore(out, grid)
+    client = connect(scheduler) if scheduler else None
+    try:
+        store = ResultStore(out, grid)
+    except BaseException:
+        if client is not None:
+            client.close()
+        raise
     try:
         # rows of one design together: each worker builds a design's model once (sweep_row caches a few)
         todo = sorted((r for r in grid.rows() if r["row"] not in store.done),
                       key=lambda r: tuple(r[n] for n in grid.design_names))
         skipped = len(grid) - len(todo)
         chunks = list(_chunks(todo, chunk))
-        if scheduler:
-            results = _dask(grid, chunks, scheduler)
+        if client is not None:
+            results = _dask(grid, chunks, client)
         elif (workers or os.cpu_count() or 1) == 1 or len(chunks) <= 1:
             results = (evaluate_rows(grid.settings(), c, grid.design_names) for c in chunks)
         else:
@@ -100,4 +115,6 @@ def run_sweep(grid: Grid, out, workers: int | None = None, scheduler: str | None
         store.finish()
     finally:
         store.close()
+        if client is not None:
+            client.close()
     return SweepSummary(len(grid), skipped, len(todo), infeasible)
