@@ -24,7 +24,7 @@ import dataclasses
 import math
 
 from .errors import TaperarmError
-from .system import System, system_from_dict
+from .system import _SCHEMA, System, system_from_dict
 
 #: appendix names -> dotted system-file keys
 PARAMETERS: dict[str, str] = {
@@ -65,17 +65,10 @@ def file_key(name: str) -> tuple[str, str]:
     """(table, key) of a parameter given by its appendix name or dotted file key."""
     dotted = PARAMETERS.get(name, name)
     table, _, key = dotted.partition(".")
-    template = system_to_dict_template()
-    if not key or table not in template or key not in template[table]:
+    if not key or table not in _SCHEMA or key not in _SCHEMA[table]:
         raise TaperarmError(f"unknown parameter {name!r} (names: {', '.join(PARAMETERS)}; "
                             f"or a file key such as link2.height_tip)")
     return table, key
-
-
-def system_to_dict_template() -> dict:
-    from .system import _SCHEMA
-
-    return _SCHEMA
 
 
 def parameter_value(system: System, name: str) -> float:
