@@ -143,3 +143,15 @@ def test_calibration_benchmark_keys():
     result = calibration_benchmarks(quick=True)
     assert set(result) == {"sensitivity_ms", "sensitivity_fd_ref_ms", "sensitivity_speedup"}
     assert all(v > 0 for v in result.values())
+
+
+def test_banded_quadratic_form():
+    from taperarm.assembly import banded_to_dense
+    from taperarm.sensitivity import banded_quadratic
+
+    arm = build_model("sy1", "exact", elements=(3, 4))
+    Mb, Kb = arm.banded_mk(0.3, 1.1)
+    x = np.random.default_rng(1).standard_normal(arm.n_dofs)
+    for ab in (Mb, Kb):
+        dense = banded_to_dense(ab)
+        assert banded_quadratic(ab, x) == pytest.approx(x @ dense @ x, rel=1e-12)

@@ -6,9 +6,10 @@ For a distinct eigenvalue of K phi = lambda M phi with phi^T M phi = 1 (Fox & Ka
 
 with f = sqrt(lambda) / (2 pi).  The matrix derivatives are exact, never finite differences of eigenvalues:
 
-* joint stiffnesses (kmot2, kmot3), point masses and inertias (m2, ig2, m3, ig3), E and rho enter M and K
-  affinely, so dX/dp = (X(p0 + d) - X(p0)) / d for any d: the same floating-point assembly runs twice and
-  every entry that does not depend on p cancels exactly;
+* joint stiffnesses (kmot2, kmot3) and point masses and inertias (m2, ig2, m3, ig3) enter K or M linearly
+  (thesis §2.7, appendix ``ks(1,1) = ks(1,1) + kmot2`` ...): dK/dkmot2 is the joint-spring pattern with unit
+  stiffness, dM/dm2 the point-mass pattern with unit mass; the element stiffness is proportional to E and the
+  element mass to rho, so dK/dE = (assembled element stiffness) / E and dM/drho = (assembled element mass) / rho;
 * a joint-to-joint length l (l2, l3) scales every element length of its link by the same factor while the
   sections, the per-element taper ratio and the element count stay (the heights are linear in x/l, Fig. 3.1),
   so by dimensional homogeneity of the element matrices in element axes (Eq. 3.35 and the flexibility
@@ -21,11 +22,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .assembly import BandedAssembler, banded_to_sparse
+from .assembly import BandedAssembler, joint_springs, point_masses
 from .errors import TaperarmError
 from .modal import natural_modes
-from .model import ArmModel, build_model
-from .system_edit import PARAMETERS, parameter_value, with_parameters
+from .model import ArmModel
+from .system_edit import PARAMETERS
 
 AFFINE = ("kmot2", "kmot3", "m2", "ig2", "m3", "ig3", "E", "rho")
 LENGTHS = {"l2": 1, "l3": 2}  #: length parameter -> link number
@@ -48,7 +49,7 @@ def _check(name: str) -> None:
 
 
 def matrix_derivatives(model: ArmModel, name: str, theta2: float, theta3: float):
-    """(dM/dp, dK/dp) at the pose as scipy.sparse matrices."""
+    """(dM/dp, dK/dp) at the pose in upper banded storage (as ``model.banded_mk``)."""
     _check(name)
     angles = model.link_angles(theta2, theta3)
     if name in LENGTHS:
@@ -57,15 +58,48 @@ def matrix_derivatives(model: ArmModel, name: str, theta2: float, theta3: float)
         length = (model.system.link1 if link == 1 else model.system.link2).length
         dk = np.where(on, model.k_local * STIFFNESS_POWER / length, 0.0)
         dm = np.where(on, model.m_local * MASS_POWER / length, 0.0)
-        asm = BandedAssembler(model.layout, model.elements.link)
-        return banded_to_sparse(asm.banded(dm, angles)), banded_to_sparse(asm.banded(dk, angles))
-    p0 = parameter_value(model.system, name)
-    step = p0 if p0 != 0 else 1.0
-    other = build_model(with_parameters(model.system, {name: p0 + step}), model.model, model.thesis,
-                        (model.layout.ne2, model.layout.ne3))
-    Ma, Ka = model.banded_mk(theta2, theta3)
-    Mb, Kb = other.banded_mk(theta2, theta3)
-    return banded_to_sparse((Mb - Ma) / step), banded_to_sparse((Kb - Ka) / step)
+        asm = _assembler(model)
+        return (asm.banded(dm, angles)), (asm.banded(dk, angles))
+    asm = _assembler(model)
+    zero = np.zeros((asm.kd + 1, asm.n))
+    if name == "E":  # K = E * (element stiffness at E = 1) + joint springs
+        return (zero), (asm.banded(model.k_local, angles) / model.system.E)
+    if name == "rho":  # M = rho * (element mass at rho = 1) + point masses
+        return (asm.banded(model.m_local, angles) / model.system.rho), (zero)
+    unit = _unit_system(model.system, name)
+    if name.startswith("kmot"):
+        return (zero), (asm.entries_banded(joint_springs(model.layout, unit)))
+    return (asm.entries_banded(point_masses(model.layout, unit))), (zero)
+
+
+def banded_quadratic(ab: np.ndarray, x: np.ndarray) -> float:
+    """x^T A x for symmetric A in upper banded storage ab[kd + i - j, j] = A[i, j]."""
+    kd = ab.shape[0] - 1
+    q = float(ab[kd] @ (x * x))
+    for d in range(1, kd + 1):
+        q += 2.0 * float(ab[kd - d, d:] @ (x[:-d] * x[d:]))
+    return q
+
+
+def _assembler(model: ArmModel) -> BandedAssembler:
+    """One banded assembler per model (its scatter tables cost more than an assembly)."""
+    cache = model.__dict__
+    if "_sensitivity_assembler" not in cache:
+        cache["_sensitivity_assembler"] = BandedAssembler(model.layout, model.elements.link)
+    return cache["_sensitivity_assembler"]
+
+
+def _unit_system(system, name: str):
+    """The system with parameter ``name`` = 1 and the other joint/point values 0: its joint-spring or point-mass
+    entries are d(K or M)/d(name)."""
+    from dataclasses import replace
+
+    from .system import PointMass
+
+    values = {n: 0.0 for n in ("kmot2", "kmot3", "m2", "ig2", "m3", "ig3")}
+    values[name] = 1.0
+    return replace(system, kmot2=values["kmot2"], kmot3=values["kmot3"],
+                   elbow=PointMass(values["m2"], values["ig2"]), tip=PointMass(values["m3"], values["ig3"]))
 
 
 def frequency_sensitivities(model: ArmModel, names, poses_rad, modes=None):
@@ -87,6 +121,6 @@ def frequency_sensitivities(model: ArmModel, names, poses_rad, modes=None):
         f[i] = res.frequencies_hz[mode - 1]
         for j, name in enumerate(names):
             dM, dK = matrix_derivatives(model, name, t2, t3)
-            dlam = phi @ (dK @ phi) - lam * (phi @ (dM @ phi))
+            dlam = banded_quadratic(dK, phi) - lam * banded_quadratic(dM, phi)
             J[i, j] = dlam / (8 * np.pi**2 * f[i])
     return f, J
