@@ -11,7 +11,8 @@ from .errors import TaperarmError
 
 
 def tasks(cfg: dict) -> list[dict]:
-    return [{"system": cfg["system"], "model": cfg["model"], "case": c, "tm": float(cfg["tm"])} for c in cfg["cases"]]
+    return [{"system": cfg["system"], "model": cfg["model"], "case": c, "tm": float(cfg["tm"]),
+             "settings": dict(cfg.get("settings", {}))} for c in cfg["cases"]]
 
 
 def compute_case(task: dict) -> dict:
@@ -23,7 +24,8 @@ def compute_case(task: dict) -> dict:
     t0 = time.perf_counter()
     arm = build_model(task["system"], task["model"])
     case = load_case(task["case"])
-    result = optimal.optimize_case(arm, case.start, case.move, task["tm"])
+    kw = {"settings": optimal.OcpSettings(**task["settings"])} if task.get("settings") else {}
+    result = optimal.optimize_case(arm, case.start, case.move, task["tm"], **kw)
     cands = []
     for c in result.candidates:
         cands.append({"name": c.name, "rms": float(c.rms_residual), "peak_speed": [float(x) for x in c.peak_speed],
