@@ -11,4 +11,5 @@ COMMANDS = [
     "calibrate",
     "sweep",
     "reproduce",
+    "optimize",
 ]

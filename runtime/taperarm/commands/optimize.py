@@ -1,0 +1,335 @@
+"""``taperarm optimize``: the optimal rest-to-rest profile of one move (:mod:`taperarm.optimal`, issue 5)
+against the trapezoids k = 1..4, the 7th-order polynomial and the ZV / ZVD / EI shapers, each verified with the
+full model; or, with ``--min-time --rms B``, the shortest motion time whose optimal profile leaves RMS <= B.
+
+Units at the command line are degrees: ``--limits speed=V,accel=A[,jerk=J]`` in deg/s, deg/s², deg/s³ (one
+value for both joints, or ``V2:V3`` per joint), converted to rad at this boundary; peak speeds and accelerations
+are printed (and written in ``--json``) in deg/s and deg/s².  ``--save`` writes the optimal profile in the
+:mod:`taperarm.motion_file` format sampled at dt/8 (dt the system's time step), so that
+``taperarm simulate --profile`` replays it."""
+from __future__ import annotations
+
+import json
+import math
+
+NAME = "optimize"
+HELP = ("optimal rest-to-rest motion profile of a move (CasADi/IPOPT) against trapezoids and input shapers, "
+        "or the minimum motion time for an RMS bound")
+
+LIMIT_KEYS = ("speed", "accel", "jerk")
+LIMIT_UNITS = {"speed": "deg/s", "accel": "deg/s^2", "jerk": "deg/s^3"}
+#: the saved profile's sample step, as a fraction of the system's dt (see motion_file / README: save finer than dt)
+SAVE_SUBSTEPS = 8
+#: the OCP's collocation intervals per constant-jerk control interval (--intervals must be a multiple)
+CONTROL_EVERY = 3
+
+
+def add_arguments(p):
+    from ..model import MODELS
+
+    p.add_argument("--system", default="sy1", help="packaged system name (sy1, sy2, sy3) or path to a .toml file")
+    p.add_argument("--model", default="stepped", choices=MODELS,
+                   help="stepped = Model-I, exact = Model-II (default stepped)")
+    p.add_argument("--elements", default=None, metavar="NE2,NE3", help="elements on link 1 and link 2")
+    p.add_argument("--thesis", action="store_true",
+                   help="not supported: the appendix code has no optimiser; refused with an error")
+    p.add_argument("--case", default=None, help="FF, FS, FR or SR (default FF; with --from/--move the base move)")
+    p.add_argument("--from", dest="start", default=None, help="start pose 'theta2,theta3' (degrees)")
+    p.add_argument("--move", default=None, help="motor rotations 'phi2,phi3' (degrees)")
+    p.add_argument("--tm", type=float, default=3.0,
+                   help="motion time (s, default 3); with --min-time the upper end of the search")
+    p.add_argument("--tres", type=float, default=5.0, help="residual window after the stop (s, default 5)")
+    p.add_argument("--limits", default=None, metavar="speed=V,accel=A[,jerk=J]",
+                   help="joint limits in deg/s, deg/s^2, deg/s^3; one value for both joints or V2:V3 per joint; "
+                        "keys left out (and the whole option) default to the largest trapezoid peaks at --tm "
+                        "(no jerk limit)")
+    p.add_argument("--min-time", action="store_true",
+                   help="find the shortest tm (to 0.02 s, between the rigid-body bound and --tm) whose optimal "
+                        "profile leaves RMS <= --rms")
+    p.add_argument("--rms", type=float, default=None, help="RMS bound for --min-time (m/s^2)")
+    p.add_argument("--intervals", type=int, default=None,
+                   help=f"OCP collocation intervals (a multiple of {CONTROL_EVERY}; default the solver's)")
+    p.add_argument("--backend", default="fast", choices=("fast", "reference"), help="verification simulator")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object (peak_speed in deg/s, peak_accel in deg/s^2, limits in degrees)")
+    p.add_argument("--plot", default=None, metavar="OUT.PNG",
+                   help="joint speeds and sensor signals of the optimal profile, the best baseline and trapezoid k=1")
+    p.add_argument("--save", default=None, metavar="PROFILE.CSV",
+                   help="write the optimal profile (t,theta2,theta3,omega2,omega3; s, deg, deg/s; sampled at dt/8) "
+                        "for taperarm simulate --profile")
+
+
+# ------------------------------------------------------------------------------------------------ parsing
+def parse_limits(text: str) -> dict[str, tuple[float, float]]:
+    """``speed=V,accel=A[,jerk=J]`` (each V or V2:V3) -> {key: (joint 2, joint 3)} in the CLI's degree units.
+
+    Only the keys given are returned; every problem is one TaperarmError naming the item."""
+    from ..errors import TaperarmError
+
+    out: dict[str, tuple[float, float]] = {}
+    items = [s.strip() for s in text.split(",")]
+    if not text.strip() or any(not s for s in items):
+        raise TaperarmError(f"--limits must be 'speed=V,accel=A[,jerk=J]' (deg/s, deg/s^2, deg/s^3), got {text!r}")
+    for item in items:
+        key, sep, value = (s.strip() for s in item.partition("="))
+        if not sep:
+            raise TaperarmError(f"--limits item {item!r} is not key=value (keys: {', '.join(LIMIT_KEYS)})")
+        if key not in LIMIT_KEYS:
+            raise TaperarmError(f"--limits: unknown key {key!r} (choose from {', '.join(LIMIT_KEYS)})")
+        if key in out:
+            raise TaperarmError(f"--limits: {key} given twice")
+        parts = [s.strip() for s in value.split(":")]
+        if len(parts) not in (1, 2):
+            raise TaperarmError(f"--limits: {key}={value!r} must be one value or two 'joint2:joint3'")
+        try:
+            vals = [float(s) for s in parts]
+        except ValueError:
+            raise TaperarmError(f"--limits: {key}={value!r} is not a number ({LIMIT_UNITS[key]})") from None
+        for v in vals:
+            if not math.isfinite(v) or v < 0:
+                raise TaperarmError(f"--limits: {key} must be finite and >= 0 {LIMIT_UNITS[key]}, got {v:g}")
+        out[key] = (vals[0], vals[-1])
+    return out
+
+
+def _rigid_min_time(move: float, speed: float, accel: float) -> float:
+    """Shortest time a rigid joint needs for ``move`` rad under speed/acceleration limits (bang-coast-bang)."""
+    move = abs(move)
+    if move == 0:
+        return 0.0
+    if speed <= 0 or accel <= 0:
+        return math.inf
+    t_acc = speed / accel
+    if accel * t_acc**2 >= move:
+        return 2 * math.sqrt(move / accel)
+    return 2 * t_acc + (move - accel * t_acc**2) / speed
+
+
+def _limits_deg(limits) -> dict:
+    import numpy as np
+
+    def deg(v):
+        return None if v is None else [float(x) for x in np.rad2deg(v)]
+
+    return {"speed": deg(limits.speed), "accel": deg(limits.accel), "jerk": deg(limits.jerk)}
+
+
+def _resolve_limits(given, arm, case, tm):
+    """Limits (rad) from the parsed ``--limits`` (degrees) with the missing keys from the default (the largest
+    trapezoid peaks at ``tm``), and which keys were defaulted."""
+    import numpy as np
+
+    from .. import optimal
+    from ..modal import first_natural_frequency
+
+    given = dict(given or {})
+    defaulted = [k for k in ("speed", "accel") if k not in given]
+    rad = {k: tuple(float(x) for x in np.deg2rad(v)) for k, v in given.items()}
+    if defaulted:
+        f1 = first_natural_frequency(arm, *case.target)
+        default = optimal.default_limits(optimal.baseline_motions(arm, case.start, case.move, tm, f1))
+        for k in defaulted:
+            rad[k] = tuple(float(x) for x in getattr(default, k))
+    return optimal.Limits(rad["speed"], rad["accel"], rad.get("jerk")), defaulted
+
+
+def _check_feasible(limits, case, tm):
+    """Refuse a move the limits cannot make in ``tm`` even for a rigid arm (IPOPT would only fail slowly)."""
+    import numpy as np
+
+    from ..errors import TaperarmError
+
+    for j, (m, s, a) in enumerate(zip(case.move, limits.speed, limits.accel)):
+        if m == 0:
+            continue
+        if s <= 0 or a <= 0 or (limits.jerk is not None and limits.jerk[j] <= 0):
+            raise TaperarmError(f"joint {j + 2} must move {np.rad2deg(m):g} deg but a --limits value for it is 0")
+        t_min = _rigid_min_time(m, s, a)
+        if t_min > tm:
+            raise TaperarmError(f"joint {j + 2} cannot move {abs(np.rad2deg(m)):g} deg in tm = {tm:g} s under speed "
+                                f"{np.rad2deg(s):g} deg/s, accel {np.rad2deg(a):g} deg/s^2 (a rigid arm needs "
+                                f"{t_min:.4g} s)")
+
+
+# ------------------------------------------------------------------------------------------------ output
+#: slack of the within-limits flag, relative and absolute (rad/s, rad/s^2): IPOPT meets bounds to ~1e-8 (its
+#: bound_relax_factor), which matters for a zero limit (a joint that does not move)
+WITHIN_SLACK = 1e-6
+
+
+def _within(c, limits) -> bool:
+    import numpy as np
+
+    def ok(peak, limit):
+        limit = np.asarray(limit, float)
+        return bool(np.all(np.asarray(peak) <= limit * (1 + WITHIN_SLACK) + WITHIN_SLACK))
+
+    return ok(c.peak_speed, limits.speed) and ok(c.peak_accel, limits.accel)
+
+
+def summary(args, arm, case, result, limits_source, min_time=None) -> dict:
+    """The JSON object of the command: units deg, deg/s, deg/s^2, m/s^2, s."""
+    import numpy as np
+
+    out = {
+        "system": arm.system.name, "model": arm.model, "case": case.name,
+        "start_deg": list(case.start_deg), "move_deg": list(case.move_deg),
+        "tm": float(result.tm), "tres": float(args.tres),
+        "solve_time_s": float(result.solution.solve_time_s), "solver_status": str(result.solution.status),
+        "limits": {**_limits_deg(result.limits), "units": "deg/s, deg/s^2, deg/s^3", "default": limits_source},
+        "candidates": [{"name": c.name, "rms_residual": float(c.rms_residual),
+                        "peak_speed": [float(x) for x in np.rad2deg(c.peak_speed)],
+                        "peak_accel": [float(x) for x in np.rad2deg(c.peak_accel)],
+                        "within_limits": _within(c, result.limits)} for c in result.candidates],
+    }
+    if min_time is not None:
+        out["min_time"] = min_time
+    return out
+
+
+def plot_result(path, result, title: str) -> None:
+    """Top: joint speeds (deg/s) of the optimal profile, the best baseline and trapezoid k = 1; bottom: their
+    sensor signals (m/s²)."""
+    import numpy as np
+
+    from ..io import atomic_path
+    from ..plots import _pyplot
+
+    plt = _pyplot()
+    names = ["optimal"]
+    baselines = [c for c in result.candidates if c.name != "optimal"]
+    if baselines:
+        names.append(result.best_baseline().name)
+    if any(c.name == "trapezoid_k1" for c in baselines) and "trapezoid_k1" not in names:
+        names.append("trapezoid_k1")
+    colors = {n: col for n, col in zip(names, ("tab:blue", "tab:orange", "tab:red"))}
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 7))
+    for rank, name in enumerate(names):
+        c = result.candidate(name)
+        m = c.verified.joint_motion
+        t = np.linspace(0.0, m.tm, 2001)
+        _, w, _ = m.sample(t)
+        w = np.rad2deg(w)
+        for j, ls in ((0, "-"), (1, "--")):
+            ax1.plot(t, w[j], color=colors[name], ls=ls, lw=1.2, label=f"{name}, joint {j + 2}", zorder=3 - rank)
+        ax2.plot(c.t, c.signal, color=colors[name], lw=0.9, label=f"{name} (RMS {c.rms_residual:.4g} m/s$^2$)",
+                 zorder=3 - rank)  # the optimal profile drawn on top
+    ax1.set_xlabel("time (s)")
+    ax1.set_ylabel("joint speed (deg/s)")
+    ax1.legend(loc="best", fontsize=8, ncol=2)
+    ax1.set_title(title)
+    ax2.axvline(result.tm, color="k", ls=":", lw=1)
+    ax2.set_xlabel("time (s)")
+    ax2.set_ylabel("sensor acceleration (m/s$^2$)")
+    ax2.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=100)
+    plt.close(fig)
+
+
+def _print_text(s: dict) -> None:
+    print(f"{s['system']} {s['model']} case {s['case']} (from {s['start_deg'][0]:g},{s['start_deg'][1]:g} deg, move "
+          f"{s['move_deg'][0]:g},{s['move_deg'][1]:g} deg), tm = {s['tm']:.6g} s: IPOPT {s['solver_status']} in "
+          f"{s['solve_time_s']:.1f} s")
+    if "min_time" in s:
+        print(f"minimum motion time for RMS <= {s['min_time']['rms_bound']:g} m/s^2: tm = "
+              f"{s['min_time']['tm']:.4g} s (to {s['min_time']['tolerance_s']:g} s)")
+    lim = s["limits"]
+    src = lim["default"]
+    text = (f"limits: speed {lim['speed'][0]:.4g}, {lim['speed'][1]:.4g} deg/s; accel {lim['accel'][0]:.4g}, "
+            f"{lim['accel'][1]:.4g} deg/s^2; jerk "
+            + ("none" if lim["jerk"] is None else f"{lim['jerk'][0]:.4g}, {lim['jerk'][1]:.4g} deg/s^3"))
+    if src:
+        text += f" ({', '.join(src)}: default, the largest trapezoid peaks)"
+    print(text)
+    print(f"{'profile':<14} {'RMS (m/s^2)':>12} {'peak speed 2, 3 (deg/s)':>24} {'peak accel 2, 3 (deg/s^2)':>26}")
+    for c in s["candidates"]:
+        flag = "" if c["within_limits"] else "  exceeds limits"
+        print(f"{c['name']:<14} {c['rms_residual']:>12.5g} {c['peak_speed'][0]:>11.4g} {c['peak_speed'][1]:>11.4g}  "
+              f"{c['peak_accel'][0]:>12.4g} {c['peak_accel'][1]:>12.4g}{flag}")
+
+
+# ------------------------------------------------------------------------------------------------ run
+def run(args) -> int:
+    from ..errors import TaperarmError
+
+    try:
+        from .. import optimal
+    except ModuleNotFoundError as exc:
+        if exc.name not in ("taperarm.optimal", "casadi"):
+            raise
+        raise TaperarmError(f"optimize needs {exc.name} (issue 5), which is not installed") from None
+    from ..model import build_model
+    from ..modal import first_natural_frequency
+    from ..transient import make_case, simulate_motion
+    from ._common import plot_path
+
+    # everything that can be checked without a model first
+    if args.thesis:
+        raise TaperarmError("optimize does not support --thesis: the appendix code has no optimiser, and the "
+                            "optimal-control problem uses the corrected model only")
+    if not (math.isfinite(args.tm) and args.tm > 0):
+        raise TaperarmError(f"motion time --tm must be > 0 s, got {args.tm:g}")
+    if not (math.isfinite(args.tres) and args.tres > 0):
+        raise TaperarmError(f"residual window --tres must be > 0 s, got {args.tres:g}")
+    if args.min_time and args.rms is None:
+        raise TaperarmError("--min-time needs --rms (the RMS bound in m/s^2)")
+    if args.rms is not None and not args.min_time:
+        raise TaperarmError("--rms is the bound of --min-time; give --min-time too")
+    if args.rms is not None and not (math.isfinite(args.rms) and args.rms > 0):
+        raise TaperarmError(f"--rms must be > 0 m/s^2, got {args.rms:g}")
+    if args.intervals is not None and (args.intervals < CONTROL_EVERY or args.intervals % CONTROL_EVERY):
+        raise TaperarmError(f"--intervals must be a positive multiple of {CONTROL_EVERY}, got {args.intervals}")
+    given = parse_limits(args.limits) if args.limits is not None else None
+    plot = plot_path(args.plot)
+    if plot is not None and plot.suffix.lower() != ".png":
+        raise TaperarmError(f"--plot writes PNG: the file must end in .png, got {args.plot!r}")
+    case = make_case(args.case if args.case is not None else ("FF" if args.start is None and args.move is None
+                                                                else None), args.start, args.move)
+    if args.elements is not None:
+        try:
+            elements = tuple(int(x) for x in args.elements.split(","))
+        except ValueError:
+            raise TaperarmError(f"--elements must be 'ne2,ne3' (integers), got {args.elements!r}") from None
+    else:
+        elements = None
+    arm = build_model(args.system, model=args.model, elements=elements)
+    limits, defaulted = _resolve_limits(given, arm, case, args.tm)
+    _check_feasible(limits, case, args.tm)
+    settings = (optimal.OcpSettings(intervals=args.intervals, control_every=CONTROL_EVERY)
+                if args.intervals is not None else optimal.OcpSettings())
+
+    min_time = None
+    try:
+        if args.min_time:
+            tolerance = 0.02
+            tm, result = optimal.minimum_time(arm, case.start, case.move, args.rms, limits, args.tm,
+                                              tolerance=tolerance, tres=args.tres, settings=settings)
+            min_time = {"rms_bound": float(args.rms), "tm": float(tm), "tolerance_s": tolerance}
+            # the baselines at the minimum time, for comparison (no solve: simulations only)
+            f1 = first_natural_frequency(arm, *case.target)
+            for name, m in optimal.baseline_motions(arm, case.start, case.move, result.tm, f1).items():
+                result.candidates.append(optimal.Candidate(name, simulate_motion(arm, m, case.start, args.tres,
+                                                                                 backend=args.backend)))
+        else:
+            result = optimal.optimize_case(arm, case.start, case.move, args.tm, limits, args.tres, settings,
+                                           backend=args.backend)
+    except RuntimeError as exc:  # CasADi/IPOPT errors that are not a solver status
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[-1]
+        raise TaperarmError(f"optimal-control solve failed: {first}") from None
+
+    if args.save:
+        from ..motion_file import save_motion
+
+        save_motion(args.save, result.solution.motion, case.start, arm.system.dt / SAVE_SUBSTEPS)
+    if plot is not None:
+        title = (f"system {arm.system.name}, model {arm.model}, case {case.name}, tm = {result.tm:.4g} s"
+                 + (f" (minimum time for RMS <= {args.rms:g} m/s$^2$)" if args.min_time else ""))
+        plot_result(plot, result, title)
+    s = summary(args, arm, case, result, defaulted, min_time)
+    if args.json:
+        print(json.dumps(s, sort_keys=True))
+    else:
+        _print_text(s)
+    return 0
