@@ -1,0 +1,81 @@
+"""Building blocks of the optimal-profile work: motions, input shapers, and the reduced model's fidelity."""
+import casadi as ca
+import numpy as np
+import pytest
+
+from taperarm import motions, optimal, reduced
+from taperarm.model import build_model
+from taperarm.transient import simulate_motion
+
+
+def test_poly7_is_rest_to_rest_with_zero_jerk():
+    m = motions.poly7_motion(2.0, (1.0, -0.5))
+    p, w, a = m.sample(np.array([0.0, 2.0, 5.0]))
+    np.testing.assert_allclose(p[:, 1], (1.0, -0.5))
+    np.testing.assert_allclose(w, 0, atol=1e-15)
+    np.testing.assert_allclose(a, 0, atol=1e-15)
+    h = 1e-6
+    jerk0 = (m.sample(np.array([2 * h]))[2] - m.sample(np.array([0.0]))[2]) / (2 * h)
+    assert np.all(np.abs(jerk0) < 1e-3)  # O(h): a(t) ~ t^2 near the start
+
+
+@pytest.mark.parametrize("kind", ["zv", "zvd", "ei"])
+def test_shapers_cancel_vibration_at_their_design_frequency(kind):
+    f, zeta = 4.0, 0.004
+    A, t = motions.shaper_impulses(kind, f, zeta)
+    assert abs(A.sum() - 1) < 1e-12
+    wn = 2 * np.pi * f
+    wd = wn * np.sqrt(1 - zeta**2)
+    # residual amplitude of a damped oscillator after the impulse train (Singer & Seering)
+    V = abs(np.sum(A * np.exp(zeta * wn * t) * np.exp(1j * wd * t))) / np.sum(A * np.exp(zeta * wn * t))
+    assert V < (0.05 + 1e-3 if kind == "ei" else 1e-9)
+
+
+def test_piecewise_jerk_motion_is_continuous_and_integrates_the_jerk():
+    t_nodes = np.linspace(0, 1, 5)
+    jerk = np.array([[6.0, -6.0, -6.0, 6.0], [0.0, 0.0, 0.0, 0.0]])
+    phi, w, a = [np.zeros((2, 5)) for _ in range(3)]
+    for k in range(4):  # exact integration node to node
+        h = 0.25
+        a[:, k + 1] = a[:, k] + jerk[:, k] * h
+        w[:, k + 1] = w[:, k] + a[:, k] * h + jerk[:, k] * h**2 / 2
+        phi[:, k + 1] = phi[:, k] + w[:, k] * h + a[:, k] * h**2 / 2 + jerk[:, k] * h**3 / 6
+    m = motions.piecewise_jerk_motion(t_nodes, phi, w, a, jerk)
+    tt = np.linspace(0, 1, 401)
+    p_, w_, a_ = m.sample(tt)
+    assert np.max(np.abs(np.diff(p_[0]))) < 1e-2  # continuous
+    np.testing.assert_allclose(np.gradient(p_[0], tt), w_[0], atol=2e-4)
+    np.testing.assert_allclose(m.sample(np.array([0.5]))[0][:, 0], phi[:, 2], atol=1e-15)
+
+
+def test_reduced_model_predicts_the_full_models_residual_energy():
+    """The Ritz-reduced link-axes model inside the OCP (collocation, 60 intervals) against the full model
+    (Newmark, dt = 2.5 ms) for the same minimum-jerk move FR in 3 s: residual elastic energy at tm."""
+    arm = build_model("sy1", "exact", elements=(6, 12))
+    start, move, tm = np.zeros(2), np.deg2rad([90.0, 170.0]), 3.0
+    red = reduced.reduce(arm, 0.0, move[1], 3)
+    settings = optimal.OcpSettings(intervals=60)
+    limits = optimal.Limits((2.0, 3.0), (3.0, 5.0))
+    kin, X, J, jerk_cost, _, tau, h = optimal._transcribe(red, start, move, tm, limits, settings, elastic=False)
+    t_nodes = np.linspace(0, tm, settings.intervals + 1)
+    x0 = optimal._initial_guess(kin, X, motions.poly7_motion(tm, move), t_nodes, tau, h)
+    sol, _ = optimal._run(optimal._solver(kin, jerk_cost, ca.SX.sym("p", 0), settings, "mj"), kin, x0,
+                          kin.flat(kin.lbw), kin.flat(kin.ubw), [])
+    w = np.asarray(sol["x"]).ravel()
+    Xv = np.column_stack([w[i] for i in optimal._index_of(kin, X)])
+    Jv = np.repeat(np.column_stack([w[i] for i in optimal._index_of(kin, J)]), settings.control_every, axis=1)
+    motion = motions.piecewise_jerk_motion(t_nodes, Xv[0:2], Xv[2:4], Xv[4:6], Jv)
+    nlp, _, _, _, energy, _, _ = optimal._transcribe(red, start, move, tm, limits, settings, elastic=True)
+    full_idx = np.concatenate(optimal._index_of(nlp, [v for v, nm in zip(nlp.w, nlp.names) if nm[0] in "XJ"]))
+    kin_idx = np.concatenate(optimal._index_of(kin, kin.w))
+    lbx, ubx, xx = nlp.flat(nlp.lbw), nlp.flat(nlp.ubw), nlp.flat(nlp.w0)
+    xx[full_idx] = lbx[full_idx] = ubx[full_idx] = w[kin_idx]
+    solver = optimal._solver(nlp, 0 * energy, ca.SX.sym("p", 0), settings, "resp")
+    solb, _ = optimal._run(solver, nlp, xx, lbx, ubx, [])
+    E_reduced = float(ca.Function("e", [ca.vertcat(*nlp.w)], [energy])(solb["x"]))
+    r = simulate_motion(arm, motion, tuple(start), full_history=True)
+    i = int(round(tm / arm.system.dt))
+    M, K, _ = arm.matrices(move[0], move[1])
+    u, v = r.history.u[i], r.history.v[i]
+    E_full = 0.5 * v @ M @ v + 0.5 * u @ K @ u
+    assert abs(E_reduced / E_full - 1) < 0.05, (E_reduced, E_full)
