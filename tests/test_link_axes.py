@@ -27,7 +27,7 @@ def test_consistent_loads_are_minus_mass_times_rigid_accelerations(arm):
     t = np.linspace(0.0, 1.5, 16)
     motion = rigid_motion_of(poly7_motion(1.5, (1.2, 2.5)), (0.2, 0.3), t)
     f = loads.inertia_loads(arm, motion)
-    fh = la.rotate_to_link_axes(lax, f, motion.theta2, motion.theta3)
+    fh = loads.rotate_node_pairs(arm, f, motion.theta2, motion.theta3)
     z = la.rigid_coefficients(motion.relative_angle, motion.omega2, motion.alpha2, motion.omega3, motion.alpha3)
     rh = np.einsum("jt,jn->tn", z, lax.patterns)
     pred = -np.stack([lax.mass(p) @ r for p, r in zip(motion.relative_angle, rh)])

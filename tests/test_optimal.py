@@ -68,11 +68,10 @@ def test_reduced_model_predicts_the_full_models_residual_energy():
     nlp, _, _, _, energy, _, _ = optimal._transcribe(red, start, move, tm, limits, settings, elastic=True)
     full_idx = np.concatenate(optimal._index_of(nlp, [v for v, nm in zip(nlp.w, nlp.names) if nm[0] in "XJ"]))
     kin_idx = np.concatenate(optimal._index_of(kin, kin.w))
-    lbx, ubx, xx = nlp.flat(nlp.lbw), nlp.flat(nlp.ubw), nlp.flat(nlp.w0)
-    xx[full_idx] = lbx[full_idx] = ubx[full_idx] = w[kin_idx]
-    solver = optimal._solver(nlp, 0 * energy, ca.SX.sym("p", 0), settings, "resp")
-    solb, _ = optimal._run(solver, nlp, xx, lbx, ubx, [])
-    E_reduced = float(ca.Function("e", [ca.vertcat(*nlp.w)], [energy])(solb["x"]))
+    xx = nlp.flat(nlp.w0)
+    xx[full_idx] = w[kin_idx]
+    xx = optimal._elastic_response(nlp, xx, full_idx)
+    E_reduced = float(ca.Function("e", [ca.vertcat(*nlp.w)], [energy])(xx))
     r = simulate_motion(arm, motion, tuple(start), full_history=True)
     i = int(round(tm / arm.system.dt))
     M, K, _ = arm.matrices(move[0], move[1])

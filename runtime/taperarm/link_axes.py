@@ -81,7 +81,8 @@ class LinkAxesModel:
 
 
 def frame_rotation(model, theta2, theta3_abs) -> np.ndarray:
-    """P(θ2, θ3): the orthogonal global -> link-axes map (n, n) at one pose (absolute link angles)."""
+    """P(θ2, θ3): the orthogonal global -> link-axes map (n, n) at one pose (absolute link angles), as a
+    matrix; to rotate histories use :func:`taperarm.loads.rotate_node_pairs`."""
     lax = link_axes_model(model)
     P = np.eye(lax.n)
     for pairs, ang in ((lax.pairs1, theta2), (lax.pairs2, theta3_abs)):
@@ -89,18 +90,6 @@ def frame_rotation(model, theta2, theta3_abs) -> np.ndarray:
         for u, v in pairs:
             P[u, u], P[u, v], P[v, u], P[v, v] = c, s, -s, c
     return P
-
-
-def rotate_to_link_axes(lax: LinkAxesModel, x: np.ndarray, theta2, theta3_abs, inverse: bool = False) -> np.ndarray:
-    """q = P x (or Pᵀ x with ``inverse``) for a history x (n_times, n) and per-sample link angles."""
-    out = np.array(x, dtype=float, copy=True)
-    sign = -1.0 if inverse else 1.0
-    for pairs, ang in ((lax.pairs1, theta2), (lax.pairs2, theta3_abs)):
-        c, s = np.cos(ang)[..., None], sign * np.sin(ang)[..., None]
-        xu, xv = x[..., pairs[:, 0]], x[..., pairs[:, 1]]
-        out[..., pairs[:, 0]] = c * xu + s * xv
-        out[..., pairs[:, 1]] = -s * xu + c * xv
-    return out
 
 
 def _scatter(n: int, dofs: np.ndarray, block: np.ndarray, out: np.ndarray) -> None:
@@ -134,8 +123,7 @@ def link_axes_model(model) -> LinkAxesModel:
         M[0, i, j] += value
     for i, j, value in joint_springs(lay, sysm):
         K[0, i, j] += value
-    pairs1 = np.array([lay.link1_node(j)[:2] for j in range(1, lay.ne2 + 1)])
-    pairs2 = np.array([lay.link2_node(j)[:2] for j in range(1, lay.ne3 + 1)])
+    pairs1, pairs2 = lay.node_pairs()
     lax = LinkAxesModel(M, K, (sysm.rayleigh_alpha, sysm.rayleigh_beta), pairs1, pairs2,
                         rigid_acceleration_patterns(model, pairs1, pairs2))
     model._link_axes = lax

@@ -16,8 +16,9 @@ implicit dynamics (no matrix is inverted), IPOPT.  The reduced model (Ritz basis
 7 vectors for sy1) is the full model's equation projected, not a different model; every profile is judged by
 simulating it with the full model (:func:`taperarm.transient.simulate_motion`).
 
-Two solves: first the minimum-jerk profile (``w`` only), which fixes the scales E_ref, J_ref and warm
-starts the second, the energy-optimal profile.  ``w`` = 1e-5: the smoothness term only regularises.
+Stages: the minimum-jerk joint profile and the arm's (linear) response to it fix the scales E_ref, J_ref
+and warm start the energy-optimal solve.  ``w`` = 1e-3: the smoothness term regularises the otherwise
+degenerate optimum (many profiles leave almost no energy) and keeps the jerk from chattering on the grid.
 """
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
+import scipy.sparse.linalg as spla
 
 from . import motions, reduced
 from .errors import TaperarmError
@@ -58,13 +60,13 @@ class Limits:
 
 @dataclass(frozen=True)
 class OcpSettings:
-    intervals: int = 90  #: collocation intervals (the state grid)
+    intervals: int = 60  #: collocation intervals (the state grid)
     control_every: int = 3  #: collocation intervals per constant-jerk control interval
     degree: int = 3
     modes: int = 3  #: natural modes per sampled pose in the Ritz basis
-    smooth_weight: float = 1e-5
+    smooth_weight: float = 1e-3
     max_iter: int = 3000
-    tol: float = 1e-9
+    tol: float = 1e-6
 
 
 @dataclass(eq=False)
@@ -175,11 +177,9 @@ def _transcribe(red, start, move, tm, limits, settings, elastic: bool):
     res_fn = _residual_function(red) if elastic else None
     s = ca.DM(_eta_scaling(red)) if elastic else None
     nlp = _NLP()
-    X = [_kinematic_states(nlp, "X0", move, speed, accel)]
-    E = [nlp.var("E0", 2 * r)] if elastic else []
-    nlp.eq(X[0])
-    if elastic:
-        nlp.eq(E[0])
+    # rest to rest: the end states are fixed through their bounds, so they hold exactly
+    X = [nlp.var("X0", 6, 0.0, 0.0)]
+    E = [nlp.var("E0", 2 * r, 0.0, 0.0)] if elastic else []
     if N % settings.control_every:
         raise TaperarmError(f"OCP intervals ({N}) must be a multiple of control_every ({settings.control_every})")
     Js = [nlp.var(f"J{c}", 2, -np.asarray(jerk), np.asarray(jerk)) for c in range(N // settings.control_every)]
@@ -202,12 +202,15 @@ def _transcribe(red, start, move, tm, limits, settings, elastic: bool):
                 w2, w3 = x[2], x[2] + x[3]
                 a2, a3 = x[4], x[4] + x[5]
                 nlp.eq(res_fn(start[1] + x[1], w2, a2, w3, a3, s * xi, s * xid, s * ep[r:]))
-        X.append(_kinematic_states(nlp, f"X{k + 1}", move, speed, accel))
+        if k + 1 < N:
+            X.append(_kinematic_states(nlp, f"X{k + 1}", move, speed, accel))
+        else:
+            end = np.array([*move, 0, 0, 0, 0], float)
+            X.append(nlp.var(f"X{N}", 6, end, end, end))
         nlp.eq(X[k + 1] - sum(D[i] * Xall[i] for i in range(d + 1)))
         if elastic:
             E.append(nlp.var(f"E{k + 1}", 2 * r))
             nlp.eq(E[k + 1] - sum(D[i] * Eall[i] for i in range(d + 1)))
-    nlp.eq(X[N] - ca.DM([*move, 0, 0, 0, 0]))
     jerk_cost = h * settings.control_every * ca.sumsqr(ca.vertcat(*Js))
     energy = reduced.terminal_energy(_DMReduced(red), s * E[N][:r], s * E[N][r:], lib=ca) if elastic else 0
     return nlp, X, Js, jerk_cost, energy, tau, h
@@ -217,6 +220,7 @@ def _solver(nlp, objective, params, settings, name):
     prob = {"x": ca.vertcat(*nlp.w), "f": objective, "g": ca.vertcat(*nlp.g), "p": params}
     opts = {"print_time": False, "ipopt.print_level": int(os.environ.get("TAPERARM_IPOPT_PRINT", "0")),
             "ipopt.sb": "yes", "ipopt.max_iter": settings.max_iter, "ipopt.tol": settings.tol,
+            "ipopt.bound_relax_factor": 0.0,
             **({"ipopt.hessian_approximation": os.environ["TAPERARM_HESS"]} if os.environ.get("TAPERARM_HESS") else {})}
     return ca.nlpsol(name, "ipopt", prob, opts)
 
@@ -244,7 +248,7 @@ def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings
     """Energy-optimal profile for the move ``start`` (θ2, θ3 rel; rad) + ``move`` in ``tm`` seconds.
 
     Stage 1a: minimum-jerk joint profile (joint chain only).  Stage 1b: the arm's reduced response to
-    it (joints fixed), which gives E_ref.  Stage 2: joints free, minimise E/E_ref + w J/J_ref."""
+    it (joints fixed; a linear solve), which gives E_ref.  Stage 2: joints free, minimise E/E_ref + w J/J_ref."""
     if not (np.isfinite(tm) and tm > 0):
         raise TaperarmError(f"motion time tm must be > 0 s, got {tm!r}")
     start = np.asarray(start, float)
@@ -272,20 +276,38 @@ def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings
     kin_idx_small = np.concatenate(_index_of(kin, kin.w))
     lbx, ubx, x0 = nlp.flat(nlp.lbw), nlp.flat(nlp.ubw), nlp.flat(nlp.w0)
     x0[kin_idx_full] = w_kin[kin_idx_small]
-    lb_fix, ub_fix = lbx.copy(), ubx.copy()
-    lb_fix[kin_idx_full] = ub_fix[kin_idx_full] = w_kin[kin_idx_small]
-    sol_b, st_b = _run(solver, nlp, x0, lb_fix, ub_fix, [0.0, 0.0])
+    x0 = _elastic_response(nlp, x0, kin_idx_full)
     E_fn = ca.Function("energy", [ca.vertcat(*nlp.w)], [energy])
-    E_ref = max(float(E_fn(sol_b["x"])), 1e-300)
-    sol2, st2 = _run(solver, nlp, sol_b["x"], lbx, ubx, [1.0 / E_ref, settings.smooth_weight / J_ref])
+    E_ref = max(float(E_fn(x0)), 1e-300)
+    sol2, st2 = _run(solver, nlp, x0, lbx, ubx, [1.0 / E_ref, settings.smooth_weight / J_ref])
     elapsed = time.perf_counter() - t0
 
     w = np.asarray(sol2["x"]).ravel()
     Xv = np.column_stack([w[i] for i in _index_of(nlp, X)])
     Jv = np.repeat(np.column_stack([w[i] for i in _index_of(nlp, Js)]), settings.control_every, axis=1)
     motion = motions.piecewise_jerk_motion(t_nodes, Xv[0:2], Xv[2:4], Xv[4:6], Jv, name="optimal")
-    iters = sum(int(s["iter_count"]) for s in (st1, st_b, st2))
+    iters = sum(int(s["iter_count"]) for s in (st1, st2))
     return OcpSolution(motion, st2["return_status"], elapsed, float(E_fn(sol2["x"])), E_ref, iters)
+
+
+def _elastic_response(nlp, x0: np.ndarray, kin_idx: np.ndarray) -> np.ndarray:
+    """Stage 1b: the reduced arm's response to the fixed joint motion in ``x0``.  With the joints fixed
+    the collocation equations are linear and square in the elastic unknowns: one sparse LU solve."""
+    x = ca.vertcat(*nlp.w)
+    g = ca.vertcat(*nlp.g)
+    fixed = np.flatnonzero(nlp.flat(nlp.lbw) == nlp.flat(nlp.ubw))  # the rest states: held by their bounds
+    el = np.setdiff1d(np.arange(x.shape[0]), np.union1d(kin_idx, fixed))
+    G = ca.Function("collocation", [x], [g, ca.jacobian(g, x)])
+    g0, Jac = G(x0)
+    Jac = Jac.sparse()  # scipy CSC
+    Je = Jac[:, el].tocsr()
+    rows = np.flatnonzero(np.diff(Je.indptr))  # the equations that involve the elastic unknowns
+    A = Je[rows]
+    if A.shape[0] != A.shape[1]:
+        raise TaperarmError(f"internal: elastic collocation system is {A.shape[0]}x{A.shape[1]}, not square")
+    out = np.array(x0, float)
+    out[el] -= spla.spsolve(A.tocsc(), np.asarray(g0).ravel()[rows])
+    return out
 
 
 def _initial_guess(nlp, X, guess, t_nodes, tau, h):
