@@ -71,6 +71,21 @@ class Report:
         self.parts.append(f"![{caption}]({name}.png)\n\n*{caption}*\n")
         return self.dir / f"{name}.png"
 
+    def signal_figure(self, name: str, caption: str, curves, tm: float, title: str) -> None:
+        """A sensor-acceleration figure: one line per (t, signal, label), the stop at ``tm`` dashed."""
+        plt = pyplot()
+        fig, ax = plt.subplots(figsize=(8, 3.2))
+        for t, sig, label in curves:
+            ax.plot(t, sig, lw=0.8, label=label)
+        ax.axvline(tm, color="k", ls="--", lw=1)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("acceleration (m/s²)")
+        ax.set_title(title)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(self.figure(name, caption), dpi=100)
+        plt.close(fig)
+
     def _write(self, relname: str, text: str) -> None:
         (self.dir / relname).write_text(text)
         self.files.append(relname)

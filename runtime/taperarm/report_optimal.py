@@ -37,8 +37,6 @@ def compute_case(task: dict) -> dict:
 
 
 def render(report, cfg: dict, results: list) -> None:
-    from .report_doc import pyplot
-
     report.heading("Optimal motion profiles against trapezoids and input shapers")
     report.text(f"`taperarm.optimal.optimize_case` for {cfg['system']} {cfg['model']}, tm = {cfg['tm']:g} s: the "
                 "optimal-control profile (minimum residual elastic energy under the trapezoids' peak joint speed and "
@@ -59,7 +57,6 @@ def render(report, cfg: dict, results: list) -> None:
         return
     report.table("optimal_profiles", ["case", "profile", "RMS residual", "peak speed 2", "peak speed 3",
                                       "peak accel 2", "peak accel 3"], rows, digits=4)
-    plt = pyplot()
     for res in results:
         if isinstance(res, BaseException):
             continue
@@ -68,18 +65,10 @@ def render(report, cfg: dict, results: list) -> None:
         if "optimal" not in by or not others:
             raise TaperarmError(f"case {res['case']}: no optimal profile or no baseline among the candidates")
         best = min(others, key=lambda c: c["rms"])
-        fig, ax = plt.subplots(figsize=(8, 3.2))
-        for c in (by.get("trapezoid_k1"), best, by["optimal"]):
-            if c is not None:
-                ax.plot(c["t"], c["signal"], lw=0.8, label=f"{c['name']}: RMS {c['rms']:.4f} m/s²")
-        ax.axvline(res["tm"], color="k", ls="--", lw=1)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("acceleration (m/s²)")
-        ax.set_title(f"{res['label']}, case {res['case']}: optimal profile vs the best baseline ({best['name']})")
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        path = report.figure(f"optimal_{res['case']}", f"case {res['case']}: sensor signal, optimal vs baselines")
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
+        curves = [(c["t"], c["signal"], f"{c['name']}: RMS {c['rms']:.4f} m/s²")
+                  for c in (by.get("trapezoid_k1"), best, by["optimal"]) if c is not None]
+        report.signal_figure(f"optimal_{res['case']}", f"case {res['case']}: sensor signal, optimal vs baselines",
+                             curves, res["tm"],
+                             f"{res['label']}, case {res['case']}: optimal profile vs the best baseline ({best['name']})")
     report.text("Solver: " + "; ".join(f"{r['case']} {r['status']} ({r['seconds']:.1f} s)" for r in results
                                        if not isinstance(r, BaseException)))

@@ -132,16 +132,7 @@ def render(report, data: dict) -> None:
 
     report.heading("Sensor signals, one figure per case")
     for case, runs in data["signals"].items():
-        fig, ax = plt.subplots(figsize=(8, 3.2))
-        for k, (t, sig, rms, tm, _) in runs.items():
-            ax.plot(t, sig, lw=0.8, label=f"k = {k}: RMS residual {rms:.4f} m/s²")
+        curves = [(t, sig, f"k = {k}: RMS residual {rms:.4f} m/s²") for k, (t, sig, rms, _, _) in runs.items()]
         tm = next(iter(runs.values()))[3]
-        ax.axvline(tm, color="k", ls="--", lw=1)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("acceleration (m/s²)")
-        ax.set_title(f"{data['signal_label']}, case {case}: sensor acceleration (stop at tm = {tm:g} s)")
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        path = report.figure(f"signal_{case}", f"case {case}: the sensor signal for tdec = k T1h")
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
+        report.signal_figure(f"signal_{case}", f"case {case}: the sensor signal for tdec = k T1h", curves, tm,
+                             f"{data['signal_label']}, case {case}: sensor acceleration (stop at tm = {tm:g} s)")
