@@ -78,3 +78,23 @@ def test_reduced_model_predicts_the_full_models_residual_energy():
     u, v = r.history.u[i], r.history.v[i]
     E_full = 0.5 * v @ M @ v + 0.5 * u @ K @ u
     assert abs(E_reduced / E_full - 1) < 0.05, (E_reduced, E_full)
+
+
+def test_optimal_ff_beats_every_baseline_within_the_limits_by_10x():
+    """Issue 5's acceptance for FF at tm = 3 s (sy1 exact): the verified residual RMS of the optimal profile
+    is <= 10% of the best baseline that respects the same limits (the ``ocp_case_s`` benchmark's quick case)."""
+    from taperarm.optimal_bench import optimal_benchmarks
+
+    result = optimal_benchmarks(quick=True)
+    assert result["ocp_case"] == "FF" and result["ocp_case_s"] > 0
+    arm = build_model("sy1", "exact")
+    move = np.deg2rad([90.0, 0.0])
+    base = optimal.baseline_motions(arm, (0.0, 0.0), move, 3.0, optimal.first_natural_frequency(arm, *move))
+    limits = optimal.default_limits(base)
+    within = []
+    for name, m in base.items():
+        speed, accel = m.peaks(1e-4)
+        if np.all(speed <= np.asarray(limits.speed) * (1 + 1e-9)) and np.all(accel <= np.asarray(limits.accel) * (1 + 1e-9)):
+            within.append(simulate_motion(arm, m, (0.0, 0.0)).rms_residual)
+    assert len(within) >= 4  # the four trapezoids
+    assert result["ocp_case_rms"] <= 0.1 * min(within)

@@ -44,5 +44,6 @@ def run_all(quick: bool = False) -> dict:
 BENCH_MODULES: list[str] = [
     "taperarm.transient_bench",
     "taperarm.modal_bench",
+    "taperarm.optimal_bench",
     "taperarm.calibration_bench",
 ]
