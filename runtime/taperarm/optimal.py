@@ -19,6 +19,8 @@ simulating it with the full model (:func:`taperarm.transient.simulate_motion`).
 Stages: the minimum-jerk joint profile and the arm's (linear) response to it fix the scales E_ref, J_ref
 and warm start the energy-optimal solve.  ``w`` = 1e-3: the smoothness term regularises the otherwise
 degenerate optimum (many profiles leave almost no energy) and keeps the jerk from chattering on the grid.
+
+Diagnostics: ``TAPERARM_IPOPT_PRINT=5`` prints IPOPT's log; ``TAPERARM_OCP_DEBUG=1`` one line per solve.
 """
 from __future__ import annotations
 
@@ -157,7 +159,7 @@ class _NLP:
         return np.concatenate(parts) if parts else np.zeros(0)
 
 
-def _kinematic_states(nlp, name, move_bounds, speed, accel):
+def _kinematic_states(nlp, name, speed, accel):
     """(phi2, phi3, w2, w3, a2, a3): relative joint rotations, speeds, accelerations."""
     inf = np.inf
     lb = [-inf, -inf, -speed[0], -speed[1], -accel[0], -accel[1]]
@@ -185,7 +187,7 @@ def _transcribe(red, start, move, tm, limits, settings, elastic: bool):
     Js = [nlp.var(f"J{c}", 2, -np.asarray(jerk), np.asarray(jerk)) for c in range(N // settings.control_every)]
     for k in range(N):
         Jk = Js[k // settings.control_every]
-        Xc = [_kinematic_states(nlp, f"X{k}_{j}", move, speed, accel) for j in range(1, d + 1)]
+        Xc = [_kinematic_states(nlp, f"X{k}_{j}", speed, accel) for j in range(1, d + 1)]
         Ec = [nlp.var(f"E{k}_{j}", 2 * r) for j in range(1, d + 1)] if elastic else []
         Xall = [X[k]] + Xc
         Eall = ([E[k]] + Ec) if elastic else []
@@ -203,7 +205,7 @@ def _transcribe(red, start, move, tm, limits, settings, elastic: bool):
                 a2, a3 = x[4], x[4] + x[5]
                 nlp.eq(res_fn(start[1] + x[1], w2, a2, w3, a3, s * xi, s * xid, s * ep[r:]))
         if k + 1 < N:
-            X.append(_kinematic_states(nlp, f"X{k + 1}", move, speed, accel))
+            X.append(_kinematic_states(nlp, f"X{k + 1}", speed, accel))
         else:
             end = np.array([*move, 0, 0, 0, 0], float)
             X.append(nlp.var(f"X{N}", 6, end, end, end))
@@ -220,8 +222,7 @@ def _solver(nlp, objective, params, settings, name):
     prob = {"x": ca.vertcat(*nlp.w), "f": objective, "g": ca.vertcat(*nlp.g), "p": params}
     opts = {"print_time": False, "ipopt.print_level": int(os.environ.get("TAPERARM_IPOPT_PRINT", "0")),
             "ipopt.sb": "yes", "ipopt.max_iter": settings.max_iter, "ipopt.tol": settings.tol,
-            "ipopt.bound_relax_factor": 0.0,
-            **({"ipopt.hessian_approximation": os.environ["TAPERARM_HESS"]} if os.environ.get("TAPERARM_HESS") else {})}
+            "ipopt.bound_relax_factor": 0.0}
     return ca.nlpsol(name, "ipopt", prob, opts)
 
 
