@@ -86,27 +86,8 @@ def _residual_function(red: reduced.ReducedModel) -> ca.Function:
     r = red.size
     sx = [ca.SX.sym(n) for n in ("phi", "w2", "a2", "w3", "a3")]
     eta, etad, etadd = (ca.SX.sym(n, r) for n in ("eta", "etad", "etadd"))
-    res = reduced.residual_force(_DMReduced(red), *sx, eta, etad, etadd, lib=ca)
+    res = reduced.residual_force(red, *sx, eta, etad, etadd, lib=ca)
     return ca.Function("reduced_residual", [*sx, eta, etad, etadd], [res])
-
-
-class _DMReduced:
-    """The reduced model's arrays as casadi DM (so that numpy does not broadcast over SX scalars)."""
-
-    def __init__(self, red):
-        for name in ("Mr", "Kr", "Cr", "G1", "G2", "H1", "H2", "CJ1", "CJ2"):
-            setattr(self, name, [ca.DM(x) for x in getattr(red, name)])
-        self.Fr = _FrView(red.Fr)
-        self.phi_target = red.phi_target
-
-
-class _FrView:
-    def __init__(self, Fr):
-        self._Fr = Fr
-
-    def __getitem__(self, key):
-        _, j, _ = key
-        return [ca.DM(x[j]) for x in self._Fr]
 
 
 def _eta_scaling(red: reduced.ReducedModel) -> np.ndarray:
@@ -214,7 +195,7 @@ def _transcribe(red, start, move, tm, limits, settings, elastic: bool):
             E.append(nlp.var(f"E{k + 1}", 2 * r))
             nlp.eq(E[k + 1] - sum(D[i] * Eall[i] for i in range(d + 1)))
     jerk_cost = h * settings.control_every * ca.sumsqr(ca.vertcat(*Js))
-    energy = reduced.terminal_energy(_DMReduced(red), s * E[N][:r], s * E[N][r:], lib=ca) if elastic else 0
+    energy = reduced.terminal_energy(red, s * E[N][:r], s * E[N][r:], lib=ca) if elastic else 0
     return nlp, X, Js, jerk_cost, energy, tau, h
 
 

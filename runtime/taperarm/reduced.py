@@ -101,11 +101,11 @@ def trig(phi, lib=np):
     return [1.0, lib.cos(phi), lib.sin(phi), lib.cos(2 * phi), lib.sin(2 * phi)]
 
 
-def combine(X: np.ndarray, basis) -> object:
-    """Σ_b basis_b X_b (works for numpy and casadi scalars in ``basis``)."""
+def combine(X: np.ndarray, basis, lib=np) -> object:
+    """Σ_b basis_b X_b; with ``lib=casadi`` the numpy X_b enter as DM (the basis may be symbolic)."""
     out = 0
     for b, Xb in zip(basis, X):
-        out = out + b * Xb
+        out = out + b * (Xb if lib is np else lib.DM(Xb))
     return out
 
 
@@ -121,21 +121,22 @@ def residual_force(red: ReducedModel, phi, w2, a2, w3, a3, eta, etad, etadd, lib
     cos, sin = B[1], B[2]
     z = [w2 * w2, a2, w3 * w3, a3, cos * w2 * w2, sin * w2 * w2, cos * a2, sin * a2]
     mt = (lambda A, x: lib.mtimes(A, x)) if lib is not np else (lambda A, x: A @ x)
-    M = combine(red.Mr, B)
-    D = 2 * (w2 * combine(red.G1, B) + w3 * combine(red.G2, B)) + combine(red.Cr, B)
-    S = (a2 * combine(red.G1, B) + a3 * combine(red.G2, B) - w2 * w2 * combine(red.H1, B)
-         - w3 * w3 * combine(red.H2, B) + w2 * combine(red.CJ1, B) + w3 * combine(red.CJ2, B) + combine(red.Kr, B))
+    M = combine(red.Mr, B, lib)
+    D = 2 * (w2 * combine(red.G1, B, lib) + w3 * combine(red.G2, B, lib)) + combine(red.Cr, B, lib)
+    S = (a2 * combine(red.G1, B, lib) + a3 * combine(red.G2, B, lib)
+         - w2 * w2 * combine(red.H1, B, lib) - w3 * w3 * combine(red.H2, B, lib)
+         + w2 * combine(red.CJ1, B, lib) + w3 * combine(red.CJ2, B, lib) + combine(red.Kr, B, lib))
     F = 0
     for j, zj in enumerate(z):
-        F = F + zj * combine(red.Fr[:, j, :], B)
+        F = F + zj * combine(red.Fr[:, j, :], B, lib)
     return mt(M, etadd) + mt(D, etad) + mt(S, eta) - F
 
 
 def terminal_energy(red: ReducedModel, eta, etad, lib=np):
     """½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η at the target pose (links at rest: the full model's elastic energy)."""
     B = trig(red.phi_target, np)
-    M = combine(red.Mr, B)
-    K = combine(red.Kr, B)
+    M = combine(red.Mr, B, lib)
+    K = combine(red.Kr, B, lib)
     if lib is np:
         return 0.5 * etad @ M @ etad + 0.5 * eta @ K @ eta
     return 0.5 * lib.dot(etad, lib.mtimes(M, etad)) + 0.5 * lib.dot(eta, lib.mtimes(K, eta))
