@@ -54,29 +54,14 @@ def test_reduced_model_predicts_the_full_models_residual_energy():
     arm = build_model("sy1", "exact", elements=(6, 12))
     start, move, tm = np.zeros(2), np.deg2rad([90.0, 170.0]), 3.0
     red = reduced.reduce(arm, 0.0, move[1], 3)
-    settings = optimal.OcpSettings(intervals=60)
     limits = optimal.Limits((2.0, 3.0), (3.0, 5.0))
-    kin, X, J, jerk_cost, _, tau, h = optimal._transcribe(red, start, move, tm, limits, settings, elastic=False)
-    t_nodes = np.linspace(0, tm, settings.intervals + 1)
-    x0 = optimal._initial_guess(kin, X, motions.poly7_motion(tm, move), t_nodes, tau, h)
-    sol, _ = optimal._run(optimal._solver(kin, jerk_cost, ca.SX.sym("p", 0), settings, "mj"), kin, x0,
-                          kin.flat(kin.lbw), kin.flat(kin.ubw), [])
-    w = np.asarray(sol["x"]).ravel()
-    Xv = np.column_stack([w[i] for i in optimal._index_of(kin, X)])
-    Jv = np.repeat(np.column_stack([w[i] for i in optimal._index_of(kin, J)]), settings.control_every, axis=1)
-    motion = motions.piecewise_jerk_motion(t_nodes, Xv[0:2], Xv[2:4], Xv[4:6], Jv)
-    nlp, _, _, _, energy, _, _ = optimal._transcribe(red, start, move, tm, limits, settings, elastic=True)
-    full_idx = np.concatenate(optimal._index_of(nlp, [v for v, nm in zip(nlp.w, nlp.names) if nm[0] in "XJ"]))
-    kin_idx = np.concatenate(optimal._index_of(kin, kin.w))
-    xx = nlp.flat(nlp.w0)
-    xx[full_idx] = w[kin_idx]
-    xx = optimal._elastic_response(nlp, xx, full_idx)
-    E_reduced = float(ca.Function("e", [ca.vertcat(*nlp.w)], [energy])(xx))
+    motion, E_reduced = optimal.reduced_energy_of(red, start, move, tm, limits, optimal.OcpSettings(intervals=60))
     r = simulate_motion(arm, motion, tuple(start), full_history=True)
     i = int(round(tm / arm.system.dt))
     M, K, _ = arm.matrices(move[0], move[1])
     u, v = r.history.u[i], r.history.v[i]
     E_full = 0.5 * v @ M @ v + 0.5 * u @ K @ u
+    print("energy ratio", E_reduced / E_full)
     assert abs(E_reduced / E_full - 1) < 0.05, (E_reduced, E_full)
 
 

@@ -11,14 +11,17 @@ Problem (per move: start pose, joint rotations, motion time tm, joint speed/acce
                |θ̇_i| <= speed_i, |θ̈_i| <= accel_i (optionally |j_i| <= jerk_i) at every grid point,
 
 with E(tm) = ½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η the elastic energy left when the motors stop — the energy of the
-residual vibration.  Transcription: Radau collocation (degree 3) on ``intervals`` uniform intervals,
-implicit dynamics (no matrix is inverted), IPOPT.  The reduced model (Ritz basis in link axes,
-7 vectors for sy1) is the full model's equation projected, not a different model; every profile is judged by
-simulating it with the full model (:func:`taperarm.transient.simulate_motion`).
+residual vibration.  Transcription (:mod:`taperarm.shooting`): the 2 x intervals/control_every jerks are
+the only unknowns, the joint motion is exact and linear in them (so limits and end conditions are linear
+constraints), and the reduced arm (:mod:`taperarm.reduced`: Ritz basis of 3 modes at the start, middle
+and target pose in relative link coordinates, 6 vectors for sy1) is integrated from rest by Radau IIA
+collocation (degree 3, 60 intervals); IPOPT with a Gauss-Newton Hessian.  The reduced model is the full
+model's equation projected, not a different model; every profile is judged by simulating it with the
+full model (:func:`taperarm.transient.simulate_motion`).
 
-Stages: the minimum-jerk joint profile and the arm's (linear) response to it fix the scales E_ref, J_ref
-and warm start the energy-optimal solve.  ``w`` = 1e-3: the smoothness term regularises the otherwise
-degenerate optimum (many profiles leave almost no energy) and keeps the jerk from chattering on the grid.
+Stages: the minimum-jerk joint profile fixes the scales E_ref, J_ref and starts the energy-optimal solve.
+``w`` = 1e-3: the smoothness term regularises the otherwise degenerate optimum (many profiles leave almost
+no energy) and keeps the jerk from chattering on the grid.
 
 Diagnostics: ``TAPERARM_IPOPT_PRINT=5`` prints IPOPT's log; ``TAPERARM_OCP_DEBUG=1`` one line per solve.
 """
@@ -30,9 +33,8 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
-import scipy.sparse.linalg as spla
 
-from . import motions, reduced
+from . import motions, reduced, shooting
 from .errors import TaperarmError
 from .modal import first_natural_frequency
 from .motions import JointMotion
@@ -82,155 +84,125 @@ class OcpSolution:
 
 
 # ---------------------------------------------------------------------------------------------- transcription
-def _residual_function(red: reduced.ReducedModel) -> ca.Function:
-    r = red.size
-    sx = [ca.SX.sym(n) for n in ("phi", "w2", "a2", "w3", "a3")]
-    eta, etad, etadd = (ca.SX.sym(n, r) for n in ("eta", "etad", "etadd"))
-    res = reduced.residual_force(red, *sx, eta, etad, etadd, lib=ca)
-    return ca.Function("reduced_residual", [*sx, eta, etad, etadd], [res])
+#: IPOPT's "acceptable" termination (a point meeting 1e-5 for 5 iterations while the objective changes by
+#: < 1e-6 relative); the profile is judged by the full-model simulation either way.
+_ACCEPTABLE = {"ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 5, "ipopt.acceptable_obj_change_tol": 1e-6}
 
 
-def _eta_scaling(red: reduced.ReducedModel) -> np.ndarray:
-    """Scale s_i of the reduced coordinates in the NLP, η_i = s_i ξ_i with s_i = 1/ω_i² (ω_i the target
-    modal frequencies): the stiffness term of every row becomes O(1) × ξ_i, so that the stiff
-    (quasi-static) Ritz coordinates do not ruin the conditioning of the KKT system."""
-    B = reduced.trig(red.phi_target)
-    w2 = np.diag(reduced.combine(red.Kr, B)) / np.diag(reduced.combine(red.Mr, B))
-    return 1.0 / w2
+@dataclass(eq=False)
+class _JerkProblem:
+    """The condensed problem of :mod:`taperarm.shooting`: unknowns x = (jerks of joint 2, of joint 3),
+    linear constraints g = G x (speeds and accelerations at every node and collocation point, the end
+    state), objective p0 E(x) + p1 J(x) with E the reduced model's terminal energy and J the jerk integral.
+
+    Hessian: Gauss-Newton.  E = ½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η is a sum of squares of the end state, so
+    p0 (Dηᵀ Kr Dη + Dη̇ᵀ Mr Dη̇) + 2 p1 h c I (D: the end state's Jacobian in x) is positive semidefinite
+    and exact where the end state is linear in the jerks; the constraints are linear.  (The exact
+    Hessian, forward-over-reverse through the simulation, took 1.8 s per evaluation for sy1 FR.)"""
+
+    grid: shooting.Grid
+    x: ca.MX
+    g: ca.MX
+    lbg: np.ndarray
+    ubg: np.ndarray
+    lbx: np.ndarray
+    ubx: np.ndarray
+    energy: ca.MX
+    jerk_cost: ca.MX
+    hessian: ca.Function  #: (x, p, lam_f, lam_g) -> upper triangle of the Gauss-Newton Hessian
+    hessian_jerk: ca.Function  #: the same without the energy term (p0 = 0)
+
+    @classmethod
+    def build(cls, red, start, move, tm, limits: Limits, settings: OcpSettings) -> "_JerkProblem":
+        N, c = settings.intervals, settings.control_every
+        if N % c:
+            raise TaperarmError(f"OCP intervals ({N}) must be a multiple of control_every ({c})")
+        grid = shooting.Grid(tm, N, c, settings.degree)
+        Nc = grid.controls
+        x = ca.MX.sym("jerk", 2 * Nc)
+        jerks = ca.horzcat(x[:Nc], x[Nc:]).T
+        t = np.concatenate([grid.nodes(), grid.collocation_times().ravel()])
+        K = shooting.kinematic_map(grid, t)
+        Kend = shooting.kinematic_map(grid, [tm])[:, 0, :]  # (3, Nc)
+        jerk = np.asarray(limits.jerk if limits.jerk is not None else (np.inf, np.inf), float)
+        lbx = np.concatenate([np.full(Nc, -jerk[0]), np.full(Nc, -jerk[1])])
+        rows, lo, hi = [], [], []
+        for q in (0, 1):  # joint 2, joint 3 (relative rotation)
+            speed, accel = LIMIT_MARGIN * limits.speed[q], LIMIT_MARGIN * limits.accel[q]
+            if speed == 0 or accel == 0:  # a joint held still: its jerks are zero
+                if move[q] != 0:
+                    raise TaperarmError(f"joint {q + 2} must move {np.rad2deg(move[q]):g} deg but its speed or "
+                                        "acceleration limit is 0")
+                lbx[q * Nc:(q + 1) * Nc] = 0.0
+                continue
+            for A, bound in ((K[1], speed), (K[2], accel)):
+                rows.append(_on_joint(A, q))
+                lo.append(np.full(t.size, -bound))
+                hi.append(np.full(t.size, bound))
+            rows.append(_on_joint(Kend, q))  # rest to rest: φ(tm) = move, ω(tm) = α(tm) = 0
+            lo.append(np.array([move[q], 0.0, 0.0]))
+            hi.append(lo[-1])
+        G = np.vstack(rows)
+        eta, etad = shooting.elastic_end_state(red, grid, float(start[1]), jerks)
+        energy = reduced.terminal_energy(red, eta, etad, lib=ca)
+        jerk_cost = grid.h * c * ca.sumsqr(x)
+        p, lam_f, lam_g = ca.MX.sym("p", 2), ca.MX.sym("lam_f"), ca.MX.sym("lam_g", G.shape[0])
+        D_eta, D_rate = ca.jacobian(eta, x), ca.jacobian(etad, x)
+        Mt = ca.DM(reduced.combine(red.mass, reduced.trig(red.phi_target)))
+        H_energy = ca.mtimes([D_eta.T, ca.DM(red.stiffness), D_eta]) + ca.mtimes([D_rate.T, Mt, D_rate])
+        H_jerk = 2 * grid.h * c * ca.DM.eye(2 * Nc)
+        hessians = [ca.Function(name, [x, p, lam_f, lam_g], [ca.triu(lam_f * (H + p[1] * H_jerk))])
+                    for name, H in (("gauss_newton_hessian", p[0] * H_energy), ("jerk_hessian", 0))]
+        return cls(grid, x, ca.mtimes(ca.DM(G), x), np.concatenate(lo), np.concatenate(hi), lbx, np.abs(lbx),
+                   energy, jerk_cost, *hessians)
+
+    def solve(self, weights, x0, settings: OcpSettings, name: str):
+        """Minimise weights[0] E + weights[1] J from x0 (weights[0] = 0: J alone, a QP)."""
+        params = ca.MX.sym("p", 2)
+        f = params[1] * self.jerk_cost + (params[0] * self.energy if weights[0] else 0)
+        hessian = self.hessian if weights[0] else self.hessian_jerk  # a QP: no simulation Jacobian
+        prob = {"x": self.x, "f": f, "g": self.g, "p": params}
+        opts = {"print_time": False, "ipopt.print_level": int(os.environ.get("TAPERARM_IPOPT_PRINT", "0")),
+                "ipopt.sb": "yes", "ipopt.max_iter": settings.max_iter, "ipopt.tol": settings.tol,
+                "ipopt.bound_relax_factor": 0.0, "hess_lag": hessian, **_ACCEPTABLE}
+        solver = ca.nlpsol(name, "ipopt", prob, opts)
+        sol = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg, p=list(weights))
+        stats = solver.stats()
+        if os.environ.get("TAPERARM_OCP_DEBUG"):
+            print("ipopt", name, stats["return_status"], stats["iter_count"],
+                  {k: round(v, 3) for k, v in stats.items() if k.startswith("t_wall") and v > 0.01})
+        if not stats["success"]:
+            raise TaperarmError(f"IPOPT failed ({name}): {stats['return_status']}")
+        return np.asarray(sol["x"]).ravel(), stats
+
+    def minimum_jerk(self, settings: OcpSettings):
+        """Stage 1: the minimum-jerk rest-to-rest profile within the limits (a convex QP)."""
+        return self.solve((0.0, 1.0), np.zeros(self.x.shape[0]), settings, "min_jerk")
+
+    def value(self, expr, xv) -> float:
+        return float(ca.Function("value", [self.x], [expr])(xv))
+
+    def motion(self, xv: np.ndarray) -> JointMotion:
+        grid, Nc = self.grid, self.grid.controls
+        J = np.vstack([xv[:Nc], xv[Nc:]])
+        K = shooting.kinematic_map(grid, grid.control_nodes())  # (3, Nc+1, Nc)
+        phi, omega, alpha = (np.stack([K[i] @ J[0], K[i] @ J[1]]) for i in range(3))
+        return motions.piecewise_jerk_motion(grid.control_nodes(), phi, omega, alpha, J, name="optimal")
 
 
-def _radau(d: int):
-    tau = np.append(0.0, ca.collocation_points(d, "radau"))
-    C = np.zeros((d + 1, d + 1))
-    D = np.zeros(d + 1)
-    for j in range(d + 1):
-        p = np.poly1d([1.0])
-        for r in range(d + 1):
-            if r != j:
-                p *= np.poly1d([1.0, -tau[r]]) / (tau[j] - tau[r])
-        D[j] = p(1.0)
-        dp = np.polyder(p)
-        for r in range(d + 1):
-            C[j, r] = dp(tau[r])
-    return tau, C, D
-
-
-class _NLP:
-    """Decision variables with bounds and initial values, and constraints with bounds (SX, nlpsol)."""
-
-    def __init__(self):
-        self.w, self.names, self.lbw, self.ubw, self.w0 = [], [], [], [], []
-        self.g, self.lbg, self.ubg = [], [], []
-
-    def var(self, name, n, lb=-np.inf, ub=np.inf, init=0.0):
-        x = ca.SX.sym(name, n)
-        self.w.append(x)
-        self.names.append(name)
-        for lst, v in ((self.lbw, lb), (self.ubw, ub), (self.w0, init)):
-            lst.append(np.broadcast_to(np.asarray(v, float), (n,)).copy())
-        return x
-
-    def eq(self, expr):
-        self.g.append(expr)
-        n = expr.shape[0]
-        self.lbg.append(np.zeros(n))
-        self.ubg.append(np.zeros(n))
-
-    def flat(self, parts):
-        return np.concatenate(parts) if parts else np.zeros(0)
-
-
-def _kinematic_states(nlp, name, speed, accel):
-    """(phi2, phi3, w2, w3, a2, a3): relative joint rotations, speeds, accelerations."""
-    inf = np.inf
-    lb = [-inf, -inf, -speed[0], -speed[1], -accel[0], -accel[1]]
-    ub = [inf, inf, speed[0], speed[1], accel[0], accel[1]]
-    return nlp.var(name, 6, lb, ub)
-
-
-def _transcribe(red, start, move, tm, limits, settings, elastic: bool):
-    """Radau collocation of the joint chain (and, if ``elastic``, the reduced arm) as an SX NLP."""
-    r = red.size if elastic else 0
-    N, d = settings.intervals, settings.degree
-    h = tm / N
-    tau, C, D = _radau(d)
-    speed = LIMIT_MARGIN * np.asarray(limits.speed)
-    accel = LIMIT_MARGIN * np.asarray(limits.accel)
-    jerk = limits.jerk if limits.jerk is not None else (np.inf, np.inf)
-    res_fn = _residual_function(red) if elastic else None
-    s = ca.DM(_eta_scaling(red)) if elastic else None
-    nlp = _NLP()
-    # rest to rest: the end states are fixed through their bounds, so they hold exactly
-    X = [nlp.var("X0", 6, 0.0, 0.0)]
-    E = [nlp.var("E0", 2 * r, 0.0, 0.0)] if elastic else []
-    if N % settings.control_every:
-        raise TaperarmError(f"OCP intervals ({N}) must be a multiple of control_every ({settings.control_every})")
-    Js = [nlp.var(f"J{c}", 2, -np.asarray(jerk), np.asarray(jerk)) for c in range(N // settings.control_every)]
-    for k in range(N):
-        Jk = Js[k // settings.control_every]
-        Xc = [_kinematic_states(nlp, f"X{k}_{j}", speed, accel) for j in range(1, d + 1)]
-        Ec = [nlp.var(f"E{k}_{j}", 2 * r) for j in range(1, d + 1)] if elastic else []
-        Xall = [X[k]] + Xc
-        Eall = ([E[k]] + Ec) if elastic else []
-        for j in range(1, d + 1):
-            xp = sum(C[i, j] * Xall[i] for i in range(d + 1)) / h
-            x = Xall[j]
-            nlp.eq(xp[0:4] - x[2:6])
-            nlp.eq(xp[4:6] - Jk)
-            if elastic:
-                ep = sum(C[i, j] * Eall[i] for i in range(d + 1)) / h
-                e = Eall[j]
-                xi, xid = e[:r], e[r:]
-                nlp.eq(ep[:r] - xid)
-                w2, w3 = x[2], x[2] + x[3]
-                a2, a3 = x[4], x[4] + x[5]
-                nlp.eq(res_fn(start[1] + x[1], w2, a2, w3, a3, s * xi, s * xid, s * ep[r:]))
-        if k + 1 < N:
-            X.append(_kinematic_states(nlp, f"X{k + 1}", speed, accel))
-        else:
-            end = np.array([*move, 0, 0, 0, 0], float)
-            X.append(nlp.var(f"X{N}", 6, end, end, end))
-        nlp.eq(X[k + 1] - sum(D[i] * Xall[i] for i in range(d + 1)))
-        if elastic:
-            E.append(nlp.var(f"E{k + 1}", 2 * r))
-            nlp.eq(E[k + 1] - sum(D[i] * Eall[i] for i in range(d + 1)))
-    jerk_cost = h * settings.control_every * ca.sumsqr(ca.vertcat(*Js))
-    energy = reduced.terminal_energy(red, s * E[N][:r], s * E[N][r:], lib=ca) if elastic else 0
-    return nlp, X, Js, jerk_cost, energy, tau, h
-
-
-def _solver(nlp, objective, params, settings, name):
-    prob = {"x": ca.vertcat(*nlp.w), "f": objective, "g": ca.vertcat(*nlp.g), "p": params}
-    opts = {"print_time": False, "ipopt.print_level": int(os.environ.get("TAPERARM_IPOPT_PRINT", "0")),
-            "ipopt.sb": "yes", "ipopt.max_iter": settings.max_iter, "ipopt.tol": settings.tol,
-            "ipopt.bound_relax_factor": 0.0}
-    return ca.nlpsol(name, "ipopt", prob, opts)
-
-
-def _run(solver, nlp, x0, lbx, ubx, p):
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=nlp.flat(nlp.lbg), ubg=nlp.flat(nlp.ubg), p=p)
-    stats = solver.stats()
-    if os.environ.get("TAPERARM_OCP_DEBUG"):
-        print("ipopt", stats["return_status"], stats["iter_count"], {k: round(v, 3) for k, v in stats.items()
-                                                                 if k.startswith("t_wall") and v > 0.01})
-    if not stats["success"]:
-        raise TaperarmError(f"IPOPT failed: {stats['return_status']}")
-    return sol, stats
-
-
-def _index_of(nlp, sym_list):
-    """Positions of the given variable blocks inside the flat decision vector."""
-    offsets = np.cumsum([0] + [w.shape[0] for w in nlp.w])
-    where = {id(w): (offsets[i], offsets[i + 1]) for i, w in enumerate(nlp.w)}
-    return [np.arange(*where[id(s)]) for s in sym_list]
+def _on_joint(A: np.ndarray, q: int) -> np.ndarray:
+    """Rows acting on joint q's jerks (columns q Nc .. (q+1) Nc of x)."""
+    out = np.zeros((A.shape[0], 2 * A.shape[1]))
+    out[:, q * A.shape[1]:(q + 1) * A.shape[1]] = A
+    return out
 
 
 def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings = OcpSettings(),
               red: reduced.ReducedModel | None = None) -> OcpSolution:
     """Energy-optimal profile for the move ``start`` (θ2, θ3 rel; rad) + ``move`` in ``tm`` seconds.
 
-    Stage 1a: minimum-jerk joint profile (joint chain only).  Stage 1b: the arm's reduced response to
-    it (joints fixed; a linear solve), which gives E_ref.  Stage 2: joints free, minimise E/E_ref + w J/J_ref."""
+    Stage 1: the minimum-jerk joint profile, whose residual energy E_ref and jerk integral J_ref scale
+    stage 2: minimise E/E_ref + w J/J_ref from there."""
     if not (np.isfinite(tm) and tm > 0):
         raise TaperarmError(f"motion time tm must be > 0 s, got {tm!r}")
     start = np.asarray(start, float)
@@ -238,74 +210,21 @@ def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings
     if red is None:
         red = reduced.reduce(arm, start[1], start[1] + move[1], settings.modes)
     t0 = time.perf_counter()
-    N = settings.intervals
-    t_nodes = np.linspace(0.0, tm, N + 1)
-
-    # stage 1a: minimum jerk
-    kin, Xk, Jk, jerk_cost, _, tau, h = _transcribe(red, start, move, tm, limits, settings, elastic=False)
-    guess = motions.poly7_motion(tm, move)
-    x0 = _initial_guess(kin, Xk, guess, t_nodes, tau, h)
-    s1 = _solver(kin, jerk_cost, ca.SX.sym("p", 0), settings, "min_jerk")
-    sol1, st1 = _run(s1, kin, x0, kin.flat(kin.lbw), kin.flat(kin.ubw), [])
-    w_kin = np.asarray(sol1["x"]).ravel()
-    J_ref = max(float(sol1["f"]), 1e-300)
-
-    # stage 1b/2: the full problem; p = (energy weight, jerk weight)
-    nlp, X, Js, jerk_cost2, energy, _, _ = _transcribe(red, start, move, tm, limits, settings, elastic=True)
-    p = ca.SX.sym("p", 2)
-    solver = _solver(nlp, p[0] * energy + p[1] * jerk_cost2, p, settings, "min_energy")
-    kin_idx_full = np.concatenate(_index_of(nlp, [w for w, nm in zip(nlp.w, nlp.names) if nm[0] in "XJ"]))
-    kin_idx_small = np.concatenate(_index_of(kin, kin.w))
-    lbx, ubx, x0 = nlp.flat(nlp.lbw), nlp.flat(nlp.ubw), nlp.flat(nlp.w0)
-    x0[kin_idx_full] = w_kin[kin_idx_small]
-    x0 = _elastic_response(nlp, x0, kin_idx_full)
-    E_fn = ca.Function("energy", [ca.vertcat(*nlp.w)], [energy])
-    E_ref = max(float(E_fn(x0)), 1e-300)
-    sol2, st2 = _run(solver, nlp, x0, lbx, ubx, [1.0 / E_ref, settings.smooth_weight / J_ref])
+    prob = _JerkProblem.build(red, start, move, tm, limits, settings)
+    x_mj, st1 = prob.minimum_jerk(settings)
+    J_ref = max(prob.value(prob.jerk_cost, x_mj), 1e-300)
+    E_ref = max(prob.value(prob.energy, x_mj), 1e-300)
+    xv, st2 = prob.solve((1.0 / E_ref, settings.smooth_weight / J_ref), x_mj, settings, "min_energy")
     elapsed = time.perf_counter() - t0
-
-    w = np.asarray(sol2["x"]).ravel()
-    Xv = np.column_stack([w[i] for i in _index_of(nlp, X)])
-    Jv = np.repeat(np.column_stack([w[i] for i in _index_of(nlp, Js)]), settings.control_every, axis=1)
-    motion = motions.piecewise_jerk_motion(t_nodes, Xv[0:2], Xv[2:4], Xv[4:6], Jv, name="optimal")
     iters = sum(int(s["iter_count"]) for s in (st1, st2))
-    return OcpSolution(motion, st2["return_status"], elapsed, float(E_fn(sol2["x"])), E_ref, iters)
+    return OcpSolution(prob.motion(xv), st2["return_status"], elapsed, prob.value(prob.energy, xv), E_ref, iters)
 
 
-def _elastic_response(nlp, x0: np.ndarray, kin_idx: np.ndarray) -> np.ndarray:
-    """Stage 1b: the reduced arm's response to the fixed joint motion in ``x0``.  With the joints fixed
-    the collocation equations are linear and square in the elastic unknowns: one sparse LU solve."""
-    x = ca.vertcat(*nlp.w)
-    g = ca.vertcat(*nlp.g)
-    fixed = np.flatnonzero(nlp.flat(nlp.lbw) == nlp.flat(nlp.ubw))  # the rest states: held by their bounds
-    el = np.setdiff1d(np.arange(x.shape[0]), np.union1d(kin_idx, fixed))
-    G = ca.Function("collocation", [x], [g, ca.jacobian(g, x)])
-    g0, Jac = G(x0)
-    Jac = Jac.sparse()  # scipy CSC
-    Je = Jac[:, el].tocsr()
-    rows = np.flatnonzero(np.diff(Je.indptr))  # the equations that involve the elastic unknowns
-    A = Je[rows]
-    if A.shape[0] != A.shape[1]:
-        raise TaperarmError(f"internal: elastic collocation system is {A.shape[0]}x{A.shape[1]}, not square")
-    out = np.array(x0, float)
-    out[el] -= spla.spsolve(A.tocsc(), np.asarray(g0).ravel()[rows])
-    return out
-
-
-def _initial_guess(nlp, X, guess, t_nodes, tau, h):
-    x0 = nlp.flat(nlp.w0)
-    offsets = np.cumsum([0] + [w.shape[0] for w in nlp.w])
-    for i, name in enumerate(nlp.names):
-        if not name.startswith("X"):
-            continue
-        if "_" in name:
-            k, j = (int(v) for v in name[1:].split("_"))
-            tt = t_nodes[k] + h * tau[j]
-        else:
-            tt = t_nodes[int(name[1:])]
-        p_, w_, a_ = guess.sample(np.array([tt]))
-        x0[offsets[i]:offsets[i + 1]] = np.concatenate([p_[:, 0], w_[:, 0], a_[:, 0]])
-    return x0
+def reduced_energy_of(red, start, move, tm, limits, settings: OcpSettings = OcpSettings()):
+    """(minimum-jerk motion, E(tm) of the reduced model for it): stage 1 alone (for tests)."""
+    prob = _JerkProblem.build(red, np.asarray(start, float), np.asarray(move, float), tm, limits, settings)
+    x_mj, _ = prob.minimum_jerk(settings)
+    return prob.motion(x_mj), prob.value(prob.energy, x_mj)
 
 
 # ---------------------------------------------------------------------------------------------- baselines

@@ -1,23 +1,33 @@
-"""Ritz-reduced model of the arm in link axes, valid over a whole move (for optimal control).
+"""Ritz-reduced model of the arm, valid over a whole move (for optimal control).
 
-Basis (``ritz_basis``): the first ``modes`` natural modes in link axes at several relative angles along
-the move (start, middle, target) — optionally (``static=True``) also the static deflections
-K_h(φ)⁻¹ M_h(φ) ρ_j under the eight rigid-acceleration load patterns ρ_j at the start and the target.
-In link axes the modes change only through φ; sampling φ along the move spans the response of the full
-model during the move — f1 changes by ~50% between poses F and R, which a basis from one pose alone
-would not follow (measured: the target's modes alone (f <= 100 Hz, 4 vectors) under-predict the residual
-energy of a minimum-jerk FR move by 68%, the 3-pose basis (7 vectors) is within 5%, tests/test_optimal.py).
-The vectors are M-orthonormalised at the target and near-dependent ones dropped; the reduced coordinates
-are the modal coordinates of the reduced problem at the target.  Some of them are stiff (hundreds of Hz
-to kHz: the links' axial stiffness seen through the elbow as φ changes); they are kept, and the NLP
-scales them by 1/ω² (:func:`taperarm.optimal._eta_scaling`).
+**Relative coordinates.**  Start from the link-axes equation of :mod:`taperarm.link_axes` (q: every node's
+translations in its link's axes, the elbow A in link 1's).  Write each link-2 node's translation as the
+elbow's, seen in link 2's axes, plus a translation relative to the elbow::
 
-The reduced equation (projection of :mod:`taperarm.link_axes` onto q = Φ η)::
+    q = T(φ) z,     q_i = R(φ) d_A + w_i  (link-2 nodes i),  q = z elsewhere,
 
-    Mr(φ) η̈ + [2 (ω2 G1 + ω3 G2)(φ) + Cr(φ)] η̇ + [(α2 G1 + α3 G2)(φ) - (ω2² H1 + ω3² H2)(φ)
-        + (ω2 CJ1 + ω3 CJ2)(φ) + Kr(φ)] η = Σ_j z_j Fr_j(φ)
+with R(φ) the 2x2 rotation of Eq. 2.12 and d_A the elbow's translation in link 1's axes.  A translation of
+link 2 as a whole strains nothing, so the stiffness in z, K_z = Tᵀ K_h(φ) T, does **not** depend on φ
+(checked to 1e-16, tests/test_optimal.py); all of the pose dependence is in the mass, M_z(φ) = Tᵀ M_h T.
+In plain link axes, by contrast, a mode shape taken at one φ stretches link 2 axially at another φ: a Ritz
+basis of such shapes carries stiff directions (8-9 kHz for sy1's move FR) that made the optimal-control
+problem ill-conditioned.  In z the same basis stays below 0.7 kHz.
 
-every X(φ) a trigonometric polynomial Σ_b basis_b(φ) X_b (b over 1, cos φ, sin φ, cos 2φ, sin 2φ).
+**Equation.**  With q̇ = T ż + φ̇ T' z and q̈ = T z̈ + 2 φ̇ T' ż + (φ̈ T' + φ̇² T'') z substituted into the
+link-axes equation and premultiplied by Tᵀ (exact; φ̇ = ω3 - ω2, ω3 and α3 absolute)::
+
+    Mr(φ) η̈ + Σ_m m D_m(φ) η̇ + Σ_m m S_m(φ) η = Σ_m m F_m(φ),     z = X η,
+
+the sums over the monomials m of the joint rates (:data:`VELOCITY`, :data:`POSITION`, :data:`LOAD`), every
+matrix a trigonometric polynomial in φ of degree <= 4 (T is of degree 1, M_h and the rigid-acceleration
+patterns of degree 2 and 1), stored as its exact Fourier coefficients (:func:`fourier_components`).
+
+**Basis** (:func:`ritz_basis`): the first ``modes`` natural modes of (K_z, M_z(φ)) at the start, middle
+and target φ of the move — f1 changes by ~50% between poses F and R, which a basis from one pose alone
+would not follow (the target's modes alone under-predict the residual energy of a minimum-jerk FR move by
+68%; the 3-pose basis is within 5%, tests/test_optimal.py).  The vectors are M-orthonormalised at the
+target, near-dependent ones dropped; the reduced coordinates η are the modal coordinates of the reduced
+problem at the target.
 """
 from __future__ import annotations
 
@@ -28,20 +38,25 @@ import scipy.linalg as sla
 
 from .link_axes import LinkAxesModel, link_axes_model
 
+HARMONICS = 4  #: degree of the trigonometric polynomials in φ
+#: the monomials of the joint rates multiplying η̇, η and the load (ω, α of the links, absolute)
+VELOCITY = ("1", "w2", "w3")
+POSITION = ("1", "w2", "w3", "a2", "a3", "w2w2", "w3w3", "w2w3")
+LOAD = ("w2w2", "a2", "w3w3", "a3")
+
+
+def monomials(w2, a2, w3, a3) -> dict:
+    return {"1": 1.0, "w2": w2, "w3": w3, "a2": a2, "a3": a3, "w2w2": w2 * w2, "w3w3": w3 * w3, "w2w3": w2 * w3}
+
 
 @dataclass(frozen=True, eq=False)
 class ReducedModel:
-    basis: np.ndarray  #: Φ (n, r), link axes
-    Mr: np.ndarray  #: (5, r, r)
-    Kr: np.ndarray
-    Cr: np.ndarray
-    G1: np.ndarray  #: Φᵀ M_b J1 Φ
-    G2: np.ndarray
-    H1: np.ndarray  #: Φᵀ M_b E1 Φ
-    H2: np.ndarray
-    CJ1: np.ndarray  #: Φᵀ C_b J1 Φ
-    CJ2: np.ndarray
-    Fr: np.ndarray  #: (5, 8, r): -Φᵀ M_b ρ_j
+    basis: np.ndarray  #: X (n, r), relative coordinates z
+    mass: np.ndarray  #: (2H+1, r, r) Fourier components of Mr(φ)
+    velocity: dict  #: monomial -> (2H+1, r, r): D_m
+    position: dict  #: monomial -> (2H+1, r, r): S_m (S_1 = Kr, constant)
+    load: dict  #: monomial -> (2H+1, r): F_m
+    stiffness: np.ndarray  #: (r, r) Kr = Xᵀ K_z X (no φ dependence)
     phi_target: float
 
     @property
@@ -49,94 +64,151 @@ class ReducedModel:
         return self.basis.shape[1]
 
 
-def _modes(lax: LinkAxesModel, phi: float, count: int) -> np.ndarray:
-    w, v = sla.eigh(lax.stiffness(phi), lax.mass(phi), subset_by_index=[0, count - 1])
-    return v
+def trig(phi, lib=np, harmonics: int = HARMONICS) -> list:
+    """(1, cos φ, sin φ, cos 2φ, sin 2φ, …) up to ``harmonics``, with numpy or casadi."""
+    out = [1.0]
+    for h in range(1, harmonics + 1):
+        out += [lib.cos(h * phi), lib.sin(h * phi)]
+    return out
 
 
-def ritz_basis(arm, phis, phi_static, modes: int = 3, drop: float = 1e-9, f_cut: float | None = None) -> np.ndarray:
-    lax = link_axes_model(arm)
-    vecs = [_modes(lax, float(p), modes) for p in phis]
-    for p in phi_static:
-        Kp, Mp = lax.stiffness(p), lax.mass(p)
-        vecs.append(sla.solve(Kp, Mp @ lax.patterns.T, assume_a="pos"))
-    V = np.hstack(vecs)
-    Mt, Kt = lax.mass(phis[-1]), lax.stiffness(phis[-1])
-    V = V / np.sqrt(np.einsum("ni,nm,mi->i", V, Mt, V))  # unit M-norm: the drop test compares directions
-    # M-orthonormalise at the target, dropping near-dependent directions
-    G = V.T @ Mt @ V
-    g, U = np.linalg.eigh(G)
-    keep = g > drop * g.max()
-    W = V @ U[:, keep] / np.sqrt(g[keep])
-    # modal coordinates of the reduced problem at the target
-    w2, Z = sla.eigh(W.T @ Kt @ W, W.T @ Mt @ W)
-    if f_cut is not None:
-        Z = Z[:, np.sqrt(np.maximum(w2, 0)) <= 2 * np.pi * f_cut]
-    return W @ Z
-
-
-def reduce(arm, phi_start: float, phi_target: float, modes: int = 3, static: bool = False,
-           f_cut: float | None = None) -> ReducedModel:
-    """Reduced model for a move from relative angle ``phi_start`` to ``phi_target`` (rad)."""
-    lax = link_axes_model(arm)
-    phis = [phi_start, 0.5 * (phi_start + phi_target), phi_target]
-    Phi = ritz_basis(arm, phis, [phi_start, phi_target] if static else [], modes, f_cut=f_cut)
-    J1, J2 = lax.generator(1), lax.generator(2)
-    E1, E2 = lax.translations(1), lax.translations(2)
-    C = lax.C
-
-    def proj(A):  # (5, n, n) -> (5, r, r)
-        return np.einsum("ni,bnm,mj->bij", Phi, A, Phi)
-
-    Mr, Kr, Cr = proj(lax.M), proj(lax.K), proj(C)
-    G1, G2 = proj(lax.M @ J1), proj(lax.M @ J2)
-    H1, H2 = proj(lax.M @ E1), proj(lax.M @ E2)
-    CJ1, CJ2 = proj(C @ J1), proj(C @ J2)
-    Fr = -np.einsum("ni,bnm,jm->bji", Phi, lax.M, lax.patterns)
-    return ReducedModel(Phi, Mr, Kr, Cr, G1, G2, H1, H2, CJ1, CJ2, Fr, float(phi_target))
-
-
-def trig(phi, lib=np):
-    """(1, cos φ, sin φ, cos 2φ, sin 2φ) with numpy or casadi."""
-    return [1.0, lib.cos(phi), lib.sin(phi), lib.cos(2 * phi), lib.sin(2 * phi)]
+def fourier_components(fn, harmonics: int = HARMONICS) -> np.ndarray:
+    """Exact Fourier coefficients (in :func:`trig` order) of a trigonometric polynomial fn(φ) of degree
+    <= ``harmonics``, from 4·harmonics equispaced samples (exact for degree < 2·harmonics)."""
+    N = 4 * harmonics
+    phis = 2 * np.pi * np.arange(N) / N
+    samples = np.stack([fn(p) for p in phis])
+    out = [samples.mean(axis=0)]
+    for h in range(1, harmonics + 1):
+        out.append(2.0 / N * np.tensordot(np.cos(h * phis), samples, axes=1))
+        out.append(2.0 / N * np.tensordot(np.sin(h * phis), samples, axes=1))
+    return np.stack(out)
 
 
 def combine(X: np.ndarray, basis, lib=np) -> object:
-    """Σ_b basis_b X_b; with ``lib=casadi`` the numpy X_b enter as DM (the basis may be symbolic)."""
+    """Σ_b basis_b X_b; with ``lib=casadi`` the numpy X_b enter as DM (the basis may be symbolic).
+    Components that are round-off (<= 1e-13 of the largest) are skipped."""
+    scale = np.abs(X).max()
     out = 0
     for b, Xb in zip(basis, X):
+        if np.abs(Xb).max() <= 1e-13 * scale:
+            continue
         out = out + b * (Xb if lib is np else lib.DM(Xb))
     return out
 
 
+def relative_transform(lax: LinkAxesModel, phi: float, derivative: int = 0) -> np.ndarray:
+    """T(φ) (or its first/second derivative in φ): link-axes q = T z with z the relative coordinates."""
+    n = lax.n
+    T = np.eye(n) if derivative == 0 else np.zeros((n, n))
+    c, s = np.cos(phi), np.sin(phi)
+    R = (np.array([[c, s], [-s, c]]), np.array([[-s, c], [-c, -s]]), np.array([[-c, -s], [s, -c]]))[derivative]
+    elbow = list(lax.pairs1[-1])
+    for u, v in lax.pairs2:
+        T[np.ix_([u, v], elbow)] += R
+    return T
+
+
+def relative_matrices(lax: LinkAxesModel, phi: float) -> tuple[np.ndarray, np.ndarray]:
+    """(K_z, M_z(φ)) = Tᵀ (K_h, M_h) T."""
+    T = relative_transform(lax, phi)
+    return T.T @ lax.stiffness(phi) @ T, T.T @ lax.mass(phi) @ T
+
+
+def ritz_basis(arm, phis, modes: int = 3, drop: float = 1e-9) -> np.ndarray:
+    """X (n, r) in relative coordinates: ``modes`` natural modes at each φ in ``phis`` (last: the target)."""
+    lax = link_axes_model(arm)
+    Kz = relative_matrices(lax, phis[-1])[0]
+    vecs = [sla.eigh(Kz, relative_matrices(lax, float(p))[1], subset_by_index=[0, modes - 1])[1] for p in phis]
+    V = np.hstack(vecs)
+    Mt = relative_matrices(lax, phis[-1])[1]
+    V = V / np.sqrt(np.einsum("ni,nm,mi->i", V, Mt, V))  # unit M-norm: the drop test compares directions
+    G = V.T @ Mt @ V
+    g, U = np.linalg.eigh(G)
+    keep = g > drop * g.max()
+    W = V @ U[:, keep] / np.sqrt(g[keep])
+    _, Z = sla.eigh(W.T @ Kz @ W, W.T @ Mt @ W)
+    return W @ Z
+
+
+def _projected_terms(lax: LinkAxesModel, X: np.ndarray, phi: float) -> dict:
+    """Every matrix of the reduced equation at one φ (the substitution in the module docstring)."""
+    T, Tp, Tpp = (relative_transform(lax, phi, d) @ X for d in range(3))
+    M, K = lax.mass(phi), lax.stiffness(phi)
+    a, b = lax.rayleigh
+    C = a * M + b * K
+    J1, J2 = lax.generator(1), lax.generator(2)
+    E1, E2 = lax.translations(1), lax.translations(2)
+    MT, CT = T.T @ M, T.T @ C
+    rho = {name: p for name, p in zip(("w2w2", "a2", "w3w3", "a3"), _rigid_patterns(lax, phi))}
+    return {
+        "mass": MT @ T,
+        "v:1": CT @ T,
+        "v:w2": 2 * MT @ (J1 @ T - Tp),
+        "v:w3": 2 * MT @ (J2 @ T + Tp),
+        "p:1": T.T @ K @ T,
+        "p:w2": CT @ (J1 @ T - Tp),
+        "p:w3": CT @ (J2 @ T + Tp),
+        "p:a2": MT @ (J1 @ T - Tp),
+        "p:a3": MT @ (J2 @ T + Tp),
+        "p:w2w2": MT @ (-E1 @ T - 2 * J1 @ Tp + Tpp),
+        "p:w3w3": MT @ (-E2 @ T + 2 * J2 @ Tp + Tpp),
+        "p:w2w3": MT @ (2 * (J1 - J2) @ Tp - 2 * Tpp),
+        **{f"f:{m}": -MT @ rho[m] for m in LOAD},
+    }
+
+
+def _rigid_patterns(lax: LinkAxesModel, phi: float):
+    """Rigid nodal accelerations (link axes) per unit ω2², α2, ω3², α3 at φ (:mod:`taperarm.link_axes`)."""
+    P = dict(zip(("w2sq", "a2", "w3sq", "a3", "cos_w2sq", "sin_w2sq", "cos_a2", "sin_a2"), lax.patterns))
+    c, s = np.cos(phi), np.sin(phi)
+    return (P["w2sq"] + c * P["cos_w2sq"] + s * P["sin_w2sq"], P["a2"] + c * P["cos_a2"] + s * P["sin_a2"],
+            P["w3sq"], P["a3"])
+
+
+def reduce(arm, phi_start: float, phi_target: float, modes: int = 3) -> ReducedModel:
+    """Reduced model for a move from relative angle ``phi_start`` to ``phi_target`` (rad)."""
+    lax = link_axes_model(arm)
+    X = ritz_basis(arm, [phi_start, 0.5 * (phi_start + phi_target), phi_target], modes)
+    terms = fourier_components(lambda p: np.concatenate([v.reshape(-1) for v in _projected_terms(lax, X, p).values()]))
+    names = list(_projected_terms(lax, X, phi_target).keys())
+    r = X.shape[1]
+    parts, at = {}, 0
+    for name in names:
+        size = r if name.startswith("f:") else r * r
+        parts[name] = terms[:, at:at + size].reshape((-1, r) if size == r else (-1, r, r))
+        at += size
+    Kr = X.T @ relative_matrices(lax, phi_target)[0] @ X
+    return ReducedModel(X, parts["mass"], {m: parts[f"v:{m}"] for m in VELOCITY},
+                        {m: parts[f"p:{m}"] for m in POSITION}, {m: parts[f"f:{m}"] for m in LOAD}, Kr,
+                        float(phi_target))
+
+
 def target_frequencies_hz(red: ReducedModel) -> np.ndarray:
     """Frequencies of the reduced coordinates at the target pose (they are its modal coordinates)."""
-    B = trig(red.phi_target)
-    return np.sqrt(np.diag(combine(red.Kr, B)) / np.diag(combine(red.Mr, B))) / (2 * np.pi)
+    return np.sqrt(np.diag(red.stiffness) / np.diag(combine(red.mass, trig(red.phi_target)))) / (2 * np.pi)
 
 
 def residual_force(red: ReducedModel, phi, w2, a2, w3, a3, eta, etad, etadd, lib=np):
-    """The reduced equation's residual Mr η̈ + D η̇ + S η - F (zero along solutions); ω3, α3 absolute."""
+    """The reduced equation's residual (zero along solutions); ω3, α3 absolute."""
     B = trig(phi, lib)
-    cos, sin = B[1], B[2]
-    z = [w2 * w2, a2, w3 * w3, a3, cos * w2 * w2, sin * w2 * w2, cos * a2, sin * a2]
+    mono = monomials(w2, a2, w3, a3)
     mt = (lambda A, x: lib.mtimes(A, x)) if lib is not np else (lambda A, x: A @ x)
-    M = combine(red.Mr, B, lib)
-    D = 2 * (w2 * combine(red.G1, B, lib) + w3 * combine(red.G2, B, lib)) + combine(red.Cr, B, lib)
-    S = (a2 * combine(red.G1, B, lib) + a3 * combine(red.G2, B, lib)
-         - w2 * w2 * combine(red.H1, B, lib) - w3 * w3 * combine(red.H2, B, lib)
-         + w2 * combine(red.CJ1, B, lib) + w3 * combine(red.CJ2, B, lib) + combine(red.Kr, B, lib))
-    F = 0
-    for j, zj in enumerate(z):
-        F = F + zj * combine(red.Fr[:, j, :], B, lib)
-    return mt(M, etadd) + mt(D, etad) + mt(S, eta) - F
+
+    def field(terms):
+        out = 0
+        for m, A in terms.items():
+            out = out + mono[m] * combine(A, B, lib)
+        return out
+
+    return mt(combine(red.mass, B, lib), etadd) + mt(field(red.velocity), etad) + mt(field(red.position), eta) \
+        - field(red.load)
 
 
 def terminal_energy(red: ReducedModel, eta, etad, lib=np):
     """½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η at the target pose (links at rest: the full model's elastic energy)."""
-    B = trig(red.phi_target, np)
-    M = combine(red.Mr, B, lib)
-    K = combine(red.Kr, B, lib)
+    M = combine(red.mass, trig(red.phi_target, np))
+    K = red.stiffness
     if lib is np:
         return 0.5 * etad @ M @ etad + 0.5 * eta @ K @ eta
-    return 0.5 * lib.dot(etad, lib.mtimes(M, etad)) + 0.5 * lib.dot(eta, lib.mtimes(K, eta))
+    return 0.5 * lib.dot(etad, lib.mtimes(lib.DM(M), etad)) + 0.5 * lib.dot(eta, lib.mtimes(lib.DM(K), eta))
