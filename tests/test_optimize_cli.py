@@ -58,7 +58,7 @@ def _one_line_error(capsys, argv, words):
     (["--min-time"], ["--min-time needs --rms"]),
     (["--rms", "0.3"], ["--min-time"]),
     (["--min-time", "--rms", "-0.3"], ["--rms", "> 0"]),
-    (["--intervals", "10"], ["multiple of 3"]),
+    (["--intervals", "10"], ["multiple of 4"]),
     (["--plot", "out.txt"], [".png"]),
     (["--move", "90,x"], ["move"]),
     # a rigid arm needs 2*sqrt(90/10) = 6 s for joint 2's 90 deg at 10 deg/s^2: refused before any solve
@@ -218,15 +218,15 @@ def test_save_replays_and_min_time_plumbing(monkeypatch, capsys, tmp_path):
 #: |replayed - optimize's optimal RMS| allowed (m/s^2).  The saved profile's speed is linear between samples at
 #: dt/8 and its acceleration a central difference: exact for the optimiser's piecewise-linear acceleration except
 #: at the jerk jumps, so the replay error is first order in the sample step and absolute (set by the motion, not
-#: by how small the residual is).  Measured at dt/8: 9.6e-6 (sy1 exact FF, 15 intervals), 1.2e-5 (FR, 30); saved
-#: at dt: 7.7e-5 and 9.8e-5.  3e-5 passes dt/8 with a 2.5x margin and fails a profile saved at dt.
+#: by how small the residual is).  Measured (sy1 exact, tm = 3 s, 40 intervals) at dt/8: 2.9e-7 (FF), 6.4e-6
+#: (FR); saved at dt: 1.5e-6 and 5.1e-5.  3e-5 passes FR at dt/8 with a 4.7x margin and fails FR saved at dt.
 REPLAY_ABS = 3e-5
 
 
 def test_real_solve_json_save_replay(capsys, tmp_path):
-    """One small OCP (sy1 exact FF, tm = 3 s, 15 collocation intervals; ~5-10 s): JSON, plot, save, replay."""
+    """One small OCP (sy1 exact FR, tm = 3 s, 40 Radau intervals; ~3 s): JSON, plot, save, replay."""
     prof, png = tmp_path / "opt.csv", tmp_path / "opt.png"
-    argv = ["--system", "sy1", "--model", "exact", "--case", "FF", "--tm", "3", "--intervals", "15"]
+    argv = ["--system", "sy1", "--model", "exact", "--case", "FR", "--tm", "3", "--intervals", "40"]
     assert main(["optimize", *argv, "--json", "--save", str(prof), "--plot", str(png)]) == 0
     out = json.loads(capsys.readouterr().out)
     c = {x["name"]: x for x in out["candidates"]}
@@ -236,13 +236,12 @@ def test_real_solve_json_save_replay(capsys, tmp_path):
     assert out["limits"]["speed"] == pytest.approx(c["trapezoid_k1"]["peak_speed"], rel=1e-12)
     assert out["limits"]["accel"] == pytest.approx(c["trapezoid_k1"]["peak_accel"], rel=1e-3)
     assert c["optimal"]["within_limits"] is True and c["trapezoid_k4"]["within_limits"] is True
-    assert c["optimal"]["peak_speed"][1] < 1e-4  # FF: the elbow does not move
     assert c["optimal"]["rms_residual"] < 0.1 * c["trapezoid_k1"]["rms_residual"]
     assert png.stat().st_size > 5000
     assert main(["simulate", "--profile", str(prof), "--system", "sy1", "--model", "exact", "--json"]) == 0
     replay = json.loads(capsys.readouterr().out)
     assert replay["tm"] == out["tm"]
-    # the optimiser meets the end conditions to its tolerance (measured: 3e-17 deg, 1.4e-12 deg)
+    # the end conditions are linear equality constraints of the OCP, met to IPOPT's tolerance
     assert replay["start_deg"] == pytest.approx([0, 0], abs=1e-9)
-    assert replay["move_deg"] == pytest.approx([90, 0], abs=1e-9)
+    assert replay["move_deg"] == pytest.approx([90, 170], abs=1e-9)
     assert replay["rms_residual"] == pytest.approx(c["optimal"]["rms_residual"], abs=REPLAY_ABS)

@@ -15,7 +15,7 @@ residual vibration.  Transcription (:mod:`taperarm.shooting`): the 2 x intervals
 the only unknowns, the joint motion is exact and linear in them (so limits and end conditions are linear
 constraints), and the reduced arm (:mod:`taperarm.reduced`: Ritz basis of 3 modes at the start, middle
 and target pose in relative link coordinates, 6 vectors for sy1) is integrated from rest by Radau IIA
-collocation (degree 3, 60 intervals); IPOPT with a Gauss-Newton Hessian.  The reduced model is the full
+collocation (degree 3, 80 intervals); IPOPT with a Gauss-Newton Hessian.  The reduced model is the full
 model's equation projected, not a different model; every profile is judged by simulating it with the
 full model (:func:`taperarm.transient.simulate_motion`).
 
@@ -64,8 +64,8 @@ class Limits:
 
 @dataclass(frozen=True)
 class OcpSettings:
-    intervals: int = 60  #: collocation intervals (the state grid)
-    control_every: int = 3  #: collocation intervals per constant-jerk control interval
+    intervals: int = 80  #: Radau intervals of the reduced simulation
+    control_every: int = 4  #: Radau intervals per constant-jerk control interval (20 jerks per joint)
     degree: int = 3
     modes: int = 3  #: natural modes per sampled pose in the Ritz basis
     smooth_weight: float = 1e-3

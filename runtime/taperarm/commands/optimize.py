@@ -20,8 +20,13 @@ LIMIT_KEYS = ("speed", "accel", "jerk")
 LIMIT_UNITS = {"speed": "deg/s", "accel": "deg/s^2", "jerk": "deg/s^3"}
 #: the saved profile's sample step, as a fraction of the system's dt (see motion_file / README: save finer than dt)
 SAVE_SUBSTEPS = 8
-#: the OCP's collocation intervals per constant-jerk control interval (--intervals must be a multiple)
-CONTROL_EVERY = 3
+
+
+def _control_every() -> int:
+    """The OCP's Radau intervals per constant-jerk control interval (--intervals must be a multiple)."""
+    from ..optimal import OcpSettings
+
+    return OcpSettings().control_every
 
 
 def add_arguments(p):
@@ -48,7 +53,8 @@ def add_arguments(p):
                         "profile leaves RMS <= --rms")
     p.add_argument("--rms", type=float, default=None, help="RMS bound for --min-time (m/s^2)")
     p.add_argument("--intervals", type=int, default=None,
-                   help=f"OCP collocation intervals (a multiple of {CONTROL_EVERY}; default the solver's)")
+                   help="OCP Radau intervals (a multiple of the solver's intervals per constant-jerk control "
+                        "interval, 4; default the solver's)")
     p.add_argument("--backend", default="fast", choices=("fast", "reference"), help="verification simulator")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (peak_speed in deg/s, peak_accel in deg/s^2, limits in degrees)")
@@ -279,8 +285,8 @@ def run(args) -> int:
         raise TaperarmError("--rms is the bound of --min-time; give --min-time too")
     if args.rms is not None and not (math.isfinite(args.rms) and args.rms > 0):
         raise TaperarmError(f"--rms must be > 0 m/s^2, got {args.rms:g}")
-    if args.intervals is not None and (args.intervals < CONTROL_EVERY or args.intervals % CONTROL_EVERY):
-        raise TaperarmError(f"--intervals must be a positive multiple of {CONTROL_EVERY}, got {args.intervals}")
+    if args.intervals is not None and (args.intervals < _control_every() or args.intervals % _control_every()):
+        raise TaperarmError(f"--intervals must be a positive multiple of {_control_every()}, got {args.intervals}")
     given = parse_limits(args.limits) if args.limits is not None else None
     plot = plot_path(args.plot)
     if plot is not None and plot.suffix.lower() != ".png":
@@ -297,7 +303,7 @@ def run(args) -> int:
     arm = build_model(args.system, model=args.model, elements=elements)
     limits, defaulted = _resolve_limits(given, arm, case, args.tm)
     _check_feasible(limits, case, args.tm)
-    settings = (optimal.OcpSettings(intervals=args.intervals, control_every=CONTROL_EVERY)
+    settings = (optimal.OcpSettings(intervals=args.intervals, control_every=_control_every())
                 if args.intervals is not None else optimal.OcpSettings())
 
     min_time = None

@@ -1,0 +1,55 @@
+"""Issue 5's acceptance (sy1, both models): the optimal profile against every baseline, verified with the
+full model, and the minimum motion time of FR."""
+import numpy as np
+import pytest
+
+from taperarm import optimal
+from taperarm.model import build_model
+from taperarm.transient import load_case
+
+CASES = ("FF", "FS", "FR", "SR")
+
+
+@pytest.fixture(scope="module")
+def arms():
+    return {m: build_model("sy1", m) for m in ("exact", "stepped")}
+
+
+def _case(name):
+    c = load_case(name)
+    return np.deg2rad(c.start_deg), np.deg2rad(c.move_deg)
+
+
+@pytest.mark.parametrize("tm", [3.0, 1.5])
+@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("model", ["exact", "stepped"])
+def test_optimal_profile_leaves_at_most_a_tenth_of_the_best_baselines_vibration(arms, model, case, tm):
+    """Default limits (the trapezoids' largest peaks): RMS(optimal) <= 10% of the best baseline — of all
+    of them, including the 7th-order polynomial and the shapers, which exceed those limits — and the
+    sampled optimal profile respects the limits."""
+    start, move = _case(case)
+    result = optimal.optimize_case(arms[model], start, move, tm)
+    assert result.solution.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    best = result.best_baseline()
+    opt = result.candidate("optimal")
+    assert opt.rms_residual <= 0.1 * best.rms_residual, (opt.rms_residual, best.name, best.rms_residual)
+    speed, accel = result.solution.motion.peaks(1e-4)
+    assert np.all(speed <= np.asarray(result.limits.speed) * (1 + 1e-9)), (speed, result.limits.speed)
+    assert np.all(accel <= np.asarray(result.limits.accel) * (1 + 1e-9)), (accel, result.limits.accel)
+    assert {c.name for c in result.candidates} >= {"trapezoid_k1", "trapezoid_k4", "poly7", "zv", "zvd", "ei"}
+
+
+def test_minimum_time_of_fr_is_at_least_35_percent_shorter_than_3_s(arms):
+    """Under the limits of the tm = 3 s trapezoids, the shortest tm whose verified RMS is at most the k = 2
+    trapezoid's at 3 s (same model, exact)."""
+    arm = arms["exact"]
+    start, move = _case("FR")
+    f1 = optimal.first_natural_frequency(arm, *(start + move))
+    base = optimal.baseline_motions(arm, tuple(start), move, 3.0, f1)
+    limits = optimal.default_limits(base)
+    bound = optimal.simulate_motion(arm, base["trapezoid_k2"], tuple(start)).rms_residual
+    tm, result = optimal.minimum_time(arm, start, move, bound, limits, tm_high=3.0)
+    assert tm <= 0.65 * 3.0, tm
+    assert result.candidate("optimal").rms_residual <= bound
+    speed, accel = result.solution.motion.peaks(1e-4)
+    assert np.all(speed <= np.asarray(limits.speed) * (1 + 1e-9)) and np.all(accel <= np.asarray(limits.accel) * (1 + 1e-9))
