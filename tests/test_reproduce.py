@@ -1,5 +1,5 @@
 """``taperarm reproduce``: one run of the whole report (without the optimal-profile section, which has its own
-tests), its tables against the library and the thesis, atomic output, the errata what-if."""
+tests in test_report_optimal.py), its tables against the library and the thesis, atomic output, the errata what-if."""
 import csv
 import json
 import math
@@ -122,23 +122,3 @@ def test_errata_what_if_changes_only_the_printed_entries():
     f, g = (natural_frequencies(a, math.radians(45), math.radians(90), 1)[0] for a in (arm, alt))
     assert g > f  # less axial mass -> higher f1 at S, where link 2's axis carries the vibration
 
-
-def test_optimal_section_renders_candidates_and_failures(tmp_path):
-    """report_optimal with results shaped like optimal.optimize_case's (one case computed, one failed)."""
-    from taperarm.report_doc import Report
-    from taperarm.report_optimal import render
-
-    t = np.linspace(0, 8, 801)
-    cands = [{"name": n, "rms": r, "peak_speed": [1.0, 0.5], "peak_accel": [2.0, 1.0], "t": t,
-              "signal": r * np.sin(2 * np.pi * 3 * t)} for n, r in (("optimal", 0.01), ("trapezoid_k1", 7.0),
-                                                                    ("trapezoid_k2", 0.2), ("zv", 0.1))]
-    ok = {"case": "FF", "tm": 3.0, "label": "sy1 exact", "status": "Solve_Succeeded", "solve_s": 1.0,
-          "seconds": 2.0, "candidates": cands}
-    rep = Report(tmp_path, "t")
-    render(rep, {"system": "sy1", "model": "exact", "tm": 3.0}, [ok, TimeoutError("case FS: not finished")])
-    rep.save()
-    text = (tmp_path / "report.md").read_text()
-    assert "Not computed** for 1 of 2" in text and "case FS: not finished" in text
-    rows = _csv(tmp_path / "optimal_profiles.csv")
-    assert [r["profile"] for r in rows] == ["optimal", "trapezoid_k1", "trapezoid_k2", "zv"]
-    assert (tmp_path / "optimal_FF.png").exists() and not (tmp_path / "optimal_FS.png").exists()
