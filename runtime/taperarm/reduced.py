@@ -23,11 +23,13 @@ matrix a trigonometric polynomial in φ of degree <= 4 (T is of degree 1, M_h an
 patterns of degree 2 and 1), stored as its exact Fourier coefficients (:func:`fourier_components`).
 
 **Basis** (:func:`ritz_basis`): the first ``modes`` natural modes of (K_z, M_z(φ)) at the start, middle
-and target φ of the move — f1 changes by ~50% between poses F and R, which a basis from one pose alone
-would not follow (the target's modes alone under-predict the residual energy of a minimum-jerk FR move by
-68%; the 3-pose basis is within 5%, tests/test_optimal.py).  The vectors are M-orthonormalised at the
-target, near-dependent ones dropped; the reduced coordinates η are the modal coordinates of the reduced
-problem at the target.
+and target φ of the move.  f1 changes by ~50% between poses F and R, but in z only the mass depends on φ
+and the span of the low modes hardly changes: for a minimum-jerk FR move the residual energy of the 3-pose
+basis (6 vectors) is 1.010 x the full model's (tests/test_optimal.py) and that of the target's 3 modes
+alone 1.011 (in plain link axes, commit ad2dfe1, a one-pose basis missed it by 68%); the extra poses are
+kept as a margin.
+The vectors are M-orthonormalised at the target, near-dependent ones dropped; the reduced coordinates η
+are the modal coordinates of the reduced problem at the target.
 """
 from __future__ import annotations
 
@@ -166,10 +168,12 @@ def _rigid_patterns(lax: LinkAxesModel, phi: float):
             P["w3sq"], P["a3"])
 
 
-def reduce(arm, phi_start: float, phi_target: float, modes: int = 3) -> ReducedModel:
-    """Reduced model for a move from relative angle ``phi_start`` to ``phi_target`` (rad)."""
+def reduce(arm, phi_start: float, phi_target: float, modes: int = 3, poses: int = 3) -> ReducedModel:
+    """Reduced model for a move from relative angle ``phi_start`` to ``phi_target`` (rad): ``modes`` modes
+    at each of ``poses`` equispaced relative angles from the start to the target (1: the target alone)."""
     lax = link_axes_model(arm)
-    X = ritz_basis(arm, [phi_start, 0.5 * (phi_start + phi_target), phi_target], modes)
+    phis = np.linspace(phi_start, phi_target, poses) if poses > 1 else np.array([phi_target])
+    X = ritz_basis(arm, list(phis), modes)
     terms = fourier_components(lambda p: np.concatenate([v.reshape(-1) for v in _projected_terms(lax, X, p).values()]))
     names = list(_projected_terms(lax, X, phi_target).keys())
     r = X.shape[1]
