@@ -25,6 +25,12 @@ def _label(tm: float) -> str:
     return f"{tm:g}".replace(".", "p")
 
 
+def task_label(task: dict) -> str:
+    """'exact FR tm=3' (a case) or 'minimum time exact FR' (the search): for progress and failure lines."""
+    where = f"{task['model']} {task['case']}"
+    return f"minimum time {where}" if task["kind"] == "min_time" else f"{where} tm={task['tm']:g}"
+
+
 def tasks(cfg: dict) -> list[dict]:
     """The minimum-time search first (the longest item), then every (model, case, tm) of the table."""
     settings = dict(cfg.get("settings", {}))

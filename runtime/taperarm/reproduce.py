@@ -101,7 +101,7 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
             opt_results = []
             for task, handle in opt_async:
                 opt_results.append(_optimal_outcome(task, handle, opt_mod, t0 + budget))
-                bar.advance(f"optimal {task['case']}")
+                bar.advance(f"optimal {opt_mod.task_label(task)}")
         if opt_async:
             timings["optimal"] = time.perf_counter() - t0
         t_render = time.perf_counter()
@@ -146,7 +146,7 @@ def _optimal_outcome(task, handle, opt_mod, deadline: float):
             return opt_mod.compute_case(task)
         return handle.get(timeout=max(0.0, deadline - time.perf_counter()))
     except multiprocessing.TimeoutError:
-        return TimeoutError(f"case {task['case']}: not finished within the time budget of the report "
+        return TimeoutError(f"{opt_mod.task_label(task)}: not finished within the time budget of the report "
                             f"(reproduce.toml [optimal] budget_s)")
     except Exception as exc:  # noqa: BLE001 - the report states the failure
         return exc
