@@ -53,3 +53,27 @@ def test_minimum_time_of_fr_is_at_least_35_percent_shorter_than_3_s(arms):
     assert result.candidate("optimal").rms_residual <= bound
     speed, accel = result.solution.motion.peaks(1e-4)
     assert np.all(speed <= np.asarray(limits.speed) * (1 + 1e-9)) and np.all(accel <= np.asarray(limits.accel) * (1 + 1e-9))
+
+
+def _frequencies_scaled(factor):
+    from taperarm.system import load_system, with_frequencies_scaled
+
+    return build_model(with_frequencies_scaled(load_system("sy1"), factor), "exact")
+
+
+def test_robust_profile_tolerates_a_ten_percent_frequency_error(arms):
+    """FR, tm = 3 s: the profile optimised for frequencies known to ±10% (OcpSettings.robust = 0.1), on full
+    models with every frequency x 0.9 and x 1.1, leaves at most a tenth of the nominal optimum's worst RMS
+    there (measured: 0.0040 / 0.0015 against 0.227 / 0.187 m/s²), and stays within 10% of the best
+    baseline on the nominal model."""
+    start, move = _case("FR")
+    off = [_frequencies_scaled(f) for f in (0.9, 1.1)]
+    worst = {}
+    for delta in (0.0, 0.1):
+        result = optimal.optimize_case(arms["exact"], start, move, 3.0, settings=optimal.OcpSettings(robust=delta),
+                                       baselines=delta == 0.1)
+        m = result.solution.motion
+        worst[delta] = max(optimal.simulate_motion(a, m, tuple(start)).rms_residual for a in off)
+        if delta == 0.1:
+            assert result.candidate("optimal").rms_residual <= 0.1 * result.best_baseline().rms_residual
+    assert worst[0.1] <= 0.1 * worst[0.0], worst

@@ -59,6 +59,9 @@ def _one_line_error(capsys, argv, words):
     (["--rms", "0.3"], ["--min-time"]),
     (["--min-time", "--rms", "-0.3"], ["--rms", "> 0"]),
     (["--intervals", "10"], ["multiple of 4"]),
+    (["--robust", "0.7"], ["--robust", "0.7"]),
+    (["--robust", "-0.1"], ["--robust", "-0.1"]),
+    (["--robust", "nan"], ["--robust", "nan"]),
     (["--plot", "out.txt"], [".png"]),
     (["--move", "90,x"], ["move"]),
     # a rigid arm needs 2*sqrt(90/10) = 6 s for joint 2's 90 deg at 10 deg/s^2: refused before any solve
@@ -126,7 +129,7 @@ def test_limits_converted_to_rad_and_json_in_degrees(monkeypatch, capsys, tmp_pa
     png = tmp_path / "opt.png"
     assert main(["optimize", "--system", SYSTEM, "--model", MODEL, "--elements", ELEMENTS, "--case", "FR",
                  "--tm", "2.5", "--tres", "2", "--intervals", "12", "--limits", "speed=60:120,accel=600,jerk=9000",
-                 "--json", "--plot", str(png)]) == 0
+                 "--robust", "0.1", "--json", "--plot", str(png)]) == 0
     out = json.loads(capsys.readouterr().out)
     (call,) = calls
     lim = call["limits"]
@@ -134,6 +137,7 @@ def test_limits_converted_to_rad_and_json_in_degrees(monkeypatch, capsys, tmp_pa
     assert lim.accel == pytest.approx(np.deg2rad([600, 600]), rel=1e-15)
     assert lim.jerk == pytest.approx(np.deg2rad([9000, 9000]), rel=1e-15)
     assert call["tm"] == 2.5 and call["tres"] == 2.0 and call["settings"].intervals == 12
+    assert call["settings"].robust == 0.1 and out["robust"] == 0.1
     case = load_case("FR")
     assert call["start"] == pytest.approx(case.start) and call["move"] == pytest.approx(case.move)
     assert out["limits"]["speed"] == pytest.approx([60, 120]) and out["limits"]["accel"] == pytest.approx([600, 600])

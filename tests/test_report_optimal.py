@@ -28,7 +28,11 @@ def test_configured_items_are_the_acceptance_cases_and_the_min_time_search():
     assert items[0]["kind"] == "min_time"  # the longest item starts first
     mt = items[0]
     assert (mt["model"], mt["case"], mt["tm"], mt["rms_of"]) == ("exact", "FR", 3.0, "trapezoid_k2")
-    cases = items[1:]
+    robust = [t for t in items if t["kind"] == "robust"]
+    assert [(t["model"], t["case"], t["tm"], t["delta"]) for t in robust] == [("exact", "FF", 3.0, 0.1),
+                                                                           ("exact", "FR", 3.0, 0.1)]
+    assert items[1:3] == robust  # the next longest items
+    cases = items[3:]
     assert all(t["kind"] == "case" and t["system"] == "sy1" for t in cases)
     assert sorted((t["model"], t["case"], t["tm"]) for t in cases) == sorted(
         (m, c, tm) for m in ("exact", "stepped") for c in ("FF", "FS", "FR", "SR") for tm in (3.0, 1.5))
@@ -127,3 +131,22 @@ def test_min_time_bound_and_limits_are_computed(monkeypatch):
                                                               first_natural_frequency(arm, *case.target)))
     assert seen["limits"] == default
     assert (res["tm_min"], res["rms_at_tm_min"]) == (1.9, 0.5)
+
+
+def test_render_robust_table_and_its_failures(tmp_path):
+    cfg = dict(CFG, robust={"model": "exact", "cases": ["FF", "FR"], "tm": 3.0, "delta": 0.1})
+    items = report_optimal.tasks(cfg)
+    assert [t["kind"] for t in items] == ["min_time", "robust", "robust", "case", "case"]
+    ok = {"kind": "robust", "model": "exact", "case": "FF", "tm": 3.0, "delta": 0.1, "label": "sy1 exact",
+          "factors": [0.9, 1.0, 1.1], "status": ["Solve_Succeeded"] * 2, "solve_s": [1.0, 2.0], "seconds": 4.0,
+          "rms": {"optimal": [0.3, 0.0004, 0.2], "optimal_robust_0.1": [0.002, 0.0005, 0.0017]},
+          "within": {"optimal": True, "optimal_robust_0.1": True}}
+    rep = Report(tmp_path, "t")
+    report_optimal.render(rep, cfg, [_min_time_result(), ok, TaperarmError("IPOPT failed (min_energy): X"),
+                                     _case_result("FF"), _case_result("FS")])
+    rep.save()
+    rows = _csv(tmp_path / "optimal_robust.csv")
+    assert [r["profile"] for r in rows[:2]] == ["optimal", "optimal_robust_0.1"]
+    assert float(rows[0]["worst"]) == 0.3 and float(rows[1]["worst"]) == 0.002  # worst of the three
+    assert rows[2]["case"] == "FR" and "FAILED" in rows[2]["within limits"]
+    assert report_optimal.task_label(items[1]) == "exact FF tm=3 robust 0.1"

@@ -69,6 +69,7 @@ class OcpSettings:
     degree: int = 3
     modes: int = 3  #: natural modes per sampled pose in the Ritz basis
     smooth_weight: float = 1e-3
+    robust: float = 0.0  #: δ > 0: minimise the mean residual energy of models with all frequencies x (1-δ, 1, 1+δ)
     max_iter: int = 3000
     tol: float = 1e-6
 
@@ -93,7 +94,9 @@ _ACCEPTABLE = {"ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 5, "ipopt.
 class _JerkProblem:
     """The condensed problem of :mod:`taperarm.shooting`: unknowns x = (jerks of joint 2, of joint 3),
     linear constraints g = G x (speeds and accelerations at every node and collocation point, the end
-    state), objective p0 E(x) + p1 J(x) with E the reduced model's terminal energy and J the jerk integral.
+    state), objective p0 E(x) + p1 J(x) with E the reduced model's terminal energy (with ``robust`` = δ > 0:
+    the mean over the models with every frequency x 1-δ, 1, 1+δ — the optimal-control analogue of ZVD/EI
+    shapers) and J the jerk integral.
 
     Hessian: Gauss-Newton.  E = ½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η is a sum of squares of the end state, so
     p0 (Dηᵀ Kr Dη + Dη̇ᵀ Mr Dη̇) + 2 p1 h c I (D: the end state's Jacobian in x) is positive semidefinite
@@ -143,13 +146,20 @@ class _JerkProblem:
             lo.append(np.array([move[q], 0.0, 0.0]))
             hi.append(lo[-1])
         G = np.vstack(rows)
-        eta, etad = shooting.elastic_end_state(red, grid, float(start[1]), jerks)
-        energy = reduced.terminal_energy(red, eta, etad, lib=ca)
+        delta = settings.robust
+        if not (0.0 <= delta < 0.5):
+            raise TaperarmError(f"robust frequency error must be in [0, 0.5), got {delta!r}")
+        models = [red] if delta == 0 else [reduced.with_frequencies_scaled(red, f) for f in (1 - delta, 1.0, 1 + delta)]
+        Mt = ca.DM(reduced.combine(red.mass, reduced.trig(red.phi_target)))
+        energy, H_energy = 0, 0
+        for m in models:  # the mean terminal energy over the models, and its Gauss-Newton Hessian
+            eta, etad = shooting.elastic_end_state(m, grid, float(start[1]), jerks)
+            energy = energy + reduced.terminal_energy(m, eta, etad, lib=ca) / len(models)
+            D_eta, D_rate = ca.jacobian(eta, x), ca.jacobian(etad, x)
+            H_energy = H_energy + (ca.mtimes([D_eta.T, ca.DM(m.stiffness), D_eta])
+                                   + ca.mtimes([D_rate.T, Mt, D_rate])) / len(models)
         jerk_cost = grid.h * c * ca.sumsqr(x)
         p, lam_f, lam_g = ca.MX.sym("p", 2), ca.MX.sym("lam_f"), ca.MX.sym("lam_g", G.shape[0])
-        D_eta, D_rate = ca.jacobian(eta, x), ca.jacobian(etad, x)
-        Mt = ca.DM(reduced.combine(red.mass, reduced.trig(red.phi_target)))
-        H_energy = ca.mtimes([D_eta.T, ca.DM(red.stiffness), D_eta]) + ca.mtimes([D_rate.T, Mt, D_rate])
         H_jerk = 2 * grid.h * c * ca.DM.eye(2 * Nc)
         hessians = [ca.Function(name, [x, p, lam_f, lam_g], [ca.triu(lam_f * (H + p[1] * H_jerk))])
                     for name, H in (("gauss_newton_hessian", p[0] * H_energy), ("jerk_hessian", 0))]

@@ -33,6 +33,7 @@ are the modal coordinates of the reduced problem at the target.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -186,6 +187,14 @@ def reduce(arm, phi_start: float, phi_target: float, modes: int = 3, poses: int 
     return ReducedModel(X, parts["mass"], {m: parts[f"v:{m}"] for m in VELOCITY},
                         {m: parts[f"p:{m}"] for m in POSITION}, {m: parts[f"f:{m}"] for m in LOAD}, Kr,
                         float(phi_target))
+
+
+def with_frequencies_scaled(red: ReducedModel, factor: float) -> ReducedModel:
+    """The same reduced model with every natural frequency times ``factor``: Kr (and the η term of the
+    equation that is Kr alone, ``position['1']``) times factor²; mass, gyroscopic terms, damping and loads
+    unchanged (for robust profiles: the model's frequencies known to ±δ)."""
+    position = dict(red.position, **{"1": red.position["1"] * factor**2})
+    return dataclasses.replace(red, position=position, stiffness=red.stiffness * factor**2)
 
 
 def target_frequencies_hz(red: ReducedModel) -> np.ndarray:

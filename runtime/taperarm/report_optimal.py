@@ -28,7 +28,9 @@ def _label(tm: float) -> str:
 def task_label(task: dict) -> str:
     """'exact FR tm=3' (a case) or 'minimum time exact FR' (the search): for progress and failure lines."""
     where = f"{task['model']} {task['case']}"
-    return f"minimum time {where}" if task["kind"] == "min_time" else f"{where} tm={task['tm']:g}"
+    if task["kind"] == "min_time":
+        return f"minimum time {where}"
+    return f"{where} tm={task['tm']:g}" + (f" robust {task['delta']:g}" if task["kind"] == "robust" else "")
 
 
 def tasks(cfg: dict) -> list[dict]:
@@ -40,6 +42,12 @@ def tasks(cfg: dict) -> list[dict]:
         out.append({"kind": "min_time", "system": cfg["system"], "model": mt["model"], "case": mt["case"],
                     "tm": float(mt["limits_tm"]), "rms_of": mt["rms_of"], "tolerance": float(mt["tolerance_s"]),
                     "tres": float(cfg["tres"]), "settings": settings})
+    rb = cfg.get("robust")
+    if rb:
+        for case in rb["cases"]:
+            out.append({"kind": "robust", "system": cfg["system"], "model": rb["model"], "case": case,
+                        "tm": float(rb["tm"]), "delta": float(rb["delta"]), "tres": float(cfg["tres"]),
+                        "settings": settings})
     figures = {(m, float(t)) for m in cfg["figure_models"] for t in cfg["figure_tm"]}
     for model in cfg["models"]:
         for tm in cfg["tm"]:
@@ -51,11 +59,15 @@ def tasks(cfg: dict) -> list[dict]:
 
 
 def _within(cand, limits) -> bool:
+    return _peaks_within(cand.peak_speed, cand.peak_accel, limits)
+
+
+def _peaks_within(speed, accel, limits) -> bool:
     def ok(peak, limit):
         limit = np.asarray(limit, float)
         return bool(np.all(np.asarray(peak) <= limit * (1 + WITHIN_SLACK) + WITHIN_SLACK))
 
-    return ok(cand.peak_speed, limits.speed) and ok(cand.peak_accel, limits.accel)
+    return ok(speed, limits.speed) and ok(accel, limits.accel)
 
 
 def compute_case(task: dict) -> dict:
@@ -70,6 +82,8 @@ def compute_case(task: dict) -> dict:
     settings = optimal.OcpSettings(**task["settings"])
     if task["kind"] == "min_time":
         return _min_time(task, arm, case, settings, t0)
+    if task["kind"] == "robust":
+        return _robust(task, arm, case, settings, t0)
     result = optimal.optimize_case(arm, case.start, case.move, task["tm"], tres=task["tres"], settings=settings)
     cands = []
     for c in result.candidates:
@@ -107,6 +121,62 @@ def _min_time(task, arm, case, settings, t0) -> dict:
             "status": str(res.solution.status), "search_s": time.perf_counter() - t1,
             "seconds": time.perf_counter() - t0,
             "limits": {"speed": list(limits.speed), "accel": list(limits.accel)}}
+
+
+def _robust(task, arm, case, settings, t0) -> dict:
+    """The nominal optimum, the robust optimum (``OcpSettings.robust`` = δ) and the baselines, each simulated
+    with the full model at frequencies x (1-δ, 1, 1+δ) (:func:`taperarm.system.with_frequencies_scaled`)."""
+    import dataclasses
+
+    from . import optimal
+    from .model import build_model
+    from .modal import first_natural_frequency
+    from .system import with_frequencies_scaled
+    from .transient import simulate_motion
+
+    delta, tm = task["delta"], task["tm"]
+    base = optimal.baseline_motions(arm, case.start, case.move, tm, first_natural_frequency(arm, *case.target))
+    limits = optimal.default_limits(base)
+    nominal = optimal.solve_ocp(arm, case.start, case.move, tm, limits, settings)
+    robust = optimal.solve_ocp(arm, case.start, case.move, tm, limits, dataclasses.replace(settings, robust=delta))
+    profiles = {"optimal": nominal.motion, f"optimal_robust_{delta:g}": robust.motion, **base}
+    factors = (1 - delta, 1.0, 1 + delta)
+    arms = [build_model(with_frequencies_scaled(arm.system, f), arm.model) for f in factors]
+    rms = {name: [float(simulate_motion(a, m, case.start, task["tres"]).rms_residual) for a in arms]
+           for name, m in profiles.items()}
+    within = {name: _peaks_within(*m.peaks(1e-4), limits) for name, m in profiles.items()}
+    return {"kind": "robust", "model": task["model"], "case": task["case"], "tm": tm, "delta": delta,
+            "label": f"{task['system']} {task['model']}", "factors": list(factors), "rms": rms, "within": within,
+            "status": [str(nominal.status), str(robust.status)],
+            "solve_s": [float(nominal.solve_time_s), float(robust.solve_time_s)], "seconds": time.perf_counter() - t0}
+
+
+def _render_robust(report, pairs) -> None:
+    items = [(t, r) for t, r in pairs if t["kind"] == "robust"]
+    if not items:
+        return
+    t0 = items[0][0]
+    report.heading("Robustness to a frequency error", level=3)
+    report.text(f"The profile optimised for the nominal model and the one optimised for frequencies known to "
+                f"±{100 * t0['delta']:g}% (`taperarm optimize --robust {t0['delta']:g}`: the mean residual energy of "
+                "the reduced models with every frequency x (1-δ, 1, 1+δ)), with the baselines, each simulated with "
+                "the full model whose frequencies are all scaled (Young's modulus and joint stiffnesses x factor²; "
+                f"{t0['system']} {t0['model']}, tm = {t0['tm']:g} s, the default limits).  RMS residual (m/s²).")
+    rows = []
+    for t, r in items:
+        if isinstance(r, BaseException):
+            rows.append([t["case"], None, None, None, None, None, f"FAILED: {_message(r)}"])
+            continue
+        for name, values in r["rms"].items():
+            rows.append([t["case"], name, *values, max(values), "yes" if r["within"][name] else "no"])
+    f = items[0][0]["delta"]
+    _md_table(report, "optimal_robust",
+              ["case", "profile", f"RMS at f x {1 - f:g}", "RMS at f x 1", f"RMS at f x {1 + f:g}", "worst",
+               "within limits"], rows, ["", "", ".4f", ".4f", ".4f", ".4f", ""])
+    done = [r for _, r in items if not isinstance(r, BaseException)]
+    if done:
+        report.text("Solve times (nominal, robust): " + "; ".join(
+            f"{r['case']} {r['solve_s'][0]:.1f} s, {r['solve_s'][1]:.1f} s" for r in done) + ".")
 
 
 def _message(exc: BaseException) -> str:
@@ -181,6 +251,7 @@ def render(report, cfg: dict, results: list) -> None:
     for t, r in pairs:
         if t["kind"] == "min_time":
             _render_min_time(report, t, r)
+    _render_robust(report, pairs)
     for t, r in cases:
         if isinstance(r, BaseException) or not t["signals"]:
             continue

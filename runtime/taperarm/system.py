@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
@@ -199,3 +199,14 @@ def load_system(name_or_path: str | Path) -> System:
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise TaperarmError(f"{where}: invalid TOML: {str(exc).splitlines()[0]}") from None
     return system_from_dict(data, where)
+
+
+def with_frequencies_scaled(system: System, factor: float) -> System:
+    """The system with every natural frequency x ``factor``: Young's modulus and both joint stiffnesses x
+    factor², masses and geometry unchanged (a model whose frequencies are off by a known ratio, for checking
+    how robust a motion profile is)."""
+    if not (math.isfinite(factor) and factor > 0):
+        raise TaperarmError(f"frequency scale factor must be > 0, got {factor!r}")
+    f2 = factor * factor
+    return replace(system, name=f"{system.name}@f x{factor:g}", E=system.E * f2, kmot2=system.kmot2 * f2,
+                   kmot3=system.kmot3 * f2)

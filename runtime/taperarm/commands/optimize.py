@@ -52,6 +52,9 @@ def add_arguments(p):
                    help="find the shortest tm (to 0.02 s, between the rigid-body bound and --tm) whose optimal "
                         "profile leaves RMS <= --rms")
     p.add_argument("--rms", type=float, default=None, help="RMS bound for --min-time (m/s^2)")
+    p.add_argument("--robust", type=float, default=0.0, metavar="DELTA",
+                   help="relative frequency error the profile must tolerate: minimise the mean residual energy of "
+                        "the model with every frequency x (1-DELTA, 1, 1+DELTA), e.g. 0.1 (default 0: nominal)")
     p.add_argument("--intervals", type=int, default=None,
                    help="OCP Radau intervals (a multiple of the solver's intervals per constant-jerk control "
                         "interval, 4; default the solver's)")
@@ -180,7 +183,7 @@ def summary(args, arm, case, result, limits_source, min_time=None) -> dict:
     out = {
         "system": arm.system.name, "model": arm.model, "case": case.name,
         "start_deg": list(case.start_deg), "move_deg": list(case.move_deg),
-        "tm": float(result.tm), "tres": float(args.tres),
+        "tm": float(result.tm), "tres": float(args.tres), "robust": float(args.robust),
         "solve_time_s": float(result.solution.solve_time_s), "solver_status": str(result.solution.status),
         "limits": {**_limits_deg(result.limits), "units": "deg/s, deg/s^2, deg/s^3", "default": limits_source},
         "candidates": [{"name": c.name, "rms_residual": float(c.rms_residual),
@@ -287,6 +290,8 @@ def run(args) -> int:
         raise TaperarmError(f"--rms must be > 0 m/s^2, got {args.rms:g}")
     if args.intervals is not None and (args.intervals < _control_every() or args.intervals % _control_every()):
         raise TaperarmError(f"--intervals must be a positive multiple of {_control_every()}, got {args.intervals}")
+    if not (math.isfinite(args.robust) and 0 <= args.robust < 0.5):
+        raise TaperarmError(f"--robust must be in [0, 0.5) (a relative frequency error), got {args.robust:g}")
     given = parse_limits(args.limits) if args.limits is not None else None
     plot = plot_path(args.plot)
     if plot is not None and plot.suffix.lower() != ".png":
@@ -303,8 +308,8 @@ def run(args) -> int:
     arm = build_model(args.system, model=args.model, elements=elements)
     limits, defaulted = _resolve_limits(given, arm, case, args.tm)
     _check_feasible(limits, case, args.tm)
-    settings = (optimal.OcpSettings(intervals=args.intervals, control_every=_control_every())
-                if args.intervals is not None else optimal.OcpSettings())
+    grid = {"intervals": args.intervals, "control_every": _control_every()} if args.intervals is not None else {}
+    settings = optimal.OcpSettings(robust=args.robust, **grid)
 
     min_time = None
     try:
