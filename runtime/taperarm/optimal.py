@@ -70,6 +70,8 @@ class OcpSettings:
     modes: int = 3  #: natural modes per sampled pose in the Ritz basis
     smooth_weight: float = 1e-3
     robust: float = 0.0  #: δ > 0: minimise the mean residual energy of models with all frequencies x (1-δ, 1, 1+δ)
+    #: "gauss-newton" (the default) or "limited-memory" (IPOPT's L-BFGS: the benchmark's reference)
+    hessian: str = "gauss-newton"
     max_iter: int = 3000
     tol: float = 1e-6
 
@@ -170,11 +172,16 @@ class _JerkProblem:
         """Minimise weights[0] E + weights[1] J from x0 (weights[0] = 0: J alone, a QP)."""
         params = ca.MX.sym("p", 2)
         f = params[1] * self.jerk_cost + (params[0] * self.energy if weights[0] else 0)
-        hessian = self.hessian if weights[0] else self.hessian_jerk  # a QP: no simulation Jacobian
         prob = {"x": self.x, "f": f, "g": self.g, "p": params}
         opts = {"print_time": False, "ipopt.print_level": int(os.environ.get("TAPERARM_IPOPT_PRINT", "0")),
                 "ipopt.sb": "yes", "ipopt.max_iter": settings.max_iter, "ipopt.tol": settings.tol,
-                "ipopt.bound_relax_factor": 0.0, "hess_lag": hessian, **_ACCEPTABLE}
+                "ipopt.bound_relax_factor": 0.0, **_ACCEPTABLE}
+        if settings.hessian == "limited-memory" and weights[0]:
+            opts["ipopt.hessian_approximation"] = "limited-memory"
+        elif settings.hessian in ("gauss-newton", "limited-memory"):
+            opts["hess_lag"] = self.hessian if weights[0] else self.hessian_jerk  # the QP: no simulation Jacobian
+        else:
+            raise TaperarmError(f"OCP Hessian must be 'gauss-newton' or 'limited-memory', got {settings.hessian!r}")
         solver = ca.nlpsol(name, "ipopt", prob, opts)
         sol = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg, p=list(weights))
         stats = solver.stats()
