@@ -10,6 +10,7 @@ import sys
 import numpy as np
 import pytest
 
+from taperarm import optimal
 from taperarm.cli import main
 from taperarm.commands.optimize import parse_limits
 from taperarm.errors import TaperarmError
@@ -17,7 +18,6 @@ from taperarm.model import build_model
 from taperarm.modal import first_natural_frequency
 from taperarm.transient import load_case, simulate_motion
 
-optimal = pytest.importorskip("taperarm.optimal")  # issue 5's solver (the lead's work in progress)
 
 
 # ------------------------------------------------------------------------------------------------ parsing

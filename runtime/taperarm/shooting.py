@@ -15,7 +15,8 @@
   values of η (the rates follow from the collocation derivative): :func:`interval_step`, an SX function
   chained over the intervals with ``mapaccum``.
 * **NLP.**  E(tm)/E_ref + w J/J_ref over the 2 Nc jerks with linear constraints: a small dense problem
-  (40 unknowns for the default grid) that IPOPT solves with the exact Hessian.  Putting the elastic states
+  (40 unknowns for the default grid) that IPOPT solves with a Gauss-Newton Hessian
+  (:class:`taperarm.optimal._JerkProblem`).  Putting the elastic states
   into the NLP as collocation unknowns instead (4000+ unknowns) made the KKT systems ill-conditioned
   through those stiff coordinates and IPOPT stalled (see the issue 5 notes in the README).
 """
