@@ -19,7 +19,6 @@ from taperarm.modal import first_natural_frequency
 from taperarm.transient import load_case, simulate_motion
 
 
-
 # ------------------------------------------------------------------------------------------------ parsing
 def test_parse_limits_values_and_per_joint():
     assert parse_limits("speed=60,accel=600") == {"speed": (60.0, 60.0), "accel": (600.0, 600.0)}
