@@ -43,6 +43,9 @@ from .transient import TransientResult, simulate_motion
 
 CANDIDATES = ("optimal", "trapezoid_k1", "trapezoid_k2", "trapezoid_k3", "trapezoid_k4", "poly7", "zv", "zvd", "ei")
 LIMIT_MARGIN = 0.999  #: the OCP keeps 0.1% inside the limits: the speed between grid points may peak slightly higher
+#: slack of :meth:`Limits.admit`, relative and absolute (rad/s, rad/s²): IPOPT meets bounds to ~1e-8, which matters
+#: for a zero limit (a joint that does not move), and the trapezoids that define the default limits meet them exactly
+WITHIN_SLACK = 1e-6
 
 
 @dataclass(frozen=True)
@@ -60,6 +63,14 @@ class Limits:
                 continue
             if len(v) != 2 or not all(np.isfinite(x) and x >= 0 for x in v):
                 raise TaperarmError(f"joint {name} limits must be two finite values >= 0, got {v!r}")
+
+    def admit(self, peak_speed, peak_accel) -> bool:
+        """Whether per-joint peak |speed| and |acceleration| respect the limits (to :data:`WITHIN_SLACK`)."""
+        def ok(peak, limit):
+            limit = np.asarray(limit, float)
+            return bool(np.all(np.asarray(peak) <= limit * (1 + WITHIN_SLACK) + WITHIN_SLACK))
+
+        return ok(peak_speed, self.speed) and ok(peak_accel, self.accel)
 
 
 @dataclass(frozen=True)
@@ -364,7 +375,7 @@ def minimum_time(arm, start, move, rms_bound: float, limits: Limits, tm_high: fl
     if not (np.isfinite(rms_bound) and rms_bound > 0):
         raise TaperarmError(f"RMS bound must be > 0 m/s^2, got {rms_bound!r}")
     if tm_low is None:
-        tm_low = max(_rigid_min_time(abs(m), s, a) for m, s, a in zip(move, limits.speed, limits.accel))
+        tm_low = max(rigid_min_time(m, s, a) for m, s, a in zip(move, limits.speed, limits.accel))
 
     def ok(tm):
         try:
@@ -387,7 +398,9 @@ def minimum_time(arm, start, move, rms_bound: float, limits: Limits, tm_high: fl
     return hi, best
 
 
-def _rigid_min_time(move: float, speed: float, accel: float) -> float:
+def rigid_min_time(move: float, speed: float, accel: float) -> float:
+    """Shortest time a rigid joint needs for ``move`` rad under speed/acceleration limits (bang-coast-bang)."""
+    move = abs(move)
     if move == 0:
         return 0.0
     if speed <= 0 or accel <= 0:

@@ -16,11 +16,6 @@ import numpy as np
 
 from .errors import TaperarmError
 
-#: slack of the within-limits test, relative and absolute (rad/s, rad/s²), as ``taperarm optimize``'s flag: the
-#: trapezoids define the default limits (they meet them exactly) and IPOPT meets bounds to ~1e-8
-WITHIN_SLACK = 1e-6
-
-
 def _label(tm: float) -> str:
     return f"{tm:g}".replace(".", "p")
 
@@ -58,18 +53,6 @@ def tasks(cfg: dict) -> list[dict]:
     return out
 
 
-def _within(cand, limits) -> bool:
-    return _peaks_within(cand.peak_speed, cand.peak_accel, limits)
-
-
-def _peaks_within(speed, accel, limits) -> bool:
-    def ok(peak, limit):
-        limit = np.asarray(limit, float)
-        return bool(np.all(np.asarray(peak) <= limit * (1 + WITHIN_SLACK) + WITHIN_SLACK))
-
-    return ok(speed, limits.speed) and ok(accel, limits.accel)
-
-
 def compute_case(task: dict) -> dict:
     """One work item, reduced to plain data for the report (an optimize_case or a minimum_time)."""
     from . import optimal
@@ -88,7 +71,7 @@ def compute_case(task: dict) -> dict:
     cands = []
     for c in result.candidates:
         d = {"name": c.name, "rms": float(c.rms_residual), "peak_speed": [float(x) for x in c.peak_speed],
-             "peak_accel": [float(x) for x in c.peak_accel], "within_limits": _within(c, result.limits)}
+             "peak_accel": [float(x) for x in c.peak_accel], "within_limits": result.limits.admit(c.peak_speed, c.peak_accel)}
         if task.get("signals"):
             d["t"], d["signal"] = np.asarray(c.t), np.asarray(c.signal)
         cands.append(d)
@@ -144,7 +127,7 @@ def _robust(task, arm, case, settings, t0) -> dict:
     arms = [build_model(with_frequencies_scaled(arm.system, f), arm.model) for f in factors]
     rms = {name: [float(simulate_motion(a, m, case.start, task["tres"]).rms_residual) for a in arms]
            for name, m in profiles.items()}
-    within = {name: _peaks_within(*m.peaks(1e-4), limits) for name, m in profiles.items()}
+    within = {name: limits.admit(*m.peaks(1e-4)) for name, m in profiles.items()}
     return {"kind": "robust", "model": task["model"], "case": task["case"], "tm": tm, "delta": delta,
             "label": f"{task['system']} {task['model']}", "factors": list(factors), "rms": rms, "within": within,
             "status": [str(nominal.status), str(robust.status)],

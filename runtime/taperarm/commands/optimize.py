@@ -101,19 +101,6 @@ def parse_limits(text: str) -> dict[str, tuple[float, float]]:
     return out
 
 
-def _rigid_min_time(move: float, speed: float, accel: float) -> float:
-    """Shortest time a rigid joint needs for ``move`` rad under speed/acceleration limits (bang-coast-bang)."""
-    move = abs(move)
-    if move == 0:
-        return 0.0
-    if speed <= 0 or accel <= 0:
-        return math.inf
-    t_acc = speed / accel
-    if accel * t_acc**2 >= move:
-        return 2 * math.sqrt(move / accel)
-    return 2 * t_acc + (move - accel * t_acc**2) / speed
-
-
 def _limits_deg(limits) -> dict:
     import numpy as np
 
@@ -147,13 +134,14 @@ def _check_feasible(limits, case, tm):
     import numpy as np
 
     from ..errors import TaperarmError
+    from ..optimal import rigid_min_time
 
     for j, (m, s, a) in enumerate(zip(case.move, limits.speed, limits.accel)):
         if m == 0:
             continue
         if s <= 0 or a <= 0 or (limits.jerk is not None and limits.jerk[j] <= 0):
             raise TaperarmError(f"joint {j + 2} must move {np.rad2deg(m):g} deg but a --limits value for it is 0")
-        t_min = _rigid_min_time(m, s, a)
+        t_min = rigid_min_time(m, s, a)
         if t_min > tm:
             raise TaperarmError(f"joint {j + 2} cannot move {abs(np.rad2deg(m)):g} deg in tm = {tm:g} s under speed "
                                 f"{np.rad2deg(s):g} deg/s, accel {np.rad2deg(a):g} deg/s^2 (a rigid arm needs "
@@ -161,21 +149,6 @@ def _check_feasible(limits, case, tm):
 
 
 # ------------------------------------------------------------------------------------------------ output
-#: slack of the within-limits flag, relative and absolute (rad/s, rad/s^2): IPOPT meets bounds to ~1e-8 (its
-#: bound_relax_factor), which matters for a zero limit (a joint that does not move)
-WITHIN_SLACK = 1e-6
-
-
-def _within(c, limits) -> bool:
-    import numpy as np
-
-    def ok(peak, limit):
-        limit = np.asarray(limit, float)
-        return bool(np.all(np.asarray(peak) <= limit * (1 + WITHIN_SLACK) + WITHIN_SLACK))
-
-    return ok(c.peak_speed, limits.speed) and ok(c.peak_accel, limits.accel)
-
-
 def summary(args, arm, case, result, limits_source, min_time=None) -> dict:
     """The JSON object of the command: units deg, deg/s, deg/s^2, m/s^2, s."""
     import numpy as np
@@ -189,7 +162,7 @@ def summary(args, arm, case, result, limits_source, min_time=None) -> dict:
         "candidates": [{"name": c.name, "rms_residual": float(c.rms_residual),
                         "peak_speed": [float(x) for x in np.rad2deg(c.peak_speed)],
                         "peak_accel": [float(x) for x in np.rad2deg(c.peak_accel)],
-                        "within_limits": _within(c, result.limits)} for c in result.candidates],
+                        "within_limits": result.limits.admit(c.peak_speed, c.peak_accel)} for c in result.candidates],
     }
     if min_time is not None:
         out["min_time"] = min_time
