@@ -36,10 +36,13 @@ BASIS = ("1", "cos", "sin", "cos2", "sin2")
 RIGID_TERMS = ("w2sq", "a2", "w3sq", "a3", "cos_w2sq", "sin_w2sq", "cos_a2", "sin_a2")
 
 
-def trig_basis(phi) -> np.ndarray:
-    """(1, cos φ, sin φ, cos 2φ, sin 2φ) (shape (5, *phi.shape))."""
-    phi = np.asarray(phi, float)
-    return np.stack([np.ones_like(phi), np.cos(phi), np.sin(phi), np.cos(2 * phi), np.sin(2 * phi)])
+def trig(phi, harmonics: int = 2, lib=np) -> list:
+    """(1, cos φ, sin φ, cos 2φ, sin 2φ, …) up to ``harmonics`` (2: the order of :data:`BASIS`), with numpy
+    or casadi."""
+    out = [1.0]
+    for h in range(1, harmonics + 1):
+        out += [lib.cos(h * phi), lib.sin(h * phi)]
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,10 +61,10 @@ class LinkAxesModel:
         return self.M.shape[1]
 
     def mass(self, phi: float) -> np.ndarray:
-        return np.tensordot(trig_basis(phi), self.M, axes=1)
+        return np.tensordot(np.array(trig(phi)), self.M, axes=1)
 
     def stiffness(self, phi: float) -> np.ndarray:
-        return np.tensordot(trig_basis(phi), self.K, axes=1)
+        return np.tensordot(np.array(trig(phi)), self.K, axes=1)
 
     @property
     def C(self) -> np.ndarray:

@@ -39,7 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .link_axes import LinkAxesModel, link_axes_model
+from . import link_axes
+from .link_axes import LinkAxesModel, link_axes_model, rigid_coefficients
 
 HARMONICS = 4  #: degree of the trigonometric polynomials in φ
 #: the monomials of the joint rates multiplying η̇, η and the load (ω, α of the links, absolute)
@@ -59,33 +60,33 @@ class ReducedModel:
     velocity: dict  #: monomial -> (2H+1, r, r): D_m
     position: dict  #: monomial -> (2H+1, r, r): S_m (S_1 = Kr, constant)
     load: dict  #: monomial -> (2H+1, r): F_m
-    stiffness: np.ndarray  #: (r, r) Kr = Xᵀ K_z X (no φ dependence)
     phi_target: float
 
     @property
     def size(self) -> int:
         return self.basis.shape[1]
 
-
-def trig(phi, lib=np, harmonics: int = HARMONICS) -> list:
-    """(1, cos φ, sin φ, cos 2φ, sin 2φ, …) up to ``harmonics``, with numpy or casadi."""
-    out = [1.0]
-    for h in range(1, harmonics + 1):
-        out += [lib.cos(h * phi), lib.sin(h * phi)]
-    return out
+    @property
+    def stiffness(self) -> np.ndarray:
+        """Kr = Xᵀ K_z X (r, r): the constant component of S_1 (no φ dependence)."""
+        return self.position["1"][0]
 
 
-def fourier_components(fn, harmonics: int = HARMONICS) -> np.ndarray:
-    """Exact Fourier coefficients (in :func:`trig` order) of a trigonometric polynomial fn(φ) of degree
-    <= ``harmonics``, from 4·harmonics equispaced samples (exact for degree < 2·harmonics)."""
+def trig(phi, lib=np) -> list:
+    """:func:`taperarm.link_axes.trig` up to :data:`HARMONICS`."""
+    return link_axes.trig(phi, HARMONICS, lib)
+
+
+def fourier_components(fn, harmonics: int = HARMONICS) -> dict:
+    """Exact Fourier coefficients (in :func:`trig` order, shape (2·harmonics+1, …)) of every array of the
+    dict fn(φ), each a trigonometric polynomial of degree <= ``harmonics``, from 4·harmonics equispaced
+    samples (exact for degree < 2·harmonics)."""
     N = 4 * harmonics
     phis = 2 * np.pi * np.arange(N) / N
-    samples = np.stack([fn(p) for p in phis])
-    out = [samples.mean(axis=0)]
-    for h in range(1, harmonics + 1):
-        out.append(2.0 / N * np.tensordot(np.cos(h * phis), samples, axes=1))
-        out.append(2.0 / N * np.tensordot(np.sin(h * phis), samples, axes=1))
-    return np.stack(out)
+    samples = [fn(p) for p in phis]
+    weights = np.stack([np.full(N, 1.0 / N)] + [2.0 / N * f(h * phis) for h in range(1, harmonics + 1)
+                                                for f in (np.cos, np.sin)])
+    return {k: np.tensordot(weights, np.stack([s[k] for s in samples]), axes=1) for k in samples[0]}
 
 
 def combine(X: np.ndarray, basis, lib=np) -> object:
@@ -121,10 +122,9 @@ def relative_matrices(lax: LinkAxesModel, phi: float) -> tuple[np.ndarray, np.nd
 def ritz_basis(arm, phis, modes: int = 3, drop: float = 1e-9) -> np.ndarray:
     """X (n, r) in relative coordinates: ``modes`` natural modes at each φ in ``phis`` (last: the target)."""
     lax = link_axes_model(arm)
-    Kz = relative_matrices(lax, phis[-1])[0]
-    vecs = [sla.eigh(Kz, relative_matrices(lax, float(p))[1], subset_by_index=[0, modes - 1])[1] for p in phis]
-    V = np.hstack(vecs)
-    Mt = relative_matrices(lax, phis[-1])[1]
+    mats = [relative_matrices(lax, float(p)) for p in phis]
+    Kz, Mt = mats[-1]  # K_z is the same at every φ
+    V = np.hstack([sla.eigh(Kz, M, subset_by_index=[0, modes - 1])[1] for _, M in mats])
     V = V / np.sqrt(np.einsum("ni,nm,mi->i", V, Mt, V))  # unit M-norm: the drop test compares directions
     G = V.T @ Mt @ V
     g, U = np.linalg.eigh(G)
@@ -143,7 +143,7 @@ def _projected_terms(lax: LinkAxesModel, X: np.ndarray, phi: float) -> dict:
     J1, J2 = lax.generator(1), lax.generator(2)
     E1, E2 = lax.translations(1), lax.translations(2)
     MT, CT = T.T @ M, T.T @ C
-    rho = {name: p for name, p in zip(("w2w2", "a2", "w3w3", "a3"), _rigid_patterns(lax, phi))}
+    rho = dict(zip(LOAD, _rigid_patterns(lax, phi)))
     return {
         "mass": MT @ T,
         "v:1": CT @ T,
@@ -162,11 +162,9 @@ def _projected_terms(lax: LinkAxesModel, X: np.ndarray, phi: float) -> dict:
 
 
 def _rigid_patterns(lax: LinkAxesModel, phi: float):
-    """Rigid nodal accelerations (link axes) per unit ω2², α2, ω3², α3 at φ (:mod:`taperarm.link_axes`)."""
-    P = dict(zip(("w2sq", "a2", "w3sq", "a3", "cos_w2sq", "sin_w2sq", "cos_a2", "sin_a2"), lax.patterns))
-    c, s = np.cos(phi), np.sin(phi)
-    return (P["w2sq"] + c * P["cos_w2sq"] + s * P["sin_w2sq"], P["a2"] + c * P["cos_a2"] + s * P["sin_a2"],
-            P["w3sq"], P["a3"])
+    """Rigid nodal accelerations (link axes) per unit ω2², α2, ω3², α3 at φ (the order of :data:`LOAD`):
+    the rigid-acceleration coefficients of :mod:`taperarm.link_axes` are linear in those four."""
+    return [lax.patterns.T @ rigid_coefficients(phi, *unit) for unit in np.eye(4)]
 
 
 def reduce(arm, phi_start: float, phi_target: float, modes: int = 3, poses: int = 3) -> ReducedModel:
@@ -175,26 +173,17 @@ def reduce(arm, phi_start: float, phi_target: float, modes: int = 3, poses: int 
     lax = link_axes_model(arm)
     phis = np.linspace(phi_start, phi_target, poses) if poses > 1 else np.array([phi_target])
     X = ritz_basis(arm, list(phis), modes)
-    terms = fourier_components(lambda p: np.concatenate([v.reshape(-1) for v in _projected_terms(lax, X, p).values()]))
-    names = list(_projected_terms(lax, X, phi_target).keys())
-    r = X.shape[1]
-    parts, at = {}, 0
-    for name in names:
-        size = r if name.startswith("f:") else r * r
-        parts[name] = terms[:, at:at + size].reshape((-1, r) if size == r else (-1, r, r))
-        at += size
-    Kr = X.T @ relative_matrices(lax, phi_target)[0] @ X
+    parts = fourier_components(lambda p: _projected_terms(lax, X, p))
     return ReducedModel(X, parts["mass"], {m: parts[f"v:{m}"] for m in VELOCITY},
-                        {m: parts[f"p:{m}"] for m in POSITION}, {m: parts[f"f:{m}"] for m in LOAD}, Kr,
+                        {m: parts[f"p:{m}"] for m in POSITION}, {m: parts[f"f:{m}"] for m in LOAD},
                         float(phi_target))
 
 
 def with_frequencies_scaled(red: ReducedModel, factor: float) -> ReducedModel:
-    """The same reduced model with every natural frequency times ``factor``: Kr (and the η term of the
-    equation that is Kr alone, ``position['1']``) times factor²; mass, gyroscopic terms, damping and loads
-    unchanged (for robust profiles: the model's frequencies known to ±δ)."""
-    position = dict(red.position, **{"1": red.position["1"] * factor**2})
-    return dataclasses.replace(red, position=position, stiffness=red.stiffness * factor**2)
+    """The same reduced model with every natural frequency times ``factor``: Kr (the η term ``position['1']``)
+    times factor²; mass, gyroscopic terms, damping and loads unchanged (for robust profiles: the model's
+    frequencies known to ±δ)."""
+    return dataclasses.replace(red, position=dict(red.position, **{"1": red.position["1"] * factor**2}))
 
 
 def target_frequencies_hz(red: ReducedModel) -> np.ndarray:
