@@ -83,6 +83,15 @@ class OcpSettings:
     robust: float = 0.0  #: δ > 0: minimise the mean residual energy of models with all frequencies x (1-δ, 1, 1+δ)
     #: "gauss-newton" (the default) or "limited-memory" (IPOPT's L-BFGS: the benchmark's reference)
     hessian: str = "gauss-newton"
+
+    def __post_init__(self):
+        if self.intervals % self.control_every:
+            raise TaperarmError(f"OCP intervals ({self.intervals}) must be a multiple of control_every "
+                                f"({self.control_every})")
+        if not (0.0 <= self.robust < 0.5):
+            raise TaperarmError(f"robust frequency error must be in [0, 0.5), got {self.robust!r}")
+        if self.hessian not in ("gauss-newton", "limited-memory"):
+            raise TaperarmError(f"OCP Hessian must be 'gauss-newton' or 'limited-memory', got {self.hessian!r}")
     max_iter: int = 3000
     tol: float = 1e-6
 
@@ -131,8 +140,6 @@ class _JerkProblem:
     @classmethod
     def build(cls, red, start, move, tm, limits: Limits, settings: OcpSettings) -> "_JerkProblem":
         N, c = settings.intervals, settings.control_every
-        if N % c:
-            raise TaperarmError(f"OCP intervals ({N}) must be a multiple of control_every ({c})")
         grid = shooting.Grid(tm, N, c, settings.degree)
         Nc = grid.controls
         x = ca.MX.sym("jerk", 2 * Nc)
@@ -160,8 +167,6 @@ class _JerkProblem:
             hi.append(lo[-1])
         G = np.vstack(rows)
         delta = settings.robust
-        if not (0.0 <= delta < 0.5):
-            raise TaperarmError(f"robust frequency error must be in [0, 0.5), got {delta!r}")
         models = [red] if delta == 0 else [reduced.with_frequencies_scaled(red, f) for f in (1 - delta, 1.0, 1 + delta)]
         Mt = ca.DM(reduced.combine(red.mass, reduced.trig(red.phi_target)))
         energy, H_energy = 0, 0
@@ -189,10 +194,8 @@ class _JerkProblem:
                 "ipopt.bound_relax_factor": 0.0, **_ACCEPTABLE}
         if settings.hessian == "limited-memory" and weights[0]:
             opts["ipopt.hessian_approximation"] = "limited-memory"
-        elif settings.hessian in ("gauss-newton", "limited-memory"):
-            opts["hess_lag"] = self.hessian if weights[0] else self.hessian_jerk  # the QP: no simulation Jacobian
         else:
-            raise TaperarmError(f"OCP Hessian must be 'gauss-newton' or 'limited-memory', got {settings.hessian!r}")
+            opts["hess_lag"] = self.hessian if weights[0] else self.hessian_jerk  # the QP: no simulation Jacobian
         solver = ca.nlpsol(name, "ipopt", prob, opts)
         sol = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg, p=list(weights))
         stats = solver.stats()

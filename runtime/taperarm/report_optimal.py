@@ -124,7 +124,7 @@ def _robust(task, arm, case, settings, t0) -> dict:
     robust = optimal.solve_ocp(arm, case.start, case.move, tm, limits, dataclasses.replace(settings, robust=delta))
     profiles = {"optimal": nominal.motion, f"optimal_robust_{delta:g}": robust.motion, **base}
     factors = (1 - delta, 1.0, 1 + delta)
-    arms = [build_model(with_frequencies_scaled(arm.system, f), arm.model) for f in factors]
+    arms = [arm if f == 1 else build_model(with_frequencies_scaled(arm.system, f), arm.model) for f in factors]
     rms = {name: [float(simulate_motion(a, m, case.start, task["tres"]).rms_residual) for a in arms]
            for name, m in profiles.items()}
     within = {name: limits.admit(*m.peaks(1e-4)) for name, m in profiles.items()}

@@ -85,17 +85,23 @@ def kinematic_map(grid: Grid, t: np.ndarray) -> np.ndarray:
 
 
 def interval_step(red: reduced.ReducedModel, grid: Grid) -> ca.Function:
-    """(η0, η̇0) at t_k, joint values (φ, ω2, α2, ω3, α3) at the d collocation points -> (η, η̇) at t_k+1.
+    """(η0, η̇0) at t_k, joint values (φ, ω2, α2, ω3, α3) at the d collocation points (5 d, point after
+    point) -> (η, η̇) at t_k+1.
 
     Collocation: η̇_j = Σ_i C_ij η_i / h, η̈_j = Σ_i C_ij η̇_i / h (i = 0..d), reduced equation at every
     point j = 1..d; linear in η_1..d, solved in closed form (SX)."""
     r, d, h = red.size, grid.degree, grid.h
     _, C, D = radau(d)
     e0 = ca.SX.sym("e0", 2 * r)
-    kin = ca.SX.sym("kin", 5, d)
+    kin_in = ca.SX.sym("kin", 5 * d)
+    kin = ca.reshape(kin_in, 5, d)
     eta = ca.SX.sym("eta", r, d)
+
+    def collocation_rates(etas):
+        return [e0[r:]] + [sum(C[i, j] * etas[i] for i in range(d + 1)) / h for j in range(1, d + 1)]
+
     etas = [e0[:r]] + [eta[:, j] for j in range(d)]
-    rates = [e0[r:]] + [sum(C[i, j] * etas[i] for i in range(d + 1)) / h for j in range(1, d + 1)]
+    rates = collocation_rates(etas)
     res = []
     for j in range(1, d + 1):
         acc = sum(C[i, j] * rates[i] for i in range(d + 1)) / h
@@ -106,9 +112,9 @@ def interval_step(red: reduced.ReducedModel, grid: Grid) -> ca.Function:
     b = ca.substitute(res, x, ca.DM.zeros(x.shape[0]))
     sol = ca.reshape(ca.solve(A, -b), r, d)
     etas = [e0[:r]] + [sol[:, j] for j in range(d)]
-    rates = [e0[r:]] + [sum(C[i, j] * etas[i] for i in range(d + 1)) / h for j in range(1, d + 1)]
+    rates = collocation_rates(etas)
     end = ca.vertcat(sum(D[i] * etas[i] for i in range(d + 1)), sum(D[i] * rates[i] for i in range(d + 1)))
-    return ca.Function("interval_step", [e0, kin], [end])
+    return ca.Function("interval_step", [e0, kin_in], [end])
 
 
 def elastic_end_state(red: reduced.ReducedModel, grid: Grid, start_phi3: float, jerks) -> tuple:
@@ -121,10 +127,6 @@ def elastic_end_state(red: reduced.ReducedModel, grid: Grid, start_phi3: float, 
     kin = ca.horzcat(start_phi3 + phi3, w2, a2, w2 + w3r, a2 + a3r).T  # (5, N d)
     N, d = grid.intervals, grid.degree
     kin = ca.reshape(kin, 5 * d, N)  # column k: the d points of interval k, 5 values each
-    step = interval_step(red, grid)
-    kin_in = ca.MX.sym("kin", 5 * d)
-    e_in = ca.MX.sym("e", 2 * red.size)
-    chained = ca.Function("step", [e_in, kin_in], [step(e_in, ca.reshape(kin_in, 5, d))]).mapaccum("simulate", N)
-    e_all = chained(ca.DM.zeros(2 * red.size), kin)
+    e_all = interval_step(red, grid).mapaccum("simulate", N)(ca.DM.zeros(2 * red.size), kin)
     end = e_all[:, N - 1]
     return end[:red.size], end[red.size:]
