@@ -7,6 +7,7 @@ import pytest
 from taperarm import transient
 from taperarm.cli import main
 from taperarm.errors import TaperarmError
+from taperarm.modal import first_natural_frequency
 from taperarm.model import build_model
 from taperarm.motion_file import COLUMNS, read_profile, save_motion, write_profile
 from taperarm.motions import poly7_motion, trapezoid_motion
@@ -42,7 +43,7 @@ def test_non_trapezoidal_motion(arm, tmp_path):
     acc = 84 * np.sqrt(5) / 25 * np.abs(move) / tm**2
     assert np.all(np.array(r.peak_accels) <= acc * (1 + 1e-12))
     assert r.peak_accels == pytest.approx(tuple(acc), rel=1.1e-4)
-    assert r.f1_target_hz == transient.first_natural_frequency(arm, *np.deg2rad([40.0, -60.0]))
+    assert r.f1_target_hz == first_natural_frequency(arm, *np.deg2rad([40.0, -60.0]))
     s = r.summary()
     assert s["tm"] == tm and "tacc" not in s and s["motion"] == "poly7"
     ref = simulate_motion(arm, m, (0.0, 0.0), tres=0.3, backend="reference")
@@ -58,8 +59,10 @@ def test_non_trapezoidal_motion(arm, tmp_path):
 def test_target_f1_is_cached_per_model_and_pose(arm, monkeypatch):
     case = transient.load_case("FS")
     f = transient.target_f1(arm, case)
-    assert f == transient.first_natural_frequency(arm, *case.target)  # the cache changes no digit
-    monkeypatch.setattr(transient, "first_natural_frequency", lambda *a: pytest.fail("not cached"))
+    assert f == first_natural_frequency(arm, *case.target)  # the cache changes no digit
+    import taperarm.modal
+
+    monkeypatch.setattr(taperarm.modal, "first_natural_frequency", lambda *a: pytest.fail("not cached"))
     assert transient.target_f1(arm, case) == f
     assert transient.target_f1(arm, case, thesis=True) == 3.3725  # the listing's typed value (A1, pose S)
 

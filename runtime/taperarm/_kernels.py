@@ -38,7 +38,8 @@ def cache_dir() -> Path:
     return Path(os.environ.get("TAPERARM_CACHE") or Path.home() / ".cache" / "taperarm")
 
 
-def _compiler() -> str | None:
+def compiler() -> str | None:
+    """The C compiler to use: $CC, else gcc, else cc (None: none found)."""
     return os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
 
 
@@ -74,7 +75,7 @@ def backend() -> tuple[str, dict[str, ca.Function]]:
     if os.environ.get("TAPERARM_NO_COMPILE") == "1":
         reason = "TAPERARM_NO_COMPILE=1"
     else:
-        cc = _compiler()
+        cc = compiler()
         if cc is None:
             reason = "no C compiler found"
         else:

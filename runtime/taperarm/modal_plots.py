@@ -6,18 +6,10 @@ import math
 import numpy as np
 
 from .io import atomic_path
+from .plots import pyplot
 from .mode_shapes import deformed_links, normalise_sign, tip_and_nodes_displacement_max
 from .model import ArmModel
 from .modal import ModalResult
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def pose_label(theta2: float, theta3: float) -> str:
@@ -29,7 +21,7 @@ def plot_mode_shapes(model: ArmModel, result: ModalResult, path, relative_amplit
     the arm's reach) over the undeformed arm, in the plane."""
     if result.shapes is None:
         raise ValueError("mode shapes were not computed")
-    plt = _pyplot()
+    plt = pyplot()
     count = result.shapes.shape[1]
     cols = min(count, 3)
     rows = math.ceil(count / cols)
@@ -62,7 +54,7 @@ def plot_mode_shapes(model: ArmModel, result: ModalResult, path, relative_amplit
 def plot_frequency_map(model: ArmModel, theta2: float, theta3_deg: np.ndarray, frequencies: np.ndarray,
                        path) -> None:
     """f1, f2, ... against theta3 (deg)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for k in range(frequencies.shape[1]):
         ax.plot(theta3_deg, frequencies[:, k], marker="o", ms=3, label=f"f{k + 1}")

@@ -32,7 +32,6 @@ import ctypes
 import functools
 import hashlib
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -293,16 +292,14 @@ def _run_numpy(plan: LinkFramePlan, F: np.ndarray, nload: int, nt: int, cphi, sp
 
 
 # ---------------------------------------------------------------------------------------------- C path
-def _compiler() -> str | None:
-    return os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
-
-
 @functools.lru_cache(maxsize=1)
 def _library():
     """ctypes handle of the compiled step loop, or None (no compiler / TAPERARM_NO_COMPILE=1)."""
     if os.environ.get("TAPERARM_NO_COMPILE") == "1":
         return None
-    cc = _compiler()
+    from ._kernels import compiler
+
+    cc = compiler()
     if cc is None:
         return None
     from ._kernels import cache_dir

@@ -6,7 +6,8 @@ import numpy as np
 from .io import atomic_path
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (no display needed)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -18,7 +19,7 @@ def _pyplot():
 def plot_signal(result, path) -> None:
     """Above: the whole sensor acceleration with the stop marked; below: the residual window; RMS in the
     caption (as the listings' figure 1)."""
-    plt = _pyplot()
+    plt = pyplot()
     first, last = result.window
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharey=True)
     ax1.plot(result.t, result.signal, color="tab:red", lw=1)
@@ -41,7 +42,7 @@ def plot_signal(result, path) -> None:
 
 def plot_table(table: dict, path, title: str = "") -> None:
     """RMS residual against k for every case (Figs. 5.21-5.22)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     for name, row in table.items():
         ax.plot(np.arange(1, len(row) + 1), row, marker="o", label=name)

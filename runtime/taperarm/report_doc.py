@@ -11,15 +11,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-
-def pyplot():
-    """matplotlib.pyplot on the Agg backend (no display needed)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from .plots import pyplot
 
 
 def fmt(value, digits: int = 4) -> str:

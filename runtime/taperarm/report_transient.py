@@ -79,7 +79,7 @@ def _deviation(report, name: str, dev, exp_col: str) -> None:
 
 
 def render(report, data: dict) -> None:
-    from .report_doc import pyplot
+    from .plots import pyplot
 
     t510, t511, t513 = table_5_10(), table_5_11(), table_5_13()
     report.heading("Table 5.10: sy1, tm = 3 s, RMS residual acceleration (m/s²)")

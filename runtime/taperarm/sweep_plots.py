@@ -13,19 +13,11 @@ import numpy as np
 
 from .errors import TaperarmError
 from .io import atomic_path
+from .plots import pyplot
 from .sweep_grid import DESIGN_DERIVED
 
 _FIXED = {"row", "case", "start_theta2_deg", "start_theta3_deg", "target_theta2_deg", "target_theta3_deg", "k", "tm",
           "f1_target_hz", "mass_kg", "rms_residual", "peak_speed_2", "peak_speed_3", "status"}
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _move_label(r) -> str:
@@ -48,7 +40,7 @@ def plot_views(rows: list[dict], prefix) -> list[Path]:
     ok = [r for r in rows if r.get("status") == "ok"]
     if not ok:
         raise TaperarmError("no finished rows with status ok to plot")
-    plt = _pyplot()
+    plt = pyplot()
     prefix = Path(prefix)
     stem = prefix.with_suffix("") if prefix.suffix == ".png" else prefix
     written = []

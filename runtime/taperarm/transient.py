@@ -125,13 +125,6 @@ def make_case(case: str | None = None, start=None, move=None) -> MotionCase:
     return MotionCase(case or "custom", s, m)
 
 
-def first_natural_frequency(model, theta2: float, theta3: float) -> float:
-    """f1 (Hz) of ``model`` at the pose (theta3 relative), from the modal analysis."""
-    from . import modal
-
-    return float(modal.first_natural_frequency(model, theta2, theta3))
-
-
 #: model -> {(theta2, theta3 relative) rad: f1 Hz}; dropped with the model
 _F1_CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
@@ -151,6 +144,8 @@ def target_f1(arm, case: MotionCase, thesis: bool = False) -> float:
     per_model = _F1_CACHE.setdefault(arm, {})
     key = tuple(float(x) for x in case.target)
     if key not in per_model:
+        from .modal import first_natural_frequency
+
         per_model[key] = first_natural_frequency(arm, *key)
     return per_model[key]
 

@@ -175,9 +175,9 @@ def plot_result(path, result, title: str) -> None:
     import numpy as np
 
     from ..io import atomic_path
-    from ..plots import _pyplot
+    from ..plots import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     names = ["optimal"]
     baselines = [c for c in result.candidates if c.name != "optimal"]
     if baselines:
