@@ -27,6 +27,15 @@ def fmt(value, digits: int = 4) -> str:
     return str(value)
 
 
+def _formatted(value, spec: str) -> str:
+    """A table cell with a format spec: numbers by ``spec``, text as is, missing/empty/non-finite as –."""
+    if value is None or value == "" or (isinstance(value, float) and not math.isfinite(value)):
+        return "–"
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return format(value, spec)
+    return str(value)
+
+
 class Report:
     def __init__(self, directory: Path, title: str):
         self.dir = Path(directory)
@@ -49,12 +58,20 @@ class Report:
         self._write(f"{name}.csv", buf.getvalue())
         return f"{name}.csv"
 
-    def table(self, name: str, header: list[str], rows: list[list], digits: int = 4, caption: str = "") -> None:
-        """A Markdown table in the report and ``<name>.csv`` with full precision."""
+    def table(self, name: str, header: list[str], rows: list[list], digits: int = 4, caption: str = "",
+              formats: list[str] | None = None) -> None:
+        """A Markdown table in the report and ``<name>.csv`` with full precision.  Cells: :func:`fmt` with
+        ``digits``, or with ``formats`` a format spec per column (``""``: text, left-aligned; missing,
+        empty or non-finite cells: an en dash)."""
         self.csv(name, header, rows)
-        md = ["| " + " | ".join(header) + " |",
-              "|" + "|".join("---" if i == 0 else "---:" for i in range(len(header))) + "|"]
-        md += ["| " + " | ".join(fmt(v, digits) for v in r) + " |" for r in rows]
+        if formats is None:
+            align = ["---"] + ["---:"] * (len(header) - 1)
+            cells = [[fmt(v, digits) for v in r] for r in rows]
+        else:
+            align = ["---" if not f else "---:" for f in formats]
+            cells = [[_formatted(v, f) for v, f in zip(r, formats)] for r in rows]
+        md = ["| " + " | ".join(header) + " |", "|" + "|".join(align) + "|"]
+        md += ["| " + " | ".join(r) + " |" for r in cells]
         self.parts.append("\n".join(md) + f"\n\n{caption + ' ' if caption else ''}(CSV: [{name}.csv]({name}.csv))\n")
 
     def figure(self, name: str, caption: str) -> Path:

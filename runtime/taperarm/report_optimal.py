@@ -153,9 +153,9 @@ def _render_robust(report, pairs) -> None:
         for name, values in r["rms"].items():
             rows.append([t["case"], name, *values, max(values), "yes" if r["within"][name] else "no"])
     f = items[0][0]["delta"]
-    _md_table(report, "optimal_robust",
+    report.table("optimal_robust",
               ["case", "profile", f"RMS at f x {1 - f:g}", "RMS at f x 1", f"RMS at f x {1 + f:g}", "worst",
-               "within limits"], rows, ["", "", ".4f", ".4f", ".4f", ".4f", ""])
+               "within limits"], rows, formats=["", "", ".4f", ".4f", ".4f", ".4f", ""])
     done = [r for _, r in items if not isinstance(r, BaseException)]
     if done:
         report.text("Solve times (nominal, robust): " + "; ".join(
@@ -165,20 +165,6 @@ def _render_robust(report, pairs) -> None:
 def _message(exc: BaseException) -> str:
     text = str(exc).strip()
     return text.splitlines()[0] if text else type(exc).__name__
-
-
-def _md_table(report, name: str, header: list[str], rows: list[list], formats: list[str]) -> None:
-    """``<name>.csv`` at full precision and a Markdown table with a format per column (None / '' cells: –)."""
-    report.csv(name, header, rows)
-
-    def cell(v, f):
-        if v is None or v == "" or (isinstance(v, float) and not np.isfinite(v)):
-            return "–"
-        return format(v, f) if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
-
-    md = ["| " + " | ".join(header) + " |", "|" + "|".join("---" if not f else "---:" for f in formats) + "|"]
-    md += ["| " + " | ".join(cell(v, f) for v, f in zip(r, formats)) + " |" for r in rows]
-    report.text("\n".join(md) + f"\n\n(CSV: [{name}.csv]({name}.csv))")
 
 
 def render(report, cfg: dict, results: list) -> None:
@@ -221,10 +207,10 @@ def render(report, cfg: dict, results: list) -> None:
         report.text(f"**FAILED: {len(failed)} of {len(cases)} case(s)** — `optimal.optimize_case` raised or overran "
                     "the time budget: " + "; ".join(f"{t['model']} {t['case']} tm = {t['tm']:g} s: `{m}`"
                                                      for t, m in failed))
-    _md_table(report, "optimal_profiles",
+    report.table("optimal_profiles",
               ["model", "case", "tm (s)", "optimal RMS", "best within limits", "RMS", "optimal / within (%)",
                "best of all", "RMS", "optimal / all (%)", "solve (s)", "solver status"], rows,
-              ["", "", "g", ".5f", "", ".4f", ".2f", "", ".4f", ".1f", ".1f", ""])
+              formats=["", "", "g", ".5f", "", ".4f", ".2f", "", ".4f", ".1f", ".1f", ""])
     if detail:
         name = report.csv("optimal_candidates", ["model", "case", "tm", "profile", "RMS residual (m/s^2)",
                                                  "peak speed 2 (rad/s)", "peak speed 3 (rad/s)",
@@ -269,10 +255,10 @@ def _render_min_time(report, t: dict, r) -> None:
         return
     sp, ac = (float(x) for x in np.rad2deg(r["limits"]["speed"])), (float(x) for x in np.rad2deg(r["limits"]["accel"]))
     report.text(what)
-    _md_table(report, "optimal_min_time",
+    report.table("optimal_min_time",
               ["model", "case", "limits of tm (s)", "speed limit 2 (deg/s)", "speed limit 3 (deg/s)",
                "accel limit 2 (deg/s²)", "accel limit 3 (deg/s²)", "bound from", "RMS bound", "tm_min (s)",
                "reduction vs tm (%)", "RMS at tm_min", "solver status", "search (s)"],
               [[t["model"], t["case"], t["tm"], *sp, *ac, r["rms_of"], r["rms_bound"], r["tm_min"],
                 100 * (1 - r["tm_min"] / t["tm"]), r["rms_at_tm_min"], r["status"], r["search_s"]]],
-              ["", "", "g", ".2f", ".2f", ".2f", ".2f", "", ".4f", ".3f", ".1f", ".4f", "", ".1f"])
+              formats=["", "", "g", ".2f", ".2f", ".2f", ".2f", "", ".4f", ".3f", ".1f", ".4f", "", ".1f"])
