@@ -64,7 +64,7 @@ def _frequencies_scaled(factor):
 def test_robust_profile_tolerates_a_ten_percent_frequency_error(arms):
     """FR, tm = 3 s: the profile optimised for frequencies known to ±10% (OcpSettings.robust = 0.1), on full
     models with every frequency x 0.9 and x 1.1, leaves at most a tenth of the nominal optimum's worst RMS
-    there (measured: 0.0040 / 0.0015 against 0.227 / 0.187 m/s²), and stays within 10% of the best
+    there (measured: 0.0041 / 0.0015 against 0.227 / 0.187 m/s²), and stays within 10% of the best
     baseline on the nominal model."""
     start, move = _case("FR")
     off = [_frequencies_scaled(f) for f in (0.9, 1.1)]
