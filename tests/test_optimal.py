@@ -50,16 +50,15 @@ def test_piecewise_jerk_motion_is_continuous_and_integrates_the_jerk():
 
 @pytest.mark.parametrize("poses", [3, 1])
 def test_reduced_model_predicts_the_full_models_residual_energy(poses):
-    """The Ritz-reduced model inside the OCP (Radau, 80 intervals) against the full model (Newmark,
-    dt = 2.5 ms) for the same minimum-jerk move FR in 3 s: residual elastic energy at tm.  Measured: 1.010 with
-    the 3-pose basis (6 vectors), 1.011 with the target's 3 modes alone."""
+    """The Ritz-reduced model inside the OCP (Radau, 80 intervals) against the full model (the converged
+    scheme) for the same minimum-jerk move FR in 3 s: residual elastic energy at tm."""
     arm = build_model("sy1", "exact", elements=(6, 12))
     start, move, tm = np.zeros(2), np.deg2rad([90.0, 170.0]), 3.0
     red = reduced.reduce(arm, 0.0, move[1], 3, poses=poses)
     limits = optimal.Limits((2.0, 3.0), (3.0, 5.0))
     motion, E_reduced = optimal.reduced_energy_of(red, start, move, tm, limits, optimal.OcpSettings())
     r = simulate_motion(arm, motion, tuple(start), full_history=True)
-    i = int(round(tm / arm.system.dt))
+    i = r.window[0]  # the sample at tm
     M, K, _ = arm.matrices(move[0], move[1])
     u, v = r.history.u[i], r.history.v[i]
     E_full = 0.5 * v @ M @ v + 0.5 * u @ K @ u

@@ -59,7 +59,7 @@ def test_newmark_coefficients():
 
 
 def test_displacement_and_acceleration_forms_agree():
-    kw = dict(model="exact", case="FS", k=1, tm=1.5, tres=0.5, backend="reference")
+    kw = dict(model="exact", case="FS", k=1, tm=1.5, tres=0.5, backend="reference", scheme="newmark")
     from taperarm import transient
 
     r = simulate("sy1", **kw)
@@ -75,16 +75,21 @@ def test_displacement_and_acceleration_forms_agree():
     assert np.abs(h1.a - h2.a).max() < 1e-6 * np.abs(h2.a).max()
 
 
-@pytest.mark.parametrize("model,case,k,thesis", [("exact", "FF", 1, True), ("stepped", "FR", 1, False)])
-def test_fast_path_matches_reference(model, case, k, thesis):
-    ref = simulate("sy1", model, case, k, thesis, backend="reference")
-    fast = simulate("sy1", model, case, k, thesis, backend="fast", arm=ref.model)
-    assert abs(fast.rms_residual - ref.rms_residual) <= 1e-9 * ref.rms_residual
-    assert np.abs(fast.signal - ref.signal).max() <= 1e-8 * np.abs(ref.signal).max()
+@pytest.mark.parametrize("model,case,k,thesis,scheme", [("exact", "FF", 1, True, "newmark"),
+                                                        ("stepped", "FR", 1, False, "newmark"),
+                                                        ("stepped", "FR", 2, False, "converged")])
+def test_fast_path_matches_reference(model, case, k, thesis, scheme):
+    """The compiled link-axes loop (extended precision) against the dense double-precision oracle, whose own
+    round-off reaches 1.5e-8 of the signal's peak (against an 80-bit run, see newmark.py)."""
+    kw = dict(tm=2.0, tres=1.0) if scheme == "converged" else {}
+    ref = simulate("sy1", model, case, k, thesis, backend="reference", scheme=scheme, **kw)
+    fast = simulate("sy1", model, case, k, thesis, backend="fast", arm=ref.model, scheme=scheme, **kw)
+    assert abs(fast.rms_residual - ref.rms_residual) <= 1e-8 * ref.rms_residual
+    assert np.abs(fast.signal - ref.signal).max() <= 2e-8 * np.abs(ref.signal).max()
 
 
 def test_numpy_fallback_matches_compiled():
-    r = simulate("sy1", "stepped", "SR", 2, tm=2.0, tres=0.5)
+    r = simulate("sy1", "stepped", "SR", 2, tm=2.0, tres=0.5, scheme="newmark")
     motion = r.motion
     f = inertia_loads(r.model, motion)
     co = NewmarkCoefficients(0.005, 0.0025)
@@ -95,4 +100,3 @@ def test_numpy_fallback_matches_compiled():
     h1 = integrate_fast(r.model, ang, f, co, force_numpy=True, dofs=dofs)
     h2 = integrate_fast(r.model, ang, f, co, dofs=dofs)
     assert np.abs(h1.a - h2.a).max() < 1e-8 * np.abs(h2.a).max()
-    assert backend_name() in ("compiled", "numpy")

@@ -1,4 +1,4 @@
-"""Physics checks of the transient analysis (issue 4 acceptance)."""
+"""Physics checks of the transient analysis."""
 import dataclasses
 
 import numpy as np
@@ -28,9 +28,10 @@ def ff_k1():
     return simulate("sy1", "stepped", "FF", 1)
 
 
-def test_halving_dt_changes_rms_below_1_percent(ff_k1):
+def test_halving_dt_changes_rms_within_the_error_estimate(ff_k1):
     r = simulate("sy1", "stepped", "FF", 1, dt=0.00125, arm=ff_k1.model)
-    assert abs(r.rms_residual - ff_k1.rms_residual) < 0.01 * ff_k1.rms_residual
+    assert abs(r.rms_residual - ff_k1.rms_residual) <= ff_k1.time_error_estimate
+    assert ff_k1.time_error_estimate < 1e-5 * ff_k1.rms_residual
 
 
 def test_doubling_elements_changes_rms_below_1_percent(ff_k1):
@@ -38,11 +39,20 @@ def test_doubling_elements_changes_rms_below_1_percent(ff_k1):
     assert abs(r.rms_residual - ff_k1.rms_residual) < 0.01 * ff_k1.rms_residual
 
 
-def test_stiff_limit_has_no_residual_vibration(ff_k1):
+def test_stiff_limit_has_no_residual_vibration():
+    """A smooth move (poly7: acceleration continuous, zero at both ends) of an arm 100 times stiffer in
+    frequency leaves a residual at least ten thousand times smaller (quasi-static following; measured: 6e-6 of
+    the flexible arm's 0.0213 m/s^2).  (A trapezoid is no stiff-limit check: its acceleration jump at
+    tm excites a free decay whose amplitude is the jump itself, whatever the stiffness.)"""
+    from taperarm.motions import poly7_motion
+    from taperarm.transient import load_case, simulate_motion
+
     base = load_system("sy1")
     stiff = dataclasses.replace(base, E=base.E * 1e4, kmot2=base.kmot2 * 1e4, kmot3=base.kmot3 * 1e4)
-    r = simulate(stiff, "stepped", "FF", 1)
-    assert r.rms_residual < 1e-3 * ff_k1.rms_residual
+    case = load_case("FF")
+    flexible, rigid = (simulate_motion(build_model(s, "stepped"), poly7_motion(3.0, case.move), case.start)
+                       for s in (base, stiff))
+    assert rigid.rms_residual < 1e-4 * flexible.rms_residual
 
 
 @pytest.mark.parametrize("case", ["FF", "FR"])
@@ -50,7 +60,7 @@ def test_free_vibration_at_target_f1(case):
     r = simulate("sy1", "exact", case, 1, tres=20.0)
     first = r.window[0]
     y = r.signal[first:] * np.hanning(r.signal.size - first)
-    dt = r.t[1] - r.t[0]
+    dt = 1.0 / r.sample_rate
     nfft = 1 << 20
     spec = np.abs(np.fft.rfft(y, nfft))
     freqs = np.fft.rfftfreq(nfft, dt)

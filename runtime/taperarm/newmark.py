@@ -73,11 +73,12 @@ class NewmarkHistory:
 
 def integrate_reference(model, relative_angles: tuple[np.ndarray, np.ndarray], loads: np.ndarray,
                         coeffs: NewmarkCoefficients, a_initial: np.ndarray | None = None,
-                        dofs=None, form: str = "acceleration") -> NewmarkHistory:
+                        dofs=None, form: str = "acceleration", u_initial: np.ndarray | None = None,
+                        v_initial: np.ndarray | None = None) -> NewmarkHistory:
     """The dense reference: rebuild M, K, C at every step from ``model.matrices`` and solve densely.
 
     ``relative_angles`` = (theta2, theta3 relative to link 1) per sample; ``loads`` (n_times, n_dofs);
-    zero initial displacement and velocity, initial acceleration ``a_initial`` (default 0).  ``loads`` may
+    initial displacement, velocity and acceleration ``u_initial``, ``v_initial``, ``a_initial`` (default 0).  ``loads`` may
     have fewer rows than there are samples: the rest is zero.
 
     ``form="acceleration"`` (default) solves ``(M + delta dt C + alpha dt^2 K) u''[n+1] = f - C v~ - K u~``
@@ -94,11 +95,9 @@ def integrate_reference(model, relative_angles: tuple[np.ndarray, np.ndarray], l
     n = loads.shape[1]
     dofs = np.arange(n) if dofs is None else np.asarray(dofs, int)
     a0, a1, a2, a3, a4, a5, a6, a7 = coeffs.a
-    u = np.zeros(n)
-    v = np.zeros(n)
-    a = np.zeros(n) if a_initial is None else np.array(a_initial, float)
+    u, v, a = (np.zeros(n) if x is None else np.array(x, float) for x in (u_initial, v_initial, a_initial))
     U, V, A = (np.zeros((nt, dofs.size)) for _ in range(3))
-    A[0] = a[dofs]
+    U[0], V[0], A[0] = u[dofs], v[dofs], a[dofs]
     al, de, dt = coeffs.alpha, coeffs.delta, coeffs.dt
     zero = np.zeros(n)
     for i in range(1, nt):

@@ -28,6 +28,7 @@ compiler the same algorithm runs in numpy (slower) — :func:`backend_name` says
 """
 from __future__ import annotations
 
+import collections
 import ctypes
 import functools
 import hashlib
@@ -129,14 +130,33 @@ def _assemble_link_axes(model, local: np.ndarray, entries, skip: int) -> np.ndar
     return out
 
 
-def build_plan(model, coeffs: NewmarkCoefficients) -> LinkFramePlan:
+@dataclass(frozen=True, eq=False)
+class _LinkAxesMatrices:
+    """The step-independent part of a plan: K and M in link axes, permuted (link 2's first element left
+    out), the permutation and that element's matrices."""
+
+    perm: np.ndarray
+    pos: np.ndarray
+    Kp: np.ndarray
+    Mp: np.ndarray
+    edofs: np.ndarray
+    ke: np.ndarray
+    me: np.ndarray
+    K: tuple  #: CSR of Kp
+    M: tuple  #: CSR of Mp
+
+
+_MATRICES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _link_axes_matrices(model) -> _LinkAxesMatrices:
+    """The :class:`_LinkAxesMatrices` of ``model``, built once per model."""
+    hit = _MATRICES.get(model)
+    if hit is not None:
+        return hit
     from . import assembly
 
     lay, sysm = model.layout, model.system
-    ra, rb = sysm.rayleigh_alpha, sysm.rayleigh_beta
-    al, de, dt = coeffs.alpha, coeffs.delta, coeffs.dt
-    cm = 1.0 + de * dt * ra
-    ck = de * dt * rb + al * dt * dt
     estar = lay.ne2  # link 2's first element
     Kr = _assemble_link_axes(model, model.k_local, assembly.joint_springs(lay, sysm), estar)
     Mr = _assemble_link_axes(model, model.m_local, assembly.point_masses(lay, sysm), estar)
@@ -147,7 +167,26 @@ def build_plan(model, coeffs: NewmarkCoefficients) -> LinkFramePlan:
     Kp, Mp = Kr[np.ix_(perm, perm)], Mr[np.ix_(perm, perm)]
     edofs = pos[model.element_dofs[estar]]
     assert edofs[0] == n - 2 and edofs[1] == n - 1
-    ke, me = model.k_local[estar], model.m_local[estar]
+    out = _LinkAxesMatrices(perm, pos, Kp, Mp, edofs, model.k_local[estar].copy(), model.m_local[estar].copy(),
+                            _csr(Kp), _csr(Mp))
+    _MATRICES[model] = out
+    return out
+
+
+def build_plan(model, coeffs: NewmarkCoefficients | None) -> LinkFramePlan:
+    """The plan of the step matrix S = cm M + ck K for ``coeffs`` (cm = 1 + delta dt a, ck = delta dt b +
+    alpha dt^2 with the Rayleigh a, b); ``None``: the mass plan, S = M (cm = 1, ck = 0)."""
+    lay, sysm = model.layout, model.system
+    ra, rb = sysm.rayleigh_alpha, sysm.rayleigh_beta
+    if coeffs is None:
+        cm, ck = 1.0, 0.0
+    else:
+        al, de, dt = coeffs.alpha, coeffs.delta, coeffs.dt
+        cm = 1.0 + de * dt * ra
+        ck = de * dt * rb + al * dt * dt
+    base = _link_axes_matrices(model)
+    perm, pos, Kp, Mp, edofs, ke, me = base.perm, base.pos, base.Kp, base.Mp, base.edofs, base.ke, base.me
+    n = perm.size
     se = cm * me + ck * ke
     S = cm * Mp + ck * Kp
     # the element's entries that do not touch the elbow's (u, v) are constant
@@ -168,8 +207,8 @@ def build_plan(model, coeffs: NewmarkCoefficients) -> LinkFramePlan:
     support = np.flatnonzero(np.any(Y0 != 0, axis=1) | np.any(Y1 != 0, axis=1))
     pairs1, pairs2 = (pos[p] for p in lay.node_pairs())
     return LinkFramePlan(
-        n=n, perm=perm, pos=pos, pairs1=pairs1, pairs2=pairs2, K=_csr(Kp), M=_csr(Mp) if ra != 0 else None,
-        edofs=edofs, ke=ke.copy(), me=me.copy(), L=_csr(Lstrict), D=D, support=support,
+        n=n, perm=perm, pos=pos, pairs1=pairs1, pairs2=pairs2, K=base.K, M=base.M if ra != 0 else None,
+        edofs=edofs, ke=ke, me=me, L=_csr(Lstrict), D=D, support=support,
         Y0=Y0[support].copy(), Y1=Y1[support].copy(), De0=S[nA:, nA:].copy(), se=se, cm=cm, ck=ck,
         rayleigh=(ra, rb), coeffs=coeffs)
 
@@ -177,11 +216,53 @@ def build_plan(model, coeffs: NewmarkCoefficients) -> LinkFramePlan:
 _PLANS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
+def mass_solve(plan: LinkFramePlan, phi: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve S(phi_k) x_k = rhs_k for a batch (k, n) of permuted link-axes vectors at the relative angles
+    ``phi`` (k,), with the bordered factorisation of ``plan`` (the module docstring; with the mass plan of
+    :func:`mass_plan`, S = M: the acceleration a load causes)."""
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import spsolve_triangular
+
+    n, nA = plan.n, plan.n - 2
+    L = sp.csr_matrix((plan.L[2], plan.L[1], plan.L[0]), shape=(nA, nA)) + sp.eye(nA, format="csr")
+    c, s = np.cos(phi), np.sin(phi)
+    R = np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], -2)  # (k, 2, 2), Eq. 2.12
+    Y = plan.Y0[None] + plan.Y1[None] @ R  # (k, ns, 2)
+    Dinv = 1.0 / plan.D[plan.support]
+    Sb = plan.De0[None] + np.swapaxes(R, 1, 2) @ plan.se[:2, :2] @ R - np.swapaxes(Y, 1, 2) @ (Y * Dinv[None, :, None])
+    z = spsolve_triangular(L, np.ascontiguousarray(rhs[:, :nA].T), lower=True, unit_diagonal=True)  # (nA, k)
+    w = z / plan.D[:, None]
+    zb = rhs[:, nA:] - np.einsum("ksj,sk->kj", Y, w[plan.support])
+    xb = np.linalg.solve(Sb, zb[..., None])[..., 0]
+    w[plan.support] -= np.einsum("ksj,kj->sk", Y, xb) * Dinv[:, None]
+    xa = spsolve_triangular(L.T.tocsr(), w, lower=False, unit_diagonal=True)
+    return np.concatenate([xa.T, xb], axis=1)
+
+
+_MASS_PLANS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def mass_plan(model) -> LinkFramePlan:
+    """The plan of S = M (link axes, permuted), built once per model."""
+    if model not in _MASS_PLANS:
+        _MASS_PLANS[model] = build_plan(model, None)
+    return _MASS_PLANS[model]
+
+
+#: plans kept per model (the converged scheme makes a few per move; a sweep makes many distinct steps)
+PLANS_PER_MODEL = 64
+
+
 def plan_for(model, coeffs: NewmarkCoefficients) -> LinkFramePlan:
-    """The cached :class:`LinkFramePlan` of ``model`` for ``coeffs``."""
-    per_model = _PLANS.setdefault(model, {})
-    if coeffs not in per_model:
+    """The cached :class:`LinkFramePlan` of ``model`` for ``coeffs`` (the most recent
+    :data:`PLANS_PER_MODEL` are kept)."""
+    per_model = _PLANS.setdefault(model, collections.OrderedDict())
+    if coeffs in per_model:
+        per_model.move_to_end(coeffs)
+    else:
         per_model[coeffs] = build_plan(model, coeffs)
+        while len(per_model) > PLANS_PER_MODEL:
+            per_model.popitem(last=False)
     return per_model[coeffs]
 
 
@@ -199,7 +280,7 @@ class _Recording:
     cols: tuple  #: per link: ((k, 2) columns of (u, v) pairs in ``rec_global``)
 
 
-def _recording(plan: LinkFramePlan, model, dofs: np.ndarray) -> _Recording:
+def recording_for(plan: LinkFramePlan, model, dofs: np.ndarray) -> _Recording:
     key = dofs.tobytes()
     hit = plan.recordings.get(key)
     if hit is not None:
@@ -238,7 +319,7 @@ def _last_load_row(loads: np.ndarray) -> int:
 
 # ---------------------------------------------------------------------------------------------- numpy path
 def _run_numpy(plan: LinkFramePlan, F: np.ndarray, nload: int, nt: int, cphi, sphi, d2, d3,
-               a_init: np.ndarray, rec: np.ndarray):
+               state: tuple[np.ndarray, np.ndarray, np.ndarray], rec: np.ndarray, jumps):
     import scipy.sparse as sp
 
     n, nA = plan.n, plan.n - 2
@@ -250,11 +331,9 @@ def _run_numpy(plan: LinkFramePlan, F: np.ndarray, nload: int, nt: int, cphi, sp
     LT = L.T.tocsr()
     from scipy.sparse.linalg import spsolve_triangular
 
-    u = np.zeros(n)
-    v = np.zeros(n)
-    a = a_init.copy()
+    u, v, a = (x.copy() for x in state)
     U, V, A = (np.zeros((nt, rec.size)) for _ in range(3))
-    A[0] = a[rec]
+    U[0], V[0], A[0] = u[rec], v[rec], a[rec]
     ed = plan.edofs
     for i in range(1, nt):
         ut = u + dt * v + (0.5 - al) * dt * dt * a
@@ -288,7 +367,10 @@ def _run_numpy(plan: LinkFramePlan, F: np.ndarray, nload: int, nt: int, cphi, sp
         u = ut + al * dt * dt * a
         v = vt + de * dt * a
         U[i], V[i], A[i] = u[rec], v[rec], a[rec]
-    return U, V, A
+        hit = np.flatnonzero(jumps[0] == i)
+        if hit.size:
+            a = a + jumps[1][hit[0]]
+    return U, V, A, (u, v, a)
 
 
 # ---------------------------------------------------------------------------------------------- C path
@@ -336,11 +418,12 @@ def backend_name() -> str:
 class _Args(ctypes.Structure):
     _fields_ = [(name, ctypes.c_void_p) for name in (
         "Kp", "Ki", "Kx", "Mp", "Mi", "Mx", "Lp", "Li", "Lx", "D", "edofs", "ke", "me", "se", "De0",
-        "support", "Y0", "Y1", "pairs1", "pairs2", "perm", "F", "cphi", "sphi", "d2", "d3", "a_init", "rec",
-        "U", "V", "A", "work")] + [
+        "support", "Y0", "Y1", "pairs1", "pairs2", "perm", "F", "cphi", "sphi", "d2", "d3", "a_init", "u_init",
+        "v_init", "rec",
+        "U", "V", "A", "work", "jump_at", "jump_da")] + [
         ("n", ctypes.c_long), ("nsupport", ctypes.c_long), ("npairs1", ctypes.c_long),
         ("npairs2", ctypes.c_long), ("nload", ctypes.c_long), ("nt", ctypes.c_long), ("nrec", ctypes.c_long),
-        ("has_mass", ctypes.c_long),
+        ("has_mass", ctypes.c_long), ("njump", ctypes.c_long),
         ("alpha", ctypes.c_double), ("delta", ctypes.c_double), ("dt", ctypes.c_double),
         ("ra", ctypes.c_double), ("rb", ctypes.c_double)]
 
@@ -364,9 +447,10 @@ def _constant_c_args(plan: LinkFramePlan) -> tuple:
     return plan.c_args[0]
 
 
-def _run_c(fn, plan: LinkFramePlan, F, nload, nt, cphi, sphi, d2, d3, a_init, rec):
+def _run_c(fn, plan: LinkFramePlan, F, nload, nt, cphi, sphi, d2, d3, state, rec, jumps):
     """The compiled step loop; ``F`` (nload, n) in link axes and *global* DOF order (the loop gathers
-    through ``perm``)."""
+    through ``perm``); ``state`` = (u, v, a) at step 0 in permuted link axes.  Returns the records and the
+    final state."""
     n = plan.n
     keep = []
 
@@ -377,20 +461,53 @@ def _run_c(fn, plan: LinkFramePlan, F, nload, nt, cphi, sphi, d2, d3, a_init, re
 
     U, V, A = (np.empty((nt, rec.size)) for _ in range(3))
     work = np.empty(8 * n + 64)
+    jump_at, jump_da = jumps
     args = _Args(
         *_constant_c_args(plan),
-        arr(F if F.size else np.zeros((1, n))), arr(cphi), arr(sphi), arr(d2), arr(d3), arr(a_init),
-        arr(rec, np.int64), _ptr(U), _ptr(V), _ptr(A), _ptr(work),
+        arr(F if F.size else np.zeros((1, n))), arr(cphi), arr(sphi), arr(d2), arr(d3), arr(state[2]),
+        arr(state[0]), arr(state[1]), arr(rec, np.int64), _ptr(U), _ptr(V), _ptr(A), _ptr(work),
+        arr(jump_at if jump_at.size else np.zeros(1), np.int64), arr(jump_da if jump_da.size else np.zeros(1)),
         n, plan.support.size, len(plan.pairs1), len(plan.pairs2), nload, nt, rec.size,
-        1 if plan.M is not None else 0,
+        1 if plan.M is not None else 0, jump_at.size,
         plan.coeffs.alpha, plan.coeffs.delta, plan.coeffs.dt, plan.rayleigh[0], plan.rayleigh[1])
     status = fn(ctypes.byref(args))
     if status != 0:
         raise RuntimeError(f"newmark_link_axes failed (status {status})")
-    return U, V, A
+    return U, V, A, (work[:n].copy(), work[n:2 * n].copy(), work[2 * n:3 * n].copy())
 
 
 # ---------------------------------------------------------------------------------------------- API
+def joint_increments(theta: np.ndarray) -> np.ndarray:
+    """(nt, 2) (cos, sin) of the increments theta[i] - theta[i-1] ((1, 0) at i = 0 and where it is zero)."""
+    d = np.zeros((theta.size, 2))
+    d[:, 0] = 1.0
+    inc = np.diff(theta)
+    d[1:, 0], d[1:, 1] = np.cos(inc), np.sin(inc)
+    d[1:][inc == 0] = (1.0, 0.0)
+    return d
+
+
+def run_steps(model, plan: LinkFramePlan, theta2: np.ndarray, theta3: np.ndarray, F: np.ndarray,
+              state: tuple[np.ndarray, np.ndarray, np.ndarray], rec: np.ndarray, force_numpy: bool = False,
+              jumps: tuple[np.ndarray, np.ndarray] | None = None):
+    """The step loop over the samples (theta2, theta3 absolute) from ``state`` = (u, v, a) at sample 0 (permuted
+    link axes of that sample); ``F`` (nload <= nt, n) link-axes loads in global DOF order (zero beyond);
+    ``jumps`` = (sample indices, (k, n) permuted accelerations): after those samples the acceleration jumps
+    (a switching instant).  Returns the link-axes records (U, V, A) of the permuted positions ``rec`` (the
+    accelerations before a jump) and the final state."""
+    nload = _last_load_row(F)
+    rel = theta3 - theta2
+    if jumps is None:
+        jumps = (np.zeros(0, np.int64), np.zeros((0, plan.n)))
+    jumps = (np.ascontiguousarray(jumps[0], np.int64), np.ascontiguousarray(jumps[1], float))
+    args = (plan, F[:nload], nload, theta2.size, np.cos(rel), np.sin(rel), joint_increments(theta2),
+            joint_increments(theta3), tuple(np.ascontiguousarray(x, float) for x in state), rec, jumps)
+    fn = None if force_numpy else _library()
+    if fn is None:
+        return _run_numpy(args[0], args[1][:, plan.perm], *args[2:])
+    return _run_c(fn, *args)
+
+
 def integrate_fast(model, relative_angles: tuple[np.ndarray, np.ndarray], loads: np.ndarray,
                    coeffs: NewmarkCoefficients, a_initial: np.ndarray | None = None, dofs=None,
                    force_numpy: bool = False, link_axes_loads: bool = False) -> NewmarkHistory:
@@ -400,31 +517,22 @@ def integrate_fast(model, relative_angles: tuple[np.ndarray, np.ndarray], loads:
     are already in link axes (:func:`taperarm.loads.link_axes_inertia_loads`)."""
     theta2, rel = (np.asarray(x, float) for x in relative_angles)
     theta3 = theta2 + rel
-    nt = theta2.size
     n = loads.shape[1]
     dofs = np.arange(n) if dofs is None else np.asarray(dofs, int)
     plan = plan_for(model, coeffs)
-    recording = _recording(plan, model, dofs)
+    recording = recording_for(plan, model, dofs)
     nload = _last_load_row(loads)
     F = loads[:nload] if link_axes_loads else rotate_node_pairs(model, loads[:nload], theta2[:nload], theta3[:nload])
-    cphi, sphi = np.cos(rel), np.sin(rel)
-    d2 = np.zeros((nt, 2))
-    d3 = np.zeros((nt, 2))
-    d2[:, 0] = 1.0
-    d3[:, 0] = 1.0
-    inc2, inc3 = np.diff(theta2), np.diff(theta3)
-    d2[1:, 0], d2[1:, 1] = np.cos(inc2), np.sin(inc2)
-    d3[1:, 0], d3[1:, 1] = np.cos(inc3), np.sin(inc3)
-    d2[1:][inc2 == 0] = (1.0, 0.0)
-    d3[1:][inc3 == 0] = (1.0, 0.0)
     a0 = np.zeros(n) if a_initial is None else np.asarray(a_initial, float)
     a0 = rotate_node_pairs(model, a0[None, :], theta2[:1], theta3[:1])[0][plan.perm]
-    fn = None if force_numpy else _library()
-    if fn is None:
-        U, V, A = _run_numpy(plan, F[:, plan.perm], nload, nt, cphi, sphi, d2, d3, a0, recording.rec)
-    else:
-        U, V, A = _run_c(fn, plan, F, nload, nt, cphi, sphi, d2, d3, a0, recording.rec)
+    U, V, A, _ = run_steps(model, plan, theta2, theta3, F, (np.zeros(n), np.zeros(n), a0), recording.rec,
+                           force_numpy)
+    return from_link_axes(recording, (U, V, A), theta2, theta3)
+
+
+def from_link_axes(recording: "_Recording", records, theta2: np.ndarray, theta3: np.ndarray) -> NewmarkHistory:
+    """The requested DOFs' global-axes history from link-axes records (U, V, A) of ``recording``."""
     trig = ((np.cos(theta2), np.sin(theta2)), (np.cos(theta3), np.sin(theta3)))
-    U, V, A = (_from_link_axes_columns(recording, X, trig) for X in (U, V, A))
+    U, V, A = (_from_link_axes_columns(recording, X, trig) for X in records)
     sel = recording.sel
-    return NewmarkHistory(dofs, U[:, sel], V[:, sel], A[:, sel])
+    return NewmarkHistory(recording.rec_global[sel], U[:, sel], V[:, sel], A[:, sel])

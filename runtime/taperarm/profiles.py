@@ -98,6 +98,39 @@ def explicit_profile(tacc: float | None, tcon: float | None, tdec: float | None,
     return profile
 
 
+PHASES = ("acceleration", "constant", "deceleration")
+
+
+def phase_state(profile: TrapezoidalProfile, move: float, t, phase: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(angle, speed, acceleration) of one phase of Table 2.2, its formulas applied at every ``t`` (also at
+    and beyond the phase's ends): the smooth piece a time integrator evaluates on its closed interval, so
+    that a step ending on a switching instant sees the limit from inside the phase."""
+    t = np.asarray(t, dtype=float)
+    w0 = profile.peak_speed(move)
+    one = np.ones_like(t)
+    if phase == "acceleration":
+        return w0 * t**2 / (2 * profile.tacc), w0 * t / profile.tacc, w0 / profile.tacc * one
+    if phase == "constant":
+        return w0 * profile.tacc / 2 + w0 * (t - profile.tacc), w0 * one, 0.0 * one
+    if phase == "deceleration":
+        tb = profile.tm - t
+        return move - w0 * tb**2 / (2 * profile.tdec), w0 * tb / profile.tdec, -w0 / profile.tdec * one
+    raise ValueError(f"unknown trapezoid phase {phase!r} (choose from {', '.join(PHASES)})")
+
+
+def switching_times(profile: TrapezoidalProfile) -> tuple[float, ...]:
+    """The instants inside (0, tm) where the acceleration jumps: tacc and, with a constant-speed phase,
+    tacc + tcon."""
+    return (profile.tacc,) if profile.tcon == 0 else (profile.tacc, profile.tacc + profile.tcon)
+
+
+def phase_at(profile: TrapezoidalProfile, t: float) -> str:
+    """The phase holding the time ``t`` inside (0, tm) (for a time strictly inside a phase)."""
+    if t < profile.tacc:
+        return "acceleration"
+    return "constant" if t < profile.tacc + profile.tcon else "deceleration"
+
+
 def profile_state(profile: TrapezoidalProfile, move: float, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(angle, speed, acceleration) of a motor moving ``move`` rad at times ``t`` (Table 2.2).
 

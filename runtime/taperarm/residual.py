@@ -10,6 +10,8 @@
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .dofs import DofLayout
@@ -64,3 +66,47 @@ def residual_rms(signal: np.ndarray, window: tuple[int, int]) -> float:
         raise TaperarmError(f"residual window [{first}, {last}] outside the {signal.size} samples")
     y = signal[first:last + 1]
     return float(np.sqrt(np.mean(y * y)))
+
+
+# ------------------------------------------------------------------------------------------------ sensor point
+def hermite(xi: float) -> np.ndarray:
+    """Cubic Hermite shape functions (N1, N2/L, N3, N4/L) of the transverse displacement at xi = x/L."""
+    return np.array([1 - 3 * xi**2 + 2 * xi**3, xi - 2 * xi**2 + xi**3, 3 * xi**2 - 2 * xi**3, -xi**2 + xi**3])
+
+
+@dataclass(frozen=True)
+class SensorPoint:
+    """The accelerometer at its stated distance from the tip: link 2's element holding it (its six global
+    DOFs u1, v1, th1, u2, v2, th2), the local coordinate xi in [0, 1] and the element length."""
+
+    dofs: tuple[int, ...]
+    xi: float
+    length: float
+
+
+def sensor_point(layout: DofLayout, sensor_distance: float, link2_length: float) -> SensorPoint:
+    """The :class:`SensorPoint` ``sensor_distance`` inboard of the tip (link 2's elements are equal)."""
+    if not 0 <= sensor_distance <= link2_length:
+        raise TaperarmError(f"sensor distance {sensor_distance!r} m is outside link 2 (0 .. {link2_length!r} m)")
+    he = link2_length / layout.ne3
+    x = (link2_length - sensor_distance) / he
+    k = min(int(np.floor(x)), layout.ne3 - 1)
+    dofs = tuple(int(d) for d in layout.element_dofs(layout.ne2 + k))
+    return SensorPoint(dofs, float(x - k), he)
+
+
+def point_signal(point: SensorPoint, nodal: np.ndarray, theta3: np.ndarray, theta3_final: float) -> np.ndarray:
+    """The sensor point's vector history (e.g. acceleration) projected on the final normal of link 2.
+
+    ``nodal`` (nt, 6): the global-axes values of ``point.dofs``; ``theta3`` (nt,) link 2's absolute angle at
+    each sample.  In link 2's axes the axial component is interpolated linearly, the transverse one with the
+    Hermite functions of the element's (v, theta) (the shape functions of the mass matrix), then the point's
+    vector is projected on the normal to link 2's final direction (as :func:`sensor_signal`)."""
+    c, s = np.cos(theta3), np.sin(theta3)
+    p1, q1 = c * nodal[:, 0] + s * nodal[:, 1], -s * nodal[:, 0] + c * nodal[:, 1]
+    p2, q2 = c * nodal[:, 3] + s * nodal[:, 4], -s * nodal[:, 3] + c * nodal[:, 4]
+    H = hermite(point.xi)
+    axial = (1 - point.xi) * p1 + point.xi * p2
+    trans = H[0] * q1 + H[1] * point.length * nodal[:, 2] + H[2] * q2 + H[3] * point.length * nodal[:, 5]
+    nc, ns = final_normal(theta3_final)
+    return axial * (c * nc + s * ns) + trans * (-s * nc + c * ns)

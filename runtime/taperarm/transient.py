@@ -37,7 +37,7 @@ import scipy.linalg
 from . import residual
 from .errors import TaperarmError
 from .kinematics import RigidMotion
-from .motions import JointMotion, rigid_motion_of, trapezoid_motion
+from .motions import JointMotion, grid_rigid_motion, trapezoid_motion
 from .newmark import NewmarkCoefficients, NewmarkHistory, integrate_reference
 from .profiles import TrapezoidalProfile, deceleration_time_profile
 
@@ -171,6 +171,10 @@ class TransientResult:
     motion: RigidMotion = field(repr=False)  #: the sampled rigid motion (absolute link angles)
     model: object = field(repr=False)
     joint_motion: JointMotion = field(repr=False, default=None)  #: the motor command that was simulated
+    scheme: str = "converged"  #: the time scheme: "converged" (default) or "newmark" (the thesis scheme)
+    time_error_estimate: float | None = None  #: converged scheme: estimated |error| of rms_residual (m/s^2)
+    step: float | None = None  #: the time step of the reported motion-phase samples (s)
+    sample_rate: float | None = None  #: converged scheme: the residual window's sampling rate (Hz)
 
     @property
     def tm(self) -> float:
@@ -207,31 +211,54 @@ class TransientResult:
             "peak_speed_2": self.peak_speeds[0], "peak_speed_3": self.peak_speeds[1],
             "peak_accel_2": self.peak_accels[0], "peak_accel_3": self.peak_accels[1],
             "residual_window_s": [float(self.t[first]), float(self.t[last])],
-            "dt": float(self.t[1] - self.t[0]), "n_steps": int(self.t.size - 1),
+            "scheme": self.scheme, "time_error_estimate": self.time_error_estimate,
+            "dt": self.step, "sample_rate_hz": self.sample_rate, "n_samples": int(self.t.size),
         }
 
 
 @functools.lru_cache(maxsize=32)
 def _recorded_dofs(layout, sensor_distance: float, link2_length: float) -> np.ndarray:
     su, sv = residual.sensor_dofs(layout, sensor_distance, link2_length)
+    point = residual.sensor_point(layout, sensor_distance, link2_length)
     tu, tv, _ = layout.tip
     out = np.array(sorted({su, sv, tu, tv, layout.shoulder_rotation, layout.elbow_rotation_link1,
-                           layout.elbow_rotation_link2}))
+                           layout.elbow_rotation_link2, *point.dofs}))
     out.flags.writeable = False
     return out
 
 
 def recorded_dofs(model) -> np.ndarray:
-    """The DOFs every run records: sensor and tip (u, v), shoulder and both elbow rotations."""
+    """The DOFs every run records: the sensor node and the sensor point's element, the tip (u, v), the shoulder
+    and both elbow rotations."""
     s = model.system
     return _recorded_dofs(model.layout, s.sensor_distance, s.link2.length)
 
 
-def _check_run_options(backend: str, tres: float) -> None:
+SCHEMES = ("converged", "newmark")
+
+#: in the converged scheme, the modes with w h > QUASI_STATIC_CUT (h the finest step; for sy1 at dt = 2.5 ms
+#: above 25 kHz: the axial modes of short elements) enter the residual phase with their quasi-static state at
+#: tm (:func:`taperarm.free_vibration.quasi_static`).  Measured: with the cut at w h = pi (800 Hz) the
+#: quasi-static approximation itself moves FS k = 1 by 1.3e-6 relative; without a cut the round-off of the
+#: stiffest modes, times w^2, moves the k = 2 cells by 1.5e-9 under a 1e-12 s shift of the switching times;
+#: at 100 neither shows (1e-10).
+QUASI_STATIC_CUT = 100.0
+
+
+def _check_run_options(backend: str, tres: float, scheme: str = "converged") -> None:
     if backend not in BACKENDS:
         raise TaperarmError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
+    if scheme not in SCHEMES:
+        raise TaperarmError(f"unknown time scheme {scheme!r} (choose from {', '.join(SCHEMES)})")
     if not (np.isfinite(tres) and tres > 0):
         raise TaperarmError(f"residual window tres must be > 0 s, got {tres!r}")
+
+
+def _positive(value, what: str) -> float:
+    value = float(value)
+    if not (np.isfinite(value) and value > 0):
+        raise TaperarmError(f"{what} must be > 0, got {value!r}")
+    return value
 
 
 def _sampled_peaks(motion: JointMotion, t: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -249,24 +276,125 @@ def _trapezoid_peaks(profile: TrapezoidalProfile, move) -> tuple[tuple[float, fl
     return speeds, tuple(abs(w) / min(profile.tacc, profile.tdec) for w in speeds)
 
 
+@dataclass(frozen=True, eq=False)
+class _Run:
+    """What a time scheme returns: samples, the sensor signal, the residual window and history."""
+
+    t: np.ndarray
+    signal: np.ndarray
+    window: tuple[int, int]
+    history: NewmarkHistory
+    rigid: RigidMotion
+    time_error_estimate: float | None = None
+    step: float | None = None
+    sample_rate: float | None = None
+
+
+def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, dofs: np.ndarray,
+                   theta3_final: float, dt: float, sample_rate: float) -> _Run:
+    """The default scheme: the time-converged motion phase (:func:`taperarm.converged.converged_motion`:
+    steps dt, dt/2, dt/4; the state at tm extrapolated from dt/2 and dt/4, the one from dt and dt/2 giving
+    the error estimate), then the residual phase in closed form (:mod:`taperarm.free_vibration`) sampled at
+    ``sample_rate`` from tm on, the modes far beyond the finest step starting from their quasi-static state
+    (:data:`QUASI_STATIC_CUT`); the sensor at its stated distance
+    (:func:`taperarm.residual.point_signal`)."""
+    from .converged import converged_motion
+    from .free_vibration import free_responses, modal_basis, quasi_static
+
+    sysm = arm.system
+    point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.link2.length)
+    cols = np.searchsorted(dofs, point.dofs)
+    run = converged_motion(arm, motion, start, dt, dofs, backend)
+    phase = run.fine
+    last = phase.t.size - 1
+    basis = modal_basis(arm, float(phase.rigid.theta2[last]), float(phase.rigid.relative_angle[last]))
+    s = np.arange(int(np.floor(tres * sample_rate + 1e-9)) + 1) / sample_rate
+    at_rest = np.full(s.size, phase.rigid.theta3[last])
+    omega_cut = QUASI_STATIC_CUT / (dt / 4)
+    states = [quasi_static(basis, basis.modal_state(u, v), phase.f_end, phase.f_rate, omega_cut)
+              for u, v in ((run.u_end, run.v_end), (run.u_check, run.v_check))]
+    (U, V, A), (_, _, A_check) = free_responses(basis, states, s, dofs)
+    signal_rest = residual.point_signal(point, A[:, cols], at_rest, theta3_final)
+    check = residual.point_signal(point, A_check[:, cols], at_rest, theta3_final)
+    rms, rms_check = (float(np.sqrt(np.mean(x * x))) for x in (signal_rest, check))
+    moving = slice(0, last)  # the motion phase's samples before tm; tm itself is the residual's first sample
+    signal_moving = residual.point_signal(point, phase.history.a[moving][:, cols], phase.rigid.theta3[moving],
+                                          theta3_final)
+    t = np.concatenate([phase.t[moving], phase.t[last] + s])
+    hist = NewmarkHistory(dofs, *(np.concatenate([getattr(phase.history, f)[moving], X])
+                                  for f, X in (("u", U), ("v", V), ("a", A))))
+    rest = np.zeros(s.size)
+    rigid = RigidMotion(t, *(np.concatenate([getattr(phase.rigid, f)[moving], rest + getattr(phase.rigid, f)[last]])
+                             for f in ("theta2", "theta3")),
+                        *(np.concatenate([getattr(phase.rigid, f)[moving], rest])
+                          for f in ("omega2", "omega3", "alpha2", "alpha3")))
+    return _Run(t, np.concatenate([signal_moving, signal_rest]), (last, t.size - 1), hist, rigid,
+                abs(rms - rms_check), dt / 4, sample_rate)
+
+
+def _run_newmark(arm, motion: JointMotion, start, tres: float, thesis: bool, backend: str, dofs: np.ndarray,
+                 theta3_final: float, dt: float, gamma: float) -> _Run:
+    """The thesis scheme: Newmark with the amplitude-decay factor ``gamma`` on the fixed grid t = i dt, the
+    samples' pieces of the motion by step index (:func:`taperarm.motions.grid_rigid_motion`), the sensor at
+    the nearest node.  Default loads with the consistent initial acceleration and the window
+    tm <= t <= tm + tres; ``thesis``: the listings' loads from rest and their window."""
+    sysm = arm.system
+    coeffs = NewmarkCoefficients(gamma, dt)
+    nt = residual.round_half_away((motion.tm + tres) / dt) + 1
+    rigid, nload = grid_rigid_motion(motion, start, dt, nt)
+    moving = rigid.at(slice(0, nload))
+    link_axes = False
+    if thesis:
+        from .thesis import appendix_loads, thesis_residual_indices
+
+        f = appendix_loads(arm, moving)
+        window = thesis_residual_indices(motion.tm, tres, dt)
+        a_init = None
+    else:
+        from .loads import link_axes_inertia_loads, link_axes_to_global
+
+        f = link_axes_inertia_loads(arm, moving)
+        window = residual.residual_indices(motion.tm, tres, dt)
+        f0 = link_axes_to_global(arm, f[:1], moving.theta2[:1], moving.theta3[:1])[0]
+        a_init = scipy.linalg.solveh_banded(arm.mass(rigid.theta2[0], rigid.relative_angle[0], "banded"), f0)
+        if backend == "fast":
+            link_axes = True
+        else:
+            f = link_axes_to_global(arm, f, moving.theta2, moving.theta3)
+    angles = (rigid.theta2, rigid.relative_angle)
+    if backend == "reference":
+        hist = integrate_reference(arm, angles, f, coeffs, a_init, dofs)
+    else:
+        from .newmark_fast import integrate_fast
+
+        hist = integrate_fast(arm, angles, f, coeffs, a_init, dofs, link_axes_loads=link_axes)
+    su, sv = residual.sensor_dofs(arm.layout, sysm.sensor_distance, sysm.link2.length)
+    sig = residual.sensor_signal(hist.a[:, hist.column(su)], hist.a[:, hist.column(sv)], theta3_final)
+    return _Run(rigid.t, sig, window, hist, rigid, step=dt)
+
+
 def simulate_motion(arm, motion: JointMotion, start: tuple[float, float], tres: float = 5.0,
                     thesis: bool = False, backend: str = "fast", full_history: bool = False,
                     f1: float | None = None, dt: float | None = None, gamma: float | None = None,
-                    case: MotionCase | None = None, profile: TrapezoidalProfile | None = None) -> TransientResult:
+                    case: MotionCase | None = None, profile: TrapezoidalProfile | None = None,
+                    scheme: str = "converged", sample_rate: float | None = None) -> TransientResult:
     """Simulate the joint motion ``motion`` from the pose ``start`` = (theta2, theta3 relative; rad) with the
     model ``arm`` and measure the residual vibration after its stop (see the module docstring).
 
-    The samples are t = i dt, i = 0 .. round((tm + tres)/dt).  The joints are at rest from ``motion.tm`` on
-    (the :class:`~taperarm.motions.JointMotion` contract), so the inertia loads are built for t < tm only.
-    Loads: consistent (§2.6, :func:`taperarm.loads.link_axes_inertia_loads`) with the initial acceleration
-    M(0)^-1 f(0); with ``thesis`` the listings' (:func:`taperarm.thesis.appendix_loads`) from rest.  Newmark
-    §2.9 with M, C, K at the current pose; the sensor signal and its RMS (§2.7, :mod:`taperarm.residual`).
+    ``scheme="converged"`` (default; not with ``thesis``): the answer of the continuous problem — the motion
+    phase with steps landing on every switching instant, Richardson-extrapolated (steps dt, dt/2, dt/4;
+    ``dt`` defaults to the system's), the residual phase in closed form sampled at
+    ``sample_rate`` (default 1/dt of the system) from tm on, the sensor at its stated distance;
+    ``time_error_estimate`` is reported.  ``scheme="newmark"`` (always with ``thesis``): the thesis scheme,
+    Newmark (``gamma``, default the system's) on t = i dt, the sensor at the nearest node.
 
     ``f1`` (reported as ``f1_target_hz``/``t1h``) defaults to :func:`target_f1` at the final pose;
-    ``case`` labels the run and gives the final direction of link 2 for the sensor projection (default:
-    built from ``start`` and the motion's rotation at tm); ``profile`` is the trapezoid ``motion`` samples,
+    ``case`` labels the run (default: built from ``start`` and the motion's rotation at tm; with ``thesis`` it
+    also gives the final direction of link 2 for the sensor projection, otherwise the motion's end does); ``profile`` is the trapezoid ``motion`` samples,
     if it is one (then the peak speeds are its w0)."""
-    _check_run_options(backend, tres)
+    if thesis:
+        scheme = "newmark"
+    _check_run_options(backend, tres, scheme)
     sysm = arm.system
     tm = motion.tm
     if not (np.isfinite(tm) and tm > 0):
@@ -280,53 +408,33 @@ def simulate_motion(arm, motion: JointMotion, start: tuple[float, float], tres: 
                           tuple(float(x) for x in np.rad2deg(move)))
     if f1 is None:
         f1 = target_f1(arm, case, thesis)
-    dt = sysm.dt if dt is None else float(dt)
-    coeffs = NewmarkCoefficients(sysm.newmark_gamma if gamma is None else float(gamma), dt)
-    nt = residual.round_half_away((tm + tres) / dt) + 1
-    t = np.arange(nt) * dt
-    rigid = rigid_motion_of(motion, start, t)
-    nload = int(np.count_nonzero(t < tm))  # at rest from tm on: no inertia load
-    moving = rigid.at(slice(0, nload))
-    link_axes = False
-    if thesis:
-        from .thesis import appendix_loads, thesis_residual_indices
-
-        f = appendix_loads(arm, moving)
-        window = thesis_residual_indices(tm, tres, dt)
-        a_init = None
-    else:
-        from .loads import link_axes_inertia_loads, link_axes_to_global
-
-        f = link_axes_inertia_loads(arm, moving)
-        window = residual.residual_indices(tm, tres, dt)
-        f0 = link_axes_to_global(arm, f[:1], moving.theta2[:1], moving.theta3[:1])[0]
-        a_init = scipy.linalg.solveh_banded(arm.mass(rigid.theta2[0], rigid.relative_angle[0], "banded"), f0)
-        if backend == "fast":
-            link_axes = True
-        else:
-            f = link_axes_to_global(arm, f, moving.theta2, moving.theta3)
+    dt = _positive(sysm.dt if dt is None else dt, "time step dt (s)")
     dofs = np.arange(arm.n_dofs) if full_history else recorded_dofs(arm)
-    angles = (rigid.theta2, rigid.relative_angle)
-    if backend == "reference":
-        hist = integrate_reference(arm, angles, f, coeffs, a_init, dofs)
+    if thesis:  # the listings project on the final direction of the case's typed angles
+        theta3_final = case.target[0] + case.target[1]
+    else:  # the direction the motion really ends in (a sampled profile's integral, not its pose column)
+        end = motion.sample(np.array([tm]))[0][:, 0]
+        theta3_final = start[0] + start[1] + end[0] + end[1]
+    if scheme == "converged":
+        if gamma is not None:
+            raise TaperarmError("gamma (numerical damping) belongs to the newmark scheme; the converged scheme has none")
+        rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
+        run = _run_converged(arm, motion, start, tres, backend, dofs, theta3_final, dt, rate)
     else:
-        from .newmark_fast import integrate_fast
-
-        hist = integrate_fast(arm, angles, f, coeffs, a_init, dofs, link_axes_loads=link_axes)
-    su, sv = residual.sensor_dofs(arm.layout, sysm.sensor_distance, sysm.link2.length)
-    target = case.target
-    sig = residual.sensor_signal(hist.a[:, hist.column(su)], hist.a[:, hist.column(sv)], target[0] + target[1])
-    rms = residual.residual_rms(sig, window)
-    speeds, accels = _trapezoid_peaks(profile, case.move) if profile is not None else _sampled_peaks(motion, t)
-    return TransientResult(t, sig, rms, window, float(f1), 0.5 / float(f1), profile, speeds, accels, case,
-                           bool(thesis), hist, rigid, arm, motion)
+        run = _run_newmark(arm, motion, start, tres, thesis, backend, dofs, theta3_final, dt,
+                           sysm.newmark_gamma if gamma is None else float(gamma))
+    rms = residual.residual_rms(run.signal, run.window)
+    speeds, accels = _trapezoid_peaks(profile, case.move) if profile is not None else _sampled_peaks(motion, run.t)
+    return TransientResult(run.t, run.signal, rms, run.window, float(f1), 0.5 / float(f1), profile, speeds, accels,
+                           case, bool(thesis), run.history, run.rigid, arm, motion, scheme=scheme,
+                           time_error_estimate=run.time_error_estimate, step=run.step, sample_rate=run.sample_rate)
 
 
 def simulate(system, model: str = "stepped", case: str | None = "FF", k: float = 1.0, thesis: bool = False,
              tm: float = 3.0, tres: float = 5.0, start=None, move=None, profile: TrapezoidalProfile | None = None,
              triangular: bool = False, f1: float | None = None, dt: float | None = None,
              gamma: float | None = None, elements=None, backend: str = "fast", full_history: bool = False,
-             arm=None) -> TransientResult:
+             arm=None, scheme: str = "converged", sample_rate: float | None = None) -> TransientResult:
     """Simulate one trapezoidal move and measure its residual vibration (see the module docstring).
 
     The profile follows the deceleration-time rule (§2.8: tcon = T1h, tdec = k T1h, T1h = 0.5/f1 at the
@@ -335,7 +443,7 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
     :class:`~taperarm.model.ArmModel`.  The run itself is :func:`simulate_motion`."""
     from .model import build_model
 
-    _check_run_options(backend, tres)
+    _check_run_options(backend, tres, "newmark" if thesis else scheme)
     arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
     mcase = make_case(case, start, move)
     if f1 is None:
@@ -344,7 +452,7 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
         profile = deceleration_time_profile(tm, f1, k, triangular=triangular)
     motion = trapezoid_motion(profile, mcase.move)
     return simulate_motion(arm, motion, mcase.start, tres, thesis, backend, full_history, f1=f1, dt=dt,
-                           gamma=gamma, case=mcase, profile=profile)
+                           gamma=gamma, case=mcase, profile=profile, scheme=scheme, sample_rate=sample_rate)
 
 
 def residual_table(system, model: str = "stepped", thesis: bool = False, tm: float = 3.0, tres: float = 5.0,

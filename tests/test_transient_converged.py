@@ -1,0 +1,114 @@
+"""The default (converged) time scheme: the dt -> 0 answer of the model, robust to round-off in the times.
+
+Reference: the same scheme with every step halved (steps dt/2, dt/4, dt/8 instead of dt, dt/2, dt/4); its
+error is 16 times smaller than the default's (fourth order after the extrapolation: measured 15-35 per
+halving), so the difference to it is the default's error to within a few per cent.
+"""
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from taperarm import residual
+from taperarm.free_vibration import ModalBasis, free_response
+from taperarm.model import build_model
+from taperarm.profiles import TrapezoidalProfile, deceleration_time_profile
+from taperarm.system import load_system
+from taperarm.transient import load_case, simulate, target_f1
+
+#: the accuracy the default scheme promises against the dt -> 0 limit: 1e-3 relative plus 1e-4 m/s^2
+RTOL, ATOL = 1e-3, 1e-4
+
+#: Table 5.10 (tm = 3 s) and Table 5.11 (FR, tm = 2 s), both models
+CELLS = [(m, c, k, 3.0) for m in ("stepped", "exact") for c in ("FF", "FS", "FR", "SR") for k in (1, 2, 3, 4)] + \
+        [(m, "FR", k, 2.0) for m in ("stepped", "exact") for k in (1, 2, 3, 4)]
+
+
+@pytest.fixture(scope="module")
+def arms():
+    return {m: build_model("sy1", model=m) for m in ("stepped", "exact")}
+
+
+@pytest.mark.parametrize("model,case,k,tm", CELLS)
+def test_default_is_the_time_converged_answer(arms, model, case, k, tm):
+    """Within 1e-3 relative + 1e-4 m/s^2 of the limit; the reported estimate bounds the true error and is
+    itself within that tolerance; shifting every switching time by +-1e-12 s moves the RMS by < 1e-9."""
+    arm = arms[model]
+    dt = arm.system.dt
+    profile = deceleration_time_profile(tm, target_f1(arm, load_case(case)), k)
+    r = simulate("sy1", arm=arm, case=case, k=k, profile=profile)
+    ref = simulate("sy1", arm=arm, case=case, k=k, profile=profile, dt=dt / 2)
+    error = abs(r.rms_residual - ref.rms_residual)
+    assert error <= RTOL * ref.rms_residual + ATOL
+    assert error <= r.time_error_estimate
+    assert r.time_error_estimate <= RTOL * r.rms_residual + ATOL
+    for shift in (1e-12, -1e-12):  # moves tacc, tacc + tcon and tm together
+        q = simulate("sy1", arm=arm, case=case, k=k,
+                     profile=TrapezoidalProfile(profile.tacc + shift, profile.tcon, profile.tdec))
+        assert abs(q.rms_residual - r.rms_residual) <= 1e-9 * r.rms_residual
+
+
+@pytest.mark.parametrize("thesis", [True, False])
+def test_thesis_scheme_decides_the_stop_sample_by_step_index(arms, thesis):
+    """The thesis scheme's sample on t = tm is at rest whatever the last bit of tm: FS k = 2 with tm
+    3 - 1e-12, 3 and 3 + 1e-12 (the float sum tacc + tcon + tdec lands on either side of 3) agree to 1e-9."""
+    arm = arms["stepped"]
+    f1 = target_f1(arm, load_case("FS"))
+    base = deceleration_time_profile(3.0, f1, 2)
+    values = [simulate("sy1", arm=arm, case="FS", k=2, thesis=thesis, scheme="newmark",
+                       profile=TrapezoidalProfile(base.tacc + d, base.tcon, base.tdec)).rms_residual
+              for d in (-1e-12, 0.0, 1e-12)]
+    assert max(values) - min(values) <= 1e-9 * values[1]
+
+
+def test_converged_scheme_has_no_gamma(arms):
+    from taperarm.errors import TaperarmError
+
+    with pytest.raises(TaperarmError, match="gamma"):
+        simulate("sy1", arm=arms["stepped"], case="FF", k=1, gamma=0.005)
+
+
+@pytest.mark.parametrize("zeta", [0.02, 1.0, 3.0])
+def test_free_response_is_the_exact_solution(zeta):
+    """The closed form against the matrix exponential of the first-order system, for an underdamped,
+    a critically damped and an overdamped oscillator pair."""
+    omega = np.array([3.0, 7.0])
+    basis = ModalBasis(omega, np.array([zeta, 0.5]), np.eye(2), np.eye(2))
+    u0, v0 = np.array([0.3, -0.2]), np.array([1.1, 0.4])
+    s = np.linspace(0.0, 2.0, 41)
+    u, v, a = free_response(basis, u0, v0, s, np.arange(2))
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-np.diag(omega**2), -np.diag(2 * basis.zeta * omega)]])
+    for i, si in enumerate(s):
+        x = scipy.linalg.expm(A * si) @ np.concatenate([u0, v0])
+        assert np.allclose(u[i], x[:2], rtol=0, atol=1e-12) and np.allclose(v[i], x[2:], rtol=0, atol=1e-12)
+        assert np.allclose(a[i], (A @ x)[2:], rtol=0, atol=1e-11)
+
+
+def test_sensor_point_interpolates_between_the_nodes():
+    """At a node the point signal is the node's; between nodes it is the Hermite interpolation, so a linear
+    field of transverse values is reproduced exactly."""
+    lay = build_model("sy1").layout
+    s = load_system("sy1")
+    he = s.link2.length / lay.ne3
+    on_node = residual.sensor_point(lay, 6 * he, s.link2.length)
+    assert on_node.xi in (0.0, 1.0)
+    point = residual.sensor_point(lay, s.sensor_distance, s.link2.length)
+    assert 0 < point.xi < 1
+    x = (s.link2.length - s.sensor_distance) / he
+    assert point.xi == pytest.approx(x - np.floor(x), abs=1e-12)
+    th = np.array([0.7])
+    c, sn = np.cos(th[0]), np.sin(th[0])
+    # transverse (local) values 1 and 3 at the nodes, slope 2/he: linear, reproduced exactly by Hermite
+    nodal = np.array([[-sn * 1.0, c * 1.0, 2.0 / he, -sn * 3.0, c * 3.0, 2.0 / he]])
+    assert residual.point_signal(point, nodal, th, th[0])[0] == pytest.approx(1.0 + 2.0 * point.xi, rel=1e-12)
+
+
+def test_sensor_at_its_stated_distance_changes_the_rms_a_little(arms):
+    """The listings read the node 6 elements inboard (86.25 mm); the default reads 85 mm (measured: -0.20 %
+    FF k = 1 in the issue's independent model; here the difference must be small and of that order)."""
+    arm = arms["stepped"]
+    r = simulate("sy1", arm=arm, case="FF", k=1)
+    moved = dataclasses.replace(arm.system, sensor_distance=6 * arm.system.link2.length / arm.layout.ne3)
+    q = simulate(moved, model="stepped", case="FF", k=1)
+    assert 1e-4 < abs(q.rms_residual / r.rms_residual - 1) < 1e-2
