@@ -6,6 +6,6 @@ from .errors import TaperarmError
 from .system import System, load_system
 from .model import ArmModel, build_model
 
-__version__ = "0.1.0"
+__version__ = "0.1.0"  # the one place the version is written: pyproject.toml reads it from here
 
 __all__ = ["TaperarmError", "__version__", "System", "load_system", "ArmModel", "build_model"]

@@ -9,6 +9,7 @@ import argparse
 import importlib
 import sys
 
+from . import __version__
 from .commands import COMMANDS
 from .errors import TaperarmError
 
@@ -20,6 +21,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="taperarm", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in COMMANDS:
         module = importlib.import_module(f"taperarm.commands.{name}")
