@@ -1,19 +1,31 @@
 """The ``taperarm`` command line.  Sub-commands live in :mod:`taperarm.commands`.
 
 Every user error (:class:`taperarm.errors.TaperarmError`, ``ValueError`` from argument parsing) is a
-single line on stderr and exit code 2; never a traceback.
+single line on stderr and exit code 2; never a traceback.  Exit codes (docs/limits-and-errors.md): 0 done,
+1 a run that could not finish (a file that cannot be written, a numerical failure, items that failed),
+2 bad input, 130 interrupted (Ctrl-C), 141 the reader of the output went away (``| head``).
 """
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import re
 import sys
 
 from .commands import COMMANDS
 from .errors import TaperarmError
 
+#: what argparse must read as a value, not an option: a negative number or a comma/colon list starting with one
+#: (``--pose -123,90``, ``--move -90,45``, ``--bounds`` not affected: it starts with a name)
+_NEGATIVE = re.compile(r"^-(\d|\.\d|inf|nan)[\w.,:+\-]*$", re.IGNORECASE)
+
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *a, **k):
+        super().__init__(*a, **k)
+        self._negative_number_matcher = _NEGATIVE
+
     def error(self, message):  # argparse's own errors: one line, exit 2
         self.exit(2, f"{self.prog}: error: {message}\n")
 
@@ -29,17 +41,52 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _numerical_errors() -> tuple:
+    """Exceptions of the linear algebra that absurd inputs (E = 1e300, rho = 1e-300) end in."""
+    import numpy as np
+
+    from .banded_eig import EigenError
+
+    return (np.linalg.LinAlgError, EigenError, FloatingPointError, OverflowError)
+
+
+def _silence_stdout() -> None:
+    """After a broken pipe: point stdout at /dev/null so the interpreter's final flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args._run(args) or 0)
+        code = int(args._run(args) or 0)
+        sys.stdout.flush()
+        return code
     except TaperarmError as exc:
         print(f"taperarm: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("taperarm: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        _silence_stdout()
+        return 141
+    except MemoryError:
+        print("taperarm: out of memory (see docs/limits-and-errors.md for the size limits)", file=sys.stderr)
+        return 1
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"taperarm: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
+    except _numerical_errors() as exc:
+        text = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        print(f"taperarm: numerical failure ({text}): the system's values are outside what the model can "
+              "solve (check E, rho, the stiffnesses and the element counts)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

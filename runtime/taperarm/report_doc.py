@@ -11,6 +11,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from .io import check_output_path, new_dir_mode, new_file_mode
 from .plots import pyplot
 
 
@@ -103,30 +104,75 @@ class Report:
         self._write("report.md", "\n".join(self.parts))
 
 
-def check_output_directory(out) -> None:
-    """Refuse an output that is a file, or a non-empty directory that is not a previous report."""
+#: the stamp taperarm writes into every report folder: what it wrote, and whether every item succeeded
+MANIFEST = ".taperarm-report.json"
+
+
+def read_manifest(directory) -> dict | None:
+    """The stamp of a report folder, or None if ``directory`` holds none (or an unreadable one)."""
+    import json
+
+    try:
+        data = json.loads((Path(directory) / MANIFEST).read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or not isinstance(data.get("files"), list):
+        return None
+    return data
+
+
+def check_output_directory(out) -> dict | None:
+    """Refuse an output that is a file, or a directory holding anything but a report taperarm wrote.
+
+    Allowed: an absent or empty directory (returns None), or a report folder: its stamp (:data:`MANIFEST`)
+    lists every file in it (returns the stamp).  Anything else -- a folder without the stamp, a stamped folder
+    with a file the stamp does not list -- is refused naming what was found, so ``--out .`` can never replace a
+    working directory."""
     from .errors import TaperarmError
 
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise TaperarmError(f"output {str(out)!r} exists and is not a directory")
-    if out.is_dir() and any(out.iterdir()) and not (out / "report.md").is_file():
-        raise TaperarmError(f"output directory {str(out)!r} is not empty and holds no report.md: "
-                            "refusing to replace it (choose a new or a previous report's directory)")
+    out = check_output_path(out, "output directory", directory=True)
+    if not out.is_dir():
+        return None
+    try:
+        found = sorted(p.name for p in out.iterdir())
+    except OSError as exc:
+        raise TaperarmError(f"cannot read output directory {str(out)!r}: {exc.strerror or exc}") from None
+    if not found:
+        return None
+    manifest = read_manifest(out)
+    known = set(manifest["files"]) | {MANIFEST} if manifest else set()
+    foreign = [name for name in found if name not in known]
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
+        what = "holds files taperarm did not write" if manifest else "is not a taperarm report folder"
+        raise TaperarmError(f"output directory {str(out)!r} {what} ({shown}): refusing to replace it "
+                            "(choose a new directory, or a previous report's)")
+    return manifest
 
 
 @contextlib.contextmanager
-def staged_directory(out):
+def staged_directory(out, manifest: dict | None = None):
     """Yield an empty staging directory next to ``out``; on success it replaces ``out``.
 
-    ``out`` must be absent, empty, or a previous report (it holds ``report.md``): anything else is refused
-    before any work, so ``--out .`` can never replace a working directory."""
+    ``out`` must pass :func:`check_output_directory` (checked again here, before the first byte is written).
+    ``manifest`` (a dict, e.g. {"complete": bool, "failed": [...]}) is completed with the list of files and
+    written as the folder's stamp, last, so a folder is a report only once everything else is in it."""
+    import json
+
     out = Path(out).resolve()
     check_output_directory(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
         yield stage
+        files = sorted(p.name for p in stage.iterdir())
+        stamp = {**(manifest or {}), "files": files}
+        (stage / MANIFEST).write_text(json.dumps(stamp, indent=1) + "\n")
+        for name in files + [MANIFEST]:
+            path = stage / name
+            if path.is_file():
+                os.chmod(path, new_file_mode())
+        os.chmod(stage, new_dir_mode())
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise

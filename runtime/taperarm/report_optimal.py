@@ -6,7 +6,7 @@ Work items (:func:`tasks`, settings from ``reproduce.toml [optimal]``): one per 
 ``optimal.optimize_case`` with the default limits (the largest trapezoid peaks at that tm), and one
 ``optimal.minimum_time`` search.  :mod:`taperarm.reproduce` runs them on its optimal-profile pool in the order
 given and hands :func:`render` the results in the same order, an exception in place of a result for an item that
-raised or overran the budget: :func:`render` pairs them with :func:`tasks` again and reports every failure with
+raised: :func:`render` pairs them with :func:`tasks` again and reports every failure with
 its message (a failed item is a row marked FAILED, never left out)."""
 from __future__ import annotations
 
@@ -204,8 +204,8 @@ def render(report, cfg: dict, results: list) -> None:
         for c in r["candidates"]:
             detail.append(key + [c["name"], c["rms"], *c["peak_speed"], *c["peak_accel"], c["within_limits"]])
     if failed:
-        report.text(f"**FAILED: {len(failed)} of {len(cases)} case(s)** — `optimal.optimize_case` raised or overran "
-                    "the time budget: " + "; ".join(f"{t['model']} {t['case']} tm = {t['tm']:g} s: `{m}`"
+        report.text(f"**FAILED: {len(failed)} of {len(cases)} case(s)** — `optimal.optimize_case` raised: "
+                    + "; ".join(f"{t['model']} {t['case']} tm = {t['tm']:g} s: `{m}`"
                                                      for t, m in failed))
     report.table("optimal_profiles",
               ["model", "case", "tm (s)", "optimal RMS", "best within limits", "RMS", "optimal / within (%)",

@@ -7,10 +7,15 @@ thesis errata and their effect (:mod:`taperarm.report_errata`), model updating o
 trapezoids and shapers (:mod:`taperarm.report_optimal`, when :mod:`taperarm.optimal` is available).
 
 The sections' computations run on a local process pool (``workers``); the optimal-profile cases, the long
-ones, start first on a pool of their own that is terminated at ``[optimal] budget_s`` (a case not finished by
-then is reported as not computed, so ``make reproduce`` stays under 3 minutes).  Rendering happens in this
-process, into a staging directory that replaces ``out`` only when everything succeeded
-(:func:`taperarm.report_doc.staged_directory`).  Progress on stderr.
+ones, start first on a pool of their own (the minimum-time search, the headline item, at its head).  There is no
+time budget: every item runs to its end, so a loaded machine makes the run slower, never the report shorter.
+
+An item that raises is a FAILED entry of the report and the run is *incomplete*: the report is still written
+(its stamp, :data:`taperarm.report_doc.MANIFEST`, says ``"complete": false`` and lists the failures), but never
+over a complete report -- then it goes beside it, into ``<out>.incomplete`` -- and :func:`reproduce` returns the
+failures (the command exits 1 unless ``--allow-incomplete``).  Rendering happens in this process, into a
+staging directory that replaces the output only when written in full (:func:`taperarm.report_doc.staged_directory`).
+Progress on stderr; Ctrl-C stops the workers without their tracebacks.
 """
 from __future__ import annotations
 
@@ -18,6 +23,7 @@ import concurrent.futures as cf
 import importlib.util
 import multiprocessing
 import os
+import signal
 import time
 import tomllib
 from importlib import resources
@@ -28,20 +34,48 @@ from .progress import Progress
 from .report_doc import Report, check_output_directory, staged_directory
 
 
-def load_config() -> dict:
-    return tomllib.loads(resources.files("taperarm").joinpath("reproduce.toml").read_text())
+#: the sections without the optimal profiles, in report order: (settings table, title)
+SECTIONS = {"modal": "Tables 5.1–5.3 and the f1 workspace map", "errata": "Thesis errata",
+            "calibration": "Model updating", "transient": "Tables 5.10, 5.11, 5.13"}
+
+
+def load_config(path=None) -> dict:
+    """The settings: the packaged ``reproduce.toml``, or a file of the same layout (``--config``; a section whose
+    table it leaves out is not computed, e.g. for a quick check of one section)."""
+    from .errors import TaperarmError
+
+    if path is None:
+        return tomllib.loads(resources.files("taperarm").joinpath("reproduce.toml").read_text())
+    try:
+        cfg = tomllib.loads(Path(path).read_text())
+    except OSError as exc:
+        raise TaperarmError(f"cannot read settings {str(path)!r}: {exc.strerror or exc}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise TaperarmError(f"{path}: invalid TOML: {str(exc).splitlines()[0]}") from None
+    unknown = sorted(set(cfg) - set(SECTIONS) - {"optimal"})
+    if unknown:
+        raise TaperarmError(f"{path}: unknown table [{unknown[0]}] (allowed: {', '.join([*SECTIONS, 'optimal'])})")
+    return cfg
 
 
 def optimal_available() -> bool:
     return importlib.util.find_spec("taperarm.optimal") is not None
 
 
+def _quiet_worker() -> None:
+    """Pool initializer: Ctrl-C is for the main process, which stops the workers (no traceback from each)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _fork_context():
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    return multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
+
+
 def _pool(workers: int):
     if workers <= 1:
         return None
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    ctx = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
-    return cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    return cf.ProcessPoolExecutor(max_workers=workers, mp_context=_fork_context(), initializer=_quiet_worker)
 
 
 class _Inline:
@@ -51,6 +85,8 @@ class _Inline:
         fut = cf.Future()
         try:
             fut.set_result(fn(*args))
+        except KeyboardInterrupt:
+            raise
         except BaseException as exc:  # noqa: BLE001 - re-raised by fut.result()
             fut.set_exception(exc)
         return fut
@@ -59,19 +95,47 @@ class _Inline:
         pass
 
 
-def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: bool = True) -> dict:
-    """Write the report to ``out``; returns {"seconds": wall time, "sections": {name: seconds}, "files": [...]}."""
-    cfg = load_config()
-    check_output_directory(out)
+def _stop(pool) -> None:
+    """End a ProcessPoolExecutor at once: its running tasks are not waited for (after Ctrl-C or an error)."""
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _message(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def report_target(out, failed: bool) -> Path:
+    """Where this run's report goes: ``out``; for a run with failures, ``<out>.incomplete`` when ``out`` holds a
+    complete report (which an incomplete run never replaces).  Both are checked before any work."""
+    out = Path(out)
+    manifest = check_output_directory(out)
+    if failed and manifest is not None and manifest.get("complete", False):
+        beside = out.with_name(out.name + ".incomplete")
+        check_output_directory(beside)
+        return beside
+    return out
+
+
+def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: bool = True,
+              config: dict | None = None) -> dict:
+    """Write the report; returns {"seconds", "sections": {name: seconds}, "files", "out" (where it went),
+    "complete", "failed": ["item: message", ...]}.  See the module docstring for incomplete runs."""
+    cfg = load_config() if config is None else config
+    report_target(out, failed=True)  # both possible places, before any work
     workers = workers or os.cpu_count() or 1
     t0 = time.perf_counter()
     opt_mod = None
-    if optimal and optimal_available():
+    if optimal and "optimal" in cfg and optimal_available():
         from . import report_optimal as opt_mod
     opt_tasks = opt_mod.tasks(cfg["optimal"]) if opt_mod else []
     opt_pool = _optimal_pool(workers) if opt_tasks else None
     pool = _pool(workers) or _Inline()
     timings: dict = {}
+    failed: list[str] = []
+    interrupted = False
     try:
         opt_async = [(t, opt_pool.apply_async(opt_mod.compute_case, (t,))) if opt_pool else (t, None)
                      for t in opt_tasks]
@@ -81,75 +145,111 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
             started[name] = time.perf_counter()
             futures[name] = pool.submit(fn, *args)
 
-        submit("calibration", report_calibration.compute, cfg["calibration"])
-        submit("modal", report_modal.compute, cfg["modal"])
-        submit("errata", report_errata.compute)
+        if "calibration" in cfg:
+            submit("calibration", report_calibration.compute, cfg["calibration"])
+        if "modal" in cfg:
+            submit("modal", report_modal.compute, cfg["modal"])
+        if "errata" in cfg:
+            submit("errata", report_errata.compute)
         results: dict = {}
-        with Progress(len(futures) + 1 + len(opt_tasks), "reproduce", quiet=quiet) as bar:
+        total = len(futures) + ("transient" in cfg) + len(opt_tasks)
+        with Progress(total, "reproduce", quiet=quiet) as bar:
+            if "transient" in cfg and "calibration" not in cfg:
+                submit("transient", report_transient.compute, cfg["transient"], {})
             pending = dict(futures)
             while pending:
                 done, _ = cf.wait(list(pending.values()), return_when=cf.FIRST_COMPLETED)
                 for name in [n for n, f in pending.items() if f in done]:
-                    results[name] = pending.pop(name).result()
+                    try:
+                        results[name] = pending.pop(name).result()
+                    except Exception as exc:  # noqa: BLE001 - the report and the summary state the failure
+                        results[name] = exc
+                        failed.append(f"{name}: {_message(exc)}")
                     timings[name] = time.perf_counter() - started[name]
-                    bar.advance(f"{name} ({timings[name]:.1f} s)")
-                    if name == "calibration":
+                    state = "FAILED" if isinstance(results[name], BaseException) else "done"
+                    bar.advance(f"{name} {state} ({timings[name]:.1f} s)")
+                    if name == "calibration" and "transient" in cfg:
+                        if isinstance(results[name], BaseException):
+                            results["transient"] = RuntimeError("not computed: the calibration failed")
+                            failed.append("transient: not computed: the calibration failed")
+                            bar.advance("transient FAILED")
+                            continue
                         calibrated = report_calibration.calibrated_systems(results["calibration"])
                         submit("transient", report_transient.compute, cfg["transient"], calibrated)
                         pending["transient"] = futures["transient"]
-            budget = float(cfg["optimal"]["budget_s"])
             opt_results = []
             for task, handle in opt_async:
-                opt_results.append(_optimal_outcome(task, handle, opt_mod, t0 + budget))
-                bar.advance(f"optimal {opt_mod.task_label(task)}")
+                outcome = _optimal_outcome(task, handle, opt_mod)
+                opt_results.append(outcome)
+                label = opt_mod.task_label(task)
+                if isinstance(outcome, BaseException):
+                    failed.append(f"optimal {label}: {_message(outcome)}")
+                bar.advance(f"optimal {label} {'FAILED' if isinstance(outcome, BaseException) else 'done'}")
         if opt_async:
             timings["optimal"] = time.perf_counter() - t0
         t_render = time.perf_counter()
-        with staged_directory(out) as stage:
+        target = report_target(out, bool(failed))
+        with staged_directory(target, {"taperarm": _version(), "complete": not failed, "failed": failed}) as stage:
             report = Report(stage, "taperarm: the study of the thesis, reproduced")
             report.text(_preamble())
-            report_modal.render(report, results["modal"])
-            report_errata.render(report, results["errata"])
-            report_calibration.render(report, results["calibration"])
-            report_transient.render(report, results["transient"])
+            if failed:
+                report.text(f"**INCOMPLETE: {len(failed)} item(s) FAILED** — " + "; ".join(f"`{f}`" for f in failed))
+            for name, render in (("modal", report_modal.render), ("errata", report_errata.render),
+                                 ("calibration", report_calibration.render), ("transient", report_transient.render)):
+                if name not in cfg:
+                    continue
+                if isinstance(results[name], BaseException):
+                    report.heading(SECTIONS[name])
+                    report.text(f"**FAILED**: `{_message(results[name])}`")
+                else:
+                    render(report, results[name])
             if opt_mod is not None:
                 opt_mod.render(report, cfg["optimal"], opt_results)
             else:
                 report.heading("Optimal motion profiles")
-                report.text("Not in this report: " + ("`taperarm.optimal` is not installed in this tree (issue 5)."
-                                                      if optimal else "left out by --no-optimal."))
+                why = ("`taperarm.optimal` is not installed in this tree." if optimal and "optimal" in cfg
+                       else "left out by --no-optimal." if not optimal else "not in the settings.")
+                report.text("Not in this report: " + why)
             timings["render"] = time.perf_counter() - t_render
             seconds = time.perf_counter() - t0
             report.text(_timings(timings, seconds, workers))
             report.save()
             files = list(report.files)
+    except BaseException:
+        interrupted = True  # Ctrl-C or an error: the workers' running tasks are not waited for
+        raise
     finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+        if interrupted and not isinstance(pool, _Inline):
+            _stop(pool)
+        else:
+            pool.shutdown(wait=True, cancel_futures=True)
         if opt_pool is not None:
             opt_pool.terminate()
             opt_pool.join()
-    return {"seconds": seconds, "sections": timings, "files": files, "out": str(Path(out))}
+    return {"seconds": seconds, "sections": timings, "files": files, "out": str(target), "complete": not failed,
+            "failed": failed}
 
 
 def _optimal_pool(workers: int):
-    """A separate pool for the optimal-profile cases (multiprocessing.Pool: it can be terminated when a case
-    overruns the time budget)."""
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    ctx = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
-    return (ctx or multiprocessing).Pool(processes=max(1, workers))
+    """A separate pool for the optimal-profile cases (multiprocessing.Pool: it can be terminated at once)."""
+    ctx = _fork_context()
+    return (ctx or multiprocessing).Pool(processes=max(1, workers), initializer=_quiet_worker)
 
 
-def _optimal_outcome(task, handle, opt_mod, deadline: float):
-    """The case's result, or the exception it raised, or a TimeoutError past the budget (reported, never hidden)."""
+def _optimal_outcome(task, handle, opt_mod):
+    """The case's result, or the exception it raised (reported as FAILED, never hidden)."""
     try:
         if handle is None:
             return opt_mod.compute_case(task)
-        return handle.get(timeout=max(0.0, deadline - time.perf_counter()))
-    except multiprocessing.TimeoutError:
-        return TimeoutError(f"{opt_mod.task_label(task)}: not finished within the time budget of the report "
-                            f"(reproduce.toml [optimal] budget_s)")
+        return handle.get()
     except Exception as exc:  # noqa: BLE001 - the report states the failure
         return exc
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
 
 
 def _preamble() -> str:

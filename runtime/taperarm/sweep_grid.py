@@ -33,6 +33,7 @@ from pathlib import Path
 
 from .errors import TaperarmError
 from .model import MODELS, parse_element_counts
+from .system import is_system_path
 from .system_edit import file_key
 
 OUTPUTS = ("f1", "rms")
@@ -131,7 +132,7 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     system = data.get("system", "sy1")
     if not isinstance(system, str):
         _fail(where, f"system must be a string, got {system!r}")
-    if (system.endswith(".toml") or "/" in system) and base is not None and not Path(system).is_absolute():
+    if is_system_path(system) and base is not None and not Path(system).is_absolute():
         system = str((base / system).resolve())
     model = data.get("model", "exact")
     if model not in MODELS:

@@ -17,6 +17,7 @@ A1/A2 values), ``sy2`` (equivalent uniform, Table 4.2), ``sy3`` (Table 4.3, nomi
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from dataclasses import dataclass, replace
 from importlib import resources
@@ -178,15 +179,27 @@ def packaged_systems() -> list[str]:
     return sorted(p.name[:-5] for p in resources.files("taperarm.systems").iterdir() if p.name.endswith(".toml"))
 
 
+def is_system_path(text: str) -> bool:
+    """True if ``text`` names a system file (it has a ``/`` or ends in ``.toml``), False for a packaged name."""
+    text = str(text)
+    return "/" in text or text.endswith(".toml") or (os.sep != "/" and os.sep in text)
+
+
 def load_system(name_or_path: str | Path) -> System:
-    """Read and validate a system: a packaged name (``sy1``, ``sy2``, ``sy3``) or a path to a TOML file."""
+    """Read and validate a system: a packaged name (``sy1``, ``sy2``, ``sy3``) or a path to a TOML file.
+
+    A bare name (no ``/``, not ending in ``.toml``) always means the packaged system, whatever the current
+    directory holds (a file named ``sy1`` there cannot change the results); a path (``./sy1.toml``) means a file."""
     text_name = str(name_or_path)
     path = Path(text_name)
-    if path.suffix == ".toml" or path.exists() or "/" in text_name:
+    if is_system_path(text_name):
         if not path.is_file():
             raise TaperarmError(f"system file not found: {text_name}")
         where = str(path)
-        raw = path.read_bytes()
+        try:
+            raw = path.read_bytes()
+        except OSError as exc:
+            raise TaperarmError(f"cannot read system file {text_name!r}: {exc.strerror or exc}") from None
     else:
         if text_name not in packaged_systems():
             raise TaperarmError(

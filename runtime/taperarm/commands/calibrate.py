@@ -25,13 +25,12 @@ def add_arguments(p):
 
 def run(args) -> int:
     from ..calibration import calibrate, parse_bounds, parse_measurements
-    from ..errors import TaperarmError
+    from ._common import output_path
     from ..io import write_text_atomic
     from ..system import load_system
     from ..system_edit import system_to_toml
 
-    if args.out is not None and not str(args.out).endswith(".toml"):
-        raise TaperarmError(f"output system file must end in .toml, got {args.out!r}")
+    output_path(args, args.out, "output system file", (".toml",))
     measurements = parse_measurements(args.measured)
     fit = [s.strip() for s in args.fit.split(",") if s.strip()]
     system = load_system(args.system)

@@ -42,14 +42,13 @@ def run(args) -> int:
     from ..io import write_text_atomic
     from ..modal import frequency_map
     from ..model import build_model
-    from ._common import plot_path
+    from ._common import output_path, plot_path
 
     grid = theta3_grid_deg(args.step)
     if not math.isfinite(args.theta2):
         raise TaperarmError(f"theta2 must be finite, got {args.theta2!r}")
-    plot = plot_path(args.plot)
-    if args.csv is not None and not str(args.csv).lower().endswith(".csv"):
-        raise TaperarmError(f"csv file must end in .csv, got {args.csv!r}")
+    plot = plot_path(args.plot, args)
+    output_path(args, args.csv, "csv file", (".csv",))
     model = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
     theta2 = math.radians(args.theta2)
     freqs = frequency_map(model, np.radians(grid), theta2=theta2, n_modes=2)

@@ -24,7 +24,7 @@ def run(args) -> int:
     from ._common import plot_path
 
     pose_deg = parse_pose_deg(args.pose)
-    plot = plot_path(args.plot)
+    plot = plot_path(args.plot, args)
     model = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
     result = natural_modes(model, *pose_rad(pose_deg), n_modes=args.modes, shapes=plot is not None)
     if plot is not None:

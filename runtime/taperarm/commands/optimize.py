@@ -245,7 +245,7 @@ def run(args) -> int:
     from ..model import build_model
     from ..modal import first_natural_frequency
     from ..transient import make_case, simulate_motion
-    from ._common import plot_path
+    from ._common import output_path, plot_path
 
     # everything that can be checked without a model first
     if args.thesis:
@@ -266,9 +266,8 @@ def run(args) -> int:
     if not (math.isfinite(args.robust) and 0 <= args.robust < 0.5):
         raise TaperarmError(f"--robust must be in [0, 0.5) (a relative frequency error), got {args.robust:g}")
     given = parse_limits(args.limits) if args.limits is not None else None
-    plot = plot_path(args.plot)
-    if plot is not None and plot.suffix.lower() != ".png":
-        raise TaperarmError(f"--plot writes PNG: the file must end in .png, got {args.plot!r}")
+    plot = plot_path(args.plot, args, (".png",))
+    output_path(args, args.save, "--save profile", (".csv",))
     case = make_case(args.case if args.case is not None else ("FF" if args.start is None and args.move is None
                                                                 else None), args.start, args.move)
     if args.elements is not None:

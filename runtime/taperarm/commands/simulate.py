@@ -55,6 +55,10 @@ def run(args) -> int:
     from ..profiles import explicit_profile
     from ..transient import simulate, simulate_motion
 
+    from ._common import output_path, plot_path
+
+    output_path(args, args.csv, "csv file", (".csv",))
+    plot_path(args.plot, args, (".png",))
     given = [d for d, default in TRAPEZOID_OPTIONS.items() if getattr(args, d) not in (None, False)]
     if args.profile is not None:
         if given:

@@ -25,6 +25,12 @@ def run(args) -> int:
         raise TaperarmError("give --out RESULTS.parquet or RESULTS.csv")
     if args.grid is None and args.plot is None:
         raise TaperarmError("give a grid file to run, or --plot PREFIX to draw the views of --out")
+    from ._common import output_path
+
+    if args.grid is not None:
+        output_path(args, args.out, "results file", (".csv", ".parquet"))
+    if args.plot is not None:
+        output_path(args, f"{args.plot}_rms.png", "plot file")
     if args.grid is not None:
         from ..sweep_grid import load_grid
         from ..sweep_run import run_sweep

@@ -17,6 +17,9 @@ def add_arguments(p):
 
 def run(args) -> int:
     from ..transient import residual_table
+    from ._common import plot_path
+
+    plot_path(args.plot, args, (".png",))
 
     table = residual_table(args.system, model=args.model, thesis=args.thesis, tm=args.tm, tres=args.tres,
                            elements=args.elements, backend=args.backend, triangular=args.triangular)
