@@ -45,6 +45,7 @@ class Measurement:
     frequency_hz: float
     mode: int = 1
     overrides: tuple[tuple[str, float], ...] = ()  #: parameters changed for this test (SI)
+    precision_hz: float = 0.0  #: half a unit of the last digit given ("2.9374" -> 5e-5 Hz)
 
     @property
     def pose_rad(self) -> tuple[float, float]:
@@ -62,6 +63,36 @@ def _number(text: str, what: str) -> float:
     if not math.isfinite(value):
         raise TaperarmError(f"{what} must be finite, got {text!r}")
     return value
+
+
+def _precision(text: str) -> float:
+    """Half a unit of the last digit of a number as written: the precision the measurement claims."""
+    import decimal
+
+    try:
+        exponent = decimal.Decimal(text).as_tuple().exponent
+    except decimal.InvalidOperation:
+        return 0.0
+    return 0.5 * 10.0 ** exponent if isinstance(exponent, int) else 0.0
+
+
+#: a fitted residual beyond this many times the measurement's precision is reported (``far_residuals``) ...
+FAR_RESIDUAL = 100.0
+#: ... and so is one beyond this fraction of the measured frequency, whatever precision it is written with
+FAR_RELATIVE = 0.1
+
+
+def far_residuals(result) -> list[str]:
+    """Measurements whose fitted residual is beyond :data:`FAR_RESIDUAL` x their precision or
+    :data:`FAR_RELATIVE` of the frequency: the fitted parameters cannot explain them (a typo in the frequency,
+    the wrong pose or mode, a parameter that should be fitted too)."""
+    out = []
+    for m, r in zip(result.measurements, result.residuals_hz):
+        precision = max(m.precision_hz, 1e-12)
+        if abs(r) > FAR_RESIDUAL * precision or abs(r) > FAR_RELATIVE * m.frequency_hz:
+            out.append(f"{m.label}: residual {r:+.4g} Hz ({100 * r / m.frequency_hz:+.3g}% of {m.frequency_hz:g} Hz, "
+                       f"{abs(r) / precision:.3g} x its precision ±{m.precision_hz:g} Hz): the fit does not explain it")
+    return out
 
 
 def parse_measurements(text: str) -> list[Measurement]:
@@ -91,7 +122,8 @@ def parse_measurements(text: str) -> list[Measurement]:
             if not eq:
                 raise TaperarmError(f"test condition must be name=value, got {pair!r}")
             overrides.append((name.strip(), _number(value, f"test condition {name.strip()}")))
-        out.append(Measurement(item.rpartition("=")[0], pose_deg, f, mode, tuple(overrides)))
+        out.append(Measurement(item.rpartition("=")[0], pose_deg, f, mode, tuple(overrides),
+                               _precision(m["f"].strip())))
     if not out:
         raise TaperarmError("no measurements given")
     return out
@@ -203,6 +235,12 @@ def calibrate(system: System, measurements, fit, model: str = "exact", thesis: b
         else:
             a, b = default_bound_factors()[n]
             lo[j], hi[j] = a * p0[j], b * p0[j]
+    from .system import check_parameter
+    from .system_edit import file_key
+
+    for n, a, b in zip(names, lo, hi):
+        for value, end in ((a, "lower"), (b, "upper")):
+            check_parameter("--bounds", *file_key(n), float(value), f"{end} bound of {n}")
     scale = np.where(p0 != 0, np.abs(p0), np.maximum(np.abs(lo), np.abs(hi)))
     x0 = np.clip(p0, lo, hi) / scale
     f_meas = np.array([m.frequency_hz for m in measurements])

@@ -33,7 +33,7 @@ from pathlib import Path
 
 from .errors import TaperarmError
 from .model import MODELS, parse_element_counts
-from .system import is_system_path
+from .system import check_parameter, is_system_path
 from .system_edit import file_key
 
 OUTPUTS = ("f1", "rms")
@@ -167,13 +167,17 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
             if "rms" not in outputs:
                 _fail(where, f"axes.{name} only matters for the rms output (outputs = {outputs!r})")
             axes[name] = _numbers(where, name, values, positive=True)
+        elif name in DESIGN_DERIVED:
+            axes[name] = _numbers(where, name, values, positive=True)
         else:
-            if name not in DESIGN_DERIVED:
-                try:
-                    file_key(name)
-                except TaperarmError as exc:
-                    _fail(where, f"axes.{name}: {exc}")
-            axes[name] = _numbers(where, name, values)
+            try:
+                table, key = file_key(name)
+            except TaperarmError as exc:
+                _fail(where, f"axes.{name}: {exc}")
+            if not isinstance(values, list) or not values:
+                _fail(where, f"axes.{name} must be a non-empty list, got {values!r}")
+            # exactly the system loader's check of the same key (an integer count stays an integer)
+            axes[name] = [check_parameter(where, table, key, v, f"axes.{name}") for v in values]
     if "case" in axes and ("start" in axes or "target" in axes):
         _fail(where, "give either axes.case or axes.start/axes.target, not both")
     if "case" not in axes and "target" not in axes:

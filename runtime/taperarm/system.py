@@ -100,30 +100,55 @@ _SCHEMA: dict[str, dict[str, str]] = {
 }
 _TOP = {"name": "str", "description": "str"}
 
+#: physical ranges (beyond the sign rules) of the values whose absurd settings give numbers without meaning:
+#: moduli and densities far outside any structural material end in singular matrices, a Newmark gamma above
+#: 0.5 or Rayleigh coefficients beyond these damp every mode to nothing, a time step above 0.1 s resolves no
+#: vibration of an arm (docs/limits-and-errors.md)
+PHYSICAL_RANGES: dict[str, tuple[float, float]] = {
+    "material.E": (1e6, 1e13),  # Pa: soft polymers to beyond diamond
+    "material.rho": (10.0, 1e5),  # kg/m^3: foams to beyond osmium
+    "damping.rayleigh_alpha": (0.0, 100.0),  # 1/s
+    "damping.rayleigh_beta": (0.0, 0.1),  # s
+    "newmark.gamma": (0.0, 0.5),
+    "newmark.dt": (1e-7, 0.1),  # s
+}
+
 
 def _fail(where: str, message: str):
     raise TaperarmError(f"{where}: {message}")
 
 
-def _value(where: str, key: str, value, rule: str):
+def _value(where: str, key: str, value, rule: str, label: str | None = None):
+    """``value`` of the file key ``key`` checked by its rule and physical range; messages name ``label``
+    (default: the key)."""
+    name = key if label is None else label
     if rule == "str":
         if not isinstance(value, str):
-            _fail(where, f"{key} must be a string, got {value!r}")
+            _fail(where, f"{name} must be a string, got {value!r}")
         return value
     if rule == "int1":
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            _fail(where, f"{key} must be an integer >= 1, got {value!r}")
+            _fail(where, f"{name} must be an integer >= 1, got {value!r}")
         return int(value)
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        _fail(where, f"{key} must be a finite number, got {value!r}")
+        _fail(where, f"{name} must be a finite number, got {value!r}")
     value = float(value)
     if rule == "pos" and not value > 0:
-        _fail(where, f"{key} must be > 0, got {value!r}")
+        _fail(where, f"{name} must be > 0, got {value!r}")
     if rule == "nonneg" and not value >= 0:
-        _fail(where, f"{key} must be >= 0, got {value!r}")
+        _fail(where, f"{name} must be >= 0, got {value!r}")
     if rule == "poisson" and not 0 <= value < 0.5:
-        _fail(where, f"{key} must be in [0, 0.5), got {value!r}")
+        _fail(where, f"{name} must be in [0, 0.5), got {value!r}")
+    lo, hi = PHYSICAL_RANGES.get(key, (-math.inf, math.inf))
+    if not lo <= value <= hi:
+        _fail(where, f"{name} must be in [{lo:g}, {hi:g}] (its physical range), got {value!r}")
     return value
+
+
+def check_parameter(where: str, table: str, key: str, value, label: str | None = None):
+    """``value`` for the system-file key ``table.key`` validated exactly as the file loader validates it
+    (type, sign, integer, physical range); the message names ``label`` (e.g. ``axes.link1.elements``)."""
+    return _value(where, f"{table}.{key}", value, _SCHEMA[table][key], label)
 
 
 def system_from_dict(data: dict, where: str = "system") -> System:

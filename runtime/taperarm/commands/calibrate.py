@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 NAME = "calibrate"
 HELP = "fit joint stiffnesses, masses, lengths, ... to measured natural frequencies at poses"
@@ -24,7 +25,7 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from ..calibration import calibrate, parse_bounds, parse_measurements
+    from ..calibration import calibrate, far_residuals, parse_bounds, parse_measurements
     from ._common import output_path
     from ..io import write_text_atomic
     from ..system import load_system
@@ -44,6 +45,8 @@ def run(args) -> int:
                   + "\nresiduals (model - measured, Hz): " + ", ".join(f"{x:+.5f}" for x in r.residuals_hz)
                   + "\nSI units throughout.")
         write_text_atomic(args.out, system_to_toml(r.system, header))
+    for line in far_residuals(r):
+        print(f"taperarm: warning: {line}", file=sys.stderr)
     if args.json:
         print(json.dumps(r.as_json()))
         return 0
