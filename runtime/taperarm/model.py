@@ -39,6 +39,7 @@ from . import assembly
 from .discretize import ElementSet, exact_elements, stepped_elements
 from .dofs import DofLayout
 from .errors import TaperarmError
+from .limits import check_elements
 from .system import System, load_system
 
 MODELS = ("stepped", "exact")
@@ -75,6 +76,7 @@ def parse_element_counts(elements) -> tuple[int, int] | None:
     for name, v in (("ne2", ne2), ("ne3", ne3)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
             raise TaperarmError(f"element count {name} must be an integer >= 1, got {v!r}")
+    check_elements(int(ne2), int(ne3))
     return int(ne2), int(ne3)
 
 

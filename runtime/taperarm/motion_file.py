@@ -11,6 +11,9 @@ Format (one header line, then one row per sample; extra columns are ignored)::
   θ3 the angle of link 2 *relative* to link 1, as ``--pose``/``--from``); the first row is the start pose.
 * ``omega2``, ``omega3``: the joint speeds dθ2/dt, dθ3/dt in deg/s (joint 3 the elbow motor, relative).
 * The move is rest-to-rest: the first and the last row's speeds are zero (to 1e-6 of the peak speed).
+* The speeds are those of the poses: their integral (trapezoid rule, as the replay uses them) follows each
+  joint's pose to :data:`INTEGRAL_TOLERANCE` of its largest excursion at every row.
+* At most ``limits.MAX_PROFILE_SAMPLES`` rows and ``limits.MAX_ANGLE_DEG`` degrees (:mod:`taperarm.limits`).
 
 :func:`read_profile` turns it into the motor rotations φ_i = θ_i - θ_i(0) (rad) of a
 :func:`taperarm.motions.sampled_motion` (ω linear between the samples, its slope the acceleration) and
@@ -27,12 +30,15 @@ import numpy as np
 
 from .errors import TaperarmError
 from .io import write_text_atomic
+from .limits import check_angles, check_cap
 from .motions import JointMotion, sampled_motion
 
 COLUMNS = ("t", "theta2", "theta3", "omega2", "omega3")
 
 #: end speeds up to this fraction of the peak speed count as rest
 REST_TOLERANCE = 1e-6
+#: the integrated speeds may leave the poses by this fraction of the joint's largest excursion (plus 1e-6 deg)
+INTEGRAL_TOLERANCE = 0.01
 
 
 @dataclass(frozen=True)
@@ -92,6 +98,22 @@ def _parse(path: Path, text: str) -> np.ndarray:
     return data
 
 
+def _check_speeds_match_poses(path, t, pose, omega) -> None:
+    """Refuse speeds that do not integrate to the poses (e.g. all zero while the pose moves)."""
+    integral = np.concatenate([np.zeros((2, 1)), np.cumsum(0.5 * (omega[:, 1:] + omega[:, :-1]) * np.diff(t), axis=1)],
+                              axis=1)
+    excursion = pose - pose[:, :1]
+    for j, name in enumerate(("2", "3")):
+        scale = float(np.max(np.abs(excursion[j])))
+        gap = np.abs(integral[j] - excursion[j])
+        i = int(np.argmax(gap))
+        if gap[i] > INTEGRAL_TOLERANCE * scale + 1e-6:
+            raise TaperarmError(f"{path}: omega{name} does not integrate to theta{name}: at line {i + 2} (t = {t[i]:g} s) "
+                                f"the integral of omega{name} is {integral[j, i]:.6g} deg, theta{name} - its start "
+                                f"{excursion[j, i]:.6g} deg (tolerance {100 * INTEGRAL_TOLERANCE:g}% of the largest "
+                                f"excursion, {INTEGRAL_TOLERANCE * scale:.3g} deg)")
+
+
 def read_profile(path) -> SavedProfile:
     """Read and check a saved profile (see the module docstring); every problem is one TaperarmError."""
     path = Path(path)
@@ -101,6 +123,7 @@ def read_profile(path) -> SavedProfile:
         raise TaperarmError(f"cannot read profile {str(path)!r}: {exc.strerror or exc}") from None
     except UnicodeDecodeError:
         raise TaperarmError(f"{path}: not a text (CSV) file") from None
+    check_cap("PROFILE_SAMPLES", text.count("\n"), f"{path}: rows of the profile")
     data = _parse(path, text)
     if data.shape[0] < 2:
         raise TaperarmError(f"{path}: a profile needs at least two rows, got {data.shape[0]}")
@@ -119,6 +142,8 @@ def read_profile(path) -> SavedProfile:
             if abs(omega[j, row]) > tol:
                 raise TaperarmError(f"{path}: the move must {where} at rest, but {name} = {omega[j, row]:g} "
                                     f"deg/s in the {'first' if row == 0 else 'last'} row")
+    check_angles(f"{path}: theta2, theta3", [np.max(np.abs(pose))])
+    _check_speeds_match_poses(path, t, pose, omega)
     phi = np.deg2rad(pose - pose[:, :1])
     motion = sampled_motion(t, phi, np.deg2rad(omega), name=path.name)
     return SavedProfile(str(path), t, pose, omega, motion)

@@ -23,13 +23,13 @@ import concurrent.futures as cf
 import importlib.util
 import multiprocessing
 import os
-import signal
 import time
 import tomllib
 from importlib import resources
 from pathlib import Path
 
 from . import report_calibration, report_errata, report_modal, report_transient
+from .pools import executor, fork_context, quiet_worker, stop
 from .progress import Progress
 from .report_doc import Report, check_output_directory, staged_directory
 
@@ -62,20 +62,8 @@ def optimal_available() -> bool:
     return importlib.util.find_spec("taperarm.optimal") is not None
 
 
-def _quiet_worker() -> None:
-    """Pool initializer: Ctrl-C is for the main process, which stops the workers (no traceback from each)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _fork_context():
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    return multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
-
-
 def _pool(workers: int):
-    if workers <= 1:
-        return None
-    return cf.ProcessPoolExecutor(max_workers=workers, mp_context=_fork_context(), initializer=_quiet_worker)
+    return executor(workers) if workers > 1 else None
 
 
 class _Inline:
@@ -93,13 +81,6 @@ class _Inline:
 
     def shutdown(self, *a, **k):
         pass
-
-
-def _stop(pool) -> None:
-    """End a ProcessPoolExecutor at once: its running tasks are not waited for (after Ctrl-C or an error)."""
-    for proc in list((getattr(pool, "_processes", None) or {}).values()):
-        proc.terminate()
-    pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _message(exc: BaseException) -> str:
@@ -220,7 +201,7 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
         raise
     finally:
         if interrupted and not isinstance(pool, _Inline):
-            _stop(pool)
+            stop(pool)
         else:
             pool.shutdown(wait=True, cancel_futures=True)
         if opt_pool is not None:
@@ -232,8 +213,7 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
 
 def _optimal_pool(workers: int):
     """A separate pool for the optimal-profile cases (multiprocessing.Pool: it can be terminated at once)."""
-    ctx = _fork_context()
-    return (ctx or multiprocessing).Pool(processes=max(1, workers), initializer=_quiet_worker)
+    return (fork_context() or multiprocessing).Pool(processes=max(1, workers), initializer=quiet_worker)
 
 
 def _optimal_outcome(task, handle, opt_mod):

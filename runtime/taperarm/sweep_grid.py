@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import TaperarmError
+from .limits import check_angles, check_cap, check_transient_size
 from .model import MODELS, parse_element_counts
 from .system import check_parameter, is_system_path
 from .system_edit import file_key
@@ -71,6 +72,25 @@ class Grid:
         """sha256 of the grid's content: a results file belongs to exactly one grid."""
         text = json.dumps({"settings": self.settings(), "axes": self.axes}, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()
+
+    def base_system(self):
+        """The system the grid names, loaded and validated (its content is part of :meth:`digest`)."""
+        from .system import load_system
+
+        return load_system(self.system)
+
+    def check_size(self, system) -> None:
+        """Refuse, before the first row, a grid whose largest transient run exceeds the caps of
+        :mod:`taperarm.limits` (largest tm, smallest dt, most elements over the axes)."""
+        from .dofs import DofLayout
+
+        if "rms" not in self.outputs:
+            return
+        ne = list(self.elements or system.element_counts)
+        for j, name in enumerate(("link1.elements", "link2.elements")):
+            ne[j] = max([ne[j], *self.axes.get(name, [])])
+        dt = min([system.dt, *self.axes.get("newmark.dt", [])])
+        check_transient_size(max(self.axes["tm"]), self.tres, dt, DofLayout(int(ne[0]), int(ne[1])).n_dofs)
 
     def __len__(self) -> int:
         return math.prod(len(v) for v in self.axes.values())
@@ -144,7 +164,7 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     if not isinstance(outputs, list) or not outputs or any(o not in OUTPUTS for o in outputs):
         _fail(where, f"outputs must be a non-empty list of {', '.join(OUTPUTS)}, got {outputs!r}")
     tres = data.get("tres", 5.0)
-    if isinstance(tres, bool) or not isinstance(tres, (int, float)) or not tres > 0:
+    if isinstance(tres, bool) or not isinstance(tres, (int, float)) or not (math.isfinite(tres) and tres > 0):
         _fail(where, f"tres must be > 0 s, got {tres!r}")
     try:
         elements = parse_element_counts(data.get("elements"))
@@ -187,6 +207,11 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     if "rms" in outputs:
         axes.setdefault("k", [1.0])
         axes.setdefault("tm", [3.0])
+    rows = math.prod(len(v) for v in axes.values())
+    check_cap("SWEEP_ROWS", rows, f"{where}: rows of the grid ({' x '.join(str(len(v)) for v in axes.values())})")
+    for name in POSE_AXES[1:]:
+        for pose in axes.get(name, []):
+            check_angles(f"{where}: axes.{name}", pose)
     return Grid(system, model, thesis, tuple(outputs), float(tres), elements, axes, where)
 
 

@@ -55,6 +55,7 @@ def arm_mass(arm) -> float:
 
 def evaluate_row(settings: dict, row: dict, design_names) -> dict:
     """Results of one grid row (the columns of :meth:`taperarm.sweep_grid.Grid.columns`)."""
+    from .limits import check_finite, check_time_step, check_transient_size
     from .transient import load_case
 
     out = {"row": row["row"]}
@@ -85,8 +86,11 @@ def evaluate_row(settings: dict, row: dict, design_names) -> dict:
             from .transient import simulate
 
             move = [target[0] - start[0], target[1] - start[1]]
+            check_transient_size(row["tm"], settings["tres"], arm.system.dt, arm.n_dofs)
             r = simulate(arm.system, settings["model"], None, row["k"], settings["thesis"], row["tm"],
                          settings["tres"], start=start, move=move, arm=arm)
+            check_time_step(arm.system.dt, r.t1h, r.profile)
+            check_finite("the residual RMS", r.rms_residual)
             out.update(rms_residual=r.rms_residual, peak_speed_2=r.peak_speeds[0], peak_speed_3=r.peak_speeds[1])
         out["status"] = "ok"
     except TaperarmError as exc:

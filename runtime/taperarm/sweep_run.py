@@ -33,12 +33,11 @@ def _chunks(rows: list, size: int):
 
 def _local(grid: Grid, chunks, workers: int):
     import concurrent.futures as cf
-    import multiprocessing
 
-    # fork: workers inherit the imported modules; single-threaded BLAS in each (they run side by side)
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    ctx = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    from .pools import executor, stop
+
+    pool = executor(workers)
+    try:
         pending = set()
         it = iter(chunks)
         for chunk in it:
@@ -52,6 +51,10 @@ def _local(grid: Grid, chunks, workers: int):
                 nxt = next(it, None)
                 if nxt is not None:
                     pending.add(pool.submit(evaluate_rows, grid.settings(), nxt, grid.design_names))
+    except BaseException:
+        stop(pool)
+        raise
+    pool.shutdown(wait=True)
 
 
 _ADDRESS = re.compile(r"^(tcp|tls|ucx)://[^:/\s]+:[0-9]{1,5}$")
@@ -86,9 +89,11 @@ def run_sweep(grid: Grid, out, workers: int | None = None, scheduler: str | None
         raise TaperarmError(f"workers must be >= 1, got {workers}")
     if chunk < 1:
         raise TaperarmError(f"chunk must be >= 1, got {chunk}")
+    system = grid.base_system()
+    grid.check_size(system)
     client = connect(scheduler) if scheduler else None
     try:
-        store = ResultStore(out, grid)
+        store = ResultStore(out, grid, system)
     except BaseException:
         if client is not None:
             client.close()

@@ -7,8 +7,10 @@
   ``<out>.partial.csv`` (as above) and the Parquet file is written atomically (:mod:`taperarm.io`) from it when
   the sweep completes; the journal is then removed.
 
-Next to the output, ``<out>.sweep.json`` records the grid's digest and columns: restarting with the same grid
-skips the rows already present, another grid is refused (one line, no file touched).
+Next to the output, ``<out>.sweep.json`` records the digests of the grid (settings and axes) and of the resolved
+system's content, the taperarm version and the columns: restarting with all of them the same skips the rows
+already present; a different grid, an edited system file or another taperarm version is refused naming which
+changed (one line, no file touched), since the rows present would not be the rows this run computes.
 """
 from __future__ import annotations
 
@@ -101,11 +103,20 @@ class _CsvAppender:
             self.fd = None
 
 
+def system_digest(system) -> str:
+    """sha256 of a system's content (every value, as the model reads it): a results file belongs to one."""
+    import hashlib
+
+    from .system_edit import system_to_dict
+
+    return hashlib.sha256(json.dumps(system_to_dict(system), sort_keys=True).encode()).hexdigest()
+
+
 class ResultStore:
     """``store = ResultStore(out, grid)``; ``store.done`` (row indices present); ``store.append(row)``;
     ``store.finish()`` when every row is in (writes the Parquet file); ``store.close()``."""
 
-    def __init__(self, out, grid):
+    def __init__(self, out, grid, system):
         self.out = Path(out)
         if self.out.suffix not in FORMATS:
             raise TaperarmError(f"results file must end in .csv or .parquet, got {str(out)!r}")
@@ -117,12 +128,24 @@ class ResultStore:
                     from None
         self.columns = grid.columns()
         self.meta_path = self.out.with_name(self.out.name + ".sweep.json")
-        meta = {"grid_sha256": grid.digest(), "grid": grid.source, "rows": len(grid), "columns": self.columns}
+        from . import __version__
+
+        meta = {"grid_sha256": grid.digest(), "system_sha256": system_digest(system), "taperarm": __version__,
+                "grid": grid.source, "system": system.source, "rows": len(grid), "columns": self.columns}
         if self.meta_path.exists():
-            old = json.loads(self.meta_path.read_text())
-            if old.get("grid_sha256") != meta["grid_sha256"]:
-                raise TaperarmError(f"{self.out} holds the results of another grid ({old.get('grid')}); "
-                                    "remove it or choose another --out")
+            try:
+                old = json.loads(self.meta_path.read_text())
+            except (OSError, ValueError):
+                raise TaperarmError(f"{self.meta_path}: unreadable; remove it with {self.out} or choose another "
+                                    "--out") from None
+            for key, what in (("grid_sha256", f"another grid ({old.get('grid')})"),
+                              ("system_sha256", f"another content of the system {old.get('system') or grid.system} "
+                                                "(the system file changed since)"),
+                              ("taperarm", f"taperarm {old.get('taperarm') or 'of an earlier version'}, this is "
+                                           f"{__version__}")):
+                if old.get(key) != meta[key]:
+                    raise TaperarmError(f"{self.out} holds the results of {what}: its rows would not be this "
+                                        "run's; remove it or choose another --out")
         elif self.out.exists():
             raise TaperarmError(f"{self.out} exists but was not written by taperarm sweep; choose another --out")
         self.out.parent.mkdir(parents=True, exist_ok=True)

@@ -24,6 +24,7 @@ from importlib import resources
 from pathlib import Path
 
 from .errors import TaperarmError
+from .limits import check_elements
 
 
 @dataclass(frozen=True)
@@ -176,6 +177,7 @@ def system_from_dict(data: dict, where: str = "system") -> System:
     top = {k: _value(where, k, data.get(k, ""), r) for k, r in _TOP.items()}
 
     link1, link2 = (Link(**v[t]) for t in ("link1", "link2"))
+    check_elements(link1.elements, link2.elements, f"{where}: ")
     if not v["sensor"]["distance"] < link2.length:
         _fail(where, f"sensor.distance must be < link2.length = {link2.length!r}, got {v['sensor']['distance']!r}")
     return System(

@@ -16,6 +16,7 @@ def add_arguments(p):
 def run(args) -> int:
     from ..convergence import DEFAULT_COUNTS, convergence_table, markdown_table
     from ..errors import TaperarmError
+    from ..limits import check_cap, check_elements
     from ..system import load_system
 
     counts = DEFAULT_COUNTS
@@ -26,6 +27,9 @@ def run(args) -> int:
             raise TaperarmError(f"counts must be integers separated by commas, got {args.counts!r}") from None
         if any(c < 1 for c in counts):
             raise TaperarmError(f"element counts must be >= 1, got {args.counts!r}")
+        check_cap("COUNTS", len(counts), "--counts: number of element counts")
+        for c in counts:
+            check_elements(c, c, "--counts: ")
     system = load_system(args.system)
     table = convergence_table(system, counts)
     if args.json:

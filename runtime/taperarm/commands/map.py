@@ -24,10 +24,12 @@ def theta3_grid_deg(step: float):
     import numpy as np
 
     from ..errors import TaperarmError
+    from ..limits import check_cap
 
     if not (math.isfinite(step) and 0 < step <= 360):
         raise TaperarmError(f"step must be in (0, 360] degrees, got {step!r}")
     count = 360.0 / step
+    check_cap("POSES", count + 1, f"poses of the map (360 / step + 1, step = {step:g} deg)")
     if abs(count - round(count)) > 1e-9:
         raise TaperarmError(f"step must divide 360 degrees, got {step!r}")
     return np.linspace(-180.0, 180.0, int(round(count)) + 1)
@@ -40,16 +42,19 @@ def run(args) -> int:
 
     from ..errors import TaperarmError
     from ..io import write_text_atomic
+    from ..limits import check_angles, check_cap
     from ..modal import frequency_map
     from ..model import build_model
     from ._common import output_path, plot_path
 
     grid = theta3_grid_deg(args.step)
+    check_angles("--theta2", [args.theta2])
     if not math.isfinite(args.theta2):
         raise TaperarmError(f"theta2 must be finite, got {args.theta2!r}")
     plot = plot_path(args.plot, args)
     output_path(args, args.csv, "csv file", (".csv",))
     model = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
+    check_cap("POSE_DOFS", len(grid) * model.n_dofs, f"poses x DOFs = {len(grid)} x {model.n_dofs}")
     theta2 = math.radians(args.theta2)
     freqs = frequency_map(model, np.radians(grid), theta2=theta2, n_modes=2)
     if args.csv is not None:

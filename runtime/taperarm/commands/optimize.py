@@ -242,6 +242,7 @@ def run(args) -> int:
         if exc.name not in ("taperarm.optimal", "casadi"):
             raise
         raise TaperarmError(f"optimize needs {exc.name} (issue 5), which is not installed") from None
+    from ..limits import check_angles, check_cap, check_finite, check_transient_size
     from ..model import build_model
     from ..modal import first_natural_frequency
     from ..transient import make_case, simulate_motion
@@ -263,6 +264,8 @@ def run(args) -> int:
         raise TaperarmError(f"--rms must be > 0 m/s^2, got {args.rms:g}")
     if args.intervals is not None and (args.intervals < _control_every() or args.intervals % _control_every()):
         raise TaperarmError(f"--intervals must be a positive multiple of {_control_every()}, got {args.intervals}")
+    if args.intervals is not None:
+        check_cap("INTERVALS", args.intervals, "--intervals")
     if not (math.isfinite(args.robust) and 0 <= args.robust < 0.5):
         raise TaperarmError(f"--robust must be in [0, 0.5) (a relative frequency error), got {args.robust:g}")
     given = parse_limits(args.limits) if args.limits is not None else None
@@ -270,14 +273,12 @@ def run(args) -> int:
     output_path(args, args.save, "--save profile", (".csv",))
     case = make_case(args.case if args.case is not None else ("FF" if args.start is None and args.move is None
                                                                 else None), args.start, args.move)
-    if args.elements is not None:
-        try:
-            elements = tuple(int(x) for x in args.elements.split(","))
-        except ValueError:
-            raise TaperarmError(f"--elements must be 'ne2,ne3' (integers), got {args.elements!r}") from None
-    else:
-        elements = None
-    arm = build_model(args.system, model=args.model, elements=elements)
+    check_angles("--from", case.start_deg)
+    check_angles("--move", case.move_deg)
+    if not any(case.move_deg):
+        raise TaperarmError(f"--move must rotate at least one joint, got {case.move_deg[0]:g},{case.move_deg[1]:g} deg")
+    arm = build_model(args.system, model=args.model, elements=args.elements)
+    check_transient_size(args.tm, args.tres, arm.system.dt, arm.n_dofs)
     limits, defaulted = _resolve_limits(given, arm, case, args.tm)
     _check_feasible(limits, case, args.tm)
     grid = {"intervals": args.intervals, "control_every": _control_every()} if args.intervals is not None else {}
@@ -302,6 +303,7 @@ def run(args) -> int:
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[-1]
         raise TaperarmError(f"optimal-control solve failed: {first}") from None
 
+    check_finite("the residual RMS of the candidates", [c.rms_residual for c in result.candidates])
     if args.save:
         from ..motion_file import save_motion
 

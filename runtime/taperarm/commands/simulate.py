@@ -52,8 +52,10 @@ def run(args) -> int:
 
     from ..errors import TaperarmError
     from ..io import atomic_path
+    from ..limits import check_angles, check_finite, check_time_step, check_transient_size
+    from ..model import build_model
     from ..profiles import explicit_profile
-    from ..transient import simulate, simulate_motion
+    from ..transient import make_case, simulate, simulate_motion
 
     from ._common import output_path, plot_path
 
@@ -64,12 +66,12 @@ def run(args) -> int:
         if given:
             raise TaperarmError(f"--profile replays a saved move; it cannot be combined with "
                                 f"{', '.join(_option_name(d) for d in given)}")
-        from ..model import build_model
         from ..motion_file import read_profile
         from ..transient import MotionCase
 
         saved = read_profile(args.profile)
         arm = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
+        check_transient_size(saved.motion.tm, args.tres, arm.system.dt, arm.n_dofs)
         case = MotionCase(saved.motion.name, saved.start_deg, saved.move_deg)
         r = simulate_motion(arm, saved.motion, saved.start, args.tres, thesis=args.thesis, backend=args.backend,
                             case=case)
@@ -80,9 +82,16 @@ def run(args) -> int:
         profile = None
         if any(x is not None for x in (args.tacc, args.tcon, args.tdec)):
             profile = explicit_profile(args.tacc, args.tcon, args.tdec, tm=args.tm)
-        r = simulate(args.system, model=args.model, case=args.case, k=args.k, thesis=args.thesis, tm=args.tm,
+        mcase = make_case(args.case, args.start, args.move)
+        check_angles("--from", mcase.start_deg)
+        check_angles("--move", mcase.move_deg)
+        arm = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
+        check_transient_size(profile.tm if profile is not None else args.tm, args.tres, arm.system.dt, arm.n_dofs)
+        r = simulate(arm.system, model=args.model, case=args.case, k=args.k, thesis=args.thesis, tm=args.tm,
                      tres=args.tres, start=args.start, move=args.move, profile=profile, triangular=args.triangular,
-                     elements=args.elements, backend=args.backend)
+                     elements=args.elements, backend=args.backend, arm=arm)
+    check_time_step(arm.system.dt, r.t1h, r.profile)
+    check_finite("the simulated sensor signal", r.signal, r.rms_residual)
     if args.csv:
         shoulder, elbow = r.joint_torques
         data = np.column_stack([r.t, r.signal, r.tip_deflection, shoulder, elbow])

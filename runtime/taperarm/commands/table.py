@@ -16,13 +16,18 @@ def add_arguments(p):
 
 
 def run(args) -> int:
+    from ..limits import check_finite, check_transient_size
+    from ..model import build_model
     from ..transient import residual_table
     from ._common import plot_path
 
     plot_path(args.plot, args, (".png",))
+    arm = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
+    check_transient_size(args.tm, args.tres, arm.system.dt, arm.n_dofs)
 
     table = residual_table(args.system, model=args.model, thesis=args.thesis, tm=args.tm, tres=args.tres,
                            elements=args.elements, backend=args.backend, triangular=args.triangular)
+    check_finite("the residual RMS table", list(table.values()))
     if args.plot:
         from ..plots import plot_table
 
