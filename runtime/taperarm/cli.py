@@ -60,6 +60,10 @@ def _silence_stdout() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import warnings
+
+    # overflow and the like are caught by the checks of non-finite results (taperarm.limits.check_finite)
+    warnings.filterwarnings("ignore", category=RuntimeWarning, message="(overflow|invalid value|divide by zero)")
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
