@@ -219,7 +219,7 @@ def test_outputs_get_the_umask_modes(scratch, capsys):
     assert stat.S_IMODE((scratch / "out").stat().st_mode) == 0o777 & ~mask
 
 
-def test_a_sweep_refuses_to_resume_after_the_system_changed(scratch, capsys):
+def test_a_sweep_refuses_to_resume_after_the_system_changed(scratch, capsys, monkeypatch):
     (scratch / "arm.toml").write_text(SY1)
     (scratch / "g.toml").write_text('system = "arm.toml"\nmodel = "stepped"\noutputs = ["f1"]\n'
                                     "[axes]\ntarget = [[0.0, 0.0], [0.0, 90.0]]\n")
@@ -230,6 +230,15 @@ def test_a_sweep_refuses_to_resume_after_the_system_changed(scratch, capsys):
     code, out, err = _run(capsys, ["sweep", "g.toml", "--out", "r.csv", "--workers", "1", "--quiet"])
     assert code == 2 and "the system file changed since" in err and out == ""
     assert _tree(scratch) == before
+    (scratch / "arm.toml").write_text(SY1)  # the system as it was: the rows are this run's again ...
+    code, out, err = _run(capsys, ["sweep", "g.toml", "--out", "r.csv", "--workers", "1", "--quiet"])
+    assert code == 0 and "2 already present, 0 computed" in out, err
+    import taperarm
+
+    recorded = taperarm.__version__
+    monkeypatch.setattr(taperarm, "__version__", "99.0")  # ... but not another version's
+    code, out, err = _run(capsys, ["sweep", "g.toml", "--out", "r.csv", "--workers", "1", "--quiet"])
+    assert code == 2 and f"taperarm {recorded}, this is 99.0" in err
 
 
 def _cli(*argv, **kw):

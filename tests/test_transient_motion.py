@@ -69,14 +69,14 @@ def test_target_f1_is_cached_per_model_and_pose(arm, monkeypatch):
 
 # ------------------------------------------------------------------------------------------------ files
 def test_profile_round_trip(tmp_path):
-    t = np.array([0.0, 0.1, 0.25])
-    pose = np.array([[10.0, 10.5, 11.0], [-20.0, -20.1 / 3, -19.0]])
-    omega = np.array([[0.0, 7.0, 0.0], [0.0, np.pi, 0.0]])
+    t = np.array([0.0, 0.1, 0.2])  # speeds that integrate to the poses (read_profile checks it)
+    pose = np.array([[10.0, 10.5, 11.0], [-20.0, -20.0 + 0.05 * np.pi, -20.0 + 0.1 * np.pi]])
+    omega = np.array([[0.0, 10.0, 0.0], [0.0, np.pi, 0.0]])
     write_profile(tmp_path / "p.csv", t, pose, omega)
     assert (tmp_path / "p.csv").read_text().splitlines()[0] == ",".join(COLUMNS)
     p = read_profile(tmp_path / "p.csv")
     assert np.array_equal(p.t, t) and np.array_equal(p.pose_deg, pose) and np.array_equal(p.omega_deg, omega)
-    assert p.start == (np.deg2rad(10.0), np.deg2rad(-20.0)) and p.motion.tm == 0.25
+    assert p.start == (np.deg2rad(10.0), np.deg2rad(-20.0)) and p.motion.tm == 0.2
     phi, w, _ = p.motion.sample(t)
     assert np.allclose(phi, np.deg2rad(pose - pose[:, :1]), rtol=0, atol=1e-15)
     assert np.allclose(w, np.deg2rad(omega), rtol=0, atol=1e-15)

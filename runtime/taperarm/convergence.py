@@ -13,8 +13,9 @@ DEFAULT_COUNTS = (1, 2, 3, 5, 10, 20, 50, 100, 200, 400)
 
 
 def convergence_table(system: System, counts=DEFAULT_COUNTS, models=("stepped", "exact"),
-                      poses_deg=THESIS_POSES_DEG) -> dict:
-    """f1 (Hz) for each model, element count (same on both links) and pose: ``{model: {n: {pose: f1}}}``."""
+                      poses_deg=THESIS_POSES_DEG, progress=None) -> dict:
+    """f1 (Hz) for each model, element count (same on both links) and pose: ``{model: {n: {pose: f1}}}``;
+    ``progress`` (a :class:`taperarm.progress.Progress`, optional) advances once per model and count."""
     table: dict = {}
     for model in models:
         table[model] = {}
@@ -24,6 +25,8 @@ def convergence_table(system: System, counts=DEFAULT_COUNTS, models=("stepped", 
                 name: float(natural_frequencies(arm, math.radians(p[0]), math.radians(p[1]), 1)[0])
                 for name, p in poses_deg.items()
             }
+            if progress is not None:
+                progress.advance(f"{model} {n} elements")
     return table
 
 

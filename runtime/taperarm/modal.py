@@ -103,10 +103,12 @@ def natural_frequencies_dense(model: ArmModel, theta2: float, theta3: float, n_m
     return _to_hz(1.0 / mu[::-1][:n_modes])
 
 
-def frequency_map(model: ArmModel, theta3_values, theta2: float = 0.0, n_modes: int = 2) -> np.ndarray:
+def frequency_map(model: ArmModel, theta3_values, theta2: float = 0.0, n_modes: int = 2,
+                  progress=None) -> np.ndarray:
     """Lowest ``n_modes`` frequencies (Hz) at each theta3 (rad) of ``theta3_values``: (n_poses, n_modes).
 
-    Each pose warm-starts the solver with the previous pose's modes.
+    Each pose warm-starts the solver with the previous pose's modes; ``progress`` (a
+    :class:`taperarm.progress.Progress`, optional) advances once per pose.
     """
     n_modes = _check_count(model, n_modes)
     values = np.asarray(theta3_values, float).ravel()
@@ -116,4 +118,6 @@ def frequency_map(model: ArmModel, theta3_values, theta2: float = 0.0, n_modes: 
         result = natural_modes(model, theta2, t3, n_modes, shapes=True, start=start)
         out[i] = result.frequencies_hz
         start = result.shapes
+        if progress is not None:
+            progress.advance()
     return out

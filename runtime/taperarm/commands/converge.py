@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 NAME = "converge"
 HELP = "mesh convergence of f1 at F, S, R for the stepped and exact models"
@@ -17,6 +18,7 @@ def run(args) -> int:
     from ..convergence import DEFAULT_COUNTS, convergence_table, markdown_table
     from ..errors import TaperarmError
     from ..limits import check_cap, check_elements
+    from ..progress import Progress
     from ..system import load_system
 
     counts = DEFAULT_COUNTS
@@ -31,7 +33,8 @@ def run(args) -> int:
         for c in counts:
             check_elements(c, c, "--counts: ")
     system = load_system(args.system)
-    table = convergence_table(system, counts)
+    with Progress(2 * len(counts), "converge", quiet=not sys.stderr.isatty()) as bar:
+        table = convergence_table(system, counts, progress=bar)
     if args.json:
         print(json.dumps({"system": system.name, "f1_hz": {m: {str(n): r for n, r in rows.items()}
                                                           for m, rows in table.items()}}))

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 NAME = "map"
 HELP = "first two natural frequencies over theta3 in [-180, 180] deg (theta2 does not change them)"
@@ -42,7 +43,8 @@ def run(args) -> int:
 
     from ..errors import TaperarmError
     from ..io import write_text_atomic
-    from ..limits import check_angles, check_cap
+    from ..limits import check_angles, check_cap, check_finite
+    from ..progress import Progress
     from ..modal import frequency_map
     from ..model import build_model
     from ._common import output_path, plot_path
@@ -56,7 +58,9 @@ def run(args) -> int:
     model = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
     check_cap("POSE_DOFS", len(grid) * model.n_dofs, f"poses x DOFs = {len(grid)} x {model.n_dofs}")
     theta2 = math.radians(args.theta2)
-    freqs = frequency_map(model, np.radians(grid), theta2=theta2, n_modes=2)
+    with Progress(len(grid), "map", quiet=not sys.stderr.isatty(), every=max(1, len(grid) // 50)) as bar:
+        freqs = frequency_map(model, np.radians(grid), theta2=theta2, n_modes=2, progress=bar)
+    check_finite("the natural frequencies of the map", freqs)
     if args.csv is not None:
         lines = ["theta3_deg,f1_hz,f2_hz"] + [f"{t:g},{a:.9g},{b:.9g}" for t, (a, b) in zip(grid, freqs)]
         write_text_atomic(args.csv, "\n".join(lines) + "\n")

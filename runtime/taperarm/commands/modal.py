@@ -18,6 +18,7 @@ def add_arguments(p):
 
 
 def run(args) -> int:
+    from ..limits import check_finite
     from ..modal import natural_modes
     from ..model import build_model
     from ..poses import parse_pose_deg, pose_rad
@@ -31,6 +32,7 @@ def run(args) -> int:
         from ..modal_plots import plot_mode_shapes
 
         plot_mode_shapes(model, result, plot)
+    check_finite("the natural frequencies", result.frequencies_hz)
     freqs = [float(f) for f in result.frequencies_hz]
     if args.json:
         print(json.dumps({"system": model.system.name, "model": model.model, "thesis": model.thesis,
