@@ -69,9 +69,9 @@ FILES = {
     "grid_inf.toml": GRID.format(top="tres = inf", axes=""),
 }
 
-#: (argv, exit code, text the message contains); every row: one line on stderr, no traceback, no file changed
-ROWS = [
-    # 3. resource limits (the memory test below runs these again under tracemalloc)
+#: (argv, exit code, text the message contains); every row: one line on stderr, no traceback, no file changed.
+#: 3. resource limits: also refused in under a second and 200 MB (test_oversized_request_is_refused_fast_and_small)
+OVERSIZED = [
     (["simulate", "--tres", "1e6"], 2, "TAPERARM_MAX_STEPS"),
     (["simulate", "--tm", "1e5"], 2, "(100000 + 5) / 0.0025"),
     (["simulate", "--system", "dt_nano.toml"], 2, "newmark.dt must be in [1e-07, 0.1]"),
@@ -84,7 +84,11 @@ ROWS = [
     (["map", "--step", "1e-4"], 2, "step = 0.0001 deg"),
     (["converge", "--counts", "200000"], 2, "200000 exceeds the cap"),
     (["table", "--tres", "1e7"], 2, "TAPERARM_MAX_STEPS"),
+]
+ROWS = OVERSIZED + [
     (["modal", "--modes", "100000"], 2, "100000"),
+    (["reproduce", "--out", "rep", "--workers", "100000"], 2, "--workers = 100000 exceeds the cap of 64"),
+    (["sweep", "grid_tres.toml", "--out", "r.csv", "--workers", "100000"], 2, "--workers = 100000 exceeds the cap"),
     # 4. output paths
     (["simulate", "--csv", "."], 2, "'.'"),
     (["simulate", "--csv", "/proc/x.csv"], 2, "/proc"),
@@ -125,10 +129,6 @@ ROWS = [
     (["modal", "--system", "nosuch"], 2, "unknown system 'nosuch'"),
     (["modal", "--system", "./nosuch"], 2, "system file not found: ./nosuch"),
 ]
-
-#: the rows that must be refused fast and small (problem 3 of the list above)
-OVERSIZED = [r for r in ROWS[:12]]
-
 
 def _tree(root: Path) -> dict:
     return {str(p.relative_to(root)): (p.read_bytes() if p.is_file() else None) for p in sorted(root.rglob("*"))}

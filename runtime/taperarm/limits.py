@@ -33,6 +33,8 @@ MAX_INTERVALS = 2_000
 MAX_PROFILE_SAMPLES = 1_000_000
 #: rows of one sweep grid
 MAX_SWEEP_ROWS = 1_000_000
+#: local worker processes (reproduce, sweep --workers): each holds its own models
+MAX_WORKERS = 64
 #: joint angles and rotations (degrees): ten turns; beyond, a move is no longer a motion of an arm
 MAX_ANGLE_DEG = 3600.0
 #: time steps per half period of the first mode (T1h / dt), at least: fewer resolve no vibration
@@ -66,6 +68,15 @@ def check_cap(name: str, value: float, what: str) -> None:
     if not value <= limit:
         raise TaperarmError(f"{what} = {_number(value)} exceeds the cap of {_number(limit)} "
                             f"(set TAPERARM_MAX_{name} to raise it; see docs/limits-and-errors.md)")
+
+
+def check_workers(workers: int | None) -> None:
+    """Refuse a worker count below 1 or above :data:`MAX_WORKERS` (None: all cores)."""
+    if workers is None:
+        return
+    if workers < 1:
+        raise TaperarmError(f"workers must be >= 1, got {workers}")
+    check_cap("WORKERS", workers, "--workers")
 
 
 def check_elements(ne2: int, ne3: int, where: str = "") -> None:

@@ -12,6 +12,7 @@ import re
 from dataclasses import dataclass
 
 from .errors import TaperarmError
+from .limits import check_workers
 from .progress import Progress
 from .sweep_grid import Grid
 from .sweep_row import evaluate_rows
@@ -85,8 +86,7 @@ def _dask(grid: Grid, chunks, client):
 def run_sweep(grid: Grid, out, workers: int | None = None, scheduler: str | None = None, chunk: int = 4,
               quiet: bool = False) -> SweepSummary:
     """Compute every row of ``grid`` missing from ``out`` and stream it there (see the module docstring)."""
-    if workers is not None and workers < 1:
-        raise TaperarmError(f"workers must be >= 1, got {workers}")
+    check_workers(workers)
     if chunk < 1:
         raise TaperarmError(f"chunk must be >= 1, got {chunk}")
     system = grid.base_system()

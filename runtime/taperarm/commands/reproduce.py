@@ -26,11 +26,10 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from ..errors import TaperarmError
+    from ..limits import check_workers
     from ..reproduce import load_config, reproduce
 
-    if args.workers is not None and args.workers < 1:
-        raise TaperarmError(f"workers must be >= 1, got {args.workers}")
+    check_workers(args.workers)
     config = load_config(args.config) if args.config is not None else None
     info = reproduce(args.out, workers=args.workers, quiet=args.quiet, optimal=not args.no_optimal, config=config)
     if args.json:
