@@ -122,6 +122,10 @@ ROWS = OVERSIZED + [
     (["sweep", "grid_gamma.toml", "--out", "r.csv"], 2, "axes.newmark.gamma must be in [0, 0.5]"),
     (["sweep", "grid_inf.toml", "--out", "r.csv"], 2, "tres must be > 0 s, got inf"),
     (["map", "--theta2", "1e9"], 2, "--theta2"),
+    (["modal", "--pose", "1e9,0"], 2, "pose '1e9,0': |angle| in degrees = 1000000000 exceeds the cap"),
+    (["calibrate", "--measured", "1e9:0=2.9", "--fit", "m2"], 2, "pose '1e9:0'"),
+    (["simulate", "--profile", "/dev/zero"], 2, "profile '/dev/zero' is not a file"),
+    (["simulate", "--tres", "nan"], 2, "got nan"),
     # 8. tracebacks in ordinary use
     (["optimize", "--from", "0,0", "--move", "0,0"], 2, "--move must rotate at least one joint, got 0,0"),
     (["modal", "--system", "e_huge.toml"], 2, "material.E must be in [1e+06, 1e+13] (its physical range), got 1e+300"),

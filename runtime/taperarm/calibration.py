@@ -31,6 +31,7 @@ import numpy as np
 import scipy.optimize
 
 from .errors import TaperarmError
+from .limits import check_angles
 from .model import build_model
 from .poses import THESIS_POSES_DEG
 from .sensitivity import frequency_sensitivities, supported_parameters
@@ -110,6 +111,7 @@ def parse_measurements(text: str) -> list[Measurement]:
             if len(parts) != 2:
                 raise TaperarmError(f"pose must be F, S, R or 'theta2:theta3' in degrees, got {pose!r}")
             pose_deg = tuple(_number(p, "pose angle") for p in parts)
+            check_angles(f"pose {pose!r}", pose_deg)
         mode = int(m["mode"]) if m["mode"] else 1
         if mode < 1:
             raise TaperarmError(f"mode number must be >= 1, got {mode}")

@@ -31,6 +31,8 @@ MAX_COUNTS = 100
 MAX_INTERVALS = 2_000
 #: rows of one saved motion profile
 MAX_PROFILE_SAMPLES = 1_000_000
+#: bytes of one profile file (read whole before its rows are counted)
+MAX_PROFILE_BYTES = 200_000_000
 #: rows of one sweep grid
 MAX_SWEEP_ROWS = 1_000_000
 #: local worker processes (reproduce, sweep --workers): each holds its own models

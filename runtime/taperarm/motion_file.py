@@ -118,6 +118,9 @@ def read_profile(path) -> SavedProfile:
     """Read and check a saved profile (see the module docstring); every problem is one TaperarmError."""
     path = Path(path)
     try:
+        if not path.is_file():
+            raise TaperarmError(f"profile {str(path)!r} is not a file")
+        check_cap("PROFILE_BYTES", path.stat().st_size, f"{path}: size in bytes")
         text = path.read_text()
     except OSError as exc:
         raise TaperarmError(f"cannot read profile {str(path)!r}: {exc.strerror or exc}") from None

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 from .errors import TaperarmError
+from .limits import check_angles
 
 #: the thesis's F (flexible), S (semi-flexible) and R (rigid) locations, degrees (Table 5.1)
 THESIS_POSES_DEG: dict[str, tuple[float, float]] = {"F": (0.0, 0.0), "S": (45.0, 90.0), "R": (90.0, 170.0)}
@@ -26,6 +27,7 @@ def parse_pose_deg(text: str) -> tuple[float, float]:
         raise TaperarmError(f"pose must be 'theta2,theta3' in degrees or one of F, S, R, got {text!r}") from None
     if not (math.isfinite(t2) and math.isfinite(t3)):
         raise TaperarmError(f"pose angles must be finite, got {text!r}")
+    check_angles(f"pose {text!r}", (t2, t3))
     return t2, t3
 
 
