@@ -124,7 +124,7 @@ ROWS = OVERSIZED + [
     (["map", "--theta2", "1e9"], 2, "--theta2"),
     (["modal", "--pose", "1e9,0"], 2, "pose '1e9,0': |angle| in degrees = 1000000000 exceeds the cap"),
     (["calibrate", "--measured", "1e9:0=2.9", "--fit", "m2"], 2, "pose '1e9:0'"),
-    (["simulate", "--profile", "/dev/zero"], 2, "profile '/dev/zero' is not a file"),
+    (["simulate", "--profile", "/dev/zero"], 2, "cannot read profile '/dev/zero': not a regular file"),
     (["simulate", "--tres", "nan"], 2, "got nan"),
     # 8. tracebacks in ordinary use
     (["optimize", "--from", "0,0", "--move", "0,0"], 2, "--move must rotate at least one joint, got 0,0"),

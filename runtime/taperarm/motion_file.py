@@ -118,8 +118,8 @@ def read_profile(path) -> SavedProfile:
     """Read and check a saved profile (see the module docstring); every problem is one TaperarmError."""
     path = Path(path)
     try:
-        if not path.is_file():
-            raise TaperarmError(f"profile {str(path)!r} is not a file")
+        if path.exists() and not path.is_file():
+            raise TaperarmError(f"cannot read profile {str(path)!r}: not a regular file")
         check_cap("PROFILE_BYTES", path.stat().st_size, f"{path}: size in bytes")
         text = path.read_text()
     except OSError as exc:
