@@ -18,8 +18,9 @@ setup: $(STAMP)
 derive: $(STAMP)
 	PYTHONHASHSEED=0 $(PY) -m derive
 
+# Both cores; a module's tests stay on one worker (its module-scoped fixtures are computed once).
 test: $(STAMP)
-	$(PY) -m pytest
+	$(PY) -m pytest -n 2 --dist loadscope
 
 bench: $(STAMP)
 	$(VENV)/bin/taperarm bench

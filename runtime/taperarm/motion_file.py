@@ -11,6 +11,9 @@ Format (one header line, then one row per sample; extra columns are ignored)::
   θ3 the angle of link 2 *relative* to link 1, as ``--pose``/``--from``); the first row is the start pose.
 * ``omega2``, ``omega3``: the joint speeds dθ2/dt, dθ3/dt in deg/s (joint 3 the elbow motor, relative).
 * The move is rest-to-rest: the first and the last row's speeds are zero (to 1e-6 of the peak speed).
+* The speeds are those of the poses: their integral (exact for the linear speed the replay uses) follows
+  the poses to :data:`taperarm.motions.INTEGRATION_TOLERANCE` of the largest rotation at every row.
+* At most ``limits.MAX_PROFILE_SAMPLES`` rows and ``limits.MAX_ANGLE_DEG`` degrees (:mod:`taperarm.limits`).
 
 :func:`read_profile` turns it into the motor rotations φ_i = θ_i - θ_i(0) (rad) of a
 :func:`taperarm.motions.sampled_motion` (ω linear between the samples, its slope the acceleration) and
@@ -27,6 +30,7 @@ import numpy as np
 
 from .errors import TaperarmError
 from .io import write_text_atomic
+from .limits import check_angles, check_cap
 from .motions import JointMotion, sampled_motion
 
 COLUMNS = ("t", "theta2", "theta3", "omega2", "omega3")
@@ -96,11 +100,15 @@ def read_profile(path) -> SavedProfile:
     """Read and check a saved profile (see the module docstring); every problem is one TaperarmError."""
     path = Path(path)
     try:
+        if path.exists() and not path.is_file():
+            raise TaperarmError(f"cannot read profile {str(path)!r}: not a regular file")
+        check_cap("PROFILE_BYTES", path.stat().st_size, f"{path}: size in bytes")
         text = path.read_text()
     except OSError as exc:
         raise TaperarmError(f"cannot read profile {str(path)!r}: {exc.strerror or exc}") from None
     except UnicodeDecodeError:
         raise TaperarmError(f"{path}: not a text (CSV) file") from None
+    check_cap("PROFILE_SAMPLES", text.count("\n"), f"{path}: rows of the profile")
     data = _parse(path, text)
     if data.shape[0] < 2:
         raise TaperarmError(f"{path}: a profile needs at least two rows, got {data.shape[0]}")
@@ -119,8 +127,12 @@ def read_profile(path) -> SavedProfile:
             if abs(omega[j, row]) > tol:
                 raise TaperarmError(f"{path}: the move must {where} at rest, but {name} = {omega[j, row]:g} "
                                     f"deg/s in the {'first' if row == 0 else 'last'} row")
+    check_angles(f"{path}: theta2, theta3", [np.max(np.abs(pose))])
     phi = np.deg2rad(pose - pose[:, :1])
-    motion = sampled_motion(t, phi, np.deg2rad(omega), name=path.name)
+    try:
+        motion = sampled_motion(t, phi, np.deg2rad(omega), name=path.name)
+    except TaperarmError as exc:  # speeds that do not integrate to the poses
+        raise TaperarmError(f"{path}: {exc}") from None
     return SavedProfile(str(path), t, pose, omega, motion)
 
 

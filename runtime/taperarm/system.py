@@ -17,12 +17,14 @@ A1/A2 values), ``sy2`` (equivalent uniform, Table 4.2), ``sy3`` (Table 4.3, nomi
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
 from .errors import TaperarmError
+from .limits import check_elements
 
 
 @dataclass(frozen=True)
@@ -99,30 +101,55 @@ _SCHEMA: dict[str, dict[str, str]] = {
 }
 _TOP = {"name": "str", "description": "str"}
 
+#: physical ranges (beyond the sign rules) of the values whose absurd settings give numbers without meaning:
+#: moduli and densities far outside any structural material end in singular matrices, a Newmark gamma above
+#: 0.5 or Rayleigh coefficients beyond these damp every mode to nothing, a time step above 0.1 s resolves no
+#: vibration of an arm (docs/limits-and-errors.md)
+PHYSICAL_RANGES: dict[str, tuple[float, float]] = {
+    "material.E": (1e6, 1e13),  # Pa: soft polymers to beyond diamond
+    "material.rho": (10.0, 1e5),  # kg/m^3: foams to beyond osmium
+    "damping.rayleigh_alpha": (0.0, 100.0),  # 1/s
+    "damping.rayleigh_beta": (0.0, 0.1),  # s
+    "newmark.gamma": (0.0, 0.5),
+    "newmark.dt": (1e-7, 0.1),  # s
+}
+
 
 def _fail(where: str, message: str):
     raise TaperarmError(f"{where}: {message}")
 
 
-def _value(where: str, key: str, value, rule: str):
+def _value(where: str, key: str, value, rule: str, label: str | None = None):
+    """``value`` of the file key ``key`` checked by its rule and physical range; messages name ``label``
+    (default: the key)."""
+    name = key if label is None else label
     if rule == "str":
         if not isinstance(value, str):
-            _fail(where, f"{key} must be a string, got {value!r}")
+            _fail(where, f"{name} must be a string, got {value!r}")
         return value
     if rule == "int1":
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            _fail(where, f"{key} must be an integer >= 1, got {value!r}")
+            _fail(where, f"{name} must be an integer >= 1, got {value!r}")
         return int(value)
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        _fail(where, f"{key} must be a finite number, got {value!r}")
+        _fail(where, f"{name} must be a finite number, got {value!r}")
     value = float(value)
     if rule == "pos" and not value > 0:
-        _fail(where, f"{key} must be > 0, got {value!r}")
+        _fail(where, f"{name} must be > 0, got {value!r}")
     if rule == "nonneg" and not value >= 0:
-        _fail(where, f"{key} must be >= 0, got {value!r}")
+        _fail(where, f"{name} must be >= 0, got {value!r}")
     if rule == "poisson" and not 0 <= value < 0.5:
-        _fail(where, f"{key} must be in [0, 0.5), got {value!r}")
+        _fail(where, f"{name} must be in [0, 0.5), got {value!r}")
+    lo, hi = PHYSICAL_RANGES.get(key, (-math.inf, math.inf))
+    if not lo <= value <= hi:
+        _fail(where, f"{name} must be in [{lo:g}, {hi:g}] (its physical range), got {value!r}")
     return value
+
+
+def check_parameter(where: str, table: str, key: str, value, label: str | None = None):
+    """``value`` for the system-file key ``table.key`` validated exactly as the file loader validates it
+    (type, sign, integer, physical range); the message names ``label`` (e.g. ``axes.link1.elements``)."""
+    return _value(where, f"{table}.{key}", value, _SCHEMA[table][key], label)
 
 
 def system_from_dict(data: dict, where: str = "system") -> System:
@@ -150,6 +177,7 @@ def system_from_dict(data: dict, where: str = "system") -> System:
     top = {k: _value(where, k, data.get(k, ""), r) for k, r in _TOP.items()}
 
     link1, link2 = (Link(**v[t]) for t in ("link1", "link2"))
+    check_elements(link1.elements, link2.elements, f"{where}: ")
     if not v["sensor"]["distance"] < link2.length:
         _fail(where, f"sensor.distance must be < link2.length = {link2.length!r}, got {v['sensor']['distance']!r}")
     return System(
@@ -178,15 +206,27 @@ def packaged_systems() -> list[str]:
     return sorted(p.name[:-5] for p in resources.files("taperarm.systems").iterdir() if p.name.endswith(".toml"))
 
 
+def is_system_path(text: str) -> bool:
+    """True if ``text`` names a system file (it has a ``/`` or ends in ``.toml``), False for a packaged name."""
+    text = str(text)
+    return "/" in text or text.endswith(".toml") or (os.sep != "/" and os.sep in text)
+
+
 def load_system(name_or_path: str | Path) -> System:
-    """Read and validate a system: a packaged name (``sy1``, ``sy2``, ``sy3``) or a path to a TOML file."""
+    """Read and validate a system: a packaged name (``sy1``, ``sy2``, ``sy3``) or a path to a TOML file.
+
+    A bare name (no ``/``, not ending in ``.toml``) always means the packaged system, whatever the current
+    directory holds (a file named ``sy1`` there cannot change the results); a path (``./sy1.toml``) means a file."""
     text_name = str(name_or_path)
     path = Path(text_name)
-    if path.suffix == ".toml" or path.exists() or "/" in text_name:
+    if is_system_path(text_name):
         if not path.is_file():
             raise TaperarmError(f"system file not found: {text_name}")
         where = str(path)
-        raw = path.read_bytes()
+        try:
+            raw = path.read_bytes()
+        except OSError as exc:
+            raise TaperarmError(f"cannot read system file {text_name!r}: {exc.strerror or exc}") from None
     else:
         if text_name not in packaged_systems():
             raise TaperarmError(

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 NAME = "calibrate"
 HELP = "fit joint stiffnesses, masses, lengths, ... to measured natural frequencies at poses"
@@ -24,14 +25,13 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from ..calibration import calibrate, parse_bounds, parse_measurements
-    from ..errors import TaperarmError
+    from ..calibration import calibrate, far_residuals, parse_bounds, parse_measurements
+    from ._common import output_path
     from ..io import write_text_atomic
     from ..system import load_system
     from ..system_edit import system_to_toml
 
-    if args.out is not None and not str(args.out).endswith(".toml"):
-        raise TaperarmError(f"output system file must end in .toml, got {args.out!r}")
+    output_path(args, args.out, "output system file", (".toml",))
     measurements = parse_measurements(args.measured)
     fit = [s.strip() for s in args.fit.split(",") if s.strip()]
     system = load_system(args.system)
@@ -45,6 +45,8 @@ def run(args) -> int:
                   + "\nresiduals (model - measured, Hz): " + ", ".join(f"{x:+.5f}" for x in r.residuals_hz)
                   + "\nSI units throughout.")
         write_text_atomic(args.out, system_to_toml(r.system, header))
+    for line in far_residuals(r):
+        print(f"taperarm: warning: {line}", file=sys.stderr)
     if args.json:
         print(json.dumps(r.as_json()))
         return 0

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 NAME = "map"
 HELP = "first two natural frequencies over theta3 in [-180, 180] deg (theta2 does not change them)"
@@ -24,10 +25,12 @@ def theta3_grid_deg(step: float):
     import numpy as np
 
     from ..errors import TaperarmError
+    from ..limits import check_cap
 
     if not (math.isfinite(step) and 0 < step <= 360):
         raise TaperarmError(f"step must be in (0, 360] degrees, got {step!r}")
     count = 360.0 / step
+    check_cap("POSES", count + 1, f"poses of the map (360 / step + 1, step = {step:g} deg)")
     if abs(count - round(count)) > 1e-9:
         raise TaperarmError(f"step must divide 360 degrees, got {step!r}")
     return np.linspace(-180.0, 180.0, int(round(count)) + 1)
@@ -40,19 +43,24 @@ def run(args) -> int:
 
     from ..errors import TaperarmError
     from ..io import write_text_atomic
+    from ..limits import check_angles, check_cap, check_finite
+    from ..progress import Progress
     from ..modal import frequency_map
     from ..model import build_model
-    from ._common import plot_path
+    from ._common import output_path, plot_path
 
     grid = theta3_grid_deg(args.step)
+    check_angles("--theta2", [args.theta2])
     if not math.isfinite(args.theta2):
         raise TaperarmError(f"theta2 must be finite, got {args.theta2!r}")
-    plot = plot_path(args.plot)
-    if args.csv is not None and not str(args.csv).lower().endswith(".csv"):
-        raise TaperarmError(f"csv file must end in .csv, got {args.csv!r}")
+    plot = plot_path(args.plot, args)
+    output_path(args, args.csv, "csv file", (".csv",))
     model = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
+    check_cap("POSE_DOFS", len(grid) * model.n_dofs, f"poses x DOFs = {len(grid)} x {model.n_dofs}")
     theta2 = math.radians(args.theta2)
-    freqs = frequency_map(model, np.radians(grid), theta2=theta2, n_modes=2)
+    with Progress(len(grid), "map", quiet=not sys.stderr.isatty(), every=max(1, len(grid) // 50)) as bar:
+        freqs = frequency_map(model, np.radians(grid), theta2=theta2, n_modes=2, progress=bar)
+    check_finite("the natural frequencies of the map", freqs)
     if args.csv is not None:
         lines = ["theta3_deg,f1_hz,f2_hz"] + [f"{t:g},{a:.9g},{b:.9g}" for t, (a, b) in zip(grid, freqs)]
         write_text_atomic(args.csv, "\n".join(lines) + "\n")
