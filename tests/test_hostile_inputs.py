@@ -246,10 +246,17 @@ def test_a_sweep_refuses_to_resume_after_the_system_changed(scratch, capsys, mon
     assert code == 2 and f"taperarm {recorded}, this is 99.0" in err
 
 
+def _default_signals() -> None:
+    """A child as a shell starts it: SIGINT and SIGPIPE at their defaults (a pytest-xdist worker ignores
+    SIGINT, and an ignored signal stays ignored across exec)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)
+
+
 def _cli(*argv, **kw):
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
     return subprocess.Popen([sys.executable, "-m", "taperarm.cli", *argv], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, env=env, **kw)
+                            stderr=subprocess.PIPE, env=env, preexec_fn=_default_signals, **kw)
 
 
 def test_a_closed_pipe_is_quiet(tmp_path):

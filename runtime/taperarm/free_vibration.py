@@ -45,20 +45,26 @@ _BASES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 def modal_basis(model, theta2: float, theta3: float) -> ModalBasis:
     """The :class:`ModalBasis` of ``model`` at the pose (theta2 absolute, theta3 relative; rad), computed once
-    per model and pose (a dense generalized eigenproblem of the full model)."""
+    per model and pose: a dense generalized eigenproblem of the full model, solved as the inverse pencil
+    M x = mu K x (as :func:`taperarm.modal.natural_frequencies_dense`).  The pencil (K, M) would carry the
+    round-off of the stiffest modes (lambda_max / lambda_1 ~ 1e11 for sy1) into the first ones: their
+    frequencies then change by 1e-7 with the BLAS thread count; inverted, the first modes are accurate to
+    round-off and a mode's relative error grows only as lambda / lambda_1."""
     key = (float(theta2), float(theta3))
     per_model = _BASES.setdefault(model, {})
     if key not in per_model:
         M, K, _ = model.matrices(*key)
         try:
-            w2, X = scipy.linalg.eigh(K, M)
+            mu, X = scipy.linalg.eigh(M, K)
         except (np.linalg.LinAlgError, ValueError) as exc:
             raise TaperarmError(f"the free-vibration modes at the final pose could not be computed ({exc})") from None
-        if not np.all(np.isfinite(w2)) or w2[0] <= 0:
-            raise TaperarmError(f"K is not positive definite at the final pose (lowest eigenvalue {w2[0]:.3g})")
-        omega = np.sqrt(w2)
+        if not np.all(np.isfinite(mu)) or mu[0] <= 0:
+            raise TaperarmError(f"M is not positive definite at the final pose (smallest eigenvalue {mu[0]:.3g})")
+        mu, X = mu[::-1], X[:, ::-1]  # ascending frequency
+        omega = 1.0 / np.sqrt(mu)
+        shapes = X / np.sqrt(mu)  # x^T K x = 1, x^T M x = mu: M-orthonormal after the scaling
         a, b = model.system.rayleigh_alpha, model.system.rayleigh_beta
-        per_model[key] = ModalBasis(omega, a / (2 * omega) + b * omega / 2, X, M)
+        per_model[key] = ModalBasis(omega, a / (2 * omega) + b * omega / 2, np.ascontiguousarray(shapes), M)
     return per_model[key]
 
 

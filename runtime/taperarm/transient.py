@@ -455,9 +455,9 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
                            gamma=gamma, case=mcase, profile=profile, scheme=scheme, sample_rate=sample_rate)
 
 
-def residual_table(system, model: str = "stepped", thesis: bool = False, tm: float = 3.0, tres: float = 5.0,
-                   ks=(1, 2, 3, 4), cases=CASE_NAMES, backend: str = "fast", elements=None, **kw) -> dict:
-    """Table 5.10-style grid: {case: [rms for k in ks]} (one model built, shared by all runs)."""
+def residual_results(system, model: str = "stepped", thesis: bool = False, tm: float = 3.0, tres: float = 5.0,
+                     ks=(1, 2, 3, 4), cases=CASE_NAMES, backend: str = "fast", elements=None, **kw) -> dict:
+    """Table 5.10-style grid of runs: {case: [TransientResult for k in ks]} (one model built, shared by all)."""
     from .model import build_model
 
     arm = build_model(system, model=model, thesis=thesis, elements=elements)
@@ -465,6 +465,13 @@ def residual_table(system, model: str = "stepped", thesis: bool = False, tm: flo
     for name in cases:
         c = load_case(name)
         f1 = target_f1(arm, c, thesis)
-        out[name] = [simulate(arm.system, model, name, k, thesis, tm, tres, f1=f1, backend=backend, arm=arm,
-                              **kw).rms_residual for k in ks]
+        out[name] = [simulate(arm.system, model, name, k, thesis, tm, tres, f1=f1, backend=backend, arm=arm, **kw)
+                     for k in ks]
     return out
+
+
+def residual_table(system, model: str = "stepped", thesis: bool = False, tm: float = 3.0, tres: float = 5.0,
+                   ks=(1, 2, 3, 4), cases=CASE_NAMES, backend: str = "fast", elements=None, **kw) -> dict:
+    """Table 5.10-style grid: {case: [rms for k in ks]} (see :func:`residual_results`)."""
+    runs = residual_results(system, model, thesis, tm, tres, ks, cases, backend, elements, **kw)
+    return {name: [r.rms_residual for r in row] for name, row in runs.items()}

@@ -23,6 +23,20 @@ def add_common(p):
     p.add_argument("--elements", default=None, help="element counts 'ne2,ne3'")
     p.add_argument("--triangular", action="store_true", help="triangular profile (tcon = 0)")
     p.add_argument("--backend", default="fast", choices=("fast", "reference"))
+    p.add_argument("--scheme", default="converged", choices=("converged", "newmark"),
+                   help="time scheme: converged (default: the dt -> 0 answer, with an error estimate) or newmark "
+                        "(the thesis's fixed-step scheme; always with --thesis)")
+    p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
+                   help="sampling rate of the residual window (converged scheme; default 1/dt of the system)")
+
+
+def scheme_options(args) -> dict:
+    """The time-scheme keywords of :func:`taperarm.transient.simulate` from the parsed options."""
+    from ..errors import TaperarmError
+
+    if args.sample_rate is not None and (args.thesis or args.scheme == "newmark"):
+        raise TaperarmError("--sample-rate belongs to the converged scheme (the newmark scheme samples every dt)")
+    return {"scheme": "newmark" if args.thesis else args.scheme, "sample_rate": args.sample_rate}
 
 
 def add_arguments(p):
@@ -74,7 +88,7 @@ def run(args) -> int:
         check_transient_size(saved.motion.tm, args.tres, arm.system.dt, arm.n_dofs)
         case = MotionCase(saved.motion.name, saved.start_deg, saved.move_deg)
         r = simulate_motion(arm, saved.motion, saved.start, args.tres, thesis=args.thesis, backend=args.backend,
-                            case=case)
+                            case=case, **scheme_options(args))
     else:
         for d, default in TRAPEZOID_OPTIONS.items():
             if getattr(args, d) is None:
@@ -89,7 +103,7 @@ def run(args) -> int:
         check_transient_size(profile.tm if profile is not None else args.tm, args.tres, arm.system.dt, arm.n_dofs)
         r = simulate(arm.system, model=args.model, case=args.case, k=args.k, thesis=args.thesis, tm=args.tm,
                      tres=args.tres, start=args.start, move=args.move, profile=profile, triangular=args.triangular,
-                     elements=args.elements, backend=args.backend, arm=arm)
+                     elements=args.elements, backend=args.backend, arm=arm, **scheme_options(args))
     check_time_step(arm.system.dt, r.t1h, r.profile, r.scheme)
     check_finite("the simulated sensor signal", r.signal, r.rms_residual)
     if args.csv:
@@ -107,6 +121,11 @@ def run(args) -> int:
         print(json.dumps(s, sort_keys=True))
         return 0
     mode = f"{s['system']} {s['model']}{' --thesis' if s['thesis'] else ''}"
+    if r.time_error_estimate is not None:
+        scheme = (f"converged scheme: RMS to +-{r.time_error_estimate:.1e} m/s^2 (step-halving estimate), "
+                  f"residual sampled at {r.sample_rate:g} Hz")
+    else:
+        scheme = f"newmark scheme: dt = {r.step:g} s, gamma = {r.model.system.newmark_gamma:g}"
     if r.profile is not None:
         print(f"{mode} case {s['case']} k = {args.k:g}: RMS residual = {s['rms_residual']:.4f} m/s^2")
         print(f"f1(target) = {s['f1_target_hz']:.4f} Hz, T1h = {s['t1h']:.5f} s; tacc = {s['tacc']:.5f} s, "
@@ -119,4 +138,5 @@ def run(args) -> int:
         print(f"f1(target) = {s['f1_target_hz']:.4f} Hz; peak speeds {s['peak_speed_2']:.4f}, "
               f"{s['peak_speed_3']:.4f} rad/s; peak accelerations {s['peak_accel_2']:.4f}, "
               f"{s['peak_accel_3']:.4f} rad/s^2")
+    print(scheme)
     return 0

@@ -18,15 +18,20 @@ def add_arguments(p):
 def run(args) -> int:
     from ..limits import check_finite, check_transient_size
     from ..model import build_model
-    from ..transient import residual_table
+    from ..transient import residual_results
     from ._common import plot_path
+    from .simulate import scheme_options
 
     plot_path(args.plot, args, (".png",))
     arm = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
     check_transient_size(args.tm, args.tres, arm.system.dt, arm.n_dofs)
 
-    table = residual_table(args.system, model=args.model, thesis=args.thesis, tm=args.tm, tres=args.tres,
-                           elements=args.elements, backend=args.backend, triangular=args.triangular)
+    runs = residual_results(arm.system, model=args.model, thesis=args.thesis, tm=args.tm, tres=args.tres,
+                            elements=args.elements, backend=args.backend, triangular=args.triangular,
+                            **scheme_options(args))
+    table = {case: [r.rms_residual for r in row] for case, row in runs.items()}
+    errors = {case: [r.time_error_estimate for r in row] for case, row in runs.items()}
+    scheme = next(iter(runs.values()))[0].scheme
     check_finite("the residual RMS table", list(table.values()))
     if args.plot:
         from ..plots import plot_table
@@ -34,11 +39,15 @@ def run(args) -> int:
         plot_table(table, args.plot, title=f"{args.system} {args.model}{' --thesis' if args.thesis else ''}")
     if args.json:
         print(json.dumps({"cases": table, "system": args.system, "model": args.model, "thesis": args.thesis,
-                          "tm": args.tm, "tres": args.tres, "k": [1, 2, 3, 4]}, sort_keys=True))
+                          "tm": args.tm, "tres": args.tres, "k": [1, 2, 3, 4], "scheme": scheme,
+                          "time_error_estimate": errors if scheme == "converged" else None}, sort_keys=True))
     else:
         print(f"RMS residual (m/s^2), {args.system} {args.model}{' --thesis' if args.thesis else ''}, "
-              f"tm = {args.tm:g} s, tres = {args.tres:g} s")
+              f"tm = {args.tm:g} s, tres = {args.tres:g} s, {scheme} scheme")
         print("case " + "".join(f"{'k=' + str(k):>10}" for k in (1, 2, 3, 4)))
         for name, row in table.items():
             print(f"{name:<5}" + "".join(f"{v:10.4f}" for v in row))
+        if scheme == "converged":
+            worst = max(e for row in errors.values() for e in row)
+            print(f"largest time-error estimate {worst:.1e} m/s^2 (step halving)")
     return 0
