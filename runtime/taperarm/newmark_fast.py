@@ -80,6 +80,7 @@ class LinkFramePlan:
     coeffs: NewmarkCoefficients
     c_args: tuple | None = None  #: (pointers, arrays kept alive) of the constant C inputs, built once
     recordings: dict = field(default_factory=dict)  #: requested DOFs (bytes) -> :class:`_Recording`
+    dense_L: np.ndarray | None = None  #: L as a dense array, built on first use by :func:`mass_solve`
 
 
 def _rot(c: float, s: float) -> np.ndarray:
@@ -220,23 +221,31 @@ def mass_solve(plan: LinkFramePlan, phi: np.ndarray, rhs: np.ndarray) -> np.ndar
     """Solve S(phi_k) x_k = rhs_k for a batch (k, n) of permuted link-axes vectors at the relative angles
     ``phi`` (k,), with the bordered factorisation of ``plan`` (the module docstring; with the mass plan of
     :func:`mass_plan`, S = M: the acceleration a load causes)."""
-    import scipy.sparse as sp
-    from scipy.sparse.linalg import spsolve_triangular
-
-    n, nA = plan.n, plan.n - 2
-    L = sp.csr_matrix((plan.L[2], plan.L[1], plan.L[0]), shape=(nA, nA)) + sp.eye(nA, format="csr")
+    nA = plan.n - 2
+    L = _dense_unit_lower(plan)
     c, s = np.cos(phi), np.sin(phi)
     R = np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], -2)  # (k, 2, 2), Eq. 2.12
     Y = plan.Y0[None] + plan.Y1[None] @ R  # (k, ns, 2)
     Dinv = 1.0 / plan.D[plan.support]
     Sb = plan.De0[None] + np.swapaxes(R, 1, 2) @ plan.se[:2, :2] @ R - np.swapaxes(Y, 1, 2) @ (Y * Dinv[None, :, None])
-    z = spsolve_triangular(L, np.ascontiguousarray(rhs[:, :nA].T), lower=True, unit_diagonal=True)  # (nA, k)
+    z = sla.solve_triangular(L, rhs[:, :nA].T, lower=True, unit_diagonal=True)  # (nA, k)
     w = z / plan.D[:, None]
     zb = rhs[:, nA:] - np.einsum("ksj,sk->kj", Y, w[plan.support])
     xb = np.linalg.solve(Sb, zb[..., None])[..., 0]
     w[plan.support] -= np.einsum("ksj,kj->sk", Y, xb) * Dinv[:, None]
-    xa = spsolve_triangular(L.T.tocsr(), w, lower=False, unit_diagonal=True)
+    xa = sla.solve_triangular(L, w, lower=True, unit_diagonal=True, trans="T")
     return np.concatenate([xa.T, xb], axis=1)
+
+
+def _dense_unit_lower(plan: LinkFramePlan) -> np.ndarray:
+    """The plan's unit lower factor L as a dense array (kept on the plan: a batch solve uses it whole)."""
+    if plan.dense_L is None:
+        indptr, indices, data = plan.L
+        L = np.eye(plan.n - 2)
+        rows = np.repeat(np.arange(plan.n - 2), np.diff(indptr))
+        L[rows, indices] = data
+        plan.dense_L = L
+    return plan.dense_L
 
 
 _MASS_PLANS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()

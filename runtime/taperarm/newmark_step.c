@@ -13,9 +13,11 @@
 #include <stddef.h>
 #include <stdlib.h>
 
-/* The state and every sum of the step are carried in REAL (long double: 80-bit extended precision on
- * x86-64): the residual of a move is what is left after large responses cancel, and in double precision the
- * round-off of thousands of steps reaches 1e-9 of it.  The matrices and the inputs stay double. */
+/* The state (u, v, a and the predictors) and the elastic forces r = f - K x are carried in REAL (long double:
+ * 80-bit extended precision on x86-64): the residual of a move is what is left after large responses cancel,
+ * K x is a small difference of large terms, and in double precision the round-off of thousands of steps
+ * reaches 1e-9 of the residual.  The solve S a = r works in double on r once the cancellation is done (its
+ * error is relative to r, hence to the acceleration); the matrices and the inputs are double. */
 typedef long double REAL;
 
 typedef struct {
@@ -83,12 +85,13 @@ static void correct_and_predict(REAL *u, REAL *v, REAL *a, REAL *ut, REAL *vt, l
 
 int newmark_link_axes(Args *p) {
     const long n = p->n, nA = n - 2, ns = p->nsupport;
-    REAL *buf = malloc(8 * (size_t)n * sizeof(REAL));
+    REAL *buf = malloc(7 * (size_t)n * sizeof(REAL));
     if (buf == NULL) return 2;
-    REAL *u = buf, *v = u + n, *a = v + n, *ut = a + n, *vt = ut + n, *xk = vt + n, *r = xk + n, *w = r + n;
+    REAL *u = buf, *v = u + n, *a = v + n, *ut = a + n, *vt = ut + n, *xk = vt + n, *r = xk + n;
+    double *rs = p->work + 3 * n, *w = rs + n;  /* the solve, in double */
     const REAL dt = p->dt, al = p->alpha, de = p->delta;
     const REAL c1 = (0.5L - al) * dt * dt, c2 = (1.0L - de) * dt, c3 = al * dt * dt, c4 = de * dt;
-    REAL Y[2 * 64];
+    double Y[2 * 64];
     long jn = 0;
     if (ns > 64) { free(buf); return 1; }
     for (long j = 0; j < n; ++j) {
@@ -117,47 +120,48 @@ int newmark_link_axes(Args *p) {
             csr_sub(r, p->Mp, p->Mi, p->Mx, vt, p->ra, n);
             element_sub(r, p->edofs, p->me, vt, cp, sp, p->ra);
         }
+        for (long j = 0; j < n; ++j) rs[j] = (double)r[j];
         /* border: Y = Y0 + Y1 R, Schur complement Sb = De0 + R^T se_ee R - Y^T D^-1 Y */
-        REAL s00, s01, s11;
+        double s00, s01, s11;
         {
             const double *se = p->se;
-            REAL e00 = se[0], e01 = se[1], e10 = se[6], e11 = se[7];
+            double e00 = se[0], e01 = se[1], e10 = se[6], e11 = se[7];
             /* R^T E R with R = [[c, s], [-s, c]] */
-            REAL t00 = cp * e00 - sp * e10, t01 = cp * e01 - sp * e11;
-            REAL t10 = sp * e00 + cp * e10, t11 = sp * e01 + cp * e11;
+            double t00 = cp * e00 - sp * e10, t01 = cp * e01 - sp * e11;
+            double t10 = sp * e00 + cp * e10, t11 = sp * e01 + cp * e11;
             s00 = p->De0[0] + t00 * cp - t01 * sp;
             s01 = p->De0[1] + t00 * sp + t01 * cp;
             s11 = p->De0[3] + t10 * sp + t11 * cp;
         }
         for (long k = 0; k < ns; ++k) {
-            REAL y0 = p->Y1[2 * k], y1 = p->Y1[2 * k + 1];
-            REAL q0 = p->Y0[2 * k] + y0 * cp - y1 * sp;
-            REAL q1 = p->Y0[2 * k + 1] + y0 * sp + y1 * cp;
-            REAL dinv = 1.0L / p->D[p->support[k]];
+            double y0 = p->Y1[2 * k], y1 = p->Y1[2 * k + 1];
+            double q0 = p->Y0[2 * k] + y0 * cp - y1 * sp;
+            double q1 = p->Y0[2 * k + 1] + y0 * sp + y1 * cp;
+            double dinv = 1.0 / p->D[p->support[k]];
             Y[2 * k] = q0; Y[2 * k + 1] = q1;
             s00 -= q0 * q0 * dinv; s01 -= q0 * q1 * dinv; s11 -= q1 * q1 * dinv;
         }
-        /* forward: z = L^-1 r_A (in place in r), w = D^-1 z */
+        /* forward: z = L^-1 r_A (in place in rs), w = D^-1 z */
         for (long row = 0; row < nA; ++row) {
-            REAL acc = r[row];
-            for (long q = p->Lp[row]; q < p->Lp[row + 1]; ++q) acc -= p->Lx[q] * r[p->Li[q]];
-            r[row] = acc;
+            double acc = rs[row];
+            for (long q = p->Lp[row]; q < p->Lp[row + 1]; ++q) acc -= p->Lx[q] * rs[p->Li[q]];
+            rs[row] = acc;
             w[row] = acc / p->D[row];
         }
-        REAL zb0 = r[nA], zb1 = r[nA + 1];
+        double zb0 = rs[nA], zb1 = rs[nA + 1];
         for (long k = 0; k < ns; ++k) {
-            REAL wk = w[p->support[k]];
+            double wk = w[p->support[k]];
             zb0 -= Y[2 * k] * wk; zb1 -= Y[2 * k + 1] * wk;
         }
-        REAL det = s00 * s11 - s01 * s01;
-        REAL xb0 = (s11 * zb0 - s01 * zb1) / det, xb1 = (s00 * zb1 - s01 * zb0) / det;
+        double det = s00 * s11 - s01 * s01;
+        double xb0 = (s11 * zb0 - s01 * zb1) / det, xb1 = (s00 * zb1 - s01 * zb0) / det;
         for (long k = 0; k < ns; ++k) {
             long row = p->support[k];
             w[row] -= (Y[2 * k] * xb0 + Y[2 * k + 1] * xb1) / p->D[row];
         }
         /* backward: L^T x = w, using the rows of L; each row is final when reached */
         for (long row = nA - 1; row >= 0; --row) {
-            REAL xr = w[row];
+            double xr = w[row];
             for (long q = p->Lp[row]; q < p->Lp[row + 1]; ++q) w[p->Li[q]] -= p->Lx[q] * xr;
             correct_and_predict(u, v, a, ut, vt, row, xr, dt, c1, c2, c3, c4);
         }

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .thesis_data import CASES, modal_f1, table_5_10, table_5_11, table_5_13
-from .transient import residual_table, simulate
+from .transient import residual_results, residual_table, simulate
 
 K = (1, 2, 3, 4)
 
@@ -33,9 +33,21 @@ def _table_with_f1(system, f1_by_pose: dict, tm: float, cases) -> dict:
     return out
 
 
+def _schemes(system: str = "sy1") -> dict:
+    """The default models' Table 5.10 in both time schemes: {model: {case: [(converged, its error estimate,
+    newmark scheme), k = 1..4]}}."""
+    out = {}
+    for model in ("stepped", "exact"):
+        conv = residual_results(system, model=model)
+        newm = residual_table(system, model=model, scheme="newmark")
+        out[model] = {case: [(r.rms_residual, r.time_error_estimate, newm[case][i]) for i, r in enumerate(row)]
+                      for case, row in conv.items()}
+    return out
+
+
 def compute(cfg: dict, calibrated: dict) -> dict:
     data = {"t510": _runs("sy1"), "t510_sy2": _runs("sy2"), "t511": _runs("sy1", 2.0, ("FR",)),
-            "t513": _runs("sy3", 3.0, ("FF",))}
+            "t513": _runs("sy3", 3.0, ("FF",)), "schemes": _schemes()}
     timing = {"sy1": ("Sim1-M1", modal_f1("sy1")["M1"]), "sy3": ("Sim3-M2", modal_f1("sy3")["M2"])}
     for name, keys, tm, cases in (("sy1", ("t510", "t511"), None, None), ("sy3", ("t513",), 3.0, ("FF",))):
         sim, f1 = timing[name]
@@ -107,6 +119,35 @@ def render(report, data: dict) -> None:
     header, rows, dev = _side_by_side(t513, data["t513"], ("FF",), ["Sim3_M2", "Exp3"], "Exp3")
     report.table("table_5_13", header, rows)
     _deviation(report, "table_5_13_vs_exp3", dev, "Exp3")
+
+    report.heading("Table 5.10, default models: the converged scheme against the thesis scheme")
+    change = {k: [100 * (v[2] / v[0] - 1) for m in ("stepped", "exact") for case in CASES
+                  for v in [data["schemes"][m][case][K.index(k)]]] for k in K}
+    odd, even = (change[1] + change[3]), (change[2] + change[4])
+    worst = max(e for m in ("stepped", "exact") for case in CASES for _, e, _ in data["schemes"][m][case])
+    report.text("The default columns above are the time-converged answer of each model: steps landing on the "
+                "trapezoid's switching instants, Richardson-extrapolated from dt/2 and dt/4, the residual in closed "
+                "form, the sensor at its stated distance from the tip (85 mm); the estimate is the step-halving "
+                f"difference (largest {worst:.1e} m/s²).  `newmark`: the same models, loads and profiles in the "
+                "thesis's time scheme — Newmark with the system file's gamma = 0.005 and dt = 2.5 ms, the sensor at "
+                "the nearest node (86.25 mm).  The difference is that scheme's error: for k = 1, 3 "
+                f"{min(odd):+.2f} … {max(odd):+.2f} % (numerical damping, first-order accuracy), for k = 2, 4 — "
+                "small residuals left after two large responses cancel — "
+                f"{min(even):+.2f} … {max(even):+.2f} %.  The newmark scheme also flips with the last bit of tm "
+                "(a sample on the stop is moving or at rest) unless the stop sample is decided by step index, as "
+                "it is here.")
+    rows = []
+    for case in CASES:
+        for i, k in enumerate(K):
+            row = [case, k]
+            for model in ("stepped", "exact"):
+                conv, err, newm = data["schemes"][model][case][i]
+                row += [conv, err, newm, 100 * (newm / conv - 1)]
+            rows.append(row)
+    header = ["case", "k"] + [f"{m} {c}" for m in ("stepped", "exact")
+                              for c in ("converged", "estimate", "newmark", "newmark − converged (%)")]
+    report.table("table_5_10_schemes", header, rows,
+                 formats=["", "g"] + [".4f", ".1e", ".4f", "+.2f"] * 2)
 
     report.heading("RMS against k (like Figs. 5.21–5.22)")
     plt = pyplot()

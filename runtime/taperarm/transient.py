@@ -236,12 +236,13 @@ def recorded_dofs(model) -> np.ndarray:
 
 SCHEMES = ("converged", "newmark")
 
-#: in the converged scheme, the modes with w h > QUASI_STATIC_CUT (h the finest step; for sy1 at dt = 2.5 ms
+#: in the converged scheme, the modes with w h > QUASI_STATIC_CUT (h = dt/4 with the system file's dt; for sy1
 #: above 25 kHz: the axial modes of short elements) enter the residual phase with their quasi-static state at
-#: tm (:func:`taperarm.free_vibration.quasi_static`).  Measured: with the cut at w h = pi (800 Hz) the
-#: quasi-static approximation itself moves FS k = 1 by 1.3e-6 relative; without a cut the round-off of the
-#: stiffest modes, times w^2, moves the k = 2 cells by 1.5e-9 under a 1e-12 s shift of the switching times;
-#: at 100 neither shows (1e-10).
+#: tm (:func:`taperarm.free_vibration.quasi_static`).  The cut is a property of the model, not of the run's step,
+#: so that a run with smaller steps treats the same modes the same way.  Measured: with the cut at w h = pi
+#: (800 Hz) the quasi-static approximation itself moves FS k = 1 by 1.3e-6 relative; without a cut the
+#: round-off of the stiffest modes, times w^2, moves the k = 2 cells by 1.5e-9 under a 1e-12 s shift of the
+#: switching times; at 100 neither shows (1e-10).
 QUASI_STATIC_CUT = 100.0
 
 
@@ -310,7 +311,7 @@ def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, d
     basis = modal_basis(arm, float(phase.rigid.theta2[last]), float(phase.rigid.relative_angle[last]))
     s = np.arange(int(np.floor(tres * sample_rate + 1e-9)) + 1) / sample_rate
     at_rest = np.full(s.size, phase.rigid.theta3[last])
-    omega_cut = QUASI_STATIC_CUT / (dt / 4)
+    omega_cut = QUASI_STATIC_CUT / (sysm.dt / 4)  # the system's step, not the run's: the same modes at every dt
     states = [quasi_static(basis, basis.modal_state(u, v), phase.f_end, phase.f_rate, omega_cut)
               for u, v in ((run.u_end, run.v_end), (run.u_check, run.v_check))]
     (U, V, A), (_, _, A_check) = free_responses(basis, states, s, dofs)
