@@ -67,6 +67,9 @@ FILES = {
     "grid_elements.toml": GRID.format(top="", axes='"link1.elements" = [1.5]'),
     "grid_gamma.toml": GRID.format(top="", axes='"newmark.gamma" = [1e6]'),
     "grid_inf.toml": GRID.format(top="tres = inf", axes=""),
+    "cfg_missing.toml": '[transient]\nsignal_system = "sy1"\nsignal_k = [1]\n',
+    "cfg_unknown.toml": '[errata]\ncolour = "red"\n',
+    "cfg_calibration.toml": '[[calibration]]\nsystem = "sy1"\nfit = ["m2"]\n',
 }
 
 #: (argv, exit code, text the message contains); every row: one line on stderr, no traceback, no file changed.
@@ -88,6 +91,10 @@ OVERSIZED = [
 ROWS = OVERSIZED + [
     (["modal", "--modes", "100000"], 2, "100000"),
     (["reproduce", "--out", "rep", "--workers", "100000"], 2, "--workers = 100000 exceeds the cap of 64"),
+    (["reproduce", "--out", "rep", "--config", "cfg_missing.toml"], 2, "[transient]: missing key 'signal_model'"),
+    (["reproduce", "--out", "rep", "--config", "cfg_unknown.toml"], 2, "[errata]: unknown key 'colour'"),
+    (["reproduce", "--out", "rep", "--config", "cfg_calibration.toml"], 2,
+     "[[calibration]] entry 1: missing key 'measured'"),
     (["sweep", "grid_tres.toml", "--out", "r.csv", "--workers", "100000"], 2, "--workers = 100000 exceeds the cap"),
     # 4. output paths
     (["simulate", "--csv", "."], 2, "'.'"),

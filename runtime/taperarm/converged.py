@@ -117,7 +117,8 @@ def integrate_motion(model, motion: JointMotion, start: tuple[float, float], h: 
         right = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, np.arange(p0 + 1, p1)), start, t[at])
         jumps = [F[0] if f_prev is None else F[0] - f_prev, *(link_axes_inertia_loads(model, right) - F[at])]
         phi = grid.relative_angle
-        da = newmark_fast.mass_solve(mplan, np.concatenate([phi[:1], phi[at]]), np.array(jumps)[:, perm])
+        at_jumps = np.concatenate([phi[:1], phi[at]])
+        da = newmark_fast.bordered_solve(mplan, np.cos(at_jumps), np.sin(at_jumps), np.array(jumps)[:, perm])
         state = (np.zeros(n), np.zeros(n), da[0]) if state is None else (state[0], state[1], state[2] + da[0])
         coeffs = _coefficients(steps[p0])
         if backend == "reference":

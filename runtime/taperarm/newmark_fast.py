@@ -80,7 +80,7 @@ class LinkFramePlan:
     coeffs: NewmarkCoefficients
     c_args: tuple | None = None  #: (pointers, arrays kept alive) of the constant C inputs, built once
     recordings: dict = field(default_factory=dict)  #: requested DOFs (bytes) -> :class:`_Recording`
-    dense_L: np.ndarray | None = None  #: L as a dense array, built on first use by :func:`mass_solve`
+    dense_L: np.ndarray | None = None  #: L as a dense array, built on first use by :func:`bordered_solve`
 
 
 def _rot(c: float, s: float) -> np.ndarray:
@@ -217,13 +217,12 @@ def build_plan(model, coeffs: NewmarkCoefficients | None) -> LinkFramePlan:
 _PLANS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
-def mass_solve(plan: LinkFramePlan, phi: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """Solve S(phi_k) x_k = rhs_k for a batch (k, n) of permuted link-axes vectors at the relative angles
-    ``phi`` (k,), with the bordered factorisation of ``plan`` (the module docstring; with the mass plan of
-    :func:`mass_plan`, S = M: the acceleration a load causes)."""
+def bordered_solve(plan: LinkFramePlan, c: np.ndarray, s: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve S(phi_k) x_k = rhs_k for a batch (k, n) of permuted link-axes vectors, (c, s) = (cos, sin) of the
+    relative angles phi_k (k,), with the bordered factorisation of ``plan`` (the module docstring; with the
+    mass plan of :func:`mass_plan`, S = M: the acceleration a load causes)."""
     nA = plan.n - 2
     L = _dense_unit_lower(plan)
-    c, s = np.cos(phi), np.sin(phi)
     R = np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], -2)  # (k, 2, 2), Eq. 2.12
     Y = plan.Y0[None] + plan.Y1[None] @ R  # (k, ns, 2)
     Dinv = 1.0 / plan.D[plan.support]
@@ -331,15 +330,11 @@ def _run_numpy(plan: LinkFramePlan, F: np.ndarray, nload: int, nt: int, cphi, sp
                state: tuple[np.ndarray, np.ndarray, np.ndarray], rec: np.ndarray, jumps):
     import scipy.sparse as sp
 
-    n, nA = plan.n, plan.n - 2
+    n = plan.n
     al, de, dt = plan.coeffs.alpha, plan.coeffs.delta, plan.coeffs.dt
     ra, rb = plan.rayleigh
     K = sp.csr_matrix((plan.K[2], plan.K[1], plan.K[0]), shape=(n, n))
     M = sp.csr_matrix((plan.M[2], plan.M[1], plan.M[0]), shape=(n, n)) if plan.M is not None else None
-    L = sp.csr_matrix((plan.L[2], plan.L[1], plan.L[0]), shape=(nA, nA)) + sp.eye(nA, format="csr")
-    LT = L.T.tocsr()
-    from scipy.sparse.linalg import spsolve_triangular
-
     u, v, a = (x.copy() for x in state)
     U, V, A = (np.zeros((nt, rec.size)) for _ in range(3))
     U[0], V[0], A[0] = u[rec], v[rec], a[rec]
@@ -363,16 +358,7 @@ def _run_numpy(plan: LinkFramePlan, F: np.ndarray, nload: int, nt: int, cphi, sp
             ye = ye + ra * (plan.me @ G(vt))
         r[ed[:2]] -= R.T @ ye[:2]
         r[ed[2:]] -= ye[2:]
-        # bordered solve
-        Y = plan.Y0 + plan.Y1 @ R
-        Sb = plan.De0 + R.T @ plan.se[:2, :2] @ R - Y.T @ (Y / plan.D[plan.support, None])
-        z = spsolve_triangular(L, r[:nA], lower=True, unit_diagonal=True)
-        w = z / plan.D
-        zb = r[nA:] - Y.T @ w[plan.support]
-        xb = np.linalg.solve(Sb, zb)
-        w[plan.support] -= (Y @ xb) / plan.D[plan.support]
-        xa = spsolve_triangular(LT, w, lower=False, unit_diagonal=True)
-        a = np.concatenate([xa, xb])
+        a = bordered_solve(plan, cphi[i:i + 1], sphi[i:i + 1], r[None, :])[0]
         u = ut + al * dt * dt * a
         v = vt + de * dt * a
         U[i], V[i], A[i] = u[rec], v[rec], a[rec]

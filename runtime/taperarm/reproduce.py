@@ -55,7 +55,40 @@ def load_config(path=None) -> dict:
     unknown = sorted(set(cfg) - set(SECTIONS) - {"optimal"})
     if unknown:
         raise TaperarmError(f"{path}: unknown table [{unknown[0]}] (allowed: {', '.join([*SECTIONS, 'optimal'])})")
+    packaged = load_config()
+    for name, section in cfg.items():
+        _check_layout(path, name, section, packaged[name])
     return cfg
+
+
+def _check_layout(path, where: str, given, packaged) -> None:
+    """Refuse a settings table whose keys differ from the packaged one's: an unknown key, a missing setting
+    (a sub-table may be left out: it is then not computed), or a table where a value belongs (and back)."""
+    from .errors import TaperarmError
+
+    if isinstance(packaged, list):  # an array of tables ([[calibration]]): every entry like the packaged ones
+        if not isinstance(given, list) or not all(isinstance(x, dict) for x in given):
+            raise TaperarmError(f"{path}: [[{where}]] must be an array of tables")
+        allowed = set().union(*(x.keys() for x in packaged))
+        required = set.intersection(*(set(x) for x in packaged))
+        for i, entry in enumerate(given, 1):
+            for key in sorted(set(entry) - allowed):
+                raise TaperarmError(f"{path}: [[{where}]] entry {i}: unknown key {key!r}")
+            for key in sorted(required - set(entry)):
+                raise TaperarmError(f"{path}: [[{where}]] entry {i}: missing key {key!r}")
+        return
+    if not isinstance(given, dict):
+        raise TaperarmError(f"{path}: {where} must be a table")
+    for key in sorted(set(given) - set(packaged)):
+        raise TaperarmError(f"{path}: [{where}]: unknown key {key!r} (allowed: {', '.join(sorted(packaged))})")
+    for key, value in packaged.items():
+        if key not in given:
+            if not isinstance(value, dict):
+                raise TaperarmError(f"{path}: [{where}]: missing key {key!r}")
+        elif isinstance(value, dict) and key != "settings":
+            _check_layout(path, f"{where}.{key}", given[key], value)
+        elif isinstance(given[key], dict) != isinstance(value, dict):
+            raise TaperarmError(f"{path}: [{where}]: {key!r} must be {'a table' if isinstance(value, dict) else 'a value'}")
 
 
 def optimal_available() -> bool:
