@@ -203,10 +203,15 @@ def _extrapolate(fine: np.ndarray, coarse: np.ndarray) -> np.ndarray:
 
 
 def converged_motion(model, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
-                     backend: str = "fast") -> ConvergedMotion:
+                     backend: str = "fast", progress=None) -> ConvergedMotion:
     """The motion phase at the steps h, h/2, h/4 and the Richardson-extrapolated states (module docstring);
-    every piece's step count doubles from one run to the next, so the three grids are nested."""
-    runs = [integrate_motion(model, motion, start, h, dofs, backend, refine) for refine in (1, 2, 4)]
+    every piece's step count doubles from one run to the next, so the three grids are nested.  ``progress``
+    (a :class:`taperarm.progress.Progress`) advances after each step size."""
+    runs = []
+    for refine in (1, 2, 4):
+        runs.append(integrate_motion(model, motion, start, h, dofs, backend, refine))
+        if progress is not None:
+            progress.advance(f"motion phase at dt/{refine}")
     (u2, v2), (u1, v1), (u0, v0) = ((r.u_end, r.v_end) for r in runs)
     return ConvergedMotion(runs[2], _extrapolate(u0, u1), _extrapolate(v0, v1), _extrapolate(u1, u2),
                            _extrapolate(v1, v2))

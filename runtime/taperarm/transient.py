@@ -292,7 +292,7 @@ class _Run:
 
 
 def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, dofs: np.ndarray,
-                   theta3_final: float, dt: float, sample_rate: float) -> _Run:
+                   theta3_final: float, dt: float, sample_rate: float, progress=None) -> _Run:
     """The default scheme: the time-converged motion phase (:func:`taperarm.converged.converged_motion`:
     steps dt, dt/2, dt/4; the state at tm extrapolated from dt/2 and dt/4, the one from dt and dt/2 giving
     the error estimate), then the residual phase in closed form (:mod:`taperarm.free_vibration`) sampled at
@@ -305,7 +305,7 @@ def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, d
     sysm = arm.system
     point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.link2.length)
     cols = np.searchsorted(dofs, point.dofs)
-    run = converged_motion(arm, motion, start, dt, dofs, backend)
+    run = converged_motion(arm, motion, start, dt, dofs, backend, progress)
     phase = run.fine
     last = phase.t.size - 1
     basis = modal_basis(arm, float(phase.rigid.theta2[last]), float(phase.rigid.relative_angle[last]))
@@ -378,7 +378,8 @@ def simulate_motion(arm, motion: JointMotion, start: tuple[float, float], tres: 
                     thesis: bool = False, backend: str = "fast", full_history: bool = False,
                     f1: float | None = None, dt: float | None = None, gamma: float | None = None,
                     case: MotionCase | None = None, profile: TrapezoidalProfile | None = None,
-                    scheme: str = "converged", sample_rate: float | None = None) -> TransientResult:
+                    scheme: str = "converged", sample_rate: float | None = None,
+                    progress=None) -> TransientResult:
     """Simulate the joint motion ``motion`` from the pose ``start`` = (theta2, theta3 relative; rad) with the
     model ``arm`` and measure the residual vibration after its stop (see the module docstring).
 
@@ -392,7 +393,8 @@ def simulate_motion(arm, motion: JointMotion, start: tuple[float, float], tres: 
     ``f1`` (reported as ``f1_target_hz``/``t1h``) defaults to :func:`target_f1` at the final pose;
     ``case`` labels the run (default: built from ``start`` and the motion's rotation at tm; with ``thesis`` it
     also gives the final direction of link 2 for the sensor projection, otherwise the motion's end does); ``profile`` is the trapezoid ``motion`` samples,
-    if it is one (then the peak speeds are its w0)."""
+    if it is one (then the peak speeds are its w0); ``progress`` (a :class:`taperarm.progress.Progress`)
+    advances after each step size of the converged scheme."""
     if thesis:
         scheme = "newmark"
     _check_run_options(backend, tres, scheme)
@@ -420,7 +422,7 @@ def simulate_motion(arm, motion: JointMotion, start: tuple[float, float], tres: 
         if gamma is not None:
             raise TaperarmError("gamma (numerical damping) belongs to the newmark scheme; the converged scheme has none")
         rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
-        run = _run_converged(arm, motion, start, tres, backend, dofs, theta3_final, dt, rate)
+        run = _run_converged(arm, motion, start, tres, backend, dofs, theta3_final, dt, rate, progress)
     else:
         run = _run_newmark(arm, motion, start, tres, thesis, backend, dofs, theta3_final, dt,
                            sysm.newmark_gamma if gamma is None else float(gamma))
@@ -435,7 +437,8 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
              tm: float = 3.0, tres: float = 5.0, start=None, move=None, profile: TrapezoidalProfile | None = None,
              triangular: bool = False, f1: float | None = None, dt: float | None = None,
              gamma: float | None = None, elements=None, backend: str = "fast", full_history: bool = False,
-             arm=None, scheme: str = "converged", sample_rate: float | None = None) -> TransientResult:
+             arm=None, scheme: str = "converged", sample_rate: float | None = None,
+             progress=None) -> TransientResult:
     """Simulate one trapezoidal move and measure its residual vibration (see the module docstring).
 
     The profile follows the deceleration-time rule (§2.8: tcon = T1h, tdec = k T1h, T1h = 0.5/f1 at the
@@ -453,12 +456,15 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
         profile = deceleration_time_profile(tm, f1, k, triangular=triangular)
     motion = trapezoid_motion(profile, mcase.move)
     return simulate_motion(arm, motion, mcase.start, tres, thesis, backend, full_history, f1=f1, dt=dt,
-                           gamma=gamma, case=mcase, profile=profile, scheme=scheme, sample_rate=sample_rate)
+                           gamma=gamma, case=mcase, profile=profile, scheme=scheme, sample_rate=sample_rate,
+                           progress=progress)
 
 
 def residual_results(system, model: str = "stepped", thesis: bool = False, tm: float = 3.0, tres: float = 5.0,
-                     ks=(1, 2, 3, 4), cases=CASE_NAMES, backend: str = "fast", elements=None, **kw) -> dict:
-    """Table 5.10-style grid of runs: {case: [TransientResult for k in ks]} (one model built, shared by all)."""
+                     ks=(1, 2, 3, 4), cases=CASE_NAMES, backend: str = "fast", elements=None, progress=None,
+                     **kw) -> dict:
+    """Table 5.10-style grid of runs: {case: [TransientResult for k in ks]} (one model built, shared by all);
+    ``progress`` (a :class:`taperarm.progress.Progress`) advances after each run."""
     from .model import build_model
 
     arm = build_model(system, model=model, thesis=thesis, elements=elements)
@@ -466,8 +472,12 @@ def residual_results(system, model: str = "stepped", thesis: bool = False, tm: f
     for name in cases:
         c = load_case(name)
         f1 = target_f1(arm, c, thesis)
-        out[name] = [simulate(arm.system, model, name, k, thesis, tm, tres, f1=f1, backend=backend, arm=arm, **kw)
-                     for k in ks]
+        out[name] = []
+        for k in ks:
+            out[name].append(simulate(arm.system, model, name, k, thesis, tm, tres, f1=f1, backend=backend, arm=arm,
+                                      **kw))
+            if progress is not None:
+                progress.advance(f"{name} k = {k:g}")
     return out
 
 

@@ -39,6 +39,15 @@ def scheme_options(args) -> dict:
     return {"scheme": "newmark" if args.thesis else args.scheme, "sample_rate": args.sample_rate}
 
 
+def terminal_progress(total: int, label: str):
+    """A :class:`taperarm.progress.Progress` shown only on a terminal (a long run's steps on stderr)."""
+    import sys
+
+    from ..progress import Progress
+
+    return Progress(total, label, quiet=total == 0 or not sys.stderr.isatty())
+
+
 def add_arguments(p):
     add_common(p)
     p.add_argument("--case", default="FF", help="FF, FS, FR or SR (default FF)")
@@ -87,8 +96,9 @@ def run(args) -> int:
         arm = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
         check_transient_size(saved.motion.tm, args.tres, arm.system.dt, arm.n_dofs)
         case = MotionCase(saved.motion.name, saved.start_deg, saved.move_deg)
-        r = simulate_motion(arm, saved.motion, saved.start, args.tres, thesis=args.thesis, backend=args.backend,
-                            case=case, **scheme_options(args))
+        with terminal_progress(3 if scheme_options(args)["scheme"] == "converged" else 0, "simulate") as bar:
+            r = simulate_motion(arm, saved.motion, saved.start, args.tres, thesis=args.thesis, backend=args.backend,
+                                case=case, progress=bar, **scheme_options(args))
     else:
         for d, default in TRAPEZOID_OPTIONS.items():
             if getattr(args, d) is None:
@@ -101,9 +111,11 @@ def run(args) -> int:
         check_angles("--move", mcase.move_deg)
         arm = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
         check_transient_size(profile.tm if profile is not None else args.tm, args.tres, arm.system.dt, arm.n_dofs)
-        r = simulate(arm.system, model=args.model, case=args.case, k=args.k, thesis=args.thesis, tm=args.tm,
-                     tres=args.tres, start=args.start, move=args.move, profile=profile, triangular=args.triangular,
-                     elements=args.elements, backend=args.backend, arm=arm, **scheme_options(args))
+        with terminal_progress(3 if scheme_options(args)["scheme"] == "converged" else 0, "simulate") as bar:
+            r = simulate(arm.system, model=args.model, case=args.case, k=args.k, thesis=args.thesis, tm=args.tm,
+                         tres=args.tres, start=args.start, move=args.move, profile=profile,
+                         triangular=args.triangular, elements=args.elements, backend=args.backend, arm=arm,
+                         progress=bar, **scheme_options(args))
     check_time_step(arm.system.dt, r.t1h, r.profile, r.scheme)
     check_finite("the simulated sensor signal", r.signal, r.rms_residual)
     if args.csv:

@@ -20,15 +20,16 @@ def run(args) -> int:
     from ..model import build_model
     from ..transient import residual_results
     from ._common import plot_path
-    from .simulate import scheme_options
+    from .simulate import scheme_options, terminal_progress
 
     plot_path(args.plot, args, (".png",))
     arm = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
     check_transient_size(args.tm, args.tres, arm.system.dt, arm.n_dofs)
 
-    runs = residual_results(arm.system, model=args.model, thesis=args.thesis, tm=args.tm, tres=args.tres,
-                            elements=args.elements, backend=args.backend, triangular=args.triangular,
-                            **scheme_options(args))
+    with terminal_progress(16, "table") as bar:
+        runs = residual_results(arm.system, model=args.model, thesis=args.thesis, tm=args.tm, tres=args.tres,
+                                elements=args.elements, backend=args.backend, triangular=args.triangular,
+                                progress=bar, **scheme_options(args))
     table = {case: [r.rms_residual for r in row] for case, row in runs.items()}
     errors = {case: [r.time_error_estimate for r in row] for case, row in runs.items()}
     scheme = next(iter(runs.values()))[0].scheme
