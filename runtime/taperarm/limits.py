@@ -33,6 +33,10 @@ MAX_INTERVALS = 2_000
 MAX_PROFILE_SAMPLES = 1_000_000
 #: bytes of one profile file (read whole before its rows are counted)
 MAX_PROFILE_BYTES = 200_000_000
+#: rows of one accelerometer record (taperarm identify)
+MAX_RECORD_SAMPLES = 10_000_000
+#: bytes of one record file (read whole before its rows are counted)
+MAX_RECORD_BYTES = 500_000_000
 #: rows of one sweep grid
 MAX_SWEEP_ROWS = 1_000_000
 #: local worker processes (reproduce, sweep --workers): each holds its own models

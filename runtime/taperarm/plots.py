@@ -55,3 +55,35 @@ def plot_table(table: dict, path, title: str = "") -> None:
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=100)
     plt.close(fig)
+
+
+def plot_identification(record, result, path, model_hz=None) -> None:
+    """Above: the record with the analysed window shaded; below: the window's Welch PSD with the identified
+    modes (and, given ``model_hz``, the model's frequencies) marked."""
+    from .identify import welch_spectrum
+
+    plt = pyplot()
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6.5))
+    ax1.plot(record.t, record.acceleration, color="k", lw=0.6)
+    ax1.axvspan(*result.window, color="tab:blue", alpha=0.15, label="free vibration analysed")
+    ax1.set_xlabel("time (s)")
+    ax1.set_ylabel(f"{record.channel} (m/s$^2$)")
+    ax1.legend(loc="upper right")
+    ax1.set_title(f"{record.path}: {record.t.size} samples at {result.sample_rate:g} Hz")
+    sel = (record.t >= result.window[0]) & (record.t <= result.window[1])
+    f, P = welch_spectrum(record.acceleration[sel], result.sample_rate)
+    ax2.semilogy(f[1:], P[1:], color="k", lw=0.8, label="Welch PSD of the window")
+    for j, m in enumerate(result.modes):
+        ax2.axvline(m.frequency_hz, color="tab:red", lw=1,
+                    label=f"identified {m.frequency_hz:.4f} Hz, $\\zeta$ = {m.damping_ratio:.4f}")
+    for j, fm in enumerate(model_hz or []):
+        ax2.axvline(fm, color="tab:green", ls="--", lw=1, label="model" if j == 0 else None)
+    ax2.legend(loc="upper right", fontsize=8)
+    top = max([m.frequency_hz for m in result.modes] + list(model_hz or [])) * 1.5
+    ax2.set_xlim(0, min(top, result.sample_rate / 2))
+    ax2.set_xlabel("frequency (Hz)")
+    ax2.set_ylabel("PSD ((m/s$^2$)$^2$/Hz)")
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=100)
+    plt.close(fig)

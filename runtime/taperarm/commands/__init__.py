@@ -12,4 +12,5 @@ COMMANDS = [
     "sweep",
     "reproduce",
     "optimize",
+    "identify",
 ]
