@@ -63,6 +63,9 @@ def add_arguments(p):
                    help="print one JSON object (peak_speed in deg/s, peak_accel in deg/s^2, limits in degrees)")
     p.add_argument("--plot", default=None, metavar="OUT.PNG",
                    help="joint speeds and sensor signals of the optimal profile, the best baseline and trapezoid k=1")
+    from ..export import add_export_arguments
+
+    add_export_arguments(p)
     p.add_argument("--save", default=None, metavar="PROFILE.CSV",
                    help="write the optimal profile (t,theta2,theta3,omega2,omega3; s, deg, deg/s; sampled at dt/8) "
                         "for taperarm simulate --profile")
@@ -271,6 +274,10 @@ def run(args) -> int:
     given = parse_limits(args.limits) if args.limits is not None else None
     plot = plot_path(args.plot, args, (".png",))
     output_path(args, args.save, "--save profile", (".csv",))
+    from ..export import SUFFIXES, check_rate
+
+    output_path(args, args.export, "--export trajectory", SUFFIXES)
+    check_rate(args.rate)
     case = make_case(args.case if args.case is not None else ("FF" if args.start is None and args.move is None
                                                                 else None), args.start, args.move)
     check_angles("--from", case.start_deg)
@@ -308,6 +315,10 @@ def run(args) -> int:
         from ..motion_file import save_motion
 
         save_motion(args.save, result.solution.motion, case.start, arm.system.dt / SAVE_SUBSTEPS)
+    if args.export:
+        from ..export import write_export
+
+        write_export(args.export, result.solution.motion, case.start, args.rate)
     if plot is not None:
         title = (f"system {arm.system.name}, model {arm.model}, case {case.name}, tm = {result.tm:.4g} s"
                  + (f" (minimum time for RMS <= {args.rms:g} m/s$^2$)" if args.min_time else ""))

@@ -51,6 +51,9 @@ def add_arguments(p):
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", default=None, help="write t, signal, tip deflection, joint torques")
     p.add_argument("--plot", default=None, help="write the signal plot (PNG)")
+    from ..export import add_export_arguments
+
+    add_export_arguments(p)
     p.add_argument("--profile", default=None, metavar="PROFILE.CSV",
                    help="replay a saved profile (CSV t,theta2,theta3,omega2,omega3: s, deg, deg/s) instead of a "
                         "trapezoid")
@@ -75,6 +78,10 @@ def run(args) -> int:
 
     output_path(args, args.csv, "csv file", (".csv",))
     plot_path(args.plot, args, (".png",))
+    from ..export import SUFFIXES, check_rate
+
+    output_path(args, args.export, "--export trajectory", SUFFIXES)
+    check_rate(args.rate)
     given = [d for d, default in TRAPEZOID_OPTIONS.items() if getattr(args, d) not in (None, False)]
     if args.profile is not None:
         if given:
@@ -112,6 +119,10 @@ def run(args) -> int:
         with atomic_path(args.csv) as tmp:
             np.savetxt(tmp, data, delimiter=",", header="t_s,sensor_acc_m_s2,tip_deflection_m,"
                        "shoulder_torque_Nm,elbow_torque_Nm", comments="")
+    if args.export:
+        from ..export import write_export
+
+        write_export(args.export, r.joint_motion, r.case.start, args.rate)
     if args.plot:
         from ..plots import plot_signal
 
