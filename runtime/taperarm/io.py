@@ -102,3 +102,22 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> None:
 def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> None:
     with atomic_path(path) as tmp:
         Path(tmp).write_bytes(data)
+
+
+def read_capped_text(path: Path, what: str, cap_name: str) -> str:
+    """The text of the input file ``path`` (a ``what``: "profile", "record"), refused in one line when it is
+    not a regular text file or exceeds the caps ``<cap_name>_BYTES`` and ``<cap_name>_SAMPLES`` (its rows)."""
+    from .limits import check_cap
+
+    path = Path(path)
+    try:
+        if path.exists() and not path.is_file():
+            raise TaperarmError(f"cannot read {what} {str(path)!r}: not a regular file")
+        check_cap(f"{cap_name}_BYTES", path.stat().st_size, f"{path}: size in bytes")
+        text = path.read_text()
+    except OSError as exc:
+        raise TaperarmError(f"cannot read {what} {str(path)!r}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise TaperarmError(f"{path}: not a text (CSV) file") from None
+    check_cap(f"{cap_name}_SAMPLES", text.count("\n"), f"{path}: rows of the {what}")
+    return text

@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import TaperarmError
-from .io import write_text_atomic
-from .limits import check_angles, check_cap
+from .io import read_capped_text, write_text_atomic
+from .limits import check_angles
 from .motions import JointMotion, sampled_motion
 
 COLUMNS = ("t", "theta2", "theta3", "omega2", "omega3")
@@ -99,16 +99,7 @@ def _parse(path: Path, text: str) -> np.ndarray:
 def read_profile(path) -> SavedProfile:
     """Read and check a saved profile (see the module docstring); every problem is one TaperarmError."""
     path = Path(path)
-    try:
-        if path.exists() and not path.is_file():
-            raise TaperarmError(f"cannot read profile {str(path)!r}: not a regular file")
-        check_cap("PROFILE_BYTES", path.stat().st_size, f"{path}: size in bytes")
-        text = path.read_text()
-    except OSError as exc:
-        raise TaperarmError(f"cannot read profile {str(path)!r}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise TaperarmError(f"{path}: not a text (CSV) file") from None
-    check_cap("PROFILE_SAMPLES", text.count("\n"), f"{path}: rows of the profile")
+    text = read_capped_text(path, "profile", "PROFILE")
     data = _parse(path, text)
     if data.shape[0] < 2:
         raise TaperarmError(f"{path}: a profile needs at least two rows, got {data.shape[0]}")

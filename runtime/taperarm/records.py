@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import TaperarmError
-from .limits import check_cap
+from .io import read_capped_text
 
 #: relative spread of the sample step that still counts as uniform sampling
 UNIFORM_TOLERANCE = 1e-3
@@ -115,16 +115,7 @@ def check_uniform(path, t: np.ndarray) -> None:
 def read_record(path, channel: str | None = None) -> Record:
     """Read and check one channel of a record (see the module docstring)."""
     path = Path(path)
-    try:
-        if path.exists() and not path.is_file():
-            raise TaperarmError(f"cannot read record {str(path)!r}: not a regular file")
-        check_cap("RECORD_BYTES", path.stat().st_size, f"{path}: size in bytes")
-        text = path.read_text()
-    except OSError as exc:
-        raise TaperarmError(f"cannot read record {str(path)!r}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise TaperarmError(f"{path}: not a text (CSV) file") from None
-    check_cap("RECORD_SAMPLES", text.count("\n"), f"{path}: rows of the record")
+    text = read_capped_text(path, "record", "RECORD")
     rows = _rows(path, text)
     header = [c.strip() for c in rows[0]]
     index, channel = _column_index(path, header, channel)
