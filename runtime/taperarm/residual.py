@@ -1,9 +1,10 @@
 """Residual-vibration measures (thesis §2.7, §5): the sensor signal and its RMS after the stop.
 
-* Sensor point: the accelerometer sits ``dsensor`` inboard of the tip B; like the listings
-  (``v1 = round(dsensor/he3); nf2 = nb - 3*v1 - 2``) the model uses the node ``round(dsensor/he3)`` link-2
-  elements inboard of the tip.
-* Signal: the sensor node's acceleration projected on the normal to link 2's *final* direction
+* Sensor point: the accelerometer sits ``dsensor`` inboard of the tip B.  The default (converged) scheme reads it
+  there (:func:`sensor_point`, :func:`point_signal`: Hermite interpolation in its element); the thesis scheme, like
+  the listings (``v1 = round(dsensor/he3); nf2 = nb - 3*v1 - 2``), uses the node ``round(dsensor/he3)`` link-2
+  elements inboard of the tip (:func:`sensor_dofs`).
+* Signal: the sensor's acceleration projected on the normal to link 2's *final* direction
   (``fi = fis2 + thm2 + fis3 + thm3 + pi/2``; ``ud2 = ux2*cos(fi) + uy2*sin(fi)``).
 * Residual window: the clean one is every sample with tm <= t <= tm + tres; the listings' variant is in
   :func:`taperarm.thesis.thesis_residual_indices`.  RMS = sqrt(mean(signal^2)) over the window.

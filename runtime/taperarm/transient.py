@@ -10,16 +10,23 @@
 
 :func:`simulate_motion` is the one simulation core: the rigid motion of the joint motion
 (:func:`taperarm.motions.rigid_motion_of`, Eq. 2.17 in :mod:`taperarm.kinematics`), the inertia loads
-(:mod:`taperarm.loads`; ``thesis``: :func:`taperarm.thesis.appendix_loads`), Newmark with M, C, K at the current
-pose (:mod:`taperarm.newmark`, fast compiled path by default, ``backend="reference"`` for the dense oracle), and
-the sensor signal with its RMS (:mod:`taperarm.residual`).  :func:`simulate` is the thesis's trapezoidal move:
-f1 at the target pose (:func:`target_f1`: modal analysis, cached per model and pose; ``--thesis``: the value typed
-in the listing), the deceleration-time rule (:func:`taperarm.profiles.deceleration_time_profile`), the trapezoid
-as a joint motion (:func:`taperarm.motions.trapezoid_motion`), then :func:`simulate_motion`.
+(:mod:`taperarm.loads`; ``thesis``: :func:`taperarm.thesis.appendix_loads`), the time integration with M, C, K at
+the current pose, and the sensor signal with its RMS (:mod:`taperarm.residual`).  :func:`simulate` is the thesis's
+trapezoidal move: f1 at the target pose (:func:`target_f1`: modal analysis, cached per model and pose; ``--thesis``:
+the value typed in the listing), the deceleration-time rule (:func:`taperarm.profiles.deceleration_time_profile`),
+the trapezoid as a joint motion (:func:`taperarm.motions.trapezoid_motion`), then :func:`simulate_motion`.
 
-Default vs ``thesis``: besides the model quirks (:mod:`taperarm.thesis`), the default mode starts from the
-consistent initial acceleration ``M^-1 f(0)`` and uses the window tm <= t <= tm + tres; the thesis mode
-starts from rest with zero acceleration and uses the listings' window (one sample earlier).
+Two time schemes (``scheme``):
+
+* ``"converged"`` (default): the dt -> 0 answer of the model — the motion phase with steps landing on every
+  switching instant, Richardson-extrapolated, with an error estimate (:mod:`taperarm.converged`), the residual
+  phase in closed form from the final pose's modes (:mod:`taperarm.free_vibration`), the sensor at its stated
+  distance; consistent initial acceleration ``M^-1 f(0)``; the residual window is sampled from tm on.
+* ``"newmark"`` (always with ``thesis``): the thesis's scheme — Newmark with the system's gamma and dt on the grid
+  t = i dt (:mod:`taperarm.newmark`; fast compiled path by default, ``backend="reference"`` for the dense oracle),
+  the samples' pieces of the motion by step index, the sensor at the nearest node.  With ``thesis`` the listings'
+  loads from rest with zero acceleration and their window (one sample earlier); otherwise the consistent loads and
+  initial acceleration and the window tm <= t <= tm + tres.
 
 Models are treated as immutable once built: f1, the Newmark plans and the load bases are cached per model.
 """
