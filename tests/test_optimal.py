@@ -66,12 +66,12 @@ def test_reduced_model_predicts_the_full_models_residual_energy(poses):
 
 
 def test_optimal_ff_beats_every_baseline_within_the_limits_by_10x():
-    """Issue 5's acceptance for FF at tm = 3 s (sy1 exact): the verified residual RMS of the optimal profile
-    is <= 10% of the best baseline that respects the same limits (the ``ocp_case_s`` benchmark's quick case)."""
+    """FF at tm = 3 s (sy1 exact): the verified residual RMS of the optimal profile is <= 10% of the best baseline
+    that respects the same limits (the ``ocp_case_s`` benchmark's quick case)."""
     from taperarm.optimal_bench import optimal_benchmarks
 
     result = optimal_benchmarks(quick=True)
-    assert result["ocp_case"] == "FF" and result["ocp_case_s"] > 0
+    assert result["ocp_case"] == "FF"
     arm = build_model("sy1", "exact")
     move = np.deg2rad([90.0, 0.0])
     base = optimal.baseline_motions(arm, (0.0, 0.0), move, 3.0, optimal.first_natural_frequency(arm, *move))

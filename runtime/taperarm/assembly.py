@@ -92,18 +92,6 @@ class BandedAssembler:
         return ab if constant is None else ab + constant
 
 
-def scatter_banded(layout: DofLayout, blocks: np.ndarray, kd: int) -> np.ndarray:
-    """Assemble (n_elements, 6, 6) global-orientation element blocks into upper banded storage."""
-    n = layout.n_dofs
-    table = layout.element_dof_table()
-    gi = np.broadcast_to(table[:, :, None], blocks.shape)
-    gj = np.broadcast_to(table[:, None, :], blocks.shape)
-    keep = (gi != FIXED) & (gj != FIXED) & (gi <= gj)
-    ab = np.zeros((kd + 1, n))
-    np.add.at(ab, (kd + gi[keep] - gj[keep], gj[keep]), blocks[keep])
-    return ab
-
-
 def joint_springs(layout: DofLayout, system: System) -> list[tuple[int, int, float]]:
     """(i, j, value) stiffness entries of the flexible joints (appendix ``ks(1,1) = ks(1,1) + kmot2`` ...)."""
     a, b = layout.elbow_rotation_link1, layout.elbow_rotation_link2

@@ -30,12 +30,6 @@ def convergence_table(system: System, counts=DEFAULT_COUNTS, models=("stepped", 
     return table
 
 
-def relative_deviation(table: dict, reference: dict) -> dict:
-    """|f / f_ref - 1| for every entry of a :func:`convergence_table` against ``{pose: f_ref}``."""
-    return {m: {n: {p: abs(f / reference[p] - 1.0) for p, f in row.items()} for n, row in rows.items()}
-            for m, rows in table.items()}
-
-
 def markdown_table(table: dict) -> str:
     """The table as Markdown: one row per element count, f1 at each pose for each model."""
     models = list(table)

@@ -99,11 +99,6 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> None:
         Path(tmp).write_text(text)
 
 
-def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> None:
-    with atomic_path(path) as tmp:
-        Path(tmp).write_bytes(data)
-
-
 def read_capped_text(path: Path, what: str, cap_name: str) -> str:
     """The text of the input file ``path`` (a ``what``: "profile", "record"), refused in one line when it is
     not a regular text file or exceeds the caps ``<cap_name>_BYTES`` and ``<cap_name>_SAMPLES`` (its rows)."""

@@ -186,11 +186,6 @@ def with_frequencies_scaled(red: ReducedModel, factor: float) -> ReducedModel:
     return dataclasses.replace(red, position=dict(red.position, **{"1": red.position["1"] * factor**2}))
 
 
-def target_frequencies_hz(red: ReducedModel) -> np.ndarray:
-    """Frequencies of the reduced coordinates at the target pose (they are its modal coordinates)."""
-    return np.sqrt(np.diag(red.stiffness) / np.diag(combine(red.mass, trig(red.phi_target)))) / (2 * np.pi)
-
-
 def residual_force(red: ReducedModel, phi, w2, a2, w3, a3, eta, etad, etadd, lib=np):
     """The reduced equation's residual (zero along solutions); ω3, α3 absolute."""
     B = trig(phi, lib)

@@ -20,7 +20,6 @@ Progress on stderr; Ctrl-C stops the workers without their tracebacks.
 from __future__ import annotations
 
 import concurrent.futures as cf
-import importlib.util
 import multiprocessing
 import os
 import time
@@ -91,10 +90,6 @@ def _check_layout(path, where: str, given, packaged) -> None:
             raise TaperarmError(f"{path}: [{where}]: {key!r} must be {'a table' if isinstance(value, dict) else 'a value'}")
 
 
-def optimal_available() -> bool:
-    return importlib.util.find_spec("taperarm.optimal") is not None
-
-
 def _pool(workers: int):
     return executor(workers) if workers > 1 else None
 
@@ -142,7 +137,7 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
     workers = workers or os.cpu_count() or 1
     t0 = time.perf_counter()
     opt_mod = None
-    if optimal and "optimal" in cfg and optimal_available():
+    if optimal and "optimal" in cfg:
         from . import report_optimal as opt_mod
     opt_tasks = opt_mod.tasks(cfg["optimal"]) if opt_mod else []
     opt_pool = _optimal_pool(workers) if opt_tasks else None
