@@ -180,3 +180,18 @@ def test_plots_and_cli_errors(grid_file, tmp_path, capsys):
         err = capsys.readouterr().err
         assert code == 2 and err.startswith("taperarm: ") and err.count("\n") == 1, err
     assert not (tmp_path / "z.csv").exists() and not (tmp_path / "z.csv.sweep.json").exists()
+
+
+def test_scheme_of_the_rms_rows(tmp_path):
+    """``scheme`` picks the time scheme of the rms rows: the converged rows carry their error estimate, the
+    newmark rows (the thesis's scheme) none; an unknown scheme is refused."""
+    base = {"system": "sy1", "model": "stepped", "axes": {"case": ["FS"], "k": [2], "tm": [3.0]}}
+    rows = {}
+    for scheme in ("converged", "newmark"):
+        g = grid_from_dict(dict(base, scheme=scheme), "grid")
+        row = evaluate_row(g.settings(), next(iter(g.rows())), g.design_names)
+        rows[scheme] = row
+        assert row["rms_residual"] == simulate("sy1", "stepped", "FS", 2, scheme=scheme).rms_residual
+    assert 0 < rows["converged"]["time_error_estimate"] < 1e-4 and math.isnan(rows["newmark"]["time_error_estimate"])
+    with pytest.raises(TaperarmError, match="scheme must be one of converged, newmark"):
+        grid_from_dict(dict(base, scheme="euler"), "grid")

@@ -5,6 +5,7 @@
     system = "sy1"              # packaged name, or a path (relative to the grid file)
     model = "exact"             # stepped | exact
     thesis = false
+    scheme = "converged"        # time scheme of the rms rows: converged (default) | newmark (the thesis's)
     outputs = ["f1", "rms"]     # f1: first natural frequency at the target pose; rms: simulate the move
     tres = 5.0                  # s, residual window
     # elements = [20, 40]
@@ -46,7 +47,8 @@ DESIGN_DERIVED = {
     "taper2": "link 2 tip/root section height ratio (root height kept)",
     "thickness": "section width of both links (m)",
 }
-_TOP = {"system", "model", "thesis", "outputs", "tres", "elements", "axes"}
+_TOP = {"system", "model", "thesis", "scheme", "outputs", "tres", "elements", "axes"}
+SCHEMES = ("converged", "newmark")
 
 
 @dataclass(frozen=True)
@@ -59,14 +61,16 @@ class Grid:
     elements: tuple[int, int] | None
     axes: dict  #: name -> list of values (as in the file; poses as [a, b] lists)
     source: str = ""
+    scheme: str = "converged"  #: the time scheme of the rms rows (always newmark with ``thesis``)
 
     @property
     def design_names(self) -> list[str]:
         return [n for n in self.axes if n not in POSE_AXES + MOTION_AXES]
 
     def settings(self) -> dict:
-        return {"system": self.system, "model": self.model, "thesis": self.thesis, "outputs": list(self.outputs),
-                "tres": self.tres, "elements": list(self.elements) if self.elements else None}
+        return {"system": self.system, "model": self.model, "thesis": self.thesis, "scheme": self.scheme,
+                "outputs": list(self.outputs), "tres": self.tres,
+                "elements": list(self.elements) if self.elements else None}
 
     def digest(self) -> str:
         """sha256 of the grid's content: a results file belongs to exactly one grid."""
@@ -111,7 +115,7 @@ class Grid:
         cols += self.design_names
         cols += ["f1_target_hz", "mass_kg"]
         if "rms" in self.outputs:
-            cols += ["rms_residual", "peak_speed_2", "peak_speed_3"]
+            cols += ["rms_residual", "time_error_estimate", "peak_speed_2", "peak_speed_3"]
         return cols + ["status"]
 
 
@@ -160,6 +164,11 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     thesis = data.get("thesis", False)
     if not isinstance(thesis, bool):
         _fail(where, f"thesis must be true or false, got {thesis!r}")
+    scheme = data.get("scheme", "converged")
+    if scheme not in SCHEMES:
+        _fail(where, f"scheme must be one of {', '.join(SCHEMES)}, got {scheme!r}")
+    if thesis:
+        scheme = "newmark"
     outputs = data.get("outputs", ["f1", "rms"])
     if not isinstance(outputs, list) or not outputs or any(o not in OUTPUTS for o in outputs):
         _fail(where, f"outputs must be a non-empty list of {', '.join(OUTPUTS)}, got {outputs!r}")
@@ -212,7 +221,7 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     for name in POSE_AXES[1:]:
         for pose in axes.get(name, []):
             check_angles(f"{where}: axes.{name}", pose)
-    return Grid(system, model, thesis, tuple(outputs), float(tres), elements, axes, where)
+    return Grid(system, model, thesis, tuple(outputs), float(tres), elements, axes, where, scheme)
 
 
 def load_grid(path: str | Path) -> Grid:

@@ -75,7 +75,7 @@ def evaluate_row(settings: dict, row: dict, design_names) -> dict:
     nan = float("nan")
     out.update(f1_target_hz=nan, mass_kg=nan)
     if rms:
-        out.update(rms_residual=nan, peak_speed_2=nan, peak_speed_3=nan)
+        out.update(rms_residual=nan, time_error_estimate=nan, peak_speed_2=nan, peak_speed_3=nan)
     try:
         arm = _model(json.dumps(settings, sort_keys=True), json.dumps(design, sort_keys=True))
         from .modal import first_natural_frequency
@@ -88,10 +88,12 @@ def evaluate_row(settings: dict, row: dict, design_names) -> dict:
             move = [target[0] - start[0], target[1] - start[1]]
             check_transient_size(row["tm"], settings["tres"], arm.system.dt, arm.n_dofs)
             r = simulate(arm.system, settings["model"], None, row["k"], settings["thesis"], row["tm"],
-                         settings["tres"], start=start, move=move, arm=arm)
+                         settings["tres"], start=start, move=move, arm=arm, scheme=settings["scheme"])
             check_time_step(arm.system.dt, r.t1h, r.profile, r.scheme)
             check_finite("the residual RMS", r.rms_residual)
-            out.update(rms_residual=r.rms_residual, peak_speed_2=r.peak_speeds[0], peak_speed_3=r.peak_speeds[1])
+            error = nan if r.time_error_estimate is None else r.time_error_estimate
+            out.update(rms_residual=r.rms_residual, time_error_estimate=error, peak_speed_2=r.peak_speeds[0],
+                       peak_speed_3=r.peak_speeds[1])
         out["status"] = "ok"
     except TaperarmError as exc:
         out["status"] = str(exc).replace("\n", " ")
