@@ -178,20 +178,26 @@ class CalibrationResult:
 
     @property
     def at_bound(self) -> dict[str, str]:
-        out = {}
-        for n in self.names:
-            lo, hi = self.bounds[n]
-            v = self.fitted[n]
-            tol = 1e-6 * max(abs(lo), abs(hi))
-            if v - lo <= tol:
-                out[n] = "lower"
-            elif hi - v <= tol:
-                out[n] = "upper"
-        return out
+        return bounds_hit(self.names, self.fitted, self.bounds)
 
     def as_json(self) -> dict:
         return {"fitted": dict(self.fitted), "residuals_hz": self.residuals_hz.tolist(),
                 "identifiability": dict(self.identifiability)}
+
+
+def bounds_hit(names, fitted: dict, bounds: dict) -> dict[str, str]:
+    """{name: "lower" or "upper"} for the fitted values at one of their bounds (within 1e-6 of the larger
+    finite bound's magnitude)."""
+    out = {}
+    for n in names:
+        lo, hi = bounds[n]
+        v = fitted[n]
+        tol = 1e-6 * max(abs(x) for x in (lo, hi) if math.isfinite(x))
+        if v - lo <= tol:
+            out[n] = "lower"
+        elif hi - v <= tol:
+            out[n] = "upper"
+    return out
 
 
 def identifiability(S: np.ndarray, names) -> dict[str, float]:

@@ -258,6 +258,19 @@ def check_sample_rate(sample_rate: float, highest_hz: float, what: str) -> None:
                             f"({what} = {highest_hz:.6g} Hz): it aliases; record at least {2 * highest_hz:.6g} Hz")
 
 
+def parse_window(text: str | None, what: str = "--window") -> tuple[float, float] | None:
+    """``"A:B"`` (s) -> (A, B), two finite times A < B; None stays None (no window given)."""
+    if text is None:
+        return None
+    try:
+        a, b = (float(x) for x in str(text).split(":"))
+    except ValueError:
+        raise TaperarmError(f"{what} must be 'A:B' in seconds, got {text!r}") from None
+    if not (a < b and np.isfinite(a) and np.isfinite(b)):
+        raise TaperarmError(f"{what} must be two finite times A < B (s), got {text!r}")
+    return (a, b)
+
+
 def identify_record(t: np.ndarray, signal: np.ndarray, window: tuple[float, float] | None = None,
                     after: float | None = None, max_modes: int = MAX_MODES, fmax: float | None = None,
                     lowest_hz: float | None = None) -> Identification:

@@ -3,16 +3,18 @@
 The names are the appendix code's (thesis Table 4.1 / listings A1-A2), so a calibration or a sweep can say
 ``m2`` or ``l3`` instead of a table path:
 
-======== ======================== ==================================================
-name     system file key          meaning
-======== ======================== ==================================================
-kmot2    joints.kmot2             shoulder joint stiffness to ground (N m/rad)
-kmot3    joints.kmot3             elbow joint stiffness between the links (N m/rad)
-m2, ig2  elbow.mass, .inertia     motor 2 at the elbow A (kg, kg m^2)
-m3, ig3  tip.mass, .inertia       payload / sensor at the tip B (kg, kg m^2)
-l2, l3   link1/link2.length       joint-to-joint lengths (m)
-E, rho   material.E, .rho         Young's modulus (Pa), density (kg/m^3)
-======== ======================== ==================================================
+============== ====================== ====================================================
+name           system file key        meaning
+============== ====================== ====================================================
+kmot2          joints.kmot2           shoulder joint stiffness to ground (N m/rad)
+kmot3          joints.kmot3           elbow joint stiffness between the links (N m/rad)
+m2, ig2        elbow.mass, .inertia   motor 2 at the elbow A (kg, kg m^2)
+m3, ig3        tip.mass, .inertia     payload / sensor at the tip B (kg, kg m^2)
+l2, l3         link1/link2.length     joint-to-joint lengths (m)
+E, rho         material.E, .rho       Young's modulus (Pa), density (kg/m^3)
+rayleigh_alpha damping.rayleigh_alpha Rayleigh damping C = alpha M + beta K (1/s, s): no
+rayleigh_beta  damping.rayleigh_beta  effect on the frequencies, fitted to damping ratios
+============== ====================== ====================================================
 
 Any other value can be addressed by its dotted file key (``link2.height_tip``, ``link1.width``).  Every
 replacement goes through :func:`taperarm.system.system_from_dict`, so a modified system is validated exactly
@@ -38,6 +40,8 @@ PARAMETERS: dict[str, str] = {
     "l3": "link2.length",
     "E": "material.E",
     "rho": "material.rho",
+    "rayleigh_alpha": "damping.rayleigh_alpha",
+    "rayleigh_beta": "damping.rayleigh_beta",
 }
 
 _TABLE_ORDER = ("material", "link1", "link2", "joints", "elbow", "tip", "sensor", "damping", "newmark")

@@ -28,7 +28,7 @@ def input_files(args) -> list[str]:
     system = getattr(args, "system", None)
     if isinstance(system, str) and is_system_path(system):
         found.append(system)
-    for name in ("profile", "grid", "config"):
+    for name in ("profile", "grid", "config", "records"):
         value = getattr(args, name, None)
         if isinstance(value, str):
             found.append(value)

@@ -27,20 +27,6 @@ def add_arguments(p):
     p.add_argument("--plot", default=None, metavar="OUT.png", help="record with the window, and its spectrum")
 
 
-def _window(text: str | None):
-    from ..errors import TaperarmError
-
-    if text is None:
-        return None
-    try:
-        a, b = (float(x) for x in text.split(":"))
-    except ValueError:
-        raise TaperarmError(f"--window must be 'A:B' in seconds, got {text!r}") from None
-    if not (a < b) or not all(map(lambda v: v == v and abs(v) != float("inf"), (a, b))):
-        raise TaperarmError(f"--window must be two finite times A < B (s), got {text!r}")
-    return (a, b)
-
-
 def _model_frequencies(args, n: int):
     """The model's first ``n`` natural frequencies (Hz) at ``--pose``, or None without ``--system``."""
     from ..errors import TaperarmError
@@ -61,12 +47,12 @@ def _model_frequencies(args, n: int):
 
 def run(args) -> int:
     from ..errors import TaperarmError
-    from ..identify import MAX_MODES, check_sample_rate, identify_record
+    from ..identify import MAX_MODES, check_sample_rate, identify_record, parse_window
     from ..records import read_record
     from ._common import plot_path
 
     plot = plot_path(args.plot, args, (".png",))
-    window = _window(args.window)
+    window = parse_window(args.window)
     for name, v in (("--after", args.after), ("--fmax", args.fmax)):
         if v is not None and not (v == v and abs(v) != float("inf") and (v > 0 or name == "--after")):
             raise TaperarmError(f"{name} must be a finite number{' > 0' if name == '--fmax' else ''}, got {v!r}")
