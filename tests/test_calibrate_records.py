@@ -1,0 +1,126 @@
+"""taperarm calibrate --records: synthetic records of a perturbed sy1 calibrate the nominal sy1 back to the
+perturbed masses and damping; bad records files are one-line errors naming the record."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from taperarm import load_system
+from taperarm.cli import main
+from taperarm.record_calibration import calibrate_from_records
+from taperarm.synthetic_records import synthetic_record
+
+#: the truth: elbow motor lighter, payload heavier, beta higher than sy1's
+PERTURBATION = {"elbow_mass": 0.9, "tip_mass": 1.15, "rayleigh_beta": 1.3}
+#: cases from F and the pose each one stops at (FF turns the whole arm: its pose has F's frequencies)
+CASES = {"FF": "F", "FS": "S", "FR": "R"}
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory):
+    d = tmp_path_factory.mktemp("records")
+    entries = []
+    for case, pose in CASES.items():
+        rec = synthetic_record(case=case, perturbation=PERTURBATION)  # 1 kHz, 40 dB SNR, bias, 12 bits
+        rec.write_csv(d / f"rec_{case}.csv")
+        entries.append(f'[[records]]\nfile = "rec_{case}.csv"\npose = "{pose}"\n')
+    (d / "records.toml").write_text("\n".join(entries))
+    return d
+
+
+def _ratios(fitted):
+    sy1 = load_system("sy1")
+    return (fitted["m2"] / sy1.elbow.mass, fitted["m3"] / sy1.tip.mass,
+            fitted["rayleigh_beta"] / sy1.rayleigh_beta)
+
+
+@pytest.mark.parametrize("model", ["stepped", "exact"])
+def test_recovers_the_perturbed_masses_and_damping(folder, model):
+    r = calibrate_from_records(load_system("sy1"), folder / "records.toml", ["m2", "m3", "rayleigh_beta"],
+                               model=model)
+    m2, m3, beta = _ratios(r.fitted)
+    assert m2 == pytest.approx(PERTURBATION["elbow_mass"], rel=0.03)
+    assert m3 == pytest.approx(PERTURBATION["tip_mass"], rel=0.03)
+    assert beta == pytest.approx(PERTURBATION["rayleigh_beta"], rel=0.20)
+    assert [[mode for mode, _ in rec.matched] for rec in r.records] == [[1, 2]] * 3
+    assert len(r.measurements) == len(r.residuals_hz) == len(r.residuals_damping) == 6
+    assert all(v > 0.1 for v in r.identifiability.values())
+    assert r.system.rayleigh_beta == r.fitted["rayleigh_beta"] and r.system.elbow.mass == r.fitted["m2"]
+
+
+def test_damping_only_keeps_the_masses_and_alpha_stays_non_negative(folder):
+    r = calibrate_from_records(load_system("sy1"), folder / "records.toml", ["rayleigh_alpha", "rayleigh_beta"],
+                               model="stepped")
+    assert r.frequency is None and r.system.elbow.mass == load_system("sy1").elbow.mass
+    assert r.fitted["rayleigh_alpha"] >= 0
+    assert r.fitted["rayleigh_beta"] / load_system("sy1").rayleigh_beta == pytest.approx(1.3, rel=0.2)
+
+
+def test_cli_json_and_fitted_file(folder, tmp_path, capsys):
+    out = tmp_path / "fitted.toml"
+    assert main(["calibrate", "--system", "sy1", "--model", "stepped", "--records", str(folder / "records.toml"),
+                 "--fit", "m2,m3,rayleigh_beta", "--out", str(out), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert set(data) >= {"fitted", "residuals_hz", "residuals_damping", "identifiability"}
+    assert set(data["fitted"]) == set(data["identifiability"]) == {"m2", "m3", "rayleigh_beta"}
+    assert len(data["residuals_hz"]) == len(data["residuals_damping"]) == 6
+    fitted = load_system(out)
+    assert fitted.elbow.mass == pytest.approx(data["fitted"]["m2"], rel=1e-12)
+    assert fitted.tip.mass == pytest.approx(data["fitted"]["m3"], rel=1e-12)
+    assert fitted.rayleigh_beta == pytest.approx(data["fitted"]["rayleigh_beta"], rel=1e-12)
+    assert "records: " in out.read_text().splitlines()[1]
+
+
+def test_cli_text(folder, capsys):
+    assert main(["calibrate", "--records", str(folder / "records.toml"), "--fit", "m3,rayleigh_beta"]) == 0
+    out = capsys.readouterr().out
+    assert "damping ratio" in out and "rec_FR.csv@R/2" in out and "identifiability" in out
+
+
+def _fails(argv, capsys, *words):
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.startswith("taperarm: ") and err.count("\n") == 1, err
+    for w in words:
+        assert w in err, err
+
+
+BAD = {
+    "missing file": ('file = "nope.csv"\npose = "F"', ["record 1 (nope.csv)", "cannot read record"]),
+    "unknown key": ('file = "rec_FF.csv"\npose = "F"\nsensor = 2', ["record 1 (rec_FF.csv)", "unknown key 'sensor'"]),
+    "bad pose": ('file = "rec_FF.csv"\npose = "Q"', ["record 1 (rec_FF.csv)", "pose must be"]),
+    "no pose": ('file = "rec_FF.csv"', ["record 1", "missing key 'pose'"]),
+    "bad window": ('file = "rec_FF.csv"\npose = "F"\nwindow = "8:3"', ["record 1", "window must be two finite"]),
+    "identify refuses": ('file = "rec_FF.csv"\npose = "F"\nwindow = "4:4.8"', ["record 1 (rec_FF.csv)",
+                                                                               "shorter than 3 periods"]),
+    "wrong pose": ('file = "rec_FF.csv"\npose = "R"', ["record 1 (rec_FF.csv)", "matches the model's first"]),
+    "time-domain keys": ('file = "rec_FF.csv"\npose = "F"\ntm = 3.0', ["record 1", "time-domain fit"]),
+    "missing channel": ('file = "rec_FF.csv"\npose = "F"\nchannel = "x"', ["record 1", "no channel 'x'"]),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD))
+def test_bad_records_files_are_one_line_errors(folder, tmp_path, capsys, case):
+    body, words = BAD[case]
+    path = folder / f"bad_{case.replace(' ', '_')}.toml"
+    path.write_text(f"[[records]]\n{body}\n")
+    out = tmp_path / "never.toml"
+    _fails(["calibrate", "--records", str(path), "--fit", "m2,m3", "--out", str(out)], capsys, *words)
+    assert not out.exists()
+
+
+def test_measured_and_records_exclude_each_other(folder, tmp_path, capsys):
+    records = str(folder / "records.toml")
+    _fails(["calibrate", "--records", records, "--measured", "F=2.9", "--fit", "m2"], capsys, "one of them")
+    _fails(["calibrate", "--fit", "m2"], capsys, "one of them")
+    _fails(["calibrate", "--records", str(tmp_path / "none.toml"), "--fit", "m2"], capsys, "records file not found")
+    empty = tmp_path / "empty.toml"
+    empty.write_text("")
+    _fails(["calibrate", "--records", str(empty), "--fit", "m2"], capsys, "no records")
+    _fails(["calibrate", "--records", records, "--fit", "m2", "--bounds", "rayleigh_beta=0:1"], capsys,
+           "not fitted")
+    _fails(["calibrate", "--records", records, "--fit", "rayleigh_beta", "--bounds", "rayleigh_beta=-1:1"], capsys,
+           ">= 0")
+    _fails(["calibrate", "--measured", "F=2.9", "--fit", "rayleigh_beta"], capsys, "cannot fit 'rayleigh_beta'")
+    _fails(["calibrate", "--records", records, "--fit", "m2", "--out", records], capsys)
