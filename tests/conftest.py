@@ -11,3 +11,22 @@ ROOT = Path(__file__).resolve().parents[1]
 # derive/ is development-time code run from the checkout (python -m derive); make it importable here
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture
+def fails(capsys):
+    """``fails(argv, *words)``: the CLI refuses ``argv`` with exit 2, nothing on stdout and one line on stderr
+    (``taperarm: ...``) that contains each of ``words``."""
+    from taperarm.cli import main
+
+    def check(argv, *words):
+        assert main(argv) == 2
+        out, err = capsys.readouterr()
+        assert out == "" and err.startswith("taperarm: ") and err.count("\n") == 1, err
+        for w in words:
+            assert w in err, err
+
+    return check

@@ -78,14 +78,6 @@ def test_cli_text(folder, capsys):
     assert "damping ratio" in out and "rec_FR.csv@R/2" in out and "identifiability" in out
 
 
-def _fails(argv, capsys, *words):
-    assert main(argv) == 2
-    out, err = capsys.readouterr()
-    assert out == "" and err.startswith("taperarm: ") and err.count("\n") == 1, err
-    for w in words:
-        assert w in err, err
-
-
 BAD = {
     "missing file": ('file = "nope.csv"\npose = "F"', ["record 1 (nope.csv)", "cannot read record"]),
     "unknown key": ('file = "rec_FF.csv"\npose = "F"\nsensor = 2', ["record 1 (rec_FF.csv)", "unknown key 'sensor'"]),
@@ -101,26 +93,26 @@ BAD = {
 
 
 @pytest.mark.parametrize("case", list(BAD))
-def test_bad_records_files_are_one_line_errors(folder, tmp_path, capsys, case):
+def test_bad_records_files_are_one_line_errors(folder, tmp_path, fails, case):
     body, words = BAD[case]
     path = folder / f"bad_{case.replace(' ', '_')}.toml"
     path.write_text(f"[[records]]\n{body}\n")
     out = tmp_path / "never.toml"
-    _fails(["calibrate", "--records", str(path), "--fit", "m2,m3", "--out", str(out)], capsys, *words)
+    fails(["calibrate", "--records", str(path), "--fit", "m2,m3", "--out", str(out)], *words)
     assert not out.exists()
 
 
-def test_measured_and_records_exclude_each_other(folder, tmp_path, capsys):
+def test_measured_and_records_exclude_each_other(folder, tmp_path, fails):
     records = str(folder / "records.toml")
-    _fails(["calibrate", "--records", records, "--measured", "F=2.9", "--fit", "m2"], capsys, "one of them")
-    _fails(["calibrate", "--fit", "m2"], capsys, "one of them")
-    _fails(["calibrate", "--records", str(tmp_path / "none.toml"), "--fit", "m2"], capsys, "records file not found")
+    fails(["calibrate", "--records", records, "--measured", "F=2.9", "--fit", "m2"], "one of them")
+    fails(["calibrate", "--fit", "m2"], "one of them")
+    fails(["calibrate", "--records", str(tmp_path / "none.toml"), "--fit", "m2"], "records file not found")
     empty = tmp_path / "empty.toml"
     empty.write_text("")
-    _fails(["calibrate", "--records", str(empty), "--fit", "m2"], capsys, "no records")
-    _fails(["calibrate", "--records", records, "--fit", "m2", "--bounds", "rayleigh_beta=0:1"], capsys,
+    fails(["calibrate", "--records", str(empty), "--fit", "m2"], "no records")
+    fails(["calibrate", "--records", records, "--fit", "m2", "--bounds", "rayleigh_beta=0:1"],
            "not fitted")
-    _fails(["calibrate", "--records", records, "--fit", "rayleigh_beta", "--bounds", "rayleigh_beta=-1:1"], capsys,
+    fails(["calibrate", "--records", records, "--fit", "rayleigh_beta", "--bounds", "rayleigh_beta=-1:1"],
            ">= 0")
-    _fails(["calibrate", "--measured", "F=2.9", "--fit", "rayleigh_beta"], capsys, "cannot fit 'rayleigh_beta'")
-    _fails(["calibrate", "--records", records, "--fit", "m2", "--out", records], capsys)
+    fails(["calibrate", "--measured", "F=2.9", "--fit", "rayleigh_beta"], "cannot fit 'rayleigh_beta'")
+    fails(["calibrate", "--records", records, "--fit", "m2", "--out", records])

@@ -75,19 +75,11 @@ def _write(tmp_path, text, name="bad.csv"):
     return str(p)
 
 
-def _fails(argv, capsys, *words):
-    assert main(argv) == 2
-    out, err = capsys.readouterr()
-    assert out == "" and err.startswith("taperarm: ") and err.count("\n") == 1, err
-    for w in words:
-        assert w in err, err
-
-
 def _csv(t, a, header="t,a"):
     return header + "\n" + "\n".join(f"{x:.9g},{y:.9g}" for x, y in zip(t, a)) + "\n"
 
 
-def test_bad_records_are_one_line_errors(records, tmp_path, capsys):
+def test_bad_records_are_one_line_errors(records, tmp_path, fails):
     rec = records["FF"]
     t, a = rec.t, rec.acceleration
     plot = tmp_path / "never.png"
@@ -100,20 +92,20 @@ def test_bad_records_are_one_line_errors(records, tmp_path, capsys):
         "t must increase strictly": _csv(np.where(np.arange(50) == 30, t[29], t[:50]), a[:50]),
     }
     for words, text in bad.items():
-        _fails(["identify", _write(tmp_path, text), "--plot", str(plot)], capsys, *words.split(": ")[:1])
+        fails(["identify", _write(tmp_path, text), "--plot", str(plot)], *words.split(": ")[:1])
         assert not plot.exists()
 
 
-def test_records_without_usable_free_vibration_are_refused(records, tmp_path, capsys):
+def test_records_without_usable_free_vibration_are_refused(records, tmp_path, fails):
     rec = records["FF"]
     noise = np.random.default_rng(3).standard_normal(4000) * 0.01
-    _fails(["identify", _write(tmp_path, _csv(np.arange(4000) / 1000, noise))], capsys, "no free vibration")
+    fails(["identify", _write(tmp_path, _csv(np.arange(4000) / 1000, noise))], "no free vibration")
     path = _write(tmp_path, _csv(rec.t, rec.acceleration), "ok.csv")
-    _fails(["identify", path, "--window", "4:4.8"], capsys, "shorter than 3 periods of the lowest mode")
-    _fails(["identify", path, "--system", "sy1", "--pose", "90,0", "--window", "3.2:4.0"], capsys,
+    fails(["identify", path, "--window", "4:4.8"], "shorter than 3 periods of the lowest mode")
+    fails(["identify", path, "--system", "sy1", "--pose", "90,0", "--window", "3.2:4.0"],
            "shorter than 3 periods")
     slow = rec.t[::60], rec.acceleration[::60]  # 16.7 Hz
     path = _write(tmp_path, _csv(*slow), "slow.csv")
-    _fails(["identify", path, "--system", "sy1", "--pose", "90,0", "--modes", "2"], capsys,
+    fails(["identify", path, "--system", "sy1", "--pose", "90,0", "--modes", "2"],
            "below twice the highest mode requested")
-    _fails(["identify", path, "--fmax", "10"], capsys, "below twice the highest mode requested")
+    fails(["identify", path, "--fmax", "10"], "below twice the highest mode requested")

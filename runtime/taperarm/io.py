@@ -121,3 +121,17 @@ def read_capped_text(path: Path, what: str, cap_name: str) -> str:
         raise TaperarmError(f"{path}: not a text (CSV) file") from None
     check_cap(f"{cap_name}_SAMPLES", text.count("\n"), f"{path}: rows of the {what}")
     return text
+
+
+def load_toml_file(path, what: str) -> dict:
+    """The tables of the TOML input file ``path`` (a ``what``: "grid file", "records file"), refused in one line
+    when it is missing or not valid TOML."""
+    import tomllib
+
+    path = Path(path)
+    if not path.is_file():
+        raise TaperarmError(f"{what} not found: {path}")
+    try:
+        return tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise TaperarmError(f"{path}: invalid TOML: {str(exc).splitlines()[0]}") from None

@@ -26,7 +26,6 @@ scaled by the value that alone would explain the identified ratios).
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,6 +35,7 @@ import scipy.optimize
 from .calibration import CalibrationResult, Measurement, bounds_hit, calibrate, identifiability
 from .errors import TaperarmError
 from .identify import Identification, Mode, identify_record, parse_window
+from .io import load_toml_file
 from .model import build_model
 from .poses import parse_pose_deg, pose_rad
 from .records import read_record
@@ -113,12 +113,7 @@ def record_spec(entry, index: int, base: Path, where: str) -> RecordSpec:
 def load_records_file(path) -> list[RecordSpec]:
     """The records of a records file (see the module docstring), each checked; the CSVs are read later."""
     path = Path(path)
-    if not path.is_file():
-        raise TaperarmError(f"records file not found: {path}")
-    try:
-        data = tomllib.loads(path.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise TaperarmError(f"{path}: invalid TOML: {str(exc).splitlines()[0]}") from None
+    data = load_toml_file(path, "records file")
     unknown = sorted(set(data) - {"records"})
     if unknown:
         raise TaperarmError(f"{path}: unknown key {unknown[0]!r} (a records file holds [[records]] tables)")

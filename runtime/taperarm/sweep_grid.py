@@ -27,7 +27,6 @@ import hashlib
 import itertools
 import json
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -216,11 +215,8 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
 
 
 def load_grid(path: str | Path) -> Grid:
+    from .io import load_toml_file
+
     path = Path(path)
-    if not path.is_file():
-        raise TaperarmError(f"grid file not found: {path}")
-    try:
-        data = tomllib.loads(path.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise TaperarmError(f"{path}: invalid TOML: {str(exc).splitlines()[0]}") from None
+    data = load_toml_file(path, "grid file")
     return grid_from_dict(data, str(path), path.resolve().parent)
