@@ -13,8 +13,8 @@ from taperarm.synthetic_records import synthetic_record
 
 #: the truth: elbow motor lighter, payload heavier, beta higher than sy1's
 PERTURBATION = {"elbow_mass": 0.9, "tip_mass": 1.15, "rayleigh_beta": 1.3}
-#: cases from F and the pose each one stops at (FF turns the whole arm: its pose has F's frequencies)
-CASES = {"FF": "F", "FS": "S", "FR": "R"}
+#: cases from F and the pose each one stops at (degrees or a thesis location)
+CASES = {"FF": "90,0", "FS": "S", "FR": "R"}
 
 
 @pytest.fixture(scope="module")

@@ -175,8 +175,9 @@ def identify_records(specs, system: System, model: str = "exact", thesis: bool =
 
 
 def measurements_of(records) -> list[Measurement]:
-    """The matched frequencies as calibration measurements (their precision: the identified std)."""
-    return [Measurement(f"{r.spec.path.name}@{r.spec.pose}", r.spec.pose_deg, float(m.frequency_hz), mode, (),
+    """The matched frequencies as calibration measurements, labelled FILE@POSE[/MODE] (their precision: the
+    identified std)."""
+    return [Measurement(f"{r.spec.path.name}@{r.spec.pose}" + (f"/{mode}" if mode > 1 else ""), r.spec.pose_deg, float(m.frequency_hz), mode, (),
                         float(m.frequency_std_hz)) for r in records for mode, m in r.matched]
 
 
