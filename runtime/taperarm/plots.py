@@ -87,3 +87,31 @@ def plot_identification(record, result, path, model_hz=None) -> None:
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=100)
     plt.close(fig)
+
+
+def plot_comparison(record, comparison, path) -> None:
+    """Above: the measured and the simulated residual signals over the comparison window; below: their Welch
+    PSDs."""
+    from .identify import welch_spectrum
+
+    plt = pyplot()
+    c = comparison
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6.5))
+    ax1.plot(c.t, c.measured, color="k", lw=0.6, label=f"measured ({record.channel}, bias removed): RMS {c.rms_measured:.4f}")
+    ax1.plot(c.t, c.simulated, color="tab:red", lw=0.8, label=f"simulated: RMS {c.rms_simulated:.4f}")
+    ax1.set_xlabel("time (s)")
+    ax1.set_ylabel("acceleration (m/s$^2$)")
+    ax1.set_title(f"{record.path}: residual vibration, difference RMS {c.rms_difference:.4f} m/s$^2$")
+    ax1.legend(loc="upper right", fontsize=8)
+    rate = (c.t.size - 1) / (c.t[-1] - c.t[0])
+    for signal, colour, label in ((c.measured, "k", "measured"), (c.simulated, "tab:red", "simulated")):
+        f, P = welch_spectrum(signal, rate)
+        ax2.semilogy(f[1:], P[1:], color=colour, lw=0.8, label=label)
+    ax2.set_xlim(0, min(50.0, rate / 2))
+    ax2.set_xlabel("frequency (Hz)")
+    ax2.set_ylabel("PSD ((m/s$^2$)$^2$/Hz)")
+    ax2.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=100)
+    plt.close(fig)

@@ -13,4 +13,5 @@ COMMANDS = [
     "reproduce",
     "optimize",
     "identify",
+    "compare",
 ]
