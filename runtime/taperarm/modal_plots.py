@@ -5,8 +5,7 @@ import math
 
 import numpy as np
 
-from .io import atomic_path
-from .plots import pyplot
+from .plots import pyplot, save_figure
 from .mode_shapes import deformed_links, normalise_sign, tip_and_nodes_displacement_max
 from .model import ArmModel
 from .modal import ModalResult
@@ -45,10 +44,7 @@ def plot_mode_shapes(model: ArmModel, result: ModalResult, path, relative_amplit
         if i == 0:
             ax.legend(fontsize=8, loc="best")
     fig.suptitle(f"{model.describe()} — mode shapes at {pose_label(result.theta2, result.theta3)}")
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format=_format(path))
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
 
 
 def plot_frequency_map(model: ArmModel, theta2: float, theta3_deg: np.ndarray, frequencies: np.ndarray,
@@ -65,12 +61,4 @@ def plot_frequency_map(model: ArmModel, theta2: float, theta3_deg: np.ndarray, f
     ax.legend()
     ax.set_title(f"{model.describe()} — workspace map, θ2 = {math.degrees(theta2):g}° (any θ2 gives the same)",
                  fontsize=10)
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format=_format(path))
-    plt.close(fig)
-
-
-def _format(path) -> str:
-    suffix = str(path).rsplit(".", 1)[-1].lower() if "." in str(path) else "png"
-    return suffix if suffix in ("png", "pdf", "svg") else "png"
+    save_figure(fig, path, dpi=110)

@@ -16,6 +16,18 @@ def pyplot():
     return plt
 
 
+def save_figure(fig, path, dpi: int = 100, rect=None) -> None:
+    """Lay out ``fig``, write it to ``path`` atomically (the format from the suffix: png, pdf or svg) and
+    close it."""
+    fig.tight_layout(**({} if rect is None else {"rect": rect}))
+    suffix = str(path).rsplit(".", 1)[-1].lower() if "." in str(path) else "png"
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format=suffix if suffix in ("png", "pdf", "svg") else "png", dpi=dpi)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
 def plot_signal(result, path) -> None:
     """Above: the whole sensor acceleration with the stop marked; below: the residual window; RMS in the
     caption (as the listings' figure 1)."""
@@ -34,10 +46,7 @@ def plot_signal(result, path) -> None:
     ax2.set_xlabel("time (s)")
     ax2.set_ylabel("acceleration (m/s$^2$)")
     fig.text(0.5, 0.005, f"residual vibration RMS = {result.rms_residual:.4f} m/s$^2$", ha="center")
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=100)
-    plt.close(fig)
+    save_figure(fig, path, rect=(0, 0.03, 1, 1))
 
 
 def plot_table(table: dict, path, title: str = "") -> None:
@@ -51,10 +60,7 @@ def plot_table(table: dict, path, title: str = "") -> None:
     ax.set_xticks(range(1, max(len(r) for r in table.values()) + 1))
     ax.set_title(title)
     ax.legend()
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=100)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def plot_identification(record, result, path, model_hz=None) -> None:
@@ -83,10 +89,7 @@ def plot_identification(record, result, path, model_hz=None) -> None:
     ax2.set_xlim(0, min(top, result.sample_rate / 2))
     ax2.set_xlabel("frequency (Hz)")
     ax2.set_ylabel("PSD ((m/s$^2$)$^2$/Hz)")
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=100)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def plot_comparison(record, comparison, path) -> None:
@@ -111,7 +114,4 @@ def plot_comparison(record, comparison, path) -> None:
     ax2.set_xlabel("frequency (Hz)")
     ax2.set_ylabel("PSD ((m/s$^2$)$^2$/Hz)")
     ax2.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=100)
-    plt.close(fig)
+    save_figure(fig, path)

@@ -12,8 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import TaperarmError
-from .io import atomic_path
-from .plots import pyplot
+from .plots import pyplot, save_figure
 from .sweep_grid import DESIGN_DERIVED
 
 _FIXED = {"row", "case", "start_theta2_deg", "start_theta3_deg", "target_theta2_deg", "target_theta3_deg", "k", "tm",
@@ -28,10 +27,7 @@ def _move_label(r) -> str:
 
 
 def _save(fig, path: Path, plt) -> Path:
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=100)
-    plt.close(fig)
+    save_figure(fig, path)
     return path
 
 

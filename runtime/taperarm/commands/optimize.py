@@ -177,8 +177,7 @@ def plot_result(path, result, title: str) -> None:
     sensor signals (m/s²)."""
     import numpy as np
 
-    from ..io import atomic_path
-    from ..plots import pyplot
+    from ..plots import pyplot, save_figure
 
     plt = pyplot()
     names = ["optimal"]
@@ -207,10 +206,7 @@ def plot_result(path, result, title: str) -> None:
     ax2.set_xlabel("time (s)")
     ax2.set_ylabel("sensor acceleration (m/s$^2$)")
     ax2.legend(loc="best", fontsize=8)
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=100)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def _print_text(s: dict) -> None:
