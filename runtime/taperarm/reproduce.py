@@ -27,7 +27,7 @@ import tomllib
 from importlib import resources
 from pathlib import Path
 
-from . import report_calibration, report_errata, report_modal, report_transient
+from . import report_calibration, report_errata, report_loop, report_modal, report_transient
 from .pools import executor, fork_context, quiet_worker, stop
 from .progress import Progress
 from .report_doc import Report, check_output_directory, staged_directory
@@ -35,7 +35,8 @@ from .report_doc import Report, check_output_directory, staged_directory
 
 #: the sections without the optimal profiles, in report order: (settings table, title)
 SECTIONS = {"modal": "Tables 5.1–5.3 and the f1 workspace map", "errata": "Thesis errata",
-            "calibration": "Model updating", "transient": "Tables 5.10, 5.11, 5.13"}
+            "calibration": "Model updating", "transient": "Tables 5.10, 5.11, 5.13",
+            "loop": "The measured-data loop on synthetic records"}
 
 
 def load_config(path=None) -> dict:
@@ -160,6 +161,8 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
             submit("modal", report_modal.compute, cfg["modal"])
         if "errata" in cfg:
             submit("errata", report_errata.compute)
+        if "loop" in cfg:
+            submit("loop", report_loop.compute, cfg["loop"])
         results: dict = {}
         total = len(futures) + ("transient" in cfg) + len(opt_tasks)
         with Progress(total, "reproduce", quiet=quiet) as bar:
@@ -204,7 +207,8 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
             if failed:
                 report.text(f"**INCOMPLETE: {len(failed)} item(s) FAILED** — " + "; ".join(f"`{f}`" for f in failed))
             for name, render in (("modal", report_modal.render), ("errata", report_errata.render),
-                                 ("calibration", report_calibration.render), ("transient", report_transient.render)):
+                                 ("calibration", report_calibration.render), ("transient", report_transient.render),
+                                 ("loop", report_loop.render)):
                 if name not in cfg:
                     continue
                 if isinstance(results[name], BaseException):
