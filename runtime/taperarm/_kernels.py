@@ -43,19 +43,21 @@ def compiler() -> str | None:
     return os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
 
 
-def _compile(c_source: bytes, cc: str) -> Path:
+def compile_library(c_source: bytes, file_name: str, cc: str, flags: list[str]) -> Path:
+    """The shared library of the C source ``c_source`` (written as ``file_name``), compiled once with ``cc``
+    and ``flags`` into the cache: ``lib<stem>_<hash>.so``, the hash over the source, the compiler, its version
+    and the flags (the one compile cache of the package: the generated kernels and the Newmark step loop)."""
     version = subprocess.run([cc, "--version"], capture_output=True, text=True, check=True).stdout
-    key = hashlib.sha256(c_source + b"\0" + " ".join([cc, *CFLAGS]).encode() + b"\0" + version.encode())
-    name = manifest()["c_file"].removesuffix(".c")
-    lib = cache_dir() / f"lib{name}_{key.hexdigest()[:12]}.so"
+    key = hashlib.sha256(c_source + b"\0" + " ".join([cc, *flags]).encode() + b"\0" + version.encode())
+    lib = cache_dir() / f"lib{file_name.removesuffix('.c')}_{key.hexdigest()[:12]}.so"
     if lib.exists():
         return lib
     lib.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
-        src = Path(tmp) / manifest()["c_file"]
+        src = Path(tmp) / file_name
         src.write_bytes(c_source)
         out = Path(tmp) / lib.name
-        subprocess.run([cc, *CFLAGS, str(src), "-o", str(out), "-lm"], check=True, capture_output=True)
+        subprocess.run([cc, *flags, str(src), "-o", str(out), "-lm"], check=True, capture_output=True)
         os.replace(out, lib)  # atomic: concurrent processes never see a half-written library
     return lib
 
@@ -80,7 +82,8 @@ def backend() -> tuple[str, dict[str, ca.Function]]:
             reason = "no C compiler found"
         else:
             try:
-                lib = _compile(_generated().joinpath(manifest()["c_file"]).read_bytes(), cc)
+                c_file = manifest()["c_file"]
+                lib = compile_library(_generated().joinpath(c_file).read_bytes(), c_file, cc, CFLAGS)
                 return "compiled", {n: ca.external(n, str(lib)) for n in names}
             except (OSError, subprocess.CalledProcessError, RuntimeError) as exc:
                 reason = f"compiling the generated C failed ({type(exc).__name__})"

@@ -31,15 +31,12 @@ from __future__ import annotations
 import collections
 import ctypes
 import functools
-import hashlib
 import os
 import subprocess
 import sys
-import tempfile
 import weakref
 from dataclasses import dataclass, field
 from importlib import resources
-from pathlib import Path
 
 import numpy as np
 import scipy.linalg as sla
@@ -374,26 +371,14 @@ def _library():
     """ctypes handle of the compiled step loop, or None (no compiler / TAPERARM_NO_COMPILE=1)."""
     if os.environ.get("TAPERARM_NO_COMPILE") == "1":
         return None
-    from ._kernels import compiler
+    from ._kernels import compile_library, compiler
 
     cc = compiler()
     if cc is None:
         return None
-    from ._kernels import cache_dir
-
     src = resources.files("taperarm").joinpath(C_SOURCE).read_bytes()
     try:
-        version = subprocess.run([cc, "--version"], capture_output=True, text=True, check=True).stdout
-        key = hashlib.sha256(src + b"\0" + " ".join([cc, *CFLAGS]).encode() + b"\0" + version.encode())
-        lib = cache_dir() / f"libnewmark_step_{key.hexdigest()[:12]}.so"
-        if not lib.exists():
-            lib.parent.mkdir(parents=True, exist_ok=True)
-            with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
-                s = Path(tmp) / C_SOURCE
-                s.write_bytes(src)
-                out = Path(tmp) / lib.name
-                subprocess.run([cc, *CFLAGS, str(s), "-o", str(out), "-lm"], check=True, capture_output=True)
-                os.replace(out, lib)
+        lib = compile_library(src, C_SOURCE, cc, CFLAGS)
         handle = ctypes.CDLL(str(lib))
     except (OSError, subprocess.CalledProcessError) as exc:
         print(f"taperarm: compiling {C_SOURCE} failed ({type(exc).__name__}); using the numpy step loop",
