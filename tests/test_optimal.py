@@ -51,7 +51,8 @@ def test_piecewise_jerk_motion_is_continuous_and_integrates_the_jerk():
 @pytest.mark.parametrize("poses", [3, 1])
 def test_reduced_model_predicts_the_full_models_residual_energy(poses):
     """The Ritz-reduced model inside the OCP (Radau, 80 intervals) against the full model (the converged
-    scheme) for the same minimum-jerk move FR in 3 s: residual elastic energy at tm."""
+    scheme) for the same minimum-jerk move FR in 3 s: residual elastic energy at tm.  Measured: 0.994 with the
+    3-pose basis (6 vectors), 0.995 with the target's 3 modes alone."""
     arm = build_model("sy1", "exact", elements=(6, 12))
     start, move, tm = np.zeros(2), np.deg2rad([90.0, 170.0]), 3.0
     red = reduced.reduce(arm, 0.0, move[1], 3, poses=poses)
