@@ -1,0 +1,61 @@
+"""Convergence orders fitted as log-log slopes: what each discretisation promises, measured.
+
+* the converged time scheme: fourth order in dt after the Richardson extrapolation (the trapezoidal rule's
+  error is even in dt on grids that land on every switching instant);
+* the trapezoidal rule itself (Newmark gamma = 0) on a smooth move: second order;
+* the stepped model's f1 in the element size: second order (a uniform element per step of a linear taper).
+"""
+import numpy as np
+import pytest
+
+from taperarm.model import build_model
+from taperarm.modal import first_natural_frequency
+from taperarm.motions import poly7_motion
+from taperarm.transient import load_case, simulate_motion
+
+
+def _slope(h, errors) -> float:
+    return float(np.polyfit(np.log(h), np.log(errors), 1)[0])
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return build_model("sy1", "stepped")
+
+
+def test_converged_scheme_is_fourth_order(arm):
+    """A poly7 FR move in 1.5 s (one piece: dt = tm/N halves every step exactly) at N = 75, 150, 300 against
+    N = 1200 (measured slope 3.98).  (On a trapezoid each phase gets ceil(T/dt) steps, so successive runs do not
+    halve every step and the sequence of errors is not clean.)"""
+    case = load_case("FR")
+    motion = poly7_motion(1.5, case.move)
+    ref = simulate_motion(arm, motion, case.start, tres=2.0, dt=1.5 / 1200).rms_residual
+    counts = [75, 150, 300]
+    rms = [simulate_motion(arm, motion, case.start, tres=2.0, dt=1.5 / n).rms_residual for n in counts]
+    slope = _slope([1.0 / n for n in counts], [abs(r - ref) for r in rms])
+    assert 3.5 < slope < 4.5, slope
+
+
+def test_trapezoidal_rule_is_second_order_on_a_smooth_move(arm):
+    """The thesis's fixed-step scheme with gamma = 0 on the same smooth move (no kinks: the fixed grid costs no
+    order) at dt = 5, 2.5, 1.25 ms against dt = 0.156 ms of the same scheme (measured slope 2.0)."""
+    case = load_case("FR")
+    motion = poly7_motion(1.5, case.move)
+
+    def rms(dt):
+        return simulate_motion(arm, motion, case.start, tres=2.0, scheme="newmark", gamma=0.0, dt=dt).rms_residual
+
+    ref = rms(0.00015625)
+    steps = [0.005, 0.0025, 0.00125]
+    slope = _slope(steps, [abs(rms(dt) - ref) for dt in steps])
+    assert 1.7 < slope < 2.3, slope
+
+
+def test_stepped_f1_is_second_order_in_the_element_size():
+    """f1 at pose F with (n, 2n) elements, n = 2, 4, 8, against the exact model at 100 + 200 (the continuum
+    value to 1e-7)."""
+    ref = first_natural_frequency(build_model("sy1", "exact", elements=(100, 200)), 0.0, 0.0)
+    counts = [2, 4, 8]
+    f1 = [first_natural_frequency(build_model("sy1", "stepped", elements=(n, 2 * n)), 0.0, 0.0) for n in counts]
+    slope = _slope([1.0 / n for n in counts], [abs(f - ref) for f in f1])
+    assert 1.7 < slope < 2.3, slope
