@@ -40,11 +40,10 @@ GAMMA = 0.0
 SLACK = 1e-6
 
 
-def piece_grid(start: float, end: float, h: float, refine: int = 1) -> np.ndarray:
-    """The step times of one piece: ``refine * max(1, ceil((end - start)/h))`` equal steps, both ends exact
-    (``refine`` = 1, 2, 4 halves every step of every piece, also of pieces shorter than h)."""
-    n = refine * max(1, int(np.ceil((end - start) / h - SLACK)))
-    return start + (end - start) * (np.arange(n + 1) / n)
+def step_counts(lengths: np.ndarray, h: float, refine: int = 1) -> np.ndarray:
+    """The equal steps of each piece: ``refine * max(1, ceil(T / h))`` for a piece of length T (``refine`` =
+    1, 2, 4 halves every step of every piece, also of pieces shorter than h: the grids are nested)."""
+    return refine * np.maximum(1, np.ceil(np.asarray(lengths) / h - SLACK).astype(int))
 
 
 def _coefficients(dt: float) -> NewmarkCoefficients:
@@ -67,11 +66,6 @@ class MotionPhase:
     f_rate: np.ndarray  #: (n,) its rate there (:func:`_load_rate`)
 
 
-def _concat_rigid(parts: list[RigidMotion]) -> RigidMotion:
-    names = ("t", "theta2", "theta3", "omega2", "omega3", "alpha2", "alpha3")
-    return RigidMotion(*(np.concatenate([getattr(p, f) for p in parts]) for f in names))
-
-
 def _to_global(model, x_link: np.ndarray, rigid: RigidMotion, i: int) -> np.ndarray:
     return link_axes_to_global(model, x_link[None, :], rigid.theta2[i:i + 1], rigid.theta3[i:i + 1])[0]
 
@@ -89,7 +83,7 @@ def _groups(lengths: np.ndarray, steps: np.ndarray) -> list[tuple[int, int]]:
 def integrate_motion(model, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
                      backend: str = "fast", refine: int = 1) -> MotionPhase:
     """Integrate the motion phase with steps of at most ``h / refine`` landing on every breakpoint of
-    ``motion`` (:func:`piece_grid`; see the module docstring), from rest with the consistent initial
+    ``motion`` (:func:`step_counts`; see the module docstring), from rest with the consistent initial
     acceleration ``M^-1 f(0)``.  Consecutive pieces of equal step run in one step loop, the acceleration
     jumping at their breakpoints (``M^-1 (f+ - f-)``, solved for all of them at once).
     ``backend="reference"`` steps with the dense oracle of :mod:`taperarm.newmark` instead."""
@@ -99,7 +93,7 @@ def integrate_motion(model, motion: JointMotion, start: tuple[float, float], h: 
     dofs = np.asarray(dofs, int)
     edges = np.array([0.0, *motion.breakpoints, motion.tm])
     lengths = np.diff(edges)
-    counts = refine * np.maximum(1, np.ceil(lengths / h - SLACK).astype(int))
+    counts = step_counts(lengths, h, refine)
     steps = lengths / counts
     mplan = newmark_fast.mass_plan(model)
     perm = mplan.perm
@@ -139,7 +133,7 @@ def integrate_motion(model, motion: JointMotion, start: tuple[float, float], h: 
     f_end = _to_global(model, F[j], grid, j)
     f_rate = _load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1])
     history = NewmarkHistory(dofs, *(np.concatenate([getattr(r, f) for r in records]) for f in ("u", "v", "a")))
-    return MotionPhase(np.concatenate(ts), _concat_rigid(rigids), history, u_end, v_end, f_end, f_rate)
+    return MotionPhase(np.concatenate(ts), RigidMotion.concatenate(rigids), history, u_end, v_end, f_end, f_rate)
 
 
 #: the load rate at tm is the central difference of the last piece's own formulas over +-RATE_STEP of its length

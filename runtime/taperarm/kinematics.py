@@ -39,9 +39,22 @@ class RigidMotion:
         """theta3 - theta2: link 2's angle relative to link 1 (the model's pose argument)."""
         return self.theta3 - self.theta2
 
+    FIELDS = ("t", "theta2", "theta3", "omega2", "omega3", "alpha2", "alpha3")
+
     def at(self, index) -> "RigidMotion":
-        return RigidMotion(*(np.asarray(getattr(self, f))[index] for f in
-                             ("t", "theta2", "theta3", "omega2", "omega3", "alpha2", "alpha3")))
+        return RigidMotion(*(np.asarray(getattr(self, f))[index] for f in self.FIELDS))
+
+    @classmethod
+    def concatenate(cls, parts) -> "RigidMotion":
+        """The samples of ``parts`` one after the other."""
+        return cls(*(np.concatenate([getattr(p, f) for p in parts]) for f in cls.FIELDS))
+
+    @classmethod
+    def at_rest(cls, t, theta2: float, theta3: float) -> "RigidMotion":
+        """The links at rest at the absolute angles (theta2, theta3) at the times ``t``."""
+        t = np.asarray(t, float)
+        zero = np.zeros_like(t)
+        return cls(t, zero + theta2, zero + theta3, zero, zero, zero, zero)
 
 
 def rigid_motion(profile: TrapezoidalProfile, start: tuple[float, float], move: tuple[float, float],

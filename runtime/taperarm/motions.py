@@ -180,9 +180,11 @@ def _piece_sampler(formula, k: int) -> JointSampler:
     return sample
 
 
-def _piecewise(formula, nodes: np.ndarray, final_phi: np.ndarray) -> tuple[JointSampler, Callable]:
-    """(sampler, piece) of a piecewise polynomial on ``nodes``: piece k on [t_k, t_k+1], at rest at
-    ``final_phi`` from the last node on."""
+def _piecewise(formula, nodes: np.ndarray, final_phi: np.ndarray) -> tuple[JointSampler, Callable, Callable | None]:
+    """(sampler, piece, by_piece) of a piecewise polynomial on ``nodes``: piece k on [t_k, t_k+1], at rest at
+    ``final_phi`` from the last node on; ``by_piece`` evaluates the pieces vectorised (None when two nodes are
+    closer than the 1e-12 s of :func:`_interior`, which then merges breakpoints, so that pieces and node
+    intervals differ)."""
     tm = float(nodes[-1])
 
     def sample(t):
@@ -198,19 +200,11 @@ def _piecewise(formula, nodes: np.ndarray, final_phi: np.ndarray) -> tuple[Joint
         return _piece_sampler(formula, int(np.clip(np.searchsorted(nodes, t_mid, side="right") - 1, 0,
                                                    nodes.size - 2)))
 
-    return sample, piece
-
-
-def _by_node(formula, nodes: np.ndarray):
-    """The vectorised piece evaluation of a piecewise polynomial whose pieces are the node intervals (valid
-    when no two nodes are closer than the 1e-12 s of :func:`_interior`, which then keeps every node)."""
-    if nodes.size > 2 and np.min(np.diff(nodes)) <= 1e-12:
-        return None
-
     def by_piece(t, k):
         return formula(np.asarray(t, float)[None, :], np.asarray(k, int))
 
-    return by_piece
+    merged = nodes.size > 2 and np.min(np.diff(nodes)) <= 1e-12
+    return sample, piece, None if merged else by_piece
 
 
 def piecewise_jerk_motion(t_nodes, phi, omega, alpha, jerk, name: str = "optimal") -> JointMotion:
@@ -225,9 +219,8 @@ def piecewise_jerk_motion(t_nodes, phi, omega, alpha, jerk, name: str = "optimal
         return (phi[:, k] + omega[:, k] * tau + alpha[:, k] * tau**2 / 2 + jerk[:, k] * tau**3 / 6,
                 omega[:, k] + alpha[:, k] * tau + jerk[:, k] * tau**2 / 2, alpha[:, k] + jerk[:, k] * tau)
 
-    sample, piece = _piecewise(cubic, t_nodes, phi[:, -1])
-    return JointMotion(name, float(t_nodes[-1]), sample, _interior(t_nodes[1:-1], t_nodes[-1]), piece,
-                       _by_node(cubic, t_nodes))
+    sample, piece, by_piece = _piecewise(cubic, t_nodes, phi[:, -1])
+    return JointMotion(name, float(t_nodes[-1]), sample, _interior(t_nodes[1:-1], t_nodes[-1]), piece, by_piece)
 
 
 #: the largest |∫ω dt - φ| over a sampled profile's samples, as a fraction of its largest |φ|
@@ -263,8 +256,8 @@ def sampled_motion(t, phi, omega, name: str = "profile") -> JointMotion:
         return (phi_int[:, k] + omega[:, k] * tau + alpha[:, k] * tau**2 / 2, omega[:, k] + alpha[:, k] * tau,
                 alpha[:, k] + 0.0 * tau)
 
-    sample, piece = _piecewise(quadratic, t, phi_int[:, -1])
-    return JointMotion(name, float(t[-1]), sample, _interior(t[1:-1], t[-1]), piece, _by_node(quadratic, t))
+    sample, piece, by_piece = _piecewise(quadratic, t, phi_int[:, -1])
+    return JointMotion(name, float(t[-1]), sample, _interior(t[1:-1], t[-1]), piece, by_piece)
 
 
 def _check_time(tm: float) -> None:

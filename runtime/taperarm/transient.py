@@ -331,11 +331,8 @@ def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, d
     t = np.concatenate([phase.t[moving], phase.t[last] + s])
     hist = NewmarkHistory(dofs, *(np.concatenate([getattr(phase.history, f)[moving], X])
                                   for f, X in (("u", U), ("v", V), ("a", A))))
-    rest = np.zeros(s.size)
-    rigid = RigidMotion(t, *(np.concatenate([getattr(phase.rigid, f)[moving], rest + getattr(phase.rigid, f)[last]])
-                             for f in ("theta2", "theta3")),
-                        *(np.concatenate([getattr(phase.rigid, f)[moving], rest])
-                          for f in ("omega2", "omega3", "alpha2", "alpha3")))
+    rigid = RigidMotion.concatenate([phase.rigid.at(moving), RigidMotion.at_rest(
+        phase.t[last] + s, float(phase.rigid.theta2[last]), float(phase.rigid.theta3[last]))])
     return _Run(t, np.concatenate([signal_moving, signal_rest]), (last, t.size - 1), hist, rigid,
                 abs(rms - rms_check), dt / 4, sample_rate)
 
