@@ -8,8 +8,8 @@ import pytest
 
 from taperarm import load_system
 from taperarm.cli import main
-from taperarm.record_calibration import calibrate_from_records
-from taperarm.synthetic_records import synthetic_record
+from taperarm.study.record_calibration import calibrate_from_records
+from taperarm.measured.synthetic import synthetic_record
 
 #: the truth: elbow motor lighter, payload heavier, beta higher than sy1's
 PERTURBATION = {"elbow_mass": 0.9, "tip_mass": 1.15, "rayleigh_beta": 1.3}

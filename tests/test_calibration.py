@@ -5,12 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from taperarm import TaperarmError, build_model, element, load_system
-from taperarm.calibration import Measurement, calibrate, parse_bounds, parse_measurements
+import taperarm.model.element as element
+from taperarm import TaperarmError, build_model, load_system
+from taperarm.study.calibration import Measurement, calibrate, parse_bounds, parse_measurements
 from taperarm.cli import main
-from taperarm.modal import first_natural_frequency
-from taperarm.sensitivity import MASS_POWER, STIFFNESS_POWER, frequency_sensitivities, supported_parameters
-from taperarm.system_edit import parameter_value, system_to_toml, with_parameters
+from taperarm.modal.analysis import first_natural_frequency
+from taperarm.modal.sensitivity import MASS_POWER, STIFFNESS_POWER, frequency_sensitivities, supported_parameters
+from taperarm.model.system_edit import parameter_value, system_to_toml, with_parameters
 
 POSES = [(0.0, 0.0), (math.radians(45), math.radians(90)), (math.radians(90), math.radians(170))]
 EXP1 = "F=2.9374,S=3.6152,R=4.7450"  # thesis Table 5.1, Exp-1 (tests/data/thesis_modal_tables.json)
@@ -138,7 +139,7 @@ def test_cli_text_and_errors(tmp_path, capsys):
 
 
 def test_calibration_benchmark_keys():
-    from taperarm.calibration_bench import calibration_benchmarks
+    from taperarm.bench.calibration import calibration_benchmarks
 
     result = calibration_benchmarks(quick=True)
     assert set(result) == {"sensitivity_ms", "sensitivity_fd_ref_ms", "sensitivity_speedup"}
@@ -146,8 +147,8 @@ def test_calibration_benchmark_keys():
 
 
 def test_banded_quadratic_form():
-    from taperarm.assembly import banded_to_dense
-    from taperarm.sensitivity import banded_quadratic
+    from taperarm.model.assembly import banded_to_dense
+    from taperarm.modal.sensitivity import banded_quadratic
 
     arm = build_model("sy1", "exact", elements=(3, 4))
     Mb, Kb = arm.banded_mk(0.3, 1.1)

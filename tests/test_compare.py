@@ -4,7 +4,7 @@ import json
 import pytest
 
 from taperarm.cli import main
-from taperarm.synthetic_records import synthetic_record
+from taperarm.measured.synthetic import synthetic_record
 
 
 @pytest.fixture(scope="module")

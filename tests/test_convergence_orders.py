@@ -8,10 +8,10 @@
 import numpy as np
 import pytest
 
-from taperarm.model import build_model
-from taperarm.modal import first_natural_frequency
-from taperarm.motions import poly7_motion
-from taperarm.transient import load_case, simulate_motion
+from taperarm.model.arm import build_model
+from taperarm.modal.analysis import first_natural_frequency
+from taperarm.transient.motions import poly7_motion
+from taperarm.transient.simulation import load_case, simulate_motion
 
 
 def _slope(h, errors) -> float:

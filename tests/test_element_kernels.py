@@ -10,7 +10,7 @@ import pytest
 import sympy as sp
 
 from derive import tapered_element as te
-from taperarm import element
+import taperarm.model.element as element
 
 #: the stability grid of the issue: (-0.95, 10], exactly 0 and |alpha| down to 1e-9
 ALPHAS = sorted({0.0, 10.0, -0.95, -0.9, -0.7, -0.5, -0.4999, 0.5, 0.5001, 2.0, 5.0}
@@ -148,7 +148,7 @@ def test_bad_input_raises_value_error_naming_the_value(call, word):
 
 _SNIPPET = """
 import numpy as np, sys
-from taperarm import element
+from taperarm.model import element
 K = element.stiffness(71e9, 1e-4, 1e-9, 0.05, -0.2)
 M = element.mass(2700.0, 1e-4, 0.05, -0.2)
 element.stiffness(71e9, 1e-4, 1e-9, 0.05, 0.3)

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from taperarm.cli import main
-from taperarm.export import CSV_COLUMNS, read_export_csv
-from taperarm.model import build_model
-from taperarm.motions import sampled_motion
-from taperarm.transient import simulate_motion
+from taperarm.transient.export import CSV_COLUMNS, read_export_csv
+from taperarm.model.arm import build_model
+from taperarm.transient.motions import sampled_motion
+from taperarm.transient.simulation import simulate_motion
 
 
 def _replay_rms(path, system, model, tres=5.0) -> float:

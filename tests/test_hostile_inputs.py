@@ -17,7 +17,7 @@ import pytest
 
 from taperarm.cli import main
 
-SY1 = (Path(__file__).parents[1] / "runtime" / "taperarm" / "systems" / "sy1.toml").read_text()
+SY1 = (Path(__file__).parents[1] / "runtime" / "taperarm" / "data" / "systems" / "sy1.toml").read_text()
 
 
 def _system(**changes) -> str:
@@ -158,9 +158,9 @@ def scratch(tmp_path, monkeypatch):
 @pytest.fixture(scope="module", autouse=True)
 def _imported():
     """Import what the commands import, once, so the timing below is the command's, not the imports'."""
-    import taperarm.optimal  # noqa: F401
-    import taperarm.reproduce  # noqa: F401
-    import taperarm.sweep_run  # noqa: F401
+    import taperarm.optimal.problem  # noqa: F401
+    import taperarm.study.reproduce  # noqa: F401
+    import taperarm.study.sweep.run  # noqa: F401
 
 
 def _run(capsys, argv):

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from taperarm.cli import main
-from taperarm.identify import identify_record
-from taperarm.synthetic_records import synthetic_record
+from taperarm.measured.identify import identify_record
+from taperarm.measured.synthetic import synthetic_record
 
 #: final poses of the cases (start + move, degrees)
 TARGETS = {"FF": "90,0", "FS": "45,90", "SR": "90,170"}

@@ -1,11 +1,11 @@
-"""The equations in link axes (taperarm.link_axes) are the global model's, transformed exactly."""
+"""The equations in link axes (taperarm.model.link_axes) are the global model's, transformed exactly."""
 import numpy as np
 import pytest
 
-from taperarm import link_axes as la
-from taperarm import loads
-from taperarm.model import build_model
-from taperarm.motions import poly7_motion, rigid_motion_of
+import taperarm.model.link_axes as la
+import taperarm.transient.loads as loads
+from taperarm.model.arm import build_model
+from taperarm.transient.motions import poly7_motion, rigid_motion_of
 
 
 @pytest.fixture(scope="module")

@@ -6,12 +6,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from taperarm.errors import TaperarmError
-from taperarm.model import build_model
-from taperarm.system import load_system
-from taperarm.banded_eig import banded_generalized_eigh, lapack_available
-from taperarm.modal import (first_natural_frequency, frequency_map, natural_frequencies,
-                            natural_frequencies_dense, natural_modes)
+from taperarm.core.errors import TaperarmError
+from taperarm.model.arm import build_model
+from taperarm.model.system import load_system
+from taperarm.modal.banded_eig import banded_generalized_eigh, lapack_available
+from taperarm.modal.analysis import first_natural_frequency, frequency_map, natural_frequencies, natural_frequencies_dense, natural_modes
 
 DATA = json.loads((Path(__file__).parent / "data" / "thesis_modal_tables.json").read_text())
 POSES = {k: tuple(math.radians(a) for a in v) for k, v in DATA["poses_deg"].items()}
@@ -182,7 +181,7 @@ def test_small_model_all_modes_through_the_direct_path(sy1):
 
 
 def test_mode_shape_curves_follow_the_nodes(sy1):
-    from taperarm.mode_shapes import deformed_links
+    from taperarm.modal.shapes import deformed_links
 
     arm = build_model(sy1, "exact", elements=(3, 4))
     pose = POSES["S"]

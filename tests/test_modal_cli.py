@@ -93,7 +93,7 @@ def test_argparse_errors_exit_2(capsys):
 
 
 def test_modal_benchmark_keys():
-    from taperarm.modal_bench import modal_benchmarks
+    from taperarm.bench.modal import modal_benchmarks
 
     result = modal_benchmarks(quick=True)
     assert set(result) == {"modal_pose_ms", "modal_pose_ref_ms", "modal_pose_speedup", "map_ms"}

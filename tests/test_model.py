@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 import scipy.sparse
 
-from taperarm.errors import TaperarmError
-from taperarm.model import build_model
-from taperarm.system import load_system
-from taperarm import assembly
-from taperarm.system import PointMass
-from taperarm.thesis import appendix_a2_taper_parameter
+from taperarm.core.errors import TaperarmError
+from taperarm.model.arm import build_model
+from taperarm.model.system import load_system
+import taperarm.model.assembly as assembly
+from taperarm.model.system import PointMass
+from taperarm.thesis.quirks import appendix_a2_taper_parameter
 
 POSES = [(0.0, 0.0), (math.radians(45), math.radians(90)), (math.radians(90), math.radians(170)),
          (-1.1, 2.7), (3.0, -0.4)]
@@ -126,7 +126,7 @@ def test_stepped_uses_mid_length_sections(sy1):
 
 def test_thesis_exact_uses_one_positive_ccc_and_start_heights(sy1):
     el = build_model(sy1, "exact", thesis=True).elements
-    ccc = appendix_a2_taper_parameter(sy1, 20, 40)
+    ccc = appendix_a2_taper_parameter(sy1, 40)
     assert math.isclose(ccc, 0.001 / 0.041, rel_tol=1e-12)
     assert np.all(el.alpha == ccc)
     exact = build_model(sy1, "exact").elements

@@ -3,9 +3,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from taperarm import motions, optimal, reduced
-from taperarm.model import build_model
-from taperarm.transient import simulate_motion
+import taperarm.transient.motions as motions
+import taperarm.optimal.problem as optimal
+import taperarm.optimal.reduced as reduced
+from taperarm.model.arm import build_model
+from taperarm.transient.simulation import simulate_motion
 
 
 def test_poly7_is_rest_to_rest_with_zero_jerk():
@@ -69,7 +71,7 @@ def test_reduced_model_predicts_the_full_models_residual_energy(poses):
 def test_optimal_ff_beats_every_baseline_within_the_limits_by_10x():
     """FF at tm = 3 s (sy1 exact): the verified residual RMS of the optimal profile is <= 10% of the best baseline
     that respects the same limits (the ``ocp_case_s`` benchmark's quick case)."""
-    from taperarm.optimal_bench import optimal_benchmarks
+    from taperarm.bench.optimal import optimal_benchmarks
 
     result = optimal_benchmarks(quick=True)
     assert result["ocp_case"] == "FF"

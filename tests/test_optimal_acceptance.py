@@ -3,9 +3,9 @@ full model, and the minimum motion time of FR."""
 import numpy as np
 import pytest
 
-from taperarm import optimal
-from taperarm.model import build_model
-from taperarm.transient import load_case
+import taperarm.optimal.problem as optimal
+from taperarm.model.arm import build_model
+from taperarm.transient.simulation import load_case
 
 CASES = ("FF", "FS", "FR", "SR")
 
@@ -56,7 +56,7 @@ def test_minimum_time_of_fr_is_at_least_35_percent_shorter_than_3_s(arms):
 
 
 def _frequencies_scaled(factor):
-    from taperarm.system import load_system, with_frequencies_scaled
+    from taperarm.model.system import load_system, with_frequencies_scaled
 
     return build_model(with_frequencies_scaled(load_system("sy1"), factor), "exact")
 

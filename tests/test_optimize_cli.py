@@ -10,13 +10,13 @@ import sys
 import numpy as np
 import pytest
 
-from taperarm import optimal
+import taperarm.optimal.problem as optimal
 from taperarm.cli import main
 from taperarm.commands.optimize import parse_limits
-from taperarm.errors import TaperarmError
-from taperarm.model import build_model
-from taperarm.modal import first_natural_frequency
-from taperarm.transient import load_case, simulate_motion
+from taperarm.core.errors import TaperarmError
+from taperarm.model.arm import build_model
+from taperarm.modal.analysis import first_natural_frequency
+from taperarm.transient.simulation import load_case, simulate_motion
 
 
 # ------------------------------------------------------------------------------------------------ parsing
@@ -107,7 +107,7 @@ def _stand_in(calls):
     def fake(arm, start, move, tm=3.0, limits=None, tres=5.0, settings=optimal.OcpSettings(), baselines=True,
              backend="fast"):
         calls.append({"start": start, "move": move, "tm": tm, "limits": limits, "tres": tres, "settings": settings})
-        from taperarm.motions import poly7_motion
+        from taperarm.transient.motions import poly7_motion
 
         m = poly7_motion(tm, move, name="optimal")
         sol = optimal.OcpSolution(m, "Solve_Succeeded", 1.25, 0.0, 1.0, 7)

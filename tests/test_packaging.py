@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 import taperarm
-from taperarm import cli
+import taperarm.cli as cli
 
 ROOT = Path(__file__).resolve().parents[1]
 #: source folder -> its place in the wheel (pyproject.toml's package-dir)

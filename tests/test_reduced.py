@@ -1,11 +1,14 @@
-"""The reduced model of the optimal-control problem (taperarm.reduced) and its simulation (taperarm.shooting)."""
+"""The reduced model of the optimal-control problem (taperarm.optimal.reduced) and its simulation (taperarm.optimal.shooting)."""
 import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from taperarm import motions, optimal, reduced, shooting
-from taperarm.link_axes import link_axes_model
-from taperarm.model import build_model
+import taperarm.transient.motions as motions
+import taperarm.optimal.problem as optimal
+import taperarm.optimal.reduced as reduced
+import taperarm.optimal.shooting as shooting
+from taperarm.model.link_axes import link_axes_model
+from taperarm.model.arm import build_model
 
 MOVE_FR = np.deg2rad([90.0, 170.0])
 
@@ -53,7 +56,7 @@ def test_fourier_components_reproduce_the_projection_at_any_angle(arm, red_fr):
 
 def test_reduced_equation_is_the_link_axes_equation_projected(arm, red_fr):
     """Residual of the reduced equation = (T X)ᵀ × the link-axes equation's residual (module docstring of
-    taperarm.link_axes) for q = T X η and its time derivatives, at a random state and joint motion."""
+    taperarm.model.link_axes) for q = T X η and its time derivatives, at a random state and joint motion."""
     lax = link_axes_model(arm)
     rng = np.random.default_rng(1)
     r = red_fr.size

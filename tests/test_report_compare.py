@@ -1,5 +1,5 @@
-"""python -m taperarm.report_compare: what moved between two report folders."""
-from taperarm.report_compare import compare_folders, main
+"""python -m taperarm.study.report.compare: what moved between two report folders."""
+from taperarm.study.report.compare import compare_folders, main
 
 
 def _write(folder, name, text):

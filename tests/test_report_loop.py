@@ -1,9 +1,9 @@
-"""The report's measured-data loop (taperarm.report_loop): synthetic records of a perturbed sy1, identified,
+"""The report's measured-data loop (taperarm.study.report.loop): synthetic records of a perturbed sy1, identified,
 calibrated, and the FR profile at 1.5 s optimised on the calibrated model replayed on the perturbed arm."""
 import pytest
 
-from taperarm.reproduce import load_config
-from taperarm.report_loop import compute
+from taperarm.study.reproduce import load_config
+from taperarm.study.report.loop import compute
 
 
 @pytest.fixture(scope="module")

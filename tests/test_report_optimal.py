@@ -1,4 +1,4 @@
-"""The optimal-profile section of ``taperarm reproduce`` (:mod:`taperarm.report_optimal`): the work items it
+"""The optimal-profile section of ``taperarm reproduce`` (:mod:`taperarm.study.report.optimal`): the work items it
 configures, the table / min-time / figure rendering with computed and failed items, and one real case through
 ``optimal.optimize_case``."""
 import csv
@@ -7,10 +7,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from taperarm import report_optimal
-from taperarm.errors import TaperarmError
-from taperarm.report_doc import Report
-from taperarm.reproduce import load_config
+import taperarm.study.report.optimal as report_optimal
+from taperarm.core.errors import TaperarmError
+from taperarm.study.report.document import Report
+from taperarm.study.reproduce import load_config
 
 
 def _csv(path):
@@ -93,7 +93,7 @@ def test_render_reports_a_failed_min_time_search_and_refuses_a_short_result_list
 
 def test_a_real_case_through_optimize_case():
     """sy1 exact FF at 3 s (a few seconds): all candidates, the within-limits flags, the full-model RMS."""
-    from taperarm.transient import simulate
+    from taperarm.transient.simulation import simulate
 
     task = next(t for t in report_optimal.tasks(CFG) if t["kind"] == "case" and t["case"] == "FF")
     res = report_optimal.compute_case(task)
@@ -110,10 +110,10 @@ def test_a_real_case_through_optimize_case():
 def test_min_time_bound_and_limits_are_computed(monkeypatch):
     """The bound handed to optimal.minimum_time is the model's own trapezoid_k2 RMS at 3 s, the limits those of the
     3 s trapezoids (the search itself is stubbed: it takes tens of seconds)."""
-    from taperarm import optimal
-    from taperarm.model import build_model
-    from taperarm.modal import first_natural_frequency
-    from taperarm.transient import load_case, simulate
+    import taperarm.optimal.problem as optimal
+    from taperarm.model.arm import build_model
+    from taperarm.modal.analysis import first_natural_frequency
+    from taperarm.transient.simulation import load_case, simulate
 
     seen = {}
 

@@ -10,8 +10,8 @@ import pytest
 
 from taperarm import build_model, load_system
 from taperarm.cli import main
-from taperarm.errata_effect import derived_entries, printed_entries, with_printed_mass
-from taperarm.modal import first_natural_frequency, natural_frequencies
+from taperarm.study.errata import derived_entries, printed_entries, with_printed_mass
+from taperarm.modal.analysis import first_natural_frequency, natural_frequencies
 
 DATA = Path(__file__).parent / "data"
 

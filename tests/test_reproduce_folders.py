@@ -8,7 +8,7 @@ import stat
 import pytest
 
 from taperarm.cli import main
-from taperarm.report_doc import MANIFEST
+from taperarm.study.report.document import MANIFEST
 
 TINY = "[errata]\n"
 OPTIMAL_ONE = """[errata]
@@ -86,7 +86,7 @@ def test_a_complete_report_is_replaced_by_a_complete_run(complete_report, capsys
 
 
 def test_a_failing_section_keeps_the_complete_report(complete_report, capsys, tmp_path, monkeypatch):
-    import taperarm.report_errata as re_
+    import taperarm.study.report.errata as re_
 
     before = _tree(complete_report)
 
@@ -110,7 +110,7 @@ def test_a_failing_section_keeps_the_complete_report(complete_report, capsys, tm
 
 def test_a_failing_optimal_item_exits_non_zero(complete_report, capsys, tmp_path, monkeypatch):
     pytest.importorskip("casadi")
-    import taperarm.report_optimal as ro
+    import taperarm.study.report.optimal as ro
 
     monkeypatch.setattr(ro, "compute_case", _broken_case)  # the pool forks: its worker sees the patch
     before = _tree(complete_report)
@@ -122,7 +122,7 @@ def test_a_failing_optimal_item_exits_non_zero(complete_report, capsys, tmp_path
 
 
 def test_an_incomplete_run_into_a_new_folder_writes_there_and_fails(tmp_path, capsys, monkeypatch):
-    import taperarm.report_errata as re_
+    import taperarm.study.report.errata as re_
 
     monkeypatch.setattr(re_, "compute", lambda: 1 / 0)
     out = tmp_path / "new"

@@ -11,12 +11,12 @@ import pytest
 
 from taperarm import TaperarmError, build_model
 from taperarm.cli import main
-from taperarm.modal import first_natural_frequency
-from taperarm.sweep_grid import grid_from_dict, load_grid
-from taperarm.sweep_row import design_system, evaluate_row
-from taperarm.sweep_run import run_sweep
-from taperarm.sweep_store import read_results
-from taperarm.transient import simulate
+from taperarm.modal.analysis import first_natural_frequency
+from taperarm.study.sweep.grid import grid_from_dict, load_grid
+from taperarm.study.sweep.row import design_system, evaluate_row
+from taperarm.study.sweep.run import run_sweep
+from taperarm.study.sweep.store import read_results
+from taperarm.transient.simulation import simulate
 
 GRID = """
 system = "sy1"

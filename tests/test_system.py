@@ -8,13 +8,13 @@ from pathlib import Path
 
 import pytest
 
-from taperarm.errors import TaperarmError
-from taperarm.system import load_system
+from taperarm.core.errors import TaperarmError
+from taperarm.model.system import load_system
 from taperarm.cli import main
-from taperarm.system import packaged_systems
+from taperarm.model.system import packaged_systems
 
 DATA = json.loads((Path(__file__).parent / "data" / "thesis_modal_tables.json").read_text())
-SYSTEMS_DIR = Path(__file__).parents[1] / "runtime" / "taperarm" / "systems"
+SYSTEMS_DIR = Path(__file__).parents[1] / "runtime" / "taperarm" / "data" / "systems"
 
 
 def test_packaged_systems_listed():

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from taperarm import residual
-from taperarm.free_vibration import ModalBasis, free_response
-from taperarm.model import build_model
-from taperarm.profiles import TrapezoidalProfile, deceleration_time_profile
-from taperarm.system import load_system
-from taperarm.transient import load_case, simulate, target_f1
+import taperarm.transient.residual as residual
+from taperarm.transient.free_vibration import ModalBasis, free_response
+from taperarm.model.arm import build_model
+from taperarm.transient.profiles import TrapezoidalProfile, deceleration_time_profile
+from taperarm.model.system import load_system
+from taperarm.transient.simulation import load_case, simulate, target_f1
 
 #: the accuracy the default scheme promises against the dt -> 0 limit: 1e-3 relative plus 1e-4 m/s^2
 RTOL, ATOL = 1e-3, 1e-4
@@ -63,7 +63,7 @@ def test_thesis_scheme_decides_the_stop_sample_by_step_index(arms, thesis):
 
 
 def test_converged_scheme_has_no_gamma(arms):
-    from taperarm.errors import TaperarmError
+    from taperarm.core.errors import TaperarmError
 
     with pytest.raises(TaperarmError, match="gamma"):
         simulate("sy1", arm=arms["stepped"], case="FF", k=1, gamma=0.005)

@@ -4,14 +4,14 @@ import json
 import numpy as np
 import pytest
 
-from taperarm import transient
+import taperarm.transient.simulation as transient
 from taperarm.cli import main
-from taperarm.errors import TaperarmError
-from taperarm.modal import first_natural_frequency
-from taperarm.model import build_model
-from taperarm.motion_file import COLUMNS, read_profile, save_motion, write_profile
-from taperarm.motions import poly7_motion, trapezoid_motion
-from taperarm.transient import simulate, simulate_motion
+from taperarm.core.errors import TaperarmError
+from taperarm.modal.analysis import first_natural_frequency
+from taperarm.model.arm import build_model
+from taperarm.transient.motion_file import COLUMNS, read_profile, save_motion, write_profile
+from taperarm.transient.motions import poly7_motion, trapezoid_motion
+from taperarm.transient.simulation import simulate, simulate_motion
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +48,7 @@ def test_non_trapezoidal_motion(arm, tmp_path):
     assert s["tm"] == tm and "tacc" not in s and s["motion"] == "poly7"
     ref = simulate_motion(arm, m, (0.0, 0.0), tres=0.3, backend="reference")
     assert abs(r.rms_residual - ref.rms_residual) <= 1e-8 * ref.rms_residual  # the oracle's round-off
-    from taperarm.plots import plot_signal
+    from taperarm.plots.figures import plot_signal
 
     plot_signal(r, tmp_path / "p.png")
     assert (tmp_path / "p.png").stat().st_size > 1000
@@ -61,9 +61,9 @@ def test_target_f1_is_cached_per_model_and_pose(arm, monkeypatch):
     case = transient.load_case("FS")
     f = transient.target_f1(arm, case)
     assert f == first_natural_frequency(arm, *case.target)  # the cache changes no digit
-    import taperarm.modal
+    import taperarm.modal.analysis
 
-    monkeypatch.setattr(taperarm.modal, "first_natural_frequency", lambda *a: pytest.fail("not cached"))
+    monkeypatch.setattr(taperarm.modal.analysis, "first_natural_frequency", lambda *a: pytest.fail("not cached"))
     assert transient.target_f1(arm, case) == f
     assert transient.target_f1(arm, case, thesis=True) == 3.3725  # the listing's typed value (A1, pose S)
 

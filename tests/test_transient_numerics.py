@@ -2,14 +2,14 @@
 import numpy as np
 import pytest
 
-from taperarm.kinematics import rigid_motion
-from taperarm.loads import inertia_loads, inertia_loads_direct, rigid_nodal_accelerations
-from taperarm.model import build_model
-from taperarm.newmark import NewmarkCoefficients
-from taperarm.newmark_fast import backend_name, integrate_fast
-from taperarm.profiles import deceleration_time_profile
-from taperarm.thesis import appendix_loads
-from taperarm.transient import simulate
+from taperarm.transient.motions import rigid_motion
+from taperarm.transient.loads import inertia_loads, inertia_loads_direct, rigid_nodal_accelerations
+from taperarm.model.arm import build_model
+from taperarm.transient.newmark import NewmarkCoefficients
+from taperarm.transient.newmark_fast import backend_name, integrate_fast
+from taperarm.transient.profiles import deceleration_time_profile
+from taperarm.thesis.quirks import appendix_loads
+from taperarm.transient.simulation import simulate
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +32,7 @@ def test_consistent_load_is_minus_M_times_rigid_acceleration(model, motion):
 def test_appendix_loads_total_force(motion):
     """A1: half of each element's mid-point force to each node, so the nodal x-forces sum to
     -sum(dm a_mid) - m2 a_A - m3 a_B, less the half of element 1's force that falls on the fixed shoulder."""
-    from taperarm.kinematics import elbow_acceleration, link1_point_acceleration, link2_point_acceleration
+    from taperarm.transient.kinematics import elbow_acceleration, link1_point_acceleration, link2_point_acceleration
 
     arm = build_model("sy1", "stepped", thesis=True)
     f = appendix_loads(arm, motion)
@@ -60,12 +60,12 @@ def test_newmark_coefficients():
 
 def test_displacement_and_acceleration_forms_agree():
     kw = dict(model="exact", case="FS", k=1, tm=1.5, tres=0.5, backend="reference", scheme="newmark")
-    from taperarm import transient
+    import taperarm.transient.simulation as transient
 
     r = simulate("sy1", **kw)
     arm, motion = r.model, r.motion
     f = inertia_loads(arm, motion)
-    from taperarm.newmark import integrate_reference
+    from taperarm.transient.newmark import integrate_reference
 
     co = NewmarkCoefficients(arm.system.newmark_gamma, arm.system.dt)
     h1 = integrate_reference(arm, (motion.theta2, motion.relative_angle), f, co, form="displacement",
@@ -94,7 +94,7 @@ def test_numpy_fallback_matches_compiled():
     f = inertia_loads(r.model, motion)
     co = NewmarkCoefficients(0.005, 0.0025)
     ang = (motion.theta2, motion.relative_angle)
-    from taperarm.transient import recorded_dofs
+    from taperarm.transient.simulation import recorded_dofs
 
     dofs = recorded_dofs(r.model)
     h1 = integrate_fast(r.model, ang, f, co, force_numpy=True, dofs=dofs)

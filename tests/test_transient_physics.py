@@ -4,10 +4,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from taperarm.model import build_model
-from taperarm.modal import first_natural_frequency
-from taperarm.system import load_system
-from taperarm.transient import simulate
+from taperarm.model.arm import build_model
+from taperarm.modal.analysis import first_natural_frequency
+from taperarm.model.system import load_system
+from taperarm.transient.simulation import simulate
 
 
 def test_free_vibration_conserves_energy_without_damping():
@@ -44,8 +44,8 @@ def test_stiff_limit_has_no_residual_vibration():
     frequency leaves a residual at least ten thousand times smaller (quasi-static following; measured: 6e-6 of
     the flexible arm's 0.0213 m/s^2).  (A trapezoid is no stiff-limit check: its acceleration jump at
     tm excites a free decay whose amplitude is the jump itself, whatever the stiffness.)"""
-    from taperarm.motions import poly7_motion
-    from taperarm.transient import load_case, simulate_motion
+    from taperarm.transient.motions import poly7_motion
+    from taperarm.transient.simulation import load_case, simulate_motion
 
     base = load_system("sy1")
     stiff = dataclasses.replace(base, E=base.E * 1e4, kmot2=base.kmot2 * 1e4, kmot3=base.kmot3 * 1e4)

@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 from taperarm import TaperarmError
-from taperarm.kinematics import link1_point_acceleration, link2_point_acceleration, rigid_motion
-from taperarm.profiles import (TrapezoidalProfile, deceleration_time_profile, explicit_profile,
-                               profile_state)
+from taperarm.transient.kinematics import link1_point_acceleration, link2_point_acceleration
+from taperarm.transient.motions import rigid_motion
+from taperarm.transient.profiles import TrapezoidalProfile, deceleration_time_profile, explicit_profile, profile_state
 
 
 def test_rule_times_and_area():

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from taperarm.transient import residual_table, simulate
+from taperarm.transient.simulation import residual_table, simulate
 
 DATA = json.loads((Path(__file__).parent / "data" / "transient_tables.json").read_text())
 CASES = ("FF", "FS", "FR", "SR")
@@ -49,8 +49,8 @@ def test_claim_k2_below_a_fifth_of_k1(mode, thesis_tables, default_tables):
 
 
 def test_default_mode_uses_modal_f1():
-    from taperarm.model import build_model
-    from taperarm.modal import first_natural_frequency
+    from taperarm.model.arm import build_model
+    from taperarm.modal.analysis import first_natural_frequency
 
     r = simulate("sy1", "exact", "FS", 1, tres=0.5)
     arm = build_model("sy1", "exact")

@@ -1,6 +1,6 @@
 """The ``taperarm`` command line.  Sub-commands live in :mod:`taperarm.commands`.
 
-Every user error (:class:`taperarm.errors.TaperarmError`, ``ValueError`` from argument parsing) is a
+Every user error (:class:`taperarm.core.errors.TaperarmError`, ``ValueError`` from argument parsing) is a
 single line on stderr and exit code 2; never a traceback.  Exit codes (docs/limits-and-errors.md): 0 done,
 1 a run that could not finish (a file that cannot be written, a numerical failure, items that failed),
 2 bad input, 130 interrupted (Ctrl-C), 141 the reader of the output went away (``| head``).
@@ -13,9 +13,10 @@ import os
 import re
 import sys
 
-from . import __version__
-from .commands import COMMANDS
-from .errors import TaperarmError
+from taperarm import __version__
+from taperarm.commands import COMMANDS
+from taperarm.core.errors import TaperarmError
+
 
 #: what argparse must read as a value, not an option: a negative number or a comma/colon list starting with one
 #: (``--pose -123,90``, ``--move -90,45``, ``--bounds`` not affected: it starts with a name)
@@ -47,7 +48,7 @@ def _numerical_errors() -> tuple:
     """Exceptions of the linear algebra that absurd inputs (E = 1e300, rho = 1e-300) end in."""
     import numpy as np
 
-    from .banded_eig import EigenError
+    from taperarm.modal.banded_eig import EigenError
 
     return (np.linalg.LinAlgError, EigenError, FloatingPointError, OverflowError)
 
@@ -64,7 +65,7 @@ def _silence_stdout() -> None:
 def main(argv: list[str] | None = None) -> int:
     import warnings
 
-    # overflow and the like are caught by the checks of non-finite results (taperarm.limits.check_finite)
+    # overflow and the like are caught by the checks of non-finite results (taperarm.core.limits.check_finite)
     warnings.filterwarnings("ignore", category=RuntimeWarning, message="(overflow|invalid value|divide by zero)")
     parser = build_parser()
     args = parser.parse_args(argv)

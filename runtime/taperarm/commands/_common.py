@@ -3,9 +3,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import TaperarmError
-from ..io import check_output_path
-from ..model import MODELS
+from taperarm.core.errors import TaperarmError
+from taperarm.core.files import check_output_path
+from taperarm.model.arm import MODELS
+
 
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
@@ -22,7 +23,7 @@ def add_model_arguments(p, default_model: str = "stepped") -> None:
 
 def input_files(args) -> list[str]:
     """The files a command reads (its system file, profile, grid, settings): an output must never be one."""
-    from ..system import is_system_path
+    from taperarm.model.system import is_system_path
 
     found = []
     system = getattr(args, "system", None)
@@ -36,7 +37,7 @@ def input_files(args) -> list[str]:
 
 
 def output_path(args, text: str | None, what: str, suffixes=None) -> Path | None:
-    """``text`` checked as an output of the command ``args`` (:func:`taperarm.io.check_output_path`), or None."""
+    """``text`` checked as an output of the command ``args`` (:func:`taperarm.core.files.check_output_path`), or None."""
     if text is None:
         return None
     return check_output_path(text, what, inputs=input_files(args), suffixes=suffixes)

@@ -23,7 +23,7 @@ def run(args) -> int:
         argv = [sys.executable, "-m", "taperarm.cli", "bench"] + ["--json"] * args.json + ["--quick"] * args.quick
         sys.stdout.flush()
         os.execve(sys.executable, argv, env)
-    from ..bench import run_all
+    from taperarm.bench.harness import run_all
 
     results = run_all(quick=args.quick)
     if args.json:

@@ -31,10 +31,10 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from ..calibration import calibrate, far_residuals, parse_bounds, parse_measurements
-    from ..errors import TaperarmError
+    from taperarm.study.calibration import calibrate, far_residuals, parse_bounds, parse_measurements
+    from taperarm.core.errors import TaperarmError
     from ._common import output_path
-    from ..system import load_system
+    from taperarm.model.system import load_system
 
     if (args.measured is None) == (args.records is None):
         raise TaperarmError("give the measurements as --measured POSE=HZ,... or as --records RECORDS.toml "
@@ -44,7 +44,7 @@ def run(args) -> int:
     bounds = parse_bounds(args.bounds)
     system = load_system(args.system)
     if args.records is not None:
-        from ..record_calibration import calibrate_from_records
+        from taperarm.study.record_calibration import calibrate_from_records
 
         r = calibrate_from_records(system, args.records, fit, model=args.model, thesis=args.thesis,
                                    elements=args.elements, bounds=bounds)
@@ -92,8 +92,8 @@ def _label(m) -> str:
 
 def _write_fitted(args, system, r, source: str) -> None:
     """The fitted system file, its header saying where it comes from and what was fitted."""
-    from ..io import write_text_atomic
-    from ..system_edit import system_to_toml
+    from taperarm.core.files import write_text_atomic
+    from taperarm.model.system_edit import system_to_toml
 
     header = (f"{r.system.name}: {system.name} ({system.source}) calibrated by `taperarm calibrate` "
               f"({args.model}{' --thesis' if args.thesis else ''})\n"

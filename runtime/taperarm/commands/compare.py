@@ -1,5 +1,5 @@
 """``taperarm compare``: a measured accelerometer record against the simulated move — the residual RMS of each
-and of their difference, the two signals overlaid and their spectra (:mod:`taperarm.compare`)."""
+and of their difference, the two signals overlaid and their spectra (:mod:`taperarm.measured.compare`)."""
 from __future__ import annotations
 
 import json
@@ -27,12 +27,12 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from ..compare import OVERSAMPLING, compare_record
-    from ..errors import TaperarmError
-    from ..limits import check_finite, check_transient_size
-    from ..model import build_model
-    from ..records import read_record
-    from ..transient import MotionCase, simulate, simulate_motion
+    from taperarm.measured.compare import OVERSAMPLING, compare_record
+    from taperarm.core.errors import TaperarmError
+    from taperarm.core.limits import check_finite, check_transient_size
+    from taperarm.model.arm import build_model
+    from taperarm.measured.records import read_record
+    from taperarm.transient.simulation import MotionCase, simulate, simulate_motion
     from ._common import plot_path
     from .simulate import scheme_options
 
@@ -47,7 +47,7 @@ def run(args) -> int:
                                 ("--move", args.move)) if v is not None]
         if given:
             raise TaperarmError(f"--profile gives the move; it cannot be combined with {', '.join(given)}")
-        from ..motion_file import read_profile
+        from taperarm.transient.motion_file import read_profile
 
         saved = read_profile(args.profile)
         check_transient_size(saved.motion.tm, args.tres, arm.system.dt, arm.n_dofs)
@@ -63,7 +63,7 @@ def run(args) -> int:
     c = compare_record(record, r, args.offset)
     check_finite("the compared signals", c.measured, c.simulated)
     if plot is not None:
-        from ..plots import plot_comparison
+        from taperarm.plots.figures import plot_comparison
 
         plot_comparison(record, c, plot)
     out = {"record": str(args.record), "channel": record.channel, "sample_rate_hz": record.sample_rate,

@@ -15,11 +15,11 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from ..convergence import DEFAULT_COUNTS, convergence_table, markdown_table
-    from ..errors import TaperarmError
-    from ..limits import check_cap, check_elements
-    from ..progress import Progress
-    from ..system import load_system
+    from taperarm.modal.convergence import DEFAULT_COUNTS, convergence_table, markdown_table
+    from taperarm.core.errors import TaperarmError
+    from taperarm.core.limits import check_cap, check_elements
+    from taperarm.core.progress import Progress
+    from taperarm.model.system import load_system
 
     counts = DEFAULT_COUNTS
     if args.counts is not None:

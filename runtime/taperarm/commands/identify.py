@@ -1,5 +1,5 @@
 """``taperarm identify``: natural frequencies and damping ratios from an accelerometer record's free vibration
-after the stop (:mod:`taperarm.records`, :mod:`taperarm.identify`)."""
+after the stop (:mod:`taperarm.measured.records`, :mod:`taperarm.measured.identify`)."""
 from __future__ import annotations
 
 import json
@@ -29,7 +29,7 @@ def add_arguments(p):
 
 def _model_frequencies(args, n: int):
     """The model's first ``n`` natural frequencies (Hz) at ``--pose``, or None without ``--system``."""
-    from ..errors import TaperarmError
+    from taperarm.core.errors import TaperarmError
 
     if args.system is None:
         if args.pose is not None:
@@ -37,18 +37,18 @@ def _model_frequencies(args, n: int):
         return None
     if args.pose is None:
         raise TaperarmError("--system needs --pose (the final pose of the recorded move)")
-    from ..modal import natural_modes
-    from ..model import build_model
-    from ..poses import parse_pose_deg, pose_rad
+    from taperarm.modal.analysis import natural_modes
+    from taperarm.model.arm import build_model
+    from taperarm.model.poses import parse_pose_deg, pose_rad
 
     model = build_model(args.system, model=args.model)
     return list(natural_modes(model, *pose_rad(parse_pose_deg(args.pose)), n_modes=n).frequencies_hz)
 
 
 def run(args) -> int:
-    from ..errors import TaperarmError
-    from ..identify import MAX_MODES, check_sample_rate, identify_record, parse_window
-    from ..records import read_record
+    from taperarm.core.errors import TaperarmError
+    from taperarm.measured.identify import MAX_MODES, check_sample_rate, identify_record, parse_window
+    from taperarm.measured.records import read_record
     from ._common import plot_path
 
     plot = plot_path(args.plot, args, (".png",))
@@ -69,7 +69,7 @@ def run(args) -> int:
     if args.modes is not None and len(r.modes) < args.modes:
         warnings.append(f"{args.modes} modes requested, {len(r.modes)} found above the noise")
     if plot is not None:
-        from ..plots import plot_identification
+        from taperarm.plots.figures import plot_identification
 
         plot_identification(record, r, plot, model_hz)
     for line in warnings:

@@ -24,8 +24,8 @@ def theta3_grid_deg(step: float):
 
     import numpy as np
 
-    from ..errors import TaperarmError
-    from ..limits import check_cap
+    from taperarm.core.errors import TaperarmError
+    from taperarm.core.limits import check_cap
 
     if not (math.isfinite(step) and 0 < step <= 360):
         raise TaperarmError(f"step must be in (0, 360] degrees, got {step!r}")
@@ -41,12 +41,12 @@ def run(args) -> int:
 
     import numpy as np
 
-    from ..errors import TaperarmError
-    from ..io import write_text_atomic
-    from ..limits import check_angles, check_cap, check_finite
-    from ..progress import Progress
-    from ..modal import frequency_map
-    from ..model import build_model
+    from taperarm.core.errors import TaperarmError
+    from taperarm.core.files import write_text_atomic
+    from taperarm.core.limits import check_angles, check_cap, check_finite
+    from taperarm.core.progress import Progress
+    from taperarm.modal.analysis import frequency_map
+    from taperarm.model.arm import build_model
     from ._common import output_path, plot_path
 
     grid = theta3_grid_deg(args.step)
@@ -65,7 +65,7 @@ def run(args) -> int:
         lines = ["theta3_deg,f1_hz,f2_hz"] + [f"{t:g},{a:.9g},{b:.9g}" for t, (a, b) in zip(grid, freqs)]
         write_text_atomic(args.csv, "\n".join(lines) + "\n")
     if plot is not None:
-        from ..modal_plots import plot_frequency_map
+        from taperarm.plots.modal import plot_frequency_map
 
         plot_frequency_map(model, theta2, grid, freqs, plot)
     if args.json:

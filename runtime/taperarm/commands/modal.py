@@ -18,10 +18,10 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from ..limits import check_finite
-    from ..modal import natural_modes
-    from ..model import build_model
-    from ..poses import parse_pose_deg, pose_rad
+    from taperarm.core.limits import check_finite
+    from taperarm.modal.analysis import natural_modes
+    from taperarm.model.arm import build_model
+    from taperarm.model.poses import parse_pose_deg, pose_rad
     from ._common import plot_path
 
     pose_deg = parse_pose_deg(args.pose)
@@ -29,7 +29,7 @@ def run(args) -> int:
     model = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
     result = natural_modes(model, *pose_rad(pose_deg), n_modes=args.modes, shapes=plot is not None)
     if plot is not None:
-        from ..modal_plots import plot_mode_shapes
+        from taperarm.plots.modal import plot_mode_shapes
 
         plot_mode_shapes(model, result, plot)
     check_finite("the natural frequencies", result.frequencies_hz)

@@ -1,11 +1,11 @@
-"""``taperarm optimize``: the optimal rest-to-rest profile of one move (:mod:`taperarm.optimal`, issue 5)
+"""``taperarm optimize``: the optimal rest-to-rest profile of one move (:mod:`taperarm.optimal.problem`, issue 5)
 against the trapezoids k = 1..4, the 7th-order polynomial and the ZV / ZVD / EI shapers, each verified with the
 full model; or, with ``--min-time --rms B``, the shortest motion time whose optimal profile leaves RMS <= B.
 
 Units at the command line are degrees: ``--limits speed=V,accel=A[,jerk=J]`` in deg/s, deg/s², deg/s³ (one
 value for both joints, or ``V2:V3`` per joint), converted to rad at this boundary; peak speeds and accelerations
 are printed (and written in ``--json``) in deg/s and deg/s².  ``--save`` writes the optimal profile in the
-:mod:`taperarm.motion_file` format sampled at dt/8 (dt the system's time step), so that
+:mod:`taperarm.transient.motion_file` format sampled at dt/8 (dt the system's time step), so that
 ``taperarm simulate --profile`` replays it."""
 from __future__ import annotations
 
@@ -24,13 +24,13 @@ SAVE_SUBSTEPS = 8
 
 def _control_every() -> int:
     """The OCP's Radau intervals per constant-jerk control interval (--intervals must be a multiple)."""
-    from ..optimal import OcpSettings
+    from taperarm.optimal.problem import OcpSettings
 
     return OcpSettings().control_every
 
 
 def add_arguments(p):
-    from ..model import MODELS
+    from taperarm.model.arm import MODELS
 
     p.add_argument("--system", default="sy1", help="packaged system name (sy1, sy2, sy3) or path to a .toml file")
     p.add_argument("--model", default="stepped", choices=MODELS,
@@ -63,7 +63,7 @@ def add_arguments(p):
                    help="print one JSON object (peak_speed in deg/s, peak_accel in deg/s^2, limits in degrees)")
     p.add_argument("--plot", default=None, metavar="OUT.PNG",
                    help="joint speeds and sensor signals of the optimal profile, the best baseline and trapezoid k=1")
-    from ..export import add_export_arguments
+    from taperarm.transient.export import add_export_arguments
 
     add_export_arguments(p)
     p.add_argument("--save", default=None, metavar="PROFILE.CSV",
@@ -76,7 +76,7 @@ def parse_limits(text: str) -> dict[str, tuple[float, float]]:
     """``speed=V,accel=A[,jerk=J]`` (each V or V2:V3) -> {key: (joint 2, joint 3)} in the CLI's degree units.
 
     Only the keys given are returned; every problem is one TaperarmError naming the item."""
-    from ..errors import TaperarmError
+    from taperarm.core.errors import TaperarmError
 
     out: dict[str, tuple[float, float]] = {}
     items = [s.strip() for s in text.split(",")]
@@ -118,8 +118,8 @@ def _resolve_limits(given, arm, case, tm):
     trapezoid peaks at ``tm``), and which keys were defaulted."""
     import numpy as np
 
-    from .. import optimal
-    from ..modal import first_natural_frequency
+    import taperarm.optimal.problem as optimal
+    from taperarm.modal.analysis import first_natural_frequency
 
     given = dict(given or {})
     defaulted = [k for k in ("speed", "accel") if k not in given]
@@ -136,8 +136,8 @@ def _check_feasible(limits, case, tm):
     """Refuse a move the limits cannot make in ``tm`` even for a rigid arm (IPOPT would only fail slowly)."""
     import numpy as np
 
-    from ..errors import TaperarmError
-    from ..optimal import rigid_min_time
+    from taperarm.core.errors import TaperarmError
+    from taperarm.optimal.problem import rigid_min_time
 
     for j, (m, s, a) in enumerate(zip(case.move, limits.speed, limits.accel)):
         if m == 0:
@@ -177,7 +177,7 @@ def plot_result(path, result, title: str) -> None:
     sensor signals (m/s²)."""
     import numpy as np
 
-    from ..plots import pyplot, save_figure
+    from taperarm.plots.figures import pyplot, save_figure
 
     plt = pyplot()
     names = ["optimal"]
@@ -233,18 +233,18 @@ def _print_text(s: dict) -> None:
 
 # ------------------------------------------------------------------------------------------------ run
 def run(args) -> int:
-    from ..errors import TaperarmError
+    from taperarm.core.errors import TaperarmError
 
     try:
-        from .. import optimal
+        import taperarm.optimal.problem as optimal
     except ModuleNotFoundError as exc:
-        if exc.name not in ("taperarm.optimal", "casadi"):
+        if exc.name not in ("taperarm.optimal.problem", "casadi"):
             raise
         raise TaperarmError(f"optimize needs {exc.name} (issue 5), which is not installed") from None
-    from ..limits import check_angles, check_cap, check_finite, check_transient_size
-    from ..model import build_model
-    from ..modal import first_natural_frequency
-    from ..transient import make_case, simulate_motion
+    from taperarm.core.limits import check_angles, check_cap, check_finite, check_transient_size
+    from taperarm.model.arm import build_model
+    from taperarm.modal.analysis import first_natural_frequency
+    from taperarm.transient.simulation import make_case, simulate_motion
     from ._common import output_path, plot_path
 
     # everything that can be checked without a model first
@@ -270,7 +270,7 @@ def run(args) -> int:
     given = parse_limits(args.limits) if args.limits is not None else None
     plot = plot_path(args.plot, args, (".png",))
     output_path(args, args.save, "--save profile", (".csv",))
-    from ..export import SUFFIXES, check_rate
+    from taperarm.transient.export import SUFFIXES, check_rate
 
     output_path(args, args.export, "--export trajectory", SUFFIXES)
     check_rate(args.rate)
@@ -308,11 +308,11 @@ def run(args) -> int:
 
     check_finite("the residual RMS of the candidates", [c.rms_residual for c in result.candidates])
     if args.save:
-        from ..motion_file import save_motion
+        from taperarm.transient.motion_file import save_motion
 
         save_motion(args.save, result.solution.motion, case.start, arm.system.dt / SAVE_SUBSTEPS)
     if args.export:
-        from ..export import write_export
+        from taperarm.transient.export import write_export
 
         write_export(args.export, result.solution.motion, case.start, args.rate)
     if plot is not None:

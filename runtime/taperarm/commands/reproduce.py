@@ -26,8 +26,8 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from ..limits import check_workers
-    from ..reproduce import load_config, reproduce
+    from taperarm.core.limits import check_workers
+    from taperarm.study.reproduce import load_config, reproduce
 
     check_workers(args.workers)
     config = load_config(args.config) if args.config is not None else None

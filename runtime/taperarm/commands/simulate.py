@@ -1,7 +1,7 @@
 """``taperarm simulate``: one move, its sensor signal and residual RMS (thesis §2.5-2.9).
 
 The move is a trapezoid (the deceleration-time rule or explicit times) or, with ``--profile``, a saved
-profile replayed as it is (:mod:`taperarm.motion_file`: start pose from its first row, tm its last t)."""
+profile replayed as it is (:mod:`taperarm.transient.motion_file`: start pose from its first row, tm its last t)."""
 from __future__ import annotations
 
 import json
@@ -31,8 +31,8 @@ def add_common(p):
 
 
 def scheme_options(args) -> dict:
-    """The time-scheme keywords of :func:`taperarm.transient.simulate` from the parsed options."""
-    from ..errors import TaperarmError
+    """The time-scheme keywords of :func:`taperarm.transient.simulation.simulate` from the parsed options."""
+    from taperarm.core.errors import TaperarmError
 
     if args.sample_rate is not None and (args.thesis or args.scheme == "newmark"):
         raise TaperarmError("--sample-rate belongs to the converged scheme (the newmark scheme samples every dt)")
@@ -40,10 +40,10 @@ def scheme_options(args) -> dict:
 
 
 def terminal_progress(total: int, label: str):
-    """A :class:`taperarm.progress.Progress` shown only on a terminal (a long run's steps on stderr)."""
+    """A :class:`taperarm.core.progress.Progress` shown only on a terminal (a long run's steps on stderr)."""
     import sys
 
-    from ..progress import Progress
+    from taperarm.core.progress import Progress
 
     return Progress(total, label, quiet=total == 0 or not sys.stderr.isatty())
 
@@ -60,7 +60,7 @@ def add_arguments(p):
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", default=None, help="write t, signal, tip deflection, joint torques")
     p.add_argument("--plot", default=None, help="write the signal plot (PNG)")
-    from ..export import add_export_arguments
+    from taperarm.transient.export import add_export_arguments
 
     add_export_arguments(p)
     p.add_argument("--profile", default=None, metavar="PROFILE.CSV",
@@ -76,18 +76,18 @@ def _option_name(dest: str) -> str:
 def run(args) -> int:
     import numpy as np
 
-    from ..errors import TaperarmError
-    from ..io import atomic_path
-    from ..limits import check_angles, check_finite, check_time_step, check_transient_size
-    from ..model import build_model
-    from ..profiles import explicit_profile
-    from ..transient import make_case, simulate, simulate_motion
+    from taperarm.core.errors import TaperarmError
+    from taperarm.core.files import atomic_path
+    from taperarm.core.limits import check_angles, check_finite, check_time_step, check_transient_size
+    from taperarm.model.arm import build_model
+    from taperarm.transient.profiles import explicit_profile
+    from taperarm.transient.simulation import make_case, simulate, simulate_motion
 
     from ._common import output_path, plot_path
 
     output_path(args, args.csv, "csv file", (".csv",))
     plot_path(args.plot, args, (".png",))
-    from ..export import SUFFIXES, check_rate
+    from taperarm.transient.export import SUFFIXES, check_rate
 
     output_path(args, args.export, "--export trajectory", SUFFIXES)
     check_rate(args.rate)
@@ -96,8 +96,8 @@ def run(args) -> int:
         if given:
             raise TaperarmError(f"--profile replays a saved move; it cannot be combined with "
                                 f"{', '.join(_option_name(d) for d in given)}")
-        from ..motion_file import read_profile
-        from ..transient import MotionCase
+        from taperarm.transient.motion_file import read_profile
+        from taperarm.transient.simulation import MotionCase
 
         saved = read_profile(args.profile)
         arm = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
@@ -132,11 +132,11 @@ def run(args) -> int:
             np.savetxt(tmp, data, delimiter=",", header="t_s,sensor_acc_m_s2,tip_deflection_m,"
                        "shoulder_torque_Nm,elbow_torque_Nm", comments="")
     if args.export:
-        from ..export import write_export
+        from taperarm.transient.export import write_export
 
         write_export(args.export, r.joint_motion, r.case.start, args.rate)
     if args.plot:
-        from ..plots import plot_signal
+        from taperarm.plots.figures import plot_signal
 
         plot_signal(r, args.plot)
     s = r.summary()

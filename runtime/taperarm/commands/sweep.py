@@ -6,7 +6,7 @@ HELP = "run a grid (poses, k, tm, taper, thickness, ...) on a process pool or a 
 
 
 def add_arguments(p):
-    p.add_argument("grid", nargs="?", default=None, help="grid file (TOML, see taperarm.sweep_grid)")
+    p.add_argument("grid", nargs="?", default=None, help="grid file (TOML, see taperarm.study.sweep.grid)")
     p.add_argument("--out", default=None, metavar="RESULTS.parquet|.csv",
                    help="results file; rows stream in as they finish, a restart skips finished rows")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
@@ -19,7 +19,7 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from ..errors import TaperarmError
+    from taperarm.core.errors import TaperarmError
 
     if args.out is None:
         raise TaperarmError("give --out RESULTS.parquet or RESULTS.csv")
@@ -32,8 +32,8 @@ def run(args) -> int:
     if args.plot is not None:
         output_path(args, f"{args.plot}_rms.png", "plot file")
     if args.grid is not None:
-        from ..sweep_grid import load_grid
-        from ..sweep_run import run_sweep
+        from taperarm.study.sweep.grid import load_grid
+        from taperarm.study.sweep.run import run_sweep
 
         grid = load_grid(args.grid)
         s = run_sweep(grid, args.out, workers=args.workers, scheduler=args.scheduler, chunk=args.chunk,
@@ -41,8 +41,8 @@ def run(args) -> int:
         print(f"{args.out}: {s.total} rows ({s.skipped} already present, {s.computed} computed, "
               f"{s.infeasible} infeasible)")
     if args.plot is not None:
-        from ..sweep_plots import plot_views
-        from ..sweep_store import read_results
+        from taperarm.study.sweep.plots import plot_views
+        from taperarm.study.sweep.store import read_results
 
         for path in plot_views(read_results(args.out), args.plot):
             print(f"wrote {path}")

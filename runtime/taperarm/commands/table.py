@@ -5,6 +5,7 @@ import json
 
 from .simulate import add_common
 
+
 NAME = "table"
 HELP = "residual RMS for the cases FF, FS, FR, SR and tdec = k*T1h, k = 1..4 (Table 5.10)"
 
@@ -16,9 +17,9 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from ..limits import check_finite, check_transient_size
-    from ..model import build_model
-    from ..transient import residual_results
+    from taperarm.core.limits import check_finite, check_transient_size
+    from taperarm.model.arm import build_model
+    from taperarm.transient.simulation import residual_results
     from ._common import plot_path
     from .simulate import scheme_options, terminal_progress
 
@@ -35,7 +36,7 @@ def run(args) -> int:
     scheme = next(iter(runs.values()))[0].scheme
     check_finite("the residual RMS table", list(table.values()))
     if args.plot:
-        from ..plots import plot_table
+        from taperarm.plots.figures import plot_table
 
         plot_table(table, args.plot, title=f"{args.system} {args.model}{' --thesis' if args.thesis else ''}")
     if args.json:

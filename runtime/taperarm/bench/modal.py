@@ -1,0 +1,45 @@
+"""Benchmarks of modal analysis (registered in :mod:`taperarm.bench.harness`).
+
+* ``modal_pose_ms`` — one 5-mode analysis (frequencies and mode shapes, assembly included) of sy1
+  ``exact`` 20 + 40 elements at pose S, banded subspace iteration started from the model's stretched-pose
+  modes (computed once per model, during the warm-up call);
+* ``modal_pose_ref_ms`` — the same pose by dense ``scipy.linalg.eigh`` of the full (M, K) in the same run;
+* ``modal_pose_speedup`` — ref / ours;
+* ``map_ms`` — the 73-pose workspace map (theta3 = -180..180 step 5 deg, f1 and f2).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+from taperarm.modal.analysis import frequency_map, natural_modes
+from taperarm.model.arm import build_model
+from .harness import median_time, register
+
+
+@register
+def modal_benchmarks(quick: bool) -> dict:
+    model = build_model("sy1", model="exact")
+    t2, t3 = math.radians(45.0), math.radians(90.0)
+    repeat = 3 if quick else 15
+    number = 5 if quick else 50
+
+    def ours():
+        return natural_modes(model, t2, t3, 5)
+
+    def reference():
+        M, K, _ = model.matrices(t2, t3)
+        return scipy.linalg.eigh(K, M)
+
+    ours_s = median_time(ours, repeat=repeat, number=number)
+    ref_s = median_time(reference, repeat=repeat, number=max(1, number // 5))
+    grid = np.radians(np.linspace(-180.0, 180.0, 73))
+    map_s = median_time(lambda: frequency_map(model, grid, n_modes=2), repeat=3 if quick else 7)
+    return {
+        "modal_pose_ms": ours_s * 1e3,
+        "modal_pose_ref_ms": ref_s * 1e3,
+        "modal_pose_speedup": ref_s / ours_s,
+        "map_ms": map_s * 1e3,
+    }

@@ -1,0 +1,58 @@
+"""Benchmarks of the transient analysis (registered in :mod:`taperarm.bench.harness`).
+
+* ``transient_case_ms``: median time of one sy1 transient case in the default (converged) scheme — 60
+  elements, the exact model, case FR (both joints move, so the link-2 coupling changes every step), k = 1,
+  tm = 3 s, tres = 4 s: the motion phase at the steps dt, dt/2, dt/4 (8,400 steps in all), the residual in
+  closed form; the whole :func:`taperarm.transient.simulation.simulate` call with the model already built and f1 at the
+  target pose cached (:func:`taperarm.transient.simulation.target_f1`) after the warm-up call, as in a table or a sweep.
+  ``transient_case_error_estimate`` is the run's own time-error estimate (m/s^2), beside it so that a fast but
+  unconverged run would show.
+* ``transient_case_uncached_ms``: the same with the f1 cache emptied before every call (one modal analysis
+  of the target pose included).
+* ``transient_newmark_ms``: the same case in the thesis scheme (Newmark, gamma and dt of the system file,
+  2,800 steps; first order, not converged).
+* ``transient_case_ref_ms``: the dense reference (rebuild and dense solve at every step) timed per step on a
+  short run and scaled to the converged run's steps: the same accuracy; ``transient_speedup`` is the ratio.
+* ``table_5_10_s``: the whole Table 5.10 in the default scheme (16 cases x both models = 32 runs), models
+  built inside the timing; ``table_5_10_thesis_s`` the same with ``--thesis``.
+"""
+from __future__ import annotations
+
+import time
+
+from taperarm.model.arm import build_model
+from taperarm.transient.newmark_fast import backend_name
+from taperarm.transient.simulation import _F1_CACHE, residual_table, simulate
+from .harness import median_time, register
+
+
+CASE = dict(model="exact", case="FR", k=1, tm=3.0, tres=4.0)
+
+
+@register
+def transient_benchmarks(quick: bool) -> dict:
+
+    arm = build_model("sy1", model=CASE["model"])
+    result = simulate("sy1", arm=arm, **CASE)
+    fast = median_time(lambda: simulate("sy1", arm=arm, **CASE), repeat=3 if quick else 11)
+
+    def uncached():
+        _F1_CACHE.pop(arm, None)
+        return simulate("sy1", arm=arm, **CASE)
+
+    cold = median_time(uncached, repeat=3 if quick else 11)
+    newmark = median_time(lambda: simulate("sy1", arm=arm, scheme="newmark", **CASE), repeat=3 if quick else 11)
+    steps = 7 * int(round(CASE["tm"] / arm.system.dt))  # the steps dt, dt/2 and dt/4 over the motion
+    t0 = time.perf_counter()
+    r = simulate("sy1", arm=arm, backend="reference", scheme="newmark", **dict(CASE, tm=0.5, tres=0.25))
+    ref = (time.perf_counter() - t0) / (r.t.size - 1) * steps
+    out = {"transient_case_ms": fast * 1e3, "transient_case_error_estimate": result.time_error_estimate,
+           "transient_case_uncached_ms": cold * 1e3, "transient_newmark_ms": newmark * 1e3,
+           "transient_case_ref_ms": ref * 1e3, "transient_speedup": ref / fast,
+           "transient_backend": backend_name()}
+    for key, thesis in (("table_5_10_s", False), ("table_5_10_thesis_s", True)):
+        t0 = time.perf_counter()
+        for model in ("stepped", "exact"):
+            residual_table("sy1", model=model, thesis=thesis)
+        out[key] = time.perf_counter() - t0
+    return out

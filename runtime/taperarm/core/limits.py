@@ -1,0 +1,140 @@
+"""Size caps and sanity checks, applied where the values are born, before any work: a request that would run
+for hours or exhaust the memory is refused in one line naming the value, the cap and how to raise it, and a
+result that is not a finite number is an error, never printed.
+
+Every cap is a named constant below and can be raised for one run with the environment variable
+``TAPERARM_MAX_<NAME>`` (e.g. ``TAPERARM_MAX_STEPS=5000000 taperarm simulate ...``); the caps, what they
+protect and the measured costs behind them are in docs/limits-and-errors.md.
+"""
+from __future__ import annotations
+
+import math
+import os
+import numpy as np
+
+from .errors import TaperarmError
+
+
+#: elements on one link: beyond ~2000 the banded eigen solve loses accuracy on f1 and a model takes seconds
+MAX_ELEMENTS = 2000
+#: time samples of one transient run, (tm + tres) / dt: the recorded history grows with it
+MAX_STEPS = 1_000_000
+#: time samples x DOFs of one transient run: its run time (~0.5 s per 1e6 on one core)
+MAX_STEP_DOFS = 200_000_000
+#: samples during the move x DOFs: the inertia loads are held in memory (~120 bytes each)
+MAX_LOAD_STEP_DOFS = 10_000_000
+#: poses of one frequency map (one eigen solve each)
+MAX_POSES = 10_000
+#: poses x DOFs of one frequency map (its run time)
+MAX_POSE_DOFS = 20_000_000
+#: element counts of one convergence study
+MAX_COUNTS = 100
+#: Radau intervals of one optimal-control problem (the NLP grows with them; the default is 80)
+MAX_INTERVALS = 2_000
+#: rows of one saved motion profile
+MAX_PROFILE_SAMPLES = 1_000_000
+#: bytes of one profile file (read whole before its rows are counted)
+MAX_PROFILE_BYTES = 200_000_000
+#: rows of one accelerometer record (taperarm identify)
+MAX_RECORD_SAMPLES = 10_000_000
+#: bytes of one record file (read whole before its rows are counted)
+MAX_RECORD_BYTES = 500_000_000
+#: rows of one sweep grid
+MAX_SWEEP_ROWS = 1_000_000
+#: local worker processes (reproduce, sweep --workers): each holds its own models
+MAX_WORKERS = 64
+#: joint angles and rotations (degrees): ten turns; beyond, a move is no longer a motion of an arm
+MAX_ANGLE_DEG = 3600.0
+#: time steps per half period of the first mode (T1h / dt), at least: fewer resolve no vibration
+MIN_STEPS_PER_T1H = 10
+#: time steps per phase of a trapezoid (acceleration, constant speed, deceleration), at least
+MIN_STEPS_PER_PHASE = 2
+
+
+def cap(name: str) -> float:
+    """The cap ``MAX_<name>`` of this module, or the value of ``TAPERARM_MAX_<name>`` when it is set."""
+    default = globals()[f"MAX_{name}"]
+    text = os.environ.get(f"TAPERARM_MAX_{name}")
+    if text is None:
+        return default
+    try:
+        value = float(text)
+    except ValueError:
+        raise TaperarmError(f"TAPERARM_MAX_{name} must be a number, got {text!r}") from None
+    if not value > 0:
+        raise TaperarmError(f"TAPERARM_MAX_{name} must be > 0, got {text!r}")
+    return value
+
+
+def _number(v: float) -> str:
+    return str(int(v)) if float(v).is_integer() and abs(v) < 1e15 else f"{v:.4g}"
+
+
+def check_cap(name: str, value: float, what: str) -> None:
+    """Refuse ``value`` (described by ``what``) above the cap ``name``: one line, value, cap, how to raise it."""
+    limit = cap(name)
+    if not value <= limit:
+        raise TaperarmError(f"{what} = {_number(value)} exceeds the cap of {_number(limit)} "
+                            f"(set TAPERARM_MAX_{name} to raise it; see docs/limits-and-errors.md)")
+
+
+def check_workers(workers: int | None) -> None:
+    """Refuse a worker count below 1 or above :data:`MAX_WORKERS` (None: all cores)."""
+    if workers is None:
+        return
+    if workers < 1:
+        raise TaperarmError(f"workers must be >= 1, got {workers}")
+    check_cap("WORKERS", workers, "--workers")
+
+
+def check_elements(ne2: int, ne3: int, where: str = "") -> None:
+    """Refuse element counts above :data:`MAX_ELEMENTS` (``where``: a prefix naming the file, if any)."""
+    for name, n in (("link1", ne2), ("link2", ne3)):
+        check_cap("ELEMENTS", n, f"{where}{name}.elements")
+
+
+def check_transient_size(tm: float, tres: float, dt: float, n_dofs: int) -> int:
+    """Refuse a transient run too long or too large before it allocates: returns its number of samples."""
+    for name, v in (("motion time tm", tm), ("residual window tres", tres), ("time step dt", dt)):
+        if not (math.isfinite(v) and v > 0):
+            raise TaperarmError(f"{name} must be a finite number > 0 s, got {v!r}")
+    steps = (tm + tres) / dt
+    check_cap("STEPS", steps, f"time samples (tm + tres) / dt = ({tm:g} + {tres:g}) / {dt:g}")
+    check_cap("STEP_DOFS", steps * n_dofs, f"time samples x DOFs = {steps:.4g} x {n_dofs}")
+    check_cap("LOAD_STEP_DOFS", tm / dt * n_dofs, f"samples during the move x DOFs = {tm / dt:.4g} x {n_dofs}")
+    return int(steps) + 1
+
+
+def check_time_step(dt: float, t1h: float, profile=None, scheme: str = "newmark") -> None:
+    """Refuse a time step that cannot resolve the first mode (T1h = half its period) or, in the thesis's
+    fixed-step ``scheme`` "newmark", a phase of the trapezoid ``profile`` (its ``tacc``, ``tcon``, ``tdec``;
+    None for a sampled profile); the converged scheme steps onto every phase boundary by itself."""
+    if not (math.isfinite(t1h) and t1h > 0):
+        raise TaperarmError(f"half period T1h of the first mode must be > 0 s, got {t1h!r}")
+    if dt > t1h / MIN_STEPS_PER_T1H:
+        raise TaperarmError(f"time step dt = {dt:g} s is too long for the first mode (T1h = {t1h:.4g} s): "
+                            f"at most T1h / {MIN_STEPS_PER_T1H} = {t1h / MIN_STEPS_PER_T1H:.4g} s")
+    phases = () if profile is None or scheme != "newmark" else (("acceleration", profile.tacc), ("constant-speed", profile.tcon),
+                                         ("deceleration", profile.tdec))
+    for name, length in phases:
+        if length > 0 and dt > length / MIN_STEPS_PER_PHASE:
+            raise TaperarmError(f"time step dt = {dt:g} s is too long for the {name} phase ({length:.4g} s): "
+                                f"at most {length / MIN_STEPS_PER_PHASE:.4g} s")
+
+
+def check_angles(what: str, values_deg) -> None:
+    """Refuse joint angles or rotations beyond :data:`MAX_ANGLE_DEG` (or not finite)."""
+    for v in values_deg:
+        v = float(v)
+        if not math.isfinite(v):
+            raise TaperarmError(f"{what} must be finite, got {v!r}")
+        check_cap("ANGLE_DEG", abs(v), f"{what}: |angle| in degrees")
+
+
+def check_finite(what: str, *values) -> None:
+    """Refuse a result that is not a finite number: garbage is an error, never printed."""
+
+    for v in values:
+        if not np.all(np.isfinite(np.asarray(v, float))):
+            raise TaperarmError(f"{what} is not a finite number: the input is outside what the model can "
+                                "integrate (see docs/limits-and-errors.md)")

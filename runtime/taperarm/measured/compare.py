@@ -1,0 +1,74 @@
+"""A measured record against the simulated move: the residual vibration of each and of their difference.
+
+The record's clock is the simulation's shifted by ``offset`` (the record's time of the start of the move; 0 when
+the record starts with the move).  The comparison window is the residual window of the simulation, tm <= t <=
+tm + tres, cut to the record's span; the simulated signal there is its closed-form free response, sampled
+finer than the record (:data:`OVERSAMPLING`) and interpolated onto the record's sample times.  Reported: the RMS
+of the measured signal (less its bias against the simulation, the mean of their difference: a sensor's offset is
+not vibration), of the simulated one, and of their difference.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from taperarm.core.errors import TaperarmError
+
+
+#: the simulated residual is sampled this many times finer than the record before interpolation onto its times
+#: (linear interpolation of a 5 Hz vibration at 8 kHz: 1e-5 relative)
+OVERSAMPLING = 8
+
+
+@dataclass(frozen=True, eq=False)
+class Comparison:
+    window_s: tuple[float, float]  #: in the record's clock
+    t: np.ndarray  #: the record's sample times in the window
+    measured: np.ndarray  #: the record there, less ``bias``
+    simulated: np.ndarray  #: the simulated signal at the same times
+    bias: float  #: the mean of record - simulation in the window (m/s^2): the sensor's offset
+
+    @staticmethod
+    def _rms(x: np.ndarray) -> float:
+        return float(np.sqrt(np.mean(x * x)))
+
+    @property
+    def rms_measured(self) -> float:
+        return self._rms(self.measured)
+
+    @property
+    def rms_simulated(self) -> float:
+        return self._rms(self.simulated)
+
+    @property
+    def rms_difference(self) -> float:
+        return self._rms(self.measured - self.simulated)
+
+    def as_json(self) -> dict:
+        return {"window_s": list(self.window_s), "samples": int(self.t.size), "bias": self.bias,
+                "rms_measured": self.rms_measured, "rms_simulated": self.rms_simulated,
+                "rms_difference": self.rms_difference,
+                "rms_ratio": self.rms_measured / self.rms_simulated if self.rms_simulated > 0 else None}
+
+
+def compare_record(record, result, offset: float = 0.0) -> Comparison:
+    """The :class:`Comparison` of ``record`` (:class:`taperarm.measured.records.Record`) with the simulated run
+    ``result`` (:class:`taperarm.transient.simulation.TransientResult`, its residual window sampled finer than the record)."""
+    if not np.isfinite(offset):
+        raise TaperarmError(f"--offset must be a finite time (s), got {offset!r}")
+    first, last = result.window
+    a, b = result.t[first] + offset, result.t[last] + offset
+    if record.t[-1] <= a:
+        raise TaperarmError(f"{record.path}: the record ends at {record.t[-1]:g} s, before the stop at "
+                            f"{a:g} s (tm = {result.tm:g} s, offset {offset:g} s)")
+    if record.t[0] > a:
+        raise TaperarmError(f"{record.path}: the record starts at {record.t[0]:g} s, after the stop at {a:g} s")
+    inside = (record.t >= a) & (record.t <= b)
+    t = record.t[inside]
+    if t.size < 16:
+        raise TaperarmError(f"{record.path}: only {t.size} samples between the stop and the window's end")
+    y = record.acceleration[inside]
+    simulated = np.interp(t - offset, result.t[first:last + 1], result.signal[first:last + 1])
+    bias = float(np.mean(y - simulated))
+    return Comparison((float(t[0]), float(t[-1])), t, y - bias, simulated, bias)

@@ -1,0 +1,312 @@
+"""Natural frequencies and damping ratios from the free vibration in one accelerometer channel.
+
+After the stop the joints are at rest, the pose is fixed and the arm rings freely: with Rayleigh damping the
+sensor's acceleration is exactly a sum of damped sinusoids (:mod:`taperarm.transient.free_vibration`) plus the
+sensor's bias and noise::
+
+    a(t) = c + sum_j exp(-sigma_j s) (A_j cos(w_j s) + B_j sin(w_j s)),   s = t - t0,
+    f_j = sqrt(w_j^2 + sigma_j^2) / 2 pi,   zeta_j = sigma_j / sqrt(w_j^2 + sigma_j^2).
+
+:func:`identify_modes` fits that model by nonlinear least squares (:func:`scipy.optimize.least_squares`,
+analytic Jacobian), one mode at a time: the strongest peak of the Welch spectrum (:func:`scipy.signal.welch`)
+of what the fitted modes leave unexplained starts a new mode, then all modes are refitted together, until no
+peak stands above the residual's noise floor.  Each estimate's standard deviation is the linearised one:
+the covariance s^2 (J^T J)^-1 of the fitted parameters (s^2 the residual variance), carried to f and zeta.
+
+Why this and not a modal-analysis library: pyOMA2 (SSI-cov/SSI-dat) and koma (cov-SSI) are operational
+modal analysis for ambient (random-input) multi-channel data; on one free-decay channel their
+covariance-driven SSI is less accurate than the least-squares fit of the exact model (measured: docs/identify.md)
+and they pull in heavy dependencies; sdypy-EMA's LSCF needs FRFs (input and output).  The exact model of a
+free decay is small enough to fit directly.
+
+:func:`find_free_vibration` locates the free vibration after the stop when the record does not say where it is.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.optimize
+import scipy.signal
+
+from taperarm.core.errors import TaperarmError
+
+
+#: a spectral peak counts as a mode when it stands this many times above the noise floor (the median PSD)
+PEAK_FACTOR = 30.0
+#: most modes one record is fitted with
+MAX_MODES = 8
+#: the window must hold this many periods of the lowest mode
+MIN_PERIODS = 3.0
+#: a fitted mode is kept when its amplitude is this many standard deviations above zero
+MIN_AMPLITUDE_SIGMAS = 5.0
+
+
+@dataclass(frozen=True)
+class Mode:
+    frequency_hz: float  #: undamped natural frequency
+    damping_ratio: float
+    frequency_std_hz: float
+    damping_std: float
+    amplitude: float  #: m/s^2 at the window's start
+
+    def as_json(self) -> dict:
+        return {"frequency_hz": self.frequency_hz, "damping_ratio": self.damping_ratio,
+                "frequency_std_hz": self.frequency_std_hz, "damping_std": self.damping_std}
+
+
+@dataclass(frozen=True)
+class Identification:
+    modes: list[Mode]  #: ascending frequency
+    bias: float  #: m/s^2
+    noise_rms: float  #: RMS of the fit residual (m/s^2)
+    window: tuple[float, float]  #: s
+    sample_rate: float  #: Hz
+    fitted: np.ndarray = field(repr=False)  #: the model over the window's samples
+    warnings: tuple[str, ...] = ()
+
+
+def welch_spectrum(signal: np.ndarray, sample_rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """Welch PSD ((m/s^2)^2/Hz) with segments of about a quarter of the record (a power of two)."""
+    n = signal.size
+    nperseg = int(min(n, max(256, 2 ** int(np.floor(np.log2(max(n // 4, 1)))))))
+    return scipy.signal.welch(signal - np.mean(signal), fs=sample_rate, nperseg=nperseg)
+
+
+def _basis(s: np.ndarray, omega: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    """Columns [1, e cos, e sin per mode] at the times ``s``."""
+    e = np.exp(-np.outer(s, sigma))
+    cols = [np.ones_like(s)]
+    for j in range(omega.size):
+        cols += [e[:, j] * np.cos(omega[j] * s), e[:, j] * np.sin(omega[j] * s)]
+    return np.column_stack(cols)
+
+
+def _model(p: np.ndarray, s: np.ndarray) -> np.ndarray:
+    m = (p.size - 1) // 4
+    w, sig, ab = p[1:1 + m], p[1 + m:1 + 2 * m], p[1 + 2 * m:]
+    return _basis(s, w, sig) @ np.concatenate([[p[0]], ab])
+
+
+def _jacobian(p: np.ndarray, s: np.ndarray) -> np.ndarray:
+    m = (p.size - 1) // 4
+    w, sig, ab = p[1:1 + m], p[1 + m:1 + 2 * m], p[1 + 2 * m:].reshape(m, 2)
+    J = np.empty((s.size, p.size))
+    J[:, 0] = 1.0
+    for j in range(m):
+        e = np.exp(-sig[j] * s)
+        c, sn = e * np.cos(w[j] * s), e * np.sin(w[j] * s)
+        a, b = ab[j]
+        J[:, 1 + j] = s * (-a * sn + b * c)
+        J[:, 1 + m + j] = -s * (a * c + b * sn)
+        J[:, 1 + 2 * m + 2 * j] = c
+        J[:, 2 + 2 * m + 2 * j] = sn
+    return J
+
+
+def _fit(s: np.ndarray, y: np.ndarray, omega: np.ndarray, sigma: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """Least-squares parameters [c, w.., sigma.., (A, B)..] from the starting ``omega``, ``sigma`` (the linear
+    ones solved for them first); ``keep`` masks out samples (clipped ones)."""
+    B = _basis(s[keep], omega, sigma)
+    lin = np.linalg.lstsq(B, y[keep], rcond=None)[0]
+    p0 = np.concatenate([[lin[0]], omega, sigma, lin[1:]])
+    res = scipy.optimize.least_squares(lambda p: _model(p, s[keep]) - y[keep], p0,
+                                       jac=lambda p: _jacobian(p, s[keep]), method="lm", x_scale="jac")
+    return res.x
+
+
+def _mode_estimates(p: np.ndarray, s: np.ndarray, y: np.ndarray, keep: np.ndarray):
+    """(f, zeta, f_std, zeta_std, amplitude, amplitude_std) per mode, and the residual RMS."""
+    m = (p.size - 1) // 4
+    r = _model(p, s[keep]) - y[keep]
+    dof = max(r.size - p.size, 1)
+    var = float(r @ r) / dof
+    J = _jacobian(p, s[keep])
+    cov = var * np.linalg.pinv(J.T @ J)
+    out = []
+    for j in range(m):
+        w, sig = p[1 + j], p[1 + m + j]
+        a, b = p[1 + 2 * m + 2 * j], p[2 + 2 * m + 2 * j]
+        wn = np.hypot(w, sig)
+        iw, isg = 1 + j, 1 + m + j
+        C = cov[np.ix_([iw, isg], [iw, isg])]
+        g_f = np.array([w, sig]) / wn / (2 * np.pi)
+        g_z = np.array([-sig * w, w * w]) / wn**3
+        amp = np.hypot(a, b)
+        ia, ib = 1 + 2 * m + 2 * j, 2 + 2 * m + 2 * j
+        Ca = cov[np.ix_([ia, ib], [ia, ib])]
+        g_a = np.array([a, b]) / max(amp, 1e-300)
+        out.append((wn / (2 * np.pi), sig / wn, float(np.sqrt(max(g_f @ C @ g_f, 0.0))),
+                    float(np.sqrt(max(g_z @ C @ g_z, 0.0))), amp, float(np.sqrt(max(g_a @ Ca @ g_a, 0.0)))))
+    return out, float(np.sqrt(np.mean(r**2)))
+
+
+def _strongest_peak(residual: np.ndarray, rate: float, fmax: float, taken: np.ndarray, spacing: float):
+    """Frequency (Hz) of the strongest Welch peak above the noise floor, away from ``taken``; or None."""
+    f, P = welch_spectrum(residual, rate)
+    band = (f > 0) & (f <= fmax)
+    floor = float(np.median(P[band]))
+    peaks, _ = scipy.signal.find_peaks(np.where(band, P, 0.0))
+    peaks = [i for i in peaks if P[i] > PEAK_FACTOR * floor and np.all(np.abs(taken - f[i]) > spacing)]
+    if not peaks:
+        return None
+    i = max(peaks, key=lambda i: P[i])
+    if 0 < i < f.size - 1:  # parabolic interpolation of the log peak
+        la, lb, lc = np.log(P[i - 1:i + 2])
+        d = 0.5 * (la - lc) / (la - 2 * lb + lc) if la - 2 * lb + lc < 0 else 0.0
+        return float(f[i] + d * (f[1] - f[0]))
+    return float(f[i])
+
+
+def identify_modes(t: np.ndarray, signal: np.ndarray, max_modes: int = MAX_MODES, fmax: float | None = None,
+                   keep: np.ndarray | None = None, initial_zeta: float = 0.01) -> Identification:
+    """Modes in the free vibration ``signal`` sampled at the uniform times ``t`` (the window after the stop).
+
+    ``fmax``: the highest frequency searched (default 0.45 x the sampling rate); ``keep``: the samples that
+    enter the fit (default all; the clipped ones are left out)."""
+    t = np.asarray(t, float)
+    y = np.asarray(signal, float)
+    rate = (t.size - 1) / (t[-1] - t[0])
+    s = t - t[0]
+    keep = np.ones(t.size, bool) if keep is None else np.asarray(keep, bool)
+    fmax = 0.45 * rate if fmax is None else min(float(fmax), 0.5 * rate)
+    spacing = 2.0 * rate / max(welch_spectrum(y, rate)[0].size * 2 - 2, 1)  # two Welch bins
+    omega, sigma = np.empty(0), np.empty(0)
+    p = np.array([np.mean(y[keep])])
+    while omega.size < max_modes:
+        resid = np.where(keep, y - _model(p, s), 0.0)
+        f0 = _strongest_peak(resid, rate, fmax, omega / (2 * np.pi), spacing)
+        if f0 is None:
+            break
+        w0 = 2 * np.pi * f0
+        omega, sigma = np.append(omega, w0), np.append(sigma, initial_zeta * w0)
+        p = _fit(s, y, omega, sigma, keep)
+        m = omega.size
+        omega, sigma = p[1:1 + m], p[1 + m:1 + 2 * m]
+    if omega.size == 0:
+        raise TaperarmError("no free vibration found in the window: no spectral peak stands above the noise "
+                            f"floor below {fmax:.4g} Hz")
+    # drop modes the data do not support (amplitude within noise, growing or not oscillating), refit the rest
+    while True:
+        est, rms = _mode_estimates(p, s, y, keep)
+        m = len(est)
+        good = [j for j, e in enumerate(est) if e[4] > MIN_AMPLITUDE_SIGMAS * e[5] and 0 < e[1] < 1
+                and 0 < p[1 + j] < np.pi * rate]
+        if len(good) == m or not good:
+            break
+        p = _fit(s, y, p[1:1 + m][good], p[1 + m:1 + 2 * m][good], keep)
+    if not good:
+        raise TaperarmError("no free vibration found in the window: no fitted mode stands above the noise")
+    order = np.argsort([e[0] for e in est])
+    modes = [Mode(*est[j][:5]) for j in order]
+    return Identification(modes, float(p[0]), rms, (float(t[0]), float(t[-1])), rate, _model(p, s))
+
+
+def dominant_frequency(signal: np.ndarray, sample_rate: float) -> float:
+    """Frequency (Hz) of the largest Welch peak of ``signal``."""
+    f, P = welch_spectrum(signal, sample_rate)
+    return float(f[1 + int(np.argmax(P[1:]))])
+
+
+def find_free_vibration(t: np.ndarray, signal: np.ndarray) -> float:
+    """Start (s) of the free vibration after the stop, from the record alone.
+
+    After the stop the vibration only decays; while the joints move it is driven.  The envelope (the RMS over
+    one period of the dominant mode of the record's second half) therefore peaks about half a period after the
+    stop; the free vibration is taken from one period after the stop on (the envelope's peak plus half a
+    period), which leaves the settling of the fast modes out."""
+    rate = (t.size - 1) / (t[-1] - t[0])
+    half = signal[signal.size // 2:]
+    period = max(3, int(round(rate / dominant_frequency(half, rate))))
+    centred = signal - np.median(half)
+    envelope = np.sqrt(np.convolve(centred**2, np.ones(period) / period, mode="same"))
+    start = min(int(np.argmax(envelope)) + period // 2, t.size - 1)
+    return float(t[start])
+
+
+def clipped_samples(signal: np.ndarray) -> np.ndarray:
+    """Mask of the samples at a flat top: the record's extreme value held in runs at two or more peaks, or in
+    one run of :data:`CLIP_RUN` samples (a sensor at the end of its range); all False when there is none."""
+    mask = np.zeros(signal.size, bool)
+    for extreme in (signal.max(), signal.min()):
+        at = signal == extreme
+        edges = np.diff(np.concatenate([[0], at.astype(np.int8), [0]]))
+        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        lengths = ends - starts
+        runs = lengths >= 2
+        if (runs.sum() >= 2 and at.sum() >= 4) or lengths.max() >= CLIP_RUN:
+            mask |= at
+    return mask
+
+
+#: one flat run of this many samples at the extreme value is clipping
+CLIP_RUN = 8
+
+
+def check_window_length(window: tuple[float, float], lowest_hz: float) -> None:
+    """Refuse a window shorter than :data:`MIN_PERIODS` periods of the lowest mode."""
+    length = window[1] - window[0]
+    if length * lowest_hz < MIN_PERIODS:
+        raise TaperarmError(f"window {window[0]:g}:{window[1]:g} s ({length:.4g} s) is shorter than "
+                            f"{MIN_PERIODS:g} periods of the lowest mode ({lowest_hz:.4g} Hz: "
+                            f"{MIN_PERIODS / lowest_hz:.4g} s): record longer after the stop")
+
+
+def check_sample_rate(sample_rate: float, highest_hz: float, what: str) -> None:
+    """Refuse a sampling rate below twice the highest frequency requested (``what`` names it)."""
+    if sample_rate < 2 * highest_hz:
+        raise TaperarmError(f"sampling rate {sample_rate:.6g} Hz is below twice the highest mode requested "
+                            f"({what} = {highest_hz:.6g} Hz): it aliases; record at least {2 * highest_hz:.6g} Hz")
+
+
+def parse_window(text: str | None, what: str = "--window") -> tuple[float, float] | None:
+    """``"A:B"`` (s) -> (A, B), two finite times A < B; None stays None (no window given)."""
+    if text is None:
+        return None
+    try:
+        a, b = (float(x) for x in str(text).split(":"))
+    except ValueError:
+        raise TaperarmError(f"{what} must be 'A:B' in seconds, got {text!r}") from None
+    if not (a < b and np.isfinite(a) and np.isfinite(b)):
+        raise TaperarmError(f"{what} must be two finite times A < B (s), got {text!r}")
+    return (a, b)
+
+
+def identify_record(t: np.ndarray, signal: np.ndarray, window: tuple[float, float] | None = None,
+                    after: float | None = None, max_modes: int = MAX_MODES, fmax: float | None = None,
+                    lowest_hz: float | None = None) -> Identification:
+    """:func:`identify_modes` on the free vibration of a whole record: the samples in ``window`` (s, both
+    ends included), or from ``after`` on, or from :func:`find_free_vibration` on.  ``lowest_hz``: the lowest
+    mode expected (from a model), for the window-length check before the fit.  Clipped samples are left out of
+    the fit and reported in the warnings."""
+    t = np.asarray(t, float)
+    signal = np.asarray(signal, float)
+    rate = (t.size - 1) / (t[-1] - t[0])
+    if fmax is not None:
+        check_sample_rate(rate, fmax, "--fmax")
+    if window is None:
+        start = find_free_vibration(t, signal) if after is None else float(after)
+        window = (start, float(t[-1]))
+    a, b = window
+    if not (t[0] <= a < b <= t[-1] + 0.5 / rate):
+        raise TaperarmError(f"window {a:g}:{b:g} s is not inside the record ({t[0]:g} to {t[-1]:g} s)")
+    sel = (t >= a - 1e-9 / rate) & (t <= b + 1e-9 / rate)
+    tw, yw = t[sel], signal[sel]
+    if tw.size < 16:
+        raise TaperarmError(f"window {a:g}:{b:g} s holds {tw.size} samples: no free vibration after the stop "
+                            "to identify")
+    span = (float(tw[0]), float(tw[-1]))
+    if lowest_hz is not None:
+        check_window_length(span, lowest_hz)
+    keep = ~clipped_samples(yw)
+    warnings = []
+    if not keep.all():
+        warnings.append(f"{int((~keep).sum())} samples clipped at the sensor's range ({yw[~keep].max():.6g} or "
+                        f"{yw[~keep].min():.6g} m/s^2) were left out of the fit")
+        if keep.sum() < 0.5 * keep.size:
+            raise TaperarmError(f"{int((~keep).sum())} of {keep.size} samples in the window are clipped at the "
+                                "sensor's range: too few left to identify")
+    result = identify_modes(tw, yw, max_modes, fmax, keep)
+    check_window_length(span, result.modes[0].frequency_hz)
+    return Identification(result.modes, result.bias, result.noise_rms, span, rate, result.fitted,
+                          tuple(warnings))

@@ -1,0 +1,43 @@
+"""Mesh convergence of the natural frequencies: both models toward the same continuum limit."""
+from __future__ import annotations
+
+import math
+
+from taperarm.model.arm import build_model
+from taperarm.model.poses import THESIS_POSES_DEG
+from taperarm.model.system import System
+from .analysis import natural_frequencies
+
+
+#: elements per link (ne2 = ne3 = n) of the README table
+DEFAULT_COUNTS = (1, 2, 3, 5, 10, 20, 50, 100, 200, 400)
+
+
+def convergence_table(system: System, counts=DEFAULT_COUNTS, models=("stepped", "exact"),
+                      poses_deg=THESIS_POSES_DEG, progress=None) -> dict:
+    """f1 (Hz) for each model, element count (same on both links) and pose: ``{model: {n: {pose: f1}}}``;
+    ``progress`` (a :class:`taperarm.core.progress.Progress`, optional) advances once per model and count."""
+    table: dict = {}
+    for model in models:
+        table[model] = {}
+        for n in counts:
+            arm = build_model(system, model=model, elements=(n, n))
+            table[model][n] = {
+                name: float(natural_frequencies(arm, math.radians(p[0]), math.radians(p[1]), 1)[0])
+                for name, p in poses_deg.items()
+            }
+            if progress is not None:
+                progress.advance(f"{model} {n} elements")
+    return table
+
+
+def markdown_table(table: dict) -> str:
+    """The table as Markdown: one row per element count, f1 at each pose for each model."""
+    models = list(table)
+    counts = list(next(iter(table.values())))
+    poses = list(next(iter(next(iter(table.values())).values())))
+    head = "| elements per link | " + " | ".join(f"{m} {p}" for m in models for p in poses) + " |"
+    rule = "|---:|" + "---:|" * (len(models) * len(poses))
+    rows = [f"| {n} | " + " | ".join(f"{table[m][n][p]:.6f}" for m in models for p in poses) + " |"
+            for n in counts]
+    return "\n".join([head, rule, *rows])

@@ -1,0 +1,185 @@
+"""Global assembly of M and K for the two-link arm (thesis §2.5-2.7, appendix ``fe_model``).
+
+Element matrices are rotated to the global frame with the nodal rotation T(phi) of thesis Eq. 2.12,
+``k_global = T^T k_local T``, scattered with the DOF table of :class:`taperarm.model.dofs.DofLayout`, and the joint
+springs and point masses are added:
+
+* ``kmot2`` on the shoulder rotation (to ground), ``kmot3`` between link 1's and link 2's elbow rotations;
+* elbow motor ``m2`` on the elbow (u, v), ``ig2`` on link 1's elbow rotation; payload ``m3`` on the tip
+  (u, v), ``ig3`` on the tip rotation (appendix: ``ms(n,n) = ms(n,n) + m2`` ...).
+
+All elements of a link share its absolute angle phi (link 1: theta2, link 2: theta2 + theta3).
+:class:`BandedAssembler` precomputes the scatter of every element entry into banded storage, so evaluating
+M and K at a pose is one stacked 6x6 rotation of all elements and one ``bincount``.  (The rotation is applied
+to the element matrices, as the appendix does, rather than through a trigonometric expansion in phi: an
+expansion adds round-off of order eps*max|k| to every entry, which at 400 + 800 elements — K entries up
+to ~1e13 — already moves f1 by ~3e-5 relative at theta = 0, where T = I makes the direct product exact.)
+
+Banded storage is LAPACK's upper form (``uplo='U'``, as ``scipy.linalg.solveh_banded``/``eig_banded`` with
+``lower=False``): ``ab[kd + i - j, j] = A[i, j]`` for ``max(0, j - kd) <= i <= j``.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from . import element
+from .discretize import ElementSet
+from .dofs import FIXED, DofLayout
+from .system import System
+
+
+def element_rotation(phi: float) -> np.ndarray:
+    """T(phi) of thesis Eq. 2.12: local = T @ global for the 6 DOFs (u1, v1, th1, u2, v2, th2)."""
+    c, s = np.cos(phi), np.sin(phi)
+    r = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    T = np.zeros((6, 6))
+    T[:3, :3] = r
+    T[3:, 3:] = r
+    return T
+
+
+def element_matrices(elements: ElementSet) -> tuple[np.ndarray, np.ndarray]:
+    """Local stiffness and consistent mass of every element, each (n_elements, 6, 6) (batched kernels)."""
+    e = elements
+    k = element.stiffness(e.E, e.A1, e.I1, e.length, e.alpha, e.n)
+    m = element.mass(e.rho, e.A1, e.length, e.alpha)
+    return np.asarray(k, float).reshape(-1, 6, 6), np.asarray(m, float).reshape(-1, 6, 6)
+
+
+def half_bandwidth(layout: DofLayout) -> int:
+    """Largest |i - j| over the nonzeros of M and K (6 at the elbow, where link 2 starts)."""
+    table = layout.element_dof_table()
+    kd = 0
+    for row in table:
+        free = row[row != FIXED]
+        kd = max(kd, int(free.max() - free.min()))
+    return max(kd, abs(layout.elbow_rotation_link2 - layout.elbow_rotation_link1))
+
+
+class BandedAssembler:
+    """Assembles element matrices of a layout into upper banded storage at given link angles."""
+
+    def __init__(self, layout: DofLayout, link_of_element: np.ndarray, kd: int | None = None):
+        self.layout = layout
+        self.kd = half_bandwidth(layout) if kd is None else kd
+        self.n = layout.n_dofs
+        table = layout.element_dof_table()
+        gi = np.broadcast_to(table[:, :, None], (table.shape[0], 6, 6))
+        gj = np.broadcast_to(table[:, None, :], (table.shape[0], 6, 6))
+        keep = (gi != FIXED) & (gj != FIXED) & (gi <= gj)
+        self._select = np.flatnonzero(keep.ravel())
+        self._dest = ((self.kd + gi - gj) * self.n + gj).ravel()[self._select]
+        self._on_link2 = np.asarray(link_of_element) == 2
+
+    def rotate(self, local: np.ndarray, link_angles: tuple[float, float]) -> np.ndarray:
+        """T^T k T for every element (n_elements, 6, 6), T of Eq. 2.12 at its link's angle."""
+        T1, T2 = element_rotation(link_angles[0]), element_rotation(link_angles[1])
+        out = np.empty_like(local)
+        m2 = self._on_link2
+        out[~m2] = T1.T @ local[~m2] @ T1
+        out[m2] = T2.T @ local[m2] @ T2
+        return out
+
+    def entries_banded(self, entries) -> np.ndarray:
+        """Banded array holding only the (i, j, value) entries (joint springs, point masses)."""
+        return add_entries_banded(np.zeros((self.kd + 1, self.n)), entries)
+
+    def banded(self, local: np.ndarray, link_angles: tuple[float, float], constant=None) -> np.ndarray:
+        """Global matrix in upper banded storage: rotated element blocks plus a constant banded array."""
+        blocks = self.rotate(local, link_angles)
+        flat = np.bincount(self._dest, weights=blocks.ravel()[self._select], minlength=(self.kd + 1) * self.n)
+        ab = flat.reshape(self.kd + 1, self.n)
+        return ab if constant is None else ab + constant
+
+
+def joint_springs(layout: DofLayout, system: System) -> list[tuple[int, int, float]]:
+    """(i, j, value) stiffness entries of the flexible joints (appendix ``ks(1,1) = ks(1,1) + kmot2`` ...)."""
+    a, b = layout.elbow_rotation_link1, layout.elbow_rotation_link2
+    k3 = system.kmot3
+    return [(layout.shoulder_rotation, layout.shoulder_rotation, system.kmot2),
+            (a, a, k3), (b, b, k3), (a, b, -k3), (b, a, -k3)]
+
+
+def point_masses(layout: DofLayout, system: System) -> list[tuple[int, int, float]]:
+    """(i, i, value) mass entries of the elbow motor and the tip payload."""
+    eu, ev = layout.elbow
+    tu, tv, tth = layout.tip
+    return [(eu, eu, system.elbow.mass), (ev, ev, system.elbow.mass),
+            (layout.elbow_rotation_link1, layout.elbow_rotation_link1, system.elbow.inertia),
+            (tu, tu, system.tip.mass), (tv, tv, system.tip.mass), (tth, tth, system.tip.inertia)]
+
+
+def add_entries_banded(ab: np.ndarray, entries) -> np.ndarray:
+    """Add symmetric (i, j, value) entries (both triangles listed) to upper banded storage, in place."""
+    kd = ab.shape[0] - 1
+    for i, j, value in entries:
+        if i <= j:
+            ab[kd + i - j, j] += value
+    return ab
+
+
+def banded_to_dense(ab: np.ndarray) -> np.ndarray:
+    """Full symmetric matrix from upper banded storage."""
+    kd1, n = ab.shape
+    kd = kd1 - 1
+    A = np.zeros((n, n))
+    for k in range(kd1):  # row k holds the super-diagonal of offset kd - k
+        off = kd - k
+        j = np.arange(off, n)
+        A[j - off, j] = ab[k, off:]
+        A[j, j - off] = ab[k, off:]
+    return A
+
+
+def dense_to_banded(A: np.ndarray, kd: int) -> np.ndarray:
+    """Upper banded storage of a symmetric matrix with half-bandwidth ``kd``."""
+    n = A.shape[0]
+    ab = np.zeros((kd + 1, n))
+    for k in range(kd + 1):
+        off = kd - k
+        j = np.arange(off, n)
+        ab[k, off:] = A[j - off, j]
+    return ab
+
+
+def banded_to_sparse(ab: np.ndarray) -> sp.csr_array:
+    """Symmetric CSR matrix from upper banded storage."""
+    kd1, n = ab.shape
+    kd = kd1 - 1
+    rows, cols, vals = [], [], []
+    for k in range(kd1):
+        off = kd - k
+        j = np.arange(off, n)
+        rows.append(j - off)
+        cols.append(j)
+        vals.append(ab[k, off:])
+        if off:
+            rows.append(j)
+            cols.append(j - off)
+            vals.append(ab[k, off:])
+    A = sp.coo_array((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)).tocsr()
+    A.eliminate_zeros()
+    return A
+
+
+def assemble_global(layout: DofLayout, local: np.ndarray, link_angles: tuple[float, float],
+                    entries=()) -> np.ndarray:
+    """Reference dense assembly, element by element as the appendix code: sum of P^T T^T k T P + entries.
+
+    ``local`` (n_elements, 6, 6) in element axes; ``link_angles`` = (phi1, phi2) absolute link angles.
+    """
+    n = layout.n_dofs
+    A = np.zeros((n, n))
+    for e in range(layout.n_elements):
+        phi = link_angles[0] if e < layout.ne2 else link_angles[1]
+        T = element_rotation(phi)
+        ke = T.T @ local[e] @ T
+        dofs = layout.element_dofs(e)
+        for a in range(6):
+            for b in range(6):
+                if dofs[a] != FIXED and dofs[b] != FIXED:
+                    A[dofs[a], dofs[b]] += ke[a, b]
+    for i, j, value in entries:
+        A[i, j] += value
+    return A

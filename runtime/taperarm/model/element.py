@@ -1,0 +1,128 @@
+"""Element matrices of the linearly tapered frame element, from the generated kernels (derive/).
+
+Local DOF order (u1, v1, th1, u2, v2, th2); x from node 1 (x = 0) to node 2 (x = L)::
+
+    A(x) = A1 (1 + alpha x/L),      I(x) = I1 (1 + alpha x/L)**n     (thesis Eqs. 3.3-3.5)
+
+* :func:`stiffness` — exact stiffness by the flexibility method (§3.2, Eq. 3.27), n = 1 (the thesis
+  arms: the height tapers in the plane, bending across the constant thickness) or n = 3 (taper in the
+  bending depth).  alpha = 0 gives the uniform element, Eq. 2.10.
+* :func:`mass` — consistent mass with linear axial and cubic Hermite shape functions (Eq. 3.35; the
+  printed Eqs. 3.32 and 3.47 have errata, see generated/errata.md).
+* :func:`inertia_load` — consistent nodal vector of a distributed load rho A(x) (a0 + a1 x/L).
+* :func:`rotation_components` / :func:`to_global` — Eqs. 2.12-2.14 through the trigonometric
+  structure Tᵀ(θ) k T(θ) = k0 + kc cos θ + ks sin θ + kc2 cos 2θ + ks2 sin 2θ.
+
+Every function accepts scalars or broadcastable arrays (a leading batch shape is kept) and raises
+``ValueError`` naming the offending value for L <= 0, alpha <= -1, non-positive moduli, densities or
+section properties, and non-finite input.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import kernels as _kernels
+
+
+SECTION_EXPONENTS = (1, 3)
+
+
+def _validated(extra_shapes=(), **named) -> tuple[tuple[int, ...], list[np.ndarray]]:
+    """Check the named parameters and broadcast them (with ``extra_shapes``) to one flat batch."""
+    arrays = {k: np.asarray(v, dtype=float) for k, v in named.items()}
+    for key, arr in arrays.items():
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{key} must be finite, got {_show(arr)}")
+        if key == "alpha":
+            if np.any(arr <= -1.0):
+                raise ValueError(f"taper ratio alpha must be > -1 (section must stay positive), got {_show(arr, arr <= -1)}")
+        elif np.any(arr <= 0.0):
+            raise ValueError(f"{key} must be > 0, got {_show(arr, arr <= 0)}")
+    shape = np.broadcast_shapes(*(a.shape for a in arrays.values()), *extra_shapes)
+    return shape, [np.broadcast_to(a, shape).ravel() for a in arrays.values()]
+
+
+def _show(arr: np.ndarray, mask=None) -> str:
+    if arr.ndim == 0:
+        return repr(float(arr))
+    bad = arr[mask] if mask is not None else arr[~np.isfinite(arr)]
+    return repr(float(bad.flat[0])) if bad.size else repr(arr.tolist())
+
+
+def _evaluate(name: str, shape: tuple[int, ...], columns: list[np.ndarray], rows: int, cols: int,
+              vectors: tuple[np.ndarray, ...] = ()) -> np.ndarray:
+    """Evaluate kernel `name` on N = prod(shape) parameter sets (scalar columns, then 2-vector
+    inputs of shape (N, 2)); returns (*shape, rows, cols)."""
+    n = int(np.prod(shape))
+    if n == 1:
+        out = np.array(_kernels.function(name)(*[c[0] for c in columns], *[v[0] for v in vectors]))
+        return out.reshape(*shape, rows, cols)
+    f = _kernels.mapped(name, n)
+    out = np.array(f(*[c.reshape(1, n) for c in columns], *[v.T for v in vectors]))  # (rows, n*cols)
+    return out.reshape(rows, n, cols).transpose(1, 0, 2).reshape(*shape, rows, cols)
+
+
+def stiffness(E, A1, I1, L, alpha, n: int = 1) -> np.ndarray:
+    """Exact 6x6 local stiffness of the tapered element (Eqs. 3.21-3.27 for n = 1)."""
+    if n not in SECTION_EXPONENTS:
+        raise ValueError(f"section exponent n must be one of {SECTION_EXPONENTS}, got {n!r}")
+    shape, cols = _validated(E=E, A1=A1, I1=I1, L=L, alpha=alpha)
+    return _evaluate(f"stiffness_n{n}", shape, cols, 6, 6)
+
+
+def mass(rho, A1, L, alpha) -> np.ndarray:
+    """Consistent 6x6 local mass of the tapered element (Eq. 3.35)."""
+    shape, cols = _validated(rho=rho, A1=A1, L=L, alpha=alpha)
+    return _evaluate("mass", shape, cols, 6, 6)
+
+
+def inertia_load(rho, A1, L, alpha, a0, a1) -> np.ndarray:
+    """Consistent nodal 6-vector  ∫ Nᵀ ρ A(x) (a0 + a1 x/L) dx.
+
+    a0 = (axial, transverse) acceleration (local axes) at node 1, a1 its change over the element
+    (the acceleration of a rigidly rotating link is linear along it, Eq. 2.17).  The d'Alembert
+    inertia load on the element is ``-inertia_load(...)``; moments included."""
+    a0 = np.asarray(a0, dtype=float)
+    a1 = np.asarray(a1, dtype=float)
+    for key, arr in (("a0", a0), ("a1", a1)):
+        if arr.shape[-1:] != (2,):
+            raise ValueError(f"{key} must have a last dimension of 2 (axial, transverse), got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{key} must be finite, got {arr.tolist()}")
+    shape, cols = _validated((a0.shape[:-1], a1.shape[:-1]), rho=rho, A1=A1, L=L, alpha=alpha)
+    vecs = tuple(np.broadcast_to(a, (*shape, 2)).reshape(-1, 2) for a in (a0, a1))
+    return _evaluate("inertia_load", shape, cols, 6, 1, vecs)[..., 0]
+
+
+def rotation_components(k, nodes: tuple[int, ...] = (1, 2)) -> tuple[np.ndarray, ...]:
+    """(k0, kc, ks, kc2, ks2) with Tᵀ(θ) k T(θ) = k0 + kc cos θ + ks sin θ + kc2 cos 2θ + ks2 sin 2θ.
+
+    T is the rotation of Eq. 2.12; k a symmetric 6x6 local matrix (or a stack of them).
+    ``nodes=(1,)`` rotates only node 1's translations: the first element of link 2 seen with the
+    elbow's translations in link 1's axes, θ being the relative angle of link 2."""
+    names = {(1, 2): "rotation_components", (1,): "rotation_components_node1"}
+    if tuple(nodes) not in names:
+        raise ValueError(f"nodes must be (1, 2) or (1,), got {nodes!r}")
+    k = np.asarray(k, dtype=float)
+    if k.shape[-2:] != (6, 6):
+        raise ValueError(f"k must be 6x6 (or a stack of 6x6), got shape {k.shape}")
+    if not np.allclose(k, np.swapaxes(k, -1, -2), rtol=1e-12, atol=0.0):
+        raise ValueError("k must be symmetric")
+    f = _kernels.function(names[tuple(nodes)])
+    flat = k.reshape(-1, 6, 6)
+    outs = [np.empty_like(flat) for _ in range(5)]
+    for b, kb in enumerate(flat):
+        for o, part in zip(outs, f(kb)):
+            o[b] = np.array(part)
+    return tuple(o.reshape(k.shape) for o in outs)
+
+
+def to_global(k, theta, nodes: tuple[int, ...] = (1, 2)) -> np.ndarray:
+    """Tᵀ(θ) k T(θ) (Eq. 2.14) of a symmetric local 6x6 matrix at element angle θ (rad)."""
+    k0, kc, ks, kc2, ks2 = rotation_components(k, nodes)
+    return k0 + kc * np.cos(theta) + ks * np.sin(theta) + kc2 * np.cos(2 * theta) + ks2 * np.sin(2 * theta)
+
+
+def backend() -> str:
+    """"compiled" (generated C via casadi.external) or "in-process" (serialized CasADi fallback)."""
+    return _kernels.backend()[0]

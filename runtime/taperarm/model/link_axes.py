@@ -1,0 +1,168 @@
+"""The arm's equations of motion in the links' own axes (for reduced models and optimal control).
+
+Express every node's (u, v) in the axes of its link: link 1's nodes and the elbow A in link 1's axes
+(angle θ2), link 2's other nodes in link 2's (absolute angle θ3 = θ2 + φ); rotations are untouched:
+``q = P(t) u`` with P orthogonal and block-diagonal (2x2 blocks R(ψ) of Eq. 2.12).
+
+* **Matrices.**  ``M_h = P M(θ) Pᵀ`` depends on the pose only through φ, the relative angle: every
+  element sits in its own link's axes except link 2's first element, whose elbow translations are in
+  link 1's axes (rotation of node 1 only, :func:`taperarm.model.element.rotation_components` with
+  ``nodes=(1,)``); point masses are isotropic and joint springs act on rotations.  So
+  ``M_h(φ) = Σ_b basis_b(φ) M_b`` over the basis (1, cos φ, sin φ, cos 2φ, sin 2φ), and likewise K_h, C_h.
+* **Equation.**  The thesis' model ``M(θ) ü + C u̇ + K u = f`` (§2.3, global axes) with u = Pᵀ q,
+  Ω = P Ṗᵀ = ω2 J1 + ω3 J2 (J_i: the 2x2 generator [[0, -1], [1, 0]] on link i's node translations), becomes
+  exactly::
+
+      M_h q̈ + (2 M_h Ω + C_h) q̇ + (M_h (Ω̇ + Ω²) + C_h Ω + K_h) q = P f
+
+  with Ω̇ = α2 J1 + α3 J2 and Ω² = -(ω2² E1 + ω3² E2) (E_i: identity on link i's node translations).
+* **Loads.**  For the consistent loads ``f = -M(θ) a_rigid`` (the Hermite element reproduces the linear
+  rigid acceleration field exactly), so ``P f = -M_h(φ) r_h`` with the rigid nodal accelerations in link
+  axes, linear in z = (ω2², α2, ω3², α3) and in cos φ, sin φ times (ω2², α2) (the elbow's acceleration seen
+  in link 2's axes): :func:`rigid_acceleration_patterns`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import element
+from .assembly import joint_springs, point_masses
+from .dofs import FIXED
+
+
+BASIS = ("1", "cos", "sin", "cos2", "sin2")
+#: the rigid-acceleration coefficients z (see :func:`rigid_acceleration_patterns`)
+RIGID_TERMS = ("w2sq", "a2", "w3sq", "a3", "cos_w2sq", "sin_w2sq", "cos_a2", "sin_a2")
+
+
+def trig(phi, harmonics: int = 2, lib=np) -> list:
+    """(1, cos φ, sin φ, cos 2φ, sin 2φ, …) up to ``harmonics`` (2: the order of :data:`BASIS`), with numpy
+    or casadi."""
+    out = [1.0]
+    for h in range(1, harmonics + 1):
+        out += [lib.cos(h * phi), lib.sin(h * phi)]
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class LinkAxesModel:
+    """Constant data of the link-axes equations of one :class:`~taperarm.model.arm.ArmModel`."""
+
+    M: np.ndarray  #: (5, n, n) trig components of M_h(φ)
+    K: np.ndarray  #: (5, n, n) trig components of K_h(φ)
+    rayleigh: tuple[float, float]  #: C_h = a M_h + b K_h
+    pairs1: np.ndarray  #: (m1, 2) (u, v) DOFs of link-1 nodes, elbow included
+    pairs2: np.ndarray  #: (m2, 2) (u, v) DOFs of link-2 nodes, elbow excluded
+    patterns: np.ndarray  #: (8, n) rigid nodal accelerations per unit RIGID_TERMS coefficient
+
+    @property
+    def n(self) -> int:
+        return self.M.shape[1]
+
+    def mass(self, phi: float) -> np.ndarray:
+        return np.tensordot(np.array(trig(phi)), self.M, axes=1)
+
+    def stiffness(self, phi: float) -> np.ndarray:
+        return np.tensordot(np.array(trig(phi)), self.K, axes=1)
+
+    @property
+    def C(self) -> np.ndarray:
+        a, b = self.rayleigh
+        return a * self.M + b * self.K
+
+    def generator(self, link: int) -> np.ndarray:
+        """J_link: the skew generator of the frame rotation on that link's node translations."""
+        J = np.zeros((self.n, self.n))
+        for u, v in (self.pairs1 if link == 1 else self.pairs2):
+            J[u, v], J[v, u] = -1.0, 1.0
+        return J
+
+    def translations(self, link: int) -> np.ndarray:
+        """E_link = -J_link²: identity on that link's node translations."""
+        return -self.generator(link) @ self.generator(link)
+
+
+def frame_rotation(model, theta2, theta3_abs) -> np.ndarray:
+    """P(θ2, θ3): the orthogonal global -> link-axes map (n, n) at one pose (absolute link angles), as a
+    matrix; to rotate histories use :func:`taperarm.transient.loads.rotate_node_pairs`."""
+    lax = link_axes_model(model)
+    P = np.eye(lax.n)
+    for pairs, ang in ((lax.pairs1, theta2), (lax.pairs2, theta3_abs)):
+        c, s = np.cos(ang), np.sin(ang)
+        for u, v in pairs:
+            P[u, u], P[u, v], P[v, u], P[v, v] = c, s, -s, c
+    return P
+
+
+def _scatter(n: int, dofs: np.ndarray, block: np.ndarray, out: np.ndarray) -> None:
+    keep = dofs != FIXED
+    idx = dofs[keep]
+    out[np.ix_(idx, idx)] += block[np.ix_(keep, keep)]
+
+
+def link_axes_model(model) -> LinkAxesModel:
+    """Assemble the link-axes data of an :class:`~taperarm.model.arm.ArmModel` (cached on the model)."""
+    cached = getattr(model, "_link_axes", None)
+    if cached is not None:
+        return cached
+    lay, sysm = model.layout, model.system
+    n = lay.n_dofs
+    M = np.zeros((5, n, n))
+    K = np.zeros((5, n, n))
+    first2 = lay.ne2  # index of link 2's first element
+    for e in range(lay.n_elements):
+        dofs = model.element_dofs[e]
+        if e == first2:
+            mc = element.rotation_components(model.m_local[e], nodes=(1,))
+            kc = element.rotation_components(model.k_local[e], nodes=(1,))
+            for b in range(5):
+                _scatter(n, dofs, mc[b], M[b])
+                _scatter(n, dofs, kc[b], K[b])
+        else:
+            _scatter(n, dofs, model.m_local[e], M[0])
+            _scatter(n, dofs, model.k_local[e], K[0])
+    for i, j, value in point_masses(lay, sysm):
+        M[0, i, j] += value
+    for i, j, value in joint_springs(lay, sysm):
+        K[0, i, j] += value
+    pairs1, pairs2 = lay.node_pairs()
+    lax = LinkAxesModel(M, K, (sysm.rayleigh_alpha, sysm.rayleigh_beta), pairs1, pairs2,
+                        rigid_acceleration_patterns(model, pairs1, pairs2))
+    model._link_axes = lax
+    return lax
+
+
+def rigid_acceleration_patterns(model, pairs1, pairs2) -> np.ndarray:
+    """(8, n): r_h = Σ_j z_j pattern_j, the rigid nodal accelerations in link axes (Eq. 2.17).
+
+    Link 1 node at distance x from O: (-x ω2², x α2), rotation α2 (shoulder included).  Link 2 node at x
+    from A: R(φ) (-l2 ω2², l2 α2) + (-x ω3², x α3), rotation α3 (link 2's elbow rotation included)."""
+    lay, l2 = model.layout, model.system.link1.length
+    n = lay.n_dofs
+    P = np.zeros((len(RIGID_TERMS), n))
+    idx = {name: i for i, name in enumerate(RIGID_TERMS)}
+    x1 = np.arange(1, lay.ne2 + 1) * (l2 / lay.ne2)
+    P[idx["w2sq"], pairs1[:, 0]] = -x1
+    P[idx["a2"], pairs1[:, 1]] = x1
+    rot1 = [lay.shoulder_rotation] + [lay.link1_node(j)[2] for j in range(1, lay.ne2 + 1)]
+    P[idx["a2"], rot1] = 1.0
+    x2 = np.arange(1, lay.ne3 + 1) * (model.system.link2.length / lay.ne3)
+    P[idx["w3sq"], pairs2[:, 0]] = -x2
+    P[idx["a3"], pairs2[:, 1]] = x2
+    rot2 = [lay.elbow_rotation_link2] + [lay.link2_node(j)[2] for j in range(1, lay.ne3 + 1)]
+    P[idx["a3"], rot2] = 1.0
+    # R(φ) (ax, ay) = (c ax + s ay, -s ax + c ay) with (ax, ay) = (-l2 ω2², l2 α2)
+    P[idx["cos_w2sq"], pairs2[:, 0]] = -l2
+    P[idx["sin_w2sq"], pairs2[:, 1]] = l2
+    P[idx["cos_a2"], pairs2[:, 1]] = l2
+    P[idx["sin_a2"], pairs2[:, 0]] = l2
+    return P
+
+
+def rigid_coefficients(phi, w2, a2, w3, a3) -> np.ndarray:
+    """z of :data:`RIGID_TERMS` (8, *shape) from the relative angle and absolute link rates."""
+    c, s = np.cos(phi), np.sin(phi)
+    w2sq = np.asarray(w2) ** 2
+    return np.stack([w2sq, a2, np.asarray(w3) ** 2, a3, c * w2sq, s * w2sq, c * np.asarray(a2), s * np.asarray(a2)])

@@ -1,0 +1,417 @@
+"""Optimal rest-to-rest motion profiles: a CasADi optimal-control problem that leaves (almost) no
+residual vibration, verified with the full model, against trapezoids, a 7th-order polynomial and input
+shapers.
+
+Problem (per move: start pose, joint rotations, motion time tm, joint speed/acceleration limits)::
+
+    minimise   E(tm) / E_ref + w ∫ (j2² + j3²) dt / J_ref
+    subject to the arm's equations of motion (reduced, :mod:`taperarm.optimal.reduced`) driven by the joints,
+               θ̈⃛_i = j_i (piecewise-constant jerk),  rest to rest: θ(0) = start, θ(tm) = target,
+               θ̇ = θ̈ = 0 at both ends, zero elastic state at t = 0,
+               |θ̇_i| <= speed_i, |θ̈_i| <= accel_i (optionally |j_i| <= jerk_i) at every grid point,
+
+with E(tm) = ½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η the elastic energy left when the motors stop — the energy of the
+residual vibration.  Transcription (:mod:`taperarm.optimal.shooting`): the 2 x intervals/control_every jerks are
+the only unknowns, the joint motion is exact and linear in them (so limits and end conditions are linear
+constraints), and the reduced arm (:mod:`taperarm.optimal.reduced`: Ritz basis of 3 modes at the start, middle
+and target pose in relative link coordinates, 6 vectors for sy1) is integrated from rest by Radau IIA
+collocation (degree 3, 80 intervals); IPOPT with a Gauss-Newton Hessian.  The reduced model is the full
+model's equation projected, not a different model; every profile is judged by simulating it with the
+full model (:func:`taperarm.transient.simulation.simulate_motion`).
+
+Stages: the minimum-jerk joint profile fixes the scales E_ref, J_ref and starts the energy-optimal solve.
+``w`` = 1e-3: the smoothness term regularises the otherwise degenerate optimum (many profiles leave almost
+no energy) and keeps the jerk from chattering on the grid.
+
+Diagnostics: ``TAPERARM_IPOPT_PRINT=5`` prints IPOPT's log; ``TAPERARM_OCP_DEBUG=1`` one line per solve.
+"""
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from taperarm.core.errors import TaperarmError
+from taperarm.modal.analysis import first_natural_frequency
+from taperarm.transient import motions
+from taperarm.transient.motions import JointMotion
+from taperarm.transient.profiles import deceleration_time_profile
+from taperarm.transient.simulation import TransientResult, simulate_motion
+from . import reduced
+from . import shooting
+
+
+CANDIDATES = ("optimal", "trapezoid_k1", "trapezoid_k2", "trapezoid_k3", "trapezoid_k4", "poly7", "zv", "zvd", "ei")
+LIMIT_MARGIN = 0.999  #: the OCP keeps 0.1% inside the limits: the speed between grid points may peak slightly higher
+#: slack of :meth:`Limits.admit`, relative and absolute (rad/s, rad/s²): IPOPT meets bounds to ~1e-8, which matters
+#: for a zero limit (a joint that does not move), and the trapezoids that define the default limits meet them exactly
+WITHIN_SLACK = 1e-6
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Per-joint limits (joint 2, joint 3): speed (rad/s), acceleration (rad/s²), jerk (rad/s³) or None."""
+
+    speed: tuple[float, float]
+    accel: tuple[float, float]
+    jerk: tuple[float, float] | None = None
+
+    def __post_init__(self):
+        for name in ("speed", "accel", "jerk"):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            if len(v) != 2 or not all(np.isfinite(x) and x >= 0 for x in v):
+                raise TaperarmError(f"joint {name} limits must be two finite values >= 0, got {v!r}")
+
+    def admit(self, peak_speed, peak_accel) -> bool:
+        """Whether per-joint peak |speed| and |acceleration| respect the limits (to :data:`WITHIN_SLACK`)."""
+        def ok(peak, limit):
+            limit = np.asarray(limit, float)
+            return bool(np.all(np.asarray(peak) <= limit * (1 + WITHIN_SLACK) + WITHIN_SLACK))
+
+        return ok(peak_speed, self.speed) and ok(peak_accel, self.accel)
+
+
+@dataclass(frozen=True)
+class OcpSettings:
+    intervals: int = 80  #: Radau intervals of the reduced simulation
+    control_every: int = 4  #: Radau intervals per constant-jerk control interval (20 jerks per joint)
+    degree: int = 3
+    modes: int = 3  #: natural modes per sampled pose in the Ritz basis
+    smooth_weight: float = 1e-3
+    robust: float = 0.0  #: δ > 0: minimise the mean residual energy of models with all frequencies x (1-δ, 1, 1+δ)
+    #: "gauss-newton" (the default) or "limited-memory" (IPOPT's L-BFGS: the benchmark's reference)
+    hessian: str = "gauss-newton"
+
+    def __post_init__(self):
+        if self.intervals % self.control_every:
+            raise TaperarmError(f"OCP intervals ({self.intervals}) must be a multiple of control_every "
+                                f"({self.control_every})")
+        if not (0.0 <= self.robust < 0.5):
+            raise TaperarmError(f"robust frequency error must be in [0, 0.5), got {self.robust!r}")
+        if self.hessian not in ("gauss-newton", "limited-memory"):
+            raise TaperarmError(f"OCP Hessian must be 'gauss-newton' or 'limited-memory', got {self.hessian!r}")
+    max_iter: int = 3000
+    tol: float = 1e-6
+
+
+@dataclass(eq=False)
+class OcpSolution:
+    motion: JointMotion
+    status: str
+    solve_time_s: float
+    predicted_energy: float  #: E(tm) of the reduced model (J)
+    reference_energy: float  #: E(tm) of the minimum-jerk profile (J)
+    iterations: int
+
+
+# ---------------------------------------------------------------------------------------------- transcription
+#: IPOPT's "acceptable" termination (a point meeting 1e-5 for 5 iterations while the objective changes by
+#: < 1e-6 relative); the profile is judged by the full-model simulation either way.
+_ACCEPTABLE = {"ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 5, "ipopt.acceptable_obj_change_tol": 1e-6}
+
+
+@dataclass(eq=False)
+class _JerkProblem:
+    """The condensed problem of :mod:`taperarm.optimal.shooting`: unknowns x = (jerks of joint 2, of joint 3),
+    linear constraints g = G x (speeds and accelerations at every node and collocation point, the end
+    state), objective p0 E(x) + p1 J(x) with E the reduced model's terminal energy (with ``robust`` = δ > 0:
+    the mean over the models with every frequency x 1-δ, 1, 1+δ — the optimal-control analogue of ZVD/EI
+    shapers) and J the jerk integral.
+
+    Hessian: Gauss-Newton.  E = ½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η is a sum of squares of the end state, so
+    p0 (Dηᵀ Kr Dη + Dη̇ᵀ Mr Dη̇) + 2 p1 h c I (D: the end state's Jacobian in x) is positive semidefinite
+    and exact where the end state is linear in the jerks; the constraints are linear.  (The exact
+    Hessian, forward-over-reverse through the simulation, took 1.8 s per evaluation for sy1 FR.)"""
+
+    grid: shooting.Grid
+    x: ca.MX
+    g: ca.MX
+    lbg: np.ndarray
+    ubg: np.ndarray
+    lbx: np.ndarray
+    ubx: np.ndarray
+    energy: ca.MX
+    jerk_cost: ca.MX
+    hessian: ca.Function  #: (x, p, lam_f, lam_g) -> upper triangle of the Gauss-Newton Hessian
+    hessian_jerk: ca.Function  #: the same without the energy term (p0 = 0)
+
+    @classmethod
+    def build(cls, red, start, move, tm, limits: Limits, settings: OcpSettings) -> "_JerkProblem":
+        N, c = settings.intervals, settings.control_every
+        grid = shooting.Grid(tm, N, c, settings.degree)
+        Nc = grid.controls
+        x = ca.MX.sym("jerk", 2 * Nc)
+        jerks = ca.horzcat(x[:Nc], x[Nc:]).T
+        t = np.concatenate([grid.nodes(), grid.collocation_times().ravel()])
+        K = shooting.kinematic_map(grid, t)
+        Kend = shooting.kinematic_map(grid, [tm])[:, 0, :]  # (3, Nc)
+        jerk = np.asarray(limits.jerk if limits.jerk is not None else (np.inf, np.inf), float)
+        lbx = np.concatenate([np.full(Nc, -jerk[0]), np.full(Nc, -jerk[1])])
+        rows, lo, hi = [], [], []
+        for q in (0, 1):  # joint 2, joint 3 (relative rotation)
+            speed, accel = LIMIT_MARGIN * limits.speed[q], LIMIT_MARGIN * limits.accel[q]
+            if speed == 0 or accel == 0:  # a joint held still: its jerks are zero
+                if move[q] != 0:
+                    raise TaperarmError(f"joint {q + 2} must move {np.rad2deg(move[q]):g} deg but its speed or "
+                                        "acceleration limit is 0")
+                lbx[q * Nc:(q + 1) * Nc] = 0.0
+                continue
+            for A, bound in ((K[1], speed), (K[2], accel)):
+                rows.append(_on_joint(A, q))
+                lo.append(np.full(t.size, -bound))
+                hi.append(np.full(t.size, bound))
+            rows.append(_on_joint(Kend, q))  # rest to rest: φ(tm) = move, ω(tm) = α(tm) = 0
+            lo.append(np.array([move[q], 0.0, 0.0]))
+            hi.append(lo[-1])
+        G = np.vstack(rows)
+        delta = settings.robust
+        models = [red] if delta == 0 else [reduced.with_frequencies_scaled(red, f) for f in (1 - delta, 1.0, 1 + delta)]
+        Mt = ca.DM(reduced.combine(red.mass, reduced.trig(red.phi_target)))
+        energy, H_energy = 0, 0
+        for m in models:  # the mean terminal energy over the models, and its Gauss-Newton Hessian
+            eta, etad = shooting.elastic_end_state(m, grid, float(start[1]), jerks)
+            energy = energy + reduced.terminal_energy(m, eta, etad, lib=ca) / len(models)
+            D_eta, D_rate = ca.jacobian(eta, x), ca.jacobian(etad, x)
+            H_energy = H_energy + (ca.mtimes([D_eta.T, ca.DM(m.stiffness), D_eta])
+                                   + ca.mtimes([D_rate.T, Mt, D_rate])) / len(models)
+        jerk_cost = grid.h * c * ca.sumsqr(x)
+        p, lam_f, lam_g = ca.MX.sym("p", 2), ca.MX.sym("lam_f"), ca.MX.sym("lam_g", G.shape[0])
+        H_jerk = 2 * grid.h * c * ca.DM.eye(2 * Nc)
+        hessians = [ca.Function(name, [x, p, lam_f, lam_g], [ca.triu(lam_f * (H + p[1] * H_jerk))])
+                    for name, H in (("gauss_newton_hessian", p[0] * H_energy), ("jerk_hessian", 0))]
+        return cls(grid, x, ca.mtimes(ca.DM(G), x), np.concatenate(lo), np.concatenate(hi), lbx, np.abs(lbx),
+                   energy, jerk_cost, *hessians)
+
+    def solve(self, weights, x0, settings: OcpSettings, name: str):
+        """Minimise weights[0] E + weights[1] J from x0 (weights[0] = 0: J alone, a QP)."""
+        params = ca.MX.sym("p", 2)
+        f = params[1] * self.jerk_cost + (params[0] * self.energy if weights[0] else 0)
+        prob = {"x": self.x, "f": f, "g": self.g, "p": params}
+        opts = {"print_time": False, "ipopt.print_level": int(os.environ.get("TAPERARM_IPOPT_PRINT", "0")),
+                "ipopt.sb": "yes", "ipopt.max_iter": settings.max_iter, "ipopt.tol": settings.tol,
+                "ipopt.bound_relax_factor": 0.0, **_ACCEPTABLE}
+        if settings.hessian == "limited-memory" and weights[0]:
+            opts["ipopt.hessian_approximation"] = "limited-memory"
+        else:
+            opts["hess_lag"] = self.hessian if weights[0] else self.hessian_jerk  # the QP: no simulation Jacobian
+        solver = ca.nlpsol(name, "ipopt", prob, opts)
+        sol = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg, p=list(weights))
+        stats = solver.stats()
+        if os.environ.get("TAPERARM_OCP_DEBUG"):
+            print("ipopt", name, stats["return_status"], stats["iter_count"],
+                  {k: round(v, 3) for k, v in stats.items() if k.startswith("t_wall") and v > 0.01})
+        if not stats["success"]:
+            raise TaperarmError(f"IPOPT failed ({name}): {stats['return_status']}")
+        return np.asarray(sol["x"]).ravel(), stats
+
+    def minimum_jerk(self, settings: OcpSettings):
+        """Stage 1: the minimum-jerk rest-to-rest profile within the limits (a convex QP)."""
+        return self.solve((0.0, 1.0), np.zeros(self.x.shape[0]), settings, "min_jerk")
+
+    def value(self, expr, xv) -> float:
+        return float(ca.Function("value", [self.x], [expr])(xv))
+
+    def motion(self, xv: np.ndarray) -> JointMotion:
+        grid, Nc = self.grid, self.grid.controls
+        J = np.vstack([xv[:Nc], xv[Nc:]])
+        K = shooting.kinematic_map(grid, grid.control_nodes())  # (3, Nc+1, Nc)
+        phi, omega, alpha = (np.stack([K[i] @ J[0], K[i] @ J[1]]) for i in range(3))
+        return motions.piecewise_jerk_motion(grid.control_nodes(), phi, omega, alpha, J, name="optimal")
+
+
+def _on_joint(A: np.ndarray, q: int) -> np.ndarray:
+    """Rows acting on joint q's jerks (columns q Nc .. (q+1) Nc of x)."""
+    out = np.zeros((A.shape[0], 2 * A.shape[1]))
+    out[:, q * A.shape[1]:(q + 1) * A.shape[1]] = A
+    return out
+
+
+def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings = OcpSettings(),
+              red: reduced.ReducedModel | None = None) -> OcpSolution:
+    """Energy-optimal profile for the move ``start`` (θ2, θ3 rel; rad) + ``move`` in ``tm`` seconds.
+
+    Stage 1: the minimum-jerk joint profile, whose residual energy E_ref and jerk integral J_ref scale
+    stage 2: minimise E/E_ref + w J/J_ref from there."""
+    if not (np.isfinite(tm) and tm > 0):
+        raise TaperarmError(f"motion time tm must be > 0 s, got {tm!r}")
+    start = np.asarray(start, float)
+    move = np.asarray(move, float)
+    if red is None:
+        red = reduced.reduce(arm, start[1], start[1] + move[1], settings.modes)
+    t0 = time.perf_counter()
+    prob = _JerkProblem.build(red, start, move, tm, limits, settings)
+    x_mj, st1 = prob.minimum_jerk(settings)
+    J_ref = max(prob.value(prob.jerk_cost, x_mj), 1e-300)
+    E_ref = max(prob.value(prob.energy, x_mj), 1e-300)
+    xv, st2 = prob.solve((1.0 / E_ref, settings.smooth_weight / J_ref), x_mj, settings, "min_energy")
+    elapsed = time.perf_counter() - t0
+    iters = sum(int(s["iter_count"]) for s in (st1, st2))
+    return OcpSolution(prob.motion(xv), st2["return_status"], elapsed, prob.value(prob.energy, xv), E_ref, iters)
+
+
+def reduced_energy_of(red, start, move, tm, limits, settings: OcpSettings = OcpSettings()):
+    """(minimum-jerk motion, E(tm) of the reduced model for it): stage 1 alone (for tests)."""
+    prob = _JerkProblem.build(red, np.asarray(start, float), np.asarray(move, float), tm, limits, settings)
+    x_mj, _ = prob.minimum_jerk(settings)
+    return prob.motion(x_mj), prob.value(prob.energy, x_mj)
+
+
+# ---------------------------------------------------------------------------------------------- baselines
+@dataclass(eq=False)
+class Candidate:
+    """A profile and its full-model simulation."""
+
+    name: str
+    verified: TransientResult
+
+    @property
+    def rms_residual(self) -> float:
+        return self.verified.rms_residual
+
+    @property
+    def peak_speed(self) -> np.ndarray:
+        return np.abs(np.asarray(self.verified.peak_speeds, float))
+
+    @property
+    def peak_accel(self) -> np.ndarray:
+        return np.asarray(self.verified.peak_accels, float)
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.verified.t
+
+    @property
+    def signal(self) -> np.ndarray:
+        return self.verified.signal
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "rms_residual": self.rms_residual,
+                "peak_speed": [float(x) for x in self.peak_speed], "peak_accel": [float(x) for x in self.peak_accel]}
+
+
+def mode1_damping_ratio(arm, f1_hz: float) -> float:
+    """ζ1 of Rayleigh damping C = a M + b K at ω1: a/(2ω1) + b ω1/2."""
+    w = 2 * np.pi * f1_hz
+    return arm.system.rayleigh_alpha / (2 * w) + arm.system.rayleigh_beta * w / 2
+
+
+def baseline_motions(arm, start, move, tm: float, f1_hz: float) -> dict[str, JointMotion]:
+    """Trapezoids k = 1..4 (the deceleration-time rule, where feasible), the 7th-order polynomial, and
+    ZV/ZVD/EI-shaped trapezoids (k = 1 rule on tm shortened by the shaper's duration)."""
+    out: dict[str, JointMotion] = {}
+    for k in (1, 2, 3, 4):
+        try:
+            prof = deceleration_time_profile(tm, f1_hz, k)
+        except TaperarmError:
+            continue
+        out[f"trapezoid_k{k}"] = motions.trapezoid_motion(prof, move, f"trapezoid_k{k}")
+    out["poly7"] = motions.poly7_motion(tm, move)
+    zeta = mode1_damping_ratio(arm, f1_hz)
+    for kind in ("zv", "zvd", "ei"):
+        amps, times = motions.shaper_impulses(kind, f1_hz, zeta)
+        try:
+            prof = deceleration_time_profile(tm - times[-1], f1_hz, 1)
+        except TaperarmError:
+            continue
+        base = motions.trapezoid_motion(prof, move, f"{kind}_base")
+        out[kind] = motions.shaped_motion(base, amps, times, kind)
+    return out
+
+
+def default_limits(baselines: dict[str, JointMotion]) -> Limits:
+    """The largest peak speed and acceleration among the trapezoids, per joint."""
+    traps = [m for n, m in baselines.items() if n.startswith("trapezoid")]
+    if not traps:
+        raise TaperarmError("no feasible trapezoid at this motion time: give --limits explicitly")
+    peaks = [m.peaks(1e-4) for m in traps]
+    speed = np.max([p[0] for p in peaks], axis=0)
+    accel = np.max([p[1] for p in peaks], axis=0)
+    return Limits(tuple(speed), tuple(accel))
+
+
+@dataclass(eq=False)
+class CaseResult:
+    tm: float
+    limits: Limits
+    solution: OcpSolution
+    candidates: list[Candidate] = field(default_factory=list)
+
+    def candidate(self, name: str) -> Candidate:
+        return next(c for c in self.candidates if c.name == name)
+
+    def best_baseline(self) -> Candidate:
+        return min((c for c in self.candidates if c.name != "optimal"), key=lambda c: c.rms_residual)
+
+    def as_dict(self) -> dict:
+        return {"tm": self.tm, "solve_time_s": self.solution.solve_time_s, "solver_status": self.solution.status,
+                "limits": {"speed": list(self.limits.speed), "accel": list(self.limits.accel)},
+                "candidates": [c.as_dict() for c in self.candidates]}
+
+
+def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = None, tres: float = 5.0,
+                  settings: OcpSettings = OcpSettings(), baselines: bool = True, backend: str = "fast") -> CaseResult:
+    """Optimal profile and baselines for one move, every candidate verified with the full model."""
+    start = tuple(float(x) for x in start)
+    move = tuple(float(x) for x in move)
+    target = (start[0] + move[0], start[1] + move[1])
+    f1 = first_natural_frequency(arm, *target)
+    base = baseline_motions(arm, start, move, tm, f1)
+    if limits is None:
+        limits = default_limits(base)
+    sol = solve_ocp(arm, start, move, tm, limits, settings)
+    result = CaseResult(tm, limits, sol)
+    todo = {"optimal": sol.motion, **(base if baselines else {})}
+    for name, m in todo.items():
+        result.candidates.append(Candidate(name, simulate_motion(arm, m, start, tres, backend=backend)))
+    return result
+
+
+def minimum_time(arm, start, move, rms_bound: float, limits: Limits, tm_high: float, tm_low: float | None = None,
+                 tolerance: float = 0.02, tres: float = 5.0, settings: OcpSettings = OcpSettings()) -> tuple[float, CaseResult]:
+    """The shortest tm (to ``tolerance`` s) whose optimal profile, verified with the full model, has a
+    residual RMS <= ``rms_bound`` under ``limits`` (bisection; infeasible OCPs count as failures).
+
+    The lower end defaults to the rigid-body bound: the time a bang-bang acceleration profile needs for the
+    largest move under the speed and acceleration limits."""
+    if not (np.isfinite(rms_bound) and rms_bound > 0):
+        raise TaperarmError(f"RMS bound must be > 0 m/s^2, got {rms_bound!r}")
+    if tm_low is None:
+        tm_low = max(rigid_min_time(m, s, a) for m, s, a in zip(move, limits.speed, limits.accel))
+
+    def ok(tm):
+        try:
+            res = optimize_case(arm, start, move, tm, limits, tres, settings, baselines=False)
+        except TaperarmError:
+            return None
+        return res if res.candidate("optimal").rms_residual <= rms_bound else None
+
+    best = ok(tm_high)
+    if best is None:
+        raise TaperarmError(f"no profile meets RMS <= {rms_bound:g} m/s^2 even at tm = {tm_high:g} s")
+    lo, hi = tm_low, tm_high
+    while hi - lo > tolerance:
+        mid = 0.5 * (lo + hi)
+        res = ok(mid)
+        if res is None:
+            lo = mid
+        else:
+            hi, best = mid, res
+    return hi, best
+
+
+def rigid_min_time(move: float, speed: float, accel: float) -> float:
+    """Shortest time a rigid joint needs for ``move`` rad under speed/acceleration limits (bang-coast-bang)."""
+    move = abs(move)
+    if move == 0:
+        return 0.0
+    if speed <= 0 or accel <= 0:
+        raise TaperarmError("a joint that must move has a zero speed or acceleration limit")
+    t_acc = speed / accel
+    if accel * t_acc**2 >= move:  # never reaches the speed limit
+        return 2 * np.sqrt(move / accel)
+    return 2 * t_acc + (move - accel * t_acc**2) / speed

@@ -1,0 +1,212 @@
+"""Ritz-reduced model of the arm, valid over a whole move (for optimal control).
+
+**Relative coordinates.**  Start from the link-axes equation of :mod:`taperarm.model.link_axes` (q: every node's
+translations in its link's axes, the elbow A in link 1's).  Write each link-2 node's translation as the
+elbow's, seen in link 2's axes, plus a translation relative to the elbow::
+
+    q = T(φ) z,     q_i = R(φ) d_A + w_i  (link-2 nodes i),  q = z elsewhere,
+
+with R(φ) the 2x2 rotation of Eq. 2.12 and d_A the elbow's translation in link 1's axes.  A translation of
+link 2 as a whole strains nothing, so the stiffness in z, K_z = Tᵀ K_h(φ) T, does **not** depend on φ
+(checked to 1e-16, tests/test_optimal.py); all of the pose dependence is in the mass, M_z(φ) = Tᵀ M_h T.
+In plain link axes, by contrast, a mode shape taken at one φ stretches link 2 axially at another φ: a Ritz
+basis of such shapes carries stiff directions (8-9 kHz for sy1's move FR) that made the optimal-control
+problem ill-conditioned.  In z the same basis stays below 0.7 kHz.
+
+**Equation.**  With q̇ = T ż + φ̇ T' z and q̈ = T z̈ + 2 φ̇ T' ż + (φ̈ T' + φ̇² T'') z substituted into the
+link-axes equation and premultiplied by Tᵀ (exact; φ̇ = ω3 - ω2, ω3 and α3 absolute)::
+
+    Mr(φ) η̈ + Σ_m m D_m(φ) η̇ + Σ_m m S_m(φ) η = Σ_m m F_m(φ),     z = X η,
+
+the sums over the monomials m of the joint rates (:data:`VELOCITY`, :data:`POSITION`, :data:`LOAD`), every
+matrix a trigonometric polynomial in φ of degree <= 4 (T is of degree 1, M_h and the rigid-acceleration
+patterns of degree 2 and 1), stored as its exact Fourier coefficients (:func:`fourier_components`).
+
+**Basis** (:func:`ritz_basis`): the first ``modes`` natural modes of (K_z, M_z(φ)) at the start, middle
+and target φ of the move.  f1 changes by ~50% between poses F and R, but in z only the mass depends on φ
+and the span of the low modes hardly changes: for a minimum-jerk FR move the residual energy of the 3-pose
+basis (6 vectors) is 1.010 x the full model's (tests/test_optimal.py) and that of the target's 3 modes
+alone 1.011 (in plain link axes, commit ad2dfe1, a one-pose basis missed it by 68%); the extra poses are
+kept as a margin.
+The vectors are M-orthonormalised at the target, near-dependent ones dropped; the reduced coordinates η
+are the modal coordinates of the reduced problem at the target.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from taperarm.model import link_axes
+from taperarm.model.link_axes import LinkAxesModel, link_axes_model, rigid_coefficients
+
+
+HARMONICS = 4  #: degree of the trigonometric polynomials in φ
+#: the monomials of the joint rates multiplying η̇, η and the load (ω, α of the links, absolute)
+VELOCITY = ("1", "w2", "w3")
+POSITION = ("1", "w2", "w3", "a2", "a3", "w2w2", "w3w3", "w2w3")
+LOAD = ("w2w2", "a2", "w3w3", "a3")
+
+
+def monomials(w2, a2, w3, a3) -> dict:
+    return {"1": 1.0, "w2": w2, "w3": w3, "a2": a2, "a3": a3, "w2w2": w2 * w2, "w3w3": w3 * w3, "w2w3": w2 * w3}
+
+
+@dataclass(frozen=True, eq=False)
+class ReducedModel:
+    basis: np.ndarray  #: X (n, r), relative coordinates z
+    mass: np.ndarray  #: (2H+1, r, r) Fourier components of Mr(φ)
+    velocity: dict  #: monomial -> (2H+1, r, r): D_m
+    position: dict  #: monomial -> (2H+1, r, r): S_m (S_1 = Kr, constant)
+    load: dict  #: monomial -> (2H+1, r): F_m
+    phi_target: float
+
+    @property
+    def size(self) -> int:
+        return self.basis.shape[1]
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        """Kr = Xᵀ K_z X (r, r): the constant component of S_1 (no φ dependence)."""
+        return self.position["1"][0]
+
+
+def trig(phi, lib=np) -> list:
+    """:func:`taperarm.model.link_axes.trig` up to :data:`HARMONICS`."""
+    return link_axes.trig(phi, HARMONICS, lib)
+
+
+def fourier_components(fn, harmonics: int = HARMONICS) -> dict:
+    """Exact Fourier coefficients (in :func:`trig` order, shape (2·harmonics+1, …)) of every array of the
+    dict fn(φ), each a trigonometric polynomial of degree <= ``harmonics``, from 4·harmonics equispaced
+    samples (exact for degree < 2·harmonics)."""
+    N = 4 * harmonics
+    phis = 2 * np.pi * np.arange(N) / N
+    samples = [fn(p) for p in phis]
+    weights = np.stack([np.full(N, 1.0 / N)] + [2.0 / N * f(h * phis) for h in range(1, harmonics + 1)
+                                                for f in (np.cos, np.sin)])
+    return {k: np.tensordot(weights, np.stack([s[k] for s in samples]), axes=1) for k in samples[0]}
+
+
+def combine(X: np.ndarray, basis, lib=np) -> object:
+    """Σ_b basis_b X_b; with ``lib=casadi`` the numpy X_b enter as DM (the basis may be symbolic).
+    Components that are round-off (<= 1e-13 of the largest) are skipped."""
+    scale = np.abs(X).max()
+    out = 0
+    for b, Xb in zip(basis, X):
+        if np.abs(Xb).max() <= 1e-13 * scale:
+            continue
+        out = out + b * (Xb if lib is np else lib.DM(Xb))
+    return out
+
+
+def relative_transform(lax: LinkAxesModel, phi: float, derivative: int = 0) -> np.ndarray:
+    """T(φ) (or its first/second derivative in φ): link-axes q = T z with z the relative coordinates."""
+    n = lax.n
+    T = np.eye(n) if derivative == 0 else np.zeros((n, n))
+    c, s = np.cos(phi), np.sin(phi)
+    R = (np.array([[c, s], [-s, c]]), np.array([[-s, c], [-c, -s]]), np.array([[-c, -s], [s, -c]]))[derivative]
+    elbow = list(lax.pairs1[-1])
+    for u, v in lax.pairs2:
+        T[np.ix_([u, v], elbow)] += R
+    return T
+
+
+def relative_matrices(lax: LinkAxesModel, phi: float) -> tuple[np.ndarray, np.ndarray]:
+    """(K_z, M_z(φ)) = Tᵀ (K_h, M_h) T."""
+    T = relative_transform(lax, phi)
+    return T.T @ lax.stiffness(phi) @ T, T.T @ lax.mass(phi) @ T
+
+
+def ritz_basis(arm, phis, modes: int = 3, drop: float = 1e-9) -> np.ndarray:
+    """X (n, r) in relative coordinates: ``modes`` natural modes at each φ in ``phis`` (last: the target)."""
+    lax = link_axes_model(arm)
+    mats = [relative_matrices(lax, float(p)) for p in phis]
+    Kz, Mt = mats[-1]  # K_z is the same at every φ
+    V = np.hstack([sla.eigh(Kz, M, subset_by_index=[0, modes - 1])[1] for _, M in mats])
+    V = V / np.sqrt(np.einsum("ni,nm,mi->i", V, Mt, V))  # unit M-norm: the drop test compares directions
+    G = V.T @ Mt @ V
+    g, U = np.linalg.eigh(G)
+    keep = g > drop * g.max()
+    W = V @ U[:, keep] / np.sqrt(g[keep])
+    _, Z = sla.eigh(W.T @ Kz @ W, W.T @ Mt @ W)
+    return W @ Z
+
+
+def _projected_terms(lax: LinkAxesModel, X: np.ndarray, phi: float) -> dict:
+    """Every matrix of the reduced equation at one φ (the substitution in the module docstring)."""
+    T, Tp, Tpp = (relative_transform(lax, phi, d) @ X for d in range(3))
+    M, K = lax.mass(phi), lax.stiffness(phi)
+    a, b = lax.rayleigh
+    C = a * M + b * K
+    J1, J2 = lax.generator(1), lax.generator(2)
+    E1, E2 = lax.translations(1), lax.translations(2)
+    MT, CT = T.T @ M, T.T @ C
+    rho = dict(zip(LOAD, _rigid_patterns(lax, phi)))
+    return {
+        "mass": MT @ T,
+        "v:1": CT @ T,
+        "v:w2": 2 * MT @ (J1 @ T - Tp),
+        "v:w3": 2 * MT @ (J2 @ T + Tp),
+        "p:1": T.T @ K @ T,
+        "p:w2": CT @ (J1 @ T - Tp),
+        "p:w3": CT @ (J2 @ T + Tp),
+        "p:a2": MT @ (J1 @ T - Tp),
+        "p:a3": MT @ (J2 @ T + Tp),
+        "p:w2w2": MT @ (-E1 @ T - 2 * J1 @ Tp + Tpp),
+        "p:w3w3": MT @ (-E2 @ T + 2 * J2 @ Tp + Tpp),
+        "p:w2w3": MT @ (2 * (J1 - J2) @ Tp - 2 * Tpp),
+        **{f"f:{m}": -MT @ rho[m] for m in LOAD},
+    }
+
+
+def _rigid_patterns(lax: LinkAxesModel, phi: float):
+    """Rigid nodal accelerations (link axes) per unit ω2², α2, ω3², α3 at φ (the order of :data:`LOAD`):
+    the rigid-acceleration coefficients of :mod:`taperarm.model.link_axes` are linear in those four."""
+    return [lax.patterns.T @ rigid_coefficients(phi, *unit) for unit in np.eye(4)]
+
+
+def reduce(arm, phi_start: float, phi_target: float, modes: int = 3, poses: int = 3) -> ReducedModel:
+    """Reduced model for a move from relative angle ``phi_start`` to ``phi_target`` (rad): ``modes`` modes
+    at each of ``poses`` equispaced relative angles from the start to the target (1: the target alone)."""
+    lax = link_axes_model(arm)
+    phis = np.linspace(phi_start, phi_target, poses) if poses > 1 else np.array([phi_target])
+    X = ritz_basis(arm, list(phis), modes)
+    parts = fourier_components(lambda p: _projected_terms(lax, X, p))
+    return ReducedModel(X, parts["mass"], {m: parts[f"v:{m}"] for m in VELOCITY},
+                        {m: parts[f"p:{m}"] for m in POSITION}, {m: parts[f"f:{m}"] for m in LOAD},
+                        float(phi_target))
+
+
+def with_frequencies_scaled(red: ReducedModel, factor: float) -> ReducedModel:
+    """The same reduced model with every natural frequency times ``factor``: Kr (the η term ``position['1']``)
+    times factor²; mass, gyroscopic terms, damping and loads unchanged (for robust profiles: the model's
+    frequencies known to ±δ)."""
+    return dataclasses.replace(red, position=dict(red.position, **{"1": red.position["1"] * factor**2}))
+
+
+def residual_force(red: ReducedModel, phi, w2, a2, w3, a3, eta, etad, etadd, lib=np):
+    """The reduced equation's residual (zero along solutions); ω3, α3 absolute."""
+    B = trig(phi, lib)
+    mono = monomials(w2, a2, w3, a3)
+    mt = (lambda A, x: lib.mtimes(A, x)) if lib is not np else (lambda A, x: A @ x)
+
+    def field(terms):
+        out = 0
+        for m, A in terms.items():
+            out = out + mono[m] * combine(A, B, lib)
+        return out
+
+    return mt(combine(red.mass, B, lib), etadd) + mt(field(red.velocity), etad) + mt(field(red.position), eta) \
+        - field(red.load)
+
+
+def terminal_energy(red: ReducedModel, eta, etad, lib=np):
+    """½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η at the target pose (links at rest: the full model's elastic energy)."""
+    M = combine(red.mass, trig(red.phi_target, np))
+    K = red.stiffness
+    if lib is np:
+        return 0.5 * etad @ M @ etad + 0.5 * eta @ K @ eta
+    return 0.5 * lib.dot(etad, lib.mtimes(lib.DM(M), etad)) + 0.5 * lib.dot(eta, lib.mtimes(lib.DM(K), eta))

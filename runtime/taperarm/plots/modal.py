@@ -1,0 +1,64 @@
+"""Plots of modal results (matplotlib, Agg backend), written atomically."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from taperarm.modal.analysis import ModalResult
+from taperarm.modal.shapes import deformed_links, normalise_sign, tip_and_nodes_displacement_max
+from taperarm.model.arm import ArmModel
+from .figures import pyplot, save_figure
+
+
+def pose_label(theta2: float, theta3: float) -> str:
+    return f"θ2 = {math.degrees(theta2):g}°, θ3 = {math.degrees(theta3):g}°"
+
+
+def plot_mode_shapes(model: ArmModel, result: ModalResult, path, relative_amplitude: float = 0.15) -> None:
+    """Each mode of ``result`` deformed (scaled so its largest translation is ``relative_amplitude`` times
+    the arm's reach) over the undeformed arm, in the plane."""
+    if result.shapes is None:
+        raise ValueError("mode shapes were not computed")
+    plt = pyplot()
+    count = result.shapes.shape[1]
+    cols = min(count, 3)
+    rows = math.ceil(count / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.8 * rows), squeeze=False)
+    reach = model.system.link1.length + model.system.link2.length
+    for i, ax in enumerate(axes.ravel()):
+        if i >= count:
+            ax.axis("off")
+            continue
+        q = normalise_sign(result.shapes[:, i])
+        scale = relative_amplitude * reach / max(tip_and_nodes_displacement_max(model, q), 1e-300)
+        for k, (under, over) in enumerate(deformed_links(model, result.theta2, result.theta3, q, scale)):
+            ax.plot(under[:, 0], under[:, 1], color="0.6", ls="--", lw=1.5, label="undeformed" if k == 0 else None)
+            ax.plot(over[:, 0], over[:, 1], color="C0", lw=2, label="mode shape" if k == 0 else None)
+        ax.plot([0], [0], "ks", ms=5)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_title(f"mode {i + 1}: {result.frequencies_hz[i]:.4f} Hz", fontsize=10)
+        ax.grid(True, alpha=0.3)
+        if i == 0:
+            ax.legend(fontsize=8, loc="best")
+    fig.suptitle(f"{model.describe()} — mode shapes at {pose_label(result.theta2, result.theta3)}")
+    save_figure(fig, path, dpi=110)
+
+
+def plot_frequency_map(model: ArmModel, theta2: float, theta3_deg: np.ndarray, frequencies: np.ndarray,
+                       path) -> None:
+    """f1, f2, ... against theta3 (deg)."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for k in range(frequencies.shape[1]):
+        ax.plot(theta3_deg, frequencies[:, k], marker="o", ms=3, label=f"f{k + 1}")
+    ax.set_xlabel("θ3, link-2 angle relative to link 1 (deg)")
+    ax.set_ylabel("natural frequency (Hz)")
+    ax.set_xlim(theta3_deg.min(), theta3_deg.max())
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    ax.set_title(f"{model.describe()} — workspace map, θ2 = {math.degrees(theta2):g}° (any θ2 gives the same)",
+                 fontsize=10)
+    save_figure(fig, path, dpi=110)

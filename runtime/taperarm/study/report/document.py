@@ -1,0 +1,184 @@
+"""A Markdown report with a CSV per table and PNG figures, built in a staging directory and moved into place
+only when complete: a failed or interrupted run leaves the previous report (or nothing) — never half of one."""
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+import json
+
+from taperarm.core.errors import TaperarmError
+from taperarm.core.files import check_output_path, new_dir_mode, new_file_mode
+from taperarm.plots.figures import pyplot
+
+
+def fmt(value, digits: int = 4) -> str:
+    """A table cell: numbers to ``digits`` decimals, missing values as an en dash."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "–"
+    if isinstance(value, bool):
+        return str(value)
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return f"{value:.{digits}f}"
+    return str(value)
+
+
+def _formatted(value, spec: str) -> str:
+    """A table cell with a format spec: numbers by ``spec``, text as is, missing/empty/non-finite as –."""
+    if value is None or value == "" or (isinstance(value, float) and not math.isfinite(value)):
+        return "–"
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return format(value, spec)
+    return str(value)
+
+
+class Report:
+    def __init__(self, directory: Path, title: str):
+        self.dir = Path(directory)
+        self.parts: list[str] = [f"# {title}\n"]
+        self.files: list[str] = []
+
+    def text(self, markdown: str) -> None:
+        self.parts.append(markdown.rstrip() + "\n")
+
+    def heading(self, title: str, level: int = 2) -> None:
+        self.parts.append(f"{'#' * level} {title}\n")
+
+    def csv(self, name: str, header: list[str], rows: list[list]) -> str:
+        """``<name>.csv`` with full precision; returns its file name."""
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(header)
+        for r in rows:
+            w.writerow(["" if v is None else (repr(float(v)) if isinstance(v, float) else v) for v in r])
+        self._write(f"{name}.csv", buf.getvalue())
+        return f"{name}.csv"
+
+    def table(self, name: str, header: list[str], rows: list[list], digits: int = 4, caption: str = "",
+              formats: list[str] | None = None) -> None:
+        """A Markdown table in the report and ``<name>.csv`` with full precision.  Cells: :func:`fmt` with
+        ``digits``, or with ``formats`` a format spec per column (``""``: text, left-aligned; missing,
+        empty or non-finite cells: an en dash)."""
+        self.csv(name, header, rows)
+        if formats is None:
+            align = ["---"] + ["---:"] * (len(header) - 1)
+            cells = [[fmt(v, digits) for v in r] for r in rows]
+        else:
+            align = ["---" if not f else "---:" for f in formats]
+            cells = [[_formatted(v, f) for v, f in zip(r, formats)] for r in rows]
+        md = ["| " + " | ".join(header) + " |", "|" + "|".join(align) + "|"]
+        md += ["| " + " | ".join(r) + " |" for r in cells]
+        self.parts.append("\n".join(md) + f"\n\n{caption + ' ' if caption else ''}(CSV: [{name}.csv]({name}.csv))\n")
+
+    def figure(self, name: str, caption: str) -> Path:
+        """Reserve ``<name>.png`` (the caller draws it) and reference it in the report."""
+        self.files.append(f"{name}.png")
+        self.parts.append(f"![{caption}]({name}.png)\n\n*{caption}*\n")
+        return self.dir / f"{name}.png"
+
+    def signal_figure(self, name: str, caption: str, curves, tm: float, title: str) -> None:
+        """A sensor-acceleration figure: one line per (t, signal, label), the stop at ``tm`` dashed."""
+        plt = pyplot()
+        fig, ax = plt.subplots(figsize=(8, 3.2))
+        for t, sig, label in curves:
+            ax.plot(t, sig, lw=0.8, label=label)
+        ax.axvline(tm, color="k", ls="--", lw=1)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("acceleration (m/s²)")
+        ax.set_title(title)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(self.figure(name, caption), dpi=100)
+        plt.close(fig)
+
+    def _write(self, relname: str, text: str) -> None:
+        (self.dir / relname).write_text(text)
+        self.files.append(relname)
+
+    def save(self) -> None:
+        self._write("report.md", "\n".join(self.parts))
+
+
+#: the stamp taperarm writes into every report folder: what it wrote, and whether every item succeeded
+MANIFEST = ".taperarm-report.json"
+
+
+def read_manifest(directory) -> dict | None:
+    """The stamp of a report folder, or None if ``directory`` holds none (or an unreadable one)."""
+
+    try:
+        data = json.loads((Path(directory) / MANIFEST).read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or not isinstance(data.get("files"), list):
+        return None
+    return data
+
+
+def check_output_directory(out) -> dict | None:
+    """Refuse an output that is a file, or a directory holding anything but a report taperarm wrote.
+
+    Allowed: an absent or empty directory (returns None), or a report folder: its stamp (:data:`MANIFEST`)
+    lists every file in it (returns the stamp).  Anything else -- a folder without the stamp, a stamped folder
+    with a file the stamp does not list -- is refused naming what was found, so ``--out .`` can never replace a
+    working directory."""
+
+    out = check_output_path(out, "output directory", directory=True)
+    if not out.is_dir():
+        return None
+    try:
+        found = sorted(p.name for p in out.iterdir())
+    except OSError as exc:
+        raise TaperarmError(f"cannot read output directory {str(out)!r}: {exc.strerror or exc}") from None
+    if not found:
+        return None
+    manifest = read_manifest(out)
+    known = set(manifest["files"]) | {MANIFEST} if manifest else set()
+    foreign = [name for name in found if name not in known]
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
+        what = "holds files taperarm did not write" if manifest else "is not a taperarm report folder"
+        raise TaperarmError(f"output directory {str(out)!r} {what} ({shown}): refusing to replace it "
+                            "(choose a new directory, or a previous report's)")
+    return manifest
+
+
+@contextlib.contextmanager
+def staged_directory(out, manifest: dict | None = None):
+    """Yield an empty staging directory next to ``out``; on success it replaces ``out``.
+
+    ``out`` must pass :func:`check_output_directory` (checked again here, before the first byte is written).
+    ``manifest`` (a dict, e.g. {"complete": bool, "failed": [...]}) is completed with the list of files and
+    written as the folder's stamp, last, so a folder is a report only once everything else is in it."""
+
+    out = Path(out).resolve()
+    check_output_directory(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        yield stage
+        files = sorted(p.name for p in stage.iterdir())
+        stamp = {**(manifest or {}), "files": files}
+        (stage / MANIFEST).write_text(json.dumps(stamp, indent=1) + "\n")
+        for name in files + [MANIFEST]:
+            path = stage / name
+            if path.is_file():
+                os.chmod(path, new_file_mode())
+        os.chmod(stage, new_dir_mode())
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    old = None
+    if out.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+        os.replace(out, old / out.name)
+    os.replace(stage, out)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)

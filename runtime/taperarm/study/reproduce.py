@@ -1,0 +1,280 @@
+"""``taperarm reproduce`` / ``make reproduce``: the whole study in one report.
+
+Sections (settings in ``reproduce.toml``): Tables 5.1-5.3 and the f1 map (:mod:`taperarm.study.report.modal`), the
+thesis errata and their effect (:mod:`taperarm.study.report.errata`), model updating on Exp-1 and Exp-3
+(:mod:`taperarm.study.report.calibration`), Tables 5.10, 5.11, 5.13 with RMS-against-k and signal figures
+(:mod:`taperarm.study.report.transient`, using the calibrated systems), and the optimal profiles against the
+trapezoids and shapers (:mod:`taperarm.study.report.optimal`, when :mod:`taperarm.optimal.problem` is available).
+
+The sections' computations run on a local process pool (``workers``); the optimal-profile cases, the long
+ones, start first on a pool of their own (the minimum-time search, the headline item, at its head).  There is no
+time budget: every item runs to its end, so a loaded machine makes the run slower, never the report shorter.
+
+An item that raises is a FAILED entry of the report and the run is *incomplete*: the report is still written
+(its stamp, :data:`taperarm.study.report.document.MANIFEST`, says ``"complete": false`` and lists the failures), but never
+over a complete report -- then it goes beside it, into ``<out>.incomplete`` -- and :func:`reproduce` returns the
+failures (the command exits 1 unless ``--allow-incomplete``).  Rendering happens in this process, into a
+staging directory that replaces the output only when written in full (:func:`taperarm.study.report.document.staged_directory`).
+Progress on stderr; Ctrl-C stops the workers without their tracebacks.
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+import time
+import tomllib
+from pathlib import Path
+
+from taperarm.core.data import read_toml
+from taperarm.core.errors import TaperarmError
+from taperarm.core.pools import executor, fork_context, quiet_worker, stop
+from taperarm.core.progress import Progress
+from taperarm.study.report.document import Report, check_output_directory, staged_directory
+import taperarm.study.report.calibration as report_calibration
+import taperarm.study.report.errata as report_errata
+import taperarm.study.report.loop as report_loop
+import taperarm.study.report.modal as report_modal
+import taperarm.study.report.transient as report_transient
+
+
+#: the sections without the optimal profiles, in report order: (settings table, title)
+SECTIONS = {"modal": "Tables 5.1–5.3 and the f1 workspace map", "errata": "Thesis errata",
+            "calibration": "Model updating", "transient": "Tables 5.10, 5.11, 5.13",
+            "loop": "The measured-data loop on synthetic records"}
+
+
+def load_config(path=None) -> dict:
+    """The settings: the packaged ``reproduce.toml``, or a file of the same layout (``--config``; a section whose
+    table it leaves out is not computed, e.g. for a quick check of one section)."""
+
+    if path is None:
+        return read_toml("reproduce.toml")
+    try:
+        cfg = tomllib.loads(Path(path).read_text())
+    except OSError as exc:
+        raise TaperarmError(f"cannot read settings {str(path)!r}: {exc.strerror or exc}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise TaperarmError(f"{path}: invalid TOML: {str(exc).splitlines()[0]}") from None
+    unknown = sorted(set(cfg) - set(SECTIONS) - {"optimal"})
+    if unknown:
+        raise TaperarmError(f"{path}: unknown table [{unknown[0]}] (allowed: {', '.join([*SECTIONS, 'optimal'])})")
+    packaged = load_config()
+    for name, section in cfg.items():
+        _check_layout(path, name, section, packaged[name])
+    return cfg
+
+
+def _check_layout(path, where: str, given, packaged) -> None:
+    """Refuse a settings table whose keys differ from the packaged one's: an unknown key, a missing setting
+    (a sub-table may be left out: it is then not computed), or a table where a value belongs (and back)."""
+
+    if isinstance(packaged, list):  # an array of tables ([[calibration]]): every entry like the packaged ones
+        if not isinstance(given, list) or not all(isinstance(x, dict) for x in given):
+            raise TaperarmError(f"{path}: [[{where}]] must be an array of tables")
+        allowed = set().union(*(x.keys() for x in packaged))
+        required = set.intersection(*(set(x) for x in packaged))
+        for i, entry in enumerate(given, 1):
+            for key in sorted(set(entry) - allowed):
+                raise TaperarmError(f"{path}: [[{where}]] entry {i}: unknown key {key!r}")
+            for key in sorted(required - set(entry)):
+                raise TaperarmError(f"{path}: [[{where}]] entry {i}: missing key {key!r}")
+        return
+    if not isinstance(given, dict):
+        raise TaperarmError(f"{path}: {where} must be a table")
+    for key in sorted(set(given) - set(packaged)):
+        raise TaperarmError(f"{path}: [{where}]: unknown key {key!r} (allowed: {', '.join(sorted(packaged))})")
+    for key, value in packaged.items():
+        if key not in given:
+            if not isinstance(value, dict):
+                raise TaperarmError(f"{path}: [{where}]: missing key {key!r}")
+        elif isinstance(value, dict) and key != "settings":
+            _check_layout(path, f"{where}.{key}", given[key], value)
+        elif isinstance(given[key], dict) != isinstance(value, dict):
+            raise TaperarmError(f"{path}: [{where}]: {key!r} must be {'a table' if isinstance(value, dict) else 'a value'}")
+
+
+def _pool(workers: int):
+    return executor(workers) if workers > 1 else None
+
+
+class _Inline:
+    """The executor interface, running each task at submission (workers = 1)."""
+
+    def submit(self, fn, *args):
+        fut = cf.Future()
+        try:
+            fut.set_result(fn(*args))
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # noqa: BLE001 - re-raised by fut.result()
+            fut.set_exception(exc)
+        return fut
+
+    def shutdown(self, *a, **k):
+        pass
+
+
+def _message(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def report_target(out, failed: bool) -> Path:
+    """Where this run's report goes: ``out``; for a run with failures, ``<out>.incomplete`` when ``out`` holds a
+    complete report (which an incomplete run never replaces).  Both are checked before any work."""
+    out = Path(out)
+    manifest = check_output_directory(out)
+    if failed and manifest is not None and manifest.get("complete", False):
+        beside = out.with_name(out.name + ".incomplete")
+        check_output_directory(beside)
+        return beside
+    return out
+
+
+def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: bool = True,
+              config: dict | None = None) -> dict:
+    """Write the report; returns {"seconds", "sections": {name: seconds}, "files", "out" (where it went),
+    "complete", "failed": ["item: message", ...]}.  See the module docstring for incomplete runs."""
+    cfg = load_config() if config is None else config
+    report_target(out, failed=True)  # both possible places, before any work
+    workers = workers or os.cpu_count() or 1
+    t0 = time.perf_counter()
+    opt_mod = None
+    if optimal and "optimal" in cfg:
+        import taperarm.study.report.optimal as opt_mod
+    opt_tasks = opt_mod.tasks(cfg["optimal"]) if opt_mod else []
+    opt_pool = _optimal_pool(workers) if opt_tasks else None
+    pool = _pool(workers) or _Inline()
+    timings: dict = {}
+    failed: list[str] = []
+    interrupted = False
+    try:
+        opt_async = [(t, opt_pool.apply_async(opt_mod.compute_case, (t,))) if opt_pool else (t, None)
+                     for t in opt_tasks]
+        futures, started = {}, {}
+
+        def submit(name, fn, *args):
+            started[name] = time.perf_counter()
+            futures[name] = pool.submit(fn, *args)
+
+        if "calibration" in cfg:
+            submit("calibration", report_calibration.compute, cfg["calibration"])
+        if "modal" in cfg:
+            submit("modal", report_modal.compute, cfg["modal"])
+        if "errata" in cfg:
+            submit("errata", report_errata.compute)
+        if "loop" in cfg:
+            submit("loop", report_loop.compute, cfg["loop"])
+        results: dict = {}
+        total = len(futures) + ("transient" in cfg) + len(opt_tasks)
+        with Progress(total, "reproduce", quiet=quiet) as bar:
+            if "transient" in cfg and "calibration" not in cfg:
+                submit("transient", report_transient.compute, cfg["transient"], {})
+            pending = dict(futures)
+            while pending:
+                done, _ = cf.wait(list(pending.values()), return_when=cf.FIRST_COMPLETED)
+                for name in [n for n, f in pending.items() if f in done]:
+                    try:
+                        results[name] = pending.pop(name).result()
+                    except Exception as exc:  # noqa: BLE001 - the report and the summary state the failure
+                        results[name] = exc
+                        failed.append(f"{name}: {_message(exc)}")
+                    timings[name] = time.perf_counter() - started[name]
+                    state = "FAILED" if isinstance(results[name], BaseException) else "done"
+                    bar.advance(f"{name} {state} ({timings[name]:.1f} s)")
+                    if name == "calibration" and "transient" in cfg:
+                        if isinstance(results[name], BaseException):
+                            results["transient"] = RuntimeError("not computed: the calibration failed")
+                            failed.append("transient: not computed: the calibration failed")
+                            bar.advance("transient FAILED")
+                            continue
+                        calibrated = report_calibration.calibrated_systems(results["calibration"])
+                        submit("transient", report_transient.compute, cfg["transient"], calibrated)
+                        pending["transient"] = futures["transient"]
+            opt_results = []
+            for task, handle in opt_async:
+                outcome = _optimal_outcome(task, handle, opt_mod)
+                opt_results.append(outcome)
+                label = opt_mod.task_label(task)
+                if isinstance(outcome, BaseException):
+                    failed.append(f"optimal {label}: {_message(outcome)}")
+                bar.advance(f"optimal {label} {'FAILED' if isinstance(outcome, BaseException) else 'done'}")
+        if opt_async:
+            timings["optimal"] = time.perf_counter() - t0
+        t_render = time.perf_counter()
+        target = report_target(out, bool(failed))
+        with staged_directory(target, {"taperarm": _version(), "complete": not failed, "failed": failed}) as stage:
+            report = Report(stage, "taperarm: the study of the thesis, reproduced")
+            report.text(_preamble())
+            if failed:
+                report.text(f"**INCOMPLETE: {len(failed)} item(s) FAILED** — " + "; ".join(f"`{f}`" for f in failed))
+            for name, render in (("modal", report_modal.render), ("errata", report_errata.render),
+                                 ("calibration", report_calibration.render), ("transient", report_transient.render),
+                                 ("loop", report_loop.render)):
+                if name not in cfg:
+                    continue
+                if isinstance(results[name], BaseException):
+                    report.heading(SECTIONS[name])
+                    report.text(f"**FAILED**: `{_message(results[name])}`")
+                else:
+                    render(report, results[name])
+            if opt_mod is not None:
+                opt_mod.render(report, cfg["optimal"], opt_results)
+            else:
+                report.heading("Optimal motion profiles")
+                why = ("`taperarm.optimal.problem` is not installed in this tree." if optimal and "optimal" in cfg
+                       else "left out by --no-optimal." if not optimal else "not in the settings.")
+                report.text("Not in this report: " + why)
+            timings["render"] = time.perf_counter() - t_render
+            seconds = time.perf_counter() - t0
+            report.text(_timings(timings, seconds, workers))
+            report.save()
+            files = list(report.files)
+    except BaseException:
+        interrupted = True  # Ctrl-C or an error: the workers' running tasks are not waited for
+        raise
+    finally:
+        if interrupted and not isinstance(pool, _Inline):
+            stop(pool)
+        else:
+            pool.shutdown(wait=True, cancel_futures=True)
+        if opt_pool is not None:
+            opt_pool.terminate()
+            opt_pool.join()
+    return {"seconds": seconds, "sections": timings, "files": files, "out": str(target), "complete": not failed,
+            "failed": failed}
+
+
+def _optimal_pool(workers: int):
+    """A separate pool for the optimal-profile cases (multiprocessing.Pool: it can be terminated at once)."""
+    return (fork_context() or multiprocessing).Pool(processes=max(1, workers), initializer=quiet_worker)
+
+
+def _optimal_outcome(task, handle, opt_mod):
+    """The case's result, or the exception it raised (reported as FAILED, never hidden)."""
+    try:
+        if handle is None:
+            return opt_mod.compute_case(task)
+        return handle.get()
+    except Exception as exc:  # noqa: BLE001 - the report states the failure
+        return exc
+
+
+def _version() -> str:
+    from taperarm import __version__
+
+    return __version__
+
+
+def _preamble() -> str:
+    from taperarm import __version__
+
+    return (f"Generated by `taperarm reproduce` (taperarm {__version__}); every number below is computed by this "
+            "run, except the columns marked *published* / *thesis*, which are the thesis's printed values "
+            "(`runtime/taperarm/thesis_tables.toml`).  Settings: `runtime/taperarm/reproduce.toml`.")
+
+
+def _timings(timings: dict, seconds: float, workers: int) -> str:
+    parts = ", ".join(f"{k} {v:.1f} s" for k, v in timings.items())
+    return f"\n---\nWall time {seconds:.1f} s on {workers} worker process(es) ({parts})."

@@ -1,0 +1,231 @@
+"""Sweep grids: a TOML file naming a system, a model and the axes of a Cartesian grid.
+
+::
+
+    system = "sy1"              # packaged name, or a path (relative to the grid file)
+    model = "exact"             # stepped | exact
+    thesis = false
+    scheme = "converged"        # time scheme of the rms rows: converged (default) | newmark (the thesis's)
+    outputs = ["f1", "rms"]     # f1: first natural frequency at the target pose; rms: simulate the move
+    tres = 5.0                  # s, residual window
+    # elements = [20, 40]
+
+    [axes]
+    case = ["FF", "FR"]         # thesis moves (cases.toml) ... or explicit poses in degrees:
+    # start = [[0.0, 0.0]]      # (theta2, theta3), theta3 relative to link 1
+    # target = [[90.0, 0.0], [90.0, 170.0]]
+    k = [1, 2, 3, 4]            # tdec = k T1h (Table 2.2)
+    tm = [2.0, 3.0]             # s
+    taper2 = [0.4, 0.5, 0.6]    # design: link 2 tip/root height ratio (root kept)
+    # taper1, thickness (both links' width, m), or any system parameter: m3, kmot2, link2.height_root, ...
+
+Angles in degrees here (SI inside).  Each row of the product is one task; its index in the product (axes in
+the order of the file, the last varying fastest) is the ``row`` column of the results.
+"""
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from taperarm.core.errors import TaperarmError
+from taperarm.core.files import load_toml_file
+from taperarm.core.limits import check_angles, check_cap, check_transient_size
+from taperarm.model.arm import MODELS, parse_element_counts
+from taperarm.model.dofs import DofLayout
+from taperarm.model.system import check_parameter, is_system_path, load_system
+from taperarm.model.system_edit import file_key
+from taperarm.transient.simulation import CASE_NAMES
+
+
+OUTPUTS = ("f1", "rms")
+POSE_AXES = ("case", "start", "target")
+MOTION_AXES = ("k", "tm")
+#: derived design parameters (besides the names and file keys of taperarm.model.system_edit)
+DESIGN_DERIVED = {
+    "taper1": "link 1 tip/root section height ratio (root height kept)",
+    "taper2": "link 2 tip/root section height ratio (root height kept)",
+    "thickness": "section width of both links (m)",
+}
+_TOP = {"system", "model", "thesis", "scheme", "outputs", "tres", "elements", "axes"}
+SCHEMES = ("converged", "newmark")
+
+
+@dataclass(frozen=True)
+class Grid:
+    system: str  #: packaged name or absolute path
+    model: str
+    thesis: bool
+    outputs: tuple[str, ...]
+    tres: float
+    elements: tuple[int, int] | None
+    axes: dict  #: name -> list of values (as in the file; poses as [a, b] lists)
+    source: str = ""
+    scheme: str = "converged"  #: the time scheme of the rms rows (always newmark with ``thesis``)
+
+    @property
+    def design_names(self) -> list[str]:
+        return [n for n in self.axes if n not in POSE_AXES + MOTION_AXES]
+
+    def settings(self) -> dict:
+        return {"system": self.system, "model": self.model, "thesis": self.thesis, "scheme": self.scheme,
+                "outputs": list(self.outputs), "tres": self.tres,
+                "elements": list(self.elements) if self.elements else None}
+
+    def digest(self) -> str:
+        """sha256 of the grid's content: a results file belongs to exactly one grid."""
+        text = json.dumps({"settings": self.settings(), "axes": self.axes}, sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    def base_system(self):
+        """The system the grid names, loaded and validated (its content is part of :meth:`digest`)."""
+
+        return load_system(self.system)
+
+    def check_size(self, system) -> None:
+        """Refuse, before the first row, a grid whose largest transient run exceeds the caps of
+        :mod:`taperarm.core.limits` (largest tm, smallest dt, most elements over the axes)."""
+
+        if "rms" not in self.outputs:
+            return
+        ne = list(self.elements or system.element_counts)
+        for j, name in enumerate(("link1.elements", "link2.elements")):
+            ne[j] = max([ne[j], *self.axes.get(name, [])])
+        dt = min([system.dt, *self.axes.get("newmark.dt", [])])
+        check_transient_size(max(self.axes["tm"]), self.tres, dt, DofLayout(int(ne[0]), int(ne[1])).n_dofs)
+
+    def __len__(self) -> int:
+        return math.prod(len(v) for v in self.axes.values())
+
+    def rows(self):
+        """Dicts {"row": i, axis: value, ...} in product order."""
+        names = list(self.axes)
+        for i, combo in enumerate(itertools.product(*(self.axes[n] for n in names))):
+            yield {"row": i, **dict(zip(names, combo))}
+
+    def columns(self) -> list[str]:
+        cols = ["row"]
+        if "case" in self.axes:
+            cols.append("case")
+        cols += ["start_theta2_deg", "start_theta3_deg", "target_theta2_deg", "target_theta3_deg"]
+        if "rms" in self.outputs:
+            cols += ["k", "tm"]
+        cols += self.design_names
+        cols += ["f1_target_hz", "mass_kg"]
+        if "rms" in self.outputs:
+            cols += ["rms_residual", "time_error_estimate", "peak_speed_2", "peak_speed_3"]
+        return cols + ["status"]
+
+
+def _fail(where, message):
+    raise TaperarmError(f"{where}: {message}")
+
+
+def _numbers(where, name, values, positive=False):
+    if not isinstance(values, list) or not values:
+        _fail(where, f"axes.{name} must be a non-empty list, got {values!r}")
+    out = []
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            _fail(where, f"axes.{name} values must be finite numbers, got {v!r}")
+        if positive and not v > 0:
+            _fail(where, f"axes.{name} values must be > 0, got {v!r}")
+        out.append(float(v))
+    return out
+
+
+def _poses(where, name, values):
+    if not isinstance(values, list) or not values:
+        _fail(where, f"axes.{name} must be a non-empty list of [theta2, theta3] pairs (degrees), got {values!r}")
+    out = []
+    for v in values:
+        if (not isinstance(v, list) or len(v) != 2
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
+            _fail(where, f"axes.{name} entries must be [theta2, theta3] in degrees, got {v!r}")
+        out.append([float(v[0]), float(v[1])])
+    return out
+
+
+def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) -> Grid:
+    """Validate a parsed grid file (see the module docstring)."""
+    unknown = sorted(set(data) - _TOP)
+    if unknown:
+        _fail(where, f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted(_TOP))})")
+    system = data.get("system", "sy1")
+    if not isinstance(system, str):
+        _fail(where, f"system must be a string, got {system!r}")
+    if is_system_path(system) and base is not None and not Path(system).is_absolute():
+        system = str((base / system).resolve())
+    model = data.get("model", "exact")
+    if model not in MODELS:
+        _fail(where, f"model must be one of {', '.join(MODELS)}, got {model!r}")
+    thesis = data.get("thesis", False)
+    if not isinstance(thesis, bool):
+        _fail(where, f"thesis must be true or false, got {thesis!r}")
+    scheme = data.get("scheme", "converged")
+    if scheme not in SCHEMES:
+        _fail(where, f"scheme must be one of {', '.join(SCHEMES)}, got {scheme!r}")
+    if thesis:
+        scheme = "newmark"
+    outputs = data.get("outputs", ["f1", "rms"])
+    if not isinstance(outputs, list) or not outputs or any(o not in OUTPUTS for o in outputs):
+        _fail(where, f"outputs must be a non-empty list of {', '.join(OUTPUTS)}, got {outputs!r}")
+    tres = data.get("tres", 5.0)
+    if isinstance(tres, bool) or not isinstance(tres, (int, float)) or not (math.isfinite(tres) and tres > 0):
+        _fail(where, f"tres must be > 0 s, got {tres!r}")
+    try:
+        elements = parse_element_counts(data.get("elements"))
+    except TaperarmError as exc:
+        _fail(where, str(exc))
+    raw = data.get("axes")
+    if not isinstance(raw, dict) or not raw:
+        _fail(where, "missing table [axes]")
+    axes: dict = {}
+    for name, values in raw.items():
+        if name == "case":
+
+            if not isinstance(values, list) or not values or any(v not in CASE_NAMES for v in values):
+                _fail(where, f"axes.case must be a list of {', '.join(CASE_NAMES)}, got {values!r}")
+            axes[name] = list(values)
+        elif name in ("start", "target"):
+            axes[name] = _poses(where, name, values)
+        elif name in MOTION_AXES:
+            if "rms" not in outputs:
+                _fail(where, f"axes.{name} only matters for the rms output (outputs = {outputs!r})")
+            axes[name] = _numbers(where, name, values, positive=True)
+        elif name in DESIGN_DERIVED:
+            axes[name] = _numbers(where, name, values, positive=True)
+        else:
+            try:
+                table, key = file_key(name)
+            except TaperarmError as exc:
+                _fail(where, f"axes.{name}: {exc}")
+            if not isinstance(values, list) or not values:
+                _fail(where, f"axes.{name} must be a non-empty list, got {values!r}")
+            # exactly the system loader's check of the same key (an integer count stays an integer)
+            axes[name] = [check_parameter(where, table, key, v, f"axes.{name}") for v in values]
+    if "case" in axes and ("start" in axes or "target" in axes):
+        _fail(where, "give either axes.case or axes.start/axes.target, not both")
+    if "case" not in axes and "target" not in axes:
+        _fail(where, "axes need case = [...] or target = [[theta2, theta3], ...] (degrees)")
+    if "target" in axes and "start" not in axes:
+        axes = {"start": [[0.0, 0.0]], **axes}
+    if "rms" in outputs:
+        axes.setdefault("k", [1.0])
+        axes.setdefault("tm", [3.0])
+    rows = math.prod(len(v) for v in axes.values())
+    check_cap("SWEEP_ROWS", rows, f"{where}: rows of the grid ({' x '.join(str(len(v)) for v in axes.values())})")
+    for name in POSE_AXES[1:]:
+        for pose in axes.get(name, []):
+            check_angles(f"{where}: axes.{name}", pose)
+    return Grid(system, model, thesis, tuple(outputs), float(tres), elements, axes, where, scheme)
+
+
+def load_grid(path: str | Path) -> Grid:
+
+    path = Path(path)
+    data = load_toml_file(path, "grid file")
+    return grid_from_dict(data, str(path), path.resolve().parent)

@@ -1,0 +1,109 @@
+"""The standard views of a sweep's results, each drawn when the results vary along its axes:
+
+* ``<prefix>_rms.png`` — residual RMS against k, one line per tm, one panel per move (Figs. 5.21-5.22);
+* ``<prefix>_f1map.png`` — f1 at the target pose against its theta3 (the workspace map);
+* ``<prefix>_f1mass.png`` — f1 against the arm's mass over the design rows (e.g. a taper sweep), per target pose.
+"""
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from taperarm.core.errors import TaperarmError
+from taperarm.plots.figures import pyplot, save_figure
+from .grid import DESIGN_DERIVED
+
+
+_FIXED = {"row", "case", "start_theta2_deg", "start_theta3_deg", "target_theta2_deg", "target_theta3_deg", "k", "tm",
+          "f1_target_hz", "mass_kg", "rms_residual", "peak_speed_2", "peak_speed_3", "status"}
+
+
+def _move_label(r) -> str:
+    if "case" in r and isinstance(r["case"], str):
+        return r["case"]
+    return (f"({r['start_theta2_deg']:g}, {r['start_theta3_deg']:g}) -> "
+            f"({r['target_theta2_deg']:g}, {r['target_theta3_deg']:g}) deg")
+
+
+def _save(fig, path: Path, plt) -> Path:
+    save_figure(fig, path)
+    return path
+
+
+def plot_views(rows: list[dict], prefix) -> list[Path]:
+    """Write the views the rows support; returns the files written."""
+    ok = [r for r in rows if r.get("status") == "ok"]
+    if not ok:
+        raise TaperarmError("no finished rows with status ok to plot")
+    plt = pyplot()
+    prefix = Path(prefix)
+    stem = prefix.with_suffix("") if prefix.suffix == ".png" else prefix
+    written = []
+    design = [c for c in ok[0] if c not in _FIXED]
+    if "rms_residual" in ok[0] and len({r["k"] for r in ok}) > 1:
+        groups = defaultdict(list)
+        for r in ok:
+            groups[(_move_label(r), tuple(r[d] for d in design))].append(r)
+        keys = sorted(groups)[:6]
+        cols = min(3, len(keys))
+        nrows = -(-len(keys) // cols)
+        fig, axes = plt.subplots(nrows, cols, figsize=(4.2 * cols, 3.4 * nrows), squeeze=False)
+        for ax in axes.ravel()[len(keys):]:
+            ax.axis("off")
+        for ax, key in zip(axes.ravel(), keys):
+            by_tm = defaultdict(list)
+            for r in groups[key]:
+                by_tm[r["tm"]].append((r["k"], r["rms_residual"]))
+            for tm, pts in sorted(by_tm.items()):
+                pts.sort()
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=f"tm = {tm:g} s")
+            title = key[0] + "".join(f", {d} = {v:g}" for d, v in zip(design, key[1]))
+            ax.set_title(title, fontsize=9)
+            ax.set_xlabel("k (tdec = k T1h)")
+            ax.set_ylabel("RMS residual (m/s$^2$)")
+            ax.legend(fontsize=8)
+        written.append(_save(fig, stem.with_name(stem.name + "_rms.png"), plt))
+    if len({r["target_theta3_deg"] for r in ok}) >= 5:  # a map needs more than the thesis's three poses
+        fig, ax = plt.subplots(figsize=(7, 4))
+        groups = defaultdict(dict)
+        for r in ok:
+            groups[tuple(r[d] for d in design)][r["target_theta3_deg"]] = r["f1_target_hz"]
+        for key, pts in sorted(groups.items())[:8]:
+            th = np.array(sorted(pts))
+            label = ", ".join(f"{d} = {v:g}" for d, v in zip(design, key)) or None
+            ax.plot(th, [pts[t] for t in th], marker="o", ms=3, label=label)
+        ax.set_xlabel("θ3 of the target pose (deg)")
+        ax.set_ylabel("f1 (Hz)")
+        ax.grid(True, alpha=0.3)
+        if design:
+            ax.legend(fontsize=8)
+        written.append(_save(fig, stem.with_name(stem.name + "_f1map.png"), plt))
+    if design and len({tuple(r[d] for d in design) for r in ok}) > 1:
+        # one line per target pose and combination of the other design values, tracing the first design axis
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        lines = defaultdict(dict)
+        for r in ok:
+            key = (r["target_theta3_deg"], tuple(r[d] for d in design[1:]))
+            lines[key][r[design[0]]] = (r["mass_kg"], r["f1_target_hz"])
+        poses = sorted({k[0] for k in lines})[:6]
+        styles = ["-", "--", ":", "-."]
+        others = sorted({k[1] for k in lines})
+        for (th3, rest), pts in sorted(lines.items()):
+            if th3 not in poses:
+                continue
+            vals = [pts[v] for v in sorted(pts)]
+            label = f"target θ3 = {th3:g}°" + "".join(f", {d} = {v:g}" for d, v in zip(design[1:], rest))
+            ax.plot([v[0] for v in vals], [v[1] for v in vals], marker="o", ms=3, color=f"C{poses.index(th3)}",
+                    ls=styles[others.index(rest) % len(styles)], label=label)
+        ax.set_title(f"design sweep along {design[0]} ({DESIGN_DERIVED.get(design[0], 'system parameter')})",
+                     fontsize=9)
+        ax.set_xlabel("arm mass, links + point masses (kg)")
+        ax.set_ylabel("f1 (Hz)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+        written.append(_save(fig, stem.with_name(stem.name + "_f1mass.png"), plt))
+    if not written:
+        raise TaperarmError("the results vary along no axis of a standard view (k, target theta3, design)")
+    return written

@@ -1,0 +1,182 @@
+"""Results of a sweep, streamed as rows finish and resumable after a kill.
+
+* ``.csv``: each finished row is appended to the output file itself as one complete line (one ``write`` of the
+  whole line, flushed and fsync'ed), so a killed sweep leaves every finished row readable; a partial last line
+  (a kill in the middle of a write) is cut off at the restart.
+* ``.parquet``: Parquet files are only valid once their footer is written, so rows stream into a journal
+  ``<out>.partial.csv`` (as above) and the Parquet file is written atomically (:mod:`taperarm.core.files`) from it when
+  the sweep completes; the journal is then removed.
+
+Next to the output, ``<out>.sweep.json`` records the digests of the grid (settings and axes) and of the resolved
+system's content, the taperarm version and the columns: restarting with all of them the same skips the rows
+already present; a different grid, an edited system file or another taperarm version is refused naming which
+changed (one line, no file touched), since the rows present would not be the rows this run computes.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import numbers
+import os
+from pathlib import Path
+import hashlib
+
+from taperarm.core.errors import TaperarmError
+from taperarm.core.files import atomic_path, write_text_atomic
+from taperarm.model.system_edit import system_to_dict
+
+
+FORMATS = (".csv", ".parquet")
+
+
+def _format_value(v) -> str:
+    if isinstance(v, numbers.Integral) and not isinstance(v, bool):
+        return str(int(v))
+    if isinstance(v, numbers.Real) and not isinstance(v, bool):
+        return "nan" if math.isnan(v) else repr(float(v))
+    return str(v)
+
+
+def _parse_value(text: str):
+    for conv in (int, float):
+        try:
+            return conv(text)
+        except ValueError:
+            pass
+    return text
+
+
+def read_csv_rows(path: Path) -> list[dict]:
+    with open(path, newline="") as fh:
+        return [{k: _parse_value(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+
+
+def read_results(path) -> list[dict]:
+    """Rows of a results file (.csv or .parquet) as dicts."""
+    path = Path(path)
+    if not path.is_file():
+        raise TaperarmError(f"results file not found: {path}")
+    if path.suffix == ".parquet":
+        try:
+            import pyarrow.parquet as pq
+        except ImportError:
+            raise TaperarmError("reading .parquet needs pyarrow: pip install 'taperarm[sweep]'") from None
+        return pq.read_table(path).to_pylist()
+    return read_csv_rows(path)
+
+
+class _CsvAppender:
+    def __init__(self, path: Path, columns: list[str]):
+        self.path, self.columns = path, columns
+        if path.exists():
+            self._cut_partial_line()
+            with open(path, newline="") as fh:
+                header = next(csv.reader(fh), None)
+            if header is not None and header != columns:
+                raise TaperarmError(f"{path}: columns differ from this grid's; remove it or choose another --out")
+            if header is None:
+                path.unlink()
+        self.fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        if os.fstat(self.fd).st_size == 0:
+            self._write(columns)
+
+    def _cut_partial_line(self) -> None:
+        data = self.path.read_bytes()
+        if data and not data.endswith(b"\n"):
+            with open(self.path, "r+b") as fh:
+                fh.truncate(data.rfind(b"\n") + 1)
+
+    def _write(self, values) -> None:
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator="\n").writerow(values)
+        os.write(self.fd, buf.getvalue().encode())
+        os.fsync(self.fd)
+
+    def done_rows(self) -> set[int]:
+        return {int(r["row"]) for r in read_csv_rows(self.path)}
+
+    def append(self, row: dict) -> None:
+        self._write([_format_value(row[c]) for c in self.columns])
+
+    def close(self) -> None:
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = None
+
+
+def system_digest(system) -> str:
+    """sha256 of a system's content (every value, as the model reads it): a results file belongs to one."""
+
+
+    return hashlib.sha256(json.dumps(system_to_dict(system), sort_keys=True).encode()).hexdigest()
+
+
+class ResultStore:
+    """``store = ResultStore(out, grid)``; ``store.done`` (row indices present); ``store.append(row)``;
+    ``store.finish()`` when every row is in (writes the Parquet file); ``store.close()``."""
+
+    def __init__(self, out, grid, system):
+        self.out = Path(out)
+        if self.out.suffix not in FORMATS:
+            raise TaperarmError(f"results file must end in .csv or .parquet, got {str(out)!r}")
+        if self.out.suffix == ".parquet":
+            try:
+                import pyarrow  # noqa: F401
+            except ImportError:
+                raise TaperarmError("writing .parquet needs pyarrow: pip install 'taperarm[sweep]' (or use .csv)") \
+                    from None
+        self.columns = grid.columns()
+        self.meta_path = self.out.with_name(self.out.name + ".sweep.json")
+        from taperarm import __version__
+
+        meta = {"grid_sha256": grid.digest(), "system_sha256": system_digest(system), "taperarm": __version__,
+                "grid": grid.source, "system": system.source, "rows": len(grid), "columns": self.columns}
+        if self.meta_path.exists():
+            try:
+                old = json.loads(self.meta_path.read_text())
+            except (OSError, ValueError):
+                raise TaperarmError(f"{self.meta_path}: unreadable; remove it with {self.out} or choose another "
+                                    "--out") from None
+            for key, what in (("grid_sha256", f"another grid ({old.get('grid')})"),
+                              ("system_sha256", f"another content of the system {old.get('system') or grid.system} "
+                                                "(the system file changed since)"),
+                              ("taperarm", f"taperarm {old.get('taperarm') or 'of an earlier version'}, this is "
+                                           f"{__version__}")):
+                if old.get(key) != meta[key]:
+                    raise TaperarmError(f"{self.out} holds the results of {what}: its rows would not be this "
+                                        "run's; remove it or choose another --out")
+        elif self.out.exists():
+            raise TaperarmError(f"{self.out} exists but was not written by taperarm sweep; choose another --out")
+        self.out.parent.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(self.meta_path, json.dumps(meta, indent=1) + "\n")
+        self.journal = self.out if self.out.suffix == ".csv" else self.out.with_name(self.out.name + ".partial.csv")
+        if self.out.suffix == ".parquet" and self.out.exists():  # complete: written only at the end
+            self.done = {int(r["row"]) for r in read_results(self.out)}
+            self._appender = None
+        else:
+            self._appender = _CsvAppender(self.journal, self.columns)
+            self.done = self._appender.done_rows()
+
+    def append(self, row: dict) -> None:
+        self._appender.append(row)
+        self.done.add(int(row["row"]))
+
+    def finish(self) -> None:
+        """All rows are in: for Parquet, write the file (rows in grid order) and drop the journal."""
+        if self.out.suffix != ".parquet" or self._appender is None:
+            return
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        rows = sorted(read_csv_rows(self.journal), key=lambda r: int(r["row"]))
+        table = pa.table({c: [r[c] if c != "status" else str(r[c]) for r in rows] for c in self.columns})
+        with atomic_path(self.out) as tmp:
+            pq.write_table(table, tmp)
+        self.close()
+        self.journal.unlink()
+
+    def close(self) -> None:
+        if self._appender is not None:
+            self._appender.close()

@@ -1,0 +1,212 @@
+"""The time-converged motion phase of the default mode: M(t) u'' + C(t) u' + K(t) u = f(t) on [0, tm].
+
+The thesis scheme (Newmark with numerical damping, a fixed step, samples that fall on the switching
+instants of the trapezoid) is first order and flips with the last bit of a time.  Here instead:
+
+* **Steps that land on every switching instant.**  Each smooth piece of the joint motion
+  (:meth:`taperarm.transient.motions.JointMotion.pieces`: the trapezoid's phases, the knots of a piecewise-jerk or
+  sampled profile) gets ``n = ceil(T / h)`` equal steps (at least one), so no step straddles a kink, and the loads are
+  evaluated with the piece's own formulas (the limits from inside the piece).  At a switching instant the
+  state (u, u') is continuous and the acceleration jumps with the load: ``u''+ = u''- + M^-1 (f+ - f-)``.
+* **A second-order scheme without numerical damping**: Newmark's average acceleration (gamma = 0, the
+  trapezoidal rule), on the compiled link-axes step loop of :mod:`taperarm.transient.newmark_fast`.  Its error has an
+  expansion in even powers of the step, so
+* **Richardson extrapolation** of the state at tm from the steps h/2 and h/4, ``x = (4 x_h/4 - x_h/2) / 3``,
+  removes the h^2 term.  The same extrapolation from the steps h and h/2 gives a second value; their
+  difference in the RMS is the reported error estimate (the error of the coarser of the two, so a
+  conservative bound for the reported one).
+* **Extended precision** in the step loop (:mod:`taperarm.transient.newmark_fast`): the residual of a move is what is
+  left after large responses cancel, and the double-precision round-off of thousands of steps would reach
+  1e-9 of it.
+
+The residual phase after tm is not stepped at all (:mod:`taperarm.transient.free_vibration`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import newmark_fast
+from .kinematics import RigidMotion
+from .loads import link_axes_inertia_loads, link_axes_to_global, rotate_node_pairs
+from .motions import JointMotion, rigid_motion_from
+from .newmark import NewmarkCoefficients, NewmarkHistory, integrate_reference
+
+
+#: the scheme of the default mode: Newmark's average acceleration (no numerical damping)
+GAMMA = 0.0
+
+#: a piece of length T gets ceil(T / h - SLACK) steps, so that a length within round-off of a multiple of h
+#: does not get an extra step from its last bit
+SLACK = 1e-6
+
+
+def step_counts(lengths: np.ndarray, h: float, refine: int = 1) -> np.ndarray:
+    """The equal steps of each piece: ``refine * max(1, ceil(T / h))`` for a piece of length T (``refine`` =
+    1, 2, 4 halves every step of every piece, also of pieces shorter than h: the grids are nested)."""
+    return refine * np.maximum(1, np.ceil(np.asarray(lengths) / h - SLACK).astype(int))
+
+
+def _coefficients(dt: float) -> NewmarkCoefficients:
+    """Newmark coefficients of a step; the step is rounded to 12 digits so that the pieces of equal length
+    share one factorisation (a change of 1e-12 relative in a step, far below the scheme's error)."""
+    return NewmarkCoefficients(GAMMA, float(f"{dt:.12g}"))
+
+
+@dataclass(frozen=True, eq=False)
+class MotionPhase:
+    """The integrated motion phase: samples (one per step time; at a switching instant the limits from
+    the left), their rigid motion and recorded history (global axes), and the final state at tm."""
+
+    t: np.ndarray
+    rigid: RigidMotion
+    history: NewmarkHistory
+    u_end: np.ndarray  #: (n,) global axes
+    v_end: np.ndarray
+    f_end: np.ndarray  #: (n,) the load at tm (the limit from the left), global axes
+    f_rate: np.ndarray  #: (n,) its rate there (:func:`_load_rate`)
+
+
+def _to_global(model, x_link: np.ndarray, rigid: RigidMotion, i: int) -> np.ndarray:
+    return link_axes_to_global(model, x_link[None, :], rigid.theta2[i:i + 1], rigid.theta3[i:i + 1])[0]
+
+
+def _groups(lengths: np.ndarray, steps: np.ndarray) -> list[tuple[int, int]]:
+    """Runs [p0, p1) of consecutive pieces with the same step (to 1e-12 relative): one step loop each."""
+    out, p0 = [], 0
+    for p in range(1, lengths.size + 1):
+        if p == lengths.size or abs(steps[p] - steps[p0]) > 1e-12 * steps[p0]:
+            out.append((p0, p))
+            p0 = p
+    return out
+
+
+def integrate_motion(model, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
+                     backend: str = "fast", refine: int = 1) -> MotionPhase:
+    """Integrate the motion phase with steps of at most ``h / refine`` landing on every breakpoint of
+    ``motion`` (:func:`step_counts`; see the module docstring), from rest with the consistent initial
+    acceleration ``M^-1 f(0)``.  Consecutive pieces of equal step run in one step loop, the acceleration
+    jumping at their breakpoints (``M^-1 (f+ - f-)``, solved for all of them at once).
+    ``backend="reference"`` steps with the dense oracle of :mod:`taperarm.transient.newmark` instead."""
+
+    n = model.n_dofs
+    dofs = np.asarray(dofs, int)
+    edges = np.array([0.0, *motion.breakpoints, motion.tm])
+    lengths = np.diff(edges)
+    counts = step_counts(lengths, h, refine)
+    steps = lengths / counts
+    mplan = newmark_fast.mass_plan(model)
+    perm = mplan.perm
+    ts, rigids, records = [], [], []
+    state = None  # (u, v, a) permuted link axes at the current group's start
+    f_prev = None  # the load at the end of the previous group (link axes, global DOF order)
+    for g, (p0, p1) in enumerate(_groups(lengths, steps)):
+        # the group's grid: every piece's steps; a breakpoint's sample holds the limit from the left
+        t = np.concatenate([edges[p] + lengths[p] * (np.arange(counts[p]) / counts[p]) for p in range(p0, p1)]
+                           + [edges[p1:p1 + 1]])
+        owner = np.concatenate([[p0], np.repeat(np.arange(p0, p1), counts[p0:p1])])  # the piece of (t[i-1], t[i]]
+        grid = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, owner), start, t)
+        F = link_axes_inertia_loads(model, grid)
+        at = np.cumsum(counts[p0:p1 - 1])  # sample indices of the group's inner breakpoints
+        right = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, np.arange(p0 + 1, p1)), start, t[at])
+        jumps = [F[0] if f_prev is None else F[0] - f_prev, *(link_axes_inertia_loads(model, right) - F[at])]
+        phi = grid.relative_angle
+        at_jumps = np.concatenate([phi[:1], phi[at]])
+        da = newmark_fast.bordered_solve(mplan, np.cos(at_jumps), np.sin(at_jumps), np.array(jumps)[:, perm])
+        state = (np.zeros(n), np.zeros(n), da[0]) if state is None else (state[0], state[1], state[2] + da[0])
+        coeffs = _coefficients(steps[p0])
+        if backend == "reference":
+            hist, state = _reference_steps(model, grid, F, coeffs, state, perm, dofs, at, da[1:])
+        else:
+            plan = newmark_fast.plan_for(model, coeffs)
+            rec = newmark_fast.recording_for(plan, model, dofs)
+            U, V, A, state = newmark_fast.run_steps(model, plan, grid.theta2, grid.theta3, F, state, rec.rec,
+                                                    jumps=(at, da[1:]))
+            hist = newmark_fast.from_link_axes(rec, (U, V, A), grid.theta2, grid.theta3)
+        f_prev = F[-1]
+        keep = slice(0 if g == 0 else 1, None)  # a group's first sample is the previous group's last
+        ts.append(t[keep])
+        rigids.append(grid.at(keep))
+        records.append(NewmarkHistory(dofs, hist.u[keep], hist.v[keep], hist.a[keep]))
+    j = t.size - 1
+    u_end, v_end = (_to_global(model, _unpermute(x, perm), grid, j) for x in state[:2])
+    f_end = _to_global(model, F[j], grid, j)
+    f_rate = _load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1])
+    history = NewmarkHistory(dofs, *(np.concatenate([getattr(r, f) for r in records]) for f in ("u", "v", "a")))
+    return MotionPhase(np.concatenate(ts), RigidMotion.concatenate(rigids), history, u_end, v_end, f_end, f_rate)
+
+
+#: the load rate at tm is the central difference of the last piece's own formulas over +-RATE_STEP of its length
+#: (second order: 1e-6 relative truncation, far from round-off)
+RATE_STEP = 1e-3
+
+
+def _load_rate(model, motion: JointMotion, start, piece: int, t: float, delta: float) -> np.ndarray:
+    """df/dt (global axes) at ``t`` from piece ``piece``'s formulas (valid beyond its ends)."""
+    times = np.array([t - delta, t + delta])
+    rigid = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, np.full(2, piece)), start, times)
+    f = link_axes_to_global(model, link_axes_inertia_loads(model, rigid), rigid.theta2, rigid.theta3)
+    return (f[1] - f[0]) / (2 * delta)
+
+
+def _unpermute(x: np.ndarray, perm: np.ndarray) -> np.ndarray:
+    out = np.empty_like(x)
+    out[perm] = x
+    return out
+
+
+def _reference_steps(model, rigid: RigidMotion, F: np.ndarray, coeffs: NewmarkCoefficients, state, perm, dofs,
+                     at: np.ndarray, da: np.ndarray):
+    """The dense oracle over one group, stepping between its breakpoints (the acceleration jumps there)."""
+    def glob(x_perm, i):
+        return _to_global(model, _unpermute(x_perm, perm), rigid, i)
+
+    def link(x_global, i):
+        return rotate_node_pairs(model, x_global[None, :], rigid.theta2[i:i + 1], rigid.theta3[i:i + 1])[0][perm]
+
+    bounds = [0, *at.tolist(), rigid.t.size - 1]
+    u, v, a = (glob(x, 0) for x in state)
+    parts = []
+    for k, (i0, i1) in enumerate(zip(bounds[:-1], bounds[1:])):
+        sl = slice(i0, i1 + 1)
+        if k > 0:
+            a = a + glob(da[k - 1], i0)
+        hist = integrate_reference(model, (rigid.theta2[sl], rigid.relative_angle[sl]),
+                                   link_axes_to_global(model, F[sl], rigid.theta2[sl], rigid.theta3[sl]), coeffs,
+                                   a, None, u_initial=u, v_initial=v)
+        u, v, a = hist.u[-1], hist.v[-1], hist.a[-1]
+        parts.append(hist if k == 0 else NewmarkHistory(hist.dofs, hist.u[1:], hist.v[1:], hist.a[1:]))
+    out = NewmarkHistory(dofs, *(np.concatenate([getattr(p, f)[:, dofs] for p in parts]) for f in ("u", "v", "a")))
+    last = rigid.t.size - 1
+    return out, tuple(link(x, last) for x in (u, v, a))
+
+
+@dataclass(frozen=True, eq=False)
+class ConvergedMotion:
+    """The motion phase at the steps h, h/2 and h/4 and the extrapolated states at tm."""
+
+    fine: MotionPhase  #: the h/4 run (its samples are the reported history of the motion phase)
+    u_end: np.ndarray  #: extrapolated from h/2 and h/4, (4 x_h/4 - x_h/2) / 3, global axes
+    v_end: np.ndarray
+    u_check: np.ndarray  #: extrapolated from h and h/2: the error estimate is the difference it makes
+    v_check: np.ndarray
+
+
+def _extrapolate(fine: np.ndarray, coarse: np.ndarray) -> np.ndarray:
+    return (4 * fine - coarse) / 3
+
+
+def converged_motion(model, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
+                     backend: str = "fast", progress=None) -> ConvergedMotion:
+    """The motion phase at the steps h, h/2, h/4 and the Richardson-extrapolated states (module docstring);
+    every piece's step count doubles from one run to the next, so the three grids are nested.  ``progress``
+    (a :class:`taperarm.core.progress.Progress`) advances after each step size."""
+    runs = []
+    for refine in (1, 2, 4):
+        runs.append(integrate_motion(model, motion, start, h, dofs, backend, refine))
+        if progress is not None:
+            progress.advance(f"motion phase at dt/{refine}")
+    (u2, v2), (u1, v1), (u0, v0) = ((r.u_end, r.v_end) for r in runs)
+    return ConvergedMotion(runs[2], _extrapolate(u0, u1), _extrapolate(v0, v1), _extrapolate(u1, u2),
+                           _extrapolate(v1, v2))

@@ -1,0 +1,108 @@
+"""A joint motion exported for a robot controller: every joint's position, velocity, acceleration and jerk
+sampled at the controller's rate, SI units (rad, rad/s, rad/s^2, rad/s^3).
+
+* ``.csv``: one header line with units, one row per controller tick (:data:`CSV_COLUMNS`).
+* ``.json``: a ROS 2 ``trajectory_msgs/msg/JointTrajectory``-shaped document: ``header``, ``joint_names``
+  and ``points`` of positions, velocities, accelerations and ``time_from_start`` {sec, nanosec}.
+
+The joints: ``shoulder`` (θ2, the absolute angle of link 1) and ``elbow`` (θ3, link 2 relative to link 1,
+the elbow motor's angle).  The samples run from t = 0 every 1/rate s; the last one is the stop tm (appended
+when tm is not a tick).  Positions, velocities and accelerations are the motion's own values at the ticks;
+the jerk of a tick is the change of acceleration since the previous tick over the step (the mean jerk of the
+step; 0 at t = 0): a trapezoid's jerk is impulsive, no sample could hold it.  Files are written atomically.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from taperarm.core.errors import TaperarmError
+from taperarm.core.files import write_text_atomic
+from taperarm.core.limits import check_cap
+from .motions import JointMotion
+
+
+JOINT_NAMES = ("shoulder", "elbow")
+CSV_COLUMNS = ("t_s", "shoulder_rad", "elbow_rad", "shoulder_rad_s", "elbow_rad_s", "shoulder_rad_s2",
+               "elbow_rad_s2", "shoulder_rad_s3", "elbow_rad_s3")
+SUFFIXES = (".csv", ".json")
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    t: np.ndarray  #: (N,) s
+    position: np.ndarray  #: (2, N) rad: shoulder θ2, elbow θ3 (relative)
+    velocity: np.ndarray  #: (2, N) rad/s
+    acceleration: np.ndarray  #: (2, N) rad/s^2
+    jerk: np.ndarray  #: (2, N) rad/s^3, the mean over the step ending at the sample
+
+
+def check_rate(rate: float) -> float:
+    """A controller rate (Hz): finite, > 0, and within the profile sample cap for the motion."""
+    if not (math.isfinite(rate) and rate > 0):
+        raise TaperarmError(f"--rate must be a finite number > 0 Hz, got {rate!r}")
+    return float(rate)
+
+
+def sample_trajectory(motion: JointMotion, start: tuple[float, float], rate: float) -> Trajectory:
+    """``motion`` from the pose ``start`` (rad) at the controller ticks k / ``rate`` (plus tm)."""
+    rate = check_rate(rate)
+    check_cap("PROFILE_SAMPLES", motion.tm * rate, f"export samples tm x rate = {motion.tm:g} x {rate:g}")
+    n = int(math.floor(motion.tm * rate * (1 + 1e-12)))
+    t = np.arange(n + 1) / rate
+    if motion.tm - t[-1] > 1e-9 / rate:
+        t = np.append(t, motion.tm)
+    else:
+        t[-1] = motion.tm
+    phi, omega, alpha = motion.sample(t)
+    jerk = np.zeros_like(alpha)
+    jerk[:, 1:] = np.diff(alpha, axis=1) / np.diff(t)
+    return Trajectory(t, np.asarray(start, float)[:, None] + phi, omega, alpha, jerk)
+
+
+def _csv(tr: Trajectory) -> str:
+    data = np.column_stack([tr.t, tr.position.T, tr.velocity.T, tr.acceleration.T, tr.jerk.T])
+    return "\n".join([",".join(CSV_COLUMNS)] + [",".join(f"{x:.17g}" for x in row) for row in data]) + "\n"
+
+
+def _duration(t: float) -> dict:
+    ns = int(round(t * 1e9))
+    return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
+
+
+def _joint_trajectory(tr: Trajectory) -> str:
+    points = [{"positions": tr.position[:, i].tolist(), "velocities": tr.velocity[:, i].tolist(),
+               "accelerations": tr.acceleration[:, i].tolist(), "effort": [],
+               "time_from_start": _duration(float(tr.t[i]))} for i in range(tr.t.size)]
+    return json.dumps({"header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
+                       "joint_names": list(JOINT_NAMES), "points": points}) + "\n"
+
+
+def write_export(path, motion: JointMotion, start: tuple[float, float], rate: float) -> Trajectory:
+    """Sample ``motion`` at ``rate`` and write it to ``path`` (.csv or .json, see the module docstring)."""
+    tr = sample_trajectory(motion, start, rate)
+    text = _joint_trajectory(tr) if str(path).lower().endswith(".json") else _csv(tr)
+    write_text_atomic(path, text)
+    return tr
+
+
+def read_export_csv(path) -> Trajectory:
+    """A ``.csv`` export read back (for replays and checks)."""
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+    if tuple(header) != CSV_COLUMNS:
+        raise TaperarmError(f"{path}: not a taperarm export (header {','.join(header)!r})")
+    d = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2).T
+    return Trajectory(d[0], d[1:3], d[3:5], d[5:7], d[7:9])
+
+
+def add_export_arguments(p) -> None:
+    """``--export`` and ``--rate``, shared by the commands that produce a motion."""
+    p.add_argument("--export", default=None, metavar="TRAJ.csv|TRAJ.json",
+                   help="write the joint trajectory for a controller: CSV with units, or a ROS 2 JointTrajectory "
+                        "JSON (rad, rad/s, rad/s^2; CSV also jerk)")
+    p.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
+                   help="controller rate of --export (Hz, default 1000)")

@@ -1,0 +1,211 @@
+"""Rigid-body inertia loads on the elastic arm (thesis §2.6): the right-hand side f of M u'' + C u' + K u = f.
+
+The arm's elastic displacements u are measured from the rigid configuration, so every mass particle carries
+the d'Alembert load ``-dm * a_rigid`` with the rigid-body acceleration of Eq. 2.17 (:mod:`taperarm.transient.kinematics`).
+
+* Distributed link mass: per element the *consistent* load ``int N^T rho A(x) (-a(x)) dx`` of
+  :func:`taperarm.model.element.inertia_load` (the same shape functions and area law as the mass matrix).  Along a
+  link the rigid acceleration is linear in x, so with its local components at the element's ends,
+  ``a(x) = a_start + (a_end - a_start) x/L``, the load is exact.  It equals ``-M_links @ a_rigid_nodal``.
+* Point masses (as in the mass matrix, :mod:`taperarm.model.assembly`): ``-m2 a_A`` on the elbow (u, v) and
+  ``-ig2 alpha2`` on link 1's elbow rotation; ``-m3 a_B`` on the tip (u, v) and ``-ig3 alpha3`` on the tip
+  rotation.
+
+All functions are vectorised over the time samples of a :class:`~taperarm.transient.kinematics.RigidMotion`: the
+result is ``(n_times, n_dofs)`` in global axes.  The appendix code's own load schemes (``--thesis``) live
+in :mod:`taperarm.thesis.quirks`.
+"""
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from taperarm.model import element
+from taperarm.model.dofs import FIXED, DofLayout
+from .kinematics import RigidMotion, elbow_acceleration, link1_point_acceleration, link2_point_acceleration, to_local
+
+
+def element_load_matrices(elements) -> np.ndarray:
+    """(n_elements, 6, 4): the local inertia load of each element per unit local acceleration components
+    (a0_axial, a0_transverse, a1_axial, a1_transverse) of the field a(x) = a0 + a1 x/L, d'Alembert sign
+    included (the load is ``G @ [a0, a1]`` = ``inertia_load(..., -a0, -a1)``)."""
+    unit = np.eye(4)
+    out = np.empty((elements.count, 6, 4))
+    for e in range(elements.count):
+        args = (elements.rho, elements.A1[e], elements.length[e], elements.alpha[e])
+        for j in range(4):
+            out[e, :, j] = -element.inertia_load(*args, unit[j, :2], unit[j, 2:])
+    return out
+
+
+@functools.lru_cache(maxsize=32)
+def _cached_load_matrices(model) -> np.ndarray:
+    return element_load_matrices(model.elements)
+
+
+def scatter_element_vectors(layout: DofLayout, vectors: np.ndarray) -> np.ndarray:
+    """Sum (n_times, n_elements, 6) global-axes element vectors into (n_times, n_dofs)."""
+    table = layout.element_dof_table()
+    out = np.zeros((vectors.shape[0], layout.n_dofs + 1))
+    idx = np.where(table == FIXED, layout.n_dofs, table)  # fixed DOFs go to a dropped column
+    for j in range(6):
+        np.add.at(out, (slice(None), idx[:, j]), vectors[:, :, j])
+    return out[:, :-1]
+
+
+def element_end_accelerations(model, motion: RigidMotion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Global rigid accelerations (ax, ay) at the start and end of every element, (n_times, n_el) each,
+    and the absolute angle of each element's axis (n_times, n_el)."""
+    el = model.elements
+    l2 = model.system.link1.length
+    on1 = el.link == 1
+    x0, x1 = el.x_start, el.x_start + el.length
+    ax0 = np.empty((motion.t.size, el.count))
+    ay0, ax1, ay1 = (np.empty_like(ax0) for _ in range(3))
+    ax0[:, on1], ay0[:, on1] = link1_point_acceleration(motion, x0[on1])
+    ax1[:, on1], ay1[:, on1] = link1_point_acceleration(motion, x1[on1])
+    ax0[:, ~on1], ay0[:, ~on1] = link2_point_acceleration(motion, l2, x0[~on1])
+    ax1[:, ~on1], ay1[:, ~on1] = link2_point_acceleration(motion, l2, x1[~on1])
+    phi = np.where(on1[None, :], motion.theta2[:, None], motion.theta3[:, None])
+    return (ax0, ay0), (ax1, ay1), phi
+
+
+def distributed_inertia_loads(model, motion: RigidMotion) -> np.ndarray:
+    """Consistent loads of the distributed link mass, (n_times, n_dofs), global axes."""
+    (ax0, ay0), (ax1, ay1), phi = element_end_accelerations(model, motion)
+    p0, q0 = to_local(ax0, ay0, phi)
+    p1, q1 = to_local(ax1, ay1, phi)
+    acc = np.stack([p0, q0, p1 - p0, q1 - q0], axis=-1)  # (nt, nel, 4)
+    local = np.einsum("eja,tea->tej", _cached_load_matrices(model), acc)
+    c, s = np.cos(phi), np.sin(phi)
+    glob = local.copy()
+    for i in (0, 3):  # global = T^T local for each node's (u, v)
+        glob[..., i] = c * local[..., i] - s * local[..., i + 1]
+        glob[..., i + 1] = s * local[..., i] + c * local[..., i + 1]
+    return scatter_element_vectors(model.layout, glob)
+
+
+def point_mass_loads(model, motion: RigidMotion) -> np.ndarray:
+    """Loads of the elbow motor and the tip payload, (n_times, n_dofs)."""
+    sysm, lay = model.system, model.layout
+    f = np.zeros((motion.t.size, lay.n_dofs))
+    ex, ey = elbow_acceleration(motion, sysm.link1.length)
+    bx, by = link2_point_acceleration(motion, sysm.link1.length, np.array([sysm.link2.length]))
+    eu, ev = lay.elbow
+    tu, tv, tth = lay.tip
+    f[:, eu] -= sysm.elbow.mass * ex
+    f[:, ev] -= sysm.elbow.mass * ey
+    f[:, lay.elbow_rotation_link1] -= sysm.elbow.inertia * motion.alpha2
+    f[:, tu] -= sysm.tip.mass * bx[:, 0]
+    f[:, tv] -= sysm.tip.mass * by[:, 0]
+    f[:, tth] -= sysm.tip.inertia * motion.alpha3
+    return f
+
+
+def inertia_loads(model, motion: RigidMotion) -> np.ndarray:
+    """f(t) of the equation of motion (default, consistent scheme), (n_times, n_dofs), global axes."""
+    return link_axes_to_global(model, link_axes_inertia_loads(model, motion), motion.theta2, motion.theta3)
+
+
+def inertia_loads_direct(model, motion: RigidMotion) -> np.ndarray:
+    """The same loads assembled element by element in global axes (slower; a check of the basis form)."""
+    return distributed_inertia_loads(model, motion) + point_mass_loads(model, motion)
+
+
+def rotate_node_pairs(model, vectors: np.ndarray, theta2, theta3, inverse: bool = False) -> np.ndarray:
+    """Rotate the nodal (u, v) of (n_times, n_dofs) vectors: global -> link axes (link 1's nodes and the
+    elbow by theta2, link 2's by theta3; local = T global, Eq. 2.12), or back with ``inverse``."""
+    out = np.array(vectors, dtype=float, copy=True)
+    for pairs, th in zip(model.layout.node_pairs(), (theta2, theta3)):
+        c = np.cos(th)[:, None]
+        s = np.sin(th)[:, None] * (-1.0 if inverse else 1.0)
+        gu, gv = vectors[:, pairs[:, 0]], vectors[:, pairs[:, 1]]
+        out[:, pairs[:, 0]] = c * gu + s * gv
+        out[:, pairs[:, 1]] = -s * gu + c * gv
+    return out
+
+
+def link_axes_to_global(model, vectors, theta2, theta3) -> np.ndarray:
+    return rotate_node_pairs(model, vectors, theta2, theta3, inverse=True)
+
+
+@functools.lru_cache(maxsize=32)
+def _load_basis(model) -> tuple[np.ndarray, np.ndarray]:
+    """Link-axes load basis: f_link(t) = B @ c(t) + elbow term, c = (w2^2, al2, pA, qA, w3^2, al3) with
+    (pA, qA) the elbow's rigid acceleration in link 2's axes; returns (B (n, 6), Q (2, 4)) where Q maps
+    (pA, qA, w3^2, al3) to the local (u1, v1) load of link 2's first element (rotated onto the elbow's
+    link-1 axes per sample)."""
+    el, lay, sysm = model.elements, model.layout, model.system
+    G = _cached_load_matrices(model)
+    B = np.zeros((lay.n_dofs, 6))
+    Q = np.zeros((2, 4))
+    estar = lay.ne2
+    for e in range(el.count):
+        x0, L = el.x_start[e], el.length[e]
+        if el.link[e] == 1:
+            cols = {0: G[e] @ [-x0, 0, -L, 0], 1: G[e] @ [0, x0, 0, L]}
+        else:
+            cols = {2: G[e] @ [1, 0, 0, 0], 3: G[e] @ [0, 1, 0, 0], 4: G[e] @ [-x0, 0, -L, 0],
+                    5: G[e] @ [0, x0, 0, L]}
+        dofs = model.element_dofs[e]
+        for c, vec in cols.items():
+            for j in range(6):
+                if dofs[j] == FIXED:
+                    continue
+                if e == estar and j < 2:
+                    Q[j, c - 2] += vec[j]
+                else:
+                    B[dofs[j], c] += vec[j]
+    l2, l3 = sysm.link1.length, sysm.link2.length
+    eu, ev = lay.elbow
+    B[eu, 0] += sysm.elbow.mass * l2  # -m2 * (-l2 w2^2)
+    B[ev, 1] -= sysm.elbow.mass * l2
+    B[lay.elbow_rotation_link1, 1] -= sysm.elbow.inertia
+    tu, tv, tth = lay.tip
+    B[tu, 2] -= sysm.tip.mass
+    B[tu, 4] += sysm.tip.mass * l3
+    B[tv, 3] -= sysm.tip.mass
+    B[tv, 5] -= sysm.tip.mass * l3
+    B[tth, 5] -= sysm.tip.inertia
+    return B, Q
+
+
+def link_axes_inertia_loads(model, motion: RigidMotion) -> np.ndarray:
+    """The consistent loads in link axes (global DOF order), (n_times, n_dofs): a few constant vectors
+    weighted by the rigid-motion quantities (see :func:`_load_basis`)."""
+    B, Q = _load_basis(model)
+    phi = motion.theta3 - motion.theta2
+    cphi, sphi = np.cos(phi), np.sin(phi)
+    l2 = model.system.link1.length
+    w2, a2 = motion.omega2**2, motion.alpha2
+    pA = l2 * (-w2 * cphi + a2 * sphi)
+    qA = l2 * (w2 * sphi + a2 * cphi)
+    coef = np.stack([w2, a2, pA, qA, motion.omega3**2, motion.alpha3], axis=1)
+    f = coef @ B.T
+    loc = coef[:, 2:] @ Q.T  # (nt, 2) in link-2 axes -> link-1 axes: R(phi)^T
+    eu, ev = model.layout.elbow
+    f[:, eu] += cphi * loc[:, 0] - sphi * loc[:, 1]
+    f[:, ev] += sphi * loc[:, 0] + cphi * loc[:, 1]
+    return f
+
+
+def rigid_nodal_accelerations(model, motion: RigidMotion) -> np.ndarray:
+    """The rigid-body acceleration of every DOF, (n_times, n_dofs): nodal (ax, ay) by Eq. 2.17, the
+    rotations of link 1 (shoulder, link-1 nodes, elbow) alpha2 and of link 2 alpha3.  For consistent loads
+    ``inertia_loads == -M @ rigid_nodal_accelerations`` (a check of both)."""
+    lay, sysm = model.layout, model.system
+    out = np.zeros((motion.t.size, lay.n_dofs))
+    out[:, lay.shoulder_rotation] = motion.alpha2
+    x1 = np.arange(1, lay.ne2 + 1) * (sysm.link1.length / lay.ne2)
+    ax, ay = link1_point_acceleration(motion, x1)
+    for j in range(1, lay.ne2 + 1):
+        u, v, th = lay.link1_node(j)
+        out[:, u], out[:, v], out[:, th] = ax[:, j - 1], ay[:, j - 1], motion.alpha2
+    out[:, lay.elbow_rotation_link2] = motion.alpha3
+    x2 = np.arange(1, lay.ne3 + 1) * (sysm.link2.length / lay.ne3)
+    ax, ay = link2_point_acceleration(motion, sysm.link1.length, x2)
+    for j in range(1, lay.ne3 + 1):
+        u, v, th = lay.link2_node(j)
+        out[:, u], out[:, v], out[:, th] = ax[:, j - 1], ay[:, j - 1], motion.alpha3
+    return out

@@ -1,0 +1,151 @@
+"""Saved joint-motion profiles: a CSV file a move can be replayed from (``taperarm simulate --profile``).
+
+Format (one header line, then one row per sample; extra columns are ignored)::
+
+    t,theta2,theta3,omega2,omega3
+    0,0,0,0,0
+    0.0025,1.5e-05,...
+
+* ``t`` in s, strictly increasing from 0; the last row's ``t`` is the motion time tm.
+* ``theta2``, ``theta3``: the pose in degrees, in the thesis convention (θ2 the absolute angle of link 1,
+  θ3 the angle of link 2 *relative* to link 1, as ``--pose``/``--from``); the first row is the start pose.
+* ``omega2``, ``omega3``: the joint speeds dθ2/dt, dθ3/dt in deg/s (joint 3 the elbow motor, relative).
+* The move is rest-to-rest: the first and the last row's speeds are zero (to 1e-6 of the peak speed).
+* The speeds are those of the poses: their integral (exact for the linear speed the replay uses) follows
+  the poses to :data:`taperarm.transient.motions.INTEGRATION_TOLERANCE` of the largest rotation at every row.
+* At most ``limits.MAX_PROFILE_SAMPLES`` rows and ``limits.MAX_ANGLE_DEG`` degrees (:mod:`taperarm.core.limits`).
+
+:func:`read_profile` turns it into the motor rotations φ_i = θ_i - θ_i(0) (rad) of a
+:func:`taperarm.transient.motions.sampled_motion` (ω linear between the samples, its slope the acceleration) and
+the start pose; :func:`write_profile` / :func:`save_motion` write the format atomically.
+"""
+from __future__ import annotations
+
+import csv
+import io as _io
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from taperarm.core.errors import TaperarmError
+from taperarm.core.files import read_capped_text, write_text_atomic
+from taperarm.core.limits import check_angles
+from .motions import JointMotion, sampled_motion
+
+
+COLUMNS = ("t", "theta2", "theta3", "omega2", "omega3")
+
+#: end speeds up to this fraction of the peak speed count as rest
+REST_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class SavedProfile:
+    """A profile read from a file: the start pose and the motion from it."""
+
+    path: str
+    t: np.ndarray  #: (N,) s
+    pose_deg: np.ndarray  #: (2, N) θ2 absolute, θ3 relative, degrees
+    omega_deg: np.ndarray  #: (2, N) deg/s
+    motion: JointMotion  #: φ = pose - first pose and ω, in rad and rad/s
+
+    @property
+    def start_deg(self) -> tuple[float, float]:
+        return (float(self.pose_deg[0, 0]), float(self.pose_deg[1, 0]))
+
+    @property
+    def move_deg(self) -> tuple[float, float]:
+        """Motor rotations of the whole move (last pose - first pose), degrees."""
+        return (float(self.pose_deg[0, -1] - self.pose_deg[0, 0]), float(self.pose_deg[1, -1] - self.pose_deg[1, 0]))
+
+    @property
+    def start(self) -> tuple[float, float]:
+        """Start pose (rad)."""
+        return (float(np.deg2rad(self.pose_deg[0, 0])), float(np.deg2rad(self.pose_deg[1, 0])))
+
+
+def _parse(path: Path, text: str) -> np.ndarray:
+    """(N, 5) floats of the columns in :data:`COLUMNS`, or a one-line error naming the problem."""
+    rows = list(csv.reader(_io.StringIO(text)))
+    while rows and not any(c.strip() for c in rows[-1]):
+        rows.pop()
+    if not rows:
+        raise TaperarmError(f"{path}: empty profile (expected the header {','.join(COLUMNS)})")
+    header = [c.strip() for c in rows[0]]
+    missing = [c for c in COLUMNS if c not in header]
+    if missing:
+        raise TaperarmError(f"{path}: missing column(s) {', '.join(missing)} in the header "
+                            f"(expected {','.join(COLUMNS)}, got {','.join(header)})")
+    dupes = sorted({c for c in COLUMNS if header.count(c) > 1})
+    if dupes:
+        raise TaperarmError(f"{path}: duplicate column(s) {', '.join(dupes)} in the header")
+    idx = [header.index(c) for c in COLUMNS]
+    data = np.empty((len(rows) - 1, len(COLUMNS)))
+    for r, row in enumerate(rows[1:]):
+        line = r + 2
+        if len(row) != len(header):
+            raise TaperarmError(f"{path}: line {line} has {len(row)} values, the header {len(header)}")
+        for j, (name, i) in enumerate(zip(COLUMNS, idx)):
+            try:
+                x = float(row[i])
+            except ValueError:
+                raise TaperarmError(f"{path}: line {line}, column {name}: not a number: {row[i].strip()!r}") from None
+            if not np.isfinite(x):
+                raise TaperarmError(f"{path}: line {line}, column {name}: {row[i].strip()} is not a finite number")
+            data[r, j] = x
+    return data
+
+
+def read_profile(path) -> SavedProfile:
+    """Read and check a saved profile (see the module docstring); every problem is one TaperarmError."""
+    path = Path(path)
+    text = read_capped_text(path, "profile", "PROFILE")
+    data = _parse(path, text)
+    if data.shape[0] < 2:
+        raise TaperarmError(f"{path}: a profile needs at least two rows, got {data.shape[0]}")
+    t = data[:, 0]
+    if t[0] != 0.0:
+        raise TaperarmError(f"{path}: the first row must be t = 0 s, got t = {t[0]:g}")
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    if bad.size:
+        i = int(bad[0]) + 1
+        raise TaperarmError(f"{path}: t must increase strictly: line {i + 2} has t = {t[i]:g} after "
+                            f"t = {t[i - 1]:g}")
+    pose, omega = data[:, 1:3].T.copy(), data[:, 3:5].T.copy()
+    tol = REST_TOLERANCE * float(np.max(np.abs(omega)))
+    for row, where in ((0, "start"), (-1, "end")):
+        for j, name in enumerate(("omega2", "omega3")):
+            if abs(omega[j, row]) > tol:
+                raise TaperarmError(f"{path}: the move must {where} at rest, but {name} = {omega[j, row]:g} "
+                                    f"deg/s in the {'first' if row == 0 else 'last'} row")
+    check_angles(f"{path}: theta2, theta3", [np.max(np.abs(pose))])
+    phi = np.deg2rad(pose - pose[:, :1])
+    try:
+        motion = sampled_motion(t, phi, np.deg2rad(omega), name=path.name)
+    except TaperarmError as exc:  # speeds that do not integrate to the poses
+        raise TaperarmError(f"{path}: {exc}") from None
+    return SavedProfile(str(path), t, pose, omega, motion)
+
+
+def write_profile(path, t, pose_deg, omega_deg) -> None:
+    """Write ``t`` (N,) s, ``pose_deg`` (2, N) and ``omega_deg`` (2, N) in the format of the module
+    docstring (17 significant digits: a round trip is exact), atomically."""
+    t = np.asarray(t, float)
+    pose_deg, omega_deg = np.asarray(pose_deg, float), np.asarray(omega_deg, float)
+    if pose_deg.shape != (2, t.size) or omega_deg.shape != (2, t.size):
+        raise ValueError(f"pose and speeds must be (2, {t.size}), got {pose_deg.shape} and {omega_deg.shape}")
+    data = np.column_stack([t, pose_deg.T, omega_deg.T])
+    lines = [",".join(COLUMNS)] + [",".join(f"{x:.17g}" for x in row) for row in data]
+    write_text_atomic(path, "\n".join(lines) + "\n")
+
+
+def save_motion(path, motion: JointMotion, start: tuple[float, float], dt: float) -> None:
+    """Sample ``motion`` from the pose ``start`` (rad) every ``dt`` s from 0, plus t = tm, and write it."""
+    if not (np.isfinite(dt) and dt > 0):
+        raise TaperarmError(f"profile sample step must be > 0 s, got {dt!r}")
+    n = int(np.ceil(motion.tm / dt - 1e-9))
+    t = np.append(np.arange(n) * dt, motion.tm)
+    phi, omega, _ = motion.sample(t)
+    pose = np.rad2deg(np.asarray(start, float)[:, None] + phi)
+    write_profile(path, t, pose, np.rad2deg(omega))

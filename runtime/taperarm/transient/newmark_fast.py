@@ -1,0 +1,514 @@
+"""Fast Newmark path: the recurrence of :mod:`taperarm.transient.newmark` computed in the links' own axes.
+
+Why it is cheap
+---------------
+* **Link axes.**  Express every node's (u, v) in the axes of its link (link 1's nodes and the elbow A at
+  theta2, link 2's nodes at theta3): ``u_link = P(t) u_global`` with P orthogonal and block-diagonal.
+  Then ``P M(theta) P^T`` is *constant* except for the entries coupling the elbow's (u, v) with link 2's
+  first element, which depend only on the relative angle ``phi = theta3 - theta2`` through the rotation
+  R(phi) (Eq. 2.12) — every other element sits in its own link's axes, and the point masses are isotropic.
+  The same holds for K and C.  Since P is orthogonal, solving ``S x = b`` as ``P^T (P S P^T)^-1 P b`` is
+  exact, so the recurrence is the reference's, only computed differently.
+* **Bordered factorisation.**  Order the elbow's (u, v) last.  The leading block A (all other DOFs) is
+  constant: it is factored once, ``A = L D L^T`` (sparse; inside a link the axial and bending DOFs are not
+  coupled in link axes, so L has ~6 entries per node).  The border ``B(phi) = B0 + B1 R(phi)`` enters
+  only through ``Y = L^-1 B`` (nonzero on the few DOFs next to the elbow, precomputed as ``Y0 + Y1 R``) and
+  the 2x2 Schur complement ``D_e(phi) - Y^T D^-1 Y``: one step costs one sparse triangular solve pair.
+* **Acceleration form.**  Each step solves ``(M + delta dt C + alpha dt^2 K) u''[n+1] = f[n+1] - C v~ - K u~``
+  with the Newmark predictors ``u~ = u + dt u' + (1/2 - alpha) dt^2 u''``, ``v~ = u' + (1 - delta) dt u''``
+  (algebraically the listings' displacement form); with Rayleigh ``C = aM + bK`` the right-hand side needs
+  one sparse product with K (plus one with M if a != 0).  The state is carried in the link axes of the
+  current step and rotated by the joint increments (theta[n+1] - theta[n]) when the arm moves.
+* **Inputs and outputs.**  The loads stay in global DOF order (link axes; the loop gathers each step's row
+  through the permutation); only the recorded DOFs and their (u, v) partners are rotated back to global
+  axes at the end.  The constant inputs of the C loop and the recording layout are built once per plan.
+
+The step loop is C (``newmark_step.c``, compiled once into the cache of :mod:`taperarm.core.jit`); without a
+compiler the same algorithm runs in numpy (slower) — :func:`backend_name` says which.
+"""
+from __future__ import annotations
+
+import collections
+import ctypes
+import functools
+import subprocess
+import sys
+import weakref
+from dataclasses import dataclass, field
+from importlib import resources
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from taperarm.core.jit import compile_library, compiler
+from taperarm.model import assembly
+from taperarm.model.dofs import FIXED
+from .loads import rotate_node_pairs
+from .newmark import NewmarkCoefficients, NewmarkHistory
+
+
+C_SOURCE = "newmark_step.c"
+STEP_LOOP_CFLAGS = ["-O3", "-fPIC", "-shared", "-fno-fast-math"]
+
+
+# ---------------------------------------------------------------------------------------------- setup
+@dataclass(eq=False)
+class LinkFramePlan:
+    """Everything constant for one model and one set of Newmark coefficients (see the module docstring)."""
+
+    n: int
+    perm: np.ndarray  #: perm[p] = global DOF at permuted position p (elbow u, v last)
+    pos: np.ndarray  #: inverse permutation: pos[global] = permuted position
+    pairs1: np.ndarray  #: (m1, 2) permuted (u, v) positions of link-1 nodes (elbow included)
+    pairs2: np.ndarray  #: (m2, 2) ... of link-2 nodes
+    K: tuple  #: CSR (indptr, indices, data) of the constant part of K in link axes (permuted)
+    M: tuple | None  #: same for M, only when the Rayleigh alpha is nonzero
+    edofs: np.ndarray  #: (6,) permuted positions of link 2's first element (elbow u, v first)
+    ke: np.ndarray  #: (6, 6) that element's local K
+    me: np.ndarray  #: (6, 6) its local M
+    L: tuple  #: CSR of the strictly lower unit factor of A (n-2 x n-2)
+    D: np.ndarray  #: (n-2,) diagonal of A's factor
+    support: np.ndarray  #: rows where Y0, Y1 are nonzero
+    Y0: np.ndarray  #: (ns, 2)
+    Y1: np.ndarray  #: (ns, 2)
+    De0: np.ndarray  #: (2, 2) constant part of the elbow block of S
+    se: np.ndarray  #: (6, 6) that element's S block, cm me + ck ke
+    cm: float
+    ck: float
+    rayleigh: tuple[float, float]
+    coeffs: NewmarkCoefficients
+    c_args: tuple | None = None  #: (pointers, arrays kept alive) of the constant C inputs, built once
+    recordings: dict = field(default_factory=dict)  #: requested DOFs (bytes) -> :class:`_Recording`
+    dense_L: np.ndarray | None = None  #: L as a dense array, built on first use by :func:`bordered_solve`
+
+
+def _rot(c: float, s: float) -> np.ndarray:
+    return np.array([[c, s], [-s, c]])
+
+
+def _csr(a: np.ndarray) -> tuple:
+
+    m = sp.csr_matrix(a)
+    m.sort_indices()
+    return (m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data.astype(np.float64))
+
+
+def _ordering(layout) -> np.ndarray:
+    """DOF order: link 1 from the shoulder, link 2 from the tip, the DOFs coupled to the elbow's (u, v),
+    then the elbow's (u, v) (see the module docstring)."""
+    ne2, ne3 = layout.ne2, layout.ne3
+    eu, ev = layout.elbow
+    near = []
+    if ne2 >= 2:
+        near += list(layout.link1_node(ne2 - 1))
+    else:
+        near.append(layout.shoulder_rotation)
+    near += [layout.elbow_rotation_link1, layout.elbow_rotation_link2, *layout.link2_node(1)]
+    head = [layout.shoulder_rotation] if ne2 >= 2 else []
+    for j in range(1, ne2 - 1):
+        head += list(layout.link1_node(j))
+    for j in range(ne3, 1, -1):
+        head += list(layout.link2_node(j))
+    order = head + near + [eu, ev]
+    assert sorted(order) == list(range(layout.n_dofs))
+    return np.array(order)
+
+
+def _assemble_link_axes(model, local: np.ndarray, entries, skip: int) -> np.ndarray:
+    """Dense matrix in link axes (global DOF order), element ``skip`` left out."""
+    n = model.n_dofs
+    out = np.zeros((n, n))
+    for e, dofs in enumerate(model.element_dofs):
+        if e == skip:
+            continue
+        keep = dofs != FIXED
+        idx = dofs[keep]
+        out[np.ix_(idx, idx)] += local[e][np.ix_(keep, keep)]
+    for i, j, v in entries:
+        out[i, j] += v
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class _LinkAxesMatrices:
+    """The step-independent part of a plan: K and M in link axes, permuted (link 2's first element left
+    out), the permutation and that element's matrices."""
+
+    perm: np.ndarray
+    pos: np.ndarray
+    Kp: np.ndarray
+    Mp: np.ndarray
+    edofs: np.ndarray
+    ke: np.ndarray
+    me: np.ndarray
+    K: tuple  #: CSR of Kp
+    M: tuple  #: CSR of Mp
+
+
+_MATRICES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _link_axes_matrices(model) -> _LinkAxesMatrices:
+    """The :class:`_LinkAxesMatrices` of ``model``, built once per model."""
+    hit = _MATRICES.get(model)
+    if hit is not None:
+        return hit
+
+    lay, sysm = model.layout, model.system
+    estar = lay.ne2  # link 2's first element
+    Kr = _assemble_link_axes(model, model.k_local, assembly.joint_springs(lay, sysm), estar)
+    Mr = _assemble_link_axes(model, model.m_local, assembly.point_masses(lay, sysm), estar)
+    perm = _ordering(lay)
+    pos = np.empty_like(perm)
+    pos[perm] = np.arange(perm.size)
+    n = perm.size
+    Kp, Mp = Kr[np.ix_(perm, perm)], Mr[np.ix_(perm, perm)]
+    edofs = pos[model.element_dofs[estar]]
+    assert edofs[0] == n - 2 and edofs[1] == n - 1
+    out = _LinkAxesMatrices(perm, pos, Kp, Mp, edofs, model.k_local[estar].copy(), model.m_local[estar].copy(),
+                            _csr(Kp), _csr(Mp))
+    _MATRICES[model] = out
+    return out
+
+
+def build_plan(model, coeffs: NewmarkCoefficients | None) -> LinkFramePlan:
+    """The plan of the step matrix S = cm M + ck K for ``coeffs`` (cm = 1 + delta dt a, ck = delta dt b +
+    alpha dt^2 with the Rayleigh a, b); ``None``: the mass plan, S = M (cm = 1, ck = 0)."""
+    lay, sysm = model.layout, model.system
+    ra, rb = sysm.rayleigh_alpha, sysm.rayleigh_beta
+    if coeffs is None:
+        cm, ck = 1.0, 0.0
+    else:
+        al, de, dt = coeffs.alpha, coeffs.delta, coeffs.dt
+        cm = 1.0 + de * dt * ra
+        ck = de * dt * rb + al * dt * dt
+    base = _link_axes_matrices(model)
+    perm, pos, Kp, Mp, edofs, ke, me = base.perm, base.pos, base.Kp, base.Mp, base.edofs, base.ke, base.me
+    n = perm.size
+    se = cm * me + ck * ke
+    S = cm * Mp + ck * Kp
+    # the element's entries that do not touch the elbow's (u, v) are constant
+    S[np.ix_(edofs[2:], edofs[2:])] += se[2:, 2:]
+    nA = n - 2
+    A = S[:nA, :nA]
+    C = np.linalg.cholesky(A)
+    d = np.diag(C).copy()
+    Lfull = C / d[None, :]
+    D = d * d
+    Lstrict = np.tril(Lfull, -1)
+    B0 = S[:nA, nA:]
+    B1 = np.zeros((nA, 2))
+    B1[edofs[2:] - 0, :] = se[2:, :2]
+    Lunit = Lstrict + np.eye(nA)
+    Y0 = sla.solve_triangular(Lunit, B0, lower=True, unit_diagonal=True)
+    Y1 = sla.solve_triangular(Lunit, B1, lower=True, unit_diagonal=True)
+    support = np.flatnonzero(np.any(Y0 != 0, axis=1) | np.any(Y1 != 0, axis=1))
+    pairs1, pairs2 = (pos[p] for p in lay.node_pairs())
+    return LinkFramePlan(
+        n=n, perm=perm, pos=pos, pairs1=pairs1, pairs2=pairs2, K=base.K, M=base.M if ra != 0 else None,
+        edofs=edofs, ke=ke, me=me, L=_csr(Lstrict), D=D, support=support,
+        Y0=Y0[support].copy(), Y1=Y1[support].copy(), De0=S[nA:, nA:].copy(), se=se, cm=cm, ck=ck,
+        rayleigh=(ra, rb), coeffs=coeffs)
+
+
+_PLANS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def bordered_solve(plan: LinkFramePlan, c: np.ndarray, s: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve S(phi_k) x_k = rhs_k for a batch (k, n) of permuted link-axes vectors, (c, s) = (cos, sin) of the
+    relative angles phi_k (k,), with the bordered factorisation of ``plan`` (the module docstring; with the
+    mass plan of :func:`mass_plan`, S = M: the acceleration a load causes)."""
+    nA = plan.n - 2
+    L = _dense_unit_lower(plan)
+    R = np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], -2)  # (k, 2, 2), Eq. 2.12
+    Y = plan.Y0[None] + plan.Y1[None] @ R  # (k, ns, 2)
+    Dinv = 1.0 / plan.D[plan.support]
+    Sb = plan.De0[None] + np.swapaxes(R, 1, 2) @ plan.se[:2, :2] @ R - np.swapaxes(Y, 1, 2) @ (Y * Dinv[None, :, None])
+    z = sla.solve_triangular(L, rhs[:, :nA].T, lower=True, unit_diagonal=True)  # (nA, k)
+    w = z / plan.D[:, None]
+    zb = rhs[:, nA:] - np.einsum("ksj,sk->kj", Y, w[plan.support])
+    xb = np.linalg.solve(Sb, zb[..., None])[..., 0]
+    w[plan.support] -= np.einsum("ksj,kj->sk", Y, xb) * Dinv[:, None]
+    xa = sla.solve_triangular(L, w, lower=True, unit_diagonal=True, trans="T")
+    return np.concatenate([xa.T, xb], axis=1)
+
+
+def _dense_unit_lower(plan: LinkFramePlan) -> np.ndarray:
+    """The plan's unit lower factor L as a dense array (kept on the plan: a batch solve uses it whole)."""
+    if plan.dense_L is None:
+        indptr, indices, data = plan.L
+        L = np.eye(plan.n - 2)
+        rows = np.repeat(np.arange(plan.n - 2), np.diff(indptr))
+        L[rows, indices] = data
+        plan.dense_L = L
+    return plan.dense_L
+
+
+_MASS_PLANS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def mass_plan(model) -> LinkFramePlan:
+    """The plan of S = M (link axes, permuted), built once per model."""
+    if model not in _MASS_PLANS:
+        _MASS_PLANS[model] = build_plan(model, None)
+    return _MASS_PLANS[model]
+
+
+#: plans kept per model (the converged scheme makes a few per move; a sweep makes many distinct steps)
+PLANS_PER_MODEL = 64
+
+
+def plan_for(model, coeffs: NewmarkCoefficients) -> LinkFramePlan:
+    """The cached :class:`LinkFramePlan` of ``model`` for ``coeffs`` (the most recent
+    :data:`PLANS_PER_MODEL` are kept)."""
+    per_model = _PLANS.setdefault(model, collections.OrderedDict())
+    if coeffs in per_model:
+        per_model.move_to_end(coeffs)
+    else:
+        per_model[coeffs] = build_plan(model, coeffs)
+        while len(per_model) > PLANS_PER_MODEL:
+            per_model.popitem(last=False)
+    return per_model[coeffs]
+
+
+# ---------------------------------------------------------------------------------------------- inputs
+@dataclass(frozen=True, eq=False)
+class _Recording:
+    """Which link-axes columns a run records for the requested global DOFs, and how to rotate them back.
+
+    A recorded translation needs its node's partner (the rotation mixes u and v), so the recorded set is the
+    requested DOFs plus the partners; only those columns are rotated back (Eq. 2.12, global = T^T local)."""
+
+    rec_global: np.ndarray  #: sorted global DOFs recorded (requested + partners)
+    rec: np.ndarray  #: their permuted positions (what the step loop records)
+    sel: np.ndarray  #: columns of ``rec_global`` that were requested, in the requested order
+    cols: tuple  #: per link: ((k, 2) columns of (u, v) pairs in ``rec_global``)
+
+
+def recording_for(plan: LinkFramePlan, model, dofs: np.ndarray) -> _Recording:
+    key = dofs.tobytes()
+    hit = plan.recordings.get(key)
+    if hit is not None:
+        return hit
+    wanted = {int(d) for d in dofs}
+    pairs = model.layout.node_pairs()
+    keep = [p[np.isin(p, list(wanted)).any(axis=1)] for p in pairs]
+    rec_global = np.array(sorted(wanted | {int(x) for p in keep for x in p.ravel()}))
+    cols = tuple(np.searchsorted(rec_global, p) for p in keep)
+    out = _Recording(rec_global, plan.pos[rec_global], np.searchsorted(rec_global, dofs), cols)
+    plan.recordings[key] = out
+    return out
+
+
+def _from_link_axes_columns(recording: _Recording, hist: np.ndarray, trig) -> np.ndarray:
+    """Global-axes values of the recorded columns (link-axes history ``hist``); ``trig`` = ((cos, sin) of
+    theta2, (cos, sin) of theta3) per sample."""
+    out = hist.copy()
+    for cols, (c, s) in zip(recording.cols, trig):
+        if cols.size == 0:
+            continue
+        iu, iv = cols[:, 0], cols[:, 1]
+        lu, lv = hist[:, iu], hist[:, iv]
+        out[:, iu] = c[:, None] * lu - s[:, None] * lv
+        out[:, iv] = s[:, None] * lu + c[:, None] * lv
+    return out
+
+
+def _last_load_row(loads: np.ndarray) -> int:
+    """Number of leading rows up to the last nonzero one (the loads are zero once the arm is at rest)."""
+    if loads.shape[0] == 0 or np.any(loads[-1] != 0):
+        return loads.shape[0]
+    nonzero = np.flatnonzero(np.any(loads != 0, axis=1))
+    return int(nonzero[-1]) + 1 if nonzero.size else 0
+
+
+# ---------------------------------------------------------------------------------------------- numpy path
+def _run_numpy(plan: LinkFramePlan, F: np.ndarray, nload: int, nt: int, cphi, sphi, d2, d3,
+               state: tuple[np.ndarray, np.ndarray, np.ndarray], rec: np.ndarray, jumps):
+
+    n = plan.n
+    al, de, dt = plan.coeffs.alpha, plan.coeffs.delta, plan.coeffs.dt
+    ra, rb = plan.rayleigh
+    K = sp.csr_matrix((plan.K[2], plan.K[1], plan.K[0]), shape=(n, n))
+    M = sp.csr_matrix((plan.M[2], plan.M[1], plan.M[0]), shape=(n, n)) if plan.M is not None else None
+    u, v, a = (x.copy() for x in state)
+    U, V, A = (np.zeros((nt, rec.size)) for _ in range(3))
+    U[0], V[0], A[0] = u[rec], v[rec], a[rec]
+    ed = plan.edofs
+    for i in range(1, nt):
+        ut = u + dt * v + (0.5 - al) * dt * dt * a
+        vt = v + (1.0 - de) * dt * a
+        for pairs, (c, s) in ((plan.pairs1, d2[i]), (plan.pairs2, d3[i])):
+            if s != 0.0 or c != 1.0:
+                for x in (ut, vt):
+                    xu, xv = x[pairs[:, 0]].copy(), x[pairs[:, 1]].copy()
+                    x[pairs[:, 0]] = c * xu + s * xv
+                    x[pairs[:, 1]] = -s * xu + c * xv
+        R = _rot(cphi[i], sphi[i])
+        xk = ut + rb * vt
+        r = (F[i].copy() if i < nload else np.zeros(n)) - K @ xk
+        G = lambda x: np.concatenate([R @ x[ed[:2]], x[ed[2:]]])  # noqa: E731
+        ye = plan.ke @ G(xk)
+        if M is not None:
+            r -= ra * (M @ vt)
+            ye = ye + ra * (plan.me @ G(vt))
+        r[ed[:2]] -= R.T @ ye[:2]
+        r[ed[2:]] -= ye[2:]
+        a = bordered_solve(plan, cphi[i:i + 1], sphi[i:i + 1], r[None, :])[0]
+        u = ut + al * dt * dt * a
+        v = vt + de * dt * a
+        U[i], V[i], A[i] = u[rec], v[rec], a[rec]
+        hit = np.flatnonzero(jumps[0] == i)
+        if hit.size:
+            a = a + jumps[1][hit[0]]
+    return U, V, A, (u, v, a)
+
+
+# ---------------------------------------------------------------------------------------------- C path
+@functools.lru_cache(maxsize=1)
+def _library():
+    """ctypes handle of the compiled step loop, or None (no compiler / TAPERARM_NO_COMPILE=1)."""
+    cc = compiler()
+    if cc is None:
+        return None
+    src = resources.files("taperarm.transient").joinpath(C_SOURCE).read_bytes()
+    try:
+        lib = compile_library(src, C_SOURCE, cc, STEP_LOOP_CFLAGS)
+        handle = ctypes.CDLL(str(lib))
+    except (OSError, subprocess.CalledProcessError) as exc:
+        print(f"taperarm: compiling {C_SOURCE} failed ({type(exc).__name__}); using the numpy step loop",
+              file=sys.stderr)
+        return None
+    fn = handle.newmark_link_axes
+    fn.restype = ctypes.c_int
+    fn.argtypes = [ctypes.c_void_p]
+    return fn
+
+
+def backend_name() -> str:
+    """"compiled" or "numpy": which step loop :func:`integrate_fast` uses."""
+    return "compiled" if _library() is not None else "numpy"
+
+
+class _Args(ctypes.Structure):
+    _fields_ = [(name, ctypes.c_void_p) for name in (
+        "Kp", "Ki", "Kx", "Mp", "Mi", "Mx", "Lp", "Li", "Lx", "D", "edofs", "ke", "me", "se", "De0",
+        "support", "Y0", "Y1", "pairs1", "pairs2", "perm", "F", "cphi", "sphi", "d2", "d3", "a_init", "u_init",
+        "v_init", "rec",
+        "U", "V", "A", "work", "jump_at", "jump_da")] + [
+        ("n", ctypes.c_long), ("nsupport", ctypes.c_long), ("npairs1", ctypes.c_long),
+        ("npairs2", ctypes.c_long), ("nload", ctypes.c_long), ("nt", ctypes.c_long), ("nrec", ctypes.c_long),
+        ("has_mass", ctypes.c_long), ("njump", ctypes.c_long),
+        ("alpha", ctypes.c_double), ("delta", ctypes.c_double), ("dt", ctypes.c_double),
+        ("ra", ctypes.c_double), ("rb", ctypes.c_double)]
+
+
+def _ptr(a: np.ndarray) -> int:
+    return a.ctypes.data
+
+
+def _constant_c_args(plan: LinkFramePlan) -> tuple:
+    """Pointers to the plan's constant arrays (the first 21 fields of :class:`_Args`), built once per plan;
+    the arrays are kept alive with the plan."""
+    if plan.c_args is None:
+        M = plan.M if plan.M is not None else (np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros(1))
+        i, f = np.int64, np.float64
+        arrays = [np.ascontiguousarray(x, dtype=t) for x, t in (
+            (plan.K[0], i), (plan.K[1], i), (plan.K[2], f), (M[0], i), (M[1], i), (M[2], f),
+            (plan.L[0], i), (plan.L[1], i), (plan.L[2], f), (plan.D, f), (plan.edofs, i), (plan.ke, f),
+            (plan.me, f), (plan.se, f), (plan.De0, f), (plan.support, i), (plan.Y0, f), (plan.Y1, f),
+            (plan.pairs1, i), (plan.pairs2, i), (plan.perm, i))]
+        plan.c_args = (tuple(_ptr(x) for x in arrays), arrays)
+    return plan.c_args[0]
+
+
+def _run_c(fn, plan: LinkFramePlan, F, nload, nt, cphi, sphi, d2, d3, state, rec, jumps):
+    """The compiled step loop; ``F`` (nload, n) in link axes and *global* DOF order (the loop gathers
+    through ``perm``); ``state`` = (u, v, a) at step 0 in permuted link axes.  Returns the records and the
+    final state."""
+    n = plan.n
+    keep = []
+
+    def arr(x, dtype=np.float64):
+        y = np.ascontiguousarray(x, dtype=dtype)
+        keep.append(y)
+        return _ptr(y)
+
+    U, V, A = (np.empty((nt, rec.size)) for _ in range(3))
+    work = np.empty(8 * n + 64)
+    jump_at, jump_da = jumps
+    args = _Args(
+        *_constant_c_args(plan),
+        arr(F if F.size else np.zeros((1, n))), arr(cphi), arr(sphi), arr(d2), arr(d3), arr(state[2]),
+        arr(state[0]), arr(state[1]), arr(rec, np.int64), _ptr(U), _ptr(V), _ptr(A), _ptr(work),
+        arr(jump_at if jump_at.size else np.zeros(1), np.int64), arr(jump_da if jump_da.size else np.zeros(1)),
+        n, plan.support.size, len(plan.pairs1), len(plan.pairs2), nload, nt, rec.size,
+        1 if plan.M is not None else 0, jump_at.size,
+        plan.coeffs.alpha, plan.coeffs.delta, plan.coeffs.dt, plan.rayleigh[0], plan.rayleigh[1])
+    status = fn(ctypes.byref(args))
+    if status != 0:
+        raise RuntimeError(f"newmark_link_axes failed (status {status})")
+    return U, V, A, (work[:n].copy(), work[n:2 * n].copy(), work[2 * n:3 * n].copy())
+
+
+# ---------------------------------------------------------------------------------------------- API
+def joint_increments(theta: np.ndarray) -> np.ndarray:
+    """(nt, 2) (cos, sin) of the increments theta[i] - theta[i-1] ((1, 0) at i = 0 and where it is zero)."""
+    d = np.zeros((theta.size, 2))
+    d[:, 0] = 1.0
+    inc = np.diff(theta)
+    d[1:, 0], d[1:, 1] = np.cos(inc), np.sin(inc)
+    d[1:][inc == 0] = (1.0, 0.0)
+    return d
+
+
+def run_steps(model, plan: LinkFramePlan, theta2: np.ndarray, theta3: np.ndarray, F: np.ndarray,
+              state: tuple[np.ndarray, np.ndarray, np.ndarray], rec: np.ndarray, force_numpy: bool = False,
+              jumps: tuple[np.ndarray, np.ndarray] | None = None):
+    """The step loop over the samples (theta2, theta3 absolute) from ``state`` = (u, v, a) at sample 0 (permuted
+    link axes of that sample); ``F`` (nload <= nt, n) link-axes loads in global DOF order (zero beyond);
+    ``jumps`` = (sample indices, (k, n) permuted accelerations): after those samples the acceleration jumps
+    (a switching instant).  Returns the link-axes records (U, V, A) of the permuted positions ``rec`` (the
+    accelerations before a jump) and the final state."""
+    nload = _last_load_row(F)
+    rel = theta3 - theta2
+    if jumps is None:
+        jumps = (np.zeros(0, np.int64), np.zeros((0, plan.n)))
+    jumps = (np.ascontiguousarray(jumps[0], np.int64), np.ascontiguousarray(jumps[1], float))
+    args = (plan, F[:nload], nload, theta2.size, np.cos(rel), np.sin(rel), joint_increments(theta2),
+            joint_increments(theta3), tuple(np.ascontiguousarray(x, float) for x in state), rec, jumps)
+    fn = None if force_numpy else _library()
+    if fn is None:
+        return _run_numpy(args[0], args[1][:, plan.perm], *args[2:])
+    return _run_c(fn, *args)
+
+
+def integrate_fast(model, relative_angles: tuple[np.ndarray, np.ndarray], loads: np.ndarray,
+                   coeffs: NewmarkCoefficients, a_initial: np.ndarray | None = None, dofs=None,
+                   force_numpy: bool = False, link_axes_loads: bool = False) -> NewmarkHistory:
+    """Same inputs and result as :func:`taperarm.transient.newmark.integrate_reference`, computed in link axes.
+
+    ``loads`` may have fewer rows than there are samples (the rest is zero); with ``link_axes_loads`` they
+    are already in link axes (:func:`taperarm.transient.loads.link_axes_inertia_loads`)."""
+    theta2, rel = (np.asarray(x, float) for x in relative_angles)
+    theta3 = theta2 + rel
+    n = loads.shape[1]
+    dofs = np.arange(n) if dofs is None else np.asarray(dofs, int)
+    plan = plan_for(model, coeffs)
+    recording = recording_for(plan, model, dofs)
+    nload = _last_load_row(loads)
+    F = loads[:nload] if link_axes_loads else rotate_node_pairs(model, loads[:nload], theta2[:nload], theta3[:nload])
+    a0 = np.zeros(n) if a_initial is None else np.asarray(a_initial, float)
+    a0 = rotate_node_pairs(model, a0[None, :], theta2[:1], theta3[:1])[0][plan.perm]
+    U, V, A, _ = run_steps(model, plan, theta2, theta3, F, (np.zeros(n), np.zeros(n), a0), recording.rec,
+                           force_numpy)
+    return from_link_axes(recording, (U, V, A), theta2, theta3)
+
+
+def from_link_axes(recording: "_Recording", records, theta2: np.ndarray, theta3: np.ndarray) -> NewmarkHistory:
+    """The requested DOFs' global-axes history from link-axes records (U, V, A) of ``recording``."""
+    trig = ((np.cos(theta2), np.sin(theta2)), (np.cos(theta3), np.sin(theta3)))
+    U, V, A = (_from_link_axes_columns(recording, X, trig) for X in records)
+    sel = recording.sel
+    return NewmarkHistory(recording.rec_global[sel], U[:, sel], V[:, sel], A[:, sel])

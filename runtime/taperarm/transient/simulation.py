@@ -1,0 +1,490 @@
+"""Transient analysis of a move (thesis §2.5-2.9, §5): the residual vibration a joint motion leaves.
+
+::
+
+    from taperarm.transient.simulation import simulate, simulate_motion, residual_table
+    r = simulate("sy1", model="exact", case="FF", k=2, thesis=True)      # tm = 3 s, tres = 5 s
+    r.rms_residual, r.f1_target_hz, r.t1h, r.profile, r.peak_speeds, r.peak_accels, r.signal, r.t
+    q = simulate_motion(arm, motion, start)      # any taperarm.transient.motions.JointMotion from start = (th2, th3) rad
+    residual_table("sy1", model="stepped")        # {"FF": [rms k=1..4], "FS": ..., "FR": ..., "SR": ...}
+
+:func:`simulate_motion` is the one simulation core: the rigid motion of the joint motion
+(:func:`taperarm.transient.motions.rigid_motion_of`, Eq. 2.17 in :mod:`taperarm.transient.kinematics`), the inertia loads
+(:mod:`taperarm.transient.loads`; ``thesis``: :func:`taperarm.thesis.quirks.appendix_loads`), the time integration with M, C, K at
+the current pose, and the sensor signal with its RMS (:mod:`taperarm.transient.residual`).  :func:`simulate` is the thesis's
+trapezoidal move: f1 at the target pose (:func:`target_f1`: modal analysis, cached per model and pose; ``--thesis``:
+the value typed in the listing), the deceleration-time rule (:func:`taperarm.transient.profiles.deceleration_time_profile`),
+the trapezoid as a joint motion (:func:`taperarm.transient.motions.trapezoid_motion`), then :func:`simulate_motion`.
+
+Two time schemes (``scheme``):
+
+* ``"converged"`` (default): the dt -> 0 answer of the model — the motion phase with steps landing on every
+  switching instant, Richardson-extrapolated, with an error estimate (:mod:`taperarm.transient.converged`), the residual
+  phase in closed form from the final pose's modes (:mod:`taperarm.transient.free_vibration`), the sensor at its stated
+  distance; consistent initial acceleration ``M^-1 f(0)``; the residual window is sampled from tm on.
+* ``"newmark"`` (always with ``thesis``): the thesis's scheme — Newmark with the system's gamma and dt on the grid
+  t = i dt (:mod:`taperarm.transient.newmark`; fast compiled path by default, ``backend="reference"`` for the dense oracle),
+  the samples' pieces of the motion by step index, the sensor at the nearest node.  With ``thesis`` the listings'
+  loads from rest with zero acceleration and their window (one sample earlier); otherwise the consistent loads and
+  initial acceleration and the window tm <= t <= tm + tres.
+
+Models are treated as immutable once built: f1, the Newmark plans and the load bases are cached per model.
+"""
+from __future__ import annotations
+
+import functools
+import weakref
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from taperarm.core.data import read_toml
+from taperarm.core.errors import TaperarmError
+from taperarm.modal.analysis import first_natural_frequency
+from taperarm.model.arm import build_model
+from taperarm.thesis.quirks import typed_f1, appendix_loads, thesis_residual_indices
+from . import residual
+from .converged import converged_motion
+from .free_vibration import free_responses, modal_basis, quasi_static
+from .kinematics import RigidMotion
+from .loads import link_axes_inertia_loads, link_axes_to_global
+from .motions import JointMotion, grid_rigid_motion, trapezoid_motion
+from .newmark import NewmarkCoefficients, NewmarkHistory, integrate_reference
+from .newmark_fast import integrate_fast
+from .profiles import TrapezoidalProfile, deceleration_time_profile
+
+
+BACKENDS = ("fast", "reference")
+CASE_NAMES = ("FF", "FS", "FR", "SR")
+
+
+@dataclass(frozen=True)
+class MotionCase:
+    """A move: start pose and motor rotations, degrees (pose = [theta2, theta3 relative])."""
+
+    name: str
+    start_deg: tuple[float, float]
+    move_deg: tuple[float, float]
+
+    @property
+    def target_deg(self) -> tuple[float, float]:
+        return (self.start_deg[0] + self.move_deg[0], self.start_deg[1] + self.move_deg[1])
+
+    @property
+    def start(self) -> tuple[float, float]:
+        return tuple(np.deg2rad(self.start_deg))
+
+    @property
+    def move(self) -> tuple[float, float]:
+        return tuple(np.deg2rad(self.move_deg))
+
+    @property
+    def target(self) -> tuple[float, float]:
+        return tuple(np.deg2rad(self.target_deg))
+
+
+@functools.lru_cache(maxsize=1)
+def _case_file() -> dict:
+    return read_toml("cases.toml")
+
+
+def poses() -> dict[str, tuple[float, float]]:
+    """Named poses of the thesis, degrees."""
+    return {k: tuple(v) for k, v in _case_file()["poses"].items()}
+
+
+def load_case(name: str) -> MotionCase:
+    """A thesis case (FF, FS, FR, SR) from ``cases.toml``."""
+    cases = _case_file()["cases"]
+    if name not in cases:
+        raise TaperarmError(f"unknown case {name!r} (choose from {', '.join(cases)})")
+    c = cases[name]
+    return MotionCase(name, tuple(c["start"]), tuple(c["move"]))
+
+
+def pose_name(pose_deg: tuple[float, float]) -> str | None:
+    """The named pose with the same relative angle theta3 (f1 depends only on it), or None."""
+    for name, (_, th3) in poses().items():
+        if np.isclose((pose_deg[1] - th3 + 180.0) % 360.0 - 180.0, 0.0, atol=1e-9):
+            return name
+    return None
+
+
+def _parse_pair(text, what: str) -> tuple[float, float]:
+    if isinstance(text, str):
+        try:
+            vals = tuple(float(x) for x in text.split(","))
+        except ValueError:
+            raise TaperarmError(f"{what} must be two numbers 'a,b' in degrees, got {text!r}") from None
+    else:
+        vals = tuple(float(x) for x in text)
+    if len(vals) != 2 or not all(np.isfinite(vals)):
+        raise TaperarmError(f"{what} must be two finite numbers (degrees), got {text!r}")
+    return vals
+
+
+def make_case(case: str | None = None, start=None, move=None) -> MotionCase:
+    """A named case, or a custom move from ``start``/``move`` (degrees, pairs or 'a,b' strings)."""
+    if case is not None and (start is None and move is None):
+        return load_case(case)
+    base = load_case(case) if case is not None else None
+    s = _parse_pair(start, "start pose") if start is not None else (base.start_deg if base else (0.0, 0.0))
+    if move is None:
+        if base is None:
+            raise TaperarmError("a custom move needs --move (degrees, 'phi2,phi3')")
+        m = base.move_deg
+    else:
+        m = _parse_pair(move, "move")
+    return MotionCase(case or "custom", s, m)
+
+
+#: model -> {(theta2, theta3 relative) rad: f1 Hz}; dropped with the model
+_F1_CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def target_f1(arm, case: MotionCase, thesis: bool = False) -> float:
+    """f1 (Hz) at the target pose of ``case``: with ``thesis`` the value typed in the listing when it types
+    one (:func:`taperarm.thesis.quirks.typed_f1`: sy1 and a named target pose), otherwise the modal analysis at the
+    target, computed once per model and pose (the same arithmetic on the same inputs, so the cache does not
+    change a digit)."""
+    if thesis:
+
+        name = pose_name(case.target_deg)
+        typed = typed_f1(arm.model, name, arm.system.name) if name is not None else None
+        if typed is not None:
+            return typed
+    per_model = _F1_CACHE.setdefault(arm, {})
+    key = tuple(float(x) for x in case.target)
+    if key not in per_model:
+
+        per_model[key] = first_natural_frequency(arm, *key)
+    return per_model[key]
+
+
+@dataclass(frozen=True, eq=False)
+class TransientResult:
+    """One simulated move.  ``profile`` is the trapezoid when the move is one (else None); ``peak_speeds``
+    are signed (the direction of the move: the trapezoid's w0 of Eqs. 2.18-2.19, else the sampled speed of
+    largest magnitude), ``peak_accels`` magnitudes; joint 3 is the elbow motor (relative rotation)."""
+
+    t: np.ndarray  #: sample times (s)
+    signal: np.ndarray  #: sensor acceleration normal to link 2's final direction (m/s^2)
+    rms_residual: float  #: RMS of ``signal`` over ``window`` (m/s^2)
+    window: tuple[int, int]  #: first and last sample index of the residual window
+    f1_target_hz: float
+    t1h: float
+    profile: TrapezoidalProfile | None
+    peak_speeds: tuple[float, float]  #: (motor 2, motor 3) peak speeds (rad/s), signed
+    peak_accels: tuple[float, float]  #: (motor 2, motor 3) peak |acceleration| (rad/s^2)
+    case: MotionCase
+    thesis: bool
+    history: NewmarkHistory = field(repr=False)
+    motion: RigidMotion = field(repr=False)  #: the sampled rigid motion (absolute link angles)
+    model: object = field(repr=False)
+    joint_motion: JointMotion = field(repr=False, default=None)  #: the motor command that was simulated
+    scheme: str = "converged"  #: the time scheme: "converged" (default) or "newmark" (the thesis scheme)
+    time_error_estimate: float | None = None  #: converged scheme: estimated |error| of rms_residual (m/s^2)
+    step: float | None = None  #: the time step of the reported motion-phase samples (s)
+    sample_rate: float | None = None  #: converged scheme: the residual window's sampling rate (Hz)
+
+    @property
+    def tm(self) -> float:
+        """Motion time (s): the joints are at rest from tm on."""
+        return self.joint_motion.tm
+
+    def _global(self, dof: int) -> np.ndarray:
+        return self.history.u[:, self.history.column(dof)]
+
+    @property
+    def tip_deflection(self) -> np.ndarray:
+        """Tip displacement normal to link 2's current direction (m)."""
+        tu, tv, _ = self.model.layout.tip
+        th = self.motion.theta3
+        return -np.sin(th) * self._global(tu) + np.cos(th) * self._global(tv)
+
+    @property
+    def joint_torques(self) -> tuple[np.ndarray, np.ndarray]:
+        """(shoulder, elbow) spring torques: kmot2 u_shoulder, kmot3 (theta_A,link2 - theta_A,link1) (N m)."""
+        lay, s = self.model.layout, self.model.system
+        shoulder = s.kmot2 * self._global(lay.shoulder_rotation)
+        elbow = s.kmot3 * (self._global(lay.elbow_rotation_link2) - self._global(lay.elbow_rotation_link1))
+        return shoulder, elbow
+
+    def summary(self) -> dict:
+        first, last = self.window
+        times = self.profile.as_dict() if self.profile is not None else {"tm": self.tm}
+        return {
+            "system": self.model.system.name, "model": self.model.model, "thesis": self.thesis,
+            "case": self.case.name, "motion": self.joint_motion.name,
+            "start_deg": list(self.case.start_deg), "move_deg": list(self.case.move_deg),
+            "rms_residual": self.rms_residual, "f1_target_hz": self.f1_target_hz, "t1h": self.t1h,
+            **times,
+            "peak_speed_2": self.peak_speeds[0], "peak_speed_3": self.peak_speeds[1],
+            "peak_accel_2": self.peak_accels[0], "peak_accel_3": self.peak_accels[1],
+            "residual_window_s": [float(self.t[first]), float(self.t[last])],
+            "scheme": self.scheme, "time_error_estimate": self.time_error_estimate,
+            "dt": self.step, "sample_rate_hz": self.sample_rate, "n_samples": int(self.t.size),
+        }
+
+
+@functools.lru_cache(maxsize=32)
+def _recorded_dofs(layout, sensor_distance: float, link2_length: float) -> np.ndarray:
+    su, sv = residual.sensor_dofs(layout, sensor_distance, link2_length)
+    point = residual.sensor_point(layout, sensor_distance, link2_length)
+    tu, tv, _ = layout.tip
+    out = np.array(sorted({su, sv, tu, tv, layout.shoulder_rotation, layout.elbow_rotation_link1,
+                           layout.elbow_rotation_link2, *point.dofs}))
+    out.flags.writeable = False
+    return out
+
+
+def recorded_dofs(model) -> np.ndarray:
+    """The DOFs every run records: the sensor node and the sensor point's element, the tip (u, v), the shoulder
+    and both elbow rotations."""
+    s = model.system
+    return _recorded_dofs(model.layout, s.sensor_distance, s.link2.length)
+
+
+SCHEMES = ("converged", "newmark")
+
+#: in the converged scheme, the modes with w h > QUASI_STATIC_CUT (h = dt/4 with the system file's dt; for sy1
+#: above 25 kHz: the axial modes of short elements) enter the residual phase with their quasi-static state at
+#: tm (:func:`taperarm.transient.free_vibration.quasi_static`).  The cut is a property of the model, not of the run's step,
+#: so that a run with smaller steps treats the same modes the same way.  Measured: with the cut at w h = pi
+#: (800 Hz) the quasi-static approximation itself moves FS k = 1 by 1.3e-6 relative; without a cut the
+#: round-off of the stiffest modes, times w^2, moves the k = 2 cells by 1.5e-9 under a 1e-12 s shift of the
+#: switching times; at 100 neither shows (1e-10).
+QUASI_STATIC_CUT = 100.0
+
+
+def _check_run_options(backend: str, tres: float, scheme: str = "converged") -> None:
+    if backend not in BACKENDS:
+        raise TaperarmError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
+    if scheme not in SCHEMES:
+        raise TaperarmError(f"unknown time scheme {scheme!r} (choose from {', '.join(SCHEMES)})")
+    if not (np.isfinite(tres) and tres > 0):
+        raise TaperarmError(f"residual window tres must be > 0 s, got {tres!r}")
+
+
+def _positive(value, what: str) -> float:
+    value = float(value)
+    if not (np.isfinite(value) and value > 0):
+        raise TaperarmError(f"{what} must be > 0, got {value!r}")
+    return value
+
+
+def _sampled_peaks(motion: JointMotion, t: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(signed peak speeds, peak |accelerations|) per joint of ``motion`` on the samples t <= tm."""
+    _, w, a = motion.sample(t[t <= motion.tm])
+    iw = np.argmax(np.abs(w), axis=1)
+    speeds = tuple(float(w[j, iw[j]]) for j in range(2))
+    accels = tuple(float(x) for x in np.max(np.abs(a), axis=1))
+    return speeds, accels
+
+
+def _trapezoid_peaks(profile: TrapezoidalProfile, move) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(w0 per joint, Eqs. 2.18-2.19; |w0| / min(tacc, tdec) per joint)."""
+    speeds = tuple(profile.peak_speed(m) for m in move)
+    return speeds, tuple(abs(w) / min(profile.tacc, profile.tdec) for w in speeds)
+
+
+@dataclass(frozen=True, eq=False)
+class _Run:
+    """What a time scheme returns: samples, the sensor signal, the residual window and history."""
+
+    t: np.ndarray
+    signal: np.ndarray
+    window: tuple[int, int]
+    history: NewmarkHistory
+    rigid: RigidMotion
+    time_error_estimate: float | None = None
+    step: float | None = None
+    sample_rate: float | None = None
+
+
+def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, dofs: np.ndarray,
+                   theta3_final: float, dt: float, sample_rate: float, progress=None) -> _Run:
+    """The default scheme: the time-converged motion phase (:func:`taperarm.transient.converged.converged_motion`:
+    steps dt, dt/2, dt/4; the state at tm extrapolated from dt/2 and dt/4, the one from dt and dt/2 giving
+    the error estimate), then the residual phase in closed form (:mod:`taperarm.transient.free_vibration`) sampled at
+    ``sample_rate`` from tm on, the modes far beyond the finest step starting from their quasi-static state
+    (:data:`QUASI_STATIC_CUT`); the sensor at its stated distance
+    (:func:`taperarm.transient.residual.point_signal`)."""
+
+    sysm = arm.system
+    point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.link2.length)
+    cols = np.searchsorted(dofs, point.dofs)
+    run = converged_motion(arm, motion, start, dt, dofs, backend, progress)
+    phase = run.fine
+    last = phase.t.size - 1
+    basis = modal_basis(arm, float(phase.rigid.theta2[last]), float(phase.rigid.relative_angle[last]))
+    s = np.arange(int(np.floor(tres * sample_rate + 1e-9)) + 1) / sample_rate
+    at_rest = np.full(s.size, phase.rigid.theta3[last])
+    omega_cut = QUASI_STATIC_CUT / (sysm.dt / 4)  # the system's step, not the run's: the same modes at every dt
+    states = [quasi_static(basis, basis.modal_state(u, v), phase.f_end, phase.f_rate, omega_cut)
+              for u, v in ((run.u_end, run.v_end), (run.u_check, run.v_check))]
+    (U, V, A), (_, _, A_check) = free_responses(basis, states, s, dofs)
+    signal_rest = residual.point_signal(point, A[:, cols], at_rest, theta3_final)
+    check = residual.point_signal(point, A_check[:, cols], at_rest, theta3_final)
+    rms, rms_check = (float(np.sqrt(np.mean(x * x))) for x in (signal_rest, check))
+    moving = slice(0, last)  # the motion phase's samples before tm; tm itself is the residual's first sample
+    signal_moving = residual.point_signal(point, phase.history.a[moving][:, cols], phase.rigid.theta3[moving],
+                                          theta3_final)
+    t = np.concatenate([phase.t[moving], phase.t[last] + s])
+    hist = NewmarkHistory(dofs, *(np.concatenate([getattr(phase.history, f)[moving], X])
+                                  for f, X in (("u", U), ("v", V), ("a", A))))
+    rigid = RigidMotion.concatenate([phase.rigid.at(moving), RigidMotion.at_rest(
+        phase.t[last] + s, float(phase.rigid.theta2[last]), float(phase.rigid.theta3[last]))])
+    return _Run(t, np.concatenate([signal_moving, signal_rest]), (last, t.size - 1), hist, rigid,
+                abs(rms - rms_check), dt / 4, sample_rate)
+
+
+def _run_newmark(arm, motion: JointMotion, start, tres: float, thesis: bool, backend: str, dofs: np.ndarray,
+                 theta3_final: float, dt: float, gamma: float) -> _Run:
+    """The thesis scheme: Newmark with the amplitude-decay factor ``gamma`` on the fixed grid t = i dt, the
+    samples' pieces of the motion by step index (:func:`taperarm.transient.motions.grid_rigid_motion`), the sensor at
+    the nearest node.  Default loads with the consistent initial acceleration and the window
+    tm <= t <= tm + tres; ``thesis``: the listings' loads from rest and their window."""
+    sysm = arm.system
+    coeffs = NewmarkCoefficients(gamma, dt)
+    nt = residual.round_half_away((motion.tm + tres) / dt) + 1
+    rigid, nload = grid_rigid_motion(motion, start, dt, nt)
+    moving = rigid.at(slice(0, nload))
+    link_axes = False
+    if thesis:
+
+        f = appendix_loads(arm, moving)
+        window = thesis_residual_indices(motion.tm, tres, dt)
+        a_init = None
+    else:
+
+        f = link_axes_inertia_loads(arm, moving)
+        window = residual.residual_indices(motion.tm, tres, dt)
+        f0 = link_axes_to_global(arm, f[:1], moving.theta2[:1], moving.theta3[:1])[0]
+        a_init = scipy.linalg.solveh_banded(arm.mass(rigid.theta2[0], rigid.relative_angle[0], "banded"), f0)
+        if backend == "fast":
+            link_axes = True
+        else:
+            f = link_axes_to_global(arm, f, moving.theta2, moving.theta3)
+    angles = (rigid.theta2, rigid.relative_angle)
+    if backend == "reference":
+        hist = integrate_reference(arm, angles, f, coeffs, a_init, dofs)
+    else:
+
+        hist = integrate_fast(arm, angles, f, coeffs, a_init, dofs, link_axes_loads=link_axes)
+    su, sv = residual.sensor_dofs(arm.layout, sysm.sensor_distance, sysm.link2.length)
+    sig = residual.sensor_signal(hist.a[:, hist.column(su)], hist.a[:, hist.column(sv)], theta3_final)
+    return _Run(rigid.t, sig, window, hist, rigid, step=dt)
+
+
+def simulate_motion(arm, motion: JointMotion, start: tuple[float, float], tres: float = 5.0,
+                    thesis: bool = False, backend: str = "fast", full_history: bool = False,
+                    f1: float | None = None, dt: float | None = None, gamma: float | None = None,
+                    case: MotionCase | None = None, profile: TrapezoidalProfile | None = None,
+                    scheme: str = "converged", sample_rate: float | None = None,
+                    progress=None) -> TransientResult:
+    """Simulate the joint motion ``motion`` from the pose ``start`` = (theta2, theta3 relative; rad) with the
+    model ``arm`` and measure the residual vibration after its stop (see the module docstring).
+
+    ``scheme="converged"`` (default; not with ``thesis``): the answer of the continuous problem — the motion
+    phase with steps landing on every switching instant, Richardson-extrapolated (steps dt, dt/2, dt/4;
+    ``dt`` defaults to the system's), the residual phase in closed form sampled at
+    ``sample_rate`` (default 1/dt of the system) from tm on, the sensor at its stated distance;
+    ``time_error_estimate`` is reported.  ``scheme="newmark"`` (always with ``thesis``): the thesis scheme,
+    Newmark (``gamma``, default the system's) on t = i dt, the sensor at the nearest node.
+
+    ``f1`` (reported as ``f1_target_hz``/``t1h``) defaults to :func:`target_f1` at the final pose;
+    ``case`` labels the run (default: built from ``start`` and the motion's rotation at tm; with ``thesis`` it
+    also gives the final direction of link 2 for the sensor projection, otherwise the motion's end does); ``profile`` is the trapezoid ``motion`` samples,
+    if it is one (then the peak speeds are its w0); ``progress`` (a :class:`taperarm.core.progress.Progress`)
+    advances after each step size of the converged scheme."""
+    if thesis:
+        scheme = "newmark"
+    _check_run_options(backend, tres, scheme)
+    sysm = arm.system
+    tm = motion.tm
+    if not (np.isfinite(tm) and tm > 0):
+        raise TaperarmError(f"motion time tm must be > 0 s, got {tm!r}")
+    start = tuple(float(x) for x in start)
+    if len(start) != 2 or not all(np.isfinite(start)):
+        raise TaperarmError(f"start pose must be two finite angles (theta2, theta3) in rad, got {start!r}")
+    if case is None:
+        move = motion.sample(np.array([tm]))[0][:, 0]
+        case = MotionCase(motion.name, tuple(float(x) for x in np.rad2deg(start)),
+                          tuple(float(x) for x in np.rad2deg(move)))
+    if f1 is None:
+        f1 = target_f1(arm, case, thesis)
+    dt = _positive(sysm.dt if dt is None else dt, "time step dt (s)")
+    dofs = np.arange(arm.n_dofs) if full_history else recorded_dofs(arm)
+    if thesis:  # the listings project on the final direction of the case's typed angles
+        theta3_final = case.target[0] + case.target[1]
+    else:  # the direction the motion really ends in (a sampled profile's integral, not its pose column)
+        end = motion.sample(np.array([tm]))[0][:, 0]
+        theta3_final = start[0] + start[1] + end[0] + end[1]
+    if scheme == "converged":
+        if gamma is not None:
+            raise TaperarmError("gamma (numerical damping) belongs to the newmark scheme; the converged scheme has none")
+        rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
+        run = _run_converged(arm, motion, start, tres, backend, dofs, theta3_final, dt, rate, progress)
+    else:
+        run = _run_newmark(arm, motion, start, tres, thesis, backend, dofs, theta3_final, dt,
+                           sysm.newmark_gamma if gamma is None else float(gamma))
+    rms = residual.residual_rms(run.signal, run.window)
+    speeds, accels = _trapezoid_peaks(profile, case.move) if profile is not None else _sampled_peaks(motion, run.t)
+    return TransientResult(run.t, run.signal, rms, run.window, float(f1), 0.5 / float(f1), profile, speeds, accels,
+                           case, bool(thesis), run.history, run.rigid, arm, motion, scheme=scheme,
+                           time_error_estimate=run.time_error_estimate, step=run.step, sample_rate=run.sample_rate)
+
+
+def simulate(system, model: str = "stepped", case: str | None = "FF", k: float = 1.0, thesis: bool = False,
+             tm: float = 3.0, tres: float = 5.0, start=None, move=None, profile: TrapezoidalProfile | None = None,
+             triangular: bool = False, f1: float | None = None, dt: float | None = None,
+             gamma: float | None = None, elements=None, backend: str = "fast", full_history: bool = False,
+             arm=None, scheme: str = "converged", sample_rate: float | None = None,
+             progress=None) -> TransientResult:
+    """Simulate one trapezoidal move and measure its residual vibration (see the module docstring).
+
+    The profile follows the deceleration-time rule (§2.8: tcon = T1h, tdec = k T1h, T1h = 0.5/f1 at the
+    target pose, :func:`target_f1`); ``profile`` overrides it (explicit times; then ``tm`` is the
+    profile's); ``f1`` overrides the target-pose frequency; ``arm`` passes a prebuilt
+    :class:`~taperarm.model.arm.ArmModel`.  The run itself is :func:`simulate_motion`."""
+
+    _check_run_options(backend, tres, "newmark" if thesis else scheme)
+    arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
+    mcase = make_case(case, start, move)
+    if f1 is None:
+        f1 = target_f1(arm, mcase, thesis)
+    if profile is None:
+        profile = deceleration_time_profile(tm, f1, k, triangular=triangular)
+    motion = trapezoid_motion(profile, mcase.move)
+    return simulate_motion(arm, motion, mcase.start, tres, thesis, backend, full_history, f1=f1, dt=dt,
+                           gamma=gamma, case=mcase, profile=profile, scheme=scheme, sample_rate=sample_rate,
+                           progress=progress)
+
+
+def residual_results(system, model: str = "stepped", thesis: bool = False, tm: float = 3.0, tres: float = 5.0,
+                     ks=(1, 2, 3, 4), cases=CASE_NAMES, backend: str = "fast", elements=None, progress=None,
+                     **kw) -> dict:
+    """Table 5.10-style grid of runs: {case: [TransientResult for k in ks]} (one model built, shared by all);
+    ``progress`` (a :class:`taperarm.core.progress.Progress`) advances after each run."""
+
+    arm = build_model(system, model=model, thesis=thesis, elements=elements)
+    out = {}
+    for name in cases:
+        c = load_case(name)
+        f1 = target_f1(arm, c, thesis)
+        out[name] = []
+        for k in ks:
+            out[name].append(simulate(arm.system, model, name, k, thesis, tm, tres, f1=f1, backend=backend, arm=arm,
+                                      **kw))
+            if progress is not None:
+                progress.advance(f"{name} k = {k:g}")
+    return out
+
+
+def residual_table(system, model: str = "stepped", thesis: bool = False, tm: float = 3.0, tres: float = 5.0,
+                   ks=(1, 2, 3, 4), cases=CASE_NAMES, backend: str = "fast", elements=None, **kw) -> dict:
+    """Table 5.10-style grid: {case: [rms for k in ks]} (see :func:`residual_results`)."""
+    runs = residual_results(system, model, thesis, tm, tres, ks, cases, backend, elements, **kw)
+    return {name: [r.rms_residual for r in row] for name, row in runs.items()}
