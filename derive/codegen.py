@@ -20,6 +20,7 @@ from pathlib import Path
 import casadi as ca
 import sympy as sp
 
+from . import geometric_stiffness as gs
 from . import tapered_element as te
 
 SERIES_RADIUS = 0.5
@@ -100,6 +101,14 @@ def inertia_load_function() -> ca.Function:
                        ["rho", "A1", "L", "alpha", "a0", "a1"], ["f"])
 
 
+def geometric_stiffness_function() -> ca.Function:
+    """K_G(L, n0, n1, n2, n3): consistent geometric stiffness of the axial force
+    N(x) = n0 + n1 x/L + n2 (x/L)**2 + n3 (x/L)**3 (see :mod:`derive.geometric_stiffness`)."""
+    L, *nc = _scalar_inputs("L", *(str(nk) for nk in gs.n))
+    KG = _matrix_to_casadi(gs.geometric_stiffness(), [te.L, *gs.n], [L, *nc])
+    return ca.Function("geometric_stiffness", [L, *nc], [KG], ["L", *(str(nk) for nk in gs.n)], ["KG"])
+
+
 def rotation_components_function(nodes=(1, 2)) -> ca.Function:
     """(k0, kc, ks, kc2, ks2)(k): T(th)^T k T(th) = k0 + kc cos th + ks sin th + kc2 cos 2th + ks2 sin 2th.
 
@@ -126,7 +135,8 @@ def _matrix_to_casadi(M: sp.Matrix, syms, vals):
 
 def all_functions() -> list[ca.Function]:
     return [*(stiffness_function(n) for n in SECTION_EXPONENTS), mass_function(),
-            inertia_load_function(), rotation_components_function(), rotation_components_function((1,))]
+            inertia_load_function(), rotation_components_function(), rotation_components_function((1,)),
+            geometric_stiffness_function()]
 
 
 def source_hash(derive_dir: Path) -> str:

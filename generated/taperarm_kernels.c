@@ -35,6 +35,7 @@ extern "C" {
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
+#define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_log1p CASADI_PREFIX(log1p)
 #define casadi_s0 CASADI_PREFIX(s0)
@@ -3337,6 +3338,283 @@ CASADI_SYMBOL_EXPORT int rotation_components_node1_work(casadi_int *sz_arg, casa
 CASADI_SYMBOL_EXPORT int rotation_components_node1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* geometric_stiffness:(L,n0,n1,n2,n3)->(KG[6x6]) */
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24;
+  a00=0.;
+  if (res[0]!=0) res[0][0]=a00;
+  if (res[0]!=0) res[0][1]=a00;
+  if (res[0]!=0) res[0][2]=a00;
+  if (res[0]!=0) res[0][3]=a00;
+  if (res[0]!=0) res[0][4]=a00;
+  if (res[0]!=0) res[0][5]=a00;
+  if (res[0]!=0) res[0][6]=a00;
+  a01=4.2857142857142858e-02;
+  a02=28.;
+  a03=arg[1]? arg[1][0] : 0;
+  a04=(a02*a03);
+  a05=14.;
+  a06=arg[2]? arg[2][0] : 0;
+  a07=(a05*a06);
+  a04=(a04+a07);
+  a07=8.;
+  a08=arg[3]? arg[3][0] : 0;
+  a09=(a07*a08);
+  a04=(a04+a09);
+  a09=5.;
+  a10=arg[4]? arg[4][0] : 0;
+  a11=(a09*a10);
+  a04=(a04+a11);
+  a04=(a01*a04);
+  a11=arg[0]? arg[0][0] : 0;
+  a04=(a04/a11);
+  if (res[0]!=0) res[0][7]=a04;
+  a04=7.1428571428571426e-03;
+  a12=(a05*a03);
+  a13=(a05*a06);
+  a12=(a12+a13);
+  a13=10.;
+  a14=(a13*a08);
+  a12=(a12+a14);
+  a14=7.;
+  a15=(a14*a10);
+  a12=(a12+a15);
+  a12=(a04*a12);
+  if (res[0]!=0) res[0][8]=a12;
+  if (res[0]!=0) res[0][9]=a00;
+  a12=-4.2857142857142858e-02;
+  a15=(a02*a03);
+  a16=(a05*a06);
+  a15=(a15+a16);
+  a16=(a07*a08);
+  a15=(a15+a16);
+  a16=(a09*a10);
+  a15=(a15+a16);
+  a15=(a12*a15);
+  a15=(a15/a11);
+  if (res[0]!=0) res[0][10]=a15;
+  a15=(a05*a03);
+  a16=4.;
+  a17=(a16*a08);
+  a15=(a15-a17);
+  a17=(a09*a10);
+  a15=(a15-a17);
+  a15=(a04*a15);
+  if (res[0]!=0) res[0][11]=a15;
+  if (res[0]!=0) res[0][12]=a00;
+  a15=(a05*a03);
+  a17=(a05*a06);
+  a15=(a15+a17);
+  a17=(a13*a08);
+  a15=(a15+a17);
+  a17=(a14*a10);
+  a15=(a15+a17);
+  a15=(a04*a15);
+  if (res[0]!=0) res[0][13]=a15;
+  a15=1.1904761904761906e-03;
+  a17=(a15*a11);
+  a18=112.;
+  a19=(a18*a03);
+  a20=(a02*a06);
+  a19=(a19+a20);
+  a20=16.;
+  a20=(a20*a08);
+  a19=(a19+a20);
+  a20=11.;
+  a21=(a20*a10);
+  a19=(a19+a21);
+  a17=(a17*a19);
+  if (res[0]!=0) res[0][14]=a17;
+  if (res[0]!=0) res[0][15]=a00;
+  a17=-7.1428571428571426e-03;
+  a19=(a05*a03);
+  a21=(a05*a06);
+  a19=(a19+a21);
+  a21=(a13*a08);
+  a19=(a19+a21);
+  a21=(a14*a10);
+  a19=(a19+a21);
+  a19=(a17*a19);
+  if (res[0]!=0) res[0][16]=a19;
+  a19=-1.1904761904761906e-03;
+  a21=(a19*a11);
+  a22=(a02*a03);
+  a23=(a05*a06);
+  a22=(a22+a23);
+  a23=12.;
+  a24=(a23*a08);
+  a22=(a22+a24);
+  a24=(a20*a10);
+  a22=(a22+a24);
+  a21=(a21*a22);
+  if (res[0]!=0) res[0][17]=a21;
+  if (res[0]!=0) res[0][18]=a00;
+  if (res[0]!=0) res[0][19]=a00;
+  if (res[0]!=0) res[0][20]=a00;
+  if (res[0]!=0) res[0][21]=a00;
+  if (res[0]!=0) res[0][22]=a00;
+  if (res[0]!=0) res[0][23]=a00;
+  if (res[0]!=0) res[0][24]=a00;
+  a21=(a02*a03);
+  a22=(a05*a06);
+  a21=(a21+a22);
+  a22=(a07*a08);
+  a21=(a21+a22);
+  a22=(a09*a10);
+  a21=(a21+a22);
+  a12=(a12*a21);
+  a12=(a12/a11);
+  if (res[0]!=0) res[0][25]=a12;
+  a12=(a05*a03);
+  a21=(a05*a06);
+  a12=(a12+a21);
+  a13=(a13*a08);
+  a12=(a12+a13);
+  a14=(a14*a10);
+  a12=(a12+a14);
+  a12=(a17*a12);
+  if (res[0]!=0) res[0][26]=a12;
+  if (res[0]!=0) res[0][27]=a00;
+  a12=(a02*a03);
+  a14=(a05*a06);
+  a12=(a12+a14);
+  a07=(a07*a08);
+  a12=(a12+a07);
+  a07=(a09*a10);
+  a12=(a12+a07);
+  a01=(a01*a12);
+  a01=(a01/a11);
+  if (res[0]!=0) res[0][28]=a01;
+  a01=(a05*a03);
+  a12=(a16*a08);
+  a01=(a01-a12);
+  a12=(a09*a10);
+  a01=(a01-a12);
+  a01=(a17*a01);
+  if (res[0]!=0) res[0][29]=a01;
+  if (res[0]!=0) res[0][30]=a00;
+  a01=(a05*a03);
+  a12=(a16*a08);
+  a01=(a01-a12);
+  a12=(a09*a10);
+  a01=(a01-a12);
+  a04=(a04*a01);
+  if (res[0]!=0) res[0][31]=a04;
+  a19=(a19*a11);
+  a02=(a02*a03);
+  a04=(a05*a06);
+  a02=(a02+a04);
+  a23=(a23*a08);
+  a02=(a02+a23);
+  a20=(a20*a10);
+  a02=(a02+a20);
+  a19=(a19*a02);
+  if (res[0]!=0) res[0][32]=a19;
+  if (res[0]!=0) res[0][33]=a00;
+  a05=(a05*a03);
+  a16=(a16*a08);
+  a05=(a05-a16);
+  a09=(a09*a10);
+  a05=(a05-a09);
+  a17=(a17*a05);
+  if (res[0]!=0) res[0][34]=a17;
+  a15=(a15*a11);
+  a18=(a18*a03);
+  a03=84.;
+  a03=(a03*a06);
+  a18=(a18+a03);
+  a03=72.;
+  a03=(a03*a08);
+  a18=(a18+a03);
+  a03=65.;
+  a03=(a03*a10);
+  a18=(a18+a03);
+  a15=(a15*a18);
+  if (res[0]!=0) res[0][35]=a15;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int geometric_stiffness(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f6(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int geometric_stiffness_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void geometric_stiffness_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void geometric_stiffness_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void geometric_stiffness_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int geometric_stiffness_n_in(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_int geometric_stiffness_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real geometric_stiffness_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* geometric_stiffness_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "L";
+    case 1: return "n0";
+    case 2: return "n1";
+    case 3: return "n2";
+    case 4: return "n3";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* geometric_stiffness_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "KG";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* geometric_stiffness_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* geometric_stiffness_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int geometric_stiffness_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int geometric_stiffness_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

@@ -125,6 +125,24 @@ int rotation_components_node1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
 #define rotation_components_node1_SZ_RES 5
 #define rotation_components_node1_SZ_IW 0
 #define rotation_components_node1_SZ_W 0
+int geometric_stiffness(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int geometric_stiffness_checkout(void);
+void geometric_stiffness_release(int mem);
+void geometric_stiffness_incref(void);
+void geometric_stiffness_decref(void);
+casadi_int geometric_stiffness_n_in(void);
+casadi_int geometric_stiffness_n_out(void);
+casadi_real geometric_stiffness_default_in(casadi_int i);
+const char* geometric_stiffness_name_in(casadi_int i);
+const char* geometric_stiffness_name_out(casadi_int i);
+const casadi_int* geometric_stiffness_sparsity_in(casadi_int i);
+const casadi_int* geometric_stiffness_sparsity_out(casadi_int i);
+int geometric_stiffness_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int geometric_stiffness_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define geometric_stiffness_SZ_ARG 5
+#define geometric_stiffness_SZ_RES 1
+#define geometric_stiffness_SZ_IW 0
+#define geometric_stiffness_SZ_W 0
 void taperarm_kernels_casadi_version(int* major, int* minor, int* patch);
 int taperarm_kernels_casadi_int_size(void);
 int taperarm_kernels_casadi_real_size(void);
