@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
+import taperarm.model.kernels as kernels
 from derive import geometric_stiffness as gs
 from derive import tapered_element as te
 
@@ -20,9 +21,14 @@ SERIALIZED = GENERATED / "taperarm_kernels.casadi"
 
 
 @functools.lru_cache(maxsize=None)
-def kernel(name: str) -> ca.Function:
-    """The generated CasADi function ``name``, read from this checkout's generated/."""
+def _serialized(name: str) -> ca.Function:
+    """The generated CasADi function ``name`` from generated/'s serialized copy (the no-compiler fallback)."""
     return {f.name(): f for f in ca.StringDeserializer(SERIALIZED.read_text()).unpack()}[name]
+
+
+def kernel(name: str) -> ca.Function:
+    """The generated CasADi function ``name`` as the runtime loads it (compiled, or the in-process fallback)."""
+    return kernels.function(name)
 
 
 #: the stability grid of the element kernels' tests, and the element tapers of sy1's exact model (Model-II,
@@ -210,4 +216,5 @@ def test_compiled_c_agrees_with_the_serialized_function(tmp_path):
                    check=True, capture_output=True)
     compiled = ca.external("geometric_stiffness", str(lib))
     for L, ns in [(0.0143, (2.0, -0.3, 0.01, -1e-6)), (0.575, (0.0, 4.1, -7.3, 3.2)), (1.0, (1.0, 0.0, 0.0, 0.0))]:
-        np.testing.assert_allclose(np.array(compiled(L, *ns)), _evaluate(L, ns), rtol=1e-15, atol=0)
+        serialized = np.array(_serialized("geometric_stiffness")(L, *ns))
+        np.testing.assert_allclose(np.array(compiled(L, *ns)), serialized, rtol=1e-15, atol=0)
