@@ -158,7 +158,7 @@ def scratch(tmp_path, monkeypatch):
 @pytest.fixture(scope="module", autouse=True)
 def _imported():
     """Import what the commands import, once, so the timing below is the command's, not the imports'."""
-    import taperarm.optimal.problem  # noqa: F401
+    import taperarm.optimal  # noqa: F401
     import taperarm.study.reproduce  # noqa: F401
     import taperarm.study.sweep.run  # noqa: F401
 

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 import taperarm.transient.motions as motions
-import taperarm.optimal.problem as optimal
+import taperarm.optimal as optimal
+from taperarm.modal.analysis import first_natural_frequency
 import taperarm.optimal.reduced as reduced
 from taperarm.model.arm import build_model
 from taperarm.transient.simulation import simulate_motion
@@ -77,7 +78,7 @@ def test_optimal_ff_beats_every_baseline_within_the_limits_by_10x():
     assert result["ocp_case"] == "FF"
     arm = build_model("sy1", "exact")
     move = np.deg2rad([90.0, 0.0])
-    base = optimal.baseline_motions(arm, (0.0, 0.0), move, 3.0, optimal.first_natural_frequency(arm, *move))
+    base = optimal.baseline_motions(arm, (0.0, 0.0), move, 3.0, first_natural_frequency(arm, *move))
     limits = optimal.default_limits(base)
     within = []
     for name, m in base.items():

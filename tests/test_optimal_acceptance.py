@@ -3,7 +3,9 @@ full model, and the minimum motion time of FR."""
 import numpy as np
 import pytest
 
-import taperarm.optimal.problem as optimal
+import taperarm.optimal as optimal
+from taperarm.modal.analysis import first_natural_frequency
+from taperarm.transient.simulation import simulate_motion
 from taperarm.model.arm import build_model
 from taperarm.transient.simulation import load_case
 
@@ -44,10 +46,10 @@ def test_minimum_time_of_fr_is_at_least_35_percent_shorter_than_3_s(arms):
     trapezoid's at 3 s (same model, exact)."""
     arm = arms["exact"]
     start, move = _case("FR")
-    f1 = optimal.first_natural_frequency(arm, *(start + move))
+    f1 = first_natural_frequency(arm, *(start + move))
     base = optimal.baseline_motions(arm, tuple(start), move, 3.0, f1)
     limits = optimal.default_limits(base)
-    bound = optimal.simulate_motion(arm, base["trapezoid_k2"], tuple(start)).rms_residual
+    bound = simulate_motion(arm, base["trapezoid_k2"], tuple(start)).rms_residual
     tm, result = optimal.minimum_time(arm, start, move, bound, limits, tm_high=3.0)
     assert tm <= 0.65 * 3.0, tm
     assert result.candidate("optimal").rms_residual <= bound
@@ -73,7 +75,7 @@ def test_robust_profile_tolerates_a_ten_percent_frequency_error(arms):
         result = optimal.optimize_case(arms["exact"], start, move, 3.0, settings=optimal.OcpSettings(robust=delta),
                                        baselines=delta == 0.1)
         m = result.solution.motion
-        worst[delta] = max(optimal.simulate_motion(a, m, tuple(start)).rms_residual for a in off)
+        worst[delta] = max(simulate_motion(a, m, tuple(start)).rms_residual for a in off)
         if delta == 0.1:
             assert result.candidate("optimal").rms_residual <= 0.1 * result.best_baseline().rms_residual
     assert worst[0.1] <= 0.1 * worst[0.0], worst

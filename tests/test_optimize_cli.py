@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-import taperarm.optimal.problem as optimal
+import taperarm.optimal as optimal
 from taperarm.cli import main
 from taperarm.commands.optimize import parse_limits
 from taperarm.core.errors import TaperarmError

@@ -4,7 +4,7 @@ import pytest
 import scipy.linalg as sla
 
 import taperarm.transient.motions as motions
-import taperarm.optimal.problem as optimal
+import taperarm.optimal as optimal
 import taperarm.optimal.reduced as reduced
 import taperarm.optimal.shooting as shooting
 from taperarm.model.link_axes import link_axes_model

@@ -110,7 +110,7 @@ def test_a_real_case_through_optimize_case():
 def test_min_time_bound_and_limits_are_computed(monkeypatch):
     """The bound handed to optimal.minimum_time is the model's own trapezoid_k2 RMS at 3 s, the limits those of the
     3 s trapezoids (the search itself is stubbed: it takes tens of seconds)."""
-    import taperarm.optimal.problem as optimal
+    import taperarm.optimal as optimal
     from taperarm.model.arm import build_model
     from taperarm.modal.analysis import first_natural_frequency
     from taperarm.transient.simulation import load_case, simulate

@@ -16,7 +16,8 @@ import numpy as np
 
 from taperarm.model.arm import build_model
 from taperarm.transient.simulation import simulate_motion
-import taperarm.optimal.problem as optimal
+import taperarm.optimal as optimal
+from taperarm.modal.analysis import first_natural_frequency
 from .harness import register
 
 
@@ -25,7 +26,7 @@ def _case(arm, move_deg):
     move = np.deg2rad(move_deg)
     start = (0.0, 0.0)
     target = (start[0] + move[0], start[1] + move[1])
-    base = optimal.baseline_motions(arm, start, move, 3.0, optimal.first_natural_frequency(arm, *target))
+    base = optimal.baseline_motions(arm, start, move, 3.0, first_natural_frequency(arm, *target))
     return start, move, optimal.default_limits(base)
 
 

@@ -118,7 +118,7 @@ def _resolve_limits(given, arm, case, tm):
     trapezoid peaks at ``tm``), and which keys were defaulted."""
     import numpy as np
 
-    import taperarm.optimal.problem as optimal
+    import taperarm.optimal as optimal
     from taperarm.modal.analysis import first_natural_frequency
 
     given = dict(given or {})
@@ -137,7 +137,7 @@ def _check_feasible(limits, case, tm):
     import numpy as np
 
     from taperarm.core.errors import TaperarmError
-    from taperarm.optimal.problem import rigid_min_time
+    from taperarm.optimal import rigid_min_time
 
     for j, (m, s, a) in enumerate(zip(case.move, limits.speed, limits.accel)):
         if m == 0:
@@ -236,7 +236,7 @@ def run(args) -> int:
     from taperarm.core.errors import TaperarmError
 
     try:
-        import taperarm.optimal.problem as optimal
+        import taperarm.optimal as optimal
     except ModuleNotFoundError as exc:
         if exc.name not in ("taperarm.optimal.problem", "casadi"):
             raise

@@ -1,7 +1,11 @@
-"""Optimal motion profiles (CasADi/IPOPT): the reduced model of the OCP, its shooting transcription, the problem
-with its limits, the baselines and the studies (minimum time).  Imports :mod:`taperarm.transient`."""
+"""Optimal motion profiles (CasADi/IPOPT), one module per concept: the reduced model of the OCP
+(:mod:`.reduced`), its transcription (:mod:`.shooting`), the problem with its limits and settings
+(:mod:`.problem`), the baselines (:mod:`.baselines`) and the studies on one move (:mod:`.studies`: optimum
+against baselines, minimum time).  Imports :mod:`taperarm.transient`."""
+from .baselines import baseline_motions, default_limits, mode1_damping_ratio
+from .problem import CANDIDATES, Limits, OcpSettings, OcpSolution, reduced_energy_of, solve_ocp
+from .studies import Candidate, CaseResult, minimum_time, optimize_case, rigid_min_time
 
-from .problem import Limits, OcpSettings, OcpSolution, minimum_time, optimize_case, solve_ocp
-
-
-__all__ = ["Limits", "OcpSettings", "OcpSolution", "solve_ocp", "optimize_case", "minimum_time"]
+__all__ = ["CANDIDATES", "Limits", "OcpSettings", "OcpSolution", "solve_ocp", "reduced_energy_of",
+           "baseline_motions", "default_limits", "mode1_damping_ratio", "Candidate", "CaseResult", "optimize_case",
+           "minimum_time", "rigid_min_time"]

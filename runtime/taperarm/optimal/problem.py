@@ -29,17 +29,14 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
-from taperarm.modal.analysis import first_natural_frequency
 from taperarm.transient import motions
 from taperarm.transient.motions import JointMotion
-from taperarm.transient.profiles import deceleration_time_profile
-from taperarm.transient.simulation import TransientResult, simulate_motion
 from . import reduced
 from . import shooting
 
@@ -259,159 +256,3 @@ def reduced_energy_of(red, start, move, tm, limits, settings: OcpSettings = OcpS
     prob = _JerkProblem.build(red, np.asarray(start, float), np.asarray(move, float), tm, limits, settings)
     x_mj, _ = prob.minimum_jerk(settings)
     return prob.motion(x_mj), prob.value(prob.energy, x_mj)
-
-
-# ---------------------------------------------------------------------------------------------- baselines
-@dataclass(eq=False)
-class Candidate:
-    """A profile and its full-model simulation."""
-
-    name: str
-    verified: TransientResult
-
-    @property
-    def rms_residual(self) -> float:
-        return self.verified.rms_residual
-
-    @property
-    def peak_speed(self) -> np.ndarray:
-        return np.abs(np.asarray(self.verified.peak_speeds, float))
-
-    @property
-    def peak_accel(self) -> np.ndarray:
-        return np.asarray(self.verified.peak_accels, float)
-
-    @property
-    def t(self) -> np.ndarray:
-        return self.verified.t
-
-    @property
-    def signal(self) -> np.ndarray:
-        return self.verified.signal
-
-    def as_dict(self) -> dict:
-        return {"name": self.name, "rms_residual": self.rms_residual,
-                "peak_speed": [float(x) for x in self.peak_speed], "peak_accel": [float(x) for x in self.peak_accel]}
-
-
-def mode1_damping_ratio(arm, f1_hz: float) -> float:
-    """ζ1 of Rayleigh damping C = a M + b K at ω1: a/(2ω1) + b ω1/2."""
-    w = 2 * np.pi * f1_hz
-    return arm.system.rayleigh_alpha / (2 * w) + arm.system.rayleigh_beta * w / 2
-
-
-def baseline_motions(arm, start, move, tm: float, f1_hz: float) -> dict[str, JointMotion]:
-    """Trapezoids k = 1..4 (the deceleration-time rule, where feasible), the 7th-order polynomial, and
-    ZV/ZVD/EI-shaped trapezoids (k = 1 rule on tm shortened by the shaper's duration)."""
-    out: dict[str, JointMotion] = {}
-    for k in (1, 2, 3, 4):
-        try:
-            prof = deceleration_time_profile(tm, f1_hz, k)
-        except TaperarmError:
-            continue
-        out[f"trapezoid_k{k}"] = motions.trapezoid_motion(prof, move, f"trapezoid_k{k}")
-    out["poly7"] = motions.poly7_motion(tm, move)
-    zeta = mode1_damping_ratio(arm, f1_hz)
-    for kind in ("zv", "zvd", "ei"):
-        amps, times = motions.shaper_impulses(kind, f1_hz, zeta)
-        try:
-            prof = deceleration_time_profile(tm - times[-1], f1_hz, 1)
-        except TaperarmError:
-            continue
-        base = motions.trapezoid_motion(prof, move, f"{kind}_base")
-        out[kind] = motions.shaped_motion(base, amps, times, kind)
-    return out
-
-
-def default_limits(baselines: dict[str, JointMotion]) -> Limits:
-    """The largest peak speed and acceleration among the trapezoids, per joint."""
-    traps = [m for n, m in baselines.items() if n.startswith("trapezoid")]
-    if not traps:
-        raise TaperarmError("no feasible trapezoid at this motion time: give --limits explicitly")
-    peaks = [m.peaks(1e-4) for m in traps]
-    speed = np.max([p[0] for p in peaks], axis=0)
-    accel = np.max([p[1] for p in peaks], axis=0)
-    return Limits(tuple(speed), tuple(accel))
-
-
-@dataclass(eq=False)
-class CaseResult:
-    tm: float
-    limits: Limits
-    solution: OcpSolution
-    candidates: list[Candidate] = field(default_factory=list)
-
-    def candidate(self, name: str) -> Candidate:
-        return next(c for c in self.candidates if c.name == name)
-
-    def best_baseline(self) -> Candidate:
-        return min((c for c in self.candidates if c.name != "optimal"), key=lambda c: c.rms_residual)
-
-    def as_dict(self) -> dict:
-        return {"tm": self.tm, "solve_time_s": self.solution.solve_time_s, "solver_status": self.solution.status,
-                "limits": {"speed": list(self.limits.speed), "accel": list(self.limits.accel)},
-                "candidates": [c.as_dict() for c in self.candidates]}
-
-
-def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = None, tres: float = 5.0,
-                  settings: OcpSettings = OcpSettings(), baselines: bool = True, backend: str = "fast") -> CaseResult:
-    """Optimal profile and baselines for one move, every candidate verified with the full model."""
-    start = tuple(float(x) for x in start)
-    move = tuple(float(x) for x in move)
-    target = (start[0] + move[0], start[1] + move[1])
-    f1 = first_natural_frequency(arm, *target)
-    base = baseline_motions(arm, start, move, tm, f1)
-    if limits is None:
-        limits = default_limits(base)
-    sol = solve_ocp(arm, start, move, tm, limits, settings)
-    result = CaseResult(tm, limits, sol)
-    todo = {"optimal": sol.motion, **(base if baselines else {})}
-    for name, m in todo.items():
-        result.candidates.append(Candidate(name, simulate_motion(arm, m, start, tres, backend=backend)))
-    return result
-
-
-def minimum_time(arm, start, move, rms_bound: float, limits: Limits, tm_high: float, tm_low: float | None = None,
-                 tolerance: float = 0.02, tres: float = 5.0, settings: OcpSettings = OcpSettings()) -> tuple[float, CaseResult]:
-    """The shortest tm (to ``tolerance`` s) whose optimal profile, verified with the full model, has a
-    residual RMS <= ``rms_bound`` under ``limits`` (bisection; infeasible OCPs count as failures).
-
-    The lower end defaults to the rigid-body bound: the time a bang-bang acceleration profile needs for the
-    largest move under the speed and acceleration limits."""
-    if not (np.isfinite(rms_bound) and rms_bound > 0):
-        raise TaperarmError(f"RMS bound must be > 0 m/s^2, got {rms_bound!r}")
-    if tm_low is None:
-        tm_low = max(rigid_min_time(m, s, a) for m, s, a in zip(move, limits.speed, limits.accel))
-
-    def ok(tm):
-        try:
-            res = optimize_case(arm, start, move, tm, limits, tres, settings, baselines=False)
-        except TaperarmError:
-            return None
-        return res if res.candidate("optimal").rms_residual <= rms_bound else None
-
-    best = ok(tm_high)
-    if best is None:
-        raise TaperarmError(f"no profile meets RMS <= {rms_bound:g} m/s^2 even at tm = {tm_high:g} s")
-    lo, hi = tm_low, tm_high
-    while hi - lo > tolerance:
-        mid = 0.5 * (lo + hi)
-        res = ok(mid)
-        if res is None:
-            lo = mid
-        else:
-            hi, best = mid, res
-    return hi, best
-
-
-def rigid_min_time(move: float, speed: float, accel: float) -> float:
-    """Shortest time a rigid joint needs for ``move`` rad under speed/acceleration limits (bang-coast-bang)."""
-    move = abs(move)
-    if move == 0:
-        return 0.0
-    if speed <= 0 or accel <= 0:
-        raise TaperarmError("a joint that must move has a zero speed or acceleration limit")
-    t_acc = speed / accel
-    if accel * t_acc**2 >= move:  # never reaches the speed limit
-        return 2 * np.sqrt(move / accel)
-    return 2 * t_acc + (move - accel * t_acc**2) / speed

@@ -4,7 +4,7 @@ The "real arm" is sy1 perturbed (:data:`taperarm.measured.synthetic.PERTURBATION
 masses, joint stiffnesses and damping changed); its records are taperarm's own simulation of it, measured as a
 sensor would (white noise, bias, quantisation; the seed in ``reproduce.toml``).  From the records alone:
 :func:`taperarm.measured.identify.identify_record` gives the modes, :func:`taperarm.study.record_calibration.calibrate_from_records`
-the updated model, :func:`taperarm.optimal.problem.optimize_case` the profile on it, which is then replayed on the real
+the updated model, :func:`taperarm.optimal.studies.optimize_case` the profile on it, which is then replayed on the real
 arm — against the profile optimised on the nominal model and the trapezoids, all replayed there.
 """
 from __future__ import annotations
@@ -22,7 +22,8 @@ from taperarm.model.system_edit import parameter_value
 from taperarm.plots.figures import plot_identification
 from taperarm.study.record_calibration import calibrate_from_records
 from taperarm.transient.simulation import load_case, simulate, simulate_motion
-import taperarm.optimal.problem as optimal
+import taperarm.optimal as optimal
+from taperarm.modal.analysis import first_natural_frequency
 
 
 def compute(cfg: dict) -> dict:
@@ -59,7 +60,7 @@ def compute(cfg: dict) -> dict:
         own = result.candidates[0].rms_residual
         real = simulate_motion(true_arm, result.solution.motion, case.start, tres).rms_residual
         replay.append([f"optimal on the {label}", own, real])
-    f1_cal = optimal.first_natural_frequency(build_model(cal.system, cfg["model"]), *case.target)
+    f1_cal = first_natural_frequency(build_model(cal.system, cfg["model"]), *case.target)
     for k in (1, 2, 3, 4):
         try:
             r = simulate(truth, cfg["model"], cfg["case"], k, tm=tm, tres=tres, f1=f1_cal, arm=true_arm)

@@ -20,7 +20,7 @@ from taperarm.modal.analysis import first_natural_frequency
 from taperarm.model.arm import build_model
 from taperarm.model.system import with_frequencies_scaled
 from taperarm.transient.simulation import load_case, simulate_motion
-import taperarm.optimal.problem as optimal
+import taperarm.optimal as optimal
 
 
 def _label(tm: float) -> str:
@@ -169,7 +169,7 @@ def render(report, cfg: dict, results: list) -> None:
     pairs = list(zip(items, results))
     cases = [(t, r) for t, r in pairs if t["kind"] == "case"]
     report.heading("Optimal motion profiles against trapezoids and input shapers")
-    report.text(f"`taperarm.optimal.problem.optimize_case` for {cfg['system']}, models {' and '.join(cfg['models'])}, cases "
+    report.text(f"`taperarm.optimal.studies.optimize_case` for {cfg['system']}, models {' and '.join(cfg['models'])}, cases "
                 f"{', '.join(cfg['cases'])}, tm = {' and '.join(f'{t:g}' for t in cfg['tm'])} s: the optimal-control "
                 "profile (minimum residual elastic energy under joint speed and acceleration limits) and the baselines "
                 "(trapezoids k = 1…4, poly7, ZV / ZVD / EI-shaped trapezoids), every one simulated with the full model; "
