@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup derive test bench reproduce clean
+.PHONY: setup derive test bench reproduce docs clean
 
 $(STAMP): pyproject.toml setup.py
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -27,6 +27,10 @@ bench: $(STAMP)
 
 reproduce: $(STAMP)
 	$(VENV)/bin/taperarm reproduce --out reproduce/
+
+# The documentation site (mkdocs.yml, pages under docs/) into site/; --strict: a broken link fails the build.
+docs: $(STAMP)
+	$(VENV)/bin/mkdocs build --strict
 
 clean:
 	rm -rf $(VENV) build dist *.egg-info runtime/*.egg-info
