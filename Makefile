@@ -30,7 +30,7 @@ reproduce: $(STAMP)
 
 # The documentation site (mkdocs.yml, pages under docs/) into site/; --strict: a broken link fails the build.
 docs: $(STAMP)
-	$(VENV)/bin/mkdocs build --strict
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
 
 clean:
 	rm -rf $(VENV) build dist *.egg-info runtime/*.egg-info
