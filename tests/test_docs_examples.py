@@ -47,3 +47,33 @@ def test_example_names_exist(code):
     for node in ast.walk(tree):
         if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in modules:
             assert hasattr(modules[node.value.id], node.attr), f"{node.value.id}.{node.attr} does not exist"
+
+
+SHELL_BLOCK = re.compile(r"```(?:bash|sh|console|shell)\n(.*?)```", re.S)
+
+
+def _commands():
+    for page in PAGES:
+        for code in SHELL_BLOCK.findall(page.read_text()):
+            for line in code.replace("\\\n", " ").splitlines():
+                line = line.strip().removeprefix("$ ")
+                if line.startswith("taperarm ") and "[" not in line and "..." not in line:  # not a synopsis
+                    yield pytest.param(line, id=f"{page.relative_to(ROOT)}: {line[:60]}")
+
+
+def test_the_docs_have_command_examples():
+    assert len(list(_commands())) >= 15
+
+
+@pytest.mark.parametrize("line", list(_commands()))
+def test_command_example_parses(line):
+    """Every ``taperarm ...`` line of a shell block parses with the CLI's own parser (flags and choices exist)."""
+    import shlex
+
+    from taperarm.cli import build_parser
+
+    argv = shlex.split(line.split(" #")[0].split(" > ")[0].split(" | ")[0])[1:]
+    try:
+        build_parser().parse_args(argv)
+    except SystemExit as exc:
+        raise AssertionError(f"the CLI refuses: {line}") from exc
