@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 import taperarm.model.link_axes as la
+from taperarm.model.axes import global_to_link_axes, link_axes_matrix
 import taperarm.transient.loads as loads
 from taperarm.model.arm import build_model
 from taperarm.transient.motions import poly7_motion, rigid_motion_of
@@ -16,7 +17,7 @@ def arm():
 @pytest.mark.parametrize("theta2, phi", [(0.3, 1.1), (-1.0, 2.9), (2.0, -0.4)])
 def test_link_axes_matrices_equal_rotated_global_ones(arm, theta2, phi):
     lax = la.link_axes_model(arm)
-    P = la.frame_rotation(arm, theta2, theta2 + phi)
+    P = link_axes_matrix(arm.layout, theta2, theta2 + phi)
     M, K, _ = arm.matrices(theta2, phi)
     np.testing.assert_allclose(P @ M @ P.T, lax.mass(phi), rtol=0, atol=1e-13 * np.abs(M).max())
     np.testing.assert_allclose(P @ K @ P.T, lax.stiffness(phi), rtol=0, atol=1e-13 * np.abs(K).max())
@@ -27,8 +28,9 @@ def test_consistent_loads_are_minus_mass_times_rigid_accelerations(arm):
     t = np.linspace(0.0, 1.5, 16)
     motion = rigid_motion_of(poly7_motion(1.5, (1.2, 2.5)), (0.2, 0.3), t)
     f = loads.inertia_loads(arm, motion)
-    fh = loads.rotate_node_pairs(arm, f, motion.theta2, motion.theta3)
-    z = la.rigid_coefficients(motion.relative_angle, motion.omega2, motion.alpha2, motion.omega3, motion.alpha3)
+    fh = global_to_link_axes(arm.layout, f, motion.theta2, motion.link2_angle)
+    z = la.rigid_coefficients(motion.relative_angle, motion.omega2, motion.alpha2, motion.link2_omega,
+                              motion.link2_alpha)
     rh = np.einsum("jt,jn->tn", z, lax.patterns)
     pred = -np.stack([lax.mass(p) @ r for p, r in zip(motion.relative_angle, rh)])
     np.testing.assert_allclose(pred, fh, rtol=0, atol=1e-12 * np.abs(fh).max())
@@ -51,7 +53,7 @@ def test_rotating_frame_equation_matches_global_equation(arm):
         return 0.2 + 1.1 * t - 0.3 * t**3
 
     def q(t):
-        return la.frame_rotation(arm, th2(t), th2(t) + phi(t)) @ u(t)
+        return link_axes_matrix(arm.layout, th2(t), th2(t) + phi(t)) @ u(t)
 
     h = 1e-4
 
@@ -74,5 +76,5 @@ def test_rotating_frame_equation_matches_global_equation(arm):
     Mh, Kh = lax.mass(phi(t)), lax.stiffness(phi(t))
     Ch = lax.rayleigh[0] * Mh + lax.rayleigh[1] * Kh
     lhs_link = Mh @ d2(q, t) + (2 * Mh @ Om + Ch) @ d1(q, t) + (Mh @ (Om_dot + Om_sq) + Ch @ Om + Kh) @ q(t)
-    P = la.frame_rotation(arm, th2(t), th2(t) + phi(t))
+    P = link_axes_matrix(arm.layout, th2(t), th2(t) + phi(t))
     assert np.abs(P @ lhs_global - lhs_link).max() < 1e-8 * np.abs(lhs_link).max()

@@ -56,8 +56,8 @@ def test_eq_2_17_against_finite_differences():
     acc1 = (pos1[0] - 2 * pos1[1] + pos1[2]) / h**2
     ax, ay = link1_point_acceleration(m[1], x)
     assert np.allclose(acc1, np.stack([ax, ay]), atol=1e-4)
-    pos2 = [np.stack([l2 * np.cos(mm.theta2[:, None]) + x * np.cos(mm.theta3[:, None]),
-                      l2 * np.sin(mm.theta2[:, None]) + x * np.sin(mm.theta3[:, None])]) for mm in m]
+    pos2 = [np.stack([l2 * np.cos(mm.theta2[:, None]) + x * np.cos(mm.link2_angle[:, None]),
+                      l2 * np.sin(mm.theta2[:, None]) + x * np.sin(mm.link2_angle[:, None])]) for mm in m]
     acc2 = (pos2[0] - 2 * pos2[1] + pos2[2]) / h**2
     bx, by = link2_point_acceleration(m[1], l2, x)
     assert np.allclose(acc2, np.stack([bx, by]), atol=1e-4)

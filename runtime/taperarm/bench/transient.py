@@ -22,7 +22,7 @@ import time
 
 from taperarm.model.arm import build_model
 from taperarm.transient.newmark_fast import backend_name
-from taperarm.transient.simulation import _F1_CACHE, residual_table, simulate
+from taperarm.transient.simulation import residual_table, simulate
 from .harness import median_time, register
 
 
@@ -37,7 +37,7 @@ def transient_benchmarks(quick: bool) -> dict:
     fast = median_time(lambda: simulate("sy1", arm=arm, **CASE), repeat=3 if quick else 11)
 
     def uncached():
-        _F1_CACHE.pop(arm, None)
+        arm.forget("target_f1")
         return simulate("sy1", arm=arm, **CASE)
 
     cold = median_time(uncached, repeat=3 if quick else 11)

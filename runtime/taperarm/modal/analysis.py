@@ -6,13 +6,18 @@ radians; frequencies in Hz.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
 
 from taperarm.core.errors import TaperarmError
 from taperarm.model.arm import ArmModel
+from taperarm.model.axes import link_axes_to_global
 from .banded_eig import banded_generalized_eigh
+
+if TYPE_CHECKING:
+    from taperarm.core.progress import Progress
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,7 +43,7 @@ def _to_hz(eigenvalues: np.ndarray) -> np.ndarray:
 
 
 def natural_modes(model: ArmModel, theta2: float, theta3: float, n_modes: int = 5, shapes: bool = True,
-                  method: str = "auto", start=None) -> ModalResult:
+                  method: str = "auto", start: np.ndarray | None = None) -> ModalResult:
     """The ``n_modes`` lowest natural frequencies (and M-orthonormal mode shapes) at pose (theta2, theta3).
 
     ``start`` optionally seeds the iterative solver with modes of a nearby pose (same model).
@@ -52,33 +57,25 @@ def natural_modes(model: ArmModel, theta2: float, theta3: float, n_modes: int = 
 
 
 def link_axes_rotation(model: ArmModel, X: np.ndarray, theta2: float, theta3: float) -> np.ndarray:
-    """Vectors given in link axes (each node's (u, v) along/across its link) expressed in global axes at the
-    pose; rotation DOFs unchanged.  The elbow (u, v) belongs to link 1."""
-    lay = model.layout
-    p1, p2 = model.link_angles(theta2, theta3)
-    out = np.array(X, dtype=float, copy=True)
-    for phi, nodes in ((p1, [lay.link1_node(j) for j in range(1, lay.ne2 + 1)]),
-                       (p2, [lay.link2_node(j) for j in range(1, lay.ne3 + 1)])):
-        iu = np.array([n[0] for n in nodes])
-        iv = np.array([n[1] for n in nodes])
-        c, s = np.cos(phi), np.sin(phi)
-        u, v = X[iu], X[iv]
-        out[iu], out[iv] = c * u - s * v, s * u + c * v
-    return out
+    """Vectors (n_dofs, k) given in link axes (each node's (u, v) along/across its link) expressed in global
+    axes at the pose (theta3 relative); rotation DOFs unchanged.  The elbow (u, v) belongs to link 1."""
+    return link_axes_to_global(model.layout, np.asarray(X, float).T, *model.link_angles(theta2, theta3)).T
 
 
-def reference_start(model: ArmModel, theta2: float, theta3: float, n_modes: int) -> np.ndarray:
+def reference_start(model: ArmModel, theta2: float, theta3: float, n_modes: int) -> np.ndarray | None:
     """A starting block for the iterative solver: the modes of the stretched pose (0, 0), where global and
     link axes coincide, computed once per model and block size, rotated into the link axes of the pose.
     The shapes in link axes change little over the workspace, so this halves the iterations of a cold start."""
     block = n_modes + max(n_modes, 5)
     if block >= model.n_dofs // 2:
         return None
-    cache = model.__dict__.setdefault("_modal_reference_start", {})
-    if block not in cache:
-        Mb, Kb = model.banded_mk(0.0, 0.0)
-        cache[block] = banded_generalized_eigh(Kb, Mb, block, vectors=True, method="subspace")[1]
-    return link_axes_rotation(model, cache[block], theta2, theta3)
+    stretched = model.derived(("modal_reference_start", block), lambda: _stretched_modes(model, block))
+    return link_axes_rotation(model, stretched, theta2, theta3)
+
+
+def _stretched_modes(model: ArmModel, block: int) -> np.ndarray:
+    Mb, Kb = model.banded_mk(0.0, 0.0)
+    return banded_generalized_eigh(Kb, Mb, block, vectors=True, method="subspace")[1]
 
 
 def natural_frequencies(model: ArmModel, theta2: float, theta3: float, n_modes: int = 5) -> np.ndarray:
@@ -104,7 +101,7 @@ def natural_frequencies_dense(model: ArmModel, theta2: float, theta3: float, n_m
 
 
 def frequency_map(model: ArmModel, theta3_values, theta2: float = 0.0, n_modes: int = 2,
-                  progress=None) -> np.ndarray:
+                  progress: "Progress | None" = None) -> np.ndarray:
     """Lowest ``n_modes`` frequencies (Hz) at each theta3 (rad) of ``theta3_values``: (n_poses, n_modes).
 
     Each pose warm-starts the solver with the previous pose's modes; ``progress`` (a

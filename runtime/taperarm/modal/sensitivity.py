@@ -86,10 +86,7 @@ def banded_quadratic(ab: np.ndarray, x: np.ndarray) -> float:
 
 def _assembler(model: ArmModel) -> BandedAssembler:
     """One banded assembler per model (its scatter tables cost more than an assembly)."""
-    cache = model.__dict__
-    if "_sensitivity_assembler" not in cache:
-        cache["_sensitivity_assembler"] = BandedAssembler(model.layout, model.elements.link)
-    return cache["_sensitivity_assembler"]
+    return model.derived("sensitivity_assembler", lambda: BandedAssembler(model.layout, model.elements.link))
 
 
 def _unit_system(system, name: str):

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from taperarm.model.arm import ArmModel
-from taperarm.model.assembly import element_rotation
+from taperarm.model.axes import element_rotation, rotation
 from taperarm.model.dofs import FIXED
 
 
@@ -32,7 +32,7 @@ def deformed_links(model: ArmModel, theta2: float, theta3: float, q: np.ndarray,
     out = []
     for link_index, link_number in enumerate((1, 2)):
         phi = angles[link_index]
-        ex, ey = np.array([np.cos(phi), np.sin(phi)]), np.array([-np.sin(phi), np.cos(phi)])
+        ex, ey = rotation(np.cos(phi), np.sin(phi))  # the link's axial and transverse unit vectors
         T = element_rotation(phi)
         under, over = [], []
         for k, e in enumerate(np.flatnonzero(model.elements.link == link_number)):

@@ -24,7 +24,9 @@ Attributes a transient or load computation needs:
 * ``model.k_local``, ``model.m_local`` — (n_elements, 6, 6) element matrices in element axes;
 * ``model.bandwidth`` — half-bandwidth kd of M, K, C; ``model.n_dofs``;
 * ``model.link_angles(theta2, theta3)`` — absolute angles (phi1, phi2) of the element axes;
-* ``model.node_positions(theta2, theta3)`` — undeformed (x, y) of every node of each link.
+* ``model.node_positions(theta2, theta3)`` — undeformed (x, y) of every node of each link;
+* ``model.derived(key, build)`` — data derived from the model, built once and kept with it (models are
+  immutable, so it never goes stale).
 
 ``model="stepped"`` is Model-I (uniform elements with mid-length sections), ``"exact"`` Model-II (exact
 tapered elements); ``thesis=True`` takes the element data as the appendix code does (:mod:`taperarm.thesis.quirks`).
@@ -82,24 +84,74 @@ def parse_element_counts(elements) -> tuple[int, int] | None:
     return int(ne2), int(ne3)
 
 
-class ArmModel:
-    """Finite-element model of ``system`` (see the module docstring for the API)."""
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.flags.writeable = False
+    return a
 
-    def __init__(self, system: System, model: str = "stepped", thesis: bool = False, elements=None):
+
+def _element_masses(m_local, shape) -> np.ndarray:
+    m = np.asarray(m_local, dtype=float)
+    if m.shape != shape or not np.all(np.isfinite(m)):
+        raise TaperarmError(f"element masses must be finite, of shape {shape}, got {m.shape}")
+    return m
+
+
+class ArmModel:
+    """Finite-element model of ``system`` (see the module docstring for the API).
+
+    Immutable: every attribute is set by the constructor and the element matrices are read-only, so data
+    derived from a model stays valid for its lifetime.  Such data (the link-axes equations, load bases, step
+    plans, f1 at a pose ...) is kept by :meth:`derived` in the model itself: built on first use, and dropped
+    with the model.
+
+    ``m_local`` replaces the kernels' element masses (n_elements, 6, 6) in element axes (a what-if of other
+    closed forms); None: the kernels'.
+    """
+
+    def __init__(self, system: System, model: str = "stepped", thesis: bool = False, elements=None,
+                 m_local: np.ndarray | None = None):
         if not isinstance(system, System):
             raise TaperarmError(f"system must be a System (use load_system), got {type(system).__name__}")
         counts = parse_element_counts(elements) or system.element_counts
-        self.system = system
-        self.model = model
-        self.thesis = bool(thesis)
-        self.layout = DofLayout(*counts)
-        self.elements = element_set(system, model, self.thesis, *counts)
-        self.element_dofs = self.layout.element_dof_table()
-        self.k_local, self.m_local = assembly.element_matrices(self.elements)
-        self._assembler = assembly.BandedAssembler(self.layout, self.elements.link)
-        self.bandwidth = self._assembler.kd
-        self._K_joints = self._assembler.entries_banded(assembly.joint_springs(self.layout, system))
-        self._M_points = self._assembler.entries_banded(assembly.point_masses(self.layout, system))
+        init = object.__setattr__
+        init(self, "system", system)
+        init(self, "model", model)
+        init(self, "thesis", bool(thesis))
+        init(self, "layout", DofLayout(*counts))
+        init(self, "elements", element_set(system, model, self.thesis, *counts))
+        init(self, "element_dofs", self.layout.element_dof_table())
+        k_local, kernel_mass = assembly.element_matrices(self.elements)
+        init(self, "k_local", _read_only(k_local))
+        init(self, "m_local", _read_only(kernel_mass if m_local is None else _element_masses(m_local, k_local.shape)))
+        init(self, "_assembler", assembly.BandedAssembler(self.layout, self.elements.link))
+        init(self, "bandwidth", self._assembler.kd)
+        init(self, "_K_joints", self._assembler.entries_banded(assembly.joint_springs(self.layout, system)))
+        init(self, "_M_points", self._assembler.entries_banded(assembly.point_masses(self.layout, system)))
+        init(self, "_derived", {})
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"ArmModel is immutable (cannot set {name!r}); build a new model")
+
+    def __delattr__(self, name):
+        raise AttributeError(f"ArmModel is immutable (cannot delete {name!r})")
+
+    def derived(self, key, build):
+        """The data ``key`` (hashable) derived from this model: ``build()`` on first use, then the same object.
+
+        The one per-model cache of taperarm: every module deriving data from a model keeps it here, under a
+        key naming the data (a string, or a tuple starting with one).  The data lives and dies with the model:
+        no cache outside it keeps a model alive."""
+        cache = self._derived
+        if key not in cache:
+            cache[key] = build()
+        return cache[key]
+
+    def forget(self, name: str) -> None:
+        """Drop the derived data named ``name`` (the key ``name`` and every key ``(name, ...)``): for a
+        benchmark of a cold start."""
+        for key in [k for k in self._derived if k == name or (isinstance(k, tuple) and k[:1] == (name,))]:
+            del self._derived[key]
 
     @staticmethod
     def link_angles(theta2: float, theta3: float) -> tuple[float, float]:

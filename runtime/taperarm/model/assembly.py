@@ -1,6 +1,6 @@
 """Global assembly of M and K for the two-link arm (thesis §2.5-2.7, appendix ``fe_model``).
 
-Element matrices are rotated to the global frame with the nodal rotation T(phi) of thesis Eq. 2.12,
+Element matrices are rotated to global axes with the nodal rotation T(phi) of thesis Eq. 2.12 (:mod:`.axes`),
 ``k_global = T^T k_local T``, scattered with the DOF table of :class:`taperarm.model.dofs.DofLayout`, and the joint
 springs and point masses are added:
 
@@ -24,19 +24,10 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import element
+from .axes import element_rotation
 from .discretize import ElementSet
 from .dofs import FIXED, DofLayout
 from .system import System
-
-
-def element_rotation(phi: float) -> np.ndarray:
-    """T(phi) of thesis Eq. 2.12: local = T @ global for the 6 DOFs (u1, v1, th1, u2, v2, th2)."""
-    c, s = np.cos(phi), np.sin(phi)
-    r = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
-    T = np.zeros((6, 6))
-    T[:3, :3] = r
-    T[3:, 3:] = r
-    return T
 
 
 def element_matrices(elements: ElementSet) -> tuple[np.ndarray, np.ndarray]:

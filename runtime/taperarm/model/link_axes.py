@@ -1,8 +1,9 @@
 """The arm's equations of motion in the links' own axes (for reduced models and optimal control).
 
 Express every node's (u, v) in the axes of its link: link 1's nodes and the elbow A in link 1's axes
-(angle θ2), link 2's other nodes in link 2's (absolute angle θ3 = θ2 + φ); rotations are untouched:
-``q = P(t) u`` with P orthogonal and block-diagonal (2x2 blocks R(ψ) of Eq. 2.12).
+(angle θ2), link 2's other nodes in link 2's (absolute angle θ2 + φ, φ = θ3 the joint angle relative to
+link 1); rotations are untouched: ``q = P(t) u`` with P orthogonal and block-diagonal (2x2 blocks R(ψ) of
+Eq. 2.12; :func:`taperarm.model.axes.link_axes_matrix`).
 
 * **Matrices.**  ``M_h = P M(θ) Pᵀ`` depends on the pose only through φ, the relative angle: every
   element sits in its own link's axes except link 2's first element, whose elbow translations are in
@@ -10,8 +11,8 @@ Express every node's (u, v) in the axes of its link: link 1's nodes and the elbo
   ``nodes=(1,)``); point masses are isotropic and joint springs act on rotations.  So
   ``M_h(φ) = Σ_b basis_b(φ) M_b`` over the basis (1, cos φ, sin φ, cos 2φ, sin 2φ), and likewise K_h, C_h.
 * **Equation.**  The thesis' model ``M(θ) ü + C u̇ + K u = f`` (§2.3, global axes) with u = Pᵀ q,
-  Ω = P Ṗᵀ = ω2 J1 + ω3 J2 (J_i: the 2x2 generator [[0, -1], [1, 0]] on link i's node translations), becomes
-  exactly::
+  Ω = P Ṗᵀ = ω2 J1 + ω3 J2 (J_i: the 2x2 generator [[0, -1], [1, 0]] on link i's node translations; here
+  ω3 = ω2 + φ̇ and α3 = α2 + φ̈ are link 2's *absolute* rate and acceleration), becomes exactly::
 
       M_h q̈ + (2 M_h Ω + C_h) q̇ + (M_h (Ω̇ + Ω²) + C_h Ω + K_h) q = P f
 
@@ -84,18 +85,6 @@ class LinkAxesModel:
         return -self.generator(link) @ self.generator(link)
 
 
-def frame_rotation(model, theta2, theta3_abs) -> np.ndarray:
-    """P(θ2, θ3): the orthogonal global -> link-axes map (n, n) at one pose (absolute link angles), as a
-    matrix; to rotate histories use :func:`taperarm.transient.loads.rotate_node_pairs`."""
-    lax = link_axes_model(model)
-    P = np.eye(lax.n)
-    for pairs, ang in ((lax.pairs1, theta2), (lax.pairs2, theta3_abs)):
-        c, s = np.cos(ang), np.sin(ang)
-        for u, v in pairs:
-            P[u, u], P[u, v], P[v, u], P[v, v] = c, s, -s, c
-    return P
-
-
 def _scatter(n: int, dofs: np.ndarray, block: np.ndarray, out: np.ndarray) -> None:
     keep = dofs != FIXED
     idx = dofs[keep]
@@ -103,10 +92,11 @@ def _scatter(n: int, dofs: np.ndarray, block: np.ndarray, out: np.ndarray) -> No
 
 
 def link_axes_model(model) -> LinkAxesModel:
-    """Assemble the link-axes data of an :class:`~taperarm.model.arm.ArmModel` (cached on the model)."""
-    cached = getattr(model, "_link_axes", None)
-    if cached is not None:
-        return cached
+    """The link-axes data of an :class:`~taperarm.model.arm.ArmModel`, assembled once per model."""
+    return model.derived("link_axes_model", lambda: _assemble(model))
+
+
+def _assemble(model) -> LinkAxesModel:
     lay, sysm = model.layout, model.system
     n = lay.n_dofs
     M = np.zeros((5, n, n))
@@ -128,10 +118,8 @@ def link_axes_model(model) -> LinkAxesModel:
     for i, j, value in joint_springs(lay, sysm):
         K[0, i, j] += value
     pairs1, pairs2 = lay.node_pairs()
-    lax = LinkAxesModel(M, K, (sysm.rayleigh_alpha, sysm.rayleigh_beta), pairs1, pairs2,
-                        rigid_acceleration_patterns(model, pairs1, pairs2))
-    model._link_axes = lax
-    return lax
+    return LinkAxesModel(M, K, (sysm.rayleigh_alpha, sysm.rayleigh_beta), pairs1, pairs2,
+                         rigid_acceleration_patterns(model, pairs1, pairs2))
 
 
 def rigid_acceleration_patterns(model, pairs1, pairs2) -> np.ndarray:

@@ -6,8 +6,8 @@ derivation (``generated/errata.md``) were used in the tapered element's consiste
   derived -(15 alpha + 22)/420.
 
 The element kernels are generated code and stay untouched: the what-if copies a model's local mass matrices
-(numpy) and replaces those three entries by the printed expressions, after checking that the kernels hold the
-derived ones.  Nothing else in taperarm ever uses the printed forms.
+(numpy), replaces those three entries by the printed expressions, after checking that the kernels hold the
+derived ones, and builds a new model with them (``ArmModel(..., m_local=...)``; models are immutable).  Nothing else in taperarm ever uses the printed forms.
 """
 from __future__ import annotations
 
@@ -17,19 +17,20 @@ import numpy as np
 
 from taperarm.modal.analysis import natural_frequencies
 from taperarm.model.arm import ArmModel, build_model
+from taperarm.model.discretize import ElementSet
 from taperarm.model.poses import THESIS_POSES_DEG
 
 
 U2, V2, TH2 = 3, 4, 5
 
 
-def derived_entries(e) -> tuple[np.ndarray, np.ndarray]:
+def derived_entries(e: ElementSet) -> tuple[np.ndarray, np.ndarray]:
     """(m22^A, m34^B) of every element as derived (Eqs. 3.32, 3.47 corrected)."""
     base = e.rho * e.A1 * e.length
     return base * (3 * e.alpha + 4) / 12, -base * e.length * (15 * e.alpha + 22) / 420
 
 
-def printed_entries(e) -> tuple[np.ndarray, np.ndarray]:
+def printed_entries(e: ElementSet) -> tuple[np.ndarray, np.ndarray]:
     """(m22^A, m34^B) of every element as printed in the thesis (Eqs. 3.32, 3.47)."""
     base = e.rho * e.A1 * e.length
     return base * (3 * e.alpha + 2) / 12, -base * e.length * (5 * e.alpha + 22) / 420
@@ -43,17 +44,17 @@ def with_printed_mass(arm: ArmModel) -> ArmModel:
     if not (np.allclose(m[:, U2, U2], d22, rtol=1e-10, atol=0) and np.allclose(m[:, V2, TH2], d34, rtol=1e-10, atol=0)):
         raise AssertionError("the element kernels do not hold the derived m22/m34: errata what-if not applicable")
     p22, p34 = printed_entries(e)
-    what_if = build_model(arm.system, arm.model, arm.thesis, (arm.layout.ne2, arm.layout.ne3))
     m = m.copy()
     m[:, U2, U2] = p22
     m[:, V2, TH2] = m[:, TH2, V2] = p34
-    what_if.m_local = m
-    return what_if
+    return ArmModel(arm.system, arm.model, arm.thesis, (arm.layout.ne2, arm.layout.ne3), m_local=m)
 
 
-def errata_effect(system, model: str = "exact", thesis: bool = False, poses_deg=None, n_modes: int = 2) -> list:
-    """[(pose, f_derived (n_modes,), f_printed (n_modes,))] at each pose (degrees)."""
-
+def errata_effect(system, model: str = "exact", thesis: bool = False,
+                  poses_deg: dict[str, tuple[float, float]] | None = None,
+                  n_modes: int = 2) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """[(pose, f_derived (n_modes,), f_printed (n_modes,))] at each pose (degrees); ``system`` a
+    :class:`~taperarm.model.system.System` or a system name/path."""
     arm = build_model(system, model, thesis)
     alt = with_printed_mass(arm)
     out = []

@@ -160,9 +160,9 @@ def _appendix_loads(model, motion, scheme: str) -> np.ndarray:
     nt = motion.t.size
     f = np.zeros((nt, lay.n_dofs))
     c2, s2 = np.cos(motion.theta2), np.sin(motion.theta2)
-    c3, s3 = np.cos(motion.theta3), np.sin(motion.theta3)
+    c3, s3 = np.cos(motion.link2_angle), np.sin(motion.link2_angle)
     w2, a2 = motion.omega2**2, motion.alpha2
-    w3, a3 = motion.omega3**2, motion.alpha3
+    w3, a3 = motion.link2_omega**2, motion.link2_alpha
     k2 = np.arange(1, ne2 + 1)
     k3 = np.arange(1, ne3 + 1)
     d2 = (l1.height_root - l1.height_tip) / ne2  # be2_d

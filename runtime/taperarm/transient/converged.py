@@ -27,9 +27,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from taperarm.model.axes import global_to_link_axes, link_axes_to_global
 from . import newmark_fast
 from .kinematics import RigidMotion
-from .loads import link_axes_inertia_loads, link_axes_to_global, rotate_node_pairs
+from .loads import link_axes_inertia_loads
 from .motions import JointMotion, rigid_motion_from
 from .newmark import NewmarkCoefficients, NewmarkHistory, integrate_reference
 
@@ -69,7 +70,7 @@ class MotionPhase:
 
 
 def _to_global(model, x_link: np.ndarray, rigid: RigidMotion, i: int) -> np.ndarray:
-    return link_axes_to_global(model, x_link[None, :], rigid.theta2[i:i + 1], rigid.theta3[i:i + 1])[0]
+    return link_axes_to_global(model.layout, x_link[None, :], rigid.theta2[i:i + 1], rigid.link2_angle[i:i + 1])[0]
 
 
 def _groups(lengths: np.ndarray, steps: np.ndarray) -> list[tuple[int, int]]:
@@ -121,9 +122,9 @@ def integrate_motion(model, motion: JointMotion, start: tuple[float, float], h: 
         else:
             plan = newmark_fast.plan_for(model, coeffs)
             rec = newmark_fast.recording_for(plan, model, dofs)
-            U, V, A, state = newmark_fast.run_steps(model, plan, grid.theta2, grid.theta3, F, state, rec.rec,
+            U, V, A, state = newmark_fast.run_steps(model, plan, grid.theta2, grid.link2_angle, F, state, rec.rec,
                                                     jumps=(at, da[1:]))
-            hist = newmark_fast.from_link_axes(rec, (U, V, A), grid.theta2, grid.theta3)
+            hist = newmark_fast.from_link_axes(rec, (U, V, A), grid.theta2, grid.link2_angle)
         f_prev = F[-1]
         keep = slice(0 if g == 0 else 1, None)  # a group's first sample is the previous group's last
         ts.append(t[keep])
@@ -146,7 +147,7 @@ def _load_rate(model, motion: JointMotion, start, piece: int, t: float, delta: f
     """df/dt (global axes) at ``t`` from piece ``piece``'s formulas (valid beyond its ends)."""
     times = np.array([t - delta, t + delta])
     rigid = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, np.full(2, piece)), start, times)
-    f = link_axes_to_global(model, link_axes_inertia_loads(model, rigid), rigid.theta2, rigid.theta3)
+    f = link_axes_to_global(model.layout, link_axes_inertia_loads(model, rigid), rigid.theta2, rigid.link2_angle)
     return (f[1] - f[0]) / (2 * delta)
 
 
@@ -163,7 +164,8 @@ def _reference_steps(model, rigid: RigidMotion, F: np.ndarray, coeffs: NewmarkCo
         return _to_global(model, _unpermute(x_perm, perm), rigid, i)
 
     def link(x_global, i):
-        return rotate_node_pairs(model, x_global[None, :], rigid.theta2[i:i + 1], rigid.theta3[i:i + 1])[0][perm]
+        return global_to_link_axes(model.layout, x_global[None, :], rigid.theta2[i:i + 1],
+                                   rigid.link2_angle[i:i + 1])[0][perm]
 
     bounds = [0, *at.tolist(), rigid.t.size - 1]
     u, v, a = (glob(x, 0) for x in state)
@@ -173,7 +175,8 @@ def _reference_steps(model, rigid: RigidMotion, F: np.ndarray, coeffs: NewmarkCo
         if k > 0:
             a = a + glob(da[k - 1], i0)
         hist = integrate_reference(model, (rigid.theta2[sl], rigid.relative_angle[sl]),
-                                   link_axes_to_global(model, F[sl], rigid.theta2[sl], rigid.theta3[sl]), coeffs,
+                                   link_axes_to_global(model.layout, F[sl], rigid.theta2[sl], rigid.link2_angle[sl]),
+                                   coeffs,
                                    a, None, u_initial=u, v_initial=v)
         u, v, a = hist.u[-1], hist.v[-1], hist.a[-1]
         parts.append(hist if k == 0 else NewmarkHistory(hist.dofs, hist.u[1:], hist.v[1:], hist.a[1:]))

@@ -14,7 +14,6 @@ measurement choice, not a numerical step.
 """
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,9 +40,6 @@ class ModalBasis:
         return self.shapes.T @ (self.mass @ u), self.shapes.T @ (self.mass @ v)
 
 
-_BASES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
 def modal_basis(model, theta2: float, theta3: float) -> ModalBasis:
     """The :class:`ModalBasis` of ``model`` at the pose (theta2 absolute, theta3 relative; rad), computed once
     per model and pose: a dense generalized eigenproblem of the full model, solved as the inverse pencil
@@ -51,22 +47,23 @@ def modal_basis(model, theta2: float, theta3: float) -> ModalBasis:
     round-off of the stiffest modes (lambda_max / lambda_1 ~ 1e11 for sy1) into the first ones: their
     frequencies then change by 1e-7 with the BLAS thread count; inverted, the first modes are accurate to
     round-off and a mode's relative error grows only as lambda / lambda_1."""
-    key = (float(theta2), float(theta3))
-    per_model = _BASES.setdefault(model, {})
-    if key not in per_model:
-        M, K, _ = model.matrices(*key)
-        try:
-            mu, X = scipy.linalg.eigh(M, K)
-        except (np.linalg.LinAlgError, ValueError) as exc:
-            raise TaperarmError(f"the free-vibration modes at the final pose could not be computed ({exc})") from None
-        if not np.all(np.isfinite(mu)) or mu[0] <= 0:
-            raise TaperarmError(f"M is not positive definite at the final pose (smallest eigenvalue {mu[0]:.3g})")
-        mu, X = mu[::-1], X[:, ::-1]  # ascending frequency
-        omega = 1.0 / np.sqrt(mu)
-        shapes = X / np.sqrt(mu)  # x^T K x = 1, x^T M x = mu: M-orthonormal after the scaling
-        a, b = model.system.rayleigh_alpha, model.system.rayleigh_beta
-        per_model[key] = ModalBasis(omega, a / (2 * omega) + b * omega / 2, np.ascontiguousarray(shapes), M)
-    return per_model[key]
+    pose = (float(theta2), float(theta3))
+    return model.derived(("modal_basis", pose), lambda: _all_modes(model, pose))
+
+
+def _all_modes(model, pose: tuple[float, float]) -> ModalBasis:
+    M, K, _ = model.matrices(*pose)
+    try:
+        mu, X = scipy.linalg.eigh(M, K)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise TaperarmError(f"the free-vibration modes at the final pose could not be computed ({exc})") from None
+    if not np.all(np.isfinite(mu)) or mu[0] <= 0:
+        raise TaperarmError(f"M is not positive definite at the final pose (smallest eigenvalue {mu[0]:.3g})")
+    mu, X = mu[::-1], X[:, ::-1]  # ascending frequency
+    omega = 1.0 / np.sqrt(mu)
+    shapes = X / np.sqrt(mu)  # x^T K x = 1, x^T M x = mu: M-orthonormal after the scaling
+    a, b = model.system.rayleigh_alpha, model.system.rayleigh_beta
+    return ModalBasis(omega, a / (2 * omega) + b * omega / 2, np.ascontiguousarray(shapes), M)
 
 
 #: a mode's response is dropped after the sample where its envelope has decayed by e^-DECAY (1e-22)

@@ -8,8 +8,8 @@ the d'Alembert load ``-dm * a_rigid`` with the rigid-body acceleration of Eq. 2.
   link the rigid acceleration is linear in x, so with its local components at the element's ends,
   ``a(x) = a_start + (a_end - a_start) x/L``, the load is exact.  It equals ``-M_links @ a_rigid_nodal``.
 * Point masses (as in the mass matrix, :mod:`taperarm.model.assembly`): ``-m2 a_A`` on the elbow (u, v) and
-  ``-ig2 alpha2`` on link 1's elbow rotation; ``-m3 a_B`` on the tip (u, v) and ``-ig3 alpha3`` on the tip
-  rotation.
+  ``-ig2 alpha2`` on link 1's elbow rotation; ``-m3 a_B`` on the tip (u, v) and ``-ig3 link2_alpha`` (link 2's
+  absolute acceleration) on the tip rotation.
 
 All functions are vectorised over the time samples of a :class:`~taperarm.transient.kinematics.RigidMotion`: the
 result is ``(n_times, n_dofs)`` in global axes.  The appendix code's own load schemes (``--thesis``) live
@@ -17,13 +17,12 @@ in :mod:`taperarm.thesis.quirks`.
 """
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
 from taperarm.model import element
+from taperarm.model.axes import link_axes_to_global, to_global_axes, to_link_axes
 from taperarm.model.dofs import FIXED, DofLayout
-from .kinematics import RigidMotion, elbow_acceleration, link1_point_acceleration, link2_point_acceleration, to_local
+from .kinematics import RigidMotion, elbow_acceleration, link1_point_acceleration, link2_point_acceleration
 
 
 def element_load_matrices(elements) -> np.ndarray:
@@ -39,9 +38,9 @@ def element_load_matrices(elements) -> np.ndarray:
     return out
 
 
-@functools.lru_cache(maxsize=32)
 def _cached_load_matrices(model) -> np.ndarray:
-    return element_load_matrices(model.elements)
+    """:func:`element_load_matrices` of the model's elements, once per model."""
+    return model.derived("element_load_matrices", lambda: element_load_matrices(model.elements))
 
 
 def scatter_element_vectors(layout: DofLayout, vectors: np.ndarray) -> np.ndarray:
@@ -67,22 +66,21 @@ def element_end_accelerations(model, motion: RigidMotion) -> tuple[np.ndarray, n
     ax1[:, on1], ay1[:, on1] = link1_point_acceleration(motion, x1[on1])
     ax0[:, ~on1], ay0[:, ~on1] = link2_point_acceleration(motion, l2, x0[~on1])
     ax1[:, ~on1], ay1[:, ~on1] = link2_point_acceleration(motion, l2, x1[~on1])
-    phi = np.where(on1[None, :], motion.theta2[:, None], motion.theta3[:, None])
+    phi = np.where(on1[None, :], motion.theta2[:, None], motion.link2_angle[:, None])
     return (ax0, ay0), (ax1, ay1), phi
 
 
 def distributed_inertia_loads(model, motion: RigidMotion) -> np.ndarray:
     """Consistent loads of the distributed link mass, (n_times, n_dofs), global axes."""
     (ax0, ay0), (ax1, ay1), phi = element_end_accelerations(model, motion)
-    p0, q0 = to_local(ax0, ay0, phi)
-    p1, q1 = to_local(ax1, ay1, phi)
+    c, s = np.cos(phi), np.sin(phi)
+    p0, q0 = to_link_axes(ax0, ay0, c, s)
+    p1, q1 = to_link_axes(ax1, ay1, c, s)
     acc = np.stack([p0, q0, p1 - p0, q1 - q0], axis=-1)  # (nt, nel, 4)
     local = np.einsum("eja,tea->tej", _cached_load_matrices(model), acc)
-    c, s = np.cos(phi), np.sin(phi)
     glob = local.copy()
     for i in (0, 3):  # global = T^T local for each node's (u, v)
-        glob[..., i] = c * local[..., i] - s * local[..., i + 1]
-        glob[..., i + 1] = s * local[..., i] + c * local[..., i + 1]
+        glob[..., i], glob[..., i + 1] = to_global_axes(local[..., i], local[..., i + 1], c, s)
     return scatter_element_vectors(model.layout, glob)
 
 
@@ -99,13 +97,14 @@ def point_mass_loads(model, motion: RigidMotion) -> np.ndarray:
     f[:, lay.elbow_rotation_link1] -= sysm.elbow.inertia * motion.alpha2
     f[:, tu] -= sysm.tip.mass * bx[:, 0]
     f[:, tv] -= sysm.tip.mass * by[:, 0]
-    f[:, tth] -= sysm.tip.inertia * motion.alpha3
+    f[:, tth] -= sysm.tip.inertia * motion.link2_alpha
     return f
 
 
 def inertia_loads(model, motion: RigidMotion) -> np.ndarray:
     """f(t) of the equation of motion (default, consistent scheme), (n_times, n_dofs), global axes."""
-    return link_axes_to_global(model, link_axes_inertia_loads(model, motion), motion.theta2, motion.theta3)
+    return link_axes_to_global(model.layout, link_axes_inertia_loads(model, motion), motion.theta2,
+                               motion.link2_angle)
 
 
 def inertia_loads_direct(model, motion: RigidMotion) -> np.ndarray:
@@ -113,27 +112,15 @@ def inertia_loads_direct(model, motion: RigidMotion) -> np.ndarray:
     return distributed_inertia_loads(model, motion) + point_mass_loads(model, motion)
 
 
-def rotate_node_pairs(model, vectors: np.ndarray, theta2, theta3, inverse: bool = False) -> np.ndarray:
-    """Rotate the nodal (u, v) of (n_times, n_dofs) vectors: global -> link axes (link 1's nodes and the
-    elbow by theta2, link 2's by theta3; local = T global, Eq. 2.12), or back with ``inverse``."""
-    out = np.array(vectors, dtype=float, copy=True)
-    for pairs, th in zip(model.layout.node_pairs(), (theta2, theta3)):
-        c = np.cos(th)[:, None]
-        s = np.sin(th)[:, None] * (-1.0 if inverse else 1.0)
-        gu, gv = vectors[:, pairs[:, 0]], vectors[:, pairs[:, 1]]
-        out[:, pairs[:, 0]] = c * gu + s * gv
-        out[:, pairs[:, 1]] = -s * gu + c * gv
-    return out
-
-
-def link_axes_to_global(model, vectors, theta2, theta3) -> np.ndarray:
-    return rotate_node_pairs(model, vectors, theta2, theta3, inverse=True)
-
-
-@functools.lru_cache(maxsize=32)
 def _load_basis(model) -> tuple[np.ndarray, np.ndarray]:
-    """Link-axes load basis: f_link(t) = B @ c(t) + elbow term, c = (w2^2, al2, pA, qA, w3^2, al3) with
-    (pA, qA) the elbow's rigid acceleration in link 2's axes; returns (B (n, 6), Q (2, 4)) where Q maps
+    """:func:`_assembled_load_basis`, once per model."""
+    return model.derived("link_axes_load_basis", lambda: _assembled_load_basis(model))
+
+
+def _assembled_load_basis(model) -> tuple[np.ndarray, np.ndarray]:
+    """Link-axes load basis: f_link(t) = B @ c(t) + elbow term, c = (w2^2, al2, pA, qA, w3^2, al3) with w3,
+    al3 link 2's absolute rate and acceleration and (pA, qA) the elbow's rigid acceleration in link 2's
+    axes; returns (B (n, 6), Q (2, 4)) where Q maps
     (pA, qA, w3^2, al3) to the local (u1, v1) load of link 2's first element (rotated onto the elbow's
     link-1 axes per sample)."""
     el, lay, sysm = model.elements, model.layout, model.system
@@ -175,24 +162,25 @@ def link_axes_inertia_loads(model, motion: RigidMotion) -> np.ndarray:
     """The consistent loads in link axes (global DOF order), (n_times, n_dofs): a few constant vectors
     weighted by the rigid-motion quantities (see :func:`_load_basis`)."""
     B, Q = _load_basis(model)
-    phi = motion.theta3 - motion.theta2
+    phi = motion.relative_angle
     cphi, sphi = np.cos(phi), np.sin(phi)
     l2 = model.system.link1.length
     w2, a2 = motion.omega2**2, motion.alpha2
     pA = l2 * (-w2 * cphi + a2 * sphi)
     qA = l2 * (w2 * sphi + a2 * cphi)
-    coef = np.stack([w2, a2, pA, qA, motion.omega3**2, motion.alpha3], axis=1)
+    coef = np.stack([w2, a2, pA, qA, motion.link2_omega**2, motion.link2_alpha], axis=1)
     f = coef @ B.T
     loc = coef[:, 2:] @ Q.T  # (nt, 2) in link-2 axes -> link-1 axes: R(phi)^T
     eu, ev = model.layout.elbow
-    f[:, eu] += cphi * loc[:, 0] - sphi * loc[:, 1]
-    f[:, ev] += sphi * loc[:, 0] + cphi * loc[:, 1]
+    elbow_u, elbow_v = to_global_axes(loc[:, 0], loc[:, 1], cphi, sphi)
+    f[:, eu] += elbow_u
+    f[:, ev] += elbow_v
     return f
 
 
 def rigid_nodal_accelerations(model, motion: RigidMotion) -> np.ndarray:
     """The rigid-body acceleration of every DOF, (n_times, n_dofs): nodal (ax, ay) by Eq. 2.17, the
-    rotations of link 1 (shoulder, link-1 nodes, elbow) alpha2 and of link 2 alpha3.  For consistent loads
+    rotations of link 1 (shoulder, link-1 nodes, elbow) alpha2 and of link 2 link2_alpha.  For consistent loads
     ``inertia_loads == -M @ rigid_nodal_accelerations`` (a check of both)."""
     lay, sysm = model.layout, model.system
     out = np.zeros((motion.t.size, lay.n_dofs))
@@ -202,10 +190,10 @@ def rigid_nodal_accelerations(model, motion: RigidMotion) -> np.ndarray:
     for j in range(1, lay.ne2 + 1):
         u, v, th = lay.link1_node(j)
         out[:, u], out[:, v], out[:, th] = ax[:, j - 1], ay[:, j - 1], motion.alpha2
-    out[:, lay.elbow_rotation_link2] = motion.alpha3
+    out[:, lay.elbow_rotation_link2] = motion.link2_alpha
     x2 = np.arange(1, lay.ne3 + 1) * (sysm.link2.length / lay.ne3)
     ax, ay = link2_point_acceleration(motion, sysm.link1.length, x2)
     for j in range(1, lay.ne3 + 1):
         u, v, th = lay.link2_node(j)
-        out[:, u], out[:, v], out[:, th] = ax[:, j - 1], ay[:, j - 1], motion.alpha3
+        out[:, u], out[:, v], out[:, th] = ax[:, j - 1], ay[:, j - 1], motion.link2_alpha
     return out

@@ -3,11 +3,11 @@
 Why it is cheap
 ---------------
 * **Link axes.**  Express every node's (u, v) in the axes of its link (link 1's nodes and the elbow A at
-  theta2, link 2's nodes at theta3): ``u_link = P(t) u_global`` with P orthogonal and block-diagonal.
-  Then ``P M(theta) P^T`` is *constant* except for the entries coupling the elbow's (u, v) with link 2's
-  first element, which depend only on the relative angle ``phi = theta3 - theta2`` through the rotation
-  R(phi) (Eq. 2.12) — every other element sits in its own link's axes, and the point masses are isotropic.
-  The same holds for K and C.  Since P is orthogonal, solving ``S x = b`` as ``P^T (P S P^T)^-1 P b`` is
+  theta2, link 2's nodes at its absolute angle theta2 + theta3): ``u_link = P(t) u_global`` with P
+  orthogonal and block-diagonal (:mod:`taperarm.model.axes`).  Then ``P M(theta) P^T`` is *constant* except
+  for the entries coupling the elbow's (u, v) with link 2's first element, which depend only on the
+  relative angle ``phi = theta3`` through the rotation R(phi) (Eq. 2.12) — every other element sits in its
+  own link's axes, and the point masses are isotropic.  The same holds for K and C.  Since P is orthogonal, solving ``S x = b`` as ``P^T (P S P^T)^-1 P b`` is
   exact, so the recurrence is the reference's, only computed differently.
 * **Bordered factorisation.**  Order the elbow's (u, v) last.  The leading block A (all other DOFs) is
   constant: it is factored once, ``A = L D L^T`` (sparse; inside a link the axial and bending DOFs are not
@@ -18,7 +18,7 @@ Why it is cheap
   with the Newmark predictors ``u~ = u + dt u' + (1/2 - alpha) dt^2 u''``, ``v~ = u' + (1 - delta) dt u''``
   (algebraically the listings' displacement form); with Rayleigh ``C = aM + bK`` the right-hand side needs
   one sparse product with K (plus one with M if a != 0).  The state is carried in the link axes of the
-  current step and rotated by the joint increments (theta[n+1] - theta[n]) when the arm moves.
+  current step and rotated by the increments of the link angles when the arm moves.
 * **Inputs and outputs.**  The loads stay in global DOF order (link axes; the loop gathers each step's row
   through the permutation); only the recorded DOFs and their (u, v) partners are rotated back to global
   axes at the end.  The constant inputs of the C loop and the recording layout are built once per plan.
@@ -33,7 +33,6 @@ import ctypes
 import functools
 import subprocess
 import sys
-import weakref
 from dataclasses import dataclass, field
 from importlib import resources
 
@@ -43,8 +42,8 @@ import scipy.sparse as sp
 
 from taperarm.core.jit import compile_library, compiler
 from taperarm.model import assembly
+from taperarm.model.axes import global_to_link_axes, rotate_pairs, rotation
 from taperarm.model.dofs import FIXED
-from .loads import rotate_node_pairs
 from .newmark import NewmarkCoefficients, NewmarkHistory
 
 
@@ -54,7 +53,7 @@ STEP_LOOP_CFLAGS = ["-O3", "-fPIC", "-shared", "-fno-fast-math"]
 
 # ---------------------------------------------------------------------------------------------- setup
 @dataclass(eq=False)
-class LinkFramePlan:
+class LinkAxesPlan:
     """Everything constant for one model and one set of Newmark coefficients (see the module docstring)."""
 
     n: int
@@ -81,10 +80,6 @@ class LinkFramePlan:
     c_args: tuple | None = None  #: (pointers, arrays kept alive) of the constant C inputs, built once
     recordings: dict = field(default_factory=dict)  #: requested DOFs (bytes) -> :class:`_Recording`
     dense_L: np.ndarray | None = None  #: L as a dense array, built on first use by :func:`bordered_solve`
-
-
-def _rot(c: float, s: float) -> np.ndarray:
-    return np.array([[c, s], [-s, c]])
 
 
 def _csr(a: np.ndarray) -> tuple:
@@ -146,15 +141,12 @@ class _LinkAxesMatrices:
     M: tuple  #: CSR of Mp
 
 
-_MATRICES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
 def _link_axes_matrices(model) -> _LinkAxesMatrices:
     """The :class:`_LinkAxesMatrices` of ``model``, built once per model."""
-    hit = _MATRICES.get(model)
-    if hit is not None:
-        return hit
+    return model.derived("newmark_link_axes_matrices", lambda: _assembled_matrices(model))
 
+
+def _assembled_matrices(model) -> _LinkAxesMatrices:
     lay, sysm = model.layout, model.system
     estar = lay.ne2  # link 2's first element
     Kr = _assemble_link_axes(model, model.k_local, assembly.joint_springs(lay, sysm), estar)
@@ -166,13 +158,11 @@ def _link_axes_matrices(model) -> _LinkAxesMatrices:
     Kp, Mp = Kr[np.ix_(perm, perm)], Mr[np.ix_(perm, perm)]
     edofs = pos[model.element_dofs[estar]]
     assert edofs[0] == n - 2 and edofs[1] == n - 1
-    out = _LinkAxesMatrices(perm, pos, Kp, Mp, edofs, model.k_local[estar].copy(), model.m_local[estar].copy(),
-                            _csr(Kp), _csr(Mp))
-    _MATRICES[model] = out
-    return out
+    return _LinkAxesMatrices(perm, pos, Kp, Mp, edofs, model.k_local[estar].copy(), model.m_local[estar].copy(),
+                             _csr(Kp), _csr(Mp))
 
 
-def build_plan(model, coeffs: NewmarkCoefficients | None) -> LinkFramePlan:
+def build_plan(model, coeffs: NewmarkCoefficients | None) -> LinkAxesPlan:
     """The plan of the step matrix S = cm M + ck K for ``coeffs`` (cm = 1 + delta dt a, ck = delta dt b +
     alpha dt^2 with the Rayleigh a, b); ``None``: the mass plan, S = M (cm = 1, ck = 0)."""
     lay, sysm = model.layout, model.system
@@ -205,23 +195,20 @@ def build_plan(model, coeffs: NewmarkCoefficients | None) -> LinkFramePlan:
     Y1 = sla.solve_triangular(Lunit, B1, lower=True, unit_diagonal=True)
     support = np.flatnonzero(np.any(Y0 != 0, axis=1) | np.any(Y1 != 0, axis=1))
     pairs1, pairs2 = (pos[p] for p in lay.node_pairs())
-    return LinkFramePlan(
+    return LinkAxesPlan(
         n=n, perm=perm, pos=pos, pairs1=pairs1, pairs2=pairs2, K=base.K, M=base.M if ra != 0 else None,
         edofs=edofs, ke=ke, me=me, L=_csr(Lstrict), D=D, support=support,
         Y0=Y0[support].copy(), Y1=Y1[support].copy(), De0=S[nA:, nA:].copy(), se=se, cm=cm, ck=ck,
         rayleigh=(ra, rb), coeffs=coeffs)
 
 
-_PLANS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
-def bordered_solve(plan: LinkFramePlan, c: np.ndarray, s: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+def bordered_solve(plan: LinkAxesPlan, c: np.ndarray, s: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """Solve S(phi_k) x_k = rhs_k for a batch (k, n) of permuted link-axes vectors, (c, s) = (cos, sin) of the
     relative angles phi_k (k,), with the bordered factorisation of ``plan`` (the module docstring; with the
     mass plan of :func:`mass_plan`, S = M: the acceleration a load causes)."""
     nA = plan.n - 2
     L = _dense_unit_lower(plan)
-    R = np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], -2)  # (k, 2, 2), Eq. 2.12
+    R = rotation(c, s)  # (k, 2, 2), Eq. 2.12
     Y = plan.Y0[None] + plan.Y1[None] @ R  # (k, ns, 2)
     Dinv = 1.0 / plan.D[plan.support]
     Sb = plan.De0[None] + np.swapaxes(R, 1, 2) @ plan.se[:2, :2] @ R - np.swapaxes(Y, 1, 2) @ (Y * Dinv[None, :, None])
@@ -234,7 +221,7 @@ def bordered_solve(plan: LinkFramePlan, c: np.ndarray, s: np.ndarray, rhs: np.nd
     return np.concatenate([xa.T, xb], axis=1)
 
 
-def _dense_unit_lower(plan: LinkFramePlan) -> np.ndarray:
+def _dense_unit_lower(plan: LinkAxesPlan) -> np.ndarray:
     """The plan's unit lower factor L as a dense array (kept on the plan: a batch solve uses it whole)."""
     if plan.dense_L is None:
         indptr, indices, data = plan.L
@@ -245,24 +232,19 @@ def _dense_unit_lower(plan: LinkFramePlan) -> np.ndarray:
     return plan.dense_L
 
 
-_MASS_PLANS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
-def mass_plan(model) -> LinkFramePlan:
+def mass_plan(model) -> LinkAxesPlan:
     """The plan of S = M (link axes, permuted), built once per model."""
-    if model not in _MASS_PLANS:
-        _MASS_PLANS[model] = build_plan(model, None)
-    return _MASS_PLANS[model]
+    return model.derived("newmark_mass_plan", lambda: build_plan(model, None))
 
 
 #: plans kept per model (the converged scheme makes a few per move; a sweep makes many distinct steps)
 PLANS_PER_MODEL = 64
 
 
-def plan_for(model, coeffs: NewmarkCoefficients) -> LinkFramePlan:
-    """The cached :class:`LinkFramePlan` of ``model`` for ``coeffs`` (the most recent
+def plan_for(model, coeffs: NewmarkCoefficients) -> LinkAxesPlan:
+    """The cached :class:`LinkAxesPlan` of ``model`` for ``coeffs`` (the most recent
     :data:`PLANS_PER_MODEL` are kept)."""
-    per_model = _PLANS.setdefault(model, collections.OrderedDict())
+    per_model = model.derived("newmark_plans", collections.OrderedDict)
     if coeffs in per_model:
         per_model.move_to_end(coeffs)
     else:
@@ -286,7 +268,7 @@ class _Recording:
     cols: tuple  #: per link: ((k, 2) columns of (u, v) pairs in ``rec_global``)
 
 
-def recording_for(plan: LinkFramePlan, model, dofs: np.ndarray) -> _Recording:
+def recording_for(plan: LinkAxesPlan, model, dofs: np.ndarray) -> _Recording:
     key = dofs.tobytes()
     hit = plan.recordings.get(key)
     if hit is not None:
@@ -303,15 +285,11 @@ def recording_for(plan: LinkFramePlan, model, dofs: np.ndarray) -> _Recording:
 
 def _from_link_axes_columns(recording: _Recording, hist: np.ndarray, trig) -> np.ndarray:
     """Global-axes values of the recorded columns (link-axes history ``hist``); ``trig`` = ((cos, sin) of
-    theta2, (cos, sin) of theta3) per sample."""
+    link 1's angle, (cos, sin) of link 2's absolute angle) per sample, as columns."""
     out = hist.copy()
     for cols, (c, s) in zip(recording.cols, trig):
-        if cols.size == 0:
-            continue
-        iu, iv = cols[:, 0], cols[:, 1]
-        lu, lv = hist[:, iu], hist[:, iv]
-        out[:, iu] = c[:, None] * lu - s[:, None] * lv
-        out[:, iv] = s[:, None] * lu + c[:, None] * lv
+        if cols.size:
+            rotate_pairs(hist, cols, c, s, to_global=True, out=out)
     return out
 
 
@@ -324,7 +302,7 @@ def _last_load_row(loads: np.ndarray) -> int:
 
 
 # ---------------------------------------------------------------------------------------------- numpy path
-def _run_numpy(plan: LinkFramePlan, F: np.ndarray, nload: int, nt: int, cphi, sphi, d2, d3,
+def _run_numpy(plan: LinkAxesPlan, F: np.ndarray, nload: int, nt: int, cphi, sphi, d2, d3,
                state: tuple[np.ndarray, np.ndarray, np.ndarray], rec: np.ndarray, jumps):
 
     n = plan.n
@@ -342,10 +320,8 @@ def _run_numpy(plan: LinkFramePlan, F: np.ndarray, nload: int, nt: int, cphi, sp
         for pairs, (c, s) in ((plan.pairs1, d2[i]), (plan.pairs2, d3[i])):
             if s != 0.0 or c != 1.0:
                 for x in (ut, vt):
-                    xu, xv = x[pairs[:, 0]].copy(), x[pairs[:, 1]].copy()
-                    x[pairs[:, 0]] = c * xu + s * xv
-                    x[pairs[:, 1]] = -s * xu + c * xv
-        R = _rot(cphi[i], sphi[i])
+                    rotate_pairs(x, pairs, c, s, out=x)
+        R = rotation(cphi[i], sphi[i])
         xk = ut + rb * vt
         r = (F[i].copy() if i < nload else np.zeros(n)) - K @ xk
         G = lambda x: np.concatenate([R @ x[ed[:2]], x[ed[2:]]])  # noqa: E731
@@ -408,7 +384,7 @@ def _ptr(a: np.ndarray) -> int:
     return a.ctypes.data
 
 
-def _constant_c_args(plan: LinkFramePlan) -> tuple:
+def _constant_c_args(plan: LinkAxesPlan) -> tuple:
     """Pointers to the plan's constant arrays (the first 21 fields of :class:`_Args`), built once per plan;
     the arrays are kept alive with the plan."""
     if plan.c_args is None:
@@ -423,7 +399,7 @@ def _constant_c_args(plan: LinkFramePlan) -> tuple:
     return plan.c_args[0]
 
 
-def _run_c(fn, plan: LinkFramePlan, F, nload, nt, cphi, sphi, d2, d3, state, rec, jumps):
+def _run_c(fn, plan: LinkAxesPlan, F, nload, nt, cphi, sphi, d2, d3, state, rec, jumps):
     """The compiled step loop; ``F`` (nload, n) in link axes and *global* DOF order (the loop gathers
     through ``perm``); ``state`` = (u, v, a) at step 0 in permuted link axes.  Returns the records and the
     final state."""
@@ -454,7 +430,8 @@ def _run_c(fn, plan: LinkFramePlan, F, nload, nt, cphi, sphi, d2, d3, state, rec
 
 # ---------------------------------------------------------------------------------------------- API
 def joint_increments(theta: np.ndarray) -> np.ndarray:
-    """(nt, 2) (cos, sin) of the increments theta[i] - theta[i-1] ((1, 0) at i = 0 and where it is zero)."""
+    """(nt, 2) (cos, sin) of the increments theta[i] - theta[i-1] of a link's absolute angle ((1, 0) at
+    i = 0 and where it is zero)."""
     d = np.zeros((theta.size, 2))
     d[:, 0] = 1.0
     inc = np.diff(theta)
@@ -463,21 +440,21 @@ def joint_increments(theta: np.ndarray) -> np.ndarray:
     return d
 
 
-def run_steps(model, plan: LinkFramePlan, theta2: np.ndarray, theta3: np.ndarray, F: np.ndarray,
+def run_steps(model, plan: LinkAxesPlan, theta2: np.ndarray, link2_angle: np.ndarray, F: np.ndarray,
               state: tuple[np.ndarray, np.ndarray, np.ndarray], rec: np.ndarray, force_numpy: bool = False,
-              jumps: tuple[np.ndarray, np.ndarray] | None = None):
-    """The step loop over the samples (theta2, theta3 absolute) from ``state`` = (u, v, a) at sample 0 (permuted
+              jumps: tuple[np.ndarray, np.ndarray] | None = None) -> tuple:
+    """The step loop over the samples (the links' absolute angles theta2, link2_angle) from ``state`` = (u, v, a) at sample 0 (permuted
     link axes of that sample); ``F`` (nload <= nt, n) link-axes loads in global DOF order (zero beyond);
     ``jumps`` = (sample indices, (k, n) permuted accelerations): after those samples the acceleration jumps
     (a switching instant).  Returns the link-axes records (U, V, A) of the permuted positions ``rec`` (the
     accelerations before a jump) and the final state."""
     nload = _last_load_row(F)
-    rel = theta3 - theta2
+    rel = link2_angle - theta2
     if jumps is None:
         jumps = (np.zeros(0, np.int64), np.zeros((0, plan.n)))
     jumps = (np.ascontiguousarray(jumps[0], np.int64), np.ascontiguousarray(jumps[1], float))
     args = (plan, F[:nload], nload, theta2.size, np.cos(rel), np.sin(rel), joint_increments(theta2),
-            joint_increments(theta3), tuple(np.ascontiguousarray(x, float) for x in state), rec, jumps)
+            joint_increments(link2_angle), tuple(np.ascontiguousarray(x, float) for x in state), rec, jumps)
     fn = None if force_numpy else _library()
     if fn is None:
         return _run_numpy(args[0], args[1][:, plan.perm], *args[2:])
@@ -492,23 +469,26 @@ def integrate_fast(model, relative_angles: tuple[np.ndarray, np.ndarray], loads:
     ``loads`` may have fewer rows than there are samples (the rest is zero); with ``link_axes_loads`` they
     are already in link axes (:func:`taperarm.transient.loads.link_axes_inertia_loads`)."""
     theta2, rel = (np.asarray(x, float) for x in relative_angles)
-    theta3 = theta2 + rel
+    link2_angle = theta2 + rel
     n = loads.shape[1]
     dofs = np.arange(n) if dofs is None else np.asarray(dofs, int)
     plan = plan_for(model, coeffs)
     recording = recording_for(plan, model, dofs)
     nload = _last_load_row(loads)
-    F = loads[:nload] if link_axes_loads else rotate_node_pairs(model, loads[:nload], theta2[:nload], theta3[:nload])
+    lay = model.layout
+    F = loads[:nload] if link_axes_loads else global_to_link_axes(lay, loads[:nload], theta2[:nload],
+                                                                  link2_angle[:nload])
     a0 = np.zeros(n) if a_initial is None else np.asarray(a_initial, float)
-    a0 = rotate_node_pairs(model, a0[None, :], theta2[:1], theta3[:1])[0][plan.perm]
-    U, V, A, _ = run_steps(model, plan, theta2, theta3, F, (np.zeros(n), np.zeros(n), a0), recording.rec,
+    a0 = global_to_link_axes(lay, a0[None, :], theta2[:1], link2_angle[:1])[0][plan.perm]
+    U, V, A, _ = run_steps(model, plan, theta2, link2_angle, F, (np.zeros(n), np.zeros(n), a0), recording.rec,
                            force_numpy)
-    return from_link_axes(recording, (U, V, A), theta2, theta3)
+    return from_link_axes(recording, (U, V, A), theta2, link2_angle)
 
 
-def from_link_axes(recording: "_Recording", records, theta2: np.ndarray, theta3: np.ndarray) -> NewmarkHistory:
-    """The requested DOFs' global-axes history from link-axes records (U, V, A) of ``recording``."""
-    trig = ((np.cos(theta2), np.sin(theta2)), (np.cos(theta3), np.sin(theta3)))
+def from_link_axes(recording: "_Recording", records, theta2: np.ndarray, link2_angle: np.ndarray) -> NewmarkHistory:
+    """The requested DOFs' global-axes history from link-axes records (U, V, A) of ``recording`` (the links'
+    absolute angles per sample)."""
+    trig = tuple((np.cos(a)[:, None], np.sin(a)[:, None]) for a in (theta2, link2_angle))
     U, V, A = (_from_link_axes_columns(recording, X, trig) for X in records)
     sel = recording.sel
     return NewmarkHistory(recording.rec_global[sel], U[:, sel], V[:, sel], A[:, sel])

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
+from taperarm.model.axes import to_link_axes
 from taperarm.model.dofs import DofLayout
 
 
@@ -41,15 +42,16 @@ def sensor_dofs(layout: DofLayout, sensor_distance: float, link2_length: float) 
     return u, v
 
 
-def final_normal(theta3_final: float) -> tuple[float, float]:
-    """(cos fi, sin fi) with fi = theta3_final + pi/2: the normal to link 2's final direction."""
-    fi = theta3_final + np.pi / 2
+def final_normal(final_link2_angle: float) -> tuple[float, float]:
+    """(cos fi, sin fi) with fi = final_link2_angle + pi/2: the normal to link 2's final direction (its
+    absolute angle at the end of the move)."""
+    fi = final_link2_angle + np.pi / 2
     return float(np.cos(fi)), float(np.sin(fi))
 
 
-def sensor_signal(ax: np.ndarray, ay: np.ndarray, theta3_final: float) -> np.ndarray:
+def sensor_signal(ax: np.ndarray, ay: np.ndarray, final_link2_angle: float) -> np.ndarray:
     """Acceleration (or any vector history) projected on the final normal of link 2."""
-    c, s = final_normal(theta3_final)
+    c, s = final_normal(final_link2_angle)
     return ax * c + ay * s
 
 
@@ -96,18 +98,19 @@ def sensor_point(layout: DofLayout, sensor_distance: float, link2_length: float)
     return SensorPoint(dofs, float(x - k), he)
 
 
-def point_signal(point: SensorPoint, nodal: np.ndarray, theta3: np.ndarray, theta3_final: float) -> np.ndarray:
+def point_signal(point: SensorPoint, nodal: np.ndarray, link2_angle: np.ndarray,
+                 final_link2_angle: float) -> np.ndarray:
     """The sensor point's vector history (e.g. acceleration) projected on the final normal of link 2.
 
-    ``nodal`` (nt, 6): the global-axes values of ``point.dofs``; ``theta3`` (nt,) link 2's absolute angle at
-    each sample.  In link 2's axes the axial component is interpolated linearly, the transverse one with the
+    ``nodal`` (nt, 6): the global-axes values of ``point.dofs``; ``link2_angle`` (nt,) link 2's absolute angle
+    at each sample.  In link 2's axes the axial component is interpolated linearly, the transverse one with the
     Hermite functions of the element's (v, theta) (the shape functions of the mass matrix), then the point's
     vector is projected on the normal to link 2's final direction (as :func:`sensor_signal`)."""
-    c, s = np.cos(theta3), np.sin(theta3)
-    p1, q1 = c * nodal[:, 0] + s * nodal[:, 1], -s * nodal[:, 0] + c * nodal[:, 1]
-    p2, q2 = c * nodal[:, 3] + s * nodal[:, 4], -s * nodal[:, 3] + c * nodal[:, 4]
+    c, s = np.cos(link2_angle), np.sin(link2_angle)
+    p1, q1 = to_link_axes(nodal[:, 0], nodal[:, 1], c, s)
+    p2, q2 = to_link_axes(nodal[:, 3], nodal[:, 4], c, s)
     H = hermite(point.xi)
     axial = (1 - point.xi) * p1 + point.xi * p2
     trans = H[0] * q1 + H[1] * point.length * nodal[:, 2] + H[2] * q2 + H[3] * point.length * nodal[:, 5]
-    nc, ns = final_normal(theta3_final)
-    return axial * (c * nc + s * ns) + trans * (-s * nc + c * ns)
+    normal_axial, normal_trans = to_link_axes(*final_normal(final_link2_angle), c, s)
+    return axial * normal_axial + trans * normal_trans

@@ -28,12 +28,12 @@ Two time schemes (``scheme``):
   loads from rest with zero acceleration and their window (one sample earlier); otherwise the consistent loads and
   initial acceleration and the window tm <= t <= tm + tres.
 
-Models are treated as immutable once built: f1, the Newmark plans and the load bases are cached per model.
+Models are immutable once built: f1, the Newmark plans and the load bases are kept per model
+(:meth:`taperarm.model.arm.ArmModel.derived`).
 """
 from __future__ import annotations
 
 import functools
-import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,12 +43,13 @@ from taperarm.core.data import read_toml
 from taperarm.core.errors import TaperarmError
 from taperarm.modal.analysis import first_natural_frequency
 from taperarm.model.arm import build_model
+from taperarm.model.axes import link_axes_to_global, to_link_axes
 from taperarm.thesis.quirks import typed_f1, appendix_loads, thesis_residual_indices
 from . import residual
 from .converged import converged_motion
 from .free_vibration import free_responses, modal_basis, quasi_static
 from .kinematics import RigidMotion
-from .loads import link_axes_inertia_loads, link_axes_to_global
+from .loads import link_axes_inertia_loads
 from .motions import JointMotion, grid_rigid_motion, trapezoid_motion
 from .newmark import NewmarkCoefficients, NewmarkHistory, integrate_reference
 from .newmark_fast import integrate_fast
@@ -139,10 +140,6 @@ def make_case(case: str | None = None, start=None, move=None) -> MotionCase:
     return MotionCase(case or "custom", s, m)
 
 
-#: model -> {(theta2, theta3 relative) rad: f1 Hz}; dropped with the model
-_F1_CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
 def target_f1(arm, case: MotionCase, thesis: bool = False) -> float:
     """f1 (Hz) at the target pose of ``case``: with ``thesis`` the value typed in the listing when it types
     one (:func:`taperarm.thesis.quirks.typed_f1`: sy1 and a named target pose), otherwise the modal analysis at the
@@ -154,12 +151,8 @@ def target_f1(arm, case: MotionCase, thesis: bool = False) -> float:
         typed = typed_f1(arm.model, name, arm.system.name) if name is not None else None
         if typed is not None:
             return typed
-    per_model = _F1_CACHE.setdefault(arm, {})
-    key = tuple(float(x) for x in case.target)
-    if key not in per_model:
-
-        per_model[key] = first_natural_frequency(arm, *key)
-    return per_model[key]
+    pose = tuple(float(x) for x in case.target)
+    return arm.derived(("target_f1", pose), lambda: first_natural_frequency(arm, *pose))
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,8 +193,8 @@ class TransientResult:
     def tip_deflection(self) -> np.ndarray:
         """Tip displacement normal to link 2's current direction (m)."""
         tu, tv, _ = self.model.layout.tip
-        th = self.motion.theta3
-        return -np.sin(th) * self._global(tu) + np.cos(th) * self._global(tv)
+        angle = self.motion.link2_angle
+        return to_link_axes(self._global(tu), self._global(tv), np.cos(angle), np.sin(angle))[1]
 
     @property
     def joint_torques(self) -> tuple[np.ndarray, np.ndarray]:
@@ -304,7 +297,7 @@ class _Run:
 
 
 def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, dofs: np.ndarray,
-                   theta3_final: float, dt: float, sample_rate: float, progress=None) -> _Run:
+                   final_link2_angle: float, dt: float, sample_rate: float, progress=None) -> _Run:
     """The default scheme: the time-converged motion phase (:func:`taperarm.transient.converged.converged_motion`:
     steps dt, dt/2, dt/4; the state at tm extrapolated from dt/2 and dt/4, the one from dt and dt/2 giving
     the error estimate), then the residual phase in closed form (:mod:`taperarm.transient.free_vibration`) sampled at
@@ -320,28 +313,28 @@ def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, d
     last = phase.t.size - 1
     basis = modal_basis(arm, float(phase.rigid.theta2[last]), float(phase.rigid.relative_angle[last]))
     s = np.arange(int(np.floor(tres * sample_rate + 1e-9)) + 1) / sample_rate
-    at_rest = np.full(s.size, phase.rigid.theta3[last])
+    at_rest = np.full(s.size, phase.rigid.link2_angle[last])
     omega_cut = QUASI_STATIC_CUT / (sysm.dt / 4)  # the system's step, not the run's: the same modes at every dt
     states = [quasi_static(basis, basis.modal_state(u, v), phase.f_end, phase.f_rate, omega_cut)
               for u, v in ((run.u_end, run.v_end), (run.u_check, run.v_check))]
     (U, V, A), (_, _, A_check) = free_responses(basis, states, s, dofs)
-    signal_rest = residual.point_signal(point, A[:, cols], at_rest, theta3_final)
-    check = residual.point_signal(point, A_check[:, cols], at_rest, theta3_final)
+    signal_rest = residual.point_signal(point, A[:, cols], at_rest, final_link2_angle)
+    check = residual.point_signal(point, A_check[:, cols], at_rest, final_link2_angle)
     rms, rms_check = (float(np.sqrt(np.mean(x * x))) for x in (signal_rest, check))
     moving = slice(0, last)  # the motion phase's samples before tm; tm itself is the residual's first sample
-    signal_moving = residual.point_signal(point, phase.history.a[moving][:, cols], phase.rigid.theta3[moving],
-                                          theta3_final)
+    signal_moving = residual.point_signal(point, phase.history.a[moving][:, cols], phase.rigid.link2_angle[moving],
+                                          final_link2_angle)
     t = np.concatenate([phase.t[moving], phase.t[last] + s])
     hist = NewmarkHistory(dofs, *(np.concatenate([getattr(phase.history, f)[moving], X])
                                   for f, X in (("u", U), ("v", V), ("a", A))))
     rigid = RigidMotion.concatenate([phase.rigid.at(moving), RigidMotion.at_rest(
-        phase.t[last] + s, float(phase.rigid.theta2[last]), float(phase.rigid.theta3[last]))])
+        phase.t[last] + s, float(phase.rigid.theta2[last]), float(phase.rigid.link2_angle[last]))])
     return _Run(t, np.concatenate([signal_moving, signal_rest]), (last, t.size - 1), hist, rigid,
                 abs(rms - rms_check), dt / 4, sample_rate)
 
 
 def _run_newmark(arm, motion: JointMotion, start, tres: float, thesis: bool, backend: str, dofs: np.ndarray,
-                 theta3_final: float, dt: float, gamma: float) -> _Run:
+                 final_link2_angle: float, dt: float, gamma: float) -> _Run:
     """The thesis scheme: Newmark with the amplitude-decay factor ``gamma`` on the fixed grid t = i dt, the
     samples' pieces of the motion by step index (:func:`taperarm.transient.motions.grid_rigid_motion`), the sensor at
     the nearest node.  Default loads with the consistent initial acceleration and the window
@@ -361,12 +354,12 @@ def _run_newmark(arm, motion: JointMotion, start, tres: float, thesis: bool, bac
 
         f = link_axes_inertia_loads(arm, moving)
         window = residual.residual_indices(motion.tm, tres, dt)
-        f0 = link_axes_to_global(arm, f[:1], moving.theta2[:1], moving.theta3[:1])[0]
+        f0 = link_axes_to_global(arm.layout, f[:1], moving.theta2[:1], moving.link2_angle[:1])[0]
         a_init = scipy.linalg.solveh_banded(arm.mass(rigid.theta2[0], rigid.relative_angle[0], "banded"), f0)
         if backend == "fast":
             link_axes = True
         else:
-            f = link_axes_to_global(arm, f, moving.theta2, moving.theta3)
+            f = link_axes_to_global(arm.layout, f, moving.theta2, moving.link2_angle)
     angles = (rigid.theta2, rigid.relative_angle)
     if backend == "reference":
         hist = integrate_reference(arm, angles, f, coeffs, a_init, dofs)
@@ -374,7 +367,7 @@ def _run_newmark(arm, motion: JointMotion, start, tres: float, thesis: bool, bac
 
         hist = integrate_fast(arm, angles, f, coeffs, a_init, dofs, link_axes_loads=link_axes)
     su, sv = residual.sensor_dofs(arm.layout, sysm.sensor_distance, sysm.link2.length)
-    sig = residual.sensor_signal(hist.a[:, hist.column(su)], hist.a[:, hist.column(sv)], theta3_final)
+    sig = residual.sensor_signal(hist.a[:, hist.column(su)], hist.a[:, hist.column(sv)], final_link2_angle)
     return _Run(rigid.t, sig, window, hist, rigid, step=dt)
 
 
@@ -418,17 +411,17 @@ def simulate_motion(arm, motion: JointMotion, start: tuple[float, float], tres: 
     dt = _positive(sysm.dt if dt is None else dt, "time step dt (s)")
     dofs = np.arange(arm.n_dofs) if full_history else recorded_dofs(arm)
     if thesis:  # the listings project on the final direction of the case's typed angles
-        theta3_final = case.target[0] + case.target[1]
+        final_link2_angle = case.target[0] + case.target[1]
     else:  # the direction the motion really ends in (a sampled profile's integral, not its pose column)
         end = motion.sample(np.array([tm]))[0][:, 0]
-        theta3_final = start[0] + start[1] + end[0] + end[1]
+        final_link2_angle = start[0] + start[1] + end[0] + end[1]
     if scheme == "converged":
         if gamma is not None:
             raise TaperarmError("gamma (numerical damping) belongs to the newmark scheme; the converged scheme has none")
         rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
-        run = _run_converged(arm, motion, start, tres, backend, dofs, theta3_final, dt, rate, progress)
+        run = _run_converged(arm, motion, start, tres, backend, dofs, final_link2_angle, dt, rate, progress)
     else:
-        run = _run_newmark(arm, motion, start, tres, thesis, backend, dofs, theta3_final, dt,
+        run = _run_newmark(arm, motion, start, tres, thesis, backend, dofs, final_link2_angle, dt,
                            sysm.newmark_gamma if gamma is None else float(gamma))
     rms = residual.residual_rms(run.signal, run.window)
     speeds, accels = _trapezoid_peaks(profile, case.move) if profile is not None else _sampled_peaks(motion, run.t)

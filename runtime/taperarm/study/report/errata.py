@@ -11,6 +11,7 @@ VARIANTS = (("sy1", "exact", False), ("sy1", "exact", True), ("sy1", "stepped", 
 
 
 def compute() -> dict:
+    """The errata rows of ``generated/errata.md`` and the what-if frequencies of :data:`VARIANTS`."""
     errata = resources.files("taperarm._generated").joinpath("errata.md").read_text()
     section = errata.split("## Errata", 1)[1].split("\n## ", 1)[0]
     table = [line for line in section.splitlines() if line.startswith("| 3.")]
@@ -24,6 +25,7 @@ def compute() -> dict:
 
 
 def render(report, data: dict) -> None:
+    """Write the section into ``report`` from :func:`compute`'s data."""
     report.heading("Thesis errata and their effect")
     report.text("Two printed closed forms of the tapered element's consistent mass disagree with the SymPy derivation "
                 "(every other printed form is proved equal to it; `generated/errata.md`):\n\n"

@@ -1,0 +1,90 @@
+"""Link axes and global axes: the one place the rotation between them is written (thesis Eq. 2.12).
+
+A vector (x, y) in global axes has the components ``(p, q) = R(ψ) (x, y)`` in axes at the absolute angle ψ
+(p along, q across), with ``R(ψ) = [[c, s], [-s, c]]``, c = cos ψ, s = sin ψ; back, ``(x, y) = R(ψ)ᵀ (p, q)``.
+Every node's translations (u, v) rotate so, its rotation DOF does not:
+
+* the *link axes* of the arm: link 1's nodes and the elbow A at θ2 (link 1's absolute angle), link 2's other
+  nodes at ``link2_angle`` = θ2 + θ3 (link 2's absolute angle; θ3 is the joint angle relative to link 1);
+* an element's axes: T(ψ) of its six DOFs (u1, v1, θ1, u2, v2, θ2), ``local = T global``.
+
+The primitives take (c, s) so that a caller may pass precomputed or exact values (a zero increment as
+(1, 0)); the node-pair functions take the angles.  Each expression is written once here, in the order the
+callers always evaluated it, so moving a caller onto these functions changes no digit.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def to_link_axes(x, y, c, s) -> tuple:
+    """(p, q) = R (x, y): global components -> axes with (cos, sin) = (c, s) (broadcasting)."""
+    return c * x + s * y, -s * x + c * y
+
+
+def to_global_axes(p, q, c, s) -> tuple:
+    """(x, y) = Rᵀ (p, q): components in axes with (cos, sin) = (c, s) -> global (broadcasting)."""
+    return c * p - s * q, s * p + c * q
+
+
+def rotation(c, s, derivative: int = 0) -> np.ndarray:
+    """R = [[c, s], [-s, c]] (or its first/second derivative in the angle), 2x2; with arrays c, s of shape
+    (k,) a stack (k, 2, 2)."""
+    rows = (((c, s), (-s, c)), ((-s, c), (-c, -s)), ((-c, -s), (s, -c)))[derivative]
+    return np.stack([np.stack(rows[0], -1), np.stack(rows[1], -1)], -2)
+
+
+def element_rotation(angle: float) -> np.ndarray:
+    """T(ψ) of thesis Eq. 2.12: local = T @ global for an element's 6 DOFs (u1, v1, th1, u2, v2, th2)."""
+    c, s = np.cos(angle), np.sin(angle)
+    r = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    T = np.zeros((6, 6))
+    T[:3, :3] = r
+    T[3:, 3:] = r
+    return T
+
+
+def rotate_pairs(vectors: np.ndarray, pairs: np.ndarray, c, s, to_global: bool = False, out=None) -> np.ndarray:
+    """``vectors`` (..., n) with the (u, v) columns ``pairs`` (m, 2) rotated into the axes (c, s), or back to
+    global with ``to_global``; c, s broadcast against ``vectors[..., :1]``.  Written into ``out`` (default: a
+    copy of ``vectors``), which is returned."""
+    if out is None:
+        out = np.array(vectors, dtype=float, copy=True)
+    rotate = to_global_axes if to_global else to_link_axes
+    out[..., pairs[:, 0]], out[..., pairs[:, 1]] = rotate(vectors[..., pairs[:, 0]], vectors[..., pairs[:, 1]], c, s)
+    return out
+
+
+def _per_sample(angle) -> tuple:
+    """(cos, sin) of the angles (one per row of the vectors) as columns; of a scalar angle, scalars."""
+    angle = np.asarray(angle, float)
+    c, s = np.cos(angle), np.sin(angle)
+    return (c[..., None], s[..., None]) if angle.ndim else (c, s)
+
+
+def _node_pairs_rotated(layout, vectors: np.ndarray, angles, to_global: bool) -> np.ndarray:
+    out = np.array(vectors, dtype=float, copy=True)
+    for pairs, angle in zip(layout.node_pairs(), angles):
+        rotate_pairs(vectors, pairs, *_per_sample(angle), to_global, out)
+    return out
+
+
+def global_to_link_axes(layout, vectors: np.ndarray, theta2, link2_angle) -> np.ndarray:
+    """Nodal (u, v) of (n_times, n_dofs) vectors, global -> link axes: link 1's nodes and the elbow by θ2,
+    link 2's by its absolute angle, one angle per row (scalars: one pose for every row)."""
+    return _node_pairs_rotated(layout, vectors, (theta2, link2_angle), to_global=False)
+
+
+def link_axes_to_global(layout, vectors: np.ndarray, theta2, link2_angle) -> np.ndarray:
+    """The inverse of :func:`global_to_link_axes`."""
+    return _node_pairs_rotated(layout, vectors, (theta2, link2_angle), to_global=True)
+
+
+def link_axes_matrix(layout, theta2: float, link2_angle: float) -> np.ndarray:
+    """P (n, n): the orthogonal global -> link-axes map at one pose, as a matrix (q = P u)."""
+    P = np.eye(layout.n_dofs)
+    for pairs, angle in zip(layout.node_pairs(), (theta2, link2_angle)):
+        R = rotation(np.cos(angle), np.sin(angle))
+        for u, v in pairs:
+            P[np.ix_([u, v], [u, v])] = R
+    return P
