@@ -166,3 +166,45 @@ def test_bad_pose_and_form(sy1):
         arm.stiffness(0.0, float("nan"))
     with pytest.raises(TaperarmError, match="'full'"):
         arm.mass(0.0, 0.0, "full")
+
+
+def test_models_are_immutable(sy1):
+    arm = build_model(sy1, "exact", elements=(2, 3))
+    with pytest.raises(AttributeError, match="immutable"):
+        arm.m_local = arm.m_local.copy()
+    with pytest.raises(ValueError):
+        arm.k_local[0, 0, 0] = 1.0
+
+
+def test_errata_what_if_builds_a_new_model_and_leaves_the_original(sy1):
+    from taperarm.study.errata import U2, V2, TH2, with_printed_mass
+    arm = build_model(sy1, "exact", elements=(2, 3))
+    before = arm.m_local.copy()
+    alt = with_printed_mass(arm)
+    assert alt is not arm
+    np.testing.assert_array_equal(arm.m_local, before)
+    changed = np.zeros((6, 6), bool)
+    changed[U2, U2] = changed[V2, TH2] = changed[TH2, V2] = True
+    assert np.all(alt.m_local[:, changed] != before[:, changed])
+    np.testing.assert_array_equal(alt.m_local[:, ~changed], before[:, ~changed])
+    np.testing.assert_array_equal(alt.k_local, arm.k_local)
+
+
+def test_derived_data_lives_and_dies_with_the_model(sy1):
+    import gc
+    import weakref
+    from taperarm.model.link_axes import link_axes_model
+    from taperarm.modal.analysis import natural_frequencies
+    from taperarm.transient.kinematics import RigidMotion
+    from taperarm.transient.loads import link_axes_inertia_loads
+    from taperarm.transient.newmark_fast import mass_plan
+    arm = build_model(sy1, "exact", elements=(4, 6))
+    lax = link_axes_model(arm)
+    assert link_axes_model(arm) is lax
+    natural_frequencies(arm, 0.3, 0.5)
+    mass_plan(arm)
+    link_axes_inertia_loads(arm, RigidMotion.at_rest(np.zeros(2), 0.1, 0.4))
+    ref = weakref.ref(arm)
+    del arm, lax
+    gc.collect()
+    assert ref() is None

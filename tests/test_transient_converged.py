@@ -106,7 +106,7 @@ def test_sensor_point_interpolates_between_the_nodes():
 
 def test_sensor_at_its_stated_distance_changes_the_rms_a_little(arms):
     """The listings read the node 6 elements inboard (86.25 mm); the default reads 85 mm (measured: -0.20 %
-    FF k = 1 in the issue's independent model; here the difference must be small and of that order)."""
+    FF k = 1 in an independent model; here the difference must be small and of that order)."""
     arm = arms["stepped"]
     r = simulate("sy1", arm=arm, case="FF", k=1)
     moved = dataclasses.replace(arm.system, sensor_distance=6 * arm.system.link2.length / arm.layout.ne3)

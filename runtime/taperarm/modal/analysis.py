@@ -17,6 +17,10 @@ from taperarm.model.axes import link_axes_to_global
 from .banded_eig import banded_generalized_eigh
 
 if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+
+if TYPE_CHECKING:
     from taperarm.core.progress import Progress
 
 
@@ -100,7 +104,7 @@ def natural_frequencies_dense(model: ArmModel, theta2: float, theta3: float, n_m
     return _to_hz(1.0 / mu[::-1][:n_modes])
 
 
-def frequency_map(model: ArmModel, theta3_values, theta2: float = 0.0, n_modes: int = 2,
+def frequency_map(model: ArmModel, theta3_values: ArrayLike, theta2: float = 0.0, n_modes: int = 2,
                   progress: "Progress | None" = None) -> np.ndarray:
     """Lowest ``n_modes`` frequencies (Hz) at each theta3 (rad) of ``theta3_values``: (n_poses, n_modes).
 

@@ -60,7 +60,7 @@ class EigenError(RuntimeError):
 
 
 def lapack_eigh(k_ab: np.ndarray, m_ab: np.ndarray, count: int, vectors: bool = True,
-                use_lapack: bool = True):
+                use_lapack: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """The ``count`` smallest eigenpairs of K x = lambda M x, both in upper banded storage (kd+1, n).
 
     Returns ``(w, X)``: ascending eigenvalues (count,) and M-orthonormal eigenvectors (n, count), or
@@ -173,8 +173,9 @@ def _dense_from_banded(ab: np.ndarray) -> np.ndarray:
     return A.reshape(n, n)
 
 
-def subspace_eigh(k_ab: np.ndarray, m_ab: np.ndarray, count: int, vectors: bool = True, start=None,
-                  block: int | None = None, rtol: float = 1e-12, max_iter: int = 60):
+def subspace_eigh(k_ab: np.ndarray, m_ab: np.ndarray, count: int, vectors: bool = True,
+                  start: np.ndarray | None = None, block: int | None = None, rtol: float = 1e-12,
+                  max_iter: int = 60) -> tuple[np.ndarray, np.ndarray | None]:
     """``count`` smallest eigenpairs of K x = lambda M x by subspace iteration (see the module docstring).
 
     ``start`` (n, >= count) seeds the block (e.g. the previous pose's modes); the rest is a fixed-seed random
@@ -227,7 +228,7 @@ def subspace_eigh(k_ab: np.ndarray, m_ab: np.ndarray, count: int, vectors: bool 
 
 
 def banded_generalized_eigh(k_ab: np.ndarray, m_ab: np.ndarray, count: int, vectors: bool = True,
-                            method: str = "auto", start=None):
+                            method: str = "auto", start: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
     """The ``count`` smallest eigenpairs of K x = lambda M x (upper banded storage): ``(w, X)``.
 
     ``method``: "subspace" (:func:`subspace_eigh`), "lapack" (:func:`lapack_eigh`, ``dsbgvx``),

@@ -2,11 +2,15 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from taperarm.model.arm import build_model
 from taperarm.model.poses import THESIS_POSES_DEG
 from taperarm.model.system import System
 from .analysis import natural_frequencies
+
+if TYPE_CHECKING:
+    from taperarm.core.progress import Progress
 
 
 #: elements per link (ne2 = ne3 = n) of the README table
@@ -14,7 +18,7 @@ DEFAULT_COUNTS = (1, 2, 3, 5, 10, 20, 50, 100, 200, 400)
 
 
 def convergence_table(system: System, counts=DEFAULT_COUNTS, models=("stepped", "exact"),
-                      poses_deg=THESIS_POSES_DEG, progress=None) -> dict:
+                      poses_deg=THESIS_POSES_DEG, progress: Progress | None = None) -> dict:
     """f1 (Hz) for each model, element count (same on both links) and pose: ``{model: {n: {pose: f1}}}``;
     ``progress`` (a :class:`taperarm.core.progress.Progress`, optional) advances once per model and count."""
     table: dict = {}

@@ -20,6 +20,8 @@ with f = sqrt(lambda) / (2 pi).  The matrix derivatives are exact, never finite 
 """
 from __future__ import annotations
 
+from typing import Sequence
+
 import numpy as np
 from dataclasses import replace
 
@@ -51,7 +53,7 @@ def _check(name: str) -> None:
                             f"{', '.join(supported_parameters())})")
 
 
-def matrix_derivatives(model: ArmModel, name: str, theta2: float, theta3: float):
+def matrix_derivatives(model: ArmModel, name: str, theta2: float, theta3: float) -> tuple[np.ndarray, np.ndarray]:
     """(dM/dp, dK/dp) at the pose in upper banded storage (as ``model.banded_mk``)."""
     _check(name)
     angles = model.link_angles(theta2, theta3)
@@ -100,7 +102,8 @@ def _unit_system(system, name: str):
                    elbow=PointMass(values["m2"], values["ig2"]), tip=PointMass(values["m3"], values["ig3"]))
 
 
-def frequency_sensitivities(model: ArmModel, names, poses_rad, modes=None):
+def frequency_sensitivities(model: ArmModel, names: Sequence[str], poses_rad: Sequence[tuple[float, float]],
+                            modes: Sequence[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """f (Hz, one per pose) and df/dp (Hz per SI unit), shape (n_poses, n_params).
 
     ``modes`` gives the 1-based mode number per pose (default: 1, the first natural frequency)."""

@@ -21,7 +21,7 @@ def element_dof_values(model: ArmModel, q: np.ndarray) -> np.ndarray:
 
 
 def deformed_links(model: ArmModel, theta2: float, theta3: float, q: np.ndarray, scale: float = 1.0,
-                   points_per_element: int = 8):
+                   points_per_element: int = 8) -> list[tuple[np.ndarray, np.ndarray]]:
     """Undeformed and deformed (x, y) curves of both links: ``[(undeformed, deformed), (...)]``, each (m, 2)."""
     s = np.linspace(0.0, 1.0, points_per_element + 1)
     n_ax = np.stack([1 - s, s])  # axial shape functions of u1, u2

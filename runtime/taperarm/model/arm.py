@@ -35,7 +35,10 @@ as the appendix ``cs = alphad*ms + betad*ks``).
 """
 from __future__ import annotations
 
+from typing import Callable, Hashable, TypeVar
+
 import numpy as np
+import scipy.sparse as sp
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_elements
@@ -47,6 +50,8 @@ from .system import System, load_system
 
 
 MODELS = ("stepped", "exact")
+T = TypeVar("T")
+Matrix = np.ndarray | sp.csr_array  #: a matrix in one of :data:`FORMS` (banded and dense: ndarray)
 FORMS = ("dense", "banded", "sparse")
 
 
@@ -61,7 +66,7 @@ def element_set(system: System, model: str, thesis: bool, ne2: int, ne3: int) ->
     return stepped_elements(system, ne2, ne3) if model == "stepped" else exact_elements(system, ne2, ne3)
 
 
-def parse_element_counts(elements) -> tuple[int, int] | None:
+def parse_element_counts(elements: tuple[int, int] | str | None) -> tuple[int, int] | None:
     """``None``, ``(ne2, ne3)`` or the CLI text ``"ne2,ne3"`` -> validated pair (or None)."""
     if elements is None:
         return None
@@ -109,7 +114,8 @@ class ArmModel:
     closed forms); None: the kernels'.
     """
 
-    def __init__(self, system: System, model: str = "stepped", thesis: bool = False, elements=None,
+    def __init__(self, system: System, model: str = "stepped", thesis: bool = False,
+                 elements: tuple[int, int] | str | None = None,
                  m_local: np.ndarray | None = None):
         if not isinstance(system, System):
             raise TaperarmError(f"system must be a System (use load_system), got {type(system).__name__}")
@@ -136,7 +142,7 @@ class ArmModel:
     def __delattr__(self, name):
         raise AttributeError(f"ArmModel is immutable (cannot delete {name!r})")
 
-    def derived(self, key, build):
+    def derived(self, key: Hashable, build: Callable[[], T]) -> T:
         """The data ``key`` (hashable) derived from this model: ``build()`` on first use, then the same object.
 
         The one per-model cache of taperarm: every module deriving data from a model keeps it here, under a
@@ -175,7 +181,7 @@ class ArmModel:
     def n_dofs(self) -> int:
         return self.layout.n_dofs
 
-    def _form(self, ab: np.ndarray, form: str):
+    def _form(self, ab: np.ndarray, form: str) -> Matrix:
         if form == "banded":
             return ab
         if form == "dense":
@@ -184,19 +190,19 @@ class ArmModel:
             return assembly.banded_to_sparse(ab)
         raise TaperarmError(f"unknown matrix form {form!r} (choose from {', '.join(FORMS)})")
 
-    def stiffness(self, theta2: float, theta3: float, form: str = "dense"):
+    def stiffness(self, theta2: float, theta3: float, form: str = "dense") -> Matrix:
         """Global K at the pose, joint springs included."""
         return self._form(self._K_banded(self._angles(theta2, theta3)), form)
 
-    def mass(self, theta2: float, theta3: float, form: str = "dense"):
+    def mass(self, theta2: float, theta3: float, form: str = "dense") -> Matrix:
         """Global consistent M at the pose, point masses included."""
         return self._form(self._M_banded(self._angles(theta2, theta3)), form)
 
-    def damping(self, theta2: float, theta3: float, form: str = "dense"):
+    def damping(self, theta2: float, theta3: float, form: str = "dense") -> Matrix:
         """Rayleigh C = alpha M + beta K."""
         return self.matrices(theta2, theta3, form)[2]
 
-    def matrices(self, theta2: float, theta3: float, form: str = "dense"):
+    def matrices(self, theta2: float, theta3: float, form: str = "dense") -> tuple[Matrix, Matrix, Matrix]:
         """(M, K, C) at the pose in the requested form."""
         angles = self._angles(theta2, theta3)
         Mb, Kb = self._M_banded(angles), self._K_banded(angles)
@@ -218,11 +224,13 @@ class ArmModel:
         return n1, n2
 
     def describe(self) -> str:
+        """One line naming the system, model and element counts."""
         return (f"{self.system.name} {self.model}{' --thesis' if self.thesis else ''} "
                 f"({self.layout.ne2}+{self.layout.ne3} elements)")
 
 
-def build_model(system, model: str = "stepped", thesis: bool = False, elements=None) -> ArmModel:
+def build_model(system: System | str, model: str = "stepped", thesis: bool = False,
+                elements: tuple[int, int] | str | None = None) -> ArmModel:
     """:class:`ArmModel` from a :class:`System` or a system name/path; ``elements`` = (ne2, ne3) or None."""
     if not isinstance(system, System):
         system = load_system(system)

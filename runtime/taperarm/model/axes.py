@@ -14,20 +14,26 @@ callers always evaluated it, so moving a caller onto these functions changes no 
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from taperarm.model.dofs import DofLayout
 
-def to_link_axes(x, y, c, s) -> tuple:
+
+def to_link_axes(x: ArrayLike, y: ArrayLike, c: ArrayLike, s: ArrayLike) -> tuple:
     """(p, q) = R (x, y): global components -> axes with (cos, sin) = (c, s) (broadcasting)."""
     return c * x + s * y, -s * x + c * y
 
 
-def to_global_axes(p, q, c, s) -> tuple:
+def to_global_axes(p: ArrayLike, q: ArrayLike, c: ArrayLike, s: ArrayLike) -> tuple:
     """(x, y) = Rᵀ (p, q): components in axes with (cos, sin) = (c, s) -> global (broadcasting)."""
     return c * p - s * q, s * p + c * q
 
 
-def rotation(c, s, derivative: int = 0) -> np.ndarray:
+def rotation(c: ArrayLike, s: ArrayLike, derivative: int = 0) -> np.ndarray:
     """R = [[c, s], [-s, c]] (or its first/second derivative in the angle), 2x2; with arrays c, s of shape
     (k,) a stack (k, 2, 2)."""
     rows = (((c, s), (-s, c)), ((-s, c), (-c, -s)), ((-c, -s), (s, -c)))[derivative]
@@ -44,7 +50,8 @@ def element_rotation(angle: float) -> np.ndarray:
     return T
 
 
-def rotate_pairs(vectors: np.ndarray, pairs: np.ndarray, c, s, to_global: bool = False, out=None) -> np.ndarray:
+def rotate_pairs(vectors: np.ndarray, pairs: np.ndarray, c: ArrayLike, s: ArrayLike, to_global: bool = False,
+                 out: np.ndarray | None = None) -> np.ndarray:
     """``vectors`` (..., n) with the (u, v) columns ``pairs`` (m, 2) rotated into the axes (c, s), or back to
     global with ``to_global``; c, s broadcast against ``vectors[..., :1]``.  Written into ``out`` (default: a
     copy of ``vectors``), which is returned."""
@@ -69,18 +76,20 @@ def _node_pairs_rotated(layout, vectors: np.ndarray, angles, to_global: bool) ->
     return out
 
 
-def global_to_link_axes(layout, vectors: np.ndarray, theta2, link2_angle) -> np.ndarray:
+def global_to_link_axes(layout: DofLayout, vectors: np.ndarray, theta2: ArrayLike,
+                        link2_angle: ArrayLike) -> np.ndarray:
     """Nodal (u, v) of (n_times, n_dofs) vectors, global -> link axes: link 1's nodes and the elbow by θ2,
     link 2's by its absolute angle, one angle per row (scalars: one pose for every row)."""
     return _node_pairs_rotated(layout, vectors, (theta2, link2_angle), to_global=False)
 
 
-def link_axes_to_global(layout, vectors: np.ndarray, theta2, link2_angle) -> np.ndarray:
+def link_axes_to_global(layout: DofLayout, vectors: np.ndarray, theta2: ArrayLike,
+                        link2_angle: ArrayLike) -> np.ndarray:
     """The inverse of :func:`global_to_link_axes`."""
     return _node_pairs_rotated(layout, vectors, (theta2, link2_angle), to_global=True)
 
 
-def link_axes_matrix(layout, theta2: float, link2_angle: float) -> np.ndarray:
+def link_axes_matrix(layout: DofLayout, theta2: float, link2_angle: float) -> np.ndarray:
     """P (n, n): the orthogonal global -> link-axes map at one pose, as a matrix (q = P u)."""
     P = np.eye(layout.n_dofs)
     for pairs, angle in zip(layout.node_pairs(), (theta2, link2_angle)):

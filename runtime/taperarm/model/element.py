@@ -19,9 +19,14 @@ section properties, and non-finite input.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from . import kernels as _kernels
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 
 SECTION_EXPONENTS = (1, 3)
@@ -62,7 +67,7 @@ def _evaluate(name: str, shape: tuple[int, ...], columns: list[np.ndarray], rows
     return out.reshape(rows, n, cols).transpose(1, 0, 2).reshape(*shape, rows, cols)
 
 
-def stiffness(E, A1, I1, L, alpha, n: int = 1) -> np.ndarray:
+def stiffness(E: ArrayLike, A1: ArrayLike, I1: ArrayLike, L: ArrayLike, alpha: ArrayLike, n: int = 1) -> np.ndarray:
     """Exact 6x6 local stiffness of the tapered element (Eqs. 3.21-3.27 for n = 1)."""
     if n not in SECTION_EXPONENTS:
         raise ValueError(f"section exponent n must be one of {SECTION_EXPONENTS}, got {n!r}")
@@ -70,13 +75,14 @@ def stiffness(E, A1, I1, L, alpha, n: int = 1) -> np.ndarray:
     return _evaluate(f"stiffness_n{n}", shape, cols, 6, 6)
 
 
-def mass(rho, A1, L, alpha) -> np.ndarray:
+def mass(rho: ArrayLike, A1: ArrayLike, L: ArrayLike, alpha: ArrayLike) -> np.ndarray:
     """Consistent 6x6 local mass of the tapered element (Eq. 3.35)."""
     shape, cols = _validated(rho=rho, A1=A1, L=L, alpha=alpha)
     return _evaluate("mass", shape, cols, 6, 6)
 
 
-def inertia_load(rho, A1, L, alpha, a0, a1) -> np.ndarray:
+def inertia_load(rho: ArrayLike, A1: ArrayLike, L: ArrayLike, alpha: ArrayLike, a0: ArrayLike,
+                 a1: ArrayLike) -> np.ndarray:
     """Consistent nodal 6-vector  ∫ Nᵀ ρ A(x) (a0 + a1 x/L) dx.
 
     a0 = (axial, transverse) acceleration (local axes) at node 1, a1 its change over the element
@@ -94,7 +100,7 @@ def inertia_load(rho, A1, L, alpha, a0, a1) -> np.ndarray:
     return _evaluate("inertia_load", shape, cols, 6, 1, vecs)[..., 0]
 
 
-def rotation_components(k, nodes: tuple[int, ...] = (1, 2)) -> tuple[np.ndarray, ...]:
+def rotation_components(k: ArrayLike, nodes: tuple[int, ...] = (1, 2)) -> tuple[np.ndarray, ...]:
     """(k0, kc, ks, kc2, ks2) with Tᵀ(θ) k T(θ) = k0 + kc cos θ + ks sin θ + kc2 cos 2θ + ks2 sin 2θ.
 
     T is the rotation of Eq. 2.12; k a symmetric 6x6 local matrix (or a stack of them).
@@ -117,7 +123,7 @@ def rotation_components(k, nodes: tuple[int, ...] = (1, 2)) -> tuple[np.ndarray,
     return tuple(o.reshape(k.shape) for o in outs)
 
 
-def to_global(k, theta, nodes: tuple[int, ...] = (1, 2)) -> np.ndarray:
+def to_global(k: ArrayLike, theta: ArrayLike, nodes: tuple[int, ...] = (1, 2)) -> np.ndarray:
     """Tᵀ(θ) k T(θ) (Eq. 2.14) of a symmetric local 6x6 matrix at element angle θ (rad)."""
     k0, kc, ks, kc2, ks2 = rotation_components(k, nodes)
     return k0 + kc * np.cos(theta) + ks * np.sin(theta) + kc2 * np.cos(2 * theta) + ks2 * np.sin(2 * theta)

@@ -25,12 +25,16 @@ Eq. 2.12; :func:`taperarm.model.axes.link_axes_matrix`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import element
 from .assembly import joint_springs, point_masses
 from .dofs import FIXED
+
+if TYPE_CHECKING:
+    from taperarm.model.arm import ArmModel
 
 
 BASIS = ("1", "cos", "sin", "cos2", "sin2")
@@ -91,7 +95,7 @@ def _scatter(n: int, dofs: np.ndarray, block: np.ndarray, out: np.ndarray) -> No
     out[np.ix_(idx, idx)] += block[np.ix_(keep, keep)]
 
 
-def link_axes_model(model) -> LinkAxesModel:
+def link_axes_model(model: ArmModel) -> LinkAxesModel:
     """The link-axes data of an :class:`~taperarm.model.arm.ArmModel`, assembled once per model."""
     return model.derived("link_axes_model", lambda: _assemble(model))
 
@@ -122,7 +126,7 @@ def _assemble(model) -> LinkAxesModel:
                          rigid_acceleration_patterns(model, pairs1, pairs2))
 
 
-def rigid_acceleration_patterns(model, pairs1, pairs2) -> np.ndarray:
+def rigid_acceleration_patterns(model: ArmModel, pairs1, pairs2) -> np.ndarray:
     """(8, n): r_h = Σ_j z_j pattern_j, the rigid nodal accelerations in link axes (Eq. 2.17).
 
     Link 1 node at distance x from O: (-x ω2², x α2), rotation α2 (shoulder included).  Link 2 node at x

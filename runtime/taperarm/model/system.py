@@ -20,11 +20,16 @@ import math
 import os
 import tomllib
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 from pathlib import Path
 
 from taperarm.core.data import data_file, system_file_names
 from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_elements
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import ArrayLike
 
 
 @dataclass(frozen=True)
@@ -37,15 +42,15 @@ class Link:
     width: float  #: section width, the thin dimension (m)
     elements: int  #: default number of finite elements
 
-    def height(self, x):
+    def height(self, x: ArrayLike) -> np.ndarray | float:
         """Section height at distance ``x`` (m) from the proximal joint."""
         return self.height_root + (self.height_tip - self.height_root) * (x / self.length)
 
-    def area(self, x):
+    def area(self, x: ArrayLike) -> np.ndarray | float:
         """A(x) = h(x) w."""
         return self.height(x) * self.width
 
-    def second_moment(self, x):
+    def second_moment(self, x: ArrayLike) -> np.ndarray | float:
         """I(x) = h(x) w^3 / 12: in-plane bending across the thin width, so I is linear in h (n = 1)."""
         return self.height(x) * self.width**3 / 12.0
 

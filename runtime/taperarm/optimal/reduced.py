@@ -8,13 +8,14 @@ elbow's, seen in link 2's axes, plus a translation relative to the elbow::
 
 with R(φ) the 2x2 rotation of Eq. 2.12 and d_A the elbow's translation in link 1's axes.  A translation of
 link 2 as a whole strains nothing, so the stiffness in z, K_z = Tᵀ K_h(φ) T, does **not** depend on φ
-(checked to 1e-16, tests/test_optimal.py); all of the pose dependence is in the mass, M_z(φ) = Tᵀ M_h T.
+(checked to 1e-16 by the tests); all of the pose dependence is in the mass, M_z(φ) = Tᵀ M_h T.
 In plain link axes, by contrast, a mode shape taken at one φ stretches link 2 axially at another φ: a Ritz
 basis of such shapes carries stiff directions (8-9 kHz for sy1's move FR) that made the optimal-control
 problem ill-conditioned.  In z the same basis stays below 0.7 kHz.
 
 **Equation.**  With q̇ = T ż + φ̇ T' z and q̈ = T z̈ + 2 φ̇ T' ż + (φ̈ T' + φ̇² T'') z substituted into the
-link-axes equation and premultiplied by Tᵀ (exact; φ̇ = ω3 - ω2, ω3 and α3 absolute)::
+link-axes equation and premultiplied by Tᵀ (exact; φ = θ3 the joint angle relative to link 1, φ̇ = ω3 - ω2
+with ω3 and α3 link 2's *absolute* rate and acceleration, as in :mod:`taperarm.model.link_axes`)::
 
     Mr(φ) η̈ + Σ_m m D_m(φ) η̇ + Σ_m m S_m(φ) η = Σ_m m F_m(φ),     z = X η,
 
@@ -25,9 +26,8 @@ patterns of degree 2 and 1), stored as its exact Fourier coefficients (:func:`fo
 **Basis** (:func:`ritz_basis`): the first ``modes`` natural modes of (K_z, M_z(φ)) at the start, middle
 and target φ of the move.  f1 changes by ~50% between poses F and R, but in z only the mass depends on φ
 and the span of the low modes hardly changes: for a minimum-jerk FR move the residual energy of the 3-pose
-basis (6 vectors) is 1.010 x the full model's (tests/test_optimal.py) and that of the target's 3 modes
-alone 1.011 (in plain link axes, commit ad2dfe1, a one-pose basis missed it by 68%); the extra poses are
-kept as a margin.
+basis (6 vectors) is 1.010 x the full model's (checked by the tests) and that of the target's 3 modes
+alone 1.011 (in plain link axes a one-pose basis missed it by 68%); the extra poses are kept as a margin.
 The vectors are M-orthonormalised at the target, near-dependent ones dropped; the reduced coordinates η
 are the modal coordinates of the reduced problem at the target.
 """
@@ -40,17 +40,22 @@ import numpy as np
 import scipy.linalg as sla
 
 from taperarm.model import link_axes
+from taperarm.model.arm import ArmModel
+from taperarm.model.axes import rotation
 from taperarm.model.link_axes import LinkAxesModel, link_axes_model, rigid_coefficients
 
 
 HARMONICS = 4  #: degree of the trigonometric polynomials in φ
-#: the monomials of the joint rates multiplying η̇, η and the load (ω, α of the links, absolute)
+#: the monomials of the link rates multiplying η̇, η and the load (ω, α of the links, absolute: "w3" is link 2's
+#: absolute rate ω3 = ω2 + φ̇)
 VELOCITY = ("1", "w2", "w3")
 POSITION = ("1", "w2", "w3", "a2", "a3", "w2w2", "w3w3", "w2w3")
 LOAD = ("w2w2", "a2", "w3w3", "a3")
 
 
 def monomials(w2, a2, w3, a3) -> dict:
+    """The monomials of :data:`VELOCITY`, :data:`POSITION` and :data:`LOAD` from the links' absolute rates and
+    accelerations (numbers or casadi expressions)."""
     return {"1": 1.0, "w2": w2, "w3": w3, "a2": a2, "a3": a3, "w2w2": w2 * w2, "w3w3": w3 * w3, "w2w3": w2 * w3}
 
 
@@ -90,7 +95,7 @@ def fourier_components(fn, harmonics: int = HARMONICS) -> dict:
     return {k: np.tensordot(weights, np.stack([s[k] for s in samples]), axes=1) for k in samples[0]}
 
 
-def combine(X: np.ndarray, basis, lib=np) -> object:
+def combine(X: np.ndarray, basis, lib=np):
     """Σ_b basis_b X_b; with ``lib=casadi`` the numpy X_b enter as DM (the basis may be symbolic).
     Components that are round-off (<= 1e-13 of the largest) are skipped."""
     scale = np.abs(X).max()
@@ -106,8 +111,7 @@ def relative_transform(lax: LinkAxesModel, phi: float, derivative: int = 0) -> n
     """T(φ) (or its first/second derivative in φ): link-axes q = T z with z the relative coordinates."""
     n = lax.n
     T = np.eye(n) if derivative == 0 else np.zeros((n, n))
-    c, s = np.cos(phi), np.sin(phi)
-    R = (np.array([[c, s], [-s, c]]), np.array([[-s, c], [-c, -s]]), np.array([[-c, -s], [s, -c]]))[derivative]
+    R = rotation(np.cos(phi), np.sin(phi), derivative)
     elbow = list(lax.pairs1[-1])
     for u, v in lax.pairs2:
         T[np.ix_([u, v], elbow)] += R
@@ -120,7 +124,7 @@ def relative_matrices(lax: LinkAxesModel, phi: float) -> tuple[np.ndarray, np.nd
     return T.T @ lax.stiffness(phi) @ T, T.T @ lax.mass(phi) @ T
 
 
-def ritz_basis(arm, phis, modes: int = 3, drop: float = 1e-9) -> np.ndarray:
+def ritz_basis(arm: ArmModel, phis, modes: int = 3, drop: float = 1e-9) -> np.ndarray:
     """X (n, r) in relative coordinates: ``modes`` natural modes at each φ in ``phis`` (last: the target)."""
     lax = link_axes_model(arm)
     mats = [relative_matrices(lax, float(p)) for p in phis]
@@ -168,7 +172,7 @@ def _rigid_patterns(lax: LinkAxesModel, phi: float):
     return [lax.patterns.T @ rigid_coefficients(phi, *unit) for unit in np.eye(4)]
 
 
-def reduce(arm, phi_start: float, phi_target: float, modes: int = 3, poses: int = 3) -> ReducedModel:
+def reduce(arm: ArmModel, phi_start: float, phi_target: float, modes: int = 3, poses: int = 3) -> ReducedModel:
     """Reduced model for a move from relative angle ``phi_start`` to ``phi_target`` (rad): ``modes`` modes
     at each of ``poses`` equispaced relative angles from the start to the target (1: the target alone)."""
     lax = link_axes_model(arm)
@@ -188,7 +192,8 @@ def with_frequencies_scaled(red: ReducedModel, factor: float) -> ReducedModel:
 
 
 def residual_force(red: ReducedModel, phi, w2, a2, w3, a3, eta, etad, etadd, lib=np):
-    """The reduced equation's residual (zero along solutions); ω3, α3 absolute."""
+    """The reduced equation's residual (zero along solutions) at the relative angle ``phi`` (θ3), the links'
+    absolute rates and accelerations (w2, a2, w3, a3) and the reduced state; numpy or casadi (``lib``)."""
     B = trig(phi, lib)
     mono = monomials(w2, a2, w3, a3)
     mt = (lambda A, x: lib.mtimes(A, x)) if lib is not np else (lambda A, x: A @ x)

@@ -18,7 +18,7 @@
   (40 unknowns for the default grid) that IPOPT solves with a Gauss-Newton Hessian
   (:class:`taperarm.optimal.problem._JerkProblem`).  Putting the elastic states
   into the NLP as collocation unknowns instead (4000+ unknowns) made the KKT systems ill-conditioned
-  through those stiff coordinates and IPOPT stalled (see the issue 5 notes in the README).
+  through those stiff coordinates and IPOPT stalled.
 """
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ import numpy as np
 from . import reduced
 
 
-def radau(d: int):
+def radau(d: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Radau IIA collocation: points τ (with τ0 = 0), derivative matrix C (C[i, j] = l_i'(τ_j)) and the
     end-point weights D (interpolation at τ = 1)."""
     tau = np.append(0.0, ca.collocation_points(d, "radau"))
@@ -86,7 +86,7 @@ def kinematic_map(grid: Grid, t: np.ndarray) -> np.ndarray:
 
 def interval_step(red: reduced.ReducedModel, grid: Grid) -> ca.Function:
     """(η0, η̇0) at t_k, joint values (φ, ω2, α2, ω3, α3) at the d collocation points (5 d, point after
-    point) -> (η, η̇) at t_k+1.
+    point; φ = θ3 relative, ω3 and α3 link 2's absolute rate and acceleration) -> (η, η̇) at t_k+1.
 
     Collocation: η̇_j = Σ_i C_ij η_i / h, η̈_j = Σ_i C_ij η̇_i / h (i = 0..d), reduced equation at every
     point j = 1..d; linear in η_1..d, solved in closed form (SX)."""
@@ -117,14 +117,16 @@ def interval_step(red: reduced.ReducedModel, grid: Grid) -> ca.Function:
     return ca.Function("interval_step", [e0, kin_in], [end])
 
 
-def elastic_end_state(red: reduced.ReducedModel, grid: Grid, start_phi3: float, jerks) -> tuple:
-    """(η, η̇) at tm for the joint jerks (2, Nc) (casadi symbols or numbers), from rest."""
+def elastic_end_state(red: reduced.ReducedModel, grid: Grid, start_theta3: float, jerks) -> tuple:
+    """(η, η̇) at tm for the joint jerks (2, Nc) (casadi symbols or numbers), from rest at the relative angle
+    ``start_theta3`` (θ3, rad)."""
     A = kinematic_map(grid, grid.collocation_times())  # (3, N d, Nc), rows time-major: k*d + j
     J2, J3 = jerks[0, :].T, jerks[1, :].T
-    phi3 = ca.mtimes(ca.DM(A[0]), J3)
+    phi3 = ca.mtimes(ca.DM(A[0]), J3)  # motor 3's rotation: θ3 - start_theta3
     w2, w3r = ca.mtimes(ca.DM(A[1]), J2), ca.mtimes(ca.DM(A[1]), J3)
     a2, a3r = ca.mtimes(ca.DM(A[2]), J2), ca.mtimes(ca.DM(A[2]), J3)
-    kin = ca.horzcat(start_phi3 + phi3, w2, a2, w2 + w3r, a2 + a3r).T  # (5, N d)
+    # the reduced model takes link 2's absolute rate and acceleration: joint 2's plus joint 3's (relative)
+    kin = ca.horzcat(start_theta3 + phi3, w2, a2, w2 + w3r, a2 + a3r).T  # (5, N d)
     N, d = grid.intervals, grid.degree
     kin = ca.reshape(kin, 5 * d, N)  # column k: the d points of interval k, 5 values each
     e_all = interval_step(red, grid).mapaccum("simulate", N)(ca.DM.zeros(2 * red.size), kin)

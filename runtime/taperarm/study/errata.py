@@ -7,7 +7,8 @@ derivation (``generated/errata.md``) were used in the tapered element's consiste
 
 The element kernels are generated code and stay untouched: the what-if copies a model's local mass matrices
 (numpy), replaces those three entries by the printed expressions, after checking that the kernels hold the
-derived ones, and builds a new model with them (``ArmModel(..., m_local=...)``; models are immutable).  Nothing else in taperarm ever uses the printed forms.
+derived ones, and builds a new model with them (``ArmModel(..., m_local=...)``; models are immutable).
+Nothing else in taperarm ever uses the printed forms.
 """
 from __future__ import annotations
 

@@ -24,6 +24,7 @@ The residual phase after tm is not stepped at all (:mod:`taperarm.transient.free
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -33,6 +34,10 @@ from .kinematics import RigidMotion
 from .loads import link_axes_inertia_loads
 from .motions import JointMotion, rigid_motion_from
 from .newmark import NewmarkCoefficients, NewmarkHistory, integrate_reference
+
+if TYPE_CHECKING:
+    from taperarm.core.progress import Progress
+    from taperarm.model.arm import ArmModel
 
 
 #: the scheme of the default mode: Newmark's average acceleration (no numerical damping)
@@ -83,7 +88,7 @@ def _groups(lengths: np.ndarray, steps: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
-def integrate_motion(model, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
+def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
                      backend: str = "fast", refine: int = 1) -> MotionPhase:
     """Integrate the motion phase with steps of at most ``h / refine`` landing on every breakpoint of
     ``motion`` (:func:`step_counts`; see the module docstring), from rest with the consistent initial
@@ -200,8 +205,8 @@ def _extrapolate(fine: np.ndarray, coarse: np.ndarray) -> np.ndarray:
     return (4 * fine - coarse) / 3
 
 
-def converged_motion(model, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
-                     backend: str = "fast", progress=None) -> ConvergedMotion:
+def converged_motion(model: ArmModel, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
+                     backend: str = "fast", progress: Progress | None = None) -> ConvergedMotion:
     """The motion phase at the steps h, h/2, h/4 and the Richardson-extrapolated states (module docstring);
     every piece's step count doubles from one run to the next, so the three grids are nested.  ``progress``
     (a :class:`taperarm.core.progress.Progress`) advances after each step size."""

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -23,6 +24,10 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.files import write_text_atomic
 from taperarm.core.limits import check_cap
 from .motions import JointMotion
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    import os
 
 
 JOINT_NAMES = ("shoulder", "elbow")
@@ -81,7 +86,7 @@ def _joint_trajectory(tr: Trajectory) -> str:
                        "joint_names": list(JOINT_NAMES), "points": points}) + "\n"
 
 
-def write_export(path, motion: JointMotion, start: tuple[float, float], rate: float) -> Trajectory:
+def write_export(path: str | os.PathLike, motion: JointMotion, start: tuple[float, float], rate: float) -> Trajectory:
     """Sample ``motion`` at ``rate`` and write it to ``path`` (.csv or .json, see the module docstring)."""
     tr = sample_trajectory(motion, start, rate)
     text = _joint_trajectory(tr) if str(path).lower().endswith(".json") else _csv(tr)
@@ -89,7 +94,7 @@ def write_export(path, motion: JointMotion, start: tuple[float, float], rate: fl
     return tr
 
 
-def read_export_csv(path) -> Trajectory:
+def read_export_csv(path: str | os.PathLike) -> Trajectory:
     """A ``.csv`` export read back (for replays and checks)."""
     with open(path) as f:
         header = f.readline().strip().split(",")
@@ -99,7 +104,7 @@ def read_export_csv(path) -> Trajectory:
     return Trajectory(d[0], d[1:3], d[3:5], d[5:7], d[7:9])
 
 
-def add_export_arguments(p) -> None:
+def add_export_arguments(p: ArrayLike) -> None:
     """``--export`` and ``--rate``, shared by the commands that produce a motion."""
     p.add_argument("--export", default=None, metavar="TRAJ.csv|TRAJ.json",
                    help="write the joint trajectory for a controller: CSV with units, or a ROS 2 JointTrajectory "

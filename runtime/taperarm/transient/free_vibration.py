@@ -14,12 +14,17 @@ measurement choice, not a numerical step.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Sequence
+
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 
 from taperarm.core.errors import TaperarmError
+
+if TYPE_CHECKING:
+    from taperarm.model.arm import ArmModel
 
 
 #: damping ratios within this of 1 are treated as critical (the two closed forms meet there)
@@ -40,7 +45,7 @@ class ModalBasis:
         return self.shapes.T @ (self.mass @ u), self.shapes.T @ (self.mass @ v)
 
 
-def modal_basis(model, theta2: float, theta3: float) -> ModalBasis:
+def modal_basis(model: ArmModel, theta2: float, theta3: float) -> ModalBasis:
     """The :class:`ModalBasis` of ``model`` at the pose (theta2 absolute, theta3 relative; rad), computed once
     per model and pose: a dense generalized eigenproblem of the full model, solved as the inverse pencil
     M x = mu K x (as :func:`taperarm.modal.analysis.natural_frequencies_dense`).  The pencil (K, M) would carry the
@@ -145,7 +150,8 @@ def quasi_static(basis: ModalBasis, modal: tuple[np.ndarray, np.ndarray], load: 
     return q, qd
 
 
-def free_responses(basis: ModalBasis, states, s: np.ndarray, rows: np.ndarray):
+def free_responses(basis: ModalBasis, states: Sequence[tuple[np.ndarray, np.ndarray]], s: np.ndarray,
+                   rows: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """For each modal state (q0, q0') of ``states`` (:meth:`ModalBasis.modal_state`): displacement, velocity
     and acceleration of the DOFs ``rows`` at the times ``s`` >= 0 after it, (len(s), len(rows)) each — one
     evaluation of the modal time functions for all states.  A mode is evaluated only up to the sample where its envelope has decayed

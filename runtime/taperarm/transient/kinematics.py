@@ -18,8 +18,12 @@ distributed inertia load of each element is exact with the consistent load of a 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,14 +55,14 @@ class RigidMotion:
         return cls(*(np.concatenate([getattr(p, f) for p in parts]) for f in cls.FIELDS))
 
     @classmethod
-    def at_rest(cls, t, theta2: float, link2_angle: float) -> "RigidMotion":
+    def at_rest(cls, t: ArrayLike, theta2: float, link2_angle: float) -> "RigidMotion":
         """The links at rest at the absolute angles (theta2, link2_angle) at the times ``t``."""
         t = np.asarray(t, float)
         zero = np.zeros_like(t)
         return cls(t, zero + theta2, zero + link2_angle, zero, zero, zero, zero)
 
 
-def link1_point_acceleration(motion: RigidMotion, x) -> tuple[np.ndarray, np.ndarray]:
+def link1_point_acceleration(motion: RigidMotion, x: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Global (ax, ay) of points at distance ``x`` from O on link 1 (Eq. 2.17); shape broadcast(t, x)."""
     x = np.asarray(x, float)
     w2 = motion.omega2[..., None] ** 2
@@ -75,7 +79,7 @@ def elbow_acceleration(motion: RigidMotion, l2: float) -> tuple[np.ndarray, np.n
     return ax[..., 0], ay[..., 0]
 
 
-def link2_point_acceleration(motion: RigidMotion, l2: float, x) -> tuple[np.ndarray, np.ndarray]:
+def link2_point_acceleration(motion: RigidMotion, l2: float, x: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Global (ax, ay) of points at distance ``x`` from A on link 2 (Eq. 2.17, second form)."""
     x = np.asarray(x, float)
     ex, ey = elbow_acceleration(motion, l2)

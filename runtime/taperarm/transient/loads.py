@@ -17,12 +17,17 @@ in :mod:`taperarm.thesis.quirks`.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from taperarm.model import element
 from taperarm.model.axes import link_axes_to_global, to_global_axes, to_link_axes
 from taperarm.model.dofs import FIXED, DofLayout
 from .kinematics import RigidMotion, elbow_acceleration, link1_point_acceleration, link2_point_acceleration
+
+if TYPE_CHECKING:
+    from taperarm.model.arm import ArmModel
 
 
 def element_load_matrices(elements) -> np.ndarray:
@@ -53,7 +58,7 @@ def scatter_element_vectors(layout: DofLayout, vectors: np.ndarray) -> np.ndarra
     return out[:, :-1]
 
 
-def element_end_accelerations(model, motion: RigidMotion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def element_end_accelerations(model: ArmModel, motion: RigidMotion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Global rigid accelerations (ax, ay) at the start and end of every element, (n_times, n_el) each,
     and the absolute angle of each element's axis (n_times, n_el)."""
     el = model.elements
@@ -70,7 +75,7 @@ def element_end_accelerations(model, motion: RigidMotion) -> tuple[np.ndarray, n
     return (ax0, ay0), (ax1, ay1), phi
 
 
-def distributed_inertia_loads(model, motion: RigidMotion) -> np.ndarray:
+def distributed_inertia_loads(model: ArmModel, motion: RigidMotion) -> np.ndarray:
     """Consistent loads of the distributed link mass, (n_times, n_dofs), global axes."""
     (ax0, ay0), (ax1, ay1), phi = element_end_accelerations(model, motion)
     c, s = np.cos(phi), np.sin(phi)
@@ -84,7 +89,7 @@ def distributed_inertia_loads(model, motion: RigidMotion) -> np.ndarray:
     return scatter_element_vectors(model.layout, glob)
 
 
-def point_mass_loads(model, motion: RigidMotion) -> np.ndarray:
+def point_mass_loads(model: ArmModel, motion: RigidMotion) -> np.ndarray:
     """Loads of the elbow motor and the tip payload, (n_times, n_dofs)."""
     sysm, lay = model.system, model.layout
     f = np.zeros((motion.t.size, lay.n_dofs))
@@ -101,13 +106,13 @@ def point_mass_loads(model, motion: RigidMotion) -> np.ndarray:
     return f
 
 
-def inertia_loads(model, motion: RigidMotion) -> np.ndarray:
+def inertia_loads(model: ArmModel, motion: RigidMotion) -> np.ndarray:
     """f(t) of the equation of motion (default, consistent scheme), (n_times, n_dofs), global axes."""
     return link_axes_to_global(model.layout, link_axes_inertia_loads(model, motion), motion.theta2,
                                motion.link2_angle)
 
 
-def inertia_loads_direct(model, motion: RigidMotion) -> np.ndarray:
+def inertia_loads_direct(model: ArmModel, motion: RigidMotion) -> np.ndarray:
     """The same loads assembled element by element in global axes (slower; a check of the basis form)."""
     return distributed_inertia_loads(model, motion) + point_mass_loads(model, motion)
 
@@ -158,7 +163,7 @@ def _assembled_load_basis(model) -> tuple[np.ndarray, np.ndarray]:
     return B, Q
 
 
-def link_axes_inertia_loads(model, motion: RigidMotion) -> np.ndarray:
+def link_axes_inertia_loads(model: ArmModel, motion: RigidMotion) -> np.ndarray:
     """The consistent loads in link axes (global DOF order), (n_times, n_dofs): a few constant vectors
     weighted by the rigid-motion quantities (see :func:`_load_basis`)."""
     B, Q = _load_basis(model)
@@ -178,7 +183,7 @@ def link_axes_inertia_loads(model, motion: RigidMotion) -> np.ndarray:
     return f
 
 
-def rigid_nodal_accelerations(model, motion: RigidMotion) -> np.ndarray:
+def rigid_nodal_accelerations(model: ArmModel, motion: RigidMotion) -> np.ndarray:
     """The rigid-body acceleration of every DOF, (n_times, n_dofs): nodal (ax, ay) by Eq. 2.17, the
     rotations of link 1 (shoulder, link-1 nodes, elbow) alpha2 and of link 2 link2_alpha.  For consistent loads
     ``inertia_loads == -M @ rigid_nodal_accelerations`` (a check of both)."""

@@ -25,6 +25,7 @@ import csv
 import io as _io
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -32,6 +33,10 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.files import read_capped_text, write_text_atomic
 from taperarm.core.limits import check_angles
 from .motions import JointMotion, sampled_motion
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    import os
 
 
 COLUMNS = ("t", "theta2", "theta3", "omega2", "omega3")
@@ -97,7 +102,7 @@ def _parse(path: Path, text: str) -> np.ndarray:
     return data
 
 
-def read_profile(path) -> SavedProfile:
+def read_profile(path: str | os.PathLike) -> SavedProfile:
     """Read and check a saved profile (see the module docstring); every problem is one TaperarmError."""
     path = Path(path)
     text = read_capped_text(path, "profile", "PROFILE")
@@ -128,7 +133,7 @@ def read_profile(path) -> SavedProfile:
     return SavedProfile(str(path), t, pose, omega, motion)
 
 
-def write_profile(path, t, pose_deg, omega_deg) -> None:
+def write_profile(path: str | os.PathLike, t: ArrayLike, pose_deg: ArrayLike, omega_deg: ArrayLike) -> None:
     """Write ``t`` (N,) s, ``pose_deg`` (2, N) and ``omega_deg`` (2, N) in the format of the module
     docstring (17 significant digits: a round trip is exact), atomically."""
     t = np.asarray(t, float)
@@ -140,7 +145,7 @@ def write_profile(path, t, pose_deg, omega_deg) -> None:
     write_text_atomic(path, "\n".join(lines) + "\n")
 
 
-def save_motion(path, motion: JointMotion, start: tuple[float, float], dt: float) -> None:
+def save_motion(path: str | os.PathLike, motion: JointMotion, start: tuple[float, float], dt: float) -> None:
     """Sample ``motion`` from the pose ``start`` (rad) every ``dt`` s from 0, plus t = tm, and write it."""
     if not (np.isfinite(dt) and dt > 0):
         raise TaperarmError(f"profile sample step must be > 0 s, got {dt!r}")

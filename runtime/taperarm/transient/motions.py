@@ -16,12 +16,16 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 from typing import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
 from .kinematics import RigidMotion
 from .profiles import TrapezoidalProfile, phase_at, phase_state, profile_state, switching_times
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 
 #: t -> (phi, omega, alpha), each of shape (2, *t.shape): joint 2 and joint 3 (relative)
@@ -32,7 +36,7 @@ def _at_rest(value: np.ndarray) -> JointSampler:
     """The sampler of joints at rest at the rotations ``value`` (2,)."""
     value = np.asarray(value, float)
 
-    def sample(t):
+    def sample(t: ArrayLike):
         shape = np.shape(t)
         return (np.broadcast_to(value.reshape(2, *([1] * len(shape))), (2, *shape)).copy(),
                 np.zeros((2, *shape)), np.zeros((2, *shape)))
@@ -100,12 +104,12 @@ def _interior(times, tm: float) -> tuple[float, ...]:
     return tuple(out)
 
 
-def rigid_motion_of(motion: JointMotion, start: tuple[float, float], t) -> RigidMotion:
+def rigid_motion_of(motion: JointMotion, start: tuple[float, float], t: ArrayLike) -> RigidMotion:
     """RigidMotion (absolute link angles) of ``motion`` from the pose ``start`` = (θ2, θ3 relative)."""
     return rigid_motion_from(motion.sample, start, t)
 
 
-def rigid_motion_from(sampler: JointSampler, start: tuple[float, float], t) -> RigidMotion:
+def rigid_motion_from(sampler: JointSampler, start: tuple[float, float], t: ArrayLike) -> RigidMotion:
     """RigidMotion of the joint sampler ``sampler`` (a motion or one of its pieces) from ``start``."""
     t = np.asarray(t, float)
     p, w, a = sampler(t)
@@ -118,7 +122,7 @@ def trapezoid_motion(profile: TrapezoidalProfile, move, name: str = "trapezoid")
     """Both joints on one trapezoidal profile (Table 2.2); its phases are the smooth pieces."""
     move = np.asarray(move, float)
 
-    def states(t, phase=None):
+    def states(t: ArrayLike, phase=None):
         t = np.asarray(t, float)
         parts = [profile_state(profile, m, t) if phase is None else phase_state(profile, m, t, phase)
                  for m in move]
@@ -134,7 +138,7 @@ def poly7_motion(tm: float, move, name: str = "poly7") -> JointMotion:
     _check_time(tm)
     move = np.asarray(move, float)[:, None]
 
-    def sample(t):
+    def sample(t: ArrayLike):
         t = np.asarray(t, float)
         shape = t.shape
         tau = np.clip(t.reshape(1, -1) / tm, 0.0, 1.0)
@@ -153,7 +157,7 @@ def shaped_motion(base: JointMotion, amplitudes, times, name: str) -> JointMotio
     times = np.asarray(times, float)
     tm = base.tm + float(times[-1])
 
-    def combine(samplers, t):
+    def combine(samplers, t: ArrayLike):
         t = np.asarray(t, float)
         out = [np.zeros((2, *t.shape)) for _ in range(3)]
         for A, ti, sampler in zip(amplitudes, times, samplers):
@@ -161,11 +165,11 @@ def shaped_motion(base: JointMotion, amplitudes, times, name: str) -> JointMotio
                 o += A * part
         return tuple(out)
 
-    def shifted(tt):
+    def shifted(tt: ArrayLike):
         parts = base.sample(np.maximum(tt, 0.0))
         return tuple(np.where(tt < 0, 0.0, p) for p in parts)
 
-    def piece(t_mid):
+    def piece(t_mid: ArrayLike):
         return functools.partial(combine, [base.piece_at(t_mid - ti) for ti in times])
 
     edges = [ti + b for ti in times for b in (0.0, *base.breakpoints, base.tm)]
@@ -174,7 +178,7 @@ def shaped_motion(base: JointMotion, amplitudes, times, name: str) -> JointMotio
 
 def _piece_sampler(formula, k: int) -> JointSampler:
     """The sampler of piece ``k`` of a piecewise polynomial ``formula(t (1, m), k (m,))`` -> 3 x (2, m)."""
-    def sample(t):
+    def sample(t: ArrayLike):
         t = np.asarray(t, float)
         return tuple(x.reshape(2, *t.shape) for x in formula(t.reshape(1, -1), np.full(t.size, k)))
 
@@ -188,7 +192,7 @@ def _piecewise(formula, nodes: np.ndarray, final_phi: np.ndarray) -> tuple[Joint
     intervals differ)."""
     tm = float(nodes[-1])
 
-    def sample(t):
+    def sample(t: ArrayLike):
         t = np.asarray(t, float)
         flat = t.reshape(1, -1)
         k = np.clip(np.searchsorted(nodes, flat[0], side="right") - 1, 0, nodes.size - 2)
@@ -197,25 +201,25 @@ def _piecewise(formula, nodes: np.ndarray, final_phi: np.ndarray) -> tuple[Joint
         out = (np.where(after, final_phi[:, None], p), np.where(after, 0.0, w), np.where(after, 0.0, a))
         return tuple(x.reshape(2, *t.shape) for x in out)
 
-    def piece(t_mid):
+    def piece(t_mid: ArrayLike):
         return _piece_sampler(formula, int(np.clip(np.searchsorted(nodes, t_mid, side="right") - 1, 0,
                                                    nodes.size - 2)))
 
-    def by_piece(t, k):
+    def by_piece(t: ArrayLike, k: ArrayLike):
         return formula(np.asarray(t, float)[None, :], np.asarray(k, int))
 
     merged = nodes.size > 2 and np.min(np.diff(nodes)) <= 1e-12
     return sample, piece, None if merged else by_piece
 
 
-def piecewise_jerk_motion(t_nodes, phi, omega, alpha, jerk, name: str = "optimal") -> JointMotion:
+def piecewise_jerk_motion(t_nodes, phi, omega, alpha: ArrayLike, jerk, name: str = "optimal") -> JointMotion:
     """Exact motion of a piecewise-constant jerk: on [t_k, t_k+1) with τ = t - t_k,
     α = α_k + j τ, ω = ω_k + α_k τ + j τ²/2, φ = φ_k + ω_k τ + α_k τ²/2 + j τ³/6.
     ``phi``, ``omega``, ``alpha`` (2, N+1) at the nodes; ``jerk`` (2, N).  The nodes are the breakpoints."""
     t_nodes = np.asarray(t_nodes, float)
     phi, omega, alpha, jerk = (np.asarray(x, float) for x in (phi, omega, alpha, jerk))
 
-    def cubic(t, k):
+    def cubic(t: ArrayLike, k: ArrayLike):
         tau = t - t_nodes[k]
         return (phi[:, k] + omega[:, k] * tau + alpha[:, k] * tau**2 / 2 + jerk[:, k] * tau**3 / 6,
                 omega[:, k] + alpha[:, k] * tau + jerk[:, k] * tau**2 / 2, alpha[:, k] + jerk[:, k] * tau)
@@ -228,7 +232,7 @@ def piecewise_jerk_motion(t_nodes, phi, omega, alpha, jerk, name: str = "optimal
 INTEGRATION_TOLERANCE = 1e-3
 
 
-def sampled_motion(t, phi, omega, name: str = "profile") -> JointMotion:
+def sampled_motion(t: ArrayLike, phi, omega, name: str = "profile") -> JointMotion:
     """A motion given by samples of φ and ω (e.g. a saved profile): ω linear between the samples, its slope
     the acceleration, φ its exact integral from φ(0) — a motion whose angle, speed and acceleration agree.
     The samples of φ must match that integral to :data:`INTEGRATION_TOLERANCE` of the largest |φ| (speeds
@@ -252,7 +256,7 @@ def sampled_motion(t, phi, omega, name: str = "profile") -> JointMotion:
             f"{np.rad2deg(phi_int[j, i]):.6g} deg from the start, the pose column says {np.rad2deg(phi[j, i]):.6g} deg "
             f"(tolerance {INTEGRATION_TOLERANCE:g} of the largest rotation)")
 
-    def quadratic(tq, k):
+    def quadratic(tq, k: ArrayLike):
         tau = tq - t[k]
         return (phi_int[:, k] + omega[:, k] * tau + alpha[:, k] * tau**2 / 2, omega[:, k] + alpha[:, k] * tau,
                 alpha[:, k] + 0.0 * tau)
@@ -312,7 +316,7 @@ def grid_rigid_motion(motion: JointMotion, start: tuple[float, float], dt: float
 
 
 def rigid_motion(profile: TrapezoidalProfile, start: tuple[float, float], move: tuple[float, float],
-                 t) -> RigidMotion:
+                 t: ArrayLike) -> RigidMotion:
     """Both joints moving by ``move`` = (Phi2, Phi3) rad from the pose ``start`` = (theta2, theta3 relative)
     with the shared ``profile`` (appendix: ``th2 = fis2 + th``, ``th3 = th2 + fis3 + th``)."""
     return rigid_motion_of(trapezoid_motion(profile, move), start, t)

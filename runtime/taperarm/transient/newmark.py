@@ -19,10 +19,15 @@ recurrence in the links' own axes with a compiled step loop.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from taperarm.model.arm import ArmModel
 
 
 @dataclass(frozen=True)
@@ -71,9 +76,9 @@ class NewmarkHistory:
         return int(hits[0])
 
 
-def integrate_reference(model, relative_angles: tuple[np.ndarray, np.ndarray], loads: np.ndarray,
+def integrate_reference(model: ArmModel, relative_angles: tuple[np.ndarray, np.ndarray], loads: np.ndarray,
                         coeffs: NewmarkCoefficients, a_initial: np.ndarray | None = None,
-                        dofs=None, form: str = "acceleration", u_initial: np.ndarray | None = None,
+                        dofs: ArrayLike | None = None, form: str = "acceleration", u_initial: np.ndarray | None = None,
                         v_initial: np.ndarray | None = None) -> NewmarkHistory:
     """The dense reference: rebuild M, K, C at every step from ``model.matrices`` and solve densely.
 

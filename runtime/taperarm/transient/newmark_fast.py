@@ -7,7 +7,8 @@ Why it is cheap
   orthogonal and block-diagonal (:mod:`taperarm.model.axes`).  Then ``P M(theta) P^T`` is *constant* except
   for the entries coupling the elbow's (u, v) with link 2's first element, which depend only on the
   relative angle ``phi = theta3`` through the rotation R(phi) (Eq. 2.12) — every other element sits in its
-  own link's axes, and the point masses are isotropic.  The same holds for K and C.  Since P is orthogonal, solving ``S x = b`` as ``P^T (P S P^T)^-1 P b`` is
+  own link's axes, and the point masses are isotropic.  The same holds for K and C.  Since P is orthogonal,
+  solving ``S x = b`` as ``P^T (P S P^T)^-1 P b`` is
   exact, so the recurrence is the reference's, only computed differently.
 * **Bordered factorisation.**  Order the elbow's (u, v) last.  The leading block A (all other DOFs) is
   constant: it is factored once, ``A = L D L^T`` (sparse; inside a link the axial and bending DOFs are not
@@ -35,6 +36,7 @@ import subprocess
 import sys
 from dataclasses import dataclass, field
 from importlib import resources
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg as sla
@@ -45,6 +47,10 @@ from taperarm.model import assembly
 from taperarm.model.axes import global_to_link_axes, rotate_pairs, rotation
 from taperarm.model.dofs import FIXED
 from .newmark import NewmarkCoefficients, NewmarkHistory
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from taperarm.model.arm import ArmModel
 
 
 C_SOURCE = "newmark_step.c"
@@ -162,7 +168,7 @@ def _assembled_matrices(model) -> _LinkAxesMatrices:
                              _csr(Kp), _csr(Mp))
 
 
-def build_plan(model, coeffs: NewmarkCoefficients | None) -> LinkAxesPlan:
+def build_plan(model: ArmModel, coeffs: NewmarkCoefficients | None) -> LinkAxesPlan:
     """The plan of the step matrix S = cm M + ck K for ``coeffs`` (cm = 1 + delta dt a, ck = delta dt b +
     alpha dt^2 with the Rayleigh a, b); ``None``: the mass plan, S = M (cm = 1, ck = 0)."""
     lay, sysm = model.layout, model.system
@@ -232,7 +238,7 @@ def _dense_unit_lower(plan: LinkAxesPlan) -> np.ndarray:
     return plan.dense_L
 
 
-def mass_plan(model) -> LinkAxesPlan:
+def mass_plan(model: ArmModel) -> LinkAxesPlan:
     """The plan of S = M (link axes, permuted), built once per model."""
     return model.derived("newmark_mass_plan", lambda: build_plan(model, None))
 
@@ -241,7 +247,7 @@ def mass_plan(model) -> LinkAxesPlan:
 PLANS_PER_MODEL = 64
 
 
-def plan_for(model, coeffs: NewmarkCoefficients) -> LinkAxesPlan:
+def plan_for(model: ArmModel, coeffs: NewmarkCoefficients) -> LinkAxesPlan:
     """The cached :class:`LinkAxesPlan` of ``model`` for ``coeffs`` (the most recent
     :data:`PLANS_PER_MODEL` are kept)."""
     per_model = model.derived("newmark_plans", collections.OrderedDict)
@@ -268,7 +274,7 @@ class _Recording:
     cols: tuple  #: per link: ((k, 2) columns of (u, v) pairs in ``rec_global``)
 
 
-def recording_for(plan: LinkAxesPlan, model, dofs: np.ndarray) -> _Recording:
+def recording_for(plan: LinkAxesPlan, model: ArmModel, dofs: np.ndarray) -> _Recording:
     key = dofs.tobytes()
     hit = plan.recordings.get(key)
     if hit is not None:
@@ -406,7 +412,7 @@ def _run_c(fn, plan: LinkAxesPlan, F, nload, nt, cphi, sphi, d2, d3, state, rec,
     n = plan.n
     keep = []
 
-    def arr(x, dtype=np.float64):
+    def arr(x: ArrayLike, dtype=np.float64):
         y = np.ascontiguousarray(x, dtype=dtype)
         keep.append(y)
         return _ptr(y)
@@ -440,11 +446,11 @@ def joint_increments(theta: np.ndarray) -> np.ndarray:
     return d
 
 
-def run_steps(model, plan: LinkAxesPlan, theta2: np.ndarray, link2_angle: np.ndarray, F: np.ndarray,
+def run_steps(model: ArmModel, plan: LinkAxesPlan, theta2: np.ndarray, link2_angle: np.ndarray, F: np.ndarray,
               state: tuple[np.ndarray, np.ndarray, np.ndarray], rec: np.ndarray, force_numpy: bool = False,
               jumps: tuple[np.ndarray, np.ndarray] | None = None) -> tuple:
-    """The step loop over the samples (the links' absolute angles theta2, link2_angle) from ``state`` = (u, v, a) at sample 0 (permuted
-    link axes of that sample); ``F`` (nload <= nt, n) link-axes loads in global DOF order (zero beyond);
+    """The step loop over the samples (the links' absolute angles theta2, link2_angle) from ``state`` =
+    (u, v, a) at sample 0 (permuted link axes of that sample); ``F`` (nload <= nt, n) link-axes loads in global DOF order (zero beyond);
     ``jumps`` = (sample indices, (k, n) permuted accelerations): after those samples the acceleration jumps
     (a switching instant).  Returns the link-axes records (U, V, A) of the permuted positions ``rec`` (the
     accelerations before a jump) and the final state."""
@@ -461,8 +467,8 @@ def run_steps(model, plan: LinkAxesPlan, theta2: np.ndarray, link2_angle: np.nda
     return _run_c(fn, *args)
 
 
-def integrate_fast(model, relative_angles: tuple[np.ndarray, np.ndarray], loads: np.ndarray,
-                   coeffs: NewmarkCoefficients, a_initial: np.ndarray | None = None, dofs=None,
+def integrate_fast(model: ArmModel, relative_angles: tuple[np.ndarray, np.ndarray], loads: np.ndarray,
+                   coeffs: NewmarkCoefficients, a_initial: np.ndarray | None = None, dofs: ArrayLike | None = None,
                    force_numpy: bool = False, link_axes_loads: bool = False) -> NewmarkHistory:
     """Same inputs and result as :func:`taperarm.transient.newmark.integrate_reference`, computed in link axes.
 

@@ -17,10 +17,14 @@ sample exactly on a boundary belongs to the same phase as in the listings.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 
 @dataclass(frozen=True)
@@ -101,7 +105,8 @@ def explicit_profile(tacc: float | None, tcon: float | None, tdec: float | None,
 PHASES = ("acceleration", "constant", "deceleration")
 
 
-def phase_state(profile: TrapezoidalProfile, move: float, t, phase: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def phase_state(profile: TrapezoidalProfile, move: float, t: ArrayLike,
+                phase: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(angle, speed, acceleration) of one phase of Table 2.2, its formulas applied at every ``t`` (also at
     and beyond the phase's ends): the smooth piece a time integrator evaluates on its closed interval, so
     that a step ending on a switching instant sees the limit from inside the phase."""
@@ -131,7 +136,7 @@ def phase_at(profile: TrapezoidalProfile, t: float) -> str:
     return "constant" if t < profile.tacc + profile.tcon else "deceleration"
 
 
-def profile_state(profile: TrapezoidalProfile, move: float, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def profile_state(profile: TrapezoidalProfile, move: float, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(angle, speed, acceleration) of a motor moving ``move`` rad at times ``t`` (Table 2.2).
 
     Phases as the appendix ``velti``: ``t < tacc``; ``t <= tm - tdec``; ``t < tm``; else at rest at ``move``.

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
@@ -42,7 +43,7 @@ import scipy.linalg
 from taperarm.core.data import read_toml
 from taperarm.core.errors import TaperarmError
 from taperarm.modal.analysis import first_natural_frequency
-from taperarm.model.arm import build_model
+from taperarm.model.arm import ArmModel, build_model
 from taperarm.model.axes import link_axes_to_global, to_link_axes
 from taperarm.thesis.quirks import typed_f1, appendix_loads, thesis_residual_indices
 from . import residual
@@ -54,6 +55,9 @@ from .motions import JointMotion, grid_rigid_motion, trapezoid_motion
 from .newmark import NewmarkCoefficients, NewmarkHistory, integrate_reference
 from .newmark_fast import integrate_fast
 from .profiles import TrapezoidalProfile, deceleration_time_profile
+
+if TYPE_CHECKING:
+    from taperarm.core.progress import Progress
 
 
 BACKENDS = ("fast", "reference")
@@ -140,7 +144,7 @@ def make_case(case: str | None = None, start=None, move=None) -> MotionCase:
     return MotionCase(case or "custom", s, m)
 
 
-def target_f1(arm, case: MotionCase, thesis: bool = False) -> float:
+def target_f1(arm: ArmModel, case: MotionCase, thesis: bool = False) -> float:
     """f1 (Hz) at the target pose of ``case``: with ``thesis`` the value typed in the listing when it types
     one (:func:`taperarm.thesis.quirks.typed_f1`: sy1 and a named target pose), otherwise the modal analysis at the
     target, computed once per model and pose (the same arithmetic on the same inputs, so the cache does not
@@ -232,7 +236,7 @@ def _recorded_dofs(layout, sensor_distance: float, link2_length: float) -> np.nd
     return out
 
 
-def recorded_dofs(model) -> np.ndarray:
+def recorded_dofs(model: ArmModel) -> np.ndarray:
     """The DOFs every run records: the sensor node and the sensor point's element, the tip (u, v), the shoulder
     and both elbow rotations."""
     s = model.system
@@ -371,12 +375,12 @@ def _run_newmark(arm, motion: JointMotion, start, tres: float, thesis: bool, bac
     return _Run(rigid.t, sig, window, hist, rigid, step=dt)
 
 
-def simulate_motion(arm, motion: JointMotion, start: tuple[float, float], tres: float = 5.0,
+def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, float], tres: float = 5.0,
                     thesis: bool = False, backend: str = "fast", full_history: bool = False,
                     f1: float | None = None, dt: float | None = None, gamma: float | None = None,
                     case: MotionCase | None = None, profile: TrapezoidalProfile | None = None,
                     scheme: str = "converged", sample_rate: float | None = None,
-                    progress=None) -> TransientResult:
+                    progress: Progress | None = None) -> TransientResult:
     """Simulate the joint motion ``motion`` from the pose ``start`` = (theta2, theta3 relative; rad) with the
     model ``arm`` and measure the residual vibration after its stop (see the module docstring).
 
@@ -434,8 +438,8 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
              tm: float = 3.0, tres: float = 5.0, start=None, move=None, profile: TrapezoidalProfile | None = None,
              triangular: bool = False, f1: float | None = None, dt: float | None = None,
              gamma: float | None = None, elements=None, backend: str = "fast", full_history: bool = False,
-             arm=None, scheme: str = "converged", sample_rate: float | None = None,
-             progress=None) -> TransientResult:
+             arm: ArmModel | None = None, scheme: str = "converged", sample_rate: float | None = None,
+             progress: Progress | None = None) -> TransientResult:
     """Simulate one trapezoidal move and measure its residual vibration (see the module docstring).
 
     The profile follows the deceleration-time rule (§2.8: tcon = T1h, tdec = k T1h, T1h = 0.5/f1 at the
@@ -457,7 +461,8 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
 
 
 def residual_results(system, model: str = "stepped", thesis: bool = False, tm: float = 3.0, tres: float = 5.0,
-                     ks=(1, 2, 3, 4), cases=CASE_NAMES, backend: str = "fast", elements=None, progress=None,
+                     ks=(1, 2, 3, 4), cases=CASE_NAMES, backend: str = "fast", elements=None,
+                     progress: Progress | None = None,
                      **kw) -> dict:
     """Table 5.10-style grid of runs: {case: [TransientResult for k in ks]} (one model built, shared by all);
     ``progress`` (a :class:`taperarm.core.progress.Progress`) advances after each run."""
