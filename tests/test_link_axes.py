@@ -36,7 +36,7 @@ def test_consistent_loads_are_minus_mass_times_rigid_accelerations(arm):
     np.testing.assert_allclose(pred, fh, rtol=0, atol=1e-12 * np.abs(fh).max())
 
 
-def test_rotating_frame_equation_matches_global_equation(arm):
+def test_link_axes_equation_matches_global_equation(arm):
     """P (M ü + C u̇ + K u) = M_h q̈ + (2 M_h Ω + C_h) q̇ + (M_h (Ω̇ + Ω²) + C_h Ω + K_h) q for q = P u,
     checked with central differences on a smooth u(t) and motion θ(t)."""
     lax = la.link_axes_model(arm)

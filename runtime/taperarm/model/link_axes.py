@@ -78,7 +78,7 @@ class LinkAxesModel:
         return a * self.M + b * self.K
 
     def generator(self, link: int) -> np.ndarray:
-        """J_link: the skew generator of the frame rotation on that link's node translations."""
+        """J_link: the skew generator of the link-axes rotation on that link's node translations."""
         J = np.zeros((self.n, self.n))
         for u, v in (self.pairs1 if link == 1 else self.pairs2):
             J[u, v], J[v, u] = -1.0, 1.0
