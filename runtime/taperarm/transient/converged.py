@@ -24,14 +24,20 @@ The residual phase after tm is not stepped at all (:mod:`taperarm.transient.free
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from taperarm.model.axes import global_to_link_axes, link_axes_to_global
 from . import newmark_fast
 from .kinematics import RigidMotion
-from .loads import link_axes_inertia_loads, link_axes_to_global, rotate_node_pairs
+from .loads import link_axes_inertia_loads
 from .motions import JointMotion, rigid_motion_from
 from .newmark import NewmarkCoefficients, NewmarkHistory, integrate_reference
+
+if TYPE_CHECKING:
+    from taperarm.core.progress import Progress
+    from taperarm.model.arm import ArmModel
 
 
 #: the scheme of the default mode: Newmark's average acceleration (no numerical damping)
@@ -69,7 +75,7 @@ class MotionPhase:
 
 
 def _to_global(model, x_link: np.ndarray, rigid: RigidMotion, i: int) -> np.ndarray:
-    return link_axes_to_global(model, x_link[None, :], rigid.theta2[i:i + 1], rigid.theta3[i:i + 1])[0]
+    return link_axes_to_global(model.layout, x_link[None, :], rigid.theta2[i:i + 1], rigid.link2_angle[i:i + 1])[0]
 
 
 def _groups(lengths: np.ndarray, steps: np.ndarray) -> list[tuple[int, int]]:
@@ -82,7 +88,7 @@ def _groups(lengths: np.ndarray, steps: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
-def integrate_motion(model, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
+def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
                      backend: str = "fast", refine: int = 1) -> MotionPhase:
     """Integrate the motion phase with steps of at most ``h / refine`` landing on every breakpoint of
     ``motion`` (:func:`step_counts`; see the module docstring), from rest with the consistent initial
@@ -121,9 +127,9 @@ def integrate_motion(model, motion: JointMotion, start: tuple[float, float], h: 
         else:
             plan = newmark_fast.plan_for(model, coeffs)
             rec = newmark_fast.recording_for(plan, model, dofs)
-            U, V, A, state = newmark_fast.run_steps(model, plan, grid.theta2, grid.theta3, F, state, rec.rec,
+            U, V, A, state = newmark_fast.run_steps(model, plan, grid.theta2, grid.link2_angle, F, state, rec.rec,
                                                     jumps=(at, da[1:]))
-            hist = newmark_fast.from_link_axes(rec, (U, V, A), grid.theta2, grid.theta3)
+            hist = newmark_fast.from_link_axes(rec, (U, V, A), grid.theta2, grid.link2_angle)
         f_prev = F[-1]
         keep = slice(0 if g == 0 else 1, None)  # a group's first sample is the previous group's last
         ts.append(t[keep])
@@ -146,7 +152,7 @@ def _load_rate(model, motion: JointMotion, start, piece: int, t: float, delta: f
     """df/dt (global axes) at ``t`` from piece ``piece``'s formulas (valid beyond its ends)."""
     times = np.array([t - delta, t + delta])
     rigid = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, np.full(2, piece)), start, times)
-    f = link_axes_to_global(model, link_axes_inertia_loads(model, rigid), rigid.theta2, rigid.theta3)
+    f = link_axes_to_global(model.layout, link_axes_inertia_loads(model, rigid), rigid.theta2, rigid.link2_angle)
     return (f[1] - f[0]) / (2 * delta)
 
 
@@ -163,7 +169,8 @@ def _reference_steps(model, rigid: RigidMotion, F: np.ndarray, coeffs: NewmarkCo
         return _to_global(model, _unpermute(x_perm, perm), rigid, i)
 
     def link(x_global, i):
-        return rotate_node_pairs(model, x_global[None, :], rigid.theta2[i:i + 1], rigid.theta3[i:i + 1])[0][perm]
+        return global_to_link_axes(model.layout, x_global[None, :], rigid.theta2[i:i + 1],
+                                   rigid.link2_angle[i:i + 1])[0][perm]
 
     bounds = [0, *at.tolist(), rigid.t.size - 1]
     u, v, a = (glob(x, 0) for x in state)
@@ -173,7 +180,8 @@ def _reference_steps(model, rigid: RigidMotion, F: np.ndarray, coeffs: NewmarkCo
         if k > 0:
             a = a + glob(da[k - 1], i0)
         hist = integrate_reference(model, (rigid.theta2[sl], rigid.relative_angle[sl]),
-                                   link_axes_to_global(model, F[sl], rigid.theta2[sl], rigid.theta3[sl]), coeffs,
+                                   link_axes_to_global(model.layout, F[sl], rigid.theta2[sl], rigid.link2_angle[sl]),
+                                   coeffs,
                                    a, None, u_initial=u, v_initial=v)
         u, v, a = hist.u[-1], hist.v[-1], hist.a[-1]
         parts.append(hist if k == 0 else NewmarkHistory(hist.dofs, hist.u[1:], hist.v[1:], hist.a[1:]))
@@ -197,8 +205,8 @@ def _extrapolate(fine: np.ndarray, coarse: np.ndarray) -> np.ndarray:
     return (4 * fine - coarse) / 3
 
 
-def converged_motion(model, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
-                     backend: str = "fast", progress=None) -> ConvergedMotion:
+def converged_motion(model: ArmModel, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
+                     backend: str = "fast", progress: Progress | None = None) -> ConvergedMotion:
     """The motion phase at the steps h, h/2, h/4 and the Richardson-extrapolated states (module docstring);
     every piece's step count doubles from one run to the next, so the three grids are nested.  ``progress``
     (a :class:`taperarm.core.progress.Progress`) advances after each step size."""
