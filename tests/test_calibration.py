@@ -10,16 +10,16 @@ from taperarm import TaperarmError, build_model, load_system
 from taperarm.study.calibration import Measurement, calibrate, parse_bounds, parse_measurements
 from taperarm.cli import main
 from taperarm.modal.analysis import first_natural_frequency
+from taperarm.thesis.published import modal_f1
 from taperarm.modal.sensitivity import MASS_POWER, STIFFNESS_POWER, frequency_sensitivities, supported_parameters
 from taperarm.model.system_edit import parameter_value, system_to_toml, with_parameters
 
 POSES = [(0.0, 0.0), (math.radians(45), math.radians(90)), (math.radians(90), math.radians(170))]
-EXP1 = "F=2.9374,S=3.6152,R=4.7450"  # thesis Table 5.1, Exp-1 (tests/data/thesis_modal_tables.json)
+EXP1 = "F=2.9374,S=3.6152,R=4.7450"  # thesis Table 5.1, Exp-1, as typed (4 decimals: the precision of the fit)
 
 
-def test_exp1_string_matches_the_copied_table():
-    data = json.load(open(__file__.rsplit("/", 1)[0] + "/data/thesis_modal_tables.json"))
-    exp = data["table_5_1_to_5_3_f1_hz"]["sy1"]["Exp1"]
+def test_exp1_string_matches_the_published_table():
+    exp = modal_f1("sy1")["Exp"]
     assert [m.frequency_hz for m in parse_measurements(EXP1)] == [exp["F"], exp["S"], exp["R"]]
 
 
@@ -125,7 +125,7 @@ def test_cli_json_and_fitted_file(tmp_path, capsys):
     fitted = load_system(out)
     assert fitted.elbow.mass == pytest.approx(data["fitted"]["m2"], rel=1e-12)
     f = first_natural_frequency(build_model(fitted, "exact"), math.radians(45), math.radians(90))
-    assert f - 3.6152 == pytest.approx(data["residuals_hz"][1], abs=1e-9)
+    assert f - modal_f1("sy1")["Exp"]["S"] == pytest.approx(data["residuals_hz"][1], abs=1e-9)
 
 
 def test_cli_text_and_errors(tmp_path, capsys):

@@ -11,7 +11,8 @@ import pytest
 from taperarm.model.arm import build_model
 from taperarm.modal.analysis import first_natural_frequency
 from taperarm.transient.motions import poly7_motion
-from taperarm.transient.simulation import load_case, simulate_motion
+from taperarm.model.poses import load_case
+from taperarm.transient.simulation import simulate_motion
 
 
 def _slope(h, errors) -> float:

@@ -8,13 +8,14 @@ import pytest
 
 from taperarm.core.errors import TaperarmError
 from taperarm.model.arm import build_model
+from taperarm.model.poses import THESIS_POSES_DEG
 from taperarm.model.system import load_system
 from taperarm.modal.banded_eig import banded_generalized_eigh, lapack_available
 from taperarm.modal.analysis import first_natural_frequency, frequency_map, natural_frequencies, natural_frequencies_dense, natural_modes
+from taperarm.thesis.published import modal_f1
 
 DATA = json.loads((Path(__file__).parent / "data" / "thesis_modal_tables.json").read_text())
-POSES = {k: tuple(math.radians(a) for a in v) for k, v in DATA["poses_deg"].items()}
-TABLES = DATA["table_5_1_to_5_3_f1_hz"]
+POSES = {k: tuple(math.radians(a) for a in v) for k, v in THESIS_POSES_DEG.items()}
 CODE = DATA["appendix_code_f1_hz"]
 #: Round-off floor of f1 for 20 + 40 elements: K spans ~1e12 (bending 12EI/h^3 against kmot), so two correct
 #: solvers (or two mirror-image poses) agree to ~1e-9 relative, not to machine precision.
@@ -32,14 +33,14 @@ def _f1(arm):
 
 def test_table_5_1_stepped_to_four_decimals(sy1):
     f1 = _f1(build_model(sy1, "stepped"))
-    for name, ref in TABLES["sy1"]["Sim1_M1_stepped"].items():
+    for name, ref in modal_f1("sy1")["M1"].items():
         assert abs(f1[name] - ref) <= 0.00005, (name, f1[name], ref)
         assert abs(f1[name] - CODE["a1_stepped"][name]) <= 5e-7  # the listing A1 run in Octave
 
 
 def test_table_5_1_exact_thesis_within_0_05_percent(sy1):
     f1 = _f1(build_model(sy1, "exact", thesis=True))
-    for name, ref in TABLES["sy1"]["Sim1_M2_exact"].items():
+    for name, ref in modal_f1("sy1")["M2"].items():
         assert abs(f1[name] / ref - 1) <= 0.0005, (name, f1[name], ref)
         assert abs(f1[name] - CODE["a2_exact_thesis"][name]) <= 5e-7  # the listing A2 run in Octave
 
@@ -52,7 +53,7 @@ def test_exact_with_the_real_taper(sy1):
 
 def test_table_5_2_sy2_stepped_within_half_percent():
     f1 = _f1(build_model("sy2", "stepped"))
-    for name, ref in TABLES["sy2"]["Sim2"].items():
+    for name, ref in modal_f1("sy2")["M2"].items():
         assert abs(f1[name] / ref - 1) <= 0.005, (name, f1[name], ref)
 
 

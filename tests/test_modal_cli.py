@@ -4,6 +4,7 @@ import json
 import pytest
 
 from taperarm.cli import main
+from taperarm.thesis.published import modal_f1
 
 
 def _run(capsys, *argv):
@@ -19,7 +20,7 @@ def test_modal_json(capsys):
     assert set(data) == {"system", "model", "thesis", "pose_deg", "elements", "frequencies_hz"}
     assert data["system"] == "sy1" and data["model"] == "stepped" and data["thesis"] is False
     assert data["pose_deg"] == [45.0, 90.0] and data["elements"] == [20, 40]
-    assert len(data["frequencies_hz"]) == 5 and abs(data["frequencies_hz"][0] - 3.3725) <= 5e-5
+    assert len(data["frequencies_hz"]) == 5 and abs(data["frequencies_hz"][0] - modal_f1("sy1")["M1"]["S"]) <= 5e-5
 
 
 def test_modal_thesis_elements_modes(capsys):

@@ -5,9 +5,7 @@ import pytest
 
 import taperarm.optimal.problem as optimal
 from taperarm.model.arm import build_model
-from taperarm.transient.simulation import load_case
-
-CASES = ("FF", "FS", "FR", "SR")
+from taperarm.model.poses import CASE_NAMES, load_case
 
 
 @pytest.fixture(scope="module")
@@ -21,7 +19,7 @@ def _case(name):
 
 
 @pytest.mark.parametrize("tm", [3.0, 1.5])
-@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("case", CASE_NAMES)
 @pytest.mark.parametrize("model", ["exact", "stepped"])
 def test_optimal_profile_leaves_at_most_a_tenth_of_the_best_baselines_vibration(arms, model, case, tm):
     """Default limits (the trapezoids' largest peaks): RMS(optimal) <= 10% of the best baseline — of all

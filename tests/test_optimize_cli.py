@@ -16,7 +16,8 @@ from taperarm.commands.optimize import parse_limits
 from taperarm.core.errors import TaperarmError
 from taperarm.model.arm import build_model
 from taperarm.modal.analysis import first_natural_frequency
-from taperarm.transient.simulation import load_case, simulate_motion
+from taperarm.model.poses import load_case
+from taperarm.transient.simulation import simulate_motion
 
 
 # ------------------------------------------------------------------------------------------------ parsing

@@ -113,7 +113,8 @@ def test_min_time_bound_and_limits_are_computed(monkeypatch):
     import taperarm.optimal.problem as optimal
     from taperarm.model.arm import build_model
     from taperarm.modal.analysis import first_natural_frequency
-    from taperarm.transient.simulation import load_case, simulate
+    from taperarm.model.poses import load_case
+    from taperarm.transient.simulation import simulate
 
     seen = {}
 

@@ -3,7 +3,6 @@ tests in test_report_optimal.py), its tables against the library and the thesis,
 import csv
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,8 +11,9 @@ from taperarm import build_model, load_system
 from taperarm.cli import main
 from taperarm.study.errata import derived_entries, printed_entries, with_printed_mass
 from taperarm.modal.analysis import first_natural_frequency, natural_frequencies
+from taperarm.model.poses import THESIS_POSES_DEG
+from taperarm.thesis.published import modal_f1, table_5_10
 
-DATA = Path(__file__).parent / "data"
 
 
 @pytest.fixture(scope="module")
@@ -49,25 +49,24 @@ def test_report_sections_and_files(report):
 
 def test_modal_table_is_the_library_and_the_thesis(report):
     rows = {(r["system"], r["pose"][0]): r for r in _csv(report / "table_5_1_to_5_3.csv")}
-    published = json.load(open(DATA / "thesis_modal_tables.json"))["table_5_1_to_5_3_f1_hz"]
-    for pose, (t2, t3) in (("F", (0, 0)), ("S", (45, 90)), ("R", (90, 170))):
+    published = modal_f1("sy1")
+    for pose, (t2, t3) in THESIS_POSES_DEG.items():
         r = rows[("sy1", pose)]
-        assert float(r["thesis Sim-M1"]) == published["sy1"]["Sim1_M1_stepped"][pose]
-        assert float(r["stepped"]) == pytest.approx(published["sy1"]["Sim1_M1_stepped"][pose], abs=5e-5)
-        assert float(r["exact --thesis"]) == pytest.approx(published["sy1"]["Sim1_M2_exact"][pose], abs=5e-5)
+        assert float(r["thesis Sim-M1"]) == published["M1"][pose]
+        assert float(r["stepped"]) == pytest.approx(published["M1"][pose], abs=5e-5)
+        assert float(r["exact --thesis"]) == pytest.approx(published["M2"][pose], abs=5e-5)
         arm = build_model("sy1", "exact")
         assert float(r["exact"]) == first_natural_frequency(arm, math.radians(t2), math.radians(t3))
         assert abs(float(r["continuum"]) / float(r["exact"]) - 1) < 1e-4
-        assert float(r["experiment"]) == published["sy1"]["Exp1"][pose]
+        assert float(r["experiment"]) == published["Exp"][pose]
 
 
 def test_table_5_10_reproduces_the_published_model_ii_column(report):
     rows = _csv(report / "table_5_10.csv")
     assert len(rows) == 16
-    published = json.load(open(DATA / "transient_tables.json"))["table_5_10"]
-    col = published["columns"].index("Sim1_M2")
+    published = table_5_10()
     for r in rows:
-        value = published[r["case"]][int(r["k"]) - 1][col]
+        value = published[r["case"]]["Sim1_M2"][int(r["k"]) - 1]
         assert float(r["published Sim1_M2"]) == value
         assert float(r["exact --thesis"]) == pytest.approx(value, abs=6e-5)
     deviation = {r["column"]: float(r["RMS of (column − Exp1) (m/s²)"]) for r in _csv(report / "table_5_10_vs_exp1.csv")}

@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 from taperarm.cli import main
+from taperarm.thesis.published import modal_f1
 
 
 def test_simulate_json_csv_plot(tmp_path, capsys):
@@ -13,7 +14,7 @@ def test_simulate_json_csv_plot(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     for key in ("rms_residual", "f1_target_hz", "t1h", "tacc", "tcon", "tdec", "peak_speed_2", "peak_speed_3"):
         assert key in out
-    assert out["f1_target_hz"] == 3.4033 and out["tdec"] == 2 * out["t1h"]
+    assert out["f1_target_hz"] == modal_f1("sy1")["M2"]["S"] and out["tdec"] == 2 * out["t1h"]
     lines = csv.read_text().splitlines()
     assert lines[0].startswith("t_s,sensor_acc") and len(lines) == 1 + round(4.0 / 0.0025) + 1
     assert png.stat().st_size > 1000

@@ -15,7 +15,8 @@ from taperarm.transient.free_vibration import ModalBasis, free_response
 from taperarm.model.arm import build_model
 from taperarm.transient.profiles import TrapezoidalProfile, deceleration_time_profile
 from taperarm.model.system import load_system
-from taperarm.transient.simulation import load_case, simulate, target_f1
+from taperarm.model.poses import load_case
+from taperarm.transient.simulation import simulate, target_f1
 
 #: the accuracy the default scheme promises against the dt -> 0 limit: 1e-3 relative plus 1e-4 m/s^2
 RTOL, ATOL = 1e-3, 1e-4

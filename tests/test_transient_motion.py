@@ -9,6 +9,8 @@ from taperarm.cli import main
 from taperarm.core.errors import TaperarmError
 from taperarm.modal.analysis import first_natural_frequency
 from taperarm.model.arm import build_model
+from taperarm.model.poses import load_case
+from taperarm.thesis.published import modal_f1
 from taperarm.transient.motion_file import COLUMNS, read_profile, save_motion, write_profile
 from taperarm.transient.motions import poly7_motion, trapezoid_motion
 from taperarm.transient.simulation import simulate, simulate_motion
@@ -58,14 +60,14 @@ def test_non_trapezoidal_motion(arm, tmp_path):
 
 
 def test_target_f1_is_cached_per_model_and_pose(arm, monkeypatch):
-    case = transient.load_case("FS")
+    case = load_case("FS")
     f = transient.target_f1(arm, case)
     assert f == first_natural_frequency(arm, *case.target)  # the cache changes no digit
     import taperarm.modal.analysis
 
     monkeypatch.setattr(taperarm.modal.analysis, "first_natural_frequency", lambda *a: pytest.fail("not cached"))
     assert transient.target_f1(arm, case) == f
-    assert transient.target_f1(arm, case, thesis=True) == 3.3725  # the listing's typed value (A1, pose S)
+    assert transient.target_f1(arm, case, thesis=True) == modal_f1("sy1")["M1"]["S"]  # the listing's typed value (A1, pose S)
 
 
 # ------------------------------------------------------------------------------------------------ files

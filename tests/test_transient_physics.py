@@ -45,7 +45,8 @@ def test_stiff_limit_has_no_residual_vibration():
     the flexible arm's 0.0213 m/s^2).  (A trapezoid is no stiff-limit check: its acceleration jump at
     tm excites a free decay whose amplitude is the jump itself, whatever the stiffness.)"""
     from taperarm.transient.motions import poly7_motion
-    from taperarm.transient.simulation import load_case, simulate_motion
+    from taperarm.model.poses import load_case
+    from taperarm.transient.simulation import simulate_motion
 
     base = load_system("sy1")
     stiff = dataclasses.replace(base, E=base.E * 1e4, kmot2=base.kmot2 * 1e4, kmot3=base.kmot3 * 1e4)

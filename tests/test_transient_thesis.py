@@ -5,10 +5,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from taperarm.model.poses import CASE_NAMES
+from taperarm.thesis.published import modal_f1, table_5_10, table_5_11
 from taperarm.transient.simulation import residual_table, simulate
 
 DATA = json.loads((Path(__file__).parent / "data" / "transient_tables.json").read_text())
-CASES = ("FF", "FS", "FR", "SR")
 
 
 @pytest.fixture(scope="module")
@@ -22,19 +23,18 @@ def default_tables():
 
 
 def test_table_5_10_sim1_m2(thesis_tables):
-    col = DATA["table_5_10"]["columns"].index("Sim1_M2")
-    for case in CASES:
-        published = [row[col] for row in DATA["table_5_10"][case]]
+    for case in CASE_NAMES:
+        published = table_5_10()[case]["Sim1_M2"]
         assert np.abs(np.array(thesis_tables["exact"][case]) - published).max() <= 0.00015, case
 
 
 def test_table_5_11_fr_tm2():
     got = [simulate("sy1", "exact", "FR", k, thesis=True, tm=2.0).rms_residual for k in (1, 2, 3, 4)]
-    assert np.abs(np.array(got) - DATA["table_5_11_FR_tm2"]["Sim1_M2"]).max() <= 0.00015
+    assert np.abs(np.array(got) - table_5_11()["FR"]["Sim1_M2"]).max() <= 0.00015
 
 
 def test_a1_listing_literal(thesis_tables):
-    for case in CASES:
+    for case in CASE_NAMES:
         got, want = np.array(thesis_tables["stepped"][case]), np.array(DATA["a1_listing_literal"][case])
         assert np.all(np.abs(got[[0, 2]] - want[[0, 2]]) <= 0.005 * want[[0, 2]]), case
         assert np.all(np.abs(got[[1, 3]] - want[[1, 3]]) <= 0.005), case
@@ -55,4 +55,4 @@ def test_default_mode_uses_modal_f1():
     r = simulate("sy1", "exact", "FS", 1, tres=0.5)
     arm = build_model("sy1", "exact")
     assert r.f1_target_hz == pytest.approx(first_natural_frequency(arm, np.pi / 4, np.pi / 2), rel=1e-12)
-    assert r.f1_target_hz != pytest.approx(3.4033, rel=1e-3)  # not the thesis's typed value
+    assert r.f1_target_hz != pytest.approx(modal_f1("sy1")["M2"]["S"], rel=1e-3)  # not the thesis's typed value

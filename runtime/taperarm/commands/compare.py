@@ -32,7 +32,8 @@ def run(args) -> int:
     from taperarm.core.limits import check_finite, check_transient_size
     from taperarm.model.arm import build_model
     from taperarm.measured.records import read_record
-    from taperarm.transient.simulation import MotionCase, simulate, simulate_motion
+    from taperarm.model.poses import MotionCase
+    from taperarm.transient.simulation import simulate, simulate_motion
     from ._common import plot_path
     from .simulate import scheme_options
 

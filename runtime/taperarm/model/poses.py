@@ -1,17 +1,92 @@
-"""Poses of the arm: (theta2, theta3) = absolute angle of link 1, angle of link 2 relative to link 1.
+"""The pose and case catalogue (``data/cases.toml``), the one place the thesis's poses and moves are named.
 
-Degrees at the CLI and in files, radians in the API.  The thesis's three test locations (Table 5.1):
+A pose is (theta2, theta3) = absolute angle of link 1, angle of link 2 relative to link 1; degrees at the CLI
+and in files, radians in the API.  The thesis's three test locations (Table 5.1) are :data:`THESIS_POSES_DEG`
+(F flexible, S semi-flexible, R rigid); its four moves (§5, Tables 5.4-5.11) are :data:`CASE_NAMES`, each a
+:class:`MotionCase` (start pose and motor rotations) from :func:`load_case`.  :func:`parse_pose_deg` reads a
+pose ("F" or "30,45"), :func:`make_case` a named or custom move.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
+import numpy as np
+
+from taperarm.core.data import read_toml
 from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_angles
 
 
+def _catalogue() -> tuple[dict, dict]:
+    data = read_toml("cases.toml")
+    poses = {name: (float(a), float(b)) for name, (a, b) in data["poses"].items()}
+    cases = {name: (tuple(float(x) for x in c["start"]), tuple(float(x) for x in c["move"]))
+             for name, c in data["cases"].items()}
+    return poses, cases
+
+
+_POSES, _CASES = _catalogue()
+
 #: the thesis's F (flexible), S (semi-flexible) and R (rigid) locations, degrees (Table 5.1)
-THESIS_POSES_DEG: dict[str, tuple[float, float]] = {"F": (0.0, 0.0), "S": (45.0, 90.0), "R": (90.0, 170.0)}
+THESIS_POSES_DEG: dict[str, tuple[float, float]] = _POSES
+#: the thesis's moves (FF, FS, FR, SR), in the catalogue's order
+CASE_NAMES: tuple[str, ...] = tuple(_CASES)
+
+
+@dataclass(frozen=True)
+class MotionCase:
+    """A move: start pose and motor rotations, degrees (pose = [theta2, theta3 relative])."""
+
+    name: str
+    start_deg: tuple[float, float]
+    move_deg: tuple[float, float]
+
+    @property
+    def target_deg(self) -> tuple[float, float]:
+        return (self.start_deg[0] + self.move_deg[0], self.start_deg[1] + self.move_deg[1])
+
+    @property
+    def start(self) -> tuple[float, float]:
+        return tuple(np.deg2rad(self.start_deg))
+
+    @property
+    def move(self) -> tuple[float, float]:
+        return tuple(np.deg2rad(self.move_deg))
+
+    @property
+    def target(self) -> tuple[float, float]:
+        return tuple(np.deg2rad(self.target_deg))
+
+
+def load_case(name: str) -> MotionCase:
+    """A thesis case (FF, FS, FR, SR) of the catalogue."""
+    if name not in _CASES:
+        raise TaperarmError(f"unknown case {name!r} (choose from {', '.join(CASE_NAMES)})")
+    start, move = _CASES[name]
+    return MotionCase(name, start, move)
+
+
+def pose_name(pose_deg: tuple[float, float]) -> str | None:
+    """The named pose with the same relative angle theta3 (f1 depends only on it), or None."""
+    for name, (_, th3) in THESIS_POSES_DEG.items():
+        if math.isclose((pose_deg[1] - th3 + 180.0) % 360.0 - 180.0, 0.0, abs_tol=1e-9):
+            return name
+    return None
+
+
+def _pair(text, what: str) -> tuple[float, float]:
+    """Two finite numbers from ``'a,b'`` or a pair, degrees; ``what`` names the value in the errors."""
+    if isinstance(text, str):
+        try:
+            vals = tuple(float(x) for x in text.split(","))
+        except ValueError:
+            raise TaperarmError(f"{what} must be two numbers 'a,b' in degrees, got {text!r}") from None
+    else:
+        vals = tuple(float(x) for x in text)
+    if len(vals) != 2 or not all(math.isfinite(v) for v in vals):
+        raise TaperarmError(f"{what} must be two finite numbers (degrees), got {text!r}")
+    return vals
 
 
 def parse_pose_deg(text: str) -> tuple[float, float]:
@@ -25,11 +100,30 @@ def parse_pose_deg(text: str) -> tuple[float, float]:
             raise ValueError
         t2, t3 = (float(p) for p in parts)
     except ValueError:
-        raise TaperarmError(f"pose must be 'theta2,theta3' in degrees or one of F, S, R, got {text!r}") from None
+        raise TaperarmError(f"pose must be 'theta2,theta3' in degrees or one of "
+                            f"{', '.join(THESIS_POSES_DEG)}, got {text!r}") from None
     if not (math.isfinite(t2) and math.isfinite(t3)):
         raise TaperarmError(f"pose angles must be finite, got {text!r}")
     check_angles(f"pose {text!r}", (t2, t3))
     return t2, t3
+
+
+def make_case(case: str | None = None, start=None, move=None) -> MotionCase:
+    """A named case, or a custom move from ``start``/``move`` (degrees, pairs or 'a,b' strings; a named
+    ``case`` gives what is left out).  The angles are checked here (:func:`taperarm.core.limits.check_angles`)."""
+    if case is not None and (start is None and move is None):
+        return load_case(case)
+    base = load_case(case) if case is not None else None
+    s = _pair(start, "start pose") if start is not None else (base.start_deg if base else (0.0, 0.0))
+    if move is None:
+        if base is None:
+            raise TaperarmError("a custom move needs --move (degrees, 'phi2,phi3')")
+        m = base.move_deg
+    else:
+        m = _pair(move, "move")
+    check_angles("start pose", s)
+    check_angles("move", m)
+    return MotionCase(case or "custom", s, m)
 
 
 def pose_rad(pose_deg: tuple[float, float]) -> tuple[float, float]:

@@ -6,8 +6,6 @@ import functools
 from taperarm.core.data import read_toml
 
 
-CASES = ("FF", "FS", "FR", "SR")
-
 
 @functools.lru_cache(maxsize=1)
 def tables() -> dict:

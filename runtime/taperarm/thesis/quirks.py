@@ -20,6 +20,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .published import modal_f1
+
 if TYPE_CHECKING:  # type hints only: the model layer calls this module, never the reverse
     from taperarm.model.system import System
 
@@ -81,19 +83,17 @@ def appendix_a2_sections(system: System, owners, x0: np.ndarray, ne3: int) -> tu
 #     mostly the elbow's acceleration;
 #   * the lever factors are reversed: node 1 gets ``kats2 = re21/he2``, node 2 ``kats1 = re22/he2``.
 # Both: matrices and loads at t(n+1), zero initial displacement, velocity AND acceleration (although the
-# load at t = 0 is not zero), t1h from the f1 typed in the case line (:data:`TYPED_F1_HZ`), and the residual
+# load at t = 0 is not zero), t1h from the f1 typed in the case line (:data:`TYPED_F1_COLUMN`), and the residual
 # samples t = tm - dt ... tson - dt (``ns1 = round(tmotion/dt)``, 1-based, on ``t = 0:dt:tson``; the last
 # sample is left out).  A1's listing has ``tson = td + 4``; the thesis text and Table 5.10 use 5 s, as here.
 
-#: f1 (Hz) typed in the case lines of the listings (``t1h = 1/2.8461/2``), per model and target pose.
-#: A1: Table 5.1 Sim1-M1; A2: Table 5.1 Sim1-M2.  Only used with ``--thesis``.
-TYPED_F1_HZ = {
-    "stepped": {"F": 2.8461, "S": 3.3725, "R": 4.3461},
-    "exact": {"F": 2.8706, "S": 3.4033, "R": 4.3909},
-}
+#: the Table 5.1 column whose f1 (Hz) the listings typed in their case lines (``t1h = 1/2.8461/2``), per model:
+#: A1 (stepped) Sim1-M1, A2 (exact) Sim1-M2 (the values: :func:`taperarm.thesis.published.modal_f1`).  Only used
+#: with ``--thesis``.
+TYPED_F1_COLUMN = {"stepped": "M1", "exact": "M2"}
 
 TRANSIENT_QUIRKS = (
-    "t1h = 0.5/f1 with the f1 typed in the listing's case line (TYPED_F1_HZ), not the modal result.",
+    "t1h = 0.5/f1 with the f1 typed in the listing's case line (its Table 5.1 value), not the modal result.",
     "Zero initial acceleration although the inertia load at t = 0 is not zero.",
     "Residual window: samples t = tm - dt ... tm + tres - dt (MATLAB ns1 = round(tm/dt) on t = 0:dt:tson).",
     "A1/A2 loads: (qx, qy) of one point per element split between the nodes (A1 1/2-1/2, A2 reversed "
@@ -109,9 +109,9 @@ TYPED_F1_SYSTEM = "sy1"
 def typed_f1(model: str, target: str, system: str = TYPED_F1_SYSTEM) -> float | None:
     """The listing's typed f1 (Hz) for ``model`` at the target pose ``target`` ("F", "S", "R"), or None
     when the listings type none (another system, another pose)."""
-    if system != TYPED_F1_SYSTEM:
+    if system != TYPED_F1_SYSTEM or model not in TYPED_F1_COLUMN:
         return None
-    return TYPED_F1_HZ.get(model, {}).get(target)
+    return modal_f1(TYPED_F1_SYSTEM)[TYPED_F1_COLUMN[model]].get(target)
 
 
 def thesis_residual_indices(tm: float, tres: float, dt: float) -> tuple[int, int]:

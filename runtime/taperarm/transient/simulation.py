@@ -39,10 +39,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from taperarm.core.data import read_toml
 from taperarm.core.errors import TaperarmError
 from taperarm.modal.analysis import first_natural_frequency
 from taperarm.model.arm import build_model
+from taperarm.model.poses import CASE_NAMES, MotionCase, load_case, make_case, pose_name
 from taperarm.thesis.quirks import typed_f1, appendix_loads, thesis_residual_indices
 from . import residual
 from .converged import converged_motion
@@ -56,87 +56,6 @@ from .profiles import TrapezoidalProfile, deceleration_time_profile
 
 
 BACKENDS = ("fast", "reference")
-CASE_NAMES = ("FF", "FS", "FR", "SR")
-
-
-@dataclass(frozen=True)
-class MotionCase:
-    """A move: start pose and motor rotations, degrees (pose = [theta2, theta3 relative])."""
-
-    name: str
-    start_deg: tuple[float, float]
-    move_deg: tuple[float, float]
-
-    @property
-    def target_deg(self) -> tuple[float, float]:
-        return (self.start_deg[0] + self.move_deg[0], self.start_deg[1] + self.move_deg[1])
-
-    @property
-    def start(self) -> tuple[float, float]:
-        return tuple(np.deg2rad(self.start_deg))
-
-    @property
-    def move(self) -> tuple[float, float]:
-        return tuple(np.deg2rad(self.move_deg))
-
-    @property
-    def target(self) -> tuple[float, float]:
-        return tuple(np.deg2rad(self.target_deg))
-
-
-@functools.lru_cache(maxsize=1)
-def _case_file() -> dict:
-    return read_toml("cases.toml")
-
-
-def poses() -> dict[str, tuple[float, float]]:
-    """Named poses of the thesis, degrees."""
-    return {k: tuple(v) for k, v in _case_file()["poses"].items()}
-
-
-def load_case(name: str) -> MotionCase:
-    """A thesis case (FF, FS, FR, SR) from ``cases.toml``."""
-    cases = _case_file()["cases"]
-    if name not in cases:
-        raise TaperarmError(f"unknown case {name!r} (choose from {', '.join(cases)})")
-    c = cases[name]
-    return MotionCase(name, tuple(c["start"]), tuple(c["move"]))
-
-
-def pose_name(pose_deg: tuple[float, float]) -> str | None:
-    """The named pose with the same relative angle theta3 (f1 depends only on it), or None."""
-    for name, (_, th3) in poses().items():
-        if np.isclose((pose_deg[1] - th3 + 180.0) % 360.0 - 180.0, 0.0, atol=1e-9):
-            return name
-    return None
-
-
-def _parse_pair(text, what: str) -> tuple[float, float]:
-    if isinstance(text, str):
-        try:
-            vals = tuple(float(x) for x in text.split(","))
-        except ValueError:
-            raise TaperarmError(f"{what} must be two numbers 'a,b' in degrees, got {text!r}") from None
-    else:
-        vals = tuple(float(x) for x in text)
-    if len(vals) != 2 or not all(np.isfinite(vals)):
-        raise TaperarmError(f"{what} must be two finite numbers (degrees), got {text!r}")
-    return vals
-
-
-def make_case(case: str | None = None, start=None, move=None) -> MotionCase:
-    """A named case, or a custom move from ``start``/``move`` (degrees, pairs or 'a,b' strings)."""
-    if case is not None and (start is None and move is None):
-        return load_case(case)
-    base = load_case(case) if case is not None else None
-    s = _parse_pair(start, "start pose") if start is not None else (base.start_deg if base else (0.0, 0.0))
-    if move is None:
-        if base is None:
-            raise TaperarmError("a custom move needs --move (degrees, 'phi2,phi3')")
-        m = base.move_deg
-    else:
-        m = _parse_pair(move, "move")
-    return MotionCase(case or "custom", s, m)
 
 
 #: model -> {(theta2, theta3 relative) rad: f1 Hz}; dropped with the model

@@ -21,7 +21,8 @@ from taperarm.model.system import load_system
 from taperarm.model.system_edit import parameter_value
 from taperarm.plots.figures import plot_identification
 from taperarm.study.record_calibration import calibrate_from_records
-from taperarm.transient.simulation import load_case, simulate, simulate_motion
+from taperarm.model.poses import load_case
+from taperarm.transient.simulation import simulate, simulate_motion
 import taperarm.optimal.problem as optimal
 
 

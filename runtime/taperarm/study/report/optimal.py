@@ -19,7 +19,8 @@ from taperarm.core.errors import TaperarmError
 from taperarm.modal.analysis import first_natural_frequency
 from taperarm.model.arm import build_model
 from taperarm.model.system import with_frequencies_scaled
-from taperarm.transient.simulation import load_case, simulate_motion
+from taperarm.model.poses import load_case
+from taperarm.transient.simulation import simulate_motion
 import taperarm.optimal.problem as optimal
 
 

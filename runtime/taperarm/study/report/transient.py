@@ -6,14 +6,15 @@ import numpy as np
 
 from taperarm.model.arm import build_model
 from taperarm.plots.figures import pyplot
-from taperarm.thesis.published import CASES, modal_f1, table_5_10, table_5_11, table_5_13
-from taperarm.transient.simulation import residual_results, residual_table, simulate, load_case, pose_name
+from taperarm.thesis.published import modal_f1, table_5_10, table_5_11, table_5_13
+from taperarm.model.poses import CASE_NAMES, load_case, pose_name
+from taperarm.transient.simulation import residual_results, residual_table, simulate
 
 
 K = (1, 2, 3, 4)
 
 
-def _runs(system, tm: float = 3.0, cases=CASES) -> dict:
+def _runs(system, tm: float = 3.0, cases=CASE_NAMES) -> dict:
     out = {}
     for label, model, thesis in (("exact --thesis", "exact", True), ("stepped --thesis", "stepped", True),
                                  ("stepped", "stepped", False), ("exact", "exact", False)):
@@ -54,11 +55,11 @@ def compute(cfg: dict, calibrated: dict) -> dict:
         sim, f1 = timing[name]
         for label, system in calibrated.get(name, {}).items():
             for key in keys:
-                t, c = (2.0, ("FR",)) if key == "t511" else (tm or 3.0, cases or CASES)
+                t, c = (2.0, ("FR",)) if key == "t511" else (tm or 3.0, cases or CASE_NAMES)
                 data[key][label] = residual_table(system, model="exact", tm=t, cases=c)
                 data[key][f"{label}, {sim} f1 timing"] = _table_with_f1(system, f1, t, c)
     signals = {}
-    for case in CASES:
+    for case in CASE_NAMES:
         signals[case] = {}
         for k in cfg["signal_k"]:
             r = simulate(cfg["signal_system"], model=cfg["signal_model"], case=case, k=k)
@@ -91,6 +92,11 @@ def _deviation(report, name: str, dev, exp_col: str) -> None:
                  digits=3)
 
 
+def _f1_text(system: str, column: str) -> str:
+    """The published f1 at F, S, R of ``system``'s ``column`` (Tables 5.1-5.3), as "a / b / c"."""
+    return " / ".join(f"{f:g}" for f in modal_f1(system)[column].values())
+
+
 def render(report, data: dict) -> None:
 
     t510, t511, t513 = table_5_10(), table_5_11(), table_5_13()
@@ -98,15 +104,15 @@ def render(report, data: dict) -> None:
     report.text("published: the thesis's columns; `--thesis`: the appendix listings read literally (A2 = exact, A1 = "
                 "stepped); stepped / exact: the corrected models; cal. n: the exact model of fit n of the "
                 "calibration section, with profiles timed by its own f1 (T1h = 0.5/f1) or — ', Sim1-M1 f1 timing' — by "
-                "the thesis's simulated f1 (2.8461 / 3.3725 / 4.3461 Hz), i.e. the thesis's profiles played on the "
+                f"the thesis's simulated f1 ({_f1_text('sy1', 'M1')} Hz), i.e. the thesis's profiles played on the "
                 "calibrated arm.  If the experiments used profiles timed with the simulated f1 (the thesis computes "
                 "T1h from its models), this last column is the one to compare with Exp1.")
-    header, rows, dev = _side_by_side(t510, data["t510"], CASES, ["Sim1_M2", "Sim1_M1", "Exp1"], "Exp1")
+    header, rows, dev = _side_by_side(t510, data["t510"], CASE_NAMES, ["Sim1_M2", "Sim1_M1", "Exp1"], "Exp1")
     report.table("table_5_10", header, rows)
     report.text("Distance of each column from the experiment Exp-1 (16 values):")
     _deviation(report, "table_5_10_vs_exp1", dev, "Exp1")
     report.heading("Table 5.10, sy2 columns (uniform links; the thesis prints no code for sy2)")
-    header, rows, dev = _side_by_side(t510, data["t510_sy2"], CASES, ["Sim2", "Exp2"], "Exp2")
+    header, rows, dev = _side_by_side(t510, data["t510_sy2"], CASE_NAMES, ["Sim2", "Exp2"], "Exp2")
     report.table("table_5_10_sy2", header, rows)
     _deviation(report, "table_5_10_sy2_vs_exp2", dev, "Exp2")
     report.heading("Table 5.11: sy1, FR, tm = 2 s")
@@ -114,17 +120,17 @@ def render(report, data: dict) -> None:
     report.table("table_5_11", header, rows)
     _deviation(report, "table_5_11_vs_exp1", dev, "Exp1")
     report.heading("Table 5.13: sy3 without payload, FF, tm = 3 s")
-    report.text("sy3 runs use the shipped file (nominal lengths and masses); cal. n: the exact model of sy3 fit n, profiles timed by its own f1 or by the thesis's Sim3-M2 f1 (2.5849 Hz "
-                "at F).")
+    report.text("sy3 runs use the shipped file (nominal lengths and masses); cal. n: the exact model of sy3 fit n, profiles timed by its own f1 or by the thesis's Sim3-M2 f1 "
+                f"({modal_f1('sy3')['M2']['F']:g} Hz at F).")
     header, rows, dev = _side_by_side(t513, data["t513"], ("FF",), ["Sim3_M2", "Exp3"], "Exp3")
     report.table("table_5_13", header, rows)
     _deviation(report, "table_5_13_vs_exp3", dev, "Exp3")
 
     report.heading("Table 5.10, default models: the converged scheme against the thesis scheme")
-    change = {k: [100 * (v[2] / v[0] - 1) for m in ("stepped", "exact") for case in CASES
+    change = {k: [100 * (v[2] / v[0] - 1) for m in ("stepped", "exact") for case in CASE_NAMES
                   for v in [data["schemes"][m][case][K.index(k)]]] for k in K}
     odd, even = (change[1] + change[3]), (change[2] + change[4])
-    worst = max(e for m in ("stepped", "exact") for case in CASES for _, e, _ in data["schemes"][m][case])
+    worst = max(e for m in ("stepped", "exact") for case in CASE_NAMES for _, e, _ in data["schemes"][m][case])
     report.text("The default columns above are the time-converged answer of each model: steps landing on the "
                 "trapezoid's switching instants, Richardson-extrapolated from dt/2 and dt/4, the residual in closed "
                 "form, the sensor at its stated distance from the tip (85 mm); the estimate is the step-halving "
@@ -137,7 +143,7 @@ def render(report, data: dict) -> None:
                 "(a sample on the stop is moving or at rest) unless the stop sample is decided by step index, as "
                 "it is here.")
     rows = []
-    for case in CASES:
+    for case in CASE_NAMES:
         for i, k in enumerate(K):
             row = [case, k]
             for model in ("stepped", "exact"):
@@ -152,7 +158,7 @@ def render(report, data: dict) -> None:
     report.heading("RMS against k (like Figs. 5.21–5.22)")
     plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(10, 7))
-    for ax, case in zip(axes.ravel(), CASES):
+    for ax, case in zip(axes.ravel(), CASE_NAMES):
         for label, values, style in (("published Sim1-M2", t510[case]["Sim1_M2"], "k--"),
                                      ("published Exp1", t510[case]["Exp1"], "r-"),
                                      ("exact --thesis", data["t510"]["exact --thesis"][case], "C0o"),

@@ -38,7 +38,7 @@ from taperarm.model.arm import MODELS, parse_element_counts
 from taperarm.model.dofs import DofLayout
 from taperarm.model.system import check_parameter, is_system_path, load_system
 from taperarm.model.system_edit import file_key
-from taperarm.transient.simulation import CASE_NAMES
+from taperarm.model.poses import CASE_NAMES
 
 
 OUTPUTS = ("f1", "rms")
@@ -186,7 +186,6 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     axes: dict = {}
     for name, values in raw.items():
         if name == "case":
-
             if not isinstance(values, list) or not values or any(v not in CASE_NAMES for v in values):
                 _fail(where, f"axes.case must be a list of {', '.join(CASE_NAMES)}, got {values!r}")
             axes[name] = list(values)

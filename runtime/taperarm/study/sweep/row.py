@@ -12,7 +12,7 @@ from taperarm.core.limits import check_finite, check_time_step, check_transient_
 from taperarm.model.arm import build_model
 from taperarm.model.system import load_system
 from taperarm.model.system_edit import with_parameters
-from taperarm.transient.simulation import load_case
+from taperarm.model.poses import load_case
 
 
 _MODEL_CACHE_SIZE = 8
