@@ -15,6 +15,7 @@ import sys
 
 from taperarm import __version__
 from taperarm.commands import COMMANDS
+from taperarm.commands._common import option_message
 from taperarm.core.errors import TaperarmError
 
 
@@ -74,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.flush()
         return code
     except TaperarmError as exc:
-        print(f"taperarm: {exc}", file=sys.stderr)
+        print(f"taperarm: {option_message(exc, args)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("taperarm: interrupted", file=sys.stderr)

@@ -1,30 +1,88 @@
-"""Arguments shared by the sub-commands, and the checks of their input and output paths."""
+"""Arguments shared by the sub-commands (the model options and their one reading, the transient-run options), and
+the checks of their input and output paths."""
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.files import check_output_path
-from taperarm.model.arm import MODELS
+from taperarm.core.limits import OutOfDomain
+from taperarm.core.progress import Progress
+from taperarm.model.arm import MODELS, build_model
+from taperarm.model.poses import CASE_NAMES
+from taperarm.model.system import is_system_path
+from taperarm.transient.simulation import BACKENDS, SCHEMES
 
 
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
 
-def add_model_arguments(p, default_model: str = "stepped") -> None:
-    p.add_argument("--system", default="sy1",
-                   help="packaged system name (sy1, sy2, sy3) or a path to a .toml file (with a / or ending in .toml)")
-    p.add_argument("--model", default=default_model, choices=MODELS,
-                   help="stepped = Model-I (mid-length sections), exact = Model-II (exact tapered element)")
-    p.add_argument("--thesis", action="store_true", help="reproduce the appendix code, quirks included")
+SYSTEM_HELP = "packaged system name (sy1, sy2, sy3) or a path to a .toml file (with a / or ending in .toml)"
+MODEL_HELP = "stepped = Model-I (mid-length sections), exact = Model-II (exact tapered element)"
+THESIS_HELP = "reproduce the appendix code, quirks included"
+#: the thesis's moves, as the --case help names them ("FF, FS, FR or SR")
+CASES_TEXT = f"{', '.join(CASE_NAMES[:-1])} or {CASE_NAMES[-1]}"
+
+
+def add_system_argument(p, default: str | None = "sy1", help: str = SYSTEM_HELP) -> None:
+    p.add_argument("--system", default=default, help=help)
+
+
+def add_model_arguments(p, default_model: str = "stepped", thesis_help: str = THESIS_HELP) -> None:
+    """The options every command that builds a model shares: --system, --model, --thesis, --elements
+    (read by :func:`model_of`)."""
+    add_system_argument(p)
+    p.add_argument("--model", default=default_model, choices=MODELS, help=MODEL_HELP)
+    p.add_argument("--thesis", action="store_true", help=thesis_help)
     p.add_argument("--elements", default=None, metavar="NE2,NE3",
                    help="elements on link 1 and link 2 (default: the system file's)")
 
 
+def model_of(args):
+    """The :class:`taperarm.model.arm.ArmModel` of the options of :func:`add_model_arguments` (a command without
+    --thesis or --elements: neither); ``--elements`` is read by :func:`taperarm.model.arm.parse_element_counts`, the
+    one parser of element counts."""
+    return build_model(args.system, model=args.model, thesis=getattr(args, "thesis", False),
+                       elements=getattr(args, "elements", None))
+
+
+def add_transient_arguments(p) -> None:
+    """The model options and those of a transient run (simulate, table, compare; read by :func:`scheme_options`)."""
+    add_model_arguments(p)
+    p.add_argument("--tm", type=float, default=3.0, help="motion time (s, default 3)")
+    p.add_argument("--tres", type=float, default=5.0, help="residual window after the stop (s, default 5)")
+    p.add_argument("--triangular", action="store_true", help="triangular profile (tcon = 0)")
+    p.add_argument("--backend", default="fast", choices=BACKENDS)
+    p.add_argument("--scheme", default="converged", choices=SCHEMES,
+                   help="time scheme: converged (default: the dt -> 0 answer, with an error estimate) or newmark "
+                        "(the thesis's fixed-step scheme; always with --thesis)")
+    p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
+                   help="sampling rate of the residual window (converged scheme; default 1/dt of the system)")
+
+
+def scheme_options(args) -> dict:
+    """The time-scheme keywords of :func:`taperarm.transient.simulation.simulate` from the parsed options."""
+    if args.sample_rate is not None and (args.thesis or args.scheme == "newmark"):
+        raise TaperarmError("--sample-rate belongs to the converged scheme (the newmark scheme samples every dt)")
+    return {"scheme": "newmark" if args.thesis else args.scheme, "sample_rate": args.sample_rate}
+
+
+def terminal_progress(total: int, label: str) -> Progress:
+    """A :class:`taperarm.core.progress.Progress` shown only on a terminal (a long run's steps on stderr)."""
+    return Progress(total, label, quiet=total == 0 or not sys.stderr.isatty())
+
+
+def option_message(exc: TaperarmError, args) -> str:
+    """The message of ``exc`` in the words of the command line: a value the domain's check names by its symbol
+    (:class:`taperarm.core.limits.OutOfDomain`, e.g. ``tm``) is called by the option that gave it (``--tm``)."""
+    if isinstance(exc, OutOfDomain) and getattr(args, exc.symbol, None) is not None:
+        return exc.named("--" + exc.symbol)
+    return str(exc)
+
+
 def input_files(args) -> list[str]:
     """The files a command reads (its system file, profile, grid, settings): an output must never be one."""
-    from taperarm.model.system import is_system_path
-
     found = []
     system = getattr(args, "system", None)
     if isinstance(system, str) and is_system_path(system):

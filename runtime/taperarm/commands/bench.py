@@ -23,6 +23,7 @@ def run(args) -> int:
         argv = [sys.executable, "-m", "taperarm.cli", "bench"] + ["--json"] * args.json + ["--quick"] * args.quick
         sys.stdout.flush()
         os.execve(sys.executable, argv, env)
+    # imported here: after the re-exec above, and keeps casadi's optimal-control problems off the CLI start-up path
     from taperarm.bench.harness import run_all
 
     results = run_all(quick=args.quick)

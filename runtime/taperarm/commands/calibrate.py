@@ -5,13 +5,18 @@ from __future__ import annotations
 import json
 import sys
 
+from taperarm.core.errors import TaperarmError
+from taperarm.core.files import write_text_atomic
+from taperarm.model.system import load_system
+from taperarm.model.system_edit import system_to_toml
+
+from ._common import add_model_arguments, output_path
+
 NAME = "calibrate"
 HELP = "fit joint stiffnesses, masses, lengths, damping ... to measured natural frequencies or records"
 
 
 def add_arguments(p):
-    from ._common import add_model_arguments
-
     add_model_arguments(p, default_model="exact")
     p.add_argument("--measured", default=None, metavar="POSE=HZ,...",
                    help="measured frequencies: F=2.9374,S=3.6152,R=4.7450; a pose may be 'theta2:theta3' "
@@ -31,10 +36,9 @@ def add_arguments(p):
 
 
 def run(args) -> int:
+    # imported here: keeps scipy.optimize and scipy.signal off the CLI start-up path (they double it)
     from taperarm.study.calibration import calibrate, far_residuals, parse_bounds, parse_measurements
-    from taperarm.core.errors import TaperarmError
-    from ._common import output_path
-    from taperarm.model.system import load_system
+    from taperarm.study.record_calibration import calibrate_from_records
 
     if (args.measured is None) == (args.records is None):
         raise TaperarmError("give the measurements as --measured POSE=HZ,... or as --records RECORDS.toml "
@@ -44,8 +48,6 @@ def run(args) -> int:
     bounds = parse_bounds(args.bounds)
     system = load_system(args.system)
     if args.records is not None:
-        from taperarm.study.record_calibration import calibrate_from_records
-
         r = calibrate_from_records(system, args.records, fit, model=args.model, thesis=args.thesis,
                                    elements=args.elements, bounds=bounds)
         source = f"records: {args.records}"
@@ -92,9 +94,6 @@ def _label(m) -> str:
 
 def _write_fitted(args, system, r, source: str) -> None:
     """The fitted system file, its header saying where it comes from and what was fitted."""
-    from taperarm.core.files import write_text_atomic
-    from taperarm.model.system_edit import system_to_toml
-
     header = (f"{r.system.name}: {system.name} ({system.source}) calibrated by `taperarm calibrate` "
               f"({args.model}{' --thesis' if args.thesis else ''})\n"
               f"{source}\nfitted: "

@@ -4,19 +4,27 @@ from __future__ import annotations
 
 import json
 
+from taperarm.core.errors import TaperarmError
+from taperarm.core.limits import check_finite, check_transient_size
+from taperarm.measured.compare import OVERSAMPLING, compare_record
+from taperarm.measured.records import read_record
+from taperarm.model.poses import MotionCase
+from taperarm.transient.motion_file import read_profile
+from taperarm.transient.simulation import simulate, simulate_motion
+
+from ._common import CASES_TEXT, add_transient_arguments, model_of, plot_path, scheme_options
+
 NAME = "compare"
 HELP = "compare a measured record with the simulated move: residual RMS of each and of their difference"
 
 
 def add_arguments(p):
-    from .simulate import add_common
-
     p.add_argument("record", metavar="RECORD.csv", help="CSV with a header: t (s) and a (m/s^2) or named channels")
     p.add_argument("--channel", default=None, metavar="NAME", help="the acceleration column (default a, or the only one)")
     p.add_argument("--offset", type=float, default=0.0, metavar="T",
                    help="the record's time of the start of the move (s, default 0)")
-    add_common(p)
-    p.add_argument("--case", default=None, help="FF, FS, FR or SR (default FF)")
+    add_transient_arguments(p)
+    p.add_argument("--case", default=None, help=f"{CASES_TEXT} (default FF)")
     p.add_argument("--k", type=float, default=None, help="tdec = k * T1h (default 1)")
     p.add_argument("--from", dest="start", default=None, help="start pose 'theta2,theta3' (degrees)")
     p.add_argument("--move", default=None, help="motor rotations 'phi2,phi3' (degrees)")
@@ -27,19 +35,9 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from taperarm.measured.compare import OVERSAMPLING, compare_record
-    from taperarm.core.errors import TaperarmError
-    from taperarm.core.limits import check_finite, check_transient_size
-    from taperarm.model.arm import build_model
-    from taperarm.measured.records import read_record
-    from taperarm.model.poses import MotionCase
-    from taperarm.transient.simulation import simulate, simulate_motion
-    from ._common import plot_path
-    from .simulate import scheme_options
-
     plot = plot_path(args.plot, args, (".png",))
     record = read_record(args.record, args.channel)
-    arm = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
+    arm = model_of(args)
     options = scheme_options(args)
     if options["scheme"] == "converged":
         options["sample_rate"] = OVERSAMPLING * record.sample_rate
@@ -48,8 +46,6 @@ def run(args) -> int:
                                 ("--move", args.move)) if v is not None]
         if given:
             raise TaperarmError(f"--profile gives the move; it cannot be combined with {', '.join(given)}")
-        from taperarm.transient.motion_file import read_profile
-
         saved = read_profile(args.profile)
         check_transient_size(saved.motion.tm, args.tres, arm.system.dt, arm.n_dofs)
         r = simulate_motion(arm, saved.motion, saved.start, args.tres, thesis=args.thesis, backend=args.backend,
@@ -64,6 +60,7 @@ def run(args) -> int:
     c = compare_record(record, r, args.offset)
     check_finite("the compared signals", c.measured, c.simulated)
     if plot is not None:
+        # imported here: keeps matplotlib off the CLI start-up path
         from taperarm.plots.figures import plot_comparison
 
         plot_comparison(record, c, plot)

@@ -4,23 +4,25 @@ from __future__ import annotations
 import json
 import sys
 
+from taperarm.core.errors import TaperarmError
+from taperarm.core.limits import check_cap, check_elements
+from taperarm.core.progress import Progress
+from taperarm.modal.convergence import DEFAULT_COUNTS, convergence_table, markdown_table
+from taperarm.model.system import load_system
+
+from ._common import add_system_argument
+
 NAME = "converge"
 HELP = "mesh convergence of f1 at F, S, R for the stepped and exact models"
 
 
 def add_arguments(p):
-    p.add_argument("--system", default="sy1", help="packaged system name or path to a .toml file")
+    add_system_argument(p)
     p.add_argument("--counts", default=None, metavar="N1,N2,...", help="elements per link (default 1..400)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 def run(args) -> int:
-    from taperarm.modal.convergence import DEFAULT_COUNTS, convergence_table, markdown_table
-    from taperarm.core.errors import TaperarmError
-    from taperarm.core.limits import check_cap, check_elements
-    from taperarm.core.progress import Progress
-    from taperarm.model.system import load_system
-
     counts = DEFAULT_COUNTS
     if args.counts is not None:
         try:

@@ -5,6 +5,14 @@ from __future__ import annotations
 import json
 import sys
 
+from taperarm.core.errors import TaperarmError
+from taperarm.measured.records import read_record
+from taperarm.modal.analysis import natural_modes
+from taperarm.model.arm import MODELS
+from taperarm.model.poses import parse_pose_deg, pose_rad
+
+from ._common import MODEL_HELP, add_system_argument, model_of, plot_path
+
 NAME = "identify"
 HELP = "identify natural frequencies and damping ratios from a recorded free vibration after a stop"
 
@@ -20,8 +28,8 @@ def add_arguments(p):
                    help="identify at most N modes (with --system: the model's first N must be below Nyquist)")
     p.add_argument("--fmax", type=float, default=None, metavar="HZ",
                    help="highest frequency searched (default 0.45 x the sampling rate)")
-    p.add_argument("--system", default=None, help="overlay this model's frequencies (packaged name or TOML path)")
-    p.add_argument("--model", default="stepped", choices=("stepped", "exact"))
+    add_system_argument(p, default=None, help="overlay this model's frequencies (packaged name or TOML path)")
+    p.add_argument("--model", default="stepped", choices=MODELS, help=MODEL_HELP)
     p.add_argument("--pose", default=None, help="the final pose 'theta2,theta3' (degrees) or F, S, R, with --system")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", default=None, metavar="OUT.png", help="record with the window, and its spectrum")
@@ -29,27 +37,19 @@ def add_arguments(p):
 
 def _model_frequencies(args, n: int):
     """The model's first ``n`` natural frequencies (Hz) at ``--pose``, or None without ``--system``."""
-    from taperarm.core.errors import TaperarmError
-
     if args.system is None:
         if args.pose is not None:
             raise TaperarmError("--pose needs --system (the model whose frequencies are overlaid)")
         return None
     if args.pose is None:
         raise TaperarmError("--system needs --pose (the final pose of the recorded move)")
-    from taperarm.modal.analysis import natural_modes
-    from taperarm.model.arm import build_model
-    from taperarm.model.poses import parse_pose_deg, pose_rad
-
-    model = build_model(args.system, model=args.model)
+    model = model_of(args)
     return list(natural_modes(model, *pose_rad(parse_pose_deg(args.pose)), n_modes=n).frequencies_hz)
 
 
 def run(args) -> int:
-    from taperarm.core.errors import TaperarmError
+    # imported here: keeps scipy.optimize and scipy.signal off the CLI start-up path (they double it)
     from taperarm.measured.identify import MAX_MODES, check_sample_rate, identify_record, parse_window
-    from taperarm.measured.records import read_record
-    from ._common import plot_path
 
     plot = plot_path(args.plot, args, (".png",))
     window = parse_window(args.window)
@@ -69,6 +69,7 @@ def run(args) -> int:
     if args.modes is not None and len(r.modes) < args.modes:
         warnings.append(f"{args.modes} modes requested, {len(r.modes)} found above the noise")
     if plot is not None:
+        # imported here: keeps matplotlib off the CLI start-up path
         from taperarm.plots.figures import plot_identification
 
         plot_identification(record, r, plot, model_hz)

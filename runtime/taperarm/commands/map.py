@@ -2,15 +2,24 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
+
+import numpy as np
+
+from taperarm.core.errors import TaperarmError
+from taperarm.core.files import write_text_atomic
+from taperarm.core.limits import check_angles, check_cap, check_finite
+from taperarm.core.progress import Progress
+from taperarm.modal.analysis import frequency_map
+
+from ._common import add_model_arguments, model_of, output_path, plot_path
 
 NAME = "map"
 HELP = "first two natural frequencies over theta3 in [-180, 180] deg (theta2 does not change them)"
 
 
 def add_arguments(p):
-    from ._common import add_model_arguments
-
     add_model_arguments(p, default_model="exact")
     p.add_argument("--step", type=float, default=5.0, help="theta3 step in degrees, dividing 360 (default 5)")
     p.add_argument("--theta2", type=float, default=0.0, help="link-1 angle in degrees (default 0)")
@@ -20,13 +29,6 @@ def add_arguments(p):
 
 
 def theta3_grid_deg(step: float):
-    import math
-
-    import numpy as np
-
-    from taperarm.core.errors import TaperarmError
-    from taperarm.core.limits import check_cap
-
     if not (math.isfinite(step) and 0 < step <= 360):
         raise TaperarmError(f"step must be in (0, 360] degrees, got {step!r}")
     count = 360.0 / step
@@ -37,25 +39,11 @@ def theta3_grid_deg(step: float):
 
 
 def run(args) -> int:
-    import math
-
-    import numpy as np
-
-    from taperarm.core.errors import TaperarmError
-    from taperarm.core.files import write_text_atomic
-    from taperarm.core.limits import check_angles, check_cap, check_finite
-    from taperarm.core.progress import Progress
-    from taperarm.modal.analysis import frequency_map
-    from taperarm.model.arm import build_model
-    from ._common import output_path, plot_path
-
     grid = theta3_grid_deg(args.step)
     check_angles("--theta2", [args.theta2])
-    if not math.isfinite(args.theta2):
-        raise TaperarmError(f"theta2 must be finite, got {args.theta2!r}")
     plot = plot_path(args.plot, args)
     output_path(args, args.csv, "csv file", (".csv",))
-    model = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
+    model = model_of(args)
     check_cap("POSE_DOFS", len(grid) * model.n_dofs, f"poses x DOFs = {len(grid)} x {model.n_dofs}")
     theta2 = math.radians(args.theta2)
     with Progress(len(grid), "map", quiet=not sys.stderr.isatty(), every=max(1, len(grid) // 50)) as bar:
@@ -65,6 +53,7 @@ def run(args) -> int:
         lines = ["theta3_deg,f1_hz,f2_hz"] + [f"{t:g},{a:.9g},{b:.9g}" for t, (a, b) in zip(grid, freqs)]
         write_text_atomic(args.csv, "\n".join(lines) + "\n")
     if plot is not None:
+        # imported here: keeps matplotlib off the CLI start-up path
         from taperarm.plots.modal import plot_frequency_map
 
         plot_frequency_map(model, theta2, grid, freqs, plot)

@@ -3,13 +3,17 @@ from __future__ import annotations
 
 import json
 
+from taperarm.core.limits import check_finite
+from taperarm.modal.analysis import natural_modes
+from taperarm.model.poses import parse_pose_deg, pose_rad
+
+from ._common import add_model_arguments, model_of, plot_path
+
 NAME = "modal"
 HELP = "natural frequencies and mode shapes at a pose"
 
 
 def add_arguments(p):
-    from ._common import add_model_arguments
-
     add_model_arguments(p)
     p.add_argument("--pose", default="0,0", help="theta2,theta3 in degrees (theta3 relative to link 1), or F, S, R")
     p.add_argument("--modes", type=int, default=5, help="number of modes (default 5)")
@@ -18,17 +22,12 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from taperarm.core.limits import check_finite
-    from taperarm.modal.analysis import natural_modes
-    from taperarm.model.arm import build_model
-    from taperarm.model.poses import parse_pose_deg, pose_rad
-    from ._common import plot_path
-
     pose_deg = parse_pose_deg(args.pose)
     plot = plot_path(args.plot, args)
-    model = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
+    model = model_of(args)
     result = natural_modes(model, *pose_rad(pose_deg), n_modes=args.modes, shapes=plot is not None)
     if plot is not None:
+        # imported here: keeps matplotlib off the CLI start-up path
         from taperarm.plots.modal import plot_mode_shapes
 
         plot_mode_shapes(model, result, plot)

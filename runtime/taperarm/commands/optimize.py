@@ -1,5 +1,5 @@
-"""``taperarm optimize``: the optimal rest-to-rest profile of one move (:mod:`taperarm.optimal.problem`, issue 5)
-against the trapezoids k = 1..4, the 7th-order polynomial and the ZV / ZVD / EI shapers, each verified with the
+"""``taperarm optimize``: the optimal rest-to-rest profile of one move (:mod:`taperarm.optimal.problem`) against the
+trapezoids k = 1..4, the 7th-order polynomial and the ZV / ZVD / EI shapers, each verified with the
 full model; or, with ``--min-time --rms B``, the shortest motion time whose optimal profile leaves RMS <= B.
 
 Units at the command line are degrees: ``--limits speed=V,accel=A[,jerk=J]`` in deg/s, deg/s², deg/s³ (one
@@ -11,6 +11,18 @@ from __future__ import annotations
 
 import json
 import math
+
+import numpy as np
+
+from taperarm.core.errors import TaperarmError
+from taperarm.core.limits import check_cap, check_finite, check_transient_size
+from taperarm.modal.analysis import first_natural_frequency
+from taperarm.model.poses import make_case
+from taperarm.transient.export import SUFFIXES, add_export_arguments, check_rate, write_export
+from taperarm.transient.motion_file import save_motion
+from taperarm.transient.simulation import BACKENDS, simulate_motion
+
+from ._common import CASES_TEXT, add_model_arguments, model_of, output_path, plot_path
 
 NAME = "optimize"
 HELP = ("optimal rest-to-rest motion profile of a move (CasADi/IPOPT) against trapezoids and input shapers, "
@@ -24,21 +36,15 @@ SAVE_SUBSTEPS = 8
 
 def _control_every() -> int:
     """The OCP's Radau intervals per constant-jerk control interval (--intervals must be a multiple)."""
+    # imported here: keeps casadi off the CLI start-up path
     from taperarm.optimal.problem import OcpSettings
 
     return OcpSettings().control_every
 
 
 def add_arguments(p):
-    from taperarm.model.arm import MODELS
-
-    p.add_argument("--system", default="sy1", help="packaged system name (sy1, sy2, sy3) or path to a .toml file")
-    p.add_argument("--model", default="stepped", choices=MODELS,
-                   help="stepped = Model-I, exact = Model-II (default stepped)")
-    p.add_argument("--elements", default=None, metavar="NE2,NE3", help="elements on link 1 and link 2")
-    p.add_argument("--thesis", action="store_true",
-                   help="not supported: the appendix code has no optimiser; refused with an error")
-    p.add_argument("--case", default=None, help="FF, FS, FR or SR (default FF; with --from/--move the base move)")
+    add_model_arguments(p, thesis_help="not supported: the appendix code has no optimiser; refused with an error")
+    p.add_argument("--case", default=None, help=f"{CASES_TEXT} (default FF; with --from/--move the base move)")
     p.add_argument("--from", dest="start", default=None, help="start pose 'theta2,theta3' (degrees)")
     p.add_argument("--move", default=None, help="motor rotations 'phi2,phi3' (degrees)")
     p.add_argument("--tm", type=float, default=3.0,
@@ -58,13 +64,11 @@ def add_arguments(p):
     p.add_argument("--intervals", type=int, default=None,
                    help="OCP Radau intervals (a multiple of the solver's intervals per constant-jerk control "
                         "interval, 4; default the solver's)")
-    p.add_argument("--backend", default="fast", choices=("fast", "reference"), help="verification simulator")
+    p.add_argument("--backend", default="fast", choices=BACKENDS, help="verification simulator")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (peak_speed in deg/s, peak_accel in deg/s^2, limits in degrees)")
     p.add_argument("--plot", default=None, metavar="OUT.PNG",
                    help="joint speeds and sensor signals of the optimal profile, the best baseline and trapezoid k=1")
-    from taperarm.transient.export import add_export_arguments
-
     add_export_arguments(p)
     p.add_argument("--save", default=None, metavar="PROFILE.CSV",
                    help="write the optimal profile (t,theta2,theta3,omega2,omega3; s, deg, deg/s; sampled at dt/8) "
@@ -76,8 +80,6 @@ def parse_limits(text: str) -> dict[str, tuple[float, float]]:
     """``speed=V,accel=A[,jerk=J]`` (each V or V2:V3) -> {key: (joint 2, joint 3)} in the CLI's degree units.
 
     Only the keys given are returned; every problem is one TaperarmError naming the item."""
-    from taperarm.core.errors import TaperarmError
-
     out: dict[str, tuple[float, float]] = {}
     items = [s.strip() for s in text.split(",")]
     if not text.strip() or any(not s for s in items):
@@ -105,8 +107,6 @@ def parse_limits(text: str) -> dict[str, tuple[float, float]]:
 
 
 def _limits_deg(limits) -> dict:
-    import numpy as np
-
     def deg(v):
         return None if v is None else [float(x) for x in np.rad2deg(v)]
 
@@ -116,10 +116,8 @@ def _limits_deg(limits) -> dict:
 def _resolve_limits(given, arm, case, tm):
     """Limits (rad) from the parsed ``--limits`` (degrees) with the missing keys from the default (the largest
     trapezoid peaks at ``tm``), and which keys were defaulted."""
-    import numpy as np
-
+    # imported here: keeps casadi off the CLI start-up path
     import taperarm.optimal.problem as optimal
-    from taperarm.modal.analysis import first_natural_frequency
 
     given = dict(given or {})
     defaulted = [k for k in ("speed", "accel") if k not in given]
@@ -134,9 +132,7 @@ def _resolve_limits(given, arm, case, tm):
 
 def _check_feasible(limits, case, tm):
     """Refuse a move the limits cannot make in ``tm`` even for a rigid arm (IPOPT would only fail slowly)."""
-    import numpy as np
-
-    from taperarm.core.errors import TaperarmError
+    # imported here: keeps casadi off the CLI start-up path
     from taperarm.optimal.problem import rigid_min_time
 
     for j, (m, s, a) in enumerate(zip(case.move, limits.speed, limits.accel)):
@@ -154,8 +150,6 @@ def _check_feasible(limits, case, tm):
 # ------------------------------------------------------------------------------------------------ output
 def summary(args, arm, case, result, limits_source, min_time=None) -> dict:
     """The JSON object of the command: units deg, deg/s, deg/s^2, m/s^2, s."""
-    import numpy as np
-
     out = {
         "system": arm.system.name, "model": arm.model, "case": case.name,
         "start_deg": list(case.start_deg), "move_deg": list(case.move_deg),
@@ -175,8 +169,7 @@ def summary(args, arm, case, result, limits_source, min_time=None) -> dict:
 def plot_result(path, result, title: str) -> None:
     """Top: joint speeds (deg/s) of the optimal profile, the best baseline and trapezoid k = 1; bottom: their
     sensor signals (m/s²)."""
-    import numpy as np
-
+    # imported here: keeps matplotlib off the CLI start-up path
     from taperarm.plots.figures import pyplot, save_figure
 
     plt = pyplot()
@@ -233,28 +226,13 @@ def _print_text(s: dict) -> None:
 
 # ------------------------------------------------------------------------------------------------ run
 def run(args) -> int:
-    from taperarm.core.errors import TaperarmError
-
-    try:
-        import taperarm.optimal.problem as optimal
-    except ModuleNotFoundError as exc:
-        if exc.name not in ("taperarm.optimal.problem", "casadi"):
-            raise
-        raise TaperarmError(f"optimize needs {exc.name} (issue 5), which is not installed") from None
-    from taperarm.core.limits import check_angles, check_cap, check_finite, check_transient_size
-    from taperarm.model.arm import build_model
-    from taperarm.modal.analysis import first_natural_frequency
-    from taperarm.transient.simulation import make_case, simulate_motion
-    from ._common import output_path, plot_path
+    # imported here: keeps casadi off the CLI start-up path
+    import taperarm.optimal.problem as optimal
 
     # everything that can be checked without a model first
     if args.thesis:
         raise TaperarmError("optimize does not support --thesis: the appendix code has no optimiser, and the "
                             "optimal-control problem uses the corrected model only")
-    if not (math.isfinite(args.tm) and args.tm > 0):
-        raise TaperarmError(f"motion time --tm must be > 0 s, got {args.tm:g}")
-    if not (math.isfinite(args.tres) and args.tres > 0):
-        raise TaperarmError(f"residual window --tres must be > 0 s, got {args.tres:g}")
     if args.min_time and args.rms is None:
         raise TaperarmError("--min-time needs --rms (the RMS bound in m/s^2)")
     if args.rms is not None and not args.min_time:
@@ -270,17 +248,13 @@ def run(args) -> int:
     given = parse_limits(args.limits) if args.limits is not None else None
     plot = plot_path(args.plot, args, (".png",))
     output_path(args, args.save, "--save profile", (".csv",))
-    from taperarm.transient.export import SUFFIXES, check_rate
-
     output_path(args, args.export, "--export trajectory", SUFFIXES)
     check_rate(args.rate)
     case = make_case(args.case if args.case is not None else ("FF" if args.start is None and args.move is None
                                                                 else None), args.start, args.move)
-    check_angles("--from", case.start_deg)
-    check_angles("--move", case.move_deg)
     if not any(case.move_deg):
         raise TaperarmError(f"--move must rotate at least one joint, got {case.move_deg[0]:g},{case.move_deg[1]:g} deg")
-    arm = build_model(args.system, model=args.model, elements=args.elements)
+    arm = model_of(args)
     check_transient_size(args.tm, args.tres, arm.system.dt, arm.n_dofs)
     limits, defaulted = _resolve_limits(given, arm, case, args.tm)
     _check_feasible(limits, case, args.tm)
@@ -308,12 +282,8 @@ def run(args) -> int:
 
     check_finite("the residual RMS of the candidates", [c.rms_residual for c in result.candidates])
     if args.save:
-        from taperarm.transient.motion_file import save_motion
-
         save_motion(args.save, result.solution.motion, case.start, arm.system.dt / SAVE_SUBSTEPS)
     if args.export:
-        from taperarm.transient.export import write_export
-
         write_export(args.export, result.solution.motion, case.start, args.rate)
     if plot is not None:
         title = (f"system {arm.system.name}, model {arm.model}, case {case.name}, tm = {result.tm:.4g} s"

@@ -8,6 +8,8 @@ from __future__ import annotations
 import json
 import sys
 
+from taperarm.core.limits import check_workers
+
 NAME = "reproduce"
 HELP = "regenerate the study: Tables 5.1-5.3, 5.10, 5.11, 5.13, figures, calibration, errata, optimal profiles"
 
@@ -26,7 +28,8 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from taperarm.core.limits import check_workers
+    # imported here: keeps casadi's optimal-control problems and scipy.optimize (the report's sections, 0.7 s of
+    # imports) off the CLI start-up path
     from taperarm.study.reproduce import load_config, reproduce
 
     check_workers(args.workers)

@@ -6,6 +6,19 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
+
+from taperarm.core.errors import TaperarmError
+from taperarm.core.files import atomic_path
+from taperarm.core.limits import check_finite, check_time_step, check_transient_size
+from taperarm.model.poses import MotionCase, make_case
+from taperarm.transient.export import SUFFIXES, add_export_arguments, check_rate, write_export
+from taperarm.transient.motion_file import read_profile
+from taperarm.transient.profiles import explicit_profile
+from taperarm.transient.simulation import simulate, simulate_motion
+
+from ._common import CASES_TEXT, add_transient_arguments, model_of, output_path, plot_path, scheme_options, terminal_progress
+
 NAME = "simulate"
 HELP = "simulate a trapezoidal move (or replay a saved profile) and report the residual vibration"
 
@@ -14,43 +27,9 @@ TRAPEZOID_OPTIONS = {"case": "FF", "k": 1.0, "tm": 3.0, "start": None, "move": N
                      "tdec": None, "triangular": False}
 
 
-def add_common(p):
-    p.add_argument("--system", default="sy1", help="packaged system name or TOML path (default sy1)")
-    p.add_argument("--model", default="stepped", choices=("stepped", "exact"))
-    p.add_argument("--thesis", action="store_true", help="the appendix code's reading, quirks included")
-    p.add_argument("--tm", type=float, default=3.0, help="motion time (s, default 3)")
-    p.add_argument("--tres", type=float, default=5.0, help="residual window after the stop (s, default 5)")
-    p.add_argument("--elements", default=None, help="element counts 'ne2,ne3'")
-    p.add_argument("--triangular", action="store_true", help="triangular profile (tcon = 0)")
-    p.add_argument("--backend", default="fast", choices=("fast", "reference"))
-    p.add_argument("--scheme", default="converged", choices=("converged", "newmark"),
-                   help="time scheme: converged (default: the dt -> 0 answer, with an error estimate) or newmark "
-                        "(the thesis's fixed-step scheme; always with --thesis)")
-    p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
-                   help="sampling rate of the residual window (converged scheme; default 1/dt of the system)")
-
-
-def scheme_options(args) -> dict:
-    """The time-scheme keywords of :func:`taperarm.transient.simulation.simulate` from the parsed options."""
-    from taperarm.core.errors import TaperarmError
-
-    if args.sample_rate is not None and (args.thesis or args.scheme == "newmark"):
-        raise TaperarmError("--sample-rate belongs to the converged scheme (the newmark scheme samples every dt)")
-    return {"scheme": "newmark" if args.thesis else args.scheme, "sample_rate": args.sample_rate}
-
-
-def terminal_progress(total: int, label: str):
-    """A :class:`taperarm.core.progress.Progress` shown only on a terminal (a long run's steps on stderr)."""
-    import sys
-
-    from taperarm.core.progress import Progress
-
-    return Progress(total, label, quiet=total == 0 or not sys.stderr.isatty())
-
-
 def add_arguments(p):
-    add_common(p)
-    p.add_argument("--case", default="FF", help="FF, FS, FR or SR (default FF)")
+    add_transient_arguments(p)
+    p.add_argument("--case", default="FF", help=f"{CASES_TEXT} (default FF)")
     p.add_argument("--k", type=float, default=1.0, help="tdec = k * T1h (default 1)")
     p.add_argument("--from", dest="start", default=None, help="start pose 'theta2,theta3' (degrees)")
     p.add_argument("--move", default=None, help="motor rotations 'phi2,phi3' (degrees)")
@@ -60,8 +39,6 @@ def add_arguments(p):
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", default=None, help="write t, signal, tip deflection, joint torques")
     p.add_argument("--plot", default=None, help="write the signal plot (PNG)")
-    from taperarm.transient.export import add_export_arguments
-
     add_export_arguments(p)
     p.add_argument("--profile", default=None, metavar="PROFILE.CSV",
                    help="replay a saved profile (CSV t,theta2,theta3,omega2,omega3: s, deg, deg/s) instead of a "
@@ -74,21 +51,8 @@ def _option_name(dest: str) -> str:
 
 
 def run(args) -> int:
-    import numpy as np
-
-    from taperarm.core.errors import TaperarmError
-    from taperarm.core.files import atomic_path
-    from taperarm.core.limits import check_angles, check_finite, check_time_step, check_transient_size
-    from taperarm.model.arm import build_model
-    from taperarm.transient.profiles import explicit_profile
-    from taperarm.transient.simulation import make_case, simulate, simulate_motion
-
-    from ._common import output_path, plot_path
-
     output_path(args, args.csv, "csv file", (".csv",))
     plot_path(args.plot, args, (".png",))
-    from taperarm.transient.export import SUFFIXES, check_rate
-
     output_path(args, args.export, "--export trajectory", SUFFIXES)
     check_rate(args.rate)
     given = [d for d, default in TRAPEZOID_OPTIONS.items() if getattr(args, d) not in (None, False)]
@@ -96,11 +60,8 @@ def run(args) -> int:
         if given:
             raise TaperarmError(f"--profile replays a saved move; it cannot be combined with "
                                 f"{', '.join(_option_name(d) for d in given)}")
-        from taperarm.transient.motion_file import read_profile
-        from taperarm.transient.simulation import MotionCase
-
         saved = read_profile(args.profile)
-        arm = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
+        arm = model_of(args)
         check_transient_size(saved.motion.tm, args.tres, arm.system.dt, arm.n_dofs)
         case = MotionCase(saved.motion.name, saved.start_deg, saved.move_deg)
         with terminal_progress(3 if scheme_options(args)["scheme"] == "converged" else 0, "simulate") as bar:
@@ -113,10 +74,8 @@ def run(args) -> int:
         profile = None
         if any(x is not None for x in (args.tacc, args.tcon, args.tdec)):
             profile = explicit_profile(args.tacc, args.tcon, args.tdec, tm=args.tm)
-        mcase = make_case(args.case, args.start, args.move)
-        check_angles("--from", mcase.start_deg)
-        check_angles("--move", mcase.move_deg)
-        arm = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
+        make_case(args.case, args.start, args.move)  # a bad move is refused before the model is built
+        arm = model_of(args)
         check_transient_size(profile.tm if profile is not None else args.tm, args.tres, arm.system.dt, arm.n_dofs)
         with terminal_progress(3 if scheme_options(args)["scheme"] == "converged" else 0, "simulate") as bar:
             r = simulate(arm.system, model=args.model, case=args.case, k=args.k, thesis=args.thesis, tm=args.tm,
@@ -132,10 +91,9 @@ def run(args) -> int:
             np.savetxt(tmp, data, delimiter=",", header="t_s,sensor_acc_m_s2,tip_deflection_m,"
                        "shoulder_torque_Nm,elbow_torque_Nm", comments="")
     if args.export:
-        from taperarm.transient.export import write_export
-
         write_export(args.export, r.joint_motion, r.case.start, args.rate)
     if args.plot:
+        # imported here: keeps matplotlib off the CLI start-up path
         from taperarm.plots.figures import plot_signal
 
         plot_signal(r, args.plot)

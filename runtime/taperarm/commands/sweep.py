@@ -1,6 +1,13 @@
 """``taperarm sweep``: grids over poses, k, tm and design parameters, local pool or Dask, resumable."""
 from __future__ import annotations
 
+from taperarm.core.errors import TaperarmError
+from taperarm.study.sweep.grid import load_grid
+from taperarm.study.sweep.run import run_sweep
+from taperarm.study.sweep.store import read_results
+
+from ._common import output_path
+
 NAME = "sweep"
 HELP = "run a grid (poses, k, tm, taper, thickness, ...) on a process pool or a Dask cluster; resumable"
 
@@ -19,30 +26,23 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from taperarm.core.errors import TaperarmError
-
     if args.out is None:
         raise TaperarmError("give --out RESULTS.parquet or RESULTS.csv")
     if args.grid is None and args.plot is None:
         raise TaperarmError("give a grid file to run, or --plot PREFIX to draw the views of --out")
-    from ._common import output_path
-
     if args.grid is not None:
         output_path(args, args.out, "results file", (".csv", ".parquet"))
     if args.plot is not None:
         output_path(args, f"{args.plot}_rms.png", "plot file")
     if args.grid is not None:
-        from taperarm.study.sweep.grid import load_grid
-        from taperarm.study.sweep.run import run_sweep
-
         grid = load_grid(args.grid)
         s = run_sweep(grid, args.out, workers=args.workers, scheduler=args.scheduler, chunk=args.chunk,
                       quiet=args.quiet)
         print(f"{args.out}: {s.total} rows ({s.skipped} already present, {s.computed} computed, "
               f"{s.infeasible} infeasible)")
     if args.plot is not None:
+        # imported here: keeps matplotlib off the CLI start-up path
         from taperarm.study.sweep.plots import plot_views
-        from taperarm.study.sweep.store import read_results
 
         for path in plot_views(read_results(args.out), args.plot):
             print(f"wrote {path}")

@@ -3,28 +3,26 @@ from __future__ import annotations
 
 import json
 
-from .simulate import add_common
+from taperarm.core.limits import check_finite, check_transient_size
+from taperarm.model.poses import CASE_NAMES
+from taperarm.transient.simulation import residual_results
+
+from ._common import add_transient_arguments, model_of, plot_path, scheme_options, terminal_progress
 
 
 NAME = "table"
-HELP = "residual RMS for the cases FF, FS, FR, SR and tdec = k*T1h, k = 1..4 (Table 5.10)"
+HELP = f"residual RMS for the cases {', '.join(CASE_NAMES)} and tdec = k*T1h, k = 1..4 (Table 5.10)"
 
 
 def add_arguments(p):
-    add_common(p)
+    add_transient_arguments(p)
     p.add_argument("--json", action="store_true", help='print {"cases": {"FF": [k=1..4], ...}}')
     p.add_argument("--plot", default=None, help="RMS against k (PNG, like Figs. 5.21-5.22)")
 
 
 def run(args) -> int:
-    from taperarm.core.limits import check_finite, check_transient_size
-    from taperarm.model.arm import build_model
-    from taperarm.transient.simulation import residual_results
-    from ._common import plot_path
-    from .simulate import scheme_options, terminal_progress
-
     plot_path(args.plot, args, (".png",))
-    arm = build_model(args.system, model=args.model, thesis=args.thesis, elements=args.elements)
+    arm = model_of(args)
     check_transient_size(args.tm, args.tres, arm.system.dt, arm.n_dofs)
 
     with terminal_progress(16, "table") as bar:
@@ -36,6 +34,7 @@ def run(args) -> int:
     scheme = next(iter(runs.values()))[0].scheme
     check_finite("the residual RMS table", list(table.values()))
     if args.plot:
+        # imported here: keeps matplotlib off the CLI start-up path
         from taperarm.plots.figures import plot_table
 
         plot_table(table, args.plot, title=f"{args.system} {args.model}{' --thesis' if args.thesis else ''}")

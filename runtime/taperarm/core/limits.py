@@ -93,11 +93,43 @@ def check_elements(ne2: int, ne3: int, where: str = "") -> None:
         check_cap("ELEMENTS", n, f"{where}{name}.elements")
 
 
+class OutOfDomain(TaperarmError):
+    """A value outside its domain, named by its symbol (``tm``, ``tres``, ``dt``, ``k``); the CLI words the symbol
+    as the option that gave the value (``--tm``), see :meth:`named`."""
+
+    def __init__(self, symbol: str, template: str):
+        super().__init__(symbol, template)  # both in args: the error survives a worker process (pickle)
+        self.symbol, self.template = symbol, template
+
+    def __str__(self) -> str:
+        return self.named(self.symbol)
+
+    def named(self, name: str) -> str:
+        """The message with the value called ``name``."""
+        return self.template.format(name)
+
+
+#: the values that must be finite and > 0 (:func:`check_positive`): symbol -> (what it is, unit)
+POSITIVE = {"tm": ("motion time", " s"), "tres": ("residual window", " s"), "dt": ("time step", " s"),
+            "k": ("deceleration multiple", "")}
+
+
+def check_positive(symbol: str, value) -> float:
+    """``value`` as a float, refused unless finite and > 0: the one check of the motion time ``tm``, the residual
+    window ``tres``, the time step ``dt`` and the deceleration multiple ``k``, called where each is received."""
+    what, unit = POSITIVE[symbol]
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise OutOfDomain(symbol, f"{what} {{}} must be > 0{unit}, got {value!r}")
+    return v
+
+
 def check_transient_size(tm: float, tres: float, dt: float, n_dofs: int) -> int:
     """Refuse a transient run too long or too large before it allocates: returns its number of samples."""
-    for name, v in (("motion time tm", tm), ("residual window tres", tres), ("time step dt", dt)):
-        if not (math.isfinite(v) and v > 0):
-            raise TaperarmError(f"{name} must be a finite number > 0 s, got {v!r}")
+    tm, tres, dt = check_positive("tm", tm), check_positive("tres", tres), check_positive("dt", dt)
     steps = (tm + tres) / dt
     check_cap("STEPS", steps, f"time samples (tm + tres) / dt = ({tm:g} + {tres:g}) / {dt:g}")
     check_cap("STEP_DOFS", steps * n_dofs, f"time samples x DOFs = {steps:.4g} x {n_dofs}")

@@ -35,6 +35,7 @@ import casadi as ca
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
+from taperarm.core.limits import check_positive
 from taperarm.modal.analysis import first_natural_frequency
 from taperarm.transient import motions
 from taperarm.transient.motions import JointMotion
@@ -237,8 +238,7 @@ def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings
 
     Stage 1: the minimum-jerk joint profile, whose residual energy E_ref and jerk integral J_ref scale
     stage 2: minimise E/E_ref + w J/J_ref from there."""
-    if not (np.isfinite(tm) and tm > 0):
-        raise TaperarmError(f"motion time tm must be > 0 s, got {tm!r}")
+    check_positive("tm", tm)
     start = np.asarray(start, float)
     move = np.asarray(move, float)
     if red is None:

@@ -20,6 +20,7 @@ from typing import Callable
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
+from taperarm.core.limits import check_positive
 from .kinematics import RigidMotion
 from .profiles import TrapezoidalProfile, phase_at, phase_state, profile_state, switching_times
 
@@ -54,6 +55,9 @@ class JointMotion:
     breakpoints: tuple[float, ...] = ()
     piece: Callable[[float], JointSampler] | None = None
     by_piece: Callable[[np.ndarray, np.ndarray], tuple] | None = None  #: (t, k) -> piece k's formulas at t, vectorised
+
+    def __post_init__(self):
+        check_positive("tm", self.tm)
 
     def peaks(self, dt: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
         """(peak |speed|, peak |acceleration|) per joint on a grid of step ``dt`` (rad/s, rad/s²)."""
@@ -131,7 +135,6 @@ def trapezoid_motion(profile: TrapezoidalProfile, move, name: str = "trapezoid")
 def poly7_motion(tm: float, move, name: str = "poly7") -> JointMotion:
     """Rest-to-rest 7th-order polynomial s(τ) = 35τ⁴ - 84τ⁵ + 70τ⁶ - 20τ⁷: zero speed, acceleration and
     jerk at both ends (smooth inside: no breakpoints)."""
-    _check_time(tm)
     move = np.asarray(move, float)[:, None]
 
     def sample(t):
@@ -259,11 +262,6 @@ def sampled_motion(t, phi, omega, name: str = "profile") -> JointMotion:
 
     sample, piece, by_piece = _piecewise(quadratic, t, phi_int[:, -1])
     return JointMotion(name, float(t[-1]), sample, _interior(t[1:-1], t[-1]), piece, by_piece)
-
-
-def _check_time(tm: float) -> None:
-    if not (np.isfinite(tm) and tm > 0):
-        raise TaperarmError(f"motion time tm must be > 0 s, got {tm!r}")
 
 
 # ------------------------------------------------------------------------------------------------ input shapers

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
+from taperarm.core.limits import check_positive
 
 
 @dataclass(frozen=True)
@@ -33,8 +34,7 @@ class NewmarkCoefficients:
     dt: float
 
     def __post_init__(self):
-        if not (np.isfinite(self.dt) and self.dt > 0):
-            raise TaperarmError(f"time step dt must be > 0 s, got {self.dt!r}")
+        check_positive("dt", self.dt)
         if not (np.isfinite(self.gamma) and self.gamma >= 0):
             raise TaperarmError(f"Newmark amplitude-decay factor gamma must be >= 0, got {self.gamma!r}")
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
+from taperarm.core.limits import check_positive
 
 
 @dataclass(frozen=True)
@@ -67,10 +68,8 @@ def half_period(f1: float) -> float:
 
 def deceleration_time_profile(tm: float, f1: float, k: float, triangular: bool = False) -> TrapezoidalProfile:
     """The thesis rule: tdec = k T1h, tcon = T1h (0 if ``triangular``), tacc = tm - tcon - tdec."""
-    if not (np.isfinite(tm) and tm > 0):
-        raise TaperarmError(f"motion time tm must be > 0 s, got {tm!r}")
-    if not (np.isfinite(k) and k > 0):
-        raise TaperarmError(f"deceleration multiple k must be > 0, got {k!r}")
+    check_positive("tm", tm)
+    check_positive("k", k)
     t1h = half_period(f1)
     tcon = 0.0 if triangular else t1h
     tdec = k * t1h

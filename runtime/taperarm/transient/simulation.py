@@ -40,6 +40,7 @@ import numpy as np
 import scipy.linalg
 
 from taperarm.core.errors import TaperarmError
+from taperarm.core.limits import check_positive
 from taperarm.modal.analysis import first_natural_frequency
 from taperarm.model.arm import build_model
 from taperarm.model.poses import CASE_NAMES, MotionCase, load_case, make_case, pose_name
@@ -182,8 +183,7 @@ def _check_run_options(backend: str, tres: float, scheme: str = "converged") -> 
         raise TaperarmError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
     if scheme not in SCHEMES:
         raise TaperarmError(f"unknown time scheme {scheme!r} (choose from {', '.join(SCHEMES)})")
-    if not (np.isfinite(tres) and tres > 0):
-        raise TaperarmError(f"residual window tres must be > 0 s, got {tres!r}")
+    check_positive("tres", tres)
 
 
 def _positive(value, what: str) -> float:
@@ -322,9 +322,7 @@ def simulate_motion(arm, motion: JointMotion, start: tuple[float, float], tres: 
         scheme = "newmark"
     _check_run_options(backend, tres, scheme)
     sysm = arm.system
-    tm = motion.tm
-    if not (np.isfinite(tm) and tm > 0):
-        raise TaperarmError(f"motion time tm must be > 0 s, got {tm!r}")
+    tm = motion.tm  # checked by the JointMotion
     start = tuple(float(x) for x in start)
     if len(start) != 2 or not all(np.isfinite(start)):
         raise TaperarmError(f"start pose must be two finite angles (theta2, theta3) in rad, got {start!r}")
@@ -334,7 +332,7 @@ def simulate_motion(arm, motion: JointMotion, start: tuple[float, float], tres: 
                           tuple(float(x) for x in np.rad2deg(move)))
     if f1 is None:
         f1 = target_f1(arm, case, thesis)
-    dt = _positive(sysm.dt if dt is None else dt, "time step dt (s)")
+    dt = check_positive("dt", sysm.dt if dt is None else dt)
     dofs = np.arange(arm.n_dofs) if full_history else recorded_dofs(arm)
     if thesis:  # the listings project on the final direction of the case's typed angles
         theta3_final = case.target[0] + case.target[1]

@@ -33,7 +33,7 @@ from pathlib import Path
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.files import load_toml_file
-from taperarm.core.limits import check_angles, check_cap, check_transient_size
+from taperarm.core.limits import check_angles, check_cap, check_positive, check_transient_size
 from taperarm.model.arm import MODELS, parse_element_counts
 from taperarm.model.dofs import DofLayout
 from taperarm.model.system import check_parameter, is_system_path, load_system
@@ -174,8 +174,12 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     if not isinstance(outputs, list) or not outputs or any(o not in OUTPUTS for o in outputs):
         _fail(where, f"outputs must be a non-empty list of {', '.join(OUTPUTS)}, got {outputs!r}")
     tres = data.get("tres", 5.0)
-    if isinstance(tres, bool) or not isinstance(tres, (int, float)) or not (math.isfinite(tres) and tres > 0):
-        _fail(where, f"tres must be > 0 s, got {tres!r}")
+    if isinstance(tres, bool) or not isinstance(tres, (int, float)):
+        _fail(where, f"tres must be a number (s), got {tres!r}")
+    try:
+        check_positive("tres", tres)
+    except TaperarmError as exc:
+        _fail(where, str(exc))
     try:
         elements = parse_element_counts(data.get("elements"))
     except TaperarmError as exc:
