@@ -1,16 +1,28 @@
-"""Local process pools for reproduce and sweep: forked workers (they inherit the imported modules) with
-single-threaded BLAS (they run side by side), which leave Ctrl-C to the main process -- it stops them, so an
-interrupt is one line, not a traceback from every worker."""
+"""Local process pools for reproduce and sweep, the one place they are made: forked workers (they inherit the
+imported modules) with single-threaded BLAS (they run side by side), which leave Ctrl-C to the main process --
+it stops them, so an interrupt is one line, not a traceback from every worker.
+
+:func:`worker_count` resolves ``workers`` (None: all cores); :func:`executor` is a concurrent.futures pool
+(:class:`Inline` for one worker: each task runs at submission, in this process); :func:`task_pool` a
+multiprocessing.Pool (terminated at once by ``terminate()``); :func:`stop` ends an executor without waiting for
+its running tasks.
+"""
 from __future__ import annotations
 
+import concurrent.futures as cf
 import multiprocessing
 import os
 import signal
-import concurrent.futures as cf
+
+
+def worker_count(workers: int | None) -> int:
+    """``workers``, or all cores when None (at least 1)."""
+    return workers or os.cpu_count() or 1
 
 
 def fork_context():
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    """The fork start method where there is one (else None: the default).  BLAS is single-threaded in the workers
+    as in this process: ``import taperarm`` sets the variables before numpy is imported, and workers inherit them."""
     return multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
 
 
@@ -19,14 +31,39 @@ def quiet_worker() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def executor(workers: int):
-    """A concurrent.futures process pool of ``workers`` quiet workers."""
+class Inline:
+    """The executor interface, running each task at submission (one worker)."""
 
+    def submit(self, fn, *args):
+        fut = cf.Future()
+        try:
+            fut.set_result(fn(*args))
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # noqa: BLE001 - re-raised by fut.result()
+            fut.set_exception(exc)
+        return fut
+
+    def shutdown(self, *a, **k):
+        pass
+
+
+def executor(workers: int):
+    """A concurrent.futures process pool of ``workers`` quiet workers (:class:`Inline` for one)."""
+    if workers <= 1:
+        return Inline()
     return cf.ProcessPoolExecutor(max_workers=workers, mp_context=fork_context(), initializer=quiet_worker)
 
 
+def task_pool(workers: int):
+    """A multiprocessing.Pool of ``workers`` (at least 1) quiet workers: ``terminate()`` ends it at once."""
+    return (fork_context() or multiprocessing).Pool(processes=max(1, workers), initializer=quiet_worker)
+
+
 def stop(pool) -> None:
-    """End a ProcessPoolExecutor at once: its running tasks are not waited for (after Ctrl-C or an error)."""
+    """End an executor at once: its running tasks are not waited for (after Ctrl-C or an error)."""
+    if isinstance(pool, Inline):
+        return
     for proc in list((getattr(pool, "_processes", None) or {}).values()):
         proc.terminate()
     pool.shutdown(wait=False, cancel_futures=True)

@@ -7,14 +7,13 @@ infeasible (e.g. k too large for tm) is a finished row with its reason in ``stat
 """
 from __future__ import annotations
 
-import os
 import re
 from dataclasses import dataclass
 import concurrent.futures as cf
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_workers
-from taperarm.core.pools import executor, stop
+from taperarm.core.pools import executor, stop, worker_count
 from taperarm.core.progress import Progress
 from .grid import Grid
 from .row import evaluate_rows
@@ -35,8 +34,6 @@ def _chunks(rows: list, size: int):
 
 
 def _local(grid: Grid, chunks, workers: int):
-
-
     pool = executor(workers)
     try:
         pending = set()
@@ -106,10 +103,10 @@ def run_sweep(grid: Grid, out, workers: int | None = None, scheduler: str | None
         chunks = list(_chunks(todo, chunk))
         if client is not None:
             results = _dask(grid, chunks, client)
-        elif (workers or os.cpu_count() or 1) == 1 or len(chunks) <= 1:
+        elif worker_count(workers) == 1 or len(chunks) <= 1:
             results = (evaluate_rows(grid.settings(), c, grid.design_names) for c in chunks)
         else:
-            results = _local(grid, chunks, min(workers or os.cpu_count() or 1, len(chunks)))
+            results = _local(grid, chunks, min(worker_count(workers), len(chunks)))
         infeasible = 0
         with Progress(len(todo), f"sweep {out}", quiet=quiet, every=max(1, len(todo) // 20)) as bar:
             for rows in results:
