@@ -13,6 +13,8 @@ import taperarm.model.assembly as assembly
 from taperarm.model.system import PointMass
 from taperarm.thesis.quirks import appendix_a2_taper_parameter
 
+from oracles import assemble_global, dense_to_banded
+
 POSES = [(0.0, 0.0), (math.radians(45), math.radians(90)), (math.radians(90), math.radians(170)),
          (-1.1, 2.7), (3.0, -0.4)]
 MODELS = [("stepped", False), ("exact", False), ("exact", True)]
@@ -40,8 +42,8 @@ def test_fast_banded_assembly_equals_elementwise_reference(sy1, model, thesis):
     arm = build_model(sy1, model, thesis, elements=(3, 5))
     for pose in POSES:
         angles = arm.link_angles(*pose)
-        K_ref = assembly.assemble_global(arm.layout, arm.k_local, angles, assembly.joint_springs(arm.layout, sy1))
-        M_ref = assembly.assemble_global(arm.layout, arm.m_local, angles, assembly.point_masses(arm.layout, sy1))
+        K_ref = assemble_global(arm.layout, arm.k_local, angles, assembly.joint_springs(arm.layout, sy1))
+        M_ref = assemble_global(arm.layout, arm.m_local, angles, assembly.point_masses(arm.layout, sy1))
         np.testing.assert_allclose(arm.stiffness(*pose), K_ref, rtol=0, atol=1e-12 * np.abs(K_ref).max())
         np.testing.assert_allclose(arm.mass(*pose), M_ref, rtol=0, atol=1e-13 * np.abs(M_ref).max())
 
@@ -57,7 +59,7 @@ def test_dense_banded_sparse_forms_agree(sy1):
         assert scipy.sparse.issparse(sparse)
         np.testing.assert_array_equal(assembly.banded_to_dense(banded), dense)
         np.testing.assert_array_equal(sparse.toarray(), dense)
-        np.testing.assert_array_equal(assembly.dense_to_banded(dense, arm.bandwidth), banded)
+        np.testing.assert_array_equal(dense_to_banded(dense, arm.bandwidth), banded)
         # nothing outside the band
         i, j = np.nonzero(dense)
         assert np.abs(i - j).max() <= arm.bandwidth

@@ -1,4 +1,4 @@
-"""Issue 5's acceptance (sy1, both models): the optimal profile against every baseline, verified with the
+"""The optimal profiles' acceptance (sy1, both models): the optimal profile against every baseline, verified with the
 full model, and the minimum motion time of FR."""
 import numpy as np
 import pytest

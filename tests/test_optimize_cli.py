@@ -1,4 +1,4 @@
-"""CLI: taperarm optimize (issue 5).
+"""CLI: taperarm optimize.
 
 Most tests exercise the plumbing (argument checks, unit conversion, JSON, plot, save, --min-time) with the OCP
 replaced by a stand-in whose "optimal" profile is the 7th-order polynomial, simulated with the real full model;

@@ -18,7 +18,7 @@
   (40 unknowns for the default grid) that IPOPT solves with a Gauss-Newton Hessian
   (:class:`taperarm.optimal.problem._JerkProblem`).  Putting the elastic states
   into the NLP as collocation unknowns instead (4000+ unknowns) made the KKT systems ill-conditioned
-  through those stiff coordinates and IPOPT stalled (see the issue 5 notes in the README).
+  through those stiff coordinates and IPOPT stalled (see the optimal-profile notes in the README).
 """
 from __future__ import annotations
 
