@@ -1,4 +1,4 @@
-"""CLI: taperarm optimize (issue 5).
+"""CLI: taperarm optimize.
 
 Most tests exercise the plumbing (argument checks, unit conversion, JSON, plot, save, --min-time) with the OCP
 replaced by a stand-in whose "optimal" profile is the 7th-order polynomial, simulated with the real full model;
@@ -16,7 +16,8 @@ from taperarm.commands.optimize import parse_limits
 from taperarm.core.errors import TaperarmError
 from taperarm.model.arm import build_model
 from taperarm.modal.analysis import first_natural_frequency
-from taperarm.transient.simulation import load_case, simulate_motion
+from taperarm.model.poses import load_case
+from taperarm.transient.simulation import simulate_motion
 
 
 # ------------------------------------------------------------------------------------------------ parsing

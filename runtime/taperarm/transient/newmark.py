@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
+from taperarm.core.limits import check_positive
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -38,8 +39,7 @@ class NewmarkCoefficients:
     dt: float
 
     def __post_init__(self):
-        if not (np.isfinite(self.dt) and self.dt > 0):
-            raise TaperarmError(f"time step dt must be > 0 s, got {self.dt!r}")
+        check_positive("dt", self.dt)
         if not (np.isfinite(self.gamma) and self.gamma >= 0):
             raise TaperarmError(f"Newmark amplitude-decay factor gamma must be >= 0, got {self.gamma!r}")
 

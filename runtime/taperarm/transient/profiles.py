@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
+from taperarm.core.limits import check_positive
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -71,10 +72,8 @@ def half_period(f1: float) -> float:
 
 def deceleration_time_profile(tm: float, f1: float, k: float, triangular: bool = False) -> TrapezoidalProfile:
     """The thesis rule: tdec = k T1h, tcon = T1h (0 if ``triangular``), tacc = tm - tcon - tdec."""
-    if not (np.isfinite(tm) and tm > 0):
-        raise TaperarmError(f"motion time tm must be > 0 s, got {tm!r}")
-    if not (np.isfinite(k) and k > 0):
-        raise TaperarmError(f"deceleration multiple k must be > 0, got {k!r}")
+    check_positive("tm", tm)
+    check_positive("k", k)
     t1h = half_period(f1)
     tcon = 0.0 if triangular else t1h
     tdec = k * t1h

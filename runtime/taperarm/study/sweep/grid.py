@@ -33,12 +33,12 @@ from pathlib import Path
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.files import load_toml_file
-from taperarm.core.limits import check_angles, check_cap, check_transient_size
+from taperarm.core.limits import check_angles, check_cap, check_positive, check_transient_size
 from taperarm.model.arm import MODELS, parse_element_counts
 from taperarm.model.dofs import DofLayout
 from taperarm.model.system import check_parameter, is_system_path, load_system
 from taperarm.model.system_edit import file_key
-from taperarm.transient.simulation import CASE_NAMES
+from taperarm.model.poses import CASE_NAMES
 
 
 OUTPUTS = ("f1", "rms")
@@ -174,8 +174,12 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     if not isinstance(outputs, list) or not outputs or any(o not in OUTPUTS for o in outputs):
         _fail(where, f"outputs must be a non-empty list of {', '.join(OUTPUTS)}, got {outputs!r}")
     tres = data.get("tres", 5.0)
-    if isinstance(tres, bool) or not isinstance(tres, (int, float)) or not (math.isfinite(tres) and tres > 0):
-        _fail(where, f"tres must be > 0 s, got {tres!r}")
+    if isinstance(tres, bool) or not isinstance(tres, (int, float)):
+        _fail(where, f"tres must be a number (s), got {tres!r}")
+    try:
+        check_positive("tres", tres)
+    except TaperarmError as exc:
+        _fail(where, str(exc))
     try:
         elements = parse_element_counts(data.get("elements"))
     except TaperarmError as exc:
@@ -186,7 +190,6 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     axes: dict = {}
     for name, values in raw.items():
         if name == "case":
-
             if not isinstance(values, list) or not values or any(v not in CASE_NAMES for v in values):
                 _fail(where, f"axes.case must be a list of {', '.join(CASE_NAMES)}, got {values!r}")
             axes[name] = list(values)
