@@ -17,6 +17,19 @@ import pytest  # noqa: E402
 
 
 @pytest.fixture
+def gate():
+    """``gate(what, value, bound)``: a regression gate, ``value <= bound``, set at about twice today's measured value
+    beside a target that is much looser.  It prints the value, so ``pytest FILE -rP | grep "gate "`` measures every
+    gate of a file (run it after a change that moves them; the comment at each gate gives the value it was set from).
+    In a test that reads ``capsys``, call it after the last read (the read would swallow the line)."""
+    def check(what, value, bound):
+        print(f"gate {what}: {value:.4g} <= {bound:.4g}")
+        assert value <= bound, f"{what}: {value:.4g} above its regression gate {bound:.4g}"
+
+    return check
+
+
+@pytest.fixture
 def fails(capsys):
     """``fails(argv, *words)``: the CLI refuses ``argv`` with exit 2, nothing on stdout and one line on stderr
     (``taperarm: ...``) that contains each of ``words``."""

@@ -36,25 +36,32 @@ def _ratios(fitted):
 
 
 @pytest.mark.parametrize("model", ["stepped", "exact"])
-def test_recovers_the_perturbed_masses_and_damping(folder, model):
+def test_recovers_the_perturbed_masses_and_damping(folder, gate, model):
     r = calibrate_from_records(load_system("sy1"), folder / "records.toml", ["m2", "m3", "rayleigh_beta"],
                                model=model)
     m2, m3, beta = _ratios(r.fitted)
     assert m2 == pytest.approx(PERTURBATION["elbow_mass"], rel=0.03)
     assert m3 == pytest.approx(PERTURBATION["tip_mass"], rel=0.03)
     assert beta == pytest.approx(PERTURBATION["rayleigh_beta"], rel=0.20)
+    # regression gates beside those targets, ~2x the measured relative errors (stepped / exact): m2 3.0e-4 / 3.1e-4,
+    # m3 2.3e-3 / 2.1e-3, beta 3.8e-4 / 3.4e-4.  Measure: pytest tests/test_calibrate_records.py -rP | grep "gate "
+    gate(f"|m2 error|, {model}", abs(m2 / PERTURBATION["elbow_mass"] - 1), 7e-4)
+    gate(f"|m3 error|, {model}", abs(m3 / PERTURBATION["tip_mass"] - 1), 5e-3)
+    gate(f"|beta error|, {model}", abs(beta / PERTURBATION["rayleigh_beta"] - 1), 8e-4)
     assert [[mode for mode, _ in rec.matched] for rec in r.records] == [[1, 2]] * 3
     assert len(r.measurements) == len(r.residuals_hz) == len(r.residuals_damping) == 6
     assert all(v > 0.1 for v in r.identifiability.values())
     assert r.system.rayleigh_beta == r.fitted["rayleigh_beta"] and r.system.elbow.mass == r.fitted["m2"]
 
 
-def test_damping_only_keeps_the_masses_and_alpha_stays_non_negative(folder):
+def test_damping_only_keeps_the_masses_and_alpha_stays_non_negative(folder, gate):
     r = calibrate_from_records(load_system("sy1"), folder / "records.toml", ["rayleigh_alpha", "rayleigh_beta"],
                                model="stepped")
     assert r.frequency is None and r.system.elbow.mass == load_system("sy1").elbow.mass
     assert r.fitted["rayleigh_alpha"] >= 0
-    assert r.fitted["rayleigh_beta"] / load_system("sy1").rayleigh_beta == pytest.approx(1.3, rel=0.2)
+    beta = r.fitted["rayleigh_beta"] / load_system("sy1").rayleigh_beta
+    assert beta == pytest.approx(1.3, rel=0.2)
+    gate("|beta error|, damping only", abs(beta / 1.3 - 1), 7e-3)  # measured 3.4e-3 (alpha at its bound 0)
 
 
 def test_cli_json_and_fitted_file(folder, tmp_path, capsys):

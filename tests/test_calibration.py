@@ -143,7 +143,10 @@ def test_calibration_benchmark_keys():
 
     result = calibration_benchmarks(quick=True)
     assert set(result) == {"sensitivity_ms", "sensitivity_fd_ref_ms", "sensitivity_speedup"}
-    assert all(v > 0 for v in result.values())
+    assert result["sensitivity_speedup"] == pytest.approx(result["sensitivity_fd_ref_ms"] / result["sensitivity_ms"],
+                                                          rel=1e-12)
+    # what the exact Jacobian is for: cheaper than the 60 modal analyses of central differences (measured 8.6x)
+    assert result["sensitivity_speedup"] > 2
 
 
 def test_banded_quadratic_form():

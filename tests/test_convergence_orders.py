@@ -3,11 +3,16 @@
 * the converged time scheme: fourth order in dt after the Richardson extrapolation (the trapezoidal rule's
   error is even in dt on grids that land on every switching instant);
 * the trapezoidal rule itself (Newmark gamma = 0) on a smooth move: second order;
-* the stepped model's f1 in the element size: second order (a uniform element per step of a linear taper).
+* the stepped model's f1 in the element size: second order (a uniform element per step of a linear taper);
+* the OCP's transcription (:mod:`taperarm.optimal.shooting`: Radau IIA collocation of degree 3 on the reduced
+  model): order 2d - 1 = 5 in the interval length, for the elastic state at tm.
 """
+import casadi as ca
 import numpy as np
 import pytest
 
+import taperarm.optimal.reduced as reduced
+import taperarm.optimal.shooting as shooting
 from taperarm.model.arm import build_model
 from taperarm.modal.analysis import first_natural_frequency
 from taperarm.transient.motions import poly7_motion
@@ -59,3 +64,25 @@ def test_stepped_f1_is_second_order_in_the_element_size():
     f1 = [first_natural_frequency(build_model("sy1", "stepped", elements=(n, 2 * n)), 0.0, 0.0) for n in counts]
     slope = _slope([1.0 / n for n in counts], [abs(f - ref) for f in f1])
     assert 1.7 < slope < 2.3, slope
+
+
+def test_radau_transcription_is_fifth_order_in_the_elastic_state():
+    """The reduced model (sy1 exact, 3-pose basis of FR) driven by the rest-to-rest FR move of constant jerks
+    (+, -, -, + on the quarters of tm = 3 s, 20 control intervals), integrated by the OCP's degree-3 Radau
+    collocation on N = 160, 320, 640 intervals against N = 2560: the relative error of (eta, eta') at tm
+    (measured slope 5.11, errors 1.1e-3, 3.1e-5, 9.2e-7; ~0.5 s).  (The OCP's default N = 80 leaves 4.3 % here,
+    a factor 39 above N = 160: the order is already clean there.)"""
+    arm = build_model("sy1", "exact")
+    move, tm, controls = np.deg2rad([90.0, 170.0]), 3.0, 20
+    red = reduced.reduce(arm, 0.0, move[1], 3)
+    jerks = np.outer(move, np.repeat([1.0, -1.0, -1.0, 1.0], controls // 4)) * 32 / tm**3
+
+    def end_state(n):
+        eta, rate = shooting.elastic_end_state(red, shooting.Grid(tm, n, n // controls, 3), 0.0, ca.DM(jerks))
+        return np.concatenate([np.asarray(eta).ravel(), np.asarray(rate).ravel()])
+
+    ref = end_state(2560)
+    counts = [160, 320, 640]
+    errors = [np.linalg.norm(end_state(n) - ref) / np.linalg.norm(ref) for n in counts]
+    slope = _slope([1.0 / n for n in counts], errors)
+    assert 4.5 < slope < 5.5, (slope, errors)

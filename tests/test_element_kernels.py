@@ -58,14 +58,11 @@ def uniform_scale():
 
 @pytest.mark.parametrize("n", [1, 3])
 def test_stiffness_accurate_on_alpha_grid(n, uniform_scale):
-    worst = 0.0
     for a in ALPHAS:
         K = element.stiffness(PARAMS["E"], PARAMS["A1"], PARAMS["I1"], PARAMS["L"], a, n=n)
         ref = _reference_stiffness(n, a)
         err = _row_scaled_error(K, ref, uniform_scale)
         assert err <= TOL, (a, err)
-        worst = max(worst, err)
-    assert np.isfinite(worst)
 
 
 def test_mass_and_load_accurate_on_alpha_grid():

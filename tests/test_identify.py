@@ -19,8 +19,15 @@ def records():
     return {case: synthetic_record(case=case) for case in TARGETS}
 
 
+#: regression gates beside the targets of the tests below (0.2 % in f, 20 % in zeta, 10 % noise, 0.01 bias), ~2x
+#: the measured worst of FF, FS, SR: relative f error of mode 1 6.1e-6 (mode 2: 1.1e-3, FF, not gated: within 2x
+#: of its target), relative zeta error 7.3e-4 (mode 1) and 1.07e-2 (mode 2), relative noise error 1.2e-3, bias
+#: error 6.0e-4; clipped SR: f 2.6e-6, zeta 7.9e-4.  Measure: pytest tests/test_identify.py -rP | grep "gate "
+F1_GATE, ZETA_GATES, NOISE_GATE, BIAS_GATE = 1.2e-5, (1.5e-3, 0.022), 2.5e-3, 1.2e-3
+
+
 @pytest.mark.parametrize("case", list(TARGETS))
-def test_two_modes_within_tolerance_of_the_perturbed_arm(records, case):
+def test_two_modes_within_tolerance_of_the_perturbed_arm(records, gate, case):
     rec = records[case]
     r = identify_record(rec.t, rec.acceleration)
     assert r.window[0] >= rec.tm  # found after the stop, from the record alone
@@ -30,8 +37,12 @@ def test_two_modes_within_tolerance_of_the_perturbed_arm(records, case):
         assert abs(m.frequency_hz / rec.frequencies_hz[j] - 1) < 0.002
         assert abs(m.damping_ratio / rec.damping_ratios[j] - 1) < 0.20
         assert 0 < m.frequency_std_hz < 0.01 * m.frequency_hz and 0 < m.damping_std < m.damping_ratio
+        gate(f"|zeta error| {case} mode {j + 1}", abs(m.damping_ratio / rec.damping_ratios[j] - 1), ZETA_GATES[j])
+    gate(f"|f error| {case} mode 1", abs(r.modes[0].frequency_hz / rec.frequencies_hz[0] - 1), F1_GATE)
     assert r.noise_rms == pytest.approx(rec.noise_rms, rel=0.1)
     assert r.bias == pytest.approx(rec.bias, abs=0.01)
+    gate(f"|noise error| {case}", abs(r.noise_rms / rec.noise_rms - 1), NOISE_GATE)
+    gate(f"|bias error| {case}", abs(r.bias - rec.bias), BIAS_GATE)
 
 
 def test_the_uncertainty_covers_the_error_of_the_first_mode(records):
@@ -58,7 +69,7 @@ def test_cli_json_with_channels_and_model_overlay(records, tmp_path, capsys):
     assert len(out["model_frequencies_hz"]) == 4 and plot.stat().st_size > 10_000
 
 
-def test_clipped_samples_are_left_out_with_a_warning(records, tmp_path, capsys):
+def test_clipped_samples_are_left_out_with_a_warning(records, gate):
     rec = records["SR"]
     top = 0.8 * rec.acceleration[rec.t > rec.tm].max()
     clipped = np.minimum(rec.acceleration, top)
@@ -67,6 +78,8 @@ def test_clipped_samples_are_left_out_with_a_warning(records, tmp_path, capsys):
     assert abs(r.modes[0].frequency_hz / rec.frequencies_hz[0] - 1) < 0.002
     assert abs(r.modes[0].damping_ratio / rec.damping_ratios[0] - 1) < 0.20
     assert identify_record(rec.t, rec.acceleration).warnings == ()
+    gate("|f error| clipped SR mode 1", abs(r.modes[0].frequency_hz / rec.frequencies_hz[0] - 1), 6e-6)
+    gate("|zeta error| clipped SR mode 1", abs(r.modes[0].damping_ratio / rec.damping_ratios[0] - 1), ZETA_GATES[0])
 
 
 def _write(tmp_path, text, name="bad.csv"):

@@ -97,5 +97,6 @@ def test_modal_benchmark_keys():
 
     result = modal_benchmarks(quick=True)
     assert set(result) == {"modal_pose_ms", "modal_pose_ref_ms", "modal_pose_speedup", "map_ms"}
-    assert all(v > 0 for v in result.values())
     assert abs(result["modal_pose_speedup"] - result["modal_pose_ref_ms"] / result["modal_pose_ms"]) < 1e-9
+    # what the banded path is for: faster than dense eigh of the full (M, K) (measured 4.6x)
+    assert result["modal_pose_speedup"] > 1.5

@@ -51,7 +51,7 @@ def test_piecewise_jerk_motion_is_continuous_and_integrates_the_jerk():
 
 
 @pytest.mark.parametrize("poses", [3, 1])
-def test_reduced_model_predicts_the_full_models_residual_energy(poses):
+def test_reduced_model_predicts_the_full_models_residual_energy(gate, poses):
     """The Ritz-reduced model inside the OCP (Radau, 80 intervals) against the full model (the converged
     scheme) for the same minimum-jerk move FR in 3 s: residual elastic energy at tm.  Measured: 0.994 with the
     3-pose basis (6 vectors), 0.995 with the target's 3 modes alone."""
@@ -66,11 +66,13 @@ def test_reduced_model_predicts_the_full_models_residual_energy(poses):
     u, v = r.history.u[i], r.history.v[i]
     E_full = 0.5 * v @ M @ v + 0.5 * u @ K @ u
     assert abs(E_reduced / E_full - 1) < 0.05, (E_reduced, E_full)
+    # beside the 5 %: measured 0.0056 (3 poses) and 0.0047 (1 pose)
+    gate(f"|E_reduced / E_full - 1|, {poses}-pose basis", abs(E_reduced / E_full - 1), 0.012)
 
 
-def test_optimal_ff_beats_every_baseline_within_the_limits_by_10x():
+def test_optimal_ff_beats_every_baseline_within_the_limits_by_10x(gate):
     """FF at tm = 3 s (sy1 exact): the verified residual RMS of the optimal profile is <= 10% of the best baseline
-    that respects the same limits (the ``ocp_case_s`` benchmark's quick case)."""
+    that respects the same limits (the ``ocp_case_s`` benchmark's quick case; measured 0.19 %, gated at 0.4 %)."""
     from taperarm.bench.optimal import optimal_benchmarks
 
     result = optimal_benchmarks(quick=True)
@@ -86,3 +88,4 @@ def test_optimal_ff_beats_every_baseline_within_the_limits_by_10x():
             within.append(simulate_motion(arm, m, (0.0, 0.0)).rms_residual)
     assert len(within) >= 4  # the four trapezoids
     assert result["ocp_case_rms"] <= 0.1 * min(within)
+    gate("optimal / best within-limits baseline RMS, FF 3 s", result["ocp_case_rms"] / min(within), 0.004)

@@ -9,6 +9,13 @@ from taperarm.transient.simulation import load_case
 
 CASES = ("FF", "FS", "FR", "SR")
 
+#: regression gates of RMS(optimal) / RMS(best baseline) beside the 10 % target, per (case, tm), both models: about
+#: twice the measured ratio (exact / stepped, in %: FF 1.13 / 1.14 at 3 s, 1.68 / 1.68 at 1.5 s; FS 0.598 / 0.598,
+#: 0.103 / 0.104; FR 2.24 / 2.24, 0.139 / 0.137; SR 3.45 / 3.46, 0.102 / 0.106 — the best baseline is poly7 in
+#: every case).  Measure: ``pytest tests/test_optimal_acceptance.py -rP | grep "gate "``.
+RATIO_GATES = {("FF", 3.0): 0.023, ("FF", 1.5): 0.034, ("FS", 3.0): 0.012, ("FS", 1.5): 0.0021,
+               ("FR", 3.0): 0.045, ("FR", 1.5): 0.0028, ("SR", 3.0): 0.069, ("SR", 1.5): 0.0022}
+
 
 @pytest.fixture(scope="module")
 def arms():
@@ -23,7 +30,7 @@ def _case(name):
 @pytest.mark.parametrize("tm", [3.0, 1.5])
 @pytest.mark.parametrize("case", CASES)
 @pytest.mark.parametrize("model", ["exact", "stepped"])
-def test_optimal_profile_leaves_at_most_a_tenth_of_the_best_baselines_vibration(arms, model, case, tm):
+def test_optimal_profile_leaves_at_most_a_tenth_of_the_best_baselines_vibration(arms, gate, model, case, tm):
     """Default limits (the trapezoids' largest peaks): RMS(optimal) <= 10% of the best baseline — of all
     of them, including the 7th-order polynomial and the shapers, which exceed those limits — and the
     sampled optimal profile respects the limits."""
@@ -33,6 +40,8 @@ def test_optimal_profile_leaves_at_most_a_tenth_of_the_best_baselines_vibration(
     best = result.best_baseline()
     opt = result.candidate("optimal")
     assert opt.rms_residual <= 0.1 * best.rms_residual, (opt.rms_residual, best.name, best.rms_residual)
+    gate(f"optimal / {best.name} RMS, {model} {case} tm = {tm:g} s", opt.rms_residual / best.rms_residual,
+         RATIO_GATES[case, tm])
     speed, accel = result.solution.motion.peaks(1e-4)
     assert np.all(speed <= np.asarray(result.limits.speed) * (1 + 1e-9)), (speed, result.limits.speed)
     assert np.all(accel <= np.asarray(result.limits.accel) * (1 + 1e-9)), (accel, result.limits.accel)
@@ -61,11 +70,11 @@ def _frequencies_scaled(factor):
     return build_model(with_frequencies_scaled(load_system("sy1"), factor), "exact")
 
 
-def test_robust_profile_tolerates_a_ten_percent_frequency_error(arms):
+def test_robust_profile_tolerates_a_ten_percent_frequency_error(arms, gate):
     """FR, tm = 3 s: the profile optimised for frequencies known to ±10% (OcpSettings.robust = 0.1), on full
     models with every frequency x 0.9 and x 1.1, leaves at most a tenth of the nominal optimum's worst RMS
-    there (measured: 0.0041 / 0.0015 against 0.227 / 0.187 m/s²), and stays within 10% of the best
-    baseline on the nominal model."""
+    there (measured: worst 0.00462 against 0.231 m/s², 2.0 %), and stays within 10% of the best
+    baseline on the nominal model (measured 1.11 %).  Gates at about twice those."""
     start, move = _case("FR")
     off = [_frequencies_scaled(f) for f in (0.9, 1.1)]
     worst = {}
@@ -75,5 +84,8 @@ def test_robust_profile_tolerates_a_ten_percent_frequency_error(arms):
         m = result.solution.motion
         worst[delta] = max(optimal.simulate_motion(a, m, tuple(start)).rms_residual for a in off)
         if delta == 0.1:
-            assert result.candidate("optimal").rms_residual <= 0.1 * result.best_baseline().rms_residual
+            nominal = result.candidate("optimal").rms_residual / result.best_baseline().rms_residual
+            assert nominal <= 0.1
     assert worst[0.1] <= 0.1 * worst[0.0], worst
+    gate("robust optimum / best baseline RMS, nominal model", nominal, 0.025)
+    gate("robust / nominal optimum, worst RMS at f x 0.9, x 1.1", worst[0.1] / worst[0.0], 0.04)

@@ -6,6 +6,7 @@ one test runs a real (small) OCP solve end to end and replays the saved profile 
 import json
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -226,14 +227,17 @@ def test_save_replays_and_min_time_plumbing(monkeypatch, capsys, tmp_path):
 REPLAY_ABS = 3e-5
 
 
-def test_real_solve_json_save_replay(capsys, tmp_path):
+def test_real_solve_json_save_replay(capsys, tmp_path, gate):
     """One small OCP (sy1 exact FR, tm = 3 s, 40 Radau intervals; ~3 s): JSON, plot, save, replay."""
     prof, png = tmp_path / "opt.csv", tmp_path / "opt.png"
     argv = ["--system", "sy1", "--model", "exact", "--case", "FR", "--tm", "3", "--intervals", "40"]
+    t0 = time.perf_counter()
     assert main(["optimize", *argv, "--json", "--save", str(prof), "--plot", str(png)]) == 0
+    wall = time.perf_counter() - t0
     out = json.loads(capsys.readouterr().out)
     c = {x["name"]: x for x in out["candidates"]}
-    assert out["solver_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level") and out["solve_time_s"] > 0
+    assert out["solver_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    assert 0 < out["solve_time_s"] < wall  # in seconds, and the solve is only part of the command
     assert out["limits"]["default"] == ["speed", "accel"] and out["limits"]["jerk"] is None
     # the default limits: every trapezoid has the same peak speed 2 phi/(tm + T1h); k = 1 the largest accel
     assert out["limits"]["speed"] == pytest.approx(c["trapezoid_k1"]["peak_speed"], rel=1e-12)
@@ -248,3 +252,6 @@ def test_real_solve_json_save_replay(capsys, tmp_path):
     assert replay["start_deg"] == pytest.approx([0, 0], abs=1e-9)
     assert replay["move_deg"] == pytest.approx([90, 170], abs=1e-9)
     assert replay["rms_residual"] == pytest.approx(c["optimal"]["rms_residual"], abs=REPLAY_ABS)
+    # beside the 10 % above: measured 0.24 % (0.01365 / 5.674 m/s^2)
+    ratio = c["optimal"]["rms_residual"] / c["trapezoid_k1"]["rms_residual"]
+    gate("optimal / trapezoid_k1 RMS, FR 3 s, 40 intervals", ratio, 0.005)

@@ -91,8 +91,9 @@ def test_render_reports_a_failed_min_time_search_and_refuses_a_short_result_list
         report_optimal.render(Report(tmp_path, "t"), CFG, [_case_result("FF"), _case_result("FS")])
 
 
-def test_a_real_case_through_optimize_case():
-    """sy1 exact FF at 3 s (a few seconds): all candidates, the within-limits flags, the full-model RMS."""
+def test_a_real_case_through_optimize_case(gate):
+    """sy1 exact FF at 3 s (a few seconds): all candidates, the within-limits flags, the full-model RMS; the optimum
+    against trapezoid_k4 (the best within the limits): measured 0.19 %, gated at 0.4 % beside the 10 % target."""
     from taperarm.transient.simulation import simulate
 
     task = next(t for t in report_optimal.tasks(CFG) if t["kind"] == "case" and t["case"] == "FF")
@@ -105,6 +106,7 @@ def test_a_real_case_through_optimize_case():
     assert by["trapezoid_k2"]["rms"] == pytest.approx(simulate("sy1", model="exact", case="FF", k=2).rms_residual,
                                                       rel=1e-9)
     assert by["optimal"]["rms"] < 0.1 * by["trapezoid_k4"]["rms"] and "signal" in by["optimal"]
+    gate("optimal / trapezoid_k4 RMS, exact FF 3 s", by["optimal"]["rms"] / by["trapezoid_k4"]["rms"], 0.004)
 
 
 def test_min_time_bound_and_limits_are_computed(monkeypatch):

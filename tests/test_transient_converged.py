@@ -19,6 +19,12 @@ from taperarm.transient.simulation import load_case, simulate, target_f1
 
 #: the accuracy the default scheme promises against the dt -> 0 limit: 1e-3 relative plus 1e-4 m/s^2
 RTOL, ATOL = 1e-3, 1e-4
+#: regression gates beside that promise, ~2x the worst of the 32 cells below (measured: error 4.0e-6 of the RMS and
+#: estimate 7.2e-5 of the RMS, both SR k = 4 at 3 s; error / estimate 0.30, FS k = 2).  Measure:
+#: ``pytest tests/test_transient_converged.py -rP | grep "gate "``.  (The +-1e-12 s shift test is not gated: what it
+#: moves is round-off, 1e-12 typically and 9.6e-11 at worst, and a scheme that does not land on the switching
+#: instants moves the RMS by ~dt, far above its 1e-9.)
+ERROR_GATE, ESTIMATE_GATE, SHARPNESS_GATE = 8e-6, 1.5e-4, 0.6
 
 #: Table 5.10 (tm = 3 s) and Table 5.11 (FR, tm = 2 s), both models
 CELLS = [(m, c, k, 3.0) for m in ("stepped", "exact") for c in ("FF", "FS", "FR", "SR") for k in (1, 2, 3, 4)] + \
@@ -31,7 +37,7 @@ def arms():
 
 
 @pytest.mark.parametrize("model,case,k,tm", CELLS)
-def test_default_is_the_time_converged_answer(arms, model, case, k, tm):
+def test_default_is_the_time_converged_answer(arms, gate, model, case, k, tm):
     """Within 1e-3 relative + 1e-4 m/s^2 of the limit; the reported estimate bounds the true error and is
     itself within that tolerance; shifting every switching time by +-1e-12 s moves the RMS by < 1e-9."""
     arm = arms[model]
@@ -43,6 +49,9 @@ def test_default_is_the_time_converged_answer(arms, model, case, k, tm):
     assert error <= RTOL * ref.rms_residual + ATOL
     assert error <= r.time_error_estimate
     assert r.time_error_estimate <= RTOL * r.rms_residual + ATOL
+    gate("error / RMS", error / ref.rms_residual, ERROR_GATE)
+    gate("estimate / RMS", r.time_error_estimate / r.rms_residual, ESTIMATE_GATE)
+    gate("error / estimate", error / r.time_error_estimate, SHARPNESS_GATE)
     for shift in (1e-12, -1e-12):  # moves tacc, tacc + tcon and tm together
         q = simulate("sy1", arm=arm, case=case, k=k,
                      profile=TrapezoidalProfile(profile.tacc + shift, profile.tcon, profile.tdec))

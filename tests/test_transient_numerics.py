@@ -4,6 +4,7 @@ import pytest
 
 from taperarm.transient.motions import rigid_motion
 from taperarm.transient.loads import inertia_loads, inertia_loads_direct, rigid_nodal_accelerations
+from taperarm.core.jit import compiler
 from taperarm.model.arm import build_model
 from taperarm.transient.newmark import NewmarkCoefficients
 from taperarm.transient.newmark_fast import backend_name, integrate_fast
@@ -89,6 +90,11 @@ def test_fast_path_matches_reference(model, case, k, thesis, scheme):
 
 
 def test_numpy_fallback_matches_compiled():
+    """With a C compiler the step loop is the compiled one (a failed build falls back to numpy with only a
+    warning: this catches it), and the numpy loop gives its answer.  Without one both calls would run numpy."""
+    if compiler() is None:
+        pytest.skip("no C compiler: nothing compiled to compare the numpy loop with")
+    assert backend_name() == "compiled"
     r = simulate("sy1", "stepped", "SR", 2, tm=2.0, tres=0.5, scheme="newmark")
     motion = r.motion
     f = inertia_loads(r.model, motion)
