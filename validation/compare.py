@@ -1,0 +1,203 @@
+"""taperarm against the Exudyn nonlinear reference (validation/exudyn_arm.py): measured, never tuned.
+
+    PYTHONPATH=runtime:. python -m validation.compare frequencies     # at-rest f1..f3 at F, S, R
+    PYTHONPATH=runtime:. python -m validation.compare convergence     # the reference's dt and element series
+    PYTHONPATH=runtime:. python -m validation.compare table           # Table 5.10 (sy1 exact, 32 cells)
+    PYTHONPATH=runtime:. python -m validation.compare scaling         # FF k = 2 with the move x 1, 1/2, 1/4, 1/8
+    PYTHONPATH=runtime:. python -m validation.compare all --json out.json
+
+The reference value of a cell is Richardson-extrapolated in the element count and the time step from three
+runs (both errors are measured O(h^2) and O(dt^2), README): A = (E, dt), B = (2E, dt), C = (E, dt/2),
+R = A + 4/3 (B - A) + 4/3 (C - A); its error estimate is the size of the two corrections' change one level
+finer where measured (README, ``convergence``).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from taperarm import load_system
+from taperarm.transient import simulate as ta_simulate
+from taperarm.transient.simulation import load_case
+
+from . import exudyn_arm as ea
+
+SYSTEM = "sy1"
+BASE_ELEMENTS = (32, 40)  #: Richardson base mesh (E); the finer is (64, 80)
+BASE_DT = 6.25e-4  #: Richardson base step (s); the finer is dt/2
+POSES = {"F": (0.0, 0.0), "S": (45.0, 90.0), "R": (90.0, 170.0)}
+
+
+def _log(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def extrapolated(run, elements=BASE_ELEMENTS, dt=BASE_DT) -> dict:
+    """Richardson in elements and dt of ``run(elements, dt) -> rms``."""
+    fine = tuple(2 * n for n in elements)
+    A = run(elements, dt)
+    B = run(fine, dt)
+    C = run(elements, dt / 2)
+    R = A + 4.0 / 3.0 * (B - A) + 4.0 / 3.0 * (C - A)
+    return {"rms": R, "A": A, "B_fine_mesh": B, "C_fine_dt": C,
+            "mesh_correction": -4.0 / 3.0 * (A - B), "dt_correction": -4.0 / 3.0 * (A - C)}
+
+
+def taperarm_cell(case: str, k: float, scale: float = 1.0, model: str = "exact"):
+    c = load_case(case)
+    move = tuple(scale * m for m in c.move_deg)
+    return ta_simulate(SYSTEM, model=model, case=case, k=k, move=move)
+
+
+def reference_cell(case: str, k: float, scale: float = 1.0, f1: float | None = None,
+                   elements=BASE_ELEMENTS, dt=BASE_DT) -> dict:
+    s = load_system(SYSTEM)
+    c = load_case(case)
+    move = tuple(scale * m for m in c.move)
+    if f1 is None:
+        f1 = ea.taperarm_target_f1(s, c.start, c.move)
+    t0 = time.perf_counter()
+    out = extrapolated(lambda ne, h: ea.simulate(s, c.start, move, tm=3.0, k=k, tres=5.0, f1=f1, elements=ne,
+                                                  dt=h).rms, elements, dt)
+    out["seconds"] = time.perf_counter() - t0
+    return out
+
+
+# ------------------------------------------------------------------------------------------------ studies
+def frequencies(elements_list=((16, 20), (32, 40), (64, 80), (128, 160))) -> dict:
+    from taperarm import build_model
+    from taperarm.modal import natural_modes
+    s = load_system(SYSTEM)
+    model = build_model(s, model="exact")
+    out = {}
+    for pose, deg in POSES.items():
+        rad = np.deg2rad(deg)
+        ta = natural_modes(model, *rad, n_modes=3).frequencies_hz
+        ex = {ne: ea.frequencies(ea.build(s, ne, rad), 3) for ne in elements_list}
+        a, b = ex[elements_list[-2]], ex[elements_list[-1]]
+        rich = b + (b - a) / 3.0
+        out[pose] = {"taperarm": list(map(float, ta)), "exudyn": {f"{n[0]},{n[1]}": list(map(float, f))
+                                                                 for n, f in ex.items()},
+                     "exudyn_extrapolated": list(map(float, rich)),
+                     "rel_diff_extrapolated": list(map(float, rich / ta - 1))}
+    return out
+
+
+def convergence(case="FF", k=2.0) -> dict:
+    """The reference's own series on one cell: dt at the base mesh, the element count at the base dt."""
+    s = load_system(SYSTEM)
+    c = load_case(case)
+    f1 = ea.taperarm_target_f1(s, c.start, c.move)
+    run = lambda ne, h: ea.simulate(s, c.start, c.move, tm=3.0, k=k, tres=5.0, f1=f1, elements=ne, dt=h)  # noqa: E731
+    dts = [2.5e-3, 1.25e-3, 6.25e-4, 3.125e-4]
+    meshes = [(8, 10), (16, 20), (32, 40), (64, 80), (128, 160)]
+    by_dt = {}
+    for h in dts:
+        r = run(BASE_ELEMENTS, h)
+        by_dt[h] = (r.rms, r.seconds)
+        _log(f"  {case} k={k:g} elements {BASE_ELEMENTS} dt {h:g}: {r.rms:.8g} ({r.seconds:.1f} s)")
+    by_mesh = {}
+    for ne in meshes:
+        r = run(ne, BASE_DT)
+        by_mesh[ne] = (r.rms, r.seconds)
+        _log(f"  {case} k={k:g} elements {ne} dt {BASE_DT:g}: {r.rms:.8g} ({r.seconds:.1f} s)")
+    # the extrapolation from the base level against one from a level finer in both
+    R0 = by_mesh[BASE_ELEMENTS][0] + 4 / 3 * (by_mesh[(64, 80)][0] - by_mesh[BASE_ELEMENTS][0]) \
+        + 4 / 3 * (by_dt[BASE_DT / 2][0] - by_dt[BASE_DT][0])
+    return {"case": case, "k": k, "by_dt": {str(h): v for h, v in by_dt.items()},
+            "by_mesh": {f"{n[0]},{n[1]}": v for n, v in by_mesh.items()}, "extrapolated": R0}
+
+
+def table(cases=("FF", "FS", "FR", "SR"), ks=(1, 2, 3, 4)) -> list[dict]:
+    rows = []
+    s = load_system(SYSTEM)
+    for case in cases:
+        c = load_case(case)
+        f1 = ea.taperarm_target_f1(s, c.start, c.move)
+        for k in ks:
+            ta = taperarm_cell(case, k)
+            st = taperarm_cell(case, k, model="stepped")  # Model-I, its own f1 (the thesis's cell)
+            ref = reference_cell(case, k, f1=f1)
+            rel = ta.rms_residual / ref["rms"] - 1
+            rows.append({"case": case, "k": k, "taperarm": ta.rms_residual, "exudyn": ref["rms"], "rel_diff": rel,
+                         "taperarm_stepped": st.rms_residual, "rel_diff_stepped": st.rms_residual / ref["rms"] - 1,
+                         **{f"exudyn_{key}": v for key, v in ref.items() if key != "rms"}})
+            _log(f"{case} k={k}: taperarm {ta.rms_residual:.6g}  exudyn {ref['rms']:.6g}  rel {rel:+.3e}  "
+                 f"(mesh corr {ref['mesh_correction'] / ref['rms']:+.1e}, dt corr {ref['dt_correction'] / ref['rms']:+.1e},"
+                 f" {ref['seconds']:.0f} s)")
+    return rows
+
+
+def scaling(case="FF", k=2.0, scales=(1.0, 0.5, 0.25, 0.125)) -> dict:
+    rows = []
+    s = load_system(SYSTEM)
+    c = load_case(case)
+    f1 = ea.taperarm_target_f1(s, c.start, c.move)
+    for a in scales:
+        ta = taperarm_cell(case, k, a)
+        ref = reference_cell(case, k, a, f1=f1)
+        rel = ta.rms_residual / ref["rms"] - 1
+        rows.append({"scale": a, "taperarm": ta.rms_residual, "exudyn": ref["rms"], "rel_diff": rel,
+                     "exudyn_A": ref["A"]})
+        _log(f"{case} k={k:g} x{a:g}: taperarm {ta.rms_residual:.6g} exudyn {ref['rms']:.6g} rel {rel:+.3e}")
+    a = np.array([r["scale"] for r in rows])
+    d = np.array([r["rel_diff"] for r in rows])
+    slope_all = float(np.polyfit(np.log(a), np.log(np.abs(d)), 1)[0])
+    slope3 = float(np.polyfit(np.log(a[:3]), np.log(np.abs(d[:3])), 1)[0])  # above the reference's floor
+    c2, c1, c0 = (float(x) for x in np.polyfit(a, d, 2))
+    return {"case": case, "k": k, "rows": rows, "slope": slope3, "slope_all": slope_all,
+            "fit": {"c2": c2, "c1": c1, "c0": c0}}
+
+
+def _print_table(rows):
+    print("| case | k | taperarm exact (m/s²) | Exudyn (m/s²) | rel. diff | taperarm stepped (m/s²) | rel. diff |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for r in rows:
+        print(f"| {r['case']} | {r['k']:g} | {r['taperarm']:.5f} | {r['exudyn']:.5f} | {100 * r['rel_diff']:+.3f} % | "
+              f"{r['taperarm_stepped']:.5f} | {100 * r['rel_diff_stepped']:+.3f} % |")
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m validation.compare")
+    p.add_argument("what", choices=["frequencies", "convergence", "table", "scaling", "all"])
+    p.add_argument("--json", help="write the results to this file")
+    p.add_argument("--cases", default="FF,FS,FR,SR")
+    p.add_argument("--ks", default="1,2,3,4")
+    a = p.parse_args(argv)
+    out = {}
+    if a.what in ("frequencies", "all"):
+        out["frequencies"] = fr = frequencies()
+        print("| pose | mode | taperarm (Hz) | Exudyn extrapolated (Hz) | rel. diff |")
+        print("|---|---:|---:|---:|---:|")
+        for pose, d in fr.items():
+            for i in range(3):
+                print(f"| {pose} | {i + 1} | {d['taperarm'][i]:.6f} | {d['exudyn_extrapolated'][i]:.6f} | "
+                      f"{d['rel_diff_extrapolated'][i]:+.2e} |")
+    if a.what in ("convergence", "all"):
+        out["convergence"] = [convergence("FF", 1.0), convergence("FF", 2.0)]
+        for cv in out["convergence"]:
+            print(f"{cv['case']} k={cv['k']:g}: by dt {cv['by_dt']}; by mesh {cv['by_mesh']}; "
+                  f"extrapolated {cv['extrapolated']:.8g}")
+    if a.what in ("table", "all"):
+        out["table"] = rows = table(a.cases.split(","), [float(x) for x in a.ks.split(",")])
+        _print_table(rows)
+    if a.what in ("scaling", "all"):
+        out["scaling"] = sc = scaling()
+        print("| move scale | taperarm | Exudyn | rel. diff |")
+        print("|---:|---:|---:|---:|")
+        for r in sc["rows"]:
+            print(f"| {r['scale']:g} | {r['taperarm']:.6f} | {r['exudyn']:.6f} | {100 * r['rel_diff']:+.4f} % |")
+        print(f"log-log slope of |rel. diff| against the move scale: {sc['slope']:.3f} (x1..x1/4), "
+              f"{sc['slope_all']:.3f} (all); rel. diff = {sc['fit']['c2']:+.4g} a^2 {sc['fit']['c1']:+.4g} a "
+              f"{sc['fit']['c0']:+.3g}")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(out, f, indent=1, default=float)
+
+
+if __name__ == "__main__":
+    main()
