@@ -116,7 +116,13 @@ def minimum_time(arm, start, move, rms_bound: float, limits: Limits, tm_high: fl
 
 
 def rigid_min_time(move: float, speed: float, accel: float) -> float:
-    """Shortest time a rigid joint needs for ``move`` rad under speed/acceleration limits (bang-coast-bang)."""
+    """Shortest time a rigid joint needs for ``move`` rad under speed/acceleration limits (bang-coast-bang).
+
+    >>> rigid_min_time(1.0, speed=2.0, accel=1.0)      # never reaches the speed: 2 sqrt(move/accel)
+    2.0
+    >>> rigid_min_time(4.0, speed=1.0, accel=1.0)      # 1 s up, 3 s at speed, 1 s down
+    5.0
+    """
     move = abs(move)
     if move == 0:
         return 0.0
@@ -124,5 +130,5 @@ def rigid_min_time(move: float, speed: float, accel: float) -> float:
         raise TaperarmError("a joint that must move has a zero speed or acceleration limit")
     t_acc = speed / accel
     if accel * t_acc**2 >= move:  # never reaches the speed limit
-        return 2 * np.sqrt(move / accel)
-    return 2 * t_acc + (move - accel * t_acc**2) / speed
+        return float(2 * np.sqrt(move / accel))
+    return float(2 * t_acc + (move - accel * t_acc**2) / speed)

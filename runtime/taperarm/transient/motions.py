@@ -271,7 +271,16 @@ def sampled_motion(t: ArrayLike, phi, omega, name: str = "profile") -> JointMoti
 # ------------------------------------------------------------------------------------------------ input shapers
 def shaper_impulses(kind: str, f_hz: float, zeta: float, v_tol: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
     """(amplitudes, times) of a ZV, ZVD or EI shaper designed at f (Hz) and damping ratio ζ
-    (Singer & Seering 1990; EI with the damped curve fit of Singhose et al. for V_tol)."""
+    (Singer & Seering 1990; EI with the damped curve fit of Singhose et al. for V_tol).
+
+    Undamped, the ZV shaper is two half impulses half a period apart:
+
+    >>> amps, times = shaper_impulses("zv", 2.0, 0.0)
+    >>> amps.tolist(), times.tolist()
+    ([0.5, 0.5], [0.0, 0.25])
+    >>> round(float(sum(shaper_impulses("zvd", 2.0, 0.05)[0])), 12)   # every shaper keeps the move's amplitude
+    1.0
+    """
     if not (np.isfinite(f_hz) and f_hz > 0):
         raise TaperarmError(f"shaper frequency must be > 0 Hz, got {f_hz!r}")
     if not (0 <= zeta < 1):

@@ -71,7 +71,14 @@ def half_period(f1: float) -> float:
 
 
 def deceleration_time_profile(tm: float, f1: float, k: float, triangular: bool = False) -> TrapezoidalProfile:
-    """The thesis rule: tdec = k T1h, tcon = T1h (0 if ``triangular``), tacc = tm - tcon - tdec."""
+    """The thesis rule: tdec = k T1h, tcon = T1h (0 if ``triangular``), tacc = tm - tcon - tdec.
+
+    T1h = 1/(2 f1) is half the first period (sy1 at the target pose R, f1 = 4.3461 Hz, Table 5.1):
+
+    >>> p = deceleration_time_profile(3.0, 4.3461, 2)
+    >>> round(p.tdec, 6), round(p.tcon, 6), round(p.tacc, 6)
+    (0.230091, 0.115046, 2.654863)
+    """
     check_positive("tm", tm)
     check_positive("k", k)
     t1h = half_period(f1)
