@@ -16,7 +16,7 @@ def test_reports_what_moved_and_ignores_wall_times(tmp_path, capsys):
     _write(a, "old.csv", "x\n1\n")
     diffs, only_a, only_b = compare_folders(a, b)
     t = next(d for d in diffs if d.name == "t.csv")
-    assert t.cells == 2 and t.differing == 1 and abs(t.worst - 1e-6) < 1e-9 and t.where == "row 2, column rms"
+    assert t.cells == 4 and t.differing == 1 and abs(t.worst - 1e-6) < 1e-9 and t.where == "row 2, column rms"  # 2 names, 2 rms
     assert next(d for d in diffs if d.name == "same.csv").differing == 0
     assert only_a == ["old.csv"] and only_b == []
     assert main([str(a), str(b)]) == 0

@@ -23,7 +23,7 @@ TIMING_WORDS = ("solve (s)", "search (s)", "time (s)")
 @dataclass(frozen=True)
 class FileDifference:
     name: str
-    cells: int  #: numeric cells compared
+    cells: int  #: cells compared (numbers by value, text by equality; timings left out)
     differing: int  #: of them, not bit-identical
     worst: float  #: largest relative difference
     where: str  #: "row i, column name" of the worst, or "" (also for a shape mismatch: "rows a vs b")
@@ -49,6 +49,7 @@ def compare_csv(a: Path, b: Path) -> FileDifference:
             try:
                 fu, fv = float(u), float(v)
             except ValueError:
+                cells += 1
                 if u != v:
                     differing += 1
                     worst, where = float("inf"), f"row {i}, column {name}: {u!r} vs {v!r}"
