@@ -47,6 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _numerical_errors() -> tuple:
     """Exceptions of the linear algebra that absurd inputs (E = 1e300, rho = 1e-300) end in."""
+    # imported here: keeps numpy and the model off the CLI start-up path (needed only after a failure)
     import numpy as np
 
     from taperarm.modal.banded_eig import EigenError
@@ -64,7 +65,7 @@ def _silence_stdout() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    import warnings
+    import warnings  # noqa: PLC0415 - start-up path: stdlib only when the CLI runs
 
     # overflow and the like are caught by the checks of non-finite results (taperarm.core.limits.check_finite)
     warnings.filterwarnings("ignore", category=RuntimeWarning, message="(overflow|invalid value|divide by zero)")

@@ -1,1 +1,2 @@
-"""Measured data: accelerometer records, modal identification from them, measured-against-simulated comparison and synthetic records.  Imports the layers up to :mod:`taperarm.transient`."""
+"""Measured data: accelerometer records, modal identification from them, measured-against-simulated comparison and
+synthetic records.  Imports the layers up to :mod:`taperarm.transient`."""

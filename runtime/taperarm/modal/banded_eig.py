@@ -31,7 +31,7 @@ _c_dbl_p = ctypes.POINTER(ctypes.c_double)
 
 
 def _load_dsbgvx():
-    try:
+    try:  # LAPACK's dsbgvx through scipy's capsule, when this scipy build exposes it
         from scipy.linalg import cython_lapack
 
         capsule = cython_lapack.__pyx_capi__["dsbgvx"]

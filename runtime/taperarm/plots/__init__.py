@@ -1,1 +1,2 @@
-"""Figures (matplotlib, imported on first use): the common figure helpers, signal and spectrum plots, mode shapes and frequency maps."""
+"""Figures (matplotlib, imported on first use): the common figure helpers, signal and spectrum plots, mode shapes
+and frequency maps."""

@@ -9,6 +9,7 @@ from taperarm.measured.identify import welch_spectrum
 
 def pyplot():
     """matplotlib.pyplot on the Agg backend (no display needed)."""
+    # imported on first use: keeps matplotlib off the start-up path of every command that draws nothing
     import matplotlib
 
     matplotlib.use("Agg")
@@ -24,7 +25,7 @@ def save_figure(fig, path, dpi: int = 100, rect=None) -> None:
     suffix = str(path).rsplit(".", 1)[-1].lower() if "." in str(path) else "png"
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format=suffix if suffix in ("png", "pdf", "svg") else "png", dpi=dpi)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # already loaded by pyplot(); the name only
 
     plt.close(fig)
 

@@ -4,7 +4,7 @@ Sections (settings in ``reproduce.toml``): Tables 5.1-5.3 and the f1 map (:mod:`
 thesis errata and their effect (:mod:`taperarm.study.report.errata`), model updating on Exp-1 and Exp-3
 (:mod:`taperarm.study.report.calibration`), Tables 5.10, 5.11, 5.13 with RMS-against-k and signal figures
 (:mod:`taperarm.study.report.transient`, using the calibrated systems), and the optimal profiles against the
-trapezoids and shapers (:mod:`taperarm.study.report.optimal`, when :mod:`taperarm.optimal.problem` is available).
+trapezoids and shapers (:mod:`taperarm.study.report.optimal`).
 
 The sections' computations run on a local process pool (``workers``); the optimal-profile cases, the long
 ones, start first on a pool of their own (the minimum-time search, the headline item, at its head).  There is no
@@ -24,6 +24,7 @@ import time
 import tomllib
 from pathlib import Path
 
+import taperarm
 from taperarm.core.data import read_toml
 from taperarm.core.errors import TaperarmError
 from taperarm.core.pools import executor, stop, task_pool, worker_count
@@ -33,6 +34,7 @@ import taperarm.study.report.calibration as report_calibration
 import taperarm.study.report.errata as report_errata
 import taperarm.study.report.loop as report_loop
 import taperarm.study.report.modal as report_modal
+import taperarm.study.report.optimal as report_optimal
 import taperarm.study.report.transient as report_transient
 
 
@@ -117,17 +119,14 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
     report_target(out, failed=True)  # both possible places, before any work
     workers = worker_count(workers)
     t0 = time.perf_counter()
-    opt_mod = None
-    if optimal and "optimal" in cfg:
-        import taperarm.study.report.optimal as opt_mod
-    opt_tasks = opt_mod.tasks(cfg["optimal"]) if opt_mod else []
+    opt_tasks = report_optimal.tasks(cfg["optimal"]) if optimal and "optimal" in cfg else []
     opt_pool = task_pool(workers) if opt_tasks else None
     pool = executor(workers)
     timings: dict = {}
     failed: list[str] = []
     interrupted = False
     try:
-        opt_async = [(t, opt_pool.apply_async(opt_mod.compute_case, (t,))) if opt_pool else (t, None)
+        opt_async = [(t, opt_pool.apply_async(report_optimal.compute_case, (t,))) if opt_pool else (t, None)
                      for t in opt_tasks]
         futures, started = {}, {}
 
@@ -171,9 +170,9 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
                         pending["transient"] = futures["transient"]
             opt_results = []
             for task, handle in opt_async:
-                outcome = _optimal_outcome(task, handle, opt_mod)
+                outcome = _optimal_outcome(task, handle)
                 opt_results.append(outcome)
-                label = opt_mod.task_label(task)
+                label = report_optimal.task_label(task)
                 if isinstance(outcome, BaseException):
                     failed.append(f"optimal {label}: {_message(outcome)}")
                 bar.advance(f"optimal {label} {'FAILED' if isinstance(outcome, BaseException) else 'done'}")
@@ -196,13 +195,12 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
                     report.text(f"**FAILED**: `{_message(results[name])}`")
                 else:
                     render(report, results[name])
-            if opt_mod is not None:
-                opt_mod.render(report, cfg["optimal"], opt_results)
+            if optimal and "optimal" in cfg:
+                report_optimal.render(report, cfg["optimal"], opt_results)
             else:
                 report.heading("Optimal motion profiles")
-                why = ("`taperarm.optimal.problem` is not installed in this tree." if optimal and "optimal" in cfg
-                       else "left out by --no-optimal." if not optimal else "not in the settings.")
-                report.text("Not in this report: " + why)
+                report.text("Not in this report: " + ("left out by --no-optimal." if not optimal
+                                                      else "not in the settings."))
             timings["render"] = time.perf_counter() - t_render
             seconds = time.perf_counter() - t0
             report.text(_timings(timings, seconds, workers))
@@ -223,26 +221,22 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
             "failed": failed}
 
 
-def _optimal_outcome(task, handle, opt_mod):
+def _optimal_outcome(task, handle):
     """The case's result, or the exception it raised (reported as FAILED, never hidden)."""
     try:
         if handle is None:
-            return opt_mod.compute_case(task)
+            return report_optimal.compute_case(task)
         return handle.get()
     except Exception as exc:  # noqa: BLE001 - the report states the failure
         return exc
 
 
 def _version() -> str:
-    from taperarm import __version__
-
-    return __version__
+    return taperarm.__version__
 
 
 def _preamble() -> str:
-    from taperarm import __version__
-
-    return (f"Generated by `taperarm reproduce` (taperarm {__version__}); every number below is computed by this "
+    return (f"Generated by `taperarm reproduce` (taperarm {taperarm.__version__}); every number below is computed by this "
             "run, except the columns marked *published* / *thesis*, which are the thesis's printed values "
             "(`runtime/taperarm/data/thesis_tables.toml`).  Settings: `runtime/taperarm/data/reproduce.toml`.")
 

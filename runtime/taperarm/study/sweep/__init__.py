@@ -1,1 +1,2 @@
-"""Parameter sweeps: the grid, one row's evaluation, the chunked (local or Dask) run, the result store and the sweep plots."""
+"""Parameter sweeps: the grid, one row's evaluation, the chunked (local or Dask) run, the result store and the
+sweep plots."""

@@ -9,10 +9,12 @@ import math
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_finite, check_time_step, check_transient_size
+from taperarm.modal.analysis import first_natural_frequency
 from taperarm.model.arm import build_model
 from taperarm.model.system import load_system
 from taperarm.model.system_edit import with_parameters
 from taperarm.model.poses import load_case
+from taperarm.transient.simulation import simulate
 
 
 _MODEL_CACHE_SIZE = 8
@@ -79,13 +81,9 @@ def evaluate_row(settings: dict, row: dict, design_names) -> dict:
         out.update(rms_residual=nan, time_error_estimate=nan, peak_speed_2=nan, peak_speed_3=nan)
     try:
         arm = _model(json.dumps(settings, sort_keys=True), json.dumps(design, sort_keys=True))
-        from taperarm.modal.analysis import first_natural_frequency
-
         f1 = first_natural_frequency(arm, math.radians(target[0]), math.radians(target[1]))
         out.update(f1_target_hz=f1, mass_kg=arm_mass(arm))
         if rms:
-            from taperarm.transient.simulation import simulate
-
             move = [target[0] - start[0], target[1] - start[1]]
             check_transient_size(row["tm"], settings["tres"], arm.system.dt, arm.n_dofs)
             r = simulate(arm.system, settings["model"], None, row["k"], settings["thesis"], row["tm"],

@@ -62,7 +62,7 @@ def connect(scheduler: str):
     """A dask.distributed Client for ``tcp://host:port`` (validated first; one-line errors)."""
     if not _ADDRESS.match(scheduler):
         raise TaperarmError(f"scheduler must be tcp://HOST:PORT (or tls://, ucx://), got {scheduler!r}")
-    try:
+    try:  # the optional extra taperarm[sweep], imported only for --scheduler
         from distributed import Client
     except ImportError:
         raise TaperarmError("--scheduler needs dask.distributed: pip install 'taperarm[sweep]'") from None
@@ -73,7 +73,7 @@ def connect(scheduler: str):
 
 
 def _dask(grid: Grid, chunks, client):
-    from distributed import as_completed
+    from distributed import as_completed  # the optional extra, present once connect() succeeded
 
     futures = [client.submit(evaluate_rows, grid.settings(), c, grid.design_names, pure=False) for c in chunks]
     for fut in as_completed(futures):

@@ -23,6 +23,7 @@ import os
 from pathlib import Path
 import hashlib
 
+import taperarm
 from taperarm.core.errors import TaperarmError
 from taperarm.core.files import atomic_path, write_text_atomic
 from taperarm.model.system_edit import system_to_dict
@@ -59,7 +60,7 @@ def read_results(path) -> list[dict]:
     if not path.is_file():
         raise TaperarmError(f"results file not found: {path}")
     if path.suffix == ".parquet":
-        try:
+        try:  # the optional extra taperarm[sweep]
             import pyarrow.parquet as pq
         except ImportError:
             raise TaperarmError("reading .parquet needs pyarrow: pip install 'taperarm[sweep]'") from None
@@ -122,16 +123,15 @@ class ResultStore:
         if self.out.suffix not in FORMATS:
             raise TaperarmError(f"results file must end in .csv or .parquet, got {str(out)!r}")
         if self.out.suffix == ".parquet":
-            try:
+            try:  # the optional extra taperarm[sweep]: refuse before any row is computed
                 import pyarrow  # noqa: F401
             except ImportError:
                 raise TaperarmError("writing .parquet needs pyarrow: pip install 'taperarm[sweep]' (or use .csv)") \
                     from None
         self.columns = grid.columns()
         self.meta_path = self.out.with_name(self.out.name + ".sweep.json")
-        from taperarm import __version__
-
-        meta = {"grid_sha256": grid.digest(), "system_sha256": system_digest(system), "taperarm": __version__,
+        meta = {"grid_sha256": grid.digest(), "system_sha256": system_digest(system),
+                "taperarm": taperarm.__version__,
                 "grid": grid.source, "system": system.source, "rows": len(grid), "columns": self.columns}
         if self.meta_path.exists():
             try:
@@ -143,7 +143,7 @@ class ResultStore:
                               ("system_sha256", f"another content of the system {old.get('system') or grid.system} "
                                                 "(the system file changed since)"),
                               ("taperarm", f"taperarm {old.get('taperarm') or 'of an earlier version'}, this is "
-                                           f"{__version__}")):
+                                           f"{taperarm.__version__}")):
                 if old.get(key) != meta[key]:
                     raise TaperarmError(f"{self.out} holds the results of {what}: its rows would not be this "
                                         "run's; remove it or choose another --out")
@@ -167,7 +167,7 @@ class ResultStore:
         """All rows are in: for Parquet, write the file (rows in grid order) and drop the journal."""
         if self.out.suffix != ".parquet" or self._appender is None:
             return
-        import pyarrow as pa
+        import pyarrow as pa  # the optional extra, checked in __init__
         import pyarrow.parquet as pq
 
         rows = sorted(read_csv_rows(self.journal), key=lambda r: int(r["row"]))
