@@ -17,7 +17,8 @@ from taperarm.transient.motion_file import read_profile
 from taperarm.transient.profiles import explicit_profile
 from taperarm.transient.simulation import simulate, simulate_motion
 
-from ._common import CASES_TEXT, add_transient_arguments, model_of, output_path, plot_path, scheme_options, terminal_progress
+from ._common import (CASES_TEXT, add_transient_arguments, model_of, output_path, plot_path, scheme_options,
+                      terminal_progress)
 
 NAME = "simulate"
 HELP = "simulate a trapezoidal move (or replay a saved profile) and report the residual vibration"
