@@ -91,7 +91,7 @@ case = ["FF"]
 k = [1, 2]
 EOF
     run sweep sweep grid.toml --workers 2 --out "rows.$3" --quiet
-    "$python" -c 'import sys; from taperarm.sweep_store import read_results as r; rows = r(sys.argv[1]); sys.exit(not (len(rows) == 2 and all(x["status"] == "ok" for x in rows)))' \
+    "$python" -c 'import sys; from taperarm.study.sweep.store import read_results as r; rows = r(sys.argv[1]); sys.exit(not (len(rows) == 2 and all(x["status"] == "ok" for x in rows)))' \
         "rows.$3" || fail "$name: sweep: rows.$3 does not hold 2 ok rows"
 
     # Without a compiler: the in-process fallback says so, compiles nothing and gives the same numbers.
