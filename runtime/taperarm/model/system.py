@@ -8,7 +8,7 @@ the point masses and rotary inertias at the elbow (motor 2) and at the tip (payl
 distance from the tip, Rayleigh damping and the Newmark parameters (thesis §2.9).  Every value is SI; angles
 never appear in a system file.
 
-Packaged systems (``runtime/taperarm/systems/*.toml``): ``sy1`` (tapered, Table 4.1 with the appendix
+Packaged systems (``runtime/taperarm/data/systems/*.toml``): ``sy1`` (tapered, Table 4.1 with the appendix
 A1/A2 values), ``sy2`` (equivalent uniform, Table 4.2), ``sy3`` (Table 4.3, nominal lengths, no payload).
 
 ``load_system("sy1")`` or ``load_system("path/to/arm.toml")``; every bad value raises
