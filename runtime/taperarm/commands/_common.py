@@ -47,6 +47,24 @@ def model_of(args):
                        elements=getattr(args, "elements", None))
 
 
+STIFFENING_HELP = ("add the geometric (centrifugal) stiffening of the axial forces the rigid motion induces "
+                   "(not in the thesis formulation; off by default)")
+
+
+def add_stiffening_argument(p, help: str = STIFFENING_HELP) -> None:
+    """--stiffening (read by :func:`stiffening_of`)."""
+    p.add_argument("--stiffening", action="store_true", help=help)
+
+
+def stiffening_of(args, implied: bool = False) -> bool:
+    """The --stiffening option (or ``implied`` by another option), refused with --thesis: the thesis
+    formulation has no geometric stiffening."""
+    on = bool(getattr(args, "stiffening", False)) or implied
+    if on and getattr(args, "thesis", False):
+        raise TaperarmError("--stiffening is not part of the thesis formulation; it cannot be combined with --thesis")
+    return on
+
+
 def add_transient_arguments(p) -> None:
     """The model options and those of a transient run (simulate, table, compare; read by :func:`scheme_options`)."""
     add_model_arguments(p)
@@ -59,13 +77,17 @@ def add_transient_arguments(p) -> None:
                         "(the thesis's fixed-step scheme; always with --thesis)")
     p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
                    help="sampling rate of the residual window (converged scheme; default 1/dt of the system)")
+    add_stiffening_argument(p, STIFFENING_HELP + "; needs --backend reference")
 
 
 def scheme_options(args) -> dict:
     """The time-scheme keywords of :func:`taperarm.transient.simulation.simulate` from the parsed options."""
     if args.sample_rate is not None and (args.thesis or args.scheme == "newmark"):
         raise TaperarmError("--sample-rate belongs to the converged scheme (the newmark scheme samples every dt)")
-    return {"scheme": "newmark" if args.thesis else args.scheme, "sample_rate": args.sample_rate}
+    out = {"scheme": "newmark" if args.thesis else args.scheme, "sample_rate": args.sample_rate}
+    if stiffening_of(args):
+        out["stiffening"] = True
+    return out
 
 
 def terminal_progress(total: int, label: str) -> Progress:

@@ -3,11 +3,14 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
+
+from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_finite
 from taperarm.modal.analysis import natural_modes
 from taperarm.model.poses import parse_pose_deg, pose_rad
 
-from ._common import add_model_arguments, model_of, plot_path
+from ._common import add_model_arguments, add_stiffening_argument, model_of, plot_path, stiffening_of
 
 NAME = "modal"
 HELP = "natural frequencies and mode shapes at a pose"
@@ -19,13 +22,41 @@ def add_arguments(p):
     p.add_argument("--modes", type=int, default=5, help="number of modes (default 5)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", default=None, metavar="FILE.png", help="write a mode-shape plot")
+    p.add_argument("--speed", default=None, metavar="W2,W3",
+                   help="constant joint speeds in deg/s (w3 of the elbow, relative): the instantaneous frequencies "
+                        "of the arm spinning through the pose, with the centrifugal stiffening (implies "
+                        "--stiffening)")
+    add_stiffening_argument(p)
+
+
+def parse_speeds_deg(text: str | None) -> tuple[float, float]:
+    """'w2,w3' (deg/s) -> (w2, w3) in deg/s; None -> (0, 0)."""
+    if text is None:
+        return 0.0, 0.0
+    parts = text.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        w2, w3 = (float(x) for x in parts)
+    except ValueError:
+        raise TaperarmError(f"--speed must be two joint speeds 'w2,w3' in deg/s, got {text!r}") from None
+    if not (np.isfinite(w2) and np.isfinite(w3)):
+        raise TaperarmError(f"--speed must be finite, got {text!r}")
+    return w2, w3
 
 
 def run(args) -> int:
     pose_deg = parse_pose_deg(args.pose)
+    speeds_deg = parse_speeds_deg(args.speed)
+    stiffening = stiffening_of(args, implied=args.speed is not None)
+    spinning = any(w != 0.0 for w in speeds_deg)
+    if spinning and args.plot is not None:
+        raise TaperarmError("--plot draws the modes at rest; it cannot be combined with --speed")
     plot = plot_path(args.plot, args)
     model = model_of(args)
-    result = natural_modes(model, *pose_rad(pose_deg), n_modes=args.modes, shapes=plot is not None)
+    speeds = tuple(float(np.deg2rad(w)) for w in speeds_deg) if spinning else None
+    result = natural_modes(model, *pose_rad(pose_deg), n_modes=args.modes, shapes=plot is not None, speeds=speeds,
+                           stiffening=stiffening)
     if plot is not None:
         # imported here: keeps matplotlib off the CLI start-up path
         from taperarm.plots.modal import plot_mode_shapes
@@ -36,9 +67,12 @@ def run(args) -> int:
     if args.json:
         print(json.dumps({"system": model.system.name, "model": model.model, "thesis": model.thesis,
                           "pose_deg": list(pose_deg), "elements": [model.layout.ne2, model.layout.ne3],
+                          "speeds_deg_s": list(speeds_deg), "stiffening": stiffening,
                           "frequencies_hz": freqs}))
     else:
-        print(f"{model.describe()} at theta2 = {pose_deg[0]:g} deg, theta3 = {pose_deg[1]:g} deg")
+        spin = (f", spinning at w2 = {speeds_deg[0]:g}, w3 = {speeds_deg[1]:g} deg/s" if spinning else "")
+        extra = " (with the centrifugal stiffening)" if stiffening and spinning else ""
+        print(f"{model.describe()} at theta2 = {pose_deg[0]:g} deg, theta3 = {pose_deg[1]:g} deg{spin}{extra}")
         for k, f in enumerate(freqs, start=1):
             print(f"  f{k} = {f:.6f} Hz")
     return 0

@@ -2,6 +2,9 @@
 
 Only the modes asked for are computed, on the banded M and K (:mod:`taperarm.modal.banded_eig`).  Angles in
 radians; frequencies in Hz.
+
+:func:`rotating_modes` (``natural_modes(..., speeds=(w2, w3))``): the instantaneous frequencies of the arm
+spinning at constant joint speeds, with the centrifugal stiffening of :mod:`taperarm.model.geometric`.
 """
 from __future__ import annotations
 
@@ -13,7 +16,8 @@ import scipy.linalg
 
 from taperarm.core.errors import TaperarmError
 from taperarm.model.arm import ArmModel
-from taperarm.model.axes import link_axes_to_global
+from taperarm.model.axes import link_axes_matrix, link_axes_to_global
+from taperarm.model.geometric import geometric_stiffness
 from .banded_eig import banded_generalized_eigh
 
 if TYPE_CHECKING:
@@ -47,17 +51,88 @@ def _to_hz(eigenvalues: np.ndarray) -> np.ndarray:
 
 
 def natural_modes(model: ArmModel, theta2: float, theta3: float, n_modes: int = 5, shapes: bool = True,
-                  method: str = "auto", start: np.ndarray | None = None) -> ModalResult:
+                  method: str = "auto", start: np.ndarray | None = None, speeds: tuple[float, float] | None = None,
+                  stiffening: bool = False) -> ModalResult:
     """The ``n_modes`` lowest natural frequencies (and M-orthonormal mode shapes) at pose (theta2, theta3).
 
-    ``start`` optionally seeds the iterative solver with modes of a nearby pose (same model).
+    ``start`` optionally seeds the iterative solver with modes of a nearby pose (same model).  ``speeds`` =
+    (w2, w3), constant joint speeds (rad/s; w3 relative): the frequencies of the spinning arm,
+    :func:`rotating_modes` (no shapes), with the geometric stiffening when ``stiffening``.  At rest (no
+    speeds, or both zero) the axial forces are zero and ``stiffening`` changes nothing.
     """
     n_modes = _check_count(model, n_modes)
+    if speeds is not None and any(float(w) != 0.0 for w in _speeds(speeds)):
+        if shapes and method != "auto":
+            raise TaperarmError("the modes of the spinning arm come from the dense quadratic eigenproblem: "
+                                "no method choice")
+        return rotating_modes(model, theta2, theta3, speeds, n_modes, stiffening=stiffening)
     Mb, Kb = model.banded_mk(theta2, theta3)
     if start is None and method == "auto":
         start = reference_start(model, theta2, theta3, n_modes)
     w, X = banded_generalized_eigh(Kb, Mb, n_modes, vectors=shapes, method=method, start=start)
     return ModalResult(float(theta2), float(theta3), _to_hz(w), X)
+
+
+def _speeds(speeds) -> tuple[float, float]:
+    try:
+        w2, w3 = (float(w) for w in speeds)
+    except (TypeError, ValueError):
+        raise TaperarmError(f"speeds must be two joint speeds (w2, w3) in rad/s, got {speeds!r}") from None
+    if not (np.isfinite(w2) and np.isfinite(w3)):
+        raise TaperarmError(f"joint speeds must be finite (rad/s), got {speeds!r}")
+    return w2, w3
+
+
+def rotating_modes(model: ArmModel, theta2: float, theta3: float, speeds: tuple[float, float], n_modes: int = 5,
+                   stiffening: bool = True) -> ModalResult:
+    """The lowest ``n_modes`` instantaneous natural frequencies (Hz) of the arm spinning at the constant
+    joint speeds ``speeds`` = (w2, w3) (rad/s; w3 of the elbow, relative to link 1) through the pose
+    (theta2, theta3): no joint accelerations.
+
+    The equations are the thesis's (M(θ) ü + K(θ) u = 0 in global axes, undamped) written exactly in the links'
+    own axes (:mod:`taperarm.model.link_axes`), with Ω = ω2 J1 + ω3 J2 (ω3 = w2 + w3, link 2's absolute rate)::
+
+        M_h q̈ + 2 M_h Ω q̇ + (K_h + K_G + M_h Ω²) q = 0,           Ω² = -(ω2² E1 + ω3² E2),
+
+    i.e. the spin softening M_h Ω² and the Coriolis (gyroscopic) term 2 M_h Ω that the thesis's model already
+    has, plus (``stiffening``) the geometric stiffness K_G of the centrifugal axial forces
+    (:mod:`taperarm.model.geometric`, with zero accelerations).  For w3 != 0 the pose turns in time (M_h and
+    K_h depend on θ3): these are the frequencies of the equations frozen at this pose.  Solved in the inverse
+    form (the eigenvalues 1/λ of the first-order system, largest first, so the lowest modes keep their
+    accuracy; dense, O(n³)); λ = ±iω.  A real λ among the lowest modes (a speed beyond the divergence of the
+    spin-softened arm) is an error.  ``stiffening=False`` is the thesis formulation: the softening only.
+    """
+    n_modes = _check_count(model, n_modes)
+    w2, w3 = _speeds(speeds)
+    o2, o3 = w2, w2 + w3
+    M = model.mass(theta2, theta3)
+    K = model.stiffness(theta2, theta3)
+    if stiffening:
+        K = K + geometric_stiffness(model, theta2, theta3, o2, 0.0, o3, 0.0)
+    P = link_axes_matrix(model.layout, *model.link_angles(theta2, theta3))
+    Mh, Kh = P @ M @ P.T, P @ K @ P.T
+    n = model.n_dofs
+    Omega = np.zeros((n, n))
+    for (u, v), rate in [(pair, o2) for pair in model.layout.node_pairs()[0]] + \
+                        [(pair, o3) for pair in model.layout.node_pairs()[1]]:
+        Omega[u, v], Omega[v, u] = -rate, rate
+    G = 2.0 * Mh @ Omega
+    Keff = Kh + Mh @ (Omega @ Omega)
+    lu = scipy.linalg.lu_factor(Keff)
+    C = np.zeros((2 * n, 2 * n))  # z = (q, λ q): C z = z / λ
+    C[:n, :n] = -scipy.linalg.lu_solve(lu, G)
+    C[:n, n:] = -scipy.linalg.lu_solve(lu, Mh)
+    C[n:, :n] = np.eye(n)
+    mu = scipy.linalg.eigvals(C)
+    mu = mu[np.argsort(-np.abs(mu))][:2 * n_modes]  # the lowest |λ| (conjugate pairs)
+    lam = 1.0 / mu
+    lowest = lam[np.argsort(np.abs(lam))]
+    real = np.abs(lowest.real) > 1e-6 * np.abs(lowest)
+    if np.any(real):
+        raise TaperarmError(f"the arm spinning at {w2:g}, {w3:g} rad/s is unstable at this pose (a real "
+                            f"eigenvalue {lowest[real][0].real:.4g} 1/s among the lowest modes)")
+    omega = np.sort(np.abs(lowest.imag[lowest.imag > 0]))[:n_modes]
+    return ModalResult(float(theta2), float(theta3), omega / (2.0 * np.pi), None)
 
 
 def link_axes_rotation(model: ArmModel, X: np.ndarray, theta2: float, theta3: float) -> np.ndarray:

@@ -209,6 +209,15 @@ class ArmModel:
         Cb = self.system.rayleigh_alpha * Mb + self.system.rayleigh_beta * Kb
         return tuple(self._form(a, form) for a in (Mb, Kb, Cb))
 
+    def assemble(self, local: np.ndarray, theta2: float, theta3: float, form: str = "dense") -> Matrix:
+        """The global matrix of element matrices ``local`` (n_elements, 6, 6) given in element axes, rotated and
+        scattered at the pose exactly as K is (no joint springs or point masses): e.g. the geometric stiffness
+        of :mod:`taperarm.model.geometric`."""
+        local = np.asarray(local, dtype=float)
+        if local.shape != self.k_local.shape:
+            raise TaperarmError(f"element matrices must be of shape {self.k_local.shape}, got {local.shape}")
+        return self._form(self._assembler.banded(local, self._angles(theta2, theta3)), form)
+
     def banded_mk(self, theta2: float, theta3: float) -> tuple[np.ndarray, np.ndarray]:
         """(M, K) in upper banded storage — the fast path of modal analysis."""
         angles = self._angles(theta2, theta3)

@@ -10,6 +10,9 @@ Local DOF order (u1, v1, th1, u2, v2, th2); x from node 1 (x = 0) to node 2 (x =
 * :func:`mass` — consistent mass with linear axial and cubic Hermite shape functions (Eq. 3.35; the
   printed Eqs. 3.32 and 3.47 have errata, see generated/errata.md).
 * :func:`inertia_load` — consistent nodal vector of a distributed load rho A(x) (a0 + a1 x/L).
+* :func:`geometric_stiffness` — consistent geometric stiffness K_G = ∫ N(x) φᵢ′ φⱼ′ dx of an axial force
+  N = n0 + n1 s + n2 s² + n3 s³ (s = x/L, tension positive) over the Hermite functions of the mass
+  (``derive/geometric_stiffness.py``; the taper does not enter, the axial rows and columns are zero).
 * :func:`rotation_components` / :func:`to_global` — Eqs. 2.12-2.14 through the trigonometric
   structure Tᵀ(θ) k T(θ) = k0 + kc cos θ + ks sin θ + kc2 cos 2θ + ks2 sin 2θ.
 
@@ -98,6 +101,21 @@ def inertia_load(rho: ArrayLike, A1: ArrayLike, L: ArrayLike, alpha: ArrayLike, 
     shape, cols = _validated((a0.shape[:-1], a1.shape[:-1]), rho=rho, A1=A1, L=L, alpha=alpha)
     vecs = tuple(np.broadcast_to(a, (*shape, 2)).reshape(-1, 2) for a in (a0, a1))
     return _evaluate("inertia_load", shape, cols, 6, 1, vecs)[..., 0]
+
+
+def geometric_stiffness(L: ArrayLike, n: ArrayLike) -> np.ndarray:
+    """Consistent 6x6 local geometric stiffness of an element of length L under the axial force
+    N(s) = n[..., 0] + n[..., 1] s + n[..., 2] s² + n[..., 3] s³ (s = x/L; N, tension positive, stiffens).
+
+    ``n`` has a last dimension of 4 (any sign); the result is (*batch, 6, 6)."""
+    n = np.asarray(n, dtype=float)
+    if n.shape[-1:] != (4,):
+        raise ValueError(f"n must have a last dimension of 4 (n0..n3), got shape {n.shape}")
+    if not np.all(np.isfinite(n)):
+        raise ValueError(f"n must be finite, got {n.reshape(-1, 4)[~np.all(np.isfinite(n.reshape(-1, 4)), axis=1)][0].tolist()}")
+    shape, (length,) = _validated((n.shape[:-1],), L=L)
+    coeffs = np.broadcast_to(n, (*shape, 4)).reshape(-1, 4)
+    return _evaluate("geometric_stiffness", shape, [length, *coeffs.T], 6, 6)
 
 
 def rotation_components(k: ArrayLike, nodes: tuple[int, ...] = (1, 2)) -> tuple[np.ndarray, ...]:

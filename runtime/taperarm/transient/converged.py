@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from taperarm.model.axes import global_to_link_axes, link_axes_to_global
-from . import newmark_fast
+from . import newmark_fast, stiffening as geometric
 from .kinematics import RigidMotion
 from .loads import link_axes_inertia_loads
 from .motions import JointMotion, rigid_motion_from
@@ -89,12 +89,16 @@ def _groups(lengths: np.ndarray, steps: np.ndarray) -> list[tuple[int, int]]:
 
 
 def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
-                     backend: str = "fast", refine: int = 1) -> MotionPhase:
+                     backend: str = "fast", refine: int = 1, stiffening: bool = False) -> MotionPhase:
     """Integrate the motion phase with steps of at most ``h / refine`` landing on every breakpoint of
     ``motion`` (:func:`step_counts`; see the module docstring), from rest with the consistent initial
     acceleration ``M^-1 f(0)``.  Consecutive pieces of equal step run in one step loop, the acceleration
     jumping at their breakpoints (``M^-1 (f+ - f-)``, solved for all of them at once).
-    ``backend="reference"`` steps with the dense oracle of :mod:`taperarm.transient.newmark` instead."""
+    ``backend="reference"`` steps with the dense oracle of :mod:`taperarm.transient.newmark` instead;
+    ``stiffening`` (reference only) adds the geometric stiffness of the rigid motion at every step time
+    (:mod:`taperarm.transient.stiffening`), its jump at the switching instants included."""
+    if stiffening and backend != "reference":
+        raise ValueError("the geometric stiffening needs the reference backend")
 
     n = model.n_dofs
     dofs = np.asarray(dofs, int)
@@ -107,6 +111,7 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     ts, rigids, records = [], [], []
     state = None  # (u, v, a) permuted link axes at the current group's start
     f_prev = None  # the load at the end of the previous group (link axes, global DOF order)
+    kg_prev = None  # with stiffening: K_G at the end of the previous group (global axes)
     for g, (p0, p1) in enumerate(_groups(lengths, steps)):
         # the group's grid: every piece's steps; a breakpoint's sample holds the limit from the left
         t = np.concatenate([edges[p] + lengths[p] * (np.arange(counts[p]) / counts[p]) for p in range(p0, p1)]
@@ -123,7 +128,12 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
         state = (np.zeros(n), np.zeros(n), da[0]) if state is None else (state[0], state[1], state[2] + da[0])
         coeffs = _coefficients(steps[p0])
         if backend == "reference":
-            hist, state = _reference_steps(model, grid, F, coeffs, state, perm, dofs, at, da[1:])
+            kg = None
+            if stiffening:
+                kg = (geometric.stiffness_of(model, grid), geometric.stiffness_of(model, right), kg_prev)
+            hist, state = _reference_steps(model, grid, F, coeffs, state, perm, dofs, at, da[1:], kg)
+            if stiffening:
+                kg_prev = geometric.sample_stiffness(model, grid, t.size - 1)
         else:
             plan = newmark_fast.plan_for(model, coeffs)
             rec = newmark_fast.recording_for(plan, model, dofs)
@@ -163,8 +173,12 @@ def _unpermute(x: np.ndarray, perm: np.ndarray) -> np.ndarray:
 
 
 def _reference_steps(model, rigid: RigidMotion, F: np.ndarray, coeffs: NewmarkCoefficients, state, perm, dofs,
-                     at: np.ndarray, da: np.ndarray):
-    """The dense oracle over one group, stepping between its breakpoints (the acceleration jumps there)."""
+                     at: np.ndarray, da: np.ndarray, stiffening=None):
+    """The dense oracle over one group, stepping between its breakpoints (the acceleration jumps there).
+
+    ``stiffening`` = (K_G of the group's samples, K_G of the right limits at its inner breakpoints, K_G at the
+    end of the previous group or None), i -> matrix or None each: the geometric stiffness is added at every
+    step and its jump enters the acceleration jumps, M⁻¹ (-ΔK_G u)."""
     def glob(x_perm, i):
         return _to_global(model, _unpermute(x_perm, perm), rigid, i)
 
@@ -172,17 +186,29 @@ def _reference_steps(model, rigid: RigidMotion, F: np.ndarray, coeffs: NewmarkCo
         return global_to_link_axes(model.layout, x_global[None, :], rigid.theta2[i:i + 1],
                                    rigid.link2_angle[i:i + 1])[0][perm]
 
+    def stiffness_jump(before, after, i, u):
+        if before is None and after is None:
+            return 0.0
+        M = model.mass(rigid.theta2[i], rigid.relative_angle[i])
+        return np.linalg.solve(M, geometric.jump(before, after, u))
+
     bounds = [0, *at.tolist(), rigid.t.size - 1]
     u, v, a = (glob(x, 0) for x in state)
+    if stiffening is not None:
+        samples, right, before = stiffening
+        a = a + stiffness_jump(before, samples(0), 0, u)
     parts = []
     for k, (i0, i1) in enumerate(zip(bounds[:-1], bounds[1:])):
         sl = slice(i0, i1 + 1)
         if k > 0:
             a = a + glob(da[k - 1], i0)
+            if stiffening is not None:
+                a = a + stiffness_jump(samples(i0), right(k - 1), i0, u)
+        extra = None if stiffening is None else (lambda j, i0=i0: samples(i0 + j))
         hist = integrate_reference(model, (rigid.theta2[sl], rigid.relative_angle[sl]),
                                    link_axes_to_global(model.layout, F[sl], rigid.theta2[sl], rigid.link2_angle[sl]),
                                    coeffs,
-                                   a, None, u_initial=u, v_initial=v)
+                                   a, None, u_initial=u, v_initial=v, extra_stiffness=extra)
         u, v, a = hist.u[-1], hist.v[-1], hist.a[-1]
         parts.append(hist if k == 0 else NewmarkHistory(hist.dofs, hist.u[1:], hist.v[1:], hist.a[1:]))
     out = NewmarkHistory(dofs, *(np.concatenate([getattr(p, f)[:, dofs] for p in parts]) for f in ("u", "v", "a")))
@@ -206,13 +232,14 @@ def _extrapolate(fine: np.ndarray, coarse: np.ndarray) -> np.ndarray:
 
 
 def converged_motion(model: ArmModel, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
-                     backend: str = "fast", progress: Progress | None = None) -> ConvergedMotion:
+                     backend: str = "fast", progress: Progress | None = None,
+                     stiffening: bool = False) -> ConvergedMotion:
     """The motion phase at the steps h, h/2, h/4 and the Richardson-extrapolated states (module docstring);
     every piece's step count doubles from one run to the next, so the three grids are nested.  ``progress``
     (a :class:`taperarm.core.progress.Progress`) advances after each step size."""
     runs = []
     for refine in (1, 2, 4):
-        runs.append(integrate_motion(model, motion, start, h, dofs, backend, refine))
+        runs.append(integrate_motion(model, motion, start, h, dofs, backend, refine, stiffening))
         if progress is not None:
             progress.advance(f"motion phase at dt/{refine}")
     (u2, v2), (u1, v1), (u0, v0) = ((r.u_end, r.v_end) for r in runs)

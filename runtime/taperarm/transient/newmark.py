@@ -19,7 +19,7 @@ recurrence in the links' own axes with a compiled step loop.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
@@ -79,7 +79,8 @@ class NewmarkHistory:
 def integrate_reference(model: ArmModel, relative_angles: tuple[np.ndarray, np.ndarray], loads: np.ndarray,
                         coeffs: NewmarkCoefficients, a_initial: np.ndarray | None = None,
                         dofs: ArrayLike | None = None, form: str = "acceleration", u_initial: np.ndarray | None = None,
-                        v_initial: np.ndarray | None = None) -> NewmarkHistory:
+                        v_initial: np.ndarray | None = None,
+                        extra_stiffness: Callable[[int], np.ndarray | None] | None = None) -> NewmarkHistory:
     """The dense reference: rebuild M, K, C at every step from ``model.matrices`` and solve densely.
 
     ``relative_angles`` = (theta2, theta3 relative to link 1) per sample; ``loads`` (n_times, n_dofs);
@@ -92,6 +93,9 @@ def integrate_reference(model: ArmModel, relative_angles: tuple[np.ndarray, np.n
     The displacement form recovers u'' as ``a0 (u[n+1] - u)`` with a0 = 1/(alpha dt^2) ~ 6e5, which
     amplifies the solve's rounding: against an 80-bit extended-precision run (sy1 exact --thesis FF k=1)
     its sensor signal is off by 1.5e-8 of the signal's peak, the acceleration form by 0.8e-8.
+
+    ``extra_stiffness(i)`` (optional) is a stiffness added to K(θ) at sample i (dense, global axes; None:
+    nothing): the geometric stiffening of :mod:`taperarm.transient.stiffening`.
     """
     if form not in ("acceleration", "displacement"):
         raise ValueError(f"unknown Newmark form {form!r}")
@@ -107,6 +111,10 @@ def integrate_reference(model: ArmModel, relative_angles: tuple[np.ndarray, np.n
     zero = np.zeros(n)
     for i in range(1, nt):
         M, K, C = model.matrices(theta2[i], theta3[i])
+        if extra_stiffness is not None:
+            Kg = extra_stiffness(i)
+            if Kg is not None:
+                K = K + Kg
         f = loads[i] if i < loads.shape[0] else zero
         if form == "displacement":
             rhs = f + M @ (a0 * u + a2 * v + a3 * a) + C @ (a1 * u + a4 * v + a5 * a)

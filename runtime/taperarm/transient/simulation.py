@@ -47,7 +47,7 @@ from taperarm.model.arm import ArmModel, build_model
 from taperarm.model.axes import link_axes_to_global, to_link_axes
 from taperarm.model.poses import CASE_NAMES, MotionCase, load_case, make_case, pose_name
 from taperarm.thesis.quirks import typed_f1, appendix_loads, thesis_residual_indices
-from . import residual
+from . import residual, stiffening as geometric
 from .converged import converged_motion
 from .free_vibration import free_responses, modal_basis, quasi_static
 from .kinematics import RigidMotion
@@ -104,6 +104,7 @@ class TransientResult:
     time_error_estimate: float | None = None  #: converged scheme: estimated |error| of rms_residual (m/s^2)
     step: float | None = None  #: the time step of the reported motion-phase samples (s)
     sample_rate: float | None = None  #: converged scheme: the residual window's sampling rate (Hz)
+    stiffening: bool = False  #: with the geometric stiffening of the rigid motion's axial forces
 
     @property
     def tm(self) -> float:
@@ -142,6 +143,7 @@ class TransientResult:
             "residual_window_s": [float(self.t[first]), float(self.t[last])],
             "scheme": self.scheme, "time_error_estimate": self.time_error_estimate,
             "dt": self.step, "sample_rate_hz": self.sample_rate, "n_samples": int(self.t.size),
+            "stiffening": self.stiffening,
         }
 
 
@@ -220,7 +222,8 @@ class _Run:
 
 
 def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, dofs: np.ndarray,
-                   final_link2_angle: float, dt: float, sample_rate: float, progress=None) -> _Run:
+                   final_link2_angle: float, dt: float, sample_rate: float, progress=None,
+                   stiffening: bool = False) -> _Run:
     """The default scheme: the time-converged motion phase (:func:`taperarm.transient.converged.converged_motion`:
     steps dt, dt/2, dt/4; the state at tm extrapolated from dt/2 and dt/4, the one from dt and dt/2 giving
     the error estimate), then the residual phase in closed form (:mod:`taperarm.transient.free_vibration`) sampled at
@@ -231,7 +234,7 @@ def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, d
     sysm = arm.system
     point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.link2.length)
     cols = np.searchsorted(dofs, point.dofs)
-    run = converged_motion(arm, motion, start, dt, dofs, backend, progress)
+    run = converged_motion(arm, motion, start, dt, dofs, backend, progress, stiffening)
     phase = run.fine
     last = phase.t.size - 1
     basis = modal_basis(arm, float(phase.rigid.theta2[last]), float(phase.rigid.relative_angle[last]))
@@ -257,7 +260,7 @@ def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, d
 
 
 def _run_newmark(arm, motion: JointMotion, start, tres: float, thesis: bool, backend: str, dofs: np.ndarray,
-                 final_link2_angle: float, dt: float, gamma: float) -> _Run:
+                 final_link2_angle: float, dt: float, gamma: float, stiffening: bool = False) -> _Run:
     """The thesis scheme: Newmark with the amplitude-decay factor ``gamma`` on the fixed grid t = i dt, the
     samples' pieces of the motion by step index (:func:`taperarm.transient.motions.grid_rigid_motion`), the sensor at
     the nearest node.  Default loads with the consistent initial acceleration and the window
@@ -285,7 +288,8 @@ def _run_newmark(arm, motion: JointMotion, start, tres: float, thesis: bool, bac
             f = link_axes_to_global(arm.layout, f, moving.theta2, moving.link2_angle)
     angles = (rigid.theta2, rigid.relative_angle)
     if backend == "reference":
-        hist = integrate_reference(arm, angles, f, coeffs, a_init, dofs)
+        extra = geometric.stiffness_of(arm, rigid) if stiffening else None
+        hist = integrate_reference(arm, angles, f, coeffs, a_init, dofs, extra_stiffness=extra)
     else:
 
         hist = integrate_fast(arm, angles, f, coeffs, a_init, dofs, link_axes_loads=link_axes)
@@ -299,7 +303,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
                     f1: float | None = None, dt: float | None = None, gamma: float | None = None,
                     case: MotionCase | None = None, profile: TrapezoidalProfile | None = None,
                     scheme: str = "converged", sample_rate: float | None = None,
-                    progress: Progress | None = None) -> TransientResult:
+                    progress: Progress | None = None, stiffening: bool = False) -> TransientResult:
     """Simulate the joint motion ``motion`` from the pose ``start`` = (theta2, theta3 relative; rad) with the
     model ``arm`` and measure the residual vibration after its stop (see the module docstring).
 
@@ -314,10 +318,15 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     ``case`` labels the run (default: built from ``start`` and the motion's rotation at tm; with ``thesis`` it
     also gives the final direction of link 2 for the sensor projection, otherwise the motion's end does); ``profile`` is the trapezoid ``motion`` samples,
     if it is one (then the peak speeds are its w0); ``progress`` (a :class:`taperarm.core.progress.Progress`)
-    advances after each step size of the converged scheme."""
+    advances after each step size of the converged scheme.
+
+    ``stiffening`` (opt-in; not with ``thesis``; ``backend="reference"`` only, either scheme) adds to K(θ) the
+    geometric stiffness of the axial forces the rigid motion induces at each step time
+    (:mod:`taperarm.transient.stiffening`, :mod:`taperarm.model.geometric`)."""
     if thesis:
         scheme = "newmark"
     _check_run_options(backend, tres, scheme)
+    stiffening = geometric.check_options(stiffening, thesis, backend)
     sysm = arm.system
     tm = motion.tm  # checked by the JointMotion
     start = tuple(float(x) for x in start)
@@ -340,15 +349,17 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
         if gamma is not None:
             raise TaperarmError("gamma (numerical damping) belongs to the newmark scheme; the converged scheme has none")
         rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
-        run = _run_converged(arm, motion, start, tres, backend, dofs, final_link2_angle, dt, rate, progress)
+        run = _run_converged(arm, motion, start, tres, backend, dofs, final_link2_angle, dt, rate, progress,
+                             stiffening)
     else:
         run = _run_newmark(arm, motion, start, tres, thesis, backend, dofs, final_link2_angle, dt,
-                           sysm.newmark_gamma if gamma is None else float(gamma))
+                           sysm.newmark_gamma if gamma is None else float(gamma), stiffening)
     rms = residual.residual_rms(run.signal, run.window)
     speeds, accels = _trapezoid_peaks(profile, case.move) if profile is not None else _sampled_peaks(motion, run.t)
     return TransientResult(run.t, run.signal, rms, run.window, float(f1), 0.5 / float(f1), profile, speeds, accels,
                            case, bool(thesis), run.history, run.rigid, arm, motion, scheme=scheme,
-                           time_error_estimate=run.time_error_estimate, step=run.step, sample_rate=run.sample_rate)
+                           time_error_estimate=run.time_error_estimate, step=run.step, sample_rate=run.sample_rate,
+                           stiffening=stiffening)
 
 
 def simulate(system, model: str = "stepped", case: str | None = "FF", k: float = 1.0, thesis: bool = False,
@@ -356,15 +367,17 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
              triangular: bool = False, f1: float | None = None, dt: float | None = None,
              gamma: float | None = None, elements=None, backend: str = "fast", full_history: bool = False,
              arm: ArmModel | None = None, scheme: str = "converged", sample_rate: float | None = None,
-             progress: Progress | None = None) -> TransientResult:
+             progress: Progress | None = None, stiffening: bool = False) -> TransientResult:
     """Simulate one trapezoidal move and measure its residual vibration (see the module docstring).
 
     The profile follows the deceleration-time rule (§2.8: tcon = T1h, tdec = k T1h, T1h = 0.5/f1 at the
     target pose, :func:`target_f1`); ``profile`` overrides it (explicit times; then ``tm`` is the
     profile's); ``f1`` overrides the target-pose frequency; ``arm`` passes a prebuilt
-    :class:`~taperarm.model.arm.ArmModel`.  The run itself is :func:`simulate_motion`."""
+    :class:`~taperarm.model.arm.ArmModel`; ``stiffening``: see :func:`simulate_motion`.  The run itself is
+    :func:`simulate_motion`."""
 
     _check_run_options(backend, tres, "newmark" if thesis else scheme)
+    geometric.check_options(stiffening, thesis, backend)
     arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
     mcase = make_case(case, start, move)
     if f1 is None:
@@ -374,7 +387,7 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
     motion = trapezoid_motion(profile, mcase.move)
     return simulate_motion(arm, motion, mcase.start, tres, thesis, backend, full_history, f1=f1, dt=dt,
                            gamma=gamma, case=mcase, profile=profile, scheme=scheme, sample_rate=sample_rate,
-                           progress=progress)
+                           progress=progress, stiffening=stiffening)
 
 
 def residual_results(system, model: str = "stepped", thesis: bool = False, tm: float = 3.0, tres: float = 5.0,

@@ -1,0 +1,165 @@
+"""Geometric (centrifugal) stiffening: the axial force the rigid motion induces in the links, and its K_G.
+
+The thesis's model is linear elastodynamics superposed on the rigid motion (§2.3-2.6): the element stiffness is
+rotated along with the links, but the axial forces that the rigid motion itself induces are not in it.  That
+keeps the spin softening (the centrifugal term of the elastic displacements, which the thesis's equations
+contain: :mod:`taperarm.model.link_axes`, ``M_h Ω²``) and leaves the geometric stiffening out (Kane, Ryan &
+Banerjee 1987, *Dynamics of a cantilever beam attached to a moving base*, J. Guid. Control Dyn. 10).  This
+module adds it back, as an option.
+
+**The axial force (quasi-static, from the rigid motion).**  A point of a link has the rigid acceleration of
+Eq. 2.17 (:mod:`taperarm.transient.kinematics`), linear in its distance x from the link's proximal joint.  In
+the link's own axes (p along, q across):
+
+* link 1, x from O:   a_p = -ω2² x,            a_q = α2 x;
+* link 2, x from A:   a_p = p_A - ω3² x,        a_q = q_A + α3 x,
+  with (p_A, q_A) = l2 (-ω2² cos φ + α2 sin φ,  ω2² sin φ + α2 cos φ) the elbow's acceleration in link 2's
+  axes, φ = θ3 the relative angle and ω3, α3 link 2's *absolute* rate and acceleration.
+
+The part of a link beyond a section x is in equilibrium with its d'Alembert load, so the axial force there
+(tension positive) is
+
+    N(x) = - ∫_x^l ρ A(ξ) a_p(ξ) dξ + N(l),                                                         (1)
+
+* on link 2 with N(l3) = -m3 a_p(l3) (the tip mass);
+* on link 1 with N(l2) = -m2 a_p(l2) + (c F_p - s F_q) (c, s = cos φ, sin φ): the elbow mass and the force link 2
+  exerts on link 1 at the elbow, the whole inertia resultant of link 2 and the tip mass,
+  F = (F_p, F_q) = -∫ ρ A a dξ - m3 a(l3) in link 2's axes (its axial *and* shear force at the root),
+  projected on link 1's axis.
+
+Per element (x = x0 + s L, A = A1 (1 + α s), a_p = a0x + a1x s), Eq. (1) is the cubic
+N = n0 + n1 s + n2 s² + n3 s³ of ``derive/geometric_stiffness.py`` (its ``axial_force_coefficients``,
+reimplemented here in numpy: :func:`axial_force_coefficients`).  The rotary inertias ig2, ig3 carry no force.
+The force is quasi-static: the axial elastic waves of the links (> 2 kHz for sy1) are not in it.
+
+**The geometric stiffness.**  Each element's consistent K_G = Σ_k n_k G_k, G_k = ∫ s^k φᵢ′ φⱼ′ dx (the
+generated kernel ``geometric_stiffness``, :func:`taperarm.model.element.geometric_stiffness`; G_k once per
+model), rotated by T of Eq. 2.12 and assembled like K (:meth:`taperarm.model.arm.ArmModel.assemble`).  Tension
+stiffens.
+
+The rates are the absolute ones of both links, as in :class:`taperarm.transient.kinematics.RigidMotion`:
+``omega2, alpha2`` of link 1, ``link2_omega, link2_alpha`` of link 2 (= ω2 + θ3', α2 + θ3'').  Every function
+broadcasts over a leading shape of samples.
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from . import element
+from .axes import link_axes_matrix
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from taperarm.model.arm import ArmModel
+
+
+def axial_force_coefficients(rho: ArrayLike, A1: ArrayLike, L: ArrayLike, alpha: ArrayLike, a0x: ArrayLike,
+                             a1x: ArrayLike, N2: ArrayLike) -> np.ndarray:
+    """(n0, n1, n2, n3) (last axis) of N(s) = N2 - ρ A1 L ∫_s^1 (1 + α t)(a0x + a1x t) dt, the axial force
+    of a rigidly accelerating tapered element with the axial force N2 at its node 2 (Eq. 1 of
+    ``derive/geometric_stiffness.py``)::
+
+        n1 = ρA1L a0x,   n2 = ρA1L (a1x + α a0x)/2,   n3 = ρA1L α a1x/3,   n0 = N2 - R,
+        R = ρA1L (a0x + (a1x + α a0x)/2 + α a1x/3)  (= ∫ ρ A a_p dx over the element, :func:`element_resultant`).
+    """
+    m = np.asarray(rho, float) * np.asarray(A1, float) * np.asarray(L, float)
+    alpha, a0x, a1x = (np.asarray(x, float) for x in (alpha, a0x, a1x))
+    n1 = m * a0x
+    n2 = m * (a1x + alpha * a0x) / 2.0
+    n3 = m * alpha * a1x / 3.0
+    n0 = np.asarray(N2, float) - element_resultant(rho, A1, L, alpha, a0x, a1x)
+    return np.stack(np.broadcast_arrays(n0, n1, n2, n3), axis=-1)
+
+
+def element_resultant(rho: ArrayLike, A1: ArrayLike, L: ArrayLike, alpha: ArrayLike, a0: ArrayLike,
+                      a1: ArrayLike) -> np.ndarray:
+    """∫_0^L ρ A(x) (a0 + a1 x/L) dx = ρ A1 L (a0 + (a1 + α a0)/2 + α a1/3): the mass times acceleration of
+    an element in a linear acceleration field (one component)."""
+    m = np.asarray(rho, float) * np.asarray(A1, float) * np.asarray(L, float)
+    alpha, a0, a1 = (np.asarray(x, float) for x in (alpha, a0, a1))
+    return m * (a0 + (a1 + alpha * a0) / 2.0 + alpha * a1 / 3.0)
+
+
+def _suffix_sums(values: np.ndarray) -> np.ndarray:
+    """out[..., j] = Σ_{k > j} values[..., k] (the elements beyond element j)."""
+    total = np.cumsum(values[..., ::-1], axis=-1)[..., ::-1]
+    return total - values
+
+
+def axial_forces(model: ArmModel, phi: ArrayLike, omega2: ArrayLike, alpha2: ArrayLike, link2_omega: ArrayLike,
+                 link2_alpha: ArrayLike) -> np.ndarray:
+    """(*shape, n_elements, 4): n0..n3 of the axial force of every element (module docstring, Eq. 1) at the
+    relative angle ``phi`` = θ3 and the links' absolute rates and accelerations (rad, rad/s, rad/s²)."""
+    el, sysm = model.elements, model.system
+    phi, w2, a2, w3, a3 = np.broadcast_arrays(*(np.asarray(x, float) for x in
+                                                (phi, omega2, alpha2, link2_omega, link2_alpha)))
+    c, s = np.cos(phi)[..., None], np.sin(phi)[..., None]
+    w2s, a2, w3s, a3 = (x[..., None] for x in (w2 * w2, a2, w3 * w3, a3))
+    l2, l3 = sysm.link1.length, sysm.link2.length
+    m2, m3 = sysm.elbow.mass, sysm.tip.mass
+    on1 = np.flatnonzero(el.link == 1)  # in order from O to A
+    on2 = np.flatnonzero(el.link == 2)  # from A to B
+    rho = el.rho
+
+    def part(idx):
+        return el.A1[idx], el.length[idx], el.alpha[idx], el.x_start[idx]
+
+    # link 2: a_p = p_A - ω3² x, a_q = q_A + α3 x
+    A1, L, al, x0 = part(on2)
+    pA = l2 * (-w2s * c + a2 * s)
+    qA = l2 * (w2s * s + a2 * c)
+    a0x, a1x = pA - w3s * x0, -w3s * L
+    Rp = element_resultant(rho, A1, L, al, a0x, a1x)
+    Rq = element_resultant(rho, A1, L, al, qA + a3 * x0, a3 * L)
+    N_tip = -m3 * (pA - w3s * l3)
+    out = np.empty((*phi.shape, el.count, 4))
+    out[..., on2, :] = axial_force_coefficients(rho, A1, L, al, a0x, a1x, N_tip - _suffix_sums(Rp))
+    Fp = N_tip - Rp.sum(axis=-1, keepdims=True)  # link 2's root axial force
+    Fq = -Rq.sum(axis=-1, keepdims=True) - m3 * (qA + a3 * l3)  # and its root shear force
+    # link 1: a_p = -ω2² x; at the elbow the motor mass and link 2's force projected on link 1's axis
+    A1, L, al, x0 = part(on1)
+    a0x, a1x = -w2s * x0, -w2s * L
+    Rp1 = element_resultant(rho, A1, L, al, a0x, a1x)
+    N_elbow = m2 * w2s * l2 + c * Fp - s * Fq
+    out[..., on1, :] = axial_force_coefficients(rho, A1, L, al, a0x, a1x, N_elbow - _suffix_sums(Rp1))
+    return out
+
+
+def components(model: ArmModel) -> np.ndarray:
+    """(n_elements, 4, 6, 6): G_k of every element (K_G = Σ_k n_k G_k), from the generated kernel with unit
+    coefficients, once per model."""
+    def build():
+        L = model.elements.length
+        unit = np.eye(4)
+        G = np.stack([element.geometric_stiffness(L, np.broadcast_to(unit[k], (L.size, 4))) for k in range(4)],
+                     axis=1)
+        G.flags.writeable = False
+        return G
+    return model.derived("geometric_stiffness_components", build)
+
+
+def local_geometric_stiffness(model: ArmModel, coefficients: np.ndarray) -> np.ndarray:
+    """(*shape, n_elements, 6, 6): each element's K_G in its own axes for the coefficients of
+    :func:`axial_forces`."""
+    return np.einsum("...ek,ekij->...eij", coefficients, components(model))
+
+
+def geometric_stiffness(model: ArmModel, theta2: float, theta3: float, omega2: float = 0.0, alpha2: float = 0.0,
+                        link2_omega: float = 0.0, link2_alpha: float = 0.0, form: str = "dense"):
+    """K_G of the whole arm at the pose (θ2, θ3 relative; rad) in global axes (the axes of
+    :meth:`taperarm.model.arm.ArmModel.stiffness`), for the axial forces of the rigid motion with link 1's
+    rate and acceleration ``omega2``, ``alpha2`` and link 2's absolute ``link2_omega``, ``link2_alpha``.
+    Zero (exactly) at rest."""
+    local = local_geometric_stiffness(model, axial_forces(model, theta3, omega2, alpha2, link2_omega, link2_alpha))
+    return model.assemble(local, theta2, theta3, form)
+
+
+def link_axes_geometric_stiffness(model: ArmModel, phi: float, omega2: float = 0.0, alpha2: float = 0.0,
+                                  link2_omega: float = 0.0, link2_alpha: float = 0.0) -> np.ndarray:
+    """K_G in the links' own axes (:mod:`taperarm.model.link_axes`: P K_G Pᵀ), dense; it depends on the pose
+    only through the relative angle φ (and the rates)."""
+    K = geometric_stiffness(model, 0.0, phi, omega2, alpha2, link2_omega, link2_alpha, "dense")
+    P = link_axes_matrix(model.layout, 0.0, float(phi))
+    return P @ K @ P.T
