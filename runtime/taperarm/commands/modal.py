@@ -65,10 +65,11 @@ def run(args) -> int:
     check_finite("the natural frequencies", result.frequencies_hz)
     freqs = [float(f) for f in result.frequencies_hz]
     if args.json:
-        print(json.dumps({"system": model.system.name, "model": model.model, "thesis": model.thesis,
-                          "pose_deg": list(pose_deg), "elements": [model.layout.ne2, model.layout.ne3],
-                          "speeds_deg_s": list(speeds_deg), "stiffening": stiffening,
-                          "frequencies_hz": freqs}))
+        data = {"system": model.system.name, "model": model.model, "thesis": model.thesis,
+                "pose_deg": list(pose_deg), "elements": [model.layout.ne2, model.layout.ne3]}
+        if args.speed is not None or stiffening:  # the keys of the spinning arm (the default output is unchanged)
+            data.update({"speeds_deg_s": list(speeds_deg), "stiffening": stiffening})
+        print(json.dumps({**data, "frequencies_hz": freqs}))
     else:
         spin = (f", spinning at w2 = {speeds_deg[0]:g}, w3 = {speeds_deg[1]:g} deg/s" if spinning else "")
         extra = " (with the centrifugal stiffening)" if stiffening and spinning else ""

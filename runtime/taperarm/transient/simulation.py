@@ -143,7 +143,7 @@ class TransientResult:
             "residual_window_s": [float(self.t[first]), float(self.t[last])],
             "scheme": self.scheme, "time_error_estimate": self.time_error_estimate,
             "dt": self.step, "sample_rate_hz": self.sample_rate, "n_samples": int(self.t.size),
-            "stiffening": self.stiffening,
+            **({"stiffening": True} if self.stiffening else {}),
         }
 
 
