@@ -25,7 +25,7 @@ from pathlib import Path
 
 from taperarm.core.data import data_file, system_file_names
 from taperarm.core.errors import TaperarmError
-from taperarm.core.limits import check_elements
+from taperarm.core.limits import check_cap
 
 if TYPE_CHECKING:
     import numpy as np
@@ -158,33 +158,24 @@ def check_parameter(where: str, table: str, key: str, value, label: str | None =
 
 
 def system_from_dict(data: dict, where: str = "system") -> System:
-    """Validate a parsed system file (the TOML layout, see ``systems/sy1.toml``) and build a :class:`System`."""
+    """Validate a parsed system file and build a :class:`System`.
+
+    Two layouts load: the two-link tables of the shipped files (``[link1]``, ``[link2]``, ``[joints]``,
+    ``[elbow]``, see ``data/systems/sy1.toml``) and the per-link list ``[[links]]`` (:func:`_links_layout`),
+    which names each link's joint spring and motor with the link.  Both give the same :class:`System`."""
     if not isinstance(data, dict):
         _fail(where, f"expected a table, got {type(data).__name__}")
-    unknown = sorted(set(data) - set(_SCHEMA) - set(_TOP))
-    if unknown:
-        _fail(where, f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted([*_TOP, *_SCHEMA]))})")
-    v: dict[str, dict] = {}
-    for table, keys in _SCHEMA.items():
-        if table not in data:
-            _fail(where, f"missing table [{table}]")
-        section = data[table]
-        if not isinstance(section, dict):
-            _fail(where, f"{table} must be a table, got {section!r}")
-        extra = sorted(set(section) - set(keys))
-        if extra:
-            _fail(where, f"unknown key {table}.{extra[0]} (allowed: {', '.join(keys)})")
-        v[table] = {}
-        for key, rule in keys.items():
-            if key not in section:
-                _fail(where, f"missing key {table}.{key}")
-            v[table][key] = _value(where, f"{table}.{key}", section[key], rule)
+    if "links" in data:
+        v, labels = _links_layout(data, where)
+    else:
+        v, labels = _tables_layout(data, where), _TABLE_LABELS
     top = {k: _value(where, k, data.get(k, ""), r) for k, r in _TOP.items()}
-
     link1, link2 = (Link(**v[t]) for t in ("link1", "link2"))
-    check_elements(link1.elements, link2.elements, f"{where}: ")
+    for link, n in (("link1", link1.elements), ("link2", link2.elements)):
+        check_cap("ELEMENTS", n, f"{where}: {labels[link]}.elements")
     if not v["sensor"]["distance"] < link2.length:
-        _fail(where, f"sensor.distance must be < link2.length = {link2.length!r}, got {v['sensor']['distance']!r}")
+        _fail(where, f"sensor.distance must be < {labels['link2']}.length = {link2.length!r}, "
+                     f"got {v['sensor']['distance']!r}")
     return System(
         name=top["name"] or Path(where).stem,
         description=top["description"],
@@ -204,6 +195,117 @@ def system_from_dict(data: dict, where: str = "system") -> System:
         dt=v["newmark"]["dt"],
         source=where,
     )
+
+
+_TABLE_LABELS = {"link1": "link1", "link2": "link2"}
+
+
+def _table(where: str, data: dict, table: str, keys: dict[str, str], label: str | None = None,
+           optional: dict | None = None) -> dict:
+    """The validated keys of ``data[table]`` (each by its :data:`_SCHEMA` rule; messages name ``label``)."""
+    label = label or table
+    if table not in data:
+        _fail(where, f"missing table [{label}]")
+    section = data[table]
+    if not isinstance(section, dict):
+        _fail(where, f"{label} must be a table, got {section!r}")
+    extra = sorted(set(section) - set(keys))
+    if extra:
+        _fail(where, f"unknown key {label}.{extra[0]} (allowed: {', '.join(keys)})")
+    out = {}
+    for key, rule in keys.items():
+        if key not in section:
+            if optional is not None and key in optional:
+                out[key] = optional[key]
+                continue
+            _fail(where, f"missing key {label}.{key}")
+        out[key] = _value(where, f"{table}.{key}", section[key], rule, f"{label}.{key}")
+    return out
+
+
+def _tables_layout(data: dict, where: str) -> dict[str, dict]:
+    """The two-link tables layout, validated: {table: {key: value}} as :data:`_SCHEMA`."""
+    unknown = sorted(set(data) - set(_SCHEMA) - set(_TOP))
+    if unknown:
+        _fail(where, f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted([*_TOP, *_SCHEMA]))})")
+    return {table: _table(where, data, table, keys) for table, keys in _SCHEMA.items()}
+
+
+#: the keys of one entry of ``[[links]]``: the section (``width``, or ``width_root`` and ``width_tip``), the
+#: element count, the spring of the joint at the link's root and the motor of that joint (carried at the end of
+#: the previous link, so only from the second link on)
+_LINK_KEYS = {"length": "pos", "height_root": "pos", "height_tip": "pos", "width": "pos", "width_root": "pos",
+              "width_tip": "pos", "elements": "int1", "joint_stiffness": "pos", "motor_mass": "nonneg",
+              "motor_inertia": "nonneg"}
+_LINKS_TOP = {"material", "links", "tip", "sensor", "damping", "newmark"}
+#: a link's key -> the rule's home in :data:`_SCHEMA` (for the physical ranges)
+_LINK_RULE_HOME = {"joint_stiffness": "joints.kmot2", "motor_mass": "elbow.mass", "motor_inertia": "elbow.inertia"}
+
+
+def _links_layout(data: dict, where: str) -> tuple[dict[str, dict], dict[str, str]]:
+    """The per-link layout, validated and mapped onto the two-link tables::
+
+        [[links]]   length, height_root, height_tip, width (or width_root = width_tip), elements,
+                    joint_stiffness (the joint at this link's root; link 1: to the ground),
+                    motor_mass, motor_inertia (link 2 on: the motor of its joint, on the previous link's end)
+        [tip] mass, inertia      [sensor] distance      [material] E, rho (poisson optional)
+        [damping] rayleigh_alpha, rayleigh_beta         [newmark] gamma, dt
+
+    Link 1's joint_stiffness is kmot2, link 2's is kmot3, link 2's motor is the elbow mass and inertia
+    (thesis Fig. 2.3).  Messages name the keys as written: ``links[2].height_tip must be > 0, got -0.04``."""
+    unknown = sorted(set(data) - _LINKS_TOP - set(_TOP))
+    if unknown:
+        _fail(where, f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted([*_TOP, *_LINKS_TOP]))})")
+    links = data["links"]
+    if not isinstance(links, list) or not all(isinstance(x, dict) for x in links):
+        _fail(where, f"links must be a list of tables ([[links]]), got {links!r}")
+    if len(links) != 2:
+        _fail(where, f"taperarm models two-link arms: the file has {len(links)} [[links]] entries")
+    v: dict[str, dict] = {}
+    labels = {}
+    joints, motors = [], []
+    for i, raw in enumerate(links, start=1):
+        label = f"links[{i}]"
+        labels[f"link{i}"] = label
+        extra = sorted(set(raw) - set(_LINK_KEYS))
+        if extra:
+            _fail(where, f"unknown key {label}.{extra[0]} (allowed: {', '.join(_LINK_KEYS)})")
+        val = {k: _value(where, _LINK_RULE_HOME.get(k, f"link{i}.{k}"), x, _LINK_KEYS[k], f"{label}.{k}")
+               for k, x in raw.items()}
+        for key in ("length", "height_root", "height_tip", "elements", "joint_stiffness"):
+            if key not in val:
+                _fail(where, f"missing key {label}.{key}")
+        val["width"] = _link_width(where, label, val)
+        if i == 1 and ({"motor_mass", "motor_inertia"} & set(val)):
+            _fail(where, f"{label}.motor_mass/motor_inertia: the first joint's motor sits on the ground; "
+                         "give a link's motor with the link it drives from the second link on")
+        joints.append(val.pop("joint_stiffness"))
+        motors.append((val.pop("motor_mass", 0.0), val.pop("motor_inertia", 0.0)))
+        v[f"link{i}"] = {k: val[k] for k in ("length", "height_root", "height_tip", "width", "elements")}
+    v["joints"] = {"kmot2": joints[0], "kmot3": joints[1]}
+    v["elbow"] = {"mass": motors[1][0], "inertia": motors[1][1]}
+    v["material"] = _table(where, data, "material", _SCHEMA["material"], optional={"poisson": POISSON_DEFAULT})
+    for table in ("tip", "sensor", "damping", "newmark"):
+        v[table] = _table(where, data, table, _SCHEMA[table])
+    return v, labels
+
+
+#: Poisson's ratio when a per-link file leaves it out: informational only (the links are Euler-Bernoulli beams)
+POISSON_DEFAULT = 0.33
+
+
+def _link_width(where: str, label: str, val: dict) -> float:
+    """The link's width: ``width``, or ``width_root`` and ``width_tip`` when they are equal (a link tapering in
+    width needs the (1+a s)(1+b s)^3 section law, which the element kernels do not have yet)."""
+    given = [k for k in ("width", "width_root", "width_tip") if k in val]
+    if given == ["width"]:
+        return val["width"]
+    if given == ["width_root", "width_tip"]:
+        if val["width_root"] != val["width_tip"]:
+            _fail(where, f"{label}: a link tapering in width (width_root = {val['width_root']!r}, width_tip = "
+                         f"{val['width_tip']!r}) is not supported yet; give one width")
+        return val["width_root"]
+    _fail(where, f"{label}: give width, or width_root and width_tip (got {', '.join(given) or 'neither'})")
 
 
 def packaged_systems() -> list[str]:
