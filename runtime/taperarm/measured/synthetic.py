@@ -71,12 +71,20 @@ def synthetic_record(system="sy1", case: str = "FF", k: float = 1.0, tm: float =
     clean = np.interp(t, r.t, r.signal)
     w0, w1 = r.window
     window_rms = float(np.sqrt(np.mean(r.signal[w0:w1 + 1] ** 2)))
-    rng = np.random.default_rng(seed)
-    noise_rms = window_rms / 10 ** (snr_db / 20)
-    measured = clean + bias + noise_rms * rng.standard_normal(t.size)
-    full = headroom * float(np.max(np.abs(clean)))
-    step = 2 * full / 2**bits
-    measured = np.clip(np.round(measured / step) * step, -full, full - step)
+    measured, noise_rms, full = sensor_reading(clean, window_rms, snr_db, bias, bits, headroom, seed)
     basis = modal_basis(r.model, *r.case.target)
     return SyntheticRecord(t, measured, clean, tm, basis.omega / (2 * np.pi), basis.zeta.copy(), noise_rms, bias,
                            full)
+
+
+def sensor_reading(clean: np.ndarray, window_rms: float, snr_db: float = 40.0, bias: float = 0.05, bits: int = 12,
+                   headroom: float = 1.25, seed: int = 15) -> tuple[np.ndarray, float, float]:
+    """What a sensor reports for the acceleration ``clean``: plus white noise of RMS ``window_rms`` /
+    10^(snr_db / 20) and a constant ``bias``, quantised with ``bits`` over +-``headroom`` x max|clean| (no sample
+    clips).  Returns (reading, noise RMS, the quantiser's range)."""
+    rng = np.random.default_rng(seed)
+    noise_rms = window_rms / 10 ** (snr_db / 20)
+    measured = clean + bias + noise_rms * rng.standard_normal(clean.size)
+    full = headroom * float(np.max(np.abs(clean)))
+    step = 2 * full / 2**bits
+    return np.clip(np.round(measured / step) * step, -full, full - step), noise_rms, full
