@@ -6,7 +6,11 @@ Units at the command line are degrees: ``--limits speed=V,accel=A[,jerk=J]`` in 
 value for both joints, or ``V2:V3`` per joint), converted to rad at this boundary; peak speeds and accelerations
 are printed (and written in ``--json``) in deg/s and deg/s².  ``--save`` writes the optimal profile in the
 :mod:`taperarm.transient.motion_file` format sampled at dt/8 (dt the system's time step), so that
-``taperarm simulate --profile`` replays it."""
+``taperarm simulate --profile`` replays it.
+
+``--stiffening`` (opt-in, not with ``--thesis``): the OCP's reduced model gets the geometric stiffening of the
+rigid motion (:mod:`taperarm.optimal.reduced`), and every candidate is verified with the stiffened full model,
+which runs on the reference backend only (the default verification backend then; ``--backend fast`` is refused)."""
 from __future__ import annotations
 
 import json
@@ -22,7 +26,8 @@ from taperarm.transient.export import SUFFIXES, add_export_arguments, check_rate
 from taperarm.transient.motion_file import save_motion
 from taperarm.transient.simulation import BACKENDS, simulate_motion
 
-from ._common import CASES_TEXT, add_model_arguments, model_of, output_path, plot_path
+from ._common import (CASES_TEXT, STIFFENING_HELP, add_model_arguments, add_stiffening_argument, model_of, output_path,
+                      plot_path, stiffening_of)
 
 NAME = "optimize"
 HELP = ("optimal rest-to-rest motion profile of a move (CasADi/IPOPT) against trapezoids and input shapers, "
@@ -64,7 +69,11 @@ def add_arguments(p):
     p.add_argument("--intervals", type=int, default=None,
                    help="OCP Radau intervals (a multiple of the solver's intervals per constant-jerk control "
                         "interval, 4; default the solver's)")
-    p.add_argument("--backend", default="fast", choices=BACKENDS, help="verification simulator")
+    p.add_argument("--backend", default=None, choices=BACKENDS,
+                   help="verification simulator (default fast; with --stiffening reference, the only one it runs on)")
+    add_stiffening_argument(p, STIFFENING_HELP + ": in the OCP's reduced model and in the verification, which then "
+                               "simulates every candidate with the stiffened full model on the reference backend "
+                               "(slower)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (peak_speed in deg/s, peak_accel in deg/s^2, limits in degrees)")
     p.add_argument("--plot", default=None, metavar="OUT.PNG",
@@ -163,6 +172,8 @@ def summary(args, arm, case, result, limits_source, min_time=None) -> dict:
     }
     if min_time is not None:
         out["min_time"] = min_time
+    if getattr(args, "stiffening", False):
+        out["stiffening"] = True
     return out
 
 
@@ -206,6 +217,9 @@ def _print_text(s: dict) -> None:
     print(f"{s['system']} {s['model']} case {s['case']} (from {s['start_deg'][0]:g},{s['start_deg'][1]:g} deg, move "
           f"{s['move_deg'][0]:g},{s['move_deg'][1]:g} deg), tm = {s['tm']:.6g} s: IPOPT {s['solver_status']} in "
           f"{s['solve_time_s']:.1f} s")
+    if s.get("stiffening"):
+        print("geometric stiffening: in the OCP's reduced model and in the verification (full model, reference "
+              "backend)")
     if "min_time" in s:
         print(f"minimum motion time for RMS <= {s['min_time']['rms_bound']:g} m/s^2: tm = "
               f"{s['min_time']['tm']:.4g} s (to {s['min_time']['tolerance_s']:g} s)")
@@ -230,6 +244,12 @@ def run(args) -> int:
     import taperarm.optimal as optimal
 
     # everything that can be checked without a model first
+    stiffening = stiffening_of(args)
+    if stiffening and args.backend == "fast":
+        raise TaperarmError("--stiffening verifies with the stiffened full model, which runs on the reference "
+                            "backend only: drop --backend fast")
+    backend = args.backend if args.backend is not None else ("reference" if stiffening else "fast")
+    verify = {"backend": backend, **({"stiffening": True} if stiffening else {})}
     if args.thesis:
         raise TaperarmError("optimize does not support --thesis: the appendix code has no optimiser, and the "
                             "optimal-control problem uses the corrected model only")
@@ -259,7 +279,7 @@ def run(args) -> int:
     limits, defaulted = _resolve_limits(given, arm, case, args.tm)
     _check_feasible(limits, case, args.tm)
     grid = {"intervals": args.intervals, "control_every": _control_every()} if args.intervals is not None else {}
-    settings = optimal.OcpSettings(robust=args.robust, **grid)
+    settings = optimal.OcpSettings(robust=args.robust, **grid, **({"stiffening": True} if stiffening else {}))
 
     min_time = None
     try:
@@ -272,10 +292,10 @@ def run(args) -> int:
             f1 = first_natural_frequency(arm, *case.target)
             for name, m in optimal.baseline_motions(arm, case.start, case.move, result.tm, f1).items():
                 result.candidates.append(optimal.Candidate(name, simulate_motion(arm, m, case.start, args.tres,
-                                                                                 backend=args.backend)))
+                                                                                 **verify)))
         else:
             result = optimal.optimize_case(arm, case.start, case.move, args.tm, limits, args.tres, settings,
-                                           backend=args.backend)
+                                           **verify)
     except RuntimeError as exc:  # CasADi/IPOPT errors that are not a solver status
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[-1]
         raise TaperarmError(f"optimal-control solve failed: {first}") from None

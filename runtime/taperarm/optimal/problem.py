@@ -84,6 +84,10 @@ class OcpSettings:
     robust: float = 0.0  #: δ > 0: minimise the mean residual energy of models with all frequencies x (1-δ, 1, 1+δ)
     #: "gauss-newton" (the default) or "limited-memory" (IPOPT's L-BFGS: the benchmark's reference)
     hessian: str = "gauss-newton"
+    #: the reduced model with the geometric stiffening of the rigid motion (:mod:`taperarm.optimal.reduced`; opt-in:
+    #: the full model's ``stiffening=True``); :func:`taperarm.optimal.studies.optimize_case` then verifies with the
+    #: stiffened full model (reference backend)
+    stiffening: bool = False
 
     def __post_init__(self):
         if self.intervals % self.control_every:
@@ -234,12 +238,13 @@ def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings
     """Energy-optimal profile for the move ``start`` (θ2, θ3 rel; rad) + ``move`` in ``tm`` seconds.
 
     Stage 1: the minimum-jerk joint profile, whose residual energy E_ref and jerk integral J_ref scale
-    stage 2: minimise E/E_ref + w J/J_ref from there."""
+    stage 2: minimise E/E_ref + w J/J_ref from there.  ``red`` (default: :func:`taperarm.optimal.reduced.reduce`
+    of the move, with ``settings.stiffening``) is used as given."""
     check_positive("tm", tm)
     start = np.asarray(start, float)
     move = np.asarray(move, float)
     if red is None:
-        red = reduced.reduce(arm, start[1], start[1] + move[1], settings.modes)
+        red = reduced.reduce(arm, start[1], start[1] + move[1], settings.modes, stiffening=settings.stiffening)
     t0 = time.perf_counter()
     prob = _JerkProblem.build(red, start, move, tm, limits, settings)
     x_mj, st1 = prob.minimum_jerk(settings)

@@ -30,6 +30,17 @@ basis (6 vectors) is 1.010 x the full model's (checked by the tests) and that of
 alone 1.011 (in plain link axes a one-pose basis missed it by 68%); the extra poses are kept as a margin.
 The vectors are M-orthonormalised at the target, near-dependent ones dropped; the reduced coordinates η
 are the modal coordinates of the reduced problem at the target.
+
+**Geometric stiffening (opt-in, ``stiffening=True``).**  The full model's opt-in K_G of the rigid motion's axial
+forces (:mod:`taperarm.model.geometric`, added to K in :mod:`taperarm.transient.stiffening`; the Rayleigh damping
+keeps K alone) is, in link axes, K_G,h = P K_G Pᵀ, a function of φ and of the rates only.  The axial forces are
+linear in (ω2², α2, ω3², α3), so K_G,h = Σ_m m K_G,m(φ) over m in :data:`GEOMETRIC` (K_G,m: the unit rate),
+and its projection Tᵀ K_G,m T is added to S_m, the η term of the same monomial (:func:`_geometric_terms`).  In
+link axes K_G,m is of degree <= 3 in φ (link 2's forces carry the elbow's acceleration in link 2's axes, degree 1;
+link 1's carry link 2's root force projected on link 1's axis, degree 1; link 2's first element's elbow node is
+in link 1's axes, degree 2), and in z the link-2 elements see R(φ) d_A on both nodes, so Tᵀ K_G,m T is of degree
+<= 3: inside :data:`HARMONICS`, its Fourier components are exact like the other terms' (checked by the tests at
+random angles).  At rest K_G = 0, so the terminal energy is unchanged.
 """
 from __future__ import annotations
 
@@ -51,6 +62,10 @@ HARMONICS = 4  #: degree of the trigonometric polynomials in φ
 VELOCITY = ("1", "w2", "w3")
 POSITION = ("1", "w2", "w3", "a2", "a3", "w2w2", "w3w3", "w2w3")
 LOAD = ("w2w2", "a2", "w3w3", "a3")
+#: the monomials the axial forces of the geometric stiffening are linear in, and the unit rates
+#: (ω2, α2, ω3, α3) that give each
+GEOMETRIC = {"w2w2": (1.0, 0.0, 0.0, 0.0), "a2": (0.0, 1.0, 0.0, 0.0), "w3w3": (0.0, 0.0, 1.0, 0.0),
+             "a3": (0.0, 0.0, 0.0, 1.0)}
 
 
 def monomials(w2, a2, w3, a3) -> dict:
@@ -67,6 +82,7 @@ class ReducedModel:
     position: dict  #: monomial -> (2H+1, r, r): S_m (S_1 = Kr, constant)
     load: dict  #: monomial -> (2H+1, r): F_m
     phi_target: float
+    stiffening: bool = False  #: S_m include the projected geometric stiffness (module docstring)
 
     @property
     def size(self) -> int:
@@ -166,22 +182,38 @@ def _projected_terms(lax: LinkAxesModel, X: np.ndarray, phi: float) -> dict:
     }
 
 
+def _geometric_terms(arm: ArmModel, lax: LinkAxesModel, X: np.ndarray, phi: float) -> dict:
+    """(T X)ᵀ K_G,m(φ) (T X) per monomial m of :data:`GEOMETRIC` ("p:m"): the projected geometric stiffness of
+    a unit ω2², α2, ω3², α3 (link axes, :func:`taperarm.model.geometric.link_axes_geometric_stiffness`)."""
+    # imported here: the unstiffened reduced model does not touch the geometric stiffness
+    from taperarm.model.geometric import link_axes_geometric_stiffness
+
+    T = relative_transform(lax, phi) @ X
+    return {f"p:{m}": T.T @ link_axes_geometric_stiffness(arm, phi, *unit) @ T for m, unit in GEOMETRIC.items()}
+
+
 def _rigid_patterns(lax: LinkAxesModel, phi: float):
     """Rigid nodal accelerations (link axes) per unit ω2², α2, ω3², α3 at φ (the order of :data:`LOAD`):
     the rigid-acceleration coefficients of :mod:`taperarm.model.link_axes` are linear in those four."""
     return [lax.patterns.T @ rigid_coefficients(phi, *unit) for unit in np.eye(4)]
 
 
-def reduce(arm: ArmModel, phi_start: float, phi_target: float, modes: int = 3, poses: int = 3) -> ReducedModel:
+def reduce(arm: ArmModel, phi_start: float, phi_target: float, modes: int = 3, poses: int = 3,
+           stiffening: bool = False) -> ReducedModel:
     """Reduced model for a move from relative angle ``phi_start`` to ``phi_target`` (rad): ``modes`` modes
-    at each of ``poses`` equispaced relative angles from the start to the target (1: the target alone)."""
+    at each of ``poses`` equispaced relative angles from the start to the target (1: the target alone).
+    ``stiffening``: with the projected geometric stiffness of the rigid motion (module docstring; the basis is
+    the same)."""
     lax = link_axes_model(arm)
     phis = np.linspace(phi_start, phi_target, poses) if poses > 1 else np.array([phi_target])
     X = ritz_basis(arm, list(phis), modes)
     parts = fourier_components(lambda p: _projected_terms(lax, X, p))
-    return ReducedModel(X, parts["mass"], {m: parts[f"v:{m}"] for m in VELOCITY},
-                        {m: parts[f"p:{m}"] for m in POSITION}, {m: parts[f"f:{m}"] for m in LOAD},
-                        float(phi_target))
+    position = {m: parts[f"p:{m}"] for m in POSITION}
+    if stiffening:
+        geo = fourier_components(lambda p: _geometric_terms(arm, lax, X, p))
+        position = {m: A + geo[f"p:{m}"] if f"p:{m}" in geo else A for m, A in position.items()}
+    return ReducedModel(X, parts["mass"], {m: parts[f"v:{m}"] for m in VELOCITY}, position,
+                        {m: parts[f"f:{m}"] for m in LOAD}, float(phi_target), bool(stiffening))
 
 
 def with_frequencies_scaled(red: ReducedModel, factor: float) -> ReducedModel:

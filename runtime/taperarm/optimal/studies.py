@@ -64,9 +64,21 @@ class CaseResult:
                 "candidates": [c.as_dict() for c in self.candidates]}
 
 
+def verification_options(settings: OcpSettings, stiffening: bool | None = None, backend: str | None = None) -> dict:
+    """The full-model options of the verification: ``stiffening`` (default: the OCP's ``settings.stiffening``)
+    and ``backend`` (default: "reference" with the stiffening, which only that backend has, else "fast")."""
+    stiffening = settings.stiffening if stiffening is None else bool(stiffening)
+    if backend is None:
+        backend = "reference" if stiffening else "fast"
+    return {"backend": backend, **({"stiffening": True} if stiffening else {})}
+
+
 def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = None, tres: float = 5.0,
-                  settings: OcpSettings = OcpSettings(), baselines: bool = True, backend: str = "fast") -> CaseResult:
-    """Optimal profile and baselines for one move, every candidate verified with the full model."""
+                  settings: OcpSettings = OcpSettings(), baselines: bool = True, backend: str | None = None,
+                  stiffening: bool | None = None) -> CaseResult:
+    """Optimal profile and baselines for one move, every candidate verified with the full model
+    (:func:`verification_options`: with the geometric stiffening iff ``stiffening``, default the OCP's, on
+    ``backend``, default "reference" with the stiffening and "fast" without)."""
     start = tuple(float(x) for x in start)
     move = tuple(float(x) for x in move)
     target = (start[0] + move[0], start[1] + move[1])
@@ -77,8 +89,9 @@ def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = Non
     sol = solve_ocp(arm, start, move, tm, limits, settings)
     result = CaseResult(tm, limits, sol)
     todo = {"optimal": sol.motion, **(base if baselines else {})}
+    verify = verification_options(settings, stiffening, backend)
     for name, m in todo.items():
-        result.candidates.append(Candidate(name, simulate_motion(arm, m, start, tres, backend=backend)))
+        result.candidates.append(Candidate(name, simulate_motion(arm, m, start, tres, **verify)))
     return result
 
 
@@ -88,7 +101,8 @@ def minimum_time(arm, start, move, rms_bound: float, limits: Limits, tm_high: fl
     residual RMS <= ``rms_bound`` under ``limits`` (bisection; infeasible OCPs count as failures).
 
     The lower end defaults to the rigid-body bound: the time a bang-bang acceleration profile needs for the
-    largest move under the speed and acceleration limits."""
+    largest move under the speed and acceleration limits.  The verification is :func:`optimize_case`'s default
+    (with ``settings.stiffening``: the stiffened full model)."""
     if not (np.isfinite(rms_bound) and rms_bound > 0):
         raise TaperarmError(f"RMS bound must be > 0 m/s^2, got {rms_bound!r}")
     if tm_low is None:
