@@ -71,6 +71,42 @@ def test_reduced_model_predicts_the_full_models_residual_energy(gate, poses):
     gate(f"|E_reduced / E_full - 1|, {poses}-pose basis", abs(E_reduced / E_full - 1), 0.012)
 
 
+def test_stiffened_reduced_model_predicts_the_stiffened_full_models_residual_energy(gate):
+    """With the geometric stiffening on both sides (reduced.reduce(..., stiffening=True); the full model's
+    simulate_motion(..., stiffening=True, backend="reference")), the reduced model predicts the residual energy at
+    tm as well as the unstiffened one does without: move FR in 3 s, trapezoid k = 2 and poly7 (reduced:
+    shooting.motion_end_state, Radau on each smooth piece; coarse full model 4 + 8 elements).  Measured
+    (reduced / full - 1): trapezoid 0.0018 stiffened, 0.0019 unstiffened; poly7 0.0039 both; the unstiffened
+    reduced model against the stiffened full one misses by 5.2 % and 3.5 %."""
+    import taperarm.optimal.shooting as shooting
+    from taperarm.transient.profiles import deceleration_time_profile
+
+    arm = build_model("sy1", "exact", elements=(4, 8))
+    start, move, tm = (0.0, 0.0), np.deg2rad([90.0, 170.0]), 3.0
+    f1 = first_natural_frequency(arm, *move)
+    profiles = {"trapezoid_k2": motions.trapezoid_motion(deceleration_time_profile(tm, f1, 2), move, "trapezoid_k2"),
+                "poly7": motions.poly7_motion(tm, move)}
+    M, K, _ = arm.matrices(move[0], move[1])
+    reds = {st: reduced.reduce(arm, 0.0, move[1], 3, stiffening=st) for st in (False, True)}
+
+    def full(motion, stiffening):
+        r = simulate_motion(arm, motion, start, tres=0.5, full_history=True,
+                            **({"backend": "reference", "stiffening": True} if stiffening else {}))
+        u, v = r.history.u[r.window[0]], r.history.v[r.window[0]]
+        return 0.5 * v @ M @ v + 0.5 * u @ K @ u
+
+    for name, motion in profiles.items():
+        E = {st: reduced.terminal_energy(reds[st], *shooting.motion_end_state(reds[st], motion, 0.0))
+             for st in (False, True)}
+        E_full = {st: full(motion, st) for st in (False, True)}
+        err = {st: abs(E[st] / E_full[st] - 1) for st in (False, True)}
+        missing = abs(E[False] / E_full[True] - 1)  # what leaving the stiffening out of the reduced model costs
+        print(name, err, missing)
+        assert err[True] < 0.01 and err[True] <= err[False] + 1e-3, (name, err)
+        assert missing > 0.03 and err[True] < missing / 5, (name, err, missing)
+        gate(f"|E_reduced / E_full - 1| stiffened, {name}", err[True], 0.008)
+
+
 def test_optimal_ff_beats_every_baseline_within_the_limits_by_10x(gate):
     """FF at tm = 3 s (sy1 exact): the verified residual RMS of the optimal profile is <= 10% of the best baseline
     that respects the same limits (the ``ocp_case_s`` benchmark's quick case; measured 0.19 %, gated at 0.4 %)."""

@@ -50,6 +50,8 @@ def _one_line_error(capsys, argv, words):
 
 @pytest.mark.parametrize("argv, words", [
     (["--thesis"], ["--thesis", "not support"]),
+    (["--stiffening", "--thesis"], ["--stiffening", "--thesis"]),
+    (["--stiffening", "--backend", "fast"], ["--stiffening", "reference", "--backend fast"]),
     (["--case", "XX"], ["unknown case", "XX"]),
     (["--limits", "speed=2,accel"], ["key=value"]),
     (["--limits", "speed=-2,accel=20"], ["speed", "-2"]),
@@ -256,3 +258,46 @@ def test_real_solve_json_save_replay(capsys, tmp_path, gate):
     # beside the 10 % above: measured 0.24 % (0.01365 / 5.674 m/s^2)
     ratio = c["optimal"]["rms_residual"] / c["trapezoid_k1"]["rms_residual"]
     gate("optimal / trapezoid_k1 RMS, FR 3 s, 40 intervals", ratio, 0.005)
+
+
+def test_stiffening_reaches_the_ocp_and_the_verification(monkeypatch, capsys):
+    """--stiffening: OcpSettings(stiffening=True) and a verification with the stiffened full model on the reference
+    backend (the default backend then); without it neither (the stand-in simulates on the fast backend either way,
+    only what the command hands over is checked here)."""
+    seen = []
+
+    def fake(arm, start, move, tm=3.0, limits=None, tres=5.0, settings=optimal.OcpSettings(), baselines=True,
+             **verify):
+        seen.append((settings, verify))
+        from taperarm.transient.motions import poly7_motion
+
+        m = poly7_motion(tm, move, name="optimal")
+        res = optimal.CaseResult(tm, limits, optimal.OcpSolution(m, "Solve_Succeeded", 1.0, 0.0, 1.0, 3))
+        res.candidates.append(optimal.Candidate("optimal", simulate_motion(arm, m, start, tres)))
+        return res
+
+    monkeypatch.setattr(optimal, "optimize_case", fake)
+    argv = ["optimize", "--system", SYSTEM, "--model", MODEL, "--elements", ELEMENTS, "--case", "FF", "--tres", "1",
+            "--limits", "speed=60,accel=600"]
+    assert main(argv + ["--stiffening", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["stiffening"] is True
+    assert main(argv + ["--stiffening"]) == 0
+    assert "geometric stiffening: in the OCP's reduced model and in the verification" in capsys.readouterr().out
+    assert main(argv + ["--json"]) == 0
+    assert "stiffening" not in json.loads(capsys.readouterr().out)
+    (s1, v1), (s2, v2), (s3, v3) = seen
+    assert s1.stiffening and s2.stiffening and not s3.stiffening
+    assert v1 == v2 == {"backend": "reference", "stiffening": True} and v3 == {"backend": "fast"}
+
+
+def test_verification_options_follow_the_ocp():
+    from taperarm.optimal.studies import verification_options
+
+    plain, stiff = optimal.OcpSettings(), optimal.OcpSettings(stiffening=True)
+    assert verification_options(plain) == {"backend": "fast"}
+    assert verification_options(stiff) == {"backend": "reference", "stiffening": True}
+    # the unstiffened OCP's profile judged by the stiffened full model, and the other way round
+    assert verification_options(plain, stiffening=True) == {"backend": "reference", "stiffening": True}
+    assert verification_options(stiff, stiffening=False) == {"backend": "fast"}
+    assert verification_options(plain, backend="reference") == {"backend": "reference"}

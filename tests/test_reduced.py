@@ -7,6 +7,7 @@ import taperarm.transient.motions as motions
 import taperarm.optimal as optimal
 import taperarm.optimal.reduced as reduced
 import taperarm.optimal.shooting as shooting
+from taperarm.model import geometric
 from taperarm.model.link_axes import link_axes_model
 from taperarm.model.arm import build_model
 
@@ -21,6 +22,11 @@ def arm():
 @pytest.fixture(scope="module")
 def red_fr(arm):
     return reduced.reduce(arm, 0.0, MOVE_FR[1], 3)
+
+
+@pytest.fixture(scope="module")
+def red_fr_stiffened(arm):
+    return reduced.reduce(arm, 0.0, MOVE_FR[1], 3, stiffening=True)
 
 
 def test_stiffness_in_relative_coordinates_does_not_depend_on_the_pose(arm):
@@ -54,9 +60,36 @@ def test_fourier_components_reproduce_the_projection_at_any_angle(arm, red_fr):
         np.testing.assert_allclose(F, direct["f:w2w2"], atol=1e-12 * np.abs(F).max())
 
 
-def test_reduced_equation_is_the_link_axes_equation_projected(arm, red_fr):
+def test_stiffened_fourier_components_are_the_projected_geometric_stiffness(arm, red_fr, red_fr_stiffened):
+    """With stiffening, S_m of each monomial of the axial forces (ω2², α2, ω3², α3) gains exactly
+    (T X)ᵀ K_G,m(φ) (T X) at any angle (the Fourier components are exact: K_G,m is of degree <= 3 in φ);
+    everything else, and the basis, is the unstiffened model's, bit for bit."""
+    lax = link_axes_model(arm)
+    st, plain = red_fr_stiffened, red_fr
+    assert st.stiffening and not plain.stiffening
+    assert np.array_equal(st.basis, plain.basis) and np.array_equal(st.mass, plain.mass)
+    for part in ("velocity", "load"):
+        assert all(np.array_equal(getattr(st, part)[m], A) for m, A in getattr(plain, part).items())
+    assert set(st.position) == set(plain.position)
+    for m in set(plain.position) - set(reduced.GEOMETRIC):
+        assert np.array_equal(st.position[m], plain.position[m]), m
+    for phi in (0.123, 2.5, -1.1):
+        B = reduced.trig(phi)
+        T = reduced.relative_transform(lax, phi) @ st.basis
+        for m, unit in reduced.GEOMETRIC.items():
+            direct = T.T @ geometric.link_axes_geometric_stiffness(arm, phi, *unit) @ T
+            got = reduced.combine(st.position[m], B) - reduced.combine(plain.position[m], B)
+            np.testing.assert_allclose(got, direct, atol=1e-12 * np.abs(direct).max())
+
+
+@pytest.mark.parametrize("stiffening", [False, True])
+def test_reduced_equation_is_the_link_axes_equation_projected(arm, red_fr, red_fr_stiffened, stiffening):
     """Residual of the reduced equation = (T X)ᵀ × the link-axes equation's residual (module docstring of
-    taperarm.model.link_axes) for q = T X η and its time derivatives, at a random state and joint motion."""
+    taperarm.model.link_axes) for q = T X η and its time derivatives, at a random state and joint motion; with
+    stiffening the link-axes equation has K_h + K_G,h (K_G,h = P K_G Pᵀ of the rates, Rayleigh damping of K_h
+    alone, as in the full model's transient)."""
+    if stiffening:
+        red_fr = red_fr_stiffened
     lax = link_axes_model(arm)
     rng = np.random.default_rng(1)
     r = red_fr.size
@@ -75,7 +108,8 @@ def test_reduced_equation_is_the_link_axes_equation_projected(arm, red_fr):
     E1, E2 = lax.translations(1), lax.translations(2)
     Om, Omd, Om2 = w2 * J1 + w3 * J2, a2 * J1 + a3 * J2, -(w2**2 * E1 + w3**2 * E2)
     rigid = sum(reduced._rigid_patterns(lax, phi)[i] * z for i, z in enumerate((w2**2, a2, w3**2, a3)))
-    full = M @ qdd + (2 * M @ Om + C) @ qd + (M @ (Omd + Om2) + C @ Om + K) @ q + M @ rigid
+    KG = geometric.link_axes_geometric_stiffness(arm, phi, w2, a2, w3, a3) if stiffening else 0
+    full = M @ qdd + (2 * M @ Om + C) @ qd + (M @ (Omd + Om2) + C @ Om + K + KG) @ q + M @ rigid
     expected = T.T @ full
     got = reduced.residual_force(red_fr, phi, w2, a2, w3, a3, eta, etad, etadd)
     np.testing.assert_allclose(got, expected, atol=1e-9 * np.abs(expected).max())
@@ -132,3 +166,13 @@ def test_radau_simulation_converges_at_fifth_order(red_fr):
     print("energy errors", errors)
     assert errors[0] < 0.02, errors  # the default grid
     assert errors[1] < errors[0] / 16 and errors[2] < errors[1] / 16, errors
+
+
+def test_motion_end_state_is_the_ocp_simulation_on_the_ocp_grid(red_fr_stiffened):
+    """shooting.motion_end_state (any joint motion, piece by piece) on a piecewise-jerk motion with the OCP's
+    intervals per control piece is the OCP's own simulation (stiffened model: the same collocation)."""
+    limits = optimal.Limits((2.0, 3.0), (3.0, 5.0))
+    s = optimal.OcpSettings(intervals=40, control_every=4)  # 10 pieces of 0.3 s, 4 intervals each
+    motion, E = optimal.reduced_energy_of(red_fr_stiffened, (0.0, 0.0), MOVE_FR, 3.0, limits, s)
+    eta, etad = shooting.motion_end_state(red_fr_stiffened, motion, 0.0, rate=4 / 0.3 * (1 - 1e-9))
+    assert reduced.terminal_energy(red_fr_stiffened, eta, etad) == pytest.approx(E, rel=1e-9)

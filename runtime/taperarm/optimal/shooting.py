@@ -132,3 +132,25 @@ def elastic_end_state(red: reduced.ReducedModel, grid: Grid, start_theta3: float
     e_all = interval_step(red, grid).mapaccum("simulate", N)(ca.DM.zeros(2 * red.size), kin)
     end = e_all[:, N - 1]
     return end[:red.size], end[red.size:]
+
+
+def motion_end_state(red: reduced.ReducedModel, motion, start_theta3: float, rate: float = 100.0,
+                     degree: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """(η, η̇) at the motion's tm for any :class:`~taperarm.transient.motions.JointMotion` (numbers; from rest at
+    the relative angle ``start_theta3``): the same Radau collocation, on each smooth piece between the motion's
+    breakpoints separately (uniform intervals, ``rate`` per second, at least one), each piece's formulas at its
+    collocation points — so a trapezoid's acceleration jumps fall on interval ends (for checking the reduced
+    model against the full one with profiles other than the OCP's)."""
+    state = ca.DM.zeros(2 * red.size)
+    for k, (a, b, _) in enumerate(motion.pieces()):
+        if b <= a:
+            continue
+        n = max(1, int(np.ceil((b - a) * rate)))
+        grid = Grid(b - a, n, 1, degree)
+        t = (a + grid.collocation_times()).ravel()  # time-major: interval after interval, d points each
+        phi, w, al = motion.evaluate_pieces(t, np.full(t.size, k))
+        kin = np.vstack([start_theta3 + phi[1], w[0], al[0], w[0] + w[1], al[0] + al[1]])  # (5, n d)
+        kin = kin.T.reshape(n, 5 * degree).T  # column k: the d points of interval k, 5 values each
+        state = interval_step(red, grid).mapaccum("simulate", n)(state, ca.DM(kin))[:, n - 1]
+    end = np.asarray(state).ravel()
+    return end[:red.size], end[red.size:]
