@@ -19,6 +19,10 @@ collocation (degree 3, 80 intervals); IPOPT with a Gauss-Newton Hessian.  The re
 model's equation projected, not a different model; every profile is judged by simulating it with the
 full model (:func:`taperarm.transient.simulation.simulate_motion`).
 
+``OcpSettings(stiffening=True)`` (opt-in): the reduced model has the projected geometric stiffening of the rigid
+motion (:mod:`taperarm.optimal.reduced`), and :func:`taperarm.optimal.studies.optimize_case` verifies with the
+stiffened full model.
+
 Stages: the minimum-jerk joint profile fixes the scales E_ref, J_ref and starts the energy-optimal solve.
 ``w`` = 1e-3: the smoothness term regularises the otherwise degenerate optimum (many profiles leave almost
 no energy) and keeps the jerk from chattering on the grid.
