@@ -218,8 +218,8 @@ def reduce(arm: ArmModel, phi_start: float, phi_target: float, modes: int = 3, p
 
 def with_frequencies_scaled(red: ReducedModel, factor: float) -> ReducedModel:
     """The same reduced model with every natural frequency times ``factor``: Kr (the η term ``position['1']``)
-    times factor²; mass, gyroscopic terms, damping and loads unchanged (for robust profiles: the model's
-    frequencies known to ±δ)."""
+    times factor²; mass, gyroscopic terms, damping, loads and the geometric stiffness (if any: it comes from the
+    inertia, not from E) unchanged (for robust profiles: the model's frequencies known to ±δ)."""
     return dataclasses.replace(red, position=dict(red.position, **{"1": red.position["1"] * factor**2}))
 
 
