@@ -25,11 +25,26 @@ def test_identified_f1_and_zeta1_of_the_unseen_arm(rows, gate):
     gate("unseen arm: worst zeta1 error", max(abs(r["zeta1_error"]) for r in rows), 0.01)
 
 
-def test_calibration_from_the_unseen_arms_records(rows, gate):
-    cal = ml.calibrated(rows)
+@pytest.fixture(scope="module")
+def calibration(rows):
+    return ml.calibrated(rows)
+
+
+def test_calibration_from_the_unseen_arms_records(calibration, gate):
+    cal = calibration
     true = ml.real_arm()
     errors = {"m2": cal.fitted["m2"] / true.elbow.mass - 1, "m3": cal.fitted["m3"] / true.tip.mass - 1,
               "rayleigh_beta": cal.fitted["rayleigh_beta"] / true.rayleigh_beta - 1}
     assert abs(errors["m2"]) <= 0.03 and abs(errors["m3"]) <= 0.03 and abs(errors["rayleigh_beta"]) <= 0.2, errors
     # measured: m2 -8e-4, m3 +9e-5, beta +4e-5 (the joint stiffnesses, also perturbed, are not fitted)
     gate("unseen arm: worst mass error", max(abs(errors["m2"]), abs(errors["m3"])), 0.004)
+
+
+def test_the_calibrated_stiffened_optimum_holds_on_the_unseen_arm(calibration, gate):
+    """FR at tm = 1.5 s optimised on the calibrated model with the geometric stiffening, replayed on the real arm:
+    at most 3 % of the best trapezoid there (the target)."""
+    rows = ml.replay(ml.real_arm(), calibration.system, stiffening=True, models=("calibrated",), elements=ELEMENTS)
+    ratio = rows[0]["of_best_trapezoid"]
+    assert ratio <= 0.03, rows
+    # measured here (16 + 20 elements): 0.45 %; with the script's 32 + 40 (measured_loop --stiffening): 0.36 %
+    gate("unseen arm: calibrated stiffened optimum / best trapezoid", ratio, 0.009)

@@ -11,9 +11,7 @@ damping ratio zeta = beta omega / 2 of each (the reference's damping is the beta
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
-import math
 import sys
 import tempfile
 import time
@@ -101,24 +99,26 @@ def calibrated(rows) -> object:
         return calibrate_from_records(load_system("sy1"), Path(folder) / "records.toml", list(FIT), model="exact")
 
 
-def replay(system, cal_system, case_name: str = "FR", tm: float = 1.5, stiffening: bool = False) -> list[dict]:
+def replay(system, cal_system, case_name: str = "FR", tm: float = 1.5, stiffening: bool = False,
+           models=("nominal", "calibrated"), elements=ELEMENTS) -> list[dict]:
     """The optimal profile of the calibrated (and of the nominal) model and the trapezoids k = 1..4 of the
-    calibrated model's f1, each replayed on the real arm."""
+    calibrated model's f1, each replayed on the real arm (the reference on ``elements``)."""
     case = load_case(case_name)
     out = []
-    settings = optimal.OcpSettings(**({"stiffening": True} if stiffening else {}))
-    for label, sysm in (("nominal", load_system("sy1")), ("calibrated", cal_system)):
+    settings = optimal.OcpSettings(stiffening=stiffening)
+    chosen = {"nominal": load_system("sy1"), "calibrated": cal_system}
+    for label, sysm in ((m, chosen[m]) for m in models):
         arm = build_model(sysm, "exact")
         sol = optimal.solve_ocp(arm, case.start, case.move, tm, optimal.default_limits(
             optimal.baseline_motions(arm, case.start, case.move, tm, first_natural_frequency(arm, *case.target))),
             settings)
-        r = ea.simulate_joint_motion(system, sol.motion, case.start, tres=5.0)
+        r = ea.simulate_joint_motion(system, sol.motion, case.start, tres=5.0, elements=elements)
         out.append({"profile": f"optimal on the {label} model", "rms_real": r.rms})
         _log(f"{out[-1]['profile']}: {r.rms:.5f} m/s^2 on the real arm")
     f1_cal = first_natural_frequency(build_model(cal_system, "exact"), *case.target)
     for k in (1, 2, 3, 4):
         try:
-            r = ea.simulate(system, case.start, case.move, tm=tm, k=k, tres=5.0, f1=f1_cal)
+            r = ea.simulate(system, case.start, case.move, tm=tm, k=k, tres=5.0, f1=f1_cal, elements=elements)
         except Exception as exc:  # noqa: BLE001 - an infeasible trapezoid is a row
             out.append({"profile": f"trapezoid k = {k}", "rms_real": None, "error": str(exc)})
             continue
