@@ -3,6 +3,8 @@ transient.stiffening): the runtime axial forces against the derivation and again
 resultant, K_G against the classic beam-column matrix, the rotating cantilever against its exact continuum
 solution (the Southwell coefficient), nothing changes at rest, and the transient against the nonlinear
 reference."""
+import functools
+
 import numpy as np
 import pytest
 import scipy.optimize
@@ -15,8 +17,19 @@ from taperarm.core.errors import TaperarmError
 from taperarm.modal.analysis import natural_modes, rotating_modes
 from taperarm.model import element, geometric
 from taperarm.model.system_edit import with_parameters
-from taperarm.transient import simulate
+from taperarm.core.jit import compiler
+from taperarm.model.axes import link_axes_to_global
+from taperarm.model.poses import load_case
+from taperarm.transient import newmark_fast, simulate
+from taperarm.transient import stiffening as stiffening_module
+from taperarm.transient.converged import integrate_motion
 from taperarm.transient.kinematics import RigidMotion, link1_point_acceleration, link2_point_acceleration
+from taperarm.transient.loads import link_axes_inertia_loads
+from taperarm.transient.motions import grid_rigid_motion, trapezoid_motion
+from taperarm.transient.newmark import NewmarkCoefficients, integrate_reference
+from taperarm.transient.newmark_fast import integrate_fast
+from taperarm.transient.profiles import TrapezoidalProfile, deceleration_time_profile
+from taperarm.transient.simulation import recorded_dofs, target_f1
 
 
 @pytest.fixture(scope="module")
@@ -205,22 +218,150 @@ def test_southwell_in_plane(cantilever):
 
 
 # ------------------------------------------------------------------------------------------ transient
-def test_transient_ff_k2_moves_to_the_nonlinear_reference():
-    """sy1 exact FF k = 2 (tm = 3 s), converged scheme on the reference step, 10 + 20 elements (~4 s): with the
-    stiffening the RMS moves from -2.6 % of the Exudyn reference (validation/results.json: 0.2043414) to within
-    0.1 % (measured -0.0067 %; with 20 + 40 elements -0.007 %)."""
+@pytest.fixture(scope="module")
+def small_arm():
+    return build_model("sy1", model="exact", elements=(10, 20))
+
+
+@pytest.fixture(scope="module")
+def ff_k2(small_arm):
+    """sy1 exact FF k = 2 (tm = 3 s), converged scheme, 10 + 20 elements, with the stiffening on the dense
+    reference step (~5 s) and on the compiled loop (~0.2 s)."""
+    run = functools.partial(simulate, "sy1", model="exact", case="FF", k=2, arm=small_arm, stiffening=True)
+    return run(backend="reference"), run()
+
+
+def test_transient_ff_k2_moves_to_the_nonlinear_reference(small_arm, ff_k2):
+    """With the stiffening the RMS moves from -2.6 % of the Exudyn reference (validation/results.json: 0.2043414)
+    to within 0.1 % (measured -0.0067 %; with 20 + 40 elements -0.007 %), on either backend."""
     exudyn = 0.20434137862895674
-    arm = build_model("sy1", model="exact", elements=(10, 20))
-    r = simulate("sy1", model="exact", case="FF", k=2, arm=arm, backend="reference", stiffening=True)
-    assert r.stiffening and r.summary()["stiffening"] is True
-    assert abs(r.rms_residual / exudyn - 1) < 1e-3
-    plain = simulate("sy1", model="exact", case="FF", k=2, arm=arm)
+    for r in ff_k2:
+        assert r.stiffening and r.summary()["stiffening"] is True
+        assert abs(r.rms_residual / exudyn - 1) < 1e-3
+    plain = simulate("sy1", model="exact", case="FF", k=2, arm=small_arm)
     assert plain.rms_residual / exudyn - 1 < -0.02 and "stiffening" not in plain.summary()
 
 
+def _agree(fast, ref, rms_rtol, signal_rtol):
+    assert abs(fast.rms_residual / ref.rms_residual - 1) <= rms_rtol
+    assert np.abs(fast.signal - ref.signal).max() <= signal_rtol * np.abs(ref.signal).max()
+
+
+def test_fast_path_with_stiffening_matches_the_reference(ff_k2):
+    """The compiled loop's fixed-point iteration (constant factorisation, K_G in link axes) against the dense
+    reference, which adds K_G to K and solves: RMS within 3e-9 (measured -1.0e-9; without the stiffening the
+    two backends differ by -2.8e-10 here, and by up to 1.1e-8 on the 20 + 40 model: the reference's own
+    round-off, 1.5e-8 of the signal's peak), signal within 1e-8 of its peak (measured 3.5e-9, as without)."""
+    ref, fast = ff_k2
+    _agree(fast, ref, 3e-9, 1e-8)
+
+
+def _scaled_axial_forces(monkeypatch, factor):
+    """K_G times ``factor`` on both backends (both take the axial forces from model.geometric.axial_forces)."""
+    original = geometric.axial_forces
+    scaled = lambda *a, **k: factor * original(*a, **k)  # noqa: E731
+    monkeypatch.setattr(geometric, "axial_forces", scaled)
+    monkeypatch.setattr(stiffening_module, "axial_forces", scaled)
+
+
+def test_fast_path_with_thirtyfold_stiffening_matches_the_reference(small_arm, monkeypatch):
+    """The newmark scheme (default loads), with K_G scaled by 30 so that a formulation difference between the
+    backends could not hide under their round-off: the RMS moves by +140 % (0.1950 -> 0.4725) and the backends
+    still agree to 3e-9 (measured -9.7e-10; the converged scheme, k = 2 and 4: -3.9e-10 and -3.7e-10), the
+    signal to 1e-8 of its peak (measured 2.1e-9)."""
+    _scaled_axial_forces(monkeypatch, 30.0)
+    run = functools.partial(simulate, "sy1", model="exact", case="FF", k=2, arm=small_arm, scheme="newmark",
+                            stiffening=True)
+    ref, fast = run(backend="reference"), run()
+    plain = simulate("sy1", model="exact", case="FF", k=2, arm=small_arm, scheme="newmark")
+    assert fast.rms_residual / plain.rms_residual > 2.2
+    _agree(fast, ref, 3e-9, 1e-8)
+
+
+def test_stiffened_step_iterations(small_arm):
+    """The fixed-point iteration converges in a few solves of the constant factorisation: K_G(t) is ~1e-3 of K,
+    and (α dt² K_G) against the step matrix has a spectral radius of 6.6e-5 at the peak speed (sy1 exact,
+    20 + 40 elements, dt = 2.5 ms).  Measured here at dt, dt/2, dt/4: 3.65, 3.41, 3.11 solves per step, at
+    most 4."""
+    case = load_case("FF")
+    f1 = target_f1(small_arm, case)
+    profile = deceleration_time_profile(3.0, f1, 2)
+    motion = trapezoid_motion(profile, case.move)
+    dofs = recorded_dofs(small_arm)
+    for refine in (1, 4):
+        phase = integrate_motion(small_arm, motion, case.start, small_arm.system.dt, dofs, refine=refine,
+                                 stiffening=True)
+        total, most, steps = phase.stiffening_solves
+        assert steps == phase.t.size - 1
+        assert total / steps <= 4.0 and most <= 6
+        assert integrate_motion(small_arm, motion, case.start, small_arm.system.dt, dofs,
+                                refine=refine).stiffening_solves is None
+
+
+def test_stiffened_fast_path_is_robust_to_the_last_bit_of_the_times(sy1_exact):
+    """Shifting every switching time by +-1e-12 s moves the stiffened RMS by < 1e-9 relative (measured on k = 1..4:
+    at most 1.0e-10, k = 4; without the stiffening 9.7e-11, the plain path's test is in
+    tests/test_transient_converged.py): the fast path's own round-off, far below the reference's (the
+    fast-vs-reference differences above)."""
+    case = load_case("FF")
+    f1 = target_f1(sy1_exact, case)
+    for k in (2, 4):
+        base = deceleration_time_profile(3.0, f1, k)
+        values = [simulate("sy1", arm=sy1_exact, case="FF", k=k, stiffening=True,
+                           profile=TrapezoidalProfile(base.tacc + d, base.tcon, base.tdec)).rms_residual
+                  for d in (0.0, 1e-12, -1e-12)]
+        assert max(abs(v / values[0] - 1) for v in values[1:]) <= 1e-9
+
+
+def test_numpy_step_loop_with_stiffening_matches_the_compiled(small_arm):
+    """The numpy fallback's iteration gives the compiled loop's answer, and both the reference's with its
+    ``extra_stiffness``: FF k = 2, trapezoidal rule on t = i dt, the first 1.5 s, consistent initial
+    acceleration.  Against each other within 2e-8 of the peak acceleration (measured 6.5e-9: the numpy loop is
+    in double), against the reference within 1.5e-7 (measured 5.7e-8; without the stiffening the compiled loop
+    and the reference differ by 5.1e-8 here: the reference's round-off); the stiffening itself moves them by
+    4e-3."""
+    if compiler() is None:
+        pytest.skip("no C compiler: nothing compiled to compare the numpy loop with")
+    case = load_case("FF")
+    profile = deceleration_time_profile(3.0, target_f1(small_arm, case), 2)
+    motion = trapezoid_motion(profile, case.move)
+    rigid, _ = grid_rigid_motion(motion, case.start, small_arm.system.dt, 600)
+    loads = link_axes_to_global(small_arm.layout, link_axes_inertia_loads(small_arm, rigid), rigid.theta2,
+                                rigid.link2_angle)
+    coeffs = NewmarkCoefficients(0.0, small_arm.system.dt)
+    angles = (rigid.theta2, rigid.relative_angle)
+    a0 = np.linalg.solve(small_arm.mass(rigid.theta2[0], rigid.relative_angle[0]), loads[0])
+    dofs = recorded_dofs(small_arm)
+    pos = newmark_fast.mass_plan(small_arm).pos
+    out = []
+    for force_numpy in (True, False):
+        kg = stiffening_module.step_stiffening(small_arm, pos, rigid)
+        out.append(integrate_fast(small_arm, angles, loads, coeffs, a0, dofs=dofs, force_numpy=force_numpy,
+                                  stiffening=kg))
+        assert kg.stats[2] == rigid.t.size - 1 and kg.stats[1] <= 6
+    ref = integrate_reference(small_arm, angles, loads, coeffs, a0, dofs=dofs,
+                              extra_stiffness=stiffening_module.stiffness_of(small_arm, rigid))
+    plain = integrate_fast(small_arm, angles, loads, coeffs, a0, dofs=dofs)
+    scale = np.abs(ref.a).max()
+    assert np.abs(plain.a - ref.a).max() > 1e-3 * scale  # the stiffening shows
+    assert np.abs(out[0].a - out[1].a).max() <= 2e-8 * scale
+    for h in out:
+        assert np.abs(h.a - ref.a).max() <= 1.5e-7 * scale
+
+
+@pytest.mark.parametrize("force_numpy", [False, True])
+def test_iteration_that_does_not_converge_is_an_error(small_arm, monkeypatch, force_numpy):
+    """A step whose iteration is not converged within STIFFENING_MAXIT solves is an error naming the step."""
+    monkeypatch.setattr(newmark_fast, "STIFFENING_MAXIT", 1)
+    if force_numpy:
+        monkeypatch.setattr(newmark_fast, "_library", lambda: None)
+    with pytest.raises(TaperarmError, match="step 1 .*did not converge in 1 solves"):
+        simulate("sy1", model="exact", case="FF", k=2, arm=small_arm, stiffening=True, scheme="newmark", tres=0.1)
+
+
 def test_bad_combinations():
-    with pytest.raises(TaperarmError, match="reference"):
-        simulate("sy1", case="FF", k=2, stiffening=True)
+    with pytest.raises(TaperarmError, match="thesis"):
+        simulate("sy1", case="FF", k=2, stiffening=True, thesis=True)
     with pytest.raises(TaperarmError, match="thesis"):
         simulate("sy1", case="FF", k=2, stiffening=True, thesis=True, backend="reference")
 
@@ -235,5 +376,8 @@ def test_cli(capsys, fails):
     fails(["modal", "--speed", "60,0", "--thesis"], "--thesis")
     fails(["modal", "--speed", "60"], "--speed")
     fails(["modal", "--speed", "60,0", "--plot", "x.png"], "--plot")
-    fails(["simulate", "--stiffening"], "reference")
+    fails(["simulate", "--stiffening", "--thesis"], "thesis")
     fails(["simulate", "--stiffening", "--thesis", "--backend", "reference"], "thesis")
+    assert main(["simulate", "--model", "exact", "--elements", "10,20", "--k", "2", "--stiffening", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["stiffening"] is True and abs(data["rms_residual"] / 0.20434137862895674 - 1) < 1e-3

@@ -77,7 +77,7 @@ def add_transient_arguments(p) -> None:
                         "(the thesis's fixed-step scheme; always with --thesis)")
     p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
                    help="sampling rate of the residual window (converged scheme; default 1/dt of the system)")
-    add_stiffening_argument(p, STIFFENING_HELP + "; needs --backend reference")
+    add_stiffening_argument(p)
 
 
 def scheme_options(args) -> dict:

@@ -72,6 +72,8 @@ class MotionPhase:
     v_end: np.ndarray
     f_end: np.ndarray  #: (n,) the load at tm (the limit from the left), global axes
     f_rate: np.ndarray  #: (n,) its rate there (:func:`_load_rate`)
+    #: with the stiffening on the fast path: (total solves, most solves in one step, stiffened steps)
+    stiffening_solves: tuple[int, int, int] | None = None
 
 
 def _to_global(model, x_link: np.ndarray, rigid: RigidMotion, i: int) -> np.ndarray:
@@ -95,10 +97,9 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     acceleration ``M^-1 f(0)``.  Consecutive pieces of equal step run in one step loop, the acceleration
     jumping at their breakpoints (``M^-1 (f+ - f-)``, solved for all of them at once).
     ``backend="reference"`` steps with the dense oracle of :mod:`taperarm.transient.newmark` instead;
-    ``stiffening`` (reference only) adds the geometric stiffness of the rigid motion at every step time
-    (:mod:`taperarm.transient.stiffening`), its jump at the switching instants included."""
-    if stiffening and backend != "reference":
-        raise ValueError("the geometric stiffening needs the reference backend")
+    ``stiffening`` adds the geometric stiffness of the rigid motion at every step time
+    (:mod:`taperarm.transient.stiffening`), its jump at the switching instants included (on the fast path
+    the loop's fixed-point iteration; its solve counts are the result's ``stiffening_solves``)."""
 
     n = model.n_dofs
     dofs = np.asarray(dofs, int)
@@ -112,6 +113,8 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     state = None  # (u, v, a) permuted link axes at the current group's start
     f_prev = None  # the load at the end of the previous group (link axes, global DOF order)
     kg_prev = None  # with stiffening: K_G at the end of the previous group (global axes)
+    coef_prev = None  # ... its axial-force coefficients (fast path)
+    solves = np.zeros(3, np.int64)  # fast path with stiffening: total solves, most in a step, stiffened steps
     for g, (p0, p1) in enumerate(_groups(lengths, steps)):
         # the group's grid: every piece's steps; a breakpoint's sample holds the limit from the left
         t = np.concatenate([edges[p] + lengths[p] * (np.arange(counts[p]) / counts[p]) for p in range(p0, p1)]
@@ -137,8 +140,15 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
         else:
             plan = newmark_fast.plan_for(model, coeffs)
             rec = newmark_fast.recording_for(plan, model, dofs)
+            kgs = None
+            if stiffening:
+                kgs = geometric.step_stiffening(model, mplan.pos, grid, right, at)
+                state, coef_prev = _stiffness_jump_at_start(model, mplan, kgs, grid, state, coef_prev)
             U, V, A, state = newmark_fast.run_steps(model, plan, grid.theta2, grid.link2_angle, F, state, rec.rec,
-                                                    jumps=(at, da[1:]))
+                                                    jumps=(at, da[1:]), stiffening=kgs)
+            if stiffening:
+                solves += (kgs.stats[0], 0, kgs.stats[2])
+                solves[1] = max(solves[1], kgs.stats[1])
             hist = newmark_fast.from_link_axes(rec, (U, V, A), grid.theta2, grid.link2_angle)
         f_prev = F[-1]
         keep = slice(0 if g == 0 else 1, None)  # a group's first sample is the previous group's last
@@ -150,7 +160,22 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     f_end = _to_global(model, F[j], grid, j)
     f_rate = _load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1])
     history = NewmarkHistory(dofs, *(np.concatenate([getattr(r, f) for r in records]) for f in ("u", "v", "a")))
-    return MotionPhase(np.concatenate(ts), RigidMotion.concatenate(rigids), history, u_end, v_end, f_end, f_rate)
+    return MotionPhase(np.concatenate(ts), RigidMotion.concatenate(rigids), history, u_end, v_end, f_end, f_rate,
+                       tuple(int(x) for x in solves) if stiffening and backend != "reference" else None)
+
+
+def _stiffness_jump_at_start(model, mplan, kgs, grid: RigidMotion, state, coef_prev):
+    """With the stiffening on the fast path: the state at a group's first sample with the acceleration jump
+    M⁻¹ (-(K_G(0+) - K_G(0-)) u) of the stiffness (K_G(0-): the previous group's last sample, ``coef_prev``;
+    none before the first group), and the coefficients at the group's last sample (the next ``coef_prev``)."""
+    coef = geometric.coefficients(model, grid.at(np.array([0, grid.t.size - 1])))
+    delta = coef[0] if coef_prev is None else coef[0] - coef_prev
+    if np.any(delta):
+        phi = grid.relative_angle[:1]
+        c, s = np.cos(phi), np.sin(phi)
+        y = -geometric.link_axes_product(kgs.elements, delta, state[0], float(c[0]), float(s[0]))
+        state = (state[0], state[1], state[2] + newmark_fast.bordered_solve(mplan, c, s, y[None, :])[0])
+    return state, coef[1]
 
 
 #: the load rate at tm is the central difference of the last piece's own formulas over +-RATE_STEP of its length

@@ -42,11 +42,13 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
+from taperarm.core.errors import TaperarmError
 from taperarm.core.jit import compile_library, compiler
 from taperarm.model import assembly
 from taperarm.model.axes import global_to_link_axes, rotate_pairs, rotation
 from taperarm.model.dofs import FIXED
 from .newmark import NewmarkCoefficients, NewmarkHistory
+from .stiffening import link_axes_product
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -309,7 +311,7 @@ def _last_load_row(loads: np.ndarray) -> int:
 
 # ---------------------------------------------------------------------------------------------- numpy path
 def _run_numpy(plan: LinkAxesPlan, F: np.ndarray, nload: int, nt: int, cphi, sphi, d2, d3,
-               state: tuple[np.ndarray, np.ndarray, np.ndarray], rec: np.ndarray, jumps):
+               state: tuple[np.ndarray, np.ndarray, np.ndarray], rec: np.ndarray, jumps, stiffening=None):
 
     n = plan.n
     al, de, dt = plan.coeffs.alpha, plan.coeffs.delta, plan.coeffs.dt
@@ -337,14 +339,42 @@ def _run_numpy(plan: LinkAxesPlan, F: np.ndarray, nload: int, nt: int, cphi, sph
             ye = ye + ra * (plan.me @ G(vt))
         r[ed[:2]] -= R.T @ ye[:2]
         r[ed[2:]] -= ye[2:]
-        a = bordered_solve(plan, cphi[i:i + 1], sphi[i:i + 1], r[None, :])[0]
+        row = -1 if stiffening is None else int(stiffening[0].row[i])
+        if row < 0:
+            a = bordered_solve(plan, cphi[i:i + 1], sphi[i:i + 1], r[None, :])[0]
+        else:
+            a = _stiffened_solve(plan, stiffening[0], stiffening[0].coef[row], r, ut, a, cphi[i], sphi[i], i)
         u = ut + al * dt * dt * a
         v = vt + de * dt * a
         U[i], V[i], A[i] = u[rec], v[rec], a[rec]
         hit = np.flatnonzero(jumps[0] == i)
         if hit.size:
             a = a + jumps[1][hit[0]]
+            if stiffening is not None and stiffening[0].jump_coef is not None:
+                kg, mplan = stiffening
+                y = -link_axes_product(kg.elements, kg.jump_coef[hit[0]], u, cphi[i], sphi[i])
+                a = a + bordered_solve(mplan, cphi[i:i + 1], sphi[i:i + 1], y[None, :])[0]
     return U, V, A, (u, v, a)
+
+
+def _stiffened_solve(plan: LinkAxesPlan, kg, coef: np.ndarray, r: np.ndarray, ut: np.ndarray, a: np.ndarray,
+                     c: float, s: float, step: int) -> np.ndarray:
+    """The fixed-point iteration of a stiffened step (``newmark_step.c``), in numpy."""
+    c3 = plan.coeffs.alpha * plan.coeffs.dt ** 2
+    r0 = r - link_axes_product(kg.elements, coef, ut, c, s)
+    x = a
+    for it in range(1, STIFFENING_MAXIT + 1):
+        xn = bordered_solve(plan, np.array([c]), np.array([s]),
+                            (r0 - c3 * link_axes_product(kg.elements, coef, x, c, s))[None, :])[0]
+        done = np.max(np.abs(xn - x)) <= STIFFENING_TOL * np.max(np.abs(xn))
+        x = xn
+        if done:
+            kg.stats[0] += it
+            kg.stats[1] = max(kg.stats[1], it)
+            kg.stats[2] += 1
+            return x
+    kg.stats[3] = step
+    raise StiffeningNotConverged(_not_converged(step, plan.coeffs.dt))
 
 
 # ---------------------------------------------------------------------------------------------- C path
@@ -383,7 +413,27 @@ class _Args(ctypes.Structure):
         ("npairs2", ctypes.c_long), ("nload", ctypes.c_long), ("nt", ctypes.c_long), ("nrec", ctypes.c_long),
         ("has_mass", ctypes.c_long), ("njump", ctypes.c_long),
         ("alpha", ctypes.c_double), ("delta", ctypes.c_double), ("dt", ctypes.c_double),
-        ("ra", ctypes.c_double), ("rb", ctypes.c_double)]
+        ("ra", ctypes.c_double), ("rb", ctypes.c_double), ("stiff", ctypes.c_void_p)]
+
+
+class _Stiff(ctypes.Structure):
+    """``struct Stiff`` of ``newmark_step.c``: the geometric stiffening of a run."""
+    _fields_ = [(name, ctypes.c_void_p) for name in (
+        "bdofs", "G", "row", "coef", "jump_coef", "mLp", "mLi", "mLx", "mD", "msupport", "mY0", "mY1", "mDe0",
+        "mse", "stats", "kg")] + [
+        ("ne", ctypes.c_long), ("rotated", ctypes.c_long), ("rot_u", ctypes.c_long), ("rot_v", ctypes.c_long),
+        ("msupport_n", ctypes.c_long), ("maxit", ctypes.c_long),
+        ("tol", ctypes.c_double)]
+
+
+#: the fixed-point iteration of a stiffened step (``newmark_step.c``): stop when the last increment is at most
+#: STIFFENING_TOL of the acceleration (max norms); at most STIFFENING_MAXIT solves, else an error
+STIFFENING_TOL = 1e-12
+STIFFENING_MAXIT = 12
+
+
+class StiffeningNotConverged(TaperarmError):
+    """The fixed-point iteration of a stiffened step did not converge."""
 
 
 def _ptr(a: np.ndarray) -> int:
@@ -405,10 +455,11 @@ def _constant_c_args(plan: LinkAxesPlan) -> tuple:
     return plan.c_args[0]
 
 
-def _run_c(fn, plan: LinkAxesPlan, F, nload, nt, cphi, sphi, d2, d3, state, rec, jumps):
+def _run_c(fn, plan: LinkAxesPlan, F, nload, nt, cphi, sphi, d2, d3, state, rec, jumps, stiffening=None):
     """The compiled step loop; ``F`` (nload, n) in link axes and *global* DOF order (the loop gathers
-    through ``perm``); ``state`` = (u, v, a) at step 0 in permuted link axes.  Returns the records and the
-    final state."""
+    through ``perm``); ``state`` = (u, v, a) at step 0 in permuted link axes; ``stiffening`` = (a
+    :class:`taperarm.transient.stiffening.StepStiffening`, the mass plan) or None.  Returns the records and
+    the final state."""
     n = plan.n
     keep = []
 
@@ -416,6 +467,20 @@ def _run_c(fn, plan: LinkAxesPlan, F, nload, nt, cphi, sphi, d2, d3, state, rec,
         y = np.ascontiguousarray(x, dtype=dtype)
         keep.append(y)
         return _ptr(y)
+
+    stiff = None
+    if stiffening is not None:
+        kg, mplan = stiffening
+        el = kg.elements
+        stiff = _Stiff(
+            arr(el.bending_dofs, np.int64), arr(el.bending_G), arr(kg.row, np.int64),
+            arr(kg.coef if kg.coef.size else np.zeros(1)),
+            arr(kg.jump_coef) if kg.jump_coef is not None else None,
+            arr(mplan.L[0], np.int64), arr(mplan.L[1], np.int64), arr(mplan.L[2]), arr(mplan.D),
+            arr(mplan.support, np.int64), arr(mplan.Y0), arr(mplan.Y1), arr(mplan.De0), arr(mplan.se),
+            _ptr(kg.stats), arr(np.empty((el.dofs.shape[0], 16))),
+            el.dofs.shape[0], el.rotated, int(el.dofs[el.rotated, 0]), int(el.dofs[el.rotated, 1]),
+            mplan.support.size, STIFFENING_MAXIT, STIFFENING_TOL)
 
     U, V, A = (np.empty((nt, rec.size)) for _ in range(3))
     work = np.empty(8 * n + 64)
@@ -427,11 +492,20 @@ def _run_c(fn, plan: LinkAxesPlan, F, nload, nt, cphi, sphi, d2, d3, state, rec,
         arr(jump_at if jump_at.size else np.zeros(1), np.int64), arr(jump_da if jump_da.size else np.zeros(1)),
         n, plan.support.size, len(plan.pairs1), len(plan.pairs2), nload, nt, rec.size,
         1 if plan.M is not None else 0, jump_at.size,
-        plan.coeffs.alpha, plan.coeffs.delta, plan.coeffs.dt, plan.rayleigh[0], plan.rayleigh[1])
+        plan.coeffs.alpha, plan.coeffs.delta, plan.coeffs.dt, plan.rayleigh[0], plan.rayleigh[1],
+        None if stiff is None else ctypes.addressof(stiff))
     status = fn(ctypes.byref(args))
+    if status == 3:
+        raise StiffeningNotConverged(_not_converged(int(stiffening[0].stats[3]), plan.coeffs.dt))
     if status != 0:
         raise RuntimeError(f"newmark_link_axes failed (status {status})")
     return U, V, A, (work[:n].copy(), work[n:2 * n].copy(), work[2 * n:3 * n].copy())
+
+
+def _not_converged(step: int, dt: float) -> str:
+    return (f"geometric stiffening: the fixed-point iteration of step {step} (dt = {dt:.6g} s) did not converge in "
+            f"{STIFFENING_MAXIT} solves (the geometric stiffness is not small against the step matrix: joint speeds "
+            f"near the arm's first frequency?); backend='reference' solves it directly")
 
 
 # ---------------------------------------------------------------------------------------------- API
@@ -448,12 +522,14 @@ def joint_increments(theta: np.ndarray) -> np.ndarray:
 
 def run_steps(model: ArmModel, plan: LinkAxesPlan, theta2: np.ndarray, link2_angle: np.ndarray, F: np.ndarray,
               state: tuple[np.ndarray, np.ndarray, np.ndarray], rec: np.ndarray, force_numpy: bool = False,
-              jumps: tuple[np.ndarray, np.ndarray] | None = None) -> tuple:
+              jumps: tuple[np.ndarray, np.ndarray] | None = None, stiffening=None) -> tuple:
     """The step loop over the samples (the links' absolute angles theta2, link2_angle) from ``state`` =
     (u, v, a) at sample 0 (permuted link axes of that sample); ``F`` (nload <= nt, n) link-axes loads in global DOF order (zero beyond);
     ``jumps`` = (sample indices, (k, n) permuted accelerations): after those samples the acceleration jumps
     (a switching instant).  Returns the link-axes records (U, V, A) of the permuted positions ``rec`` (the
-    accelerations before a jump) and the final state."""
+    accelerations before a jump) and the final state.  ``stiffening`` (a
+    :class:`taperarm.transient.stiffening.StepStiffening` of these samples and jumps, or None) adds the
+    geometric stiffness; its ``stats`` receive the iteration counts."""
     nload = _last_load_row(F)
     rel = link2_angle - theta2
     if jumps is None:
@@ -461,19 +537,22 @@ def run_steps(model: ArmModel, plan: LinkAxesPlan, theta2: np.ndarray, link2_ang
     jumps = (np.ascontiguousarray(jumps[0], np.int64), np.ascontiguousarray(jumps[1], float))
     args = (plan, F[:nload], nload, theta2.size, np.cos(rel), np.sin(rel), joint_increments(theta2),
             joint_increments(link2_angle), tuple(np.ascontiguousarray(x, float) for x in state), rec, jumps)
+    kg = None if stiffening is None else (stiffening, mass_plan(model))
     fn = None if force_numpy else _library()
     if fn is None:
-        return _run_numpy(args[0], args[1][:, plan.perm], *args[2:])
-    return _run_c(fn, *args)
+        return _run_numpy(args[0], args[1][:, plan.perm], *args[2:], stiffening=kg)
+    return _run_c(fn, *args, stiffening=kg)
 
 
 def integrate_fast(model: ArmModel, relative_angles: tuple[np.ndarray, np.ndarray], loads: np.ndarray,
                    coeffs: NewmarkCoefficients, a_initial: np.ndarray | None = None, dofs: ArrayLike | None = None,
-                   force_numpy: bool = False, link_axes_loads: bool = False) -> NewmarkHistory:
+                   force_numpy: bool = False, link_axes_loads: bool = False, stiffening=None) -> NewmarkHistory:
     """Same inputs and result as :func:`taperarm.transient.newmark.integrate_reference`, computed in link axes.
 
     ``loads`` may have fewer rows than there are samples (the rest is zero); with ``link_axes_loads`` they
-    are already in link axes (:func:`taperarm.transient.loads.link_axes_inertia_loads`)."""
+    are already in link axes (:func:`taperarm.transient.loads.link_axes_inertia_loads`); ``stiffening`` (a
+    :class:`taperarm.transient.stiffening.StepStiffening` of the samples, no jumps) is the reference's
+    ``extra_stiffness`` of :func:`taperarm.transient.stiffening.stiffness_of`."""
     theta2, rel = (np.asarray(x, float) for x in relative_angles)
     link2_angle = theta2 + rel
     n = loads.shape[1]
@@ -487,7 +566,7 @@ def integrate_fast(model: ArmModel, relative_angles: tuple[np.ndarray, np.ndarra
     a0 = np.zeros(n) if a_initial is None else np.asarray(a_initial, float)
     a0 = global_to_link_axes(lay, a0[None, :], theta2[:1], link2_angle[:1])[0][plan.perm]
     U, V, A, _ = run_steps(model, plan, theta2, link2_angle, F, (np.zeros(n), np.zeros(n), a0), recording.rec,
-                           force_numpy)
+                           force_numpy, stiffening=stiffening)
     return from_link_axes(recording, (U, V, A), theta2, link2_angle)
 
 

@@ -47,7 +47,7 @@ from taperarm.model.arm import ArmModel, build_model
 from taperarm.model.axes import link_axes_to_global, to_link_axes
 from taperarm.model.poses import CASE_NAMES, MotionCase, load_case, make_case, pose_name
 from taperarm.thesis.quirks import typed_f1, appendix_loads, thesis_residual_indices
-from . import residual, stiffening as geometric
+from . import newmark_fast, residual, stiffening as geometric
 from .converged import converged_motion
 from .free_vibration import free_responses, modal_basis, quasi_static
 from .kinematics import RigidMotion
@@ -292,7 +292,8 @@ def _run_newmark(arm, motion: JointMotion, start, tres: float, thesis: bool, bac
         hist = integrate_reference(arm, angles, f, coeffs, a_init, dofs, extra_stiffness=extra)
     else:
 
-        hist = integrate_fast(arm, angles, f, coeffs, a_init, dofs, link_axes_loads=link_axes)
+        kg = geometric.step_stiffening(arm, newmark_fast.mass_plan(arm).pos, rigid) if stiffening else None
+        hist = integrate_fast(arm, angles, f, coeffs, a_init, dofs, link_axes_loads=link_axes, stiffening=kg)
     su, sv = residual.sensor_dofs(arm.layout, sysm.sensor_distance, sysm.link2.length)
     sig = residual.sensor_signal(hist.a[:, hist.column(su)], hist.a[:, hist.column(sv)], final_link2_angle)
     return _Run(rigid.t, sig, window, hist, rigid, step=dt)
@@ -320,8 +321,8 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     if it is one (then the peak speeds are its w0); ``progress`` (a :class:`taperarm.core.progress.Progress`)
     advances after each step size of the converged scheme.
 
-    ``stiffening`` (opt-in; not with ``thesis``; ``backend="reference"`` only, either scheme) adds to K(θ) the
-    geometric stiffness of the axial forces the rigid motion induces at each step time
+    ``stiffening`` (opt-in; not with ``thesis``; either backend and scheme) adds to K(θ) the geometric
+    stiffness of the axial forces the rigid motion induces at each step time
     (:mod:`taperarm.transient.stiffening`, :mod:`taperarm.model.geometric`)."""
     if thesis:
         scheme = "newmark"

@@ -10,17 +10,25 @@ inertia of the outboard part of each link and of the outboard point masses), in 
 (t >= tm) the arm is at rest and K_G = 0, so the residual phase is unchanged.  At a switching instant the
 joint accelerations jump and so does K_G: with u and u̇ continuous, ü jumps by M⁻¹ (Δf - ΔK_G u).
 
-Only the dense reference step (``backend="reference"``) takes a time-varying stiffness so far (the compiled
-loop of :mod:`taperarm.transient.newmark_fast` factors its step matrix once): :func:`check_options` says so.
+Both backends take it.  The dense reference step (``backend="reference"``) adds K_G(t) to K(θ) and solves;
+the compiled link-axes loop of :mod:`taperarm.transient.newmark_fast` keeps its constant factorisation and
+solves each step by a fixed-point (defect-correction) iteration (``newmark_step.c``): K_G is ~1e-3 of K, so
+``S a = r - K_G ũ - α dt² K_G a`` converges in a few solves with the constant S.  For it this module gives
+the inputs in the links' own axes: the per-element axial-force coefficients n0..n3 of every step time
+(:func:`step_coefficients`; K_G = Σ_k n_k G_k per element, :func:`taperarm.model.geometric.components`), the
+elements' permuted link-axes DOFs (:func:`link_axes_elements`) and a numpy product K_G x in link axes
+(:func:`link_axes_product`, the numpy fallback and the acceleration jump at a group's first sample).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
-from taperarm.model.geometric import geometric_stiffness
+from taperarm.model.dofs import FIXED
+from taperarm.model.geometric import axial_forces, components, geometric_stiffness
 from .kinematics import RigidMotion
 
 if TYPE_CHECKING:
@@ -28,17 +36,13 @@ if TYPE_CHECKING:
 
 
 def check_options(stiffening: bool, thesis: bool, backend: str) -> bool:
-    """``stiffening`` as a bool, refused with ``thesis`` (the thesis formulation has none) and without the
-    reference backend (the compiled step loop has no time-varying stiffness yet)."""
+    """``stiffening`` as a bool, refused with ``thesis`` (the thesis formulation has none); both backends
+    take it."""
     if not stiffening:
         return False
     if thesis:
         raise TaperarmError("the geometric stiffening is not part of the thesis formulation "
                             "(stiffening cannot be combined with thesis)")
-    if backend != "reference":
-        raise TaperarmError("the geometric stiffening runs on the dense reference step only "
-                            "(backend='reference', --backend reference); the compiled step loop has no "
-                            "time-varying stiffness yet")
     return True
 
 
@@ -69,3 +73,98 @@ def jump(before: np.ndarray | None, after: np.ndarray | None, u: np.ndarray) -> 
     if before is not None:
         out += before @ u
     return out
+
+
+# ---------------------------------------------------------------------------------------------- link axes
+def moving(rigid: RigidMotion) -> np.ndarray:
+    """Boolean per sample: not at rest (K_G may be nonzero); :func:`at_rest` vectorised."""
+    return ((rigid.omega2 != 0) | (rigid.alpha2 != 0) | (rigid.link2_omega != 0) | (rigid.link2_alpha != 0))
+
+
+def coefficients(model: ArmModel, rigid: RigidMotion) -> np.ndarray:
+    """(n_samples, n_elements, 4): n0..n3 of every element's axial force at every sample of ``rigid``
+    (:func:`taperarm.model.geometric.axial_forces`; zero at rest)."""
+    return axial_forces(model, rigid.relative_angle, rigid.omega2, rigid.alpha2, rigid.link2_omega,
+                        rigid.link2_alpha)
+
+
+@dataclass(frozen=True, eq=False)
+class LinkAxesElements:
+    """The constant data of K_G in the links' own axes (permuted as a :class:`newmark_fast.LinkAxesPlan`):
+    every element's matrices are in its link's axes except link 2's first element (``rotated``), whose
+    elbow (u, v), its DOFs 0 and 1, are in link 1's axes (rotated by R(φ) into the element's, as K is in
+    ``newmark_step.c``)."""
+
+    dofs: np.ndarray  #: (n_elements, 6) permuted link-axes positions, -1 for a fixed DOF
+    G: np.ndarray  #: (n_elements, 4, 6, 6) the components G_k (element axes)
+    rotated: int  #: link 2's first element
+    #: K_G has no axial rows or columns (checked): the C loop works on the bending DOFs (v1, θ1, v2, θ2) only
+    bending_dofs: np.ndarray  #: (n_elements, 4) their positions (the rotated element's v1: from its (u, v))
+    bending_G: np.ndarray  #: (n_elements, 4, 4, 4) the components on them
+
+
+#: an element's bending DOFs (v1, θ1, v2, θ2) among its six (u1, v1, θ1, u2, v2, θ2)
+BENDING = np.array([1, 2, 4, 5])
+
+
+def link_axes_elements(model: ArmModel, pos: np.ndarray) -> LinkAxesElements:
+    """The :class:`LinkAxesElements` of ``model`` for the permutation ``pos`` (global -> permuted), once per
+    model."""
+    def build():
+        dofs = model.element_dofs
+        out = np.where(dofs == FIXED, -1, pos[np.where(dofs == FIXED, 0, dofs)]).astype(np.int64)
+        G = np.ascontiguousarray(components(model))
+        axial = np.setdiff1d(np.arange(6), BENDING)
+        if np.any(G[:, :, axial, :]) or np.any(G[:, :, :, axial]):
+            raise AssertionError("the geometric stiffness has axial entries; the step loop assumes none")
+        bending = np.ascontiguousarray(out[:, BENDING])
+        return LinkAxesElements(out, G, model.layout.ne2, bending,
+                                np.ascontiguousarray(G[:, :, BENDING][:, :, :, BENDING]))
+    return model.derived(("geometric_link_axes_elements", pos.tobytes()), build)
+
+
+def link_axes_product(elements: LinkAxesElements, coef: np.ndarray, x: np.ndarray, c: float, s: float) -> np.ndarray:
+    """K_G x in permuted link axes for the coefficients ``coef`` (n_elements, 4) and (c, s) = (cos, sin) of
+    the relative angle (numpy; ``newmark_step.c`` computes the same on the bending DOFs only)."""
+    kg = np.einsum("ek,ekij->eij", coef, elements.G)
+    idx = np.where(elements.dofs < 0, 0, elements.dofs)
+    live = elements.dofs >= 0
+    xe = np.where(live, x[idx], 0.0)
+    e = elements.rotated
+    x0, x1 = xe[e, 0], xe[e, 1]
+    xe[e, 0], xe[e, 1] = c * x0 + s * x1, -s * x0 + c * x1
+    ye = np.einsum("eij,ej->ei", kg, xe)
+    y0, y1 = ye[e, 0], ye[e, 1]
+    ye[e, 0], ye[e, 1] = c * y0 - s * y1, s * y0 + c * y1
+    out = np.zeros_like(x)
+    np.add.at(out, idx[live], ye[live])
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class StepStiffening:
+    """The geometric stiffness of one run of the compiled step loop: step i (sample i) uses the
+    coefficients ``coef[row[i]]`` (``row[i] = -1``: at rest, K_G = 0, the plain step); after the sample
+    ``jumps[k]`` of the run's acceleration jumps its coefficients jump by ``jump_coef[k]`` (right limit -
+    left limit)."""
+
+    elements: LinkAxesElements
+    row: np.ndarray  #: (nt,) int64
+    coef: np.ndarray  #: (rows, n_elements, 4)
+    jump_coef: np.ndarray | None  #: (n_jumps, n_elements, 4) or None (no jumps)
+    #: written by the step loop: total solves, most solves in one step, stiffened steps (and a failing step)
+    stats: np.ndarray = field(default_factory=lambda: np.zeros(4, np.int64))
+
+
+def step_stiffening(model: ArmModel, pos: np.ndarray, rigid: RigidMotion,
+                    right: RigidMotion | None = None, at: np.ndarray | None = None) -> StepStiffening:
+    """The :class:`StepStiffening` of the samples of ``rigid`` (the step times; at a switching instant the
+    limit from the left), with the right limits ``right`` at the samples ``at`` (the acceleration jumps)."""
+    live = moving(rigid)
+    row = np.full(live.size, -1, np.int64)
+    row[live] = np.arange(int(live.sum()))
+    coef = np.ascontiguousarray(coefficients(model, rigid.at(live)))
+    jump_coef = None
+    if right is not None and at is not None and at.size:
+        jump_coef = np.ascontiguousarray(coefficients(model, right) - coefficients(model, rigid.at(at)))
+    return StepStiffening(link_axes_elements(model, pos), row, coef, jump_coef)
