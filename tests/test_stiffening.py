@@ -256,6 +256,22 @@ def test_fast_path_with_stiffening_matches_the_reference(ff_k2):
     _agree(fast, ref, 3e-9, 1e-8)
 
 
+@pytest.mark.parametrize("times,numpy_too", [((0.4, 0.4, 0.4), True), ((0.41, 0.437, 0.503), False)])
+def test_stiffness_jumps_at_the_switching_instants(small_arm, monkeypatch, times, numpy_too):
+    """FR (both joints), a short trapezoid, tres = 1 s: with equal phases one step loop takes the whole move
+    and the stiffness part of the acceleration jump, M⁻¹(-ΔK_G u), is done inside the loop (C, and the numpy
+    fallback); with unequal ones each phase is a loop and it is done at the loop's first sample.  Leaving it out
+    moves the RMS by 5.7e-7 and 9.6e-7; fast (and numpy) against the reference: RMS within 3e-9 (measured
+    3.1e-10 and 9.0e-11, numpy 3.0e-10), signal within 2e-8 of its peak (measured 6.4e-9, 6.7e-9)."""
+    run = functools.partial(simulate, "sy1", model="exact", case="FR", arm=small_arm, tres=1.0, stiffening=True,
+                            profile=TrapezoidalProfile(*times))
+    ref, fast = run(backend="reference"), run()
+    _agree(fast, ref, 3e-9, 2e-8)
+    if numpy_too:
+        monkeypatch.setattr(newmark_fast, "_library", lambda: None)
+        _agree(run(), ref, 3e-9, 2e-8)
+
+
 def _scaled_axial_forces(monkeypatch, factor):
     """K_G times ``factor`` on both backends (both take the axial forces from model.geometric.axial_forces)."""
     original = geometric.axial_forces

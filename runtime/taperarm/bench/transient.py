@@ -9,6 +9,9 @@
   unconverged run would show.
 * ``transient_case_uncached_ms``: the same with the f1 cache emptied before every call (one modal analysis
   of the target pose included).
+* ``transient_stiffening_ms``: the same case with the geometric stiffening (``stiffening=True``: the compiled
+  loop's fixed-point iteration, about 3 solves per step, and the axial forces of every step time);
+  ``transient_stiffening_ratio`` is its ratio to ``transient_case_ms``.
 * ``transient_newmark_ms``: the same case in the thesis scheme (Newmark, gamma and dt of the system file,
   2,800 steps; first order, not converged).
 * ``transient_case_ref_ms``: the dense reference (rebuild and dense solve at every step) timed per step on a
@@ -41,6 +44,8 @@ def transient_benchmarks(quick: bool) -> dict:
         return simulate("sy1", arm=arm, **CASE)
 
     cold = median_time(uncached, repeat=3 if quick else 11)
+    simulate("sy1", arm=arm, stiffening=True, **CASE)
+    stiff = median_time(lambda: simulate("sy1", arm=arm, stiffening=True, **CASE), repeat=3 if quick else 11)
     newmark = median_time(lambda: simulate("sy1", arm=arm, scheme="newmark", **CASE), repeat=3 if quick else 11)
     steps = 7 * int(round(CASE["tm"] / arm.system.dt))  # the steps dt, dt/2 and dt/4 over the motion
     t0 = time.perf_counter()
@@ -48,6 +53,7 @@ def transient_benchmarks(quick: bool) -> dict:
     ref = (time.perf_counter() - t0) / (r.t.size - 1) * steps
     out = {"transient_case_ms": fast * 1e3, "transient_case_error_estimate": result.time_error_estimate,
            "transient_case_uncached_ms": cold * 1e3, "transient_newmark_ms": newmark * 1e3,
+           "transient_stiffening_ms": stiff * 1e3, "transient_stiffening_ratio": stiff / fast,
            "transient_case_ref_ms": ref * 1e3, "transient_speedup": ref / fast,
            "transient_backend": backend_name()}
     for key, thesis in (("table_5_10_s", False), ("table_5_10_thesis_s", True)):
