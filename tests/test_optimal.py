@@ -73,7 +73,7 @@ def test_reduced_model_predicts_the_full_models_residual_energy(gate, poses):
 
 def test_stiffened_reduced_model_predicts_the_stiffened_full_models_residual_energy(gate):
     """With the geometric stiffening on both sides (reduced.reduce(..., stiffening=True); the full model's
-    simulate_motion(..., stiffening=True, backend="reference")), the reduced model predicts the residual energy at
+    simulate_motion(..., stiffening=True)), the reduced model predicts the residual energy at
     tm as well as the unstiffened one does without: move FR in 3 s, trapezoid k = 2 and poly7 (reduced:
     shooting.motion_end_state, Radau on each smooth piece; coarse full model 4 + 8 elements).  Measured
     (reduced / full - 1): trapezoid 0.0018 stiffened, 0.0019 unstiffened; poly7 0.0039 both; the unstiffened
@@ -91,7 +91,7 @@ def test_stiffened_reduced_model_predicts_the_stiffened_full_models_residual_ene
 
     def full(motion, stiffening):
         r = simulate_motion(arm, motion, start, tres=0.5, full_history=True,
-                            **({"backend": "reference", "stiffening": True} if stiffening else {}))
+                            **({"stiffening": True} if stiffening else {}))
         u, v = r.history.u[r.window[0]], r.history.v[r.window[0]]
         return 0.5 * v @ M @ v + 0.5 * u @ K @ u
 

@@ -51,7 +51,6 @@ def _one_line_error(capsys, argv, words):
 @pytest.mark.parametrize("argv, words", [
     (["--thesis"], ["--thesis", "not support"]),
     (["--stiffening", "--thesis"], ["--stiffening", "--thesis"]),
-    (["--stiffening", "--backend", "fast"], ["--stiffening", "reference", "--backend fast"]),
     (["--case", "XX"], ["unknown case", "XX"]),
     (["--limits", "speed=2,accel"], ["key=value"]),
     (["--limits", "speed=-2,accel=20"], ["speed", "-2"]),
@@ -261,8 +260,8 @@ def test_real_solve_json_save_replay(capsys, tmp_path, gate):
 
 
 def test_stiffening_reaches_the_ocp_and_the_verification(monkeypatch, capsys):
-    """--stiffening: OcpSettings(stiffening=True) and a verification with the stiffened full model on the reference
-    backend (the default backend then); without it neither (the stand-in simulates on the fast backend either way,
+    """--stiffening: OcpSettings(stiffening=True) and a verification with the stiffened full model (on the fast
+    backend, the default); without it neither (the stand-in simulates on the fast backend either way,
     only what the command hands over is checked here)."""
     seen = []
 
@@ -288,7 +287,7 @@ def test_stiffening_reaches_the_ocp_and_the_verification(monkeypatch, capsys):
     assert "stiffening" not in json.loads(capsys.readouterr().out)
     (s1, v1), (s2, v2), (s3, v3) = seen
     assert s1.stiffening and s2.stiffening and not s3.stiffening
-    assert v1 == v2 == {"backend": "reference", "stiffening": True} and v3 == {"backend": "fast"}
+    assert v1 == v2 == {"backend": "fast", "stiffening": True} and v3 == {"backend": "fast"}
 
 
 def test_verification_options_follow_the_ocp():
@@ -296,8 +295,9 @@ def test_verification_options_follow_the_ocp():
 
     plain, stiff = optimal.OcpSettings(), optimal.OcpSettings(stiffening=True)
     assert verification_options(plain) == {"backend": "fast"}
-    assert verification_options(stiff) == {"backend": "reference", "stiffening": True}
+    assert verification_options(stiff) == {"backend": "fast", "stiffening": True}
     # the unstiffened OCP's profile judged by the stiffened full model, and the other way round
-    assert verification_options(plain, stiffening=True) == {"backend": "reference", "stiffening": True}
+    assert verification_options(plain, stiffening=True) == {"backend": "fast", "stiffening": True}
+    assert verification_options(stiff, backend="reference") == {"backend": "reference", "stiffening": True}
     assert verification_options(stiff, stiffening=False) == {"backend": "fast"}
     assert verification_options(plain, backend="reference") == {"backend": "reference"}

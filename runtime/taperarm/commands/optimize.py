@@ -9,8 +9,7 @@ are printed (and written in ``--json``) in deg/s and deg/s².  ``--save`` writes
 ``taperarm simulate --profile`` replays it.
 
 ``--stiffening`` (opt-in, not with ``--thesis``): the OCP's reduced model gets the geometric stiffening of the
-rigid motion (:mod:`taperarm.optimal.reduced`), and every candidate is verified with the stiffened full model,
-which runs on the reference backend only (the default verification backend then; ``--backend fast`` is refused)."""
+rigid motion (:mod:`taperarm.optimal.reduced`), and every candidate is verified with the stiffened full model."""
 from __future__ import annotations
 
 import json
@@ -70,10 +69,9 @@ def add_arguments(p):
                    help="OCP Radau intervals (a multiple of the solver's intervals per constant-jerk control "
                         "interval, 4; default the solver's)")
     p.add_argument("--backend", default=None, choices=BACKENDS,
-                   help="verification simulator (default fast; with --stiffening reference, the only one it runs on)")
+                   help="verification simulator (default fast)")
     add_stiffening_argument(p, STIFFENING_HELP + ": in the OCP's reduced model and in the verification, which then "
-                               "simulates every candidate with the stiffened full model on the reference backend "
-                               "(slower)")
+                               "simulates every candidate with the stiffened full model")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (peak_speed in deg/s, peak_accel in deg/s^2, limits in degrees)")
     p.add_argument("--plot", default=None, metavar="OUT.PNG",
@@ -218,8 +216,7 @@ def _print_text(s: dict) -> None:
           f"{s['move_deg'][0]:g},{s['move_deg'][1]:g} deg), tm = {s['tm']:.6g} s: IPOPT {s['solver_status']} in "
           f"{s['solve_time_s']:.1f} s")
     if s.get("stiffening"):
-        print("geometric stiffening: in the OCP's reduced model and in the verification (full model, reference "
-              "backend)")
+        print("geometric stiffening: in the OCP's reduced model and in the verification (full model)")
     if "min_time" in s:
         print(f"minimum motion time for RMS <= {s['min_time']['rms_bound']:g} m/s^2: tm = "
               f"{s['min_time']['tm']:.4g} s (to {s['min_time']['tolerance_s']:g} s)")
@@ -245,10 +242,7 @@ def run(args) -> int:
 
     # everything that can be checked without a model first
     stiffening = stiffening_of(args)
-    if stiffening and args.backend == "fast":
-        raise TaperarmError("--stiffening verifies with the stiffened full model, which runs on the reference "
-                            "backend only: drop --backend fast")
-    backend = args.backend if args.backend is not None else ("reference" if stiffening else "fast")
+    backend = args.backend if args.backend is not None else "fast"
     verify = {"backend": backend, **({"stiffening": True} if stiffening else {})}
     if args.thesis:
         raise TaperarmError("optimize does not support --thesis: the appendix code has no optimiser, and the "

@@ -66,11 +66,9 @@ class CaseResult:
 
 def verification_options(settings: OcpSettings, stiffening: bool | None = None, backend: str | None = None) -> dict:
     """The full-model options of the verification: ``stiffening`` (default: the OCP's ``settings.stiffening``)
-    and ``backend`` (default: "reference" with the stiffening, which only that backend has, else "fast")."""
+    and ``backend`` (default "fast", which has the stiffening too)."""
     stiffening = settings.stiffening if stiffening is None else bool(stiffening)
-    if backend is None:
-        backend = "reference" if stiffening else "fast"
-    return {"backend": backend, **({"stiffening": True} if stiffening else {})}
+    return {"backend": "fast" if backend is None else backend, **({"stiffening": True} if stiffening else {})}
 
 
 def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = None, tres: float = 5.0,
@@ -78,7 +76,7 @@ def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = Non
                   stiffening: bool | None = None) -> CaseResult:
     """Optimal profile and baselines for one move, every candidate verified with the full model
     (:func:`verification_options`: with the geometric stiffening iff ``stiffening``, default the OCP's, on
-    ``backend``, default "reference" with the stiffening and "fast" without)."""
+    ``backend``, default "fast")."""
     start = tuple(float(x) for x in start)
     move = tuple(float(x) for x in move)
     target = (start[0] + move[0], start[1] + move[1])
