@@ -73,3 +73,21 @@ def test_replay_of_a_joint_motion(sy1):
     a = ea.simulate(sy1, r.case.start, r.case.move, tm=3.0, k=1, f1=r.f1_target_hz, **kw)
     b = ea.simulate_joint_motion(sy1, r.joint_motion, r.case.start, **kw)
     assert b.rms == pytest.approx(a.rms, rel=1e-6)
+
+
+def test_table_5_10_with_stiffening_against_the_stored_reference(gate):
+    """taperarm with the geometric stiffening (fast path) against the Exudyn cells of validation/results.json
+    (``python -m validation.compare table``): k = 1, 3 within 0.5 %, k = 2, 4 within 5 % (the targets).  Measured
+    (``python -m validation.compare stiffened``): 0.035 % and 1.04 % (FS k = 2); without the stiffening 1.19 %
+    (FR k = 3) and 6.0 % (FF k = 4)."""
+    from pathlib import Path
+
+    from validation.compare import stiffened_table
+
+    rows = stiffened_table(str(Path(__file__).resolve().parents[1] / "validation" / "results.json"))
+    assert len(rows) == 16
+    odd = max(abs(r["rel_diff_stiffened"]) for r in rows if r["k"] in (1, 3))
+    even = max(abs(r["rel_diff_stiffened"]) for r in rows if r["k"] in (2, 4))
+    assert odd <= 0.005 and even <= 0.05, rows
+    gate("stiffened Table 5.10 vs Exudyn, k = 1, 3", odd, 0.0007)
+    gate("stiffened Table 5.10 vs Exudyn, k = 2, 4", even, 0.021)

@@ -161,9 +161,22 @@ def _print_table(rows):
               f"{r['taperarm_stepped']:.5f} | {100 * r['rel_diff_stepped']:+.3f} % |")
 
 
+def stiffened_table(results: str = "validation/results.json") -> list[dict]:
+    """taperarm with the geometric stiffening (fast path, converged scheme) against the stored Exudyn values of
+    ``table`` (no Exudyn run: the reference cells of ``results``)."""
+    from taperarm import build_model
+    arm = build_model(load_system(SYSTEM), model="exact")
+    rows = []
+    for r in json.loads(open(results).read())["table"]:
+        s = ta_simulate(SYSTEM, model="exact", case=r["case"], k=r["k"], arm=arm, stiffening=True).rms_residual
+        rows.append({"case": r["case"], "k": r["k"], "plain": r["taperarm"], "stiffened": s, "exudyn": r["exudyn"],
+                     "rel_diff_plain": r["taperarm"] / r["exudyn"] - 1, "rel_diff_stiffened": s / r["exudyn"] - 1})
+    return rows
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m validation.compare")
-    p.add_argument("what", choices=["frequencies", "convergence", "table", "scaling", "all"])
+    p.add_argument("what", choices=["frequencies", "convergence", "table", "scaling", "stiffened", "all"])
     p.add_argument("--json", help="write the results to this file")
     p.add_argument("--cases", default="FF,FS,FR,SR")
     p.add_argument("--ks", default="1,2,3,4")
@@ -194,6 +207,13 @@ def main(argv=None):
         print(f"log-log slope of |rel. diff| against the move scale: {sc['slope']:.3f} (x1..x1/4), "
               f"{sc['slope_all']:.3f} (all); rel. diff = {sc['fit']['c2']:+.4g} a^2 {sc['fit']['c1']:+.4g} a "
               f"{sc['fit']['c0']:+.3g}")
+    if a.what == "stiffened":
+        out["stiffened"] = rows = stiffened_table()
+        print("| case | k | taperarm (m/s²) | with stiffening | Exudyn | rel. diff | with stiffening |")
+        print("|---|---:|---:|---:|---:|---:|---:|")
+        for r in rows:
+            print(f"| {r['case']} | {r['k']:g} | {r['plain']:.5f} | {r['stiffened']:.5f} | {r['exudyn']:.5f} | "
+                  f"{100 * r['rel_diff_plain']:+.3f} % | {100 * r['rel_diff_stiffened']:+.3f} % |")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(out, f, indent=1, default=float)
