@@ -174,9 +174,44 @@ def stiffened_table(results: str = "validation/results.json") -> list[dict]:
     return rows
 
 
+def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffening: bool = True) -> list[dict]:
+    """The optimal profiles of ``taperarm optimize`` (sy1 exact, default limits; the OCP with or without the
+    stiffening) replayed in the reference, beside the trapezoids k = 1..4 replayed there: the optimum's RMS, its
+    ratio to the best within-limit baseline there (the trapezoids: they define the limits) and to what taperarm
+    (stiffened full model) predicts for it."""
+    import taperarm.optimal as optimal
+    from taperarm import build_model
+    from taperarm.modal.analysis import first_natural_frequency
+    system = load_system(SYSTEM)
+    arm = build_model(system, model="exact")
+    rows = []
+    for name, tm in cases:
+        case = load_case(name)
+        f1 = first_natural_frequency(arm, *case.target)
+        res = optimal.optimize_case(arm, case.start, case.move, tm, settings=optimal.OcpSettings(stiffening=stiffening),
+                                    baselines=False, stiffening=True)
+        predicted = res.candidate("optimal").rms_residual
+        ref = ea.simulate_joint_motion(system, res.solution.motion, case.start, tres=5.0).rms
+        traps = {}
+        for k in (1, 2, 3, 4):
+            try:
+                traps[k] = ea.simulate(system, case.start, case.move, tm=tm, k=k, tres=5.0, f1=f1).rms
+            except Exception:  # noqa: BLE001 - an infeasible trapezoid is left out
+                continue
+        kbest = min(traps, key=traps.get)
+        rows.append({"case": name, "tm": tm, "stiffened_ocp": stiffening, "taperarm_predicted": predicted,
+                     "exudyn": ref, "best_trapezoid": f"k{kbest}", "best_trapezoid_exudyn": traps[kbest],
+                     "of_best": ref / traps[kbest], "of_predicted": ref / predicted})
+        _log(f"{name} tm={tm:g}: Exudyn {ref:.5g}, predicted {predicted:.5g}, best trapezoid k{kbest} "
+             f"{traps[kbest]:.5g} -> {100 * ref / traps[kbest]:.2f} %, {ref / predicted:.2f}x predicted")
+    return rows
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m validation.compare")
-    p.add_argument("what", choices=["frequencies", "convergence", "table", "scaling", "stiffened", "all"])
+    p.add_argument("what", choices=["frequencies", "convergence", "table", "scaling", "stiffened", "profiles",
+                                    "all"])
+    p.add_argument("--plain-ocp", action="store_true", help="profiles: the OCP without the stiffening")
     p.add_argument("--json", help="write the results to this file")
     p.add_argument("--cases", default="FF,FS,FR,SR")
     p.add_argument("--ks", default="1,2,3,4")
@@ -207,6 +242,15 @@ def main(argv=None):
         print(f"log-log slope of |rel. diff| against the move scale: {sc['slope']:.3f} (x1..x1/4), "
               f"{sc['slope_all']:.3f} (all); rel. diff = {sc['fit']['c2']:+.4g} a^2 {sc['fit']['c1']:+.4g} a "
               f"{sc['fit']['c0']:+.3g}")
+    if a.what == "profiles":
+        out["profiles"] = rows = profiles(stiffening=not a.plain_ocp)
+        print("| case | tm (s) | OCP | Exudyn RMS (m/s²) | taperarm predicts | best trapezoid in Exudyn | of the best "
+              "| of the prediction |")
+        print("|---|---:|---|---:|---:|---|---:|---:|")
+        for r in rows:
+            print(f"| {r['case']} | {r['tm']:g} | {'stiffened' if r['stiffened_ocp'] else 'plain'} | {r['exudyn']:.5f} | "
+                  f"{r['taperarm_predicted']:.5f} | {r['best_trapezoid']} {r['best_trapezoid_exudyn']:.4f} | "
+                  f"{100 * r['of_best']:.2f} % | {r['of_predicted']:.2f}x |")
     if a.what == "stiffened":
         out["stiffened"] = rows = stiffened_table()
         print("| case | k | taperarm (m/s²) | with stiffening | Exudyn | rel. diff | with stiffening |")
