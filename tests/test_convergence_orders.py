@@ -75,7 +75,7 @@ def test_radau_transcription_is_fifth_order_in_the_elastic_state():
     a factor 39 above N = 160: the order is already clean there.)"""
     arm = build_model("sy1", "exact")
     move, tm, controls = np.deg2rad([90.0, 170.0]), 3.0, 20
-    red = reduced.reduce(arm, 0.0, move[1], 3)
+    red = reduced.reduce(arm, 0.0, move[1], 3, stiffening=False)  # the transcription's order (measured so)
     jerks = np.outer(move, np.repeat([1.0, -1.0, -1.0, 1.0], controls // 4)) * 32 / tm**3
 
     def end_state(n):

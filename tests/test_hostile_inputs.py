@@ -197,9 +197,13 @@ def test_oversized_request_is_refused_fast_and_small(scratch, capsys, argv, code
 
 def test_a_cap_can_be_raised_for_one_run(scratch, capsys, monkeypatch):
     monkeypatch.setenv("TAPERARM_MAX_ANGLE_DEG", "1e10")
-    code, out, err = _run(capsys, ["simulate", "--move", "1e9,0"])
-    # past the cap the move runs, and its infinite RMS is refused by the next check, never printed
+    # without the stiffening (the test is about the cap): past the cap the move runs, and its infinite RMS is
+    # refused by the next check, never printed
+    code, out, err = _run(capsys, ["simulate", "--move", "1e9,0", "--no-stiffening"])
     assert code == 2 and "is not a finite number" in err and err.count("\n") == 1 and out == ""
+    # with it (the default) the stiffened step's iteration cannot converge at such speeds: one line too
+    code, out, err = _run(capsys, ["simulate", "--move", "1e9,0"])
+    assert code == 2 and "did not converge" in err and err.count("\n") == 1 and out == ""
 
 
 def test_calibrating_to_an_absurd_frequency_warns(scratch, capsys):

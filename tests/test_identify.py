@@ -16,7 +16,9 @@ TARGETS = {"FF": "90,0", "FS": "45,90", "SR": "90,170"}
 
 @pytest.fixture(scope="module")
 def records():
-    return {case: synthetic_record(case=case) for case in TARGETS}
+    # records of the formulation without the geometric stiffening: the gates below were measured on them, and the
+    # test is about the identification, not about what the record's simulator includes
+    return {case: synthetic_record(case=case, stiffening=False) for case in TARGETS}
 
 
 #: regression gates beside the targets of the tests below (0.2 % in f, 20 % in zeta, 10 % noise, 0.01 bias), ~2x

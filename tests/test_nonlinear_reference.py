@@ -46,7 +46,7 @@ def test_ff_k1_cell(sy1):
 
 
 def test_amplitude_scaling_slope(sy1):
-    """taperarm's formulation is linear in the elastic deformation about the rigid motion: it lacks the
+    """taperarm's formulation without the stiffening (``stiffening=False``, the thesis formulation) is linear in the elastic deformation about the rigid motion: it lacks the
     geometric (centrifugal) stiffening, which is second order in the joint speeds, i.e. in the size a of the
     move at a fixed tm.  So its relative difference to the nonlinear reference must fall as a^2 — measured: the
     log-log slope is 2.0 here and on the converged reference (README); a slope near 1 would mean a first-order
@@ -54,10 +54,10 @@ def test_amplitude_scaling_slope(sy1):
     FF k = 2 (a cell with a large difference, 2.6 %) with the move x 1, 1/2, 1/4: with r(a) = E(a)/T(a), the
     discretisation error of the coarse reference is the same at every a to first order and cancels in the
     differences: log2((r(1) - r(1/2)) / (r(1/2) - r(1/4))) is the slope (measured 1.97 on this setting)."""
-    f1 = simulate("sy1", model="exact", case="FF", k=2).f1_target_hz
+    f1 = simulate("sy1", model="exact", case="FF", k=2, stiffening=False).f1_target_hz
     ratios = []
     for a in (1.0, 0.5, 0.25):
-        t = simulate("sy1", model="exact", case="FF", k=2, move=(90.0 * a, 0.0))
+        t = simulate("sy1", model="exact", case="FF", k=2, move=(90.0 * a, 0.0), stiffening=False)
         e = ea.simulate(sy1, t.case.start, t.case.move, tm=3.0, k=2, tres=5.0, f1=f1, **COARSE)
         ratios.append(e.rms / t.rms_residual)
     d1, d2 = ratios[0] - ratios[1], ratios[1] - ratios[2]

@@ -58,10 +58,11 @@ def test_reduced_model_predicts_the_full_models_residual_energy(gate, poses):
     3-pose basis (6 vectors), 0.995 with the target's 3 modes alone."""
     arm = build_model("sy1", "exact", elements=(6, 12))
     start, move, tm = np.zeros(2), np.deg2rad([90.0, 170.0]), 3.0
-    red = reduced.reduce(arm, 0.0, move[1], 3, poses=poses)
+    # without the stiffening on both sides (the measured values above; the stiffened pair: the next test)
+    red = reduced.reduce(arm, 0.0, move[1], 3, poses=poses, stiffening=False)
     limits = optimal.Limits((2.0, 3.0), (3.0, 5.0))
-    motion, E_reduced = optimal.reduced_energy_of(red, start, move, tm, limits, optimal.OcpSettings())
-    r = simulate_motion(arm, motion, tuple(start), full_history=True)
+    motion, E_reduced = optimal.reduced_energy_of(red, start, move, tm, limits, optimal.OcpSettings(stiffening=False))
+    r = simulate_motion(arm, motion, tuple(start), full_history=True, stiffening=False)
     i = r.window[0]  # the sample at tm
     M, K, _ = arm.matrices(move[0], move[1])
     u, v = r.history.u[i], r.history.v[i]
@@ -91,7 +92,7 @@ def test_stiffened_reduced_model_predicts_the_stiffened_full_models_residual_ene
 
     def full(motion, stiffening):
         r = simulate_motion(arm, motion, start, tres=0.5, full_history=True,
-                            **({"stiffening": True} if stiffening else {}))
+                            stiffening=stiffening)
         u, v = r.history.u[r.window[0]], r.history.v[r.window[0]]
         return 0.5 * v @ M @ v + 0.5 * u @ K @ u
 

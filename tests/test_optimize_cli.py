@@ -108,18 +108,20 @@ def _arm():
 def _stand_in(calls):
     """optimize_case with the OCP replaced by the 7th-order polynomial (named "optimal"); baselines real."""
     def fake(arm, start, move, tm=3.0, limits=None, tres=5.0, settings=optimal.OcpSettings(), baselines=True,
-             backend="fast"):
+             backend="fast", stiffening=None):
         calls.append({"start": start, "move": move, "tm": tm, "limits": limits, "tres": tres, "settings": settings})
         from taperarm.transient.motions import poly7_motion
 
         m = poly7_motion(tm, move, name="optimal")
         sol = optimal.OcpSolution(m, "Solve_Succeeded", 1.25, 0.0, 1.0, 7)
         res = optimal.CaseResult(tm, limits, sol)
-        res.candidates.append(optimal.Candidate("optimal", simulate_motion(arm, m, start, tres, backend=backend)))
+        res.candidates.append(optimal.Candidate("optimal", simulate_motion(arm, m, start, tres, backend=backend,
+                                                                             stiffening=stiffening)))
         if baselines:
             f1 = first_natural_frequency(arm, start[0] + move[0], start[1] + move[1])
             for name, bm in optimal.baseline_motions(arm, start, move, tm, f1).items():
-                res.candidates.append(optimal.Candidate(name, simulate_motion(arm, bm, start, tres, backend=backend)))
+                res.candidates.append(optimal.Candidate(name, simulate_motion(arm, bm, start, tres, backend=backend,
+                                                                                 stiffening=stiffening)))
         return res
 
     return fake
@@ -260,9 +262,10 @@ def test_real_solve_json_save_replay(capsys, tmp_path, gate):
 
 
 def test_stiffening_reaches_the_ocp_and_the_verification(monkeypatch, capsys):
-    """--stiffening: OcpSettings(stiffening=True) and a verification with the stiffened full model (on the fast
-    backend, the default); without it neither (the stand-in simulates on the fast backend either way,
-    only what the command hands over is checked here)."""
+    """The default: OcpSettings(stiffening=True) and a verification with the stiffened full model (on the fast
+    backend, the default); --no-stiffening: neither; --stiffening (the opt-in flag of earlier releases, kept as
+    an alias) is the default (the stand-in simulates on the fast backend either way, only what the command
+    hands over is checked here)."""
     seen = []
 
     def fake(arm, start, move, tm=3.0, limits=None, tres=5.0, settings=optimal.OcpSettings(), baselines=True,
@@ -272,32 +275,36 @@ def test_stiffening_reaches_the_ocp_and_the_verification(monkeypatch, capsys):
 
         m = poly7_motion(tm, move, name="optimal")
         res = optimal.CaseResult(tm, limits, optimal.OcpSolution(m, "Solve_Succeeded", 1.0, 0.0, 1.0, 3))
-        res.candidates.append(optimal.Candidate("optimal", simulate_motion(arm, m, start, tres)))
+        res.candidates.append(optimal.Candidate("optimal", simulate_motion(arm, m, start, tres, stiffening=False)))
         return res
 
     monkeypatch.setattr(optimal, "optimize_case", fake)
     argv = ["optimize", "--system", SYSTEM, "--model", MODEL, "--elements", ELEMENTS, "--case", "FF", "--tres", "1",
             "--limits", "speed=60,accel=600"]
-    assert main(argv + ["--stiffening", "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
-    assert out["stiffening"] is True
-    assert main(argv + ["--stiffening"]) == 0
-    assert "geometric stiffening: in the OCP's reduced model and in the verification" in capsys.readouterr().out
     assert main(argv + ["--json"]) == 0
-    assert "stiffening" not in json.loads(capsys.readouterr().out)
-    (s1, v1), (s2, v2), (s3, v3) = seen
-    assert s1.stiffening and s2.stiffening and not s3.stiffening
-    assert v1 == v2 == {"backend": "fast", "stiffening": True} and v3 == {"backend": "fast"}
+    assert json.loads(capsys.readouterr().out)["stiffening"] is True
+    assert main(argv + ["--stiffening"]) == 0
+    assert "no-stiffening" not in capsys.readouterr().out
+    assert main(argv + ["--no-stiffening", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["stiffening"] is False
+    assert main(argv + ["--no-stiffening"]) == 0
+    assert "--no-stiffening: no geometric stiffening in the OCP's reduced model nor in the verification" in \
+        capsys.readouterr().out
+    (s1, v1), (s2, v2), (s3, v3), (s4, v4) = seen
+    assert s1.stiffening and s2.stiffening and not s3.stiffening and not s4.stiffening
+    assert v1 == v2 == {"backend": "fast", "stiffening": True}
+    assert v3 == v4 == {"backend": "fast", "stiffening": False}
 
 
 def test_verification_options_follow_the_ocp():
     from taperarm.optimal.studies import verification_options
 
-    plain, stiff = optimal.OcpSettings(), optimal.OcpSettings(stiffening=True)
-    assert verification_options(plain) == {"backend": "fast"}
+    stiff, plain = optimal.OcpSettings(), optimal.OcpSettings(stiffening=False)
+    assert stiff.stiffening  # the default
     assert verification_options(stiff) == {"backend": "fast", "stiffening": True}
+    assert verification_options(plain) == {"backend": "fast", "stiffening": False}
     # the unstiffened OCP's profile judged by the stiffened full model, and the other way round
     assert verification_options(plain, stiffening=True) == {"backend": "fast", "stiffening": True}
     assert verification_options(stiff, backend="reference") == {"backend": "reference", "stiffening": True}
-    assert verification_options(stiff, stiffening=False) == {"backend": "fast"}
-    assert verification_options(plain, backend="reference") == {"backend": "reference"}
+    assert verification_options(stiff, stiffening=False) == {"backend": "fast", "stiffening": False}
+    assert verification_options(plain, backend="reference") == {"backend": "reference", "stiffening": False}

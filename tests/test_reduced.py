@@ -21,7 +21,7 @@ def arm():
 
 @pytest.fixture(scope="module")
 def red_fr(arm):
-    return reduced.reduce(arm, 0.0, MOVE_FR[1], 3)
+    return reduced.reduce(arm, 0.0, MOVE_FR[1], 3, stiffening=False)
 
 
 @pytest.fixture(scope="module")

@@ -238,8 +238,8 @@ def test_transient_ff_k2_moves_to_the_nonlinear_reference(small_arm, ff_k2):
     for r in ff_k2:
         assert r.stiffening and r.summary()["stiffening"] is True
         assert abs(r.rms_residual / exudyn - 1) < 1e-3
-    plain = simulate("sy1", model="exact", case="FF", k=2, arm=small_arm)
-    assert plain.rms_residual / exudyn - 1 < -0.02 and "stiffening" not in plain.summary()
+    plain = simulate("sy1", model="exact", case="FF", k=2, arm=small_arm, stiffening=False)
+    assert plain.rms_residual / exudyn - 1 < -0.02 and plain.summary()["stiffening"] is False
 
 
 def _agree(fast, ref, rms_rtol, signal_rtol):
@@ -289,7 +289,7 @@ def test_fast_path_with_thirtyfold_stiffening_matches_the_reference(small_arm, m
     run = functools.partial(simulate, "sy1", model="exact", case="FF", k=2, arm=small_arm, scheme="newmark",
                             stiffening=True)
     ref, fast = run(backend="reference"), run()
-    plain = simulate("sy1", model="exact", case="FF", k=2, arm=small_arm, scheme="newmark")
+    plain = simulate("sy1", model="exact", case="FF", k=2, arm=small_arm, scheme="newmark", stiffening=False)
     assert fast.rms_residual / plain.rms_residual > 2.2
     _agree(fast, ref, 3e-9, 1e-8)
 
@@ -375,6 +375,23 @@ def test_iteration_that_does_not_converge_is_an_error(small_arm, monkeypatch, fo
         simulate("sy1", model="exact", case="FF", k=2, arm=small_arm, stiffening=True, scheme="newmark", tres=0.1)
 
 
+def test_default_is_on_except_with_thesis(small_arm):
+    """stiffening=None (the default) is on; with thesis=True it is off, silently (the thesis formulation has
+    none); an explicit True with thesis=True stays an error (test_bad_combinations)."""
+    from taperarm.transient.stiffening import check_options
+
+    assert check_options(None, False, "fast") is True and check_options(None, True, "fast") is False
+    assert check_options(False, False, "fast") is False and check_options(True, False, "reference") is True
+    assert check_options(False, True, "fast") is False
+    on = simulate("sy1", model="exact", case="FF", k=2, arm=small_arm, tres=0.5)
+    off = simulate("sy1", model="exact", case="FF", k=2, arm=small_arm, tres=0.5, stiffening=False)
+    assert on.stiffening and on.summary()["stiffening"] is True
+    assert not off.stiffening and off.summary()["stiffening"] is False
+    assert on.rms_residual != off.rms_residual
+    thesis = simulate("sy1", case="FF", k=2, thesis=True, tres=0.5)
+    assert not thesis.stiffening and thesis.summary()["stiffening"] is False
+
+
 def test_bad_combinations():
     with pytest.raises(TaperarmError, match="thesis"):
         simulate("sy1", case="FF", k=2, stiffening=True, thesis=True)
@@ -387,7 +404,7 @@ def test_cli(capsys, fails):
 
     from taperarm.cli import main
     assert main(["modal", "--model", "exact", "--elements", "5,10", "--speed", "60,0", "--modes", "2", "--json"]) == 0
-    data = json.loads(capsys.readouterr().out)
+    data = data_modal = json.loads(capsys.readouterr().out)
     assert data["speeds_deg_s"] == [60.0, 0.0] and data["stiffening"] is True and len(data["frequencies_hz"]) == 2
     fails(["modal", "--speed", "60,0", "--thesis"], "--thesis")
     fails(["modal", "--speed", "60"], "--speed")
@@ -397,3 +414,15 @@ def test_cli(capsys, fails):
     assert main(["simulate", "--model", "exact", "--elements", "10,20", "--k", "2", "--stiffening", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["stiffening"] is True and abs(data["rms_residual"] / 0.20434137862895674 - 1) < 1e-3
+    # --stiffening is the default now (kept as an alias); --no-stiffening: the thesis formulation's physics
+    assert main(["simulate", "--model", "exact", "--elements", "10,20", "--k", "2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == data
+    assert main(["simulate", "--model", "exact", "--elements", "10,20", "--k", "2", "--no-stiffening", "--json"]) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert plain["stiffening"] is False and abs(plain["rms_residual"] / 0.198986 - 1) < 1e-3
+    assert main(["simulate", "--thesis", "--k", "2", "--tres", "0.5", "--json"]) == 0  # no error: off with --thesis
+    assert json.loads(capsys.readouterr().out)["stiffening"] is False
+    assert main(["modal", "--model", "exact", "--elements", "5,10", "--speed", "60,0", "--modes", "2", "--json",
+                 "--no-stiffening"]) == 0
+    soft = json.loads(capsys.readouterr().out)
+    assert soft["stiffening"] is False and soft["frequencies_hz"][0] < data_modal["frequencies_hz"][0]

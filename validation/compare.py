@@ -50,7 +50,7 @@ def extrapolated(run, elements=BASE_ELEMENTS, dt=BASE_DT) -> dict:
 def taperarm_cell(case: str, k: float, scale: float = 1.0, model: str = "exact"):
     c = load_case(case)
     move = tuple(scale * m for m in c.move_deg)
-    return ta_simulate(SYSTEM, model=model, case=case, k=k, move=move)
+    return ta_simulate(SYSTEM, model=model, case=case, k=k, move=move, stiffening=False)  # the plain column
 
 
 def reference_cell(case: str, k: float, scale: float = 1.0, f1: float | None = None,

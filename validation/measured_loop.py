@@ -3,7 +3,7 @@ with a hidden perturbation is the "real arm".  Its records (free vibrations afte
 sensor would: 1 kHz, white noise at 40 dB, a bias, 12-bit quantisation) go through taperarm alone:
 identify -> calibrate -> optimise on the calibrated model -> replay the profile on the real arm.
 
-    PYTHONPATH=runtime:. python -m validation.measured_loop [--json out.json] [--stiffening]
+    PYTHONPATH=runtime:. python -m validation.measured_loop [--json out.json] [--no-stiffening]
 
 Truth of the real arm: its frequencies linearised at rest at each record's final pose (Exudyn), and the Rayleigh
 damping ratio zeta = beta omega / 2 of each (the reference's damping is the beta K of taperarm's model).
@@ -99,7 +99,7 @@ def calibrated(rows) -> object:
         return calibrate_from_records(load_system("sy1"), Path(folder) / "records.toml", list(FIT), model="exact")
 
 
-def replay(system, cal_system, case_name: str = "FR", tm: float = 1.5, stiffening: bool = False,
+def replay(system, cal_system, case_name: str = "FR", tm: float = 1.5, stiffening: bool = True,
            models=("nominal", "calibrated"), elements=ELEMENTS) -> list[dict]:
     """The optimal profile of the calibrated (and of the nominal) model and the trapezoids k = 1..4 of the
     calibrated model's f1, each replayed on the real arm (the reference on ``elements``)."""
@@ -133,7 +133,8 @@ def replay(system, cal_system, case_name: str = "FR", tm: float = 1.5, stiffenin
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json")
-    ap.add_argument("--stiffening", action="store_true", help="optimise on the stiffened reduced model")
+    ap.add_argument("--no-stiffening", dest="stiffening", action="store_false",
+                    help="optimise on the reduced model without the geometric stiffening (taperarm's default has it)")
     ap.add_argument("--no-replay", action="store_true")
     args = ap.parse_args(argv)
     system = real_arm()

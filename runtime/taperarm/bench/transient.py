@@ -2,14 +2,14 @@
 
 * ``transient_case_ms``: median time of one sy1 transient case in the default (converged) scheme — 60
   elements, the exact model, case FR (both joints move, so the link-2 coupling changes every step), k = 1,
-  tm = 3 s, tres = 4 s: the motion phase at the steps dt, dt/2, dt/4 (8,400 steps in all), the residual in
+  tm = 3 s, tres = 4 s, without the geometric stiffening (``stiffening=False``): the motion phase at the steps dt, dt/2, dt/4 (8,400 steps in all), the residual in
   closed form; the whole :func:`taperarm.transient.simulation.simulate` call with the model already built and f1 at the
   target pose cached (:func:`taperarm.transient.simulation.target_f1`) after the warm-up call, as in a table or a sweep.
   ``transient_case_error_estimate`` is the run's own time-error estimate (m/s^2), beside it so that a fast but
   unconverged run would show.
 * ``transient_case_uncached_ms``: the same with the f1 cache emptied before every call (one modal analysis
   of the target pose included).
-* ``transient_stiffening_ms``: the same case with the geometric stiffening (``stiffening=True``: the compiled
+* ``transient_stiffening_ms``: the same case with the geometric stiffening (the default: the compiled
   loop's fixed-point iteration, about 3 solves per step, and the axial forces of every step time);
   ``transient_stiffening_ratio`` is its ratio to ``transient_case_ms``.
 * ``transient_newmark_ms``: the same case in the thesis scheme (Newmark, gamma and dt of the system file,
@@ -29,7 +29,9 @@ from taperarm.transient.simulation import residual_table, simulate
 from .harness import median_time, register
 
 
-CASE = dict(model="exact", case="FR", k=1, tm=3.0, tres=4.0)
+#: without the geometric stiffening (the default runs with it: ``transient_stiffening_ms``), so that the
+#: timings stay comparable with the earlier measurements
+CASE = dict(model="exact", case="FR", k=1, tm=3.0, tres=4.0, stiffening=False)
 
 
 @register
@@ -44,8 +46,8 @@ def transient_benchmarks(quick: bool) -> dict:
         return simulate("sy1", arm=arm, **CASE)
 
     cold = median_time(uncached, repeat=3 if quick else 11)
-    simulate("sy1", arm=arm, stiffening=True, **CASE)
-    stiff = median_time(lambda: simulate("sy1", arm=arm, stiffening=True, **CASE), repeat=3 if quick else 11)
+    simulate("sy1", arm=arm, **dict(CASE, stiffening=True))
+    stiff = median_time(lambda: simulate("sy1", arm=arm, **dict(CASE, stiffening=True)), repeat=3 if quick else 11)
     newmark = median_time(lambda: simulate("sy1", arm=arm, scheme="newmark", **CASE), repeat=3 if quick else 11)
     steps = 7 * int(round(CASE["tm"] / arm.system.dt))  # the steps dt, dt/2 and dt/4 over the motion
     t0 = time.perf_counter()

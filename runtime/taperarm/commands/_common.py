@@ -2,6 +2,7 @@
 the checks of their input and output paths."""
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -47,22 +48,28 @@ def model_of(args):
                        elements=getattr(args, "elements", None))
 
 
-STIFFENING_HELP = ("add the geometric (centrifugal) stiffening of the axial forces the rigid motion induces "
-                   "(not in the thesis formulation; off by default)")
+STIFFENING_HELP = ("without the geometric (centrifugal) stiffening of the axial forces the rigid motion induces "
+                   "(the default has it; the thesis formulation, and so --thesis, has none): for comparison")
 
 
 def add_stiffening_argument(p, help: str = STIFFENING_HELP) -> None:
-    """--stiffening (read by :func:`stiffening_of`)."""
-    p.add_argument("--stiffening", action="store_true", help=help)
+    """--no-stiffening (read by :func:`stiffening_of`); ``--stiffening``, the opt-in flag of the releases in
+    which the stiffening was off by default, is still accepted (hidden; it names the default, and is refused
+    with --thesis as before)."""
+    p.add_argument("--no-stiffening", dest="stiffening", action="store_const", const=False, default=None, help=help)
+    p.add_argument("--stiffening", dest="stiffening", action="store_const", const=True, help=argparse.SUPPRESS)
 
 
-def stiffening_of(args, implied: bool = False) -> bool:
-    """The --stiffening option (or ``implied`` by another option), refused with --thesis: the thesis
-    formulation has no geometric stiffening."""
-    on = bool(getattr(args, "stiffening", False)) or implied
-    if on and getattr(args, "thesis", False):
+def stiffening_of(args) -> bool:
+    """The geometric stiffening of the options: on by default, off with --no-stiffening or --thesis (the thesis
+    formulation has none; an explicit --stiffening with --thesis is refused)."""
+    given = getattr(args, "stiffening", None)
+    thesis = getattr(args, "thesis", False)
+    if given and thesis:
         raise TaperarmError("--stiffening is not part of the thesis formulation; it cannot be combined with --thesis")
-    return on
+    if given is None:
+        return not thesis
+    return bool(given)
 
 
 def add_transient_arguments(p) -> None:
@@ -85,8 +92,7 @@ def scheme_options(args) -> dict:
     if args.sample_rate is not None and (args.thesis or args.scheme == "newmark"):
         raise TaperarmError("--sample-rate belongs to the converged scheme (the newmark scheme samples every dt)")
     out = {"scheme": "newmark" if args.thesis else args.scheme, "sample_rate": args.sample_rate}
-    if stiffening_of(args):
-        out["stiffening"] = True
+    out["stiffening"] = stiffening_of(args)
     return out
 
 

@@ -24,9 +24,10 @@ def add_arguments(p):
     p.add_argument("--plot", default=None, metavar="FILE.png", help="write a mode-shape plot")
     p.add_argument("--speed", default=None, metavar="W2,W3",
                    help="constant joint speeds in deg/s (w3 of the elbow, relative): the instantaneous frequencies "
-                        "of the arm spinning through the pose, with the centrifugal stiffening (implies "
-                        "--stiffening)")
-    add_stiffening_argument(p)
+                        "of the arm spinning through the pose, with the centrifugal stiffening (unless "
+                        "--no-stiffening)")
+    add_stiffening_argument(p, "with --speed: the rotating modes without the centrifugal stiffening (the spin "
+                               "softening only, as the thesis formulation has it); at rest it changes nothing")
 
 
 def parse_speeds_deg(text: str | None) -> tuple[float, float]:
@@ -48,7 +49,10 @@ def parse_speeds_deg(text: str | None) -> tuple[float, float]:
 def run(args) -> int:
     pose_deg = parse_pose_deg(args.pose)
     speeds_deg = parse_speeds_deg(args.speed)
-    stiffening = stiffening_of(args, implied=args.speed is not None)
+    if args.speed is not None and args.thesis:
+        raise TaperarmError("--speed (the modes of the spinning arm) is not part of the thesis's analysis; it cannot "
+                            "be combined with --thesis")
+    stiffening = stiffening_of(args)
     spinning = any(w != 0.0 for w in speeds_deg)
     if spinning and args.plot is not None:
         raise TaperarmError("--plot draws the modes at rest; it cannot be combined with --speed")
@@ -67,7 +71,7 @@ def run(args) -> int:
     if args.json:
         data = {"system": model.system.name, "model": model.model, "thesis": model.thesis,
                 "pose_deg": list(pose_deg), "elements": [model.layout.ne2, model.layout.ne3]}
-        if args.speed is not None or stiffening:  # the keys of the spinning arm (the default output is unchanged)
+        if args.speed is not None:  # the keys of the spinning arm (the output at rest is unchanged)
             data.update({"speeds_deg_s": list(speeds_deg), "stiffening": stiffening})
         print(json.dumps({**data, "frequencies_hz": freqs}))
     else:

@@ -8,8 +8,9 @@ are printed (and written in ``--json``) in deg/s and deg/s².  ``--save`` writes
 :mod:`taperarm.transient.motion_file` format sampled at dt/8 (dt the system's time step), so that
 ``taperarm simulate --profile`` replays it.
 
-``--stiffening`` (opt-in, not with ``--thesis``): the OCP's reduced model gets the geometric stiffening of the
-rigid motion (:mod:`taperarm.optimal.reduced`), and every candidate is verified with the stiffened full model."""
+The geometric stiffening of the rigid motion is on by default: in the OCP's reduced model
+(:mod:`taperarm.optimal.reduced`) and in the full model that verifies every candidate; ``--no-stiffening`` leaves it
+out of both (for comparison)."""
 from __future__ import annotations
 
 import json
@@ -70,8 +71,8 @@ def add_arguments(p):
                         "interval, 4; default the solver's)")
     p.add_argument("--backend", default=None, choices=BACKENDS,
                    help="verification simulator (default fast)")
-    add_stiffening_argument(p, STIFFENING_HELP + ": in the OCP's reduced model and in the verification, which then "
-                               "simulates every candidate with the stiffened full model")
+    add_stiffening_argument(p, STIFFENING_HELP + "; in the OCP's reduced model and in the verification, which then "
+                               "simulates every candidate with the unstiffened full model")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (peak_speed in deg/s, peak_accel in deg/s^2, limits in degrees)")
     p.add_argument("--plot", default=None, metavar="OUT.PNG",
@@ -170,8 +171,7 @@ def summary(args, arm, case, result, limits_source, min_time=None) -> dict:
     }
     if min_time is not None:
         out["min_time"] = min_time
-    if getattr(args, "stiffening", False):
-        out["stiffening"] = True
+    out["stiffening"] = stiffening_of(args)
     return out
 
 
@@ -215,8 +215,8 @@ def _print_text(s: dict) -> None:
     print(f"{s['system']} {s['model']} case {s['case']} (from {s['start_deg'][0]:g},{s['start_deg'][1]:g} deg, move "
           f"{s['move_deg'][0]:g},{s['move_deg'][1]:g} deg), tm = {s['tm']:.6g} s: IPOPT {s['solver_status']} in "
           f"{s['solve_time_s']:.1f} s")
-    if s.get("stiffening"):
-        print("geometric stiffening: in the OCP's reduced model and in the verification (full model)")
+    if not s.get("stiffening", True):
+        print("--no-stiffening: no geometric stiffening in the OCP's reduced model nor in the verification")
     if "min_time" in s:
         print(f"minimum motion time for RMS <= {s['min_time']['rms_bound']:g} m/s^2: tm = "
               f"{s['min_time']['tm']:.4g} s (to {s['min_time']['tolerance_s']:g} s)")
@@ -243,7 +243,7 @@ def run(args) -> int:
     # everything that can be checked without a model first
     stiffening = stiffening_of(args)
     backend = args.backend if args.backend is not None else "fast"
-    verify = {"backend": backend, **({"stiffening": True} if stiffening else {})}
+    verify = {"backend": backend, "stiffening": stiffening}
     if args.thesis:
         raise TaperarmError("optimize does not support --thesis: the appendix code has no optimiser, and the "
                             "optimal-control problem uses the corrected model only")
@@ -273,7 +273,7 @@ def run(args) -> int:
     limits, defaulted = _resolve_limits(given, arm, case, args.tm)
     _check_feasible(limits, case, args.tm)
     grid = {"intervals": args.intervals, "control_every": _control_every()} if args.intervals is not None else {}
-    settings = optimal.OcpSettings(robust=args.robust, **grid, **({"stiffening": True} if stiffening else {}))
+    settings = optimal.OcpSettings(robust=args.robust, stiffening=stiffening, **grid)
 
     min_time = None
     try:

@@ -102,7 +102,7 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(s, sort_keys=True))
         return 0
-    mode = f"{s['system']} {s['model']}{' --thesis' if s['thesis'] else ''}{' --stiffening' if r.stiffening else ''}"
+    mode = f"{s['system']} {s['model']}{' --thesis' if s['thesis'] else ''}{'' if r.stiffening or s['thesis'] else ' --no-stiffening'}"
     if r.time_error_estimate is not None:
         scheme = (f"converged scheme: RMS to +-{r.time_error_estimate:.1e} m/s^2 (step-halving estimate), "
                   f"residual sampled at {r.sample_rate:g} Hz")

@@ -1,6 +1,8 @@
 """``taperarm sweep``: grids over poses, k, tm and design parameters, local pool or Dask, resumable."""
 from __future__ import annotations
 
+import dataclasses
+
 from taperarm.core.errors import TaperarmError
 from taperarm.study.sweep.grid import load_grid
 from taperarm.study.sweep.run import run_sweep
@@ -23,6 +25,9 @@ def add_arguments(p):
                    help="draw the standard views as PREFIX_rms.png, PREFIX_f1map.png, PREFIX_f1mass.png "
                         "(after the run; without a grid, from the --out results file)")
     p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--no-stiffening", dest="no_stiffening", action="store_true",
+                   help="rms rows without the geometric stiffening (as the grid key stiffening = false; the default "
+                        "has it, a thesis = true grid never)")
 
 
 def run(args) -> int:
@@ -36,6 +41,8 @@ def run(args) -> int:
         output_path(args, f"{args.plot}_rms.png", "plot file")
     if args.grid is not None:
         grid = load_grid(args.grid)
+        if args.no_stiffening:
+            grid = dataclasses.replace(grid, stiffening=False)
         s = run_sweep(grid, args.out, workers=args.workers, scheduler=args.scheduler, chunk=args.chunk,
                       quiet=args.quiet)
         print(f"{args.out}: {s.total} rows ({s.skipped} already present, {s.computed} computed, "

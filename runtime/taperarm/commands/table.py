@@ -32,18 +32,21 @@ def run(args) -> int:
     table = {case: [r.rms_residual for r in row] for case, row in runs.items()}
     errors = {case: [r.time_error_estimate for r in row] for case, row in runs.items()}
     scheme = next(iter(runs.values()))[0].scheme
+    stiffening = next(iter(runs.values()))[0].stiffening
+    mode = f"{args.system} {args.model}{' --thesis' if args.thesis else ''}{'' if stiffening or args.thesis else ' --no-stiffening'}"
     check_finite("the residual RMS table", list(table.values()))
     if args.plot:
         # imported here: keeps matplotlib off the CLI start-up path
         from taperarm.plots.figures import plot_table
 
-        plot_table(table, args.plot, title=f"{args.system} {args.model}{' --thesis' if args.thesis else ''}")
+        plot_table(table, args.plot, title=mode)
     if args.json:
         print(json.dumps({"cases": table, "system": args.system, "model": args.model, "thesis": args.thesis,
                           "tm": args.tm, "tres": args.tres, "k": [1, 2, 3, 4], "scheme": scheme,
+                          "stiffening": stiffening,
                           "time_error_estimate": errors if scheme == "converged" else None}, sort_keys=True))
     else:
-        print(f"RMS residual (m/s^2), {args.system} {args.model}{' --thesis' if args.thesis else ''}, "
+        print(f"RMS residual (m/s^2), {mode}, "
               f"tm = {args.tm:g} s, tres = {args.tres:g} s, {scheme} scheme")
         print("case " + "".join(f"{'k=' + str(k):>10}" for k in (1, 2, 3, 4)))
         for name, row in table.items():

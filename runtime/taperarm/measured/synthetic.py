@@ -57,16 +57,18 @@ def perturbed_system(system: System, tip_mass: float = 1.0, elbow_mass: float = 
 def synthetic_record(system="sy1", case: str = "FF", k: float = 1.0, tm: float = 3.0, tres: float = 5.0,
                      sample_rate: float = 1000.0, snr_db: float = 40.0, bias: float = 0.05, bits: int = 12,
                      headroom: float = 1.25, perturbation: dict | None = None, seed: int = 15,
-                     model: str = "stepped") -> SyntheticRecord:
+                     model: str = "stepped", stiffening: bool | None = None) -> SyntheticRecord:
     """Simulate ``case`` on the perturbed ``system`` sampled at ``sample_rate`` and measure it.
 
     The noise is white, its RMS the residual window's RMS / 10^(snr_db / 20); the quantiser has ``bits``
     over +-``headroom`` x the largest |signal| (no sample clips).  The record covers the whole run (the move
-    is sampled at the system's dt: resampled onto the same uniform grid by linear interpolation)."""
+    is sampled at the system's dt: resampled onto the same uniform grid by linear interpolation).  ``stiffening``:
+    of the simulation (:func:`taperarm.transient.simulation.simulate_motion`; default on)."""
 
     base = load_system(system) if isinstance(system, str) else system
     arm_system = perturbed_system(base, **(PERTURBATION if perturbation is None else perturbation))
-    r = simulate(arm_system, model=model, case=case, k=k, tm=tm, tres=tres, sample_rate=sample_rate)
+    r = simulate(arm_system, model=model, case=case, k=k, tm=tm, tres=tres, sample_rate=sample_rate,
+                 stiffening=stiffening)
     t = np.arange(int(np.floor((tm + tres) * sample_rate + 1e-9)) + 1) / sample_rate
     clean = np.interp(t, r.t, r.signal)
     w0, w1 = r.window

@@ -52,20 +52,22 @@ def _to_hz(eigenvalues: np.ndarray) -> np.ndarray:
 
 def natural_modes(model: ArmModel, theta2: float, theta3: float, n_modes: int = 5, shapes: bool = True,
                   method: str = "auto", start: np.ndarray | None = None, speeds: tuple[float, float] | None = None,
-                  stiffening: bool = False) -> ModalResult:
+                  stiffening: bool | None = None) -> ModalResult:
     """The ``n_modes`` lowest natural frequencies (and M-orthonormal mode shapes) at pose (theta2, theta3).
 
     ``start`` optionally seeds the iterative solver with modes of a nearby pose (same model).  ``speeds`` =
     (w2, w3), constant joint speeds (rad/s; w3 relative): the frequencies of the spinning arm,
-    :func:`rotating_modes` (no shapes), with the geometric stiffening when ``stiffening``.  At rest (no
-    speeds, or both zero) the axial forces are zero and ``stiffening`` changes nothing.
+    :func:`rotating_modes` (no shapes), with the geometric stiffening unless ``stiffening=False`` (default None:
+    on, except for a ``thesis`` model, whose formulation has none).  At rest (no speeds, or both zero) the axial
+    forces are zero and ``stiffening`` changes nothing.
     """
     n_modes = _check_count(model, n_modes)
     if speeds is not None and any(float(w) != 0.0 for w in _speeds(speeds)):
         if shapes and method != "auto":
             raise TaperarmError("the modes of the spinning arm come from the dense quadratic eigenproblem: "
                                 "no method choice")
-        return rotating_modes(model, theta2, theta3, speeds, n_modes, stiffening=stiffening)
+        on = (not model.thesis) if stiffening is None else bool(stiffening)
+        return rotating_modes(model, theta2, theta3, speeds, n_modes, stiffening=on)
     Mb, Kb = model.banded_mk(theta2, theta3)
     if start is None and method == "auto":
         start = reference_start(model, theta2, theta3, n_modes)

@@ -19,9 +19,9 @@ collocation (degree 3, 80 intervals); IPOPT with a Gauss-Newton Hessian.  The re
 model's equation projected, not a different model; every profile is judged by simulating it with the
 full model (:func:`taperarm.transient.simulation.simulate_motion`).
 
-``OcpSettings(stiffening=True)`` (opt-in): the reduced model has the projected geometric stiffening of the rigid
-motion (:mod:`taperarm.optimal.reduced`), and :func:`taperarm.optimal.studies.optimize_case` verifies with the
-stiffened full model.
+``OcpSettings(stiffening=True)`` (the default, as the full model's; ``False``: without): the reduced model has the
+projected geometric stiffening of the rigid motion (:mod:`taperarm.optimal.reduced`), and
+:func:`taperarm.optimal.studies.optimize_case` verifies with the stiffened full model.
 
 Stages: the minimum-jerk joint profile fixes the scales E_ref, J_ref and starts the energy-optimal solve.
 ``w`` = 1e-3: the smoothness term regularises the otherwise degenerate optimum (many profiles leave almost
@@ -88,10 +88,10 @@ class OcpSettings:
     robust: float = 0.0  #: δ > 0: minimise the mean residual energy of models with all frequencies x (1-δ, 1, 1+δ)
     #: "gauss-newton" (the default) or "limited-memory" (IPOPT's L-BFGS: the benchmark's reference)
     hessian: str = "gauss-newton"
-    #: the reduced model with the geometric stiffening of the rigid motion (:mod:`taperarm.optimal.reduced`; opt-in:
-    #: the full model's ``stiffening=True``); :func:`taperarm.optimal.studies.optimize_case` then verifies with the
-    #: stiffened full model (reference backend)
-    stiffening: bool = False
+    #: the reduced model with the geometric stiffening of the rigid motion (:mod:`taperarm.optimal.reduced`; the
+    #: default, as the full model's); :func:`taperarm.optimal.studies.optimize_case` verifies with the full model
+    #: stiffened or not alike (``False``: both without)
+    stiffening: bool = True
 
     def __post_init__(self):
         if self.intervals % self.control_every:

@@ -31,7 +31,7 @@ alone 1.011 (in plain link axes a one-pose basis missed it by 68%); the extra po
 The vectors are M-orthonormalised at the target, near-dependent ones dropped; the reduced coordinates η
 are the modal coordinates of the reduced problem at the target.
 
-**Geometric stiffening (opt-in, ``stiffening=True``).**  The full model's opt-in K_G of the rigid motion's axial
+**Geometric stiffening (the default, ``stiffening=True``; ``False``: without).**  The full model's default K_G of the rigid motion's axial
 forces (:mod:`taperarm.model.geometric`, added to K in :mod:`taperarm.transient.stiffening`; the Rayleigh damping
 keeps K alone) is, in link axes, K_G,h = P K_G Pᵀ, a function of φ and of the rates only.  The axial forces are
 linear in (ω2², α2, ω3², α3), so K_G,h = Σ_m m K_G,m(φ) over m in :data:`GEOMETRIC` (K_G,m: the unit rate),
@@ -199,11 +199,11 @@ def _rigid_patterns(lax: LinkAxesModel, phi: float):
 
 
 def reduce(arm: ArmModel, phi_start: float, phi_target: float, modes: int = 3, poses: int = 3,
-           stiffening: bool = False) -> ReducedModel:
+           stiffening: bool = True) -> ReducedModel:
     """Reduced model for a move from relative angle ``phi_start`` to ``phi_target`` (rad): ``modes`` modes
     at each of ``poses`` equispaced relative angles from the start to the target (1: the target alone).
-    ``stiffening``: with the projected geometric stiffness of the rigid motion (module docstring; the basis is
-    the same)."""
+    ``stiffening`` (default True, as the full model's default; False: the thesis formulation's physics): with
+    the projected geometric stiffness of the rigid motion (module docstring; the basis is the same)."""
     lax = link_axes_model(arm)
     phis = np.linspace(phi_start, phi_target, poses) if poses > 1 else np.array([phi_target])
     X = ritz_basis(arm, list(phis), modes)

@@ -68,7 +68,7 @@ def verification_options(settings: OcpSettings, stiffening: bool | None = None, 
     """The full-model options of the verification: ``stiffening`` (default: the OCP's ``settings.stiffening``)
     and ``backend`` (default "fast", which has the stiffening too)."""
     stiffening = settings.stiffening if stiffening is None else bool(stiffening)
-    return {"backend": "fast" if backend is None else backend, **({"stiffening": True} if stiffening else {})}
+    return {"backend": "fast" if backend is None else backend, "stiffening": stiffening}
 
 
 def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = None, tres: float = 5.0,

@@ -24,7 +24,7 @@ Why it is cheap
   through the permutation); only the recorded DOFs and their (u, v) partners are rotated back to global
   axes at the end.  The constant inputs of the C loop and the recording layout are built once per plan.
 
-* **Geometric stiffening** (opt-in, :mod:`taperarm.transient.stiffening`).  K + K_G(t) with K_G ~1e-3 of K:
+* **Geometric stiffening** (the default, :mod:`taperarm.transient.stiffening`).  K + K_G(t) with K_G ~1e-3 of K:
   the factorisation stays the constant one and each step solves ``(S + alpha dt^2 K_G) u''[n+1] = r - K_G u~``
   by a fixed-point iteration (about 3 solves; :data:`STIFFENING_TOL`, :data:`STIFFENING_MAXIT`), K_G built per
   step from the elements' axial-force coefficients; the stiffness part of the acceleration jumps is solved with

@@ -143,7 +143,7 @@ class TransientResult:
             "residual_window_s": [float(self.t[first]), float(self.t[last])],
             "scheme": self.scheme, "time_error_estimate": self.time_error_estimate,
             "dt": self.step, "sample_rate_hz": self.sample_rate, "n_samples": int(self.t.size),
-            **({"stiffening": True} if self.stiffening else {}),
+            "stiffening": self.stiffening,
         }
 
 
@@ -304,7 +304,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
                     f1: float | None = None, dt: float | None = None, gamma: float | None = None,
                     case: MotionCase | None = None, profile: TrapezoidalProfile | None = None,
                     scheme: str = "converged", sample_rate: float | None = None,
-                    progress: Progress | None = None, stiffening: bool = False) -> TransientResult:
+                    progress: Progress | None = None, stiffening: bool | None = None) -> TransientResult:
     """Simulate the joint motion ``motion`` from the pose ``start`` = (theta2, theta3 relative; rad) with the
     model ``arm`` and measure the residual vibration after its stop (see the module docstring).
 
@@ -321,9 +321,10 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     if it is one (then the peak speeds are its w0); ``progress`` (a :class:`taperarm.core.progress.Progress`)
     advances after each step size of the converged scheme.
 
-    ``stiffening`` (opt-in; not with ``thesis``; either backend and scheme) adds to K(θ) the geometric
-    stiffness of the axial forces the rigid motion induces at each step time
-    (:mod:`taperarm.transient.stiffening`, :mod:`taperarm.model.geometric`)."""
+    ``stiffening`` (default None: on, except with ``thesis``, whose formulation has none; ``False``: the
+    thesis formulation's physics without ``thesis``; ``True`` with ``thesis`` is an error; either backend and
+    scheme) adds to K(θ) the geometric stiffness of the axial forces the rigid motion induces at each step
+    time (:mod:`taperarm.transient.stiffening`, :mod:`taperarm.model.geometric`)."""
     if thesis:
         scheme = "newmark"
     _check_run_options(backend, tres, scheme)
@@ -368,7 +369,7 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
              triangular: bool = False, f1: float | None = None, dt: float | None = None,
              gamma: float | None = None, elements=None, backend: str = "fast", full_history: bool = False,
              arm: ArmModel | None = None, scheme: str = "converged", sample_rate: float | None = None,
-             progress: Progress | None = None, stiffening: bool = False) -> TransientResult:
+             progress: Progress | None = None, stiffening: bool | None = None) -> TransientResult:
     """Simulate one trapezoidal move and measure its residual vibration (see the module docstring).
 
     The profile follows the deceleration-time rule (§2.8: tcon = T1h, tdec = k T1h, T1h = 0.5/f1 at the

@@ -1,4 +1,4 @@
-"""The geometric (centrifugal) stiffening in a transient run (opt-in, ``stiffening=True``).
+"""The geometric (centrifugal) stiffening in a transient run (the default; ``stiffening=False`` or ``thesis``: none).
 
 With it the equation of motion of :mod:`taperarm.transient.newmark` becomes
 
@@ -35,9 +35,11 @@ if TYPE_CHECKING:
     from taperarm.model.arm import ArmModel
 
 
-def check_options(stiffening: bool, thesis: bool, backend: str) -> bool:
-    """``stiffening`` as a bool, refused with ``thesis`` (the thesis formulation has none); both backends
-    take it."""
+def check_options(stiffening: bool | None, thesis: bool, backend: str) -> bool:
+    """``stiffening`` resolved to a bool: None (the default) is on, except with ``thesis`` (the thesis
+    formulation has none); an explicit True with ``thesis`` is refused.  Both backends take it."""
+    if stiffening is None:
+        return not thesis
     if not stiffening:
         return False
     if thesis:

@@ -95,7 +95,8 @@ def _min_time(task, arm, case, settings, t0) -> dict:
     if task["rms_of"] not in base:
         raise TaperarmError(f"minimum time: no baseline {task['rms_of']!r} at tm = {tm:g} s (have {sorted(base)})")
     limits = optimal.default_limits(base)
-    bound = float(simulate_motion(arm, base[task["rms_of"]], case.start, task["tres"]).rms_residual)
+    bound = float(simulate_motion(arm, base[task["rms_of"]], case.start, task["tres"],
+                                  stiffening=settings.stiffening).rms_residual)
     t1 = time.perf_counter()
     tm_min, res = optimal.minimum_time(arm, case.start, case.move, bound, limits, tm_high=tm,
                                        tolerance=task["tolerance"], tres=task["tres"], settings=settings)
@@ -121,7 +122,7 @@ def _robust(task, arm, case, settings, t0) -> dict:
     profiles = {"optimal": nominal.motion, f"optimal_robust_{delta:g}": robust.motion, **base}
     factors = (1 - delta, 1.0, 1 + delta)
     arms = [arm if f == 1 else build_model(with_frequencies_scaled(arm.system, f), arm.model) for f in factors]
-    rms = {name: [float(simulate_motion(a, m, case.start, task["tres"]).rms_residual) for a in arms]
+    rms = {name: [float(simulate_motion(a, m, case.start, task["tres"], stiffening=settings.stiffening).rms_residual) for a in arms]
            for name, m in profiles.items()}
     within = {name: limits.admit(*m.peaks(1e-4)) for name, m in profiles.items()}
     return {"kind": "robust", "model": task["model"], "case": task["case"], "tm": tm, "delta": delta,
@@ -173,7 +174,9 @@ def render(report, cfg: dict, results: list) -> None:
     report.text(f"`taperarm.optimal.studies.optimize_case` for {cfg['system']}, models {' and '.join(cfg['models'])}, cases "
                 f"{', '.join(cfg['cases'])}, tm = {' and '.join(f'{t:g}' for t in cfg['tm'])} s: the optimal-control "
                 "profile (minimum residual elastic energy under joint speed and acceleration limits) and the baselines "
-                "(trapezoids k = 1…4, poly7, ZV / ZVD / EI-shaped trapezoids), every one simulated with the full model; "
+                "(trapezoids k = 1…4, poly7, ZV / ZVD / EI-shaped trapezoids), every one simulated with the full model "
+                f"({'with' if optimal.OcpSettings(**cfg.get('settings', {})).stiffening else 'without'} the geometric "
+                "stiffening, as the OCP's reduced model); "
                 f"RMS residual over the {cfg['tres']:g} s after the stop (m/s²).  Limits: the defaults of `taperarm "
                 "optimize`, the largest peak joint speed and acceleration of the trapezoids at the same tm; the "
                 "optimal profile is held to them, the baselines are not — *within limits* is the best baseline whose "

@@ -102,7 +102,8 @@ def render(report, data: dict) -> None:
     t510, t511, t513 = table_5_10(), table_5_11(), table_5_13()
     report.heading("Table 5.10: sy1, tm = 3 s, RMS residual acceleration (m/s²)")
     report.text("published: the thesis's columns; `--thesis`: the appendix listings read literally (A2 = exact, A1 = "
-                "stepped); stepped / exact: the corrected models; cal. n: the exact model of fit n of the "
+                "stepped; no geometric stiffening, as in the thesis formulation); stepped / exact: the corrected models, with "
+                "the geometric stiffening of the rigid motion's axial forces (the default); cal. n: the exact model of fit n of the "
                 "calibration section, with profiles timed by its own f1 (T1h = 0.5/f1) or — ', Sim1-M1 f1 timing' — by "
                 f"the thesis's simulated f1 ({_f1_text('sy1', 'M1')} Hz), i.e. the thesis's profiles played on the "
                 "calibrated arm.  If the experiments used profiles timed with the simulated f1 (the thesis computes "

@@ -6,6 +6,7 @@
     model = "exact"             # stepped | exact
     thesis = false
     scheme = "converged"        # time scheme of the rms rows: converged (default) | newmark (the thesis's)
+    # stiffening = false        # rms rows without the geometric stiffening (default true; always false with thesis)
     outputs = ["f1", "rms"]     # f1: first natural frequency at the target pose; rms: simulate the move
     tres = 5.0                  # s, residual window
     # elements = [20, 40]
@@ -50,7 +51,7 @@ DESIGN_DERIVED = {
     "taper2": "link 2 tip/root section height ratio (root height kept)",
     "thickness": "section width of both links (m)",
 }
-_TOP = {"system", "model", "thesis", "scheme", "outputs", "tres", "elements", "axes"}
+_TOP = {"system", "model", "thesis", "scheme", "stiffening", "outputs", "tres", "elements", "axes"}
 SCHEMES = ("converged", "newmark")
 
 
@@ -65,6 +66,8 @@ class Grid:
     axes: dict  #: name -> list of values (as in the file; poses as [a, b] lists)
     source: str = ""
     scheme: str = "converged"  #: the time scheme of the rms rows (always newmark with ``thesis``)
+    #: the rms rows with the geometric stiffening (the default; always False with ``thesis``)
+    stiffening: bool = True
 
     @property
     def design_names(self) -> list[str]:
@@ -72,7 +75,7 @@ class Grid:
 
     def settings(self) -> dict:
         return {"system": self.system, "model": self.model, "thesis": self.thesis, "scheme": self.scheme,
-                "outputs": list(self.outputs), "tres": self.tres,
+                "stiffening": self.stiffening, "outputs": list(self.outputs), "tres": self.tres,
                 "elements": list(self.elements) if self.elements else None}
 
     def digest(self) -> str:
@@ -168,6 +171,12 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     scheme = data.get("scheme", "converged")
     if scheme not in SCHEMES:
         _fail(where, f"scheme must be one of {', '.join(SCHEMES)}, got {scheme!r}")
+    stiffening = data.get("stiffening")
+    if stiffening is not None and not isinstance(stiffening, bool):
+        _fail(where, f"stiffening must be true or false, got {stiffening!r}")
+    if stiffening and thesis:
+        _fail(where, "stiffening is not part of the thesis formulation; it cannot be combined with thesis = true")
+    stiffening = not thesis if stiffening is None else stiffening
     if thesis:
         scheme = "newmark"
     outputs = data.get("outputs", ["f1", "rms"])
@@ -224,7 +233,7 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     for name in POSE_AXES[1:]:
         for pose in axes.get(name, []):
             check_angles(f"{where}: axes.{name}", pose)
-    return Grid(system, model, thesis, tuple(outputs), float(tres), elements, axes, where, scheme)
+    return Grid(system, model, thesis, tuple(outputs), float(tres), elements, axes, where, scheme, stiffening)
 
 
 def load_grid(path: str | Path) -> Grid:

@@ -87,7 +87,8 @@ def evaluate_row(settings: dict, row: dict, design_names) -> dict:
             move = [target[0] - start[0], target[1] - start[1]]
             check_transient_size(row["tm"], settings["tres"], arm.system.dt, arm.n_dofs)
             r = simulate(arm.system, settings["model"], None, row["k"], settings["thesis"], row["tm"],
-                         settings["tres"], start=start, move=move, arm=arm, scheme=settings["scheme"])
+                         settings["tres"], start=start, move=move, arm=arm, scheme=settings["scheme"],
+                         stiffening=settings.get("stiffening", not settings["thesis"]))
             check_time_step(arm.system.dt, r.t1h, r.profile, r.scheme)
             check_finite("the residual RMS", r.rms_residual)
             error = nan if r.time_error_estimate is None else r.time_error_estimate
