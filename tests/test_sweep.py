@@ -195,3 +195,21 @@ def test_scheme_of_the_rms_rows(tmp_path):
     assert 0 < rows["converged"]["time_error_estimate"] < 1e-4 and math.isnan(rows["newmark"]["time_error_estimate"])
     with pytest.raises(TaperarmError, match="scheme must be one of converged, newmark"):
         grid_from_dict(dict(base, scheme="euler"), "grid")
+
+
+def test_stiffening_of_the_rms_rows():
+    """The rms rows have the geometric stiffening by default; the grid key ``stiffening = false`` (or
+    ``taperarm sweep --no-stiffening``) leaves it out; a ``thesis = true`` grid never has it, and
+    ``stiffening = true`` with it is refused.  The setting is part of the grid's digest."""
+    base = {"system": "sy1", "model": "stepped", "axes": {"case": ["FS"], "k": [2], "tm": [3.0]}}
+    on, off = grid_from_dict(base, "grid"), grid_from_dict(dict(base, stiffening=False), "grid")
+    assert on.stiffening and on.settings()["stiffening"] is True and not off.stiffening
+    assert on.digest() != off.digest()
+    for g, flag in ((on, None), (off, False)):
+        row = evaluate_row(g.settings(), next(iter(g.rows())), g.design_names)
+        assert row["rms_residual"] == simulate("sy1", "stepped", "FS", 2, stiffening=flag).rms_residual
+    assert not grid_from_dict(dict(base, thesis=True), "grid").stiffening
+    with pytest.raises(TaperarmError, match="thesis"):
+        grid_from_dict(dict(base, thesis=True, stiffening=True), "grid")
+    with pytest.raises(TaperarmError, match="stiffening must be true or false"):
+        grid_from_dict(dict(base, stiffening="no"), "grid")

@@ -25,6 +25,18 @@ def test_table_json(capsys, tmp_path):
                  "--plot", str(tmp_path / "t.png")]) == 0
     out = json.loads(capsys.readouterr().out)
     assert set(out["cases"]) == {"FF", "FS", "FR", "SR"} and all(len(v) == 4 for v in out["cases"].values())
+    assert out["stiffening"] is False  # --thesis: the thesis formulation, no stiffening (and no error)
+
+
+def test_table_json_stiffening(capsys):
+    """The table's JSON names the mode: the stiffening by default, "stiffening": false with --no-stiffening (a
+    coarse mesh: only the flag and its effect are checked)."""
+    argv = ["table", "--model", "exact", "--elements", "4,8", "--tres", "0.5", "--json"]
+    assert main(argv) == 0
+    on = json.loads(capsys.readouterr().out)
+    assert main(argv + ["--no-stiffening"]) == 0
+    off = json.loads(capsys.readouterr().out)
+    assert on["stiffening"] is True and off["stiffening"] is False and on["cases"] != off["cases"]
 
 
 def test_custom_move_and_infeasible_profile():

@@ -33,7 +33,8 @@ def run(args) -> int:
     errors = {case: [r.time_error_estimate for r in row] for case, row in runs.items()}
     scheme = next(iter(runs.values()))[0].scheme
     stiffening = next(iter(runs.values()))[0].stiffening
-    mode = f"{args.system} {args.model}{' --thesis' if args.thesis else ''}{'' if stiffening or args.thesis else ' --no-stiffening'}"
+    flag = " --thesis" if args.thesis else ("" if stiffening else " --no-stiffening")
+    mode = f"{args.system} {args.model}{flag}"
     check_finite("the residual RMS table", list(table.values()))
     if args.plot:
         # imported here: keeps matplotlib off the CLI start-up path

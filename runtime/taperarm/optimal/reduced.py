@@ -31,8 +31,8 @@ alone 1.011 (in plain link axes a one-pose basis missed it by 68%); the extra po
 The vectors are M-orthonormalised at the target, near-dependent ones dropped; the reduced coordinates η
 are the modal coordinates of the reduced problem at the target.
 
-**Geometric stiffening (the default, ``stiffening=True``; ``False``: without).**  The full model's default K_G of the rigid motion's axial
-forces (:mod:`taperarm.model.geometric`, added to K in :mod:`taperarm.transient.stiffening`; the Rayleigh damping
+**Geometric stiffening (the default, ``stiffening=True``; ``False``: without).**  The full model's default K_G of
+the rigid motion's axial forces (:mod:`taperarm.model.geometric`, added to K in :mod:`taperarm.transient.stiffening`; the Rayleigh damping
 keeps K alone) is, in link axes, K_G,h = P K_G Pᵀ, a function of φ and of the rates only.  The axial forces are
 linear in (ω2², α2, ω3², α3), so K_G,h = Σ_m m K_G,m(φ) over m in :data:`GEOMETRIC` (K_G,m: the unit rate),
 and its projection Tᵀ K_G,m T is added to S_m, the η term of the same monomial (:func:`_geometric_terms`).  In

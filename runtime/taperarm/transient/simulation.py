@@ -397,7 +397,8 @@ def residual_results(system, model: str = "stepped", thesis: bool = False, tm: f
                      progress: Progress | None = None,
                      **kw) -> dict:
     """Table 5.10-style grid of runs: {case: [TransientResult for k in ks]} (one model built, shared by all);
-    ``progress`` (a :class:`taperarm.core.progress.Progress`) advances after each run."""
+    ``progress`` (a :class:`taperarm.core.progress.Progress`) advances after each run; ``kw`` go to :func:`simulate`
+    (e.g. ``stiffening=False``; by default the runs have the geometric stiffening, except with ``thesis``)."""
 
     arm = build_model(system, model=model, thesis=thesis, elements=elements)
     out = {}

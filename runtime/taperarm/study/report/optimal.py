@@ -122,8 +122,8 @@ def _robust(task, arm, case, settings, t0) -> dict:
     profiles = {"optimal": nominal.motion, f"optimal_robust_{delta:g}": robust.motion, **base}
     factors = (1 - delta, 1.0, 1 + delta)
     arms = [arm if f == 1 else build_model(with_frequencies_scaled(arm.system, f), arm.model) for f in factors]
-    rms = {name: [float(simulate_motion(a, m, case.start, task["tres"], stiffening=settings.stiffening).rms_residual) for a in arms]
-           for name, m in profiles.items()}
+    rms = {name: [float(simulate_motion(a, m, case.start, task["tres"], stiffening=settings.stiffening).rms_residual)
+                  for a in arms] for name, m in profiles.items()}
     within = {name: limits.admit(*m.peaks(1e-4)) for name, m in profiles.items()}
     return {"kind": "robust", "model": task["model"], "case": task["case"], "tm": tm, "delta": delta,
             "label": f"{task['system']} {task['model']}", "factors": list(factors), "rms": rms, "within": within,
