@@ -279,7 +279,7 @@ def test_a_closed_pipe_is_quiet(tmp_path):
 
 def test_ctrl_c_is_one_line_and_exit_130(tmp_path):
     # the transient tables: one item of ~10 s, interrupted while a worker computes it
-    (tmp_path / "cfg.toml").write_text('[transient]\nsignal_system = "sy1"\nsignal_model = "exact"\nsignal_k = [1, 2]\n')
+    (tmp_path / "cfg.toml").write_text('[transient]\nsignal_system = "sy1"\nsignal_model = "exact"\nsignal_k = [1, 2]\nstiffening = true\n')
     proc = _cli("reproduce", "--out", "rep", "--config", "cfg.toml", "--workers", "2", cwd=tmp_path)
     time.sleep(2.5)
     proc.send_signal(signal.SIGINT)

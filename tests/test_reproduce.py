@@ -9,6 +9,7 @@ import pytest
 
 from taperarm import build_model, load_system
 from taperarm.cli import main
+from taperarm.core.data import data_file
 from taperarm.study.errata import derived_entries, printed_entries, with_printed_mass
 from taperarm.modal.analysis import first_natural_frequency, natural_frequencies
 from taperarm.model.poses import THESIS_POSES_DEG
@@ -23,7 +24,11 @@ def report(tmp_path_factory):
     (out / "report.md").write_text("an earlier report")
     (out / "stale.txt").write_text("from an earlier run")
     (out / ".taperarm-report.json").write_text(json.dumps({"complete": True, "files": ["report.md", "stale.txt"]}))
-    code = main(["reproduce", "--out", str(out), "--no-optimal", "--quiet", "--json"])
+    # the packaged settings without the geometric stiffening: what is tested here is the report's structure and
+    # its --thesis and modal columns, which the stiffening does not touch; it would triple the run's time
+    cfg = tmp_path_factory.mktemp("cfg") / "reproduce.toml"
+    cfg.write_text(data_file("reproduce.toml").read_text().replace("stiffening = true", "stiffening = false"))
+    code = main(["reproduce", "--out", str(out), "--config", str(cfg), "--no-optimal", "--quiet", "--json"])
     assert code == 0
     return out
 

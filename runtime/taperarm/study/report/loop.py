@@ -28,6 +28,7 @@ from taperarm.modal.analysis import first_natural_frequency
 
 
 def compute(cfg: dict) -> dict:
+    st = cfg.get("stiffening", True)  # the geometric stiffening of every model (off only to test the report fast)
 
     nominal = load_system(cfg["system"])
     truth = perturbed_system(nominal, **PERTURBATION)
@@ -35,7 +36,8 @@ def compute(cfg: dict) -> dict:
     with tempfile.TemporaryDirectory() as folder:
         for i, name in enumerate(cfg["record_cases"]):
             case = load_case(name)
-            rec = synthetic_record(nominal, case=name, k=1.0, tm=3.0, seed=cfg["seed"] + i, model=cfg["model"])
+            rec = synthetic_record(nominal, case=name, k=1.0, tm=3.0, seed=cfg["seed"] + i, model=cfg["model"],
+                                   stiffening=st)
             path = Path(folder) / f"{name}.csv"
             rec.write_csv(path)
             records.append((name, case.target_deg, rec))
@@ -57,14 +59,15 @@ def compute(cfg: dict) -> dict:
     replay = []
     for label, system in (("nominal model", nominal), ("calibrated model", cal.system)):
         arm = build_model(system, cfg["model"])
-        result = optimal.optimize_case(arm, case.start, case.move, tm, tres=tres, baselines=False)
+        result = optimal.optimize_case(arm, case.start, case.move, tm, tres=tres, baselines=False,
+                                       settings=optimal.OcpSettings(stiffening=st))
         own = result.candidates[0].rms_residual
-        real = simulate_motion(true_arm, result.solution.motion, case.start, tres).rms_residual
+        real = simulate_motion(true_arm, result.solution.motion, case.start, tres, stiffening=st).rms_residual
         replay.append([f"optimal on the {label}", own, real])
     f1_cal = first_natural_frequency(build_model(cal.system, cfg["model"]), *case.target)
     for k in (1, 2, 3, 4):
         try:
-            r = simulate(truth, cfg["model"], cfg["case"], k, tm=tm, tres=tres, f1=f1_cal, arm=true_arm)
+            r = simulate(truth, cfg["model"], cfg["case"], k, tm=tm, tres=tres, f1=f1_cal, arm=true_arm, stiffening=st)
             replay.append([f"trapezoid k = {k} (T1h of the calibrated model)", None, r.rms_residual])
         except Exception as exc:  # noqa: BLE001 - an infeasible trapezoid is a row, not a failure
             replay.append([f"trapezoid k = {k}: {exc}", None, None])

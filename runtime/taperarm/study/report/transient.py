@@ -14,15 +14,17 @@ from taperarm.transient.simulation import residual_results, residual_table, simu
 K = (1, 2, 3, 4)
 
 
-def _runs(system, tm: float = 3.0, cases=CASE_NAMES) -> dict:
+def _runs(system, tm: float = 3.0, cases=CASE_NAMES, stiffening: bool = True) -> dict:
+    """The --thesis readings (never stiffened: the thesis formulation) and the default models."""
     out = {}
     for label, model, thesis in (("exact --thesis", "exact", True), ("stepped --thesis", "stepped", True),
                                  ("stepped", "stepped", False), ("exact", "exact", False)):
-        out[label] = residual_table(system, model=model, thesis=thesis, tm=tm, cases=cases)
+        out[label] = residual_table(system, model=model, thesis=thesis, tm=tm, cases=cases,
+                                    **({} if thesis else {"stiffening": stiffening}))
     return out
 
 
-def _table_with_f1(system, f1_by_pose: dict, tm: float, cases) -> dict:
+def _table_with_f1(system, f1_by_pose: dict, tm: float, cases, stiffening: bool = True) -> dict:
     """residual_table of the exact model, but each profile timed with the given f1 of its target pose (T1h =
     0.5/f1, Table 2.2) instead of the model's own: how a calibrated arm responds to the thesis's profiles."""
 
@@ -30,39 +32,41 @@ def _table_with_f1(system, f1_by_pose: dict, tm: float, cases) -> dict:
     out = {}
     for case in cases:
         pose = pose_name(load_case(case).target_deg)
-        out[case] = [simulate(arm.system, "exact", case, k, tm=tm, f1=f1_by_pose[pose], arm=arm).rms_residual
-                     for k in K]
+        out[case] = [simulate(arm.system, "exact", case, k, tm=tm, f1=f1_by_pose[pose], arm=arm,
+                              stiffening=stiffening).rms_residual for k in K]
     return out
 
 
-def _schemes(system: str = "sy1") -> dict:
+def _schemes(system: str = "sy1", stiffening: bool = True) -> dict:
     """The default models' Table 5.10 in both time schemes: {model: {case: [(converged, its error estimate,
     newmark scheme), k = 1..4]}}."""
     out = {}
     for model in ("stepped", "exact"):
-        conv = residual_results(system, model=model)
-        newm = residual_table(system, model=model, scheme="newmark")
+        conv = residual_results(system, model=model, stiffening=stiffening)
+        newm = residual_table(system, model=model, scheme="newmark", stiffening=stiffening)
         out[model] = {case: [(r.rms_residual, r.time_error_estimate, newm[case][i]) for i, r in enumerate(row)]
                       for case, row in conv.items()}
     return out
 
 
 def compute(cfg: dict, calibrated: dict) -> dict:
-    data = {"t510": _runs("sy1"), "t510_sy2": _runs("sy2"), "t511": _runs("sy1", 2.0, ("FR",)),
-            "t513": _runs("sy3", 3.0, ("FF",)), "schemes": _schemes()}
+    st = cfg.get("stiffening", True)  # the default models' geometric stiffening (off only to test the report fast)
+    data = {"t510": _runs("sy1", stiffening=st), "t510_sy2": _runs("sy2", stiffening=st),
+            "t511": _runs("sy1", 2.0, ("FR",), st), "t513": _runs("sy3", 3.0, ("FF",), st),
+            "schemes": _schemes(stiffening=st)}
     timing = {"sy1": ("Sim1-M1", modal_f1("sy1")["M1"]), "sy3": ("Sim3-M2", modal_f1("sy3")["M2"])}
     for name, keys, tm, cases in (("sy1", ("t510", "t511"), None, None), ("sy3", ("t513",), 3.0, ("FF",))):
         sim, f1 = timing[name]
         for label, system in calibrated.get(name, {}).items():
             for key in keys:
                 t, c = (2.0, ("FR",)) if key == "t511" else (tm or 3.0, cases or CASE_NAMES)
-                data[key][label] = residual_table(system, model="exact", tm=t, cases=c)
-                data[key][f"{label}, {sim} f1 timing"] = _table_with_f1(system, f1, t, c)
+                data[key][label] = residual_table(system, model="exact", tm=t, cases=c, stiffening=st)
+                data[key][f"{label}, {sim} f1 timing"] = _table_with_f1(system, f1, t, c, st)
     signals = {}
     for case in CASE_NAMES:
         signals[case] = {}
         for k in cfg["signal_k"]:
-            r = simulate(cfg["signal_system"], model=cfg["signal_model"], case=case, k=k)
+            r = simulate(cfg["signal_system"], model=cfg["signal_model"], case=case, k=k, stiffening=st)
             signals[case][k] = (r.t, r.signal, r.rms_residual, r.profile.tm, r.window)
     data["signals"] = signals
     data["signal_label"] = f"{cfg['signal_system']} {cfg['signal_model']}"
