@@ -48,44 +48,47 @@ def test_optimal_profile_leaves_at_most_a_tenth_of_the_best_baselines_vibration(
     assert {c.name for c in result.candidates} >= {"trapezoid_k1", "trapezoid_k4", "poly7", "zv", "zvd", "ei"}
 
 
-def test_minimum_time_of_fr_is_at_least_35_percent_shorter_than_3_s(arms):
-    """Under the limits of the tm = 3 s trapezoids, the shortest tm whose verified RMS is at most the k = 2
-    trapezoid's at 3 s (same model, exact)."""
-    arm = arms["exact"]
-    start, move = _case("FR")
-    f1 = first_natural_frequency(arm, *(start + move))
-    base = optimal.baseline_motions(arm, tuple(start), move, 3.0, f1)
-    limits = optimal.default_limits(base)
-    bound = simulate_motion(arm, base["trapezoid_k2"], tuple(start)).rms_residual
-    tm, result = optimal.minimum_time(arm, start, move, bound, limits, tm_high=3.0)
-    assert tm <= 0.65 * 3.0, tm
-    assert result.candidate("optimal").rms_residual <= bound
-    speed, accel = result.solution.motion.peaks(1e-4)
-    assert np.all(speed <= np.asarray(limits.speed) * (1 + 1e-9)) and np.all(accel <= np.asarray(limits.accel) * (1 + 1e-9))
-
-
 def _frequencies_scaled(factor):
     from taperarm.model.system import load_system, with_frequencies_scaled
 
     return build_model(with_frequencies_scaled(load_system("sy1"), factor), "exact")
 
 
-def test_robust_profile_tolerates_a_ten_percent_frequency_error(arms, gate):
-    """FR, tm = 3 s: the profile optimised for frequencies known to ±10% (OcpSettings.robust = 0.1), on full
-    models with every frequency x 0.9 and x 1.1, leaves at most a tenth of the nominal optimum's worst RMS
-    there (measured: worst 0.00462 against 0.231 m/s², 2.0 %), and stays within 10% of the best
-    baseline on the nominal model (measured 1.11 %).  Gates at about twice those."""
-    start, move = _case("FR")
-    off = [_frequencies_scaled(f) for f in (0.9, 1.1)]
-    worst = {}
-    for delta in (0.0, 0.1):
-        result = optimal.optimize_case(arms["exact"], start, move, 3.0, settings=optimal.OcpSettings(robust=delta),
-                                       baselines=delta == 0.1)
-        m = result.solution.motion
-        worst[delta] = max(simulate_motion(a, m, tuple(start)).rms_residual for a in off)
-        if delta == 0.1:
-            nominal = result.candidate("optimal").rms_residual / result.best_baseline().rms_residual
-            assert nominal <= 0.1
-    assert worst[0.1] <= 0.1 * worst[0.0], worst
-    gate("robust optimum / best baseline RMS, nominal model", nominal, 0.025)
-    gate("robust / nominal optimum, worst RMS at f x 0.9, x 1.1", worst[0.1] / worst[0.0], 0.04)
+class TestStudies:
+    """The minimum-time and robustness studies: a class of their own, so that ``--dist loadscope`` runs them on
+    another worker than the sixteen acceptance cases above (each group takes about a minute)."""
+
+    def test_minimum_time_of_fr_is_at_least_35_percent_shorter_than_3_s(self, arms):
+        """Under the limits of the tm = 3 s trapezoids, the shortest tm whose verified RMS is at most the k = 2
+        trapezoid's at 3 s (same model, exact)."""
+        arm = arms["exact"]
+        start, move = _case("FR")
+        f1 = first_natural_frequency(arm, *(start + move))
+        base = optimal.baseline_motions(arm, tuple(start), move, 3.0, f1)
+        limits = optimal.default_limits(base)
+        bound = simulate_motion(arm, base["trapezoid_k2"], tuple(start)).rms_residual
+        tm, result = optimal.minimum_time(arm, start, move, bound, limits, tm_high=3.0)
+        assert tm <= 0.65 * 3.0, tm
+        assert result.candidate("optimal").rms_residual <= bound
+        speed, accel = result.solution.motion.peaks(1e-4)
+        assert np.all(speed <= np.asarray(limits.speed) * (1 + 1e-9)) and np.all(accel <= np.asarray(limits.accel) * (1 + 1e-9))
+
+    def test_robust_profile_tolerates_a_ten_percent_frequency_error(self, arms, gate):
+        """FR, tm = 3 s: the profile optimised for frequencies known to ±10% (OcpSettings.robust = 0.1), on full
+        models with every frequency x 0.9 and x 1.1, leaves at most a tenth of the nominal optimum's worst RMS
+        there (measured: worst 0.00462 against 0.231 m/s², 2.0 %), and stays within 10% of the best
+        baseline on the nominal model (measured 1.11 %).  Gates at about twice those."""
+        start, move = _case("FR")
+        off = [_frequencies_scaled(f) for f in (0.9, 1.1)]
+        worst = {}
+        for delta in (0.0, 0.1):
+            result = optimal.optimize_case(arms["exact"], start, move, 3.0, settings=optimal.OcpSettings(robust=delta),
+                                           baselines=delta == 0.1)
+            m = result.solution.motion
+            worst[delta] = max(simulate_motion(a, m, tuple(start)).rms_residual for a in off)
+            if delta == 0.1:
+                nominal = result.candidate("optimal").rms_residual / result.best_baseline().rms_residual
+                assert nominal <= 0.1
+        assert worst[0.1] <= 0.1 * worst[0.0], worst
+        gate("robust optimum / best baseline RMS, nominal model", nominal, 0.025)
+        gate("robust / nominal optimum, worst RMS at f x 0.9, x 1.1", worst[0.1] / worst[0.0], 0.04)
