@@ -18,9 +18,12 @@ from taperarm.study.sweep.run import run_sweep
 from taperarm.study.sweep.store import read_results
 from taperarm.transient.simulation import simulate
 
+#: the sweep mechanics' grid; its rms rows without the geometric stiffening (3x cheaper, and not what is tested:
+#: test_stiffening_of_the_rms_rows below checks the key)
 GRID = """
 system = "sy1"
 model = "exact"
+stiffening = false
 outputs = ["f1", "rms"]
 [axes]
 case = ["FF", "FR"]
@@ -85,7 +88,7 @@ def test_row_values_are_the_library_values(grid_file):
     assert system.link2.height_tip == pytest.approx(0.6 * system.link2.height_root)
     arm = build_model(system, "exact")
     assert out["f1_target_hz"] == first_natural_frequency(arm, math.radians(90), math.radians(170))
-    assert out["rms_residual"] == simulate(system, "exact", "FR", 2, tm=2.0, arm=arm).rms_residual
+    assert out["rms_residual"] == simulate(system, "exact", "FR", 2, tm=2.0, arm=arm, stiffening=False).rms_residual
     assert out["mass_kg"] > system.elbow.mass + system.tip.mass and out["status"] == "ok"
 
 

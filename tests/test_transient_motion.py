@@ -95,11 +95,12 @@ def test_replay_of_a_saved_trapezoid_matches_it(arm, tmp_path):
     residual with it (measured: 1.1e-6 relative at dt/8 and 1.8e-7 at dt/32 for FF k = 1, 7e-6 for SR k = 2).
     Between the kinks the replayed speeds and accelerations are the trapezoid's; the angle after a kink is off by
     the area cut from the corner (4e-8 rad)."""
-    r = simulate("sy1", arm=arm, case="FF", k=1)
+    # what is tested is the replay of a saved motion, the same with or without the geometric stiffening
+    r = simulate("sy1", arm=arm, case="FF", k=1, stiffening=False)
     path = tmp_path / "ff.csv"
     save_motion(path, r.joint_motion, r.case.start, arm.system.dt / 8)
     saved = read_profile(path)
-    q = simulate_motion(arm, saved.motion, saved.start)
+    q = simulate_motion(arm, saved.motion, saved.start, stiffening=False)
     t = np.linspace(0.0, r.tm, 997)
     far = np.min(np.abs(t[:, None] - np.array([r.profile.tacc, r.profile.tacc + r.profile.tcon])[None, :]),
                  axis=1) > arm.system.dt / 8
@@ -114,19 +115,20 @@ def test_replay_of_a_saved_trapezoid_matches_it(arm, tmp_path):
 
 
 def test_cli_profile_json(tmp_path, capsys, arm):
-    r = simulate("sy1", arm=arm, case="SR", k=2, tres=0.5)
+    # the CLI's replay of a saved profile (the geometric stiffening off: it does not change what is tested)
+    r = simulate("sy1", arm=arm, case="SR", k=2, tres=0.5, stiffening=False)
     path = tmp_path / "sr.csv"
     save_motion(path, r.joint_motion, r.case.start, arm.system.dt / 8)
     capsys.readouterr()
-    assert main(["simulate", "--profile", str(path), "--tres", "0.5", "--json"]) == 0
+    assert main(["simulate", "--profile", str(path), "--tres", "0.5", "--no-stiffening", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     saved = read_profile(path)
-    q = simulate_motion(arm, saved.motion, saved.start, 0.5)
+    q = simulate_motion(arm, saved.motion, saved.start, 0.5, stiffening=False)
     assert out["rms_residual"] == q.rms_residual and out["start_deg"] == [45.0, 90.0]
     assert out["move_deg"] == pytest.approx([45.0, 80.0], abs=1e-12) and out["tm"] == 3.0
     assert out["f1_target_hz"] == r.f1_target_hz and "tacc" not in out
     assert out["peak_speed_2"] == pytest.approx(r.peak_speeds[0], rel=1e-12)
-    assert main(["simulate", "--profile", str(path), "--tres", "0.5"]) == 0
+    assert main(["simulate", "--profile", str(path), "--tres", "0.5", "--no-stiffening"]) == 0
     assert "profile sr.csv" in capsys.readouterr().out
 
 

@@ -82,7 +82,9 @@ def test_displacement_and_acceleration_forms_agree():
 def test_fast_path_matches_reference(model, case, k, thesis, scheme):
     """The compiled link-axes loop (extended precision) against the dense double-precision oracle, whose own
     round-off reaches 1.5e-8 of the signal's peak (against an 80-bit run, see newmark.py)."""
-    kw = dict(tm=2.0, tres=1.0) if scheme == "converged" else {}
+    # the plain formulation (tests/test_stiffening.py compares the stiffened fast path with the reference; the
+    # dense reference step with the stiffening costs 10x more)
+    kw = dict(tm=2.0, tres=1.0, stiffening=False) if scheme == "converged" else dict(stiffening=False)
     ref = simulate("sy1", model, case, k, thesis, backend="reference", scheme=scheme, **kw)
     fast = simulate("sy1", model, case, k, thesis, backend="fast", arm=ref.model, scheme=scheme, **kw)
     assert abs(fast.rms_residual - ref.rms_residual) <= 1e-8 * ref.rms_residual
