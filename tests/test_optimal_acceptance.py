@@ -67,7 +67,9 @@ class TestStudies:
         base = optimal.baseline_motions(arm, tuple(start), move, 3.0, f1)
         limits = optimal.default_limits(base)
         bound = simulate_motion(arm, base["trapezoid_k2"], tuple(start)).rms_residual
-        tm, result = optimal.minimum_time(arm, start, move, bound, limits, tm_high=3.0)
+        # the bisection brackets the target itself (a profile must meet the bound by 2 s, 0.65 x 3 s = 1.95 s
+        # with the resolution): five solves instead of eight (measured tm = 1.859 s at 0.02 s resolution)
+        tm, result = optimal.minimum_time(arm, start, move, bound, limits, tm_high=2.0, tolerance=0.05)
         assert tm <= 0.65 * 3.0, tm
         assert result.candidate("optimal").rms_residual <= bound
         speed, accel = result.solution.motion.peaks(1e-4)
