@@ -1,4 +1,4 @@
-/* Newmark step loop in link axes with a bordered LDL^T factorisation (see taperarm/newmark_fast.py).
+/* Newmark step loop in link axes with a bordered LDL^T factorisation (see taperarm/transient/newmark_fast.py).
  *
  * From the state (u_init, v_init, a_init) at step 0, per step i = 1 .. nt-1 (all vectors in the permuted link-axes order, elbow (u, v) last):
  *   u~ = u + dt v + (1/2 - alpha) dt^2 a,   v~ = v + (1 - delta) dt a      (Newmark predictors)
@@ -63,15 +63,17 @@ typedef struct Stiff {
     double tol;
 } Stiff;
 
-/* A bordered factorisation (a plan of taperarm/newmark_fast.py). */
+/* A bordered factorisation (a plan of taperarm/transient/newmark_fast.py). */
 typedef struct {
     const long *Lp, *Li; const double *Lx, *D;
     const long *support; const double *Y0, *Y1, *De0, *se;
     long ns;
 } Factor;
 
-/* x = S(phi)^-1 rs by the bordered factorisation q: the operations of the step loop's solve below (not
- * fused with the corrector); rs (n) is overwritten, w (n) is work. */
+/* x = S(phi)^-1 rs by the bordered factorisation q, for every solve of the step loop (the step matrix, the mass
+ * plan of the acceleration jumps); rs (n) is overwritten, w (n) is work.  The border: Y = Y0 + Y1 R, Schur
+ * complement Sb = De0 + R^T se_ee R - Y^T D^-1 Y with R = [[c, s], [-s, c]]; forward z = L^-1 r_A (in place in
+ * rs), w = D^-1 z; backward L^T x = w, using the rows of L (each row is final when reached). */
 static void bordered_solve(const Factor *q, long n, double cp, double sp, double *rs, double *w, double *x) {
     const long nA = n - 2, ns = q->ns;
     double Y[2 * 64];
@@ -199,7 +201,7 @@ static void correct_and_predict(REAL *u, REAL *v, REAL *a, REAL *ut, REAL *vt, l
 }
 
 int newmark_link_axes(Args *p) {
-    const long n = p->n, nA = n - 2, ns = p->nsupport;
+    const long n = p->n, ns = p->nsupport;
     const Stiff *g = p->stiff;
     REAL *buf = malloc((g != NULL ? 9 : 7) * (size_t)n * sizeof(REAL));
     if (buf == NULL) return 2;
@@ -218,7 +220,6 @@ int newmark_link_axes(Args *p) {
     }
     const REAL dt = p->dt, al = p->alpha, de = p->delta;
     const REAL c1 = (0.5L - al) * dt * dt, c2 = (1.0L - de) * dt, c3 = al * dt * dt, c4 = de * dt;
-    double Y[2 * 64];
     long jn = 0;
     if (ns > 64) { free(buf); return 1; }
     for (long j = 0; j < n; ++j) {
@@ -274,53 +275,9 @@ int newmark_link_axes(Args *p) {
             g->stats[0] += it; if (it > g->stats[1]) g->stats[1] = it; g->stats[2] += 1;
             for (long j = 0; j < n; ++j) correct_and_predict(u, v, a, ut, vt, j, xi[j], dt, c1, c2, c3, c4);
         } else {
-        for (long j = 0; j < n; ++j) rs[j] = (double)r[j];
-        /* border: Y = Y0 + Y1 R, Schur complement Sb = De0 + R^T se_ee R - Y^T D^-1 Y */
-        double s00, s01, s11;
-        {
-            const double *se = p->se;
-            double e00 = se[0], e01 = se[1], e10 = se[6], e11 = se[7];
-            /* R^T E R with R = [[c, s], [-s, c]] */
-            double t00 = cp * e00 - sp * e10, t01 = cp * e01 - sp * e11;
-            double t10 = sp * e00 + cp * e10, t11 = sp * e01 + cp * e11;
-            s00 = p->De0[0] + t00 * cp - t01 * sp;
-            s01 = p->De0[1] + t00 * sp + t01 * cp;
-            s11 = p->De0[3] + t10 * sp + t11 * cp;
-        }
-        for (long k = 0; k < ns; ++k) {
-            double y0 = p->Y1[2 * k], y1 = p->Y1[2 * k + 1];
-            double q0 = p->Y0[2 * k] + y0 * cp - y1 * sp;
-            double q1 = p->Y0[2 * k + 1] + y0 * sp + y1 * cp;
-            double dinv = 1.0 / p->D[p->support[k]];
-            Y[2 * k] = q0; Y[2 * k + 1] = q1;
-            s00 -= q0 * q0 * dinv; s01 -= q0 * q1 * dinv; s11 -= q1 * q1 * dinv;
-        }
-        /* forward: z = L^-1 r_A (in place in rs), w = D^-1 z */
-        for (long row = 0; row < nA; ++row) {
-            double acc = rs[row];
-            for (long q = p->Lp[row]; q < p->Lp[row + 1]; ++q) acc -= p->Lx[q] * rs[p->Li[q]];
-            rs[row] = acc;
-            w[row] = acc / p->D[row];
-        }
-        double zb0 = rs[nA], zb1 = rs[nA + 1];
-        for (long k = 0; k < ns; ++k) {
-            double wk = w[p->support[k]];
-            zb0 -= Y[2 * k] * wk; zb1 -= Y[2 * k + 1] * wk;
-        }
-        double det = s00 * s11 - s01 * s01;
-        double xb0 = (s11 * zb0 - s01 * zb1) / det, xb1 = (s00 * zb1 - s01 * zb0) / det;
-        for (long k = 0; k < ns; ++k) {
-            long row = p->support[k];
-            w[row] -= (Y[2 * k] * xb0 + Y[2 * k + 1] * xb1) / p->D[row];
-        }
-        /* backward: L^T x = w, using the rows of L; each row is final when reached */
-        for (long row = nA - 1; row >= 0; --row) {
-            double xr = w[row];
-            for (long q = p->Lp[row]; q < p->Lp[row + 1]; ++q) w[p->Li[q]] -= p->Lx[q] * xr;
-            correct_and_predict(u, v, a, ut, vt, row, xr, dt, c1, c2, c3, c4);
-        }
-        correct_and_predict(u, v, a, ut, vt, nA, xb0, dt, c1, c2, c3, c4);
-        correct_and_predict(u, v, a, ut, vt, nA + 1, xb1, dt, c1, c2, c3, c4);
+            for (long j = 0; j < n; ++j) rs[j] = (double)r[j];
+            bordered_solve(&step, n, cp, sp, rs, w, xs);
+            for (long j = 0; j < n; ++j) correct_and_predict(u, v, a, ut, vt, j, xs[j], dt, c1, c2, c3, c4);
         }
         double *Ui = p->U + i * p->nrec, *Vi = p->V + i * p->nrec, *Ai = p->A + i * p->nrec;
         for (long j = 0; j < p->nrec; ++j) { long q = p->rec[j]; Ui[j] = u[q]; Vi[j] = v[q]; Ai[j] = a[q]; }
