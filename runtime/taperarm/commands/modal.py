@@ -8,7 +8,7 @@ import numpy as np
 from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_finite
 from taperarm.modal.analysis import natural_modes
-from taperarm.model.poses import parse_pose_deg, pose_rad
+from taperarm.model.poses import parse_pair, parse_pose_deg, pose_rad
 
 from ._common import add_model_arguments, add_stiffening_argument, model_of, plot_path, stiffening_of
 
@@ -34,16 +34,7 @@ def parse_speeds_deg(text: str | None) -> tuple[float, float]:
     """'w2,w3' (deg/s) -> (w2, w3) in deg/s; None -> (0, 0)."""
     if text is None:
         return 0.0, 0.0
-    parts = text.split(",")
-    try:
-        if len(parts) != 2:
-            raise ValueError
-        w2, w3 = (float(x) for x in parts)
-    except ValueError:
-        raise TaperarmError(f"--speed must be two joint speeds 'w2,w3' in deg/s, got {text!r}") from None
-    if not (np.isfinite(w2) and np.isfinite(w3)):
-        raise TaperarmError(f"--speed must be finite, got {text!r}")
-    return w2, w3
+    return parse_pair(text, "--speed", "w2,w3", "deg/s")
 
 
 def run(args) -> int:

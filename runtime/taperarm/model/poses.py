@@ -75,17 +75,22 @@ def pose_name(pose_deg: tuple[float, float]) -> str | None:
     return None
 
 
-def _pair(text, what: str) -> tuple[float, float]:
-    """Two finite numbers from ``'a,b'`` or a pair, degrees; ``what`` names the value in the errors."""
+def parse_pair(text, what: str, form: str = "a,b", unit: str = "degrees",
+               alternatives: str = "") -> tuple[float, float]:
+    """Two finite numbers from ``'a,b'`` (or a pair); the errors name ``what``, the ``form`` and the ``unit``, and
+    ``alternatives`` (e.g. the pose names) when the text is not two numbers."""
     if isinstance(text, str):
+        parts = text.split(",")
         try:
-            vals = tuple(float(x) for x in text.split(","))
+            if len(parts) != 2:
+                raise ValueError
+            vals = tuple(float(x) for x in parts)
         except ValueError:
-            raise TaperarmError(f"{what} must be two numbers 'a,b' in degrees, got {text!r}") from None
+            raise TaperarmError(f"{what} must be two numbers '{form}' in {unit}{alternatives}, got {text!r}") from None
     else:
         vals = tuple(float(x) for x in text)
     if len(vals) != 2 or not all(math.isfinite(v) for v in vals):
-        raise TaperarmError(f"{what} must be two finite numbers (degrees), got {text!r}")
+        raise TaperarmError(f"{what} must be two finite numbers ({unit}), got {text!r}")
     return vals
 
 
@@ -94,16 +99,7 @@ def parse_pose_deg(text: str) -> tuple[float, float]:
     key = text.strip()
     if key.upper() in THESIS_POSES_DEG:
         return THESIS_POSES_DEG[key.upper()]
-    parts = key.split(",")
-    try:
-        if len(parts) != 2:
-            raise ValueError
-        t2, t3 = (float(p) for p in parts)
-    except ValueError:
-        raise TaperarmError(f"pose must be 'theta2,theta3' in degrees or one of "
-                            f"{', '.join(THESIS_POSES_DEG)}, got {text!r}") from None
-    if not (math.isfinite(t2) and math.isfinite(t3)):
-        raise TaperarmError(f"pose angles must be finite, got {text!r}")
+    t2, t3 = parse_pair(key, "pose", "theta2,theta3", alternatives=f" or one of {', '.join(THESIS_POSES_DEG)}")
     check_angles(f"pose {text!r}", (t2, t3))
     return t2, t3
 
@@ -114,13 +110,13 @@ def make_case(case: str | None = None, start=None, move=None) -> MotionCase:
     if case is not None and (start is None and move is None):
         return load_case(case)
     base = load_case(case) if case is not None else None
-    s = _pair(start, "start pose") if start is not None else (base.start_deg if base else (0.0, 0.0))
+    s = parse_pair(start, "start pose") if start is not None else (base.start_deg if base else (0.0, 0.0))
     if move is None:
         if base is None:
             raise TaperarmError("a custom move needs --move (degrees, 'phi2,phi3')")
         m = base.move_deg
     else:
-        m = _pair(move, "move")
+        m = parse_pair(move, "move")
     check_angles("start pose", s)
     check_angles("move", m)
     return MotionCase(case or "custom", s, m)
