@@ -11,7 +11,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-import taperarm.optimal.reduced as reduced
+import taperarm.model.reduced as reduced
 import taperarm.optimal.shooting as shooting
 from taperarm.model.arm import build_model
 from taperarm.modal.analysis import first_natural_frequency

@@ -6,7 +6,7 @@ import pytest
 import taperarm.transient.motions as motions
 import taperarm.optimal as optimal
 from taperarm.modal.analysis import first_natural_frequency
-import taperarm.optimal.reduced as reduced
+import taperarm.model.reduced as reduced
 from taperarm.model.arm import build_model
 from taperarm.transient.simulation import simulate_motion
 

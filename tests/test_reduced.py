@@ -1,11 +1,11 @@
-"""The reduced model of the optimal-control problem (taperarm.optimal.reduced) and its simulation (taperarm.optimal.shooting)."""
+"""The reduced model of the optimal-control problem (taperarm.model.reduced) and its simulation (taperarm.optimal.shooting)."""
 import numpy as np
 import pytest
 import scipy.linalg as sla
 
 import taperarm.transient.motions as motions
 import taperarm.optimal as optimal
-import taperarm.optimal.reduced as reduced
+import taperarm.model.reduced as reduced
 import taperarm.optimal.shooting as shooting
 from taperarm.model import geometric
 from taperarm.model.link_axes import link_axes_model

@@ -9,7 +9,7 @@ are printed (and written in ``--json``) in deg/s and deg/s².  ``--save`` writes
 ``taperarm simulate --profile`` replays it.
 
 The geometric stiffening of the rigid motion is on by default: in the OCP's reduced model
-(:mod:`taperarm.optimal.reduced`) and in the full model that verifies every candidate; ``--no-stiffening`` leaves it
+(:mod:`taperarm.model.reduced`) and in the full model that verifies every candidate; ``--no-stiffening`` leaves it
 out of both (for comparison)."""
 from __future__ import annotations
 

@@ -5,7 +5,7 @@ shapers.
 Problem (per move: start pose, joint rotations, motion time tm, joint speed/acceleration limits)::
 
     minimise   E(tm) / E_ref + w ∫ (j2² + j3²) dt / J_ref
-    subject to the arm's equations of motion (reduced, :mod:`taperarm.optimal.reduced`) driven by the joints,
+    subject to the arm's equations of motion (reduced, :mod:`taperarm.model.reduced`) driven by the joints,
                θ̈⃛_i = j_i (piecewise-constant jerk),  rest to rest: θ(0) = start, θ(tm) = target,
                θ̇ = θ̈ = 0 at both ends, zero elastic state at t = 0,
                |θ̇_i| <= speed_i, |θ̈_i| <= accel_i (optionally |j_i| <= jerk_i) at every grid point,
@@ -13,14 +13,14 @@ Problem (per move: start pose, joint rotations, motion time tm, joint speed/acce
 with E(tm) = ½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η the elastic energy left when the motors stop — the energy of the
 residual vibration.  Transcription (:mod:`taperarm.optimal.shooting`): the 2 x intervals/control_every jerks are
 the only unknowns, the joint motion is exact and linear in them (so limits and end conditions are linear
-constraints), and the reduced arm (:mod:`taperarm.optimal.reduced`: Ritz basis of 3 modes at the start, middle
+constraints), and the reduced arm (:mod:`taperarm.model.reduced`: Ritz basis of 3 modes at the start, middle
 and target pose in relative link coordinates, 6 vectors for sy1) is integrated from rest by Radau IIA
 collocation (degree 3, 80 intervals); IPOPT with a Gauss-Newton Hessian.  The reduced model is the full
 model's equation projected, not a different model; every profile is judged by simulating it with the
 full model (:func:`taperarm.transient.simulation.simulate_motion`).
 
 ``OcpSettings(stiffening=True)`` (the default, as the full model's; ``False``: without): the reduced model has the
-projected geometric stiffening of the rigid motion (:mod:`taperarm.optimal.reduced`), and
+projected geometric stiffening of the rigid motion (:mod:`taperarm.model.reduced`), and
 :func:`taperarm.optimal.studies.optimize_case` verifies with the stiffened full model.
 
 Stages: the minimum-jerk joint profile fixes the scales E_ref, J_ref and starts the energy-optimal solve.
@@ -42,7 +42,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_positive
 from taperarm.transient import motions
 from taperarm.transient.motions import JointMotion
-from . import reduced
+from taperarm.model import reduced
 from . import shooting
 
 
@@ -88,7 +88,7 @@ class OcpSettings:
     robust: float = 0.0  #: δ > 0: minimise the mean residual energy of models with all frequencies x (1-δ, 1, 1+δ)
     #: "gauss-newton" (the default) or "limited-memory" (IPOPT's L-BFGS: the benchmark's reference)
     hessian: str = "gauss-newton"
-    #: the reduced model with the geometric stiffening of the rigid motion (:mod:`taperarm.optimal.reduced`; the
+    #: the reduced model with the geometric stiffening of the rigid motion (:mod:`taperarm.model.reduced`; the
     #: default, as the full model's); :func:`taperarm.optimal.studies.optimize_case` verifies with the full model
     #: stiffened or not alike (``False``: both without)
     stiffening: bool = True
@@ -242,7 +242,7 @@ def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings
     """Energy-optimal profile for the move ``start`` (θ2, θ3 rel; rad) + ``move`` in ``tm`` seconds.
 
     Stage 1: the minimum-jerk joint profile, whose residual energy E_ref and jerk integral J_ref scale
-    stage 2: minimise E/E_ref + w J/J_ref from there.  ``red`` (default: :func:`taperarm.optimal.reduced.reduce`
+    stage 2: minimise E/E_ref + w J/J_ref from there.  ``red`` (default: :func:`taperarm.model.reduced.reduce`
     of the move, with ``settings.stiffening``) is used as given."""
     check_positive("tm", tm)
     start = np.asarray(start, float)

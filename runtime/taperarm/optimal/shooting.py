@@ -8,7 +8,7 @@
 
   so rest to rest (φ(tm) = move, ω(tm) = α(tm) = 0) and the speed and acceleration limits at the grid
   points are linear constraints on the jerks.
-* **Arm.**  The reduced elastic equation (:mod:`taperarm.optimal.reduced`), driven by those joint motions, is
+* **Arm.**  The reduced elastic equation (:mod:`taperarm.model.reduced`), driven by those joint motions, is
   integrated from rest by Radau IIA collocation (degree ``d``, order 2d - 1, L-stable: the Ritz basis'
   stiffer coordinates, up to ~0.7 kHz for sy1, are damped instead of resolved) on ``N`` uniform intervals.
   The equation is linear in the elastic state, so one interval is one linear solve for the collocation
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from . import reduced
+from taperarm.model import reduced
 
 
 def radau(d: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -1,4 +1,4 @@
-"""Ritz-reduced model of the arm, valid over a whole move (for optimal control).
+"""Ritz-reduced model of the arm, valid over a whole move (for optimal control and the reduced transient engine).
 
 **Relative coordinates.**  Start from the link-axes equation of :mod:`taperarm.model.link_axes` (q: every node's
 translations in its link's axes, the elbow A in link 1's).  Write each link-2 node's translation as the
