@@ -1,0 +1,176 @@
+"""What taperarm's default model still leaves out at FR, tm = 1.5 s: the difference to the nonlinear reference.
+
+    PYTHONPATH=runtime:. python -m validation.gap trapezoid     # FR k = 4 with the move x 1, 1/2, 1/4, 1/8 (~15 s)
+    PYTHONPATH=runtime:. python -m validation.gap optimum       # the stiffened optimum of the move x a (~1 min)
+    PYTHONPATH=runtime:. python -m validation.gap factor        # is it a stiffening-factor error? (~20 s)
+    PYTHONPATH=runtime:. python -m validation.gap damping       # the objective (strain-rate) damping (~2 min)
+
+The measure is the RMS of the *difference signal* e(t) = reference − taperarm over the residual window (both at
+the system's 400 Hz from tm on), not the difference of the two RMS values: it separates the orders in the move's
+amplitude a.  A term the linear model lacks at first order in the joint rates times the elastic response gives
+e ∝ a²; the centrifugal stiffening (rates² times the response) gives e ∝ a³.  The reference is Exudyn at its
+default mesh and step (``validation.exudyn_arm``: 32 + 40 elements, 0.625 ms, converged to about 2 % on this
+case, README).
+
+``damping`` replaces the thesis's damping force C(θ) u̇ (global axes: it also damps the rigid rotation of the
+deformed shape with the links) by the frame-indifferent strain-rate damping of the reference,
+C u̇ − Σ_l ω_l C_l J u (C_l: link l's elements, J: the 90° rotation of every node's translation), on taperarm's
+dense reference step (``backend="reference"``), patched here for the measurement only.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+import taperarm.optimal as optimal
+import taperarm.transient.stiffening as stiffening
+from taperarm import build_model, load_system
+from taperarm.model.poses import load_case
+from taperarm.transient.simulation import simulate, simulate_motion
+
+from . import exudyn_arm as ea
+
+SYSTEM, CASE, TM, K = "sy1", "FR", 1.5, 4.0
+
+
+def _rms(x) -> float:
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+def _window(result) -> np.ndarray:
+    first, last = result.window
+    return result.signal[first:last + 1]
+
+
+def difference(result, reference) -> float:
+    """RMS of reference − taperarm over the residual window (same sample times)."""
+    s = _window(result)
+    if not np.allclose(reference.t[:s.size], result.t[result.window[0]:result.window[1] + 1], atol=1e-9):
+        raise RuntimeError("the two residual windows are not sampled at the same times")
+    return _rms(reference.signal[:s.size] - s)
+
+
+def trapezoid(scales=(1.0, 0.5, 0.25, 0.125)) -> list[dict]:
+    system, case = load_system(SYSTEM), load_case(CASE)
+    rows = []
+    for a in scales:
+        move_deg = tuple(a * m for m in case.move_deg)
+        res = {st: simulate(SYSTEM, model="exact", case=CASE, k=K, tm=TM, move=move_deg, stiffening=st)
+               for st in (True, False)}
+        ref = ea.simulate(system, case.start, tuple(a * m for m in case.move), tm=TM, k=K, tres=5.0,
+                          f1=res[True].f1_target_hz)
+        e, e_plain = difference(res[True], ref), difference(res[False], ref)
+        rows.append({"a": a, "taperarm": res[True].rms_residual, "exudyn": ref.rms, "e": e, "e/a2": e / a**2,
+                     "e_plain": e_plain, "e_plain/a2": e_plain / a**2})
+    return rows
+
+
+def _optimum(arm, case, move, tm=TM):
+    res = optimal.optimize_case(arm, case.start, move, tm, settings=optimal.OcpSettings(stiffening=True),
+                                baselines=False, stiffening=True)
+    return res.solution.motion
+
+
+def optimum(scales=(1.0, 0.7, 0.5, 0.35)) -> list[dict]:
+    system, case = load_system(SYSTEM), load_case(CASE)
+    arm = build_model(system, model="exact")
+    rows = []
+    for a in scales:
+        motion = _optimum(arm, case, tuple(a * m for m in case.move))
+        r = simulate_motion(arm, motion, case.start, tres=5.0, stiffening=True)
+        ref = ea.simulate_joint_motion(system, motion, case.start, tres=5.0)
+        e = difference(r, ref)
+        rows.append({"a": a, "taperarm": r.rms_residual, "exudyn": ref.rms, "e": e, "e/a2": e / a**2})
+    return rows
+
+
+def factor(trial: float = 1.5) -> dict:
+    """The best scale of the stiffening's axial forces for the optimum (least squares on e(t)) and the part of e
+    it explains."""
+    system, case = load_system(SYSTEM), load_case(CASE)
+    arm = build_model(system, model="exact")
+    motion = _optimum(arm, case, case.move)
+    ref = ea.simulate_joint_motion(system, motion, case.start, tres=5.0)
+    base = simulate_motion(arm, motion, case.start, tres=5.0, stiffening=True)
+    original = stiffening.axial_forces
+    try:
+        stiffening.axial_forces = lambda *args: trial * original(*args)
+        scaled = simulate_motion(arm, motion, case.start, tres=5.0, stiffening=True)
+    finally:
+        stiffening.axial_forces = original
+    s0 = _window(base)
+    e = ref.signal[:s0.size] - s0
+    d = (_window(scaled) - s0) / (trial - 1.0)
+    c = float(e @ d / (d @ d))
+    return {"best_factor": 1.0 + c, "e": _rms(e), "e_after_best_factor": _rms(e - c * d)}
+
+
+def _objective_damping(arm):
+    """i -> K_G(i) + K_D(i): the frame-indifferent damping's correction K_D = −β Σ_l ω_l K_l J as a stiffness."""
+    el, n, beta = arm.elements, arm.n_dofs, arm.system.rayleigh_beta
+    if arm.system.rayleigh_alpha:
+        raise ValueError("the measurement assumes alpha = 0 (mass-proportional damping is not a strain rate)")
+    J = np.zeros((n, n))
+    for row in arm.element_dofs:
+        for iu, iv in ((row[0], row[1]), (row[3], row[4])):
+            if iu >= 0 and iv >= 0:
+                J[iu, iv], J[iv, iu] = -1.0, 1.0
+    per_link = {link: (el.link == link)[:, None, None] * arm.k_local for link in (1, 2)}
+    geometric = stiffening.sample_stiffness
+
+    def extra(model, rigid, i):
+        kg = geometric(model, rigid, i)
+        if stiffening.at_rest(rigid, i):
+            return kg
+        th2, th3 = float(rigid.theta2[i]), float(rigid.relative_angle[i])
+        kd = -beta * sum(float(w) * arm.assemble(per_link[link], th2, th3) @ J
+                         for link, w in ((1, rigid.omega2[i]), (2, rigid.link2_omega[i])))
+        return kd if kg is None else kg + kd
+    return geometric, extra
+
+
+def damping() -> list[dict]:
+    system, case = load_system(SYSTEM), load_case(CASE)
+    arm = build_model(system, model="exact")
+    thesis_k4 = simulate(SYSTEM, model="exact", case=CASE, k=K, tm=TM)
+    motions = {f"trapezoid k{K:g}": (thesis_k4.joint_motion,
+                                     ea.simulate(system, case.start, case.move, tm=TM, k=K, tres=5.0,
+                                                 f1=thesis_k4.f1_target_hz)),
+               "stiffened optimum": None}
+    motion = _optimum(arm, case, case.move)
+    motions["stiffened optimum"] = (motion, ea.simulate_joint_motion(system, motion, case.start, tres=5.0))
+    original, objective = _objective_damping(arm)
+    rows = []
+    for name, (m, ref) in motions.items():
+        for label, patch in (("thesis C u'", original), ("strain-rate", objective)):
+            stiffening.sample_stiffness = patch
+            try:
+                r = simulate_motion(arm, m, case.start, tres=5.0, stiffening=True, backend="reference")
+            finally:
+                stiffening.sample_stiffness = original
+            rows.append({"motion": name, "damping": label, "taperarm": r.rms_residual, "exudyn": ref.rms,
+                         "e": difference(r, ref)})
+    return rows
+
+
+def _print(rows) -> None:
+    keys = list(rows[0])
+    print("| " + " | ".join(keys) + " |")
+    print("|" + "---|" * len(keys))
+    for row in rows:
+        print("| " + " | ".join(f"{v:.5g}" if isinstance(v, float) else str(v) for v in row.values()) + " |")
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m validation.gap")
+    p.add_argument("what", choices=["trapezoid", "optimum", "factor", "damping"])
+    a = p.parse_args(argv)
+    out = {"trapezoid": trapezoid, "optimum": optimum, "factor": factor, "damping": damping}[a.what]()
+    _print(out if isinstance(out, list) else [out])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
