@@ -140,12 +140,15 @@ def relative_matrices(lax: LinkAxesModel, phi: float) -> tuple[np.ndarray, np.nd
     return T.T @ lax.stiffness(phi) @ T, T.T @ lax.mass(phi) @ T
 
 
-def ritz_basis(arm: ArmModel, phis, modes: int = 3, drop: float = 1e-9) -> np.ndarray:
-    """X (n, r) in relative coordinates: ``modes`` natural modes at each φ in ``phis`` (last: the target)."""
+def ritz_basis(arm: ArmModel, phis, modes: int = 3, drop: float = 1e-9, static: bool = False) -> np.ndarray:
+    """X (n, r) in relative coordinates: ``modes`` natural modes at each φ in ``phis`` (last: the target);
+    with ``static`` also the static responses K_z⁻¹ Tᵀ M_h r_m to the rigid-acceleration loads at each φ
+    (:func:`static_responses`)."""
     lax = link_axes_model(arm)
     mats = [relative_matrices(lax, float(p)) for p in phis]
     Kz, Mt = mats[-1]  # K_z is the same at every φ
-    V = np.hstack([sla.eigh(Kz, M, subset_by_index=[0, modes - 1])[1] for _, M in mats])
+    V = np.hstack([sla.eigh(Kz, M, subset_by_index=[0, modes - 1])[1] for _, M in mats]
+                  + ([static_responses(lax, Kz, float(p)) for p in phis] if static else []))
     V = V / np.sqrt(np.einsum("ni,nm,mi->i", V, Mt, V))  # unit M-norm: the drop test compares directions
     G = V.T @ Mt @ V
     g, U = np.linalg.eigh(G)
@@ -153,6 +156,16 @@ def ritz_basis(arm: ArmModel, phis, modes: int = 3, drop: float = 1e-9) -> np.nd
     W = V @ U[:, keep] / np.sqrt(g[keep])
     _, Z = sla.eigh(W.T @ Kz @ W, W.T @ Mt @ W)
     return W @ Z
+
+
+def static_responses(lax: LinkAxesModel, Kz: np.ndarray, phi: float) -> np.ndarray:
+    """(n, 4): the static deflections z = K_z⁻¹ T(φ)ᵀ M_h(φ) r_m(φ) under the inertia loads of a unit ω2², α2,
+    ω3², α3 (the rigid patterns of :func:`_rigid_patterns`) — the load-dependent Ritz vectors (Wilson, Yuan and
+    Dickens 1982) that a basis of natural modes lacks: the quasi-static part of the truncated modes (for sy1's
+    move FF it is what a basis of 3 or 5 modes misses, 5e-4 of the RMS at k = 4)."""
+    T = relative_transform(lax, phi)
+    F = T.T @ lax.mass(phi) @ np.column_stack(_rigid_patterns(lax, phi))
+    return np.linalg.solve(Kz, F)
 
 
 def _projected_terms(lax: LinkAxesModel, X: np.ndarray, phi: float) -> dict:
@@ -199,14 +212,15 @@ def _rigid_patterns(lax: LinkAxesModel, phi: float):
 
 
 def reduce(arm: ArmModel, phi_start: float, phi_target: float, modes: int = 3, poses: int = 3,
-           stiffening: bool = True) -> ReducedModel:
+           stiffening: bool = True, static: bool = False) -> ReducedModel:
     """Reduced model for a move from relative angle ``phi_start`` to ``phi_target`` (rad): ``modes`` modes
-    at each of ``poses`` equispaced relative angles from the start to the target (1: the target alone).
+    at each of ``poses`` equispaced relative angles from the start to the target (1: the target alone), with
+    ``static`` also the static responses to the rigid loads at those angles (:func:`static_responses`).
     ``stiffening`` (default True, as the full model's default; False: the thesis formulation's physics): with
     the projected geometric stiffness of the rigid motion (module docstring; the basis is the same)."""
     lax = link_axes_model(arm)
     phis = np.linspace(phi_start, phi_target, poses) if poses > 1 else np.array([phi_target])
-    X = ritz_basis(arm, list(phis), modes)
+    X = ritz_basis(arm, list(phis), modes, static=static)
     parts = fourier_components(lambda p: _projected_terms(lax, X, p))
     position = {m: parts[f"p:{m}"] for m in POSITION}
     if stiffening:

@@ -55,6 +55,7 @@ from .loads import link_axes_inertia_loads
 from .motions import JointMotion, grid_rigid_motion, trapezoid_motion
 from .newmark import NewmarkCoefficients, NewmarkHistory, integrate_reference
 from .newmark_fast import integrate_fast
+from .reduced_engine import check_engine, run_reduced
 from .profiles import TrapezoidalProfile, deceleration_time_profile
 
 if TYPE_CHECKING:
@@ -105,6 +106,10 @@ class TransientResult:
     step: float | None = None  #: the time step of the reported motion-phase samples (s)
     sample_rate: float | None = None  #: converged scheme: the residual window's sampling rate (Hz)
     stiffening: bool = False  #: with the geometric stiffening of the rigid motion's axial forces
+    engine: str = "full"  #: "full" (the finite-element model) or "reduced" (:mod:`taperarm.transient.reduced_engine`)
+    reduction_error_estimate: float | None = None  #: reduced engine: estimated |error| of rms_residual against
+    #: the full model (m/s^2; basis and step halving)
+    basis_size: int | None = None  #: reduced engine: the number of Ritz vectors
 
     @property
     def tm(self) -> float:
@@ -143,7 +148,8 @@ class TransientResult:
             "residual_window_s": [float(self.t[first]), float(self.t[last])],
             "scheme": self.scheme, "time_error_estimate": self.time_error_estimate,
             "dt": self.step, "sample_rate_hz": self.sample_rate, "n_samples": int(self.t.size),
-            "stiffening": self.stiffening,
+            "stiffening": self.stiffening, "engine": self.engine,
+            "reduction_error_estimate": self.reduction_error_estimate, "basis_size": self.basis_size,
         }
 
 
@@ -304,7 +310,8 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
                     f1: float | None = None, dt: float | None = None, gamma: float | None = None,
                     case: MotionCase | None = None, profile: TrapezoidalProfile | None = None,
                     scheme: str = "converged", sample_rate: float | None = None,
-                    progress: Progress | None = None, stiffening: bool | None = None) -> TransientResult:
+                    progress: Progress | None = None, stiffening: bool | None = None,
+                    engine: str = "full") -> TransientResult:
     """Simulate the joint motion ``motion`` from the pose ``start`` = (theta2, theta3 relative; rad) with the
     model ``arm`` and measure the residual vibration after its stop (see the module docstring).
 
@@ -324,7 +331,18 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     ``stiffening`` (default None: on, except with ``thesis``, whose formulation has none; ``False``: the
     thesis formulation's physics without ``thesis``; ``True`` with ``thesis`` is an error; either backend and
     scheme) adds to K(θ) the geometric stiffness of the axial forces the rigid motion induces at each step
-    time (:mod:`taperarm.transient.stiffening`, :mod:`taperarm.model.geometric`)."""
+    time (:mod:`taperarm.transient.stiffening`, :mod:`taperarm.model.geometric`).
+
+    ``engine="reduced"`` runs the move on the Ritz-reduced arm (:mod:`taperarm.transient.reduced_engine`: the
+    converged scheme's time treatment, its own step; not with ``thesis``, the newmark scheme, ``dt`` or
+    ``gamma``) and reports ``reduction_error_estimate``; ``"full"`` (default) the finite-element model."""
+    check_engine(engine, thesis)
+    if engine == "reduced":
+        for given, what in ((scheme != "converged", f"the {scheme!r} scheme"), (dt is not None, "dt"),
+                            (gamma is not None, "gamma")):
+            if given:
+                raise TaperarmError(f"{what} belongs to the full engine; the reduced engine has the converged "
+                                    f"scheme's time treatment with its own step")
     if thesis:
         scheme = "newmark"
     _check_run_options(backend, tres, scheme)
@@ -347,7 +365,12 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     else:  # the direction the motion really ends in (a sampled profile's integral, not its pose column)
         end = motion.sample(np.array([tm]))[0][:, 0]
         final_link2_angle = start[0] + start[1] + end[0] + end[1]
-    if scheme == "converged":
+    if engine == "reduced":
+        rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
+        red = run_reduced(arm, motion, start, tres, dofs, final_link2_angle, rate, stiffening)
+        hist = NewmarkHistory(dofs, red.u, red.v, red.a)
+        run = _Run(red.t, red.signal, red.window, hist, red.rigid, red.time_error_estimate, red.step, rate)
+    elif scheme == "converged":
         if gamma is not None:
             raise TaperarmError("gamma (numerical damping) belongs to the newmark scheme; the converged scheme has none")
         rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
@@ -361,7 +384,9 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     return TransientResult(run.t, run.signal, rms, run.window, float(f1), 0.5 / float(f1), profile, speeds, accels,
                            case, bool(thesis), run.history, run.rigid, arm, motion, scheme=scheme,
                            time_error_estimate=run.time_error_estimate, step=run.step, sample_rate=run.sample_rate,
-                           stiffening=stiffening)
+                           stiffening=stiffening, engine=engine,
+                           reduction_error_estimate=red.reduction_error_estimate if engine == "reduced" else None,
+                           basis_size=red.basis_size if engine == "reduced" else None)
 
 
 def simulate(system, model: str = "stepped", case: str | None = "FF", k: float = 1.0, thesis: bool = False,
@@ -369,15 +394,17 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
              triangular: bool = False, f1: float | None = None, dt: float | None = None,
              gamma: float | None = None, elements=None, backend: str = "fast", full_history: bool = False,
              arm: ArmModel | None = None, scheme: str = "converged", sample_rate: float | None = None,
-             progress: Progress | None = None, stiffening: bool | None = None) -> TransientResult:
+             progress: Progress | None = None, stiffening: bool | None = None,
+             engine: str = "full") -> TransientResult:
     """Simulate one trapezoidal move and measure its residual vibration (see the module docstring).
 
     The profile follows the deceleration-time rule (§2.8: tcon = T1h, tdec = k T1h, T1h = 0.5/f1 at the
     target pose, :func:`target_f1`); ``profile`` overrides it (explicit times; then ``tm`` is the
     profile's); ``f1`` overrides the target-pose frequency; ``arm`` passes a prebuilt
-    :class:`~taperarm.model.arm.ArmModel`; ``stiffening``: see :func:`simulate_motion`.  The run itself is
-    :func:`simulate_motion`."""
+    :class:`~taperarm.model.arm.ArmModel`; ``stiffening``, ``engine``: see :func:`simulate_motion`.  The run
+    itself is :func:`simulate_motion`."""
 
+    check_engine(engine, thesis)
     _check_run_options(backend, tres, "newmark" if thesis else scheme)
     geometric.check_options(stiffening, thesis, backend)
     arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
@@ -389,7 +416,7 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
     motion = trapezoid_motion(profile, mcase.move)
     return simulate_motion(arm, motion, mcase.start, tres, thesis, backend, full_history, f1=f1, dt=dt,
                            gamma=gamma, case=mcase, profile=profile, scheme=scheme, sample_rate=sample_rate,
-                           progress=progress, stiffening=stiffening)
+                           progress=progress, stiffening=stiffening, engine=engine)
 
 
 def residual_results(system, model: str = "stepped", thesis: bool = False, tm: float = 3.0, tres: float = 5.0,

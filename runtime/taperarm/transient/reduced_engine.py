@@ -1,0 +1,414 @@
+"""The reduced-order transient engine (``engine="reduced"``): a move on the Ritz-reduced arm of
+:mod:`taperarm.model.reduced`, with the time treatment of the converged scheme.
+
+* **Model.**  The reduced equation of :mod:`taperarm.model.reduced`, valid over the whole move::
+
+      Mr(φ) η̈ + Σ_m m D_m(φ) η̇ + Σ_m m S_m(φ) η = Σ_m m F_m(φ),     z = X η,   q = T(φ) z,   u = Pᵀ q,
+
+  its matrices exact trigonometric polynomials in the joint angle φ = θ3 times the monomials m of the link
+  rates, the geometric stiffening (default) in S_m.  The reported basis (:data:`BASIS`) is 5 natural modes at
+  the start, middle and target φ plus the static responses to the rigid loads at those angles
+  (:func:`taperarm.model.reduced.static_responses`): 7 to 10 vectors for sy1's moves.
+* **Motion phase.**  Each smooth piece of the joint motion (:meth:`taperarm.transient.motions.JointMotion.pieces`)
+  gets ``ceil(T · rate)`` equal steps, so no step straddles a switching instant, and the loads and matrices are
+  evaluated with the piece's own formulas at the collocation points (inside the piece).  A step is Radau IIA
+  collocation of degree 5 (order 9, L-stable: the stiff Ritz directions, up to ~1.6 kHz, are damped to their
+  quasi-static response instead of resolved; Hairer & Wanner, *Solving ODEs II*, §IV.5): the equation is linear
+  in η, so a step is one dense solve of 5r unknowns (``reduced_step.c``, compiled through
+  :mod:`taperarm.core.jit`; without a compiler the same algorithm in numpy).  The matrices at every
+  collocation point of the move come from one batch of products of the Fourier coefficients.
+* **Residual phase** in closed form: at the target pose Mr = I and Kr = diag(ω²) (the basis is M-orthonormal
+  modes of the reduced problem there), the damping is Xᵀ Tᵀ (a M + b K) T X = a I + b Kr, so the modes
+  decouple with ζ_j = a / (2 ω_j) + b ω_j / 2 and :mod:`taperarm.transient.free_vibration` gives the response.
+* **Sensor.**  The full engine's signal is the elastic acceleration ü (global axes, relative to the rigid
+  motion) of the sensor point at its stated distance, projected on link 2's final normal
+  (:func:`taperarm.transient.residual.point_signal`); its RMS is over tm <= t <= tm + tres, where the arm is
+  at rest and ü = Pᵀ T X η̈.  In the motion phase ü = Pᵀ (q̈ + 2 Ω q̇ + (Ω̇ + Ω²) q) with
+  q̇ = T ż + φ̇ T' z, q̈ = T z̈ + 2 φ̇ T' ż + (φ̈ T' + φ̇² T'') z (:mod:`taperarm.model.link_axes`).
+
+**Error estimate** (``reduction_error_estimate``, m/s²): the reported RMS is the :data:`BASIS` model's at the
+step 1/(2 rate); the estimate is ``|RMS - RMS(rate)|`` (step halving: the time part, also reported as
+``time_error_estimate``) plus ``|RMS - RMS_check|`` with :data:`CHECK_BASIS` (the optimal-control problem's
+basis, 3 modes at 3 poses) at the step 1/rate (the basis part): the error of the coarser of each pair, so
+a conservative bound when the errors fall with the basis and the step.  When not to trust it: it measures
+how much the answer moves between two bases of the same kind, so it misses what neither basis holds —
+physics outside the low modes of the poses (a load exciting the higher modes directly, a move whose pose
+leaves the start-to-target arc, a sensor far from where the modes are accurate), a residual far below the
+large responses that cancel in it (then the absolute estimate, not the relative, is what counts); compare
+with ``engine="full"`` there.
+"""
+from __future__ import annotations
+
+import ctypes
+import functools
+import subprocess
+import sys
+from dataclasses import dataclass
+from importlib import resources
+
+import numpy as np
+
+from taperarm.core.errors import TaperarmError
+from taperarm.core.jit import compile_library, compiler
+from taperarm.model import reduced
+from taperarm.model.arm import ArmModel
+from taperarm.model.axes import link_axes_matrix, link_axes_to_global, rotation
+from taperarm.model.link_axes import link_axes_model
+from . import residual
+from .free_vibration import ModalBasis, free_responses
+from .kinematics import RigidMotion
+from .motions import JointMotion, rigid_motion_from
+
+ENGINES = ("full", "reduced")
+#: the reported reduced basis: natural modes per pose, poses from the start to the target, static responses
+BASIS = (5, 3, True)
+#: the basis of the check run (the optimal-control problem's): the basis part of the estimate
+CHECK_BASIS = (3, 3, False)
+#: steps per second of the coarser run (the reported run has twice as many), and the collocation degree
+RATE = 20.0
+DEGREE = 5
+
+C_SOURCE = "reduced_step.c"
+CFLAGS = ["-O3", "-fPIC", "-shared", "-fno-fast-math"]
+
+
+def check_engine(engine: str, thesis: bool = False) -> str:
+    """``engine`` if it is one of :data:`ENGINES`; the reduced engine has no thesis scheme."""
+    if engine not in ENGINES:
+        raise TaperarmError(f"unknown engine {engine!r} (choose from {', '.join(ENGINES)})")
+    if engine == "reduced" and thesis:
+        raise TaperarmError("--thesis runs the thesis's full-order Newmark scheme; it cannot be combined with "
+                            "--engine reduced")
+    return engine
+
+
+# ------------------------------------------------------------------------------------------------ collocation
+@functools.lru_cache(maxsize=8)
+def radau(d: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Radau IIA collocation of degree ``d``: points τ (τ0 = 0, then the d Radau points, the last 1), the
+    derivative matrix C (C[i, j] = l_i'(τ_j), l_i the Lagrange polynomials on the points) and the end-point
+    weights D (l_i(1))."""
+    import casadi as ca  # the Radau points; imported here (the numbers are cached)
+
+    tau = np.append(0.0, ca.collocation_points(d, "radau"))
+    C = np.zeros((d + 1, d + 1))
+    D = np.zeros(d + 1)
+    for j in range(d + 1):
+        p = np.poly1d([1.0])
+        for r in range(d + 1):
+            if r != j:
+                p *= np.poly1d([1.0, -tau[r]]) / (tau[j] - tau[r])
+        D[j] = p(1.0)
+        dp = np.polyder(p)
+        for r in range(d + 1):
+            C[j, r] = dp(tau[r])
+    for a in (tau, C, D):
+        a.flags.writeable = False
+    return tau, C, D
+
+
+@dataclass(frozen=True, eq=False)
+class _Coefficients:
+    """The reduced model's Fourier coefficients stacked for batch evaluation: per group (mass, velocity,
+    position, load) the (monomial, harmonic) features with a nonzero component and their coefficient rows."""
+
+    red: reduced.ReducedModel
+    groups: tuple  #: per group: (features [(monomial, harmonic index)], coefficients (F, r*r or r))
+
+    def evaluate(self, phi, w2, a2, w3, a3) -> list[np.ndarray]:
+        """[Mr (N, r, r), D, S, F (N, r)] at N points."""
+        B = reduced.trig(phi)
+        mono = reduced.monomials(w2, a2, w3, a3)
+        r = self.red.size
+        out = []
+        for features, coef in self.groups:
+            W = np.empty((np.size(phi), len(features)))
+            for f, (m, b) in enumerate(features):
+                W[:, f] = mono[m] * B[b]
+            A = W @ coef
+            out.append(A.reshape(-1, r, r) if coef.shape[1] == r * r else A)
+        return out
+
+
+def _coefficients(red: reduced.ReducedModel) -> _Coefficients:
+    groups = []
+    for terms in ({"1": red.mass}, red.velocity, red.position, red.load):
+        scale = max(np.abs(A).max() for A in terms.values())
+        features, rows = [], []
+        for m, A in terms.items():
+            for b, Ab in enumerate(A):
+                if np.abs(Ab).max() > 1e-13 * scale:  # the round-off components, as reduced.combine
+                    features.append((m, b))
+                    rows.append(Ab.ravel())
+        groups.append((tuple(features), np.ascontiguousarray(np.array(rows))))
+    return _Coefficients(red, tuple(groups))
+
+
+@dataclass(frozen=True, eq=False)
+class ReducedArm:
+    """A reduced model of one move (start and target relative angle) with its batch coefficients and the
+    closed-form data of the target pose."""
+
+    red: reduced.ReducedModel
+    coefficients: _Coefficients
+    omega: np.ndarray  #: (r,) natural frequencies at the target (rad/s)
+    zeta: np.ndarray  #: (r,) Rayleigh damping ratios
+
+
+def reduced_arm(arm: ArmModel, phi_start: float, phi_target: float, basis=BASIS,
+                stiffening: bool = True) -> ReducedArm:
+    """The :class:`ReducedArm` of a move, built once per model, move and basis."""
+    modes, poses, static = basis
+    key = ("reduced_arm", float(phi_start), float(phi_target), int(modes), int(poses), bool(static), bool(stiffening))
+    return arm.derived(key, lambda: _build(arm, phi_start, phi_target, basis, stiffening))
+
+
+def _build(arm, phi_start, phi_target, basis, stiffening) -> ReducedArm:
+    modes, poses, static = basis
+    red = reduced.reduce(arm, phi_start, phi_target, modes, poses, stiffening=stiffening, static=static)
+    K = red.stiffness
+    omega = np.sqrt(np.diag(K))
+    a, b = arm.system.rayleigh_alpha, arm.system.rayleigh_beta
+    return ReducedArm(red, _coefficients(red), omega, a / (2 * omega) + b * omega / 2)
+
+
+# ------------------------------------------------------------------------------------------------ stepping
+@dataclass(frozen=True, eq=False)
+class _Steps:
+    """The step grid of one run: step ends t (N+1), step lengths, piece of each step, collocation times."""
+
+    t: np.ndarray
+    h: np.ndarray
+    piece: np.ndarray
+    points: np.ndarray  #: (N, d)
+
+
+def _steps(motion: JointMotion, rate: float, d: int) -> _Steps:
+    tau = radau(d)[0][1:]
+    ends, hs, pieces = [np.zeros(1)], [], []
+    for k, (a, b, _) in enumerate(motion.pieces()):
+        n = max(1, int(np.ceil((b - a) * rate - 1e-9)))
+        h = (b - a) / n
+        ends.append(a + h * np.arange(1, n + 1))
+        ends[-1][-1] = b
+        hs.append(np.full(n, h))
+        pieces.append(np.full(n, k))
+    t = np.concatenate(ends)
+    h = np.concatenate(hs)
+    return _Steps(t, h, np.concatenate(pieces), t[:-1, None] + h[:, None] * tau[None, :])
+
+
+def _kinematics(motion: JointMotion, start, t: np.ndarray, piece: np.ndarray) -> tuple:
+    """(φ, ω2, α2, ω3, α3) of the pieces ``piece`` at the times ``t`` (ω3, α3: link 2's absolute ones)."""
+    p, w, a = motion.evaluate_pieces(t, piece)
+    return start[1] + p[1], w[0], a[0], w[0] + w[1], a[0] + a[1]
+
+
+@functools.lru_cache(maxsize=1)
+def _library():
+    """ctypes handle of the compiled step loop, or None (no compiler / TAPERARM_NO_COMPILE=1)."""
+    cc = compiler()
+    if cc is None:
+        return None
+    src = resources.files("taperarm.transient").joinpath(C_SOURCE).read_bytes()
+    try:
+        handle = ctypes.CDLL(str(compile_library(src, C_SOURCE, cc, CFLAGS)))
+    except (OSError, subprocess.CalledProcessError) as exc:
+        print(f"taperarm: compiling {C_SOURCE} failed ({type(exc).__name__}); using the numpy step loop",
+              file=sys.stderr)
+        return None
+    fn = handle.reduced_radau
+    fn.restype = ctypes.c_int
+    fn.argtypes = [ctypes.c_int] * 3 + [ctypes.c_void_p] * 11
+    return fn
+
+
+def _collocation_constants(d: int) -> tuple[np.ndarray, ...]:
+    _, C, _ = radau(d)
+    A1 = np.ascontiguousarray(C[1:, 1:].T)  # A1[j, i]: weight of η_i in η̇_j (times h)
+    c0 = np.ascontiguousarray(C[0, 1:])
+    return A1, A1 @ A1, c0, A1 @ c0
+
+
+def _run_numpy(r, d, h, M, D, S, F, A1, A2, c0, Ac0, x) -> int:
+    """The step loop of ``reduced_step.c`` in numpy (the same algebra)."""
+    n = d * r
+    for s in range(h.size):
+        h1 = 1.0 / h[s]
+        eta0, etad0 = x[s, :r], x[s, r:2 * r]
+        Ms, Ds, Ss, Fs = (X[s * d:(s + 1) * d] for X in (M, D, S, F))
+        L = (np.einsum("jab,ji->jaib", Ms, A2 * h1 * h1) + np.einsum("jab,ji->jaib", Ds, A1 * h1))
+        for j in range(d):
+            L[j, :, j, :] += Ss[j]
+        b = Fs - np.einsum("jab,jb->ja", Ms, c0[:, None] * h1 * etad0 + Ac0[:, None] * h1 * h1 * eta0) \
+            - np.einsum("jab,b->ja", Ds, eta0) * (c0 * h1)[:, None]
+        try:
+            E = np.linalg.solve(L.reshape(n, n), b.ravel()).reshape(d, r)
+        except np.linalg.LinAlgError:
+            return 1 + s
+        rate = (c0[:, None] * eta0 + A1 @ E) * h1
+        x[s + 1, :r] = E[-1]
+        x[s + 1, r:2 * r] = rate[-1]
+        x[s + 1, 2 * r:] = (c0[-1] * etad0 + A1[-1] @ rate) * h1
+    return 0
+
+
+@dataclass(frozen=True, eq=False)
+class MotionRun:
+    """One integration of the motion phase: the step ends and (η, η̇, η̈) there (η̈ the piece's own limit)."""
+
+    t: np.ndarray
+    piece: np.ndarray  #: (N+1,) the piece whose formulas hold at each step end (0 for t = 0)
+    eta: np.ndarray  #: (N+1, r)
+    etad: np.ndarray
+    etadd: np.ndarray
+
+
+def integrate(rarm: ReducedArm, motion: JointMotion, start, rate: float, d: int = DEGREE) -> MotionRun:
+    """The motion phase from rest at ``start`` = (θ2, θ3 relative; rad) with ``ceil(T rate)`` Radau steps per
+    smooth piece (module docstring)."""
+    red = rarm.red
+    r = red.size
+    grid = _steps(motion, rate, d)
+    N = grid.h.size
+    pts = grid.points.ravel()
+    M, D, S, F = rarm.coefficients.evaluate(*_kinematics(motion, start, pts, np.repeat(grid.piece, d)))
+    A1, A2, c0, Ac0 = _collocation_constants(d)
+    x = np.zeros((N + 1, 3 * r))
+    # η̈ at t = 0 from rest: Mr⁻¹ F of the first piece's formulas
+    M0, _, _, F0 = rarm.coefficients.evaluate(*_kinematics(motion, start, np.zeros(1), np.zeros(1, int)))
+    x[0, 2 * r:] = np.linalg.solve(M0[0], F0[0])
+    fn = _library()
+    h = np.ascontiguousarray(grid.h)
+    if fn is None:
+        status = _run_numpy(r, d, h, M, D, S, F, A1, A2, c0, Ac0, x)
+    else:
+        arrays = [np.ascontiguousarray(a) for a in (M, D, S, F)]
+        work = np.empty((d * r) ** 2 + 2 * d * r)
+        status = fn(r, d, N, *(a.ctypes.data for a in (h, *arrays, A1, A2, c0, Ac0, x, work)))
+    if status:
+        raise TaperarmError(f"the reduced step matrix is singular at t = {grid.t[status - 1]:.6g} s")
+    return MotionRun(grid.t, np.concatenate([[0], grid.piece]), x[:, :r], x[:, r:2 * r], x[:, 2 * r:])
+
+
+# ------------------------------------------------------------------------------------------------ outputs
+def _target_records(arm: ArmModel, rarm: ReducedArm, dofs: np.ndarray, theta2: float, link2_angle: float,
+                    final_link2_angle: float) -> ModalBasis:
+    """The reduced modes at the target pose with, as shapes, the global-axes values of ``dofs`` per unit η
+    (u = Pᵀ T X η) and, as a last row, the sensor signal per unit η (:func:`taperarm.transient.residual.point_signal`
+    of the sensor element's rows); built once per model, move, pose and DOFs."""
+    key = ("reduced_records", id(rarm), tuple(int(d) for d in dofs), float(theta2), float(link2_angle),
+           float(final_link2_angle))
+    return arm.derived(key, lambda: _records(arm, rarm, dofs, theta2, link2_angle, final_link2_angle))
+
+
+def _records(arm, rarm, dofs, theta2, link2_angle, final_link2_angle) -> ModalBasis:
+    lax = link_axes_model(arm)
+    q = reduced.relative_transform(lax, rarm.red.phi_target) @ rarm.red.basis
+    G = link_axes_matrix(arm.layout, theta2, link2_angle).T @ q  # u = Pᵀ q (n, r)
+    sysm = arm.system
+    point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.link2.length)
+    r = rarm.red.size
+    weights = residual.point_signal(point, G[list(point.dofs)].T, np.full(r, link2_angle), final_link2_angle)
+    return ModalBasis(rarm.omega, rarm.zeta, np.ascontiguousarray(np.vstack([G[dofs], weights])), np.eye(r))
+
+
+def _global_motion(arm: ArmModel, red: reduced.ReducedModel, rigid: RigidMotion, run: MotionRun,
+                   dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(u, u̇, ü) global axes at ``dofs`` of the motion-phase samples (module docstring)."""
+    lax = link_axes_model(arm)
+    X = red.basis
+    z, zd, zdd = run.eta @ X.T, run.etad @ X.T, run.etadd @ X.T
+    phi = rigid.relative_angle
+    phid, phidd = rigid.link2_omega - rigid.omega2, rigid.link2_alpha - rigid.alpha2
+    c, s = np.cos(phi), np.sin(phi)
+    elbow = list(lax.pairs1[-1])
+    u2, v2 = lax.pairs2[:, 0], lax.pairs2[:, 1]
+
+    def apply(zz, derivative):  # T^(derivative)(φ) zz: only link 2's translations see the elbow's
+        out = zz.copy() if derivative == 0 else np.zeros_like(zz)
+        R = rotation(c, s, derivative)  # (N, 2, 2)
+        e = np.einsum("nab,nb->na", R, zz[:, elbow])
+        out[:, u2] += e[:, :1]
+        out[:, v2] += e[:, 1:]
+        return out
+
+    q = apply(z, 0)
+    qd = apply(zd, 0) + phid[:, None] * apply(z, 1)
+    qdd = apply(zdd, 0) + 2 * phid[:, None] * apply(zd, 1) + phidd[:, None] * apply(z, 1) \
+        + (phid**2)[:, None] * apply(z, 2)
+
+    def omega(x, w2, w3):  # Ω x = ω2 J1 x + ω3 J2 x (J (u, v) = (-v, u) on each link's translations)
+        out = np.zeros_like(x)
+        for pairs, w in ((lax.pairs1, w2), (lax.pairs2, w3)):
+            out[:, pairs[:, 0]] = -w[:, None] * x[:, pairs[:, 1]]
+            out[:, pairs[:, 1]] = w[:, None] * x[:, pairs[:, 0]]
+        return out
+
+    w2, w3, a2, a3 = rigid.omega2, rigid.link2_omega, rigid.alpha2, rigid.link2_alpha
+    Oq = omega(q, w2, w3)
+    ud = qd + Oq
+    udd = qdd + 2 * omega(qd, w2, w3) + omega(q, a2, a3) + omega(Oq, w2, w3)
+    th2, l2 = rigid.theta2, rigid.link2_angle
+    return tuple(link_axes_to_global(arm.layout, x, th2, l2)[:, dofs] for x in (q, ud, udd))
+
+
+@dataclass(frozen=True, eq=False)
+class ReducedResult:
+    """What the reduced engine returns to :func:`taperarm.transient.simulation.simulate_motion`."""
+
+    t: np.ndarray
+    signal: np.ndarray
+    window: tuple[int, int]
+    u: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    rigid: RigidMotion
+    rms: float
+    time_error_estimate: float
+    reduction_error_estimate: float
+    basis_size: int
+    step: float
+
+
+def run_reduced(arm: ArmModel, motion: JointMotion, start, tres: float, dofs: np.ndarray,
+                final_link2_angle: float, sample_rate: float, stiffening: bool = True,
+                rate: float = RATE) -> ReducedResult:
+    """The move ``motion`` from ``start`` on the reduced arm (module docstring): the :data:`BASIS` model at the
+    steps 1/(2 rate) (reported) and 1/rate, the :data:`CHECK_BASIS` model at 1/rate; the residual phase in
+    closed form sampled at ``sample_rate`` from tm on; the recorded ``dofs`` as the full engine's."""
+    tm = motion.tm
+    end = motion.sample(np.array([tm]))[0][:, 0]
+    theta2, phi_target = start[0] + end[0], start[1] + end[1]
+    link2_angle = theta2 + phi_target
+    s = np.arange(int(np.floor(tres * sample_rate + 1e-9)) + 1) / sample_rate
+    runs = {}
+    for key, basis, steps in (("fine", BASIS, 2 * rate), ("coarse", BASIS, rate), ("check", CHECK_BASIS, rate)):
+        rarm = reduced_arm(arm, start[1], phi_target, basis, stiffening)
+        run = integrate(rarm, motion, start, steps, DEGREE)
+        modes = _target_records(arm, rarm, dofs, theta2, link2_angle, final_link2_angle)
+        rows = np.arange(dofs.size + 1) if key == "fine" else np.array([dofs.size])
+        U, V, A = free_responses(modes, [(run.eta[-1], run.etad[-1])], s, rows)[0]
+        runs[key] = (rarm, run, (U, V, A), float(np.sqrt(np.mean(A[:, -1] ** 2))))
+    rarm, run, (U, V, A), rms = runs["fine"]
+    sig_rest = A[:, -1]
+    time_error = abs(rms - runs["coarse"][3])
+    basis_error = abs(rms - runs["check"][3])
+    # the recorded DOFs: the motion phase mapped from the reduced state, the residual phase in closed form
+    last = run.t.size - 1
+    rigid_moving = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, run.piece[:last]), start, run.t[:last])
+    um, vm, am = _global_motion(arm, rarm.red, rigid_moving, _head(run, last), dofs)
+    sysm = arm.system
+    point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.link2.length)
+    cols = np.searchsorted(dofs, point.dofs)
+    sig_moving = residual.point_signal(point, am[:, cols], rigid_moving.link2_angle, final_link2_angle)
+    t = np.concatenate([run.t[:last], tm + s])
+    rigid = RigidMotion.concatenate([rigid_moving, RigidMotion.at_rest(tm + s, float(theta2), float(link2_angle))])
+    return ReducedResult(t, np.concatenate([sig_moving, sig_rest]), (last, t.size - 1),
+                         np.concatenate([um, U[:, :-1]]), np.concatenate([vm, V[:, :-1]]),
+                         np.concatenate([am, A[:, :-1]]), rigid, rms, time_error, time_error + basis_error,
+                         rarm.red.size, float(run.t[1] - run.t[0]))
+
+
+def _head(run: MotionRun, n: int) -> MotionRun:
+    return MotionRun(run.t[:n], run.piece[:n], run.eta[:n], run.etad[:n], run.etadd[:n])
