@@ -13,6 +13,7 @@ from taperarm.core.progress import Progress
 from taperarm.model.arm import MODELS, build_model
 from taperarm.model.poses import CASE_NAMES
 from taperarm.model.system import is_system_path
+from taperarm.transient.reduced_engine import ENGINES, check_engine
 from taperarm.transient.simulation import BACKENDS, SCHEMES
 
 
@@ -84,6 +85,9 @@ def add_transient_arguments(p) -> None:
                         "(the thesis's fixed-step scheme; always with --thesis)")
     p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
                    help="sampling rate of the residual window (converged scheme; default 1/dt of the system)")
+    p.add_argument("--engine", default="full", choices=ENGINES,
+                   help="full (default: the finite-element model) or reduced (the Ritz-reduced arm, the converged "
+                        "scheme's time treatment, with an error estimate against the full model; not with --thesis)")
     add_stiffening_argument(p)
 
 
@@ -91,8 +95,11 @@ def scheme_options(args) -> dict:
     """The time-scheme keywords of :func:`taperarm.transient.simulation.simulate` from the parsed options."""
     if args.sample_rate is not None and (args.thesis or args.scheme == "newmark"):
         raise TaperarmError("--sample-rate belongs to the converged scheme (the newmark scheme samples every dt)")
+    engine = check_engine(getattr(args, "engine", "full"), args.thesis)
     out = {"scheme": "newmark" if args.thesis else args.scheme, "sample_rate": args.sample_rate}
     out["stiffening"] = stiffening_of(args)
+    if engine != "full":
+        out["engine"] = engine
     return out
 
 

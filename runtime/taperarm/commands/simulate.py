@@ -103,7 +103,10 @@ def run(args) -> int:
         print(json.dumps(s, sort_keys=True))
         return 0
     mode = f"{s['system']} {s['model']}{' --thesis' if s['thesis'] else ''}{'' if r.stiffening or s['thesis'] else ' --no-stiffening'}"
-    if r.time_error_estimate is not None:
+    if r.engine == "reduced":
+        scheme = (f"reduced engine ({r.basis_size} Ritz vectors): RMS to +-{r.reduction_error_estimate:.1e} m/s^2 of "
+                  f"the full model (basis and step-halving estimate), residual sampled at {r.sample_rate:g} Hz")
+    elif r.time_error_estimate is not None:
         scheme = (f"converged scheme: RMS to +-{r.time_error_estimate:.1e} m/s^2 (step-halving estimate), "
                   f"residual sampled at {r.sample_rate:g} Hz")
     else:

@@ -31,7 +31,9 @@ def run(args) -> int:
                                 progress=bar, **scheme_options(args))
     table = {case: [r.rms_residual for r in row] for case, row in runs.items()}
     errors = {case: [r.time_error_estimate for r in row] for case, row in runs.items()}
-    scheme = next(iter(runs.values()))[0].scheme
+    first = next(iter(runs.values()))[0]
+    scheme, engine = first.scheme, first.engine
+    reduction = {case: [r.reduction_error_estimate for r in row] for case, row in runs.items()}
     stiffening = next(iter(runs.values()))[0].stiffening
     flag = " --thesis" if args.thesis else ("" if stiffening else " --no-stiffening")
     mode = f"{args.system} {args.model}{flag}"
@@ -44,15 +46,21 @@ def run(args) -> int:
     if args.json:
         print(json.dumps({"cases": table, "system": args.system, "model": args.model, "thesis": args.thesis,
                           "tm": args.tm, "tres": args.tres, "k": [1, 2, 3, 4], "scheme": scheme,
-                          "stiffening": stiffening,
-                          "time_error_estimate": errors if scheme == "converged" else None}, sort_keys=True))
+                          "stiffening": stiffening, "engine": engine,
+                          "time_error_estimate": errors if scheme == "converged" else None,
+                          "reduction_error_estimate": reduction if engine == "reduced" else None}, sort_keys=True))
     else:
         print(f"RMS residual (m/s^2), {mode}, "
-              f"tm = {args.tm:g} s, tres = {args.tres:g} s, {scheme} scheme")
+              f"tm = {args.tm:g} s, tres = {args.tres:g} s, {scheme} scheme"
+              f"{', reduced engine' if engine == 'reduced' else ''}")
         print("case " + "".join(f"{'k=' + str(k):>10}" for k in (1, 2, 3, 4)))
         for name, row in table.items():
             print(f"{name:<5}" + "".join(f"{v:10.4f}" for v in row))
-        if scheme == "converged":
+        if engine == "reduced":
+            worst = max(e for row in reduction.values() for e in row)
+            print(f"largest reduction-error estimate {worst:.1e} m/s^2 (against the full model: basis and step "
+                  f"halving)")
+        elif scheme == "converged":
             worst = max(e for row in errors.values() for e in row)
             print(f"largest time-error estimate {worst:.1e} m/s^2 (step halving)")
     return 0

@@ -7,6 +7,7 @@
     thesis = false
     scheme = "converged"        # time scheme of the rms rows: converged (default) | newmark (the thesis's)
     # stiffening = false        # rms rows without the geometric stiffening (default true; always false with thesis)
+    # engine = "reduced"        # rms rows on the Ritz-reduced arm (default "full"; not with thesis)
     outputs = ["f1", "rms"]     # f1: first natural frequency at the target pose; rms: simulate the move
     tres = 5.0                  # s, residual window
     # elements = [20, 40]
@@ -40,6 +41,7 @@ from taperarm.model.dofs import DofLayout
 from taperarm.model.system import check_parameter, is_system_path, load_system
 from taperarm.model.system_edit import file_key
 from taperarm.model.poses import CASE_NAMES
+from taperarm.transient.reduced_engine import ENGINES
 
 
 OUTPUTS = ("f1", "rms")
@@ -51,7 +53,7 @@ DESIGN_DERIVED = {
     "taper2": "link 2 tip/root section height ratio (root height kept)",
     "thickness": "section width of both links (m)",
 }
-_TOP = {"system", "model", "thesis", "scheme", "stiffening", "outputs", "tres", "elements", "axes"}
+_TOP = {"system", "model", "thesis", "scheme", "stiffening", "engine", "outputs", "tres", "elements", "axes"}
 SCHEMES = ("converged", "newmark")
 
 
@@ -68,6 +70,7 @@ class Grid:
     scheme: str = "converged"  #: the time scheme of the rms rows (always newmark with ``thesis``)
     #: the rms rows with the geometric stiffening (the default; always False with ``thesis``)
     stiffening: bool = True
+    engine: str = "full"  #: the engine of the rms rows: "full" or "reduced" (:mod:`taperarm.transient.reduced_engine`)
 
     @property
     def design_names(self) -> list[str]:
@@ -76,7 +79,8 @@ class Grid:
     def settings(self) -> dict:
         return {"system": self.system, "model": self.model, "thesis": self.thesis, "scheme": self.scheme,
                 "stiffening": self.stiffening, "outputs": list(self.outputs), "tres": self.tres,
-                "elements": list(self.elements) if self.elements else None}
+                "elements": list(self.elements) if self.elements else None,
+                **({"engine": self.engine} if self.engine != "full" else {})}
 
     def digest(self) -> str:
         """sha256 of the grid's content: a results file belongs to exactly one grid."""
@@ -120,6 +124,8 @@ class Grid:
         cols += ["f1_target_hz", "mass_kg"]
         if "rms" in self.outputs:
             cols += ["rms_residual", "time_error_estimate", "peak_speed_2", "peak_speed_3"]
+            if self.engine == "reduced":
+                cols.append("reduction_error_estimate")
         return cols + ["status"]
 
 
@@ -177,6 +183,12 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     if stiffening and thesis:
         _fail(where, "stiffening is not part of the thesis formulation; it cannot be combined with thesis = true")
     stiffening = not thesis if stiffening is None else stiffening
+    engine = data.get("engine", "full")
+    if engine not in ENGINES:
+        _fail(where, f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if engine == "reduced" and (thesis or "scheme" in data and scheme != "converged"):
+        _fail(where, "engine = \"reduced\" has the converged scheme's time treatment; it cannot be combined with "
+                     f"{'thesis = true' if thesis else 'scheme = ' + repr(scheme)}")
     if thesis:
         scheme = "newmark"
     outputs = data.get("outputs", ["f1", "rms"])
@@ -233,7 +245,8 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     for name in POSE_AXES[1:]:
         for pose in axes.get(name, []):
             check_angles(f"{where}: axes.{name}", pose)
-    return Grid(system, model, thesis, tuple(outputs), float(tres), elements, axes, where, scheme, stiffening)
+    return Grid(system, model, thesis, tuple(outputs), float(tres), elements, axes, where, scheme, stiffening,
+                engine)
 
 
 def load_grid(path: str | Path) -> Grid:

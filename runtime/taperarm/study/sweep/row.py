@@ -79,6 +79,8 @@ def evaluate_row(settings: dict, row: dict, design_names) -> dict:
     out.update(f1_target_hz=nan, mass_kg=nan)
     if rms:
         out.update(rms_residual=nan, time_error_estimate=nan, peak_speed_2=nan, peak_speed_3=nan)
+        if settings.get("engine", "full") == "reduced":
+            out["reduction_error_estimate"] = nan
     try:
         arm = _model(json.dumps(settings, sort_keys=True), json.dumps(design, sort_keys=True))
         f1 = first_natural_frequency(arm, math.radians(target[0]), math.radians(target[1]))
@@ -88,12 +90,15 @@ def evaluate_row(settings: dict, row: dict, design_names) -> dict:
             check_transient_size(row["tm"], settings["tres"], arm.system.dt, arm.n_dofs)
             r = simulate(arm.system, settings["model"], None, row["k"], settings["thesis"], row["tm"],
                          settings["tres"], start=start, move=move, arm=arm, scheme=settings["scheme"],
-                         stiffening=settings.get("stiffening", not settings["thesis"]))
+                         stiffening=settings.get("stiffening", not settings["thesis"]),
+                         engine=settings.get("engine", "full"))
             check_time_step(arm.system.dt, r.t1h, r.profile, r.scheme)
             check_finite("the residual RMS", r.rms_residual)
             error = nan if r.time_error_estimate is None else r.time_error_estimate
             out.update(rms_residual=r.rms_residual, time_error_estimate=error, peak_speed_2=r.peak_speeds[0],
                        peak_speed_3=r.peak_speeds[1])
+            if r.engine == "reduced":
+                out["reduction_error_estimate"] = r.reduction_error_estimate
         out["status"] = "ok"
     except TaperarmError as exc:
         out["status"] = str(exc).replace("\n", " ")
