@@ -37,14 +37,26 @@ def arms():
     return {m: build_model("sy1", model=m) for m in ("stepped", "exact")}
 
 
+@pytest.fixture(scope="module")
+def defaults():
+    """The default (full-order) runs of the cells, filled by the test that computes them, for the reduced engine's
+    comparison at the end of the module (a cell missing when that test runs alone is computed there)."""
+    return {}
+
+
+def _cell_profile(arm, case, k, tm):
+    return deceleration_time_profile(tm, target_f1(arm, load_case(case)), k)
+
+
 @pytest.mark.parametrize("model,case,k,tm", CELLS)
-def test_default_is_the_time_converged_answer(arms, gate, model, case, k, tm):
+def test_default_is_the_time_converged_answer(arms, defaults, gate, model, case, k, tm):
     """Within 1e-3 relative + 1e-4 m/s^2 of the limit; the reported estimate bounds the true error and is
     itself within that tolerance; shifting every switching time by +-1e-12 s moves the RMS by < 1e-9."""
     arm = arms[model]
     dt = arm.system.dt
-    profile = deceleration_time_profile(tm, target_f1(arm, load_case(case)), k)
+    profile = _cell_profile(arm, case, k, tm)
     r = simulate("sy1", arm=arm, case=case, k=k, profile=profile)
+    defaults[model, case, k, tm] = r
     ref = simulate("sy1", arm=arm, case=case, k=k, profile=profile, dt=dt / 2)
     error = abs(r.rms_residual - ref.rms_residual)
     assert error <= RTOL * ref.rms_residual + ATOL
@@ -122,3 +134,31 @@ def test_sensor_at_its_stated_distance_changes_the_rms_a_little(arms):
     moved = dataclasses.replace(arm.system, sensor_distance=6 * arm.system.link2.length / arm.layout.ne3)
     q = simulate(moved, model="stepped", case="FF", k=1)
     assert 1e-4 < abs(q.rms_residual / r.rms_residual - 1) < 1e-2
+
+
+#: cells where the reduced engine's estimate falls short of its error against the full model (measured, both
+#: sy1 models: FS k = 1, error 9.4e-6 of the RMS, estimate 6.2e-6, ratio 0.66 — the two bases agree better with
+#: each other than with the full model there); the test holds them to at least half of the error
+REDUCED_UNBOUNDED = {("stepped", "FS", 1, 3.0), ("exact", "FS", 1, 3.0)}
+
+
+def test_reduced_engine_matches_the_full_order_model(arms, defaults):
+    """The reduced engine on the 32 Table 5.10 cells and Table 5.11: max relative error <= 1 %, median <= 0.2 %
+    against the full model; its reduction_error_estimate bounds the error in every cell except
+    :data:`REDUCED_UNBOUNDED`, where it is at least half of it."""
+    errors, unbounded = [], set()
+    for cell in CELLS:
+        model, case, k, tm = cell
+        arm = arms[model]
+        profile = _cell_profile(arm, case, k, tm)
+        full = defaults.get(cell) or simulate("sy1", arm=arm, case=case, k=k, profile=profile)
+        red = simulate("sy1", arm=arm, case=case, k=k, profile=profile, engine="reduced")
+        assert red.engine == "reduced" and red.summary()["reduction_error_estimate"] == red.reduction_error_estimate
+        error = abs(red.rms_residual - full.rms_residual)
+        errors.append(error / full.rms_residual)
+        if error > red.reduction_error_estimate:
+            unbounded.add(cell)
+            assert red.reduction_error_estimate >= 0.5 * error, cell
+    print(f"reduced vs full: max {max(errors):.3g}, median {np.median(errors):.3g}; not bounded: {sorted(unbounded)}")
+    assert max(errors) <= 1e-2 and np.median(errors) <= 2e-3
+    assert unbounded == REDUCED_UNBOUNDED
