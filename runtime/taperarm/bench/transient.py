@@ -16,6 +16,13 @@
   2,800 steps; first order, not converged).
 * ``transient_case_ref_ms``: the dense reference (rebuild and dense solve at every step) timed per step on a
   short run and scaled to the converged run's steps: the same accuracy; ``transient_speedup`` is the ratio.
+* ``transient_reduced_us``: the same case (``CASE``) with ``engine="reduced"``
+  (:mod:`taperarm.transient.reduced_engine`: three Radau runs — the reported basis at two steps and the check
+  basis — the residual in closed form, the recorded DOFs; reduced models cached after the warm-up call);
+  ``reduced_speedup`` is ``transient_case_ms`` over it (same run); ``transient_reduced_error`` its
+  ``reduction_error_estimate`` (m/s^2) and ``transient_reduced_deviation`` its |RMS - full RMS| (m/s^2).
+* ``table_5_10_reduced_ms``: the 32 cells of Table 5.10 with the reduced engine, models (full and reduced)
+  already built and cached by a first pass, as a table of a sweep over tm or k would see them.
 * ``table_5_10_s``: the whole Table 5.10 in the default scheme (16 cases x both models = 32 runs), models
   built inside the timing; ``table_5_10_thesis_s`` the same with ``--thesis``.
 """
@@ -58,6 +65,18 @@ def transient_benchmarks(quick: bool) -> dict:
            "transient_stiffening_ms": stiff * 1e3, "transient_stiffening_ratio": stiff / fast,
            "transient_case_ref_ms": ref * 1e3, "transient_speedup": ref / fast,
            "transient_backend": backend_name()}
+    red = simulate("sy1", arm=arm, engine="reduced", **CASE)
+    reduced_s = median_time(lambda: simulate("sy1", arm=arm, engine="reduced", **CASE), repeat=5 if quick else 21)
+    out.update(transient_reduced_us=reduced_s * 1e6, reduced_speedup=fast / reduced_s,
+               transient_reduced_error=red.reduction_error_estimate,
+               transient_reduced_deviation=abs(red.rms_residual - result.rms_residual))
+    arms = {model: build_model("sy1", model=model) for model in ("stepped", "exact")}
+
+    def reduced_table():
+        for model in ("stepped", "exact"):
+            residual_table("sy1", model=model, engine="reduced", arm=arms[model])
+
+    out["table_5_10_reduced_ms"] = median_time(reduced_table, repeat=1 if quick else 3) * 1e3
     for key, thesis in (("table_5_10_s", False), ("table_5_10_thesis_s", True)):
         t0 = time.perf_counter()
         for model in ("stepped", "exact"):

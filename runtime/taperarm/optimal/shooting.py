@@ -28,24 +28,7 @@ import casadi as ca
 import numpy as np
 
 from taperarm.model import reduced
-
-
-def radau(d: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Radau IIA collocation: points τ (with τ0 = 0), derivative matrix C (C[i, j] = l_i'(τ_j)) and the
-    end-point weights D (interpolation at τ = 1)."""
-    tau = np.append(0.0, ca.collocation_points(d, "radau"))
-    C = np.zeros((d + 1, d + 1))
-    D = np.zeros(d + 1)
-    for j in range(d + 1):
-        p = np.poly1d([1.0])
-        for r in range(d + 1):
-            if r != j:
-                p *= np.poly1d([1.0, -tau[r]]) / (tau[j] - tau[r])
-        D[j] = p(1.0)
-        dp = np.polyder(p)
-        for r in range(d + 1):
-            C[j, r] = dp(tau[r])
-    return tau, C, D
+from taperarm.transient.reduced_engine import radau
 
 
 @dataclass(frozen=True)

@@ -421,13 +421,14 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
 
 def residual_results(system, model: str = "stepped", thesis: bool = False, tm: float = 3.0, tres: float = 5.0,
                      ks=(1, 2, 3, 4), cases=CASE_NAMES, backend: str = "fast", elements=None,
-                     progress: Progress | None = None,
+                     progress: Progress | None = None, arm: ArmModel | None = None,
                      **kw) -> dict:
-    """Table 5.10-style grid of runs: {case: [TransientResult for k in ks]} (one model built, shared by all);
-    ``progress`` (a :class:`taperarm.core.progress.Progress`) advances after each run; ``kw`` go to :func:`simulate`
-    (e.g. ``stiffening=False``; by default the runs have the geometric stiffening, except with ``thesis``)."""
+    """Table 5.10-style grid of runs: {case: [TransientResult for k in ks]} (one model built, shared by all; ``arm``
+    passes a prebuilt one); ``progress`` (a :class:`taperarm.core.progress.Progress`) advances after each run; ``kw``
+    go to :func:`simulate` (e.g. ``stiffening=False``, ``engine="reduced"``; by default the runs have the geometric
+    stiffening, except with ``thesis``)."""
 
-    arm = build_model(system, model=model, thesis=thesis, elements=elements)
+    arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
     out = {}
     for name in cases:
         c = load_case(name)
