@@ -45,6 +45,7 @@ random angles).  At rest K_G = 0, so the terminal energy is unchanged.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -223,21 +224,82 @@ def with_frequencies_scaled(red: ReducedModel, factor: float) -> ReducedModel:
     return dataclasses.replace(red, position=dict(red.position, **{"1": red.position["1"] * factor**2}))
 
 
-def residual_force(red: ReducedModel, phi, w2, a2, w3, a3, eta, etad, etadd, lib=np):
-    """The reduced equation's residual (zero along solutions) at the relative angle ``phi`` (θ3), the links'
-    absolute rates and accelerations (w2, a2, w3, a3) and the reduced state; numpy or casadi (``lib``)."""
-    B = trig(phi, lib)
-    mono = monomials(w2, a2, w3, a3)
-    mt = (lambda A, x: lib.mtimes(A, x)) if lib is not np else (lambda A, x: A @ x)
+#: the joint values the reduced equation's coefficients depend on, in this order: the relative angle φ (θ3) and
+#: the links' absolute rates and accelerations ω2, α2, ω3, α3
+KINEMATICS = ("phi", "w2", "a2", "w3", "a3")
 
-    def field(terms):
-        out = 0
-        for m, A in terms.items():
-            out = out + mono[m] * combine(A, B, lib)
-        return out
 
-    return mt(combine(red.mass, B, lib), etadd) + mt(field(red.velocity), etad) + mt(field(red.position), eta) \
-        - field(red.load)
+def monomial_rates(w2, a2, w3, a3) -> dict:
+    """∂m/∂(ω2, α2, ω3, α3) of every monomial of :func:`monomials` (numpy arrays: (4, …))."""
+    w2, a2, w3, a3 = np.broadcast_arrays(*(np.asarray(v, float) for v in (w2, a2, w3, a3)))
+    zero, one = np.zeros_like(w2), np.ones_like(w2)
+    return {"1": np.stack([zero, zero, zero, zero]), "w2": np.stack([one, zero, zero, zero]),
+            "a2": np.stack([zero, one, zero, zero]), "w3": np.stack([zero, zero, one, zero]),
+            "a3": np.stack([zero, zero, zero, one]), "w2w2": np.stack([2 * w2, zero, zero, zero]),
+            "w3w3": np.stack([zero, zero, 2 * w3, zero]), "w2w3": np.stack([w3, zero, w2, zero])}
+
+
+@dataclass(frozen=True, eq=False)
+class PointTerms:
+    """The reduced equation Mr η̈ + Dv η̇ + S η = F at P points (one joint state each), and with
+    ``derivatives`` the same four terms' derivatives in the :data:`KINEMATICS` (an axis of 5 after P)."""
+
+    mass: np.ndarray  #: (P, r, r) Mr(φ)
+    damping: np.ndarray  #: (P, r, r) Dv = Σ_m m D_m(φ): Rayleigh damping and gyroscopic terms
+    stiffness: np.ndarray  #: (P, r, r) S = Σ_m m S_m(φ)
+    load: np.ndarray  #: (P, r) F = Σ_m m F_m(φ)
+
+
+def _significant(X: np.ndarray) -> np.ndarray:
+    """X (2H+1, …) with the round-off components (<= 1e-13 of the largest) zeroed: :func:`combine`'s rule."""
+    keep = np.abs(X).reshape(len(X), -1).max(axis=1) > 1e-13 * np.abs(X).max()
+    return X * keep.reshape((-1,) + (1,) * (X.ndim - 1))
+
+
+@functools.lru_cache(maxsize=32)
+def _stacked(red: ReducedModel) -> list:
+    """Per term of :class:`PointTerms`: (monomial names, their Fourier components (2H+1, monomials·size))."""
+    out = []
+    for terms in ({"1": red.mass}, red.velocity, red.position, red.load):
+        names = list(terms)
+        X = np.stack([_significant(terms[m]) for m in names], axis=1)  # (2H+1, monomials, …)
+        out.append((names, X.reshape(X.shape[0], -1), X.shape[2:]))
+    return out
+
+
+def terms_at(red: ReducedModel, phi, w2, a2, w3, a3, derivatives: bool = False):
+    """The :class:`PointTerms` at P points (arrays (P,) of φ and the links' absolute rates and accelerations),
+    every matrix Σ_m m Σ_b basis_b(φ) X_m,b of its exact Fourier components (:func:`trig`); with
+    ``derivatives`` also the :class:`PointTerms` of their derivatives in the :data:`KINEMATICS` (shapes
+    (P, 5, …)): in φ through the basis, in the rates through the monomials (:func:`monomial_rates`)."""
+    phi = np.atleast_1d(np.asarray(phi, float))
+    P = phi.size
+    H = np.arange(1, HARMONICS + 1)[None, :]
+    c, s = np.cos(H * phi[:, None]), np.sin(H * phi[:, None])
+    B = np.concatenate([np.ones((P, 1)), np.stack([c, s], axis=2).reshape(P, -1)], axis=1)
+    mono = {m: np.broadcast_to(np.asarray(v, float), phi.shape) for m, v in monomials(w2, a2, w3, a3).items()}
+    if derivatives:
+        dB = np.concatenate([np.zeros((P, 1)), np.stack([-H * s, H * c], axis=2).reshape(P, -1)], axis=1)
+        rates = monomial_rates(w2, a2, w3, a3)
+    values, slopes = [], []
+    for names, X, shape in _stacked(red):
+        nm = len(names)
+        vals = (B @ X).reshape(P, nm, -1)  # every monomial's matrix at every point
+        mm = np.stack([mono[m] for m in names], axis=1)[:, None, :]  # (P, 1, monomials)
+        values.append((mm @ vals).reshape((P,) + shape))
+        if derivatives:
+            d_phi = mm @ (dB @ X).reshape(P, nm, -1)  # (P, 1, size)
+            dr = np.stack([np.broadcast_to(rates[m], (4, P)) for m in names], axis=2).transpose(1, 0, 2)
+            slopes.append(np.concatenate([d_phi, dr @ vals], axis=1).reshape((P, 5) + shape))
+    value = PointTerms(*values)
+    return (value, PointTerms(*slopes)) if derivatives else value
+
+
+def residual_force(red: ReducedModel, phi, w2, a2, w3, a3, eta, etad, etadd):
+    """The reduced equation's residual Mr η̈ + Dv η̇ + S η - F (zero along solutions) at the relative angle
+    ``phi`` (θ3), the links' absolute rates and accelerations (w2, a2, w3, a3) and the reduced state."""
+    t = terms_at(red, phi, w2, a2, w3, a3)
+    return t.mass[0] @ etadd + t.damping[0] @ etad + t.stiffness[0] @ eta - t.load[0]
 
 
 def terminal_energy(red: ReducedModel, eta, etad, lib=np):

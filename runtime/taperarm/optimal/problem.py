@@ -88,6 +88,9 @@ class OcpSettings:
     robust: float = 0.0  #: δ > 0: minimise the mean residual energy of models with all frequencies x (1-δ, 1, 1+δ)
     #: "gauss-newton" (the default) or "limited-memory" (IPOPT's L-BFGS: the benchmark's reference)
     hessian: str = "gauss-newton"
+    #: IPOPT's barrier update: "adaptive" (the default: 12-20 iterations on the 16 acceptance cases) or
+    #: "monotone" (IPOPT's own default: 19-45 iterations to the same optimum, docs/performance.md)
+    mu_strategy: str = "adaptive"
     #: the reduced model with the geometric stiffening of the rigid motion (:mod:`taperarm.model.reduced`; the
     #: default, as the full model's); :func:`taperarm.optimal.studies.optimize_case` verifies with the full model
     #: stiffened or not alike (``False``: both without)
@@ -99,6 +102,8 @@ class OcpSettings:
                                 f"({self.control_every})")
         if not (0.0 <= self.robust < 0.5):
             raise TaperarmError(f"robust frequency error must be in [0, 0.5), got {self.robust!r}")
+        if self.mu_strategy not in ("adaptive", "monotone"):
+            raise TaperarmError(f"OCP mu_strategy must be 'adaptive' or 'monotone', got {self.mu_strategy!r}")
         if self.hessian not in ("gauss-newton", "limited-memory"):
             raise TaperarmError(f"OCP Hessian must be 'gauss-newton' or 'limited-memory', got {self.hessian!r}")
     max_iter: int = 3000
@@ -121,41 +126,93 @@ class OcpSolution:
 _ACCEPTABLE = {"ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 5, "ipopt.acceptable_obj_change_tol": 1e-6}
 
 
+class _NumpyFunction(ca.Callback):
+    """A CasADi function of x (n) evaluated by numpy: ``fn(x)`` returns arrays of the ``shapes``."""
+
+    def __init__(self, name: str, n: int, shapes, fn):
+        ca.Callback.__init__(self)
+        self._n, self._shapes, self._fn = n, list(shapes), fn
+        self.construct(name, {"enable_fd": False})
+
+    def get_n_in(self):
+        return 1
+
+    def get_n_out(self):
+        return len(self._shapes)
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(self._n, 1)
+
+    def get_sparsity_out(self, i):
+        return ca.Sparsity.dense(*self._shapes[i])
+
+    def eval(self, arg):
+        return [ca.DM(np.reshape(v, shape)) for v, shape in zip(self._fn(np.asarray(arg[0]).ravel()), self._shapes)]
+
+
+@dataclass(eq=False)
+class _TerminalEnergy:
+    """E(x): the reduced models' mean terminal energy ½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η (:func:`reduced.terminal_energy`)
+    of the jerks x, its gradient and its Gauss-Newton Hessian Σ (Dηᵀ Kr Dη + Dη̇ᵀ Mr Dη̇) / models, from
+    the end state's Jacobian D (:class:`shooting.JerkEndState`); the last point's derivatives are kept, since
+    IPOPT asks for the gradient and the Hessian at the same point."""
+
+    models: list  #: [shooting.JerkEndState]
+    _last: tuple = (None, None)
+
+    def value(self, x) -> float:
+        return float(np.mean([reduced.terminal_energy(m.red, *np.split(m(x), 2)) for m in self.models]))
+
+    def derivatives(self, x) -> tuple[float, np.ndarray, np.ndarray]:
+        x = np.asarray(x, float)
+        if self._last[0] is not None and np.array_equal(self._last[0], x):
+            return self._last[1]
+        E, grad, H = 0.0, 0.0, 0.0
+        for m in self.models:
+            r = m.red.size
+            end, D = m(x, jacobian=True)
+            Mt, Kr = reduced.combine(m.red.mass, reduced.trig(m.red.phi_target)), m.red.stiffness
+            E += reduced.terminal_energy(m.red, end[:r], end[r:])
+            grad = grad + D[:r].T @ (Kr @ end[:r]) + D[r:].T @ (Mt @ end[r:])
+            H = H + D[:r].T @ Kr @ D[:r] + D[r:].T @ Mt @ D[r:]
+        n = len(self.models)
+        self._last = (x.copy(), (E / n, grad / n, H / n))
+        return self._last[1]
+
+
 @dataclass(eq=False)
 class _JerkProblem:
     """The condensed problem of :mod:`taperarm.optimal.shooting`: unknowns x = (jerks of joint 2, of joint 3),
     linear constraints g = G x (speeds and accelerations at every node and collocation point, the end
     state), objective p0 E(x) + p1 J(x) with E the reduced model's terminal energy (with ``robust`` = δ > 0:
     the mean over the models with every frequency x 1-δ, 1, 1+δ — the optimal-control analogue of ZVD/EI
-    shapers) and J the jerk integral.
+    shapers) and J = h c Σ x² the jerk integral.
+
+    E, its gradient and its Hessian are evaluated by numpy (:class:`_TerminalEnergy`: one batched
+    collocation pass, its adjoint for the end state's Jacobian) and handed to IPOPT as CasADi callbacks.
 
     Hessian: Gauss-Newton.  E = ½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η is a sum of squares of the end state, so
     p0 (Dηᵀ Kr Dη + Dη̇ᵀ Mr Dη̇) + 2 p1 h c I (D: the end state's Jacobian in x) is positive semidefinite
-    and exact where the end state is linear in the jerks; the constraints are linear.  (The exact
-    Hessian, forward-over-reverse through the simulation, took 1.8 s per evaluation for sy1 FR.)"""
+    and exact where the end state is linear in the jerks; the constraints are linear."""
 
     grid: shooting.Grid
-    x: ca.MX
-    g: ca.MX
+    G: np.ndarray
     lbg: np.ndarray
     ubg: np.ndarray
     lbx: np.ndarray
     ubx: np.ndarray
-    energy: ca.MX
-    jerk_cost: ca.MX
-    hessian: ca.Function  #: (x, p, lam_f, lam_g) -> upper triangle of the Gauss-Newton Hessian
-    hessian_jerk: ca.Function  #: the same without the energy term (p0 = 0)
+    energy: _TerminalEnergy
 
     @classmethod
     def build(cls, red, start, move, tm, limits: Limits, settings: OcpSettings) -> "_JerkProblem":
         N, c = settings.intervals, settings.control_every
         grid = shooting.Grid(tm, N, c, settings.degree)
         Nc = grid.controls
-        x = ca.MX.sym("jerk", 2 * Nc)
-        jerks = ca.horzcat(x[:Nc], x[Nc:]).T
         t = np.concatenate([grid.nodes(), grid.collocation_times().ravel()])
         K = shooting.kinematic_map(grid, t)
         Kend = shooting.kinematic_map(grid, [tm])[:, 0, :]  # (3, Nc)
+        # the acceleration is linear between control nodes: bounded there, it is bounded everywhere
+        Kacc = shooting.kinematic_map(grid, grid.control_nodes())[2]
         jerk = np.asarray(limits.jerk if limits.jerk is not None else (np.inf, np.inf), float)
         lbx = np.concatenate([np.full(Nc, -jerk[0]), np.full(Nc, -jerk[1])])
         rows, lo, hi = [], [], []
@@ -167,44 +224,48 @@ class _JerkProblem:
                                         "acceleration limit is 0")
                 lbx[q * Nc:(q + 1) * Nc] = 0.0
                 continue
-            for A, bound in ((K[1], speed), (K[2], accel)):
+            for A, bound in ((K[1], speed), (Kacc, accel)):
                 rows.append(_on_joint(A, q))
-                lo.append(np.full(t.size, -bound))
-                hi.append(np.full(t.size, bound))
+                lo.append(np.full(A.shape[0], -bound))
+                hi.append(np.full(A.shape[0], bound))
             rows.append(_on_joint(Kend, q))  # rest to rest: φ(tm) = move, ω(tm) = α(tm) = 0
             lo.append(np.array([move[q], 0.0, 0.0]))
             hi.append(lo[-1])
-        G = np.vstack(rows)
         delta = settings.robust
         models = [red] if delta == 0 else [reduced.with_frequencies_scaled(red, f) for f in (1 - delta, 1.0, 1 + delta)]
-        Mt = ca.DM(reduced.combine(red.mass, reduced.trig(red.phi_target)))
-        energy, H_energy = 0, 0
-        for m in models:  # the mean terminal energy over the models, and its Gauss-Newton Hessian
-            eta, etad = shooting.elastic_end_state(m, grid, float(start[1]), jerks)
-            energy = energy + reduced.terminal_energy(m, eta, etad, lib=ca) / len(models)
-            D_eta, D_rate = ca.jacobian(eta, x), ca.jacobian(etad, x)
-            H_energy = H_energy + (ca.mtimes([D_eta.T, ca.DM(m.stiffness), D_eta])
-                                   + ca.mtimes([D_rate.T, Mt, D_rate])) / len(models)
-        jerk_cost = grid.h * c * ca.sumsqr(x)
-        p, lam_f, lam_g = ca.MX.sym("p", 2), ca.MX.sym("lam_f"), ca.MX.sym("lam_g", G.shape[0])
-        H_jerk = 2 * grid.h * c * ca.DM.eye(2 * Nc)
-        hessians = [ca.Function(name, [x, p, lam_f, lam_g], [ca.triu(lam_f * (H + p[1] * H_jerk))])
-                    for name, H in (("gauss_newton_hessian", p[0] * H_energy), ("jerk_hessian", 0))]
-        return cls(grid, x, ca.mtimes(ca.DM(G), x), np.concatenate(lo), np.concatenate(hi), lbx, np.abs(lbx),
-                   energy, jerk_cost, *hessians)
+        energy = _TerminalEnergy([shooting.JerkEndState(m, grid, float(start[1])) for m in models])
+        return cls(grid, np.vstack(rows), np.concatenate(lo), np.concatenate(hi), lbx, np.abs(lbx), energy)
+
+    def jerk_cost(self, xv) -> float:
+        return self.grid.h * self.grid.control_every * float(np.sum(np.square(xv)))
 
     def solve(self, weights, x0, settings: OcpSettings, name: str):
         """Minimise weights[0] E + weights[1] J from x0 (weights[0] = 0: J alone, a QP)."""
-        params = ca.MX.sym("p", 2)
-        f = params[1] * self.jerk_cost + (params[0] * self.energy if weights[0] else 0)
-        prob = {"x": self.x, "f": f, "g": self.g, "p": params}
+        n = self.G.shape[1]
+        x, p = ca.MX.sym("jerk", n), ca.MX.sym("p", 2)
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.G.shape[0])
+        hc = self.grid.h * self.grid.control_every
+        f = f_at_grad = p[1] * hc * ca.sumsqr(x)
+        grad, H = p[1] * 2 * hc * x, p[1] * 2 * hc * ca.DM.eye(n)
+        callbacks = []  # alive until the solve returns
+        if weights[0]:
+            value = _NumpyFunction(f"{name}_energy", n, [(1, 1)], lambda xv: [self.energy.value(xv)])
+            derivs = _NumpyFunction(f"{name}_energy_derivatives", n, [(1, 1), (n, 1), (n, n)],
+                                    self.energy.derivatives)
+            callbacks += [value, derivs]
+            E, gE, HE = derivs(x)
+            f, f_at_grad = f + p[0] * value(x), f_at_grad + p[0] * E
+            grad, H = grad + p[0] * gE, H + p[0] * HE
         opts = {"print_time": False, "ipopt.print_level": int(os.environ.get("TAPERARM_IPOPT_PRINT", "0")),
                 "ipopt.sb": "yes", "ipopt.max_iter": settings.max_iter, "ipopt.tol": settings.tol,
-                "ipopt.bound_relax_factor": 0.0, **_ACCEPTABLE}
+                "ipopt.bound_relax_factor": 0.0, "ipopt.mu_strategy": settings.mu_strategy, **_ACCEPTABLE,
+                "no_nlp_grad": True, "calc_lam_p": False,  # CasADi does not differentiate the callbacks
+                "grad_f": ca.Function("grad_f", [x, p], [f_at_grad, grad]),
+                "hess_lag": ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(lam_f * H)])}
         if settings.hessian == "limited-memory" and weights[0]:
             opts["ipopt.hessian_approximation"] = "limited-memory"
-        else:
-            opts["hess_lag"] = self.hessian if weights[0] else self.hessian_jerk  # the QP: no simulation Jacobian
+            del opts["hess_lag"]
+        prob = {"x": x, "f": f, "g": ca.mtimes(ca.DM(self.G), x), "p": p}
         solver = ca.nlpsol(name, "ipopt", prob, opts)
         sol = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg, p=list(weights))
         stats = solver.stats()
@@ -217,10 +278,7 @@ class _JerkProblem:
 
     def minimum_jerk(self, settings: OcpSettings):
         """Stage 1: the minimum-jerk rest-to-rest profile within the limits (a convex QP)."""
-        return self.solve((0.0, 1.0), np.zeros(self.x.shape[0]), settings, "min_jerk")
-
-    def value(self, expr, xv) -> float:
-        return float(ca.Function("value", [self.x], [expr])(xv))
+        return self.solve((0.0, 1.0), np.zeros(self.G.shape[1]), settings, "min_jerk")
 
     def motion(self, xv: np.ndarray) -> JointMotion:
         grid, Nc = self.grid, self.grid.controls
@@ -252,16 +310,16 @@ def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings
     t0 = time.perf_counter()
     prob = _JerkProblem.build(red, start, move, tm, limits, settings)
     x_mj, st1 = prob.minimum_jerk(settings)
-    J_ref = max(prob.value(prob.jerk_cost, x_mj), 1e-300)
-    E_ref = max(prob.value(prob.energy, x_mj), 1e-300)
+    J_ref = max(prob.jerk_cost(x_mj), 1e-300)
+    E_ref = max(prob.energy.value(x_mj), 1e-300)
     xv, st2 = prob.solve((1.0 / E_ref, settings.smooth_weight / J_ref), x_mj, settings, "min_energy")
     elapsed = time.perf_counter() - t0
     iters = sum(int(s["iter_count"]) for s in (st1, st2))
-    return OcpSolution(prob.motion(xv), st2["return_status"], elapsed, prob.value(prob.energy, xv), E_ref, iters)
+    return OcpSolution(prob.motion(xv), st2["return_status"], elapsed, prob.energy.value(xv), E_ref, iters)
 
 
 def reduced_energy_of(red, start, move, tm, limits, settings: OcpSettings = OcpSettings()):
     """(minimum-jerk motion, E(tm) of the reduced model for it): stage 1 alone (for tests)."""
     prob = _JerkProblem.build(red, np.asarray(start, float), np.asarray(move, float), tm, limits, settings)
     x_mj, _ = prob.minimum_jerk(settings)
-    return prob.motion(x_mj), prob.value(prob.energy, x_mj)
+    return prob.motion(x_mj), prob.energy.value(x_mj)

@@ -11,17 +11,20 @@
 * **Arm.**  The reduced elastic equation (:mod:`taperarm.model.reduced`), driven by those joint motions, is
   integrated from rest by Radau IIA collocation (degree ``d``, order 2d - 1, L-stable: the Ritz basis'
   stiffer coordinates, up to ~0.7 kHz for sy1, are damped instead of resolved) on ``N`` uniform intervals.
-  The equation is linear in the elastic state, so one interval is one linear solve for the collocation
-  values of η (the rates follow from the collocation derivative): :func:`interval_step`, an SX function
-  chained over the intervals with ``mapaccum``.
+  The equation is linear in the elastic state, so one interval is an affine map of its start state
+  (one linear solve for the collocation values of η, the rates following from the collocation derivative):
+  :func:`simulate` builds all N maps in one numpy batch from the equation's terms at every collocation point
+  (:func:`taperarm.model.reduced.terms_at`) and chains them; its adjoint gives the end state's Jacobian in
+  the joint values, hence in the jerks (:class:`JerkEndState`).
 * **NLP.**  E(tm)/E_ref + w J/J_ref over the 2 Nc jerks with linear constraints: a small dense problem
-  (40 unknowns for the default grid) that IPOPT solves with a Gauss-Newton Hessian
+  (40 unknowns for the default grid) that IPOPT solves with a Gauss-Newton Hessian from that Jacobian
   (:class:`taperarm.optimal.problem._JerkProblem`).  Putting the elastic states
   into the NLP as collocation unknowns instead (4000+ unknowns) made the KKT systems ill-conditioned
   through those stiff coordinates and IPOPT stalled.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import casadi as ca
@@ -30,9 +33,10 @@ import numpy as np
 from taperarm.model import reduced
 
 
+@functools.lru_cache(maxsize=None)
 def radau(d: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Radau IIA collocation: points τ (with τ0 = 0), derivative matrix C (C[i, j] = l_i'(τ_j)) and the
-    end-point weights D (interpolation at τ = 1)."""
+    end-point weights D (interpolation at τ = 1); computed once per degree (read-only arrays)."""
     tau = np.append(0.0, ca.collocation_points(d, "radau"))
     C = np.zeros((d + 1, d + 1))
     D = np.zeros(d + 1)
@@ -84,53 +88,158 @@ def kinematic_map(grid: Grid, t: np.ndarray) -> np.ndarray:
     return np.stack([(lo**3 - hi**3) / 6, (lo**2 - hi**2) / 2, lo - hi])
 
 
-def interval_step(red: reduced.ReducedModel, grid: Grid) -> ca.Function:
-    """(η0, η̇0) at t_k, joint values (φ, ω2, α2, ω3, α3) at the d collocation points (5 d, point after
-    point; φ = θ3 relative, ω3 and α3 link 2's absolute rate and acceleration) -> (η, η̇) at t_k+1.
+@dataclass(frozen=True)
+class Collocation:
+    """The constant maps of one Radau IIA interval of length h (degree d) for the reduced equation
+    Mr η̈ + Dv η̇ + S η = F (:class:`taperarm.model.reduced.PointTerms`) from (η0, η̇0) at its start.
 
-    Collocation: η̇_j = Σ_i C_ij η_i / h, η̈_j = Σ_i C_ij η̇_i / h (i = 0..d), reduced equation at every
-    point j = 1..d; linear in η_1..d, solved in closed form (SX)."""
-    r, d, h = red.size, grid.degree, grid.h
-    _, C, D = radau(d)
-    e0 = ca.SX.sym("e0", 2 * r)
-    kin_in = ca.SX.sym("kin", 5 * d)
-    kin = ca.reshape(kin_in, 5, d)
-    eta = ca.SX.sym("eta", r, d)
+    With the collocation values η_1..d as unknowns (η_0 = η0), the rates and accelerations at the points
+    j = 1..d are, exactly as the collocation polynomial gives them (C: :func:`radau`)::
 
-    def collocation_rates(etas):
-        return [e0[r:]] + [sum(C[i, j] * etas[i] for i in range(d + 1)) / h for j in range(1, d + 1)]
+        η̇_j = Σ_l C_lj η_l / h,     η̈_j = C_0j η̇0 / h + Σ_l Q_lj η_l / h²,     Q_lj = Σ_(i>=1) C_li C_ij,
 
-    etas = [e0[:r]] + [eta[:, j] for j in range(d)]
-    rates = collocation_rates(etas)
-    res = []
-    for j in range(1, d + 1):
-        acc = sum(C[i, j] * rates[i] for i in range(d + 1)) / h
-        res.append(reduced.residual_force(red, *(kin[q, j - 1] for q in range(5)), etas[j], rates[j], acc, lib=ca))
-    res = ca.vertcat(*res)
-    x = ca.vec(eta)
-    A = ca.jacobian(res, x)
-    b = ca.substitute(res, x, ca.DM.zeros(x.shape[0]))
-    sol = ca.reshape(ca.solve(A, -b), r, d)
-    etas = [e0[:r]] + [sol[:, j] for j in range(d)]
-    rates = collocation_rates(etas)
-    end = ca.vertcat(sum(D[i] * etas[i] for i in range(d + 1)), sum(D[i] * rates[i] for i in range(d + 1)))
-    return ca.Function("interval_step", [e0, kin_in], [end])
+    so the d equations are linear, A y + B e0 + g = 0 with y = (η_1..d), block (j, l) of A
+    Q_lj/h² Mr_j + C_lj/h Dv_j + δ_jl S_j, B_j = [Q_0j/h² Mr_j + C_0j/h Dv_j, C_0j/h Mr_j], g_j = -F_j, and
+    the end state (η, η̇)(t + h) = E0 e0 + E1 y (end-point weights D)."""
+
+    degree: int
+    h: float
+
+    @property
+    def C(self) -> np.ndarray:
+        return radau(self.degree)[1]
+
+    @property
+    def Q(self) -> np.ndarray:
+        C = self.C
+        return C[:, 1:] @ C[1:, :]
+
+    def end_maps(self, r: int) -> tuple[np.ndarray, np.ndarray]:
+        """(E0 (2r, 2r), E1 (2r, r d)): the end state from the start state and the collocation values."""
+        _, C, D = radau(self.degree)
+        h, I = self.h, np.eye(r)
+        E0 = np.block([[D[0] * I, 0 * I], [(D[1:] @ C[0, 1:]) / h * I, D[0] * I]])
+        E1 = np.vstack([np.kron(D[1:][None, :], I), np.kron((C[1:, 1:] @ D[1:])[None, :] / h, I)])
+        return E0, E1
+
+    def system(self, terms: reduced.PointTerms) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(A (n, r d, r d), B (n, r d, 2r), g (n, r d)) of n intervals from the terms at their n d points
+        (time-major: interval after interval, d points each)."""
+        d, h = self.degree, self.h
+        C, Q = self.C, self.Q
+        r = terms.mass.shape[-1]
+        M, Dv, S = (np.reshape(x, (-1, d, r, r)) for x in (terms.mass, terms.damping, terms.stiffness))
+        def blocks(coef, X):  # block (j, l) = coef[l, j] X_j
+            return X[:, :, :, None, :] * coef.T[None, :, None, :, None]
+
+        A = blocks(Q[1:, 1:] / h**2, M) + blocks(C[1:, 1:] / h, Dv) + blocks(np.eye(d), S)
+        B = np.concatenate([Q[0, 1:, None, None] / h**2 * M + C[0, 1:, None, None] / h * Dv,
+                            C[0, 1:, None, None] / h * M], axis=-1)
+        n = M.shape[0]
+        return A.reshape(n, d * r, d * r), B.reshape(n, d * r, 2 * r), -np.reshape(terms.load, (n, d * r))
+
+    def point_values(self, e0: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(η_j, η̇_j, η̈_j) at the collocation points, each (n, d, r), of the intervals starting at the
+        states e0 (n, 2r) with collocation values y (n, r d)."""
+        d, h, C, Q = self.degree, self.h, self.C, self.Q
+        r = e0.shape[1] // 2
+        y = y.reshape(-1, d, r)
+        eta0, rate0 = e0[:, None, :r], e0[:, None, r:]
+        rate = (C[0, 1:, None] * eta0 + np.einsum("lj,kla->kja", C[1:, 1:], y)) / h
+        acc = C[0, 1:, None] * rate0 / h + (Q[0, 1:, None] * eta0 + np.einsum("lj,kla->kja", Q[1:, 1:], y)) / h**2
+        return y, rate, acc
+
+
+@dataclass(eq=False)
+class Sensitivity:
+    """Derivatives of the end state (η, η̇)(t_end) (2r) of :func:`simulate`."""
+
+    kinematics: np.ndarray  #: (2r, 5, P): in the joint values at the P collocation points (:data:`reduced.KINEMATICS`)
+    start: np.ndarray  #: (2r, 2r): in the start state
+    step: np.ndarray  #: (2r,): in the interval length h (the points' joint values held)
+
+
+def simulate(red: reduced.ReducedModel, kin: np.ndarray, h: float, degree: int = 3, start=None,
+             sensitivity: bool = False):
+    """(η, η̇) at the end of n Radau intervals of length ``h`` from ``start`` (default rest), the joint values
+    ``kin`` (5, n d) (:data:`taperarm.model.reduced.KINEMATICS`) at their collocation points (time-major);
+    with ``sensitivity`` also its :class:`Sensitivity`.
+
+    The equation is linear in the elastic state, so each interval is an affine map of its start state,
+    e_k+1 = P_k e_k + q_k, P_k = E0 - E1 A_k⁻¹ B_k, q_k = -E1 A_k⁻¹ g_k (:class:`Collocation`): all n maps
+    in one batch of solves, then the n products.  Sensitivity (adjoint): with Λ_k = ∂e_n/∂e_k
+    (Λ_n = I, Λ_k = Λ_k+1 P_k) and, at fixed collocation values, R_k the derivative of interval k's
+    residual A y + B e + g in one joint value, ∂e_n/∂(that value) = -Λ_k+1 E1 A_k⁻¹ R_k (implicit
+    differentiation of the collocation equations)."""
+    kin = np.asarray(kin, float)
+    r = red.size
+    col = Collocation(degree, float(h))
+    n = kin.shape[1] // degree
+    E0, E1 = col.end_maps(r)
+    terms = reduced.terms_at(red, *kin, derivatives=sensitivity)
+    if sensitivity:
+        terms, dterms = terms
+    A, B, g = col.system(terms)
+    T = np.linalg.solve(A, np.concatenate([B, g[:, :, None]], axis=2))
+    P = E0 - E1 @ T[:, :, :2 * r]
+    q = -(T[:, :, 2 * r] @ E1.T)
+    e = np.zeros((n + 1, 2 * r))
+    if start is not None:
+        e[0] = start
+    for k in range(n):
+        e[k + 1] = P[k] @ e[k] + q[k]
+    if not sensitivity:
+        return e[n]
+    y = -((T[:, :, :2 * r] @ e[:-1, :, None])[..., 0] + T[:, :, 2 * r])
+    eta, rate, acc = col.point_values(e[:-1], y)  # (n, d, r)
+    d = degree
+
+    def per_point(x):
+        return x.reshape((n, d) + x.shape[1:])
+
+    dM, dD, dS, dF = (per_point(x) for x in (dterms.mass, dterms.damping, dterms.stiffness, dterms.load))
+    def times(X, v):  # X (n, d, …, r, r) times the point vectors v (n, d, r)
+        return (X @ v.reshape(v.shape[:2] + (1,) * (X.ndim - 4) + (v.shape[2], 1)))[..., 0]
+
+    R = times(dM, acc) + times(dD, rate) + times(dS, eta) - dF  # (n, d, 5, r)
+    Rhat = np.zeros((n, d, r, d, 5))
+    for j in range(d):
+        Rhat[:, j, :, j, :] = R[:, j].transpose(0, 2, 1)
+    M, Dv = (per_point(x) for x in (terms.mass, terms.damping))
+    h = col.h
+    Q, C = col.Q, col.C
+    lin_acc = (Q[0, 1:, None] * e[:-1, None, :r] + np.einsum("lj,kla->kja", Q[1:, 1:], eta)) / h**2
+    Rh = times(M, -(acc + lin_acc) / h) + times(Dv, -rate / h)
+    rhs = np.concatenate([Rhat.reshape(n, d * r, d * 5), Rh.reshape(n, d * r, 1)], axis=2)
+    G = -(E1 @ np.linalg.solve(A, rhs))  # (n, 2r, 5 d + 1): ∂e_k+1 / ∂(interval k's joint values, h)
+    G[:, r:, -1] -= (e[1:, r:] - (E0[r:, r:] @ e[:-1, r:].T).T) / h  # the end map's own 1/h
+    lam = np.empty((n + 1, 2 * r, 2 * r))
+    lam[n] = np.eye(2 * r)
+    for k in range(n - 1, -1, -1):
+        lam[k] = lam[k + 1] @ P[k]
+    dk = np.einsum("kab,kbc->akc", lam[1:], G)  # (2r, n, 5 d + 1)
+    d_kin = dk[:, :, :-1].reshape(2 * r, n, d, 5).transpose(0, 3, 1, 2).reshape(2 * r, 5, n * d)
+    return e[n], Sensitivity(d_kin, lam[0], dk[:, :, -1].sum(axis=1))
+
+
+def point_kinematics(grid: Grid, start_theta3: float) -> tuple[np.ndarray, np.ndarray]:
+    """(offset (5, N d), map (5, N d, 2 Nc)): the joint values (:data:`taperarm.model.reduced.KINEMATICS`) at
+    the grid's collocation points (time-major), offset + map @ x for the jerks x = (joint 2's, joint 3's),
+    from rest at the relative angle ``start_theta3`` (θ3): φ = θ3, ω2, α2 of joint 2 and link 2's absolute
+    ω3 = ω2 + ω3,rel, α3 = α2 + α3,rel."""
+    A = kinematic_map(grid, grid.collocation_times())  # (3, N d, Nc)
+    P, Nc = A.shape[1], A.shape[2]
+    zero = np.zeros((P, Nc))
+    rows = [(zero, A[0]), (A[1], zero), (A[2], zero), (A[1], A[1]), (A[2], A[2])]
+    K = np.stack([np.hstack(pair) for pair in rows])
+    offset = np.zeros((5, P))
+    offset[0] = start_theta3
+    return offset, K
 
 
 def elastic_end_state(red: reduced.ReducedModel, grid: Grid, start_theta3: float, jerks) -> tuple:
-    """(η, η̇) at tm for the joint jerks (2, Nc) (casadi symbols or numbers), from rest at the relative angle
-    ``start_theta3`` (θ3, rad)."""
-    A = kinematic_map(grid, grid.collocation_times())  # (3, N d, Nc), rows time-major: k*d + j
-    J2, J3 = jerks[0, :].T, jerks[1, :].T
-    phi3 = ca.mtimes(ca.DM(A[0]), J3)  # motor 3's rotation: θ3 - start_theta3
-    w2, w3r = ca.mtimes(ca.DM(A[1]), J2), ca.mtimes(ca.DM(A[1]), J3)
-    a2, a3r = ca.mtimes(ca.DM(A[2]), J2), ca.mtimes(ca.DM(A[2]), J3)
-    # the reduced model takes link 2's absolute rate and acceleration: joint 2's plus joint 3's (relative)
-    kin = ca.horzcat(start_theta3 + phi3, w2, a2, w2 + w3r, a2 + a3r).T  # (5, N d)
-    N, d = grid.intervals, grid.degree
-    kin = ca.reshape(kin, 5 * d, N)  # column k: the d points of interval k, 5 values each
-    e_all = interval_step(red, grid).mapaccum("simulate", N)(ca.DM.zeros(2 * red.size), kin)
-    end = e_all[:, N - 1]
+    """(η, η̇) at tm for the joint jerks (2, Nc) from rest at the relative angle ``start_theta3`` (θ3, rad)."""
+    end = JerkEndState(red, grid, start_theta3)(np.asarray(jerks, float).reshape(2, -1).ravel())
     return end[:red.size], end[red.size:]
 
 
@@ -141,7 +250,7 @@ def motion_end_state(red: reduced.ReducedModel, motion, start_theta3: float, rat
     breakpoints separately (uniform intervals, ``rate`` per second, at least one), each piece's formulas at its
     collocation points — so a trapezoid's acceleration jumps fall on interval ends (for checking the reduced
     model against the full one with profiles other than the OCP's)."""
-    state = ca.DM.zeros(2 * red.size)
+    state = np.zeros(2 * red.size)
     for k, (a, b, _) in enumerate(motion.pieces()):
         if b <= a:
             continue
@@ -149,8 +258,27 @@ def motion_end_state(red: reduced.ReducedModel, motion, start_theta3: float, rat
         grid = Grid(b - a, n, 1, degree)
         t = (a + grid.collocation_times()).ravel()  # time-major: interval after interval, d points each
         phi, w, al = motion.evaluate_pieces(t, np.full(t.size, k))
-        kin = np.vstack([start_theta3 + phi[1], w[0], al[0], w[0] + w[1], al[0] + al[1]])  # (5, n d)
-        kin = kin.T.reshape(n, 5 * degree).T  # column k: the d points of interval k, 5 values each
-        state = interval_step(red, grid).mapaccum("simulate", n)(state, ca.DM(kin))[:, n - 1]
-    end = np.asarray(state).ravel()
-    return end[:red.size], end[red.size:]
+        kin = np.vstack([start_theta3 + phi[1], w[0], al[0], w[0] + w[1], al[0] + al[1]])
+        state = simulate(red, kin, grid.h, degree, state)
+    return state[:red.size], state[red.size:]
+
+
+@dataclass(eq=False)
+class JerkEndState:
+    """e(x) = (η, η̇)(tm) (2r) of the jerks x = (joint 2's, joint 3's) on ``grid``, from rest at the relative
+    angle ``start_theta3``, and its Jacobian ∂e/∂x (2r, 2 Nc): :func:`simulate`'s sensitivity in the joint
+    values times their (constant) map from the jerks (:func:`point_kinematics`)."""
+
+    red: reduced.ReducedModel
+    grid: Grid
+    start_theta3: float
+
+    def __post_init__(self):
+        self.offset, self.map = point_kinematics(self.grid, self.start_theta3)
+
+    def __call__(self, x, jacobian: bool = False):
+        kin = self.offset + self.map @ np.asarray(x, float)
+        if not jacobian:
+            return simulate(self.red, kin, self.grid.h, self.grid.degree)
+        end, sens = simulate(self.red, kin, self.grid.h, self.grid.degree, sensitivity=True)
+        return end, np.einsum("eqp,qpx->ex", sens.kinematics, self.map)
