@@ -1,10 +1,15 @@
 """Benchmark of the optimal-control solve (registered in :mod:`taperarm.bench.harness`).
 
 * ``ocp_case_s``: sy1 exact, case FR, tm = 3 s, default limits and :class:`taperarm.optimal.problem.OcpSettings`:
-  the time of :func:`taperarm.optimal.problem.solve_ocp` (reduced model, minimum-jerk start, energy-optimal solve).
-  ``--quick``: case FF instead (under a second).
+  the median over 3 solves of :func:`taperarm.optimal.problem.solve_ocp`'s time (minimum-jerk start and
+  energy-optimal solve on the reduced model; the model's reduction, done once, excluded).  ``--quick``: case FF.
 * ``ocp_case_rms``: that profile's residual RMS verified with the full model (m/s²), beside the time so that
   a fast but useless solve is visible.
+* ``ocp_case_monotone_s`` (not with ``--quick``): the same FR solve with IPOPT's own monotone barrier update
+  (``OcpSettings(mu_strategy="monotone")``), the alternative to the default adaptive one.
+* ``ocp_cases_max_s`` / ``ocp_cases_median_s`` (not with ``--quick``): the longest and the median solve of the
+  16 acceptance cases of ``tests/test_optimal_acceptance.py`` (sy1 exact and stepped, FF / FS / FR / SR,
+  tm = 3 and 1.5 s, default limits), one solve each.
 * ``ocp_ref_gn_s`` / ``ocp_case_ref_s`` / ``ocp_speedup`` (not with ``--quick``): the reference, in the same
   process, on case FF (its limited-memory solve takes seconds; FR's took minutes, more than the whole bench may
   take): the Gauss-Newton solve, the same problem with IPOPT's limited-memory quasi-Newton Hessian, and their
@@ -12,22 +17,32 @@
 """
 from __future__ import annotations
 
+import statistics
+
 import numpy as np
 
 from taperarm.model.arm import build_model
+from taperarm.model import reduced
+from taperarm.model.poses import CASE_NAMES, load_case
 from taperarm.transient.simulation import simulate_motion
 import taperarm.optimal as optimal
 from taperarm.modal.analysis import first_natural_frequency
 from .harness import register
 
 
-def _case(arm, move_deg):
+def _case(arm, move_deg, start_deg=(0.0, 0.0), tm: float = 3.0):
 
     move = np.deg2rad(move_deg)
-    start = (0.0, 0.0)
+    start = tuple(np.deg2rad(start_deg))
     target = (start[0] + move[0], start[1] + move[1])
-    base = optimal.baseline_motions(arm, start, move, 3.0, first_natural_frequency(arm, *target))
+    base = optimal.baseline_motions(arm, start, move, tm, first_natural_frequency(arm, *target))
     return start, move, optimal.default_limits(base)
+
+
+def _solve_time(arm, start, move, tm, limits, settings=optimal.OcpSettings(), repeat: int = 1):
+    red = reduced.reduce(arm, start[1], start[1] + move[1], settings.modes, stiffening=settings.stiffening)
+    sols = [optimal.solve_ocp(arm, start, move, tm, limits, settings, red=red) for _ in range(repeat)]
+    return statistics.median(s.solve_time_s for s in sols), sols[-1]
 
 
 @register
@@ -35,14 +50,25 @@ def optimal_benchmarks(quick: bool) -> dict:
 
     arm = build_model("sy1", model="exact")
     start, move, limits = _case(arm, [90.0, 0.0] if quick else [90.0, 170.0])
-    sol = optimal.solve_ocp(arm, start, move, 3.0, limits)
-    out = {"ocp_case_s": sol.solve_time_s, "ocp_case_rms": simulate_motion(arm, sol.motion, start).rms_residual,
+    t, sol = _solve_time(arm, start, move, 3.0, limits, repeat=3)
+    out = {"ocp_case_s": t, "ocp_case_rms": simulate_motion(arm, sol.motion, start).rms_residual,
            "ocp_case": "FF" if quick else "FR"}
-    if not quick:
-        start, move, limits = _case(arm, [90.0, 0.0])
-        gn = optimal.solve_ocp(arm, start, move, 3.0, limits)
-        ref = optimal.solve_ocp(arm, start, move, 3.0, limits, optimal.OcpSettings(hessian="limited-memory"))
-        out.update(ocp_ref_case="FF", ocp_ref_gn_s=gn.solve_time_s, ocp_case_ref_s=ref.solve_time_s,
-                   ocp_speedup=ref.solve_time_s / gn.solve_time_s,
-                   ocp_case_ref_rms=simulate_motion(arm, ref.motion, start).rms_residual)
+    if quick:
+        return out
+    out["ocp_case_monotone_s"] = _solve_time(arm, start, move, 3.0, limits, optimal.OcpSettings(mu_strategy="monotone"))[0]
+    times = []
+    for model in ("exact", "stepped"):
+        m = build_model("sy1", model=model)
+        for name in CASE_NAMES:
+            c = load_case(name)
+            for tm in (3.0, 1.5):
+                s, mv, limits = _case(m, c.move_deg, c.start_deg, tm)
+                times.append(_solve_time(m, s, mv, tm, limits)[0])
+    out.update(ocp_cases_max_s=max(times), ocp_cases_median_s=statistics.median(times))
+    start, move, limits = _case(arm, [90.0, 0.0])
+    gn = optimal.solve_ocp(arm, start, move, 3.0, limits)
+    ref = optimal.solve_ocp(arm, start, move, 3.0, limits, optimal.OcpSettings(hessian="limited-memory"))
+    out.update(ocp_ref_case="FF", ocp_ref_gn_s=gn.solve_time_s, ocp_case_ref_s=ref.solve_time_s,
+               ocp_speedup=ref.solve_time_s / gn.solve_time_s,
+               ocp_case_ref_rms=simulate_motion(arm, ref.motion, start).rms_residual)
     return out

@@ -243,18 +243,25 @@ def elastic_end_state(red: reduced.ReducedModel, grid: Grid, start_theta3: float
     return end[:red.size], end[red.size:]
 
 
+def piece_intervals(duration: float, rate: float) -> int:
+    """The number of uniform intervals of a piece of ``duration`` s at ``rate`` per second: ceil(duration rate),
+    at least one, with a 1e-9 tolerance — a phase time given as 0.9 s with the rate 100 gives 90, not the 91 of
+    the float product 90.00000000000001."""
+    return max(1, int(np.ceil(duration * rate - 1e-9)))
+
+
 def motion_end_state(red: reduced.ReducedModel, motion, start_theta3: float, rate: float = 100.0,
                      degree: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """(η, η̇) at the motion's tm for any :class:`~taperarm.transient.motions.JointMotion` (numbers; from rest at
     the relative angle ``start_theta3``): the same Radau collocation, on each smooth piece between the motion's
-    breakpoints separately (uniform intervals, ``rate`` per second, at least one), each piece's formulas at its
+    breakpoints separately (uniform intervals, ``rate`` per second: :func:`piece_intervals`), each piece's formulas at its
     collocation points — so a trapezoid's acceleration jumps fall on interval ends (for checking the reduced
     model against the full one with profiles other than the OCP's)."""
     state = np.zeros(2 * red.size)
     for k, (a, b, _) in enumerate(motion.pieces()):
         if b <= a:
             continue
-        n = max(1, int(np.ceil((b - a) * rate)))
+        n = piece_intervals(b - a, rate)
         grid = Grid(b - a, n, 1, degree)
         t = (a + grid.collocation_times()).ravel()  # time-major: interval after interval, d points each
         phi, w, al = motion.evaluate_pieces(t, np.full(t.size, k))

@@ -1,0 +1,117 @@
+"""The residual energy of the reduced model and its gradient in the motion parameters.
+
+E = ½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η at tm (:func:`taperarm.model.reduced.terminal_energy`: the elastic energy the
+residual vibration starts with) of the reduced model integrated by the Radau collocation of
+:mod:`taperarm.optimal.shooting`, as a function of
+
+* the jerk knots of a piecewise-constant-jerk profile on the OCP's grid (:func:`jerk_energy_gradient`: the
+  joint values at the collocation points are linear in the jerks, :func:`shooting.point_kinematics`), or
+* the phase times (tacc, tcon, tdec) of a trapezoid moving both joints by ``move`` (:func:`trapezoid_energy_gradient`;
+  the peak speed follows from the move, Table 2.2).
+
+The chain rule in two parts: the collocation pass's adjoint gives ∂E/∂(joint values at every collocation point,
+interval length of every piece) (:func:`shooting.simulate`), and CasADi differentiates the map from the motion
+parameters to those (the points move with the phase times).  The gradient is that of the discretised energy
+with the number of intervals of each piece held: ``rate`` sets those counts at the given parameters.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from taperarm.core.errors import TaperarmError
+from taperarm.core.limits import check_positive
+from taperarm.model import reduced
+from taperarm.transient.profiles import TrapezoidalProfile
+from . import shooting
+
+
+def _energy_and_slope(red: reduced.ReducedModel, end: np.ndarray) -> tuple[float, np.ndarray]:
+    """(E, ∂E/∂(η, η̇)) of the end state."""
+    r = red.size
+    Mt = reduced.combine(red.mass, reduced.trig(red.phi_target))
+    eta, rate = end[:r], end[r:]
+    return float(reduced.terminal_energy(red, eta, rate)), np.concatenate([red.stiffness @ eta, Mt @ rate])
+
+
+def jerk_energy_gradient(red: reduced.ReducedModel, tm: float, jerks, start_theta3: float = 0.0,
+                         intervals_per_control: int = 4, degree: int = 3) -> tuple[float, np.ndarray]:
+    """(E, ∂E/∂jerks (2, Nc)) of the piecewise-constant-jerk motion from rest with ``jerks`` (2, Nc: joint 2,
+    joint 3 relative; rad/s³) on Nc equal control intervals of [0, tm], each ``intervals_per_control`` Radau
+    intervals (the OCP's grid, :class:`shooting.Grid`), from the relative angle ``start_theta3`` (rad)."""
+    check_positive("tm", tm)
+    jerks = np.asarray(jerks, float)
+    if jerks.ndim != 2 or jerks.shape[0] != 2 or not np.all(np.isfinite(jerks)):
+        raise TaperarmError(f"jerks must be a finite (2, Nc) array, got shape {jerks.shape}")
+    Nc = jerks.shape[1]
+    grid = shooting.Grid(float(tm), Nc * intervals_per_control, intervals_per_control, degree)
+    end, D = shooting.JerkEndState(red, grid, float(start_theta3))(jerks.ravel(), jacobian=True)
+    E, slope = _energy_and_slope(red, end)
+    return E, (slope @ D).reshape(2, Nc)
+
+
+def trapezoid_intervals(profile: TrapezoidalProfile, rate: float = 100.0) -> tuple[int, ...]:
+    """The Radau interval counts of the trapezoid's phases (the constant-speed one only if tcon > 0) at ``rate``
+    per second (:func:`shooting.piece_intervals`)."""
+    check_positive("rate", rate)
+    return tuple(shooting.piece_intervals(T, rate) for T in (profile.tacc, profile.tcon, profile.tdec) if T > 0)
+
+
+def _trapezoid_kinematics(profile: TrapezoidalProfile, move, start_theta3: float, intervals, degree: int):
+    """CasADi function θ = (tacc, tcon, tdec) -> per piece (joint values (5, n d) at its collocation points,
+    interval length h), the pieces fixed at ``profile``, their interval counts n at ``intervals``: both joints on the unit
+    trapezoid of Table 2.2 (acceleration w0/tacc, 0, -w0/tdec with w0 = 1 / (tacc/2 + tcon + tdec/2)), as
+    constant-acceleration pieces integrated in closed form."""
+    theta = ca.SX.sym("theta", 3)
+    tacc, tcon, tdec = theta[0], theta[1], theta[2]
+    w0 = 1 / (tacc / 2 + tcon + tdec / 2)
+    pieces = [(tacc, w0 / tacc, profile.tacc), (tcon, 0, profile.tcon), (tdec, -w0 / tdec, profile.tdec)]
+    tau = shooting.radau(degree)[0][1:]
+    m2, m3 = (float(v) for v in move)
+    phi, omega = 0, 0  # the unit profile at the start of the piece
+    outputs = []
+    pieces = [p for p in pieces if p[2] > 0]  # no constant-speed phase if tcon = 0
+    if len(intervals) != len(pieces) or min(intervals) < 1:
+        raise TaperarmError(f"need one interval count >= 1 per phase ({len(pieces)}), got {tuple(intervals)!r}")
+    for (T, accel, _), n in zip(pieces, intervals):
+        n = int(n)
+        s = T * (np.arange(n)[:, None] + tau[None, :]).ravel() / n  # time-major local times of the points
+        p, w, a = phi + omega * s + accel * s**2 / 2, omega + accel * s, accel + 0 * s
+        outputs += [ca.vertcat((start_theta3 + m3 * p).T, (m2 * w).T, (m2 * a).T, ((m2 + m3) * w).T,
+                               ((m2 + m3) * a).T), T / n]
+        phi, omega = phi + omega * T + accel * T**2 / 2, omega + accel * T
+    jac = [ca.jacobian(ca.vec(o), theta) for o in outputs]
+    return ca.Function("trapezoid_points", [theta], outputs + jac), len(outputs) // 2
+
+
+def trapezoid_energy_gradient(red: reduced.ReducedModel, profile: TrapezoidalProfile, move,
+                              start_theta3: float = 0.0, rate: float = 100.0, intervals=None,
+                              degree: int = 3) -> tuple[float, np.ndarray]:
+    """(E, ∂E/∂(tacc, tcon, tdec)) of the trapezoid ``profile`` moving joint 2 and joint 3 (relative) by
+    ``move`` (rad), from rest at the relative angle ``start_theta3``: Radau collocation on each phase
+    separately, ``intervals`` per phase (default :func:`trapezoid_intervals` at ``rate``, as
+    :func:`shooting.motion_end_state` does) — hold them to compare with neighbouring profiles.  Without a
+    constant-speed phase (tcon = 0) the tcon component is NaN (a one-sided derivative only)."""
+    intervals = trapezoid_intervals(profile, rate) if intervals is None else tuple(intervals)
+    move = np.asarray(move, float)
+    if move.shape != (2,) or not np.all(np.isfinite(move)):
+        raise TaperarmError(f"move must be two finite joint rotations (rad), got {move!r}")
+    fn, count = _trapezoid_kinematics(profile, move, float(start_theta3), intervals, degree)
+    out = fn([profile.tacc, profile.tcon, profile.tdec])
+    values, jacobians = out[:2 * count], out[2 * count:]
+    state, passes = np.zeros(2 * red.size), []
+    for i in range(count):
+        kin, h = np.asarray(values[2 * i]), float(values[2 * i + 1])
+        state, sens = shooting.simulate(red, kin, h, degree, state, sensitivity=True)
+        passes.append(sens)
+    E, adjoint = _energy_and_slope(red, state)
+    grad = np.zeros(3)
+    for i in range(count - 1, -1, -1):  # backwards through the pieces: adjoint = ∂E/∂(state at the piece's start)
+        sens = passes[i]
+        d_kin, d_h = np.asarray(jacobians[2 * i]), np.asarray(jacobians[2 * i + 1])  # (5 P, 3) column-major, (1, 3)
+        kin_slope = np.einsum("e,eqp->qp", adjoint, sens.kinematics)  # (5, P)
+        grad += kin_slope.ravel(order="F") @ d_kin + (adjoint @ sens.step) * d_h.ravel()
+        adjoint = adjoint @ sens.start
+    if profile.tcon == 0:  # no constant-speed phase: its time has no two-sided derivative here
+        grad[1] = np.nan
+    return E, grad
