@@ -91,3 +91,22 @@ def test_table_5_10_with_stiffening_against_the_stored_reference(gate):
     assert odd <= 0.005 and even <= 0.05, rows
     gate("stiffened Table 5.10 vs Exudyn, k = 1, 3", odd, 0.0007)
     gate("stiffened Table 5.10 vs Exudyn, k = 2, 4", even, 0.021)
+
+
+def test_the_default_fr_1p5_optimum_holds_on_the_nonlinear_arm(sy1, gate):
+    """The hardest of the four profiles of docs/validation.md: FR at tm = 1.5 s, optimised by the default model
+    (stiffened, robust to the move's amplitude), replayed in the reference at its default setting (32 + 40, 0.625
+    ms: converged to about 2 % on this case, README).  Targets: at most 1 % of the best within-limit trapezoid there
+    and at most 3 times what taperarm predicts.  Measured (``python -m validation.compare profiles``): 0.15 % and
+    1.36x (the nominal optimum, ``--robust-amplitude 0``: 0.20 % and 4.09x)."""
+    import taperarm.optimal as optimal
+    from taperarm.model.poses import load_case
+
+    case = load_case("FR")
+    res = optimal.optimize_case(build_model(sy1, model="exact"), case.start, case.move, 1.5, baselines=False)
+    predicted = res.candidate("optimal").rms_residual
+    replay = ea.simulate_joint_motion(sy1, res.solution.motion, case.start, tres=5.0).rms
+    best = ea.simulate(sy1, case.start, case.move, tm=1.5, k=4, tres=5.0).rms  # k4: the best trapezoid there
+    assert replay <= 0.01 * best and replay <= 3.0 * predicted, (replay, predicted, best)
+    gate("FR 1.5 s default optimum in the reference / best trapezoid there", replay / best, 0.003)
+    gate("FR 1.5 s default optimum in the reference / taperarm's prediction", replay / predicted, 2.7)

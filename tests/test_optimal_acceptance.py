@@ -10,11 +10,13 @@ from taperarm.model.arm import build_model
 from taperarm.model.poses import CASE_NAMES, load_case
 
 #: regression gates of RMS(optimal) / RMS(best baseline) beside the 10 % target, per (case, tm), both models: about
-#: twice the measured ratio (exact / stepped, in %: FF 1.13 / 1.14 at 3 s, 1.68 / 1.68 at 1.5 s; FS 0.598 / 0.598,
-#: 0.103 / 0.104; FR 2.24 / 2.24, 0.139 / 0.137; SR 3.45 / 3.46, 0.102 / 0.106 — the best baseline is poly7 in
-#: every case).  Measure: ``pytest tests/test_optimal_acceptance.py -rP | grep "gate "``.
-RATIO_GATES = {("FF", 3.0): 0.023, ("FF", 1.5): 0.034, ("FS", 3.0): 0.012, ("FS", 1.5): 0.0021,
-               ("FR", 3.0): 0.045, ("FR", 1.5): 0.0028, ("SR", 3.0): 0.069, ("SR", 1.5): 0.0022}
+#: twice the measured ratio of the default optimum, robust to the move's amplitude (OcpSettings.robust_amplitude =
+#: 0.03: in the linear model it leaves more than the nominal optimum, on a nonlinear arm less; docs/validation.md)
+#: (exact / stepped, in %: FF 1.03 / 1.04 at 3 s, 1.87 / 1.87 at 1.5 s; FS 1.39 / 1.39, 0.217 / 0.217; FR 2.47 /
+#: 2.47, 0.338 / 0.338; SR 2.87 / 2.88, 0.114 / 0.114 — the best baseline is poly7 in every case).  Measure:
+#: ``pytest tests/test_optimal_acceptance.py -rP | grep "gate "``.
+RATIO_GATES = {("FF", 3.0): 0.021, ("FF", 1.5): 0.037, ("FS", 3.0): 0.028, ("FS", 1.5): 0.0043,
+               ("FR", 3.0): 0.049, ("FR", 1.5): 0.0068, ("SR", 3.0): 0.058, ("SR", 1.5): 0.0023}
 
 
 @pytest.fixture(scope="module")

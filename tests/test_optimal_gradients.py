@@ -107,3 +107,30 @@ def test_collocation_sensitivity_in_the_start_state_and_the_step(red):
     np.testing.assert_allclose(fd_start, w @ sens.start, rtol=1e-6, atol=1e-9 * np.abs(w @ sens.start).max())
     fd_h = _central(lambda x: w @ shooting.simulate(red, kin, x[0], d, start), np.array([h]), [1e-7])
     assert fd_h[0] == pytest.approx(w @ sens.step, rel=1e-6)
+
+
+def test_amplitude_scenarios_of_the_ocp_energy(red):
+    """OcpSettings.robust_amplitude = δa: the energy the OCP minimises is the mean of E(a x)/a² over a = 1, 1 ± δa
+    (each scaled move from the same start), and its gradient (the adjoint, as IPOPT gets it) is the central
+    difference to 1e-6; the nominal energy is the move's own."""
+    from taperarm.optimal.problem import scenarios
+
+    rng = np.random.default_rng(1)
+    x = (np.outer(MOVE_FR, np.repeat([1.0, -1.0, -1.0, 1.0], 5)) * 32 / 27 + 0.1 * rng.normal(size=(2, 20))).ravel()
+    grid = shooting.Grid(3.0, 80, 4, 3)
+    energy = scenarios(red, grid, 0.0, optimal.OcpSettings(robust_amplitude=0.1))
+    assert [m.amplitude for m in energy.models] == [1.0, 0.9, 1.1]
+    one = shooting.JerkEndState(red, grid, 0.0)
+
+    def E(a):
+        return reduced.terminal_energy(red, *np.split(one(a * x), 2)) / a**2
+
+    assert energy.value(x) == pytest.approx(np.mean([E(1.0), E(0.9), E(1.1)]), rel=1e-12)
+    assert energy.nominal_value(x) == pytest.approx(E(1.0), rel=1e-13)
+    assert abs(E(1.1) / E(1.0) - 1) > 1e-3  # the scenarios differ: the reduced model is not linear in the move
+    value, grad, _ = energy.derivatives(x)
+    assert value == pytest.approx(energy.value(x), rel=1e-13)
+    fd = _central(energy.value, x, np.full(x.size, 1e-4))
+    assert np.max(np.abs(fd - grad)) <= 1e-6 * np.max(np.abs(grad)), np.max(np.abs(fd - grad)) / np.max(np.abs(grad))
+    with pytest.raises(TaperarmError, match="robust amplitude must be in"):
+        optimal.OcpSettings(robust_amplitude=0.5)

@@ -64,6 +64,9 @@ def _one_line_error(capsys, argv, words):
     (["--robust", "0.7"], ["--robust", "0.7"]),
     (["--robust", "-0.1"], ["--robust", "-0.1"]),
     (["--robust", "nan"], ["--robust", "nan"]),
+    (["--robust-amplitude", "0.5"], ["--robust-amplitude", "0.5"]),
+    (["--robust-amplitude", "-0.01"], ["--robust-amplitude", "-0.01"]),
+    (["--robust-amplitude", "inf"], ["--robust-amplitude", "inf"]),
     (["--plot", "out.txt"], [".png"]),
     (["--move", "90,x"], ["move"]),
     # a rigid arm needs 2*sqrt(90/10) = 6 s for joint 2's 90 deg at 10 deg/s^2: refused before any solve
@@ -142,6 +145,12 @@ def test_limits_converted_to_rad_and_json_in_degrees(monkeypatch, capsys, tmp_pa
     assert lim.jerk == pytest.approx(np.deg2rad([9000, 9000]), rel=1e-15)
     assert call["tm"] == 2.5 and call["tres"] == 2.0 and call["settings"].intervals == 12
     assert call["settings"].robust == 0.1 and out["robust"] == 0.1
+    # --robust-amplitude not given: the solver's default, named in the help and in the JSON
+    default = optimal.OcpSettings().robust_amplitude
+    assert call["settings"].robust_amplitude == default and out["robust_amplitude"] == default
+    with pytest.raises(SystemExit):
+        main(["optimize", "--help"])
+    assert f"OcpSettings.robust_amplitude, {default:g};" in " ".join(capsys.readouterr().out.split())
     case = load_case("FR")
     assert call["start"] == pytest.approx(case.start) and call["move"] == pytest.approx(case.move)
     assert out["limits"]["speed"] == pytest.approx([60, 120]) and out["limits"]["accel"] == pytest.approx([600, 600])

@@ -174,11 +174,12 @@ def stiffened_table(results: str = "validation/results.json") -> list[dict]:
     return rows
 
 
-def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffening: bool = True) -> list[dict]:
+def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffening: bool = True,
+             robust_amplitude: float | None = None) -> list[dict]:
     """The optimal profiles of ``taperarm optimize`` (sy1 exact, default limits; the OCP with or without the
     stiffening) replayed in the reference, beside the trapezoids k = 1..4 replayed there: the optimum's RMS, its
     ratio to the best within-limit baseline there (the trapezoids: they define the limits) and to what taperarm
-    (stiffened full model) predicts for it."""
+    (stiffened full model) predicts for it.  ``robust_amplitude`` (default: the OCP's) 0 gives the nominal optimum."""
     import taperarm.optimal as optimal
     from taperarm import build_model
     from taperarm.modal.analysis import first_natural_frequency
@@ -188,8 +189,9 @@ def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffen
     for name, tm in cases:
         case = load_case(name)
         f1 = first_natural_frequency(arm, *case.target)
-        res = optimal.optimize_case(arm, case.start, case.move, tm, settings=optimal.OcpSettings(stiffening=stiffening),
-                                    baselines=False, stiffening=True)
+        amp = {} if robust_amplitude is None else {"robust_amplitude": robust_amplitude}
+        settings = optimal.OcpSettings(stiffening=stiffening, **amp)
+        res = optimal.optimize_case(arm, case.start, case.move, tm, settings=settings, baselines=False, stiffening=True)
         predicted = res.candidate("optimal").rms_residual
         ref = ea.simulate_joint_motion(system, res.solution.motion, case.start, tres=5.0).rms
         traps = {}
@@ -199,7 +201,8 @@ def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffen
             except Exception:  # noqa: BLE001 - an infeasible trapezoid is left out
                 continue
         kbest = min(traps, key=traps.get)
-        rows.append({"case": name, "tm": tm, "stiffened_ocp": stiffening, "taperarm_predicted": predicted,
+        rows.append({"case": name, "tm": tm, "stiffened_ocp": stiffening,
+                     "robust_amplitude": settings.robust_amplitude, "taperarm_predicted": predicted,
                      "exudyn": ref, "best_trapezoid": f"k{kbest}", "best_trapezoid_exudyn": traps[kbest],
                      "of_best": ref / traps[kbest], "of_predicted": ref / predicted})
         _log(f"{name} tm={tm:g}: Exudyn {ref:.5g}, predicted {predicted:.5g}, best trapezoid k{kbest} "
@@ -212,6 +215,8 @@ def main(argv=None):
     p.add_argument("what", choices=["frequencies", "convergence", "table", "scaling", "stiffened", "profiles",
                                     "all"])
     p.add_argument("--plain-ocp", action="store_true", help="profiles: the OCP without the stiffening")
+    p.add_argument("--robust-amplitude", type=float, default=None,
+                   help="profiles: the OCP's robust_amplitude (default the OCP's; 0: the nominal optimum)")
     p.add_argument("--json", help="write the results to this file")
     p.add_argument("--cases", default="FF,FS,FR,SR")
     p.add_argument("--ks", default="1,2,3,4")
@@ -243,12 +248,13 @@ def main(argv=None):
               f"{sc['slope_all']:.3f} (all); rel. diff = {sc['fit']['c2']:+.4g} a^2 {sc['fit']['c1']:+.4g} a "
               f"{sc['fit']['c0']:+.3g}")
     if a.what == "profiles":
-        out["profiles"] = rows = profiles(stiffening=not a.plain_ocp)
-        print("| case | tm (s) | OCP | Exudyn RMS (m/s²) | taperarm predicts | best trapezoid in Exudyn | of the best "
+        out["profiles"] = rows = profiles(stiffening=not a.plain_ocp, robust_amplitude=a.robust_amplitude)
+        print("| case | tm (s) | OCP | robust amplitude | Exudyn RMS (m/s²) | taperarm predicts | best trapezoid in Exudyn | of the best "
               "| of the prediction |")
-        print("|---|---:|---|---:|---:|---|---:|---:|")
+        print("|---|---:|---|---:|---:|---:|---|---:|---:|")
         for r in rows:
-            print(f"| {r['case']} | {r['tm']:g} | {'stiffened' if r['stiffened_ocp'] else 'plain'} | {r['exudyn']:.5f} | "
+            print(f"| {r['case']} | {r['tm']:g} | {'stiffened' if r['stiffened_ocp'] else 'plain'} | "
+                  f"{r['robust_amplitude']:g} | {r['exudyn']:.5f} | "
                   f"{r['taperarm_predicted']:.5f} | {r['best_trapezoid']} {r['best_trapezoid_exudyn']:.4f} | "
                   f"{100 * r['of_best']:.2f} % | {r['of_predicted']:.2f}x |")
     if a.what == "stiffened":

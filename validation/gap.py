@@ -1,7 +1,7 @@
 """What taperarm's default model still leaves out at FR, tm = 1.5 s: the difference to the nonlinear reference.
 
     PYTHONPATH=runtime:. python -m validation.gap trapezoid     # FR k = 4 with the move x 1, 1/2, 1/4, 1/8 (~15 s)
-    PYTHONPATH=runtime:. python -m validation.gap optimum       # the stiffened optimum of the move x a (~1 min)
+    PYTHONPATH=runtime:. python -m validation.gap optimum       # the nominal stiffened optimum of the move x a (~1 min)
     PYTHONPATH=runtime:. python -m validation.gap factor        # is it a stiffening-factor error? (~20 s)
     PYTHONPATH=runtime:. python -m validation.gap damping       # the objective (strain-rate) damping (~2 min)
 
@@ -68,8 +68,9 @@ def trapezoid(scales=(1.0, 0.5, 0.25, 0.125)) -> list[dict]:
 
 
 def _optimum(arm, case, move, tm=TM):
-    res = optimal.optimize_case(arm, case.start, move, tm, settings=optimal.OcpSettings(stiffening=True),
-                                baselines=False, stiffening=True)
+    # the nominal optimum (robust_amplitude = 0): the one whose gap to the reference is analysed
+    settings = optimal.OcpSettings(stiffening=True, robust_amplitude=0.0)
+    res = optimal.optimize_case(arm, case.start, move, tm, settings=settings, baselines=False, stiffening=True)
     return res.solution.motion
 
 

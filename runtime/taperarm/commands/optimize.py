@@ -13,6 +13,7 @@ The geometric stiffening of the rigid motion is on by default: in the OCP's redu
 out of both (for comparison)."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -47,6 +48,15 @@ def _control_every() -> int:
     return OcpSettings().control_every
 
 
+def result_settings(args):
+    """The OCP settings of the command's --robust and --robust-amplitude (the solver's default where not given)."""
+    # imported here: keeps casadi off the CLI start-up path
+    from taperarm.optimal.problem import OcpSettings
+
+    amp = {} if args.robust_amplitude is None else {"robust_amplitude": args.robust_amplitude}
+    return OcpSettings(robust=args.robust, **amp)
+
+
 def add_arguments(p):
     add_model_arguments(p, thesis_help="not supported: the appendix code has no optimiser; refused with an error")
     p.add_argument("--case", default=None, help=f"{CASES_TEXT} (default FF; with --from/--move the base move)")
@@ -66,6 +76,11 @@ def add_arguments(p):
     p.add_argument("--robust", type=float, default=0.0, metavar="DELTA",
                    help="relative frequency error the profile must tolerate: minimise the mean residual energy of "
                         "the model with every frequency x (1-DELTA, 1, 1+DELTA), e.g. 0.1 (default 0: nominal)")
+    p.add_argument("--robust-amplitude", type=float, default=None, metavar="DELTA",
+                   help="the mean residual energy also takes the move scaled by 1-DELTA and 1+DELTA (each divided "
+                        "by the amplitude squared): a profile whose residual is stationary in the amplitude leaves "
+                        "less of what the linear model leaves out on a real arm (default: the solver's "
+                        "OcpSettings.robust_amplitude, 0.03; 0: the nominal move alone)")
     p.add_argument("--intervals", type=int, default=None,
                    help="OCP Radau intervals (a multiple of the solver's intervals per constant-jerk control "
                         "interval, 4; default the solver's)")
@@ -162,6 +177,7 @@ def summary(args, arm, case, result, limits_source, min_time=None) -> dict:
         "system": arm.system.name, "model": arm.model, "case": case.name,
         "start_deg": list(case.start_deg), "move_deg": list(case.move_deg),
         "tm": float(result.tm), "tres": float(args.tres), "robust": float(args.robust),
+        "robust_amplitude": float(result_settings(args).robust_amplitude),
         "solve_time_s": float(result.solution.solve_time_s), "solver_status": str(result.solution.status),
         "limits": {**_limits_deg(result.limits), "units": "deg/s, deg/s^2, deg/s^3", "default": limits_source},
         "candidates": [{"name": c.name, "rms_residual": float(c.rms_residual),
@@ -259,6 +275,10 @@ def run(args) -> int:
         check_cap("INTERVALS", args.intervals, "--intervals")
     if not (math.isfinite(args.robust) and 0 <= args.robust < 0.5):
         raise TaperarmError(f"--robust must be in [0, 0.5) (a relative frequency error), got {args.robust:g}")
+    if args.robust_amplitude is not None and not (math.isfinite(args.robust_amplitude)
+                                                  and 0 <= args.robust_amplitude < 0.5):
+        raise TaperarmError(f"--robust-amplitude must be in [0, 0.5) (a relative amplitude), got "
+                            f"{args.robust_amplitude:g}")
     given = parse_limits(args.limits) if args.limits is not None else None
     plot = plot_path(args.plot, args, (".png",))
     output_path(args, args.save, "--save profile", (".csv",))
@@ -273,7 +293,7 @@ def run(args) -> int:
     limits, defaulted = _resolve_limits(given, arm, case, args.tm)
     _check_feasible(limits, case, args.tm)
     grid = {"intervals": args.intervals, "control_every": _control_every()} if args.intervals is not None else {}
-    settings = optimal.OcpSettings(robust=args.robust, stiffening=stiffening, **grid)
+    settings = dataclasses.replace(result_settings(args), stiffening=stiffening, **grid)
 
     min_time = None
     try:

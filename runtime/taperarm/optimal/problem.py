@@ -86,6 +86,12 @@ class OcpSettings:
     modes: int = 3  #: natural modes per sampled pose in the Ritz basis
     smooth_weight: float = 1e-3
     robust: float = 0.0  #: δ > 0: minimise the mean residual energy of models with all frequencies x (1-δ, 1, 1+δ)
+    #: δa > 0 (the default 0.03): the mean also takes the move scaled by 1 - δa and 1 + δa (each energy divided
+    #: by the amplitude squared) — a profile whose residual is stationary in the move's amplitude.  What the
+    #: linear model leaves out at these moves is of second order in the amplitude, and such a profile leaves
+    #: less of it on a nonlinear arm (docs/validation.md, "The optimal profiles on a nonlinear arm"); 0: the
+    #: nominal move alone
+    robust_amplitude: float = 0.03
     #: "gauss-newton" (the default) or "limited-memory" (IPOPT's L-BFGS: the benchmark's reference)
     hessian: str = "gauss-newton"
     #: IPOPT's barrier update: "adaptive" (the default: 12-20 iterations on the 16 acceptance cases) or
@@ -102,6 +108,8 @@ class OcpSettings:
                                 f"({self.control_every})")
         if not (0.0 <= self.robust < 0.5):
             raise TaperarmError(f"robust frequency error must be in [0, 0.5), got {self.robust!r}")
+        if not (0.0 <= self.robust_amplitude < 0.5):
+            raise TaperarmError(f"robust amplitude must be in [0, 0.5), got {self.robust_amplitude!r}")
         if self.mu_strategy not in ("adaptive", "monotone"):
             raise TaperarmError(f"OCP mu_strategy must be 'adaptive' or 'monotone', got {self.mu_strategy!r}")
         if self.hessian not in ("gauss-newton", "limited-memory"):
@@ -115,7 +123,7 @@ class OcpSolution:
     motion: JointMotion
     status: str
     solve_time_s: float
-    predicted_energy: float  #: E(tm) of the reduced model (J)
+    predicted_energy: float  #: E(tm) of the reduced model on the move (J; the robustness scenarios aside)
     reference_energy: float  #: E(tm) of the minimum-jerk profile (J)
     iterations: int
 
@@ -150,6 +158,19 @@ class _NumpyFunction(ca.Callback):
         return [ca.DM(np.reshape(v, shape)) for v, shape in zip(self._fn(np.asarray(arg[0]).ravel()), self._shapes)]
 
 
+def scenarios(red, grid: shooting.Grid, start_theta3: float, settings: OcpSettings) -> "_TerminalEnergy":
+    """The end-state maps whose mean terminal energy the OCP minimises: the reduced model on the move (the
+    nominal one); with ``robust`` = δ the models with every frequency x 1 ± δ beside it; with
+    ``robust_amplitude`` = δa the move scaled by 1 ± δa (:class:`shooting.JerkEndState`'s ``amplitude``)."""
+    delta, amp = settings.robust, settings.robust_amplitude
+    models = [red] if delta == 0 else [reduced.with_frequencies_scaled(red, f) for f in (1 - delta, 1.0, 1 + delta)]
+    maps = [shooting.JerkEndState(m, grid, start_theta3) for m in models]
+    nominal = len(maps) // 2
+    if amp:
+        maps += [shooting.JerkEndState(red, grid, start_theta3, amplitude=a) for a in (1 - amp, 1 + amp)]
+    return _TerminalEnergy(maps, nominal)
+
+
 @dataclass(eq=False)
 class _TerminalEnergy:
     """E(x): the reduced models' mean terminal energy ½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η (:func:`reduced.terminal_energy`)
@@ -158,10 +179,16 @@ class _TerminalEnergy:
     IPOPT asks for the gradient and the Hessian at the same point."""
 
     models: list  #: [shooting.JerkEndState]
+    nominal: int = 0  #: the index of the reduced model on the move itself
     _last: tuple = (None, None)
 
     def value(self, x) -> float:
         return float(np.mean([reduced.terminal_energy(m.red, *np.split(m(x), 2)) for m in self.models]))
+
+    def nominal_value(self, x) -> float:
+        """E(tm) of the reduced model on the move itself (without the robustness scenarios)."""
+        m = self.models[self.nominal]
+        return float(reduced.terminal_energy(m.red, *np.split(m(x), 2)))
 
     def derivatives(self, x) -> tuple[float, np.ndarray, np.ndarray]:
         x = np.asarray(x, float)
@@ -231,9 +258,7 @@ class _JerkProblem:
             rows.append(_on_joint(Kend, q))  # rest to rest: φ(tm) = move, ω(tm) = α(tm) = 0
             lo.append(np.array([move[q], 0.0, 0.0]))
             hi.append(lo[-1])
-        delta = settings.robust
-        models = [red] if delta == 0 else [reduced.with_frequencies_scaled(red, f) for f in (1 - delta, 1.0, 1 + delta)]
-        energy = _TerminalEnergy([shooting.JerkEndState(m, grid, float(start[1])) for m in models])
+        energy = scenarios(red, grid, float(start[1]), settings)
         return cls(grid, np.vstack(rows), np.concatenate(lo), np.concatenate(hi), lbx, np.abs(lbx), energy)
 
     def jerk_cost(self, xv) -> float:
@@ -315,11 +340,12 @@ def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings
     xv, st2 = prob.solve((1.0 / E_ref, settings.smooth_weight / J_ref), x_mj, settings, "min_energy")
     elapsed = time.perf_counter() - t0
     iters = sum(int(s["iter_count"]) for s in (st1, st2))
-    return OcpSolution(prob.motion(xv), st2["return_status"], elapsed, prob.energy.value(xv), E_ref, iters)
+    return OcpSolution(prob.motion(xv), st2["return_status"], elapsed, prob.energy.nominal_value(xv),
+                       prob.energy.nominal_value(x_mj), iters)
 
 
 def reduced_energy_of(red, start, move, tm, limits, settings: OcpSettings = OcpSettings()):
     """(minimum-jerk motion, E(tm) of the reduced model for it): stage 1 alone (for tests)."""
     prob = _JerkProblem.build(red, np.asarray(start, float), np.asarray(move, float), tm, limits, settings)
     x_mj, _ = prob.minimum_jerk(settings)
-    return prob.motion(x_mj), prob.energy.value(x_mj)
+    return prob.motion(x_mj), prob.energy.nominal_value(x_mj)

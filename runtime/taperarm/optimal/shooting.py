@@ -259,13 +259,17 @@ class JerkEndState:
     red: reduced.ReducedModel
     grid: Grid
     start_theta3: float
+    #: a: the end state of the move scaled by a (jerks a x, the same start), divided by a — e(a x)/a, whose
+    #: Jacobian in x is ∂e/∂x at a x (a = 1: the move itself)
+    amplitude: float = 1.0
 
     def __post_init__(self):
         self.offset, self.map = point_kinematics(self.grid, self.start_theta3)
 
     def __call__(self, x, jacobian: bool = False):
-        kin = self.offset + self.map @ np.asarray(x, float)
+        a = self.amplitude
+        kin = self.offset + self.map @ (a * np.asarray(x, float))
         if not jacobian:
-            return simulate(self.red, kin, self.grid.h, self.grid.degree)
+            return simulate(self.red, kin, self.grid.h, self.grid.degree) / a
         end, sens = simulate(self.red, kin, self.grid.h, self.grid.degree, sensitivity=True)
-        return end, np.einsum("eqp,qpx->ex", sens.kinematics, self.map)
+        return end / a, np.einsum("eqp,qpx->ex", sens.kinematics, self.map)
