@@ -7,6 +7,8 @@
   a fast but useless solve is visible.
 * ``ocp_case_monotone_s`` (not with ``--quick``): the same FR solve with IPOPT's own monotone barrier update
   (``OcpSettings(mu_strategy="monotone")``), the alternative to the default adaptive one.
+* ``ocp_case_nominal_s`` / ``ocp_case_nominal_rms`` (not with ``--quick``): the same FR solve on the move alone
+  (``OcpSettings(robust_amplitude=0)``: one reduced simulation per evaluation instead of the default's three).
 * ``ocp_cases_max_s`` / ``ocp_cases_median_s`` (not with ``--quick``): the longest and the median solve of the
   16 acceptance cases of ``tests/test_optimal_acceptance.py`` (sy1 exact and stepped, FF / FS / FR / SR,
   tm = 3 and 1.5 s, default limits), one solve each.
@@ -56,6 +58,9 @@ def optimal_benchmarks(quick: bool) -> dict:
     if quick:
         return out
     out["ocp_case_monotone_s"] = _solve_time(arm, start, move, 3.0, limits, optimal.OcpSettings(mu_strategy="monotone"))[0]
+    # the move alone (robust_amplitude = 0): one reduced simulation per evaluation instead of three
+    t, sol = _solve_time(arm, start, move, 3.0, limits, optimal.OcpSettings(robust_amplitude=0.0), repeat=3)
+    out.update(ocp_case_nominal_s=t, ocp_case_nominal_rms=simulate_motion(arm, sol.motion, start).rms_residual)
     times = []
     for model in ("exact", "stepped"):
         m = build_model("sy1", model=model)
