@@ -193,3 +193,46 @@ def free_response(basis: ModalBasis, u0: np.ndarray, v0: np.ndarray, s: np.ndarr
     """Displacement, velocity and acceleration of the DOFs ``rows`` at the times ``s`` after the state
     (u0, v0) (global axes): (len(s), len(rows)) each."""
     return free_responses(basis, [basis.modal_state(u0, v0)], s, rows)[0]
+
+
+def sampled_power(basis: ModalBasis, state: tuple[np.ndarray, np.ndarray], row: int, rate: float,
+                  count: int) -> float:
+    """Σ y(s_n)² over the samples s_n = n / ``rate``, n = 0 … ``count`` - 1, of the acceleration y of the
+    shape row ``row`` after the modal state ``state`` = (q0, q0') — the sum :func:`free_responses` would give
+    sample by sample, in closed form.
+
+    Each mode's acceleration is Re(C e^(λ s)): underdamped C = a - i b, λ = -σ + i ω_d (G, H of
+    :class:`_Regimes`); overdamped two real terms a e^(r1 s), b e^(r2 s).  With z = e^(λ/rate) the samples are
+    y_n = Re Σ_k C_k z_k^n and, as Re(u) Re(v) = (Re(u v) + Re(u v̄)) / 2,
+
+        Σ_n y_n² = ½ Re Σ_kl C_k C_l S(λ_k + λ_l) + ½ Re Σ_kl C_k C̄_l S(λ_k + λ̄_l),
+        S(μ) = Σ_n e^(μ n / rate) = expm1(count μ / rate) / expm1(μ / rate)   (count when μ = 0),
+
+    geometric series of the sampled damped exponentials: exact for the sampled sum, O(r²) work whatever
+    the window's length.  A critically damped mode (t e^(-ω t), not geometric) is summed sample by sample."""
+    r = _regimes(basis.omega, basis.zeta)
+    if np.any(r.kind == 2):
+        s = np.arange(count) / rate
+        y = free_responses(basis, [state], s, np.array([row]))[0][2][:, 0]
+        return float(y @ y)
+    q0, v0 = (np.asarray(x, float)[:, None] for x in state)
+    a, b = _initial_coefficients(r, q0, v0)
+    for _ in range(2):
+        a, b = _derivative(r, a, b)
+    w = basis.shapes[row]
+    a, b = a[:, 0] * w, b[:, 0] * w
+    under = r.kind == 0
+    over = ~under
+    C = np.concatenate([a[under] - 1j * b[under], a[over], b[over]])
+    lam = np.concatenate([-r.p[under] + 1j * r.q[under], r.p[over], r.q[over]]).astype(complex)
+    h = 1.0 / rate
+
+    def series(mu):
+        x = mu * h
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = np.expm1(count * x) / np.expm1(x)
+        return np.where(x == 0, float(count), out)
+
+    total = 0.5 * (C @ series(lam[:, None] + lam[None, :]) @ C).real \
+        + 0.5 * (C @ series(lam[:, None] + lam.conj()[None, :]) @ C.conj()).real
+    return float(total)

@@ -69,6 +69,13 @@ class JointMotion:
         _, w, a = self.sample(t)
         return np.max(np.abs(w), axis=1), np.max(np.abs(a), axis=1)
 
+    @functools.cached_property
+    def final_rotation(self) -> np.ndarray:
+        """(2,) the joint rotations at tm (the motion's ``sample`` there), computed once per motion."""
+        out = self.sample(np.array([self.tm]))[0][:, 0]
+        out.flags.writeable = False
+        return out
+
     def pieces(self) -> list[tuple[float, float, JointSampler]]:
         """[(t_start, t_end, sampler)] of the smooth pieces covering [0, tm], in order."""
         edges = [0.0, *self.breakpoints, self.tm]

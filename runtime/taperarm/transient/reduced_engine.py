@@ -55,9 +55,10 @@ from taperarm.model.arm import ArmModel
 from taperarm.model.axes import link_axes_matrix, link_axes_to_global, rotation
 from taperarm.model.link_axes import link_axes_model
 from . import residual
-from .free_vibration import ModalBasis, free_responses
+from .free_vibration import ModalBasis, free_responses, sampled_power
 from .kinematics import RigidMotion
 from .motions import JointMotion, rigid_motion_from
+from .newmark import NewmarkHistory
 
 ENGINES = ("full", "reduced")
 #: the reported reduced basis: natural modes per pose, poses from the start to the target, static responses
@@ -107,13 +108,20 @@ def radau(d: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return tau, C, D
 
 
+#: the monomials of :func:`taperarm.model.reduced.monomials` in the order ``reduced_step.c`` computes them
+MONOMIALS = ("1", "w2", "w3", "a2", "a3", "w2w2", "w3w3", "w2w3")
+
+
 @dataclass(frozen=True, eq=False)
 class _Coefficients:
     """The reduced model's Fourier coefficients stacked for batch evaluation: per group (mass, velocity,
-    position, load) the (monomial, harmonic) features with a nonzero component and their coefficient rows."""
+    position, load) the (monomial, harmonic) features with a nonzero component and their coefficient rows;
+    ``tables`` the same as the compiled loop reads them (per group: (features, 2) int32 of (monomial index in
+    :data:`MONOMIALS`, trig index), coefficients)."""
 
     red: reduced.ReducedModel
     groups: tuple  #: per group: (features [(monomial, harmonic index)], coefficients (F, r*r or r))
+    tables: tuple  #: per group: (int32 (F, 2), float64 (F, r*r or r)); and the feature counts (int32 (4,))
 
     def evaluate(self, phi, w2, a2, w3, a3) -> list[np.ndarray]:
         """[Mr (N, r, r), D, S, F (N, r)] at N points."""
@@ -131,7 +139,7 @@ class _Coefficients:
 
 
 def _coefficients(red: reduced.ReducedModel) -> _Coefficients:
-    groups = []
+    groups, tables = [], []
     for terms in ({"1": red.mass}, red.velocity, red.position, red.load):
         scale = max(np.abs(A).max() for A in terms.values())
         features, rows = [], []
@@ -140,8 +148,11 @@ def _coefficients(red: reduced.ReducedModel) -> _Coefficients:
                 if np.abs(Ab).max() > 1e-13 * scale:  # the round-off components, as reduced.combine
                     features.append((m, b))
                     rows.append(Ab.ravel())
-        groups.append((tuple(features), np.ascontiguousarray(np.array(rows))))
-    return _Coefficients(red, tuple(groups))
+        coef = np.ascontiguousarray(np.array(rows))
+        groups.append((tuple(features), coef))
+        tables.append((np.array([(MONOMIALS.index(m), b) for m, b in features], np.int32).reshape(-1, 2), coef))
+    counts = np.array([len(f) for f, _ in groups], np.int32)
+    return _Coefficients(red, tuple(groups), (*tables, counts))
 
 
 @dataclass(frozen=True, eq=False)
@@ -206,7 +217,7 @@ def _kinematics(motion: JointMotion, start, t: np.ndarray, piece: np.ndarray) ->
 
 @functools.lru_cache(maxsize=1)
 def _library():
-    """ctypes handle of the compiled step loop, or None (no compiler / TAPERARM_NO_COMPILE=1)."""
+    """ctypes handle of the compiled motion-phase loop, or None (no compiler / TAPERARM_NO_COMPILE=1)."""
     cc = compiler()
     if cc is None:
         return None
@@ -217,21 +228,26 @@ def _library():
         print(f"taperarm: compiling {C_SOURCE} failed ({type(exc).__name__}); using the numpy step loop",
               file=sys.stderr)
         return None
-    fn = handle.reduced_radau
+    fn = handle.reduced_run
     fn.restype = ctypes.c_int
-    fn.argtypes = [ctypes.c_int] * 3 + [ctypes.c_void_p] * 11
+    fn.argtypes = [ctypes.c_int] * 3 + [ctypes.c_void_p] * 17
     return fn
 
 
+@functools.lru_cache(maxsize=8)
 def _collocation_constants(d: int) -> tuple[np.ndarray, ...]:
     _, C, _ = radau(d)
     A1 = np.ascontiguousarray(C[1:, 1:].T)  # A1[j, i]: weight of η_i in η̇_j (times h)
     c0 = np.ascontiguousarray(C[0, 1:])
-    return A1, A1 @ A1, c0, A1 @ c0
+    out = (A1, A1 @ A1, c0, A1 @ c0)
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 def _run_numpy(r, d, h, M, D, S, F, A1, A2, c0, Ac0, x) -> int:
-    """The step loop of ``reduced_step.c`` in numpy (the same algebra)."""
+    """The step loop of ``reduced_step.c`` in numpy (the same algebra), the matrices at the collocation points
+    given."""
     n = d * r
     for s in range(h.size):
         h1 = 1.0 / h[s]
@@ -266,28 +282,38 @@ class MotionRun:
 
 def integrate(rarm: ReducedArm, motion: JointMotion, start, rate: float, d: int = DEGREE) -> MotionRun:
     """The motion phase from rest at ``start`` = (θ2, θ3 relative; rad) with ``ceil(T rate)`` Radau steps per
-    smooth piece (module docstring)."""
+    smooth piece (module docstring): the kinematics of every collocation point from the pieces' formulas in
+    one call, then the matrices, the steps and the state at the step ends in one compiled call (or the same
+    algorithm in numpy).  The start is at rest with the consistent acceleration η̈(0) = Mr⁻¹ F of the first
+    piece's formulas at t = 0."""
     red = rarm.red
     r = red.size
     grid = _steps(motion, rate, d)
     N = grid.h.size
-    pts = grid.points.ravel()
-    M, D, S, F = rarm.coefficients.evaluate(*_kinematics(motion, start, pts, np.repeat(grid.piece, d)))
+    times = np.concatenate([[0.0], grid.points.ravel()])
+    pieces = np.concatenate([[0], np.repeat(grid.piece, d)])
+    kin = np.array(_kinematics(motion, start, times, pieces))  # (5, 1 + N d): t = 0, then the points
     A1, A2, c0, Ac0 = _collocation_constants(d)
     x = np.zeros((N + 1, 3 * r))
-    # η̈ at t = 0 from rest: Mr⁻¹ F of the first piece's formulas
-    M0, _, _, F0 = rarm.coefficients.evaluate(*_kinematics(motion, start, np.zeros(1), np.zeros(1, int)))
-    x[0, 2 * r:] = np.linalg.solve(M0[0], F0[0])
     fn = _library()
-    h = np.ascontiguousarray(grid.h)
+    h = grid.h
     if fn is None:
-        status = _run_numpy(r, d, h, M, D, S, F, A1, A2, c0, Ac0, x)
+        M, D, S, F = rarm.coefficients.evaluate(*kin)
+        try:
+            x[0, 2 * r:] = np.linalg.solve(M[0], F[0])
+        except np.linalg.LinAlgError:
+            status = -1
+        else:
+            status = _run_numpy(r, d, h, M[1:], D[1:], S[1:], F[1:], A1, A2, c0, Ac0, x)
     else:
-        arrays = [np.ascontiguousarray(a) for a in (M, D, S, F)]
-        work = np.empty((d * r) ** 2 + 2 * d * r)
-        status = fn(r, d, N, *(a.ctypes.data for a in (h, *arrays, A1, A2, c0, Ac0, x, work)))
+        tables = rarm.coefficients.tables
+        work = np.empty((d * r) ** 2 + 2 * d * r + d * (3 * r * r + r))
+        status = fn(r, d, N, h.ctypes.data, kin.ctypes.data, tables[4].ctypes.data,
+                    *(a.ctypes.data for table in tables[:4] for a in table),
+                    *(a.ctypes.data for a in (A1, A2, c0, Ac0, x, work)))
     if status:
-        raise TaperarmError(f"the reduced step matrix is singular at t = {grid.t[status - 1]:.6g} s")
+        where = "the start (t = 0)" if status < 0 else f"t = {grid.t[status - 1]:.6g} s"
+        raise TaperarmError(f"the reduced {'mass' if status < 0 else 'step'} matrix is singular at {where}")
     return MotionRun(grid.t, np.concatenate([[0], grid.piece]), x[:, :r], x[:, r:2 * r], x[:, 2 * r:])
 
 
@@ -353,61 +379,109 @@ def _global_motion(arm: ArmModel, red: reduced.ReducedModel, rigid: RigidMotion,
     return tuple(link_axes_to_global(arm.layout, x, th2, l2)[:, dofs] for x in (q, ud, udd))
 
 
-@dataclass(frozen=True, eq=False)
-class ReducedResult:
-    """What the reduced engine returns to :func:`taperarm.transient.simulation.simulate_motion`."""
+class ReducedRun:
+    """The move ``motion`` from ``start`` on the reduced arm (module docstring), what
+    :func:`taperarm.transient.simulation.simulate_motion` reports: the :data:`BASIS` model at the steps
+    1/(2 rate), its residual RMS over the ``count`` samples at ``sample_rate`` from tm on in closed form
+    (:func:`taperarm.transient.free_vibration.sampled_power`: the same sampled RMS, no samples) — computed at
+    once; the error estimate (two more runs) and the samples (sample times, sensor signal, the recorded
+    ``dofs`` as the full engine's, the rigid motion) on first access, each once."""
 
-    t: np.ndarray
-    signal: np.ndarray
-    window: tuple[int, int]
-    u: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
-    rigid: RigidMotion
-    rms: float
-    time_error_estimate: float
-    reduction_error_estimate: float
-    basis_size: int
-    step: float
+    def __init__(self, arm: ArmModel, motion: JointMotion, start, tres: float, dofs: np.ndarray,
+                 final_link2_angle: float, sample_rate: float, stiffening: bool = True, rate: float = RATE):
+        self._arm, self._motion, self._start, self._dofs = arm, motion, start, dofs
+        self._final, self._stiffening, self._rate = final_link2_angle, stiffening, rate
+        end = motion.final_rotation
+        self._theta2, self._phi_target = start[0] + end[0], start[1] + end[1]
+        self.sample_rate = sample_rate
+        self.count = int(np.floor(tres * sample_rate + 1e-9)) + 1  #: residual samples, tm included
+        self.rarm = reduced_arm(arm, start[1], self._phi_target, BASIS, stiffening)
+        self.fine = integrate(self.rarm, motion, start, 2 * rate)
+        self.rms = self._rms(self.rarm, self.fine)
+        last = self.fine.t.size - 1
+        self.window = (last, last + self.count - 1)
+        self.step = float(self.fine.t[1] - self.fine.t[0])
+        self.basis_size = self.rarm.red.size
+
+    def _records(self, rarm: ReducedArm) -> ModalBasis:
+        th2, phi = self._theta2, self._phi_target
+        return _target_records(self._arm, rarm, self._dofs, th2, th2 + phi, self._final)
+
+    def _rms(self, rarm: ReducedArm, run: MotionRun) -> float:
+        power = sampled_power(self._records(rarm), (run.eta[-1], run.etad[-1]), self._dofs.size, self.sample_rate,
+                              self.count)
+        return float(np.sqrt(power / self.count))
+
+    @functools.cached_property
+    def _errors(self) -> tuple[float, float]:
+        """(|RMS - RMS at the steps 1/rate|, |RMS - RMS of the CHECK_BASIS model at 1/rate|)."""
+        coarse = integrate(self.rarm, self._motion, self._start, self._rate)
+        check = reduced_arm(self._arm, self._start[1], self._phi_target, CHECK_BASIS, self._stiffening)
+        return (abs(self.rms - self._rms(self.rarm, coarse)),
+                abs(self.rms - self._rms(check, integrate(check, self._motion, self._start, self._rate))))
+
+    @property
+    def time_error_estimate(self) -> float:
+        """Step halving (m/s²): the time part of :attr:`reduction_error_estimate`."""
+        return self._errors[0]
+
+    @property
+    def reduction_error_estimate(self) -> float:
+        """Step halving plus the basis part (m/s²; module docstring)."""
+        return self._errors[0] + self._errors[1]
+
+    @functools.cached_property
+    def _offsets(self) -> np.ndarray:
+        return np.arange(self.count) / self.sample_rate
+
+    @functools.cached_property
+    def t(self) -> np.ndarray:
+        """The sample times: the motion phase's step ends before tm, then tm + n / sample_rate."""
+        last = self.window[0]
+        return np.concatenate([self.fine.t[:last], self._motion.tm + self._offsets])
+
+    @functools.cached_property
+    def _samples(self) -> tuple:
+        """(signal, u, v, a, rigid motion) at :attr:`t`: the motion phase mapped from the reduced state, the
+        residual phase in closed form."""
+        arm, motion, start, dofs, run = self._arm, self._motion, self._start, self._dofs, self.fine
+        s = self._offsets
+        U, V, A = free_responses(self._records(self.rarm), [(run.eta[-1], run.etad[-1])], s,
+                                 np.arange(dofs.size + 1))[0]
+        last = self.window[0]
+        rigid_moving = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, run.piece[:last]), start,
+                                         run.t[:last])
+        um, vm, am = _global_motion(arm, self.rarm.red, rigid_moving, _head(run, last), dofs)
+        sysm = arm.system
+        point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.link2.length)
+        cols = np.searchsorted(dofs, point.dofs)
+        sig_moving = residual.point_signal(point, am[:, cols], rigid_moving.link2_angle, self._final)
+        th2 = float(self._theta2)
+        rigid = RigidMotion.concatenate([rigid_moving, RigidMotion.at_rest(motion.tm + s, th2,
+                                                                           th2 + float(self._phi_target))])
+        return (np.concatenate([sig_moving, A[:, -1]]), np.concatenate([um, U[:, :-1]]),
+                np.concatenate([vm, V[:, :-1]]), np.concatenate([am, A[:, :-1]]), rigid)
+
+    @property
+    def signal(self) -> np.ndarray:
+        """The sensor signal at :attr:`t` (m/s²)."""
+        return self._samples[0]
+
+    @functools.cached_property
+    def history(self) -> NewmarkHistory:
+        """(u, u̇, ü) of the recorded DOFs at :attr:`t` (global axes)."""
+        return NewmarkHistory(self._dofs, *self._samples[1:4])
+
+    @property
+    def rigid(self) -> RigidMotion:
+        return self._samples[4]
 
 
 def run_reduced(arm: ArmModel, motion: JointMotion, start, tres: float, dofs: np.ndarray,
                 final_link2_angle: float, sample_rate: float, stiffening: bool = True,
-                rate: float = RATE) -> ReducedResult:
-    """The move ``motion`` from ``start`` on the reduced arm (module docstring): the :data:`BASIS` model at the
-    steps 1/(2 rate) (reported) and 1/rate, the :data:`CHECK_BASIS` model at 1/rate; the residual phase in
-    closed form sampled at ``sample_rate`` from tm on; the recorded ``dofs`` as the full engine's."""
-    tm = motion.tm
-    end = motion.sample(np.array([tm]))[0][:, 0]
-    theta2, phi_target = start[0] + end[0], start[1] + end[1]
-    link2_angle = theta2 + phi_target
-    s = np.arange(int(np.floor(tres * sample_rate + 1e-9)) + 1) / sample_rate
-    runs = {}
-    for key, basis, steps in (("fine", BASIS, 2 * rate), ("coarse", BASIS, rate), ("check", CHECK_BASIS, rate)):
-        rarm = reduced_arm(arm, start[1], phi_target, basis, stiffening)
-        run = integrate(rarm, motion, start, steps, DEGREE)
-        modes = _target_records(arm, rarm, dofs, theta2, link2_angle, final_link2_angle)
-        rows = np.arange(dofs.size + 1) if key == "fine" else np.array([dofs.size])
-        U, V, A = free_responses(modes, [(run.eta[-1], run.etad[-1])], s, rows)[0]
-        runs[key] = (rarm, run, (U, V, A), float(np.sqrt(np.mean(A[:, -1] ** 2))))
-    rarm, run, (U, V, A), rms = runs["fine"]
-    sig_rest = A[:, -1]
-    time_error = abs(rms - runs["coarse"][3])
-    basis_error = abs(rms - runs["check"][3])
-    # the recorded DOFs: the motion phase mapped from the reduced state, the residual phase in closed form
-    last = run.t.size - 1
-    rigid_moving = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, run.piece[:last]), start, run.t[:last])
-    um, vm, am = _global_motion(arm, rarm.red, rigid_moving, _head(run, last), dofs)
-    sysm = arm.system
-    point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.link2.length)
-    cols = np.searchsorted(dofs, point.dofs)
-    sig_moving = residual.point_signal(point, am[:, cols], rigid_moving.link2_angle, final_link2_angle)
-    t = np.concatenate([run.t[:last], tm + s])
-    rigid = RigidMotion.concatenate([rigid_moving, RigidMotion.at_rest(tm + s, float(theta2), float(link2_angle))])
-    return ReducedResult(t, np.concatenate([sig_moving, sig_rest]), (last, t.size - 1),
-                         np.concatenate([um, U[:, :-1]]), np.concatenate([vm, V[:, :-1]]),
-                         np.concatenate([am, A[:, :-1]]), rigid, rms, time_error, time_error + basis_error,
-                         rarm.red.size, float(run.t[1] - run.t[0]))
+                rate: float = RATE) -> ReducedRun:
+    """The :class:`ReducedRun` of ``motion`` from ``start``."""
+    return ReducedRun(arm, motion, start, tres, dofs, final_link2_angle, sample_rate, stiffening, rate)
 
 
 def _head(run: MotionRun, n: int) -> MotionRun:

@@ -84,10 +84,10 @@ def target_f1(arm: ArmModel, case: MotionCase, thesis: bool = False) -> float:
 class TransientResult:
     """One simulated move.  ``profile`` is the trapezoid when the move is one (else None); ``peak_speeds``
     are signed (the direction of the move: the trapezoid's w0 of Eqs. 2.18-2.19, else the sampled speed of
-    largest magnitude), ``peak_accels`` magnitudes; joint 3 is the elbow motor (relative rotation)."""
+    largest magnitude), ``peak_accels`` magnitudes; joint 3 is the elbow motor (relative rotation).  The
+    samples, the signal, the history and the error estimates are the time scheme's ``run``'s (the reduced
+    engine computes them on first access: :class:`taperarm.transient.reduced_engine.ReducedRun`)."""
 
-    t: np.ndarray  #: sample times (s)
-    signal: np.ndarray  #: sensor acceleration normal to link 2's final direction (m/s^2)
     rms_residual: float  #: RMS of ``signal`` over ``window`` (m/s^2)
     window: tuple[int, int]  #: first and last sample index of the residual window
     f1_target_hz: float
@@ -97,19 +97,58 @@ class TransientResult:
     peak_accels: tuple[float, float]  #: (motor 2, motor 3) peak |acceleration| (rad/s^2)
     case: MotionCase
     thesis: bool
-    history: NewmarkHistory = field(repr=False)
-    motion: RigidMotion = field(repr=False)  #: the sampled rigid motion (absolute link angles)
+    run: object = field(repr=False)  #: the time scheme's outputs (:class:`_Run` or the reduced engine's run)
     model: object = field(repr=False)
     joint_motion: JointMotion = field(repr=False, default=None)  #: the motor command that was simulated
     scheme: str = "converged"  #: the time scheme: "converged" (default) or "newmark" (the thesis scheme)
-    time_error_estimate: float | None = None  #: converged scheme: estimated |error| of rms_residual (m/s^2)
-    step: float | None = None  #: the time step of the reported motion-phase samples (s)
-    sample_rate: float | None = None  #: converged scheme: the residual window's sampling rate (Hz)
     stiffening: bool = False  #: with the geometric stiffening of the rigid motion's axial forces
     engine: str = "full"  #: "full" (the finite-element model) or "reduced" (:mod:`taperarm.transient.reduced_engine`)
-    reduction_error_estimate: float | None = None  #: reduced engine: estimated |error| of rms_residual against
-    #: the full model (m/s^2; basis and step halving)
-    basis_size: int | None = None  #: reduced engine: the number of Ritz vectors
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times (s)."""
+        return self.run.t
+
+    @property
+    def signal(self) -> np.ndarray:
+        """Sensor acceleration normal to link 2's final direction (m/s^2)."""
+        return self.run.signal
+
+    @property
+    def history(self) -> NewmarkHistory:
+        """The recorded DOFs' (u, u', u'') at ``t``, global axes."""
+        return self.run.history
+
+    @property
+    def motion(self) -> RigidMotion:
+        """The sampled rigid motion (absolute link angles) at ``t``."""
+        return self.run.rigid
+
+    @property
+    def time_error_estimate(self) -> float | None:
+        """Converged scheme and reduced engine: estimated |error| of rms_residual from the time step (m/s^2)."""
+        return self.run.time_error_estimate
+
+    @property
+    def step(self) -> float | None:
+        """The time step of the reported motion-phase samples (s)."""
+        return self.run.step
+
+    @property
+    def sample_rate(self) -> float | None:
+        """Converged scheme and reduced engine: the residual window's sampling rate (Hz)."""
+        return self.run.sample_rate
+
+    @property
+    def reduction_error_estimate(self) -> float | None:
+        """Reduced engine: estimated |error| of rms_residual against the full model (m/s^2; basis and step
+        halving)."""
+        return getattr(self.run, "reduction_error_estimate", None)
+
+    @property
+    def basis_size(self) -> int | None:
+        """Reduced engine: the number of Ritz vectors."""
+        return getattr(self.run, "basis_size", None)
 
     @property
     def tm(self) -> float:
@@ -353,7 +392,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     if len(start) != 2 or not all(np.isfinite(start)):
         raise TaperarmError(f"start pose must be two finite angles (theta2, theta3) in rad, got {start!r}")
     if case is None:
-        move = motion.sample(np.array([tm]))[0][:, 0]
+        move = motion.final_rotation
         case = MotionCase(motion.name, tuple(float(x) for x in np.rad2deg(start)),
                           tuple(float(x) for x in np.rad2deg(move)))
     if f1 is None:
@@ -363,30 +402,27 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     if thesis:  # the listings project on the final direction of the case's typed angles
         final_link2_angle = case.target[0] + case.target[1]
     else:  # the direction the motion really ends in (a sampled profile's integral, not its pose column)
-        end = motion.sample(np.array([tm]))[0][:, 0]
+        end = motion.final_rotation
         final_link2_angle = start[0] + start[1] + end[0] + end[1]
     if engine == "reduced":
         rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
-        red = run_reduced(arm, motion, start, tres, dofs, final_link2_angle, rate, stiffening)
-        hist = NewmarkHistory(dofs, red.u, red.v, red.a)
-        run = _Run(red.t, red.signal, red.window, hist, red.rigid, red.time_error_estimate, red.step, rate)
-    elif scheme == "converged":
-        if gamma is not None:
-            raise TaperarmError("gamma (numerical damping) belongs to the newmark scheme; the converged scheme has none")
-        rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
-        run = _run_converged(arm, motion, start, tres, backend, dofs, final_link2_angle, dt, rate, progress,
-                             stiffening)
+        run = run_reduced(arm, motion, start, tres, dofs, final_link2_angle, rate, stiffening)
+        rms = run.rms
     else:
-        run = _run_newmark(arm, motion, start, tres, thesis, backend, dofs, final_link2_angle, dt,
-                           sysm.newmark_gamma if gamma is None else float(gamma), stiffening)
-    rms = residual.residual_rms(run.signal, run.window)
+        if scheme == "converged":
+            if gamma is not None:
+                raise TaperarmError("gamma (numerical damping) belongs to the newmark scheme; the converged scheme "
+                                    "has none")
+            rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
+            run = _run_converged(arm, motion, start, tres, backend, dofs, final_link2_angle, dt, rate, progress,
+                                 stiffening)
+        else:
+            run = _run_newmark(arm, motion, start, tres, thesis, backend, dofs, final_link2_angle, dt,
+                               sysm.newmark_gamma if gamma is None else float(gamma), stiffening)
+        rms = residual.residual_rms(run.signal, run.window)
     speeds, accels = _trapezoid_peaks(profile, case.move) if profile is not None else _sampled_peaks(motion, run.t)
-    return TransientResult(run.t, run.signal, rms, run.window, float(f1), 0.5 / float(f1), profile, speeds, accels,
-                           case, bool(thesis), run.history, run.rigid, arm, motion, scheme=scheme,
-                           time_error_estimate=run.time_error_estimate, step=run.step, sample_rate=run.sample_rate,
-                           stiffening=stiffening, engine=engine,
-                           reduction_error_estimate=red.reduction_error_estimate if engine == "reduced" else None,
-                           basis_size=red.basis_size if engine == "reduced" else None)
+    return TransientResult(rms, run.window, float(f1), 0.5 / float(f1), profile, speeds, accels, case, bool(thesis),
+                           run, arm, motion, scheme=scheme, stiffening=stiffening, engine=engine)
 
 
 def simulate(system, model: str = "stepped", case: str | None = "FF", k: float = 1.0, thesis: bool = False,
