@@ -70,7 +70,7 @@ RATE = 20.0
 DEGREE = 5
 
 C_SOURCE = "reduced_step.c"
-CFLAGS = ["-O3", "-fPIC", "-shared", "-fno-fast-math"]
+CFLAGS = ["-O3", "-fPIC", "-shared", "-fno-fast-math", "-ffp-contract=off"]
 
 
 def check_engine(engine: str, thesis: bool = False) -> str:

@@ -14,11 +14,19 @@
 #include <math.h>
 #include <string.h>
 
+/* x86-64 with GCC: an AVX2 and a baseline copy of the loops, chosen at load time by the CPU (the same
+ * arithmetic in both: no FMA contraction, -ffp-contract=off, and no reordered sums) */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define CLONES
+#endif
+
 #define HARMONICS 4
 #define NTRIG (2 * HARMONICS + 1)
 #define NMONO 8
 
-static int solve(int n, double *A, double *b)
+static inline int solve(int n, double *A, double *b)
 {
     for (int k = 0; k < n; k++) {
         int p = k;
@@ -51,7 +59,7 @@ static int solve(int n, double *A, double *b)
 }
 
 /* out (size) = sum over the group's features f of mono[m_f] * trig[b_f] * coef_f */
-static void combine(int count, const int *feature, const double *coef, int size, const double *mono,
+static inline void combine(int count, const int *feature, const double *coef, int size, const double *mono,
                     const double *trig, double *out)
 {
     memset(out, 0, (size_t)size * sizeof(double));
@@ -63,7 +71,7 @@ static void combine(int count, const int *feature, const double *coef, int size,
 }
 
 /* the matrices and the load at kinematics column p of kin (5, npts) */
-static void assemble(size_t p, size_t npts, const double *kin, int r, const int *count, const int *fm,
+static inline void assemble(size_t p, size_t npts, const double *kin, int r, const int *count, const int *fm,
                      const double *cm, const int *fd, const double *cd, const int *fs, const double *cs,
                      const int *ff, const double *cf, double *M, double *D, double *S, double *F)
 {
@@ -89,7 +97,7 @@ static void assemble(size_t p, size_t npts, const double *kin, int r, const int 
  * A2 = A1 A1, c0 (d), Ac0 = A1 c0; x (nsteps+1, 3r): eta, etad, etadd at the step ends, row 0 holds the
  * initial (eta, etad) on entry; work: (d r)^2 + 2 d r + d (3 r^2 + r) doubles.  Returns 0, -1 when Mr is
  * singular at the start, or 1 + the step whose system is singular. */
-int reduced_run(int r, int d, int nsteps, const double *h, const double *kin, const int *count,
+CLONES int reduced_run(int r, int d, int nsteps, const double *h, const double *kin, const int *count,
                 const int *fm, const double *cm, const int *fd, const double *cd, const int *fs,
                 const double *cs, const int *ff, const double *cf, const double *A1, const double *A2,
                 const double *c0, const double *Ac0, double *x, double *work)
