@@ -198,32 +198,43 @@ def free_response(basis: ModalBasis, u0: np.ndarray, v0: np.ndarray, s: np.ndarr
 def sampled_power(basis: ModalBasis, state: tuple[np.ndarray, np.ndarray], row: int, rate: float,
                   count: int) -> float:
     """Σ y(s_n)² over the samples s_n = n / ``rate``, n = 0 … ``count`` - 1, of the acceleration y of the
-    shape row ``row`` after the modal state ``state`` = (q0, q0') — the sum :func:`free_responses` would give
-    sample by sample, in closed form.
+    shape row ``row`` after the modal state ``state`` = (q0, q0'): the sum :func:`free_responses` would give
+    sample by sample, as the quadratic form xᵀ Q x of x = (q0, q0') with Q = :func:`sampled_power_matrix`."""
+    x = np.concatenate([np.asarray(state[0], float), np.asarray(state[1], float)])
+    return float(x @ sampled_power_matrix(basis, row, rate, count) @ x)
 
-    Each mode's acceleration is Re(C e^(λ s)): underdamped C = a - i b, λ = -σ + i ω_d (G, H of
-    :class:`_Regimes`); overdamped two real terms a e^(r1 s), b e^(r2 s).  With z = e^(λ/rate) the samples are
-    y_n = Re Σ_k C_k z_k^n and, as Re(u) Re(v) = (Re(u v) + Re(u v̄)) / 2,
+
+def sampled_power_matrix(basis: ModalBasis, row: int, rate: float, count: int) -> np.ndarray:
+    """Q (2m, 2m), symmetric: Σ_n y(s_n)² = xᵀ Q x for the modal state x = (q0, q0') (:func:`sampled_power`),
+    in closed form — it depends on the modes, the row and the sampling only, so a caller keeps it per pose.
+
+    Each mode's acceleration is Re(C e^(λ s)), C linear in the mode's (q0, q0'): underdamped C = a - i b,
+    λ = -σ + i ω_d (a, b of G, H in :class:`_Regimes`); overdamped two real terms a e^(r1 s), b e^(r2 s).
+    With z = e^(λ / rate) the samples are y_n = Re Σ_k C_k z_k^n and, as Re(u) Re(v) = (Re(u v) + Re(u v̄)) / 2,
 
         Σ_n y_n² = ½ Re Σ_kl C_k C_l S(λ_k + λ_l) + ½ Re Σ_kl C_k C̄_l S(λ_k + λ̄_l),
         S(μ) = Σ_n e^(μ n / rate) = expm1(count μ / rate) / expm1(μ / rate)   (count when μ = 0),
 
-    geometric series of the sampled damped exponentials: exact for the sampled sum, O(r²) work whatever
-    the window's length.  A critically damped mode (t e^(-ω t), not geometric) is summed sample by sample."""
+    the geometric series of the sampled damped exponentials: exact for the sampled sum, O(m²) work whatever
+    the window's length.  With a critically damped mode (t e^(-ω t), not geometric) Q is summed sample by
+    sample."""
     r = _regimes(basis.omega, basis.zeta)
+    m = basis.omega.size
+    unit = np.eye(2 * m)
     if np.any(r.kind == 2):
-        s = np.arange(count) / rate
-        y = free_responses(basis, [state], s, np.array([row]))[0][2][:, 0]
-        return float(y @ y)
-    q0, v0 = (np.asarray(x, float)[:, None] for x in state)
-    a, b = _initial_coefficients(r, q0, v0)
+        Y = np.zeros((count, 2 * m))
+        for j in range(2 * m):
+            Y[:, j] = free_responses(basis, [(unit[:m, j], unit[m:, j])], np.arange(count) / rate,
+                                     np.array([row]))[0][2][:, 0]
+        return Y.T @ Y
+    a, b = _initial_coefficients(r, unit[:m], unit[m:])  # (m, 2m): the coefficients per unit state
     for _ in range(2):
         a, b = _derivative(r, a, b)
-    w = basis.shapes[row]
-    a, b = a[:, 0] * w, b[:, 0] * w
+    w = basis.shapes[row][:, None]
+    a, b = a * w, b * w
     under = r.kind == 0
     over = ~under
-    C = np.concatenate([a[under] - 1j * b[under], a[over], b[over]])
+    W = np.concatenate([a[under] - 1j * b[under], a[over], b[over]])  # C = W x
     lam = np.concatenate([-r.p[under] + 1j * r.q[under], r.p[over], r.q[over]]).astype(complex)
     h = 1.0 / rate
 
@@ -233,6 +244,8 @@ def sampled_power(basis: ModalBasis, state: tuple[np.ndarray, np.ndarray], row: 
             out = np.expm1(count * x) / np.expm1(x)
         return np.where(x == 0, float(count), out)
 
-    total = 0.5 * (C @ series(lam[:, None] + lam[None, :]) @ C).real \
-        + 0.5 * (C @ series(lam[:, None] + lam.conj()[None, :]) @ C.conj()).real
-    return float(total)
+    Q = 0.5 * (W.T @ series(lam[:, None] + lam[None, :]) @ W).real \
+        + 0.5 * (W.T @ series(lam[:, None] + lam.conj()[None, :]) @ W.conj()).real
+    Q = 0.5 * (Q + Q.T)
+    Q.flags.writeable = False
+    return Q

@@ -55,7 +55,7 @@ from taperarm.model.arm import ArmModel
 from taperarm.model.axes import link_axes_matrix, link_axes_to_global, rotation
 from taperarm.model.link_axes import link_axes_model
 from . import residual
-from .free_vibration import ModalBasis, free_responses, sampled_power
+from .free_vibration import ModalBasis, free_responses, sampled_power_matrix
 from .kinematics import RigidMotion
 from .motions import JointMotion, rigid_motion_from
 from .newmark import NewmarkHistory
@@ -408,9 +408,14 @@ class ReducedRun:
         return _target_records(self._arm, rarm, self._dofs, th2, th2 + phi, self._final)
 
     def _rms(self, rarm: ReducedArm, run: MotionRun) -> float:
-        power = sampled_power(self._records(rarm), (run.eta[-1], run.etad[-1]), self._dofs.size, self.sample_rate,
-                              self.count)
-        return float(np.sqrt(power / self.count))
+        """The residual RMS of the run's state at tm: xᵀ Q x of the closed form, Q kept per model, move, pose
+        and sampling."""
+        th2, phi = float(self._theta2), float(self._phi_target)
+        key = ("reduced_power", id(rarm), self._dofs.size, th2, phi, float(self._final), self.sample_rate, self.count)
+        Q = self._arm.derived(key, lambda: sampled_power_matrix(self._records(rarm), self._dofs.size,
+                                                                self.sample_rate, self.count))
+        x = np.concatenate([run.eta[-1], run.etad[-1]])
+        return float(np.sqrt((x @ Q @ x) / self.count))
 
     @functools.cached_property
     def _errors(self) -> tuple[float, float]:
