@@ -135,3 +135,38 @@ def test_refusals(sy1, fails, tmp_path):
     fails(["sweep", str(grid), "--out", str(tmp_path / "o.csv")], "engine", "thesis")
     grid.write_text('engine = "quick"\n[axes]\ncase = ["FF"]\n')
     fails(["sweep", str(grid), "--out", str(tmp_path / "o.csv")], "'quick'")
+
+
+def test_closed_form_power_is_the_sampled_sum(sy1):
+    """free_vibration.sampled_power: the sum of the squared samples in closed form (geometric series of the
+    sampled damped exponentials) equals the sum over free_responses' samples — the reduced modes of FR hold
+    underdamped and overdamped ones (zeta up to 1.9); a critically damped mode takes the sampled path."""
+    from taperarm.transient.free_vibration import ModalBasis, sampled_power
+
+    c = load_case("FR")
+    rarm = engine.reduced_arm(sy1, c.start[1], c.target[1])
+    modes = engine._target_records(sy1, rarm, np.arange(3), c.target[0], sum(c.target), sum(c.target))
+    assert (modes.zeta > 1).any() and (modes.zeta < 1).any()
+    rng = np.random.default_rng(2)
+    state = tuple(rng.normal(size=(2, rarm.red.size)))
+    for rate, count in ((400.0, 1601), (1000.0, 37), (50.0, 1)):
+        y = free_responses(modes, [state], np.arange(count) / rate, np.array([3]))[0][2][:, 0]
+        assert sampled_power(modes, state, 3, rate, count) == pytest.approx(y @ y, rel=1e-13)
+    critical = ModalBasis(np.array([10.0, 30.0]), np.array([1.0, 0.05]), np.array([[1.0, 0.5]]), np.eye(2))
+    y = free_responses(critical, [(np.ones(2), -np.ones(2))], np.arange(200) / 100.0, np.array([0]))[0][2][:, 0]
+    assert sampled_power(critical, (np.ones(2), -np.ones(2)), 0, 100.0, 200) == pytest.approx(y @ y, rel=1e-13)
+
+
+def test_samples_and_estimate_are_computed_on_first_access(sy1):
+    """A reduced run computes its RMS at once and its samples and error estimate only when read (each once);
+    what it then reports is what an eager run gives: summary() carries the estimate."""
+    r = simulate("sy1", arm=sy1, case="FS", k=2, engine="reduced")
+    run = r.run
+    assert "_errors" not in run.__dict__ and "_samples" not in run.__dict__
+    summary = r.summary()
+    assert "_errors" in run.__dict__ and summary["reduction_error_estimate"] == r.reduction_error_estimate > 0
+    assert summary["time_error_estimate"] == r.time_error_estimate <= r.reduction_error_estimate
+    assert "_samples" not in run.__dict__
+    first, last = r.window
+    assert r.signal.size == r.t.size == last + 1 and "_samples" in run.__dict__
+    assert r.rms_residual == pytest.approx(np.sqrt(np.mean(r.signal[first:] ** 2)), rel=1e-14)

@@ -17,12 +17,16 @@
 * ``transient_case_ref_ms``: the dense reference (rebuild and dense solve at every step) timed per step on a
   short run and scaled to the converged run's steps: the same accuracy; ``transient_speedup`` is the ratio.
 * ``transient_reduced_us``: the same case (``CASE``) with ``engine="reduced"``
-  (:mod:`taperarm.transient.reduced_engine`: three Radau runs — the reported basis at two steps and the check
-  basis — the residual in closed form, the recorded DOFs; reduced models cached after the warm-up call);
-  ``reduced_speedup`` is ``transient_case_ms`` over it (same run); ``transient_reduced_error`` its
-  ``reduction_error_estimate`` (m/s^2) and ``transient_reduced_deviation`` its |RMS - full RMS| (m/s^2).
-* ``table_5_10_reduced_ms``: the 32 cells of Table 5.10 with the reduced engine, models (full and reduced)
-  already built and cached by a first pass, as a table of a sweep over tm or k would see them.
+  (:mod:`taperarm.transient.reduced_engine`: one compiled Radau run of the reported basis, the residual RMS in
+  closed form; the samples and the error estimate are computed on first access, not here; reduced models and
+  the closed form's matrix of the pose cached after the warm-up call); ``reduced_speedup`` is
+  ``transient_case_ms`` over it (same run).  ``transient_reduced_estimate_us``: the same call with its
+  ``reduction_error_estimate`` read (two more runs: the step-halving and the check basis), what the CLI and
+  ``summary()`` report.  ``transient_reduced_error`` its ``reduction_error_estimate`` (m/s^2) and
+  ``transient_reduced_deviation`` its |RMS - full RMS| (m/s^2).
+* ``table_5_10_reduced_ms``: the 32 cells of Table 5.10 with the reduced engine (their RMS, as ``residual_table``
+  returns), models (full and reduced) already built and cached by a first pass, as a table of a sweep over tm
+  or k would see them.
 * ``table_5_10_s``: the whole Table 5.10 in the default scheme (16 cases x both models = 32 runs), models
   built inside the timing; ``table_5_10_thesis_s`` the same with ``--thesis``.
 """
@@ -67,7 +71,10 @@ def transient_benchmarks(quick: bool) -> dict:
            "transient_backend": backend_name()}
     red = simulate("sy1", arm=arm, engine="reduced", **CASE)
     reduced_s = median_time(lambda: simulate("sy1", arm=arm, engine="reduced", **CASE), repeat=5 if quick else 21)
+    estimated_s = median_time(lambda: simulate("sy1", arm=arm, engine="reduced", **CASE).reduction_error_estimate,
+                              repeat=5 if quick else 21)
     out.update(transient_reduced_us=reduced_s * 1e6, reduced_speedup=fast / reduced_s,
+               transient_reduced_estimate_us=estimated_s * 1e6,
                transient_reduced_error=red.reduction_error_estimate,
                transient_reduced_deviation=abs(red.rms_residual - result.rms_residual))
     arms = {model: build_model("sy1", model=model) for model in ("stepped", "exact")}
