@@ -14,12 +14,17 @@
   evaluated with the piece's own formulas at the collocation points (inside the piece).  A step is Radau IIA
   collocation of degree 5 (order 9, L-stable: the stiff Ritz directions, up to ~1.6 kHz, are damped to their
   quasi-static response instead of resolved; Hairer & Wanner, *Solving ODEs II*, §IV.5): the equation is linear
-  in η, so a step is one dense solve of 5r unknowns (``reduced_step.c``, compiled through
-  :mod:`taperarm.core.jit`; without a compiler the same algorithm in numpy).  The matrices at every
-  collocation point of the move come from one batch of products of the Fourier coefficients.
+  in η, so a step is one dense solve of 5r unknowns.  The kinematics of every collocation point come from the
+  pieces' formulas in one call; the matrices there (assembled from the Fourier coefficients) and the steps
+  are one call of ``reduced_step.c`` (compiled through :mod:`taperarm.core.jit`; without a compiler the same
+  algorithm in numpy).
 * **Residual phase** in closed form: at the target pose Mr = I and Kr = diag(ω²) (the basis is M-orthonormal
   modes of the reduced problem there), the damping is Xᵀ Tᵀ (a M + b K) T X = a I + b Kr, so the modes
   decouple with ζ_j = a / (2 ω_j) + b ω_j / 2 and :mod:`taperarm.transient.free_vibration` gives the response.
+  The RMS of its samples is a quadratic form of the state at tm
+  (:func:`taperarm.transient.free_vibration.sampled_power_matrix`: geometric series of the sampled damped
+  exponentials, the matrix kept per pose and sampling); the samples themselves, and the recorded DOFs, are
+  computed when first read (:class:`ReducedRun`).
 * **Sensor.**  The full engine's signal is the elastic acceleration ü (global axes, relative to the rigid
   motion) of the sensor point at its stated distance, projected on link 2's final normal
   (:func:`taperarm.transient.residual.point_signal`); its RMS is over tm <= t <= tm + tres, where the arm is
@@ -30,7 +35,8 @@
 step 1/(2 rate); the estimate is ``|RMS - RMS(rate)|`` (step halving: the time part, also reported as
 ``time_error_estimate``) plus ``|RMS - RMS_check|`` with :data:`CHECK_BASIS` (the optimal-control problem's
 basis, 3 modes at 3 poses) at the step 1/rate (the basis part): the error of the coarser of each pair, so
-a conservative bound when the errors fall with the basis and the step.  When not to trust it: it measures
+a conservative bound when the errors fall with the basis and the step.  The two extra runs are made when the
+estimate is first read (:class:`ReducedRun`; ``summary()`` and the CLI read it).  When not to trust it: it measures
 how much the answer moves between two bases of the same kind, so it misses what neither basis holds —
 physics outside the low modes of the poses (a load exciting the higher modes directly, a move whose pose
 leaves the start-to-target arc, a sensor far from where the modes are accurate), a residual far below the
