@@ -143,12 +143,12 @@ class TransientResult:
     def reduction_error_estimate(self) -> float | None:
         """Reduced engine: estimated |error| of rms_residual against the full model (m/s^2; basis and step
         halving)."""
-        return getattr(self.run, "reduction_error_estimate", None)
+        return self.run.reduction_error_estimate
 
     @property
     def basis_size(self) -> int | None:
         """Reduced engine: the number of Ritz vectors."""
-        return getattr(self.run, "basis_size", None)
+        return self.run.basis_size
 
     @property
     def tm(self) -> float:
@@ -264,6 +264,8 @@ class _Run:
     time_error_estimate: float | None = None
     step: float | None = None
     sample_rate: float | None = None
+    reduction_error_estimate: None = None  #: the full engine has no reduction
+    basis_size: None = None
 
 
 def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, dofs: np.ndarray,
