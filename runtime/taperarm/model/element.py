@@ -13,6 +13,11 @@ Local DOF order (u1, v1, th1, u2, v2, th2); x from node 1 (x = 0) to node 2 (x =
 * :func:`geometric_stiffness` — consistent geometric stiffness K_G = ∫ N(x) φᵢ′ φⱼ′ dx of an axial force
   N = n0 + n1 s + n2 s² + n3 s³ (s = x/L, tension positive) over the Hermite functions of the mass
   (``derive/geometric_stiffness.py``; the taper does not enter, the axial rows and columns are zero).
+* ``beta`` (stiffness, mass, inertia load): the width taper too, h = h1 (1 + alpha s), w = w1 (1 + beta s), so
+  A = A1 (1 + alpha s)(1 + beta s) and I = I1 (1 + alpha s)(1 + beta s)³ (``derive/width_taper.py``, the kernels
+  ``*_hw``); ``beta=None`` (the default) is the one-parameter law above, through its own kernels.  A quartic
+  axial force (n with 5 coefficients, that of a rigidly moving link tapering in width) goes to the kernel
+  ``geometric_stiffness_quartic``.
 * :func:`rotation_components` / :func:`to_global` — Eqs. 2.12-2.14 through the trigonometric
   structure Tᵀ(θ) k T(θ) = k0 + kc cos θ + ks sin θ + kc2 cos 2θ + ks2 sin 2θ.
 
@@ -41,9 +46,9 @@ def _validated(extra_shapes=(), **named) -> tuple[tuple[int, ...], list[np.ndarr
     for key, arr in arrays.items():
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"{key} must be finite, got {_show(arr)}")
-        if key == "alpha":
+        if key in ("alpha", "beta"):
             if np.any(arr <= -1.0):
-                raise ValueError(f"taper ratio alpha must be > -1 (section must stay positive), got {_show(arr, arr <= -1)}")
+                raise ValueError(f"taper ratio {key} must be > -1 (section must stay positive), got {_show(arr, arr <= -1)}")
         elif np.any(arr <= 0.0):
             raise ValueError(f"{key} must be > 0, got {_show(arr, arr <= 0)}")
     shape = np.broadcast_shapes(*(a.shape for a in arrays.values()), *extra_shapes)
@@ -70,27 +75,36 @@ def _evaluate(name: str, shape: tuple[int, ...], columns: list[np.ndarray], rows
     return out.reshape(rows, n, cols).transpose(1, 0, 2).reshape(*shape, rows, cols)
 
 
-def stiffness(E: ArrayLike, A1: ArrayLike, I1: ArrayLike, L: ArrayLike, alpha: ArrayLike, n: int = 1) -> np.ndarray:
-    """Exact 6x6 local stiffness of the tapered element (Eqs. 3.21-3.27 for n = 1)."""
+def _section(alpha, beta) -> dict:
+    """The taper arguments of a kernel: alpha alone (the one-parameter law) or alpha and beta."""
+    return {"alpha": alpha} if beta is None else {"alpha": alpha, "beta": beta}
+
+
+def stiffness(E: ArrayLike, A1: ArrayLike, I1: ArrayLike, L: ArrayLike, alpha: ArrayLike, n: int = 1,
+              beta: ArrayLike | None = None) -> np.ndarray:
+    """Exact 6x6 local stiffness of the tapered element (Eqs. 3.21-3.27 for n = 1); with ``beta`` the
+    height-and-width taper (n must then be 1: I = I1 (1 + alpha s)(1 + beta s)³)."""
     if n not in SECTION_EXPONENTS:
         raise ValueError(f"section exponent n must be one of {SECTION_EXPONENTS}, got {n!r}")
-    shape, cols = _validated(E=E, A1=A1, I1=I1, L=L, alpha=alpha)
-    return _evaluate(f"stiffness_n{n}", shape, cols, 6, 6)
+    if beta is not None and n != 1:
+        raise ValueError(f"a width taper beta has the section law I ~ (1 + alpha s)(1 + beta s)^3: n must be 1, got {n!r}")
+    shape, cols = _validated(E=E, A1=A1, I1=I1, L=L, **_section(alpha, beta))
+    return _evaluate(f"stiffness_n{n}" if beta is None else "stiffness_hw", shape, cols, 6, 6)
 
 
-def mass(rho: ArrayLike, A1: ArrayLike, L: ArrayLike, alpha: ArrayLike) -> np.ndarray:
-    """Consistent 6x6 local mass of the tapered element (Eq. 3.35)."""
-    shape, cols = _validated(rho=rho, A1=A1, L=L, alpha=alpha)
-    return _evaluate("mass", shape, cols, 6, 6)
+def mass(rho: ArrayLike, A1: ArrayLike, L: ArrayLike, alpha: ArrayLike, beta: ArrayLike | None = None) -> np.ndarray:
+    """Consistent 6x6 local mass of the tapered element (Eq. 3.35); ``beta``: the width taper too."""
+    shape, cols = _validated(rho=rho, A1=A1, L=L, **_section(alpha, beta))
+    return _evaluate("mass" if beta is None else "mass_hw", shape, cols, 6, 6)
 
 
 def inertia_load(rho: ArrayLike, A1: ArrayLike, L: ArrayLike, alpha: ArrayLike, a0: ArrayLike,
-                 a1: ArrayLike) -> np.ndarray:
+                 a1: ArrayLike, beta: ArrayLike | None = None) -> np.ndarray:
     """Consistent nodal 6-vector  ∫ Nᵀ ρ A(x) (a0 + a1 x/L) dx.
 
     a0 = (axial, transverse) acceleration (local axes) at node 1, a1 its change over the element
     (the acceleration of a rigidly rotating link is linear along it, Eq. 2.17).  The d'Alembert
-    inertia load on the element is ``-inertia_load(...)``; moments included."""
+    inertia load on the element is ``-inertia_load(...)``; moments included.  ``beta``: the width taper too."""
     a0 = np.asarray(a0, dtype=float)
     a1 = np.asarray(a1, dtype=float)
     for key, arr in (("a0", a0), ("a1", a1)):
@@ -98,24 +112,28 @@ def inertia_load(rho: ArrayLike, A1: ArrayLike, L: ArrayLike, alpha: ArrayLike, 
             raise ValueError(f"{key} must have a last dimension of 2 (axial, transverse), got shape {arr.shape}")
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"{key} must be finite, got {arr.tolist()}")
-    shape, cols = _validated((a0.shape[:-1], a1.shape[:-1]), rho=rho, A1=A1, L=L, alpha=alpha)
+    shape, cols = _validated((a0.shape[:-1], a1.shape[:-1]), rho=rho, A1=A1, L=L, **_section(alpha, beta))
     vecs = tuple(np.broadcast_to(a, (*shape, 2)).reshape(-1, 2) for a in (a0, a1))
-    return _evaluate("inertia_load", shape, cols, 6, 1, vecs)[..., 0]
+    return _evaluate("inertia_load" if beta is None else "inertia_load_hw", shape, cols, 6, 1, vecs)[..., 0]
 
 
 def geometric_stiffness(L: ArrayLike, n: ArrayLike) -> np.ndarray:
     """Consistent 6x6 local geometric stiffness of an element of length L under the axial force
-    N(s) = n[..., 0] + n[..., 1] s + n[..., 2] s² + n[..., 3] s³ (s = x/L; N, tension positive, stiffens).
+    N(s) = n[..., 0] + n[..., 1] s + n[..., 2] s² + n[..., 3] s³ (+ n[..., 4] s⁴) (s = x/L; N, tension
+    positive, stiffens).
 
-    ``n`` has a last dimension of 4 (any sign); the result is (*batch, 6, 6)."""
+    ``n`` has a last dimension of 4 (the cubic of a link of constant width) or 5 (the quartic of a link
+    tapering in width too), any sign; the result is (*batch, 6, 6)."""
     n = np.asarray(n, dtype=float)
-    if n.shape[-1:] != (4,):
-        raise ValueError(f"n must have a last dimension of 4 (n0..n3), got shape {n.shape}")
+    if n.shape[-1:] not in ((4,), (5,)):
+        raise ValueError(f"n must have a last dimension of 4 (n0..n3) or 5 (n0..n4), got shape {n.shape}")
+    m = n.shape[-1]
     if not np.all(np.isfinite(n)):
-        raise ValueError(f"n must be finite, got {n.reshape(-1, 4)[~np.all(np.isfinite(n.reshape(-1, 4)), axis=1)][0].tolist()}")
+        raise ValueError(f"n must be finite, got {n.reshape(-1, m)[~np.all(np.isfinite(n.reshape(-1, m)), axis=1)][0].tolist()}")
     shape, (length,) = _validated((n.shape[:-1],), L=L)
-    coeffs = np.broadcast_to(n, (*shape, 4)).reshape(-1, 4)
-    return _evaluate("geometric_stiffness", shape, [length, *coeffs.T], 6, 6)
+    coeffs = np.broadcast_to(n, (*shape, m)).reshape(-1, m)
+    name = "geometric_stiffness" if m == 4 else "geometric_stiffness_quartic"
+    return _evaluate(name, shape, [length, *coeffs.T], 6, 6)
 
 
 def rotation_components(k: ArrayLike, nodes: tuple[int, ...] = (1, 2)) -> tuple[np.ndarray, ...]:
