@@ -17,7 +17,8 @@ Attributes a transient or load computation needs:
 * ``model.system`` — the :class:`taperarm.model.system.System`;
 * ``model.layout`` — the :class:`taperarm.model.dofs.DofLayout` (DOF indices of shoulder, elbow, tip, nodes);
 * ``model.elements`` — :class:`taperarm.model.discretize.ElementSet`: per element ``link`` (1 or 2), ``length``,
-  ``x_start`` (from the link's proximal joint), ``A1``, ``I1``, ``alpha``, ``n``, and ``E``, ``rho`` — exactly
+  ``x_start`` (from the link's proximal joint), ``A1``, ``I1``, ``alpha``, ``n``, ``beta`` (the width taper, None for
+  constant-width links), and ``E``, ``rho`` — exactly
   the inputs given to :mod:`taperarm.model.element` (so ``element.inertia_load(rho, A1[e], length[e], alpha[e], a0, a1)``
   matches the mass matrix used here);
 * ``model.element_dofs`` — (n_elements, 6) global DOF of each local DOF, ``taperarm.model.dofs.FIXED`` (-1) if fixed;
@@ -59,6 +60,12 @@ def element_set(system: System, model: str, thesis: bool, ne2: int, ne3: int) ->
     """Element data for ``model`` — the clean physics, or the appendix code's reading when ``thesis``."""
     if model not in MODELS:
         raise TaperarmError(f"unknown model {model!r} (choose from {', '.join(MODELS)})")
+    if thesis:
+        tapered = [i for i, link in enumerate(system.links, start=1) if link.tapers_in_width]
+        if tapered:
+            link = system.links[tapered[0] - 1]
+            raise TaperarmError(f"{system.name}: --thesis reads the appendix code, whose links have one width; "
+                                f"link{tapered[0]} tapers in width ({link.width!r} to {link.width_tip!r} m)")
     if thesis and model == "exact":  # appendix A1 (stepped) computes the clean Model-I
         links, owners, L, x0 = element_grid(system, ne2, ne3)
         A, I, ccc = appendix_a2_sections(system, owners, x0, ne3)

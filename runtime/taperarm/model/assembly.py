@@ -33,8 +33,8 @@ from .system import System
 def element_matrices(elements: ElementSet) -> tuple[np.ndarray, np.ndarray]:
     """Local stiffness and consistent mass of every element, each (n_elements, 6, 6) (batched kernels)."""
     e = elements
-    k = element.stiffness(e.E, e.A1, e.I1, e.length, e.alpha, e.n)
-    m = element.mass(e.rho, e.A1, e.length, e.alpha)
+    k = element.stiffness(e.E, e.A1, e.I1, e.length, e.alpha, e.n, beta=e.beta)
+    m = element.mass(e.rho, e.A1, e.length, e.alpha, beta=e.beta)
     return np.asarray(k, float).reshape(-1, 6, 6), np.asarray(m, float).reshape(-1, 6, 6)
 
 

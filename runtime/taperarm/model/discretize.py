@@ -3,11 +3,15 @@
 Each element e carries the data the element kernels of :mod:`taperarm.model.element` take: length ``L``, root
 area ``A1`` and second moment ``I1``, taper ratio ``alpha`` with A(x) = A1 (1 + alpha x/L) and
 I(x) = I1 (1 + alpha x/L)^n (thesis Eq. 3.1-3.2; n = 1 for the h*w sections of :class:`taperarm.model.system.Link`).
+When a link also tapers in width, every element carries the width taper ratio ``beta`` as well:
+A(x) = A1 (1 + alpha s)(1 + beta s), I(x) = I1 (1 + alpha s)(1 + beta s)^3 (s = x/L; ``derive/width_taper.py``);
+``beta`` is None for arms of constant-width links, which keep the one-parameter kernels.
 
 * :func:`stepped_elements` — Model-I (thesis §2.2, appendix A1): each element uniform (alpha = 0) with the
   section of the link at the element's mid-length.
 * :func:`exact_elements` — Model-II (thesis §3) with the taper following the real geometry: A1, I1 at the
-  element's start, alpha = h_end/h_start - 1 (< 0 for a link narrowing toward its tip).
+  element's start, alpha = h_end/h_start - 1 (< 0 for a link narrowing toward its tip), and
+  beta = w_end/w_start - 1 when a link tapers in width.
 
 The appendix-code variants (``--thesis``) live in :mod:`taperarm.thesis.quirks`.
 """
@@ -36,6 +40,7 @@ class ElementSet:
     E: float
     rho: float
     n: int = SECTION_EXPONENT
+    beta: np.ndarray | None = None  #: width taper ratio of the kernel; None: constant-width links (no beta)
 
     @property
     def count(self) -> int:
@@ -52,7 +57,10 @@ class ElementSet:
     @property
     def element_mass(self) -> np.ndarray:
         """rho * integral of A over each element, from the kernel's A(x) (kg)."""
-        return self.rho * self.A1 * self.length * (1.0 + 0.5 * self.alpha)
+        if self.beta is None:
+            return self.rho * self.A1 * self.length * (1.0 + 0.5 * self.alpha)
+        a, b = self.alpha, self.beta
+        return self.rho * self.A1 * self.length * (1.0 + 0.5 * (a + b) + a * b / 3.0)
 
 
 def element_grid(system: System, ne2: int, ne3: int):
@@ -77,10 +85,14 @@ def stepped_elements(system: System, ne2: int, ne3: int) -> ElementSet:
 
 
 def exact_elements(system: System, ne2: int, ne3: int) -> ElementSet:
-    """Model-II with the real taper: section at the element's start, alpha = h(x0+L)/h(x0) - 1 (Eq. 3.1)."""
+    """Model-II with the real taper: section at the element's start, alpha = h(x0+L)/h(x0) - 1 (Eq. 3.1), and
+    beta = w(x0+L)/w(x0) - 1 when a link tapers in width."""
     links, owners, L, x0 = element_grid(system, ne2, ne3)
     h0 = np.array([o.height(x) for o, x in zip(owners, x0)])
     h1 = np.array([o.height(x) for o, x in zip(owners, x0 + L)])
     A = np.array([o.area(x) for o, x in zip(owners, x0)])
     I = np.array([o.second_moment(x) for o, x in zip(owners, x0)])
-    return ElementSet(links, L, x0, A, I, h1 / h0 - 1.0, system.E, system.rho)
+    beta = None
+    if any(link.tapers_in_width for link in system.links):
+        beta = np.array([o.width_at(x + h) / o.width_at(x) - 1.0 for o, x, h in zip(owners, x0, L)])
+    return ElementSet(links, L, x0, A, I, h1 / h0 - 1.0, system.E, system.rho, beta=beta)

@@ -29,7 +29,8 @@ The part of a link beyond a section x is in equilibrium with its d'Alembert load
 
 Per element (x = x0 + s L, A = A1 (1 + α s), a_p = a0x + a1x s), Eq. (1) is the cubic
 N = n0 + n1 s + n2 s² + n3 s³ of ``derive/geometric_stiffness.py`` (its ``axial_force_coefficients``,
-reimplemented here in numpy: :func:`axial_force_coefficients`).  The rotary inertias ig2, ig3 carry no force.
+reimplemented here in numpy: :func:`axial_force_coefficients`).  A link tapering in width too has
+A = A1 (1 + α s)(1 + β s) and N is a quartic (``derive/width_taper.py``, same function with ``beta``).  The rotary inertias ig2, ig3 carry no force.
 The force is quasi-static: the axial elastic waves of the links (> 2 kHz for sy1) are not in it.
 
 **The geometric stiffness.**  Each element's consistent K_G = Σ_k n_k G_k, G_k = ∫ s^k φᵢ′ φⱼ′ dx (the
@@ -56,14 +57,20 @@ if TYPE_CHECKING:
 
 
 def axial_force_coefficients(rho: ArrayLike, A1: ArrayLike, L: ArrayLike, alpha: ArrayLike, a0x: ArrayLike,
-                             a1x: ArrayLike, N2: ArrayLike) -> np.ndarray:
+                             a1x: ArrayLike, N2: ArrayLike, beta: ArrayLike | None = None) -> np.ndarray:
     """(n0, n1, n2, n3) (last axis) of N(s) = N2 - ρ A1 L ∫_s^1 (1 + α t)(a0x + a1x t) dt, the axial force
     of a rigidly accelerating tapered element with the axial force N2 at its node 2 (Eq. 1 of
     ``derive/geometric_stiffness.py``)::
 
         n1 = ρA1L a0x,   n2 = ρA1L (a1x + α a0x)/2,   n3 = ρA1L α a1x/3,   n0 = N2 - R,
         R = ρA1L (a0x + (a1x + α a0x)/2 + α a1x/3)  (= ∫ ρ A a_p dx over the element, :func:`element_resultant`).
+
+    With ``beta`` (the width taper, area (1 + α t)(1 + β t)), (n0, .., n4) of the quartic of
+    ``derive/width_taper.py``: with σ = α + β, π = α β,
+    n2 = ρA1L (a1x + σ a0x)/2, n3 = ρA1L (σ a1x + π a0x)/3, n4 = ρA1L π a1x/4.
     """
+    if beta is not None:
+        return _axial_force_quartic(rho, A1, L, alpha, beta, a0x, a1x, N2)
     m = np.asarray(rho, float) * np.asarray(A1, float) * np.asarray(L, float)
     alpha, a0x, a1x = (np.asarray(x, float) for x in (alpha, a0x, a1x))
     n1 = m * a0x
@@ -73,13 +80,30 @@ def axial_force_coefficients(rho: ArrayLike, A1: ArrayLike, L: ArrayLike, alpha:
     return np.stack(np.broadcast_arrays(n0, n1, n2, n3), axis=-1)
 
 
+def _axial_force_quartic(rho, A1, L, alpha, beta, a0x, a1x, N2) -> np.ndarray:
+    m = np.asarray(rho, float) * np.asarray(A1, float) * np.asarray(L, float)
+    alpha, beta, a0x, a1x = (np.asarray(x, float) for x in (alpha, beta, a0x, a1x))
+    sigma, pi = alpha + beta, alpha * beta
+    n1 = m * a0x
+    n2 = m * (a1x + sigma * a0x) / 2.0
+    n3 = m * (sigma * a1x + pi * a0x) / 3.0
+    n4 = m * pi * a1x / 4.0
+    n0 = np.asarray(N2, float) - element_resultant(rho, A1, L, alpha, a0x, a1x, beta)
+    return np.stack(np.broadcast_arrays(n0, n1, n2, n3, n4), axis=-1)
+
+
 def element_resultant(rho: ArrayLike, A1: ArrayLike, L: ArrayLike, alpha: ArrayLike, a0: ArrayLike,
-                      a1: ArrayLike) -> np.ndarray:
+                      a1: ArrayLike, beta: ArrayLike | None = None) -> np.ndarray:
     """∫_0^L ρ A(x) (a0 + a1 x/L) dx = ρ A1 L (a0 + (a1 + α a0)/2 + α a1/3): the mass times acceleration of
-    an element in a linear acceleration field (one component)."""
+    an element in a linear acceleration field (one component).  With ``beta`` (area (1 + α s)(1 + β s)):
+    ρ A1 L (a0 + (a1 + σ a0)/2 + (σ a1 + π a0)/3 + π a1/4), σ = α + β, π = α β."""
     m = np.asarray(rho, float) * np.asarray(A1, float) * np.asarray(L, float)
     alpha, a0, a1 = (np.asarray(x, float) for x in (alpha, a0, a1))
-    return m * (a0 + (a1 + alpha * a0) / 2.0 + alpha * a1 / 3.0)
+    if beta is None:
+        return m * (a0 + (a1 + alpha * a0) / 2.0 + alpha * a1 / 3.0)
+    beta = np.asarray(beta, float)
+    sigma, pi = alpha + beta, alpha * beta
+    return m * (a0 + (a1 + sigma * a0) / 2.0 + (sigma * a1 + pi * a0) / 3.0 + pi * a1 / 4.0)
 
 
 def _suffix_sums(values: np.ndarray) -> np.ndarray:
@@ -90,7 +114,8 @@ def _suffix_sums(values: np.ndarray) -> np.ndarray:
 
 def axial_forces(model: ArmModel, phi: ArrayLike, omega2: ArrayLike, alpha2: ArrayLike, link2_omega: ArrayLike,
                  link2_alpha: ArrayLike) -> np.ndarray:
-    """(*shape, n_elements, 4): n0..n3 of the axial force of every element (module docstring, Eq. 1) at the
+    """(*shape, n_elements, 4): n0..n3 of the axial force of every element (module docstring, Eq. 1; 5, n0..n4,
+    when a link tapers in width) at the
     relative angle ``phi`` = θ3 and the links' absolute rates and accelerations (rad, rad/s, rad/s²)."""
     el, sysm = model.elements, model.system
     phi, w2, a2, w3, a3 = np.broadcast_arrays(*(np.asarray(x, float) for x in
@@ -104,36 +129,37 @@ def axial_forces(model: ArmModel, phi: ArrayLike, omega2: ArrayLike, alpha2: Arr
     rho = el.rho
 
     def part(idx):
-        return el.A1[idx], el.length[idx], el.alpha[idx], el.x_start[idx]
+        return el.A1[idx], el.length[idx], el.alpha[idx], el.x_start[idx], None if el.beta is None else el.beta[idx]
 
     # link 2: a_p = p_A - ω3² x, a_q = q_A + α3 x
-    A1, L, al, x0 = part(on2)
+    A1, L, al, x0, be = part(on2)
     pA = l2 * (-w2s * c + a2 * s)
     qA = l2 * (w2s * s + a2 * c)
     a0x, a1x = pA - w3s * x0, -w3s * L
-    Rp = element_resultant(rho, A1, L, al, a0x, a1x)
-    Rq = element_resultant(rho, A1, L, al, qA + a3 * x0, a3 * L)
+    Rp = element_resultant(rho, A1, L, al, a0x, a1x, be)
+    Rq = element_resultant(rho, A1, L, al, qA + a3 * x0, a3 * L, be)
     N_tip = -m3 * (pA - w3s * l3)
-    out = np.empty((*phi.shape, el.count, 4))
-    out[..., on2, :] = axial_force_coefficients(rho, A1, L, al, a0x, a1x, N_tip - _suffix_sums(Rp))
+    out = np.empty((*phi.shape, el.count, 4 if el.beta is None else 5))
+    out[..., on2, :] = axial_force_coefficients(rho, A1, L, al, a0x, a1x, N_tip - _suffix_sums(Rp), be)
     Fp = N_tip - Rp.sum(axis=-1, keepdims=True)  # link 2's root axial force
     Fq = -Rq.sum(axis=-1, keepdims=True) - m3 * (qA + a3 * l3)  # and its root shear force
     # link 1: a_p = -ω2² x; at the elbow the motor mass and link 2's force projected on link 1's axis
-    A1, L, al, x0 = part(on1)
+    A1, L, al, x0, be = part(on1)
     a0x, a1x = -w2s * x0, -w2s * L
-    Rp1 = element_resultant(rho, A1, L, al, a0x, a1x)
+    Rp1 = element_resultant(rho, A1, L, al, a0x, a1x, be)
     N_elbow = m2 * w2s * l2 + c * Fp - s * Fq
-    out[..., on1, :] = axial_force_coefficients(rho, A1, L, al, a0x, a1x, N_elbow - _suffix_sums(Rp1))
+    out[..., on1, :] = axial_force_coefficients(rho, A1, L, al, a0x, a1x, N_elbow - _suffix_sums(Rp1), be)
     return out
 
 
 def components(model: ArmModel) -> np.ndarray:
     """(n_elements, 4, 6, 6): G_k of every element (K_G = Σ_k n_k G_k), from the generated kernel with unit
-    coefficients, once per model."""
+    coefficients, once per model (5 components, G_0..G_4, when a link tapers in width)."""
     def build():
         L = model.elements.length
-        unit = np.eye(4)
-        G = np.stack([element.geometric_stiffness(L, np.broadcast_to(unit[k], (L.size, 4))) for k in range(4)],
+        m = 4 if model.elements.beta is None else 5
+        unit = np.eye(m)
+        G = np.stack([element.geometric_stiffness(L, np.broadcast_to(unit[k], (L.size, m))) for k in range(m)],
                      axis=1)
         G.flags.writeable = False
         return G

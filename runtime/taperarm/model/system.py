@@ -34,25 +34,46 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class Link:
-    """One flexible link: height h(x) = height_root + (height_tip - height_root) x / length."""
+    """One flexible link: height h(x) = height_root + (height_tip - height_root) x / length, and width w(x) the
+    same way from ``width`` at the root to ``width_tip`` (None: a constant width, the thesis arms)."""
 
     length: float  #: joint-to-joint length (m)
     height_root: float  #: section height at the proximal joint (m)
     height_tip: float  #: section height at the distal joint (m)
-    width: float  #: section width, the thin dimension (m)
+    width: float  #: section width, the thin dimension across which the link bends (m); at the root if it tapers
     elements: int  #: default number of finite elements
+    width_tip: float | None = None  #: section width at the distal joint (m); None (or = width): constant
+
+    def __post_init__(self):
+        if self.width_tip is not None and self.width_tip == self.width:
+            object.__setattr__(self, "width_tip", None)  # one width: the same link as without width_tip
+
+    @property
+    def tapers_in_width(self) -> bool:
+        return self.width_tip is not None
 
     def height(self, x: ArrayLike) -> np.ndarray | float:
         """Section height at distance ``x`` (m) from the proximal joint."""
         return self.height_root + (self.height_tip - self.height_root) * (x / self.length)
 
+    def width_at(self, x: ArrayLike) -> np.ndarray | float:
+        """Section width at distance ``x`` (m) from the proximal joint."""
+        if self.width_tip is None:
+            return self.width + 0.0 * x
+        return self.width + (self.width_tip - self.width) * (x / self.length)
+
     def area(self, x: ArrayLike) -> np.ndarray | float:
-        """A(x) = h(x) w."""
-        return self.height(x) * self.width
+        """A(x) = h(x) w(x)."""
+        if self.width_tip is None:
+            return self.height(x) * self.width
+        return self.height(x) * self.width_at(x)
 
     def second_moment(self, x: ArrayLike) -> np.ndarray | float:
-        """I(x) = h(x) w^3 / 12: in-plane bending across the thin width, so I is linear in h (n = 1)."""
-        return self.height(x) * self.width**3 / 12.0
+        """I(x) = h(x) w(x)^3 / 12: in-plane bending across the thin width, so I is linear in h (n = 1) and cubic
+        in w."""
+        if self.width_tip is None:
+            return self.height(x) * self.width**3 / 12.0
+        return self.height(x) * self.width_at(x) ** 3 / 12.0
 
 
 @dataclass(frozen=True)
@@ -95,8 +116,10 @@ class System:
 _SCHEMA: dict[str, dict[str, str]] = {
     # table -> key -> rule; rules: "pos" > 0, "nonneg" >= 0, "int1" integer >= 1, "str", "poisson"
     "material": {"E": "pos", "rho": "pos", "poisson": "poisson"},
-    "link1": {"length": "pos", "height_root": "pos", "height_tip": "pos", "width": "pos", "elements": "int1"},
-    "link2": {"length": "pos", "height_root": "pos", "height_tip": "pos", "width": "pos", "elements": "int1"},
+    "link1": {"length": "pos", "height_root": "pos", "height_tip": "pos", "width": "pos", "elements": "int1",
+              "width_tip": "pos"},
+    "link2": {"length": "pos", "height_root": "pos", "height_tip": "pos", "width": "pos", "elements": "int1",
+              "width_tip": "pos"},
     "joints": {"kmot2": "pos", "kmot3": "pos"},
     "elbow": {"mass": "nonneg", "inertia": "nonneg"},
     "tip": {"mass": "nonneg", "inertia": "nonneg"},
@@ -105,6 +128,8 @@ _SCHEMA: dict[str, dict[str, str]] = {
     "newmark": {"gamma": "nonneg", "dt": "pos"},
 }
 _TOP = {"name": "str", "description": "str"}
+#: keys a table may leave out, and their value then (``width_tip``: the link's width is constant)
+_OPTIONAL = {"link1": {"width_tip": None}, "link2": {"width_tip": None}}
 
 #: physical ranges (beyond the sign rules) of the values whose absurd settings give numbers without meaning:
 #: moduli and densities far outside any structural material end in singular matrices, a Newmark gamma above
@@ -228,7 +253,7 @@ def _tables_layout(data: dict, where: str) -> dict[str, dict]:
     unknown = sorted(set(data) - set(_SCHEMA) - set(_TOP))
     if unknown:
         _fail(where, f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted([*_TOP, *_SCHEMA]))})")
-    return {table: _table(where, data, table, keys) for table, keys in _SCHEMA.items()}
+    return {table: _table(where, data, table, keys, optional=_OPTIONAL.get(table)) for table, keys in _SCHEMA.items()}
 
 
 #: the keys of one entry of ``[[links]]``: the section (``width``, or ``width_root`` and ``width_tip``), the
@@ -245,7 +270,7 @@ _LINK_RULE_HOME = {"joint_stiffness": "joints.kmot2", "motor_mass": "elbow.mass"
 def _links_layout(data: dict, where: str) -> tuple[dict[str, dict], dict[str, str]]:
     """The per-link layout, validated and mapped onto the two-link tables::
 
-        [[links]]   length, height_root, height_tip, width (or width_root = width_tip), elements,
+        [[links]]   length, height_root, height_tip, width (or width_root and width_tip), elements,
                     joint_stiffness (the joint at this link's root; link 1: to the ground),
                     motor_mass, motor_inertia (link 2 on: the motor of its joint, on the previous link's end)
         [tip] mass, inertia      [sensor] distance      [material] E, rho (poisson optional)
@@ -275,13 +300,13 @@ def _links_layout(data: dict, where: str) -> tuple[dict[str, dict], dict[str, st
         for key in ("length", "height_root", "height_tip", "elements", "joint_stiffness"):
             if key not in val:
                 _fail(where, f"missing key {label}.{key}")
-        val["width"] = _link_width(where, label, val)
+        val["width"], val["width_tip"] = _link_width(where, label, val)
         if i == 1 and ({"motor_mass", "motor_inertia"} & set(val)):
             _fail(where, f"{label}.motor_mass/motor_inertia: the first joint's motor sits on the ground; "
                          "give a link's motor with the link it drives from the second link on")
         joints.append(val.pop("joint_stiffness"))
         motors.append((val.pop("motor_mass", 0.0), val.pop("motor_inertia", 0.0)))
-        v[f"link{i}"] = {k: val[k] for k in ("length", "height_root", "height_tip", "width", "elements")}
+        v[f"link{i}"] = {k: val[k] for k in ("length", "height_root", "height_tip", "width", "elements", "width_tip")}
     v["joints"] = {"kmot2": joints[0], "kmot3": joints[1]}
     v["elbow"] = {"mass": motors[1][0], "inertia": motors[1][1]}
     v["material"] = _table(where, data, "material", _SCHEMA["material"], optional={"poisson": POISSON_DEFAULT})
@@ -294,17 +319,16 @@ def _links_layout(data: dict, where: str) -> tuple[dict[str, dict], dict[str, st
 POISSON_DEFAULT = 0.33
 
 
-def _link_width(where: str, label: str, val: dict) -> float:
-    """The link's width: ``width``, or ``width_root`` and ``width_tip`` when they are equal (a link tapering in
-    width needs the (1+a s)(1+b s)^3 section law, which the element kernels do not have yet)."""
+def _link_width(where: str, label: str, val: dict) -> tuple[float, float | None]:
+    """The link's (root width, tip width): ``width`` alone is a constant width (tip None), ``width_root`` and
+    ``width_tip`` a linear taper (equal: a constant width)."""
     given = [k for k in ("width", "width_root", "width_tip") if k in val]
     if given == ["width"]:
-        return val["width"]
+        return val["width"], None
     if given == ["width_root", "width_tip"]:
-        if val["width_root"] != val["width_tip"]:
-            _fail(where, f"{label}: a link tapering in width (width_root = {val['width_root']!r}, width_tip = "
-                         f"{val['width_tip']!r}) is not supported yet; give one width")
-        return val["width_root"]
+        if val["width_root"] == val["width_tip"]:
+            return val["width_root"], None
+        return val["width_root"], val["width_tip"]
     _fail(where, f"{label}: give width, or width_root and width_tip (got {', '.join(given) or 'neither'})")
 
 

@@ -16,7 +16,8 @@ rayleigh_alpha damping.rayleigh_alpha Rayleigh damping C = alpha M + beta K (1/s
 rayleigh_beta  damping.rayleigh_beta  effect on the frequencies, fitted to damping ratios
 ============== ====================== ====================================================
 
-Any other value can be addressed by its dotted file key (``link2.height_tip``, ``link1.width``).  Every
+Any other value can be addressed by its dotted file key (``link2.height_tip``, ``link1.width``, and
+``link2.width_tip`` for a link tapering in width).  Every
 replacement goes through :func:`taperarm.model.system.system_from_dict`, so a modified system is validated exactly
 like a file (one-line :class:`~taperarm.core.errors.TaperarmError` naming the key).
 """
@@ -50,7 +51,9 @@ _TABLE_ORDER = ("material", "link1", "link2", "joints", "elbow", "tip", "sensor"
 
 def system_to_dict(system: System) -> dict:
     """The system in the layout of a system file (inverse of :func:`system_from_dict`)."""
-    link = lambda k: {f.name: getattr(k, f.name) for f in dataclasses.fields(k)}  # noqa: E731
+    # width_tip only for a link tapering in width (None is no value of a file)
+    link = lambda k: {f.name: getattr(k, f.name) for f in dataclasses.fields(k)  # noqa: E731
+                      if getattr(k, f.name) is not None}
     return {
         "name": system.name,
         "description": system.description,
@@ -78,7 +81,10 @@ def file_key(name: str) -> tuple[str, str]:
 
 def parameter_value(system: System, name: str) -> float:
     table, key = file_key(name)
-    return system_to_dict(system)[table][key]
+    section = system_to_dict(system)[table]
+    if key == "width_tip" and key not in section:
+        return section["width"]  # a constant width: the tip's is the root's
+    return section[key]
 
 
 def with_parameters(system: System, values: dict, name: str | None = None) -> System:
@@ -86,7 +92,7 @@ def with_parameters(system: System, values: dict, name: str | None = None) -> Sy
     data = system_to_dict(system)
     for pname, value in values.items():
         table, key = file_key(pname)
-        data[table][key] = int(value) if isinstance(data[table][key], int) else float(value)
+        data[table][key] = int(value) if isinstance(data[table].get(key), int) else float(value)
     if name is not None:
         data["name"] = name
     return system_from_dict(data, where=system.source or system.name)

@@ -38,8 +38,9 @@ def element_load_matrices(elements) -> np.ndarray:
     out = np.empty((elements.count, 6, 4))
     for e in range(elements.count):
         args = (elements.rho, elements.A1[e], elements.length[e], elements.alpha[e])
+        beta = None if elements.beta is None else elements.beta[e]
         for j in range(4):
-            out[e, :, j] = -element.inertia_load(*args, unit[j, :2], unit[j, 2:])
+            out[e, :, j] = -element.inertia_load(*args, unit[j, :2], unit[j, 2:], beta=beta)
     return out
 
 

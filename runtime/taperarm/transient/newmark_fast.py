@@ -428,7 +428,7 @@ class _Stiff(ctypes.Structure):
         "bdofs", "G", "row", "coef", "jump_coef", "mLp", "mLi", "mLx", "mD", "msupport", "mY0", "mY1", "mDe0",
         "mse", "stats", "kg")] + [
         ("ne", ctypes.c_long), ("rotated", ctypes.c_long), ("rot_u", ctypes.c_long), ("rot_v", ctypes.c_long),
-        ("msupport_n", ctypes.c_long), ("maxit", ctypes.c_long),
+        ("msupport_n", ctypes.c_long), ("maxit", ctypes.c_long), ("nc", ctypes.c_long),
         ("tol", ctypes.c_double)]
 
 
@@ -486,7 +486,7 @@ def _run_c(fn, plan: LinkAxesPlan, F, nload, nt, cphi, sphi, d2, d3, state, rec,
             arr(mplan.support, np.int64), arr(mplan.Y0), arr(mplan.Y1), arr(mplan.De0), arr(mplan.se),
             _ptr(kg.stats), arr(np.empty((el.dofs.shape[0], 16))),
             el.dofs.shape[0], el.rotated, int(el.dofs[el.rotated, 0]), int(el.dofs[el.rotated, 1]),
-            mplan.support.size, STIFFENING_MAXIT, STIFFENING_TOL)
+            mplan.support.size, STIFFENING_MAXIT, el.G.shape[1], STIFFENING_TOL)
 
     U, V, A = (np.empty((nt, rec.size)) for _ in range(3))
     work = np.empty(8 * n + 64)

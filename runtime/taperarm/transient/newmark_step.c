@@ -51,15 +51,16 @@ typedef struct {
 typedef struct Stiff {
     const long *bdofs;       /* (ne, 4) permuted link-axes positions of every element's bending DOFs
                                 (v1, theta1, v2, theta2), -1: fixed; K_G has no axial entries */
-    const double *G;         /* (ne, 4, 4, 4) components G_k on them (element axes) */
+    const double *G;         /* (ne, nc, 4, 4) components G_k on them (element axes) */
     const long *row;         /* (nt) row of coef for step i, -1: K_G = 0 */
-    const double *coef;      /* (rows, ne, 4) n0..n3 of every element */
-    const double *jump_coef; /* (njump, ne, 4) right - left limit at jump k, or NULL */
+    const double *coef;      /* (rows, ne, nc) n0..n3 of every element (n0..n4: links tapering in width) */
+    const double *jump_coef; /* (njump, ne, nc) right - left limit at jump k, or NULL */
     const long *mLp, *mLi; const double *mLx, *mD;       /* the mass plan (S = M) */
     const long *msupport; const double *mY0, *mY1, *mDe0, *mse;
     long *stats;             /* out: total solves, most solves in a step, stiffened steps, failing step */
     double *kg;              /* work: (ne, 16) */
     long ne, rotated, rot_u, rot_v, msupport_n, maxit;  /* element "rotated": its v1 is -s x[rot_u] + c x[rot_v] */
+    long nc;                 /* coefficients per element: 4 (a cubic axial force) or 5 (a quartic) */
     double tol;
 } Stiff;
 
@@ -122,11 +123,14 @@ static void bordered_solve(const Factor *q, long n, double cp, double sp, double
 
 /* kg[e] = sum_k coef[e, k] G[e, k] (4 x 4 on the bending DOFs) */
 static void form_kg(const Stiff *g, const double *coef) {
+    const long nc = g->nc;
     for (long e = 0; e < g->ne; ++e) {
-        const double *c = coef + 4 * e, *G = g->G + 64 * e;
+        const double *c = coef + nc * e, *G = g->G + 16 * nc * e;
         double *k = g->kg + 16 * e;
-        for (int ij = 0; ij < 16; ++ij)
+        for (int ij = 0; ij < 16; ++ij) {
             k[ij] = c[0] * G[ij] + c[1] * G[16 + ij] + c[2] * G[32 + ij] + c[3] * G[48 + ij];
+            for (long q = 4; q < nc; ++q) k[ij] += c[q] * G[16 * q + ij];
+        }
     }
 }
 
@@ -251,7 +255,7 @@ int newmark_link_axes(Args *p) {
         const long krow = g != NULL ? g->row[i] : -1;
         if (krow >= 0) {
             /* the geometric stiffening: the fixed-point iteration of the header */
-            form_kg(g, g->coef + krow * 4 * g->ne);
+            form_kg(g, g->coef + krow * g->nc * g->ne);
             for (long j = 0; j < n; ++j) { r0[j] = r[j]; xi[j] = a[j]; }
             long it = 0;
             int done = 0;
@@ -286,7 +290,7 @@ int newmark_link_axes(Args *p) {
             const double *da = p->jump_da + jn * n;
             for (long j = 0; j < n; ++j) { a[j] += da[j]; ut[j] += c1 * da[j]; vt[j] += c2 * da[j]; }
             if (g != NULL && g->jump_coef != NULL) {  /* and with the stiffness: M^-1 (-dK_G u) */
-                form_kg(g, g->jump_coef + jn * 4 * g->ne);
+                form_kg(g, g->jump_coef + jn * g->nc * g->ne);
                 for (long j = 0; j < n; ++j) r[j] = 0.0;
                 kg_sub(r, g, u, cp, sp);
                 for (long j = 0; j < n; ++j) rs[j] = (double)r[j];

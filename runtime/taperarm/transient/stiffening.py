@@ -84,7 +84,7 @@ def moving(rigid: RigidMotion) -> np.ndarray:
 
 
 def coefficients(model: ArmModel, rigid: RigidMotion) -> np.ndarray:
-    """(n_samples, n_elements, 4): n0..n3 of every element's axial force at every sample of ``rigid``
+    """(n_samples, n_elements, 4): n0..n3 (5: n0..n4 when a link tapers in width) of every element's axial force at every sample of ``rigid``
     (:func:`taperarm.model.geometric.axial_forces`; zero at rest)."""
     return axial_forces(model, rigid.relative_angle, rigid.omega2, rigid.alpha2, rigid.link2_omega,
                         rigid.link2_alpha)
@@ -98,11 +98,11 @@ class LinkAxesElements:
     ``newmark_step.c``)."""
 
     dofs: np.ndarray  #: (n_elements, 6) permuted link-axes positions, -1 for a fixed DOF
-    G: np.ndarray  #: (n_elements, 4, 6, 6) the components G_k (element axes)
+    G: np.ndarray  #: (n_elements, nc, 6, 6) the components G_k (element axes; nc = 4, or 5 for a width taper)
     rotated: int  #: link 2's first element
     #: K_G has no axial rows or columns (checked): the C loop works on the bending DOFs (v1, θ1, v2, θ2) only
     bending_dofs: np.ndarray  #: (n_elements, 4) their positions (the rotated element's v1: from its (u, v))
-    bending_G: np.ndarray  #: (n_elements, 4, 4, 4) the components on them
+    bending_G: np.ndarray  #: (n_elements, nc, 4, 4) the components on them
 
 
 #: an element's bending DOFs (v1, θ1, v2, θ2) among its six (u1, v1, θ1, u2, v2, θ2)
