@@ -138,13 +138,13 @@ def test_the_issues_three_link_file_is_refused_in_one_line(tmp_path):
     assert proc.stderr.strip() == f"taperarm: {path}: taperarm models two-link arms: the file has 3 [[links]] entries"
 
 
-def test_a_link_tapering_in_width_is_refused_until_its_section_law_exists(tmp_path):
+def test_a_link_tapering_in_width_loads_with_both_widths(tmp_path):
     text = _two_links().replace("width = 0.006\nelements = 20\njoint_stiffness = 12000.0",
                                 "width_root = 0.008\nwidth_tip = 0.005\nelements = 20\njoint_stiffness = 12000.0")
     path = tmp_path / "w.toml"
     path.write_text(text)
-    with pytest.raises(TaperarmError, match=r"links\[2\]: a link tapering in width"):
-        load_system(str(path))
+    link2 = load_system(str(path)).link2
+    assert (link2.width, link2.width_tip, link2.tapers_in_width) == (0.008, 0.005, True)
 
 
 def test_equal_root_and_tip_widths_are_one_width(tmp_path):
