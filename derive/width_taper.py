@@ -11,7 +11,7 @@ A link section h x w, with h the height in the plane of motion and w the thickne
 **Stiffness.**  The flexibility method of §3.2 is unchanged (:func:`derive.tapered_element.stiffness_in_g`): the
 element matrices are rational in the flexibility integrals
 
-    g_k(a, b) = int_0^1 s**k / ((1 + a s)(1 + b s)**3) ds   (k = 0, 1, 2),    c0(a, b) = int_0^1 ds / ((1 + a s)(1 + b s)),
+    g_k(a, b) = int_0^1 s**k / ((1 + a s)(1 + b s)**3) ds  (k = 0, 1, 2),   c0(a, b) = int_0^1 ds / ((1 + a s)(1 + b s))
 
 (A_i = L**i/(E I1) g_{i-1}, C = L/(E A1) c0; Eqs. 3.11, 3.17, 3.19).
 

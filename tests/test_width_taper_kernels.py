@@ -35,7 +35,8 @@ def test_constant_width_is_the_thesis_law():
         assert sp.simplify(got.subs(b, 0) - want) == 0
     assert wt.stiffness_in_g() == te.stiffness_in_g()
     assert (wt.mass_consistent().subs(b, 0) - te.mass_consistent()).applyfunc(sp.expand) == sp.zeros(6, 6)
-    assert (wt.inertia_load_consistent().subs(b, 0) - te.inertia_load_consistent()).applyfunc(sp.expand) == sp.zeros(6, 1)
+    load = wt.inertia_load_consistent().subs(b, 0) - te.inertia_load_consistent()
+    assert load.applyfunc(sp.expand) == sp.zeros(6, 1)
 
 
 def test_constant_height_is_the_bending_depth_law():

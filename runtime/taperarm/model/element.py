@@ -87,7 +87,8 @@ def stiffness(E: ArrayLike, A1: ArrayLike, I1: ArrayLike, L: ArrayLike, alpha: A
     if n not in SECTION_EXPONENTS:
         raise ValueError(f"section exponent n must be one of {SECTION_EXPONENTS}, got {n!r}")
     if beta is not None and n != 1:
-        raise ValueError(f"a width taper beta has the section law I ~ (1 + alpha s)(1 + beta s)^3: n must be 1, got {n!r}")
+        raise ValueError(f"a width taper beta has the section law I ~ (1 + alpha s)(1 + beta s)^3: n must be 1, "
+                         f"got {n!r}")
     shape, cols = _validated(E=E, A1=A1, I1=I1, L=L, **_section(alpha, beta))
     return _evaluate(f"stiffness_n{n}" if beta is None else "stiffness_hw", shape, cols, 6, 6)
 
@@ -129,7 +130,8 @@ def geometric_stiffness(L: ArrayLike, n: ArrayLike) -> np.ndarray:
         raise ValueError(f"n must have a last dimension of 4 (n0..n3) or 5 (n0..n4), got shape {n.shape}")
     m = n.shape[-1]
     if not np.all(np.isfinite(n)):
-        raise ValueError(f"n must be finite, got {n.reshape(-1, m)[~np.all(np.isfinite(n.reshape(-1, m)), axis=1)][0].tolist()}")
+        rows = n.reshape(-1, m)
+        raise ValueError(f"n must be finite, got {rows[~np.all(np.isfinite(rows), axis=1)][0].tolist()}")
     shape, (length,) = _validated((n.shape[:-1],), L=L)
     coeffs = np.broadcast_to(n, (*shape, m)).reshape(-1, m)
     name = "geometric_stiffness" if m == 4 else "geometric_stiffness_quartic"

@@ -2,7 +2,8 @@
 
 A system file holds the material, the joint-to-joint length of each link with its section height at the
 root and at the tip (linear in between: the links are linearly tapered, thesis §3.1, Fig. 3.1), the section
-width (the thin dimension, bending is in the motion plane across it), the element counts, the torsional
+width (the thin dimension, bending is in the motion plane across it; constant, or linear from ``width`` to
+``width_tip``), the element counts, the torsional
 joint stiffnesses ``kmot2`` (shoulder to ground) and ``kmot3`` (between the two link rotations at the elbow),
 the point masses and rotary inertias at the elbow (motor 2) and at the tip (payload/sensor), the sensor
 distance from the tip, Rayleigh damping and the Newmark parameters (thesis §2.9).  Every value is SI; angles

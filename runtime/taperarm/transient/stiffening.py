@@ -84,7 +84,8 @@ def moving(rigid: RigidMotion) -> np.ndarray:
 
 
 def coefficients(model: ArmModel, rigid: RigidMotion) -> np.ndarray:
-    """(n_samples, n_elements, 4): n0..n3 (5: n0..n4 when a link tapers in width) of every element's axial force at every sample of ``rigid``
+    """(n_samples, n_elements, 4): n0..n3 (5, n0..n4, when a link tapers in width) of every element's axial
+    force at every sample of ``rigid``
     (:func:`taperarm.model.geometric.axial_forces`; zero at rest)."""
     return axial_forces(model, rigid.relative_angle, rigid.omega2, rigid.alpha2, rigid.link2_omega,
                         rigid.link2_alpha)
@@ -152,8 +153,8 @@ class StepStiffening:
 
     elements: LinkAxesElements
     row: np.ndarray  #: (nt,) int64
-    coef: np.ndarray  #: (rows, n_elements, 4)
-    jump_coef: np.ndarray | None  #: (n_jumps, n_elements, 4) or None (no jumps)
+    coef: np.ndarray  #: (rows, n_elements, nc), nc = 4 or 5 (:func:`coefficients`)
+    jump_coef: np.ndarray | None  #: (n_jumps, n_elements, nc) or None (no jumps)
     #: written by the step loop: total solves, most solves in one step, stiffened steps (and a failing step)
     stats: np.ndarray = field(default_factory=lambda: np.zeros(4, np.int64))
 
