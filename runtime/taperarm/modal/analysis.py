@@ -16,9 +16,11 @@ import scipy.linalg
 
 from taperarm.core.errors import TaperarmError
 from taperarm.model.arm import ArmModel
-from taperarm.model.axes import link_axes_matrix, link_axes_to_global
+from taperarm.model.axes import global_to_link_axes, link_axes_matrix, link_axes_to_global
 from taperarm.model.geometric import geometric_stiffness
-from .banded_eig import banded_generalized_eigh
+from taperarm.model.link_axes import banded_pencil
+from .banded_eig import banded_generalized_eigh, block_size, subspace_block
+from .continuation import Continuation
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -55,11 +57,14 @@ def natural_modes(model: ArmModel, theta2: float, theta3: float, n_modes: int = 
                   stiffening: bool | None = None) -> ModalResult:
     """The ``n_modes`` lowest natural frequencies (and M-orthonormal mode shapes) at pose (theta2, theta3).
 
-    ``start`` optionally seeds the iterative solver with modes of a nearby pose (same model).  ``speeds`` =
-    (w2, w3), constant joint speeds (rad/s; w3 relative): the frequencies of the spinning arm,
-    :func:`rotating_modes` (no shapes), with the geometric stiffening unless ``stiffening=False`` (default None:
-    on, except for a ``thesis`` model, whose formulation has none).  At rest (no speeds, or both zero) the axial
-    forces are zero and ``stiffening`` changes nothing.
+    Solved in the links' own axes (:func:`taperarm.model.link_axes.banded_pencil`: the same eigenvalues, θ2
+    not entering), the shapes rotated back to global axes.  ``start`` optionally seeds the iterative solver
+    with modes of a nearby pose (same model, global axes); without it the solver starts from the modes of the
+    stretched pose (:func:`stretched_block`).  ``speeds`` = (w2, w3), constant joint speeds (rad/s; w3
+    relative): the frequencies of the spinning arm, :func:`rotating_modes` (no shapes), with the geometric
+    stiffening unless ``stiffening=False`` (default None: on, except for a ``thesis`` model, whose
+    formulation has none).  At rest (no speeds, or both zero) the axial forces are zero and ``stiffening``
+    changes nothing.
     """
     n_modes = _check_count(model, n_modes)
     if speeds is not None and any(float(w) != 0.0 for w in _speeds(speeds)):
@@ -68,11 +73,17 @@ def natural_modes(model: ArmModel, theta2: float, theta3: float, n_modes: int = 
                                 "no method choice")
         on = (not model.thesis) if stiffening is None else bool(stiffening)
         return rotating_modes(model, theta2, theta3, speeds, n_modes, stiffening=on)
-    Mb, Kb = model.banded_mk(theta2, theta3)
-    if start is None and method == "auto":
-        start = reference_start(model, theta2, theta3, n_modes)
+    link1, link2 = model.checked_link_angles(theta2, theta3)
+    theta3 = float(theta3)
+    Mb, Kb = banded_pencil(model, theta3)
+    if start is not None:
+        start = global_to_link_axes(model.layout, np.asarray(start, float).T, link1, link2).T
+    elif method == "auto":
+        start = stretched_block(model, n_modes)
     w, X = banded_generalized_eigh(Kb, Mb, n_modes, vectors=shapes, method=method, start=start)
-    return ModalResult(float(theta2), float(theta3), _to_hz(w), X)
+    if X is not None:
+        X = link_axes_to_global(model.layout, X.T, link1, link2).T
+    return ModalResult(link1, theta3, _to_hz(w), X)
 
 
 def _speeds(speeds) -> tuple[float, float]:
@@ -137,26 +148,19 @@ def rotating_modes(model: ArmModel, theta2: float, theta3: float, speeds: tuple[
     return ModalResult(float(theta2), float(theta3), omega / (2.0 * np.pi), None)
 
 
-def link_axes_rotation(model: ArmModel, X: np.ndarray, theta2: float, theta3: float) -> np.ndarray:
-    """Vectors (n_dofs, k) given in link axes (each node's (u, v) along/across its link) expressed in global
-    axes at the pose (theta3 relative); rotation DOFs unchanged.  The elbow (u, v) belongs to link 1."""
-    return link_axes_to_global(model.layout, np.asarray(X, float).T, *model.link_angles(theta2, theta3)).T
-
-
-def reference_start(model: ArmModel, theta2: float, theta3: float, n_modes: int) -> np.ndarray | None:
-    """A starting block for the iterative solver: the modes of the stretched pose (0, 0), where global and
-    link axes coincide, computed once per model and block size, rotated into the link axes of the pose.
-    The shapes in link axes change little over the workspace, so this halves the iterations of a cold start."""
-    block = n_modes + max(n_modes, 5)
-    if block >= model.n_dofs // 2:
+def stretched_block(model: ArmModel, n_modes: int) -> np.ndarray | None:
+    """The iterative solver's start block for ``n_modes`` modes: the block of the stretched pose φ = 0, in
+    link axes, computed once per model and block size.  The shapes in link axes change little over the
+    workspace, so this halves the iterations of a cold start.  None when the solver is direct."""
+    p = block_size(n_modes)
+    if p >= model.n_dofs // 2:
         return None
-    stretched = model.derived(("modal_reference_start", block), lambda: _stretched_modes(model, block))
-    return link_axes_rotation(model, stretched, theta2, theta3)
+    return model.derived(("modal_stretched_block", p), lambda: _stretched_block(model, n_modes))
 
 
-def _stretched_modes(model: ArmModel, block: int) -> np.ndarray:
-    Mb, Kb = model.banded_mk(0.0, 0.0)
-    return banded_generalized_eigh(Kb, Mb, block, vectors=True, method="subspace")[1]
+def _stretched_block(model: ArmModel, n_modes: int) -> np.ndarray:
+    Mb, Kb = banded_pencil(model, 0.0)
+    return subspace_block(Kb, Mb, n_modes).X
 
 
 def natural_frequencies(model: ArmModel, theta2: float, theta3: float, n_modes: int = 5) -> np.ndarray:
@@ -185,17 +189,25 @@ def frequency_map(model: ArmModel, theta3_values: ArrayLike, theta2: float = 0.0
                   progress: "Progress | None" = None) -> np.ndarray:
     """Lowest ``n_modes`` frequencies (Hz) at each theta3 (rad) of ``theta3_values``: (n_poses, n_modes).
 
-    Each pose warm-starts the solver with the previous pose's modes; ``progress`` (a
+    θ2 does not change them (the pencil in link axes does not contain it; it is only checked).  A
+    continuation along the poses (:class:`taperarm.modal.continuation.Continuation`): each pose starts the
+    subspace iteration from the previous poses' blocks, so that it usually passes its convergence test after
+    one iteration; every pose is still solved to the same bound, and checked by the same Sturm count, as an
+    independent one.  ``progress`` (a
     :class:`taperarm.core.progress.Progress`, optional) advances once per pose.
     """
     n_modes = _check_count(model, n_modes)
     values = np.asarray(theta3_values, float).ravel()
     out = np.empty((values.size, n_modes))
-    start = None
+    continuation = Continuation()
     for i, t3 in enumerate(values):
-        result = natural_modes(model, theta2, t3, n_modes, shapes=True, start=start)
-        out[i] = result.frequencies_hz
-        start = result.shapes
+        model.checked_link_angles(theta2, t3)
+        Mb, Kb = banded_pencil(model, float(t3))
+        start = continuation.start(float(t3))
+        block = subspace_block(Kb, Mb, n_modes, start=stretched_block(model, n_modes) if start is None else start,
+                               vectors=False)
+        out[i] = _to_hz(block.w[:n_modes])
+        continuation.add(float(t3), block.X)
         if progress is not None:
             progress.advance()
     return out

@@ -2,11 +2,13 @@
 
 Two methods, both working on the banded storage (never a dense n x n factorisation):
 
-* :func:`subspace_eigh` (default for a few modes): subspace iteration with Rayleigh-Ritz on
-  K^-1 M (Bathe & Wilson): one banded Cholesky of K (``dpbtrf``, O(n kd^2)) per pose, then per iteration
-  one banded solve and one product with M for a block of p ~ 2*count vectors.  The ratio
-  lambda_count/lambda_(p+1) (about 0.04 for 5 modes of the arm) sets the convergence: ~5 iterations from
-  a cold start, 2-3 from a warm start (the previous pose's modes, as in a workspace map).
+* :func:`subspace_eigh` / :func:`subspace_block` (default for a few modes): subspace iteration with
+  Rayleigh-Ritz on K^-1 M (Bathe & Wilson; :mod:`taperarm.modal.subspace`, compiled): one banded Cholesky of
+  K (O(n kd^2)) per pose, then per iteration one banded solve and one product with M for a block of
+  p = 2 count (at least count + 5) vectors.  It stops on an a-posteriori bound of every wanted eigenvalue's
+  relative error (Kato-Temple, below :data:`RTOL`) and checks by a Sturm count that no mode was skipped.
+  The ratio lambda_count/lambda_(p+1) (about 0.04 for 5 modes of the arm) sets the convergence: ~4
+  iterations from the stretched pose's modes, one from the neighbouring pose of a map.
 * :func:`lapack_eigh` (LAPACK ``dsbgvx``): direct, O(n^2 kd); used for many modes and as fallback.
 
 ``dsbgvx`` reduces the banded pencil to a banded standard problem (split Cholesky of M, Crawford's
@@ -19,11 +21,13 @@ called here through that capsule.  If the capsule is unavailable, a dense ``scip
 from __future__ import annotations
 
 import ctypes
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 
 from taperarm.model.assembly import banded_to_dense
+from .subspace import iterate
 
 
 _c_int_p = ctypes.POINTER(ctypes.c_int)
@@ -173,58 +177,71 @@ def _dense_from_banded(ab: np.ndarray) -> np.ndarray:
     return A.reshape(n, n)
 
 
-def subspace_eigh(k_ab: np.ndarray, m_ab: np.ndarray, count: int, vectors: bool = True,
-                  start: np.ndarray | None = None, block: int | None = None, rtol: float = 1e-12,
-                  max_iter: int = 60) -> tuple[np.ndarray, np.ndarray | None]:
-    """``count`` smallest eigenpairs of K x = lambda M x by subspace iteration (see the module docstring).
+#: the subspace iteration (:mod:`.subspace`) stops when the bound of every wanted eigenvalue's relative error
+#: is at most RTOL and, when the vectors are wanted, the bound of the sine of each vector's angle to its
+#: eigenvector at most VTOL (what the rounding of a dense solver's vectors leaves, ~1e-7 for the arm)
+RTOL = 1e-11
+VTOL = 1e-7
+MAX_ITER = 60
 
-    ``start`` (n, >= count) seeds the block (e.g. the previous pose's modes); the rest is a fixed-seed random
-    block, so results are reproducible.  Converged when the predicted remaining error of every wanted
-    eigenvalue (its last change times r/(1-r), r the convergence ratio estimated from the Ritz values) is
-    below ``rtol`` (relative); falls back to :func:`lapack_eigh` if that takes more than ``max_iter``.
-    Returns ``(w, X)`` as :func:`lapack_eigh` (X M-orthonormal).
+
+@dataclass(frozen=True, eq=False)
+class Block:
+    """The lowest eigenpairs of a pencil as a block: what a continuation carries from pose to pose."""
+
+    w: np.ndarray  #: (p,) ascending; the first ``count`` converged (all p when ``method`` is "lapack")
+    X: np.ndarray  #: (n, p) M-orthonormal
+    count: int
+    iterations: int  #: block solves of the subspace iteration (0: direct)
+    method: str  #: "subspace" or "lapack" (the fallback)
+
+
+def block_size(count: int) -> int:
+    """The subspace iteration's block for ``count`` modes: 2 count, at least count + 5."""
+    return count + max(count, 5)
+
+
+def subspace_block(k_ab: np.ndarray, m_ab: np.ndarray, count: int, start: np.ndarray | None = None,
+                   block: int | None = None, vectors: bool = True, rtol: float = RTOL, max_iter: int = MAX_ITER
+                   ) -> Block:
+    """The ``count`` smallest eigenpairs of K x = lambda M x with the whole iterated block (see :mod:`.subspace`).
+
+    ``start`` (n, k) seeds the block (a nearby pose's modes or block); the remaining columns are a fixed-seed
+    random block, so results are reproducible.  ``vectors``: the wanted vectors converged too (:data:`VTOL`),
+    else the eigenvalues only.  Falls back to :func:`lapack_eigh` for the whole block when
+    the iteration does not converge in ``max_iter`` solves, the block loses rank or the Sturm check fails;
+    with a block of n/2 or more the direct method is used at once.
     """
     kd1, n = k_ab.shape
     if not 1 <= count <= n:
         raise ValueError(f"number of eigenpairs must be in 1..{n}, got {count}")
-    p = block or count + max(count, 5)
+    p = block or block_size(count)
     if p >= n // 2:
-        return lapack_eigh(k_ab, m_ab, count, vectors)
-    chol, info = scipy.linalg.lapack.dpbtrf(k_ab)
-    if info != 0:
-        raise EigenError(f"K is not positive definite (dpbtrf info = {info})")
-    X = np.random.default_rng(20170101).standard_normal((n, p))
+        p = max(count, min(p, n))
+        w, X = lapack_eigh(k_ab, m_ab, p, True)
+        return Block(w, X, count, 0, "lapack")
+    X = np.random.default_rng(20170101).standard_normal((n, p)) if start is None or start.shape[1] < p \
+        else np.empty((n, p))
     if start is not None:
-        start = np.asarray(start, float)
-        X[:, : min(p, start.shape[1])] = start[:, :p]
-    Md = _dense_from_banded(m_ab) if n <= 500 else None
-    mul = (lambda V: Md @ V) if Md is not None else (lambda V: banded_matmul(m_ab, V))
-    MX = mul(X)
-    previous = None
-    for _ in range(max_iter):
-        Y, info = scipy.linalg.lapack.dpbtrs(chol, MX)
-        scale = np.linalg.norm(Y, axis=0)
-        Y /= scale
-        MY = mul(Y)
-        Kr = Y.T @ (MX / scale)  # = Y^T K Y, since K Y = M X (columns scaled alike)
-        Kr = 0.5 * (Kr + Kr.T)
-        Mr = Y.T @ MY
-        L = np.linalg.cholesky(0.5 * (Mr + Mr.T))
-        Li = np.linalg.inv(L)
-        w, Q = np.linalg.eigh(Li @ Kr @ Li.T)
-        Q = Li.T @ Q
-        X = Y @ Q
-        MX = MY @ Q
-        if previous is not None:
-            # eigenvalue errors shrink by r = (lambda_i / lambda_(p+1))^2 per iteration; w[-1] >= lambda_p
-            # over-estimates the ratio, so the remaining error |change| * r / (1 - r) is bounded safely.
-            r = np.minimum((w[:count] / w[-1]) ** 2, 0.5)
-            if np.all(np.abs(w[:count] - previous) * r / (1.0 - r) <= rtol * np.abs(w[:count])):
-                break
-        previous = w[:count]
-    else:
-        return lapack_eigh(k_ab, m_ab, count, vectors)
-    return w[:count].copy(), (X[:, :count].copy() if vectors else None)
+        k = min(p, start.shape[1])
+        X[:, :k] = start[:, :k]
+    result = iterate(k_ab, m_ab, count, X, rtol, VTOL if vectors else 0.0, max_iter)
+    if result.status == 1:
+        raise EigenError("K is not positive definite (banded Cholesky failed)")
+    if result.status != 0:
+        w, X = lapack_eigh(k_ab, m_ab, p, True)
+        return Block(w, X, count, result.iterations, "lapack")
+    return Block(result.w, result.X, count, result.iterations, "subspace")
+
+
+def subspace_eigh(k_ab: np.ndarray, m_ab: np.ndarray, count: int, vectors: bool = True,
+                  start: np.ndarray | None = None, block: int | None = None, rtol: float = RTOL,
+                  max_iter: int = MAX_ITER) -> tuple[np.ndarray, np.ndarray | None]:
+    """``count`` smallest eigenpairs of K x = lambda M x by subspace iteration (:func:`subspace_block`).
+    Returns ``(w, X)`` as :func:`lapack_eigh` (X M-orthonormal)."""
+    result = subspace_block(k_ab, m_ab, count, start, block, vectors, rtol, max_iter)
+    w = result.w[:count].copy()
+    return w, (result.X[:, :count].copy() if vectors else None)
 
 
 def banded_generalized_eigh(k_ab: np.ndarray, m_ab: np.ndarray, count: int, vectors: bool = True,

@@ -164,7 +164,8 @@ class ArmModel:
         """Absolute angles of link 1 and link 2 (rad)."""
         return float(theta2), float(theta2) + float(theta3)
 
-    def _angles(self, theta2: float, theta3: float) -> tuple[float, float]:
+    def checked_link_angles(self, theta2: float, theta3: float) -> tuple[float, float]:
+        """:meth:`link_angles` of a pose whose angles are checked: finite numbers (rad), else a one-line error."""
         for name, v in (("theta2", theta2), ("theta3", theta3)):
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) or not np.isfinite(v):
                 raise TaperarmError(f"pose angle {name} must be a finite number (rad), got {v!r}")
@@ -192,11 +193,11 @@ class ArmModel:
 
     def stiffness(self, theta2: float, theta3: float, form: str = "dense") -> Matrix:
         """Global K at the pose, joint springs included."""
-        return self._form(self._K_banded(self._angles(theta2, theta3)), form)
+        return self._form(self._K_banded(self.checked_link_angles(theta2, theta3)), form)
 
     def mass(self, theta2: float, theta3: float, form: str = "dense") -> Matrix:
         """Global consistent M at the pose, point masses included."""
-        return self._form(self._M_banded(self._angles(theta2, theta3)), form)
+        return self._form(self._M_banded(self.checked_link_angles(theta2, theta3)), form)
 
     def damping(self, theta2: float, theta3: float, form: str = "dense") -> Matrix:
         """Rayleigh C = alpha M + beta K."""
@@ -204,7 +205,7 @@ class ArmModel:
 
     def matrices(self, theta2: float, theta3: float, form: str = "dense") -> tuple[Matrix, Matrix, Matrix]:
         """(M, K, C) at the pose in the requested form."""
-        angles = self._angles(theta2, theta3)
+        angles = self.checked_link_angles(theta2, theta3)
         Mb, Kb = self._M_banded(angles), self._K_banded(angles)
         Cb = self.system.rayleigh_alpha * Mb + self.system.rayleigh_beta * Kb
         return tuple(self._form(a, form) for a in (Mb, Kb, Cb))
@@ -216,11 +217,11 @@ class ArmModel:
         local = np.asarray(local, dtype=float)
         if local.shape != self.k_local.shape:
             raise TaperarmError(f"element matrices must be of shape {self.k_local.shape}, got {local.shape}")
-        return self._form(self._assembler.banded(local, self._angles(theta2, theta3)), form)
+        return self._form(self._assembler.banded(local, self.checked_link_angles(theta2, theta3)), form)
 
     def banded_mk(self, theta2: float, theta3: float) -> tuple[np.ndarray, np.ndarray]:
         """(M, K) in upper banded storage — the fast path of modal analysis."""
-        angles = self._angles(theta2, theta3)
+        angles = self.checked_link_angles(theta2, theta3)
         return self._M_banded(angles), self._K_banded(angles)
 
     def node_positions(self, theta2: float, theta3: float) -> tuple[np.ndarray, np.ndarray]:

@@ -78,10 +78,18 @@ class BandedAssembler:
 
     def banded(self, local: np.ndarray, link_angles: tuple[float, float], constant=None) -> np.ndarray:
         """Global matrix in upper banded storage: rotated element blocks plus a constant banded array."""
-        blocks = self.rotate(local, link_angles)
-        flat = np.bincount(self._dest, weights=blocks.ravel()[self._select], minlength=(self.kd + 1) * self.n)
-        ab = flat.reshape(self.kd + 1, self.n)
+        ab = self.scatter(self.rotate(local, link_angles))
         return ab if constant is None else ab + constant
+
+    def scatter(self, blocks: np.ndarray) -> np.ndarray:
+        """Upper banded storage of the element blocks (n_elements, 6, 6) as they are (no rotation)."""
+        flat = np.bincount(self._dest, weights=blocks.ravel()[self._select], minlength=(self.kd + 1) * self.n)
+        return flat.reshape(self.kd + 1, self.n)
+
+    def element_slots(self, e: int) -> tuple[np.ndarray, np.ndarray]:
+        """(positions in a (6, 6) block, flat positions in banded storage) of element ``e``'s upper entries."""
+        lo, hi = np.searchsorted(self._select, [36 * e, 36 * (e + 1)])
+        return self._select[lo:hi] - 36 * e, self._dest[lo:hi]
 
 
 def joint_springs(layout: DofLayout, system: System) -> list[tuple[int, int, float]]:

@@ -30,7 +30,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import element
-from .assembly import joint_springs, point_masses
+from .assembly import BandedAssembler, joint_springs, point_masses
+from .axes import rotation
 from .dofs import FIXED
 
 if TYPE_CHECKING:
@@ -124,6 +125,46 @@ def _assemble(model) -> LinkAxesModel:
     pairs1, pairs2 = lay.node_pairs()
     return LinkAxesModel(M, K, (sysm.rayleigh_alpha, sysm.rayleigh_beta), pairs1, pairs2,
                          rigid_acceleration_patterns(model, pairs1, pairs2))
+
+
+@dataclass(frozen=True, eq=False)
+class BandedPencil:
+    """The constant part of (M_h, K_h) in upper banded storage and link 2's first element, which carries all of
+    their dependence on φ (see the module docstring)."""
+
+    base: np.ndarray  #: (2, kd + 1, n) M_h and K_h without that element, point masses and joint springs included
+    local: np.ndarray  #: (2, 6, 6) that element's mass and stiffness in its own axes
+    block_slots: np.ndarray  #: its upper entries: positions in the (6, 6) block ...
+    banded_slots: np.ndarray  #: ... and in the flattened banded storage
+
+
+def banded_pencil(model: ArmModel, phi: float) -> tuple[np.ndarray, np.ndarray]:
+    """(M_h(φ), K_h(φ)) = P (M, K) Pᵀ at the relative angle φ = θ3 (rad), in upper banded storage.
+
+    Every element sits in its own link's axes, unrotated; link 2's first element has its elbow translations in
+    link 1's axes: its local DOFs are T q with T the rotation R(φ) of Eq. 2.12 on node 1 only, so it adds
+    Tᵀ k T.  The pencil has the eigenvalues of (M, K) at every pose (θ2, φ), θ2 not entering at all, and the
+    eigenvectors q = P u (:func:`taperarm.model.axes.link_axes_to_global` takes them back)."""
+    data = model.derived("link_axes_banded_pencil", lambda: _banded_pencil_data(model))
+    T = np.eye(6)
+    T[:2, :2] = rotation(np.cos(phi), np.sin(phi))
+    rotated = T.T @ data.local @ T
+    out = data.base.copy()
+    out.reshape(2, -1)[:, data.banded_slots] += rotated.reshape(2, 36)[:, data.block_slots]
+    return out[0], out[1]
+
+
+def _banded_pencil_data(model: ArmModel) -> BandedPencil:
+    first2 = model.layout.ne2
+    assembler = BandedAssembler(model.layout, model.elements.link)
+    parts = []
+    for local, constant in ((model.m_local, point_masses), (model.k_local, joint_springs)):
+        others = np.array(local)
+        others[first2] = 0.0
+        parts.append(assembler.entries_banded(constant(model.layout, model.system)) + assembler.scatter(others))
+    block_slots, banded_slots = assembler.element_slots(first2)
+    return BandedPencil(np.array(parts), np.array([model.m_local[first2], model.k_local[first2]]), block_slots,
+                        banded_slots)
 
 
 def rigid_acceleration_patterns(model: ArmModel, pairs1, pairs2) -> np.ndarray:

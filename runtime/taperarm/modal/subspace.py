@@ -1,0 +1,203 @@
+"""Subspace iteration with an a-posteriori convergence test and a Sturm check (Bathe & Wilson; Parlett, *The
+Symmetric Eigenvalue Problem*, §10-11 and §4-5).
+
+The lowest ``count`` eigenpairs of K x = λ M x, K and M symmetric positive definite in upper banded storage,
+from a start block of p > count vectors (n, p)::
+
+    K = Uᵀ U                                  banded Cholesky, once
+    Y = K⁻¹ M X                               one banded solve of the block per iteration
+    (Yᵀ K Y) q = w (Yᵀ M Y) q,  X = Y Q       Rayleigh–Ritz (Yᵀ K Y = Yᵀ M X, since K Y = M X)
+
+**Convergence test.**  The next iteration's solve Y = K⁻¹ M X gives, for each M-normalised Ritz vector x with
+Ritz value w (μ = 1/w, the eigenvalue of the inverse pencil M x = μ K x), the residual of the symmetric problem
+K^-1/2 M K^-1/2 v = μ v at v = K^1/2 x / √w::
+
+    ρ² = μ (M x · y) − μ²,
+
+and the Kato–Temple inequality bounds the error of μ by ρ² / gap, the gap to the neighbouring eigenvalues:
+above, the Ritz value μ_(i−1) (a lower bound of that eigenvalue, so the gap is not over-estimated); below,
+μ_(i+1) + ρ_(i+1) (an eigenvalue lies within ρ of every Ritz value).  The Ritz pairs are returned when
+ρ² / (μ gap) <= ``rtol`` for every wanted mode: a bound on the relative error of λ = 1/μ, not a prediction
+from the last change.  The test passes after one iteration when the start block is already close (the
+neighbouring pose of a workspace map).
+
+**Sturm check.**  The number of negative pivots of K − σM = Uᵀ D U (banded, unpivoted) is the number of
+eigenvalues below σ (Sylvester's law of inertia).  With σ between the last wanted Ritz value and the lower
+bound 1 / (μ_count + ρ_count) of the next eigenvalue it must equal ``count``: no mode was skipped, also where
+two frequencies come close.
+
+The iteration is compiled C (``subspace.c``, through the compile cache of :mod:`taperarm.core.jit`); without a
+compiler the same algorithm runs here in numpy (slower; :func:`backend_name` says which).
+"""
+from __future__ import annotations
+
+import ctypes
+import functools
+import subprocess
+import sys
+from dataclasses import dataclass
+from importlib import resources
+
+import numpy as np
+import scipy.linalg
+
+from taperarm.core.jit import compile_library, compiler
+from taperarm.model.assembly import banded_to_dense
+
+
+C_SOURCE = "subspace.c"
+CFLAGS = ["-O3", "-fPIC", "-shared", "-fno-fast-math"]
+
+#: what a status of :func:`iterate` means
+STATUS = {0: "converged", 1: "K is not positive definite", 2: "the block lost rank",
+          3: "not converged", 4: "the Sturm count disagrees with the modes found"}
+
+
+@dataclass(frozen=True, eq=False)
+class Iteration:
+    """The outcome of :func:`iterate`."""
+
+    status: int  #: a key of :data:`STATUS`
+    w: np.ndarray  #: (p,) Ritz values, ascending (the first ``count`` converged when status == 0)
+    X: np.ndarray  #: (n, p) M-orthonormal Ritz vectors
+    bound: np.ndarray  #: (count,) a-posteriori bounds of the relative errors of w[:count]
+    angle: np.ndarray | None  #: (count,) bounds of the sines of the vectors' M-angles (when ``vtol`` was given)
+    iterations: int  #: block solves
+    sturm: int  #: eigenvalues below the Sturm shift (== count when status == 0)
+
+
+def iterate(k_ab: np.ndarray, m_ab: np.ndarray, count: int, start: np.ndarray, rtol: float, vtol: float,
+            max_iter: int, compiled: bool | None = None) -> Iteration:
+    """The subspace iteration of the module docstring from the block ``start`` (n, p), p > count; ``vtol`` > 0
+    also tests the vectors (0: the eigenvalues only).
+
+    ``compiled``: None uses the C kernel when there is one, False forces the numpy twin (the tests compare them).
+    """
+    fn = _library() if compiled is not False else None
+    if compiled and fn is None:
+        raise RuntimeError("the compiled subspace iteration is not available")
+    start = np.array(start, dtype=float, order="C")
+    if fn is None:
+        return _iterate_numpy(k_ab, m_ab, count, start, rtol, vtol, max_iter)
+    kd1, n = k_ab.shape
+    p = start.shape[1]
+    kb = np.ascontiguousarray(k_ab, dtype=float)
+    mb = np.ascontiguousarray(m_ab, dtype=float)
+    w = np.zeros(p)
+    bound = np.zeros(2 * count)
+    work = np.empty((kd1 + 1) * n + 3 * n * p + 6 * p * p + 4 * p)
+    stats = np.zeros(2, dtype=np.int64)
+    status = fn(n, kd1 - 1, kb.ctypes.data, mb.ctypes.data, p, count, start.ctypes.data, w.ctypes.data,
+                bound.ctypes.data, bound[count:].ctypes.data, rtol, vtol, max_iter, work.ctypes.data,
+                stats.ctypes.data)
+    return Iteration(int(status), w, start, bound[:count], bound[count:] if vtol > 0 else None, int(stats[0]),
+                     int(stats[1]))
+
+
+@functools.lru_cache(maxsize=1)
+def _library():
+    """The compiled ``subspace_iterate``, or None (no compiler / ``TAPERARM_NO_COMPILE=1``)."""
+    cc = compiler()
+    if cc is None:
+        return None
+    src = resources.files("taperarm.modal").joinpath(C_SOURCE).read_bytes()
+    try:
+        handle = ctypes.CDLL(str(compile_library(src, C_SOURCE, cc, CFLAGS)))
+    except (OSError, subprocess.CalledProcessError) as exc:
+        print(f"taperarm: compiling {C_SOURCE} failed ({type(exc).__name__}); using the numpy subspace "
+              "iteration", file=sys.stderr)
+        return None
+    fn = handle.subspace_iterate
+    fn.restype = ctypes.c_int
+    long_, ptr, dbl = ctypes.c_long, ctypes.c_void_p, ctypes.c_double
+    fn.argtypes = [long_, long_, ptr, ptr, long_, long_, ptr, ptr, ptr, ptr, dbl, dbl, long_, ptr, ptr]
+    return fn
+
+
+def backend_name() -> str:
+    """"compiled" or "numpy": which subspace iteration :func:`iterate` runs."""
+    return "compiled" if _library() is not None else "numpy"
+
+
+# ---------------------------------------------------------------------------------------------- numpy twin
+def _iterate_numpy(k_ab, m_ab, count, X, rtol, vtol, max_iter) -> Iteration:
+    n, p = X.shape
+    fail = functools.partial(Iteration, w=np.zeros(p), X=X, bound=np.zeros(count), angle=None, iterations=0,
+                             sturm=0)
+    if not 1 <= count < p <= n:
+        return fail(2)
+    chol, info = scipy.linalg.lapack.dpbtrf(k_ab)
+    if info != 0:
+        return fail(1)
+    M = banded_to_dense(m_ab)
+    MX = M @ X
+    Y = scipy.linalg.lapack.dpbtrs(chol, MX)[0]
+    t = count + 1
+    for it in range(1, max_iter + 1):
+        MY = M @ Y
+        Kr, Mr = _symmetric(Y.T @ MX), _symmetric(Y.T @ MY)
+        s = 1.0 / np.sqrt(np.diag(Mr))
+        try:
+            w, Q = scipy.linalg.eigh(Kr * np.outer(s, s), Mr * np.outer(s, s))
+        except np.linalg.LinAlgError:
+            return fail(2, iterations=it)
+        if not np.all(w > 0):
+            return fail(2, iterations=it)
+        Q = s[:, None] * Q
+        X, MX = Y @ Q, MY @ Q
+        Yt = scipy.linalg.lapack.dpbtrs(chol, MX[:, :t])[0]
+        mu = 1.0 / w[:t]
+        r2 = np.abs(mu * np.einsum("ij,ij->j", MX[:, :t], Yt) - mu * mu)
+        rho = np.sqrt(r2)
+        gap = mu[:count] - mu[1:] - rho[1:]
+        gap[1:] = np.minimum(gap[1:], mu[:count - 1] - mu[1:count])
+        bound = np.full(count, np.inf)
+        np.divide(r2[:count], mu[:count] * gap, out=bound, where=gap > 0)
+        converged = np.all(bound <= rtol)
+        angle = None
+        if vtol > 0:
+            D = Yt[:, :count] * w[:count] - X[:, :count]
+            angle = np.full(count, np.inf)
+            np.divide(np.sqrt(np.einsum("ij,ij->j", D, M @ D)) * mu[:count], gap, out=angle, where=gap > 0)
+            converged = converged and np.all(angle <= vtol)
+        if converged:
+            return _sturm_checked(k_ab, m_ab, count, w, X, bound, angle, it, mu, rho, rtol)
+        Y = scipy.linalg.lapack.dpbtrs(chol, MX)[0]
+    return Iteration(3, w, X, bound, angle, max_iter, 0)
+
+
+def _symmetric(a: np.ndarray) -> np.ndarray:
+    return 0.5 * (a + a.T)
+
+
+def _sturm_checked(k_ab, m_ab, count, w, X, bound, angle, iterations, mu, rho, rtol) -> Iteration:
+    lo, hi = w[count - 1] * (1.0 + 2.0 * rtol), 1.0 / (mu[count] + rho[count])
+    status, neg = 4, 0
+    if hi > lo:
+        for attempt in range(3):
+            got = negative_pivots(k_ab, m_ab, lo + (hi - lo) * (0.5 + 0.1 * attempt))
+            if got >= 0:
+                neg = got
+                status = 0 if got == count else 4
+                break
+    return Iteration(status, w, X, bound, angle, iterations, neg)
+
+
+def negative_pivots(k_ab: np.ndarray, m_ab: np.ndarray, sigma: float) -> int:
+    """The number of eigenvalues of K x = λ M x below ``sigma``: the negative pivots of K − σM = Uᵀ D U
+    (banded, unpivoted; upper banded storage), or -1 when a pivot is too small to trust its sign."""
+    kd1, n = k_ab.shape
+    kd = kd1 - 1
+    s_ab = k_ab - sigma * m_ab
+    scale = np.abs(k_ab[kd]) + np.abs(sigma * m_ab[kd])
+    U = np.zeros((n, n))  # unit upper factor, dense (the numpy path favours clarity over speed)
+    d = np.zeros(n)
+    S = banded_to_dense(s_ab)
+    for j in range(n):
+        i0 = max(0, j - kd)
+        d[j] = S[j, j] - np.sum(U[i0:j, j] ** 2 * d[i0:j])
+        if not abs(d[j]) > 1e-13 * scale[j]:
+            return -1
+        hi = min(n, j + kd + 1)
+        U[j, j + 1:hi] = (S[j, j + 1:hi] - (U[i0:j, j] * d[i0:j]) @ U[i0:j, j + 1:hi]) / d[j]
+    return int(np.count_nonzero(d < 0))
