@@ -20,7 +20,7 @@ from taperarm.model.axes import global_to_link_axes, link_axes_matrix, link_axes
 from taperarm.model.geometric import geometric_stiffness
 from taperarm.model.link_axes import banded_pencil
 from .banded_eig import banded_generalized_eigh, block_size, subspace_block
-from .continuation import Continuation
+from .continuation import Continuation, continuation_block
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -200,12 +200,14 @@ def frequency_map(model: ArmModel, theta3_values: ArrayLike, theta2: float = 0.0
     values = np.asarray(theta3_values, float).ravel()
     out = np.empty((values.size, n_modes))
     continuation = Continuation()
+    p = continuation_block(n_modes)
     for i, t3 in enumerate(values):
         model.checked_link_angles(theta2, t3)
         Mb, Kb = banded_pencil(model, float(t3))
         start = continuation.start(float(t3))
-        block = subspace_block(Kb, Mb, n_modes, start=stretched_block(model, n_modes) if start is None else start,
-                               vectors=False)
+        if start is None:
+            start = stretched_block(model, n_modes)
+        block = subspace_block(Kb, Mb, n_modes, start=start, block=p, vectors=False)
         out[i] = _to_hz(block.w[:n_modes])
         continuation.add(float(t3), block.X)
         if progress is not None:

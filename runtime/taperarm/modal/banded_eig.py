@@ -27,7 +27,7 @@ import numpy as np
 import scipy.linalg
 
 from taperarm.model.assembly import banded_to_dense
-from .subspace import iterate
+from .subspace import iterate, rayleigh_quotient
 
 
 _c_int_p = ctypes.POINTER(ctypes.c_int)
@@ -208,7 +208,8 @@ def subspace_block(k_ab: np.ndarray, m_ab: np.ndarray, count: int, start: np.nda
 
     ``start`` (n, k) seeds the block (a nearby pose's modes or block); the remaining columns are a fixed-seed
     random block, so results are reproducible.  ``vectors``: the wanted vectors converged too (:data:`VTOL`),
-    else the eigenvalues only.  Falls back to :func:`lapack_eigh` for the whole block when
+    else the eigenvalues only.  The eigenvalues are the Rayleigh quotients of the vectors in extended
+    precision (:func:`taperarm.modal.subspace.rayleigh_quotient`).  Falls back to :func:`lapack_eigh` for the whole block when
     the iteration does not converge in ``max_iter`` solves, the block loses rank or the Sturm check fails;
     with a block of n/2 or more the direct method is used at once.
     """
@@ -230,6 +231,7 @@ def subspace_block(k_ab: np.ndarray, m_ab: np.ndarray, count: int, start: np.nda
         raise EigenError("K is not positive definite (banded Cholesky failed)")
     if result.status != 0:
         w, X = lapack_eigh(k_ab, m_ab, p, True)
+        w[:count] = [rayleigh_quotient(k_ab, m_ab, X[:, c]) for c in range(count)]  # as the iteration's
         return Block(w, X, count, result.iterations, "lapack")
     return Block(result.w, result.X, count, result.iterations, "subspace")
 

@@ -21,6 +21,10 @@
  * sine of the M-angle between x and its eigenvector is at most ||y/mu - x||_M mu / gap (a difference of
  * vectors: no cancellation), which must be <= vtol.
  *
+ * The eigenvalues returned are the Rayleigh quotients x^T K x / x^T M x of the converged vectors, summed in
+ * extended precision: with the vectors converged, this is the Ritz value without the round-off of the
+ * factorisation of K (the Ritz values of the iteration carry ~1e-10 of it, like a dense solver's eigenvalues).
+ *
  * Sturm check: the number of negative pivots of K - sigma M = L D L^T (banded, unpivoted) is the number of
  * eigenvalues below sigma (Sylvester's law of inertia).  With sigma between the last wanted Ritz value and a
  * lower bound of the next eigenvalue it must equal the number of wanted modes: no mode was skipped.
@@ -256,6 +260,21 @@ static long negative_pivots(long n, long kd, const double *k, const double *m, d
     return count;
 }
 
+/* x^T A x for column c of the block x (n, p) and symmetric banded A, summed in long double (80-bit on x86-64):
+ * the terms of the stiffness are ~1e6 times the sum for the arm's soft modes (axial stiffness against a joint
+ * spring), so in double the quotient keeps only ~1e-10 of its digits; here ~1e-13. */
+static long double band_quadratic(long n, long kd, const double *a, long p, const double *x, long c)
+{
+    long double sum = 0.0L;
+    for (long j = 0; j < n; j++) {
+        const long double xj = x[j * p + c];
+        long double off = 0.0L;
+        for (long i = lmax(0, j - kd); i < j; i++) off += (long double)AB(a, i, j) * x[i * p + c];
+        sum += xj * ((long double)AB(a, j, j) * xj + 2.0L * off);
+    }
+    return sum;
+}
+
 /* Work: (kd + 2) n + 3 n p + 5 p^2 + 3 p doubles. */
 int subspace_iterate(long n, long kd, const double *kb, const double *mb, long p, long count, double *x,
                      double *w, double *bound, double *angle, double rtol, double vtol, long max_iter,
@@ -329,7 +348,10 @@ int subspace_iterate(long n, long kd, const double *kb, const double *mb, long p
         const long neg = negative_pivots(n, kd, kb, mb, sigma, u);
         if (neg < 0) continue;
         stats[1] = neg;
-        return neg == count ? 0 : 4;
+        if (neg != count) return 4;
+        for (long c = 0; c < count; c++)  /* the eigenvalues as Rayleigh quotients of the converged vectors */
+            w[c] = (double)(band_quadratic(n, kd, kb, p, x, c) / band_quadratic(n, kd, mb, p, x, c));
+        return 0;
     }
     return 4;
 }

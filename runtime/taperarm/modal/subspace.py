@@ -62,7 +62,7 @@ class Iteration:
     X: np.ndarray  #: (n, p) M-orthonormal Ritz vectors
     bound: np.ndarray  #: (count,) a-posteriori bounds of the relative errors of w[:count]
     angle: np.ndarray | None  #: (count,) bounds of the sines of the vectors' M-angles (when ``vtol`` was given)
-    iterations: int  #: block solves
+    iterations: int  #: Rayleigh-Ritz steps
     sturm: int  #: eigenvalues below the Sturm shift (== count when status == 0)
 
 
@@ -76,22 +76,24 @@ def iterate(k_ab: np.ndarray, m_ab: np.ndarray, count: int, start: np.ndarray, r
     fn = _library() if compiled is not False else None
     if compiled and fn is None:
         raise RuntimeError("the compiled subspace iteration is not available")
-    start = np.array(start, dtype=float, order="C")
     if fn is None:
-        return _iterate_numpy(k_ab, m_ab, count, start, rtol, vtol, max_iter)
+        return _iterate_numpy(k_ab, m_ab, count, np.array(start, dtype=float), rtol, vtol, max_iter)
     kd1, n = k_ab.shape
     p = start.shape[1]
     kb = np.ascontiguousarray(k_ab, dtype=float)
     mb = np.ascontiguousarray(m_ab, dtype=float)
-    w = np.zeros(p)
-    bound = np.zeros(2 * count)
-    work = np.empty((kd1 + 1) * n + 3 * n * p + 6 * p * p + 4 * p)
-    stats = np.zeros(2, dtype=np.int64)
-    status = fn(n, kd1 - 1, kb.ctypes.data, mb.ctypes.data, p, count, start.ctypes.data, w.ctypes.data,
-                bound.ctypes.data, bound[count:].ctypes.data, rtol, vtol, max_iter, work.ctypes.data,
-                stats.ctypes.data)
-    return Iteration(int(status), w, start, bound[:count], bound[count:] if vtol > 0 else None, int(stats[0]),
-                     int(stats[1]))
+    # one buffer: X (n p), w (p), the bounds (2 count), the kernel's work, and the two statistics (as doubles'
+    # bytes: int64 in place)
+    w0, b0, a0, k0 = n * p, n * p + p, n * p + p + count, n * p + p + 2 * count
+    s0 = k0 + (kd1 + 1) * n + 3 * n * p + 6 * p * p + 4 * p
+    buf = np.empty(s0 + 2)
+    buf[:w0] = start.ravel()
+    address = buf.ctypes.data
+    status = fn(n, kd1 - 1, kb.ctypes.data, mb.ctypes.data, p, count, address, address + 8 * w0, address + 8 * b0,
+                address + 8 * a0, rtol, vtol, max_iter, address + 8 * k0, address + 8 * s0)
+    stats = buf[s0:].view(np.int64)
+    return Iteration(status, buf[w0:b0], buf[:w0].reshape(n, p), buf[b0:a0], buf[a0:k0] if vtol > 0 else None,
+                     int(stats[0]), int(stats[1]))
 
 
 @functools.lru_cache(maxsize=1)
@@ -180,7 +182,26 @@ def _sturm_checked(k_ab, m_ab, count, w, X, bound, angle, iterations, mu, rho, r
                 neg = got
                 status = 0 if got == count else 4
                 break
+    if status == 0:
+        w = w.copy()
+        w[:count] = [rayleigh_quotient(k_ab, m_ab, X[:, c]) for c in range(count)]
     return Iteration(status, w, X, bound, angle, iterations, neg)
+
+
+def rayleigh_quotient(k_ab: np.ndarray, m_ab: np.ndarray, x: np.ndarray) -> float:
+    """xᵀ K x / xᵀ M x of banded K, M summed in extended precision (``np.longdouble``; see ``subspace.c``)."""
+    x = np.asarray(x, np.longdouble)
+
+    def quadratic(ab):
+        kd = ab.shape[0] - 1
+        a = ab.astype(np.longdouble)
+        total = np.sum(a[kd] * x * x)
+        for r in range(kd):
+            off = kd - r
+            total += 2 * np.sum(a[r, off:] * x[:-off] * x[off:])
+        return total
+
+    return float(quadratic(k_ab) / quadratic(m_ab))
 
 
 def negative_pivots(k_ab: np.ndarray, m_ab: np.ndarray, sigma: float) -> int:

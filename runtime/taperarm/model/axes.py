@@ -37,8 +37,8 @@ def rotation(c: ArrayLike, s: ArrayLike, derivative: int = 0) -> np.ndarray:
     """R = [[c, s], [-s, c]] (or its first/second derivative in the angle), 2x2; with arrays c, s of shape
     (k,) a stack (k, 2, 2)."""
     rows = (((c, s), (-s, c)), ((-s, c), (-c, -s)), ((-c, -s), (s, -c)))[derivative]
-    if np.ndim(c) == 0 and np.ndim(s) == 0:  # one angle: the same entries, without the stacking's overhead
-        return np.array(rows, dtype=float)
+    if isinstance(c, float) and isinstance(s, float):  # one angle: the same entries, without the stacking
+        return np.array(rows)
     return np.stack([np.stack(rows[0], -1), np.stack(rows[1], -1)], -2)
 
 

@@ -24,6 +24,7 @@ Eq. 2.12; :func:`taperarm.model.axes.link_axes_matrix`).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -134,8 +135,8 @@ class BandedPencil:
 
     base: np.ndarray  #: (2, kd + 1, n) M_h and K_h without that element, point masses and joint springs included
     local: np.ndarray  #: (2, 6, 6) that element's mass and stiffness in its own axes
-    block_slots: np.ndarray  #: its upper entries: positions in the (6, 6) block ...
-    banded_slots: np.ndarray  #: ... and in the flattened banded storage
+    block_slots: np.ndarray  #: its upper entries: flat positions in ``local`` ...
+    banded_slots: np.ndarray  #: ... and in ``base``
 
 
 def banded_pencil(model: ArmModel, phi: float) -> tuple[np.ndarray, np.ndarray]:
@@ -146,12 +147,15 @@ def banded_pencil(model: ArmModel, phi: float) -> tuple[np.ndarray, np.ndarray]:
     Tᵀ k T.  The pencil has the eigenvalues of (M, K) at every pose (θ2, φ), θ2 not entering at all, and the
     eigenvectors q = P u (:func:`taperarm.model.axes.link_axes_to_global` takes them back)."""
     data = model.derived("link_axes_banded_pencil", lambda: _banded_pencil_data(model))
-    T = np.eye(6)
-    T[:2, :2] = rotation(np.cos(phi), np.sin(phi))
+    T = _IDENTITY6.copy()
+    T[:2, :2] = rotation(math.cos(phi), math.sin(phi))
     rotated = T.T @ data.local @ T
     out = data.base.copy()
-    out.reshape(2, -1)[:, data.banded_slots] += rotated.reshape(2, 36)[:, data.block_slots]
+    out.ravel()[data.banded_slots] += rotated.ravel()[data.block_slots]
     return out[0], out[1]
+
+
+_IDENTITY6 = np.eye(6)
 
 
 def _banded_pencil_data(model: ArmModel) -> BandedPencil:
@@ -162,9 +166,10 @@ def _banded_pencil_data(model: ArmModel) -> BandedPencil:
         others = np.array(local)
         others[first2] = 0.0
         parts.append(assembler.entries_banded(constant(model.layout, model.system)) + assembler.scatter(others))
-    block_slots, banded_slots = assembler.element_slots(first2)
-    return BandedPencil(np.array(parts), np.array([model.m_local[first2], model.k_local[first2]]), block_slots,
-                        banded_slots)
+    block, banded = assembler.element_slots(first2)
+    size = parts[0].size
+    return BandedPencil(np.array(parts), np.array([model.m_local[first2], model.k_local[first2]]),
+                        np.concatenate([block, block + 36]), np.concatenate([banded, banded + size]))
 
 
 def rigid_acceleration_patterns(model: ArmModel, pairs1, pairs2) -> np.ndarray:
