@@ -1,11 +1,14 @@
 """Benchmarks of modal analysis (registered in :mod:`taperarm.bench.harness`).
 
 * ``modal_pose_ms`` — one 5-mode analysis (frequencies and mode shapes, assembly included) of sy1
-  ``exact`` 20 + 40 elements at pose S, banded subspace iteration started from the model's stretched-pose
+  ``exact`` 20 + 40 elements at pose S, the compiled subspace iteration started from the model's stretched-pose
   modes (computed once per model, during the warm-up call);
 * ``modal_pose_ref_ms`` — the same pose by dense ``scipy.linalg.eigh`` of the full (M, K) in the same run;
 * ``modal_pose_speedup`` — ref / ours;
-* ``map_ms`` — the 73-pose workspace map (theta3 = -180..180 step 5 deg, f1 and f2).
+* ``map_ms`` — the 73-pose workspace map (theta3 = -180..180 step 5 deg, f1 and f2), by continuation from the
+  neighbouring poses;
+* ``map_independent_ms`` — the same 73 poses solved independently (each from the stretched pose's modes);
+* ``map_speedup`` — independent / continuation.
 """
 from __future__ import annotations
 
@@ -14,7 +17,7 @@ import math
 import numpy as np
 import scipy.linalg
 
-from taperarm.modal.analysis import frequency_map, natural_modes
+from taperarm.modal.analysis import frequency_map, natural_frequencies, natural_modes
 from taperarm.model.arm import build_model
 from .harness import median_time, register
 
@@ -37,9 +40,13 @@ def modal_benchmarks(quick: bool) -> dict:
     ref_s = median_time(reference, repeat=repeat, number=max(1, number // 5))
     grid = np.radians(np.linspace(-180.0, 180.0, 73))
     map_s = median_time(lambda: frequency_map(model, grid, n_modes=2), repeat=3 if quick else 7)
+    independent_s = median_time(lambda: [natural_frequencies(model, 0.0, t3, 2) for t3 in grid],
+                                repeat=3 if quick else 7)
     return {
         "modal_pose_ms": ours_s * 1e3,
         "modal_pose_ref_ms": ref_s * 1e3,
         "modal_pose_speedup": ref_s / ours_s,
         "map_ms": map_s * 1e3,
+        "map_independent_ms": independent_s * 1e3,
+        "map_speedup": independent_s / map_s,
     }
