@@ -1,7 +1,9 @@
 """Undamped natural frequencies and mode shapes at a pose (thesis §2.8: det(K - w^2 M) = 0).
 
-Only the modes asked for are computed, on the banded M and K (:mod:`taperarm.modal.banded_eig`).  Angles in
-radians; frequencies in Hz.
+Only the modes asked for are computed, on the banded M and K in the links' own axes
+(:func:`taperarm.model.link_axes.banded_pencil`: the same eigenvalues, θ2 not entering) by the compiled subspace
+iteration of :mod:`taperarm.modal.subspace` (:mod:`taperarm.modal.banded_eig`); a workspace map continues each
+pose from its neighbours (:mod:`taperarm.modal.continuation`).  Angles in radians; frequencies in Hz.
 
 :func:`rotating_modes` (``natural_modes(..., speeds=(w2, w3))``): the instantaneous frequencies of the arm
 spinning at constant joint speeds, with the centrifugal stiffening of :mod:`taperarm.model.geometric`.
@@ -18,7 +20,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.model.arm import ArmModel
 from taperarm.model.axes import global_to_link_axes, link_axes_matrix, link_axes_to_global
 from taperarm.model.geometric import geometric_stiffness
-from taperarm.model.link_axes import banded_pencil
+from taperarm.model.link_axes import banded_pencil, banded_pencils
 from .banded_eig import banded_generalized_eigh, block_size, subspace_block
 from .continuation import Continuation, continuation_block
 
@@ -199,17 +201,22 @@ def frequency_map(model: ArmModel, theta3_values: ArrayLike, theta2: float = 0.0
     n_modes = _check_count(model, n_modes)
     values = np.asarray(theta3_values, float).ravel()
     out = np.empty((values.size, n_modes))
+    for t3 in values:
+        model.checked_link_angles(theta2, t3)
     continuation = Continuation()
     p = continuation_block(n_modes)
-    for i, t3 in enumerate(values):
-        model.checked_link_angles(theta2, t3)
-        Mb, Kb = banded_pencil(model, float(t3))
-        start = continuation.start(float(t3))
-        if start is None:
-            start = stretched_block(model, n_modes)
-        block = subspace_block(Kb, Mb, n_modes, start=start, block=p, vectors=False)
-        out[i] = _to_hz(block.w[:n_modes])
-        continuation.add(float(t3), block.X)
-        if progress is not None:
-            progress.advance()
-    return out
+    for first in range(0, values.size, _MAP_CHUNK):
+        pencils = banded_pencils(model, values[first:first + _MAP_CHUNK])
+        for i, (Mb, Kb) in enumerate(pencils, first):
+            start = continuation.start(values[i])
+            if start is None:
+                start = stretched_block(model, n_modes)
+            block = subspace_block(Kb, Mb, n_modes, start=start, block=p, vectors=False)
+            out[i] = block.w[:n_modes]
+            continuation.add(values[i], block.X)
+            if progress is not None:
+                progress.advance()
+    return _to_hz(out)
+
+
+_MAP_CHUNK = 64  #: poses whose pencils a map assembles at once

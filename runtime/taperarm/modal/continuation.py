@@ -35,6 +35,7 @@ class Continuation:
         self._stack: np.ndarray | None = None  #: (POSES, n, p): the blocks, in the order of ``_phi``
         self._same: list[np.ndarray] = []  #: per stored block after the first: columns matching the one before
         self._extrapolate: np.ndarray | None = None  #: columns matching at every stored pose
+        self._norm2: np.ndarray | None = None  #: the squared column norms of the latest block
 
     def add(self, phi: float, X: np.ndarray) -> None:
         """Store the block ``X`` solved at ``phi`` (its columns' signs aligned with the previous block)."""
@@ -44,20 +45,20 @@ class Continuation:
         if k and (self._stack.shape[1:] != X.shape or phi in self._phi):
             self.__init__()
             k = 0
+        norm2 = np.einsum("ij,ij->j", X, X)
         if k == 0:
             self._stack = np.empty((POSES, *X.shape))
             self._stack[0] = X
         else:
-            last = self._stack[k - 1]
-            dot = np.einsum("ij,ij->j", X, last)
-            cos2 = dot * dot / (np.einsum("ij,ij->j", X, X) * np.einsum("ij,ij->j", last, last))
-            self._same.append(cos2 >= SAME_VECTOR**2)
+            dot = np.einsum("ij,ij->j", X, self._stack[k - 1])
+            self._same.append(dot * dot >= SAME_VECTOR**2 * norm2 * self._norm2)
             if k == POSES:  # drop the oldest
                 self._stack[:-1] = self._stack[1:]
                 del self._phi[0], self._same[0]
                 k -= 1
             np.multiply(X, np.where(dot < 0, -1.0, 1.0), out=self._stack[k])
         self._phi.append(phi)
+        self._norm2 = norm2
         self._extrapolate = np.logical_and.reduce(self._same) if self._same else None
 
     def start(self, phi: float) -> np.ndarray | None:

@@ -220,7 +220,8 @@ class ArmModel:
         return self._form(self._assembler.banded(local, self.checked_link_angles(theta2, theta3)), form)
 
     def banded_mk(self, theta2: float, theta3: float) -> tuple[np.ndarray, np.ndarray]:
-        """(M, K) in upper banded storage — the fast path of modal analysis."""
+        """(M, K) in upper banded storage, global axes (modal analysis solves the same pencil in link axes:
+        :func:`taperarm.model.link_axes.banded_pencil`)."""
         angles = self.checked_link_angles(theta2, theta3)
         return self._M_banded(angles), self._K_banded(angles)
 

@@ -10,6 +10,8 @@ Eq. 2.12; :func:`taperarm.model.axes.link_axes_matrix`).
   link 1's axes (rotation of node 1 only, :func:`taperarm.model.element.rotation_components` with
   ``nodes=(1,)``); point masses are isotropic and joint springs act on rotations.  So
   ``M_h(φ) = Σ_b basis_b(φ) M_b`` over the basis (1, cos φ, sin φ, cos 2φ, sin 2φ), and likewise K_h, C_h.
+  For modal analysis the same pencil in banded storage, the one element rotated directly rather than through
+  the trigonometric components: :func:`banded_pencil`, :func:`banded_pencils`.
 * **Equation.**  The thesis' model ``M(θ) ü + C u̇ + K u = f`` (§2.3, global axes) with u = Pᵀ q,
   Ω = P Ṗᵀ = ω2 J1 + ω3 J2 (J_i: the 2x2 generator [[0, -1], [1, 0]] on link i's node translations; here
   ω3 = ω2 + φ̇ and α3 = α2 + φ̈ are link 2's *absolute* rate and acceleration), becomes exactly::
@@ -146,13 +148,33 @@ def banded_pencil(model: ArmModel, phi: float) -> tuple[np.ndarray, np.ndarray]:
     link 1's axes: its local DOFs are T q with T the rotation R(φ) of Eq. 2.12 on node 1 only, so it adds
     Tᵀ k T.  The pencil has the eigenvalues of (M, K) at every pose (θ2, φ), θ2 not entering at all, and the
     eigenvectors q = P u (:func:`taperarm.model.axes.link_axes_to_global` takes them back)."""
-    data = model.derived("link_axes_banded_pencil", lambda: _banded_pencil_data(model))
     T = _IDENTITY6.copy()
     T[:2, :2] = rotation(math.cos(phi), math.sin(phi))
-    rotated = T.T @ data.local @ T
-    out = data.base.copy()
-    out.ravel()[data.banded_slots] += rotated.ravel()[data.block_slots]
+    out = _rotated_into(_pencil_data(model), T)
     return out[0], out[1]
+
+
+def banded_pencils(model: ArmModel, phis) -> np.ndarray:
+    """(len(phis), 2, kd + 1, n): :func:`banded_pencil` (M_h then K_h) at each relative angle of ``phis``, in
+    one pass (the same arithmetic)."""
+    phis = np.asarray(phis, dtype=float).ravel()
+    T = np.broadcast_to(_IDENTITY6, (phis.size, 6, 6)).copy()
+    T[:, :2, :2] = rotation(np.cos(phis), np.sin(phis))
+    return _rotated_into(_pencil_data(model), T)
+
+
+def _pencil_data(model: ArmModel) -> BandedPencil:
+    return model.derived("link_axes_banded_pencil", lambda: _banded_pencil_data(model))
+
+
+def _rotated_into(data: BandedPencil, T: np.ndarray) -> np.ndarray:
+    """The constant part plus Tᵀ k T of the element (T: (6, 6) or a stack (k, 6, 6))."""
+    lead = T.shape[:-2]
+    rotated = np.swapaxes(T, -1, -2)[..., None, :, :] @ data.local @ T[..., None, :, :]
+    out = np.empty((*lead, *data.base.shape))
+    out[...] = data.base
+    out.reshape(*lead, -1)[..., data.banded_slots] += rotated.reshape(*lead, -1)[..., data.block_slots]
+    return out
 
 
 _IDENTITY6 = np.eye(6)
