@@ -171,3 +171,23 @@ def test_bad_poses_are_one_line_errors():
         frequency_map(arm, [0.0, float("nan")])
     with pytest.raises(TaperarmError, match="theta2"):
         natural_modes(arm, float("inf"), 0.0)
+
+
+@pytest.mark.skipif(subspace.backend_name() != "compiled", reason="no C compiler")
+def test_the_compiled_map_equals_its_numpy_twin_and_resumes_after_a_failed_pose(monkeypatch):
+    from taperarm.modal import continuation
+
+    arm = build_model("sy3", "exact")
+    compiled = frequency_map(arm, GRID, n_modes=3)
+    monkeypatch.setattr(subspace, "map_kernel", lambda: None)
+    twin = frequency_map(arm, GRID, n_modes=3)
+    np.testing.assert_allclose(compiled, twin, rtol=RTOL)
+    monkeypatch.undo()
+    # one iteration allowed in the kernel: the poses that need more fail there, are solved by the fallback and
+    # the kernel resumes with the next pose
+    monkeypatch.setattr(continuation, "MAX_ITER", 1)
+    fallbacks = []
+    solve = continuation.subspace_block
+    monkeypatch.setattr(continuation, "subspace_block", lambda *a, **k: fallbacks.append(1) or solve(*a, **k))
+    np.testing.assert_allclose(frequency_map(arm, GRID, n_modes=3), compiled, rtol=RTOL)
+    assert 0 < len(fallbacks) < len(GRID)

@@ -22,7 +22,7 @@ from taperarm.model.axes import global_to_link_axes, link_axes_matrix, link_axes
 from taperarm.model.geometric import geometric_stiffness
 from taperarm.model.link_axes import banded_pencil, banded_pencils
 from .banded_eig import banded_generalized_eigh, block_size, subspace_block
-from .continuation import Continuation, continuation_block
+from .continuation import Continuation, continuation_block, continued_map
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -203,19 +203,17 @@ def frequency_map(model: ArmModel, theta3_values: ArrayLike, theta2: float = 0.0
     out = np.empty((values.size, n_modes))
     for t3 in values:
         model.checked_link_angles(theta2, t3)
-    continuation = Continuation()
+    initial = stretched_block(model, n_modes)
+    if initial is None:  # a model too small for the iteration: the direct solver pose by pose
+        return np.array([natural_frequencies(model, theta2, t3, n_modes) for t3 in values]).reshape(-1, n_modes)
     p = continuation_block(n_modes)
+    continuation = Continuation(model.n_dofs, p)
     for first in range(0, values.size, _MAP_CHUNK):
-        pencils = banded_pencils(model, values[first:first + _MAP_CHUNK])
-        for i, (Mb, Kb) in enumerate(pencils, first):
-            start = continuation.start(values[i])
-            if start is None:
-                start = stretched_block(model, n_modes)
-            block = subspace_block(Kb, Mb, n_modes, start=start, block=p, vectors=False)
-            out[i] = block.w[:n_modes]
-            continuation.add(values[i], block.X)
-            if progress is not None:
-                progress.advance()
+        chunk = values[first:first + _MAP_CHUNK]
+        out[first:first + chunk.size] = continued_map(banded_pencils(model, chunk), chunk, n_modes,
+                                                      initial[:, :p], continuation)
+        if progress is not None:
+            progress.advance(count=chunk.size)
     return _to_hz(out)
 
 

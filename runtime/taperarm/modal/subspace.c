@@ -355,3 +355,86 @@ int subspace_iterate(long n, long kd, const double *kb, const double *mb, long p
     }
     return 4;
 }
+
+/* A workspace map by continuation (taperarm/modal/continuation.py holds the same steps in numpy): for the poses
+ * j = 0 .. npose-1 at the relative angles phis[j], with the pencils (M then K, banded) in pencils[j]:
+ *   start: with k stored blocks S_0 .. S_(k-1) (oldest first, at the angles sphi), the Lagrange extrapolation
+ *          sum_a w_a S_a to phis[j] in the columns where every stored transition kept the same vector (same[],
+ *          |cos| >= same_vector), else S_(k-1); with k = 1 the block S_0; with k = 0 the block `initial`;
+ *   solve:  subspace_iterate (eigenvalues only) from it; w[j * count + c] the converged eigenvalues;
+ *   add:    the solved block, its columns' signs aligned with S_(k-1), appended (the oldest dropped beyond
+ *          `keep` blocks; all of them dropped first when phis[j] is one of their angles).
+ * Stops at the first pose whose iteration does not succeed and returns its index (npose when all succeeded):
+ * the caller solves that pose otherwise, adds it, and resumes.  The state (S, sphi, same, norm2, k) is the
+ * caller's, read and updated in place.  iters[j]: the pose's iterations.  Work: as subspace_iterate plus n p. */
+long subspace_map(long n, long kd, long npose, const double *pencils, const double *phis, long p, long count,
+                  const double *initial, double *stack, double *sphi, unsigned char *same, double *norm2,
+                  long *stored, long keep, double same_vector, double rtol, long max_iter, double *w, long *iters,
+                  double *work)
+{
+    const long size = (kd + 1) * n, np = n * p;
+    double *x = work, *wj = x + np, *bound = wj + p, *angle = bound + p, *inner = angle + p, *rest = inner + 2 * p;
+    long stats[2];
+    for (long j = 0; j < npose; j++) {
+        const double phi = phis[j];
+        long k = *stored;
+        /* start */
+        if (k == 0) memcpy(x, initial, (size_t)np * sizeof(double));
+        else if (k == 1) memcpy(x, stack, (size_t)np * sizeof(double));
+        else {
+            double weight[16];
+            for (long a = 0; a < k; a++) {
+                weight[a] = 1.0;
+                for (long b = 0; b < k; b++)
+                    if (sphi[b] != sphi[a]) weight[a] *= (phi - sphi[b]) / (sphi[a] - sphi[b]);
+            }
+            const double *latest = stack + (k - 1) * np;
+            for (long c = 0; c < p; c++) {
+                int extrapolate = 1;
+                for (long t = 0; t < k - 1; t++) extrapolate &= same[t * p + c];
+                for (long i = 0; i < n; i++) {
+                    double s = latest[i * p + c];
+                    if (extrapolate) {
+                        s = 0.0;
+                        for (long a = 0; a < k; a++) s += weight[a] * stack[a * np + i * p + c];
+                    }
+                    x[i * p + c] = s;
+                }
+            }
+        }
+        /* solve */
+        const double *mb = pencils + 2 * j * size, *kb = mb + size;
+        const int status = subspace_iterate(n, kd, kb, mb, p, count, x, wj, bound, angle, rtol, 0.0, max_iter,
+                                            rest, stats);
+        if (status != 0) return j;
+        for (long c = 0; c < count; c++) w[j * count + c] = wj[c];
+        iters[j] = stats[0];
+        /* add */
+        for (long a = 0; a < k; a++)
+            if (sphi[a] == phi) k = 0;
+        if (k == keep) {  /* drop the oldest block and its transition */
+            memmove(stack, stack + np, (size_t)((keep - 1) * np) * sizeof(double));
+            memmove(sphi, sphi + 1, (size_t)(keep - 1) * sizeof(double));
+            if (keep > 2) memmove(same, same + p, (size_t)((keep - 2) * p));
+            k--;
+        }
+        double *nrm = inner, *dot = inner + p;
+        for (long c = 0; c < p; c++) nrm[c] = dot[c] = 0.0;
+        const double *last = stack + (k > 0 ? k - 1 : 0) * np;
+        for (long i = 0; i < n; i++)
+            for (long c = 0; c < p; c++) {
+                nrm[c] += x[i * p + c] * x[i * p + c];
+                if (k > 0) dot[c] += x[i * p + c] * last[i * p + c];
+            }
+        if (k > 0)
+            for (long c = 0; c < p; c++)  /* the transition from the latest block to the new one */
+                same[(k - 1) * p + c] = dot[c] * dot[c] >= same_vector * same_vector * nrm[c] * norm2[c];
+        double *slot = stack + k * np;
+        for (long i = 0; i < n; i++)
+            for (long c = 0; c < p; c++) slot[i * p + c] = (k > 0 && dot[c] < 0.0) ? -x[i * p + c] : x[i * p + c];
+        sphi[k] = phi;
+        for (long c = 0; c < p; c++) norm2[c] = nrm[c];
+        *stored = k + 1;
+    }
+    return npose;
+}

@@ -73,7 +73,7 @@ def iterate(k_ab: np.ndarray, m_ab: np.ndarray, count: int, start: np.ndarray, r
 
     ``compiled``: None uses the C kernel when there is one, False forces the numpy twin (the tests compare them).
     """
-    fn = _library() if compiled is not False else None
+    fn = _library()[0] if compiled is not False and _library() is not None else None
     if compiled and fn is None:
         raise RuntimeError("the compiled subspace iteration is not available")
     if fn is None:
@@ -98,7 +98,7 @@ def iterate(k_ab: np.ndarray, m_ab: np.ndarray, count: int, start: np.ndarray, r
 
 @functools.lru_cache(maxsize=1)
 def _library():
-    """The compiled ``subspace_iterate``, or None (no compiler / ``TAPERARM_NO_COMPILE=1``)."""
+    """The compiled ``subspace_iterate`` and ``subspace_map``, or None (no compiler / ``TAPERARM_NO_COMPILE=1``)."""
     cc = compiler()
     if cc is None:
         return None
@@ -113,7 +113,17 @@ def _library():
     fn.restype = ctypes.c_int
     long_, ptr, dbl = ctypes.c_long, ctypes.c_void_p, ctypes.c_double
     fn.argtypes = [long_, long_, ptr, ptr, long_, long_, ptr, ptr, ptr, ptr, dbl, dbl, long_, ptr, ptr]
-    return fn
+    sequence = handle.subspace_map
+    sequence.restype = ctypes.c_long
+    sequence.argtypes = [long_, long_, long_, ptr, ptr, long_, long_, ptr, ptr, ptr, ptr, ptr, ptr, long_, dbl,
+                         dbl, long_, ptr, ptr, ptr]
+    return fn, sequence
+
+
+def map_kernel():
+    """The compiled ``subspace_map`` (the continuation of :mod:`taperarm.modal.continuation`), or None."""
+    library = _library()
+    return None if library is None else library[1]
 
 
 def backend_name() -> str:
@@ -205,20 +215,16 @@ def rayleigh_quotient(k_ab: np.ndarray, m_ab: np.ndarray, x: np.ndarray) -> floa
 
 
 def negative_pivots(k_ab: np.ndarray, m_ab: np.ndarray, sigma: float) -> int:
-    """The number of eigenvalues of K x = λ M x below ``sigma``: the negative pivots of K − σM = Uᵀ D U
-    (banded, unpivoted; upper banded storage), or -1 when a pivot is too small to trust its sign."""
-    kd1, n = k_ab.shape
-    kd = kd1 - 1
-    s_ab = k_ab - sigma * m_ab
-    scale = np.abs(k_ab[kd]) + np.abs(sigma * m_ab[kd])
-    U = np.zeros((n, n))  # unit upper factor, dense (the numpy path favours clarity over speed)
-    d = np.zeros(n)
-    S = banded_to_dense(s_ab)
-    for j in range(n):
-        i0 = max(0, j - kd)
-        d[j] = S[j, j] - np.sum(U[i0:j, j] ** 2 * d[i0:j])
-        if not abs(d[j]) > 1e-13 * scale[j]:
-            return -1
-        hi = min(n, j + kd + 1)
-        U[j, j + 1:hi] = (S[j, j + 1:hi] - (U[i0:j, j] * d[i0:j]) @ U[i0:j, j + 1:hi]) / d[j]
-    return int(np.count_nonzero(d < 0))
+    """The number of eigenvalues of K x = λ M x below ``sigma``: the negative eigenvalues of K − σM (upper
+    banded storage), by Sylvester's law of inertia from its symmetric-indefinite factorisation P L D Lᵀ Pᵀ
+    (dense Bunch–Kaufman, ``scipy.linalg.ldl``: the numpy path favours robustness over speed; the compiled one
+    counts the pivots of the banded unpivoted factorisation)."""
+    _, d, _ = scipy.linalg.ldl(banded_to_dense(k_ab - sigma * m_ab))
+    diag, off = np.diag(d), np.diag(d, -1)
+    pair = np.flatnonzero(off != 0)  # 2x2 blocks start at these rows
+    single = np.ones(diag.size, bool)
+    single[pair] = single[pair + 1] = False
+    a, b, c = diag[pair], off[pair], diag[pair + 1]
+    det = a * c - b * b
+    pairs_negative = np.where(det < 0, 1, np.where(a + c < 0, 2, 0))
+    return int(np.count_nonzero(diag[single] < 0) + pairs_negative.sum())
