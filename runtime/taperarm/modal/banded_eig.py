@@ -192,7 +192,7 @@ class Block:
     w: np.ndarray  #: (p,) ascending; the first ``count`` converged (all p when ``method`` is "lapack")
     X: np.ndarray  #: (n, p) M-orthonormal
     count: int
-    iterations: int  #: block solves of the subspace iteration (0: direct)
+    iterations: int  #: Rayleigh-Ritz steps of the subspace iteration (0: direct)
     method: str  #: "subspace" or "lapack" (the fallback)
 
 
@@ -208,19 +208,17 @@ def subspace_block(k_ab: np.ndarray, m_ab: np.ndarray, count: int, start: np.nda
 
     ``start`` (n, k) seeds the block (a nearby pose's modes or block); the remaining columns are a fixed-seed
     random block, so results are reproducible.  ``vectors``: the wanted vectors converged too (:data:`VTOL`),
-    else the eigenvalues only.  The eigenvalues are the Rayleigh quotients of the vectors in extended
-    precision (:func:`taperarm.modal.subspace.rayleigh_quotient`).  Falls back to :func:`lapack_eigh` for the whole block when
-    the iteration does not converge in ``max_iter`` solves, the block loses rank or the Sturm check fails;
-    with a block of n/2 or more the direct method is used at once.
+    else the eigenvalues only.  Falls back to :func:`lapack_eigh` for the whole block when the iteration does
+    not converge in ``max_iter`` iterations, the block loses rank or the Sturm check fails; with a block of n/2
+    or more the direct method is used at once.  Either way the wanted eigenvalues are the Rayleigh quotients of
+    their vectors in extended precision (:func:`taperarm.modal.subspace.rayleigh_quotient`).
     """
     kd1, n = k_ab.shape
     if not 1 <= count <= n:
         raise ValueError(f"number of eigenpairs must be in 1..{n}, got {count}")
     p = block or block_size(count)
     if p >= n // 2:
-        p = max(count, min(p, n))
-        w, X = lapack_eigh(k_ab, m_ab, p, True)
-        return Block(w, X, count, 0, "lapack")
+        return _direct_block(k_ab, m_ab, count, max(count, min(p, n)), 0)
     X = np.random.default_rng(20170101).standard_normal((n, p)) if start is None or start.shape[1] < p \
         else np.empty((n, p))
     if start is not None:
@@ -230,10 +228,14 @@ def subspace_block(k_ab: np.ndarray, m_ab: np.ndarray, count: int, start: np.nda
     if result.status == 1:
         raise EigenError("K is not positive definite (banded Cholesky failed)")
     if result.status != 0:
-        w, X = lapack_eigh(k_ab, m_ab, p, True)
-        w[:count] = [rayleigh_quotient(k_ab, m_ab, X[:, c]) for c in range(count)]  # as the iteration's
-        return Block(w, X, count, result.iterations, "lapack")
+        return _direct_block(k_ab, m_ab, count, p, result.iterations)
     return Block(result.w, result.X, count, result.iterations, "subspace")
+
+
+def _direct_block(k_ab, m_ab, count, p, iterations) -> Block:
+    w, X = lapack_eigh(k_ab, m_ab, p, True)
+    w[:count] = [rayleigh_quotient(k_ab, m_ab, X[:, c]) for c in range(count)]  # as the iteration's
+    return Block(w, X, count, iterations, "lapack")
 
 
 def subspace_eigh(k_ab: np.ndarray, m_ab: np.ndarray, count: int, vectors: bool = True,

@@ -19,7 +19,14 @@ above, the Ritz value μ_(i−1) (a lower bound of that eigenvalue, so the gap i
 μ_(i+1) + ρ_(i+1) (an eigenvalue lies within ρ of every Ritz value).  The Ritz pairs are returned when
 ρ² / (μ gap) <= ``rtol`` for every wanted mode: a bound on the relative error of λ = 1/μ, not a prediction
 from the last change.  The test passes after one iteration when the start block is already close (the
-neighbouring pose of a workspace map).
+neighbouring pose of a workspace map).  With ``vtol`` > 0 (mode shapes wanted) also the vectors: from
+x = Σ c_j v_j, y/μ − x = Σ c_j (μ_j/μ − 1) v_j, so the sine of the M-angle between x and its eigenvector is at
+most ‖y/μ − x‖_M μ / gap (a difference of vectors, no cancellation), which must be <= ``vtol``.
+
+**Eigenvalues.**  Those returned are the Rayleigh quotients xᵀKx / xᵀMx of the converged vectors summed in
+extended precision (:func:`rayleigh_quotient`): K's terms are ~1e6 times the sum for the arm's soft modes, so the
+Ritz values of the iteration — like a dense solver's eigenvalues — carry ~1e-9 of the factorisation's
+round-off, the quotient ~1e-12.
 
 **Sturm check.**  The number of negative pivots of K − σM = Uᵀ D U (banded, unpivoted) is the number of
 eigenvalues below σ (Sylvester's law of inertia).  With σ between the last wanted Ritz value and the lower
