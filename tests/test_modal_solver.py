@@ -15,7 +15,8 @@ from taperarm.model.link_axes import banded_pencil
 from taperarm.model.system import load_system
 from taperarm.model.system_edit import parameter_value, with_parameters
 from taperarm.modal import subspace
-from taperarm.modal.analysis import frequency_map, natural_frequencies, natural_modes, stretched_block
+from taperarm.modal.analysis import (continued_frequency_map, frequency_map, natural_frequencies, natural_modes,
+                                     stretched_block)
 from taperarm.modal.banded_eig import RTOL, VTOL, block_size, subspace_block
 
 GRID = np.radians(np.linspace(-180.0, 180.0, 73))  # the poses of `taperarm map`
@@ -74,7 +75,10 @@ def test_every_map_pose_is_the_dense_eigen_answer(system, model):
 
 def test_the_continued_map_equals_independent_poses():
     arm = build_model("sy1", "exact")
-    fmap = frequency_map(arm, GRID, n_modes=2)
+    fmap, iterations = continued_frequency_map(arm, GRID, n_modes=2)
+    # the extrapolated start passes the bound after one iteration at nearly every pose (the first poses, from
+    # the stretched pose's block and with fewer stored blocks, take a few more)
+    assert np.count_nonzero(iterations == 1) >= len(GRID) - 5 and iterations.max() <= 5
     independent = np.array([natural_frequencies(arm, 0.0, t3, 2) for t3 in GRID])
     np.testing.assert_allclose(fmap, independent, rtol=1e-11)
     # another order and other steps: only how fast the poses converge may change

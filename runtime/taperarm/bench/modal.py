@@ -8,7 +8,9 @@
 * ``map_ms`` — the 73-pose workspace map (theta3 = -180..180 step 5 deg, f1 and f2), by continuation from the
   neighbouring poses;
 * ``map_independent_ms`` — the same 73 poses solved independently (each from the stretched pose's modes);
-* ``map_speedup`` — independent / continuation.
+* ``map_speedup`` — independent / continuation;
+* ``map_iterations`` — the continuation's mean iterations per pose (beside the time, so that a map that got
+  fast by iterating less than it should would show).
 """
 from __future__ import annotations
 
@@ -17,7 +19,7 @@ import math
 import numpy as np
 import scipy.linalg
 
-from taperarm.modal.analysis import frequency_map, natural_frequencies, natural_modes
+from taperarm.modal.analysis import continued_frequency_map, frequency_map, natural_frequencies, natural_modes
 from taperarm.model.arm import build_model
 from .harness import median_time, register
 
@@ -49,4 +51,5 @@ def modal_benchmarks(quick: bool) -> dict:
         "map_ms": map_s * 1e3,
         "map_independent_ms": independent_s * 1e3,
         "map_speedup": independent_s / map_s,
+        "map_iterations": float(np.mean(continued_frequency_map(model, grid, n_modes=2)[1])),
     }

@@ -192,29 +192,38 @@ def frequency_map(model: ArmModel, theta3_values: ArrayLike, theta2: float = 0.0
     """Lowest ``n_modes`` frequencies (Hz) at each theta3 (rad) of ``theta3_values``: (n_poses, n_modes).
 
     θ2 does not change them (the pencil in link axes does not contain it; it is only checked).  A
-    continuation along the poses (:class:`taperarm.modal.continuation.Continuation`): each pose starts the
-    subspace iteration from the previous poses' blocks, so that it usually passes its convergence test after
-    one iteration; every pose is still solved to the same bound, and checked by the same Sturm count, as an
-    independent one.  ``progress`` (a
-    :class:`taperarm.core.progress.Progress`, optional) advances once per pose.
+    continuation along the poses (:mod:`taperarm.modal.continuation`): each pose starts the subspace
+    iteration from the previous poses' blocks, so that it usually passes its convergence test after one
+    iteration; every pose is still solved to the same bound, and checked by the same Sturm count, as an
+    independent one.  ``progress`` (a :class:`taperarm.core.progress.Progress`, optional) advances by the
+    poses solved.
     """
+    return continued_frequency_map(model, theta3_values, theta2, n_modes, progress)[0]
+
+
+def continued_frequency_map(model: ArmModel, theta3_values: ArrayLike, theta2: float = 0.0, n_modes: int = 2,
+                            progress: "Progress | None" = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`frequency_map` and the iterations of each pose (0: solved by the direct solver)."""
     n_modes = _check_count(model, n_modes)
     values = np.asarray(theta3_values, float).ravel()
     out = np.empty((values.size, n_modes))
+    iterations = np.zeros(values.size, dtype=np.int64)
     for t3 in values:
         model.checked_link_angles(theta2, t3)
     initial = stretched_block(model, n_modes)
     if initial is None:  # a model too small for the iteration: the direct solver pose by pose
-        return np.array([natural_frequencies(model, theta2, t3, n_modes) for t3 in values]).reshape(-1, n_modes)
+        f = np.array([natural_frequencies(model, theta2, t3, n_modes) for t3 in values]).reshape(-1, n_modes)
+        return f, iterations
     p = continuation_block(n_modes)
     continuation = Continuation(model.n_dofs, p)
     for first in range(0, values.size, _MAP_CHUNK):
         chunk = values[first:first + _MAP_CHUNK]
-        out[first:first + chunk.size] = continued_map(banded_pencils(model, chunk), chunk, n_modes,
-                                                      initial[:, :p], continuation)
+        part = slice(first, first + chunk.size)
+        out[part], iterations[part] = continued_map(banded_pencils(model, chunk), chunk, n_modes, initial[:, :p],
+                                                    continuation)
         if progress is not None:
             progress.advance(count=chunk.size)
-    return _to_hz(out)
+    return _to_hz(out), iterations
 
 
 _MAP_CHUNK = 64  #: poses whose pencils a map assembles at once

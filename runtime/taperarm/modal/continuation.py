@@ -83,27 +83,30 @@ class Continuation:
 
 
 def continued_map(pencils: np.ndarray, phis: np.ndarray, count: int, initial: np.ndarray,
-                  continuation: Continuation) -> np.ndarray:
+                  continuation: Continuation) -> tuple[np.ndarray, np.ndarray]:
     """The ``count`` lowest eigenvalues (len(phis), count) of the pencils (len(phis), 2, kd + 1, n) (M then K
     at each relative angle of ``phis``), by continuation from ``continuation`` (updated) and, before its first
-    block, from ``initial`` (n, p).  Compiled when the kernel is there; a pose whose iteration fails is solved
-    by :func:`taperarm.modal.banded_eig.subspace_block` (its fallback) and the continuation goes on."""
+    block, from ``initial`` (n, p), and each pose's iterations (0: solved by the direct fallback).  Compiled
+    when the kernel is there; a pose whose iteration fails is solved by
+    :func:`taperarm.modal.banded_eig.subspace_block` (its fallback) and the continuation goes on."""
     phis = np.asarray(phis, dtype=float)
     out = np.empty((phis.size, count))
+    iterations = np.zeros(phis.size, dtype=np.int64)
     p = continuation.stack.shape[2]
     j = 0
     while j < phis.size:
-        j = _compiled_poses(pencils, phis, count, initial, continuation, out, j)
+        j = _compiled_poses(pencils, phis, count, initial, continuation, out, iterations, j)
         if j < phis.size:  # numpy, or the one pose the kernel could not solve
             start = continuation.start(phis[j], initial)
             block = subspace_block(pencils[j, 1], pencils[j, 0], count, start=start, block=p, vectors=False)
             out[j] = block.w[:count]
+            iterations[j] = block.iterations if block.method == "subspace" else 0
             continuation.add(float(phis[j]), block.X)
             j += 1
-    return out
+    return out, iterations
 
 
-def _compiled_poses(pencils, phis, count, initial, continuation, out, first) -> int:
+def _compiled_poses(pencils, phis, count, initial, continuation, out, iterations, first) -> int:
     """Poses ``first``, ... by the compiled ``subspace_map`` until one fails: the index of that pose (the
     number of poses when none did; ``first`` without a compiler)."""
     fn = subspace.map_kernel()
@@ -116,10 +119,11 @@ def _compiled_poses(pencils, phis, count, initial, continuation, out, first) -> 
     rest = np.ascontiguousarray(phis[first:])
     initial = np.ascontiguousarray(initial, dtype=float)
     w = np.zeros((rest.size, count))
-    iterations = np.zeros(rest.size, dtype=np.int64)
+    steps = np.zeros(rest.size, dtype=np.int64)
     work = np.empty(6 * n * p + (kd1 + 1) * n + 6 * p * p + 10 * p)
     done = fn(n, kd1 - 1, rest.size, pencils.ctypes.data, rest.ctypes.data, p, count, initial.ctypes.data,
               c.stack.ctypes.data, c.phi.ctypes.data, c.same.ctypes.data, c.norm2.ctypes.data, c.stored.ctypes.data,
-              POSES, SAME_VECTOR, RTOL, MAX_ITER, w.ctypes.data, iterations.ctypes.data, work.ctypes.data)
+              POSES, SAME_VECTOR, RTOL, MAX_ITER, w.ctypes.data, steps.ctypes.data, work.ctypes.data)
     out[first:first + done] = w[:done]
+    iterations[first:first + done] = steps[:done]
     return first + done
