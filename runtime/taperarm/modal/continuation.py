@@ -4,11 +4,11 @@ In link axes the pencil depends on the relative angle φ only, smoothly (:mod:`t
 so do its Ritz vectors.  The start block at the next φ is the polynomial (Lagrange) extrapolation of the blocks
 of the last :data:`POSES` poses, column by column: a column is extrapolated where it is the same Ritz vector at
 each of those poses (|cos| >= :data:`SAME_VECTOR` between neighbours; its sign is aligned when it is stored),
-otherwise it is the latest block's column.  On the 5-degree map of sy1-sy3 the bound of
-:mod:`taperarm.modal.subspace` after one iteration is then ~1e-13 (at most 5e-13), against ~1e-8 from the
-latest block alone, so each pose passes the convergence test after one iteration instead of two.  The start
-changes only how fast a pose converges, never what it converges to; with it the block can be small
-(:func:`continuation_block`).
+otherwise it is the latest block's column.  On the 5-degree map of sy1-sy3 a pose then passes the convergence
+test of :mod:`taperarm.modal.subspace` after 1.06 iterations on average (``continued_frequency_map(...)[1]``
+of :mod:`taperarm.modal.analysis`), against 2.01 from the latest block alone or a linear extrapolation
+(POSES = 1, 2) and 1.36-1.45 from a quadratic one (3).  The start changes only how fast a pose converges,
+never what it converges to; with it the block can be small (:func:`continuation_block`).
 
 :func:`continued_map` runs the poses of a map in the compiled kernel (``subspace_map`` of ``subspace.c``:
 start, iteration and the update of the stored blocks for every pose in one call, the state in the arrays of
@@ -43,7 +43,8 @@ class Continuation:
     def __init__(self, n: int, p: int):
         self.stack = np.zeros((POSES, n, p))  #: the stored blocks, oldest first
         self.phi = np.zeros(POSES)  #: their relative angles
-        self.same = np.zeros((POSES - 1, p), dtype=np.uint8)  #: row t: the columns that kept their vector from block t to t + 1
+        #: row t: the columns that kept their vector from block t to block t + 1
+        self.same = np.zeros((POSES - 1, p), dtype=np.uint8)
         self.norm2 = np.zeros(p)  #: the squared column norms of the latest block
         self.stored = np.zeros(1, dtype=np.int64)  #: how many blocks are stored
 
