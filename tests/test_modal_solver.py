@@ -59,7 +59,7 @@ def test_every_map_pose_is_the_dense_eigen_answer(system, model):
     shapes within MAC 1 - 1e-10 of the dense vectors."""
     arm = build_model(system, model)
     fmap = frequency_map(arm, GRID, theta2=0.4, n_modes=2)
-    worst = {"map": 0.0, "pose": 0.0, "dense": 0.0, "mac": 0.0}
+    worst = {"map": 0.0, "pose": 0.0, "dense": 0.0, "mac": 0.0, "gap": 1.0}
     for i, t3 in enumerate(GRID):
         f_dense, V, M, f_exact = _dense(*banded_pencil(arm, t3), 5)
         result = natural_modes(arm, 0.4, t3, 5)
@@ -68,7 +68,9 @@ def test_every_map_pose_is_the_dense_eigen_answer(system, model):
         worst["pose"] = max(worst["pose"], np.max(np.abs(result.frequencies_hz / f_exact - 1)))
         worst["dense"] = max(worst["dense"], np.max(np.abs(result.frequencies_hz / f_dense - 1)))
         worst["mac"] = max(worst["mac"], np.max(1 - np.einsum("ij,ij->j", X, M @ V) ** 2))
+        worst["gap"] = min(worst["gap"], np.min(np.diff(f_exact) / f_exact[1:]))
     assert worst["map"] <= EXACT and worst["pose"] <= EXACT, worst
+    assert worst["gap"] >= 0.28, worst  # well separated (the close case: test_close_frequencies_no_mode_skipped)
     assert worst["dense"] <= DENSE_FLOOR, worst
     assert worst["mac"] <= 1e-10, worst
 
