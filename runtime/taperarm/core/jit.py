@@ -1,18 +1,22 @@
 """The one compile cache of the package: C source in, a cached shared library out.
 
-Used by the generated element kernels (:mod:`taperarm.model.kernels`) and the compiled Newmark step loop
-(:mod:`taperarm.transient.newmark_fast`).  Cache: ``$TAPERARM_CACHE`` or ``~/.cache/taperarm``; a library's file
+Used by the generated element kernels (:mod:`taperarm.model.kernels`) and, through :func:`load_library`, by the
+compiled loops: the Newmark step loop (:mod:`taperarm.transient.newmark_fast`), the reduced engine
+(:mod:`taperarm.transient.reduced_engine`) and the subspace iteration (:mod:`taperarm.modal.subspace`).  Cache: ``$TAPERARM_CACHE`` or ``~/.cache/taperarm``; a library's file
 name carries a hash of the C source, the compiler, its version and the flags, because ``casadi.external`` and
 ``ctypes`` do not reload a library rebuilt at the same path in one process.  ``TAPERARM_NO_COMPILE=1`` makes
 :func:`compiler` answer None, so every user falls back to its in-process path.
 """
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
+from importlib import resources
 from pathlib import Path
 
 CFLAGS = ["-O2", "-fPIC", "-shared"]
@@ -45,3 +49,18 @@ def compile_library(c_source: bytes, file_name: str, cc: str, flags: list[str] =
         subprocess.run([cc, *flags, str(src), "-o", str(out), "-lm"], check=True, capture_output=True)
         os.replace(out, lib)  # atomic: concurrent processes never see a half-written library
     return lib
+
+
+def load_library(package: str, c_file: str, flags: list[str] = CFLAGS, fallback: str = "the numpy loop"):
+    """ctypes handle of the package resource ``c_file`` compiled by :func:`compile_library`, or None when there
+    is no compiler (``TAPERARM_NO_COMPILE=1``) or the compilation fails — then one line on stderr says that
+    ``fallback`` runs instead.  The caller declares the functions' signatures and caches the result."""
+    cc = compiler()
+    if cc is None:
+        return None
+    src = resources.files(package).joinpath(c_file).read_bytes()
+    try:
+        return ctypes.CDLL(str(compile_library(src, c_file, cc, flags)))
+    except (OSError, subprocess.CalledProcessError) as exc:
+        print(f"taperarm: compiling {c_file} failed ({type(exc).__name__}); using {fallback}", file=sys.stderr)
+        return None

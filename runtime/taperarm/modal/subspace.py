@@ -40,15 +40,12 @@ from __future__ import annotations
 
 import ctypes
 import functools
-import subprocess
-import sys
 from dataclasses import dataclass
-from importlib import resources
 
 import numpy as np
 import scipy.linalg
 
-from taperarm.core.jit import compile_library, compiler
+from taperarm.core.jit import load_library
 from taperarm.model.assembly import banded_to_dense
 
 
@@ -106,15 +103,8 @@ def iterate(k_ab: np.ndarray, m_ab: np.ndarray, count: int, start: np.ndarray, r
 @functools.lru_cache(maxsize=1)
 def _library():
     """The compiled ``subspace_iterate`` and ``subspace_map``, or None (no compiler / ``TAPERARM_NO_COMPILE=1``)."""
-    cc = compiler()
-    if cc is None:
-        return None
-    src = resources.files("taperarm.modal").joinpath(C_SOURCE).read_bytes()
-    try:
-        handle = ctypes.CDLL(str(compile_library(src, C_SOURCE, cc, CFLAGS)))
-    except (OSError, subprocess.CalledProcessError) as exc:
-        print(f"taperarm: compiling {C_SOURCE} failed ({type(exc).__name__}); using the numpy subspace "
-              "iteration", file=sys.stderr)
+    handle = load_library("taperarm.modal", C_SOURCE, CFLAGS, "the numpy subspace iteration")
+    if handle is None:
         return None
     fn = handle.subspace_iterate
     fn.restype = ctypes.c_int

@@ -38,10 +38,7 @@ from __future__ import annotations
 import collections
 import ctypes
 import functools
-import subprocess
-import sys
 from dataclasses import dataclass, field
-from importlib import resources
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -49,7 +46,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from taperarm.core.errors import TaperarmError
-from taperarm.core.jit import compile_library, compiler
+from taperarm.core.jit import load_library
 from taperarm.model import assembly
 from taperarm.model.axes import global_to_link_axes, rotate_pairs, rotation
 from taperarm.model.dofs import FIXED
@@ -387,16 +384,8 @@ def _stiffened_solve(plan: LinkAxesPlan, kg, coef: np.ndarray, r: np.ndarray, ut
 @functools.lru_cache(maxsize=1)
 def _library():
     """ctypes handle of the compiled step loop, or None (no compiler / TAPERARM_NO_COMPILE=1)."""
-    cc = compiler()
-    if cc is None:
-        return None
-    src = resources.files("taperarm.transient").joinpath(C_SOURCE).read_bytes()
-    try:
-        lib = compile_library(src, C_SOURCE, cc, STEP_LOOP_CFLAGS)
-        handle = ctypes.CDLL(str(lib))
-    except (OSError, subprocess.CalledProcessError) as exc:
-        print(f"taperarm: compiling {C_SOURCE} failed ({type(exc).__name__}); using the numpy step loop",
-              file=sys.stderr)
+    handle = load_library("taperarm.transient", C_SOURCE, STEP_LOOP_CFLAGS, "the numpy step loop")
+    if handle is None:
         return None
     fn = handle.newmark_link_axes
     fn.restype = ctypes.c_int

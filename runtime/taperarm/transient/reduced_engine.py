@@ -47,15 +47,12 @@ from __future__ import annotations
 
 import ctypes
 import functools
-import subprocess
-import sys
 from dataclasses import dataclass
-from importlib import resources
 
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
-from taperarm.core.jit import compile_library, compiler
+from taperarm.core.jit import load_library
 from taperarm.model import reduced
 from taperarm.model.arm import ArmModel
 from taperarm.model.axes import link_axes_matrix, link_axes_to_global, rotation
@@ -224,15 +221,8 @@ def _kinematics(motion: JointMotion, start, t: np.ndarray, piece: np.ndarray) ->
 @functools.lru_cache(maxsize=1)
 def _library():
     """ctypes handle of the compiled motion-phase loop, or None (no compiler / TAPERARM_NO_COMPILE=1)."""
-    cc = compiler()
-    if cc is None:
-        return None
-    src = resources.files("taperarm.transient").joinpath(C_SOURCE).read_bytes()
-    try:
-        handle = ctypes.CDLL(str(compile_library(src, C_SOURCE, cc, CFLAGS)))
-    except (OSError, subprocess.CalledProcessError) as exc:
-        print(f"taperarm: compiling {C_SOURCE} failed ({type(exc).__name__}); using the numpy step loop",
-              file=sys.stderr)
+    handle = load_library("taperarm.transient", C_SOURCE, CFLAGS, "the numpy step loop")
+    if handle is None:
         return None
     fn = handle.reduced_run
     fn.restype = ctypes.c_int
