@@ -25,8 +25,10 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(VENV)/bin/taperarm bench
 
+# The report, then its section on the nonlinear reference (validation/, the dev extra's Exudyn: about 80 s more).
 reproduce: $(STAMP)
 	$(VENV)/bin/taperarm reproduce --out reproduce/
+	PYTHONPATH=. OPENBLAS_NUM_THREADS=1 $(PY) -m validation.report_section reproduce/
 
 # The documentation site (mkdocs.yml, pages under docs/) into site/; --strict: a broken link fails the build.
 docs: $(STAMP)

@@ -175,11 +175,13 @@ def stiffened_table(results: str = "validation/results.json") -> list[dict]:
 
 
 def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffening: bool = True,
-             robust_amplitude: float | None = None) -> list[dict]:
+             robust_amplitude: float | None = None, verify_stiffened: bool = True) -> list[dict]:
     """The optimal profiles of ``taperarm optimize`` (sy1 exact, default limits; the OCP with or without the
     stiffening) replayed in the reference, beside the trapezoids k = 1..4 replayed there: the optimum's RMS, its
     ratio to the best within-limit baseline there (the trapezoids: they define the limits) and to what taperarm
-    (stiffened full model) predicts for it.  ``robust_amplitude`` (default: the OCP's) 0 gives the nominal optimum."""
+    (stiffened full model; ``verify_stiffened=False``: the thesis formulation's, the prediction of an OCP without the
+    stiffening in its own model) predicts for it.  ``robust_amplitude`` (default: the OCP's) 0 gives the nominal
+    optimum."""
     import taperarm.optimal as optimal
     from taperarm import build_model
     from taperarm.modal.analysis import first_natural_frequency
@@ -191,7 +193,8 @@ def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffen
         f1 = first_natural_frequency(arm, *case.target)
         amp = {} if robust_amplitude is None else {"robust_amplitude": robust_amplitude}
         settings = optimal.OcpSettings(stiffening=stiffening, **amp)
-        res = optimal.optimize_case(arm, case.start, case.move, tm, settings=settings, baselines=False, stiffening=True)
+        res = optimal.optimize_case(arm, case.start, case.move, tm, settings=settings, baselines=False,
+                                    stiffening=verify_stiffened)
         predicted = res.candidate("optimal").rms_residual
         ref = ea.simulate_joint_motion(system, res.solution.motion, case.start, tres=5.0).rms
         traps = {}
@@ -201,7 +204,7 @@ def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffen
             except Exception:  # noqa: BLE001 - an infeasible trapezoid is left out
                 continue
         kbest = min(traps, key=traps.get)
-        rows.append({"case": name, "tm": tm, "stiffened_ocp": stiffening,
+        rows.append({"case": name, "tm": tm, "stiffened_ocp": stiffening, "stiffened_prediction": verify_stiffened,
                      "robust_amplitude": settings.robust_amplitude, "taperarm_predicted": predicted,
                      "exudyn": ref, "best_trapezoid": f"k{kbest}", "best_trapezoid_exudyn": traps[kbest],
                      "of_best": ref / traps[kbest], "of_predicted": ref / predicted})
