@@ -72,8 +72,9 @@ DEFAULT_SHEAR_FACTOR = 10.0  #: GA = shear_factor * EA (the Euler-Bernoulli limi
 # ------------------------------------------------------------------------------------------------ the motion
 @dataclass(frozen=True)
 class PiecewiseMotion:
-    """Joint rotations from the start pose (joint 2 absolute, joint 3 relative), piecewise-constant
-    acceleration between ``knots``: ``phi`` and ``omega`` (2, K+1) at the knots; at rest after the last."""
+    """Joint rotations from the start pose (joint 2 absolute, joint 3 relative; for an N-link arm joint 1
+    absolute, the others relative), piecewise-constant acceleration between ``knots``: ``phi`` and ``omega``
+    (joints, K+1) at the knots; at rest after the last."""
 
     knots: np.ndarray
     phi: np.ndarray
@@ -104,16 +105,17 @@ class PiecewiseMotion:
         omega = np.asarray(omega, float)
         phi0 = np.asarray(phi, float)[:, :1]
         steps = np.cumsum(0.5 * np.diff(t) * (omega[:, 1:] + omega[:, :-1]), axis=1)
-        return cls(t, phi0 + np.concatenate([np.zeros((2, 1)), steps], axis=1), omega)
+        return cls(t, phi0 + np.concatenate([np.zeros((omega.shape[0], 1)), steps], axis=1), omega)
 
     @classmethod
     def trapezoid(cls, tacc: float, tcon: float, tdec: float, move) -> "PiecewiseMotion":
-        """Both joints on one trapezoidal speed profile (thesis Table 2.2): w0 = move / (tacc/2 + tcon + tdec/2)."""
+        """Every joint on one trapezoidal speed profile (thesis Table 2.2): w0 = move / (tacc/2 + tcon + tdec/2)."""
         move = np.asarray(move, float)
         w0 = move / (0.5 * tacc + tcon + 0.5 * tdec)
         t = np.array([0.0, tacc, tacc + tcon, tacc + tcon + tdec])
-        omega = np.stack([np.zeros(2), w0, w0, np.zeros(2)], axis=1)
-        return cls.from_samples(t, np.zeros((2, 4)), omega)
+        rest = np.zeros(move.size)
+        omega = np.stack([rest, w0, w0, rest], axis=1)
+        return cls.from_samples(t, np.zeros((move.size, 4)), omega)
 
     def __call__(self, t: float) -> tuple[float, float, float, float]:
         """(phi2, phi3, omega2, omega3) at the time t (scalar, fast: the spring user functions call it)."""
@@ -127,6 +129,19 @@ class PiecewiseMotion:
         p2, p3, w2, w3, a2, a3 = self._p[k]
         tau = t - tk[k]
         return (p2 + tau * (w2 + 0.5 * a2 * tau), p3 + tau * (w3 + 0.5 * a3 * tau), w2 + a2 * tau, w3 + a3 * tau)
+
+    def joint(self, t: float, i: int) -> tuple[float, float]:
+        """(phi, omega) of joint ``i`` (0-based) at the time t (scalar, for the spring user functions)."""
+        tk = self._t
+        if t >= tk[-1]:
+            return self._p[-1][i], 0.0
+        if t <= 0.0:
+            return 0.0, 0.0
+        k = bisect.bisect_right(tk, t) - 1
+        p, n = self._p[k], self.phi.shape[0]
+        w, a = p[n + i], p[2 * n + i]
+        tau = t - tk[k]
+        return p[i] + tau * (w + 0.5 * a * tau), w + a * tau
 
     def scaled(self, factor: float) -> "PiecewiseMotion":
         return PiecewiseMotion(self.knots, self.phi * factor, self.omega * factor)
@@ -295,8 +310,11 @@ class ReferenceResult:
     motion: PiecewiseMotion = field(repr=False)
 
 
-def _run(arm: ExudynArm, tres: float, dt: float, sample_rate: float, spectral_radius: float,
-         newton_tol: float, newton_abs: float) -> ReferenceResult:
+def integrate(arm, tres: float, dt: float, sample_rate: float, spectral_radius: float,
+              newton_tol: float, newton_abs: float) -> ReferenceResult:
+    """Integrate the built ``arm`` (its ``mbs``, ``motion``, ``start``, ``sensors``; this module's two-link arm or
+    ``exudyn_nlink``'s N-link one) over [0, tm + tres] at the fixed step ``dt`` and sample the sensor normal to the
+    last link's final direction on [tm, tm + tres] at ``sample_rate``."""
     mot = arm.motion
     tm = mot.tm
     t_end = tm + tres
@@ -334,9 +352,9 @@ def _run(arm: ExudynArm, tres: float, dt: float, sample_rate: float, spectral_ra
         ay = np.interp(tw, ts, data[:, 2])
     else:
         ax, ay = data[idx, 1], data[idx, 2]
-    s = arm.start
-    th3_final = s[0] + s[1] + float(mot.final[0] + mot.final[1])
-    fi = th3_final + math.pi / 2
+    # the last link's final rigid direction: the start pose plus the move (the first joint absolute, the
+    # others relative)
+    fi = sum(arm.start) + float(sum(mot.final)) + math.pi / 2
     sig = ax * math.cos(fi) + ay * math.sin(fi)
     sig_t = rms_t = None
     if "rot" in arm.sensors:
@@ -357,7 +375,7 @@ def simulate_motion(system, motion: PiecewiseMotion, start, tres: float = 5.0, e
     [tm, tm + tres] at ``sample_rate`` (default 1 / system.dt, taperarm's)."""
     rate = 1.0 / system.dt if sample_rate is None else float(sample_rate)
     arm = build(system, elements, start, motion, shear_factor=shear_factor, record_tangent=record_tangent)
-    return _run(arm, tres, dt, rate, spectral_radius, newton_tol, newton_abs)
+    return integrate(arm, tres, dt, rate, spectral_radius, newton_tol, newton_abs)
 
 
 def simulate_profile(system, t, phi, omega, start, **kw) -> ReferenceResult:
