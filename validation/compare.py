@@ -25,6 +25,7 @@ from taperarm.transient import simulate as ta_simulate
 from taperarm.transient.simulation import load_case
 
 from . import exudyn_arm as ea
+from . import exudyn_nlink as en
 
 SYSTEM = "sy1"
 BASE_ELEMENTS = (32, 40)  #: Richardson base mesh (E); the finer is (64, 80)
@@ -37,14 +38,8 @@ def _log(msg: str) -> None:
 
 
 def extrapolated(run, elements=BASE_ELEMENTS, dt=BASE_DT) -> dict:
-    """Richardson in elements and dt of ``run(elements, dt) -> rms``."""
-    fine = tuple(2 * n for n in elements)
-    A = run(elements, dt)
-    B = run(fine, dt)
-    C = run(elements, dt / 2)
-    R = A + 4.0 / 3.0 * (B - A) + 4.0 / 3.0 * (C - A)
-    return {"rms": R, "A": A, "B_fine_mesh": B, "C_fine_dt": C,
-            "mesh_correction": -4.0 / 3.0 * (A - B), "dt_correction": -4.0 / 3.0 * (A - C)}
+    """Richardson in elements and dt of ``run(elements, dt) -> rms`` (``exudyn_nlink.extrapolated``)."""
+    return en.extrapolated(run, elements, dt)
 
 
 def taperarm_cell(case: str, k: float, scale: float = 1.0, model: str = "exact"):

@@ -34,6 +34,7 @@ Entry points::
     arm = load_arm("validation/arm3.toml")
     frequencies(arm, (30, 60, -45), elements=(20, 20, 20))        # Hz, linearised at rest, pose in degrees
     extrapolated_frequencies(arm, (30, 60, -45), (20, 20, 20))    # Richardson from E and 2E (and 4E: its error)
+    extrapolated(lambda ne, h: simulate(..., elements=ne, dt=h).rms, (20, 20, 20), 6.25e-4)   # mesh and dt
     r = simulate(arm, start_deg, move_deg, tm=3.0, k=1, f1=f1)    # the trapezoid on every joint
     r = simulate_profile(arm, t, phi, omega, start_deg)           # any sampled motion (rad, rad/s from 0)
     r.rms, r.t, r.signal                                          # validation.exudyn_arm.ReferenceResult
@@ -321,6 +322,18 @@ def extrapolated_frequencies(arm, pose_deg, elements, n: int = 3, **build_kw) ->
     return {"elements": [int(x) for x in E], "raw": [list(map(float, x)) for x in f],
             "extrapolated": list(map(float, r1)), "error": list(map(float, np.abs(r1 - r0))),
             "rel_error": list(map(float, np.abs(r1 - r0) / r1)), "order": list(map(float, order))}
+
+
+def extrapolated(run, elements, dt: float) -> dict:
+    """Richardson in the mesh and the time step of ``run(elements, dt) -> value`` (both errors O(h^2), measured
+    in validation/README.md): A = (E, dt), B = (2E, dt), C = (E, dt/2), R = A + 4/3 (B - A) + 4/3 (C - A)."""
+    fine = tuple(2 * n for n in elements)
+    A = run(elements, dt)
+    B = run(fine, dt)
+    C = run(elements, dt / 2)
+    R = A + 4.0 / 3.0 * (B - A) + 4.0 / 3.0 * (C - A)
+    return {"rms": R, "A": A, "B_fine_mesh": B, "C_fine_dt": C,
+            "mesh_correction": -4.0 / 3.0 * (A - B), "dt_correction": -4.0 / 3.0 * (A - C)}
 
 
 # ------------------------------------------------------------------------------------------------ transient
