@@ -125,15 +125,15 @@ def test_arm3_file_and_q1_invariance():
 
 @pytest.mark.parametrize("pose", ["zero", "bent", "folded"])
 def test_arm3_frequencies_reproduce_the_recorded_convergence(pose):
-    """The 20-per-link frequencies are those recorded (to the solver's round-off), and the Richardson value from
-    10 and 20 per link lies within 2e-5 of the recorded extrapolation from 40 and 80 (measured ≤ 2.9e-6; the
-    10-element level alone is 4e-3 off on f3), whose estimated error is ≪ 1e-4 (measured ≤ 8.4e-7)."""
+    """The 24-per-link frequencies are those recorded (to the solver's round-off), and the Richardson value from
+    12 and 24 per link lies within 2e-5 of the recorded extrapolation from 48 and 96 (measured ≤ 1.1e-6; the
+    12-element level alone is 3e-3 off on f3), whose estimated error is ≪ 1e-4 (measured ≤ 1.2e-7)."""
     rec = RESULTS["frequencies"][pose]
     arm = en.load_arm(ARM3)
-    f10 = en.frequencies(arm, rec["pose_deg"], 10)
-    f20 = en.frequencies(arm, rec["pose_deg"], 20)
-    np.testing.assert_allclose(f20, rec["physical"]["raw"][0], rtol=1e-9)
-    np.testing.assert_allclose(en.richardson(f10, f20), rec["physical"]["extrapolated"], rtol=2e-5)
+    f12 = en.frequencies(arm, rec["pose_deg"], 12)
+    f24 = en.frequencies(arm, rec["pose_deg"], 24)
+    np.testing.assert_allclose(f24, rec["physical"]["raw"][0], rtol=1e-9)
+    np.testing.assert_allclose(en.richardson(f12, f24), rec["physical"]["extrapolated"], rtol=2e-5)
     assert max(rec["physical"]["rel_error"]) < 1e-5
 
 
@@ -148,9 +148,9 @@ def coarse_moves():
 
 
 def test_arm3_move_coarse_against_the_recorded_extrapolation(coarse_moves):
-    """The coarse runs stay within 2 % of the recorded converged cells (measured +0.14 % on k = 1, -0.36 % on
+    """The coarse runs stay within 2 % of the recorded converged cells (measured +0.14 % on k = 1, -0.37 % on
     k = 2: the O(h^2) and O(dt^2) errors of the coarse setting), the recorded cells' estimated errors stay small
-    (measured ≤ 1e-4 relative), and the deceleration-time rule does its job on three joints: RMS(k = 2) is a
+    (measured ≤ 1.2e-4 relative), and the deceleration-time rule does its job on three joints: RMS(k = 2) is a
     small fraction of RMS(k = 1) (measured 4.7 %)."""
     cells = {c["k"]: c for c in RESULTS["transient"]["cells"]}
     for k, r in coarse_moves.items():

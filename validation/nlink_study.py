@@ -33,7 +33,7 @@ TRANSIENT_ELEMENTS = (24, 24, 24)  #: the transient's Richardson base mesh (then
 TRANSIENT_DT = 6.25e-4  #: s, its base step (then dt / 2)
 SERIES_ELEMENTS = (12, 24, 48, 96)  #: per link, at TRANSIENT_DT
 SERIES_DT = (2.5e-3, 1.25e-3, 6.25e-4, 3.125e-4)  #: at TRANSIENT_ELEMENTS
-NEWTON_ABS = 5e-5  #: N, the absolute Newton tolerance (README: 1e-4 leaves a noise of up to 2e-4 on k = 2, 4)
+NEWTON_ABS = 1e-4  #: N, the absolute Newton tolerance: exudyn_arm's; 5e-5 does not converge at 96 per link (README)
 
 
 def _log(msg: str) -> None:
