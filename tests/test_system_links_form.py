@@ -129,13 +129,16 @@ def test_bad_links_files_name_the_key_as_written(tmp_path, old, new, message):
     assert "\n" not in str(err.value)
 
 
-def test_the_issues_three_link_file_is_refused_in_one_line(tmp_path):
+def test_the_issues_three_link_file_loads_every_link_and_joint(tmp_path):
     path = tmp_path / "arm3.toml"
     path.write_text(ARM3)
-    proc = subprocess.run([sys.executable, "-m", "taperarm.cli", "modal", "--system", str(path)],
-                          capture_output=True, text=True)
-    assert proc.returncode == 2 and proc.stdout == ""
-    assert proc.stderr.strip() == f"taperarm: {path}: taperarm models two-link arms: the file has 3 [[links]] entries"
+    system = load_system(str(path))
+    assert system.n_links == 3 and system.element_counts == (20, 20, 10)
+    assert system.joint_stiffnesses == (16000.0, 12000.0, 8000.0)
+    assert [(link.motor_mass, link.motor_inertia) for link in system.links] == [(0.0, 0.0), (2.0, 0.008), (1.0, 0.002)]
+    assert (system.links[1].width, system.links[1].width_tip) == (0.008, 0.005)
+    with pytest.raises(TaperarmError, match="kmot2 is built for two-link arms only; this arm has 3 links"):
+        system.kmot2
 
 
 def test_a_link_tapering_in_width_loads_with_both_widths(tmp_path):

@@ -33,7 +33,7 @@ def run(args) -> int:
             raise TaperarmError(f"element counts must be >= 1, got {args.counts!r}")
         check_cap("COUNTS", len(counts), "--counts: number of element counts")
         for c in counts:
-            check_elements(c, c, "--counts: ")
+            check_elements(c, where="--counts: ")
     system = load_system(args.system)
     with Progress(2 * len(counts), "converge", quiet=not sys.stderr.isatty()) as bar:
         table = convergence_table(system, counts, progress=bar)

@@ -17,6 +17,8 @@ from .errors import TaperarmError
 
 #: elements on one link: beyond ~2000 the banded eigen solve loses accuracy on f1 and a model takes seconds
 MAX_ELEMENTS = 2000
+#: links of one arm: each adds a joint and its elements to one banded model
+MAX_LINKS = 50
 #: time samples of one transient run, (tm + tres) / dt: the recorded history grows with it
 MAX_STEPS = 1_000_000
 #: time samples x DOFs of one transient run: its run time (~0.5 s per 1e6 on one core)
@@ -87,10 +89,11 @@ def check_workers(workers: int | None) -> None:
     check_cap("WORKERS", workers, "--workers")
 
 
-def check_elements(ne2: int, ne3: int, where: str = "") -> None:
-    """Refuse element counts above :data:`MAX_ELEMENTS` (``where``: a prefix naming the file, if any)."""
-    for name, n in (("link1", ne2), ("link2", ne3)):
-        check_cap("ELEMENTS", n, f"{where}{name}.elements")
+def check_elements(*counts: int, where: str = "") -> None:
+    """Refuse element counts (one per link, the shoulder's first) above :data:`MAX_ELEMENTS` (``where``: a prefix
+    naming the file, if any)."""
+    for i, n in enumerate(counts, start=1):
+        check_cap("ELEMENTS", n, f"{where}link{i}.elements")
 
 
 class OutOfDomain(TaperarmError):

@@ -34,10 +34,16 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True, eq=False)
 class ModalResult:
-    theta2: float  #: rad
-    theta3: float  #: rad
+    theta2: float  #: rad, link 1's angle (q1)
+    theta3: float  #: rad, link 2's angle relative to link 1 (q2; 0 for a one-link arm)
     frequencies_hz: np.ndarray  #: (n_modes,) ascending
     shapes: np.ndarray | None  #: (n_dofs, n_modes), M-orthonormal (phi^T M phi = I), or None
+    pose: tuple[float, ...] = ()  #: rad, the N joint angles (q1, ..., qN); () means (theta2, theta3)
+
+    @property
+    def joint_angles(self) -> tuple[float, ...]:
+        """The pose (q1, ..., qN), rad."""
+        return self.pose or (self.theta2, self.theta3)
 
     @property
     def angular_frequencies(self) -> np.ndarray:
@@ -54,10 +60,11 @@ def _to_hz(eigenvalues: np.ndarray) -> np.ndarray:
     return np.sqrt(eigenvalues) / (2.0 * np.pi)
 
 
-def natural_modes(model: ArmModel, theta2: float, theta3: float, n_modes: int = 5, shapes: bool = True,
+def natural_modes(model: ArmModel, theta2, theta3=None, n_modes: int = 5, shapes: bool = True,
                   method: str = "auto", start: np.ndarray | None = None, speeds: tuple[float, float] | None = None,
                   stiffening: bool | None = None) -> ModalResult:
-    """The ``n_modes`` lowest natural frequencies (and M-orthonormal mode shapes) at pose (theta2, theta3).
+    """The ``n_modes`` lowest natural frequencies (and M-orthonormal mode shapes) at pose (theta2, theta3), or
+    at the pose ``theta2`` = (q1, ..., qN) of an arm of N links (theta3 None; the other arguments by keyword).
 
     Solved in the links' own axes (:func:`taperarm.model.link_axes.banded_pencil`: the same eigenvalues, θ2
     not entering), the shapes rotated back to global axes.  ``start`` optionally seeds the iterative solver
@@ -73,19 +80,21 @@ def natural_modes(model: ArmModel, theta2: float, theta3: float, n_modes: int = 
         if shapes and method != "auto":
             raise TaperarmError("the modes of the spinning arm come from the dense quadratic eigenproblem: "
                                 "no method choice")
+        model.system.require_two_links("the modes of the spinning arm (--speed)")
         on = (not model.thesis) if stiffening is None else bool(stiffening)
         return rotating_modes(model, theta2, theta3, speeds, n_modes, stiffening=on)
-    link1, link2 = model.checked_link_angles(theta2, theta3)
-    theta3 = float(theta3)
-    Mb, Kb = banded_pencil(model, theta3)
+    angles = model.checked_link_angles(theta2, theta3)
+    pose = tuple(float(q) for q in model.pose(theta2, theta3))
+    Mb, Kb = banded_pencil(model, pose[1] if len(pose) == 2 else pose[1:])
     if start is not None:
-        start = global_to_link_axes(model.layout, np.asarray(start, float).T, link1, link2).T
+        start = global_to_link_axes(model.layout, np.asarray(start, float).T, *angles).T
     elif method == "auto":
         start = stretched_block(model, n_modes)
     w, X = banded_generalized_eigh(Kb, Mb, n_modes, vectors=shapes, method=method, start=start)
     if X is not None:
-        X = link_axes_to_global(model.layout, X.T, link1, link2).T
-    return ModalResult(link1, theta3, _to_hz(w), X)
+        X = link_axes_to_global(model.layout, X.T, *angles).T
+    return ModalResult(angles[0], pose[1] if len(pose) > 1 else 0.0, _to_hz(w), X,
+                       pose if len(pose) != 2 else ())
 
 
 def _speeds(speeds) -> tuple[float, float]:
@@ -161,21 +170,23 @@ def stretched_block(model: ArmModel, n_modes: int) -> np.ndarray | None:
 
 
 def _stretched_block(model: ArmModel, n_modes: int) -> np.ndarray:
-    Mb, Kb = banded_pencil(model, 0.0)
+    joints = model.layout.n_links - 1
+    Mb, Kb = banded_pencil(model, 0.0 if joints == 1 else np.zeros(joints))
     return subspace_block(Kb, Mb, n_modes).X
 
 
-def natural_frequencies(model: ArmModel, theta2: float, theta3: float, n_modes: int = 5) -> np.ndarray:
-    """The ``n_modes`` lowest natural frequencies (Hz) at the pose."""
+def natural_frequencies(model: ArmModel, theta2, theta3=None, n_modes: int = 5) -> np.ndarray:
+    """The ``n_modes`` lowest natural frequencies (Hz) at the pose ((theta2, theta3), or (q1, ..., qN) as
+    ``theta2``)."""
     return natural_modes(model, theta2, theta3, n_modes, shapes=False).frequencies_hz
 
 
-def first_natural_frequency(model: ArmModel, theta2: float, theta3: float) -> float:
+def first_natural_frequency(model: ArmModel, theta2, theta3=None) -> float:
     """f1 (Hz) at the pose."""
     return float(natural_frequencies(model, theta2, theta3, 1)[0])
 
 
-def natural_frequencies_dense(model: ArmModel, theta2: float, theta3: float, n_modes: int = 5) -> np.ndarray:
+def natural_frequencies_dense(model: ArmModel, theta2, theta3=None, n_modes: int = 5) -> np.ndarray:
     """Reference: all eigenvalues of the dense pencil by ``scipy.linalg.eigh``, the lowest ``n_modes`` (Hz).
 
     Solved as the inverse pencil (M x = mu K x) like the banded path, so both agree to round-off.
@@ -188,39 +199,60 @@ def natural_frequencies_dense(model: ArmModel, theta2: float, theta3: float, n_m
 
 
 def frequency_map(model: ArmModel, theta3_values: ArrayLike, theta2: float = 0.0, n_modes: int = 2,
-                  progress: "Progress | None" = None) -> np.ndarray:
+                  progress: "Progress | None" = None, pose: "ArrayLike | None" = None, joint: int = 2) -> np.ndarray:
     """Lowest ``n_modes`` frequencies (Hz) at each theta3 (rad) of ``theta3_values``: (n_poses, n_modes).
 
-    θ2 does not change them (the pencil in link axes does not contain it; it is only checked).  A
-    continuation along the poses (:mod:`taperarm.modal.continuation`): each pose starts the subspace
-    iteration from the previous poses' blocks, so that it usually passes its convergence test after one
-    iteration; every pose is still solved to the same bound, and checked by the same Sturm count, as an
-    independent one.  ``progress`` (a :class:`taperarm.core.progress.Progress`, optional) advances by the
-    poses solved.
+    θ2 does not change them (the pencil in link axes does not contain it; it is only checked).  On an arm of N
+    links the values are those of joint ``joint`` (1..N; q1 changes nothing) with the other angles of ``pose``
+    (q1, ..., qN, rad; default all zero) held.  A continuation along the poses
+    (:mod:`taperarm.modal.continuation`): each pose starts the subspace iteration from the previous poses'
+    blocks, so that it usually passes its convergence test after one iteration; every pose is still solved to
+    the same bound, and checked by the same Sturm count, as an independent one.  ``progress`` (a
+    :class:`taperarm.core.progress.Progress`, optional) advances by the poses solved.
     """
-    return continued_frequency_map(model, theta3_values, theta2, n_modes, progress)[0]
+    return continued_frequency_map(model, theta3_values, theta2, n_modes, progress, pose, joint)[0]
+
+
+def map_poses(model: ArmModel, values: ArrayLike, theta2: float = 0.0, pose: "ArrayLike | None" = None,
+              joint: int = 2) -> np.ndarray:
+    """(len(values), N) poses (rad) of a map: ``pose`` (default: θ2 then zeros) with joint ``joint`` at each value."""
+    n = model.layout.n_links
+    if isinstance(joint, bool) or not isinstance(joint, (int, np.integer)) or not 1 <= joint <= n:
+        raise TaperarmError(f"the joint of a map must be one of 1..{n}, got {joint!r}")
+    base = np.zeros(n) if pose is None else np.array(model.pose(pose), dtype=float)
+    if pose is None:
+        base[0] = theta2
+    values = np.asarray(values, float).ravel()
+    poses = np.repeat(base[None, :], values.size, axis=0)
+    poses[:, joint - 1] = values
+    return poses
 
 
 def continued_frequency_map(model: ArmModel, theta3_values: ArrayLike, theta2: float = 0.0, n_modes: int = 2,
-                            progress: "Progress | None" = None) -> tuple[np.ndarray, np.ndarray]:
+                            progress: "Progress | None" = None, pose: "ArrayLike | None" = None,
+                            joint: int = 2) -> tuple[np.ndarray, np.ndarray]:
     """:func:`frequency_map` and the iterations of each pose (0: solved by the direct solver)."""
     n_modes = _check_count(model, n_modes)
     values = np.asarray(theta3_values, float).ravel()
+    poses = map_poses(model, values, theta2, pose, joint)
     out = np.empty((values.size, n_modes))
     iterations = np.zeros(values.size, dtype=np.int64)
-    for t3 in values:
-        model.checked_link_angles(theta2, t3)
+    for q in poses:
+        model.checked_link_angles(tuple(q))
+    relative = poses[:, 1:]
+    if relative.shape[1] == 1:
+        relative = relative[:, 0]
     initial = stretched_block(model, n_modes)
     if initial is None:  # a model too small for the iteration: the direct solver pose by pose
-        f = np.array([natural_frequencies(model, theta2, t3, n_modes) for t3 in values]).reshape(-1, n_modes)
+        f = np.array([natural_frequencies(model, tuple(q), n_modes=n_modes) for q in poses]).reshape(-1, n_modes)
         return f, iterations
     p = continuation_block(n_modes)
     continuation = Continuation(model.n_dofs, p)
     for first in range(0, values.size, _MAP_CHUNK):
         chunk = values[first:first + _MAP_CHUNK]
         part = slice(first, first + chunk.size)
-        out[part], iterations[part] = continued_map(banded_pencils(model, chunk), chunk, n_modes, initial[:, :p],
-                                                    continuation)
+        out[part], iterations[part] = continued_map(banded_pencils(model, relative[part]), chunk, n_modes,
+                                                    initial[:, :p], continuation)
         if progress is not None:
             progress.advance(count=chunk.size)
     return _to_hz(out), iterations

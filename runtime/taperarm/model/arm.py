@@ -1,4 +1,4 @@
-"""The finite-element model of a two-link arm: M, K and C at any pose (stable API).
+"""The finite-element model of an arm of N links: M, K and C at any pose (stable API).
 
 Build one with :func:`build_model` (or :class:`ArmModel` directly)::
 
@@ -10,7 +10,9 @@ Build one with :func:`build_model` (or :class:`ArmModel` directly)::
 
 Pose: ``theta2`` is the absolute angle of link 1, ``theta3`` the angle of link 2 relative to link 1, both in
 radians (thesis convention; degrees only at the CLI and in files).  Link 2's absolute angle is
-``theta2 + theta3``.
+``theta2 + theta3``.  An arm of N links takes its pose as one sequence of N angles in the first argument,
+``model.matrices((q1, ..., qN))`` (q1 absolute, each qi relative to link i-1), which a two-link arm accepts
+too; link i's absolute angle is q1 + ... + qi.
 
 Attributes a transient or load computation needs:
 
@@ -24,7 +26,7 @@ Attributes a transient or load computation needs:
 * ``model.element_dofs`` — (n_elements, 6) global DOF of each local DOF, ``taperarm.model.dofs.FIXED`` (-1) if fixed;
 * ``model.k_local``, ``model.m_local`` — (n_elements, 6, 6) element matrices in element axes;
 * ``model.bandwidth`` — half-bandwidth kd of M, K, C; ``model.n_dofs``;
-* ``model.link_angles(theta2, theta3)`` — absolute angles (phi1, phi2) of the element axes;
+* ``model.link_angles(theta2, theta3)`` — absolute angles (phi1, phi2, ...) of the element axes, one per link;
 * ``model.node_positions(theta2, theta3)`` — undeformed (x, y) of every node of each link;
 * ``model.derived(key, build)`` — data derived from the model, built once and kept with it (models are
   immutable, so it never goes stale).
@@ -56,44 +58,54 @@ Matrix = np.ndarray | sp.csr_array  #: a matrix in one of :data:`FORMS` (banded 
 FORMS = ("dense", "banded", "sparse")
 
 
-def element_set(system: System, model: str, thesis: bool, ne2: int, ne3: int) -> ElementSet:
-    """Element data for ``model`` — the clean physics, or the appendix code's reading when ``thesis``."""
+def element_set(system: System, model: str, thesis: bool, *counts: int) -> ElementSet:
+    """Element data for ``model`` — the clean physics, or the appendix code's reading when ``thesis`` (two-link
+    arms: the appendix code's) — with ``counts`` elements on the links."""
     if model not in MODELS:
         raise TaperarmError(f"unknown model {model!r} (choose from {', '.join(MODELS)})")
     if thesis:
+        system.require_two_links("--thesis (the appendix code's reading of the two-link arm)")
         tapered = [i for i, link in enumerate(system.links, start=1) if link.tapers_in_width]
         if tapered:
             link = system.links[tapered[0] - 1]
             raise TaperarmError(f"{system.name}: --thesis reads the appendix code, whose links have one width; "
                                 f"link{tapered[0]} tapers in width ({link.width!r} to {link.width_tip!r} m)")
     if thesis and model == "exact":  # appendix A1 (stepped) computes the clean Model-I
-        links, owners, L, x0 = element_grid(system, ne2, ne3)
-        A, I, ccc = appendix_a2_sections(system, owners, x0, ne3)
+        links, owners, L, x0 = element_grid(system, *counts)
+        A, I, ccc = appendix_a2_sections(system, owners, x0, counts[1])
         return ElementSet(links, L, x0, A, I, ccc, system.E, system.rho)
-    return stepped_elements(system, ne2, ne3) if model == "stepped" else exact_elements(system, ne2, ne3)
+    return stepped_elements(system, *counts) if model == "stepped" else exact_elements(system, *counts)
 
 
-def parse_element_counts(elements: tuple[int, int] | str | None) -> tuple[int, int] | None:
-    """``None``, ``(ne2, ne3)`` or the CLI text ``"ne2,ne3"`` -> validated pair (or None)."""
+def parse_element_counts(elements: tuple[int, ...] | str | None, n_links: int = 2) -> tuple[int, ...] | None:
+    """``None``, one count per link (``(ne2, ne3)`` for two links) or the CLI text ``"n1,...,nN"`` -> validated
+    tuple (or None)."""
     if elements is None:
         return None
+    form = "'ne2,ne3'" if n_links == 2 else f"'n1,...,n{n_links}'"
+    what = "two integers" if n_links == 2 else f"{n_links} integers, one per link,"
     if isinstance(elements, str):
         parts = elements.split(",")
         try:
-            if len(parts) != 2:
+            if len(parts) != n_links:
                 raise ValueError
             elements = tuple(int(p) for p in parts)
         except ValueError:
-            raise TaperarmError(f"elements must be two integers 'ne2,ne3', got {elements!r}") from None
+            raise TaperarmError(f"elements must be {what} {form}, got {elements!r}") from None
     try:
-        ne2, ne3 = elements
-    except (TypeError, ValueError):
-        raise TaperarmError(f"elements must be a pair (ne2, ne3), got {elements!r}") from None
-    for name, v in (("ne2", ne2), ("ne3", ne3)):
+        counts = tuple(elements)
+    except TypeError:
+        counts = ()
+    if len(counts) != n_links:
+        pair = "a pair (ne2, ne3)" if n_links == 2 else f"{n_links} counts, one per link"
+        raise TaperarmError(f"elements must be {pair}, got {elements!r}")
+    names = ("ne2", "ne3") if n_links == 2 else tuple(f"n{i}" for i in range(1, n_links + 1))
+    for name, v in zip(names, counts):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
             raise TaperarmError(f"element count {name} must be an integer >= 1, got {v!r}")
-    check_elements(int(ne2), int(ne3))
-    return int(ne2), int(ne3)
+    counts = tuple(int(v) for v in counts)
+    check_elements(*counts)
+    return counts
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
@@ -122,11 +134,11 @@ class ArmModel:
     """
 
     def __init__(self, system: System, model: str = "stepped", thesis: bool = False,
-                 elements: tuple[int, int] | str | None = None,
+                 elements: tuple[int, ...] | str | None = None,
                  m_local: np.ndarray | None = None):
         if not isinstance(system, System):
             raise TaperarmError(f"system must be a System (use load_system), got {type(system).__name__}")
-        counts = parse_element_counts(elements) or system.element_counts
+        counts = parse_element_counts(elements, system.n_links) or system.element_counts
         init = object.__setattr__
         init(self, "system", system)
         init(self, "model", model)
@@ -166,17 +178,31 @@ class ArmModel:
         for key in [k for k in self._derived if k == name or (isinstance(k, tuple) and k[:1] == (name,))]:
             del self._derived[key]
 
-    @staticmethod
-    def link_angles(theta2: float, theta3: float) -> tuple[float, float]:
-        """Absolute angles of link 1 and link 2 (rad)."""
-        return float(theta2), float(theta2) + float(theta3)
+    def pose(self, theta2, theta3=None) -> tuple:
+        """The pose as one tuple of N joint angles (rad): ``(theta2, theta3)`` of a two-link arm, or the
+        sequence ``theta2`` = (q1, ..., qN) with ``theta3`` None (any N)."""
+        pose = (theta2, theta3) if theta3 is not None else tuple(np.ravel(theta2)) if _is_sequence(theta2) \
+            else (theta2,)
+        if len(pose) != self.layout.n_links:
+            raise TaperarmError(f"a pose of {self.system.name} has {self.layout.n_links} joint angles (rad), "
+                                f"got {len(pose)}: {pose!r}")
+        return pose
 
-    def checked_link_angles(self, theta2: float, theta3: float) -> tuple[float, float]:
+    def link_angles(self, theta2, theta3=None) -> tuple[float, ...]:
+        """Absolute angles of the links (rad): link 1's q1, link i's q1 + ... + qi."""
+        angles = []
+        for q in self.pose(theta2, theta3):
+            angles.append(float(q) if not angles else angles[-1] + float(q))
+        return tuple(angles)
+
+    def checked_link_angles(self, theta2, theta3=None) -> tuple[float, ...]:
         """:meth:`link_angles` of a pose whose angles are checked: finite numbers (rad), else a one-line error."""
-        for name, v in (("theta2", theta2), ("theta3", theta3)):
+        pose = self.pose(theta2, theta3)
+        names = ("theta2", "theta3") if len(pose) == 2 else tuple(f"q{i}" for i in range(1, len(pose) + 1))
+        for name, v in zip(names, pose):
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) or not np.isfinite(v):
                 raise TaperarmError(f"pose angle {name} must be a finite number (rad), got {v!r}")
-        return self.link_angles(theta2, theta3)
+        return self.link_angles(pose)
 
     def _K_banded(self, angles):
         return self._assembler.banded(self.k_local, angles, self._K_joints)
@@ -198,58 +224,76 @@ class ArmModel:
             return assembly.banded_to_sparse(ab)
         raise TaperarmError(f"unknown matrix form {form!r} (choose from {', '.join(FORMS)})")
 
-    def stiffness(self, theta2: float, theta3: float, form: str = "dense") -> Matrix:
+    def stiffness(self, theta2, theta3=None, form: str = "dense") -> Matrix:
         """Global K at the pose, joint springs included."""
+        theta3, form = _form_argument(theta3, form)
         return self._form(self._K_banded(self.checked_link_angles(theta2, theta3)), form)
 
-    def mass(self, theta2: float, theta3: float, form: str = "dense") -> Matrix:
+    def mass(self, theta2, theta3=None, form: str = "dense") -> Matrix:
         """Global consistent M at the pose, point masses included."""
+        theta3, form = _form_argument(theta3, form)
         return self._form(self._M_banded(self.checked_link_angles(theta2, theta3)), form)
 
-    def damping(self, theta2: float, theta3: float, form: str = "dense") -> Matrix:
+    def damping(self, theta2, theta3=None, form: str = "dense") -> Matrix:
         """Rayleigh C = alpha M + beta K."""
+        theta3, form = _form_argument(theta3, form)
         return self.matrices(theta2, theta3, form)[2]
 
-    def matrices(self, theta2: float, theta3: float, form: str = "dense") -> tuple[Matrix, Matrix, Matrix]:
+    def matrices(self, theta2, theta3=None, form: str = "dense") -> tuple[Matrix, Matrix, Matrix]:
         """(M, K, C) at the pose in the requested form."""
+        theta3, form = _form_argument(theta3, form)
         angles = self.checked_link_angles(theta2, theta3)
         Mb, Kb = self._M_banded(angles), self._K_banded(angles)
         Cb = self.system.rayleigh_alpha * Mb + self.system.rayleigh_beta * Kb
         return tuple(self._form(a, form) for a in (Mb, Kb, Cb))
 
-    def assemble(self, local: np.ndarray, theta2: float, theta3: float, form: str = "dense") -> Matrix:
+    def assemble(self, local: np.ndarray, theta2, theta3=None, form: str = "dense") -> Matrix:
         """The global matrix of element matrices ``local`` (n_elements, 6, 6) given in element axes, rotated and
         scattered at the pose exactly as K is (no joint springs or point masses): e.g. the geometric stiffness
         of :mod:`taperarm.model.geometric`."""
         local = np.asarray(local, dtype=float)
         if local.shape != self.k_local.shape:
             raise TaperarmError(f"element matrices must be of shape {self.k_local.shape}, got {local.shape}")
+        theta3, form = _form_argument(theta3, form)
         return self._form(self._assembler.banded(local, self.checked_link_angles(theta2, theta3)), form)
 
-    def banded_mk(self, theta2: float, theta3: float) -> tuple[np.ndarray, np.ndarray]:
+    def banded_mk(self, theta2, theta3=None) -> tuple[np.ndarray, np.ndarray]:
         """(M, K) in upper banded storage, global axes (modal analysis solves the same pencil in link axes:
         :func:`taperarm.model.link_axes.banded_pencil`)."""
         angles = self.checked_link_angles(theta2, theta3)
         return self._M_banded(angles), self._K_banded(angles)
 
-    def node_positions(self, theta2: float, theta3: float) -> tuple[np.ndarray, np.ndarray]:
-        """Undeformed node coordinates (x, y) of link 1 (ne2+1 nodes, O..A) and link 2 (ne3+1 nodes, A..B)."""
-        p1, p2 = self.link_angles(theta2, theta3)
-        s1 = np.linspace(0.0, self.system.link1.length, self.layout.ne2 + 1)
-        s2 = np.linspace(0.0, self.system.link2.length, self.layout.ne3 + 1)
-        n1 = np.column_stack([s1 * np.cos(p1), s1 * np.sin(p1)])
-        n2 = n1[-1] + np.column_stack([s2 * np.cos(p2), s2 * np.sin(p2)])
-        return n1, n2
+    def node_positions(self, theta2, theta3=None) -> tuple[np.ndarray, ...]:
+        """Undeformed node coordinates (x, y) of each link (n_i + 1 nodes from its root joint to its end): for
+        two links link 1's O..A and link 2's A..B."""
+        out, root = [], np.zeros(2)
+        for link, n, phi in zip(self.system.links, self.layout.counts, self.link_angles(theta2, theta3)):
+            s = np.linspace(0.0, link.length, n + 1)
+            nodes = root + np.column_stack([s * np.cos(phi), s * np.sin(phi)]) if out else \
+                np.column_stack([s * np.cos(phi), s * np.sin(phi)])
+            out.append(nodes)
+            root = nodes[-1]
+        return tuple(out)
 
     def describe(self) -> str:
         """One line naming the system, model and element counts."""
         return (f"{self.system.name} {self.model}{' --thesis' if self.thesis else ''} "
-                f"({self.layout.ne2}+{self.layout.ne3} elements)")
+                f"({'+'.join(str(n) for n in self.layout.counts)} elements)")
+
+
+def _is_sequence(value) -> bool:
+    return isinstance(value, (tuple, list, np.ndarray)) and np.ndim(value) == 1
+
+
+def _form_argument(theta3, form: str):
+    """(theta3, form) of a call that gave a pose sequence and the form second (``mass(pose, "banded")``)."""
+    return (None, theta3) if isinstance(theta3, str) else (theta3, form)
 
 
 def build_model(system: System | str, model: str = "stepped", thesis: bool = False,
-                elements: tuple[int, int] | str | None = None) -> ArmModel:
-    """:class:`ArmModel` from a :class:`System` or a system name/path; ``elements`` = (ne2, ne3) or None."""
+                elements: tuple[int, ...] | str | None = None) -> ArmModel:
+    """:class:`ArmModel` from a :class:`System` or a system name/path; ``elements`` = one count per link
+    ((ne2, ne3) for two links) or None (the system's)."""
     if not isinstance(system, System):
         system = load_system(system)
     return ArmModel(system, model=model, thesis=thesis, elements=elements)

@@ -1,14 +1,16 @@
-"""Global assembly of M and K for the two-link arm (thesis §2.5-2.7, appendix ``fe_model``).
+"""Global assembly of M and K for an arm of N links (thesis §2.5-2.7, appendix ``fe_model``; two links there).
 
 Element matrices are rotated to global axes with the nodal rotation T(phi) of thesis Eq. 2.12 (:mod:`.axes`),
 ``k_global = T^T k_local T``, scattered with the DOF table of :class:`taperarm.model.dofs.DofLayout`, and the joint
 springs and point masses are added:
 
-* ``kmot2`` on the shoulder rotation (to ground), ``kmot3`` between link 1's and link 2's elbow rotations;
-* elbow motor ``m2`` on the elbow (u, v), ``ig2`` on link 1's elbow rotation; payload ``m3`` on the tip
-  (u, v), ``ig3`` on the tip rotation (appendix: ``ms(n,n) = ms(n,n) + m2`` ...).
+* link 1's joint stiffness on the shoulder rotation (to ground; ``kmot2``), link i's (i >= 2) between link
+  i-1's end rotation and link i's root rotation (``kmot3`` at the elbow of two links);
+* link i's motor (i >= 2) on link i-1's end: its mass on the (u, v), its inertia on link i-1's end rotation
+  (``m2``, ``ig2`` at the elbow); payload ``m3`` on the tip (u, v), ``ig3`` on the tip rotation (appendix:
+  ``ms(n,n) = ms(n,n) + m2`` ...).
 
-All elements of a link share its absolute angle phi (link 1: theta2, link 2: theta2 + theta3).
+All elements of a link share its absolute angle phi (link 1: theta2, link 2: theta2 + theta3, ...).
 :class:`BandedAssembler` precomputes the scatter of every element entry into banded storage, so evaluating
 M and K at a pose is one stacked 6x6 rotation of all elements and one ``bincount``.  (The rotation is applied
 to the element matrices, as the appendix does, rather than through a trigonometric expansion in phi: an
@@ -39,13 +41,15 @@ def element_matrices(elements: ElementSet) -> tuple[np.ndarray, np.ndarray]:
 
 
 def half_bandwidth(layout: DofLayout) -> int:
-    """Largest |i - j| over the nonzeros of M and K (6 at the elbow, where link 2 starts)."""
+    """Largest |i - j| over the nonzeros of M and K (6 at each joint after the first, where a link starts)."""
     table = layout.element_dof_table()
     kd = 0
     for row in table:
         free = row[row != FIXED]
         kd = max(kd, int(free.max() - free.min()))
-    return max(kd, abs(layout.elbow_rotation_link2 - layout.elbow_rotation_link1))
+    for i in range(2, layout.n_links + 1):  # the joint spring between the two rotations
+        kd = max(kd, abs(layout.joint_rotation(i) - layout.link_end(i - 1)[2]))
+    return kd
 
 
 class BandedAssembler:
@@ -61,22 +65,22 @@ class BandedAssembler:
         keep = (gi != FIXED) & (gj != FIXED) & (gi <= gj)
         self._select = np.flatnonzero(keep.ravel())
         self._dest = ((self.kd + gi - gj) * self.n + gj).ravel()[self._select]
-        self._on_link2 = np.asarray(link_of_element) == 2
+        link = np.asarray(link_of_element)
+        self._on_link = [link == i for i in range(1, layout.n_links + 1)]
 
-    def rotate(self, local: np.ndarray, link_angles: tuple[float, float]) -> np.ndarray:
-        """T^T k T for every element (n_elements, 6, 6), T of Eq. 2.12 at its link's angle."""
-        T1, T2 = element_rotation(link_angles[0]), element_rotation(link_angles[1])
+    def rotate(self, local: np.ndarray, link_angles: tuple[float, ...]) -> np.ndarray:
+        """T^T k T for every element (n_elements, 6, 6), T of Eq. 2.12 at its link's absolute angle."""
         out = np.empty_like(local)
-        m2 = self._on_link2
-        out[~m2] = T1.T @ local[~m2] @ T1
-        out[m2] = T2.T @ local[m2] @ T2
+        for on_link, angle in zip(self._on_link, link_angles, strict=True):
+            T = element_rotation(angle)
+            out[on_link] = T.T @ local[on_link] @ T
         return out
 
     def entries_banded(self, entries) -> np.ndarray:
         """Banded array holding only the (i, j, value) entries (joint springs, point masses)."""
         return add_entries_banded(np.zeros((self.kd + 1, self.n)), entries)
 
-    def banded(self, local: np.ndarray, link_angles: tuple[float, float], constant=None) -> np.ndarray:
+    def banded(self, local: np.ndarray, link_angles: tuple[float, ...], constant=None) -> np.ndarray:
         """Global matrix in upper banded storage: rotated element blocks plus a constant banded array."""
         ab = self.scatter(self.rotate(local, link_angles))
         return ab if constant is None else ab + constant
@@ -93,20 +97,25 @@ class BandedAssembler:
 
 
 def joint_springs(layout: DofLayout, system: System) -> list[tuple[int, int, float]]:
-    """(i, j, value) stiffness entries of the flexible joints (appendix ``ks(1,1) = ks(1,1) + kmot2`` ...)."""
-    a, b = layout.elbow_rotation_link1, layout.elbow_rotation_link2
-    k3 = system.kmot3
-    return [(layout.shoulder_rotation, layout.shoulder_rotation, system.kmot2),
-            (a, a, k3), (b, b, k3), (a, b, -k3), (b, a, -k3)]
+    """(i, j, value) stiffness entries of the flexible joints (appendix ``ks(1,1) = ks(1,1) + kmot2`` ...): the
+    shoulder's to ground, each other joint's between the two rotations it couples."""
+    links = system.links
+    out = [(layout.shoulder_rotation, layout.shoulder_rotation, links[0].joint_stiffness)]
+    for i in range(2, layout.n_links + 1):
+        a, b, k = layout.link_end(i - 1)[2], layout.joint_rotation(i), links[i - 1].joint_stiffness
+        out += [(a, a, k), (b, b, k), (a, b, -k), (b, a, -k)]
+    return out
 
 
 def point_masses(layout: DofLayout, system: System) -> list[tuple[int, int, float]]:
-    """(i, i, value) mass entries of the elbow motor and the tip payload."""
-    eu, ev = layout.elbow
+    """(i, i, value) mass entries of the joint motors (each on the previous link's end) and the tip payload."""
+    out = []
+    for i in range(2, layout.n_links + 1):
+        u, v, th = layout.link_end(i - 1)
+        motor = system.links[i - 1].motor
+        out += [(u, u, motor.mass), (v, v, motor.mass), (th, th, motor.inertia)]
     tu, tv, tth = layout.tip
-    return [(eu, eu, system.elbow.mass), (ev, ev, system.elbow.mass),
-            (layout.elbow_rotation_link1, layout.elbow_rotation_link1, system.elbow.inertia),
-            (tu, tu, system.tip.mass), (tv, tv, system.tip.mass), (tth, tth, system.tip.inertia)]
+    return out + [(tu, tu, system.tip.mass), (tv, tv, system.tip.mass), (tth, tth, system.tip.inertia)]
 
 
 def add_entries_banded(ab: np.ndarray, entries) -> np.ndarray:

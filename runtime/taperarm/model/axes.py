@@ -5,7 +5,8 @@ A vector (x, y) in global axes has the components ``(p, q) = R(ψ) (x, y)`` in a
 Every node's translations (u, v) rotate so, its rotation DOF does not:
 
 * the *link axes* of the arm: link 1's nodes and the elbow A at θ2 (link 1's absolute angle), link 2's other
-  nodes at ``link2_angle`` = θ2 + θ3 (link 2's absolute angle; θ3 is the joint angle relative to link 1);
+  nodes at ``link2_angle`` = θ2 + θ3 (link 2's absolute angle; θ3 is the joint angle relative to link 1); on
+  an arm of N links, each link's nodes (its end included, its root joint not) at that link's absolute angle;
 * an element's axes: T(ψ) of its six DOFs (u1, v1, θ1, u2, v2, θ2), ``local = T global``.
 
 The primitives take (c, s) so that a caller may pass precomputed or exact values (a zero increment as
@@ -73,28 +74,28 @@ def _per_sample(angle) -> tuple:
 
 def _node_pairs_rotated(layout, vectors: np.ndarray, angles, to_global: bool) -> np.ndarray:
     out = np.array(vectors, dtype=float, copy=True)
-    for pairs, angle in zip(layout.node_pairs(), angles):
+    for pairs, angle in zip(layout.node_pairs(), angles, strict=True):
         rotate_pairs(vectors, pairs, *_per_sample(angle), to_global, out)
     return out
 
 
-def global_to_link_axes(layout: DofLayout, vectors: np.ndarray, theta2: ArrayLike,
-                        link2_angle: ArrayLike) -> np.ndarray:
-    """Nodal (u, v) of (n_times, n_dofs) vectors, global -> link axes: link 1's nodes and the elbow by θ2,
-    link 2's by its absolute angle, one angle per row (scalars: one pose for every row)."""
-    return _node_pairs_rotated(layout, vectors, (theta2, link2_angle), to_global=False)
+def global_to_link_axes(layout: DofLayout, vectors: np.ndarray, *link_angles: ArrayLike) -> np.ndarray:
+    """Nodal (u, v) of (n_times, n_dofs) vectors, global -> link axes: each link's nodes by its absolute angle
+    (two links: ``theta2, link2_angle``, link 1's nodes and the elbow by θ2), one angle per row (scalars: one
+    pose for every row)."""
+    return _node_pairs_rotated(layout, vectors, link_angles, to_global=False)
 
 
-def link_axes_to_global(layout: DofLayout, vectors: np.ndarray, theta2: ArrayLike,
-                        link2_angle: ArrayLike) -> np.ndarray:
+def link_axes_to_global(layout: DofLayout, vectors: np.ndarray, *link_angles: ArrayLike) -> np.ndarray:
     """The inverse of :func:`global_to_link_axes`."""
-    return _node_pairs_rotated(layout, vectors, (theta2, link2_angle), to_global=True)
+    return _node_pairs_rotated(layout, vectors, link_angles, to_global=True)
 
 
-def link_axes_matrix(layout: DofLayout, theta2: float, link2_angle: float) -> np.ndarray:
-    """P (n, n): the orthogonal global -> link-axes map at one pose, as a matrix (q = P u)."""
+def link_axes_matrix(layout: DofLayout, *link_angles: float) -> np.ndarray:
+    """P (n, n): the orthogonal global -> link-axes map at one pose (the links' absolute angles), as a matrix
+    (q = P u)."""
     P = np.eye(layout.n_dofs)
-    for pairs, angle in zip(layout.node_pairs(), (theta2, link2_angle)):
+    for pairs, angle in zip(layout.node_pairs(), link_angles, strict=True):
         R = rotation(np.cos(angle), np.sin(angle))
         for u, v in pairs:
             P[np.ix_([u, v], [u, v])] = R

@@ -1,4 +1,4 @@
-"""Finite-element discretisation of the two links: per-element section data, link 1 first.
+"""Finite-element discretisation of the links: per-element section data, link 1 first.
 
 Each element e carries the data the element kernels of :mod:`taperarm.model.element` take: length ``L``, root
 area ``A1`` and second moment ``I1``, taper ratio ``alpha`` with A(x) = A1 (1 + alpha x/L) and
@@ -29,9 +29,10 @@ SECTION_EXPONENT = 1  #: I ~ h for in-plane bending across the thin width (I = h
 
 @dataclass(frozen=True, eq=False)
 class ElementSet:
-    """Section data of all elements, link 1 (ne2 elements) then link 2 (ne3); arrays of length ne2+ne3."""
+    """Section data of all elements, link 1 first (for two links: ne2 elements on link 1, then ne3 on link 2);
+    arrays of length n_elements."""
 
-    link: np.ndarray  #: 1 for link 1 (O-A), 2 for link 2 (A-B)
+    link: np.ndarray  #: the link number (1 .. N) of each element: 1 for link 1 (O-A), 2 for link 2 (A-B), ...
     length: np.ndarray  #: L, element length (m)
     x_start: np.ndarray  #: distance of the element's node 1 from the link's proximal joint (m)
     A1: np.ndarray  #: area at node 1 used by the kernel (m^2)
@@ -63,10 +64,13 @@ class ElementSet:
         return self.rho * self.A1 * self.length * (1.0 + 0.5 * (a + b) + a * b / 3.0)
 
 
-def element_grid(system: System, ne2: int, ne3: int):
-    """Per element: link number, link object, length, start coordinate (equal elements per link)."""
+def element_grid(system: System, *counts: int):
+    """Per element: link number, link object, length, start coordinate (``counts``: equal elements on each link,
+    one count per link)."""
+    if len(counts) != system.n_links:
+        raise ValueError(f"{system.name} has {system.n_links} links, got {len(counts)} element counts")
     links, lengths, starts, owners = [], [], [], []
-    for number, (link, ne) in enumerate(zip(system.links, (ne2, ne3)), start=1):
+    for number, (link, ne) in enumerate(zip(system.links, counts), start=1):
         L = link.length / ne
         links += [number] * ne
         owners += [link] * ne
@@ -75,19 +79,19 @@ def element_grid(system: System, ne2: int, ne3: int):
     return np.array(links), owners, np.array(lengths), np.array(starts)
 
 
-def stepped_elements(system: System, ne2: int, ne3: int) -> ElementSet:
+def stepped_elements(system: System, *counts: int) -> ElementSet:
     """Model-I: uniform elements with the mid-length section (thesis §2.2, appendix A1 ``b = l2_b1 - fark2 - ...``)."""
-    links, owners, L, x0 = element_grid(system, ne2, ne3)
+    links, owners, L, x0 = element_grid(system, *counts)
     xm = x0 + 0.5 * L
     A = np.array([o.area(x) for o, x in zip(owners, xm)])
     I = np.array([o.second_moment(x) for o, x in zip(owners, xm)])
     return ElementSet(links, L, x0, A, I, np.zeros_like(L), system.E, system.rho)
 
 
-def exact_elements(system: System, ne2: int, ne3: int) -> ElementSet:
+def exact_elements(system: System, *counts: int) -> ElementSet:
     """Model-II with the real taper: section at the element's start, alpha = h(x0+L)/h(x0) - 1 (Eq. 3.1), and
     beta = w(x0+L)/w(x0) - 1 when a link tapers in width."""
-    links, owners, L, x0 = element_grid(system, ne2, ne3)
+    links, owners, L, x0 = element_grid(system, *counts)
     h0 = np.array([o.height(x) for o, x in zip(owners, x0)])
     h1 = np.array([o.height(x) for o, x in zip(owners, x0 + L)])
     A = np.array([o.area(x) for o, x in zip(owners, x0)])

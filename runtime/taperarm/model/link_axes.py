@@ -5,7 +5,8 @@ Express every node's (u, v) in the axes of its link: link 1's nodes and the elbo
 link 1); rotations are untouched: ``q = P(t) u`` with P orthogonal and block-diagonal (2x2 blocks R(ψ) of
 Eq. 2.12; :func:`taperarm.model.axes.link_axes_matrix`).
 
-* **Matrices.**  ``M_h = P M(θ) Pᵀ`` depends on the pose only through φ, the relative angle: every
+* **Matrices.**  (Two links; the banded pencil of modal analysis, :func:`banded_pencil`, is written for any
+  number of links, one rotated element per joint after the first.)  ``M_h = P M(θ) Pᵀ`` depends on the pose only through φ, the relative angle: every
   element sits in its own link's axes except link 2's first element, whose elbow translations are in
   link 1's axes (rotation of node 1 only, :func:`taperarm.model.element.rotation_components` with
   ``nodes=(1,)``); point masses are isotropic and joint springs act on rotations.  So
@@ -32,6 +33,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from taperarm.core.errors import TaperarmError
 from . import element
 from .assembly import BandedAssembler, joint_springs, point_masses
 from .axes import rotation
@@ -132,66 +134,93 @@ def _assemble(model) -> LinkAxesModel:
 
 @dataclass(frozen=True, eq=False)
 class BandedPencil:
-    """The constant part of (M_h, K_h) in upper banded storage and link 2's first element, which carries all of
-    their dependence on φ (see the module docstring)."""
+    """The constant part of (M_h, K_h) in upper banded storage and the first element of every link after the
+    first, which carry all of their dependence on the relative joint angles (see :func:`banded_pencil`)."""
 
-    base: np.ndarray  #: (2, kd + 1, n) M_h and K_h without that element, point masses and joint springs included
-    local: np.ndarray  #: (2, 6, 6) that element's mass and stiffness in its own axes
-    block_slots: np.ndarray  #: its upper entries: flat positions in ``local`` ...
-    banded_slots: np.ndarray  #: ... and in ``base``
+    base: np.ndarray  #: (2, kd + 1, n) M_h and K_h without those elements, point masses and joint springs included
+    local: np.ndarray  #: (N - 1, 2, 6, 6) those elements' mass and stiffness in their own axes, joint 2 first
+    block_slots: tuple[np.ndarray, ...]  #: per joint, the element's upper entries: flat positions in ``local`` ...
+    banded_slots: tuple[np.ndarray, ...]  #: ... and in ``base``
 
 
-def banded_pencil(model: ArmModel, phi: float) -> tuple[np.ndarray, np.ndarray]:
-    """(M_h(φ), K_h(φ)) = P (M, K) Pᵀ at the relative angle φ = θ3 (rad), in upper banded storage.
+def banded_pencil(model: ArmModel, phi) -> tuple[np.ndarray, np.ndarray]:
+    """(M_h(φ), K_h(φ)) = P (M, K) Pᵀ at the relative joint angles φ (rad), in upper banded storage: φ = θ3 of
+    a two-link arm, or the sequence (q2, ..., qN) of an arm of N links (empty for one link).
 
-    Every element sits in its own link's axes, unrotated; link 2's first element has its elbow translations in
-    link 1's axes: its local DOFs are T q with T the rotation R(φ) of Eq. 2.12 on node 1 only, so it adds
-    Tᵀ k T.  The pencil has the eigenvalues of (M, K) at every pose (θ2, φ), θ2 not entering at all, and the
-    eigenvectors q = P u (:func:`taperarm.model.axes.link_axes_to_global` takes them back)."""
-    T = _IDENTITY6.copy()
-    T[:2, :2] = rotation(math.cos(phi), math.sin(phi))
-    out = _rotated_into(_pencil_data(model), T)
+    Every element sits in its own link's axes, unrotated, except the first element of each link i >= 2, whose
+    root translations (link i-1's end) are in link i-1's axes: its local DOFs are T q with T the rotation R(q_i)
+    of Eq. 2.12 on node 1 only, so it adds Tᵀ k T.  The pencil has the eigenvalues of (M, K) at every pose,
+    q1 (θ2) not entering at all, and the eigenvectors q = P u (:func:`taperarm.model.axes.link_axes_to_global`
+    takes them back)."""
+    data = _pencil_data(model)
+    out = np.empty(data.base.shape)
+    out[...] = data.base
+    for j, angle in enumerate(_joint_angles(model, phi)):
+        T = _IDENTITY6.copy()
+        T[:2, :2] = rotation(math.cos(angle), math.sin(angle))
+        _add_rotated(out, data, j, T)
     return out[0], out[1]
 
 
 def banded_pencils(model: ArmModel, phis) -> np.ndarray:
-    """(len(phis), 2, kd + 1, n): :func:`banded_pencil` (M_h then K_h) at each relative angle of ``phis``, in
-    one pass (the same arithmetic)."""
-    phis = np.asarray(phis, dtype=float).ravel()
-    T = np.broadcast_to(_IDENTITY6, (phis.size, 6, 6)).copy()
-    T[:, :2, :2] = rotation(np.cos(phis), np.sin(phis))
-    return _rotated_into(_pencil_data(model), T)
+    """(len(phis), 2, kd + 1, n): :func:`banded_pencil` (M_h then K_h) at each row of relative angles of
+    ``phis`` ((k,) for two links, (k, N - 1) for N), in one pass (the same arithmetic)."""
+    data = _pencil_data(model)
+    joints = data.local.shape[0]
+    phis = np.asarray(phis, dtype=float)
+    phis = phis.reshape(-1, 1) if joints == 1 else phis.reshape(-1, joints)
+    out = np.empty((phis.shape[0], *data.base.shape))
+    out[...] = data.base
+    for j in range(joints):
+        T = np.broadcast_to(_IDENTITY6, (phis.shape[0], 6, 6)).copy()
+        angle = np.ascontiguousarray(phis[:, j])
+        T[:, :2, :2] = rotation(np.cos(angle), np.sin(angle))
+        _add_rotated(out, data, j, T)
+    return out
+
+
+def _joint_angles(model: ArmModel, phi) -> list[float]:
+    """The relative angles (q2, ..., qN) of ``phi`` (a scalar for two links), as floats."""
+    joints = model.layout.n_links - 1
+    values = [phi] if np.ndim(phi) == 0 and joints == 1 else list(np.ravel(phi)) if np.ndim(phi) else None
+    if values is None or len(values) != joints:
+        raise TaperarmError(f"the pencil of {model.system.name} takes its {joints} relative joint angles "
+                            f"(q2..q{joints + 1}, rad), got {phi!r}")
+    return [float(v) for v in values]
 
 
 def _pencil_data(model: ArmModel) -> BandedPencil:
     return model.derived("link_axes_banded_pencil", lambda: _banded_pencil_data(model))
 
 
-def _rotated_into(data: BandedPencil, T: np.ndarray) -> np.ndarray:
-    """The constant part plus Tᵀ k T of the element (T: (6, 6) or a stack (k, 6, 6))."""
+def _add_rotated(out: np.ndarray, data: BandedPencil, joint: int, T: np.ndarray) -> None:
+    """Add Tᵀ k T of joint ``joint``'s element (T: (6, 6), or a stack (k, 6, 6) for the stack ``out``)."""
     lead = T.shape[:-2]
-    rotated = np.swapaxes(T, -1, -2)[..., None, :, :] @ data.local @ T[..., None, :, :]
-    out = np.empty((*lead, *data.base.shape))
-    out[...] = data.base
-    out.reshape(*lead, -1)[..., data.banded_slots] += rotated.reshape(*lead, -1)[..., data.block_slots]
-    return out
+    local = data.local[joint]
+    rotated = np.swapaxes(T, -1, -2)[..., None, :, :] @ local @ T[..., None, :, :]
+    out.reshape(*lead, -1)[..., data.banded_slots[joint]] += rotated.reshape(*lead, -1)[..., data.block_slots[joint]]
 
 
 _IDENTITY6 = np.eye(6)
 
 
 def _banded_pencil_data(model: ArmModel) -> BandedPencil:
-    first2 = model.layout.ne2
-    assembler = BandedAssembler(model.layout, model.elements.link)
+    lay = model.layout
+    firsts = [lay.first_element(i) for i in range(2, lay.n_links + 1)]
+    assembler = BandedAssembler(lay, model.elements.link)
     parts = []
     for local, constant in ((model.m_local, point_masses), (model.k_local, joint_springs)):
         others = np.array(local)
-        others[first2] = 0.0
-        parts.append(assembler.entries_banded(constant(model.layout, model.system)) + assembler.scatter(others))
-    block, banded = assembler.element_slots(first2)
+        others[firsts] = 0.0
+        parts.append(assembler.entries_banded(constant(lay, model.system)) + assembler.scatter(others))
     size = parts[0].size
-    return BandedPencil(np.array(parts), np.array([model.m_local[first2], model.k_local[first2]]),
-                        np.concatenate([block, block + 36]), np.concatenate([banded, banded + size]))
+    blocks, bandeds = [], []
+    for e in firsts:
+        block, banded = assembler.element_slots(e)
+        blocks.append(np.concatenate([block, block + 36]))
+        bandeds.append(np.concatenate([banded, banded + size]))
+    local = np.array([[model.m_local[e], model.k_local[e]] for e in firsts]).reshape(len(firsts), 2, 6, 6)
+    return BandedPencil(np.array(parts), local, tuple(blocks), tuple(bandeds))
 
 
 def rigid_acceleration_patterns(model: ArmModel, pairs1, pairs2) -> np.ndarray:

@@ -1,16 +1,22 @@
-"""Arm systems: the physical data of a two-link flexible manipulator, read from a TOML file.
+"""Arm systems: the physical data of a planar serial arm of N >= 1 flexible links, read from a TOML file.
 
-A system file holds the material, the joint-to-joint length of each link with its section height at the
-root and at the tip (linear in between: the links are linearly tapered, thesis §3.1, Fig. 3.1), the section
-width (the thin dimension, bending is in the motion plane across it; constant, or linear from ``width`` to
-``width_tip``), the element counts, the torsional
-joint stiffnesses ``kmot2`` (shoulder to ground) and ``kmot3`` (between the two link rotations at the elbow),
-the point masses and rotary inertias at the elbow (motor 2) and at the tip (payload/sensor), the sensor
-distance from the tip, Rayleigh damping and the Newmark parameters (thesis §2.9).  Every value is SI; angles
-never appear in a system file.
+A system file holds the material and, for every link from the base outward, its joint-to-joint length with
+its section height at the root and at the tip (linear in between: the links are linearly tapered, thesis
+§3.1, Fig. 3.1), the section width (the thin dimension, bending is in the motion plane across it; constant, or
+linear from ``width`` to ``width_tip``), its element count, the torsional stiffness of the joint at its root
+(link 1: to the ground) and, from the second link on, the mass and rotary inertia of that joint's motor
+(carried at the end of the previous link); then the payload at the last link's tip, the sensor distance from
+the tip, Rayleigh damping and the Newmark parameters (thesis §2.9).  Every value is SI; angles never appear in
+a system file.
+
+The thesis's two-link arm (Fig. 2.3) keeps its names as aliases: ``link1``, ``link2`` (members 2 and 3),
+``kmot2`` (link 1's joint stiffness), ``kmot3`` (link 2's), ``elbow`` (link 2's motor, m2 and ig2).  They
+exist for two-link arms only: on any other arm they raise a one-line error, so code written for two links
+cannot silently read the wrong joint.
 
 Packaged systems (``runtime/taperarm/data/systems/*.toml``): ``sy1`` (tapered, Table 4.1 with the appendix
-A1/A2 values), ``sy2`` (equivalent uniform, Table 4.2), ``sy3`` (Table 4.3, nominal lengths, no payload).
+A1/A2 values), ``sy2`` (equivalent uniform, Table 4.2), ``sy3`` (Table 4.3, nominal lengths, no payload),
+``arm3`` (a three-link example).
 
 ``load_system("sy1")`` or ``load_system("path/to/arm.toml")``; every bad value raises
 :class:`~taperarm.core.errors.TaperarmError` with a one-line message naming the key and the value.
@@ -33,10 +39,22 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
 
+#: the keys of a link's section and mesh (the rest of :class:`Link` is its joint)
+GEOMETRY_KEYS = ("length", "height_root", "height_tip", "width", "elements", "width_tip")
+
+
+@dataclass(frozen=True)
+class PointMass:
+    mass: float  #: kg
+    inertia: float  #: rotary inertia about the out-of-plane axis (kg m^2)
+
+
 @dataclass(frozen=True)
 class Link:
-    """One flexible link: height h(x) = height_root + (height_tip - height_root) x / length, and width w(x) the
-    same way from ``width`` at the root to ``width_tip`` (None: a constant width, the thesis arms)."""
+    """One flexible link with the joint at its root: height h(x) = height_root + (height_tip - height_root) x /
+    length, and width w(x) the same way from ``width`` at the root to ``width_tip`` (None: a constant width, the
+    thesis arms); the joint's torsional spring, and the joint's motor, a point mass and rotary inertia on the
+    previous link's end (zero on the first link, whose motor sits on the ground)."""
 
     length: float  #: joint-to-joint length (m)
     height_root: float  #: section height at the proximal joint (m)
@@ -44,6 +62,18 @@ class Link:
     width: float  #: section width, the thin dimension across which the link bends (m); at the root if it tapers
     elements: int  #: default number of finite elements
     width_tip: float | None = None  #: section width at the distal joint (m); None (or = width): constant
+    joint_stiffness: float = 0.0  #: torsional spring of the joint at the root (N m/rad; link 1: to ground)
+    motor_mass: float = 0.0  #: kg, the joint's motor on the previous link's end translations
+    motor_inertia: float = 0.0  #: kg m^2, on the previous link's end rotation
+
+    @property
+    def motor(self) -> PointMass:
+        return PointMass(self.motor_mass, self.motor_inertia)
+
+    @property
+    def geometry(self) -> dict:
+        """The section and mesh keys (a ``[linkN]`` table of the two-link file form)."""
+        return {k: getattr(self, k) for k in GEOMETRY_KEYS if getattr(self, k) is not None}
 
     def __post_init__(self):
         if self.width_tip is not None and self.width_tip == self.width:
@@ -77,25 +107,22 @@ class Link:
         return self.height(x) * self.width_at(x) ** 3 / 12.0
 
 
-@dataclass(frozen=True)
-class PointMass:
-    mass: float  #: kg
-    inertia: float  #: rotary inertia about the out-of-plane axis (kg m^2)
-
-
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class System:
+    """An arm of ``len(links)`` links (link 1 at the shoulder, each with the joint at its root).
+
+    The thesis's two-link names may be given to the constructor and so to :func:`dataclasses.replace`
+    (``replace(system, kmot2=..., elbow=PointMass(...))``) on a two-link arm: ``link1``/``link2`` replace a
+    link's section and mesh (its joint is kept), ``kmot2``/``kmot3`` the joint stiffnesses, ``elbow`` link 2's
+    motor."""
+
     name: str
     description: str
     E: float  #: Young's modulus (Pa)
     rho: float  #: density (kg/m^3)
     poisson: float  #: Poisson's ratio (informational: Euler-Bernoulli links)
-    link1: Link  #: member 2 of the thesis, shoulder O to elbow A
-    link2: Link  #: member 3 of the thesis, elbow A to tip B
-    kmot2: float  #: shoulder joint torsional stiffness to ground (N m/rad)
-    kmot3: float  #: elbow joint torsional stiffness between the links (N m/rad)
-    elbow: PointMass  #: motor 2 at the elbow A
-    tip: PointMass  #: payload / sensor at the tip B
+    links: tuple[Link, ...]  #: from the shoulder outward
+    tip: PointMass  #: payload / sensor at the last link's tip
     sensor_distance: float  #: accelerometer distance inboard of the tip (m)
     rayleigh_alpha: float  #: C = alpha M + beta K (1/s)
     rayleigh_beta: float  #: (s)
@@ -103,13 +130,90 @@ class System:
     dt: float  #: time step (s)
     source: str = ""  #: file the system was read from
 
-    @property
-    def links(self) -> tuple[Link, Link]:
-        return (self.link1, self.link2)
+    def __init__(self, name: str, description: str, E: float, rho: float, poisson: float,
+                 links: tuple[Link, ...] = (), tip: PointMass = PointMass(0.0, 0.0), sensor_distance: float = 0.0,
+                 rayleigh_alpha: float = 0.0, rayleigh_beta: float = 0.0, newmark_gamma: float = 0.0,
+                 dt: float = 0.0, source: str = "", *, link1: Link | None = None, link2: Link | None = None,
+                 kmot2: float | None = None, kmot3: float | None = None, elbow: PointMass | None = None):
+        links = list(links)
+        given = {k: v for k, v in (("link1", link1), ("link2", link2), ("kmot2", kmot2), ("kmot3", kmot3),
+                                   ("elbow", elbow)) if v is not None}
+        if given:
+            if not links and link1 is not None and link2 is not None:
+                links = [link1, link2]
+            if len(links) != 2:
+                raise TaperarmError(f"{name}: {', '.join(given)} name the links and joints of a two-link arm; "
+                                    f"this arm has {len(links)} links")
+            for i, key in enumerate(("link1", "link2")):
+                if key in given:
+                    joint = {k: getattr(links[i], k) for k in _JOINT_KEYS}
+                    links[i] = replace(given[key], **joint)
+            if kmot2 is not None:
+                links[0] = replace(links[0], joint_stiffness=kmot2)
+            if kmot3 is not None:
+                links[1] = replace(links[1], joint_stiffness=kmot3)
+            if elbow is not None:
+                links[1] = replace(links[1], motor_mass=elbow.mass, motor_inertia=elbow.inertia)
+        if not links or not all(isinstance(link, Link) for link in links):
+            raise TaperarmError(f"{name}: an arm needs one or more links, got {links!r}")
+        values = dict(name=name, description=description, E=E, rho=rho, poisson=poisson, links=tuple(links),
+                      tip=tip, sensor_distance=sensor_distance, rayleigh_alpha=rayleigh_alpha,
+                      rayleigh_beta=rayleigh_beta, newmark_gamma=newmark_gamma, dt=dt, source=source)
+        for key, value in values.items():
+            object.__setattr__(self, key, value)
 
     @property
-    def element_counts(self) -> tuple[int, int]:
-        return (self.link1.elements, self.link2.elements)
+    def n_links(self) -> int:
+        return len(self.links)
+
+    @property
+    def element_counts(self) -> tuple[int, ...]:
+        return tuple(link.elements for link in self.links)
+
+    @property
+    def joint_stiffnesses(self) -> tuple[float, ...]:
+        """The torsional spring of each joint, the shoulder's first (N m/rad)."""
+        return tuple(link.joint_stiffness for link in self.links)
+
+    def require_two_links(self, what: str) -> None:
+        """A one-line error unless the arm has two links: ``what`` is built for the thesis's two-link arm only."""
+        if self.n_links != 2:
+            raise TaperarmError(f"{self.name}: {what} is built for two-link arms only; this arm has "
+                                f"{self.n_links} link{'s' if self.n_links != 1 else ''}")
+
+    # the thesis's two-link names (Fig. 2.3, appendix A1/A2)
+    @property
+    def link1(self) -> Link:
+        """Member 2 of the thesis, shoulder O to elbow A."""
+        self.require_two_links("link1")
+        return self.links[0]
+
+    @property
+    def link2(self) -> Link:
+        """Member 3 of the thesis, elbow A to tip B."""
+        self.require_two_links("link2")
+        return self.links[1]
+
+    @property
+    def kmot2(self) -> float:
+        """Shoulder joint torsional stiffness to ground (N m/rad)."""
+        self.require_two_links("kmot2")
+        return self.links[0].joint_stiffness
+
+    @property
+    def kmot3(self) -> float:
+        """Elbow joint torsional stiffness between the links (N m/rad)."""
+        self.require_two_links("kmot3")
+        return self.links[1].joint_stiffness
+
+    @property
+    def elbow(self) -> PointMass:
+        """Motor 2 at the elbow A (m2, ig2)."""
+        self.require_two_links("elbow")
+        return self.links[1].motor
+
+
+_JOINT_KEYS = ("joint_stiffness", "motor_mass", "motor_inertia")
 
 
 # ---------------------------------------------------------------------------------------------- parsing
@@ -186,21 +290,23 @@ def check_parameter(where: str, table: str, key: str, value, label: str | None =
 def system_from_dict(data: dict, where: str = "system") -> System:
     """Validate a parsed system file and build a :class:`System`.
 
-    Two layouts load: the two-link tables of the shipped files (``[link1]``, ``[link2]``, ``[joints]``,
-    ``[elbow]``, see ``data/systems/sy1.toml``) and the per-link list ``[[links]]`` (:func:`_links_layout`),
-    which names each link's joint spring and motor with the link.  Both give the same :class:`System`."""
+    Two layouts load: the per-link list ``[[links]]`` of any number of links (:func:`_links_layout`), which
+    names each link's joint spring and motor with the link, and the two-link tables of the thesis files
+    (``[link1]``, ``[link2]``, ``[joints]``, ``[elbow]``, see ``data/systems/sy1.toml``).  A two-link arm gives
+    the same :class:`System` in both."""
     if not isinstance(data, dict):
         _fail(where, f"expected a table, got {type(data).__name__}")
     if "links" in data:
-        v, labels = _links_layout(data, where)
+        v, links, labels = _links_layout(data, where)
     else:
-        v, labels = _tables_layout(data, where), _TABLE_LABELS
+        v, links, labels = _tables_layout(data, where)
     top = {k: _value(where, k, data.get(k, ""), r) for k, r in _TOP.items()}
-    link1, link2 = (Link(**v[t]) for t in ("link1", "link2"))
-    for link, n in (("link1", link1.elements), ("link2", link2.elements)):
-        check_cap("ELEMENTS", n, f"{where}: {labels[link]}.elements")
-    if not v["sensor"]["distance"] < link2.length:
-        _fail(where, f"sensor.distance must be < {labels['link2']}.length = {link2.length!r}, "
+    links = [Link(**link) for link in links]
+    for link, label in zip(links, labels):
+        check_cap("ELEMENTS", link.elements, f"{where}: {label}.elements")
+    last = links[-1]
+    if not v["sensor"]["distance"] < last.length:
+        _fail(where, f"sensor.distance must be < {labels[-1]}.length = {last.length!r}, "
                      f"got {v['sensor']['distance']!r}")
     return System(
         name=top["name"] or Path(where).stem,
@@ -208,11 +314,7 @@ def system_from_dict(data: dict, where: str = "system") -> System:
         E=v["material"]["E"],
         rho=v["material"]["rho"],
         poisson=v["material"]["poisson"],
-        link1=link1,
-        link2=link2,
-        kmot2=v["joints"]["kmot2"],
-        kmot3=v["joints"]["kmot3"],
-        elbow=PointMass(**v["elbow"]),
+        links=tuple(links),
         tip=PointMass(**v["tip"]),
         sensor_distance=v["sensor"]["distance"],
         rayleigh_alpha=v["damping"]["rayleigh_alpha"],
@@ -221,9 +323,6 @@ def system_from_dict(data: dict, where: str = "system") -> System:
         dt=v["newmark"]["dt"],
         source=where,
     )
-
-
-_TABLE_LABELS = {"link1": "link1", "link2": "link2"}
 
 
 def _table(where: str, data: dict, table: str, keys: dict[str, str], label: str | None = None,
@@ -249,12 +348,17 @@ def _table(where: str, data: dict, table: str, keys: dict[str, str], label: str 
     return out
 
 
-def _tables_layout(data: dict, where: str) -> dict[str, dict]:
-    """The two-link tables layout, validated: {table: {key: value}} as :data:`_SCHEMA`."""
+def _tables_layout(data: dict, where: str) -> tuple[dict[str, dict], list[dict], list[str]]:
+    """The two-link tables layout, validated: ({table: {key: value}} as :data:`_SCHEMA`, the two links' keyword
+    arguments of :class:`Link`, their labels): link 1's joint is kmot2, link 2's kmot3 with the elbow motor."""
     unknown = sorted(set(data) - set(_SCHEMA) - set(_TOP))
     if unknown:
         _fail(where, f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted([*_TOP, *_SCHEMA]))})")
-    return {table: _table(where, data, table, keys, optional=_OPTIONAL.get(table)) for table, keys in _SCHEMA.items()}
+    v = {table: _table(where, data, table, keys, optional=_OPTIONAL.get(table)) for table, keys in _SCHEMA.items()}
+    links = [dict(v["link1"], joint_stiffness=v["joints"]["kmot2"]),
+             dict(v["link2"], joint_stiffness=v["joints"]["kmot3"], motor_mass=v["elbow"]["mass"],
+                  motor_inertia=v["elbow"]["inertia"])]
+    return v, links, ["link1", "link2"]
 
 
 #: the keys of one entry of ``[[links]]``: the section (``width``, or ``width_root`` and ``width_tip``), the
@@ -268,8 +372,9 @@ _LINKS_TOP = {"material", "links", "tip", "sensor", "damping", "newmark"}
 _LINK_RULE_HOME = {"joint_stiffness": "joints.kmot2", "motor_mass": "elbow.mass", "motor_inertia": "elbow.inertia"}
 
 
-def _links_layout(data: dict, where: str) -> tuple[dict[str, dict], dict[str, str]]:
-    """The per-link layout, validated and mapped onto the two-link tables::
+def _links_layout(data: dict, where: str) -> tuple[dict[str, dict], list[dict], list[str]]:
+    """The per-link layout, validated: ({table: {key: value}} of the other tables, each link's keyword
+    arguments of :class:`Link`, their labels)::
 
         [[links]]   length, height_root, height_tip, width (or width_root and width_tip), elements,
                     joint_stiffness (the joint at this link's root; link 1: to the ground),
@@ -277,43 +382,38 @@ def _links_layout(data: dict, where: str) -> tuple[dict[str, dict], dict[str, st
         [tip] mass, inertia      [sensor] distance      [material] E, rho (poisson optional)
         [damping] rayleigh_alpha, rayleigh_beta         [newmark] gamma, dt
 
-    Link 1's joint_stiffness is kmot2, link 2's is kmot3, link 2's motor is the elbow mass and inertia
-    (thesis Fig. 2.3).  Messages name the keys as written: ``links[2].height_tip must be > 0, got -0.04``."""
+    For two links, link 1's joint_stiffness is kmot2, link 2's is kmot3, link 2's motor is the elbow mass and
+    inertia (thesis Fig. 2.3).  Messages name the keys as written: ``links[2].height_tip must be > 0, got
+    -0.04``."""
     unknown = sorted(set(data) - _LINKS_TOP - set(_TOP))
     if unknown:
         _fail(where, f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted([*_TOP, *_LINKS_TOP]))})")
-    links = data["links"]
-    if not isinstance(links, list) or not all(isinstance(x, dict) for x in links):
-        _fail(where, f"links must be a list of tables ([[links]]), got {links!r}")
-    if len(links) != 2:
-        _fail(where, f"taperarm models two-link arms: the file has {len(links)} [[links]] entries")
-    v: dict[str, dict] = {}
-    labels = {}
-    joints, motors = [], []
-    for i, raw in enumerate(links, start=1):
+    entries = data["links"]
+    if not isinstance(entries, list) or not entries or not all(isinstance(x, dict) for x in entries):
+        _fail(where, f"links must be a list of one or more tables ([[links]]), got {entries!r}")
+    check_cap("LINKS", len(entries), f"{where}: the number of [[links]] entries")
+    links, labels = [], []
+    for i, raw in enumerate(entries, start=1):
         label = f"links[{i}]"
-        labels[f"link{i}"] = label
+        labels.append(label)
         extra = sorted(set(raw) - set(_LINK_KEYS))
         if extra:
             _fail(where, f"unknown key {label}.{extra[0]} (allowed: {', '.join(_LINK_KEYS)})")
-        val = {k: _value(where, _LINK_RULE_HOME.get(k, f"link{i}.{k}"), x, _LINK_KEYS[k], f"{label}.{k}")
+        val = {k: _value(where, _LINK_RULE_HOME.get(k, f"link1.{k}"), x, _LINK_KEYS[k], f"{label}.{k}")
                for k, x in raw.items()}
         for key in ("length", "height_root", "height_tip", "elements", "joint_stiffness"):
             if key not in val:
                 _fail(where, f"missing key {label}.{key}")
         val["width"], val["width_tip"] = _link_width(where, label, val)
+        val.pop("width_root", None)
         if i == 1 and ({"motor_mass", "motor_inertia"} & set(val)):
             _fail(where, f"{label}.motor_mass/motor_inertia: the first joint's motor sits on the ground; "
                          "give a link's motor with the link it drives from the second link on")
-        joints.append(val.pop("joint_stiffness"))
-        motors.append((val.pop("motor_mass", 0.0), val.pop("motor_inertia", 0.0)))
-        v[f"link{i}"] = {k: val[k] for k in ("length", "height_root", "height_tip", "width", "elements", "width_tip")}
-    v["joints"] = {"kmot2": joints[0], "kmot3": joints[1]}
-    v["elbow"] = {"mass": motors[1][0], "inertia": motors[1][1]}
-    v["material"] = _table(where, data, "material", _SCHEMA["material"], optional={"poisson": POISSON_DEFAULT})
+        links.append(val)
+    v = {"material": _table(where, data, "material", _SCHEMA["material"], optional={"poisson": POISSON_DEFAULT})}
     for table in ("tip", "sensor", "damping", "newmark"):
         v[table] = _table(where, data, table, _SCHEMA[table])
-    return v, labels
+    return v, links, labels
 
 
 #: Poisson's ratio when a per-link file leaves it out: informational only (the links are Euler-Bernoulli beams)
@@ -345,7 +445,7 @@ def is_system_path(text: str) -> bool:
 
 
 def load_system(name_or_path: str | Path) -> System:
-    """Read and validate a system: a packaged name (``sy1``, ``sy2``, ``sy3``) or a path to a TOML file.
+    """Read and validate a system: a packaged name (``sy1``, ``sy2``, ``sy3``, ``arm3``) or a path to a TOML file.
 
     A bare name (no ``/``, not ending in ``.toml``) always means the packaged system, whatever the current
     directory holds (a file named ``sy1`` there cannot change the results); a path (``./sy1.toml``) means a file."""
@@ -374,11 +474,11 @@ def load_system(name_or_path: str | Path) -> System:
 
 
 def with_frequencies_scaled(system: System, factor: float) -> System:
-    """The system with every natural frequency x ``factor``: Young's modulus and both joint stiffnesses x
+    """The system with every natural frequency x ``factor``: Young's modulus and every joint stiffness x
     factor², masses and geometry unchanged (a model whose frequencies are off by a known ratio, for checking
     how robust a motion profile is)."""
     if not (math.isfinite(factor) and factor > 0):
         raise TaperarmError(f"frequency scale factor must be > 0, got {factor!r}")
     f2 = factor * factor
-    return replace(system, name=f"{system.name}@f x{factor:g}", E=system.E * f2, kmot2=system.kmot2 * f2,
-                   kmot3=system.kmot3 * f2)
+    links = tuple(replace(link, joint_stiffness=link.joint_stiffness * f2) for link in system.links)
+    return replace(system, name=f"{system.name}@f x{factor:g}", E=system.E * f2, links=links)

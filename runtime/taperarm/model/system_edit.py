@@ -23,7 +23,6 @@ like a file (one-line :class:`~taperarm.core.errors.TaperarmError` naming the ke
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 
 from taperarm.core.errors import TaperarmError
@@ -50,16 +49,14 @@ _TABLE_ORDER = ("material", "link1", "link2", "joints", "elbow", "tip", "sensor"
 
 
 def system_to_dict(system: System) -> dict:
-    """The system in the layout of a system file (inverse of :func:`system_from_dict`)."""
-    # width_tip only for a link tapering in width (None is no value of a file)
-    link = lambda k: {f.name: getattr(k, f.name) for f in dataclasses.fields(k)  # noqa: E731
-                      if getattr(k, f.name) is not None}
+    """A two-link system in the layout of a thesis system file (inverse of :func:`system_from_dict`)."""
+    system.require_two_links("the named parameters and the two-link file layout")
     return {
         "name": system.name,
         "description": system.description,
         "material": {"E": system.E, "rho": system.rho, "poisson": system.poisson},
-        "link1": link(system.link1),
-        "link2": link(system.link2),
+        "link1": system.link1.geometry,  # width_tip only for a link tapering in width (None is no value of a file)
+        "link2": system.link2.geometry,
         "joints": {"kmot2": system.kmot2, "kmot3": system.kmot3},
         "elbow": {"mass": system.elbow.mass, "inertia": system.elbow.inertia},
         "tip": {"mass": system.tip.mass, "inertia": system.tip.inertia},
