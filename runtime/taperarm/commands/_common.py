@@ -12,7 +12,7 @@ from taperarm.core.limits import OutOfDomain
 from taperarm.core.progress import Progress
 from taperarm.model.arm import MODELS, build_model
 from taperarm.model.poses import CASE_NAMES
-from taperarm.model.system import is_system_path
+from taperarm.model.system import is_system_path, load_system
 from taperarm.transient.reduced_engine import ENGINES, check_engine
 from taperarm.transient.simulation import BACKENDS, SCHEMES
 
@@ -20,7 +20,7 @@ from taperarm.transient.simulation import BACKENDS, SCHEMES
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
 
-SYSTEM_HELP = "packaged system name (sy1, sy2, sy3) or a path to a .toml file (with a / or ending in .toml)"
+SYSTEM_HELP = "packaged system name (sy1, sy2, sy3, arm3) or a path to a .toml file (with a / or ending in .toml)"
 MODEL_HELP = "stepped = Model-I (mid-length sections), exact = Model-II (exact tapered element)"
 THESIS_HELP = "reproduce the appendix code, quirks included"
 #: the thesis's moves, as the --case help names them ("FF, FS, FR or SR")
@@ -38,14 +38,38 @@ def add_model_arguments(p, default_model: str = "stepped", thesis_help: str = TH
     p.add_argument("--model", default=default_model, choices=MODELS, help=MODEL_HELP)
     p.add_argument("--thesis", action="store_true", help=thesis_help)
     p.add_argument("--elements", default=None, metavar="NE2,NE3",
-                   help="elements on link 1 and link 2 (default: the system file's)")
+                   help="elements on link 1 and link 2, or n1,...,nN on an arm of N links (default: the system "
+                        "file's)")
+
+
+#: what each command that is built for two-link arms only computes (its refusal on any other arm names it)
+TWO_LINK_ONLY = {
+    "simulate": "the transient analysis (simulate)",
+    "table": "the transient analysis (table)",
+    "compare": "the transient analysis (compare)",
+    "identify": "identification against a model (identify)",
+    "optimize": "the optimal motion profiles (optimize)",
+    "calibrate": "calibration (calibrate)",
+    "sweep": "sweeps (sweep)",
+}
+
+
+def require_two_links(system, args) -> None:
+    """A one-line error (exit 2) when the command of ``args`` is built for two-link arms only and ``system`` has
+    another number of links."""
+    command = getattr(args, "command", None)
+    if command in TWO_LINK_ONLY:
+        system.require_two_links(TWO_LINK_ONLY[command])
 
 
 def model_of(args):
     """The :class:`taperarm.model.arm.ArmModel` of the options of :func:`add_model_arguments` (a command without
     --thesis or --elements: neither); ``--elements`` is read by :func:`taperarm.model.arm.parse_element_counts`, the
-    one parser of element counts."""
-    return build_model(args.system, model=args.model, thesis=getattr(args, "thesis", False),
+    one parser of element counts.  A command built for two-link arms only refuses any other arm
+    (:func:`require_two_links`)."""
+    system = load_system(args.system)
+    require_two_links(system, args)
+    return build_model(system, model=args.model, thesis=getattr(args, "thesis", False),
                        elements=getattr(args, "elements", None))
 
 

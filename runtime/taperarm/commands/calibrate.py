@@ -10,7 +10,7 @@ from taperarm.core.files import write_text_atomic
 from taperarm.model.system import load_system
 from taperarm.model.system_edit import system_to_toml
 
-from ._common import add_model_arguments, output_path
+from ._common import add_model_arguments, output_path, require_two_links
 
 NAME = "calibrate"
 HELP = "fit joint stiffnesses, masses, lengths, damping ... to measured natural frequencies or records"
@@ -47,6 +47,7 @@ def run(args) -> int:
     fit = [s.strip() for s in args.fit.split(",") if s.strip()]
     bounds = parse_bounds(args.bounds)
     system = load_system(args.system)
+    require_two_links(system, args)
     if args.records is not None:
         r = calibrate_from_records(system, args.records, fit, model=args.model, thesis=args.thesis,
                                    elements=args.elements, bounds=bounds)

@@ -8,17 +8,20 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_cap, check_elements
 from taperarm.core.progress import Progress
 from taperarm.modal.convergence import DEFAULT_COUNTS, convergence_table, markdown_table
+from taperarm.model.poses import parse_joint_angles_deg
 from taperarm.model.system import load_system
 
 from ._common import add_system_argument
 
 NAME = "converge"
-HELP = "mesh convergence of f1 at F, S, R for the stepped and exact models"
+HELP = "mesh convergence of f1 at F, S, R (or --pose) for the stepped and exact models"
 
 
 def add_arguments(p):
     add_system_argument(p)
     p.add_argument("--counts", default=None, metavar="N1,N2,...", help="elements per link (default 1..400)")
+    p.add_argument("--pose", default=None, metavar="Q1,...,QN",
+                   help="one pose in degrees instead of F, S, R (an arm of N links: default the stretched arm)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -35,8 +38,11 @@ def run(args) -> int:
         for c in counts:
             check_elements(c, where="--counts: ")
     system = load_system(args.system)
+    poses = None
+    if args.pose is not None:
+        poses = {args.pose.strip(): parse_joint_angles_deg(args.pose, system.n_links)}
     with Progress(2 * len(counts), "converge", quiet=not sys.stderr.isatty()) as bar:
-        table = convergence_table(system, counts, progress=bar)
+        table = convergence_table(system, counts, poses_deg=poses, progress=bar)
     if args.json:
         print(json.dumps({"system": system.name, "f1_hz": {m: {str(n): r for n, r in rows.items()}
                                                           for m, rows in table.items()}}))

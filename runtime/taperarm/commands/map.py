@@ -12,17 +12,25 @@ from taperarm.core.files import write_text_atomic
 from taperarm.core.limits import check_angles, check_cap, check_finite
 from taperarm.core.progress import Progress
 from taperarm.modal.analysis import frequency_map
+from taperarm.model.poses import parse_joint_angles_deg
+from taperarm.model.system import load_system
 
 from ._common import add_model_arguments, model_of, output_path, plot_path
 
 NAME = "map"
-HELP = "first two natural frequencies over theta3 in [-180, 180] deg (theta2 does not change them)"
+HELP = ("first two natural frequencies over theta3 in [-180, 180] deg (theta2 does not change them), or over one "
+        "joint's angle (--joint) of an arm of N links")
 
 
 def add_arguments(p):
     add_model_arguments(p, default_model="exact")
     p.add_argument("--step", type=float, default=5.0, help="theta3 step in degrees, dividing 360 (default 5)")
     p.add_argument("--theta2", type=float, default=0.0, help="link-1 angle in degrees (default 0)")
+    p.add_argument("--joint", type=int, default=None, metavar="I",
+                   help="the joint whose angle the map runs over (default 2, the elbow's theta3)")
+    p.add_argument("--pose", default=None, metavar="Q1,...,QN",
+                   help="the angles of the other joints in degrees (each relative to the previous link; default: "
+                        "theta2, then 0); the entry of the mapped joint is ignored")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", default=None, metavar="FILE.csv", help="write theta3_deg,f1_hz,f2_hz")
     p.add_argument("--plot", default=None, metavar="FILE.png", help="write a plot of f1 and f2 against theta3")
@@ -38,33 +46,58 @@ def theta3_grid_deg(step: float):
     return np.linspace(-180.0, 180.0, int(round(count)) + 1)
 
 
+def _held_pose_deg(args, n_links: int) -> tuple[tuple[float, ...], int]:
+    """(the pose of the other joints in degrees, the mapped joint) of the options."""
+    joint = 2 if args.joint is None else args.joint
+    if not 1 <= joint <= n_links:
+        raise TaperarmError(f"--joint must be one of 1..{n_links} (the arm has {n_links} links), got {joint}")
+    if args.pose is None:
+        return (args.theta2,) + (0.0,) * (n_links - 1), joint
+    if args.theta2 != 0.0:
+        raise TaperarmError("--theta2 is the first angle of --pose; give one of them")
+    return parse_joint_angles_deg(args.pose, n_links, "--pose"), joint
+
+
 def run(args) -> int:
     grid = theta3_grid_deg(args.step)
     check_angles("--theta2", [args.theta2])
+    n_links = load_system(args.system).n_links
+    held, joint = _held_pose_deg(args, n_links)
+    thesis_form = n_links == 2 and joint == 2 and args.pose is None  # the two-link map over theta3
     plot = plot_path(args.plot, args)
     output_path(args, args.csv, "csv file", (".csv",))
     model = model_of(args)
     check_cap("POSE_DOFS", len(grid) * model.n_dofs, f"poses x DOFs = {len(grid)} x {model.n_dofs}")
-    theta2 = math.radians(args.theta2)
+    theta2 = math.radians(held[0])
+    pose = tuple(math.radians(q) for q in held)
     with Progress(len(grid), "map", quiet=not sys.stderr.isatty(), every=max(1, len(grid) // 50)) as bar:
-        freqs = frequency_map(model, np.radians(grid), theta2=theta2, n_modes=2, progress=bar)
+        if thesis_form:
+            freqs = frequency_map(model, np.radians(grid), theta2=theta2, n_modes=2, progress=bar)
+        else:
+            freqs = frequency_map(model, np.radians(grid), n_modes=2, progress=bar, pose=pose, joint=joint)
     check_finite("the natural frequencies of the map", freqs)
+    angle = "theta3" if thesis_form else f"q{joint}"
     if args.csv is not None:
-        lines = ["theta3_deg,f1_hz,f2_hz"] + [f"{t:g},{a:.9g},{b:.9g}" for t, (a, b) in zip(grid, freqs)]
+        lines = [f"{angle}_deg,f1_hz,f2_hz"] + [f"{t:g},{a:.9g},{b:.9g}" for t, (a, b) in zip(grid, freqs)]
         write_text_atomic(args.csv, "\n".join(lines) + "\n")
     if plot is not None:
         # imported here: keeps matplotlib off the CLI start-up path
         from taperarm.plots.modal import plot_frequency_map
 
-        plot_frequency_map(model, theta2, grid, freqs, plot)
+        plot_frequency_map(model, theta2, grid, freqs, plot, joint=joint, pose_deg=held)
     if args.json:
-        print(json.dumps({"system": model.system.name, "model": model.model, "thesis": model.thesis,
-                          "elements": [model.layout.ne2, model.layout.ne3], "theta2_deg": args.theta2,
-                          "theta3_deg": grid.tolist(), "f1_hz": freqs[:, 0].tolist(),
-                          "f2_hz": freqs[:, 1].tolist()}))
+        head = {"system": model.system.name, "model": model.model, "thesis": model.thesis,
+                "elements": list(model.layout.counts)}
+        where = ({"theta2_deg": args.theta2, "theta3_deg": grid.tolist()} if thesis_form else
+                 {"joint": joint, "pose_deg": list(held), f"{angle}_deg": grid.tolist()})
+        print(json.dumps({**head, **where, "f1_hz": freqs[:, 0].tolist(), "f2_hz": freqs[:, 1].tolist()}))
     else:
-        print(f"{model.describe()}, theta2 = {args.theta2:g} deg")
-        print(f"{'theta3 (deg)':>12}  {'f1 (Hz)':>10}  {'f2 (Hz)':>10}")
+        if thesis_form:
+            print(f"{model.describe()}, theta2 = {args.theta2:g} deg")
+        else:
+            others = ", ".join(f"q{i} = {q:g}" for i, q in enumerate(held, start=1) if i != joint)
+            print(f"{model.describe()}, over q{joint}{', ' + others + ' deg' if others else ''}")
+        print(f"{angle + ' (deg)':>12}  {'f1 (Hz)':>10}  {'f2 (Hz)':>10}")
         for t, (a, b) in zip(grid, freqs):
             print(f"{t:12g}  {a:10.5f}  {b:10.5f}")
     return 0

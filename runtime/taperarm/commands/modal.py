@@ -2,13 +2,15 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_finite
 from taperarm.modal.analysis import natural_modes
-from taperarm.model.poses import parse_pair, parse_pose_deg, pose_rad
+from taperarm.model.system import load_system
+from taperarm.model.poses import parse_joint_angles_deg, parse_pair
 
 from ._common import add_model_arguments, add_stiffening_argument, model_of, plot_path, stiffening_of
 
@@ -18,7 +20,9 @@ HELP = "natural frequencies and mode shapes at a pose"
 
 def add_arguments(p):
     add_model_arguments(p)
-    p.add_argument("--pose", default="0,0", help="theta2,theta3 in degrees (theta3 relative to link 1), or F, S, R")
+    p.add_argument("--pose", default=None,
+                   help="theta2,theta3 in degrees (theta3 relative to link 1), or F, S, R; on an arm of N links "
+                        "q1,...,qN (each relative to the previous link; default: all 0)")
     p.add_argument("--modes", type=int, default=5, help="number of modes (default 5)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", default=None, metavar="FILE.png", help="write a mode-shape plot")
@@ -38,7 +42,8 @@ def parse_speeds_deg(text: str | None) -> tuple[float, float]:
 
 
 def run(args) -> int:
-    pose_deg = parse_pose_deg(args.pose)
+    n_links = load_system(args.system).n_links
+    pose_deg = parse_joint_angles_deg(",".join(["0"] * n_links) if args.pose is None else args.pose, n_links)
     speeds_deg = parse_speeds_deg(args.speed)
     if args.speed is not None and args.thesis:
         raise TaperarmError("--speed (the modes of the spinning arm) is not part of the thesis's analysis; it cannot "
@@ -50,8 +55,8 @@ def run(args) -> int:
     plot = plot_path(args.plot, args)
     model = model_of(args)
     speeds = tuple(float(np.deg2rad(w)) for w in speeds_deg) if spinning else None
-    result = natural_modes(model, *pose_rad(pose_deg), n_modes=args.modes, shapes=plot is not None, speeds=speeds,
-                           stiffening=stiffening)
+    result = natural_modes(model, tuple(math.radians(q) for q in pose_deg), n_modes=args.modes,
+                           shapes=plot is not None, speeds=speeds, stiffening=stiffening)
     if plot is not None:
         # imported here: keeps matplotlib off the CLI start-up path
         from taperarm.plots.modal import plot_mode_shapes
@@ -61,14 +66,16 @@ def run(args) -> int:
     freqs = [float(f) for f in result.frequencies_hz]
     if args.json:
         data = {"system": model.system.name, "model": model.model, "thesis": model.thesis,
-                "pose_deg": list(pose_deg), "elements": [model.layout.ne2, model.layout.ne3]}
+                "pose_deg": list(pose_deg), "elements": list(model.layout.counts)}
         if args.speed is not None:  # the keys of the spinning arm (the output at rest is unchanged)
             data.update({"speeds_deg_s": list(speeds_deg), "stiffening": stiffening})
         print(json.dumps({**data, "frequencies_hz": freqs}))
     else:
         spin = (f", spinning at w2 = {speeds_deg[0]:g}, w3 = {speeds_deg[1]:g} deg/s" if spinning else "")
         extra = " (with the centrifugal stiffening)" if stiffening and spinning else ""
-        print(f"{model.describe()} at theta2 = {pose_deg[0]:g} deg, theta3 = {pose_deg[1]:g} deg{spin}{extra}")
+        at = (f"theta2 = {pose_deg[0]:g} deg, theta3 = {pose_deg[1]:g} deg" if n_links == 2 else
+              "q = (" + ", ".join(f"{q:g}" for q in pose_deg) + ") deg")
+        print(f"{model.describe()} at {at}{spin}{extra}")
         for k, f in enumerate(freqs, start=1):
             print(f"  f{k} = {f:.6f} Hz")
     return 0

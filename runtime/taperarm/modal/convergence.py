@@ -17,17 +17,26 @@ if TYPE_CHECKING:
 DEFAULT_COUNTS = (1, 2, 3, 5, 10, 20, 50, 100, 200, 400)
 
 
+def default_poses_deg(system: System) -> dict[str, tuple[float, ...]]:
+    """The poses of a convergence study: the thesis's F, S, R for two links, the stretched arm for N links."""
+    if system.n_links == 2:
+        return THESIS_POSES_DEG
+    return {",".join(["0"] * system.n_links): (0.0,) * system.n_links}
+
+
 def convergence_table(system: System, counts=DEFAULT_COUNTS, models=("stepped", "exact"),
-                      poses_deg=THESIS_POSES_DEG, progress: Progress | None = None) -> dict:
-    """f1 (Hz) for each model, element count (same on both links) and pose: ``{model: {n: {pose: f1}}}``;
-    ``progress`` (a :class:`taperarm.core.progress.Progress`, optional) advances once per model and count."""
+                      poses_deg=None, progress: Progress | None = None) -> dict:
+    """f1 (Hz) for each model, element count (the same on every link) and pose (degrees; default
+    :func:`default_poses_deg`): ``{model: {n: {pose: f1}}}``; ``progress`` (a
+    :class:`taperarm.core.progress.Progress`, optional) advances once per model and count."""
+    poses_deg = default_poses_deg(system) if poses_deg is None else poses_deg
     table: dict = {}
     for model in models:
         table[model] = {}
         for n in counts:
-            arm = build_model(system, model=model, elements=(n, n))
+            arm = build_model(system, model=model, elements=(n,) * system.n_links)
             table[model][n] = {
-                name: float(natural_frequencies(arm, math.radians(p[0]), math.radians(p[1]), 1)[0])
+                name: float(natural_frequencies(arm, tuple(math.radians(q) for q in p), n_modes=1)[0])
                 for name, p in poses_deg.items()
             }
             if progress is not None:

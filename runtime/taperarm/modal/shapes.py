@@ -20,9 +20,10 @@ def element_dof_values(model: ArmModel, q: np.ndarray) -> np.ndarray:
     return np.where(table == FIXED, 0.0, q[np.where(table == FIXED, 0, table)])
 
 
-def deformed_links(model: ArmModel, theta2: float, theta3: float, q: np.ndarray, scale: float = 1.0,
+def deformed_links(model: ArmModel, theta2, theta3, q: np.ndarray, scale: float = 1.0,
                    points_per_element: int = 8) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Undeformed and deformed (x, y) curves of both links: ``[(undeformed, deformed), (...)]``, each (m, 2)."""
+    """Undeformed and deformed (x, y) curves of every link: ``[(undeformed, deformed), (...)]``, each (m, 2); the
+    pose is (theta2, theta3), or (q1, ..., qN) as ``theta2`` with ``theta3`` None."""
     s = np.linspace(0.0, 1.0, points_per_element + 1)
     n_ax = np.stack([1 - s, s])  # axial shape functions of u1, u2
     n_tr = np.stack([1 - 3 * s**2 + 2 * s**3, s - 2 * s**2 + s**3, 3 * s**2 - 2 * s**3, -(s**2) + s**3])
@@ -30,7 +31,7 @@ def deformed_links(model: ArmModel, theta2: float, theta3: float, q: np.ndarray,
     nodes = model.node_positions(theta2, theta3)
     values = element_dof_values(model, q)
     out = []
-    for link_index, link_number in enumerate((1, 2)):
+    for link_index, link_number in enumerate(range(1, model.layout.n_links + 1)):
         phi = angles[link_index]
         ex, ey = rotation(np.cos(phi), np.sin(phi))  # the link's axial and transverse unit vectors
         T = element_rotation(phi)

@@ -104,6 +104,26 @@ def parse_pose_deg(text: str) -> tuple[float, float]:
     return t2, t3
 
 
+def parse_joint_angles_deg(text: str, n_links: int, what: str = "pose") -> tuple[float, ...]:
+    """The pose of an arm of ``n_links`` links from ``"q1,...,qN"`` in degrees (q1 absolute, each qi relative to
+    the previous link); for two links also the thesis's names F, S, R (:func:`parse_pose_deg`)."""
+    if n_links == 2:
+        return parse_pose_deg(text)
+    key = str(text).strip()
+    if key.upper() in THESIS_POSES_DEG:
+        raise TaperarmError(f"{what} {key!r} names a location of the thesis's two-link arm; this arm has "
+                            f"{n_links} links: give {n_links} angles 'q1,...,q{n_links}' in degrees")
+    try:
+        values = tuple(float(x) for x in key.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != n_links:
+        raise TaperarmError(f"{what} must be {n_links} numbers 'q1,...,q{n_links}' in degrees (one per joint), "
+                            f"got {text!r}")
+    check_angles(f"{what} {text!r}", values)
+    return values
+
+
 def make_case(case: str | None = None, start=None, move=None) -> MotionCase:
     """A named case, or a custom move from ``start``/``move`` (degrees, pairs or 'a,b' strings; a named
     ``case`` gives what is left out).  The angles are checked here (:func:`taperarm.core.limits.check_angles`)."""
