@@ -37,6 +37,7 @@ nav:
   - User guide:
       - Install: guide/install.md
       - "Modal analysis: modal, map, converge": guide/modal.md
+      - "Arms of N links": guide/n-link.md
       - "Transient analysis: simulate, table": guide/transient.md
       - "Optimal profiles: optimize": guide/optimize.md
       - "Measured data: identify, calibrate, compare": guide/measured.md
