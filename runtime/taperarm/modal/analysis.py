@@ -82,7 +82,7 @@ def natural_modes(model: ArmModel, theta2, theta3=None, n_modes: int = 5, shapes
                                 "no method choice")
         model.system.require_two_links("the modes of the spinning arm (--speed)")
         on = (not model.thesis) if stiffening is None else bool(stiffening)
-        return rotating_modes(model, theta2, theta3, speeds, n_modes, stiffening=on)
+        return rotating_modes(model, *model.pose(theta2, theta3), speeds, n_modes, stiffening=on)
     angles = model.checked_link_angles(theta2, theta3)
     pose = tuple(float(q) for q in model.pose(theta2, theta3))
     Mb, Kb = banded_pencil(model, pose[1] if len(pose) == 2 else pose[1:])
