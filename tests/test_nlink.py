@@ -138,7 +138,7 @@ def test_bad_or_unbuilt_n_link_requests_are_refused_in_one_line(capsys, argv, me
 
 def test_a_bad_third_link_is_named_as_written(tmp_path):
     text = (load_system.__globals__["data_file"]("systems/arm3.toml").read_text()
-            .replace("height_tip = 0.030", "height_tip = -0.03"))
+            .replace("height_tip = 0.025", "height_tip = -0.03"))
     path = tmp_path / "bad.toml"
     path.write_text(text)
     with pytest.raises(TaperarmError, match=r"links\[3\]\.height_tip must be > 0, got -0\.03"):

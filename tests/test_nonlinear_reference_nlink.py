@@ -1,7 +1,7 @@
 """The independent N-link Exudyn reference (validation/exudyn_nlink.py) on cheap settings (a few seconds).
 
 It must be the two-link reference (validation/exudyn_arm.py) for a two-link file, its joints must behave as
-joints, and on the three-link test arm (validation/arm3.toml) it must reproduce its own recorded convergence
+joints, and on the three-link test arm (runtime/taperarm/data/systems/arm3.toml) it must reproduce its own recorded convergence
 (validation/results_nlink.json, ``python -m validation.nlink_study all``).
 """
 import json
@@ -17,7 +17,7 @@ from validation import exudyn_arm as ea  # noqa: E402
 from validation import exudyn_nlink as en  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-ARM3 = ROOT / "validation" / "arm3.toml"
+ARM3 = ROOT / "runtime" / "taperarm" / "data" / "systems" / "arm3.toml"  # the packaged example
 RESULTS = json.loads((ROOT / "validation" / "results_nlink.json").read_text())
 
 #: sy1 (runtime/taperarm/data/systems/sy1.toml) in the per-link form; {link2} is replaced by link 2's entries
@@ -192,3 +192,23 @@ def test_bad_model_input_is_refused():
         en.frequencies(ARM3, (0, 0), 10)
     with pytest.raises(ValueError, match="tacc"):
         en.simulate(ARM3, (0, 0, 0), (10, 10, 10), tm=0.3, k=4, f1=3.49)
+
+
+def test_taperarm_three_link_frequencies_against_the_reference():
+    """taperarm's N-link exact model of the packaged arm3 against the reference's stored Euler-Bernoulli limit
+    (rho I = 0, GA = 100 EA: the beam taperarm models; extrapolated in the mesh, its error <= 1.5e-6): the first
+    three frequencies at the three stored poses within 1e-4 (the target).  Measured: <= 9.4e-7 (against the
+    physical reference with rho I and finite GA: <= 1.8e-5)."""
+    import json
+
+    from taperarm import build_model
+    from taperarm.modal import natural_modes
+
+    stored = json.loads((ROOT / "validation" / "results_nlink.json").read_text())["frequencies"]
+    arm = build_model("arm3", model="exact")
+    worst = 0.0
+    for entry in stored.values():
+        f = natural_modes(arm, np.deg2rad(entry["pose_deg"]), n_modes=3).frequencies_hz
+        worst = max(worst, float(np.max(np.abs(np.asarray(f) / entry["euler_bernoulli"]["extrapolated"] - 1))))
+    assert worst <= 1e-4, worst
+    assert worst <= 3e-6, worst  # regression gate at ~3x the measured 9.4e-7

@@ -31,7 +31,7 @@ tacc = tm - tcon - tdec; f1 from the caller), or any sampled motion (speed linea
 
 Entry points::
 
-    arm = load_arm("validation/arm3.toml")
+    arm = load_arm("runtime/taperarm/data/systems/arm3.toml")
     frequencies(arm, (30, 60, -45), elements=(20, 20, 20))        # Hz, linearised at rest, pose in degrees
     extrapolated_frequencies(arm, (30, 60, -45), (20, 20, 20))    # Richardson from E and 2E (and 4E: its error)
     extrapolated(lambda ne, h: simulate(..., elements=ne, dt=h).rms, (20, 20, 20), 6.25e-4)   # mesh and dt

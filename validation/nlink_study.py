@@ -1,4 +1,4 @@
-"""The N-link reference's own convergence on the three-link test arm (validation/arm3.toml): measured, never tuned.
+"""The N-link reference's own convergence on the three-link test arm (the packaged example arm3.toml): measured, never tuned.
 
     PYTHONPATH=. python -m validation.nlink_study frequencies   # f1..f3 at three poses, extrapolated (~5 s)
     PYTHONPATH=. python -m validation.nlink_study transient     # the move, k = 1..4: series and extrapolation
@@ -23,7 +23,7 @@ import numpy as np
 
 from . import exudyn_nlink as en
 
-ARM_FILE = Path(__file__).with_name("arm3.toml")
+ARM_FILE = Path(__file__).resolve().parents[1] / "runtime" / "taperarm" / "data" / "systems" / "arm3.toml"  #: the packaged example
 POSES = {"zero": (0.0, 0.0, 0.0), "bent": (30.0, 60.0, -45.0), "folded": (90.0, 90.0, 90.0)}  #: degrees
 BASE_ELEMENTS = 24  #: per link, the frequencies' coarsest level (then 48, 96); a multiple of L3 / d = 6, so
 #: the sensor splits the last link at a node of every level (nested meshes)
