@@ -98,7 +98,7 @@ def test_modal_benchmark_keys():
 
     result = modal_benchmarks(quick=True)
     assert set(result) == {"modal_pose_ms", "modal_pose_ref_ms", "modal_pose_speedup", "map_ms", "map_independent_ms",
-                           "map_speedup", "map_iterations"}
+                           "map_speedup", "map_iterations", "modal_nlink_ms", "modal_nlink_per_dof_ratio"}
     assert abs(result["modal_pose_speedup"] - result["modal_pose_ref_ms"] / result["modal_pose_ms"]) < 1e-9
     assert abs(result["map_speedup"] - result["map_independent_ms"] / result["map_ms"]) < 1e-9
     # what the banded path is for: faster than dense eigh of the full (M, K) (measured 4.6x)

@@ -10,7 +10,11 @@
 * ``map_independent_ms`` — the same 73 poses solved independently (each from the stretched pose's modes);
 * ``map_speedup`` — independent / continuation;
 * ``map_iterations`` — the continuation's mean iterations per pose (beside the time, so that a map that got
-  fast by iterating less than it should would show).
+  fast by iterating less than it should would show);
+* ``modal_nlink_ms`` — the same 5-mode analysis of the three-link example ``arm3`` (exact, 20 + 20 + 20 elements)
+  at q = 30, 60, -45 deg;
+* ``modal_nlink_per_dof_ratio`` — its time per DOF over ``modal_pose_ms``'s (the N-link path costs what its size
+  costs).
 """
 from __future__ import annotations
 
@@ -44,6 +48,9 @@ def modal_benchmarks(quick: bool) -> dict:
     map_s = median_time(lambda: frequency_map(model, grid, n_modes=2), repeat=3 if quick else 7)
     independent_s = median_time(lambda: [natural_frequencies(model, 0.0, t3, 2) for t3 in grid],
                                 repeat=3 if quick else 7)
+    arm3 = build_model("arm3", model="exact")
+    pose3 = tuple(math.radians(q) for q in (30.0, 60.0, -45.0))
+    nlink_s = median_time(lambda: natural_modes(arm3, pose3, n_modes=5), repeat=repeat, number=number)
     return {
         "modal_pose_ms": ours_s * 1e3,
         "modal_pose_ref_ms": ref_s * 1e3,
@@ -52,4 +59,6 @@ def modal_benchmarks(quick: bool) -> dict:
         "map_independent_ms": independent_s * 1e3,
         "map_speedup": independent_s / map_s,
         "map_iterations": float(np.mean(continued_frequency_map(model, grid, n_modes=2)[1])),
+        "modal_nlink_ms": nlink_s * 1e3,
+        "modal_nlink_per_dof_ratio": (nlink_s / arm3.n_dofs) / (ours_s / model.n_dofs),
     }
