@@ -70,7 +70,7 @@ def test_axial_forces_balance_the_inertia_of_the_outboard_arm(sy1_exact):
     link 2's axis; the force is continuous between elements and -m3 a_p at the tip."""
     m, s = sy1_exact, sy1_exact.system
     th2, phi, w2, a2, w3, a3 = 0.4, 1.1, 1.3, -2.0, 0.7, 3.1
-    motion = RigidMotion(*(np.array([v]) for v in (0.0, th2, th2 + phi, w2, w3, a2, a3)))
+    motion = RigidMotion.two_link(*(np.array([v]) for v in (0.0, th2, th2 + phi, w2, w3, a2, a3)))
     n = geometric.axial_forces(m, phi, w2, a2, w3, a3)
     x1, dm1 = _gauss(m, 1)
     x2, dm2 = _gauss(m, 2)

@@ -28,38 +28,61 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True, eq=False)
 class RigidMotion:
-    """Sampled rigid motion; every array has the shape of ``t``.  The angles, rates and accelerations of both
-    links are absolute (see the module docstring); θ3 is :attr:`relative_angle`."""
+    """Sampled rigid motion of an arm of N links: ``angles``, ``omegas``, ``alphas`` (N, *t.shape) are the
+    absolute angle, rate and acceleration of every link, link 1 first (link i's absolute angle is
+    q1 + ... + qi).  The two-link names of the thesis (``theta2``, ``link2_angle``, ``omega2``, ...) are rows 0
+    and 1; θ3 is :attr:`relative_angle`."""
 
     t: np.ndarray
-    theta2: np.ndarray  #: link 1's angle θ2 (rad)
-    link2_angle: np.ndarray  #: link 2's absolute angle θ2 + θ3 (rad)
-    omega2: np.ndarray  #: link 1's rate (rad/s)
-    link2_omega: np.ndarray  #: link 2's absolute rate (rad/s)
-    alpha2: np.ndarray  #: link 1's acceleration (rad/s²)
-    link2_alpha: np.ndarray  #: link 2's absolute acceleration (rad/s²)
+    angles: np.ndarray  #: (N, *t.shape) absolute link angles (rad)
+    omegas: np.ndarray  #: (N, *t.shape) absolute link rates (rad/s)
+    alphas: np.ndarray  #: (N, *t.shape) absolute link accelerations (rad/s²)
+
+    @classmethod
+    def two_link(cls, t, theta2, link2_angle, omega2, link2_omega, alpha2, link2_alpha) -> "RigidMotion":
+        """The motion of a two-link arm from the thesis's quantities (absolute angles, rates, accelerations)."""
+        return cls(np.asarray(t), np.stack([theta2, link2_angle]), np.stack([omega2, link2_omega]),
+                   np.stack([alpha2, link2_alpha]))
+
+    @property
+    def n_links(self) -> int:
+        return len(self.angles)
+
+    theta2 = property(lambda self: self.angles[0], doc="link 1's angle θ2 (rad)")
+    link2_angle = property(lambda self: self.angles[1], doc="link 2's absolute angle θ2 + θ3 (rad)")
+    omega2 = property(lambda self: self.omegas[0], doc="link 1's rate (rad/s)")
+    link2_omega = property(lambda self: self.omegas[1], doc="link 2's absolute rate (rad/s)")
+    alpha2 = property(lambda self: self.alphas[0], doc="link 1's acceleration (rad/s²)")
+    link2_alpha = property(lambda self: self.alphas[1], doc="link 2's absolute acceleration (rad/s²)")
 
     @property
     def relative_angle(self) -> np.ndarray:
         """θ3 = link2_angle - theta2: link 2's joint angle relative to link 1 (the model's pose argument)."""
         return self.link2_angle - self.theta2
 
-    FIELDS = ("t", "theta2", "link2_angle", "omega2", "link2_omega", "alpha2", "link2_alpha")
+    @property
+    def joint_angles(self) -> np.ndarray:
+        """(N, *t.shape) the pose q1, q2 - q1, ...: link 1's absolute angle, then each link's angle relative to
+        the previous one (the model's pose argument)."""
+        return np.concatenate([self.angles[:1], np.diff(self.angles, axis=0)])
 
     def at(self, index) -> "RigidMotion":
-        return RigidMotion(*(np.asarray(getattr(self, f))[index] for f in self.FIELDS))
+        return RigidMotion(np.asarray(self.t)[index],
+                           *(np.asarray(getattr(self, f))[:, index] for f in ("angles", "omegas", "alphas")))
 
     @classmethod
     def concatenate(cls, parts) -> "RigidMotion":
         """The samples of ``parts`` one after the other."""
-        return cls(*(np.concatenate([getattr(p, f) for p in parts]) for f in cls.FIELDS))
+        return cls(np.concatenate([p.t for p in parts]),
+                   *(np.concatenate([getattr(p, f) for p in parts], axis=1) for f in ("angles", "omegas", "alphas")))
 
     @classmethod
-    def at_rest(cls, t: ArrayLike, theta2: float, link2_angle: float) -> "RigidMotion":
-        """The links at rest at the absolute angles (theta2, link2_angle) at the times ``t``."""
+    def at_rest(cls, t: ArrayLike, *angles: float) -> "RigidMotion":
+        """The links at rest at the absolute angles ``angles`` (theta2, link2_angle for two links) at the
+        times ``t``."""
         t = np.asarray(t, float)
-        zero = np.zeros_like(t)
-        return cls(t, zero + theta2, zero + link2_angle, zero, zero, zero, zero)
+        zero = np.zeros((len(angles), *t.shape))
+        return cls(t, zero + np.reshape(angles, (-1, *([1] * t.ndim))), zero.copy(), zero.copy())
 
 
 def link1_point_acceleration(motion: RigidMotion, x: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
@@ -87,3 +110,28 @@ def link2_point_acceleration(motion: RigidMotion, l2: float, x: ArrayLike) -> tu
     al = motion.link2_alpha[..., None]
     c, s = np.cos(motion.link2_angle)[..., None], np.sin(motion.link2_angle)[..., None]
     return ex[..., None] - x * (w3 * c + al * s), ey[..., None] + x * (-w3 * s + al * c)
+
+
+def joint_accelerations(motion: RigidMotion, lengths) -> tuple[np.ndarray, np.ndarray]:
+    """Global (ax, ay), (N, *t.shape) each, of every link's root joint (link 1's: the fixed shoulder, zero):
+    Eq. 2.17 summed outward, joint i+1 = joint i + (i alpha_i - omega_i^2) l_i e^{i psi_i} (for two links the
+    elbow of :func:`elbow_acceleration`, the same arithmetic)."""
+    ax, ay = np.zeros_like(motion.angles), np.zeros_like(motion.angles)
+    for i in range(1, motion.n_links):
+        px, py = link_point_acceleration(motion, lengths, i - 1, np.array([lengths[i - 1]]))
+        ax[i], ay[i] = px[..., 0], py[..., 0]
+    return ax, ay
+
+
+def link_point_acceleration(motion: RigidMotion, lengths, link: int, x: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """Global (ax, ay) of points at distance ``x`` from the root joint of link ``link`` (0-based) of an arm of
+    link lengths ``lengths`` (Eq. 2.17 summed over the inboard links); shape broadcast(t, x).  Link 0 is
+    :func:`link1_point_acceleration`, link 1 :func:`link2_point_acceleration` (the same arithmetic)."""
+    x = np.asarray(x, float)
+    w = motion.omegas[link][..., None] ** 2
+    al = motion.alphas[link][..., None]
+    c, s = np.cos(motion.angles[link])[..., None], np.sin(motion.angles[link])[..., None]
+    if link == 0:
+        return -x * (w * c + al * s), x * (-w * s + al * c)
+    rx, ry = link_point_acceleration(motion, lengths, link - 1, np.array([lengths[link - 1]]))
+    return rx - x * (w * c + al * s), ry + x * (-w * s + al * c)

@@ -24,7 +24,7 @@ import numpy as np
 from taperarm.model import element
 from taperarm.model.axes import link_axes_to_global, to_global_axes, to_link_axes
 from taperarm.model.dofs import FIXED, DofLayout
-from .kinematics import RigidMotion, elbow_acceleration, link1_point_acceleration, link2_point_acceleration
+from .kinematics import RigidMotion, joint_accelerations, link_point_acceleration
 
 if TYPE_CHECKING:
     from taperarm.model.arm import ArmModel
@@ -61,18 +61,17 @@ def scatter_element_vectors(layout: DofLayout, vectors: np.ndarray) -> np.ndarra
 
 def element_end_accelerations(model: ArmModel, motion: RigidMotion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Global rigid accelerations (ax, ay) at the start and end of every element, (n_times, n_el) each,
-    and the absolute angle of each element's axis (n_times, n_el)."""
+    and the absolute angle of each element's axis (n_times, n_el); any number of links."""
     el = model.elements
-    l2 = model.system.link1.length
-    on1 = el.link == 1
+    lengths = [link.length for link in model.system.links]
     x0, x1 = el.x_start, el.x_start + el.length
     ax0 = np.empty((motion.t.size, el.count))
-    ay0, ax1, ay1 = (np.empty_like(ax0) for _ in range(3))
-    ax0[:, on1], ay0[:, on1] = link1_point_acceleration(motion, x0[on1])
-    ax1[:, on1], ay1[:, on1] = link1_point_acceleration(motion, x1[on1])
-    ax0[:, ~on1], ay0[:, ~on1] = link2_point_acceleration(motion, l2, x0[~on1])
-    ax1[:, ~on1], ay1[:, ~on1] = link2_point_acceleration(motion, l2, x1[~on1])
-    phi = np.where(on1[None, :], motion.theta2[:, None], motion.link2_angle[:, None])
+    ay0, ax1, ay1, phi = (np.empty_like(ax0) for _ in range(4))
+    for i in range(model.layout.n_links):
+        on = el.link == i + 1
+        ax0[:, on], ay0[:, on] = link_point_acceleration(motion, lengths, i, x0[on])
+        ax1[:, on], ay1[:, on] = link_point_acceleration(motion, lengths, i, x1[on])
+        phi[:, on] = motion.angles[i][:, None]
     return (ax0, ay0), (ax1, ay1), phi
 
 
@@ -91,19 +90,24 @@ def distributed_inertia_loads(model: ArmModel, motion: RigidMotion) -> np.ndarra
 
 
 def point_mass_loads(model: ArmModel, motion: RigidMotion) -> np.ndarray:
-    """Loads of the elbow motor and the tip payload, (n_times, n_dofs)."""
+    """Loads of the joint motors (each on the previous link's end: ``-m a_joint`` on its (u, v), ``-J alpha``
+    of the previous link on its end rotation) and the tip payload, (n_times, n_dofs); any number of links."""
     sysm, lay = model.system, model.layout
+    lengths = [link.length for link in sysm.links]
     f = np.zeros((motion.t.size, lay.n_dofs))
-    ex, ey = elbow_acceleration(motion, sysm.link1.length)
-    bx, by = link2_point_acceleration(motion, sysm.link1.length, np.array([sysm.link2.length]))
-    eu, ev = lay.elbow
+    jx, jy = joint_accelerations(motion, lengths)
+    last = lay.n_links - 1
+    bx, by = link_point_acceleration(motion, lengths, last, np.array([lengths[last]]))
+    for i in range(2, lay.n_links + 1):
+        u, v, th = lay.link_end(i - 1)
+        motor = sysm.links[i - 1].motor
+        f[:, u] -= motor.mass * jx[i - 1]
+        f[:, v] -= motor.mass * jy[i - 1]
+        f[:, th] -= motor.inertia * motion.alphas[i - 2]
     tu, tv, tth = lay.tip
-    f[:, eu] -= sysm.elbow.mass * ex
-    f[:, ev] -= sysm.elbow.mass * ey
-    f[:, lay.elbow_rotation_link1] -= sysm.elbow.inertia * motion.alpha2
     f[:, tu] -= sysm.tip.mass * bx[:, 0]
     f[:, tv] -= sysm.tip.mass * by[:, 0]
-    f[:, tth] -= sysm.tip.inertia * motion.link2_alpha
+    f[:, tth] -= sysm.tip.inertia * motion.alphas[last]
     return f
 
 
@@ -114,7 +118,8 @@ def inertia_loads(model: ArmModel, motion: RigidMotion) -> np.ndarray:
 
 
 def inertia_loads_direct(model: ArmModel, motion: RigidMotion) -> np.ndarray:
-    """The same loads assembled element by element in global axes (slower; a check of the basis form)."""
+    """The same loads assembled element by element in global axes, for any number of links (for two links
+    slower than the basis form, and a check of it)."""
     return distributed_inertia_loads(model, motion) + point_mass_loads(model, motion)
 
 

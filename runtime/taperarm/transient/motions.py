@@ -29,18 +29,20 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
 
-#: t -> (phi, omega, alpha), each of shape (2, *t.shape): joint 2 and joint 3 (relative)
+#: t -> (phi, omega, alpha), each of shape (N, *t.shape): one row per joint, each relative to the previous link
+#: (for two links joint 2 and joint 3)
 JointSampler = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 
 def _at_rest(value: np.ndarray) -> JointSampler:
-    """The sampler of joints at rest at the rotations ``value`` (2,)."""
+    """The sampler of joints at rest at the rotations ``value`` (N,)."""
     value = np.asarray(value, float)
+    n = value.size
 
     def sample(t: ArrayLike):
         shape = np.shape(t)
-        return (np.broadcast_to(value.reshape(2, *([1] * len(shape))), (2, *shape)).copy(),
-                np.zeros((2, *shape)), np.zeros((2, *shape)))
+        return (np.broadcast_to(value.reshape(n, *([1] * len(shape))), (n, *shape)).copy(),
+                np.zeros((n, *shape)), np.zeros((n, *shape)))
 
     return sample
 
@@ -59,6 +61,7 @@ class JointMotion:
     breakpoints: tuple[float, ...] = ()
     piece: Callable[[float], JointSampler] | None = None
     by_piece: Callable[[np.ndarray, np.ndarray], tuple] | None = None  #: (t, k) -> piece k's formulas at t, vectorised
+    joints: int = 2  #: the number of joints (rows of the samples)
 
     def __post_init__(self):
         check_positive("tm", self.tm)
@@ -71,7 +74,7 @@ class JointMotion:
 
     @functools.cached_property
     def final_rotation(self) -> np.ndarray:
-        """(2,) the joint rotations at tm (the motion's ``sample`` there), computed once per motion."""
+        """(N,) the joint rotations at tm (the motion's ``sample`` there), computed once per motion."""
         out = self.sample(np.array([self.tm]))[0][:, 0]
         out.flags.writeable = False
         return out
@@ -82,12 +85,12 @@ class JointMotion:
         return [(a, b, self.piece_at(0.5 * (a + b))) for a, b in zip(edges[:-1], edges[1:])]
 
     def evaluate_pieces(self, t: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(φ, ω, α), each (2, len(t)), of piece ``k[i]`` (0-based, in the order of :meth:`pieces`) at ``t[i]``
+        """(φ, ω, α), each (N, len(t)), of piece ``k[i]`` (0-based, in the order of :meth:`pieces`) at ``t[i]``
         — a time on the piece's closed interval gets the piece's own limit."""
         t, k = np.asarray(t, float), np.asarray(k, int)
         if self.by_piece is not None:
             return self.by_piece(t, k)
-        out = tuple(np.empty((2, t.size)) for _ in range(3))
+        out = tuple(np.empty((self.joints, t.size)) for _ in range(3))
         samplers = [sampler for _, _, sampler in self.pieces()]
         for piece in np.unique(k):
             hit = k == piece
@@ -99,7 +102,7 @@ class JointMotion:
         """The sampler of the smooth piece holding ``t``; before 0 at rest at zero, from tm on at rest at the
         final rotation (the extensions a shifted copy of the motion needs)."""
         if t < 0:
-            return _at_rest(np.zeros(2))
+            return _at_rest(np.zeros(self.joints))
         if t >= self.tm:
             return _at_rest(self.sample(np.array([self.tm]))[0][:, 0])
         return self.sample if self.piece is None else self.piece(t)
@@ -115,22 +118,30 @@ def _interior(times, tm: float) -> tuple[float, ...]:
     return tuple(out)
 
 
-def rigid_motion_of(motion: JointMotion, start: tuple[float, float], t: ArrayLike) -> RigidMotion:
-    """RigidMotion (absolute link angles) of ``motion`` from the pose ``start`` = (θ2, θ3 relative)."""
+def rigid_motion_of(motion: JointMotion, start: tuple[float, ...], t: ArrayLike) -> RigidMotion:
+    """RigidMotion (absolute link angles) of ``motion`` from the pose ``start`` = (θ2, θ3 relative), or
+    (q1, ..., qN) for N links."""
     return rigid_motion_from(motion.sample, start, t)
 
 
-def rigid_motion_from(sampler: JointSampler, start: tuple[float, float], t: ArrayLike) -> RigidMotion:
-    """RigidMotion of the joint sampler ``sampler`` (a motion or one of its pieces) from ``start``."""
+def rigid_motion_from(sampler: JointSampler, start: tuple[float, ...], t: ArrayLike) -> RigidMotion:
+    """RigidMotion of the joint sampler ``sampler`` (a motion or one of its pieces) from ``start``: link i's
+    absolute angle, rate and acceleration are the sums over joints 1..i (θ2 + θ3 + φ3 for link 2)."""
     t = np.asarray(t, float)
     p, w, a = sampler(t)
-    theta2 = start[0] + p[0]
-    return RigidMotion(t, theta2, theta2 + start[1] + p[1], w[0], w[0] + w[1], a[0], a[0] + a[1])
+    angles, omegas, alphas = (np.empty((len(start), *t.shape)) for _ in range(3))
+    angles[0], omegas[0], alphas[0] = start[0] + p[0], w[0], a[0]
+    for i in range(1, len(start)):
+        angles[i] = angles[i - 1] + start[i] + p[i]
+        omegas[i] = omegas[i - 1] + w[i]
+        alphas[i] = alphas[i - 1] + a[i]
+    return RigidMotion(t, angles, omegas, alphas)
 
 
 # ------------------------------------------------------------------------------------------------ shapes
 def trapezoid_motion(profile: TrapezoidalProfile, move, name: str = "trapezoid") -> JointMotion:
-    """Both joints on one trapezoidal profile (Table 2.2); its phases are the smooth pieces."""
+    """Every joint on one trapezoidal profile (Table 2.2), joint i moving by ``move[i]`` rad; its phases are
+    the smooth pieces."""
     move = np.asarray(move, float)
 
     def states(t: ArrayLike, phase=None):
@@ -140,7 +151,7 @@ def trapezoid_motion(profile: TrapezoidalProfile, move, name: str = "trapezoid")
         return tuple(np.stack([s[i] for s in parts]) for i in range(3))
 
     return JointMotion(name, profile.tm, states, switching_times(profile),
-                       lambda t: functools.partial(states, phase=phase_at(profile, t)))
+                       lambda t: functools.partial(states, phase=phase_at(profile, t)), joints=move.size)
 
 
 def poly7_motion(tm: float, move, name: str = "poly7") -> JointMotion:

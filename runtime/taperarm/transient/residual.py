@@ -1,6 +1,7 @@
 """Residual-vibration measures (thesis §2.7, §5): the sensor signal and its RMS after the stop.
 
-* Sensor point: the accelerometer sits ``dsensor`` inboard of the tip B.  The default (converged) scheme reads it
+* Sensor point: the accelerometer sits ``dsensor`` inboard of the tip B, on the last link (link 2 of the thesis's
+  arm; link N of an N-link arm: "link 2" below reads "the last link").  The default (converged) scheme reads it
   there (:func:`sensor_point`, :func:`point_signal`: Hermite interpolation in its element); the thesis scheme, like
   the listings (``v1 = round(dsensor/he3); nf2 = nb - 3*v1 - 2``), uses the node ``round(dsensor/he3)`` link-2
   elements inboard of the tip (:func:`sensor_dofs`).
@@ -26,19 +27,22 @@ def round_half_away(x: float) -> int:
 
 
 def sensor_offset_elements(layout: DofLayout, sensor_distance: float, link2_length: float) -> int:
-    """round(dsensor / he3): how many link-2 elements the sensor node lies inboard of the tip."""
-    return round_half_away(sensor_distance / (link2_length / layout.ne3))
+    """round(dsensor / he3): how many last-link elements the sensor node lies inboard of the tip."""
+    return round_half_away(sensor_distance / (link2_length / layout.counts[-1]))
 
 
 def sensor_dofs(layout: DofLayout, sensor_distance: float, link2_length: float) -> tuple[int, int]:
-    """Global (u, v) DOFs of the sensor node (the elbow's if the offset reaches it)."""
+    """Global (u, v) DOFs of the sensor node (the last link's root joint's if the offset reaches it)."""
     off = sensor_offset_elements(layout, sensor_distance, link2_length)
-    j = layout.ne3 - off
+    last = layout.n_links
+    j = layout.counts[-1] - off
     if j < 0:
-        raise TaperarmError(f"sensor distance {sensor_distance!r} m is longer than link 2 ({link2_length!r} m)")
+        raise TaperarmError(f"sensor distance {sensor_distance!r} m is longer than link {last} ({link2_length!r} m)")
     if j == 0:
-        return layout.elbow
-    u, v, _ = layout.link2_node(j)
+        if last == 1:
+            raise TaperarmError(f"sensor distance {sensor_distance!r} m reaches the shoulder of the one-link arm")
+        return layout.link_end(last - 1)[:2]
+    u, v, _ = layout.link_node(last, j)
     return u, v
 
 
@@ -88,13 +92,16 @@ class SensorPoint:
 
 
 def sensor_point(layout: DofLayout, sensor_distance: float, link2_length: float) -> SensorPoint:
-    """The :class:`SensorPoint` ``sensor_distance`` inboard of the tip (link 2's elements are equal)."""
+    """The :class:`SensorPoint` ``sensor_distance`` inboard of the tip (the last link's elements are equal;
+    ``link2_length`` is the last link's length)."""
     if not 0 <= sensor_distance <= link2_length:
-        raise TaperarmError(f"sensor distance {sensor_distance!r} m is outside link 2 (0 .. {link2_length!r} m)")
-    he = link2_length / layout.ne3
+        raise TaperarmError(f"sensor distance {sensor_distance!r} m is outside link {layout.n_links} "
+                            f"(0 .. {link2_length!r} m)")
+    n = layout.counts[-1]
+    he = link2_length / n
     x = (link2_length - sensor_distance) / he
-    k = min(int(np.floor(x)), layout.ne3 - 1)
-    dofs = tuple(int(d) for d in layout.element_dofs(layout.ne2 + k))
+    k = min(int(np.floor(x)), n - 1)
+    dofs = tuple(int(d) for d in layout.element_dofs(layout.first_element(layout.n_links) + k))
     return SensorPoint(dofs, float(x - k), he)
 
 
