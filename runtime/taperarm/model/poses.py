@@ -36,15 +36,16 @@ CASE_NAMES: tuple[str, ...] = tuple(_CASES)
 
 @dataclass(frozen=True)
 class MotionCase:
-    """A move: start pose and motor rotations, degrees (pose = [theta2, theta3 relative])."""
+    """A move: start pose and motor rotations, degrees (pose = [theta2, theta3 relative]; for N links
+    [q1, ..., qN], each qi relative to the previous link)."""
 
     name: str
-    start_deg: tuple[float, float]
-    move_deg: tuple[float, float]
+    start_deg: tuple[float, ...]
+    move_deg: tuple[float, ...]
 
     @property
-    def target_deg(self) -> tuple[float, float]:
-        return (self.start_deg[0] + self.move_deg[0], self.start_deg[1] + self.move_deg[1])
+    def target_deg(self) -> tuple[float, ...]:
+        return tuple(s + m for s, m in zip(self.start_deg, self.move_deg))
 
     @property
     def start(self) -> tuple[float, float]:
@@ -124,9 +125,29 @@ def parse_joint_angles_deg(text: str, n_links: int, what: str = "pose") -> tuple
     return values
 
 
-def make_case(case: str | None = None, start=None, move=None) -> MotionCase:
+def _joint_angles(value, n_links: int, what: str) -> tuple[float, ...]:
+    """N angles in degrees from 'q1,...,qN' or a sequence (an arm of ``n_links`` links other than two)."""
+    if isinstance(value, str):
+        return parse_joint_angles_deg(value, n_links, what)
+    values = tuple(float(x) for x in value)
+    if len(values) != n_links:
+        raise TaperarmError(f"{what} must be {n_links} numbers 'q1,...,q{n_links}' in degrees (one per joint), "
+                            f"got {value!r}")
+    check_angles(what, values)
+    return values
+
+
+def make_case(case: str | None = None, start=None, move=None, n_links: int = 2) -> MotionCase:
     """A named case, or a custom move from ``start``/``move`` (degrees, pairs or 'a,b' strings; a named
-    ``case`` gives what is left out).  The angles are checked here (:func:`taperarm.core.limits.check_angles`)."""
+    ``case`` gives what is left out).  The angles are checked here (:func:`taperarm.core.limits.check_angles`).
+    An arm of ``n_links`` other than two has no named cases: ``move`` (N angles 'd1,...,dN') is required,
+    ``start`` defaults to all zeros."""
+    if n_links != 2:
+        if move is None:
+            raise TaperarmError(f"a move of an arm of {n_links} links needs --move 'd1,...,d{n_links}' (degrees); "
+                                f"the cases {', '.join(CASE_NAMES)} are moves of the thesis's two-link arm")
+        s = (0.0,) * n_links if start is None else _joint_angles(start, n_links, "start pose")
+        return MotionCase("custom", s, _joint_angles(move, n_links, "move"))
     if case is not None and (start is None and move is None):
         return load_case(case)
     base = load_case(case) if case is not None else None

@@ -31,7 +31,7 @@ import numpy as np
 from taperarm.model.axes import global_to_link_axes, link_axes_to_global
 from . import newmark_fast, stiffening as geometric
 from .kinematics import RigidMotion
-from .loads import link_axes_inertia_loads
+from .loads import inertia_loads_direct, link_axes_inertia_loads
 from .motions import JointMotion, rigid_motion_from
 from .newmark import NewmarkCoefficients, NewmarkHistory, integrate_reference
 
@@ -99,8 +99,11 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     ``backend="reference"`` steps with the dense oracle of :mod:`taperarm.transient.newmark` instead;
     ``stiffening`` adds the geometric stiffness of the rigid motion at every step time
     (:mod:`taperarm.transient.stiffening`), its jump at the switching instants included (on the fast path
-    the loop's fixed-point iteration; its solve counts are the result's ``stiffening_solves``)."""
+    the loop's fixed-point iteration; its solve counts are the result's ``stiffening_solves``).  An arm of
+    N != 2 links steps in global axes (:func:`_integrate_global`)."""
 
+    if not link_axes_path(model):
+        return _integrate_global(model, motion, start, h, dofs, refine)
     n = model.n_dofs
     dofs = np.asarray(dofs, int)
     edges = np.array([0.0, *motion.breakpoints, motion.tm])
@@ -178,6 +181,66 @@ def _stiffness_jump_at_start(model, mplan, kgs, grid: RigidMotion, state, coef_p
     return state, coef[1]
 
 
+def link_axes_path(model) -> bool:
+    """Whether the motion phase steps in the links' axes (two links: the compiled loop, or the dense oracle
+    fed with link-axes loads) rather than in global axes (:func:`_integrate_global`, any number of links)."""
+    return model.layout.n_links == 2
+
+
+def _global_loads(model, rigid: RigidMotion) -> np.ndarray:
+    """The inertia loads (global axes) of :mod:`taperarm.transient.loads`: the link-axes basis form for two
+    links, the element-by-element assembly for any other number."""
+    if link_axes_path(model):
+        return link_axes_to_global(model.layout, link_axes_inertia_loads(model, rigid), rigid.theta2,
+                                   rigid.link2_angle)
+    return inertia_loads_direct(model, rigid)
+
+
+def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndarray, refine: int) -> MotionPhase:
+    """:func:`integrate_motion` on the dense reference in global axes, for an arm of any number of links: the
+    same pieces, step counts and nested grids, M(q), K(q), C(q) rebuilt at every step
+    (:func:`taperarm.transient.newmark.integrate_reference`), the loads assembled element by element
+    (:func:`taperarm.transient.loads.inertia_loads_direct`), from rest with ``M^-1 f(0)``, the acceleration
+    jumping by ``M^-1 (f+ - f-)`` at every switching instant."""
+    n = model.n_dofs
+    dofs = np.asarray(dofs, int)
+    edges = np.array([0.0, *motion.breakpoints, motion.tm])
+    lengths = np.diff(edges)
+    counts = step_counts(lengths, h, refine)
+    steps = lengths / counts
+    u, v, a = np.zeros(n), np.zeros(n), np.zeros(n)
+    ts, rigids, records = [], [], []
+    f_prev = None
+    for g, (p0, p1) in enumerate(_groups(lengths, steps)):
+        t = np.concatenate([edges[p] + lengths[p] * (np.arange(counts[p]) / counts[p]) for p in range(p0, p1)]
+                           + [edges[p1:p1 + 1]])
+        owner = np.concatenate([[p0], np.repeat(np.arange(p0, p1), counts[p0:p1])])
+        grid = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, owner), start, t)
+        F = inertia_loads_direct(model, grid)
+        at = np.cumsum(counts[p0:p1 - 1])
+        right = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, np.arange(p0 + 1, p1)), start, t[at])
+        jumps = [F[0] if f_prev is None else F[0] - f_prev, *(inertia_loads_direct(model, right) - F[at])]
+        q = grid.joint_angles
+        coeffs = _coefficients(steps[p0])
+        bounds = [0, *at.tolist(), t.size - 1]
+        parts = []
+        for k, (i0, i1) in enumerate(zip(bounds[:-1], bounds[1:])):
+            a = a + np.linalg.solve(model.mass(tuple(q[:, i0])), jumps[k])
+            sl = slice(i0, i1 + 1)
+            hist = integrate_reference(model, tuple(q[:, sl]), F[sl], coeffs, a, None, u_initial=u, v_initial=v)
+            u, v, a = hist.u[-1], hist.v[-1], hist.a[-1]
+            parts.append(hist if k == 0 else NewmarkHistory(hist.dofs, hist.u[1:], hist.v[1:], hist.a[1:]))
+        f_prev = F[-1]
+        keep = slice(0 if g == 0 else 1, None)
+        ts.append(t[keep])
+        rigids.append(grid.at(keep))
+        records.append(NewmarkHistory(dofs, *(np.concatenate([getattr(p, f)[:, dofs] for p in parts])[keep]
+                                              for f in ("u", "v", "a"))))
+    f_rate = _load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1])
+    history = NewmarkHistory(dofs, *(np.concatenate([getattr(r, f) for r in records]) for f in ("u", "v", "a")))
+    return MotionPhase(np.concatenate(ts), RigidMotion.concatenate(rigids), history, u, v, F[-1], f_rate)
+
+
 #: the load rate at tm is the central difference of the last piece's own formulas over +-RATE_STEP of its length
 #: (second order: 1e-6 relative truncation, far from round-off)
 RATE_STEP = 1e-3
@@ -187,7 +250,7 @@ def _load_rate(model, motion: JointMotion, start, piece: int, t: float, delta: f
     """df/dt (global axes) at ``t`` from piece ``piece``'s formulas (valid beyond its ends)."""
     times = np.array([t - delta, t + delta])
     rigid = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, np.full(2, piece)), start, times)
-    f = link_axes_to_global(model.layout, link_axes_inertia_loads(model, rigid), rigid.theta2, rigid.link2_angle)
+    f = _global_loads(model, rigid)
     return (f[1] - f[0]) / (2 * delta)
 
 

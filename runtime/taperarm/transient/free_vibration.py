@@ -45,19 +45,20 @@ class ModalBasis:
         return self.shapes.T @ (self.mass @ u), self.shapes.T @ (self.mass @ v)
 
 
-def modal_basis(model: ArmModel, theta2: float, theta3: float) -> ModalBasis:
-    """The :class:`ModalBasis` of ``model`` at the pose (theta2 absolute, theta3 relative; rad), computed once
+def modal_basis(model: ArmModel, theta2, theta3: float | None = None) -> ModalBasis:
+    """The :class:`ModalBasis` of ``model`` at the pose (theta2 absolute, theta3 relative; rad; or the N joint
+    angles (q1, ..., qN) as ``theta2`` with ``theta3`` None), computed once
     per model and pose: a dense generalized eigenproblem of the full model, solved as the inverse pencil
     M x = mu K x (as :func:`taperarm.modal.analysis.natural_frequencies_dense`).  The pencil (K, M) would carry the
     round-off of the stiffest modes (lambda_max / lambda_1 ~ 1e11 for sy1) into the first ones: their
     frequencies then change by 1e-7 with the BLAS thread count; inverted, the first modes are accurate to
     round-off and a mode's relative error grows only as lambda / lambda_1."""
-    pose = (float(theta2), float(theta3))
+    pose = (float(theta2), float(theta3)) if theta3 is not None else tuple(float(q) for q in theta2)
     return model.derived(("modal_basis", pose), lambda: _all_modes(model, pose))
 
 
-def _all_modes(model, pose: tuple[float, float]) -> ModalBasis:
-    M, K, _ = model.matrices(*pose)
+def _all_modes(model, pose: tuple[float, ...]) -> ModalBasis:
+    M, K, _ = model.matrices(*pose) if len(pose) == 2 else model.matrices(pose)
     try:
         mu, X = scipy.linalg.eigh(M, K)
     except (np.linalg.LinAlgError, ValueError) as exc:

@@ -83,7 +83,7 @@ def integrate_reference(model: ArmModel, relative_angles: tuple[np.ndarray, np.n
                         extra_stiffness: Callable[[int], np.ndarray | None] | None = None) -> NewmarkHistory:
     """The dense reference: rebuild M, K, C at every step from ``model.matrices`` and solve densely.
 
-    ``relative_angles`` = (theta2, theta3 relative to link 1) per sample; ``loads`` (n_times, n_dofs);
+    ``relative_angles`` = (theta2, theta3 relative to link 1) per sample, or (q1, ..., qN) of an N-link arm; ``loads`` (n_times, n_dofs);
     initial displacement, velocity and acceleration ``u_initial``, ``v_initial``, ``a_initial`` (default 0).  ``loads`` may
     have fewer rows than there are samples: the rest is zero.
 
@@ -99,7 +99,8 @@ def integrate_reference(model: ArmModel, relative_angles: tuple[np.ndarray, np.n
     """
     if form not in ("acceleration", "displacement"):
         raise ValueError(f"unknown Newmark form {form!r}")
-    theta2, theta3 = (np.asarray(x, float) for x in relative_angles)
+    joints = [np.asarray(x, float) for x in relative_angles]
+    theta2 = joints[0]
     nt = theta2.size
     n = loads.shape[1]
     dofs = np.arange(n) if dofs is None else np.asarray(dofs, int)
@@ -110,7 +111,8 @@ def integrate_reference(model: ArmModel, relative_angles: tuple[np.ndarray, np.n
     al, de, dt = coeffs.alpha, coeffs.delta, coeffs.dt
     zero = np.zeros(n)
     for i in range(1, nt):
-        M, K, C = model.matrices(theta2[i], theta3[i])
+        M, K, C = (model.matrices(theta2[i], joints[1][i]) if len(joints) == 2
+                   else model.matrices(tuple(q[i] for q in joints)))
         if extra_stiffness is not None:
             Kg = extra_stiffness(i)
             if Kg is not None:

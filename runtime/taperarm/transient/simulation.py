@@ -77,7 +77,8 @@ def target_f1(arm: ArmModel, case: MotionCase, thesis: bool = False) -> float:
         if typed is not None:
             return typed
     pose = tuple(float(x) for x in case.target)
-    return arm.derived(("target_f1", pose), lambda: first_natural_frequency(arm, *pose))
+    args = pose if len(pose) == 2 else (pose,)
+    return arm.derived(("target_f1", pose), lambda: first_natural_frequency(arm, *args))
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,8 +94,8 @@ class TransientResult:
     f1_target_hz: float
     t1h: float
     profile: TrapezoidalProfile | None
-    peak_speeds: tuple[float, float]  #: (motor 2, motor 3) peak speeds (rad/s), signed
-    peak_accels: tuple[float, float]  #: (motor 2, motor 3) peak |acceleration| (rad/s^2)
+    peak_speeds: tuple[float, ...]  #: (motor 2, motor 3), or one per joint, peak speeds (rad/s), signed
+    peak_accels: tuple[float, ...]  #: (motor 2, motor 3), or one per joint, peak |acceleration| (rad/s^2)
     case: MotionCase
     thesis: bool
     run: object = field(repr=False)  #: the time scheme's outputs (:class:`_Run` or the reduced engine's run)
@@ -189,6 +190,8 @@ class TransientResult:
             "dt": self.step, "sample_rate_hz": self.sample_rate, "n_samples": int(self.t.size),
             "stiffening": self.stiffening, "engine": self.engine,
             "reduction_error_estimate": self.reduction_error_estimate, "basis_size": self.basis_size,
+            **({} if len(self.peak_speeds) == 2 else {"peak_speeds": list(self.peak_speeds),
+                                                       "peak_accels": list(self.peak_accels)}),
         }
 
 
@@ -197,17 +200,18 @@ def _recorded_dofs(layout, sensor_distance: float, link2_length: float) -> np.nd
     su, sv = residual.sensor_dofs(layout, sensor_distance, link2_length)
     point = residual.sensor_point(layout, sensor_distance, link2_length)
     tu, tv, _ = layout.tip
-    out = np.array(sorted({su, sv, tu, tv, layout.shoulder_rotation, layout.elbow_rotation_link1,
-                           layout.elbow_rotation_link2, *point.dofs}))
+    joints = [layout.joint_rotation(i) for i in range(1, layout.n_links + 1)]
+    joints += [layout.link_end(i)[2] for i in range(1, layout.n_links)]
+    out = np.array(sorted({su, sv, tu, tv, *joints, *point.dofs}))
     out.flags.writeable = False
     return out
 
 
 def recorded_dofs(model: ArmModel) -> np.ndarray:
-    """The DOFs every run records: the sensor node and the sensor point's element, the tip (u, v), the shoulder
-    and both elbow rotations."""
+    """The DOFs every run records: the sensor node and the sensor point's element, the tip (u, v), and both
+    rotations at every joint (for two links the shoulder and both elbow rotations)."""
     s = model.system
-    return _recorded_dofs(model.layout, s.sensor_distance, s.link2.length)
+    return _recorded_dofs(model.layout, s.sensor_distance, s.links[-1].length)
 
 
 SCHEMES = ("converged", "newmark")
@@ -220,6 +224,25 @@ SCHEMES = ("converged", "newmark")
 #: round-off of the stiffest modes, times w^2, moves the k = 2 cells by 1.5e-9 under a 1e-12 s shift of the
 #: switching times; at 100 neither shows (1e-10).
 QUASI_STATIC_CUT = 100.0
+
+
+def check_n_link_options(name: str, n_links: int, backend: str, scheme: str, engine: str,
+                         stiffening: bool | None) -> None:
+    """On an arm of N != 2 links the transient analysis is the converged scheme on the dense global-axes
+    reference (``backend="reference"``), without the geometric stiffening: a one-line error names any other
+    choice (the compiled step loop, the newmark scheme, the reduced engine and the stiffening are built for
+    two links; nothing falls back silently)."""
+    arm = f"{name}: on an arm of {n_links} links"
+    if engine != "full":
+        raise TaperarmError(f"{arm} the reduced engine is not built yet; use the full engine")
+    if backend != "reference":
+        raise TaperarmError(f"{arm} the compiled fast path of the transient analysis is not built yet; use "
+                            f"backend='reference' (--backend reference, the dense global-axes steps)")
+    if scheme != "converged":
+        raise TaperarmError(f"{arm} the {scheme!r} time scheme is not built yet; use the converged scheme")
+    if stiffening is None or stiffening:
+        raise TaperarmError(f"{arm} the geometric stiffening (the default) is not built yet; use "
+                            f"stiffening=False (--no-stiffening)")
 
 
 def _check_run_options(backend: str, tres: float, scheme: str = "converged") -> None:
@@ -241,7 +264,7 @@ def _sampled_peaks(motion: JointMotion, t: np.ndarray) -> tuple[tuple[float, flo
     """(signed peak speeds, peak |accelerations|) per joint of ``motion`` on the samples t <= tm."""
     _, w, a = motion.sample(t[t <= motion.tm])
     iw = np.argmax(np.abs(w), axis=1)
-    speeds = tuple(float(w[j, iw[j]]) for j in range(2))
+    speeds = tuple(float(w[j, iw[j]]) for j in range(w.shape[0]))
     accels = tuple(float(x) for x in np.max(np.abs(a), axis=1))
     return speeds, accels
 
@@ -279,14 +302,17 @@ def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, d
     (:func:`taperarm.transient.residual.point_signal`)."""
 
     sysm = arm.system
-    point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.link2.length)
+    point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.links[-1].length)
     cols = np.searchsorted(dofs, point.dofs)
     run = converged_motion(arm, motion, start, dt, dofs, backend, progress, stiffening)
     phase = run.fine
     last = phase.t.size - 1
-    basis = modal_basis(arm, float(phase.rigid.theta2[last]), float(phase.rigid.relative_angle[last]))
+    if arm.layout.n_links == 2:
+        basis = modal_basis(arm, float(phase.rigid.theta2[last]), float(phase.rigid.relative_angle[last]))
+    else:
+        basis = modal_basis(arm, tuple(float(q) for q in phase.rigid.joint_angles[:, last]))
     s = np.arange(int(np.floor(tres * sample_rate + 1e-9)) + 1) / sample_rate
-    at_rest = np.full(s.size, phase.rigid.link2_angle[last])
+    at_rest = np.full(s.size, phase.rigid.angles[-1][last])
     omega_cut = QUASI_STATIC_CUT / (sysm.dt / 4)  # the system's step, not the run's: the same modes at every dt
     states = [quasi_static(basis, basis.modal_state(u, v), phase.f_end, phase.f_rate, omega_cut)
               for u, v in ((run.u_end, run.v_end), (run.u_check, run.v_check))]
@@ -295,13 +321,13 @@ def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, d
     check = residual.point_signal(point, A_check[:, cols], at_rest, final_link2_angle)
     rms, rms_check = (float(np.sqrt(np.mean(x * x))) for x in (signal_rest, check))
     moving = slice(0, last)  # the motion phase's samples before tm; tm itself is the residual's first sample
-    signal_moving = residual.point_signal(point, phase.history.a[moving][:, cols], phase.rigid.link2_angle[moving],
+    signal_moving = residual.point_signal(point, phase.history.a[moving][:, cols], phase.rigid.angles[-1][moving],
                                           final_link2_angle)
     t = np.concatenate([phase.t[moving], phase.t[last] + s])
     hist = NewmarkHistory(dofs, *(np.concatenate([getattr(phase.history, f)[moving], X])
                                   for f, X in (("u", U), ("v", V), ("a", A))))
     rigid = RigidMotion.concatenate([phase.rigid.at(moving), RigidMotion.at_rest(
-        phase.t[last] + s, float(phase.rigid.theta2[last]), float(phase.rigid.link2_angle[last]))])
+        phase.t[last] + s, *(float(x) for x in phase.rigid.angles[:, last]))])
     return _Run(t, np.concatenate([signal_moving, signal_rest]), (last, t.size - 1), hist, rigid,
                 abs(rms - rms_check), dt / 4, sample_rate)
 
@@ -387,12 +413,18 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     if thesis:
         scheme = "newmark"
     _check_run_options(backend, tres, scheme)
+    n_links = arm.layout.n_links
+    if n_links != 2:
+        check_n_link_options(arm.system.name, n_links, backend, scheme, engine, stiffening)
     stiffening = geometric.check_options(stiffening, thesis, backend)
     sysm = arm.system
     tm = motion.tm  # checked by the JointMotion
     start = tuple(float(x) for x in start)
-    if len(start) != 2 or not all(np.isfinite(start)):
+    if n_links == 2 and (len(start) != 2 or not all(np.isfinite(start))):
         raise TaperarmError(f"start pose must be two finite angles (theta2, theta3) in rad, got {start!r}")
+    if len(start) != n_links or not all(np.isfinite(start)) or motion.joints != n_links:
+        raise TaperarmError(f"start pose and motion must have {n_links} finite joint angles (rad), got the pose "
+                            f"{start!r} and a motion of {motion.joints} joints")
     if case is None:
         move = motion.final_rotation
         case = MotionCase(motion.name, tuple(float(x) for x in np.rad2deg(start)),
@@ -404,8 +436,9 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     if thesis:  # the listings project on the final direction of the case's typed angles
         final_link2_angle = case.target[0] + case.target[1]
     else:  # the direction the motion really ends in (a sampled profile's integral, not its pose column)
-        end = motion.final_rotation
-        final_link2_angle = start[0] + start[1] + end[0] + end[1]
+        final_link2_angle = 0.0  # the last link's absolute angle: every joint's start and rotation, in this order
+        for x in (*start, *motion.final_rotation):
+            final_link2_angle += x
     if engine == "reduced":
         rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
         run = run_reduced(arm, motion, start, tres, dofs, final_link2_angle, rate, stiffening)
@@ -446,7 +479,10 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
     _check_run_options(backend, tres, "newmark" if thesis else scheme)
     geometric.check_options(stiffening, thesis, backend)
     arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
-    mcase = make_case(case, start, move)
+    n_links = arm.layout.n_links
+    if n_links != 2:
+        check_n_link_options(arm.system.name, n_links, backend, scheme, engine, stiffening)
+    mcase = make_case(case, start, move, n_links)
     if f1 is None:
         f1 = target_f1(arm, mcase, thesis)
     if profile is None:
