@@ -44,7 +44,6 @@ def add_model_arguments(p, default_model: str = "stepped", thesis_help: str = TH
 
 #: what each command that is built for two-link arms only computes (its refusal on any other arm names it)
 TWO_LINK_ONLY = {
-    "simulate": "the transient analysis (simulate)",
     "table": "the transient analysis (table)",
     "compare": "the transient analysis (compare)",
     "identify": "identification against a model (identify)",

@@ -12,6 +12,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.files import atomic_path
 from taperarm.core.limits import check_finite, check_time_step, check_transient_size
 from taperarm.model.poses import MotionCase, make_case
+from taperarm.model.system import load_system
 from taperarm.transient.export import SUFFIXES, add_export_arguments, check_rate, write_export
 from taperarm.transient.motion_file import read_profile
 from taperarm.transient.profiles import explicit_profile
@@ -32,8 +33,9 @@ def add_arguments(p):
     add_transient_arguments(p)
     p.add_argument("--case", default="FF", help=f"{CASES_TEXT} (default FF)")
     p.add_argument("--k", type=float, default=1.0, help="tdec = k * T1h (default 1)")
-    p.add_argument("--from", dest="start", default=None, help="start pose 'theta2,theta3' (degrees)")
-    p.add_argument("--move", default=None, help="motor rotations 'phi2,phi3' (degrees)")
+    p.add_argument("--from", dest="start", default=None,
+                   help="start pose 'theta2,theta3', or 'q1,...,qN' on an arm of N links (degrees)")
+    p.add_argument("--move", default=None, help="motor rotations 'phi2,phi3', or 'd1,...,dN' (degrees)")
     p.add_argument("--tacc", type=float, default=None, help="explicit acceleration time (s)")
     p.add_argument("--tcon", type=float, default=None, help="explicit constant-speed time (s)")
     p.add_argument("--tdec", type=float, default=None, help="explicit deceleration time (s)")
@@ -51,12 +53,25 @@ def _option_name(dest: str) -> str:
     return {"start": "--from"}.get(dest, "--" + dest)
 
 
+def _check_n_link_arguments(args, n_links: int) -> None:
+    """The options of a move of an arm of N != 2 links: a trapezoid from --from by --move (no named case), the
+    summary only (--profile, --csv and --export write the two-link columns)."""
+    for value, option in ((args.profile, "--profile"), (args.csv, "--csv"), (args.export, "--export"),
+                          (args.case, "--case")):
+        if value is not None:
+            raise TaperarmError(f"{args.system}: {option} is built for two-link arms only; this arm has {n_links} "
+                                f"links (give the move with --from and --move)")
+
+
 def run(args) -> int:
     output_path(args, args.csv, "csv file", (".csv",))
     plot_path(args.plot, args, (".png",))
     output_path(args, args.export, "--export trajectory", SUFFIXES)
     check_rate(args.rate)
     given = [d for d, default in TRAPEZOID_OPTIONS.items() if getattr(args, d) not in (None, False)]
+    n_links = load_system(args.system).n_links
+    if n_links != 2:
+        _check_n_link_arguments(args, n_links)
     if args.profile is not None:
         if given:
             raise TaperarmError(f"--profile replays a saved move; it cannot be combined with "
@@ -75,7 +90,7 @@ def run(args) -> int:
         profile = None
         if any(x is not None for x in (args.tacc, args.tcon, args.tdec)):
             profile = explicit_profile(args.tacc, args.tcon, args.tdec, tm=args.tm)
-        make_case(args.case, args.start, args.move)  # a bad move is refused before the model is built
+        make_case(args.case, args.start, args.move, n_links)  # a bad move is refused before the model is built
         arm = model_of(args)
         check_transient_size(profile.tm if profile is not None else args.tm, args.tres, arm.system.dt, arm.n_dofs)
         with terminal_progress(3 if scheme_options(args)["scheme"] == "converged" else 0, "simulate") as bar:
@@ -111,7 +126,14 @@ def run(args) -> int:
                   f"residual sampled at {r.sample_rate:g} Hz")
     else:
         scheme = f"newmark scheme: dt = {r.step:g} s, gamma = {r.model.system.newmark_gamma:g}"
-    if r.profile is not None:
+    if n_links != 2:
+        print(f"{mode} move {','.join(f'{x:g}' for x in s['move_deg'])} deg from "
+              f"{','.join(f'{x:g}' for x in s['start_deg'])} k = {args.k:g}: RMS residual = "
+              f"{s['rms_residual']:.4f} m/s^2")
+        print(f"f1(target) = {s['f1_target_hz']:.4f} Hz, T1h = {s['t1h']:.5f} s; tacc = {s['tacc']:.5f} s, "
+              f"tcon = {s['tcon']:.5f} s, tdec = {s['tdec']:.5f} s; peak speeds "
+              f"{', '.join(f'{w:.4f}' for w in s['peak_speeds'])} rad/s")
+    elif r.profile is not None:
         print(f"{mode} case {s['case']} k = {args.k:g}: RMS residual = {s['rms_residual']:.4f} m/s^2")
         print(f"f1(target) = {s['f1_target_hz']:.4f} Hz, T1h = {s['t1h']:.5f} s; tacc = {s['tacc']:.5f} s, "
               f"tcon = {s['tcon']:.5f} s, tdec = {s['tdec']:.5f} s; peak speeds "

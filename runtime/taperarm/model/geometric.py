@@ -116,39 +116,63 @@ def axial_forces(model: ArmModel, phi: ArrayLike, omega2: ArrayLike, alpha2: Arr
                  link2_alpha: ArrayLike) -> np.ndarray:
     """(*shape, n_elements, 4): n0..n3 of the axial force of every element (module docstring, Eq. 1; 5, n0..n4,
     when a link tapers in width) at the
-    relative angle ``phi`` = θ3 and the links' absolute rates and accelerations (rad, rad/s, rad/s²)."""
-    el, sysm = model.elements, model.system
+    relative angle ``phi`` = θ3 and the links' absolute rates and accelerations (rad, rad/s, rad/s²): the
+    two-link names of :func:`link_axial_forces`."""
     phi, w2, a2, w3, a3 = np.broadcast_arrays(*(np.asarray(x, float) for x in
                                                 (phi, omega2, alpha2, link2_omega, link2_alpha)))
-    c, s = np.cos(phi)[..., None], np.sin(phi)[..., None]
-    w2s, a2, w3s, a3 = (x[..., None] for x in (w2 * w2, a2, w3 * w3, a3))
-    l2, l3 = sysm.link1.length, sysm.link2.length
-    m2, m3 = sysm.elbow.mass, sysm.tip.mass
-    on1 = np.flatnonzero(el.link == 1)  # in order from O to A
-    on2 = np.flatnonzero(el.link == 2)  # from A to B
+    return link_axial_forces(model, phi[None], np.stack([w2, w3]), np.stack([a2, a3]))
+
+
+def link_axial_forces(model: ArmModel, relative: ArrayLike, omegas: ArrayLike, alphas: ArrayLike) -> np.ndarray:
+    """(*shape, n_elements, 4 or 5): the axial-force coefficients of every element of an arm of N links
+    (module docstring, Eq. 1) at the relative joint angles ``relative`` (N - 1, *shape) = q2 .. qN and the
+    links' absolute rates and accelerations ``omegas``, ``alphas`` (N, *shape).
+
+    Outward, each link's root acceleration in its own axes is the previous link's end acceleration rotated by
+    the joint angle, ``(p, q)_{i+1} = R(q_{i+1})^T (p_i - ω_i² l_i, q_i + α_i l_i)``.  Inward, from the tip,
+    each link's end carries the force of everything outboard of it: on the last link the tip mass,
+    ``-m_tip a(l)``; on link i the mass of the next joint's motor, ``-m a(l_i)``, and the inertia resultant of
+    link i+1 and beyond, ``F = E_{i+1} - ∫ ρ A a dξ`` (axial *and* shear), rotated into link i's axes.  The
+    axial part at each element's node 2 enters Eq. 1.  For two links this is the arithmetic of the thesis's
+    elbow (``p_A``, ``q_A``, ``N_elbow``), term by term."""
+    el, sysm = model.elements, model.system
+    n = model.layout.n_links
+    relative, omegas, alphas = (np.asarray(x, float) for x in (relative, omegas, alphas))
+    shape = omegas.shape[1:]
+    lengths = [link.length for link in sysm.links]
+    cs = [(np.cos(relative[i - 1])[..., None], np.sin(relative[i - 1])[..., None]) for i in range(1, n)]
+    ws = [(w * w)[..., None] for w in omegas]
+    al = [a[..., None] for a in alphas]
     rho = el.rho
 
     def part(idx):
         return el.A1[idx], el.length[idx], el.alpha[idx], el.x_start[idx], None if el.beta is None else el.beta[idx]
 
-    # link 2: a_p = p_A - ω3² x, a_q = q_A + α3 x
-    A1, L, al, x0, be = part(on2)
-    pA = l2 * (-w2s * c + a2 * s)
-    qA = l2 * (w2s * s + a2 * c)
-    a0x, a1x = pA - w3s * x0, -w3s * L
-    Rp = element_resultant(rho, A1, L, al, a0x, a1x, be)
-    Rq = element_resultant(rho, A1, L, al, qA + a3 * x0, a3 * L, be)
-    N_tip = -m3 * (pA - w3s * l3)
-    out = np.empty((*phi.shape, el.count, 4 if el.beta is None else 5))
-    out[..., on2, :] = axial_force_coefficients(rho, A1, L, al, a0x, a1x, N_tip - _suffix_sums(Rp), be)
-    Fp = N_tip - Rp.sum(axis=-1, keepdims=True)  # link 2's root axial force
-    Fq = -Rq.sum(axis=-1, keepdims=True) - m3 * (qA + a3 * l3)  # and its root shear force
-    # link 1: a_p = -ω2² x; at the elbow the motor mass and link 2's force projected on link 1's axis
-    A1, L, al, x0, be = part(on1)
-    a0x, a1x = -w2s * x0, -w2s * L
-    Rp1 = element_resultant(rho, A1, L, al, a0x, a1x, be)
-    N_elbow = m2 * w2s * l2 + c * Fp - s * Fq
-    out[..., on1, :] = axial_force_coefficients(rho, A1, L, al, a0x, a1x, N_elbow - _suffix_sums(Rp1), be)
+    root = [(np.zeros((*shape, 1)), np.zeros((*shape, 1)))]  # each link's root acceleration in its axes
+    for i in range(1, n):
+        (p, q), (c, s), l = root[-1], cs[i - 1], lengths[i - 1]
+        w, a = ws[i - 1], al[i - 1]
+        root.append(((c * p + s * q) + l * (-w * c + a * s), (-s * p + c * q) + l * (w * s + a * c)))
+    out = np.empty((*shape, el.count, 4 if el.beta is None else 5))
+    Ep = Eq = None  # the force on the current link's end from everything outboard, its axes
+    for i in range(n - 1, -1, -1):
+        idx = np.flatnonzero(el.link == i + 1)  # from the link's root to its end
+        A1, L, a_, x0, be = part(idx)
+        (p, q), w, a, l = root[i], ws[i], al[i], lengths[i]
+        a0x, a1x = p - w * x0, -w * L
+        Rp = element_resultant(rho, A1, L, a_, a0x, a1x, be)
+        if i == n - 1:
+            m = sysm.tip.mass
+            Ep, Eq = -m * (p - w * l), -m * (q + a * l)
+        else:
+            c, s = cs[i]
+            m = sysm.links[i + 1].motor_mass
+            Ep, Eq = m * w * l - m * p + c * Fp - s * Fq, -m * (q + a * l) + s * Fp + c * Fq
+        out[..., idx, :] = axial_force_coefficients(rho, A1, L, a_, a0x, a1x, Ep - _suffix_sums(Rp), be)
+        if i > 0:
+            Rq = element_resultant(rho, A1, L, a_, q + a * x0, a * L, be)
+            Fp = Ep - Rp.sum(axis=-1, keepdims=True)  # the link's root axial force
+            Fq = -Rq.sum(axis=-1, keepdims=True) + Eq  # and its root shear force
     return out
 
 

@@ -103,7 +103,7 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     N != 2 links steps in global axes (:func:`_integrate_global`)."""
 
     if not link_axes_path(model):
-        return _integrate_global(model, motion, start, h, dofs, refine)
+        return _integrate_global(model, motion, start, h, dofs, refine, stiffening)
     n = model.n_dofs
     dofs = np.asarray(dofs, int)
     edges = np.array([0.0, *motion.breakpoints, motion.tm])
@@ -196,12 +196,15 @@ def _global_loads(model, rigid: RigidMotion) -> np.ndarray:
     return inertia_loads_direct(model, rigid)
 
 
-def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndarray, refine: int) -> MotionPhase:
+def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndarray, refine: int,
+                      stiffening: bool = False) -> MotionPhase:
     """:func:`integrate_motion` on the dense reference in global axes, for an arm of any number of links: the
     same pieces, step counts and nested grids, M(q), K(q), C(q) rebuilt at every step
     (:func:`taperarm.transient.newmark.integrate_reference`), the loads assembled element by element
     (:func:`taperarm.transient.loads.inertia_loads_direct`), from rest with ``M^-1 f(0)``, the acceleration
-    jumping by ``M^-1 (f+ - f-)`` at every switching instant."""
+    jumping by ``M^-1 (f+ - f-)`` at every switching instant.  ``stiffening`` adds K_G of the rigid motion at
+    every step (:func:`taperarm.transient.stiffening.sample_stiffness`) and its jump, ``M^-1 (-ΔK_G u)``, at
+    every switching instant (as :func:`_reference_steps`)."""
     n = model.n_dofs
     dofs = np.asarray(dofs, int)
     edges = np.array([0.0, *motion.breakpoints, motion.tm])
@@ -211,11 +214,13 @@ def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndar
     u, v, a = np.zeros(n), np.zeros(n), np.zeros(n)
     ts, rigids, records = [], [], []
     f_prev = None
+    kg_prev = None  # with stiffening: K_G at the end of the previous group
     for g, (p0, p1) in enumerate(_groups(lengths, steps)):
         t = np.concatenate([edges[p] + lengths[p] * (np.arange(counts[p]) / counts[p]) for p in range(p0, p1)]
                            + [edges[p1:p1 + 1]])
         owner = np.concatenate([[p0], np.repeat(np.arange(p0, p1), counts[p0:p1])])
         grid = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, owner), start, t)
+        kg = None if not stiffening else (lambda i, grid=grid: geometric.sample_stiffness(model, grid, i))
         F = inertia_loads_direct(model, grid)
         at = np.cumsum(counts[p0:p1 - 1])
         right = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, np.arange(p0 + 1, p1)), start, t[at])
@@ -225,12 +230,21 @@ def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndar
         bounds = [0, *at.tolist(), t.size - 1]
         parts = []
         for k, (i0, i1) in enumerate(zip(bounds[:-1], bounds[1:])):
-            a = a + np.linalg.solve(model.mass(tuple(q[:, i0])), jumps[k])
+            jump = jumps[k]
+            if stiffening:
+                before = kg_prev if k == 0 else kg(i0)
+                after = kg(i0) if k == 0 else geometric.sample_stiffness(model, right, k - 1)
+                jump = jump + geometric.jump(before, after, u)
+            a = a + np.linalg.solve(model.mass(tuple(q[:, i0])), jump)
             sl = slice(i0, i1 + 1)
-            hist = integrate_reference(model, tuple(q[:, sl]), F[sl], coeffs, a, None, u_initial=u, v_initial=v)
+            extra = None if not stiffening else (lambda j, i0=i0: kg(i0 + j))
+            hist = integrate_reference(model, tuple(q[:, sl]), F[sl], coeffs, a, None, u_initial=u, v_initial=v,
+                                       extra_stiffness=extra)
             u, v, a = hist.u[-1], hist.v[-1], hist.a[-1]
             parts.append(hist if k == 0 else NewmarkHistory(hist.dofs, hist.u[1:], hist.v[1:], hist.a[1:]))
         f_prev = F[-1]
+        if stiffening:
+            kg_prev = kg(t.size - 1)
         keep = slice(0 if g == 0 else 1, None)
         ts.append(t[keep])
         rigids.append(grid.at(keep))

@@ -226,12 +226,11 @@ SCHEMES = ("converged", "newmark")
 QUASI_STATIC_CUT = 100.0
 
 
-def check_n_link_options(name: str, n_links: int, backend: str, scheme: str, engine: str,
-                         stiffening: bool | None) -> None:
+def check_n_link_options(name: str, n_links: int, backend: str, scheme: str, engine: str) -> None:
     """On an arm of N != 2 links the transient analysis is the converged scheme on the dense global-axes
-    reference (``backend="reference"``), without the geometric stiffening: a one-line error names any other
-    choice (the compiled step loop, the newmark scheme, the reduced engine and the stiffening are built for
-    two links; nothing falls back silently)."""
+    reference (``backend="reference"``), with or without the geometric stiffening: a one-line error names any
+    other choice (the compiled step loop, the newmark scheme and the reduced engine are built for two links;
+    nothing falls back silently)."""
     arm = f"{name}: on an arm of {n_links} links"
     if engine != "full":
         raise TaperarmError(f"{arm} the reduced engine is not built yet; use the full engine")
@@ -240,9 +239,6 @@ def check_n_link_options(name: str, n_links: int, backend: str, scheme: str, eng
                             f"backend='reference' (--backend reference, the dense global-axes steps)")
     if scheme != "converged":
         raise TaperarmError(f"{arm} the {scheme!r} time scheme is not built yet; use the converged scheme")
-    if stiffening is None or stiffening:
-        raise TaperarmError(f"{arm} the geometric stiffening (the default) is not built yet; use "
-                            f"stiffening=False (--no-stiffening)")
 
 
 def _check_run_options(backend: str, tres: float, scheme: str = "converged") -> None:
@@ -415,7 +411,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     _check_run_options(backend, tres, scheme)
     n_links = arm.layout.n_links
     if n_links != 2:
-        check_n_link_options(arm.system.name, n_links, backend, scheme, engine, stiffening)
+        check_n_link_options(arm.system.name, n_links, backend, scheme, engine)
     stiffening = geometric.check_options(stiffening, thesis, backend)
     sysm = arm.system
     tm = motion.tm  # checked by the JointMotion
@@ -481,7 +477,7 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
     arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
     n_links = arm.layout.n_links
     if n_links != 2:
-        check_n_link_options(arm.system.name, n_links, backend, scheme, engine, stiffening)
+        check_n_link_options(arm.system.name, n_links, backend, scheme, engine)
     mcase = make_case(case, start, move, n_links)
     if f1 is None:
         f1 = target_f1(arm, mcase, thesis)

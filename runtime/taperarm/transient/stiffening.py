@@ -28,7 +28,8 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError
 from taperarm.model.dofs import FIXED
-from taperarm.model.geometric import axial_forces, components, geometric_stiffness
+from taperarm.model.geometric import (axial_forces, components, geometric_stiffness, link_axial_forces,
+                                      local_geometric_stiffness)
 from .kinematics import RigidMotion
 
 if TYPE_CHECKING:
@@ -49,13 +50,18 @@ def check_options(stiffening: bool | None, thesis: bool, backend: str) -> bool:
 
 
 def at_rest(rigid: RigidMotion, i: int) -> bool:
-    return not (rigid.omega2[i] or rigid.alpha2[i] or rigid.link2_omega[i] or rigid.link2_alpha[i])
+    return not (np.any(rigid.omegas[:, i]) or np.any(rigid.alphas[:, i]))
 
 
 def sample_stiffness(model: ArmModel, rigid: RigidMotion, i: int) -> np.ndarray | None:
-    """K_G (dense, global axes) of the rigid motion's sample ``i``; None at rest (K_G = 0)."""
+    """K_G (dense, global axes) of the rigid motion's sample ``i``; None at rest (K_G = 0); any number of
+    links (:func:`taperarm.model.geometric.link_axial_forces`)."""
     if at_rest(rigid, i):
         return None
+    if rigid.n_links != 2:
+        q = rigid.joint_angles[:, i]
+        coef = link_axial_forces(model, q[1:], rigid.omegas[:, i], rigid.alphas[:, i])
+        return model.assemble(local_geometric_stiffness(model, coef), tuple(float(x) for x in q))
     return geometric_stiffness(model, float(rigid.theta2[i]), float(rigid.relative_angle[i]),
                                float(rigid.omega2[i]), float(rigid.alpha2[i]), float(rigid.link2_omega[i]),
                                float(rigid.link2_alpha[i]))
