@@ -123,8 +123,7 @@ def test_a_map_over_joint_3_is_the_modes_pose_by_pose(arm3):
     (["modal", "--system", "arm3", "--speed", "10,10"], "the modes of the spinning arm (--speed) is built for "
                                                         "two-link arms only"),
     (["map", "--system", "arm3", "--joint", "4"], "--joint must be one of 1..3 (the arm has 3 links), got 4"),
-    (["simulate", "--system", "arm3"], "arm3: the transient analysis (simulate) is built for two-link arms only; "
-                                       "this arm has 3 links"),
+    (["simulate", "--system", "arm3"], "a move of an arm of 3 links needs --move 'd1,...,d3' (degrees)"),
     (["table", "--system", "arm3"], "the transient analysis (table) is built for two-link arms only"),
     (["optimize", "--system", "arm3"], "the optimal motion profiles (optimize) is built for two-link arms only"),
     (["calibrate", "--system", "arm3", "--fit", "E", "--measured", "F=3.0"],
