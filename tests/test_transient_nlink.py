@@ -14,7 +14,7 @@ from taperarm.cli import main
 from taperarm.model.geometric import axial_forces, element_resultant, link_axial_forces
 from taperarm.transient import converged
 from taperarm.transient.kinematics import RigidMotion, joint_accelerations, link_point_acceleration
-from taperarm.transient.loads import inertia_loads_direct
+from taperarm.transient.loads import inertia_loads_direct, rigid_nodal_accelerations
 from taperarm.transient.simulation import simulate
 from test_nlink import _split_last_link
 
@@ -74,15 +74,7 @@ def test_a_collinear_split_link_carries_the_unsplit_axial_forces():
 def test_n_link_inertia_loads_are_minus_the_mass_matrix_times_the_rigid_accelerations():
     arm = build_model("arm3", "exact", elements=(3, 3, 3))
     q, m = _random_motion(3, 5)
-    lay, lengths = arm.layout, [link.length for link in arm.system.links]
-    acc = np.zeros(arm.n_dofs)
-    for i in range(1, 4):
-        acc[lay.joint_rotation(i)] = m.alphas[i - 1, 0]
-        n = lay.counts[i - 1]
-        ax, ay = link_point_acceleration(m, lengths, i - 1, np.arange(1, n + 1) * lengths[i - 1] / n)
-        for j in range(1, n + 1):
-            u, v, th = lay.link_node(i, j)
-            acc[u], acc[v], acc[th] = ax[0, j - 1], ay[0, j - 1], m.alphas[i - 1, 0]
+    acc = rigid_nodal_accelerations(arm, m)[0]
     f = inertia_loads_direct(arm, m)[0]
     expected = -arm.mass(tuple(q)) @ acc
     assert np.max(np.abs(f - expected)) < 1e-12 * np.max(np.abs(expected))

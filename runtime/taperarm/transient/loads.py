@@ -190,21 +190,17 @@ def link_axes_inertia_loads(model: ArmModel, motion: RigidMotion) -> np.ndarray:
 
 
 def rigid_nodal_accelerations(model: ArmModel, motion: RigidMotion) -> np.ndarray:
-    """The rigid-body acceleration of every DOF, (n_times, n_dofs): nodal (ax, ay) by Eq. 2.17, the
-    rotations of link 1 (shoulder, link-1 nodes, elbow) alpha2 and of link 2 link2_alpha.  For consistent loads
-    ``inertia_loads == -M @ rigid_nodal_accelerations`` (a check of both)."""
-    lay, sysm = model.layout, model.system
+    """The rigid-body acceleration of every DOF, (n_times, n_dofs): nodal (ax, ay) by Eq. 2.17, the rotations
+    of link i (its root rotation and its nodes') link i's absolute acceleration; any number of links.  For
+    consistent loads ``inertia_loads == -M @ rigid_nodal_accelerations`` (a check of both)."""
+    lay = model.layout
+    lengths = [link.length for link in model.system.links]
     out = np.zeros((motion.t.size, lay.n_dofs))
-    out[:, lay.shoulder_rotation] = motion.alpha2
-    x1 = np.arange(1, lay.ne2 + 1) * (sysm.link1.length / lay.ne2)
-    ax, ay = link1_point_acceleration(motion, x1)
-    for j in range(1, lay.ne2 + 1):
-        u, v, th = lay.link1_node(j)
-        out[:, u], out[:, v], out[:, th] = ax[:, j - 1], ay[:, j - 1], motion.alpha2
-    out[:, lay.elbow_rotation_link2] = motion.link2_alpha
-    x2 = np.arange(1, lay.ne3 + 1) * (sysm.link2.length / lay.ne3)
-    ax, ay = link2_point_acceleration(motion, sysm.link1.length, x2)
-    for j in range(1, lay.ne3 + 1):
-        u, v, th = lay.link2_node(j)
-        out[:, u], out[:, v], out[:, th] = ax[:, j - 1], ay[:, j - 1], motion.link2_alpha
+    for i in range(1, lay.n_links + 1):
+        n = lay.counts[i - 1]
+        out[:, lay.joint_rotation(i)] = motion.alphas[i - 1]
+        ax, ay = link_point_acceleration(motion, lengths, i - 1, np.arange(1, n + 1) * (lengths[i - 1] / n))
+        for j in range(1, n + 1):
+            u, v, th = lay.link_node(i, j)
+            out[:, u], out[:, v], out[:, th] = ax[:, j - 1], ay[:, j - 1], motion.alphas[i - 1]
     return out
