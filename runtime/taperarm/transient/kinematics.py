@@ -14,6 +14,10 @@ acceleration ``(i alpha2 - omega2^2) x e^{i theta2}``; a point at distance x fro
 ``(i alpha2 - omega2^2) l2 e^{i theta2} + (i α - ω^2) x e^{i ψ}``.  Both are linear in x along a link, so the
 distributed inertia load of each element is exact with the consistent load of a linear acceleration field
 (:mod:`taperarm.transient.loads`).
+
+An arm of N links (:attr:`RigidMotion.angles` etc., one row per link): a point at distance x from the root joint of
+link i has the acceleration of that joint, the sum of ``(i alpha_j - omega_j^2) l_j e^{i psi_j}`` over the inboard
+links j < i, plus ``(i alpha_i - omega_i^2) x e^{i psi_i}`` (:func:`link_point_acceleration`).
 """
 from __future__ import annotations
 
