@@ -4,6 +4,7 @@
     PYTHONPATH=runtime:. python -m validation.gap optimum       # the nominal stiffened optimum of the move x a (~1 min)
     PYTHONPATH=runtime:. python -m validation.gap factor        # is it a stiffening-factor error? (~20 s)
     PYTHONPATH=runtime:. python -m validation.gap damping       # the objective (strain-rate) damping (~2 min)
+    PYTHONPATH=runtime:. python -m validation.gap arm3          # the three-link example, k = 2, move x 1 and 1/4 (~1 min)
 
 The measure is the RMS of the *difference signal* e(t) = reference − taperarm over the residual window (both at
 the system's 400 Hz from tm on), not the difference of the two RMS values: it separates the orders in the move's
@@ -156,6 +157,35 @@ def damping() -> list[dict]:
     return rows
 
 
+def arm3(k: float = 2.0, scales=(1.0, 0.25), f1: float = 3.4909053) -> list[dict]:
+    """The three-link example (arm3, exact, 6 elements per link, the dense reference backend) against the N-link
+    reference (``validation.exudyn_nlink``, 12 elements per link): the move 60, 90, 45 deg from 0, 0, 0 in 3 s,
+    scaled by a, with and without the stiffening; ``e_rel``: RMS of the difference signal over the reference's."""
+    from pathlib import Path
+
+    from taperarm.transient.motions import trapezoid_motion
+    from taperarm.transient.profiles import deceleration_time_profile
+
+    from . import exudyn_nlink as en
+
+    path = Path(__file__).resolve().parents[1] / "runtime" / "taperarm" / "data" / "systems" / "arm3.toml"
+    arm = build_model("arm3", model="exact", elements=(6, 6, 6))
+    rows = []
+    for a in scales:
+        move_deg = (60.0 * a, 90.0 * a, 45.0 * a)
+        motion = trapezoid_motion(deceleration_time_profile(3.0, f1, k), np.deg2rad(move_deg))
+        ref = en.simulate(str(path), (0, 0, 0), move_deg, tm=3.0, k=k, f1=f1, elements=12)
+        row = {"a": a, "exudyn": ref.rms}
+        for label, st in (("stiffened", True), ("plain", False)):
+            r = simulate_motion(arm, motion, (0.0, 0.0, 0.0), tres=5.0, backend="reference", stiffening=st, f1=f1)
+            s = _window(r)
+            row[label] = r.rms_residual
+            row[f"{label}_rel"] = r.rms_residual / ref.rms - 1
+            row[f"{label}_e_rel"] = _rms(ref.signal[:s.size] - s) / ref.rms
+        rows.append(row)
+    return rows
+
+
 def _print(rows) -> None:
     keys = list(rows[0])
     print("| " + " | ".join(keys) + " |")
@@ -166,9 +196,9 @@ def _print(rows) -> None:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m validation.gap")
-    p.add_argument("what", choices=["trapezoid", "optimum", "factor", "damping"])
+    p.add_argument("what", choices=["trapezoid", "optimum", "factor", "damping", "arm3"])
     a = p.parse_args(argv)
-    out = {"trapezoid": trapezoid, "optimum": optimum, "factor": factor, "damping": damping}[a.what]()
+    out = {"trapezoid": trapezoid, "optimum": optimum, "factor": factor, "damping": damping, "arm3": arm3}[a.what]()
     _print(out if isinstance(out, list) else [out])
     return 0
 
