@@ -90,6 +90,20 @@ def _groups(lengths: np.ndarray, steps: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
+def _group_samples(motion: JointMotion, start, edges: np.ndarray, counts: np.ndarray, p0: int, p1: int):
+    """(t, rigid motion at t, sample indices of the inner breakpoints, the right limits there) of the group of
+    pieces [p0, p1): every piece's equal steps, a breakpoint's sample holding the limit from the left (each
+    sample evaluated with the formulas of the piece of (t[i-1], t[i]])."""
+    lengths = np.diff(edges)
+    t = np.concatenate([edges[p] + lengths[p] * (np.arange(counts[p]) / counts[p]) for p in range(p0, p1)]
+                       + [edges[p1:p1 + 1]])
+    owner = np.concatenate([[p0], np.repeat(np.arange(p0, p1), counts[p0:p1])])
+    grid = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, owner), start, t)
+    at = np.cumsum(counts[p0:p1 - 1])
+    right = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, np.arange(p0 + 1, p1)), start, t[at])
+    return t, grid, at, right
+
+
 def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
                      backend: str = "fast", refine: int = 1, stiffening: bool = False) -> MotionPhase:
     """Integrate the motion phase with steps of at most ``h / refine`` landing on every breakpoint of
@@ -119,14 +133,8 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     coef_prev = None  # ... its axial-force coefficients (fast path)
     solves = np.zeros(3, np.int64)  # fast path with stiffening: total solves, most in a step, stiffened steps
     for g, (p0, p1) in enumerate(_groups(lengths, steps)):
-        # the group's grid: every piece's steps; a breakpoint's sample holds the limit from the left
-        t = np.concatenate([edges[p] + lengths[p] * (np.arange(counts[p]) / counts[p]) for p in range(p0, p1)]
-                           + [edges[p1:p1 + 1]])
-        owner = np.concatenate([[p0], np.repeat(np.arange(p0, p1), counts[p0:p1])])  # the piece of (t[i-1], t[i]]
-        grid = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, owner), start, t)
+        t, grid, at, right = _group_samples(motion, start, edges, counts, p0, p1)
         F = link_axes_inertia_loads(model, grid)
-        at = np.cumsum(counts[p0:p1 - 1])  # sample indices of the group's inner breakpoints
-        right = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, np.arange(p0 + 1, p1)), start, t[at])
         jumps = [F[0] if f_prev is None else F[0] - f_prev, *(link_axes_inertia_loads(model, right) - F[at])]
         phi = grid.relative_angle
         at_jumps = np.concatenate([phi[:1], phi[at]])
@@ -216,14 +224,9 @@ def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndar
     f_prev = None
     kg_prev = None  # with stiffening: K_G at the end of the previous group
     for g, (p0, p1) in enumerate(_groups(lengths, steps)):
-        t = np.concatenate([edges[p] + lengths[p] * (np.arange(counts[p]) / counts[p]) for p in range(p0, p1)]
-                           + [edges[p1:p1 + 1]])
-        owner = np.concatenate([[p0], np.repeat(np.arange(p0, p1), counts[p0:p1])])
-        grid = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, owner), start, t)
+        t, grid, at, right = _group_samples(motion, start, edges, counts, p0, p1)
         kg = None if not stiffening else (lambda i, grid=grid: geometric.sample_stiffness(model, grid, i))
         F = inertia_loads_direct(model, grid)
-        at = np.cumsum(counts[p0:p1 - 1])
-        right = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, np.arange(p0 + 1, p1)), start, t[at])
         jumps = [F[0] if f_prev is None else F[0] - f_prev, *(inertia_loads_direct(model, right) - F[at])]
         q = grid.joint_angles
         coeffs = _coefficients(steps[p0])
