@@ -124,15 +124,24 @@ def combine(X: np.ndarray, basis, lib=np):
     return out
 
 
+def apply_relative_transform(lax: LinkAxesModel, c: np.ndarray, s: np.ndarray, z: np.ndarray,
+                             derivative: int = 0) -> np.ndarray:
+    """Rows T^(derivative)(φ_i) z_i of the rows z_i of ``z`` (N, n), c, s = cos φ_i, sin φ_i (N,): link-axes
+    q = T z, in which only link 2's translations see the elbow's, rotated by R(φ) (Eq. 2.12)."""
+    out = z.copy() if derivative == 0 else np.zeros_like(z)
+    R = rotation(c, s, derivative)  # (N, 2, 2)
+    e = np.einsum("nab,nb->na", R, z[:, list(lax.pairs1[-1])])
+    out[:, lax.pairs2[:, 0]] += e[:, :1]
+    out[:, lax.pairs2[:, 1]] += e[:, 1:]
+    return out
+
+
 def relative_transform(lax: LinkAxesModel, phi: float, derivative: int = 0) -> np.ndarray:
-    """T(φ) (or its first/second derivative in φ): link-axes q = T z with z the relative coordinates."""
+    """T(φ) (or its first/second derivative in φ): link-axes q = T z with z the relative coordinates (the
+    matrix of :func:`apply_relative_transform`)."""
     n = lax.n
-    T = np.eye(n) if derivative == 0 else np.zeros((n, n))
-    R = rotation(np.cos(phi), np.sin(phi), derivative)
-    elbow = list(lax.pairs1[-1])
-    for u, v in lax.pairs2:
-        T[np.ix_([u, v], elbow)] += R
-    return T
+    rows = apply_relative_transform(lax, np.full(n, np.cos(phi)), np.full(n, np.sin(phi)), np.eye(n), derivative)
+    return np.ascontiguousarray(rows.T)  # C order, as the products with it expect
 
 
 def relative_matrices(lax: LinkAxesModel, phi: float) -> tuple[np.ndarray, np.ndarray]:

@@ -55,7 +55,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.jit import load_library
 from taperarm.model import reduced
 from taperarm.model.arm import ArmModel
-from taperarm.model.axes import link_axes_matrix, link_axes_to_global, rotation
+from taperarm.model.axes import link_axes_matrix, link_axes_to_global
 from taperarm.model.link_axes import link_axes_model
 from . import residual
 from .free_vibration import ModalBasis, free_responses, sampled_power_matrix
@@ -344,16 +344,9 @@ def _global_motion(arm: ArmModel, red: reduced.ReducedModel, rigid: RigidMotion,
     phi = rigid.relative_angle
     phid, phidd = rigid.link2_omega - rigid.omega2, rigid.link2_alpha - rigid.alpha2
     c, s = np.cos(phi), np.sin(phi)
-    elbow = list(lax.pairs1[-1])
-    u2, v2 = lax.pairs2[:, 0], lax.pairs2[:, 1]
 
-    def apply(zz, derivative):  # T^(derivative)(φ) zz: only link 2's translations see the elbow's
-        out = zz.copy() if derivative == 0 else np.zeros_like(zz)
-        R = rotation(c, s, derivative)  # (N, 2, 2)
-        e = np.einsum("nab,nb->na", R, zz[:, elbow])
-        out[:, u2] += e[:, :1]
-        out[:, v2] += e[:, 1:]
-        return out
+    def apply(zz, derivative):  # T^(derivative)(φ) zz
+        return reduced.apply_relative_transform(lax, c, s, zz, derivative)
 
     q = apply(z, 0)
     qd = apply(zd, 0) + phid[:, None] * apply(z, 1)
