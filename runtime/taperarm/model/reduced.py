@@ -71,7 +71,7 @@ GEOMETRIC = {"w2w2": (1.0, 0.0, 0.0, 0.0), "a2": (0.0, 1.0, 0.0, 0.0), "w3w3": (
 
 def monomials(w2, a2, w3, a3) -> dict:
     """The monomials of :data:`VELOCITY`, :data:`POSITION` and :data:`LOAD` from the links' absolute rates and
-    accelerations (numbers or casadi expressions)."""
+    accelerations (numbers or arrays)."""
     return {"1": 1.0, "w2": w2, "w3": w3, "a2": a2, "a3": a3, "w2w2": w2 * w2, "w3w3": w3 * w3, "w2w3": w2 * w3}
 
 
@@ -94,10 +94,15 @@ class ReducedModel:
         """Kr = Xᵀ K_z X (r, r): the constant component of S_1 (no φ dependence)."""
         return self.position["1"][0]
 
+    @property
+    def target_mass(self) -> np.ndarray:
+        """Mr(φ_target) (r, r): the reduced mass at rest at the target pose (identity for the modal basis)."""
+        return combine(self.mass, trig(self.phi_target))
 
-def trig(phi, lib=np) -> list:
+
+def trig(phi) -> list:
     """:func:`taperarm.model.link_axes.trig` up to :data:`HARMONICS`."""
-    return link_axes.trig(phi, HARMONICS, lib)
+    return link_axes.trig(phi, HARMONICS)
 
 
 def fourier_components(fn, harmonics: int = HARMONICS) -> dict:
@@ -112,15 +117,14 @@ def fourier_components(fn, harmonics: int = HARMONICS) -> dict:
     return {k: np.tensordot(weights, np.stack([s[k] for s in samples]), axes=1) for k in samples[0]}
 
 
-def combine(X: np.ndarray, basis, lib=np):
-    """Σ_b basis_b X_b; with ``lib=casadi`` the numpy X_b enter as DM (the basis may be symbolic).
-    Components that are round-off (<= 1e-13 of the largest) are skipped."""
+def combine(X: np.ndarray, basis):
+    """Σ_b basis_b X_b; components that are round-off (<= 1e-13 of the largest) are skipped."""
     scale = np.abs(X).max()
     out = 0
     for b, Xb in zip(basis, X):
         if np.abs(Xb).max() <= 1e-13 * scale:
             continue
-        out = out + b * (Xb if lib is np else lib.DM(Xb))
+        out = out + b * Xb
     return out
 
 
@@ -325,10 +329,7 @@ def residual_force(red: ReducedModel, phi, w2, a2, w3, a3, eta, etad, etadd):
     return t.mass[0] @ etadd + t.damping[0] @ etad + t.stiffness[0] @ eta - t.load[0]
 
 
-def terminal_energy(red: ReducedModel, eta, etad, lib=np):
+def terminal_energy(red: ReducedModel, eta, etad):
     """½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η at the target pose (links at rest: the full model's elastic energy)."""
-    M = combine(red.mass, trig(red.phi_target, np))
-    K = red.stiffness
-    if lib is np:
-        return 0.5 * etad @ M @ etad + 0.5 * eta @ K @ eta
-    return 0.5 * lib.dot(etad, lib.mtimes(lib.DM(M), etad)) + 0.5 * lib.dot(eta, lib.mtimes(lib.DM(K), eta))
+    M, K = red.target_mass, red.stiffness
+    return 0.5 * etad @ M @ etad + 0.5 * eta @ K @ eta

@@ -29,9 +29,8 @@ from . import shooting
 def _energy_and_slope(red: reduced.ReducedModel, end: np.ndarray) -> tuple[float, np.ndarray]:
     """(E, ∂E/∂(η, η̇)) of the end state."""
     r = red.size
-    Mt = reduced.combine(red.mass, reduced.trig(red.phi_target))
     eta, rate = end[:r], end[r:]
-    return float(reduced.terminal_energy(red, eta, rate)), np.concatenate([red.stiffness @ eta, Mt @ rate])
+    return float(reduced.terminal_energy(red, eta, rate)), np.concatenate([red.stiffness @ eta, red.target_mass @ rate])
 
 
 def jerk_energy_gradient(red: reduced.ReducedModel, tm: float, jerks, start_theta3: float = 0.0,

@@ -198,7 +198,7 @@ class _TerminalEnergy:
         for m in self.models:
             r = m.red.size
             end, D = m(x, jacobian=True)
-            Mt, Kr = reduced.combine(m.red.mass, reduced.trig(m.red.phi_target)), m.red.stiffness
+            Mt, Kr = m.red.target_mass, m.red.stiffness
             E += reduced.terminal_energy(m.red, end[:r], end[r:])
             grad = grad + D[:r].T @ (Kr @ end[:r]) + D[r:].T @ (Mt @ end[r:])
             H = H + D[:r].T @ Kr @ D[:r] + D[r:].T @ Mt @ D[r:]
