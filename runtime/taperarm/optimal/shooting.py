@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from taperarm.model import reduced
-from taperarm.transient.reduced_engine import radau
+from taperarm.transient.reduced_engine import piece_intervals, radau
 
 
 @dataclass(frozen=True)
@@ -221,13 +221,6 @@ def elastic_end_state(red: reduced.ReducedModel, grid: Grid, start_theta3: float
     """(η, η̇) at tm for the joint jerks (2, Nc) from rest at the relative angle ``start_theta3`` (θ3, rad)."""
     end = JerkEndState(red, grid, start_theta3)(np.asarray(jerks, float).reshape(2, -1).ravel())
     return end[:red.size], end[red.size:]
-
-
-def piece_intervals(duration: float, rate: float) -> int:
-    """The number of uniform intervals of a piece of ``duration`` s at ``rate`` per second: ceil(duration rate),
-    at least one, with a 1e-9 tolerance — a phase time given as 0.9 s with the rate 100 gives 90, not the 91 of
-    the float product 90.00000000000001."""
-    return max(1, int(np.ceil(duration * rate - 1e-9)))
 
 
 def motion_end_state(red: reduced.ReducedModel, motion, start_theta3: float, rate: float = 100.0,

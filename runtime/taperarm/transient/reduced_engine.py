@@ -201,7 +201,7 @@ def _steps(motion: JointMotion, rate: float, d: int) -> _Steps:
     tau = radau(d)[0][1:]
     ends, hs, pieces = [np.zeros(1)], [], []
     for k, (a, b, _) in enumerate(motion.pieces()):
-        n = max(1, int(np.ceil((b - a) * rate - 1e-9)))
+        n = piece_intervals(b - a, rate)
         h = (b - a) / n
         ends.append(a + h * np.arange(1, n + 1))
         ends[-1][-1] = b
@@ -228,6 +228,13 @@ def _library():
     fn.restype = ctypes.c_int
     fn.argtypes = [ctypes.c_int] * 3 + [ctypes.c_void_p] * 17
     return fn
+
+
+def piece_intervals(duration: float, rate: float) -> int:
+    """The number of uniform collocation intervals of a piece of ``duration`` s at ``rate`` per second:
+    ceil(duration rate), at least one, with a 1e-9 tolerance — a phase time given as 0.9 s with the rate 100
+    gives 90, not the 91 of the float product 90.00000000000001."""
+    return max(1, int(np.ceil(duration * rate - 1e-9)))
 
 
 @functools.lru_cache(maxsize=8)
