@@ -171,13 +171,13 @@ def _check_feasible(limits, case, tm):
 
 
 # ------------------------------------------------------------------------------------------------ output
-def summary(args, arm, case, result, limits_source, min_time=None) -> dict:
+def summary(args, arm, case, result, limits_source, settings, min_time=None) -> dict:
     """The JSON object of the command: units deg, deg/s, deg/s^2, m/s^2, s."""
     out = {
         "system": arm.system.name, "model": arm.model, "case": case.name,
         "start_deg": list(case.start_deg), "move_deg": list(case.move_deg),
-        "tm": float(result.tm), "tres": float(args.tres), "robust": float(args.robust),
-        "robust_amplitude": float(result_settings(args).robust_amplitude),
+        "tm": float(result.tm), "tres": float(args.tres), "robust": float(settings.robust),
+        "robust_amplitude": float(settings.robust_amplitude),
         "solve_time_s": float(result.solution.solve_time_s), "solver_status": str(result.solution.status),
         "limits": {**_limits_deg(result.limits), "units": "deg/s, deg/s^2, deg/s^3", "default": limits_source},
         "candidates": [{"name": c.name, "rms_residual": float(c.rms_residual),
@@ -323,7 +323,7 @@ def run(args) -> int:
         title = (f"system {arm.system.name}, model {arm.model}, case {case.name}, tm = {result.tm:.4g} s"
                  + (f" (minimum time for RMS <= {args.rms:g} m/s$^2$)" if args.min_time else ""))
         plot_result(plot, result, title)
-    s = summary(args, arm, case, result, defaulted, min_time)
+    s = summary(args, arm, case, result, defaulted, settings, min_time)
     if args.json:
         print(json.dumps(s, sort_keys=True))
     else:
