@@ -25,7 +25,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(VENV)/bin/taperarm bench
 
-# The report, then its section on the nonlinear reference (validation/, the dev extra's Exudyn: about 80 s more).
+# The report, then its section on the nonlinear reference (validation/, the dev extra's Exudyn: about 35 s more).
 reproduce: $(STAMP)
 	$(VENV)/bin/taperarm reproduce --out reproduce/
 	PYTHONPATH=. OPENBLAS_NUM_THREADS=1 $(PY) -m validation.report_section reproduce/

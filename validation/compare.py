@@ -170,13 +170,15 @@ def stiffened_table(results: str = "validation/results.json") -> list[dict]:
 
 
 def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffening: bool = True,
-             robust_amplitude: float | None = None, verify_stiffened: bool = True) -> list[dict]:
+             robust_amplitude: float | None = None, verify_stiffened: bool = True,
+             trapezoids: dict | None = None) -> list[dict]:
     """The optimal profiles of ``taperarm optimize`` (sy1 exact, default limits; the OCP with or without the
     stiffening) replayed in the reference, beside the trapezoids k = 1..4 replayed there: the optimum's RMS, its
     ratio to the best within-limit baseline there (the trapezoids: they define the limits) and to what taperarm
     (stiffened full model; ``verify_stiffened=False``: the thesis formulation's, the prediction of an OCP without the
     stiffening in its own model) predicts for it.  ``robust_amplitude`` (default: the OCP's) 0 gives the nominal
-    optimum."""
+    optimum.  ``trapezoids`` (a dict, filled here) keeps the trapezoids' replays between calls: they do not depend
+    on the OCP."""
     import taperarm.optimal as optimal
     from taperarm import build_model
     from taperarm.modal.analysis import first_natural_frequency
@@ -192,8 +194,10 @@ def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffen
                                     stiffening=verify_stiffened)
         predicted = res.candidate("optimal").rms_residual
         ref = ea.simulate_joint_motion(system, res.solution.motion, case.start, tres=5.0).rms
-        traps = {}
+        traps = {} if trapezoids is None else trapezoids.setdefault((name, tm), {})
         for k in (1, 2, 3, 4):
+            if k in traps:
+                continue
             try:
                 traps[k] = ea.simulate(system, case.start, case.move, tm=tm, k=k, tres=5.0, f1=f1).rms
             except Exception:  # noqa: BLE001 - an infeasible trapezoid is left out

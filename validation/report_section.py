@@ -29,8 +29,9 @@ COLUMNS = ["case", "tm (s)", "before: taperarm (m/s²)", "before: nonlinear (m/s
 def rows() -> list[list]:
     from .compare import profiles
 
-    before = profiles(stiffening=False, robust_amplitude=0.0, verify_stiffened=False)
-    after = profiles()
+    trapezoids = {}  # replayed once, for both
+    before = profiles(stiffening=False, robust_amplitude=0.0, verify_stiffened=False, trapezoids=trapezoids)
+    after = profiles(trapezoids=trapezoids)
     out = []
     for b, a in zip(before, after):
         out.append([a["case"], a["tm"], b["taperarm_predicted"], b["exudyn"], a["taperarm_predicted"], a["exudyn"],
@@ -85,7 +86,7 @@ def main(argv=None) -> int:
         print("usage: python -m validation.report_section REPORT_FOLDER", file=sys.stderr)
         return 2
     try:
-        import exudyn  # noqa: F401
+        import exudyn  # noqa: F401 - only whether the dev extra is there
     except ImportError:
         print("validation.report_section: exudyn is not installed (the dev extra); the report has no nonlinear "
               "reference section", file=sys.stderr)
