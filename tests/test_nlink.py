@@ -127,7 +127,11 @@ def test_a_map_over_joint_3_is_the_modes_pose_by_pose(arm3):
     (["table", "--system", "arm3"], "the transient analysis (table) is built for two-link arms only"),
     (["optimize", "--system", "arm3"], "the optimal motion profiles (optimize) is built for two-link arms only"),
     (["calibrate", "--system", "arm3", "--fit", "E", "--measured", "F=3.0"],
-     "calibration (calibrate) is built for two-link arms only"),
+     "pose 'F' names a location of the thesis's two-link arm; this arm has 3 links: give 3 angles 'q1:...:q3'"),
+    (["calibrate", "--system", "arm3", "--fit", "links[4].length", "--measured", "0:0:0=3.0"],
+     "links[4].length: arm3 has 3 links"),
+    (["calibrate", "--system", "arm3", "--fit", "kmot2", "--measured", "0:0:0=3.0"],
+     "kmot2 names a parameter of the thesis's two-link arm; arm3 has 3 links: use links[i].joint_stiffness"),
 ])
 def test_bad_or_unbuilt_n_link_requests_are_refused_in_one_line(capsys, argv, message):
     assert main(argv) == 2

@@ -48,8 +48,6 @@ TWO_LINK_ONLY = {
     "compare": "the transient analysis (compare)",
     "identify": "identification against a model (identify)",
     "optimize": "the optimal motion profiles (optimize)",
-    "calibrate": "calibration (calibrate)",
-    "sweep": "sweeps (sweep)",
 }
 
 

@@ -10,7 +10,7 @@ from taperarm.core.files import write_text_atomic
 from taperarm.model.system import load_system
 from taperarm.model.system_edit import system_to_toml
 
-from ._common import add_model_arguments, output_path, require_two_links
+from ._common import add_model_arguments, output_path
 
 NAME = "calibrate"
 HELP = "fit joint stiffnesses, masses, lengths, damping ... to measured natural frequencies or records"
@@ -20,13 +20,15 @@ def add_arguments(p):
     add_model_arguments(p, default_model="exact")
     p.add_argument("--measured", default=None, metavar="POSE=HZ,...",
                    help="measured frequencies: F=2.9374,S=3.6152,R=4.7450; a pose may be 'theta2:theta3' "
-                        "(degrees), '/2' selects mode 2, '{m3=0.4}' a test with a parameter changed")
+                        "(degrees; 'q1:...:qN' on an arm of N links), '/2' selects mode 2, '{m3=0.4}' a test with a "
+                        "parameter changed")
     p.add_argument("--records", default=None, metavar="RECORDS.toml",
                    help="or: free-vibration records and their poses ([[records]] file, pose, channel, after or "
                         "window), identified, then fitted to frequencies and damping ratios")
     p.add_argument("--fit", required=True, metavar="NAME,...",
-                   help="parameters to fit: kmot2, kmot3, m2, ig2, m3, ig3, l2, l3, E, rho; with --records also "
-                        "rayleigh_alpha, rayleigh_beta")
+                   help="parameters to fit: links[i].joint_stiffness, links[i].length, links[i].motor_mass, "
+                        "links[i].motor_inertia, tip.mass, tip.inertia, E, rho (on two-link arms also kmot2, kmot3, "
+                        "m2, ig2, m3, ig3, l2, l3); with --records also rayleigh_alpha, rayleigh_beta")
     p.add_argument("--bounds", default=None, metavar="NAME=LO:HI,...",
                    help="absolute SI bounds (default: factors of calibration.toml times the file's value)")
     p.add_argument("--out", default=None, metavar="FITTED.toml", help="write the fitted system file")
@@ -47,13 +49,12 @@ def run(args) -> int:
     fit = [s.strip() for s in args.fit.split(",") if s.strip()]
     bounds = parse_bounds(args.bounds)
     system = load_system(args.system)
-    require_two_links(system, args)
     if args.records is not None:
         r = calibrate_from_records(system, args.records, fit, model=args.model, thesis=args.thesis,
                                    elements=args.elements, bounds=bounds)
         source = f"records: {args.records}"
     else:
-        r = calibrate(system, parse_measurements(args.measured), fit, model=args.model, thesis=args.thesis,
+        r = calibrate(system, parse_measurements(args.measured, system.n_links), fit, model=args.model, thesis=args.thesis,
                       elements=args.elements, bounds=bounds)
         source = f"measured: {args.measured}"
     if args.out is not None:

@@ -8,7 +8,7 @@ from taperarm.study.sweep.grid import load_grid
 from taperarm.study.sweep.run import run_sweep
 from taperarm.study.sweep.store import read_results
 
-from ._common import output_path, require_two_links
+from ._common import output_path
 
 NAME = "sweep"
 HELP = "run a grid (poses, k, tm, taper, thickness, ...) on a process pool or a Dask cluster; resumable"
@@ -41,7 +41,6 @@ def run(args) -> int:
         output_path(args, f"{args.plot}_rms.png", "plot file")
     if args.grid is not None:
         grid = load_grid(args.grid)
-        require_two_links(grid.base_system(), args)
         if args.no_stiffening:
             grid = dataclasses.replace(grid, stiffening=False)
         s = run_sweep(grid, args.out, workers=args.workers, scheduler=args.scheduler, chunk=args.chunk,

@@ -287,6 +287,12 @@ def check_parameter(where: str, table: str, key: str, value, label: str | None =
     return _value(where, f"{table}.{key}", value, _SCHEMA[table][key], label)
 
 
+def check_link_parameter(where: str, key: str, value, label: str):
+    """``value`` for the key ``key`` of a ``[[links]]`` entry validated exactly as the file loader validates it;
+    the message names ``label`` (e.g. ``axes.links[2].height_tip``)."""
+    return _value(where, _LINK_RULE_HOME.get(key, f"link1.{key}"), value, _LINK_KEYS[key], label)
+
+
 def system_from_dict(data: dict, where: str = "system") -> System:
     """Validate a parsed system file and build a :class:`System`.
 

@@ -1,56 +1,198 @@
-"""Named physical parameters of a system: read, replace, and write the system back as a TOML file.
+"""Named physical parameters of a system: the one parser of their names, the one reader and setter, and the
+system written back as a TOML file.
 
-The names are the appendix code's (thesis Table 4.1 / listings A1-A2), so a calibration or a sweep can say
-``m2`` or ``l3`` instead of a table path:
+A name addresses one value of the system file, on an arm of any number of links:
 
-============== ====================== ====================================================
-name           system file key        meaning
-============== ====================== ====================================================
-kmot2          joints.kmot2           shoulder joint stiffness to ground (N m/rad)
-kmot3          joints.kmot3           elbow joint stiffness between the links (N m/rad)
-m2, ig2        elbow.mass, .inertia   motor 2 at the elbow A (kg, kg m^2)
-m3, ig3        tip.mass, .inertia     payload / sensor at the tip B (kg, kg m^2)
-l2, l3         link1/link2.length     joint-to-joint lengths (m)
-E, rho         material.E, .rho       Young's modulus (Pa), density (kg/m^3)
-rayleigh_alpha damping.rayleigh_alpha Rayleigh damping C = alpha M + beta K (1/s, s): no
-rayleigh_beta  damping.rayleigh_beta  effect on the frequencies, fitted to damping ratios
-============== ====================== ====================================================
+==================================== ========================================================================
+name                                 meaning
+==================================== ========================================================================
+``links[i].length``                  link i's joint-to-joint length (m); i = 1 at the shoulder
+``links[i].height_root``, ``_tip``   its section height at the root and at the tip (m)
+``links[i].width``                   its section width, a link of one width (m)
+``links[i].width_root``, ``_tip``    the width at the root or at the tip alone (the other end kept)
+``links[i].elements``                its element count
+``links[i].joint_stiffness``         the torsional spring of the joint at its root (N m/rad; link 1: to ground)
+``links[i].motor_mass``, ``_inertia`` that joint's motor on link i-1's end (kg, kg m^2; from link 2 on)
+``tip.mass``, ``tip.inertia``        the payload on the last link's end (kg, kg m^2)
+``sensor.distance``                  the accelerometer's distance inboard of the tip (m)
+``E``, ``rho``                       Young's modulus (Pa), density (kg/m^3); also ``material.E``, ...
+``rayleigh_alpha``, ``rayleigh_beta`` Rayleigh damping C = alpha M + beta K (1/s, s); also ``damping.``...
+``newmark.gamma``, ``newmark.dt``    the Newmark parameters (§2.9)
+==================================== ========================================================================
 
-Any other value can be addressed by its dotted file key (``link2.height_tip``, ``link1.width``, and
-``link2.width_tip`` for a link tapering in width).  Every
-replacement goes through :func:`taperarm.model.system.system_from_dict`, so a modified system is validated exactly
-like a file (one-line :class:`~taperarm.core.errors.TaperarmError` naming the key).
+On a two-link arm the names of the appendix code (thesis Table 4.1 / listings A1-A2) and the keys of the
+two-link file tables are aliases of these: ``kmot2`` = ``links[1].joint_stiffness``, ``kmot3`` =
+``links[2].joint_stiffness``, ``m2``/``ig2`` = ``links[2].motor_mass``/``motor_inertia``, ``m3``/``ig3`` =
+``tip.mass``/``tip.inertia``, ``l2``/``l3`` = ``links[1]``/``links[2].length``, ``link1.KEY``/``link2.KEY``,
+``joints.kmot2``, ``elbow.mass`` ... (``linkN.width`` keeps its file meaning, the root width: the width of a
+link of one width, the root's of a link tapering in width).  On any other arm they are refused in one line, so a
+name written for two links never silently addresses another link.
+
+:func:`parse_parameter` reads a name (its form only), :func:`resolve` checks it against a system (one line
+naming it: ``links[4].length: arm3 has 3 links``), :func:`parameter_value` reads it and :func:`with_parameters`
+replaces values.  Every replacement goes through :func:`taperarm.model.system.system_from_dict` (the per-link
+layout), so a modified system is validated exactly like a file.
 """
 from __future__ import annotations
 
 import math
+import re
+from dataclasses import dataclass
 
 from taperarm.core.errors import TaperarmError
-from .system import _SCHEMA, System, system_from_dict
+from .system import _LINK_KEYS, _SCHEMA, GEOMETRY_KEYS, System, check_link_parameter, check_parameter, \
+    system_from_dict
 
 
-#: appendix names -> dotted system-file keys
-PARAMETERS: dict[str, str] = {
-    "kmot2": "joints.kmot2",
-    "kmot3": "joints.kmot3",
-    "m2": "elbow.mass",
-    "ig2": "elbow.inertia",
-    "m3": "tip.mass",
-    "ig3": "tip.inertia",
-    "l2": "link1.length",
-    "l3": "link2.length",
+#: the tables of the system file whose keys are parameters (besides ``[[links]]``)
+TABLES = ("material", "tip", "sensor", "damping", "newmark")
+#: short names, on any arm
+SHORT_NAMES: dict[str, str] = {
     "E": "material.E",
     "rho": "material.rho",
     "rayleigh_alpha": "damping.rayleigh_alpha",
     "rayleigh_beta": "damping.rayleigh_beta",
 }
+#: the appendix code's names of the thesis's two-link arm, in the order of thesis Table 4.1
+TWO_LINK_NAMES: dict[str, str] = {
+    "kmot2": "links[1].joint_stiffness",
+    "kmot3": "links[2].joint_stiffness",
+    "m2": "links[2].motor_mass",
+    "ig2": "links[2].motor_inertia",
+    "m3": "tip.mass",
+    "ig3": "tip.inertia",
+    "l2": "links[1].length",
+    "l3": "links[2].length",
+}
+#: the keys of the two-link file tables that are not spelled as in the per-link layout
+_TWO_LINK_KEYS: dict[str, str] = {
+    "joints.kmot2": "links[1].joint_stiffness",
+    "joints.kmot3": "links[2].joint_stiffness",
+    "elbow.mass": "links[2].motor_mass",
+    "elbow.inertia": "links[2].motor_inertia",
+    **{f"link{i}.{k}": f"links[{i}].{k}" for i in (1, 2) for k in GEOMETRY_KEYS},
+}
+_LINK_NAME = re.compile(r"^links\[(?P<i>[^\]]*)\]\.(?P<key>.+)$")
+_MOTOR_KEYS = ("motor_mass", "motor_inertia")
+_FORMS = ("links[i].KEY (KEY: " + ", ".join(_LINK_KEYS) + "), tip.mass, tip.inertia, sensor.distance, E, rho, "
+          "rayleigh_alpha, rayleigh_beta, newmark.gamma, newmark.dt; on two-link arms also "
+          + ", ".join(TWO_LINK_NAMES) + ", link2.height_tip ...")
 
-_TABLE_ORDER = ("material", "link1", "link2", "joints", "elbow", "tip", "sensor", "damping", "newmark")
+
+@dataclass(frozen=True)
+class Parameter:
+    """One value of a system file: ``table`` (``links`` or a table of :data:`TABLES`), ``key``, and for
+    ``links`` the link number ``link`` (1 at the shoulder).  ``name`` is the name as written; ``two_link``: an
+    alias of the thesis's two-link arm."""
+
+    name: str
+    table: str
+    key: str
+    link: int | None = None
+    two_link: bool = False
+
+    @property
+    def path(self) -> str:
+        """The per-link name: ``links[2].length``, ``tip.mass``, ``material.E``."""
+        if self.table == "links":
+            return f"links[{self.link}].{self.key}"
+        return f"{self.table}.{self.key}"
+
+    def check(self, value, where: str, label: str | None = None):
+        """``value`` validated exactly as the file loader validates this key (the message names ``label``,
+        default the name as written)."""
+        label = self.name if label is None else label
+        if self.table == "links":
+            return check_link_parameter(where, self.key, value, label)
+        return check_parameter(where, self.table, self.key, value, label)
 
 
-def system_to_dict(system: System) -> dict:
-    """A two-link system in the layout of a thesis system file (inverse of :func:`system_from_dict`)."""
-    system.require_two_links("the named parameters and the two-link file layout")
+def parse_parameter(name) -> Parameter:
+    """The :class:`Parameter` a name addresses, by its form alone (no system: :func:`resolve` checks it against
+    one); an unknown name is a one-line error listing the forms."""
+    if not isinstance(name, str):
+        raise TaperarmError(f"a parameter name must be a string, got {name!r}")
+    text = name.strip()
+    alias = TWO_LINK_NAMES.get(text) or _TWO_LINK_KEYS.get(text)
+    path = alias or SHORT_NAMES.get(text, text)
+    m = _LINK_NAME.match(path)
+    if m:
+        index, key = m["i"], m["key"]
+        if not index.isdigit():
+            raise TaperarmError(f"{text}: a link is addressed by its number, links[1], links[2], ... (from the "
+                                f"shoulder)")
+        if int(index) < 1:
+            raise TaperarmError(f"{text}: the links are numbered from 1 (the shoulder's)")
+        if key not in _LINK_KEYS:
+            raise TaperarmError(f"{text}: unknown key {key!r} of a link (keys: {', '.join(_LINK_KEYS)})")
+        return Parameter(name, "links", key, int(index), alias is not None)
+    table, _, key = path.partition(".")
+    if table in TABLES and key in _SCHEMA[table]:
+        return Parameter(name, table, key, None, alias is not None)
+    raise TaperarmError(f"unknown parameter {text!r} (names: {_FORMS})")
+
+
+def resolve(system: System, name) -> Parameter:
+    """:func:`parse_parameter` checked against ``system``: the link exists (``links[4].length: arm3 has 3
+    links``), a two-link alias names a two-link arm, a motor is on a joint that has one, ``links[i].width`` is
+    a link of one width.  ``linkN.width`` of a link tapering in width is its ``width_root`` (the file's
+    meaning)."""
+    p = parse_parameter(name)
+    n = system.n_links
+    if p.two_link and n != 2:
+        hint = f"links[i].{p.key}" if p.table == "links" else p.path
+        raise TaperarmError(f"{p.name} names a parameter of the thesis's two-link arm; {system.name} has {n} "
+                            f"link{'s' if n != 1 else ''}: use {hint}")
+    if p.table != "links":
+        return p
+    if p.link > n:
+        raise TaperarmError(f"{p.name}: {system.name} has {n} link{'s' if n != 1 else ''}")
+    if p.link == 1 and p.key in _MOTOR_KEYS:
+        raise TaperarmError(f"{p.name}: the first joint's motor sits on the ground (a motor is addressed with "
+                            f"the link it drives, from links[2] on)")
+    link = system.links[p.link - 1]
+    if p.key == "width" and link.tapers_in_width:
+        if p.two_link:
+            return Parameter(p.name, "links", "width_root", p.link, True)
+        raise TaperarmError(f"{p.name}: link {p.link} tapers in width ({link.width!r} to {link.width_tip!r} m); "
+                            f"address links[{p.link}].width_root or links[{p.link}].width_tip")
+    return p
+
+
+# ------------------------------------------------------------------------------------- the file layouts
+
+def _link_entry(system: System, i: int) -> dict:
+    """Link ``i`` (1-based) as a ``[[links]]`` entry (``width``, or ``width_root`` and ``width_tip``)."""
+    link = system.links[i - 1]
+    out = {"length": link.length, "height_root": link.height_root, "height_tip": link.height_tip}
+    if link.tapers_in_width:
+        out.update(width_root=link.width, width_tip=link.width_tip)
+    else:
+        out["width"] = link.width
+    out.update(elements=link.elements, joint_stiffness=link.joint_stiffness)
+    if i > 1:
+        out.update(motor_mass=link.motor_mass, motor_inertia=link.motor_inertia)
+    return out
+
+
+def links_layout(system: System) -> dict:
+    """``system`` in the per-link layout of a system file (``[[links]]``; inverse of
+    :func:`taperarm.model.system.system_from_dict`)."""
+    return {
+        "name": system.name,
+        "description": system.description,
+        "material": {"E": system.E, "rho": system.rho, "poisson": system.poisson},
+        "links": [_link_entry(system, i) for i in range(1, system.n_links + 1)],
+        "tip": {"mass": system.tip.mass, "inertia": system.tip.inertia},
+        "sensor": {"distance": system.sensor_distance},
+        "damping": {"rayleigh_alpha": system.rayleigh_alpha, "rayleigh_beta": system.rayleigh_beta},
+        "newmark": {"gamma": system.newmark_gamma, "dt": system.dt},
+    }
+
+
+def _tables_layout(system: System) -> dict:
+    """A two-link system in the layout of the thesis system files (``[link1]``, ``[link2]``, ``[joints]``,
+    ``[elbow]``)."""
     return {
         "name": system.name,
         "description": system.description,
@@ -66,34 +208,65 @@ def system_to_dict(system: System) -> dict:
     }
 
 
-def file_key(name: str) -> tuple[str, str]:
-    """(table, key) of a parameter given by its appendix name or dotted file key."""
-    dotted = PARAMETERS.get(name, name)
-    table, _, key = dotted.partition(".")
-    if not key or table not in _SCHEMA or key not in _SCHEMA[table]:
-        raise TaperarmError(f"unknown parameter {name!r} (names: {', '.join(PARAMETERS)}; "
-                            f"or a file key such as link2.height_tip)")
-    return table, key
+def system_to_dict(system: System) -> dict:
+    """``system`` in the layout of a system file: the thesis's two-link tables for a two-link arm (the layout of
+    sy1-sy3), the per-link ``[[links]]`` otherwise."""
+    return _tables_layout(system) if system.n_links == 2 else links_layout(system)
 
 
-def parameter_value(system: System, name: str) -> float:
-    table, key = file_key(name)
-    section = system_to_dict(system)[table]
-    if key == "width_tip" and key not in section:
-        return section["width"]  # a constant width: the tip's is the root's
-    return section[key]
+# ------------------------------------------------------------------------------------- read and replace
+
+def parameter_value(system: System, name) -> float:
+    """The value of the parameter ``name`` in ``system`` (SI; ``links[i].width_tip`` of a link of one width:
+    its width)."""
+    p = resolve(system, name)
+    if p.table == "links":
+        link = system.links[p.link - 1]
+        if p.key in ("width", "width_root"):
+            return link.width
+        if p.key == "width_tip":
+            return link.width if link.width_tip is None else link.width_tip
+        return getattr(link, p.key)
+    return links_layout(system)[p.table][p.key]
+
+
+def _number(value):
+    """A float of a numeric value (an integer count stays an integer); anything else as it is, for the loader
+    to name."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
+        return value
+    return float(value)
 
 
 def with_parameters(system: System, values: dict, name: str | None = None) -> System:
-    """A copy of ``system`` with the named parameters replaced (validated like a system file)."""
-    data = system_to_dict(system)
+    """A copy of ``system`` with the named parameters replaced, validated like a system file (a one-line error
+    names the key).  ``links[i].width`` makes link i one width; ``width_root`` or ``width_tip`` sets that end."""
+    data = links_layout(system)
     for pname, value in values.items():
-        table, key = file_key(pname)
-        data[table][key] = int(value) if isinstance(data[table].get(key), int) else float(value)
+        p = resolve(system, pname)
+        value = _number(value)
+        if p.table != "links":
+            data[p.table][p.key] = value
+            continue
+        entry = data["links"][p.link - 1]
+        if p.key == "elements":
+            entry["elements"] = int(value) if isinstance(value, float) and value.is_integer() else value
+        elif p.key.startswith("width"):
+            root = entry.pop("width", None) or entry.pop("width_root")
+            tip = entry.pop("width_tip", root)
+            if p.key in ("width", "width_root"):
+                root = value
+            if p.key in ("width", "width_tip"):
+                tip = value
+            entry.update(width_root=root, width_tip=tip)
+        else:
+            entry[p.key] = value
     if name is not None:
         data["name"] = name
     return system_from_dict(data, where=system.source or system.name)
 
+
+# ------------------------------------------------------------------------------------- the file
 
 def _toml_value(value) -> str:
     if isinstance(value, str):
@@ -108,10 +281,16 @@ def _toml_value(value) -> str:
 
 
 def system_to_toml(system: System, header: str = "") -> str:
-    """A system file for ``system`` (full precision: ``repr`` of every float); ``header`` becomes comments."""
+    """A system file for ``system`` (full precision: ``repr`` of every float) in the layout of
+    :func:`system_to_dict`; ``header`` becomes comments."""
     data = system_to_dict(system)
     lines = [f"# {line}".rstrip() for line in header.splitlines()]
     lines += [f"name = {_toml_value(data['name'])}", f"description = {_toml_value(data['description'])}"]
-    for table in _TABLE_ORDER:
-        lines += ["", f"[{table}]"] + [f"{k} = {_toml_value(v)}" for k, v in data[table].items()]
+    for table, section in data.items():
+        if table in ("name", "description"):
+            continue
+        entries = section if isinstance(section, list) else [section]
+        for entry in entries:
+            lines += ["", f"[[{table}]]" if isinstance(section, list) else f"[{table}]"]
+            lines += [f"{k} = {_toml_value(v)}" for k, v in entry.items()]
     return "\n".join(lines) + "\n"

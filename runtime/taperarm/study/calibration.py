@@ -1,8 +1,11 @@
 """Model updating: fit physical parameters to measured natural frequencies (``taperarm calibrate``).
 
 Measurements are natural frequencies at poses, ``F=2.9374,S=3.6152,R=4.7450`` (pose F, S, R or
-``theta2:theta3`` in degrees; ``/2`` after the pose for the second mode; ``{m3=0.4}`` after it for a test with
-a parameter changed, e.g. Table 5.3's R pose with a 400 g tip mass: ``R{m3=0.4}=3.088``).
+``theta2:theta3`` in degrees; on an arm of N links ``q1:q2:...:qN``, each qi relative to the previous link;
+``/2`` after the pose for the second mode; ``{m3=0.4}`` after it for a test with a parameter changed, e.g.
+Table 5.3's R pose with a 400 g tip mass: ``R{m3=0.4}=3.088``).  Parameters are named as in
+:mod:`taperarm.model.system_edit` (``links[2].joint_stiffness``, ``tip.mass``, ``E``; kmot2, m2, l3 ... on
+two-link arms).
 
 The fit is a bounded nonlinear least-squares problem (``scipy.optimize.least_squares``, trust-region
 reflective) on the relative frequency errors r_i = f_i(p) / f_i,measured - 1 over the parameters scaled by their
@@ -32,25 +35,25 @@ import decimal
 from taperarm.core.data import read_toml
 from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_angles
-from taperarm.modal.sensitivity import frequency_sensitivities, supported_parameters
+from taperarm.modal.sensitivity import frequency_sensitivities, sensitivity_parameter, supported_parameters
 from taperarm.model.arm import build_model
 from taperarm.model.poses import THESIS_POSES_DEG
-from taperarm.model.system import System, check_parameter
-from taperarm.model.system_edit import parameter_value, with_parameters, file_key
+from taperarm.model.system import System
+from taperarm.model.system_edit import parameter_value, parse_parameter, resolve, with_parameters
 
 
 @dataclass(frozen=True)
 class Measurement:
     label: str  #: as given, e.g. "R{m3=0.4}"
-    pose_deg: tuple[float, float]
+    pose_deg: tuple[float, ...]  #: the joint angles (degrees): (theta2, theta3), or q1, ..., qN
     frequency_hz: float
     mode: int = 1
     overrides: tuple[tuple[str, float], ...] = ()  #: parameters changed for this test (SI)
     precision_hz: float = 0.0  #: half a unit of the last digit given ("2.9374" -> 5e-5 Hz)
 
     @property
-    def pose_rad(self) -> tuple[float, float]:
-        return (math.radians(self.pose_deg[0]), math.radians(self.pose_deg[1]))
+    def pose_rad(self) -> tuple[float, ...]:
+        return tuple(math.radians(q) for q in self.pose_deg)
 
 
 _ITEM = re.compile(r"^(?P<pose>[^/{=]+)(?:/(?P<mode>[0-9]+))?(?:\{(?P<over>[^}]*)\})?=(?P<f>[^=]+)$")
@@ -95,22 +98,32 @@ def far_residuals(result) -> list[str]:
     return out
 
 
-def parse_measurements(text: str) -> list[Measurement]:
-    """``"F=2.9374,S=3.6152,R{m3=0.4}=3.088,45:90/2=9.1"`` -> measurements (see the module docstring)."""
+def _pose(text: str, n_links: int) -> tuple[float, ...]:
+    """A measurement's pose in degrees: F, S, R (two links) or ``theta2:theta3`` / ``q1:...:qN``."""
+    if text.upper() in THESIS_POSES_DEG:
+        if n_links != 2:
+            raise TaperarmError(f"pose {text!r} names a location of the thesis's two-link arm; this arm has "
+                                f"{n_links} links: give {n_links} angles 'q1:...:q{n_links}' in degrees")
+        return THESIS_POSES_DEG[text.upper()]
+    parts = text.split(":")
+    if len(parts) != n_links:
+        raise TaperarmError(f"pose must be F, S, R or 'theta2:theta3' in degrees, got {text!r}" if n_links == 2 else
+                            f"pose must be {n_links} angles 'q1:...:q{n_links}' in degrees (one per joint), got "
+                            f"{text!r}")
+    pose_deg = tuple(_number(p, "pose angle") for p in parts)
+    check_angles(f"pose {text!r}", pose_deg)
+    return pose_deg
+
+
+def parse_measurements(text: str, n_links: int = 2) -> list[Measurement]:
+    """``"F=2.9374,S=3.6152,R{m3=0.4}=3.088,45:90/2=9.1"`` -> measurements (see the module docstring) of an arm
+    of ``n_links`` links."""
     out = []
     for item in (s.strip() for s in str(text).split(",")):
         m = _ITEM.match(item)
         if not m:
             raise TaperarmError(f"measurement must be POSE[/MODE][{{name=value;...}}]=FREQUENCY_HZ, got {item!r}")
-        pose = m["pose"].strip()
-        if pose.upper() in THESIS_POSES_DEG:
-            pose_deg = THESIS_POSES_DEG[pose.upper()]
-        else:
-            parts = pose.split(":")
-            if len(parts) != 2:
-                raise TaperarmError(f"pose must be F, S, R or 'theta2:theta3' in degrees, got {pose!r}")
-            pose_deg = tuple(_number(p, "pose angle") for p in parts)
-            check_angles(f"pose {pose!r}", pose_deg)
+        pose_deg = _pose(m["pose"].strip(), n_links)
         mode = int(m["mode"]) if m["mode"] else 1
         if mode < 1:
             raise TaperarmError(f"mode number must be >= 1, got {mode}")
@@ -131,9 +144,16 @@ def parse_measurements(text: str) -> list[Measurement]:
 
 
 @functools.lru_cache(maxsize=1)
-def default_bound_factors() -> dict[str, tuple[float, float]]:
+def default_bound_factors() -> dict[str, dict[str, tuple[float, float]]]:
+    """{table: {key: (low, high)}} of ``calibration.toml``: factors of the file's value, per key of a link
+    (``links``) or of a table (``tip``, ``material``)."""
     data = read_toml("calibration.toml")
-    return {k: (float(v[0]), float(v[1])) for k, v in data["bounds"].items()}
+    return {t: {k: (float(v[0]), float(v[1])) for k, v in keys.items()} for t, keys in data["bounds"].items()}
+
+
+def default_factors(p) -> tuple[float, float]:
+    """The default bound factors of the parameter ``p`` (a :class:`~taperarm.model.system_edit.Parameter`)."""
+    return default_bound_factors()[p.table][p.key]
 
 
 def parse_bounds(text: str | None) -> dict[str, tuple[float, float]]:
@@ -220,32 +240,52 @@ def calibrate(system: System, measurements, fit, model: str = "exact", thesis: b
         raise TaperarmError("nothing to fit: give --fit name[,name...]")
     if len(set(names)) != len(names):
         raise TaperarmError(f"each parameter may be fitted once, got {','.join(names)}")
+    params = []
     for n in names:
-        if n not in supported_parameters():
-            raise TaperarmError(f"cannot fit {n!r} (fittable: {', '.join(supported_parameters())})")
+        cannot = TaperarmError(f"cannot fit {n!r} (fittable: {', '.join(supported_parameters(system))})")
+        try:
+            parse_parameter(n)
+        except TaperarmError:
+            raise cannot from None
+        resolve(system, n)  # a name of another arm, or of a link it does not have: that one line
+        try:
+            params.append(sensitivity_parameter(system, n))
+        except TaperarmError:
+            raise cannot from None
+    paths = {}
+    for n, p in zip(names, params):
+        if p.path in paths:
+            raise TaperarmError(f"{paths[p.path]} and {n} are the same parameter ({p.path}): fit it once")
+        paths[p.path] = n
     measurements = tuple(measurements)
     for m in measurements:
+        if len(m.pose_deg) != system.n_links:
+            raise TaperarmError(f"{m.label}: a pose of {system.name} has {system.n_links} joint angles, got "
+                                f"{len(m.pose_deg)}")
         for n, _ in m.overrides:
-            if n in names:
+            if resolve(system, n).path in paths:
                 raise TaperarmError(f"{m.label}: {n} is fitted, it cannot also be a test condition")
     bounds = dict(bounds or {})
-    unknown = sorted(set(bounds) - set(names))
-    if unknown:
-        raise TaperarmError(f"bounds given for {unknown[0]!r}, which is not fitted")
+    given = {}
+    for n in bounds:
+        path = resolve(system, n).path
+        if path not in paths:
+            raise TaperarmError(f"bounds given for {n!r}, which is not fitted")
+        given[paths[path]] = bounds[n]
     p0 = np.array([parameter_value(system, n) for n in names], float)
     lo, hi = np.empty(len(names)), np.empty(len(names))
-    for j, n in enumerate(names):
-        if n in bounds:
-            lo[j], hi[j] = bounds[n]
+    for j, (n, p) in enumerate(zip(names, params)):
+        if n in given:
+            lo[j], hi[j] = given[n]
         elif p0[j] == 0:
             raise TaperarmError(f"{n} is 0 in the system file: give absolute bounds, e.g. --bounds {n}=0:1")
         else:
-            a, b = default_bound_factors()[n]
+            a, b = default_factors(p)
             lo[j], hi[j] = a * p0[j], b * p0[j]
 
-    for n, a, b in zip(names, lo, hi):
+    for n, p, a, b in zip(names, params, lo, hi):
         for value, end in ((a, "lower"), (b, "upper")):
-            check_parameter("--bounds", *file_key(n), float(value), f"{end} bound of {n}")
+            p.check(float(value), "--bounds", f"{end} bound of {n}")
     scale = np.where(p0 != 0, np.abs(p0), np.maximum(np.abs(lo), np.abs(hi)))
     x0 = np.clip(p0, lo, hi) / scale
     f_meas = np.array([m.frequency_hz for m in measurements])

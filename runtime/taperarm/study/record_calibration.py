@@ -4,7 +4,7 @@ The records file lists free-vibration records and the pose each one rang at::
 
     [[records]]
     file = "rec_F.csv"     # relative to the records file, or absolute
-    pose = "F"             # F, S, R or "theta2,theta3" in degrees: the pose after the stop
+    pose = "F"             # F, S, R or "theta2,theta3" in degrees ("q1,...,qN" for N links): the pose after the stop
     channel = "a"          # optional, as identify --channel
     after = 3.2            # optional, as identify --after; or window = "3.5:8" (identify --window)
 
@@ -39,7 +39,7 @@ from taperarm.measured.records import read_record
 from taperarm.modal.analysis import natural_modes
 from taperarm.modal.sensitivity import frequency_sensitivities
 from taperarm.model.arm import build_model
-from taperarm.model.poses import parse_pose_deg, pose_rad
+from taperarm.model.poses import parse_joint_angles_deg
 from taperarm.model.system import System
 from taperarm.model.system_edit import parameter_value, with_parameters
 from .calibration import CalibrationResult, Measurement, bounds_hit, calibrate, identifiability
@@ -64,7 +64,7 @@ class RecordSpec:
     label: str  #: "record N (file)", for messages
     path: Path
     pose: str  #: as written
-    pose_deg: tuple[float, float]
+    pose_deg: tuple[float, ...]
     channel: str | None = None
     after: float | None = None
     window: tuple[float, float] | None = None
@@ -76,8 +76,9 @@ def _finite(value, what: str) -> float:
     return float(value)
 
 
-def record_spec(entry, index: int, base: Path, where: str) -> RecordSpec:
-    """One ``[[records]]`` table checked (keys, pose, channel, after/window); ``base``: the records file's folder."""
+def record_spec(entry, index: int, base: Path, where: str, n_links: int = 2) -> RecordSpec:
+    """One ``[[records]]`` table checked (keys, pose of an arm of ``n_links`` links, channel, after/window);
+    ``base``: the records file's folder."""
     label = f"{where}: record {index}"
     if not isinstance(entry, dict):
         raise TaperarmError(f"{label}: must be a table ([[records]]), got {entry!r}")
@@ -97,7 +98,7 @@ def record_spec(entry, index: int, base: Path, where: str) -> RecordSpec:
     if "after" in entry and "window" in entry:
         raise TaperarmError(f"{label}: give after or window, not both")
     try:
-        pose_deg = parse_pose_deg(entry["pose"])
+        pose_deg = parse_joint_angles_deg(entry["pose"], n_links)
         after = _finite(entry["after"], "after") if "after" in entry else None
         window = entry.get("window")
         if window is not None and not isinstance(window, str):
@@ -113,8 +114,9 @@ def record_spec(entry, index: int, base: Path, where: str) -> RecordSpec:
                       window)
 
 
-def load_records_file(path) -> list[RecordSpec]:
-    """The records of a records file (see the module docstring), each checked; the CSVs are read later."""
+def load_records_file(path, n_links: int = 2) -> list[RecordSpec]:
+    """The records of a records file (see the module docstring) of an arm of ``n_links`` links, each checked;
+    the CSVs are read later."""
     path = Path(path)
     data = load_toml_file(path, "records file")
     unknown = sorted(set(data) - {"records"})
@@ -123,7 +125,7 @@ def load_records_file(path) -> list[RecordSpec]:
     entries = data.get("records")
     if not isinstance(entries, list) or not entries:
         raise TaperarmError(f"{path}: no records: list them as [[records]] tables with file and pose")
-    return [record_spec(e, i + 1, path.resolve().parent, str(path)) for i, e in enumerate(entries)]
+    return [record_spec(e, i + 1, path.resolve().parent, str(path), n_links) for i, e in enumerate(entries)]
 
 
 @dataclass(frozen=True)
@@ -159,8 +161,10 @@ def identify_records(specs, system: System, model: str = "exact", thesis: bool =
     arm = build_model(system, model, thesis, elements)
     out = []
     for spec in specs:
-        model_hz = tuple(float(f) for f in natural_modes(arm, *pose_rad(spec.pose_deg), n_modes=2,
-                                                          shapes=False).frequencies_hz[:2])
+        pose = tuple(math.radians(q) for q in spec.pose_deg)
+        modes = natural_modes(arm, *pose, n_modes=2, shapes=False) if len(pose) == 2 else \
+            natural_modes(arm, pose, n_modes=2, shapes=False)
+        model_hz = tuple(float(f) for f in modes.frequencies_hz[:2])
         try:
             record = read_record(spec.path, spec.channel)
             ident = identify_record(record.t, record.acceleration, window=spec.window, after=spec.after,
@@ -303,7 +307,7 @@ def calibrate_from_records(system: System, records_file, fit, model: str = "exac
             raise TaperarmError(f"bounds of {n} must be >= 0 (Rayleigh damping is not negative), got {lo!r}")
     frequency_names = [n for n in names if n not in DAMPING]
     damping_names = [n for n in names if n in DAMPING]
-    specs = load_records_file(records_file)
+    specs = load_records_file(records_file, system.n_links)
     records = identify_records(specs, system, model, thesis, elements)
     measurements = measurements_of(records)
     if frequency_names:

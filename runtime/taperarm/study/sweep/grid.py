@@ -8,21 +8,30 @@
     scheme = "converged"        # time scheme of the rms rows: converged (default) | newmark (the thesis's)
     # stiffening = false        # rms rows without the geometric stiffening (default true; always false with thesis)
     # engine = "reduced"        # rms rows on the Ritz-reduced arm (default "full"; not with thesis)
+
+    # backend = "reference"   # rms rows on the dense reference (default "fast", the compiled step loop)
     outputs = ["f1", "rms"]     # f1: first natural frequency at the target pose; rms: simulate the move
     tres = 5.0                  # s, residual window
-    # elements = [20, 40]
+    # elements = [20, 40]       # one count per link
 
     [axes]
     case = ["FF", "FR"]         # thesis moves (cases.toml) ... or explicit poses in degrees:
-    # start = [[0.0, 0.0]]      # (theta2, theta3), theta3 relative to link 1
+    # start = [[0.0, 0.0]]      # (theta2, theta3), theta3 relative to link 1; [q1, ..., qN] for N links
     # target = [[90.0, 0.0], [90.0, 170.0]]
     k = [1, 2, 3, 4]            # tdec = k T1h (Table 2.2)
     tm = [2.0, 3.0]             # s
     taper2 = [0.4, 0.5, 0.6]    # design: link 2 tip/root height ratio (root kept)
-    # taper1, thickness (both links' width, m), or any system parameter: m3, kmot2, link2.height_root, ...
+    # taper1 (taperI: link I's), thickness (every link's width, m), or any system parameter by its
+    # taperarm.model.system_edit name: "links[2].height_tip", "tip.mass", E; m3, kmot2, "link2.height_root" on
+    # two-link arms (a name with a dot or brackets is quoted in TOML; an unquoted tip.mass = [...] is read too)
 
-Angles in degrees here (SI inside).  Each row of the product is one task; its index in the product (axes in
-the order of the file, the last varying fastest) is the ``row`` column of the results.
+Angles in degrees here (SI inside).  The names, poses and element counts are checked against the grid's system
+when the grid is read (one line naming the axis).  Each row of the product is one task; its index in the product
+(axes in the order of the file, the last varying fastest) is the ``row`` column of the results.
+
+The transient (rms) rows of an arm of N != 2 links run where the transient analysis of N links runs: today the
+dense reference, ``backend = "reference"`` (seconds to tens of seconds a row); without it they are refused in one
+line before the first row, as ``simulate`` refuses them.
 """
 from __future__ import annotations
 
@@ -30,6 +39,7 @@ import hashlib
 import itertools
 import json
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -38,22 +48,25 @@ from taperarm.core.files import load_toml_file
 from taperarm.core.limits import check_angles, check_cap, check_positive, check_transient_size
 from taperarm.model.arm import MODELS, parse_element_counts
 from taperarm.model.dofs import DofLayout
-from taperarm.model.system import check_parameter, is_system_path, load_system
-from taperarm.model.system_edit import file_key
+from taperarm.model.system import is_system_path, load_system
+from taperarm.model.system_edit import parse_parameter, resolve
 from taperarm.model.poses import CASE_NAMES
 from taperarm.transient.reduced_engine import ENGINES
+from taperarm.transient.simulation import BACKENDS, check_n_link_options
 
 
 OUTPUTS = ("f1", "rms")
 POSE_AXES = ("case", "start", "target")
 MOTION_AXES = ("k", "tm")
-#: derived design parameters (besides the names and file keys of taperarm.model.system_edit)
+#: derived design parameters (besides the names of taperarm.model.system_edit); ``taperI`` for any link I
 DESIGN_DERIVED = {
     "taper1": "link 1 tip/root section height ratio (root height kept)",
     "taper2": "link 2 tip/root section height ratio (root height kept)",
-    "thickness": "section width of both links (m)",
+    "thickness": "section width of every link (m)",
 }
-_TOP = {"system", "model", "thesis", "scheme", "stiffening", "engine", "outputs", "tres", "elements", "axes"}
+_TAPER = re.compile(r"^taper(?P<i>[1-9][0-9]*)$")
+_TOP = {"system", "model", "thesis", "scheme", "stiffening", "engine", "backend", "outputs", "tres", "elements",
+        "axes"}
 SCHEMES = ("converged", "newmark")
 
 
@@ -64,13 +77,15 @@ class Grid:
     thesis: bool
     outputs: tuple[str, ...]
     tres: float
-    elements: tuple[int, int] | None
-    axes: dict  #: name -> list of values (as in the file; poses as [a, b] lists)
+    elements: tuple[int, ...] | None
+    axes: dict  #: name -> list of values (as in the file; poses as [q1, ..., qN] lists)
     source: str = ""
     scheme: str = "converged"  #: the time scheme of the rms rows (always newmark with ``thesis``)
     #: the rms rows with the geometric stiffening (the default; always False with ``thesis``)
     stiffening: bool = True
     engine: str = "full"  #: the engine of the rms rows: "full" or "reduced" (:mod:`taperarm.transient.reduced_engine`)
+    backend: str = "fast"  #: the backend of the rms rows (:data:`taperarm.transient.simulation.BACKENDS`)
+    n_links: int = 2  #: of the grid's system
 
     @property
     def design_names(self) -> list[str]:
@@ -80,7 +95,8 @@ class Grid:
         return {"system": self.system, "model": self.model, "thesis": self.thesis, "scheme": self.scheme,
                 "stiffening": self.stiffening, "outputs": list(self.outputs), "tres": self.tres,
                 "elements": list(self.elements) if self.elements else None,
-                **({"engine": self.engine} if self.engine != "full" else {})}
+                **({"engine": self.engine} if self.engine != "full" else {}),
+                **({"backend": self.backend} if self.backend != "fast" else {})}
 
     def digest(self) -> str:
         """sha256 of the grid's content: a results file belongs to exactly one grid."""
@@ -99,10 +115,16 @@ class Grid:
         if "rms" not in self.outputs:
             return
         ne = list(self.elements or system.element_counts)
-        for j, name in enumerate(("link1.elements", "link2.elements")):
-            ne[j] = max([ne[j], *self.axes.get(name, [])])
-        dt = min([system.dt, *self.axes.get("newmark.dt", [])])
-        check_transient_size(max(self.axes["tm"]), self.tres, dt, DofLayout(int(ne[0]), int(ne[1])).n_dofs)
+        dt = [system.dt]
+        for name, values in self.axes.items():
+            if name in POSE_AXES + MOTION_AXES or _TAPER.match(name) or name == "thickness":
+                continue
+            p = resolve(system, name)
+            if p.table == "links" and p.key == "elements":
+                ne[p.link - 1] = max([ne[p.link - 1], *values])
+            elif p.path == "newmark.dt":
+                dt += values
+        check_transient_size(max(self.axes["tm"]), self.tres, min(dt), DofLayout(*(int(n) for n in ne)).n_dofs)
 
     def __len__(self) -> int:
         return math.prod(len(v) for v in self.axes.values())
@@ -117,16 +139,30 @@ class Grid:
         cols = ["row"]
         if "case" in self.axes:
             cols.append("case")
-        cols += ["start_theta2_deg", "start_theta3_deg", "target_theta2_deg", "target_theta3_deg"]
+        cols += pose_columns("start", self.n_links) + pose_columns("target", self.n_links)
         if "rms" in self.outputs:
             cols += ["k", "tm"]
         cols += self.design_names
         cols += ["f1_target_hz", "mass_kg"]
         if "rms" in self.outputs:
-            cols += ["rms_residual", "time_error_estimate", "peak_speed_2", "peak_speed_3"]
+            cols += ["rms_residual", "time_error_estimate", *speed_columns(self.n_links)]
             if self.engine == "reduced":
                 cols.append("reduction_error_estimate")
         return cols + ["status"]
+
+
+def pose_columns(which: str, n_links: int) -> list[str]:
+    """The columns of the ``which`` ("start" or "target") pose: ``start_theta2_deg``, ``start_theta3_deg`` for
+    two links (the thesis's names), ``start_q1_deg`` ... ``start_qN_deg`` for N."""
+    if n_links == 2:
+        return [f"{which}_theta2_deg", f"{which}_theta3_deg"]
+    return [f"{which}_q{i}_deg" for i in range(1, n_links + 1)]
+
+
+def speed_columns(n_links: int) -> list[str]:
+    """The peak joint speeds of the rms rows: ``peak_speed_2``, ``peak_speed_3`` for two links (the thesis's
+    members), ``peak_speed_1`` ... ``peak_speed_N`` for N."""
+    return ["peak_speed_2", "peak_speed_3"] if n_links == 2 else [f"peak_speed_{i}" for i in range(1, n_links + 1)]
 
 
 def _fail(where, message):
@@ -146,15 +182,30 @@ def _numbers(where, name, values, positive=False):
     return out
 
 
-def _poses(where, name, values):
+def _poses(where, name, values, n_links: int):
+    form = "[theta2, theta3]" if n_links == 2 else f"[q1, ..., q{n_links}]"
     if not isinstance(values, list) or not values:
-        _fail(where, f"axes.{name} must be a non-empty list of [theta2, theta3] pairs (degrees), got {values!r}")
+        _fail(where, f"axes.{name} must be a non-empty list of {form} {'pairs' if n_links == 2 else 'poses'} "
+                     f"(degrees), got {values!r}")
     out = []
     for v in values:
-        if (not isinstance(v, list) or len(v) != 2
+        if (not isinstance(v, list) or len(v) != n_links
                 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
-            _fail(where, f"axes.{name} entries must be [theta2, theta3] in degrees, got {v!r}")
-        out.append([float(v[0]), float(v[1])])
+            _fail(where, f"axes.{name} entries must be {form} in degrees" + ("" if n_links == 2 else
+                  f" (one angle per joint of the {n_links}-link arm)") + f", got {v!r}")
+        out.append([float(x) for x in v])
+    return out
+
+
+def _flat_axes(raw: dict, prefix: str = "") -> dict:
+    """The axes with the tables of unquoted dotted keys (``tip.mass = [...]`` is the TOML table ``tip``) read
+    as the dotted names."""
+    out = {}
+    for name, values in raw.items():
+        if isinstance(values, dict):
+            out.update(_flat_axes(values, f"{prefix}{name}."))
+        else:
+            out[f"{prefix}{name}"] = values
     return out
 
 
@@ -201,52 +252,75 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
         check_positive("tres", tres)
     except TaperarmError as exc:
         _fail(where, str(exc))
+    backend = data.get("backend", "fast")
+    if backend not in BACKENDS:
+        _fail(where, f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    arm = load_system(system)
+    n_links = arm.n_links
+    if thesis and n_links != 2:
+        _fail(where, f"thesis = true reads the appendix code of the two-link arm; {arm.name} has {n_links} links")
     try:
-        elements = parse_element_counts(data.get("elements"))
+        elements = parse_element_counts(data.get("elements"), n_links)
     except TaperarmError as exc:
         _fail(where, str(exc))
     raw = data.get("axes")
     if not isinstance(raw, dict) or not raw:
         _fail(where, "missing table [axes]")
     axes: dict = {}
-    for name, values in raw.items():
+    for name, values in _flat_axes(raw).items():
         if name == "case":
             if not isinstance(values, list) or not values or any(v not in CASE_NAMES for v in values):
                 _fail(where, f"axes.case must be a list of {', '.join(CASE_NAMES)}, got {values!r}")
+            if n_links != 2:
+                _fail(where, f"axes.case: the cases {', '.join(CASE_NAMES)} are moves of the thesis's two-link arm; "
+                             f"{arm.name} has {n_links} links: give axes.start and axes.target as "
+                             f"[q1, ..., q{n_links}] (degrees)")
             axes[name] = list(values)
         elif name in ("start", "target"):
-            axes[name] = _poses(where, name, values)
+            axes[name] = _poses(where, name, values, n_links)
         elif name in MOTION_AXES:
             if "rms" not in outputs:
                 _fail(where, f"axes.{name} only matters for the rms output (outputs = {outputs!r})")
             axes[name] = _numbers(where, name, values, positive=True)
-        elif name in DESIGN_DERIVED:
+        elif _TAPER.match(name) or name == "thickness":
+            if _TAPER.match(name) and int(_TAPER.match(name)["i"]) > n_links:
+                _fail(where, f"axes.{name}: {arm.name} has {n_links} link{'s' if n_links != 1 else ''}")
             axes[name] = _numbers(where, name, values, positive=True)
         else:
             try:
-                table, key = file_key(name)
+                p = parse_parameter(name)
             except TaperarmError as exc:
                 _fail(where, f"axes.{name}: {exc}")
             if not isinstance(values, list) or not values:
                 _fail(where, f"axes.{name} must be a non-empty list, got {values!r}")
             # exactly the system loader's check of the same key (an integer count stays an integer)
-            axes[name] = [check_parameter(where, table, key, v, f"axes.{name}") for v in values]
+            axes[name] = [p.check(v, where, f"axes.{name}") for v in values]
+            try:
+                resolve(arm, name)
+            except TaperarmError as exc:
+                _fail(where, f"axes.{exc}")
     if "case" in axes and ("start" in axes or "target" in axes):
         _fail(where, "give either axes.case or axes.start/axes.target, not both")
     if "case" not in axes and "target" not in axes:
-        _fail(where, "axes need case = [...] or target = [[theta2, theta3], ...] (degrees)")
+        pose = "[theta2, theta3]" if n_links == 2 else f"[q1, ..., q{n_links}]"
+        _fail(where, f"axes need case = [...] or target = [{pose}, ...] (degrees)")
     if "target" in axes and "start" not in axes:
-        axes = {"start": [[0.0, 0.0]], **axes}
+        axes = {"start": [[0.0] * n_links], **axes}
     if "rms" in outputs:
         axes.setdefault("k", [1.0])
         axes.setdefault("tm", [3.0])
+        if n_links != 2:
+            try:  # the transient analysis's own check of what it runs on N links
+                check_n_link_options(arm.name, n_links, backend, scheme, engine)
+            except TaperarmError as exc:
+                _fail(where, f"the rms output: {exc}")
     rows = math.prod(len(v) for v in axes.values())
     check_cap("SWEEP_ROWS", rows, f"{where}: rows of the grid ({' x '.join(str(len(v)) for v in axes.values())})")
     for name in POSE_AXES[1:]:
         for pose in axes.get(name, []):
             check_angles(f"{where}: axes.{name}", pose)
     return Grid(system, model, thesis, tuple(outputs), float(tres), elements, axes, where, scheme, stiffening,
-                engine)
+                engine, backend, n_links)
 
 
 def load_grid(path: str | Path) -> Grid:

@@ -15,6 +15,7 @@ from taperarm.model.system import load_system
 from taperarm.model.system_edit import with_parameters
 from taperarm.model.poses import load_case
 from taperarm.transient.simulation import simulate
+from .grid import _TAPER, pose_columns, speed_columns
 
 
 _MODEL_CACHE_SIZE = 8
@@ -27,15 +28,20 @@ def _base_system(name: str):
 
 
 def design_system(system, design: dict):
-    """``system`` with the design values of a row (taperarm.study.sweep.grid names) applied."""
+    """``system`` with the design values of a row (taperarm.study.sweep.grid names) applied: ``taperI`` sets link
+    I's tip height to the ratio times its root height, ``thickness`` every link's width (on a two-link arm the
+    file keys ``link1.width``, ``link2.width``: a link tapering in width keeps its tip width)."""
 
     values = {}
     for name, v in design.items():
-        if name in ("taper1", "taper2"):
-            link = system.link1 if name == "taper1" else system.link2
-            values[f"link{name[-1]}.height_tip"] = v * link.height_root
+        taper = _TAPER.match(name)
+        if taper:
+            i = int(taper["i"])
+            values[f"links[{i}].height_tip"] = v * system.links[i - 1].height_root
         elif name == "thickness":
-            values["link1.width"] = values["link2.width"] = v
+            names = ("link1.width", "link2.width") if system.n_links == 2 else \
+                [f"links[{i}].width" for i in range(1, system.n_links + 1)]
+            values.update(dict.fromkeys(names, v))
         else:
             values[name] = v
     if not values:
@@ -55,7 +61,7 @@ def _model(settings_json: str, design_json: str):
 def arm_mass(arm) -> float:
     """Links (from the element kernels' A(x)) plus the point masses (kg)."""
     s = arm.system
-    return float(arm.elements.element_mass.sum() + s.elbow.mass + s.tip.mass)
+    return float(arm.elements.element_mass.sum() + sum(link.motor_mass for link in s.links[1:]) + s.tip.mass)
 
 
 def evaluate_row(settings: dict, row: dict, design_names) -> dict:
@@ -68,8 +74,9 @@ def evaluate_row(settings: dict, row: dict, design_names) -> dict:
         start, target = list(c.start_deg), list(c.target_deg)
     else:
         start, target = row["start"], row["target"]
-    out.update(start_theta2_deg=start[0], start_theta3_deg=start[1],
-               target_theta2_deg=target[0], target_theta3_deg=target[1])
+    n_links = len(target)
+    out.update(zip(pose_columns("start", n_links), start))
+    out.update(zip(pose_columns("target", n_links), target))
     rms = "rms" in settings["outputs"]
     if rms:
         out.update(k=row["k"], tm=row["tm"])
@@ -78,25 +85,26 @@ def evaluate_row(settings: dict, row: dict, design_names) -> dict:
     nan = float("nan")
     out.update(f1_target_hz=nan, mass_kg=nan)
     if rms:
-        out.update(rms_residual=nan, time_error_estimate=nan, peak_speed_2=nan, peak_speed_3=nan)
+        out.update(rms_residual=nan, time_error_estimate=nan, **dict.fromkeys(speed_columns(n_links), nan))
         if settings.get("engine", "full") == "reduced":
             out["reduction_error_estimate"] = nan
     try:
         arm = _model(json.dumps(settings, sort_keys=True), json.dumps(design, sort_keys=True))
-        f1 = first_natural_frequency(arm, math.radians(target[0]), math.radians(target[1]))
+        pose = [math.radians(q) for q in target]
+        f1 = first_natural_frequency(arm, *pose) if n_links == 2 else first_natural_frequency(arm, pose)
         out.update(f1_target_hz=f1, mass_kg=arm_mass(arm))
         if rms:
-            move = [target[0] - start[0], target[1] - start[1]]
+            move = [b - a for a, b in zip(start, target)]
             check_transient_size(row["tm"], settings["tres"], arm.system.dt, arm.n_dofs)
             r = simulate(arm.system, settings["model"], None, row["k"], settings["thesis"], row["tm"],
                          settings["tres"], start=start, move=move, arm=arm, scheme=settings["scheme"],
                          stiffening=settings.get("stiffening", not settings["thesis"]),
-                         engine=settings.get("engine", "full"))
+                         engine=settings.get("engine", "full"), backend=settings.get("backend", "fast"))
             check_time_step(arm.system.dt, r.t1h, r.profile, r.scheme)
             check_finite("the residual RMS", r.rms_residual)
             error = nan if r.time_error_estimate is None else r.time_error_estimate
-            out.update(rms_residual=r.rms_residual, time_error_estimate=error, peak_speed_2=r.peak_speeds[0],
-                       peak_speed_3=r.peak_speeds[1])
+            out.update(rms_residual=r.rms_residual, time_error_estimate=error,
+                       **dict(zip(speed_columns(n_links), r.peak_speeds)))
             if r.engine == "reduced":
                 out["reduction_error_estimate"] = r.reduction_error_estimate
         out["status"] = "ok"
