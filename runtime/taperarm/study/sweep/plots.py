@@ -1,11 +1,16 @@
 """The standard views of a sweep's results, each drawn when the results vary along its axes:
 
 * ``<prefix>_rms.png`` — residual RMS against k, one line per tm, one panel per move (Figs. 5.21-5.22);
-* ``<prefix>_f1map.png`` — f1 at the target pose against its theta3 (the workspace map);
+* ``<prefix>_f1map.png`` — f1 at the target pose against its theta3 (the workspace map; on an arm of N links
+  against the last joint angle that the targets vary);
 * ``<prefix>_f1mass.png`` — f1 against the arm's mass over the design rows (e.g. a taper sweep), per target pose.
+
+The first joint angle (theta2, q1) changes no natural frequency, so the views tell the target poses apart by the
+relative angles only.
 """
 from __future__ import annotations
 
+import re
 from collections import defaultdict
 from pathlib import Path
 
@@ -16,15 +21,32 @@ from taperarm.plots.figures import pyplot, save_figure
 from .grid import DESIGN_DERIVED
 
 
-_FIXED = {"row", "case", "start_theta2_deg", "start_theta3_deg", "target_theta2_deg", "target_theta3_deg", "k", "tm",
-          "f1_target_hz", "mass_kg", "rms_residual", "peak_speed_2", "peak_speed_3", "status"}
+_FIXED = {"row", "case", "k", "tm", "f1_target_hz", "mass_kg", "rms_residual", "time_error_estimate",
+          "reduction_error_estimate", "status"}
+#: the pose and joint-speed columns (:func:`taperarm.study.sweep.grid.pose_columns`, ``speed_columns``)
+_POSE_OR_SPEED = re.compile(r"^(start|target)_(theta[23]|q[0-9]+)_deg$|^peak_speed_[0-9]+$")
+
+
+def _pose(r, which: str) -> list:
+    return [r[c] for c in r if c.startswith(f"{which}_") and _POSE_OR_SPEED.match(c)]
 
 
 def _move_label(r) -> str:
     if "case" in r and isinstance(r["case"], str):
         return r["case"]
-    return (f"({r['start_theta2_deg']:g}, {r['start_theta3_deg']:g}) -> "
-            f"({r['target_theta2_deg']:g}, {r['target_theta3_deg']:g}) deg")
+    start, target = (", ".join(f"{q:g}" for q in _pose(r, w)) for w in ("start", "target"))
+    return f"({start}) -> ({target}) deg"
+
+
+def _relative_targets(row) -> list[str]:
+    """The target columns of the relative joint angles (all but the first)."""
+    return [c for c in row if c.startswith("target_") and _POSE_OR_SPEED.match(c)][1:]
+
+
+def _angle(column: str) -> str:
+    """θ3 of ``target_theta3_deg``, q3 of ``target_q3_deg``."""
+    name = column[len("target_"):-len("_deg")]
+    return "θ" + name[len("theta"):] if name.startswith("theta") else name
 
 
 def _save(fig, path: Path, plt) -> Path:
@@ -41,7 +63,9 @@ def plot_views(rows: list[dict], prefix) -> list[Path]:
     prefix = Path(prefix)
     stem = prefix.with_suffix("") if prefix.suffix == ".png" else prefix
     written = []
-    design = [c for c in ok[0] if c not in _FIXED]
+    design = [c for c in ok[0] if c not in _FIXED and not _POSE_OR_SPEED.match(c)]
+    relative = _relative_targets(ok[0])
+    varied = [c for c in relative if len({r[c] for r in ok}) >= 5]  # a map needs more than the thesis's three poses
     if "rms_residual" in ok[0] and len({r["k"] for r in ok}) > 1:
         groups = defaultdict(list)
         for r in ok:
@@ -65,19 +89,22 @@ def plot_views(rows: list[dict], prefix) -> list[Path]:
             ax.set_ylabel("RMS residual (m/s$^2$)")
             ax.legend(fontsize=8)
         written.append(_save(fig, stem.with_name(stem.name + "_rms.png"), plt))
-    if len({r["target_theta3_deg"] for r in ok}) >= 5:  # a map needs more than the thesis's three poses
+    if varied:
+        mapped = varied[-1]
+        fixed = [c for c in relative if c != mapped]  # the other relative angles tell the lines apart
         fig, ax = plt.subplots(figsize=(7, 4))
         groups = defaultdict(dict)
         for r in ok:
-            groups[tuple(r[d] for d in design)][r["target_theta3_deg"]] = r["f1_target_hz"]
+            groups[tuple(r[d] for d in design + fixed)][r[mapped]] = r["f1_target_hz"]
         for key, pts in sorted(groups.items())[:8]:
             th = np.array(sorted(pts))
-            label = ", ".join(f"{d} = {v:g}" for d, v in zip(design, key)) or None
+            label = ", ".join(f"{d if d in design else _angle(d)} = {v:g}" for d, v in zip(design + fixed, key)) \
+                or None
             ax.plot(th, [pts[t] for t in th], marker="o", ms=3, label=label)
-        ax.set_xlabel("θ3 of the target pose (deg)")
+        ax.set_xlabel(f"{_angle(mapped)} of the target pose (deg)")
         ax.set_ylabel("f1 (Hz)")
         ax.grid(True, alpha=0.3)
-        if design:
+        if design or fixed:
             ax.legend(fontsize=8)
         written.append(_save(fig, stem.with_name(stem.name + "_f1map.png"), plt))
     if design and len({tuple(r[d] for d in design) for r in ok}) > 1:
@@ -85,7 +112,7 @@ def plot_views(rows: list[dict], prefix) -> list[Path]:
         fig, ax = plt.subplots(figsize=(7, 4.5))
         lines = defaultdict(dict)
         for r in ok:
-            key = (r["target_theta3_deg"], tuple(r[d] for d in design[1:]))
+            key = (tuple(r[c] for c in relative), tuple(r[d] for d in design[1:]))
             lines[key][r[design[0]]] = (r["mass_kg"], r["f1_target_hz"])
         poses = sorted({k[0] for k in lines})[:6]
         styles = ["-", "--", ":", "-."]
@@ -94,7 +121,8 @@ def plot_views(rows: list[dict], prefix) -> list[Path]:
             if th3 not in poses:
                 continue
             vals = [pts[v] for v in sorted(pts)]
-            label = f"target θ3 = {th3:g}°" + "".join(f", {d} = {v:g}" for d, v in zip(design[1:], rest))
+            label = ("target " + ", ".join(f"{_angle(c)} = {q:g}°" for c, q in zip(relative, th3))
+                     + "".join(f", {d} = {v:g}" for d, v in zip(design[1:], rest)))
             ax.plot([v[0] for v in vals], [v[1] for v in vals], marker="o", ms=3, color=f"C{poses.index(th3)}",
                     ls=styles[others.index(rest) % len(styles)], label=label)
         ax.set_title(f"design sweep along {design[0]} ({DESIGN_DERIVED.get(design[0], 'system parameter')})",
