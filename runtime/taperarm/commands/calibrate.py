@@ -69,11 +69,12 @@ def run(args) -> int:
             f"{len(r.measurements)} frequencies ({r.evaluations} model evaluations; {r.message})")
     print(f"{system.name} {args.model}{' --thesis' if args.thesis else ''}: fitted {', '.join(r.names)} to {what}")
     bounds = r.at_bound
-    print(f"{'parameter':<14} {'start':>14} {'fitted':>14} {'bounds':>27} {'identifiability':>16}")
+    name_width = max(14, *(len(n) for n in r.names))  # per-link names are longer than the thesis's
+    print(f"{'parameter':<{name_width}} {'start':>14} {'fitted':>14} {'bounds':>27} {'identifiability':>16}")
     for n in r.names:
         lo, hi = r.bounds[n]
         note = f"  at {bounds[n]} bound" if n in bounds else ""
-        print(f"{n:<14} {r.initial[n]:14.7g} {r.fitted[n]:14.7g} {f'[{lo:.4g}, {hi:.4g}]':>27} "
+        print(f"{n:<{name_width}} {r.initial[n]:14.7g} {r.fitted[n]:14.7g} {f'[{lo:.4g}, {hi:.4g}]':>27} "
               f"{r.identifiability[n]:16.3g}{note}")
     width = max(16, *(len(m.label) + 2 for m in r.measurements))
     print(f"{'measurement':<{width}} {'measured':>10} {'start':>10} {'fitted':>10} {'residual':>10}  (Hz)")
