@@ -84,3 +84,14 @@ def test_bad_n_link_grids_are_one_line_errors(change, message):
     with pytest.raises(TaperarmError) as err:
         grid_from_dict({**BASE, **change}, "g.toml")
     assert message in str(err.value) and "\n" not in str(err.value)
+
+
+def test_the_example_grids_of_the_docs_load():
+    from pathlib import Path
+
+    from taperarm.study.sweep.grid import load_grid
+
+    grids = sorted((Path(__file__).resolve().parents[1] / "docs" / "sweeps").glob("*.toml"))
+    assert any(g.name == "arm3_link2_taper.toml" for g in grids)
+    for path in grids:
+        assert len(load_grid(path)) > 0, path.name
