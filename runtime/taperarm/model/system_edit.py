@@ -252,8 +252,10 @@ def with_parameters(system: System, values: dict, name: str | None = None) -> Sy
         if p.key == "elements":
             entry["elements"] = int(value) if isinstance(value, float) and value.is_integer() else value
         elif p.key.startswith("width"):
-            root = entry.pop("width", None) or entry.pop("width_root")
-            tip = entry.pop("width_tip", root)
+            if "width" in entry:  # a link of one width
+                root = tip = entry.pop("width")
+            else:
+                root, tip = entry.pop("width_root"), entry.pop("width_tip")
             if p.key in ("width", "width_root"):
                 root = value
             if p.key in ("width", "width_tip"):

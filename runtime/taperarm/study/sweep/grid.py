@@ -64,7 +64,8 @@ DESIGN_DERIVED = {
     "taper2": "link 2 tip/root section height ratio (root height kept)",
     "thickness": "section width of every link (m)",
 }
-_TAPER = re.compile(r"^taper(?P<i>[1-9][0-9]*)$")
+#: ``taperI``: link I's tip/root section height ratio, on an arm of any number of links
+TAPER_AXIS = re.compile(r"^taper(?P<i>[1-9][0-9]*)$")
 _TOP = {"system", "model", "thesis", "scheme", "stiffening", "engine", "backend", "outputs", "tres", "elements",
         "axes"}
 SCHEMES = ("converged", "newmark")
@@ -117,7 +118,7 @@ class Grid:
         ne = list(self.elements or system.element_counts)
         dt = [system.dt]
         for name, values in self.axes.items():
-            if name in POSE_AXES + MOTION_AXES or _TAPER.match(name) or name == "thickness":
+            if name in POSE_AXES + MOTION_AXES or TAPER_AXIS.match(name) or name == "thickness":
                 continue
             p = resolve(system, name)
             if p.table == "links" and p.key == "elements":
@@ -149,6 +150,14 @@ class Grid:
             if self.engine == "reduced":
                 cols.append("reduction_error_estimate")
         return cols + ["status"]
+
+
+def design_meaning(name: str) -> str:
+    """What a design axis varies, for the views' titles."""
+    taper = TAPER_AXIS.match(name)
+    if taper:
+        return f"link {taper['i']} tip/root section height ratio (root height kept)"
+    return DESIGN_DERIVED.get(name, "system parameter")
 
 
 def pose_columns(which: str, n_links: int) -> list[str]:
@@ -282,8 +291,8 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
             if "rms" not in outputs:
                 _fail(where, f"axes.{name} only matters for the rms output (outputs = {outputs!r})")
             axes[name] = _numbers(where, name, values, positive=True)
-        elif _TAPER.match(name) or name == "thickness":
-            if _TAPER.match(name) and int(_TAPER.match(name)["i"]) > n_links:
+        elif TAPER_AXIS.match(name) or name == "thickness":
+            if TAPER_AXIS.match(name) and int(TAPER_AXIS.match(name)["i"]) > n_links:
                 _fail(where, f"axes.{name}: {arm.name} has {n_links} link{'s' if n_links != 1 else ''}")
             axes[name] = _numbers(where, name, values, positive=True)
         else:

@@ -18,7 +18,7 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError
 from taperarm.plots.figures import pyplot, save_figure
-from .grid import DESIGN_DERIVED
+from .grid import design_meaning
 
 
 _FIXED = {"row", "case", "k", "tm", "f1_target_hz", "mass_kg", "rms_residual", "time_error_estimate",
@@ -125,7 +125,7 @@ def plot_views(rows: list[dict], prefix) -> list[Path]:
                      + "".join(f", {d} = {v:g}" for d, v in zip(design[1:], rest)))
             ax.plot([v[0] for v in vals], [v[1] for v in vals], marker="o", ms=3, color=f"C{poses.index(th3)}",
                     ls=styles[others.index(rest) % len(styles)], label=label)
-        ax.set_title(f"design sweep along {design[0]} ({DESIGN_DERIVED.get(design[0], 'system parameter')})",
+        ax.set_title(f"design sweep along {design[0]} ({design_meaning(design[0])})",
                      fontsize=9)
         ax.set_xlabel("arm mass, links + point masses (kg)")
         ax.set_ylabel("f1 (Hz)")

@@ -15,7 +15,7 @@ from taperarm.model.system import load_system
 from taperarm.model.system_edit import with_parameters
 from taperarm.model.poses import load_case
 from taperarm.transient.simulation import simulate
-from .grid import _TAPER, pose_columns, speed_columns
+from .grid import TAPER_AXIS, pose_columns, speed_columns
 
 
 _MODEL_CACHE_SIZE = 8
@@ -34,7 +34,7 @@ def design_system(system, design: dict):
 
     values = {}
     for name, v in design.items():
-        taper = _TAPER.match(name)
+        taper = TAPER_AXIS.match(name)
         if taper:
             i = int(taper["i"])
             values[f"links[{i}].height_tip"] = v * system.links[i - 1].height_root
