@@ -12,9 +12,9 @@
 * **Motion phase.**  Each smooth piece of the joint motion (:meth:`taperarm.transient.motions.JointMotion.pieces`)
   gets ``ceil(T · rate)`` equal steps, so no step straddles a switching instant, and the loads and matrices are
   evaluated with the piece's own formulas at the collocation points (inside the piece).  A step is Radau IIA
-  collocation of degree 5 (order 9, L-stable: the stiff Ritz directions, up to ~1.6 kHz, are damped to their
+  collocation of degree 6 (order 11, L-stable: the stiff Ritz directions, up to ~1.6 kHz, are damped to their
   quasi-static response instead of resolved; Hairer & Wanner, *Solving ODEs II*, §IV.5): the equation is linear
-  in η, so a step is one dense solve of 5r unknowns.  The kinematics of every collocation point come from the
+  in η, so a step is one dense solve of 6r unknowns.  The kinematics of every collocation point come from the
   pieces' formulas in one call; the matrices there (assembled from the Fourier coefficients) and the steps
   are one call of ``reduced_step.c`` (compiled through :mod:`taperarm.core.jit`; without a compiler the same
   algorithm in numpy).
@@ -32,10 +32,11 @@
   q̇ = T ż + φ̇ T' z, q̈ = T z̈ + 2 φ̇ T' ż + (φ̈ T' + φ̇² T'') z (:mod:`taperarm.model.link_axes`).
 
 **Error estimate** (``reduction_error_estimate``, m/s²): the reported RMS is the :data:`BASIS` model's at the
-step 1/(2 rate); the estimate is ``|RMS - RMS(rate)|`` (step halving: the time part, also reported as
-``time_error_estimate``) plus ``|RMS - RMS_check|`` with :data:`CHECK_BASIS` (the optimal-control problem's
-basis, 3 modes at 3 poses) at the step 1/rate (the basis part): the error of the coarser of each pair, so
-a conservative bound when the errors fall with the basis and the step.  The two extra runs are made when the
+step 1/rate (:data:`RATE`); the estimate is ``|RMS - RMS(2 rate)|`` (step halving: the time part, also reported
+as ``time_error_estimate``; at order 11 the halved run's error is ~2⁻¹¹ of the reported one's, so this is the
+reported run's own time error) plus ``|RMS - RMS_check|`` with :data:`CHECK_BASIS` (the optimal-control
+problem's basis, 3 modes at 3 poses) at the same steps (the basis part: the error of the coarser basis, a
+conservative bound when the error falls with the basis).  The two extra runs are made when the
 estimate is first read (:class:`ReducedRun`; ``summary()`` and the CLI read it).  When not to trust it: it measures
 how much the answer moves between two bases of the same kind, so it misses what neither basis holds —
 physics outside the low modes of the poses (a load exciting the higher modes directly, a move whose pose
@@ -68,9 +69,11 @@ ENGINES = ("full", "reduced")
 BASIS = (5, 3, True)
 #: the basis of the check run (the optimal-control problem's): the basis part of the estimate
 CHECK_BASIS = (3, 3, False)
-#: steps per second of the coarser run (the reported run has twice as many), and the collocation degree
-RATE = 20.0
-DEGREE = 5
+#: steps per second of the reported run (the time estimate's run has twice as many), and the collocation
+#: degree: the cheapest pair measured within 1e-4 relative + 1e-5 m/s² of the step -> 0 limit on the 40 cells of
+#: Tables 5.10 / 5.11 (docs/theory/transient.md)
+RATE = 15.0
+DEGREE = 6
 
 C_SOURCE = "reduced_step.c"
 CFLAGS = ["-O3", "-fPIC", "-shared", "-fno-fast-math", "-ffp-contract=off"]
@@ -378,7 +381,7 @@ def _global_motion(arm: ArmModel, red: reduced.ReducedModel, rigid: RigidMotion,
 class ReducedRun:
     """The move ``motion`` from ``start`` on the reduced arm (module docstring), what
     :func:`taperarm.transient.simulation.simulate_motion` reports: the :data:`BASIS` model at the steps
-    1/(2 rate), its residual RMS over the ``count`` samples at ``sample_rate`` from tm on in closed form
+    1/rate, its residual RMS over the ``count`` samples at ``sample_rate`` from tm on in closed form
     (:func:`taperarm.transient.free_vibration.sampled_power`: the same sampled RMS, no samples) — computed at
     once; the error estimate (two more runs) and the samples (sample times, sensor signal, the recorded
     ``dofs`` as the full engine's, the rigid motion) on first access, each once."""
@@ -392,11 +395,11 @@ class ReducedRun:
         self.sample_rate = sample_rate
         self.count = int(np.floor(tres * sample_rate + 1e-9)) + 1  #: residual samples, tm included
         self.rarm = reduced_arm(arm, start[1], self._phi_target, BASIS, stiffening)
-        self.fine = integrate(self.rarm, motion, start, 2 * rate)
-        self.rms = self._rms(self.rarm, self.fine)
-        last = self.fine.t.size - 1
+        self.phase = integrate(self.rarm, motion, start, rate)
+        self.rms = self._rms(self.rarm, self.phase)
+        last = self.phase.t.size - 1
         self.window = (last, last + self.count - 1)
-        self.step = float(self.fine.t[1] - self.fine.t[0])
+        self.step = float(self.phase.t[1] - self.phase.t[0])
         self.basis_size = self.rarm.red.size
 
     def _records(self, rarm: ReducedArm) -> ModalBasis:
@@ -415,10 +418,10 @@ class ReducedRun:
 
     @functools.cached_property
     def _errors(self) -> tuple[float, float]:
-        """(|RMS - RMS at the steps 1/rate|, |RMS - RMS of the CHECK_BASIS model at 1/rate|)."""
-        coarse = integrate(self.rarm, self._motion, self._start, self._rate)
+        """(|RMS - RMS at the steps 1/(2 rate)|, |RMS - RMS of the CHECK_BASIS model at 1/rate|)."""
+        halved = integrate(self.rarm, self._motion, self._start, 2 * self._rate)
         check = reduced_arm(self._arm, self._start[1], self._phi_target, CHECK_BASIS, self._stiffening)
-        return (abs(self.rms - self._rms(self.rarm, coarse)),
+        return (abs(self.rms - self._rms(self.rarm, halved)),
                 abs(self.rms - self._rms(check, integrate(check, self._motion, self._start, self._rate))))
 
     @property
@@ -439,13 +442,13 @@ class ReducedRun:
     def t(self) -> np.ndarray:
         """The sample times: the motion phase's step ends before tm, then tm + n / sample_rate."""
         last = self.window[0]
-        return np.concatenate([self.fine.t[:last], self._motion.tm + self._offsets])
+        return np.concatenate([self.phase.t[:last], self._motion.tm + self._offsets])
 
     @functools.cached_property
     def _samples(self) -> tuple:
         """(signal, u, v, a, rigid motion) at :attr:`t`: the motion phase mapped from the reduced state, the
         residual phase in closed form."""
-        arm, motion, start, dofs, run = self._arm, self._motion, self._start, self._dofs, self.fine
+        arm, motion, start, dofs, run = self._arm, self._motion, self._start, self._dofs, self.phase
         s = self._offsets
         U, V, A = free_responses(self._records(self.rarm), [(run.eta[-1], run.etad[-1])], s,
                                  np.arange(dofs.size + 1))[0]
