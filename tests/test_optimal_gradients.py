@@ -1,6 +1,6 @@
-"""The reduced model's residual energy and its gradient in the motion parameters (taperarm.optimal.gradients):
-the adjoint of the collocation pass chained with CasADi's derivative of the motion, against central
-differences."""
+"""The reduced model's residual energy and sensor RMS and their gradients in the motion parameters
+(taperarm.optimal.gradients): the adjoint of the collocation pass chained with CasADi's derivative of the motion,
+against central differences."""
 import numpy as np
 import pytest
 
@@ -16,8 +16,13 @@ MOVE_FR = np.deg2rad([90.0, 170.0])
 
 
 @pytest.fixture(scope="module")
-def red():
-    return reduced.reduce(build_model("sy1", "exact"), 0.0, MOVE_FR[1], 3)
+def arm():
+    return build_model("sy1", "exact")
+
+
+@pytest.fixture(scope="module")
+def red(arm):
+    return reduced.reduce(arm, 0.0, MOVE_FR[1], 3)
 
 
 def _central(fn, x, step):
@@ -134,3 +139,72 @@ def test_amplitude_scenarios_of_the_ocp_energy(red):
     assert np.max(np.abs(fd - grad)) <= 1e-6 * np.max(np.abs(grad)), np.max(np.abs(fd - grad)) / np.max(np.abs(grad))
     with pytest.raises(TaperarmError, match="robust amplitude must be in"):
         optimal.OcpSettings(robust_amplitude=0.5)
+
+
+def test_jerk_rms_gradient_is_the_central_difference(arm, red):
+    """The residual RMS of the sensor signal (the closed-form quadratic form of the end state) in all 40 jerk
+    knots of the perturbed bang-bang FR profile: relative error of the gradient <= 1e-6 (measured 5e-9 at the
+    step 1e-4); the RMS is sqrt(xᵀ Q x / N) of the end state the energy's gradient sees."""
+    rng = np.random.default_rng(0)
+    jerks = np.outer(MOVE_FR, np.repeat([1.0, -1.0, -1.0, 1.0], 5)) * 32 / 27 + 0.1 * rng.normal(size=(2, 20))
+    rms, grad = gradients.jerk_rms_gradient(arm, red, 3.0, jerks)
+    fd = _central(lambda x: gradients.jerk_rms_gradient(arm, red, 3.0, x.reshape(2, -1))[0], jerks.ravel(),
+                  np.full(jerks.size, 1e-4))
+    g = grad.ravel()
+    assert np.max(np.abs(fd - g)) <= 1e-6 * np.max(np.abs(g)), np.max(np.abs(fd - g)) / np.max(np.abs(g))
+    eta, rate = shooting.elastic_end_state(red, shooting.Grid(3.0, 80, 4, 3), 0.0, jerks)
+    from taperarm.transient.reduced_engine import sensor_power_matrix
+
+    x = np.concatenate([eta, rate])
+    count = int(5.0 / arm.system.dt) + 1
+    for theta2 in (0.0, 1.3):  # the signal is normal to link 2's final direction: link 1's angle drops out
+        Q = sensor_power_matrix(arm, red, theta2, 1.0 / arm.system.dt, count)
+        assert rms == pytest.approx(np.sqrt(x @ Q @ x / count), rel=1e-13)
+
+
+@pytest.mark.parametrize("times", [(0.9, 1.3, 0.8), (1.2, 0.0, 1.8)])
+def test_trapezoid_rms_gradient_is_the_central_difference(arm, red, times):
+    """∂ρ/∂(tacc, tcon, tdec) of the sensor's residual RMS, interval counts held, with and without a
+    constant-speed phase: each component to 1e-6 relative (measured <= 2e-8 at the step 1e-5)."""
+    profile = TrapezoidalProfile(*times)
+    n = gradients.trapezoid_intervals(profile)
+    rms, grad = gradients.trapezoid_rms_gradient(arm, red, profile, MOVE_FR)
+    idx = np.flatnonzero(np.array(times) > 0)
+    assert np.isnan(grad[1]) == (times[1] == 0) and rms > 0
+
+    def value(sub):
+        theta = np.zeros(3)
+        theta[idx] = sub
+        return gradients.trapezoid_rms_gradient(arm, red, TrapezoidalProfile(*theta), MOVE_FR, intervals=n)[0]
+
+    fd = _central(value, np.array(times)[idx], np.full(idx.size, 1e-5))
+    np.testing.assert_allclose(fd, grad[idx], rtol=1e-6)
+
+
+def test_trapezoid_rms_gradient_is_the_reduced_engines(arm):
+    """With the reduced engine's discretisation (degree 6 at 15 intervals/s) and basis, the RMS is what
+    simulate(engine="reduced") reports (to 1e-10) and the gradient is the central difference of the engine's RMS
+    in the phase times (FR k = 2, to 1e-6)."""
+    from taperarm.transient import reduced_engine
+    from taperarm.transient.simulation import simulate
+
+    r = simulate("sy1", arm=arm, case="FR", k=2, engine="reduced")
+    kw = dict(rate=reduced_engine.RATE, degree=reduced_engine.DEGREE)
+    rms, grad = gradients.trapezoid_rms_gradient(arm, r.run.rarm.red, r.profile, MOVE_FR, **kw)
+    assert rms == pytest.approx(r.rms_residual, rel=1e-10)
+    base = np.array([r.profile.tacc, r.profile.tcon, r.profile.tdec])
+
+    def engine_rms(theta):
+        return simulate("sy1", arm=arm, case="FR", profile=TrapezoidalProfile(*theta), engine="reduced").rms_residual
+
+    fd = _central(engine_rms, base, np.full(3, 1e-5))
+    np.testing.assert_allclose(fd, grad, rtol=1e-6)
+
+
+def test_rms_gradient_inputs_are_refused_in_one_line(arm, red):
+    with pytest.raises(TaperarmError, match="sample rate"):
+        gradients.jerk_rms_gradient(arm, red, 3.0, np.zeros((2, 20)), sample_rate=0.0)
+    with pytest.raises(TaperarmError, match="residual window"):
+        gradients.trapezoid_rms_gradient(arm, red, TrapezoidalProfile(1.0, 1.0, 1.0), MOVE_FR, tres=np.nan)
+    with pytest.raises(TaperarmError, match="RMS is 0"):
+        gradients.jerk_rms_gradient(arm, red, 3.0, np.zeros((2, 20)))

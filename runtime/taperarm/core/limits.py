@@ -114,12 +114,13 @@ class OutOfDomain(TaperarmError):
 
 #: the values that must be finite and > 0 (:func:`check_positive`): symbol -> (what it is, unit)
 POSITIVE = {"tm": ("motion time", " s"), "tres": ("residual window", " s"), "dt": ("time step", " s"),
-            "k": ("deceleration multiple", ""), "rate": ("collocation rate", " intervals/s")}
+            "k": ("deceleration multiple", ""), "rate": ("collocation rate", " intervals/s"),
+            "sample_rate": ("sample rate", " Hz")}
 
 
 def check_positive(symbol: str, value) -> float:
     """``value`` as a float, refused unless finite and > 0: the one check of the motion time ``tm``, the residual
-    window ``tres``, the time step ``dt``, the deceleration multiple ``k`` and the collocation ``rate``, called where
+    window ``tres``, the time step ``dt``, the deceleration multiple ``k``, the collocation ``rate`` and the ``sample_rate``, called where
     each is received."""
     what, unit = POSITIVE[symbol]
     try:

@@ -1,18 +1,29 @@
-"""The residual energy of the reduced model and its gradient in the motion parameters.
+"""The residual energy and the residual RMS of the sensor signal of the reduced model, and their gradients in
+the motion parameters.
 
-E = ½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η at tm (:func:`taperarm.model.reduced.terminal_energy`: the elastic energy the
-residual vibration starts with) of the reduced model integrated by the Radau collocation of
-:mod:`taperarm.optimal.shooting`, as a function of
+Two measures of the reduced state x = (η, η̇) at tm of the reduced model integrated by the Radau collocation of
+:mod:`taperarm.optimal.shooting`:
+
+* the energy E = ½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η (:func:`taperarm.model.reduced.terminal_energy`: the elastic energy the
+  residual vibration starts with; :func:`jerk_energy_gradient`, :func:`trapezoid_energy_gradient`);
+* the RMS of the sensor signal over the residual window, ρ = sqrt(xᵀ Q x / N) with Q the closed-form sum of
+  the N squared samples at the target pose (:func:`taperarm.transient.reduced_engine.sensor_power_matrix`:
+  geometric series of the sampled damped modes), so ∂ρ/∂x = Q x / (N ρ) (:func:`jerk_rms_gradient`,
+  :func:`trapezoid_rms_gradient`) — what ``engine="reduced"`` reports, with the OCP's discretisation;
+
+each as a function of
 
 * the jerk knots of a piecewise-constant-jerk profile on the OCP's grid (:func:`jerk_energy_gradient`: the
   joint values at the collocation points are linear in the jerks, :func:`shooting.point_kinematics`), or
 * the phase times (tacc, tcon, tdec) of a trapezoid moving both joints by ``move`` (:func:`trapezoid_energy_gradient`;
   the peak speed follows from the move, Table 2.2).
 
-The chain rule in two parts: the collocation pass's adjoint gives ∂E/∂(joint values at every collocation point,
-interval length of every piece) (:func:`shooting.simulate`), and CasADi differentiates the map from the motion
-parameters to those (the points move with the phase times).  The gradient is that of the discretised energy
-with the number of intervals of each piece held: ``rate`` sets those counts at the given parameters.
+The chain rule in two parts: the collocation pass's adjoint, started from the measure's slope ∂J/∂x at tm,
+gives ∂J/∂(joint values at every collocation point, interval length of every piece) (:func:`shooting.simulate`),
+and CasADi differentiates the map from the motion parameters to those (the points move with the phase times).
+The gradient is that of the discretised measure with the number of intervals of each piece held: ``rate`` sets
+those counts at the given parameters.  The two measures share the pass and its adjoint; only the terminal
+slope differs.
 """
 from __future__ import annotations
 
@@ -22,7 +33,9 @@ import numpy as np
 from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_positive
 from taperarm.model import reduced
+from taperarm.model.arm import ArmModel
 from taperarm.transient.profiles import TrapezoidalProfile
+from taperarm.transient.reduced_engine import sensor_power_matrix
 from . import shooting
 
 
@@ -33,11 +46,47 @@ def _energy_and_slope(red: reduced.ReducedModel, end: np.ndarray) -> tuple[float
     return float(reduced.terminal_energy(red, eta, rate)), np.concatenate([red.stiffness @ eta, red.target_mass @ rate])
 
 
+def sensor_rms_measure(arm: ArmModel, red: reduced.ReducedModel, tres: float = 5.0,
+                       sample_rate: float | None = None):
+    """The terminal measure end -> (ρ, ∂ρ/∂(η, η̇)) of the residual RMS of the sensor signal: the samples
+    tm + n / ``sample_rate`` (default the system's 1 / dt), n = 0 … floor(tres · rate) (the window of
+    :func:`taperarm.transient.simulation.simulate`), the arm at rest at ``red``'s target pose.  The signal is the
+    acceleration normal to link 2's final direction, so Q does not depend on link 1's angle (tested): it is
+    built at θ2 = 0."""
+    check_positive("tres", tres)
+    rate = check_positive("sample_rate", 1.0 / arm.system.dt if sample_rate is None else sample_rate)
+    count = int(np.floor(tres * rate + 1e-9)) + 1
+    Q = sensor_power_matrix(arm, red, 0.0, rate, count)
+
+    def measure(end: np.ndarray) -> tuple[float, np.ndarray]:
+        power = float(end @ Q @ end)
+        if not power > 0.0:
+            raise TaperarmError("the residual RMS is 0 (the motion leaves no vibration): it has no gradient there")
+        rms = np.sqrt(power / count)
+        return float(rms), (Q @ end) / (count * rms)
+
+    return measure
+
+
 def jerk_energy_gradient(red: reduced.ReducedModel, tm: float, jerks, start_theta3: float = 0.0,
                          intervals_per_control: int = 4, degree: int = 3) -> tuple[float, np.ndarray]:
     """(E, ∂E/∂jerks (2, Nc)) of the piecewise-constant-jerk motion from rest with ``jerks`` (2, Nc: joint 2,
     joint 3 relative; rad/s³) on Nc equal control intervals of [0, tm], each ``intervals_per_control`` Radau
     intervals (the OCP's grid, :class:`shooting.Grid`), from the relative angle ``start_theta3`` (rad)."""
+    return _jerk_gradient(red, tm, jerks, start_theta3, intervals_per_control, degree,
+                          lambda end: _energy_and_slope(red, end))
+
+
+def jerk_rms_gradient(arm: ArmModel, red: reduced.ReducedModel, tm: float, jerks, start_theta3: float = 0.0,
+                      tres: float = 5.0, sample_rate: float | None = None, intervals_per_control: int = 4,
+                      degree: int = 3) -> tuple[float, np.ndarray]:
+    """(ρ, ∂ρ/∂jerks (2, Nc)): :func:`jerk_energy_gradient` for the residual RMS of the sensor signal
+    (:func:`sensor_rms_measure`, m/s²; ``arm`` the model ``red`` reduces)."""
+    return _jerk_gradient(red, tm, jerks, start_theta3, intervals_per_control, degree,
+                          sensor_rms_measure(arm, red, tres, sample_rate))
+
+
+def _jerk_gradient(red, tm, jerks, start_theta3, intervals_per_control, degree, measure):
     check_positive("tm", tm)
     jerks = np.asarray(jerks, float)
     if jerks.ndim != 2 or jerks.shape[0] != 2 or not np.all(np.isfinite(jerks)):
@@ -45,8 +94,8 @@ def jerk_energy_gradient(red: reduced.ReducedModel, tm: float, jerks, start_thet
     Nc = jerks.shape[1]
     grid = shooting.Grid(float(tm), Nc * intervals_per_control, intervals_per_control, degree)
     end, D = shooting.JerkEndState(red, grid, float(start_theta3))(jerks.ravel(), jacobian=True)
-    E, slope = _energy_and_slope(red, end)
-    return E, (slope @ D).reshape(2, Nc)
+    value, slope = measure(end)
+    return value, (slope @ D).reshape(2, Nc)
 
 
 def trapezoid_intervals(profile: TrapezoidalProfile, rate: float = 100.0) -> tuple[int, ...]:
@@ -91,6 +140,22 @@ def trapezoid_energy_gradient(red: reduced.ReducedModel, profile: TrapezoidalPro
     separately, ``intervals`` per phase (default :func:`trapezoid_intervals` at ``rate``, as
     :func:`shooting.motion_end_state` does) — hold them to compare with neighbouring profiles.  Without a
     constant-speed phase (tcon = 0) the tcon component is NaN (a one-sided derivative only)."""
+    return _trapezoid_gradient(red, profile, move, start_theta3, rate, intervals, degree,
+                               lambda end: _energy_and_slope(red, end))
+
+
+def trapezoid_rms_gradient(arm: ArmModel, red: reduced.ReducedModel, profile: TrapezoidalProfile, move,
+                           start_theta3: float = 0.0, tres: float = 5.0, sample_rate: float | None = None,
+                           rate: float = 100.0, intervals=None, degree: int = 3) -> tuple[float, np.ndarray]:
+    """(ρ, ∂ρ/∂(tacc, tcon, tdec)): :func:`trapezoid_energy_gradient` for the residual RMS of the sensor signal
+    (:func:`sensor_rms_measure`, m/s²; ``arm`` the model ``red`` reduces).  With ``degree`` 6 and ``rate`` 15 it is
+    the discretisation of ``engine="reduced"`` (:mod:`taperarm.transient.reduced_engine`), so ρ is that engine's
+    RMS for the same reduced model (tested)."""
+    return _trapezoid_gradient(red, profile, move, start_theta3, rate, intervals, degree,
+                               sensor_rms_measure(arm, red, tres, sample_rate))
+
+
+def _trapezoid_gradient(red, profile, move, start_theta3, rate, intervals, degree, measure):
     intervals = trapezoid_intervals(profile, rate) if intervals is None else tuple(intervals)
     move = np.asarray(move, float)
     if move.shape != (2,) or not np.all(np.isfinite(move)):
@@ -103,7 +168,7 @@ def trapezoid_energy_gradient(red: reduced.ReducedModel, profile: TrapezoidalPro
         kin, h = np.asarray(values[2 * i]), float(values[2 * i + 1])
         state, sens = shooting.simulate(red, kin, h, degree, state, sensitivity=True)
         passes.append(sens)
-    E, adjoint = _energy_and_slope(red, state)
+    value, adjoint = measure(state)
     grad = np.zeros(3)
     for i in range(count - 1, -1, -1):  # backwards through the pieces: adjoint = ∂E/∂(state at the piece's start)
         sens = passes[i]
@@ -113,4 +178,4 @@ def trapezoid_energy_gradient(red: reduced.ReducedModel, profile: TrapezoidalPro
         adjoint = adjoint @ sens.start
     if profile.tcon == 0:  # no constant-speed phase: its time has no two-sided derivative here
         grad[1] = np.nan
-    return E, grad
+    return value, grad

@@ -183,10 +183,15 @@ def reduced_arm(arm: ArmModel, phi_start: float, phi_target: float, basis=BASIS,
 def _build(arm, phi_start, phi_target, basis, stiffening) -> ReducedArm:
     modes, poses, static = basis
     red = reduced.reduce(arm, phi_start, phi_target, modes, poses, stiffening=stiffening, static=static)
-    K = red.stiffness
-    omega = np.sqrt(np.diag(K))
+    return ReducedArm(red, _coefficients(red), *target_modes(arm, red))
+
+
+def target_modes(arm: ArmModel, red: reduced.ReducedModel) -> tuple[np.ndarray, np.ndarray]:
+    """(ω, ζ) of the reduced modes at the target pose: the basis is M-orthonormal modes there, so Mr = I and
+    Kr = diag(ω²), and the Rayleigh damping a M + b K projects to a I + b Kr, ζ = a / (2 ω) + b ω / 2."""
+    omega = np.sqrt(np.diag(red.stiffness))
     a, b = arm.system.rayleigh_alpha, arm.system.rayleigh_beta
-    return ReducedArm(red, _coefficients(red), omega, a / (2 * omega) + b * omega / 2)
+    return omega, a / (2 * omega) + b * omega / 2
 
 
 # ------------------------------------------------------------------------------------------------ stepping
@@ -331,18 +336,31 @@ def _target_records(arm: ArmModel, rarm: ReducedArm, dofs: np.ndarray, theta2: f
     of the sensor element's rows); built once per model, move, pose and DOFs."""
     key = ("reduced_records", id(rarm), tuple(int(d) for d in dofs), float(theta2), float(link2_angle),
            float(final_link2_angle))
-    return arm.derived(key, lambda: _records(arm, rarm, dofs, theta2, link2_angle, final_link2_angle))
+    return arm.derived(key, lambda: _records(arm, rarm.red, rarm.omega, rarm.zeta, dofs, theta2, link2_angle,
+                                             final_link2_angle))
 
 
-def _records(arm, rarm, dofs, theta2, link2_angle, final_link2_angle) -> ModalBasis:
+def sensor_power_matrix(arm: ArmModel, red: reduced.ReducedModel, theta2: float, sample_rate: float,
+                        count: int) -> np.ndarray:
+    """Q (2r, 2r): the sum of the squared residual samples of the sensor signal, Σ_n y_n² = xᵀ Q x, for the
+    reduced state x = (η, η̇) at tm of the model ``red`` stopped at its target pose (link 1 at ``theta2`` rad),
+    the ``count`` samples at ``sample_rate`` from tm on (:func:`taperarm.transient.free_vibration.sampled_power_matrix`
+    of the reduced modes, the sensor as :func:`_target_records` reads it): the residual RMS is
+    sqrt(xᵀ Q x / count), as :class:`ReducedRun` reports it."""
+    link2 = float(theta2) + float(red.phi_target)
+    modes = _records(arm, red, *target_modes(arm, red), np.zeros(0, int), float(theta2), link2, link2)
+    return sampled_power_matrix(modes, 0, sample_rate, count)
+
+
+def _records(arm, red, omega, zeta, dofs, theta2, link2_angle, final_link2_angle) -> ModalBasis:
     lax = link_axes_model(arm)
-    q = reduced.relative_transform(lax, rarm.red.phi_target) @ rarm.red.basis
+    q = reduced.relative_transform(lax, red.phi_target) @ red.basis
     G = link_axes_matrix(arm.layout, theta2, link2_angle).T @ q  # u = Pᵀ q (n, r)
     sysm = arm.system
     point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.link2.length)
-    r = rarm.red.size
+    r = red.size
     weights = residual.point_signal(point, G[list(point.dofs)].T, np.full(r, link2_angle), final_link2_angle)
-    return ModalBasis(rarm.omega, rarm.zeta, np.ascontiguousarray(np.vstack([G[dofs], weights])), np.eye(r))
+    return ModalBasis(omega, zeta, np.ascontiguousarray(np.vstack([G[dofs], weights])), np.eye(r))
 
 
 def _global_motion(arm: ArmModel, red: reduced.ReducedModel, rigid: RigidMotion, run: MotionRun,
