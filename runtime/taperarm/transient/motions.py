@@ -143,15 +143,28 @@ def trapezoid_motion(profile: TrapezoidalProfile, move, name: str = "trapezoid")
     """Every joint on one trapezoidal profile (Table 2.2), joint i moving by ``move[i]`` rad; its phases are
     the smooth pieces."""
     move = np.asarray(move, float)
+    breakpoints = switching_times(profile)
+    edges = (0.0, *breakpoints, profile.tm)
+    phases = [phase_at(profile, 0.5 * (a + b)) for a, b in zip(edges[:-1], edges[1:])]  # the pieces' phases
 
     def states(t: ArrayLike, phase=None):
         t = np.asarray(t, float)
-        parts = [profile_state(profile, m, t) if phase is None else phase_state(profile, m, t, phase)
-                 for m in move]
+        if phase is not None:  # every joint at once: (joints, len(t)), the same arithmetic per element
+            return phase_state(profile, move.reshape(-1, *(1,) * t.ndim), t, phase)
+        parts = [profile_state(profile, m, t) for m in move]
         return tuple(np.stack([s[i] for s in parts]) for i in range(3))
 
-    return JointMotion(name, profile.tm, states, switching_times(profile),
-                       lambda t: functools.partial(states, phase=phase_at(profile, t)), joints=move.size)
+    def by_piece(t: np.ndarray, k: np.ndarray):
+        out = tuple(np.empty((move.size, t.size)) for _ in range(3))
+        for piece, phase in enumerate(phases):
+            hit = k == piece
+            if hit.any():
+                for o, part in zip(out, phase_state(profile, move[:, None], t[hit], phase)):
+                    o[:, hit] = part
+        return out
+
+    return JointMotion(name, profile.tm, states, breakpoints,
+                       lambda t: functools.partial(states, phase=phase_at(profile, t)), by_piece, joints=move.size)
 
 
 def poly7_motion(tm: float, move, name: str = "poly7") -> JointMotion:

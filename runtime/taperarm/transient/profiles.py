@@ -111,14 +111,15 @@ def explicit_profile(tacc: float | None, tcon: float | None, tdec: float | None,
 PHASES = ("acceleration", "constant", "deceleration")
 
 
-def phase_state(profile: TrapezoidalProfile, move: float, t: ArrayLike,
+def phase_state(profile: TrapezoidalProfile, move, t: ArrayLike,
                 phase: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(angle, speed, acceleration) of one phase of Table 2.2, its formulas applied at every ``t`` (also at
     and beyond the phase's ends): the smooth piece a time integrator evaluates on its closed interval, so
-    that a step ending on a switching instant sees the limit from inside the phase."""
+    that a step ending on a switching instant sees the limit from inside the phase.  ``move`` is one motor's
+    rotation or an array of them broadcast against ``t`` (each element the same arithmetic as alone)."""
     t = np.asarray(t, dtype=float)
     w0 = profile.peak_speed(move)
-    one = np.ones_like(t)
+    one = np.ones(np.broadcast_shapes(np.shape(move), t.shape))
     if phase == "acceleration":
         return w0 * t**2 / (2 * profile.tacc), w0 * t / profile.tacc, w0 / profile.tacc * one
     if phase == "constant":
