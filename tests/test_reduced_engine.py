@@ -26,7 +26,7 @@ def sy1():
 
 def test_sim2_within_one_percent_of_the_full_model(sy2):
     """Table 5.10's Sim2 grid (sy2, 16 cells): the reduced engine within 1 % of the full model (measured: max
-    1.8e-4, sy2 FR k = 1 the one cell where the estimate, 1.3e-5 of the RMS, falls short of the error, 3.0e-5)."""
+    1.8e-4, sy2 FR k = 1 the one cell where the estimate, 1.6e-5 of the RMS, falls short of the error, 3.4e-5)."""
     for case in ("FF", "FS", "FR", "SR"):
         f1 = target_f1(sy2, load_case(case))
         for k in (1, 2, 3, 4):

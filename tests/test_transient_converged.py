@@ -137,7 +137,7 @@ def test_sensor_at_its_stated_distance_changes_the_rms_a_little(arms):
 
 
 #: cells where the reduced engine's estimate falls short of its error against the full model (measured, both
-#: sy1 models: FS k = 1, error 9.4e-6 of the RMS, estimate 6.2e-6, ratio 0.66 — the two bases agree better with
+#: sy1 models: FS k = 1, error 1.3e-5 of the RMS, estimate 7.0e-6, ratio 0.55 — the two bases agree better with
 #: each other than with the full model there); the test holds them to at least half of the error
 REDUCED_UNBOUNDED = {("stepped", "FS", 1, 3.0), ("exact", "FS", 1, 3.0)}
 
