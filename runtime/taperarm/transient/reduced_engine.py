@@ -71,7 +71,7 @@ BASIS = (5, 3, True)
 CHECK_BASIS = (3, 3, False)
 #: steps per second of the reported run (the time estimate's run has twice as many), and the collocation
 #: degree: the cheapest pair measured within 1e-4 relative + 1e-5 m/s² of the step -> 0 limit on the 40 cells of
-#: Tables 5.10 / 5.11 (docs/theory/transient.md)
+#: Tables 5.10 / 5.11 (docs/performance.md, the reduced engine)
 RATE = 15.0
 DEGREE = 6
 
