@@ -146,3 +146,25 @@ def test_a_bad_third_link_is_named_as_written(tmp_path):
     path.write_text(text)
     with pytest.raises(TaperarmError, match=r"links\[3\]\.height_tip must be > 0, got -0\.03"):
         load_system(str(path))
+
+
+def test_identify_overlays_a_three_link_models_frequencies(arm3, tmp_path, capsys):
+    """A free vibration made of arm3's first three modes at a pose (damped sinusoids, 1 kHz) is identified, and
+    ``--system arm3 --pose q1,q2,q3`` overlays the model's frequencies at that pose; the two-link names of a pose
+    are refused."""
+    import json
+    pose_deg = (30.0, 60.0, -45.0)
+    f = natural_frequencies(build_model(arm3, "stepped"), tuple(math.radians(q) for q in pose_deg), n_modes=3)
+    t = np.arange(8000) / 1000.0
+    a = sum(amp * np.exp(-0.01 * 2 * np.pi * fj * t) * np.sin(2 * np.pi * fj * t + ph)
+            for fj, amp, ph in zip(f, (1.0, 0.5, 0.3), (0.1, 0.7, 1.3)))
+    path = tmp_path / "arm3_record.csv"
+    path.write_text("t,a\n" + "\n".join(f"{x:.9g},{y:.12g}" for x, y in zip(t, a)) + "\n")
+    assert main(["identify", str(path), "--after", "0", "--json", "--system", "arm3", "--pose", "30,60,-45",
+                 "--modes", "3"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert np.allclose(out["model_frequencies_hz"], f, rtol=1e-12, atol=0)
+    found = np.array([m["frequency_hz"] for m in out["modes"]])
+    assert found.size == 3 and np.allclose(np.sort(found), f, rtol=1e-4)
+    assert main(["identify", str(path), "--system", "arm3", "--pose", "F"]) == 2
+    assert "names a location of the thesis's two-link arm" in capsys.readouterr().err

@@ -46,7 +46,6 @@ def add_model_arguments(p, default_model: str = "stepped", thesis_help: str = TH
 TWO_LINK_ONLY = {
     "table": "the transient analysis (table)",
     "compare": "the transient analysis (compare)",
-    "identify": "identification against a model (identify)",
     "optimize": "the optimal motion profiles (optimize)",
 }
 

@@ -3,13 +3,14 @@ after the stop (:mod:`taperarm.measured.records`, :mod:`taperarm.measured.identi
 from __future__ import annotations
 
 import json
+import math
 import sys
 
 from taperarm.core.errors import TaperarmError
 from taperarm.measured.records import read_record
 from taperarm.modal.analysis import natural_modes
 from taperarm.model.arm import MODELS
-from taperarm.model.poses import parse_pose_deg, pose_rad
+from taperarm.model.poses import parse_joint_angles_deg
 
 from ._common import MODEL_HELP, add_system_argument, model_of, plot_path
 
@@ -30,7 +31,8 @@ def add_arguments(p):
                    help="highest frequency searched (default 0.45 x the sampling rate)")
     add_system_argument(p, default=None, help="overlay this model's frequencies (packaged name or TOML path)")
     p.add_argument("--model", default="stepped", choices=MODELS, help=MODEL_HELP)
-    p.add_argument("--pose", default=None, help="the final pose 'theta2,theta3' (degrees) or F, S, R, with --system")
+    p.add_argument("--pose", default=None, help="the final pose 'theta2,theta3' (degrees) or F, S, R, with --system; on an arm of N links "
+                        "q1,...,qN")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", default=None, metavar="OUT.png", help="record with the window, and its spectrum")
 
@@ -44,7 +46,8 @@ def _model_frequencies(args, n: int):
     if args.pose is None:
         raise TaperarmError("--system needs --pose (the final pose of the recorded move)")
     model = model_of(args)
-    return list(natural_modes(model, *pose_rad(parse_pose_deg(args.pose)), n_modes=n).frequencies_hz)
+    pose = parse_joint_angles_deg(args.pose, model.layout.n_links)
+    return list(natural_modes(model, tuple(math.radians(q) for q in pose), n_modes=n).frequencies_hz)
 
 
 def run(args) -> int:
