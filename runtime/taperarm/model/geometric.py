@@ -123,6 +123,20 @@ def axial_forces(model: ArmModel, phi: ArrayLike, omega2: ArrayLike, alpha2: Arr
     return link_axial_forces(model, phi[None], np.stack([w2, w3]), np.stack([a2, a3]))
 
 
+def link_root_accelerations(lengths, trig, omega_sq, alphas, shoulder) -> list[tuple]:
+    """[(p_i, q_i)]: the rigid acceleration of every link's root joint in that link's own axes (p along, q
+    across; Eq. 2.17), outward from the fixed shoulder (``shoulder``: link 1's, zero, of the shape wanted):
+    ``(p, q)_{i+1} = R(q_{i+1}) (p_i - ω_i² l_i, q_i + α_i l_i)`` with ``trig[i]`` = (cos, sin) of joint i+2's
+    relative angle, ``omega_sq[i]`` = ω², ``alphas[i]`` = α of link i+1 and ``lengths`` the link lengths (for
+    two links the elbow's (p_A, q_A) of the module docstring).  Broadcasts over the arrays' shapes."""
+    root = [(shoulder, shoulder)]
+    for i in range(1, len(omega_sq)):
+        (p, q), (c, s), l = root[-1], trig[i - 1], lengths[i - 1]
+        w, a = omega_sq[i - 1], alphas[i - 1]
+        root.append(((c * p + s * q) + l * (-w * c + a * s), (-s * p + c * q) + l * (w * s + a * c)))
+    return root
+
+
 def link_axial_forces(model: ArmModel, relative: ArrayLike, omegas: ArrayLike, alphas: ArrayLike) -> np.ndarray:
     """(*shape, n_elements, 4 or 5): the axial-force coefficients of every element of an arm of N links
     (module docstring, Eq. 1) at the relative joint angles ``relative`` (N - 1, *shape) = q2 .. qN and the
@@ -148,11 +162,7 @@ def link_axial_forces(model: ArmModel, relative: ArrayLike, omegas: ArrayLike, a
     def part(idx):
         return el.A1[idx], el.length[idx], el.alpha[idx], el.x_start[idx], None if el.beta is None else el.beta[idx]
 
-    root = [(np.zeros((*shape, 1)), np.zeros((*shape, 1)))]  # each link's root acceleration in its axes
-    for i in range(1, n):
-        (p, q), (c, s), l = root[-1], cs[i - 1], lengths[i - 1]
-        w, a = ws[i - 1], al[i - 1]
-        root.append(((c * p + s * q) + l * (-w * c + a * s), (-s * p + c * q) + l * (w * s + a * c)))
+    root = link_root_accelerations(lengths, cs, ws, al, np.zeros((*shape, 1)))
     out = np.empty((*shape, el.count, 4 if el.beta is None else 5))
     Ep = Eq = None  # the force on the current link's end from everything outboard, its axes
     for i in range(n - 1, -1, -1):

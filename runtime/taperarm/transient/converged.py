@@ -77,7 +77,7 @@ class MotionPhase:
 
 
 def _to_global(model, x_link: np.ndarray, rigid: RigidMotion, i: int) -> np.ndarray:
-    return link_axes_to_global(model.layout, x_link[None, :], rigid.theta2[i:i + 1], rigid.link2_angle[i:i + 1])[0]
+    return link_axes_to_global(model.layout, x_link[None, :], *rigid.angles[:, i:i + 1])[0]
 
 
 def _groups(lengths: np.ndarray, steps: np.ndarray) -> list[tuple[int, int]]:
@@ -113,10 +113,11 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     ``backend="reference"`` steps with the dense oracle of :mod:`taperarm.transient.newmark` instead;
     ``stiffening`` adds the geometric stiffness of the rigid motion at every step time
     (:mod:`taperarm.transient.stiffening`), its jump at the switching instants included (on the fast path
-    the loop's fixed-point iteration; its solve counts are the result's ``stiffening_solves``).  An arm of
-    N != 2 links steps in global axes (:func:`_integrate_global`)."""
+    the loop's fixed-point iteration; its solve counts are the result's ``stiffening_solves``).  The fast path
+    takes any number of links; the dense reference of an arm of N != 2 links steps in global axes
+    (:func:`_integrate_global`)."""
 
-    if not link_axes_path(model):
+    if backend == "reference" and not link_axes_path(model):
         return _integrate_global(model, motion, start, h, dofs, refine, stiffening)
     n = model.n_dofs
     dofs = np.asarray(dofs, int)
@@ -136,8 +137,8 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
         t, grid, at, right = _group_samples(motion, start, edges, counts, p0, p1)
         F = link_axes_inertia_loads(model, grid)
         jumps = [F[0] if f_prev is None else F[0] - f_prev, *(link_axes_inertia_loads(model, right) - F[at])]
-        phi = grid.relative_angle
-        at_jumps = np.concatenate([phi[:1], phi[at]])
+        phi = grid.joint_angles[1:]  # (J, nt): the joints' relative angles
+        at_jumps = np.concatenate([phi[:, :1], phi[:, at]], axis=1).T
         da = newmark_fast.bordered_solve(mplan, np.cos(at_jumps), np.sin(at_jumps), np.array(jumps)[:, perm])
         state = (np.zeros(n), np.zeros(n), da[0]) if state is None else (state[0], state[1], state[2] + da[0])
         coeffs = _coefficients(steps[p0])
@@ -155,12 +156,12 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
             if stiffening:
                 kgs = geometric.step_stiffening(model, mplan.pos, grid, right, at)
                 state, coef_prev = _stiffness_jump_at_start(model, mplan, kgs, grid, state, coef_prev)
-            U, V, A, state = newmark_fast.run_steps(model, plan, grid.theta2, grid.link2_angle, F, state, rec.rec,
+            U, V, A, state = newmark_fast.run_steps(model, plan, grid.angles, F, state, rec.rec,
                                                     jumps=(at, da[1:]), stiffening=kgs)
             if stiffening:
                 solves += (kgs.stats[0], 0, kgs.stats[2])
                 solves[1] = max(solves[1], kgs.stats[1])
-            hist = newmark_fast.from_link_axes(rec, (U, V, A), grid.theta2, grid.link2_angle)
+            hist = newmark_fast.from_link_axes(rec, (U, V, A), grid.angles)
         f_prev = F[-1]
         keep = slice(0 if g == 0 else 1, None)  # a group's first sample is the previous group's last
         ts.append(t[keep])
@@ -169,7 +170,7 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     j = t.size - 1
     u_end, v_end = (_to_global(model, _unpermute(x, perm), grid, j) for x in state[:2])
     f_end = _to_global(model, F[j], grid, j)
-    f_rate = _load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1])
+    f_rate = _load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1], direct=False)
     history = NewmarkHistory(dofs, *(np.concatenate([getattr(r, f) for r in records]) for f in ("u", "v", "a")))
     return MotionPhase(np.concatenate(ts), RigidMotion.concatenate(rigids), history, u_end, v_end, f_end, f_rate,
                        tuple(int(x) for x in solves) if stiffening and backend != "reference" else None)
@@ -182,25 +183,25 @@ def _stiffness_jump_at_start(model, mplan, kgs, grid: RigidMotion, state, coef_p
     coef = geometric.coefficients(model, grid.at(np.array([0, grid.t.size - 1])))
     delta = coef[0] if coef_prev is None else coef[0] - coef_prev
     if np.any(delta):
-        phi = grid.relative_angle[:1]
+        phi = grid.joint_angles[1:, :1].T  # (1, J)
         c, s = np.cos(phi), np.sin(phi)
-        y = -geometric.link_axes_product(kgs.elements, delta, state[0], float(c[0]), float(s[0]))
+        y = -geometric.link_axes_product(kgs.elements, delta, state[0], c[0], s[0])
         state = (state[0], state[1], state[2] + newmark_fast.bordered_solve(mplan, c, s, y[None, :])[0])
     return state, coef[1]
 
 
 def link_axes_path(model) -> bool:
-    """Whether the motion phase steps in the links' axes (two links: the compiled loop, or the dense oracle
-    fed with link-axes loads) rather than in global axes (:func:`_integrate_global`, any number of links)."""
+    """Whether the dense reference (``backend="reference"``) steps in the links' axes, fed with link-axes loads
+    (two links, :func:`_reference_steps`), rather than in global axes (:func:`_integrate_global`, any number
+    of links).  The compiled fast path is in link axes for any number of links."""
     return model.layout.n_links == 2
 
 
-def _global_loads(model, rigid: RigidMotion) -> np.ndarray:
-    """The inertia loads (global axes) of :mod:`taperarm.transient.loads`: the link-axes basis form for two
-    links, the element-by-element assembly for any other number."""
-    if link_axes_path(model):
-        return link_axes_to_global(model.layout, link_axes_inertia_loads(model, rigid), rigid.theta2,
-                                   rigid.link2_angle)
+def _global_loads(model, rigid: RigidMotion, direct: bool) -> np.ndarray:
+    """The inertia loads (global axes) of :mod:`taperarm.transient.loads`: the link-axes basis form, or with
+    ``direct`` the element-by-element assembly (the global-axes reference's)."""
+    if not direct:
+        return link_axes_to_global(model.layout, link_axes_inertia_loads(model, rigid), *rigid.angles)
     return inertia_loads_direct(model, rigid)
 
 
@@ -253,7 +254,7 @@ def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndar
         rigids.append(grid.at(keep))
         records.append(NewmarkHistory(dofs, *(np.concatenate([getattr(p, f)[:, dofs] for p in parts])[keep]
                                               for f in ("u", "v", "a"))))
-    f_rate = _load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1])
+    f_rate = _load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1], direct=True)
     history = NewmarkHistory(dofs, *(np.concatenate([getattr(r, f) for r in records]) for f in ("u", "v", "a")))
     return MotionPhase(np.concatenate(ts), RigidMotion.concatenate(rigids), history, u, v, F[-1], f_rate)
 
@@ -263,11 +264,12 @@ def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndar
 RATE_STEP = 1e-3
 
 
-def _load_rate(model, motion: JointMotion, start, piece: int, t: float, delta: float) -> np.ndarray:
-    """df/dt (global axes) at ``t`` from piece ``piece``'s formulas (valid beyond its ends)."""
+def _load_rate(model, motion: JointMotion, start, piece: int, t: float, delta: float, direct: bool) -> np.ndarray:
+    """df/dt (global axes) at ``t`` from piece ``piece``'s formulas (valid beyond its ends; ``direct``: see
+    :func:`_global_loads`)."""
     times = np.array([t - delta, t + delta])
     rigid = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, np.full(2, piece)), start, times)
-    f = _global_loads(model, rigid)
+    f = _global_loads(model, rigid, direct)
     return (f[1] - f[0]) / (2 * delta)
 
 

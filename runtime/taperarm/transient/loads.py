@@ -24,6 +24,7 @@ import numpy as np
 from taperarm.model import element
 from taperarm.model.axes import link_axes_to_global, to_global_axes, to_link_axes
 from taperarm.model.dofs import FIXED, DofLayout
+from taperarm.model.geometric import link_root_accelerations
 from .kinematics import RigidMotion, joint_accelerations, link_point_acceleration
 
 if TYPE_CHECKING:
@@ -113,8 +114,7 @@ def point_mass_loads(model: ArmModel, motion: RigidMotion) -> np.ndarray:
 
 def inertia_loads(model: ArmModel, motion: RigidMotion) -> np.ndarray:
     """f(t) of the equation of motion (default, consistent scheme), (n_times, n_dofs), global axes."""
-    return link_axes_to_global(model.layout, link_axes_inertia_loads(model, motion), motion.theta2,
-                               motion.link2_angle)
+    return link_axes_to_global(model.layout, link_axes_inertia_loads(model, motion), *motion.angles)
 
 
 def inertia_loads_direct(model: ArmModel, motion: RigidMotion) -> np.ndarray:
@@ -128,64 +128,89 @@ def _load_basis(model) -> tuple[np.ndarray, np.ndarray]:
     return model.derived("link_axes_load_basis", lambda: _assembled_load_basis(model))
 
 
+def _column(link: int) -> int:
+    """The first coefficient of link ``link`` (1..N) in the load basis: link 1 has (ω1², α1), every further
+    link (p, q, ω², α)."""
+    return 0 if link == 1 else 4 * (link - 2) + 2
+
+
 def _assembled_load_basis(model) -> tuple[np.ndarray, np.ndarray]:
-    """Link-axes load basis: f_link(t) = B @ c(t) + elbow term, c = (w2^2, al2, pA, qA, w3^2, al3) with w3,
-    al3 link 2's absolute rate and acceleration and (pA, qA) the elbow's rigid acceleration in link 2's
-    axes; returns (B (n, 6), Q (2, 4)) where Q maps
-    (pA, qA, w3^2, al3) to the local (u1, v1) load of link 2's first element (rotated onto the elbow's
-    link-1 axes per sample)."""
+    """Link-axes load basis of an arm of N links: f_link(t) = B @ c(t) + the joint elements' root terms, with
+    c = (ω1², α1) of link 1 and (p_i, q_i, ω_i², α_i) of every further link i — its absolute rate and
+    acceleration and (p_i, q_i) its root joint's rigid acceleration in its own axes
+    (:func:`taperarm.model.geometric.link_root_accelerations`).  In link i's axes a point at x from its root
+    accelerates by (p_i - ω_i² x, q_i + α_i x), linear in x, so each element's consistent load is linear in
+    those four numbers.  Returns (B (n, 4N - 2), Q (N - 1, 2, 4)) where Q[j] maps link j+2's four coefficients
+    to the local (u1, v1) load of its first element, whose root (u, v) are in the previous link's axes (rotated
+    there per sample).  For two links c = (ω2², α2, p_A, q_A, ω3², α3)."""
     el, lay, sysm = model.elements, model.layout, model.system
+    N = lay.n_links
     G = _cached_load_matrices(model)
-    B = np.zeros((lay.n_dofs, 6))
-    Q = np.zeros((2, 4))
-    estar = lay.ne2
+    B = np.zeros((lay.n_dofs, 4 * N - 2))
+    Q = np.zeros((N - 1, 2, 4))
+    joint_element = {lay.first_element(i): i - 2 for i in range(2, N + 1)}
     for e in range(el.count):
-        x0, L = el.x_start[e], el.length[e]
-        if el.link[e] == 1:
+        x0, L, link = el.x_start[e], el.length[e], int(el.link[e])
+        b = _column(link)
+        if link == 1:
             cols = {0: G[e] @ [-x0, 0, -L, 0], 1: G[e] @ [0, x0, 0, L]}
         else:
-            cols = {2: G[e] @ [1, 0, 0, 0], 3: G[e] @ [0, 1, 0, 0], 4: G[e] @ [-x0, 0, -L, 0],
-                    5: G[e] @ [0, x0, 0, L]}
+            cols = {b: G[e] @ [1, 0, 0, 0], b + 1: G[e] @ [0, 1, 0, 0], b + 2: G[e] @ [-x0, 0, -L, 0],
+                    b + 3: G[e] @ [0, x0, 0, L]}
         dofs = model.element_dofs[e]
         for c, vec in cols.items():
             for j in range(6):
                 if dofs[j] == FIXED:
                     continue
-                if e == estar and j < 2:
-                    Q[j, c - 2] += vec[j]
+                if e in joint_element and j < 2:
+                    Q[joint_element[e], j, c - b] += vec[j]
                 else:
                     B[dofs[j], c] += vec[j]
-    l2, l3 = sysm.link1.length, sysm.link2.length
-    eu, ev = lay.elbow
-    B[eu, 0] += sysm.elbow.mass * l2  # -m2 * (-l2 w2^2)
-    B[ev, 1] -= sysm.elbow.mass * l2
-    B[lay.elbow_rotation_link1, 1] -= sysm.elbow.inertia
-    tu, tv, tth = lay.tip
-    B[tu, 2] -= sysm.tip.mass
-    B[tu, 4] += sysm.tip.mass * l3
-    B[tv, 3] -= sysm.tip.mass
-    B[tv, 5] -= sysm.tip.mass * l3
-    B[tth, 5] -= sysm.tip.inertia
+    lengths = [link.length for link in sysm.links]
+    for i in range(2, N + 1):  # the motor of joint i on link i-1's end
+        _end_mass(B, lay.link_end(i - 1), sysm.links[i - 1].motor, i - 1, lengths[i - 2])
+    _end_mass(B, lay.tip, sysm.tip, N, lengths[-1])
     return B, Q
 
 
+def _end_mass(B: np.ndarray, dofs, mass, link: int, length: float) -> None:
+    """The d'Alembert load of a point mass on link ``link``'s end, -m (p - ω² l, q + α l) on its (u, v) and
+    -J α on its rotation (link 1: p = q = 0), into the basis B."""
+    u, v, th = dofs
+    b = _column(link)
+    if link == 1:
+        B[u, 0] += mass.mass * length  # -m (-l ω²)
+        B[v, 1] -= mass.mass * length
+        B[th, 1] -= mass.inertia
+        return
+    B[u, b] -= mass.mass
+    B[u, b + 2] += mass.mass * length
+    B[v, b + 1] -= mass.mass
+    B[v, b + 3] -= mass.mass * length
+    B[th, b + 3] -= mass.inertia
+
+
 def link_axes_inertia_loads(model: ArmModel, motion: RigidMotion) -> np.ndarray:
-    """The consistent loads in link axes (global DOF order), (n_times, n_dofs): a few constant vectors
-    weighted by the rigid-motion quantities (see :func:`_load_basis`)."""
+    """The consistent loads in link axes (global DOF order), (n_times, n_dofs), any number of links: a few
+    constant vectors weighted by the rigid-motion quantities (see :func:`_assembled_load_basis`)."""
     B, Q = _load_basis(model)
-    phi = motion.relative_angle
-    cphi, sphi = np.cos(phi), np.sin(phi)
-    l2 = model.system.link1.length
-    w2, a2 = motion.omega2**2, motion.alpha2
-    pA = l2 * (-w2 * cphi + a2 * sphi)
-    qA = l2 * (w2 * sphi + a2 * cphi)
-    coef = np.stack([w2, a2, pA, qA, motion.link2_omega**2, motion.link2_alpha], axis=1)
+    lay = model.layout
+    lengths = [link.length for link in model.system.links]
+    trig = [(np.cos(q), np.sin(q)) for q in motion.joint_angles[1:]]
+    w2 = [w**2 for w in motion.omegas]
+    root = link_root_accelerations(lengths, trig, w2, motion.alphas, 0.0)
+    columns = [w2[0], motion.alphas[0]]
+    for i in range(1, lay.n_links):
+        columns += [root[i][0], root[i][1], w2[i], motion.alphas[i]]
+    coef = np.stack(columns, axis=1)
     f = coef @ B.T
-    loc = coef[:, 2:] @ Q.T  # (nt, 2) in link-2 axes -> link-1 axes: R(phi)^T
-    eu, ev = model.layout.elbow
-    elbow_u, elbow_v = to_global_axes(loc[:, 0], loc[:, 1], cphi, sphi)
-    f[:, eu] += elbow_u
-    f[:, ev] += elbow_v
+    for j in range(lay.n_links - 1):  # the joint elements' root loads: link j+2's axes -> link j+1's, R^T
+        b = _column(j + 2)
+        loc = coef[:, b:b + 4] @ Q[j].T
+        u, v = lay.link_end(j + 1)[:2]
+        gu, gv = to_global_axes(loc[:, 0], loc[:, 1], *trig[j])
+        f[:, u] += gu
+        f[:, v] += gv
     return f
 
 

@@ -1,20 +1,22 @@
-"""Fast Newmark path: the recurrence of :mod:`taperarm.transient.newmark` computed in the links' own axes.
+"""Fast Newmark path: the recurrence of :mod:`taperarm.transient.newmark` computed in the links' own axes, for
+an arm of N >= 1 links (the thesis's two links are the case N = 2).
 
 Why it is cheap
 ---------------
-* **Link axes.**  Express every node's (u, v) in the axes of its link (link 1's nodes and the elbow A at
-  theta2, link 2's nodes at its absolute angle theta2 + theta3): ``u_link = P(t) u_global`` with P
-  orthogonal and block-diagonal (:mod:`taperarm.model.axes`).  Then ``P M(theta) P^T`` is *constant* except
-  for the entries coupling the elbow's (u, v) with link 2's first element, which depend only on the
-  relative angle ``phi = theta3`` through the rotation R(phi) (Eq. 2.12) — every other element sits in its
-  own link's axes, and the point masses are isotropic.  The same holds for K and C.  Since P is orthogonal,
-  solving ``S x = b`` as ``P^T (P S P^T)^-1 P b`` is
-  exact, so the recurrence is the reference's, only computed differently.
-* **Bordered factorisation.**  Order the elbow's (u, v) last.  The leading block A (all other DOFs) is
-  constant: it is factored once, ``A = L D L^T`` (sparse; inside a link the axial and bending DOFs are not
-  coupled in link axes, so L has ~6 entries per node).  The border ``B(phi) = B0 + B1 R(phi)`` enters
-  only through ``Y = L^-1 B`` (nonzero on the few DOFs next to the elbow, precomputed as ``Y0 + Y1 R``) and
-  the 2x2 Schur complement ``D_e(phi) - Y^T D^-1 Y``: one step costs one sparse triangular solve pair.
+* **Link axes.**  Express every node's (u, v) in the axes of its link (each link's nodes and its end, the next
+  joint, at that link's absolute angle; :mod:`taperarm.model.axes`): ``u_link = P(t) u_global`` with P
+  orthogonal and block-diagonal.  Then ``P M(q) P^T`` is *constant* except for the entries coupling each
+  joint's (u, v) with the first element of the link starting there (the *joint element*), which depend only
+  on that link's relative angle ``phi_j`` through the rotation R(phi_j) (Eq. 2.12) — every other element sits
+  in its own link's axes, and the point masses are isotropic.  The same holds for K and C.  Since P is
+  orthogonal, solving ``S x = b`` as ``P^T (P S P^T)^-1 P b`` is exact, so the recurrence is the
+  reference's, only computed differently.
+* **Bordered factorisation.**  Order the J = N - 1 joints' (u, v) last (the *border*, 2J DOFs).  The leading
+  block A (all other DOFs) is constant: it is factored once, ``A = L D L^T`` (sparse; inside a link the axial
+  and bending DOFs are not coupled in link axes, so L has ~6 entries per node).  The border
+  ``B(phi) = B0 + [B1_j R(phi_j)]_j`` enters only through ``Y = L^-1 B`` (nonzero on the few DOFs next to the
+  joints, precomputed as ``Y0 + Y1_j R(phi_j)`` per joint column pair) and the 2J x 2J Schur complement
+  ``D_e(phi) - Y^T D^-1 Y``: one step costs one sparse triangular solve pair and one small dense solve.
 * **Acceleration form.**  Each step solves ``(M + delta dt C + alpha dt^2 K) u''[n+1] = f[n+1] - C v~ - K u~``
   with the Newmark predictors ``u~ = u + dt u' + (1/2 - alpha) dt^2 u''``, ``v~ = u' + (1 - delta) dt u''``
   (algebraically the listings' displacement form); with Rayleigh ``C = aM + bK`` the right-hand side needs
@@ -65,25 +67,27 @@ STEP_LOOP_CFLAGS = ["-O3", "-fPIC", "-shared", "-fno-fast-math"]
 # ---------------------------------------------------------------------------------------------- setup
 @dataclass(eq=False)
 class LinkAxesPlan:
-    """Everything constant for one model and one set of Newmark coefficients (see the module docstring)."""
+    """Everything constant for one model and one set of Newmark coefficients (see the module docstring).  The
+    J = N - 1 joint elements (the first element of links 2..N) are in joint order; joint j's (u, v) are the
+    permuted positions ``n - nb + 2j``, ``+ 1`` (the border, nb = 2J)."""
 
     n: int
-    perm: np.ndarray  #: perm[p] = global DOF at permuted position p (elbow u, v last)
+    perm: np.ndarray  #: perm[p] = global DOF at permuted position p (the joints' u, v last)
     pos: np.ndarray  #: inverse permutation: pos[global] = permuted position
-    pairs1: np.ndarray  #: (m1, 2) permuted (u, v) positions of link-1 nodes (elbow included)
-    pairs2: np.ndarray  #: (m2, 2) ... of link-2 nodes
+    pairs: tuple  #: per link, the (m_i, 2) permuted (u, v) positions of its nodes (its end included)
     K: tuple  #: CSR (indptr, indices, data) of the constant part of K in link axes (permuted)
     M: tuple | None  #: same for M, only when the Rayleigh alpha is nonzero
-    edofs: np.ndarray  #: (6,) permuted positions of link 2's first element (elbow u, v first)
-    ke: np.ndarray  #: (6, 6) that element's local K
-    me: np.ndarray  #: (6, 6) its local M
-    L: tuple  #: CSR of the strictly lower unit factor of A (n-2 x n-2)
-    D: np.ndarray  #: (n-2,) diagonal of A's factor
+    edofs: np.ndarray  #: (J, 6) permuted positions of the joint elements' DOFs (the joint's u, v first)
+    ke: np.ndarray  #: (J, 6, 6) their local K
+    me: np.ndarray  #: (J, 6, 6) their local M
+    next: np.ndarray  #: (J,) the border pair of a joint element's node 2 (a link of one element), else -1
+    L: tuple  #: CSR of the strictly lower unit factor of A (n-nb x n-nb)
+    D: np.ndarray  #: (n-nb,) diagonal of A's factor
     support: np.ndarray  #: rows where Y0, Y1 are nonzero
-    Y0: np.ndarray  #: (ns, 2)
-    Y1: np.ndarray  #: (ns, 2)
-    De0: np.ndarray  #: (2, 2) constant part of the elbow block of S
-    se: np.ndarray  #: (6, 6) that element's S block, cm me + ck ke
+    Y0: np.ndarray  #: (ns, nb)
+    Y1: np.ndarray  #: (ns, nb): column pair j multiplies R(phi_j)
+    De0: np.ndarray  #: (nb, nb) constant part of the border block of S
+    se: np.ndarray  #: (J, 6, 6) the joint elements' S blocks, cm me + ck ke
     cm: float
     ck: float
     rayleigh: tuple[float, float]
@@ -91,6 +95,15 @@ class LinkAxesPlan:
     c_args: tuple | None = None  #: (pointers, arrays kept alive) of the constant C inputs, built once
     recordings: dict = field(default_factory=dict)  #: requested DOFs (bytes) -> :class:`_Recording`
     dense_L: np.ndarray | None = None  #: L as a dense array, built on first use by :func:`bordered_solve`
+
+    @property
+    def joints(self) -> int:
+        return self.edofs.shape[0]
+
+    @property
+    def nb(self) -> int:
+        """The border's size, 2 per joint."""
+        return 2 * self.joints
 
 
 def _csr(a: np.ndarray) -> tuple:
@@ -101,32 +114,46 @@ def _csr(a: np.ndarray) -> tuple:
 
 
 def _ordering(layout) -> np.ndarray:
-    """DOF order: link 1 from the shoulder, link 2 from the tip, the DOFs coupled to the elbow's (u, v),
-    then the elbow's (u, v) (see the module docstring)."""
-    ne2, ne3 = layout.ne2, layout.ne3
-    eu, ev = layout.elbow
+    """DOF order: first the DOFs away from the joints — link 1 from the shoulder, the middle links from their
+    root, the last link from the tip — then, joint by joint, the DOFs coupled to a joint's (u, v) (the
+    previous link's last node but one and end rotation, the next link's root rotation and first node), then the
+    joints' (u, v), joint 2 first.  So the factor's fill stays next to the joints and ``L^-1 B`` is nonzero on
+    those few rows only; for two links: link 1 from the shoulder, link 2 from the tip, the elbow last."""
+    N = layout.n_links
+    border = [d for i in range(1, N) for d in layout.link_end(i)[:2]]
+    taken = set(border)
     near = []
-    if ne2 >= 2:
-        near += list(layout.link1_node(ne2 - 1))
-    else:
-        near.append(layout.shoulder_rotation)
-    near += [layout.elbow_rotation_link1, layout.elbow_rotation_link2, *layout.link2_node(1)]
-    head = [layout.shoulder_rotation] if ne2 >= 2 else []
-    for j in range(1, ne2 - 1):
-        head += list(layout.link1_node(j))
-    for j in range(ne3, 1, -1):
-        head += list(layout.link2_node(j))
-    order = head + near + [eu, ev]
+    for i in range(2, N + 1):  # the joint at link i's root
+        before = layout.counts[i - 2]
+        nodes = list(layout.link_node(i - 1, before - 1)) if before >= 2 else [layout.joint_rotation(i - 1)]
+        for d in (*nodes, layout.link_end(i - 1)[2], layout.joint_rotation(i), *layout.link_node(i, 1)):
+            if d not in taken:
+                near.append(d)
+                taken.add(d)
+    head = []
+    for i in range(1, N + 1):
+        link = [layout.joint_rotation(i), *(d for j in range(1, layout.counts[i - 1] + 1)
+                                            for d in layout.link_node(i, j))]
+        if i == N and N > 1:  # the last link from its tip, node by node
+            link = [d for j in range(layout.counts[i - 1], 0, -1) for d in layout.link_node(i, j)]
+            link.append(layout.joint_rotation(i))
+        head += [d for d in link if d not in taken]
+    order = head + near + border
     assert sorted(order) == list(range(layout.n_dofs))
     return np.array(order)
 
 
-def _assemble_link_axes(model, local: np.ndarray, entries, skip: int) -> np.ndarray:
-    """Dense matrix in link axes (global DOF order), element ``skip`` left out."""
+def _joint_elements(layout) -> list[int]:
+    """The joint elements: the first element of links 2..N."""
+    return [layout.first_element(i) for i in range(2, layout.n_links + 1)]
+
+
+def _assemble_link_axes(model, local: np.ndarray, entries, skip) -> np.ndarray:
+    """Dense matrix in link axes (global DOF order), the elements ``skip`` left out."""
     n = model.n_dofs
     out = np.zeros((n, n))
     for e, dofs in enumerate(model.element_dofs):
-        if e == skip:
+        if e in skip:
             continue
         keep = dofs != FIXED
         idx = dofs[keep]
@@ -138,16 +165,17 @@ def _assemble_link_axes(model, local: np.ndarray, entries, skip: int) -> np.ndar
 
 @dataclass(frozen=True, eq=False)
 class _LinkAxesMatrices:
-    """The step-independent part of a plan: K and M in link axes, permuted (link 2's first element left
-    out), the permutation and that element's matrices."""
+    """The step-independent part of a plan: K and M in link axes, permuted (the joint elements left out), the
+    permutation and the joint elements' matrices."""
 
     perm: np.ndarray
     pos: np.ndarray
     Kp: np.ndarray
     Mp: np.ndarray
-    edofs: np.ndarray
-    ke: np.ndarray
+    edofs: np.ndarray  #: (J, 6)
+    ke: np.ndarray  #: (J, 6, 6)
     me: np.ndarray
+    next: np.ndarray  #: (J,)
     K: tuple  #: CSR of Kp
     M: tuple  #: CSR of Mp
 
@@ -159,18 +187,22 @@ def _link_axes_matrices(model) -> _LinkAxesMatrices:
 
 def _assembled_matrices(model) -> _LinkAxesMatrices:
     lay, sysm = model.layout, model.system
-    estar = lay.ne2  # link 2's first element
-    Kr = _assemble_link_axes(model, model.k_local, assembly.joint_springs(lay, sysm), estar)
-    Mr = _assemble_link_axes(model, model.m_local, assembly.point_masses(lay, sysm), estar)
+    joints = _joint_elements(lay)
+    Kr = _assemble_link_axes(model, model.k_local, assembly.joint_springs(lay, sysm), joints)
+    Mr = _assemble_link_axes(model, model.m_local, assembly.point_masses(lay, sysm), joints)
     perm = _ordering(lay)
     pos = np.empty_like(perm)
     pos[perm] = np.arange(perm.size)
-    n = perm.size
+    n, nb = perm.size, 2 * len(joints)
     Kp, Mp = Kr[np.ix_(perm, perm)], Mr[np.ix_(perm, perm)]
-    edofs = pos[model.element_dofs[estar]]
-    assert edofs[0] == n - 2 and edofs[1] == n - 1
-    return _LinkAxesMatrices(perm, pos, Kp, Mp, edofs, model.k_local[estar].copy(), model.m_local[estar].copy(),
-                             _csr(Kp), _csr(Mp))
+    edofs = pos[model.element_dofs[joints]].reshape(len(joints), 6)
+    border = np.arange(n - nb, n).reshape(-1, 2)
+    assert np.array_equal(edofs[:, :2], border)
+    # a joint element whose node 2 is the next joint (a link of one element): that joint's border pair
+    nxt = np.array([int((e[3] - (n - nb)) // 2) if e[3] >= n - nb else -1 for e in edofs], dtype=np.int64)
+    ke = np.array([model.k_local[e] for e in joints]).reshape(len(joints), 6, 6)
+    me = np.array([model.m_local[e] for e in joints]).reshape(len(joints), 6, 6)
+    return _LinkAxesMatrices(perm, pos, Kp, Mp, edofs, ke, me, nxt, _csr(Kp), _csr(Mp))
 
 
 def build_plan(model: ArmModel, coeffs: NewmarkCoefficients | None) -> LinkAxesPlan:
@@ -185,13 +217,18 @@ def build_plan(model: ArmModel, coeffs: NewmarkCoefficients | None) -> LinkAxesP
         cm = 1.0 + de * dt * ra
         ck = de * dt * rb + al * dt * dt
     base = _link_axes_matrices(model)
-    perm, pos, Kp, Mp, edofs, ke, me = base.perm, base.pos, base.Kp, base.Mp, base.edofs, base.ke, base.me
-    n = perm.size
-    se = cm * me + ck * ke
+    perm, pos, Kp, Mp, edofs = base.perm, base.pos, base.Kp, base.Mp, base.edofs
+    n, J = perm.size, edofs.shape[0]
+    nb = 2 * J
+    nA = n - nb
+    se = cm * base.me + ck * base.ke
     S = cm * Mp + ck * Kp
-    # the element's entries that do not touch the elbow's (u, v) are constant
-    S[np.ix_(edofs[2:], edofs[2:])] += se[2:, 2:]
-    nA = n - 2
+    B1 = np.zeros((nA, nb))
+    for j in range(J):
+        # the joint element's entries that do not touch its joint's (u, v) are constant
+        S[np.ix_(edofs[j, 2:], edofs[j, 2:])] += se[j, 2:, 2:]
+        inner = edofs[j, 2:] < nA
+        B1[edofs[j, 2:][inner], 2 * j:2 * j + 2] = se[j, 2:, :2][inner]
     A = S[:nA, :nA]
     C = np.linalg.cholesky(A)
     d = np.diag(C).copy()
@@ -199,32 +236,45 @@ def build_plan(model: ArmModel, coeffs: NewmarkCoefficients | None) -> LinkAxesP
     D = d * d
     Lstrict = np.tril(Lfull, -1)
     B0 = S[:nA, nA:]
-    B1 = np.zeros((nA, 2))
-    B1[edofs[2:] - 0, :] = se[2:, :2]
     Lunit = Lstrict + np.eye(nA)
     Y0 = sla.solve_triangular(Lunit, B0, lower=True, unit_diagonal=True)
     Y1 = sla.solve_triangular(Lunit, B1, lower=True, unit_diagonal=True)
     support = np.flatnonzero(np.any(Y0 != 0, axis=1) | np.any(Y1 != 0, axis=1))
-    pairs1, pairs2 = (pos[p] for p in lay.node_pairs())
+    pairs = tuple(pos[p] for p in lay.node_pairs())
     return LinkAxesPlan(
-        n=n, perm=perm, pos=pos, pairs1=pairs1, pairs2=pairs2, K=base.K, M=base.M if ra != 0 else None,
-        edofs=edofs, ke=ke, me=me, L=_csr(Lstrict), D=D, support=support,
+        n=n, perm=perm, pos=pos, pairs=pairs, K=base.K, M=base.M if ra != 0 else None,
+        edofs=edofs, ke=base.ke, me=base.me, next=base.next, L=_csr(Lstrict), D=D, support=support,
         Y0=Y0[support].copy(), Y1=Y1[support].copy(), De0=S[nA:, nA:].copy(), se=se, cm=cm, ck=ck,
         rayleigh=(ra, rb), coeffs=coeffs)
 
 
 def bordered_solve(plan: LinkAxesPlan, c: np.ndarray, s: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """Solve S(phi_k) x_k = rhs_k for a batch (k, n) of permuted link-axes vectors, (c, s) = (cos, sin) of the
-    relative angles phi_k (k,), with the bordered factorisation of ``plan`` (the module docstring; with the
-    mass plan of :func:`mass_plan`, S = M: the acceleration a load causes)."""
-    nA = plan.n - 2
+    relative joint angles phi_k ((k, J), or (k,) for two links), with the bordered factorisation of ``plan``
+    (the module docstring; with the mass plan of :func:`mass_plan`, S = M: the acceleration a load causes)."""
+    nb = plan.nb
+    nA = plan.n - nb
     L = _dense_unit_lower(plan)
-    R = rotation(c, s)  # (k, 2, 2), Eq. 2.12
-    Y = plan.Y0[None] + plan.Y1[None] @ R  # (k, ns, 2)
-    Dinv = 1.0 / plan.D[plan.support]
-    Sb = plan.De0[None] + np.swapaxes(R, 1, 2) @ plan.se[:2, :2] @ R - np.swapaxes(Y, 1, 2) @ (Y * Dinv[None, :, None])
     z = sla.solve_triangular(L, rhs[:, :nA].T, lower=True, unit_diagonal=True)  # (nA, k)
     w = z / plan.D[:, None]
+    if nb == 0:
+        return sla.solve_triangular(L, w, lower=True, unit_diagonal=True, trans="T").T
+    k = rhs.shape[0]
+    R = rotation(np.asarray(c, float).reshape(k, -1), np.asarray(s, float).reshape(k, -1))  # (k, J, 2, 2)
+    Y = np.repeat(plan.Y0[None], k, axis=0)  # (k, ns, nb)
+    Sb = np.repeat(plan.De0[None], k, axis=0)
+    for j in range(plan.joints):
+        b = slice(2 * j, 2 * j + 2)
+        Rj, Rt = R[:, j], np.swapaxes(R[:, j], 1, 2)
+        Y[:, :, b] += plan.Y1[None, :, b] @ Rj
+        Sb[:, b, b] += Rt @ plan.se[j, :2, :2] @ Rj
+        if plan.next[j] >= 0:  # a link of one element couples its two joints
+            o = slice(2 * plan.next[j], 2 * plan.next[j] + 2)
+            off = Rt @ plan.se[j, :2, 3:5]
+            Sb[:, b, o] += off
+            Sb[:, o, b] += np.swapaxes(off, 1, 2)
+    Dinv = 1.0 / plan.D[plan.support]
+    Sb -= np.swapaxes(Y, 1, 2) @ (Y * Dinv[None, :, None])
     zb = rhs[:, nA:] - np.einsum("ksj,sk->kj", Y, w[plan.support])
     xb = np.linalg.solve(Sb, zb[..., None])[..., 0]
     w[plan.support] -= np.einsum("ksj,kj->sk", Y, xb) * Dinv[:, None]
@@ -236,8 +286,9 @@ def _dense_unit_lower(plan: LinkAxesPlan) -> np.ndarray:
     """The plan's unit lower factor L as a dense array (kept on the plan: a batch solve uses it whole)."""
     if plan.dense_L is None:
         indptr, indices, data = plan.L
-        L = np.eye(plan.n - 2)
-        rows = np.repeat(np.arange(plan.n - 2), np.diff(indptr))
+        nA = plan.n - plan.nb
+        L = np.eye(nA)
+        rows = np.repeat(np.arange(nA), np.diff(indptr))
         L[rows, indices] = data
         plan.dense_L = L
     return plan.dense_L
@@ -280,6 +331,7 @@ class _Recording:
 
 
 def recording_for(plan: LinkAxesPlan, model: ArmModel, dofs: np.ndarray) -> _Recording:
+    """The :class:`_Recording` of the global DOFs ``dofs`` (kept on the plan)."""
     key = dofs.tobytes()
     hit = plan.recordings.get(key)
     if hit is not None:
@@ -295,8 +347,8 @@ def recording_for(plan: LinkAxesPlan, model: ArmModel, dofs: np.ndarray) -> _Rec
 
 
 def _from_link_axes_columns(recording: _Recording, hist: np.ndarray, trig) -> np.ndarray:
-    """Global-axes values of the recorded columns (link-axes history ``hist``); ``trig`` = ((cos, sin) of
-    link 1's angle, (cos, sin) of link 2's absolute angle) per sample, as columns."""
+    """Global-axes values of the recorded columns (link-axes history ``hist``); ``trig`` = per link the (cos,
+    sin) of its absolute angle per sample, as columns."""
     out = hist.copy()
     for cols, (c, s) in zip(recording.cols, trig):
         if cols.size:
@@ -313,9 +365,10 @@ def _last_load_row(loads: np.ndarray) -> int:
 
 
 # ---------------------------------------------------------------------------------------------- numpy path
-def _run_numpy(plan: LinkAxesPlan, F: np.ndarray, nload: int, nt: int, cphi, sphi, d2, d3,
+def _run_numpy(plan: LinkAxesPlan, F: np.ndarray, nload: int, nt: int, cphi, sphi, inc,
                state: tuple[np.ndarray, np.ndarray, np.ndarray], rec: np.ndarray, jumps, stiffening=None):
-
+    """The step loop of ``newmark_step.c`` in numpy (double precision): the same inputs as :func:`_run_c`,
+    ``F`` already permuted."""
     n = plan.n
     al, de, dt = plan.coeffs.alpha, plan.coeffs.delta, plan.coeffs.dt
     ra, rb = plan.rayleigh
@@ -324,24 +377,25 @@ def _run_numpy(plan: LinkAxesPlan, F: np.ndarray, nload: int, nt: int, cphi, sph
     u, v, a = (x.copy() for x in state)
     U, V, A = (np.zeros((nt, rec.size)) for _ in range(3))
     U[0], V[0], A[0] = u[rec], v[rec], a[rec]
-    ed = plan.edofs
     for i in range(1, nt):
         ut = u + dt * v + (0.5 - al) * dt * dt * a
         vt = v + (1.0 - de) * dt * a
-        for pairs, (c, s) in ((plan.pairs1, d2[i]), (plan.pairs2, d3[i])):
+        for pairs, (c, s) in zip(plan.pairs, inc[i]):
             if s != 0.0 or c != 1.0:
                 for x in (ut, vt):
                     rotate_pairs(x, pairs, c, s, out=x)
-        R = rotation(cphi[i], sphi[i])
         xk = ut + rb * vt
         r = (F[i].copy() if i < nload else np.zeros(n)) - K @ xk
-        G = lambda x: np.concatenate([R @ x[ed[:2]], x[ed[2:]]])  # noqa: E731
-        ye = plan.ke @ G(xk)
         if M is not None:
             r -= ra * (M @ vt)
-            ye = ye + ra * (plan.me @ G(vt))
-        r[ed[:2]] -= R.T @ ye[:2]
-        r[ed[2:]] -= ye[2:]
+        for j, ed in enumerate(plan.edofs):
+            R = rotation(cphi[i, j], sphi[i, j])
+            G = lambda x: np.concatenate([R @ x[ed[:2]], x[ed[2:]]])  # noqa: E731
+            ye = plan.ke[j] @ G(xk)
+            if M is not None:
+                ye = ye + ra * (plan.me[j] @ G(vt))
+            r[ed[:2]] -= R.T @ ye[:2]
+            r[ed[2:]] -= ye[2:]
         row = -1 if stiffening is None else int(stiffening[0].row[i])
         if row < 0:
             a = bordered_solve(plan, cphi[i:i + 1], sphi[i:i + 1], r[None, :])[0]
@@ -361,13 +415,13 @@ def _run_numpy(plan: LinkAxesPlan, F: np.ndarray, nload: int, nt: int, cphi, sph
 
 
 def _stiffened_solve(plan: LinkAxesPlan, kg, coef: np.ndarray, r: np.ndarray, ut: np.ndarray, a: np.ndarray,
-                     c: float, s: float, step: int) -> np.ndarray:
-    """The fixed-point iteration of a stiffened step (``newmark_step.c``), in numpy."""
+                     c: np.ndarray, s: np.ndarray, step: int) -> np.ndarray:
+    """The fixed-point iteration of a stiffened step (``newmark_step.c``), in numpy; (c, s) of the joints (J,)."""
     c3 = plan.coeffs.alpha * plan.coeffs.dt ** 2
     r0 = r - link_axes_product(kg.elements, coef, ut, c, s)
     x = a
     for it in range(1, STIFFENING_MAXIT + 1):
-        xn = bordered_solve(plan, np.array([c]), np.array([s]),
+        xn = bordered_solve(plan, c[None], s[None],
                             (r0 - c3 * link_axes_product(kg.elements, coef, x, c, s))[None, :])[0]
         done = np.max(np.abs(xn - x)) <= STIFFENING_TOL * np.max(np.abs(xn))
         x = xn
@@ -398,14 +452,17 @@ def backend_name() -> str:
     return "compiled" if _library() is not None else "numpy"
 
 
+#: the plan's constant arrays, in the order of the first fields of ``Args`` in ``newmark_step.c``
+_CONSTANT_FIELDS = ("Kp", "Ki", "Kx", "Mp", "Mi", "Mx", "Lp", "Li", "Lx", "D", "edofs", "ke", "me", "se", "De0",
+                    "next", "support", "Y0", "Y1", "pairs", "pair_start", "perm")
+
+
 class _Args(ctypes.Structure):
     _fields_ = [(name, ctypes.c_void_p) for name in (
-        "Kp", "Ki", "Kx", "Mp", "Mi", "Mx", "Lp", "Li", "Lx", "D", "edofs", "ke", "me", "se", "De0",
-        "support", "Y0", "Y1", "pairs1", "pairs2", "perm", "F", "cphi", "sphi", "d2", "d3", "a_init", "u_init",
-        "v_init", "rec",
+        *_CONSTANT_FIELDS, "F", "cphi", "sphi", "inc", "a_init", "u_init", "v_init", "rec",
         "U", "V", "A", "work", "jump_at", "jump_da")] + [
-        ("n", ctypes.c_long), ("nsupport", ctypes.c_long), ("npairs1", ctypes.c_long),
-        ("npairs2", ctypes.c_long), ("nload", ctypes.c_long), ("nt", ctypes.c_long), ("nrec", ctypes.c_long),
+        ("n", ctypes.c_long), ("nsupport", ctypes.c_long), ("njoints", ctypes.c_long),
+        ("nlinks", ctypes.c_long), ("nload", ctypes.c_long), ("nt", ctypes.c_long), ("nrec", ctypes.c_long),
         ("has_mass", ctypes.c_long), ("njump", ctypes.c_long),
         ("alpha", ctypes.c_double), ("delta", ctypes.c_double), ("dt", ctypes.c_double),
         ("ra", ctypes.c_double), ("rb", ctypes.c_double), ("stiff", ctypes.c_void_p)]
@@ -415,9 +472,8 @@ class _Stiff(ctypes.Structure):
     """``struct Stiff`` of ``newmark_step.c``: the geometric stiffening of a run."""
     _fields_ = [(name, ctypes.c_void_p) for name in (
         "bdofs", "G", "row", "coef", "jump_coef", "mLp", "mLi", "mLx", "mD", "msupport", "mY0", "mY1", "mDe0",
-        "mse", "stats", "kg")] + [
-        ("ne", ctypes.c_long), ("rotated", ctypes.c_long), ("rot_u", ctypes.c_long), ("rot_v", ctypes.c_long),
-        ("msupport_n", ctypes.c_long), ("maxit", ctypes.c_long), ("nc", ctypes.c_long),
+        "mse", "stats", "kg", "rot", "rot_uv")] + [
+        ("ne", ctypes.c_long), ("msupport_n", ctypes.c_long), ("maxit", ctypes.c_long), ("nc", ctypes.c_long),
         ("tol", ctypes.c_double)]
 
 
@@ -435,31 +491,39 @@ def _ptr(a: np.ndarray) -> int:
     return a.ctypes.data
 
 
+def _nonempty(a: np.ndarray, dtype) -> np.ndarray:
+    """``a`` as a contiguous array of ``dtype``, one zero if it is empty (a valid pointer for C)."""
+    a = np.ascontiguousarray(a, dtype=dtype)
+    return a if a.size else np.zeros(1, dtype)
+
+
 def _constant_c_args(plan: LinkAxesPlan) -> tuple:
-    """Pointers to the plan's constant arrays (the first 21 fields of :class:`_Args`), built once per plan;
-    the arrays are kept alive with the plan."""
+    """Pointers to the plan's constant arrays (:data:`_CONSTANT_FIELDS`), built once per plan; the arrays are
+    kept alive with the plan."""
     if plan.c_args is None:
         M = plan.M if plan.M is not None else (np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros(1))
         i, f = np.int64, np.float64
-        arrays = [np.ascontiguousarray(x, dtype=t) for x, t in (
+        pair_start = np.cumsum([0] + [p.shape[0] for p in plan.pairs])
+        arrays = [_nonempty(x, t) for x, t in (
             (plan.K[0], i), (plan.K[1], i), (plan.K[2], f), (M[0], i), (M[1], i), (M[2], f),
             (plan.L[0], i), (plan.L[1], i), (plan.L[2], f), (plan.D, f), (plan.edofs, i), (plan.ke, f),
-            (plan.me, f), (plan.se, f), (plan.De0, f), (plan.support, i), (plan.Y0, f), (plan.Y1, f),
-            (plan.pairs1, i), (plan.pairs2, i), (plan.perm, i))]
+            (plan.me, f), (plan.se, f), (plan.De0, f), (plan.next, i), (plan.support, i), (plan.Y0, f),
+            (plan.Y1, f), (np.concatenate(plan.pairs), i), (pair_start, i), (plan.perm, i))]
         plan.c_args = (tuple(_ptr(x) for x in arrays), arrays)
     return plan.c_args[0]
 
 
-def _run_c(fn, plan: LinkAxesPlan, F, nload, nt, cphi, sphi, d2, d3, state, rec, jumps, stiffening=None):
+def _run_c(fn, plan: LinkAxesPlan, F, nload, nt, cphi, sphi, inc, state, rec, jumps, stiffening=None):
     """The compiled step loop; ``F`` (nload, n) in link axes and *global* DOF order (the loop gathers
-    through ``perm``); ``state`` = (u, v, a) at step 0 in permuted link axes; ``stiffening`` = (a
-    :class:`taperarm.transient.stiffening.StepStiffening`, the mass plan) or None.  Returns the records and
-    the final state."""
+    through ``perm``); ``cphi``, ``sphi`` (nt, J) of the joints' relative angles, ``inc`` (nt, N, 2) the (cos,
+    sin) of the links' angle increments; ``state`` = (u, v, a) at step 0 in permuted link axes;
+    ``stiffening`` = (a :class:`taperarm.transient.stiffening.StepStiffening`, the mass plan) or None.
+    Returns the records and the final state."""
     n = plan.n
     keep = []
 
     def arr(x: ArrayLike, dtype=np.float64):
-        y = np.ascontiguousarray(x, dtype=dtype)
+        y = _nonempty(x, dtype)
         keep.append(y)
         return _ptr(y)
 
@@ -468,25 +532,23 @@ def _run_c(fn, plan: LinkAxesPlan, F, nload, nt, cphi, sphi, d2, d3, state, rec,
         kg, mplan = stiffening
         el = kg.elements
         stiff = _Stiff(
-            arr(el.bending_dofs, np.int64), arr(el.bending_G), arr(kg.row, np.int64),
-            arr(kg.coef if kg.coef.size else np.zeros(1)),
+            arr(el.bending_dofs, np.int64), arr(el.bending_G), arr(kg.row, np.int64), arr(kg.coef),
             arr(kg.jump_coef) if kg.jump_coef is not None else None,
             arr(mplan.L[0], np.int64), arr(mplan.L[1], np.int64), arr(mplan.L[2]), arr(mplan.D),
             arr(mplan.support, np.int64), arr(mplan.Y0), arr(mplan.Y1), arr(mplan.De0), arr(mplan.se),
-            _ptr(kg.stats), arr(np.empty((el.dofs.shape[0], 16))),
-            el.dofs.shape[0], el.rotated, int(el.dofs[el.rotated, 0]), int(el.dofs[el.rotated, 1]),
-            mplan.support.size, STIFFENING_MAXIT, el.G.shape[1], STIFFENING_TOL)
+            _ptr(kg.stats), arr(np.empty((el.dofs.shape[0], 16))), arr(el.rotated, np.int64),
+            arr(el.rotated_uv, np.int64), el.dofs.shape[0], mplan.support.size, STIFFENING_MAXIT, el.G.shape[1],
+            STIFFENING_TOL)
 
     U, V, A = (np.empty((nt, rec.size)) for _ in range(3))
     work = np.empty(8 * n + 64)
     jump_at, jump_da = jumps
     args = _Args(
         *_constant_c_args(plan),
-        arr(F if F.size else np.zeros((1, n))), arr(cphi), arr(sphi), arr(d2), arr(d3), arr(state[2]),
+        arr(F if F.size else np.zeros((1, n))), arr(cphi), arr(sphi), arr(inc), arr(state[2]),
         arr(state[0]), arr(state[1]), arr(rec, np.int64), _ptr(U), _ptr(V), _ptr(A), _ptr(work),
-        arr(jump_at if jump_at.size else np.zeros(1), np.int64), arr(jump_da if jump_da.size else np.zeros(1)),
-        n, plan.support.size, len(plan.pairs1), len(plan.pairs2), nload, nt, rec.size,
-        1 if plan.M is not None else 0, jump_at.size,
+        arr(jump_at, np.int64), arr(jump_da), n, plan.support.size, plan.joints, len(plan.pairs), nload, nt,
+        rec.size, 1 if plan.M is not None else 0, jump_at.size,
         plan.coeffs.alpha, plan.coeffs.delta, plan.coeffs.dt, plan.rayleigh[0], plan.rayleigh[1],
         None if stiff is None else ctypes.addressof(stiff))
     status = fn(ctypes.byref(args))
@@ -515,23 +577,25 @@ def joint_increments(theta: np.ndarray) -> np.ndarray:
     return d
 
 
-def run_steps(model: ArmModel, plan: LinkAxesPlan, theta2: np.ndarray, link2_angle: np.ndarray, F: np.ndarray,
+def run_steps(model: ArmModel, plan: LinkAxesPlan, angles: np.ndarray, F: np.ndarray,
               state: tuple[np.ndarray, np.ndarray, np.ndarray], rec: np.ndarray, force_numpy: bool = False,
               jumps: tuple[np.ndarray, np.ndarray] | None = None, stiffening=None) -> tuple:
-    """The step loop over the samples (the links' absolute angles theta2, link2_angle) from ``state`` =
-    (u, v, a) at sample 0 (permuted link axes of that sample); ``F`` (nload <= nt, n) link-axes loads in global DOF order (zero beyond);
-    ``jumps`` = (sample indices, (k, n) permuted accelerations): after those samples the acceleration jumps
-    (a switching instant).  Returns the link-axes records (U, V, A) of the permuted positions ``rec`` (the
-    accelerations before a jump) and the final state.  ``stiffening`` (a
+    """The step loop over the samples (the links' absolute angles ``angles``, (N, nt)) from ``state`` =
+    (u, v, a) at sample 0 (permuted link axes of that sample); ``F`` (nload <= nt, n) link-axes loads in
+    global DOF order (zero beyond); ``jumps`` = (sample indices, (k, n) permuted accelerations): after those
+    samples the acceleration jumps (a switching instant).  Returns the link-axes records (U, V, A) of the
+    permuted positions ``rec`` (the accelerations before a jump) and the final state.  ``stiffening`` (a
     :class:`taperarm.transient.stiffening.StepStiffening` of these samples and jumps, or None) adds the
     geometric stiffness; its ``stats`` receive the iteration counts."""
+    angles = np.asarray(angles, float)
     nload = _last_load_row(F)
-    rel = link2_angle - theta2
+    rel = np.ascontiguousarray(np.diff(angles, axis=0).T)  # (nt, J): each link's angle relative to the previous
     if jumps is None:
         jumps = (np.zeros(0, np.int64), np.zeros((0, plan.n)))
     jumps = (np.ascontiguousarray(jumps[0], np.int64), np.ascontiguousarray(jumps[1], float))
-    args = (plan, F[:nload], nload, theta2.size, np.cos(rel), np.sin(rel), joint_increments(theta2),
-            joint_increments(link2_angle), tuple(np.ascontiguousarray(x, float) for x in state), rec, jumps)
+    inc = np.ascontiguousarray(np.stack([joint_increments(x) for x in angles], axis=1))  # (nt, N, 2)
+    args = (plan, F[:nload], nload, angles.shape[1], np.cos(rel), np.sin(rel), inc,
+            tuple(np.ascontiguousarray(x, float) for x in state), rec, jumps)
     kg = None if stiffening is None else (stiffening, mass_plan(model))
     fn = None if force_numpy else _library()
     if fn is None:
@@ -539,36 +603,44 @@ def run_steps(model: ArmModel, plan: LinkAxesPlan, theta2: np.ndarray, link2_ang
     return _run_c(fn, *args, stiffening=kg)
 
 
-def integrate_fast(model: ArmModel, relative_angles: tuple[np.ndarray, np.ndarray], loads: np.ndarray,
+def link_angles(joint_angles) -> np.ndarray:
+    """(N, nt) the links' absolute angles from the joint angles (q1, ..., qN) per sample (q1 absolute, each
+    further one relative to the previous link: for two links (theta2, theta2 + theta3))."""
+    out = [np.asarray(joint_angles[0], float)]
+    for q in joint_angles[1:]:
+        out.append(out[-1] + np.asarray(q, float))
+    return np.array(out)
+
+
+def integrate_fast(model: ArmModel, relative_angles, loads: np.ndarray,
                    coeffs: NewmarkCoefficients, a_initial: np.ndarray | None = None, dofs: ArrayLike | None = None,
                    force_numpy: bool = False, link_axes_loads: bool = False, stiffening=None) -> NewmarkHistory:
-    """Same inputs and result as :func:`taperarm.transient.newmark.integrate_reference`, computed in link axes.
+    """Same inputs and result as :func:`taperarm.transient.newmark.integrate_reference`, computed in link axes:
+    ``relative_angles`` = (theta2, theta3 relative) per sample, or (q1, ..., qN) of an arm of N links.
 
     ``loads`` may have fewer rows than there are samples (the rest is zero); with ``link_axes_loads`` they
     are already in link axes (:func:`taperarm.transient.loads.link_axes_inertia_loads`); ``stiffening`` (a
     :class:`taperarm.transient.stiffening.StepStiffening` of the samples, no jumps) is the reference's
     ``extra_stiffness`` of :func:`taperarm.transient.stiffening.stiffness_of`."""
-    theta2, rel = (np.asarray(x, float) for x in relative_angles)
-    link2_angle = theta2 + rel
+    angles = link_angles(relative_angles)
     n = loads.shape[1]
     dofs = np.arange(n) if dofs is None else np.asarray(dofs, int)
     plan = plan_for(model, coeffs)
     recording = recording_for(plan, model, dofs)
     nload = _last_load_row(loads)
     lay = model.layout
-    F = loads[:nload] if link_axes_loads else global_to_link_axes(lay, loads[:nload], theta2[:nload],
-                                                                  link2_angle[:nload])
+    F = loads[:nload] if link_axes_loads else global_to_link_axes(lay, loads[:nload], *angles[:, :nload])
     a0 = np.zeros(n) if a_initial is None else np.asarray(a_initial, float)
-    a0 = global_to_link_axes(lay, a0[None, :], theta2[:1], link2_angle[:1])[0][plan.perm]
-    U, V, A, _ = run_steps(model, plan, theta2, link2_angle, F, (np.zeros(n), np.zeros(n), a0), recording.rec,
+    a0 = global_to_link_axes(lay, a0[None, :], *angles[:, :1])[0][plan.perm]
+    U, V, A, _ = run_steps(model, plan, angles, F, (np.zeros(n), np.zeros(n), a0), recording.rec,
                            force_numpy, stiffening=stiffening)
-    return from_link_axes(recording, (U, V, A), theta2, link2_angle)
+    return from_link_axes(recording, (U, V, A), angles)
 
 
-def from_link_axes(recording: "_Recording", records, theta2: np.ndarray, link2_angle: np.ndarray) -> NewmarkHistory:
+def from_link_axes(recording: "_Recording", records, angles: np.ndarray) -> NewmarkHistory:
     """The requested DOFs' global-axes history from link-axes records (U, V, A) of ``recording`` (the links'
-    absolute angles per sample)."""
-    trig = tuple((np.cos(a)[:, None], np.sin(a)[:, None]) for a in (theta2, link2_angle))
+    absolute angles ``angles`` (N, nt) per sample)."""
+    trig = tuple((np.cos(a)[:, None], np.sin(a)[:, None]) for a in angles)
     U, V, A = (_from_link_axes_columns(recording, X, trig) for X in records)
     sel = recording.sel
     return NewmarkHistory(recording.rec_global[sel], U[:, sel], V[:, sel], A[:, sel])

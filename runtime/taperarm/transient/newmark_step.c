@@ -1,14 +1,19 @@
-/* Newmark step loop in link axes with a bordered LDL^T factorisation (see taperarm/transient/newmark_fast.py).
+/* Newmark step loop in link axes with a bordered LDL^T factorisation, for an arm of N links
+ * (see taperarm/transient/newmark_fast.py).
  *
- * From the state (u_init, v_init, a_init) at step 0, per step i = 1 .. nt-1 (all vectors in the permuted link-axes order, elbow (u, v) last):
+ * The border: the (u, v) of the J = N - 1 joints (joint 2 first), nb = 2 J DOFs, last in the permuted order.
+ * Joint j's (u, v) are in the axes of the link ending there; the first element of the link starting there sees
+ * them through R(phi_j) (thesis Eq. 2.12, R = [[c, s], [-s, c]], phi_j that link's angle relative to the
+ * previous one): that element ("joint element" j) is the only phi-dependent part of S.
+ *
+ * From the state (u_init, v_init, a_init) at step 0, per step i = 1 .. nt-1 (all vectors in the permuted link-axes order):
  *   u~ = u + dt v + (1/2 - alpha) dt^2 a,   v~ = v + (1 - delta) dt a      (Newmark predictors)
- *   rotate the (u, v) pairs of link 1 / link 2 by the joint increments d2[i], d3[i]
- *   r  = f[i] (gathered through perm) - K(phi) (u~ + rb v~) - ra M(phi) v~        (K = constant CSR + link 2's first element)
- *   S(phi) a = r, S = [A B(phi); B^T D_e(phi)], A = L D L^T constant, L^-1 B = Y0 + Y1 R(phi)
+ *   rotate the (u, v) pairs of every link by the increment of its absolute angle, inc[i, link]
+ *   r  = f[i] (gathered through perm) - K(phi) (u~ + rb v~) - ra M(phi) v~   (K = constant CSR + the joint elements)
+ *   S(phi) a = r, S = [A B(phi); B^T D_e(phi)], A = L D L^T constant, L^-1 B = Y0 + Y1 R(phi) (per joint column pair)
  *   u = u~ + alpha dt^2 a,  v = v~ + delta dt a   (then the next step's u~, v~)
  * After step jump_at[k] the acceleration jumps by jump_da[k] (a switching instant of the motion).
  * The final state is left in work[0 .. 3n) as (u, v, a), rounded to double.
- * R(phi) = [[c, s], [-s, c]] (thesis Eq. 2.12) with phi the relative angle of link 2 at step i.
  *
  * With the geometric stiffening (p->stiff != NULL; transient/stiffening.py) the stiffness of step i is
  * K + K_G(t_i) where stiff->row[i] >= 0 (K_G = sum_k n_k G_k per element, n = stiff->coef[row[i]]), and the
@@ -35,14 +40,15 @@ typedef struct {
     const long *Kp, *Ki; const double *Kx;
     const long *Mp, *Mi; const double *Mx;
     const long *Lp, *Li; const double *Lx; const double *D;
-    const long *edofs; const double *ke, *me, *se, *De0;
-    const long *support; const double *Y0, *Y1;
-    const long *pairs1, *pairs2, *perm;
-    const double *F, *cphi, *sphi, *d2, *d3, *a_init, *u_init, *v_init;
+    const long *edofs; const double *ke, *me, *se, *De0;  /* joint elements: (J, 6), (J, 6, 6) x 3; De0 (nb, nb) */
+    const long *next;                                     /* (J) border pair of joint element j's node 2, or -1 */
+    const long *support; const double *Y0, *Y1;           /* (ns, nb) */
+    const long *pairs, *pair_start, *perm;                /* (u, v) pairs of all links, link l's from pair_start[l] */
+    const double *F, *cphi, *sphi, *inc, *a_init, *u_init, *v_init;  /* cphi, sphi (nt, J); inc (nt, N, 2) */
     const long *rec;
     double *U, *V, *A, *work;
     const long *jump_at; const double *jump_da;
-    long n, nsupport, npairs1, npairs2, nload, nt, nrec, has_mass, njump;
+    long n, nsupport, njoints, nlinks, nload, nt, nrec, has_mass, njump;
     double alpha, delta, dt, ra, rb;
     const struct Stiff *stiff;  /* NULL: no geometric stiffening */
 } Args;
@@ -59,7 +65,9 @@ typedef struct Stiff {
     const long *msupport; const double *mY0, *mY1, *mDe0, *mse;
     long *stats;             /* out: total solves, most solves in a step, stiffened steps, failing step */
     double *kg;              /* work: (ne, 16) */
-    long ne, rotated, rot_u, rot_v, msupport_n, maxit;  /* element "rotated": its v1 is -s x[rot_u] + c x[rot_v] */
+    const long *rot;         /* (ne) joint j of a joint element (its v1 is -s_j x[u] + c_j x[v]), else -1 */
+    const long *rot_uv;      /* (ne, 2) the permuted positions of that (u, v) */
+    long ne, msupport_n, maxit;
     long nc;                 /* coefficients per element: 4 (a cubic axial force) or 5 (a quartic) */
     double tol;
 } Stiff;
@@ -71,30 +79,90 @@ typedef struct {
     long ns;
 } Factor;
 
+/* The border's layout, shared by every factorisation of a run, and the solve's scratch. */
+typedef struct {
+    long J;              /* joints; the border has nb = 2 J DOFs */
+    const long *next;    /* (J) see Args */
+    double *Y, *Sb, *zb; /* scratch: (ns, nb), (nb, nb), (nb) */
+} Border;
+
+/* Sb x = z for the symmetric positive definite Schur complement Sb (nb x nb, upper triangle used; overwritten).
+ * A 2 x 2 border (two links) by Cramer's rule, a larger one by an LDL^T factorisation. */
+static void border_solve(long nb, double *Sb, double *z, double *x) {
+    if (nb == 2) {
+        double s00 = Sb[0], s01 = Sb[1], s11 = Sb[3];
+        double det = s00 * s11 - s01 * s01;
+        x[0] = (s11 * z[0] - s01 * z[1]) / det;
+        x[1] = (s00 * z[1] - s01 * z[0]) / det;
+        return;
+    }
+    /* LDL^T in place: column k of L below the diagonal in Sb[i * nb + k] (i > k), D on the diagonal */
+    for (long k = 0; k < nb; ++k) {
+        double d = Sb[k * nb + k];
+        for (long m = 0; m < k; ++m) d -= Sb[k * nb + m] * Sb[k * nb + m] * Sb[m * nb + m];
+        Sb[k * nb + k] = d;
+        for (long i = k + 1; i < nb; ++i) {
+            double acc = Sb[k * nb + i];  /* the upper triangle holds the matrix */
+            for (long m = 0; m < k; ++m) acc -= Sb[i * nb + m] * Sb[k * nb + m] * Sb[m * nb + m];
+            Sb[i * nb + k] = acc / d;
+        }
+    }
+    for (long i = 0; i < nb; ++i) {
+        double acc = z[i];
+        for (long m = 0; m < i; ++m) acc -= Sb[i * nb + m] * x[m];
+        x[i] = acc;
+    }
+    for (long i = 0; i < nb; ++i) x[i] /= Sb[i * nb + i];
+    for (long i = nb - 1; i >= 0; --i) {
+        double acc = x[i];
+        for (long m = i + 1; m < nb; ++m) acc -= Sb[m * nb + i] * x[m];
+        x[i] = acc;
+    }
+}
+
 /* x = S(phi)^-1 rs by the bordered factorisation q, for every solve of the step loop (the step matrix, the mass
- * plan of the acceleration jumps); rs (n) is overwritten, w (n) is work.  The border: Y = Y0 + Y1 R, Schur
- * complement Sb = De0 + R^T se_ee R - Y^T D^-1 Y with R = [[c, s], [-s, c]]; forward z = L^-1 r_A (in place in
- * rs), w = D^-1 z; backward L^T x = w, using the rows of L (each row is final when reached). */
-static void bordered_solve(const Factor *q, long n, double cp, double sp, double *rs, double *w, double *x) {
-    const long nA = n - 2, ns = q->ns;
-    double Y[2 * 64];
-    double s00, s01, s11;
-    {
-        const double *se = q->se;
+ * plan of the acceleration jumps); rs (n) is overwritten, w (n) is work; (cp, sp) the joints' (cos, sin) (J).
+ * The border: Y = Y0 + Y1 R per joint column pair, Schur complement
+ * Sb = De0 + sum_j (R_j^T se_j R_j on joint j's block, R_j^T se_j[0:2, 3:5] between joint j and next[j])
+ *      - Y^T D^-1 Y;
+ * forward z = L^-1 r_A (in place in rs), w = D^-1 z; backward L^T x = w, using the rows of L (each row is final
+ * when reached). */
+static void bordered_solve(const Factor *q, const Border *b, long n, const double *cp, const double *sp,
+                           double *rs, double *w, double *x) {
+    const long nb = 2 * b->J, nA = n - nb, ns = q->ns;
+    double *Y = b->Y, *Sb = b->Sb, *zb = b->zb;
+    for (long ij = 0; ij < nb * nb; ++ij) Sb[ij] = q->De0[ij];
+    for (long j = 0; j < b->J; ++j) {
+        const double *se = q->se + 36 * j;
+        const double c = cp[j], s = sp[j];
+        const long p = 2 * j;
         double e00 = se[0], e01 = se[1], e10 = se[6], e11 = se[7];
-        double t00 = cp * e00 - sp * e10, t01 = cp * e01 - sp * e11;
-        double t10 = sp * e00 + cp * e10, t11 = sp * e01 + cp * e11;
-        s00 = q->De0[0] + t00 * cp - t01 * sp;
-        s01 = q->De0[1] + t00 * sp + t01 * cp;
-        s11 = q->De0[3] + t10 * sp + t11 * cp;
+        double t00 = c * e00 - s * e10, t01 = c * e01 - s * e11;
+        double t10 = s * e00 + c * e10, t11 = s * e01 + c * e11;
+        Sb[p * nb + p] = Sb[p * nb + p] + t00 * c - t01 * s;
+        Sb[p * nb + p + 1] = Sb[p * nb + p + 1] + t00 * s + t01 * c;
+        Sb[(p + 1) * nb + p + 1] = Sb[(p + 1) * nb + p + 1] + t10 * s + t11 * c;
+        const long o = b->next[j];
+        if (o >= 0) {  /* a link of one element: its node 2 is the next joint; R_j^T se[0:2, 3:5] couples them */
+            for (int a = 0; a < 2; ++a)
+                for (int m = 0; m < 2; ++m) {
+                    double v = a == 0 ? c * se[3 + m] - s * se[9 + m] : s * se[3 + m] + c * se[9 + m];
+                    long lo = p + a < 2 * o + m ? p + a : 2 * o + m, hi = p + a < 2 * o + m ? 2 * o + m : p + a;
+                    Sb[lo * nb + hi] += v;
+                }
+        }
     }
     for (long k = 0; k < ns; ++k) {
-        double y0 = q->Y1[2 * k], y1 = q->Y1[2 * k + 1];
-        double q0 = q->Y0[2 * k] + y0 * cp - y1 * sp;
-        double q1 = q->Y0[2 * k + 1] + y0 * sp + y1 * cp;
+        double *Yk = Y + nb * k;
+        const double *y0 = q->Y0 + nb * k, *y1 = q->Y1 + nb * k;
+        for (long j = 0; j < b->J; ++j) {
+            const long p = 2 * j;
+            Yk[p] = y0[p] + y1[p] * cp[j] - y1[p + 1] * sp[j];
+            Yk[p + 1] = y0[p + 1] + y1[p] * sp[j] + y1[p + 1] * cp[j];
+        }
         double dinv = 1.0 / q->D[q->support[k]];
-        Y[2 * k] = q0; Y[2 * k + 1] = q1;
-        s00 -= q0 * q0 * dinv; s01 -= q0 * q1 * dinv; s11 -= q1 * q1 * dinv;
+        for (long r = 0; r < nb; ++r)
+            for (long m = r; m < nb; ++m) Sb[r * nb + m] -= Yk[r] * Yk[m] * dinv;
     }
     for (long row = 0; row < nA; ++row) {
         double acc = rs[row];
@@ -102,23 +170,25 @@ static void bordered_solve(const Factor *q, long n, double cp, double sp, double
         rs[row] = acc;
         w[row] = acc / q->D[row];
     }
-    double zb0 = rs[nA], zb1 = rs[nA + 1];
-    for (long k = 0; k < ns; ++k) {
-        double wk = w[q->support[k]];
-        zb0 -= Y[2 * k] * wk; zb1 -= Y[2 * k + 1] * wk;
-    }
-    double det = s00 * s11 - s01 * s01;
-    double xb0 = (s11 * zb0 - s01 * zb1) / det, xb1 = (s00 * zb1 - s01 * zb0) / det;
-    for (long k = 0; k < ns; ++k) {
-        long row = q->support[k];
-        w[row] -= (Y[2 * k] * xb0 + Y[2 * k + 1] * xb1) / q->D[row];
+    if (nb > 0) {
+        for (long r = 0; r < nb; ++r) zb[r] = rs[nA + r];
+        for (long k = 0; k < ns; ++k) {
+            double wk = w[q->support[k]];
+            for (long r = 0; r < nb; ++r) zb[r] -= Y[nb * k + r] * wk;
+        }
+        border_solve(nb, Sb, zb, x + nA);
+        for (long k = 0; k < ns; ++k) {
+            long row = q->support[k];
+            double acc = Y[nb * k] * x[nA];
+            for (long r = 1; r < nb; ++r) acc += Y[nb * k + r] * x[nA + r];
+            w[row] -= acc / q->D[row];
+        }
     }
     for (long row = nA - 1; row >= 0; --row) {
         double xr = w[row];
         for (long k = q->Lp[row]; k < q->Lp[row + 1]; ++k) w[q->Li[k]] -= q->Lx[k] * xr;
         x[row] = xr;
     }
-    x[nA] = xb0; x[nA + 1] = xb1;
 }
 
 /* kg[e] = sum_k coef[e, k] G[e, k] (4 x 4 on the bending DOFs) */
@@ -135,24 +205,26 @@ static void form_kg(const Stiff *g, const double *coef) {
 }
 
 /* r -= K_G x in link axes.  The element products are in double (K_G is ~1e-3 of K: their round-off is far
- * below that of K x), accumulated into r in REAL.  Element g->rotated (link 2's first) has its node 1's
- * (u, v) in link 1's axes: its transverse v1 = -s u + c v, and its force on v1 goes back as (-s, c). */
-static void kg_sub(REAL *r, const Stiff *g, const REAL *x, double c, double s) {
+ * below that of K x), accumulated into r in REAL.  A joint element (rot[e] = j >= 0) has its node 1's (u, v)
+ * in the previous link's axes: its transverse v1 = -s_j u + c_j v, and its force on v1 goes back as
+ * (-s_j, c_j). */
+static void kg_sub(REAL *r, const Stiff *g, const REAL *x, const double *cp, const double *sp) {
     for (long e = 0; e < g->ne; ++e) {
         const long *bd = g->bdofs + 4 * e;
         const double *k = g->kg + 16 * e;
+        const long j = g->rot[e];
         double xe[4], ye[4];
-        for (int j = 0; j < 4; ++j) xe[j] = bd[j] >= 0 ? (double)x[bd[j]] : 0.0;
-        if (e == g->rotated) xe[0] = (double)(-s * x[g->rot_u] + c * x[g->rot_v]);
+        for (int m = 0; m < 4; ++m) xe[m] = bd[m] >= 0 ? (double)x[bd[m]] : 0.0;
+        if (j >= 0) xe[0] = (double)(-sp[j] * x[g->rot_uv[2 * e]] + cp[j] * x[g->rot_uv[2 * e + 1]]);
         for (int i = 0; i < 4; ++i)
             ye[i] = k[4 * i] * xe[0] + k[4 * i + 1] * xe[1] + k[4 * i + 2] * xe[2] + k[4 * i + 3] * xe[3];
-        if (e == g->rotated) {
-            r[g->rot_u] += s * (REAL)ye[0];
-            r[g->rot_v] -= c * (REAL)ye[0];
+        if (j >= 0) {
+            r[g->rot_uv[2 * e]] += sp[j] * (REAL)ye[0];
+            r[g->rot_uv[2 * e + 1]] -= cp[j] * (REAL)ye[0];
         } else if (bd[0] >= 0) {
             r[bd[0]] -= ye[0];
         }
-        for (int j = 1; j < 4; ++j) if (bd[j] >= 0) r[bd[j]] -= ye[j];
+        for (int m = 1; m < 4; ++m) if (bd[m] >= 0) r[bd[m]] -= ye[m];
     }
 }
 
@@ -174,7 +246,7 @@ static void csr_sub(REAL *r, const long *p, const long *ix, const double *x, con
     }
 }
 
-/* r -= G^T k G vec for link 2's first element, G = blockdiag(R(phi), I4) on its six DOFs */
+/* r -= G^T k G vec for a joint element, G = blockdiag(R(phi), I4) on its six DOFs */
 static void element_sub(REAL *r, const long *ed, const double *k, const REAL *vec, double c, double s,
                         double scale) {
     REAL xe[6], ye[6];
@@ -205,10 +277,13 @@ static void correct_and_predict(REAL *u, REAL *v, REAL *a, REAL *ut, REAL *vt, l
 }
 
 int newmark_link_axes(Args *p) {
-    const long n = p->n, ns = p->nsupport;
+    const long n = p->n, ns = p->nsupport, J = p->njoints, nb = 2 * J;
     const Stiff *g = p->stiff;
+    const long ns_max = g != NULL && g->msupport_n > ns ? g->msupport_n : ns;
     REAL *buf = malloc((g != NULL ? 9 : 7) * (size_t)n * sizeof(REAL));
-    if (buf == NULL) return 2;
+    double *scratch = malloc(((size_t)(ns_max * nb + nb * nb + nb) + 1) * sizeof(double));
+    if (buf == NULL || scratch == NULL) { free(buf); free(scratch); return 2; }
+    Border border = {J, p->next, scratch, scratch + ns_max * nb, scratch + ns_max * nb + nb * nb};
     REAL *u = buf, *v = u + n, *a = v + n, *ut = a + n, *vt = ut + n, *xk = vt + n, *r = xk + n;
     double *rs = p->work + 3 * n, *w = rs + n;  /* the solve, in double */
     /* with the stiffening: r - K_G u~, the iterate, the solve's result */
@@ -219,13 +294,11 @@ int newmark_link_axes(Args *p) {
     if (g != NULL) {
         Factor m = {g->mLp, g->mLi, g->mLx, g->mD, g->msupport, g->mY0, g->mY1, g->mDe0, g->mse, g->msupport_n};
         mass = m;
-        if (g->msupport_n > 64) { free(buf); return 1; }
         for (int k = 0; k < 4; ++k) g->stats[k] = 0;
     }
     const REAL dt = p->dt, al = p->alpha, de = p->delta;
     const REAL c1 = (0.5L - al) * dt * dt, c2 = (1.0L - de) * dt, c3 = al * dt * dt, c4 = de * dt;
     long jn = 0;
-    if (ns > 64) { free(buf); return 1; }
     for (long j = 0; j < n; ++j) {
         u[j] = p->u_init[j]; v[j] = p->v_init[j]; a[j] = p->a_init[j];
         ut[j] = u[j] + dt * v[j] + c1 * a[j];
@@ -233,12 +306,12 @@ int newmark_link_axes(Args *p) {
     }
     for (long j = 0; j < p->nrec; ++j) { p->U[j] = u[p->rec[j]]; p->V[j] = v[p->rec[j]]; p->A[j] = a[p->rec[j]]; }
     for (long i = 1; i < p->nt; ++i) {
-        const double cp = p->cphi[i], sp = p->sphi[i];
-        {
-            double c = p->d2[2 * i], s = p->d2[2 * i + 1];
-            if (s != 0.0 || c != 1.0) { rotate_pairs(ut, p->pairs1, p->npairs1, c, s); rotate_pairs(vt, p->pairs1, p->npairs1, c, s); }
-            c = p->d3[2 * i]; s = p->d3[2 * i + 1];
-            if (s != 0.0 || c != 1.0) { rotate_pairs(ut, p->pairs2, p->npairs2, c, s); rotate_pairs(vt, p->pairs2, p->npairs2, c, s); }
+        const double *cp = p->cphi + i * J, *sp = p->sphi + i * J;
+        for (long l = 0; l < p->nlinks; ++l) {
+            double c = p->inc[2 * (i * p->nlinks + l)], s = p->inc[2 * (i * p->nlinks + l) + 1];
+            const long *pairs = p->pairs + 2 * p->pair_start[l];
+            const long m = p->pair_start[l + 1] - p->pair_start[l];
+            if (s != 0.0 || c != 1.0) { rotate_pairs(ut, pairs, m, c, s); rotate_pairs(vt, pairs, m, c, s); }
         }
         if (i < p->nload) {
             const double *Fi = p->F + i * n;  /* F in global DOF order */
@@ -247,10 +320,10 @@ int newmark_link_axes(Args *p) {
             for (long j = 0; j < n; ++j) { xk[j] = ut[j] + p->rb * vt[j]; r[j] = 0.0; }
         }
         csr_sub(r, p->Kp, p->Ki, p->Kx, xk, 1.0, n);
-        element_sub(r, p->edofs, p->ke, xk, cp, sp, 1.0);
+        for (long j = 0; j < J; ++j) element_sub(r, p->edofs + 6 * j, p->ke + 36 * j, xk, cp[j], sp[j], 1.0);
         if (p->has_mass) {
             csr_sub(r, p->Mp, p->Mi, p->Mx, vt, p->ra, n);
-            element_sub(r, p->edofs, p->me, vt, cp, sp, p->ra);
+            for (long j = 0; j < J; ++j) element_sub(r, p->edofs + 6 * j, p->me + 36 * j, vt, cp[j], sp[j], p->ra);
         }
         const long krow = g != NULL ? g->row[i] : -1;
         if (krow >= 0) {
@@ -264,7 +337,7 @@ int newmark_link_axes(Args *p) {
                 for (long j = 0; j < n; ++j) { r[j] = r0[j]; xk[j] = ut[j] + c3 * xi[j]; }
                 kg_sub(r, g, xk, cp, sp);
                 for (long j = 0; j < n; ++j) rs[j] = (double)r[j];
-                bordered_solve(&step, n, cp, sp, rs, w, xs);
+                bordered_solve(&step, &border, n, cp, sp, rs, w, xs);
                 ++it;
                 double dmax = 0.0, xmax = 0.0;
                 for (long j = 0; j < n; ++j) {
@@ -275,12 +348,12 @@ int newmark_link_axes(Args *p) {
                 }
                 done = dmax <= g->tol * xmax;
             }
-            if (!done) { g->stats[3] = i; free(buf); return 3; }
+            if (!done) { g->stats[3] = i; free(buf); free(scratch); return 3; }
             g->stats[0] += it; if (it > g->stats[1]) g->stats[1] = it; g->stats[2] += 1;
             for (long j = 0; j < n; ++j) correct_and_predict(u, v, a, ut, vt, j, xi[j], dt, c1, c2, c3, c4);
         } else {
             for (long j = 0; j < n; ++j) rs[j] = (double)r[j];
-            bordered_solve(&step, n, cp, sp, rs, w, xs);
+            bordered_solve(&step, &border, n, cp, sp, rs, w, xs);
             for (long j = 0; j < n; ++j) correct_and_predict(u, v, a, ut, vt, j, xs[j], dt, c1, c2, c3, c4);
         }
         double *Ui = p->U + i * p->nrec, *Vi = p->V + i * p->nrec, *Ai = p->A + i * p->nrec;
@@ -294,7 +367,7 @@ int newmark_link_axes(Args *p) {
                 for (long j = 0; j < n; ++j) r[j] = 0.0;
                 kg_sub(r, g, u, cp, sp);
                 for (long j = 0; j < n; ++j) rs[j] = (double)r[j];
-                bordered_solve(&mass, n, cp, sp, rs, w, xs);
+                bordered_solve(&mass, &border, n, cp, sp, rs, w, xs);
                 for (long j = 0; j < n; ++j) { a[j] += xs[j]; ut[j] += c1 * xs[j]; vt[j] += c2 * xs[j]; }
             }
             ++jn;
@@ -302,5 +375,6 @@ int newmark_link_axes(Args *p) {
     }
     for (long j = 0; j < n; ++j) { p->work[j] = u[j]; p->work[n + j] = v[j]; p->work[2 * n + j] = a[j]; }
     free(buf);
+    free(scratch);
     return 0;
 }

@@ -28,8 +28,7 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError
 from taperarm.model.dofs import FIXED
-from taperarm.model.geometric import (axial_forces, components, geometric_stiffness, link_axial_forces,
-                                      local_geometric_stiffness)
+from taperarm.model.geometric import components, geometric_stiffness, link_axial_forces, local_geometric_stiffness
 from .kinematics import RigidMotion
 
 if TYPE_CHECKING:
@@ -86,29 +85,29 @@ def jump(before: np.ndarray | None, after: np.ndarray | None, u: np.ndarray) -> 
 # ---------------------------------------------------------------------------------------------- link axes
 def moving(rigid: RigidMotion) -> np.ndarray:
     """Boolean per sample: not at rest (K_G may be nonzero); :func:`at_rest` vectorised."""
-    return ((rigid.omega2 != 0) | (rigid.alpha2 != 0) | (rigid.link2_omega != 0) | (rigid.link2_alpha != 0))
+    return np.any((rigid.omegas != 0) | (rigid.alphas != 0), axis=0)
 
 
 def coefficients(model: ArmModel, rigid: RigidMotion) -> np.ndarray:
     """(n_samples, n_elements, 4): n0..n3 (5, n0..n4, when a link tapers in width) of every element's axial
-    force at every sample of ``rigid``
-    (:func:`taperarm.model.geometric.axial_forces`; zero at rest)."""
-    return axial_forces(model, rigid.relative_angle, rigid.omega2, rigid.alpha2, rigid.link2_omega,
-                        rigid.link2_alpha)
+    force at every sample of ``rigid``, any number of links
+    (:func:`taperarm.model.geometric.link_axial_forces`; zero at rest)."""
+    return link_axial_forces(model, rigid.joint_angles[1:], rigid.omegas, rigid.alphas)
 
 
 @dataclass(frozen=True, eq=False)
 class LinkAxesElements:
     """The constant data of K_G in the links' own axes (permuted as a :class:`newmark_fast.LinkAxesPlan`):
-    every element's matrices are in its link's axes except link 2's first element (``rotated``), whose
-    elbow (u, v), its DOFs 0 and 1, are in link 1's axes (rotated by R(φ) into the element's, as K is in
-    ``newmark_step.c``)."""
+    every element's matrices are in its link's axes except the joint elements (the first element of links
+    2..N), whose root (u, v), their DOFs 0 and 1, are in the previous link's axes (rotated by R(φ_j) into the
+    element's, as K is in ``newmark_step.c``)."""
 
     dofs: np.ndarray  #: (n_elements, 6) permuted link-axes positions, -1 for a fixed DOF
     G: np.ndarray  #: (n_elements, nc, 6, 6) the components G_k (element axes; nc = 4, or 5 for a width taper)
-    rotated: int  #: link 2's first element
+    rotated: np.ndarray  #: (n_elements,) the joint j (0 = joint 2) of a joint element, -1 for the others
+    rotated_uv: np.ndarray  #: (n_elements, 2) the permuted positions of a joint element's root (u, v)
     #: K_G has no axial rows or columns (checked): the C loop works on the bending DOFs (v1, θ1, v2, θ2) only
-    bending_dofs: np.ndarray  #: (n_elements, 4) their positions (the rotated element's v1: from its (u, v))
+    bending_dofs: np.ndarray  #: (n_elements, 4) their positions (a joint element's v1: from its (u, v))
     bending_G: np.ndarray  #: (n_elements, nc, 4, 4) the components on them
 
 
@@ -126,20 +125,26 @@ def link_axes_elements(model: ArmModel, pos: np.ndarray) -> LinkAxesElements:
         axial = np.setdiff1d(np.arange(6), BENDING)
         if np.any(G[:, :, axial, :]) or np.any(G[:, :, :, axial]):
             raise AssertionError("the geometric stiffness has axial entries; the step loop assumes none")
+        lay = model.layout
+        rotated = np.full(lay.n_elements, -1, np.int64)
+        for j, i in enumerate(range(2, lay.n_links + 1)):
+            rotated[lay.first_element(i)] = j
         bending = np.ascontiguousarray(out[:, BENDING])
-        return LinkAxesElements(out, G, model.layout.ne2, bending,
+        return LinkAxesElements(out, G, rotated, np.ascontiguousarray(out[:, :2]), bending,
                                 np.ascontiguousarray(G[:, :, BENDING][:, :, :, BENDING]))
     return model.derived(("geometric_link_axes_elements", pos.tobytes()), build)
 
 
-def link_axes_product(elements: LinkAxesElements, coef: np.ndarray, x: np.ndarray, c: float, s: float) -> np.ndarray:
+def link_axes_product(elements: LinkAxesElements, coef: np.ndarray, x: np.ndarray, c, s) -> np.ndarray:
     """K_G x in permuted link axes for the coefficients ``coef`` (n_elements, 4) and (c, s) = (cos, sin) of
-    the relative angle (numpy; ``newmark_step.c`` computes the same on the bending DOFs only)."""
+    the joints' relative angles ((J,), or scalars for two links; numpy: ``newmark_step.c`` computes the same
+    on the bending DOFs only)."""
     kg = np.einsum("ek,ekij->eij", coef, elements.G)
     idx = np.where(elements.dofs < 0, 0, elements.dofs)
     live = elements.dofs >= 0
     xe = np.where(live, x[idx], 0.0)
-    e = elements.rotated
+    e = np.flatnonzero(elements.rotated >= 0)
+    c, s = (np.atleast_1d(np.asarray(v, float))[elements.rotated[e]] for v in (c, s))
     x0, x1 = xe[e, 0], xe[e, 1]
     xe[e, 0], xe[e, 1] = c * x0 + s * x1, -s * x0 + c * x1
     ye = np.einsum("eij,ej->ei", kg, xe)
