@@ -40,12 +40,12 @@ def add_arguments(p):
     p.add_argument("--tcon", type=float, default=None, help="explicit constant-speed time (s)")
     p.add_argument("--tdec", type=float, default=None, help="explicit deceleration time (s)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--csv", default=None, help="write t, signal, tip deflection, joint torques")
+    p.add_argument("--csv", default=None, help="write t, signal, tip deflection, joint torques (every joint's)")
     p.add_argument("--plot", default=None, help="write the signal plot (PNG)")
     add_export_arguments(p)
     p.add_argument("--profile", default=None, metavar="PROFILE.CSV",
-                   help="replay a saved profile (CSV t,theta2,theta3,omega2,omega3: s, deg, deg/s) instead of a "
-                        "trapezoid")
+                   help="replay a saved profile (CSV t,theta2,theta3,omega2,omega3, or t,theta1..thetaN,"
+                        "omega1..omegaN on an arm of N links: s, deg, deg/s) instead of a trapezoid")
     p.set_defaults(case=None, k=None, tm=None)
 
 
@@ -54,13 +54,18 @@ def _option_name(dest: str) -> str:
 
 
 def _check_n_link_arguments(args, n_links: int) -> None:
-    """The options of a move of an arm of N != 2 links: a trapezoid from --from by --move (no named case), the
-    summary only (--profile, --csv and --export write the two-link columns)."""
-    for value, option in ((args.profile, "--profile"), (args.csv, "--csv"), (args.export, "--export"),
-                          (args.case, "--case")):
-        if value is not None:
-            raise TaperarmError(f"{args.system}: {option} is built for two-link arms only; this arm has {n_links} "
-                                f"links (give the move with --from and --move)")
+    """The options of a move of an arm of N != 2 links: a trapezoid from --from by --move or a saved profile of
+    N joints, not a named case (F, S, R are poses of the thesis's two-link arm)."""
+    if args.case is not None:
+        raise TaperarmError(f"{args.system}: --case is built for two-link arms only; this arm has {n_links} "
+                            f"links (give the move with --from and --move)")
+
+
+def csv_header(n_links: int) -> str:
+    """The --csv columns: t, the sensor signal, the tip deflection and every joint's spring torque (two links:
+    shoulder and elbow; N links: joint1 ... jointN)."""
+    joints = ("shoulder", "elbow") if n_links == 2 else tuple(f"joint{i}" for i in range(1, n_links + 1))
+    return ",".join(["t_s", "sensor_acc_m_s2", "tip_deflection_m", *(f"{j}_torque_Nm" for j in joints)])
 
 
 def run(args) -> int:
@@ -77,6 +82,10 @@ def run(args) -> int:
             raise TaperarmError(f"--profile replays a saved move; it cannot be combined with "
                                 f"{', '.join(_option_name(d) for d in given)}")
         saved = read_profile(args.profile)
+        if saved.joints != n_links:
+            raise TaperarmError(f"{args.profile}: a profile of {saved.joints} joints; the arm {args.system} has "
+                                f"{n_links} links (columns t,theta1..theta{n_links},omega1..omega{n_links}"
+                                f"{', or the thesis names' if n_links == 2 else ''})")
         arm = model_of(args)
         check_transient_size(saved.motion.tm, args.tres, arm.system.dt, arm.n_dofs)
         case = MotionCase(saved.motion.name, saved.start_deg, saved.move_deg)
@@ -101,11 +110,9 @@ def run(args) -> int:
     check_time_step(arm.system.dt, r.t1h, r.profile, r.scheme)
     check_finite("the simulated sensor signal", r.signal, r.rms_residual)
     if args.csv:
-        shoulder, elbow = r.joint_torques
-        data = np.column_stack([r.t, r.signal, r.tip_deflection, shoulder, elbow])
+        data = np.column_stack([r.t, r.signal, r.tip_deflection, *r.joint_torques])
         with atomic_path(args.csv) as tmp:
-            np.savetxt(tmp, data, delimiter=",", header="t_s,sensor_acc_m_s2,tip_deflection_m,"
-                       "shoulder_torque_Nm,elbow_torque_Nm", comments="")
+            np.savetxt(tmp, data, delimiter=",", header=csv_header(n_links), comments="")
     if args.export:
         write_export(args.export, r.joint_motion, r.case.start, args.rate)
     if args.plot:
@@ -126,7 +133,14 @@ def run(args) -> int:
                   f"residual sampled at {r.sample_rate:g} Hz")
     else:
         scheme = f"newmark scheme: dt = {r.step:g} s, gamma = {r.model.system.newmark_gamma:g}"
-    if n_links != 2:
+    if n_links != 2 and r.profile is None:
+        print(f"{mode} profile {s['case']} (from {','.join(f'{x:g}' for x in s['start_deg'])} deg, move "
+              f"{','.join(f'{x:g}' for x in s['move_deg'])} deg, tm = {s['tm']:g} s): "
+              f"RMS residual = {s['rms_residual']:.4f} m/s^2")
+        print(f"f1(target) = {s['f1_target_hz']:.4f} Hz; peak speeds "
+              f"{', '.join(f'{w:.4f}' for w in s['peak_speeds'])} rad/s; peak accelerations "
+              f"{', '.join(f'{w:.4f}' for w in s['peak_accels'])} rad/s^2")
+    elif n_links != 2:
         print(f"{mode} move {','.join(f'{x:g}' for x in s['move_deg'])} deg from "
               f"{','.join(f'{x:g}' for x in s['start_deg'])} k = {args.k:g}: RMS residual = "
               f"{s['rms_residual']:.4f} m/s^2")

@@ -6,7 +6,8 @@ sampled at the controller's rate, SI units (rad, rad/s, rad/s^2, rad/s^3).
   and ``points`` of positions, velocities, accelerations and ``time_from_start`` {sec, nanosec}.
 
 The joints: ``shoulder`` (θ2, the absolute angle of link 1) and ``elbow`` (θ3, link 2 relative to link 1,
-the elbow motor's angle).  The samples run from t = 0 every 1/rate s; the last one is the stop tm (appended
+the elbow motor's angle); on an arm of N != 2 links ``joint1`` … ``jointN`` (q1 absolute, each further one
+relative to the previous link, as ``--from``), the CSV's columns named after them (:func:`csv_columns`).  The samples run from t = 0 every 1/rate s; the last one is the stop tm (appended
 when tm is not a tick).  Positions, velocities and accelerations are the motion's own values at the ticks;
 the jerk of a tick is the change of acceleration since the previous tick over the step (the mean jerk of the
 step; 0 at t = 0): a trapezoid's jerk is impulsive, no sample could hold it.  Files are written atomically.
@@ -31,18 +32,30 @@ if TYPE_CHECKING:
 
 
 JOINT_NAMES = ("shoulder", "elbow")
-CSV_COLUMNS = ("t_s", "shoulder_rad", "elbow_rad", "shoulder_rad_s", "elbow_rad_s", "shoulder_rad_s2",
-               "elbow_rad_s2", "shoulder_rad_s3", "elbow_rad_s3")
 SUFFIXES = (".csv", ".json")
+_UNITS = ("rad", "rad_s", "rad_s2", "rad_s3")
+
+
+def joint_names(joints: int) -> tuple[str, ...]:
+    """The joints' names: :data:`JOINT_NAMES` for two, ``joint1`` … ``jointN`` otherwise."""
+    return JOINT_NAMES if joints == 2 else tuple(f"joint{i}" for i in range(1, joints + 1))
+
+
+def csv_columns(joints: int) -> tuple[str, ...]:
+    """The CSV header: t_s, then every joint's position, velocity, acceleration and jerk columns."""
+    return ("t_s", *(f"{name}_{unit}" for unit in _UNITS for name in joint_names(joints)))
+
+
+CSV_COLUMNS = csv_columns(2)
 
 
 @dataclass(frozen=True)
 class Trajectory:
-    t: np.ndarray  #: (N,) s
-    position: np.ndarray  #: (2, N) rad: shoulder θ2, elbow θ3 (relative)
-    velocity: np.ndarray  #: (2, N) rad/s
-    acceleration: np.ndarray  #: (2, N) rad/s^2
-    jerk: np.ndarray  #: (2, N) rad/s^3, the mean over the step ending at the sample
+    t: np.ndarray  #: (m,) s
+    position: np.ndarray  #: (joints, m) rad: shoulder θ2, elbow θ3 (relative); q1..qN
+    velocity: np.ndarray  #: (joints, m) rad/s
+    acceleration: np.ndarray  #: (joints, m) rad/s^2
+    jerk: np.ndarray  #: (joints, m) rad/s^3, the mean over the step ending at the sample
 
 
 def check_rate(rate: float) -> float:
@@ -52,7 +65,7 @@ def check_rate(rate: float) -> float:
     return float(rate)
 
 
-def sample_trajectory(motion: JointMotion, start: tuple[float, float], rate: float) -> Trajectory:
+def sample_trajectory(motion: JointMotion, start: tuple[float, ...], rate: float) -> Trajectory:
     """``motion`` from the pose ``start`` (rad) at the controller ticks k / ``rate`` (plus tm)."""
     rate = check_rate(rate)
     check_cap("PROFILE_SAMPLES", motion.tm * rate, f"export samples tm x rate = {motion.tm:g} x {rate:g}")
@@ -70,7 +83,8 @@ def sample_trajectory(motion: JointMotion, start: tuple[float, float], rate: flo
 
 def _csv(tr: Trajectory) -> str:
     data = np.column_stack([tr.t, tr.position.T, tr.velocity.T, tr.acceleration.T, tr.jerk.T])
-    return "\n".join([",".join(CSV_COLUMNS)] + [",".join(f"{x:.17g}" for x in row) for row in data]) + "\n"
+    header = csv_columns(tr.position.shape[0])
+    return "\n".join([",".join(header)] + [",".join(f"{x:.17g}" for x in row) for row in data]) + "\n"
 
 
 def _duration(t: float) -> dict:
@@ -83,10 +97,10 @@ def _joint_trajectory(tr: Trajectory) -> str:
                "accelerations": tr.acceleration[:, i].tolist(), "effort": [],
                "time_from_start": _duration(float(tr.t[i]))} for i in range(tr.t.size)]
     return json.dumps({"header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
-                       "joint_names": list(JOINT_NAMES), "points": points}) + "\n"
+                       "joint_names": list(joint_names(tr.position.shape[0])), "points": points}) + "\n"
 
 
-def write_export(path: str | os.PathLike, motion: JointMotion, start: tuple[float, float], rate: float) -> Trajectory:
+def write_export(path: str | os.PathLike, motion: JointMotion, start: tuple[float, ...], rate: float) -> Trajectory:
     """Sample ``motion`` at ``rate`` and write it to ``path`` (.csv or .json, see the module docstring)."""
     tr = sample_trajectory(motion, start, rate)
     text = _joint_trajectory(tr) if str(path).lower().endswith(".json") else _csv(tr)
@@ -98,10 +112,11 @@ def read_export_csv(path: str | os.PathLike) -> Trajectory:
     """A ``.csv`` export read back (for replays and checks)."""
     with open(path) as f:
         header = f.readline().strip().split(",")
-    if tuple(header) != CSV_COLUMNS:
+    joints = (len(header) - 1) // 4
+    if joints < 1 or tuple(header) != csv_columns(joints):
         raise TaperarmError(f"{path}: not a taperarm export (header {','.join(header)!r})")
     d = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2).T
-    return Trajectory(d[0], d[1:3], d[3:5], d[5:7], d[7:9])
+    return Trajectory(d[0], *(d[1 + k * joints:1 + (k + 1) * joints] for k in range(4)))
 
 
 def add_export_arguments(p: ArrayLike) -> None:

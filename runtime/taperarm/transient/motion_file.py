@@ -10,6 +10,9 @@ Format (one header line, then one row per sample; extra columns are ignored)::
 * ``theta2``, ``theta3``: the pose in degrees, in the thesis convention (θ2 the absolute angle of link 1,
   θ3 the angle of link 2 *relative* to link 1, as ``--pose``/``--from``); the first row is the start pose.
 * ``omega2``, ``omega3``: the joint speeds dθ2/dt, dθ3/dt in deg/s (joint 3 the elbow motor, relative).
+* An arm of N links (any N, two included): ``t,theta1,...,thetaN,omega1,...,omegaN`` (:func:`columns`), the
+  pose q1, ..., qN of ``--from`` (q1 absolute, each further qi relative to the previous link) and its rates.
+  A header with ``theta1`` is read in this form, otherwise in the thesis's.
 * The move is rest-to-rest: the first and the last row's speeds are zero (to 1e-6 of the peak speed).
 * The speeds are those of the poses: their integral (exact for the linear speed the replay uses) follows
   the poses to :data:`taperarm.transient.motions.INTEGRATION_TOLERANCE` of the largest rotation at every row.
@@ -39,7 +42,18 @@ if TYPE_CHECKING:
     import os
 
 
+#: the thesis's two-link columns
 COLUMNS = ("t", "theta2", "theta3", "omega2", "omega3")
+
+
+def columns(joints: int) -> tuple[str, ...]:
+    """The header of a profile of ``joints`` joints: the thesis's :data:`COLUMNS` for two,
+    ``t,theta1..thetaN,omega1..omegaN`` otherwise."""
+    return COLUMNS if joints == 2 else _numbered_columns(joints)
+
+
+def _numbered_columns(joints: int) -> tuple[str, ...]:
+    return ("t", *(f"theta{i}" for i in range(1, joints + 1)), *(f"omega{i}" for i in range(1, joints + 1)))
 
 #: end speeds up to this fraction of the peak speed count as rest
 REST_TOLERANCE = 1e-6
@@ -50,48 +64,65 @@ class SavedProfile:
     """A profile read from a file: the start pose and the motion from it."""
 
     path: str
-    t: np.ndarray  #: (N,) s
-    pose_deg: np.ndarray  #: (2, N) θ2 absolute, θ3 relative, degrees
-    omega_deg: np.ndarray  #: (2, N) deg/s
+    t: np.ndarray  #: (m,) s
+    pose_deg: np.ndarray  #: (joints, m) the first absolute, each further one relative to the previous link, degrees
+    omega_deg: np.ndarray  #: (joints, m) deg/s
     motion: JointMotion  #: φ = pose - first pose and ω, in rad and rad/s
 
     @property
-    def start_deg(self) -> tuple[float, float]:
-        return (float(self.pose_deg[0, 0]), float(self.pose_deg[1, 0]))
+    def joints(self) -> int:
+        return self.pose_deg.shape[0]
 
     @property
-    def move_deg(self) -> tuple[float, float]:
+    def start_deg(self) -> tuple[float, ...]:
+        return tuple(float(x) for x in self.pose_deg[:, 0])
+
+    @property
+    def move_deg(self) -> tuple[float, ...]:
         """Motor rotations of the whole move (last pose - first pose), degrees."""
-        return (float(self.pose_deg[0, -1] - self.pose_deg[0, 0]), float(self.pose_deg[1, -1] - self.pose_deg[1, 0]))
+        return tuple(float(a - b) for a, b in zip(self.pose_deg[:, -1], self.pose_deg[:, 0]))
 
     @property
-    def start(self) -> tuple[float, float]:
+    def start(self) -> tuple[float, ...]:
         """Start pose (rad)."""
-        return (float(np.deg2rad(self.pose_deg[0, 0])), float(np.deg2rad(self.pose_deg[1, 0])))
+        return tuple(float(np.deg2rad(x)) for x in self.pose_deg[:, 0])
 
 
-def _parse(path: Path, text: str) -> np.ndarray:
-    """(N, 5) floats of the columns in :data:`COLUMNS`, or a one-line error naming the problem."""
+def _header_columns(path: Path, header: list[str]) -> tuple[str, ...]:
+    """The columns to read: ``t,theta1..thetaN,omega1..omegaN`` when the header names ``theta1`` (N the last
+    consecutive thetaK), else the thesis's :data:`COLUMNS`."""
+    if "theta1" not in header:
+        return COLUMNS
+    joints = 1
+    while f"theta{joints + 1}" in header:
+        joints += 1
+    return _numbered_columns(joints)
+
+
+def _parse(path: Path, text: str) -> tuple[tuple[str, ...], np.ndarray]:
+    """(the columns read, (m, 1 + 2 joints) floats of them), or a one-line error naming the problem."""
     rows = list(csv.reader(_io.StringIO(text)))
     while rows and not any(c.strip() for c in rows[-1]):
         rows.pop()
     if not rows:
-        raise TaperarmError(f"{path}: empty profile (expected the header {','.join(COLUMNS)})")
+        raise TaperarmError(f"{path}: empty profile (expected the header {','.join(COLUMNS)}, or "
+                            f"t,theta1..thetaN,omega1..omegaN)")
     header = [c.strip() for c in rows[0]]
-    missing = [c for c in COLUMNS if c not in header]
+    names = _header_columns(path, header)
+    missing = [c for c in names if c not in header]
     if missing:
         raise TaperarmError(f"{path}: missing column(s) {', '.join(missing)} in the header "
-                            f"(expected {','.join(COLUMNS)}, got {','.join(header)})")
-    dupes = sorted({c for c in COLUMNS if header.count(c) > 1})
+                            f"(expected {','.join(names)}, got {','.join(header)})")
+    dupes = sorted({c for c in names if header.count(c) > 1})
     if dupes:
         raise TaperarmError(f"{path}: duplicate column(s) {', '.join(dupes)} in the header")
-    idx = [header.index(c) for c in COLUMNS]
-    data = np.empty((len(rows) - 1, len(COLUMNS)))
+    idx = [header.index(c) for c in names]
+    data = np.empty((len(rows) - 1, len(names)))
     for r, row in enumerate(rows[1:]):
         line = r + 2
         if len(row) != len(header):
             raise TaperarmError(f"{path}: line {line} has {len(row)} values, the header {len(header)}")
-        for j, (name, i) in enumerate(zip(COLUMNS, idx)):
+        for j, (name, i) in enumerate(zip(names, idx)):
             try:
                 x = float(row[i])
             except ValueError:
@@ -99,14 +130,15 @@ def _parse(path: Path, text: str) -> np.ndarray:
             if not np.isfinite(x):
                 raise TaperarmError(f"{path}: line {line}, column {name}: {row[i].strip()} is not a finite number")
             data[r, j] = x
-    return data
+    return names, data
 
 
 def read_profile(path: str | os.PathLike) -> SavedProfile:
     """Read and check a saved profile (see the module docstring); every problem is one TaperarmError."""
     path = Path(path)
     text = read_capped_text(path, "profile", "PROFILE")
-    data = _parse(path, text)
+    names, data = _parse(path, text)
+    joints = (len(names) - 1) // 2
     if data.shape[0] < 2:
         raise TaperarmError(f"{path}: a profile needs at least two rows, got {data.shape[0]}")
     t = data[:, 0]
@@ -117,35 +149,35 @@ def read_profile(path: str | os.PathLike) -> SavedProfile:
         i = int(bad[0]) + 1
         raise TaperarmError(f"{path}: t must increase strictly: line {i + 2} has t = {t[i]:g} after "
                             f"t = {t[i - 1]:g}")
-    pose, omega = data[:, 1:3].T.copy(), data[:, 3:5].T.copy()
+    pose, omega = data[:, 1:1 + joints].T.copy(), data[:, 1 + joints:].T.copy()
     tol = REST_TOLERANCE * float(np.max(np.abs(omega)))
     for row, where in ((0, "start"), (-1, "end")):
-        for j, name in enumerate(("omega2", "omega3")):
+        for j, name in enumerate(names[1 + joints:]):
             if abs(omega[j, row]) > tol:
                 raise TaperarmError(f"{path}: the move must {where} at rest, but {name} = {omega[j, row]:g} "
                                     f"deg/s in the {'first' if row == 0 else 'last'} row")
-    check_angles(f"{path}: theta2, theta3", [np.max(np.abs(pose))])
+    check_angles(f"{path}: {', '.join(names[1:1 + joints])}", [np.max(np.abs(pose))])
     phi = np.deg2rad(pose - pose[:, :1])
     try:
-        motion = sampled_motion(t, phi, np.deg2rad(omega), name=path.name)
+        motion = sampled_motion(t, phi, np.deg2rad(omega), name=path.name, speed_names=names[1 + joints:])
     except TaperarmError as exc:  # speeds that do not integrate to the poses
         raise TaperarmError(f"{path}: {exc}") from None
     return SavedProfile(str(path), t, pose, omega, motion)
 
 
 def write_profile(path: str | os.PathLike, t: ArrayLike, pose_deg: ArrayLike, omega_deg: ArrayLike) -> None:
-    """Write ``t`` (N,) s, ``pose_deg`` (2, N) and ``omega_deg`` (2, N) in the format of the module
-    docstring (17 significant digits: a round trip is exact), atomically."""
+    """Write ``t`` (m,) s, ``pose_deg`` (joints, m) and ``omega_deg`` (joints, m) in the format of the module
+    docstring (:func:`columns`; 17 significant digits: a round trip is exact), atomically."""
     t = np.asarray(t, float)
     pose_deg, omega_deg = np.asarray(pose_deg, float), np.asarray(omega_deg, float)
-    if pose_deg.shape != (2, t.size) or omega_deg.shape != (2, t.size):
-        raise ValueError(f"pose and speeds must be (2, {t.size}), got {pose_deg.shape} and {omega_deg.shape}")
+    if pose_deg.ndim != 2 or pose_deg.shape[1] != t.size or omega_deg.shape != pose_deg.shape:
+        raise ValueError(f"pose and speeds must be (joints, {t.size}), got {pose_deg.shape} and {omega_deg.shape}")
     data = np.column_stack([t, pose_deg.T, omega_deg.T])
-    lines = [",".join(COLUMNS)] + [",".join(f"{x:.17g}" for x in row) for row in data]
+    lines = [",".join(columns(pose_deg.shape[0]))] + [",".join(f"{x:.17g}" for x in row) for row in data]
     write_text_atomic(path, "\n".join(lines) + "\n")
 
 
-def save_motion(path: str | os.PathLike, motion: JointMotion, start: tuple[float, float], dt: float) -> None:
+def save_motion(path: str | os.PathLike, motion: JointMotion, start: tuple[float, ...], dt: float) -> None:
     """Sample ``motion`` from the pose ``start`` (rad) every ``dt`` s from 0, plus t = tm, and write it."""
     if not (np.isfinite(dt) and dt > 0):
         raise TaperarmError(f"profile sample step must be > 0 s, got {dt!r}")

@@ -197,11 +197,11 @@ def shaped_motion(base: JointMotion, amplitudes, times, name: str) -> JointMotio
     return JointMotion(name, tm, functools.partial(combine, [shifted] * len(times)), _interior(edges, tm), piece)
 
 
-def _piece_sampler(formula, k: int) -> JointSampler:
-    """The sampler of piece ``k`` of a piecewise polynomial ``formula(t (1, m), k (m,))`` -> 3 x (2, m)."""
+def _piece_sampler(formula, k: int, joints: int) -> JointSampler:
+    """The sampler of piece ``k`` of a piecewise polynomial ``formula(t (1, m), k (m,))`` -> 3 x (joints, m)."""
     def sample(t: ArrayLike):
         t = np.asarray(t, float)
-        return tuple(x.reshape(2, *t.shape) for x in formula(t.reshape(1, -1), np.full(t.size, k)))
+        return tuple(x.reshape(joints, *t.shape) for x in formula(t.reshape(1, -1), np.full(t.size, k)))
 
     return sample
 
@@ -212,6 +212,7 @@ def _piecewise(formula, nodes: np.ndarray, final_phi: np.ndarray) -> tuple[Joint
     closer than the 1e-12 s of :func:`_interior`, which then merges breakpoints, so that pieces and node
     intervals differ)."""
     tm = float(nodes[-1])
+    joints = final_phi.size
 
     def sample(t: ArrayLike):
         t = np.asarray(t, float)
@@ -220,11 +221,11 @@ def _piecewise(formula, nodes: np.ndarray, final_phi: np.ndarray) -> tuple[Joint
         p, w, a = formula(np.clip(flat, 0.0, tm), k)
         after = flat >= tm
         out = (np.where(after, final_phi[:, None], p), np.where(after, 0.0, w), np.where(after, 0.0, a))
-        return tuple(x.reshape(2, *t.shape) for x in out)
+        return tuple(x.reshape(joints, *t.shape) for x in out)
 
     def piece(t_mid: ArrayLike):
         return _piece_sampler(formula, int(np.clip(np.searchsorted(nodes, t_mid, side="right") - 1, 0,
-                                                   nodes.size - 2)))
+                                                   nodes.size - 2)), joints)
 
     def by_piece(t: ArrayLike, k: ArrayLike):
         return formula(np.asarray(t, float)[None, :], np.asarray(k, int))
@@ -236,7 +237,8 @@ def _piecewise(formula, nodes: np.ndarray, final_phi: np.ndarray) -> tuple[Joint
 def piecewise_jerk_motion(t_nodes, phi, omega, alpha: ArrayLike, jerk, name: str = "optimal") -> JointMotion:
     """Exact motion of a piecewise-constant jerk: on [t_k, t_k+1) with τ = t - t_k,
     α = α_k + j τ, ω = ω_k + α_k τ + j τ²/2, φ = φ_k + ω_k τ + α_k τ²/2 + j τ³/6.
-    ``phi``, ``omega``, ``alpha`` (2, N+1) at the nodes; ``jerk`` (2, N).  The nodes are the breakpoints."""
+    ``phi``, ``omega``, ``alpha`` (joints, N+1) at the nodes; ``jerk`` (joints, N).  The nodes are the
+    breakpoints."""
     t_nodes = np.asarray(t_nodes, float)
     phi, omega, alpha, jerk = (np.asarray(x, float) for x in (phi, omega, alpha, jerk))
 
@@ -246,18 +248,20 @@ def piecewise_jerk_motion(t_nodes, phi, omega, alpha: ArrayLike, jerk, name: str
                 omega[:, k] + alpha[:, k] * tau + jerk[:, k] * tau**2 / 2, alpha[:, k] + jerk[:, k] * tau)
 
     sample, piece, by_piece = _piecewise(cubic, t_nodes, phi[:, -1])
-    return JointMotion(name, float(t_nodes[-1]), sample, _interior(t_nodes[1:-1], t_nodes[-1]), piece, by_piece)
+    return JointMotion(name, float(t_nodes[-1]), sample, _interior(t_nodes[1:-1], t_nodes[-1]), piece, by_piece,
+                       joints=phi.shape[0])
 
 
 #: the largest |∫ω dt - φ| over a sampled profile's samples, as a fraction of its largest |φ|
 INTEGRATION_TOLERANCE = 1e-3
 
 
-def sampled_motion(t: ArrayLike, phi, omega, name: str = "profile") -> JointMotion:
-    """A motion given by samples of φ and ω (e.g. a saved profile): ω linear between the samples, its slope
-    the acceleration, φ its exact integral from φ(0) — a motion whose angle, speed and acceleration agree.
-    The samples of φ must match that integral to :data:`INTEGRATION_TOLERANCE` of the largest |φ| (speeds
-    that contradict the poses are refused).  The samples are the breakpoints."""
+def sampled_motion(t: ArrayLike, phi, omega, name: str = "profile", speed_names=None) -> JointMotion:
+    """A motion given by samples of φ and ω (e.g. a saved profile), (joints, m) each: ω linear between the
+    samples, its slope the acceleration, φ its exact integral from φ(0) — a motion whose angle, speed and
+    acceleration agree.  The samples of φ must match that integral to :data:`INTEGRATION_TOLERANCE` of the
+    largest |φ| (speeds that contradict the poses are refused, naming the speed by ``speed_names``, default
+    omega2, omega3 for two joints and omega1..omegaN otherwise).  The samples are the breakpoints."""
     t = np.asarray(t, float)
     phi = np.asarray(phi, float)
     omega = np.asarray(omega, float)
@@ -265,15 +269,18 @@ def sampled_motion(t: ArrayLike, phi, omega, name: str = "profile") -> JointMoti
         raise TaperarmError("profile times must be strictly increasing (at least two samples)")
     if abs(t[0]) > 1e-12:
         raise TaperarmError(f"profile must start at t = 0, got t = {t[0]!r}")
+    joints = phi.shape[0]
+    if speed_names is None:
+        speed_names = ("omega2", "omega3") if joints == 2 else tuple(f"omega{j + 1}" for j in range(joints))
     h = np.diff(t)
-    alpha = np.diff(omega, axis=1) / h  # (2, N-1): constant on each interval
+    alpha = np.diff(omega, axis=1) / h  # (joints, m-1): constant on each interval
     steps = np.cumsum(0.5 * h * (omega[:, 1:] + omega[:, :-1]), axis=1)
-    phi_int = phi[:, :1] + np.concatenate([np.zeros((2, 1)), steps], axis=1)
+    phi_int = phi[:, :1] + np.concatenate([np.zeros((joints, 1)), steps], axis=1)
     dev = np.abs(phi_int - phi)
     j, i = np.unravel_index(int(np.argmax(dev)), dev.shape)
     if dev[j, i] > max(INTEGRATION_TOLERANCE * float(np.max(np.abs(phi))), 1e-12):
         raise TaperarmError(
-            f"profile speeds do not integrate to its poses: at t = {t[i]:g} s omega{j + 2} integrates to "
+            f"profile speeds do not integrate to its poses: at t = {t[i]:g} s {speed_names[j]} integrates to "
             f"{np.rad2deg(phi_int[j, i]):.6g} deg from the start, the pose column says {np.rad2deg(phi[j, i]):.6g} deg "
             f"(tolerance {INTEGRATION_TOLERANCE:g} of the largest rotation)")
 
@@ -283,7 +290,7 @@ def sampled_motion(t: ArrayLike, phi, omega, name: str = "profile") -> JointMoti
                 alpha[:, k] + 0.0 * tau)
 
     sample, piece, by_piece = _piecewise(quadratic, t, phi_int[:, -1])
-    return JointMotion(name, float(t[-1]), sample, _interior(t[1:-1], t[-1]), piece, by_piece)
+    return JointMotion(name, float(t[-1]), sample, _interior(t[1:-1], t[-1]), piece, by_piece, joints=joints)
 
 
 # ------------------------------------------------------------------------------------------------ input shapers

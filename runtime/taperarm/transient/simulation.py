@@ -112,7 +112,7 @@ class TransientResult:
 
     @property
     def signal(self) -> np.ndarray:
-        """Sensor acceleration normal to link 2's final direction (m/s^2)."""
+        """Sensor acceleration normal to the last link's final direction (m/s^2)."""
         return self.run.signal
 
     @property
@@ -161,18 +161,22 @@ class TransientResult:
 
     @property
     def tip_deflection(self) -> np.ndarray:
-        """Tip displacement normal to link 2's current direction (m)."""
+        """Tip displacement normal to the last link's current direction (m)."""
         tu, tv, _ = self.model.layout.tip
-        angle = self.motion.link2_angle
+        angle = self.motion.angles[-1]
         return to_link_axes(self._global(tu), self._global(tv), np.cos(angle), np.sin(angle))[1]
 
     @property
-    def joint_torques(self) -> tuple[np.ndarray, np.ndarray]:
-        """(shoulder, elbow) spring torques: kmot2 u_shoulder, kmot3 (theta_A,link2 - theta_A,link1) (N m)."""
-        lay, s = self.model.layout, self.model.system
-        shoulder = s.kmot2 * self._global(lay.shoulder_rotation)
-        elbow = s.kmot3 * (self._global(lay.elbow_rotation_link2) - self._global(lay.elbow_rotation_link1))
-        return shoulder, elbow
+    def joint_torques(self) -> tuple[np.ndarray, ...]:
+        """The joints' spring torques, joint 1 (the shoulder) first (N m): k_1 u_shoulder, and at every
+        further joint i, k_i (its link's root rotation - the previous link's end rotation); for two links
+        (shoulder, elbow) = (kmot2 u_shoulder, kmot3 (theta_A,link2 - theta_A,link1))."""
+        lay, links = self.model.layout, self.model.system.links
+        out = [links[0].joint_stiffness * self._global(lay.shoulder_rotation)]
+        for i in range(2, lay.n_links + 1):
+            out.append(links[i - 1].joint_stiffness * (self._global(lay.joint_rotation(i))
+                                                       - self._global(lay.link_end(i - 1)[2])))
+        return tuple(out)
 
     def summary(self) -> dict:
         first, last = self.window
