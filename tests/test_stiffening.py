@@ -273,11 +273,12 @@ def test_stiffness_jumps_at_the_switching_instants(small_arm, monkeypatch, times
 
 
 def _scaled_axial_forces(monkeypatch, factor):
-    """K_G times ``factor`` on both backends (both take the axial forces from model.geometric.axial_forces)."""
-    original = geometric.axial_forces
+    """K_G times ``factor`` on both backends (both take the axial forces from
+    model.geometric.link_axial_forces)."""
+    original = geometric.link_axial_forces
     scaled = lambda *a, **k: factor * original(*a, **k)  # noqa: E731
-    monkeypatch.setattr(geometric, "axial_forces", scaled)
-    monkeypatch.setattr(stiffening_module, "axial_forces", scaled)
+    monkeypatch.setattr(geometric, "link_axial_forces", scaled)
+    monkeypatch.setattr(stiffening_module, "link_axial_forces", scaled)
 
 
 def test_fast_path_with_thirtyfold_stiffening_matches_the_reference(small_arm, monkeypatch):

@@ -1,7 +1,8 @@
-"""The transient analysis of an arm of N links (the converged scheme on the dense global-axes reference): the
-global-axes path against the two-link one on sy1, the N-link axial forces against a free body and a split
-link, the loads against the consistent mass matrix, the deceleration-time rule on a three-link move, the
-independent Exudyn N-link reference (validation/results_nlink.json), and the one-line refusals."""
+"""The transient analysis of an arm of N links (the converged scheme): the dense global-axes reference against
+the two-link path on sy1, the N-link axial forces against a free body and a split link, the loads against the
+consistent mass matrix, the deceleration-time rule on a three-link move and the independent Exudyn N-link
+reference (validation/results_nlink.json) on the compiled fast path, and the one-line refusals.  The fast path
+against the reference: tests/test_transient_nlink_fast.py."""
 import json
 import math
 from pathlib import Path
@@ -83,10 +84,10 @@ def test_n_link_inertia_loads_are_minus_the_mass_matrix_times_the_rigid_accelera
 @pytest.fixture(scope="module")
 def arm3_moves():
     """The reference's three-link move at k = 1..4 (4 elements per link: the exact element is mesh-converged
-    there to 1e-4 of the RMS), stiffening on (the default)."""
+    there to 1e-4 of the RMS), stiffening on (the default), on the compiled fast path (the default)."""
     arm = build_model("arm3", model="exact", elements=(4, 4, 4))
     return [simulate("arm3", k=k, start=MOVE["start"], move=MOVE["move"], tm=MOVE["tm"], tres=MOVE["tres"],
-                     f1=F1, arm=arm, backend="reference") for k in (1, 2, 3, 4)]
+                     f1=F1, arm=arm) for k in (1, 2, 3, 4)]
 
 
 def test_the_deceleration_time_rule_works_on_three_links(arm3_moves):
@@ -113,12 +114,12 @@ def test_three_link_k2_within_the_issue_target(arm3_moves):
 
 
 @pytest.mark.parametrize("extra, message", [
-    ([], "arm3: on an arm of 3 links the compiled fast path of the transient analysis is not built yet"),
-    (["--backend", "reference", "--thesis"], "--thesis (the appendix code's reading of the two-link arm) is built "
-                                             "for two-link arms only"),
+    (["--engine", "reduced"], "arm3: on an arm of 3 links the reduced engine is not built yet"),
+    (["--thesis"], "--thesis (the appendix code's reading of the two-link arm) is built for two-link arms only"),
+    (["--scheme", "newmark"], "the 'newmark' time scheme is not built yet"),
     (["--backend", "reference", "--scheme", "newmark"], "the 'newmark' time scheme is not built yet"),
-    (["--backend", "reference", "--case", "FF"], "arm3: --case is built for two-link arms only"),
-    (["--backend", "reference", "--move", "10,20"], "move must be 3 numbers 'q1,...,q3' in degrees"),
+    (["--case", "FF"], "arm3: --case is built for two-link arms only"),
+    (["--move", "10,20"], "move must be 3 numbers 'q1,...,q3' in degrees"),
 ])
 def test_unbuilt_n_link_transient_requests_are_refused_in_one_line(capsys, extra, message):
     argv = ["simulate", "--system", "arm3", "--from", "0,0,0", "--move", "60,90,45", *extra]
