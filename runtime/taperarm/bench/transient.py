@@ -27,11 +27,12 @@
 * ``table_5_10_reduced_ms``: the 32 cells of Table 5.10 with the reduced engine (their RMS, as ``residual_table``
   returns), models (full and reduced) already built and cached by a first pass, as a table of a sweep over tm
   or k would see them.
-* ``transient_nlink_ms`` (not with ``--quick``): one move of the shipped three-link example ``arm3`` (exact,
-  20 + 20 + 20 elements, 0,0,0 by 60,90,45 deg, k = 1, tm = 3 s, tres = 4 s, without the stiffening like
-  ``CASE``) in the converged scheme — on the dense global-axes reference, the only backend for N != 2 links;
+* ``transient_nlink_ms``: one move of the shipped three-link example ``arm3`` (exact, 20 + 20 + 20 elements,
+  0,0,0 by 60,90,45 deg, k = 1, tm = 3 s, tres = 4 s, without the stiffening like ``CASE``) in the converged
+  scheme on the compiled step loop (the default backend for any number of links), timed as
+  ``transient_case_ms`` is: the model built and f1 at the target cached after a warm-up call;
   ``transient_nlink_element_step_ratio`` its cost per element and step over ``transient_case_ms``'s (sy1's 60
-  elements; the target is 1.5, which needs the compiled step loop for N links).
+  elements, same run; the target is 1.5).
 * ``table_5_10_s``: the whole Table 5.10 in the default scheme (16 cases x both models = 32 runs), models
   built inside the timing; ``table_5_10_thesis_s`` the same with ``--thesis``.
 """
@@ -48,9 +49,9 @@ from .harness import median_time, register
 #: without the geometric stiffening (the default runs with it: ``transient_stiffening_ms``), so that the
 #: timings stay comparable with the earlier measurements
 CASE = dict(model="exact", case="FR", k=1, tm=3.0, tres=4.0, stiffening=False)
-#: the three-link example's move (degrees; N != 2 links step on the dense reference)
+#: the three-link example's move (degrees), on the compiled step loop like ``CASE``
 NLINK_CASE = dict(model="exact", case=None, start=(0.0, 0.0, 0.0), move=(60.0, 90.0, 45.0), k=1, tm=3.0, tres=4.0,
-                  stiffening=False, backend="reference")
+                  stiffening=False)
 
 
 @register
@@ -92,17 +93,15 @@ def transient_benchmarks(quick: bool) -> dict:
             residual_table("sy1", model=model, engine="reduced", arm=arms[model])
 
     out["table_5_10_reduced_ms"] = median_time(reduced_table, repeat=1 if quick else 3) * 1e3
-    if not quick:
-        arm3 = build_model("arm3", model="exact")
-        nlink = dict(NLINK_CASE, arm=arm3)
-        t0 = time.perf_counter()
-        r3 = simulate("arm3", **nlink)
-        nlink_s = time.perf_counter() - t0
-        # the motion phase's reported steps (the converged scheme steps 7 times as many in both)
-        steps3, steps1 = (int((x.t <= x.tm).sum()) - 1 for x in (r3, result))
-        out["transient_nlink_ms"] = nlink_s * 1e3
-        out["transient_nlink_element_step_ratio"] = ((nlink_s / (arm3.elements.count * steps3))
-                                                     / (fast / (arm.elements.count * steps1)))
+    arm3 = build_model("arm3", model="exact")
+    nlink = dict(NLINK_CASE, arm=arm3)
+    r3 = simulate("arm3", **nlink)
+    nlink_s = median_time(lambda: simulate("arm3", **nlink), repeat=3 if quick else 11)
+    # the motion phase's reported steps (the converged scheme steps 7 times as many in both)
+    steps3, steps1 = (int((x.t <= x.tm).sum()) - 1 for x in (r3, result))
+    out["transient_nlink_ms"] = nlink_s * 1e3
+    out["transient_nlink_element_step_ratio"] = ((nlink_s / (arm3.elements.count * steps3))
+                                                 / (fast / (arm.elements.count * steps1)))
     for key, thesis in (("table_5_10_s", False), ("table_5_10_thesis_s", True)):
         t0 = time.perf_counter()
         for model in ("stepped", "exact"):
