@@ -9,7 +9,8 @@ the d'Alembert load ``-dm * a_rigid`` with the rigid-body acceleration of Eq. 2.
   ``a(x) = a_start + (a_end - a_start) x/L``, the load is exact.  It equals ``-M_links @ a_rigid_nodal``.
 * Point masses (as in the mass matrix, :mod:`taperarm.model.assembly`): ``-m2 a_A`` on the elbow (u, v) and
   ``-ig2 alpha2`` on link 1's elbow rotation; ``-m3 a_B`` on the tip (u, v) and ``-ig3 link2_alpha`` (link 2's
-  absolute acceleration) on the tip rotation.
+  absolute acceleration) on the tip rotation.  On N links each joint's motor on the previous link's end (that
+  link's acceleration on its rotation) and the payload on the last link's end.
 
 All functions are vectorised over the time samples of a :class:`~taperarm.transient.kinematics.RigidMotion`: the
 result is ``(n_times, n_dofs)`` in global axes.  The appendix code's own load schemes (``--thesis``) live
