@@ -210,3 +210,20 @@ def test_bad_n_joint_profiles_are_refused_in_one_line(tmp_path, capsys, system, 
     assert main(["simulate", "--system", system, "--profile", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err
+
+
+def test_the_numpy_step_loop_is_the_compiled_one_on_three_links(monkeypatch):
+    """The fallback without a compiler (double precision, the same algorithm), stiffening on, with a middle link
+    of one element: the RMS and the signal to 1e-10 (measured 1.4e-14 and 7.5e-12 of the peak at tm = 1.5 s; the test runs tm = 1 s)."""
+    from taperarm.core.jit import compiler
+    from taperarm.transient import newmark_fast
+
+    if compiler() is None:
+        pytest.skip("no C compiler: nothing compiled to compare the numpy loop with")
+    arm = build_model("arm3", model="exact", elements=(3, 1, 2))
+    kw = dict(arm=arm, k=2, f1=F1, tres=0.5, **dict(MOVE, tm=1.0))
+    compiled = simulate("arm3", **kw)
+    monkeypatch.setattr(newmark_fast, "_library", lambda: None)
+    numpy_loop = simulate("arm3", **kw)
+    assert numpy_loop.rms_residual == pytest.approx(compiled.rms_residual, rel=1e-10)
+    assert _peak_relative(numpy_loop.signal, compiled.signal) < 1e-10
