@@ -5,12 +5,13 @@ sampled at the controller's rate, SI units (rad, rad/s, rad/s^2, rad/s^3).
 * ``.json``: a ROS 2 ``trajectory_msgs/msg/JointTrajectory``-shaped document: ``header``, ``joint_names``
   and ``points`` of positions, velocities, accelerations and ``time_from_start`` {sec, nanosec}.
 
-The joints: ``shoulder`` (θ2, the absolute angle of link 1) and ``elbow`` (θ3, link 2 relative to link 1,
-the elbow motor's angle); on an arm of N != 2 links ``joint1`` … ``jointN`` (q1 absolute, each further one
-relative to the previous link, as ``--from``), the CSV's columns named after them (:func:`csv_columns`).  The samples run from t = 0 every 1/rate s; the last one is the stop tm (appended
-when tm is not a tick).  Positions, velocities and accelerations are the motion's own values at the ticks;
-the jerk of a tick is the change of acceleration since the previous tick over the step (the mean jerk of the
-step; 0 at t = 0): a trapezoid's jerk is impulsive, no sample could hold it.  Files are written atomically.
+The joints: ``shoulder`` (θ2, the absolute angle of link 1) and ``elbow`` (θ3, link 2 relative to link 1, the
+elbow motor's angle); on an arm of N != 2 links ``joint1`` … ``jointN`` (q1 absolute, each further one relative
+to the previous link, as ``--from``), the CSV's columns named after them (:func:`csv_columns`). The samples run
+from t = 0 every 1/rate s; the last one is the stop tm (appended when tm is not a tick). Positions, velocities
+and accelerations are the motion's own values at the ticks; the jerk of a tick is the change of acceleration
+since the previous tick over the step (the mean jerk of the step; 0 at t = 0): a trapezoid's jerk is impulsive,
+no sample could hold it. Files are written atomically.
 """
 from __future__ import annotations
 
