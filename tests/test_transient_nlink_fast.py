@@ -69,6 +69,8 @@ def test_one_link_fast_path_is_the_dense_reference(k):
     fast, ref = _fast_and_reference(system, arm, case=None, start=(0.3,), move=(60.0,), tm=1.0, tres=2.0, k=k)
     assert fast.rms_residual == pytest.approx(ref.rms_residual, rel=1e-9)
     assert _peak_relative(fast.signal, ref.signal) < 1e-9
+    summary = fast.summary()  # one joint: the lists, not the two-link peak_speed_2/3
+    assert summary["peak_speeds"] == list(fast.peak_speeds) and "peak_speed_2" not in summary
 
 
 def test_link_axes_loads_are_the_element_by_element_loads_on_three_links():

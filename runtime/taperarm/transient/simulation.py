@@ -187,15 +187,15 @@ class TransientResult:
             "start_deg": list(self.case.start_deg), "move_deg": list(self.case.move_deg),
             "rms_residual": self.rms_residual, "f1_target_hz": self.f1_target_hz, "t1h": self.t1h,
             **times,
-            "peak_speed_2": self.peak_speeds[0], "peak_speed_3": self.peak_speeds[1],
-            "peak_accel_2": self.peak_accels[0], "peak_accel_3": self.peak_accels[1],
+            **({"peak_speed_2": self.peak_speeds[0], "peak_speed_3": self.peak_speeds[1],
+                "peak_accel_2": self.peak_accels[0], "peak_accel_3": self.peak_accels[1]}
+               if len(self.peak_speeds) == 2 else
+               {"peak_speeds": list(self.peak_speeds), "peak_accels": list(self.peak_accels)}),
             "residual_window_s": [float(self.t[first]), float(self.t[last])],
             "scheme": self.scheme, "time_error_estimate": self.time_error_estimate,
             "dt": self.step, "sample_rate_hz": self.sample_rate, "n_samples": int(self.t.size),
             "stiffening": self.stiffening, "engine": self.engine,
             "reduction_error_estimate": self.reduction_error_estimate, "basis_size": self.basis_size,
-            **({} if len(self.peak_speeds) == 2 else {"peak_speeds": list(self.peak_speeds),
-                                                       "peak_accels": list(self.peak_accels)}),
         }
 
 
