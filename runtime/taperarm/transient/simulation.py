@@ -112,7 +112,7 @@ class TransientResult:
 
     @property
     def signal(self) -> np.ndarray:
-        """Sensor acceleration normal to link 2's final direction (m/s^2)."""
+        """Sensor acceleration normal to the last link's final direction (m/s^2)."""
         return self.run.signal
 
     @property
@@ -161,18 +161,22 @@ class TransientResult:
 
     @property
     def tip_deflection(self) -> np.ndarray:
-        """Tip displacement normal to link 2's current direction (m)."""
+        """Tip displacement normal to the last link's current direction (m)."""
         tu, tv, _ = self.model.layout.tip
-        angle = self.motion.link2_angle
+        angle = self.motion.angles[-1]
         return to_link_axes(self._global(tu), self._global(tv), np.cos(angle), np.sin(angle))[1]
 
     @property
-    def joint_torques(self) -> tuple[np.ndarray, np.ndarray]:
-        """(shoulder, elbow) spring torques: kmot2 u_shoulder, kmot3 (theta_A,link2 - theta_A,link1) (N m)."""
-        lay, s = self.model.layout, self.model.system
-        shoulder = s.kmot2 * self._global(lay.shoulder_rotation)
-        elbow = s.kmot3 * (self._global(lay.elbow_rotation_link2) - self._global(lay.elbow_rotation_link1))
-        return shoulder, elbow
+    def joint_torques(self) -> tuple[np.ndarray, ...]:
+        """The joints' spring torques, joint 1 (the shoulder) first (N m): k_1 u_shoulder, and at every
+        further joint i, k_i (its link's root rotation - the previous link's end rotation); for two links
+        (shoulder, elbow) = (kmot2 u_shoulder, kmot3 (theta_A,link2 - theta_A,link1))."""
+        lay, links = self.model.layout, self.model.system.links
+        out = [links[0].joint_stiffness * self._global(lay.shoulder_rotation)]
+        for i in range(2, lay.n_links + 1):
+            out.append(links[i - 1].joint_stiffness * (self._global(lay.joint_rotation(i))
+                                                       - self._global(lay.link_end(i - 1)[2])))
+        return tuple(out)
 
     def summary(self) -> dict:
         first, last = self.window
@@ -183,15 +187,15 @@ class TransientResult:
             "start_deg": list(self.case.start_deg), "move_deg": list(self.case.move_deg),
             "rms_residual": self.rms_residual, "f1_target_hz": self.f1_target_hz, "t1h": self.t1h,
             **times,
-            "peak_speed_2": self.peak_speeds[0], "peak_speed_3": self.peak_speeds[1],
-            "peak_accel_2": self.peak_accels[0], "peak_accel_3": self.peak_accels[1],
+            **({"peak_speed_2": self.peak_speeds[0], "peak_speed_3": self.peak_speeds[1],
+                "peak_accel_2": self.peak_accels[0], "peak_accel_3": self.peak_accels[1]}
+               if len(self.peak_speeds) == 2 else
+               {"peak_speeds": list(self.peak_speeds), "peak_accels": list(self.peak_accels)}),
             "residual_window_s": [float(self.t[first]), float(self.t[last])],
             "scheme": self.scheme, "time_error_estimate": self.time_error_estimate,
             "dt": self.step, "sample_rate_hz": self.sample_rate, "n_samples": int(self.t.size),
             "stiffening": self.stiffening, "engine": self.engine,
             "reduction_error_estimate": self.reduction_error_estimate, "basis_size": self.basis_size,
-            **({} if len(self.peak_speeds) == 2 else {"peak_speeds": list(self.peak_speeds),
-                                                       "peak_accels": list(self.peak_accels)}),
         }
 
 
@@ -227,16 +231,13 @@ QUASI_STATIC_CUT = 100.0
 
 
 def check_n_link_options(name: str, n_links: int, backend: str, scheme: str, engine: str) -> None:
-    """On an arm of N != 2 links the transient analysis is the converged scheme on the dense global-axes
-    reference (``backend="reference"``), with or without the geometric stiffening: a one-line error names any
-    other choice (the compiled step loop, the newmark scheme and the reduced engine are built for two links;
-    nothing falls back silently)."""
+    """On an arm of N != 2 links the transient analysis is the converged scheme of the full engine, on either
+    backend (the compiled link-axes step loop, or the dense global-axes reference), with or without the
+    geometric stiffening: a one-line error names any other choice (the newmark scheme and the reduced engine
+    are built for two links; nothing falls back silently)."""
     arm = f"{name}: on an arm of {n_links} links"
     if engine != "full":
         raise TaperarmError(f"{arm} the reduced engine is not built yet; use the full engine")
-    if backend != "reference":
-        raise TaperarmError(f"{arm} the compiled fast path of the transient analysis is not built yet; use "
-                            f"backend='reference' (--backend reference, the dense global-axes steps)")
     if scheme != "converged":
         raise TaperarmError(f"{arm} the {scheme!r} time scheme is not built yet; use the converged scheme")
 
