@@ -213,3 +213,16 @@ def link_axes_geometric_stiffness(model: ArmModel, phi: float, omega2: float = 0
     K = geometric_stiffness(model, 0.0, phi, omega2, alpha2, link2_omega, link2_alpha, "dense")
     P = link_axes_matrix(model.layout, 0.0, float(phi))
     return P @ K @ P.T
+
+
+def link_axes_geometric_stiffness_at(model: ArmModel, relative: ArrayLike, omegas: ArrayLike,
+                                     alphas: ArrayLike) -> np.ndarray:
+    """K_G of an arm of N links in the links' own axes (P K_G Pᵀ, dense) at the relative joint angles
+    ``relative`` (q2..qN) for the links' absolute rates and accelerations ``omegas``, ``alphas`` (N each): the
+    axial forces of :func:`link_axial_forces`, assembled at the pose (0, q2, ..., qN) — q1 enters neither."""
+    relative = np.atleast_1d(np.asarray(relative, float))
+    local = local_geometric_stiffness(model, link_axial_forces(model, relative, omegas, alphas))
+    pose = (0.0, *(float(q) for q in relative))
+    K = model.assemble(local, pose)
+    P = link_axes_matrix(model.layout, *model.link_angles(pose))
+    return P @ K @ P.T

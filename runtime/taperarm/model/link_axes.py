@@ -255,3 +255,36 @@ def rigid_coefficients(phi, w2, a2, w3, a3) -> np.ndarray:
     c, s = np.cos(phi), np.sin(phi)
     w2sq = np.asarray(w2) ** 2
     return np.stack([w2sq, a2, np.asarray(w3) ** 2, a3, c * w2sq, s * w2sq, c * np.asarray(a2), s * np.asarray(a2)])
+
+
+def rigid_patterns(model: ArmModel, relative) -> list[np.ndarray]:
+    """The rigid nodal accelerations (n,) in link axes of an arm of N links at the relative angles ``relative``
+    (q2..qN), one per unit ω_i² and α_i of each link i (absolute rates), in the order (ω1², α1, ω2², α2, ...):
+    the N-link form of :func:`rigid_acceleration_patterns` (Eq. 2.17 link by link).
+
+    Link i's root accelerates as the previous link's end, seen in link i's axes,
+    ``a_root,i = R(q_i) (a_root,i-1 + (-l ω², l α)_(i-1))``; a node of link i at x from its root adds
+    (-x ω_i², x α_i); link i's rotations (its root joint's included) accelerate by α_i."""
+    lay, el = model.layout, model.elements
+    links = lay.n_links
+    relative = np.atleast_1d(np.asarray(relative, float))
+    pairs = lay.node_pairs()
+    lengths = [link.length for link in model.system.links]
+    out = []
+    for unit in range(2 * links):
+        r = np.zeros(lay.n_dofs)
+        root = np.zeros(2)
+        for i in range(links):
+            w2 = 1.0 if unit == 2 * i else 0.0
+            a = 1.0 if unit == 2 * i + 1 else 0.0
+            if i > 0:
+                c, s = math.cos(relative[i - 1]), math.sin(relative[i - 1])
+                root = rotation(c, s) @ end
+            idx = np.flatnonzero(el.link == i + 1)
+            x = el.x_start[idx] + el.length[idx]  # the nodes 1..n_i of the link, from its root
+            r[pairs[i][:, 0]] = root[0] - x * w2
+            r[pairs[i][:, 1]] = root[1] + x * a
+            r[[lay.joint_rotation(i + 1)] + [lay.link_node(i + 1, j)[2] for j in range(1, lay.counts[i] + 1)]] = a
+            end = root + np.array([-lengths[i] * w2, lengths[i] * a])
+        out.append(r)
+    return out

@@ -41,6 +41,27 @@ link 1's carry link 2's root force projected on link 1's axis, degree 1; link 2'
 in link 1's axes, degree 2), and in z the link-2 elements see R(φ) d_A on both nodes, so Tᵀ K_G,m T is of degree
 <= 3: inside :data:`HARMONICS`, its Fourier components are exact like the other terms' (checked by the tests at
 random angles).  At rest K_G = 0, so the terminal energy is unchanged.
+
+**N links.**  The same construction on an arm of N links (:class:`RelativeFrame`): link i's nodes in link i's
+axes (absolute angle ψ_i = q1 + ... + qi), and in z each link's node translations relative to its root joint,
+whose translation is the previous link's end seen in link i's axes::
+
+    q_i = Σ_(k<i) R(ψ_i - ψ_k) w_end,k + w_i          (link i >= 2; link 1: q = z),
+
+with w_end,k the relative translation of link k's end (:func:`relative_operators`).  T depends on the pose
+through the differences ψ_i - ψ_k only, so with its derivatives T_[i] = ∂T/∂ψ_i, T_[ij] in the *absolute* angles,
+q̇ = T ż + Σ_i ω_i T_[i] z and q̈ = T z̈ + 2 Σ_i ω_i T_[i] ż + (Σ_i α_i T_[i] + Σ_ij ω_i ω_j T_[ij]) z, which in the
+link-axes equation (Ω = Σ_i ω_i J_i, Ω̇ = Σ_i α_i J_i, Ω² = -Σ_i ω_i² E_i) gives the terms of
+:func:`_projected_terms` — for two links T_[3] = -T_[2] = T' and T_[33] = T_[22] = -T_[23] = T'', the equation
+above, digit for digit.  The monomials are those of the N links' absolute rates (link i's ω and α named after
+its member, "w2" ... "w{N+1}", as for two links).  Each link's elements see its root translation as a rigid
+translation in its own axes (no strain, no geometric stiffness), its consistent mass is isotropic on it, and two
+rotations compose, R(ψ_i - ψ_k)ᵀ R(ψ_i - ψ_l) = R(ψ_k - ψ_l): so every matrix is a trigonometric polynomial of
+degree 1 in the pair angles ψ_l - ψ_k = q_(k+1) + ... + q_l (:func:`frequencies_of`: 1 + N(N-1) basis
+functions), whose coefficients :func:`fourier_components` fits by least squares on sampled poses and checks at
+others (exact to round-off, else an error).  For two links the stored basis stays φ's harmonics up to
+:data:`HARMONICS` (a superset, fitted by the equispaced formula): the two-link numbers are those of the two-link
+construction.
 """
 from __future__ import annotations
 
@@ -51,39 +72,85 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from taperarm.core.errors import TaperarmError
 from taperarm.model import link_axes
 from taperarm.model.arm import ArmModel
+from taperarm.model.assembly import banded_to_dense
 from taperarm.model.axes import rotation
 from taperarm.model.link_axes import LinkAxesModel, link_axes_model, rigid_coefficients
 
 
-HARMONICS = 4  #: degree of the trigonometric polynomials in φ
-#: the monomials of the link rates multiplying η̇, η and the load (ω, α of the links, absolute: "w3" is link 2's
-#: absolute rate ω3 = ω2 + φ̇)
-VELOCITY = ("1", "w2", "w3")
-POSITION = ("1", "w2", "w3", "a2", "a3", "w2w2", "w3w3", "w2w3")
-LOAD = ("w2w2", "a2", "w3w3", "a3")
+HARMONICS = 4  #: degree of the trigonometric polynomials in φ (two links)
+#: the Fourier frequencies of the two-link basis (1, cos φ, sin φ, ..., sin 4φ): one relative angle
+TWO_LINK_FREQUENCIES = tuple((h,) for h in range(1, HARMONICS + 1))
+
+
+def rate_names(n_links: int) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(ω names, α names) of the links' absolute rates, link i named after its member i + 1 ("w2", "a2" for
+    link 1, as the thesis's θ2)."""
+    return tuple(f"w{i + 2}" for i in range(n_links)), tuple(f"a{i + 2}" for i in range(n_links))
+
+
+def monomial_names(n_links: int) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]:
+    """(velocity, position, load) monomials of an arm of ``n_links``: the link rates multiplying η̇, η and the
+    load (module docstring)."""
+    w, a = rate_names(n_links)
+    squares = tuple(x + x for x in w)
+    cross = tuple(w[i] + w[j] for i in range(n_links) for j in range(i + 1, n_links))
+    load = tuple(m for i in range(n_links) for m in (squares[i], a[i]))
+    return ("1", *w), ("1", *w, *a, *squares, *cross), load
+
+
+#: the monomials of the link rates multiplying η̇, η and the load of a two-link arm (ω, α of the links,
+#: absolute: "w3" is link 2's absolute rate ω3 = ω2 + φ̇)
+VELOCITY, POSITION, LOAD = monomial_names(2)
 #: the monomials the axial forces of the geometric stiffening are linear in, and the unit rates
 #: (ω2, α2, ω3, α3) that give each
 GEOMETRIC = {"w2w2": (1.0, 0.0, 0.0, 0.0), "a2": (0.0, 1.0, 0.0, 0.0), "w3w3": (0.0, 0.0, 1.0, 0.0),
              "a3": (0.0, 0.0, 0.0, 1.0)}
 
 
+def link_monomials(omegas, alphas) -> dict:
+    """Every monomial of :func:`monomial_names` from the links' absolute rates ``omegas`` and accelerations
+    ``alphas`` (sequences of N numbers or arrays)."""
+    n = len(omegas)
+    w, a = rate_names(n)
+    out = {"1": 1.0, **dict(zip(w, omegas)), **dict(zip(a, alphas))}
+    for i in range(n):
+        for j in range(i, n):
+            out[w[i] + w[j]] = omegas[i] * omegas[j]
+    return out
+
+
 def monomials(w2, a2, w3, a3) -> dict:
     """The monomials of :data:`VELOCITY`, :data:`POSITION` and :data:`LOAD` from the links' absolute rates and
     accelerations (numbers or arrays)."""
-    return {"1": 1.0, "w2": w2, "w3": w3, "a2": a2, "a3": a3, "w2w2": w2 * w2, "w3w3": w3 * w3, "w2w3": w2 * w3}
+    return link_monomials((w2, w3), (a2, a3))
+
+
+def frequencies_of(n_links: int) -> tuple[tuple[int, ...], ...]:
+    """The Fourier frequencies (one integer per relative angle q2..qN) of the reduced matrices of an arm of
+    ``n_links``: two links φ's harmonics up to :data:`HARMONICS`; otherwise the pair angles ψ_l - ψ_k =
+    q_(k+1) + ... + q_l (module docstring)."""
+    if n_links == 2:
+        return TWO_LINK_FREQUENCIES
+    joints = n_links - 1
+    return tuple(tuple(1 if k <= j < l else 0 for j in range(joints))
+                 for k in range(joints) for l in range(k + 1, joints + 1))
 
 
 @dataclass(frozen=True, eq=False)
 class ReducedModel:
     basis: np.ndarray  #: X (n, r), relative coordinates z
-    mass: np.ndarray  #: (2H+1, r, r) Fourier components of Mr(φ)
-    velocity: dict  #: monomial -> (2H+1, r, r): D_m
-    position: dict  #: monomial -> (2H+1, r, r): S_m (S_1 = Kr, constant)
-    load: dict  #: monomial -> (2H+1, r): F_m
-    phi_target: float
+    mass: np.ndarray  #: (B, r, r) Fourier components of Mr(φ) (B = 1 + 2 frequencies, :func:`basis_values` order)
+    velocity: dict  #: monomial -> (B, r, r): D_m
+    position: dict  #: monomial -> (B, r, r): S_m (S_1 = Kr, constant)
+    load: dict  #: monomial -> (B, r): F_m
+    phi_target: float | np.ndarray  #: the target's relative angle θ3 (two links) or angles q2..qN (rad)
     stiffening: bool = False  #: S_m include the projected geometric stiffness (module docstring)
+    #: the Fourier frequencies of the components, one integer per relative angle (:func:`frequencies_of`)
+    frequencies: tuple = TWO_LINK_FREQUENCIES
+    links: int = 2  #: the arm's number of links
 
     @property
     def size(self) -> int:
@@ -97,12 +164,36 @@ class ReducedModel:
     @property
     def target_mass(self) -> np.ndarray:
         """Mr(φ_target) (r, r): the reduced mass at rest at the target pose (identity for the modal basis)."""
-        return combine(self.mass, trig(self.phi_target))
+        return combine(self.mass, basis_values(self.frequencies, self.phi_target))
+
+    @property
+    def kinematics(self) -> tuple[str, ...]:
+        """The names of the joint values :func:`terms_at_joints` takes, in order (:func:`kinematics_names`)."""
+        return kinematics_names(self.links)
+
+
+def kinematics_names(n_links: int) -> tuple[str, ...]:
+    """The joint values the reduced equation's coefficients depend on, in order: the relative angles (two links
+    "phi" = θ3; N links "q2" .. "qN") and each link's absolute rate and acceleration ("w2", "a2", ...)."""
+    angles = ("phi",) if n_links == 2 else tuple(f"q{i}" for i in range(2, n_links + 1))
+    w, a = rate_names(n_links)
+    return angles + tuple(x for pair in zip(w, a) for x in pair)
 
 
 def trig(phi) -> list:
     """:func:`taperarm.model.link_axes.trig` up to :data:`HARMONICS`."""
     return link_axes.trig(phi, HARMONICS)
+
+
+def basis_values(frequencies, phi) -> list:
+    """(1, cos k1·φ, sin k1·φ, ...) over the Fourier ``frequencies`` at the relative angles ``phi`` (a number
+    for one angle): :func:`trig` for the two-link frequencies."""
+    phi = np.atleast_1d(np.asarray(phi, float))
+    out = [1.0]
+    for k in frequencies:
+        phase = float(np.dot(np.asarray(k, float), phi))
+        out += [np.cos(phase), np.sin(phase)]
+    return out
 
 
 def fourier_components(fn, harmonics: int = HARMONICS) -> dict:
@@ -115,6 +206,35 @@ def fourier_components(fn, harmonics: int = HARMONICS) -> dict:
     weights = np.stack([np.full(N, 1.0 / N)] + [2.0 / N * f(h * phis) for h in range(1, harmonics + 1)
                                                 for f in (np.cos, np.sin)])
     return {k: np.tensordot(weights, np.stack([s[k] for s in samples]), axes=1) for k in samples[0]}
+
+
+#: the relative misfit above which :func:`pose_components` refuses its fit (the terms are exact trigonometric
+#: polynomials of its frequencies: round-off only)
+FIT_TOLERANCE = 1e-9
+
+
+def pose_components(fn, frequencies, angles: int, seed: int = 0) -> dict:
+    """The coefficients (in :func:`basis_values` order) of every array of the dict fn(φ), φ the ``angles``
+    relative angles, as trigonometric polynomials of the Fourier ``frequencies``: least squares on
+    2 (1 + 2 F) + 4 poses drawn uniformly (fixed ``seed``), checked at 3 more (a misfit above
+    :data:`FIT_TOLERANCE` of the largest entry is an error: the frequencies do not hold the terms)."""
+    size = 1 + 2 * len(frequencies)
+    poses = np.random.default_rng(seed).uniform(-np.pi, np.pi, (2 * size + 7, angles))
+    design = np.array([basis_values(frequencies, p) for p in poses])
+    fit, check = slice(0, 2 * size + 4), slice(2 * size + 4, None)
+    samples = [fn(p) for p in poses]
+    out = {}
+    for key in samples[0]:
+        Y = np.stack([s[key] for s in samples])
+        flat = Y.reshape(len(poses), -1)
+        coef = np.linalg.lstsq(design[fit], flat[fit], rcond=None)[0]
+        misfit = np.abs(design[check] @ coef - flat[check]).max()
+        scale = max(np.abs(flat).max(), 1e-300)
+        if misfit > FIT_TOLERANCE * scale:
+            raise TaperarmError(f"the reduced term {key} is not a trigonometric polynomial of the pair angles "
+                                f"(misfit {misfit / scale:.2e} of its largest entry)")
+        out[key] = coef.reshape((size,) + Y.shape[1:])
+    return out
 
 
 def combine(X: np.ndarray, basis):
@@ -148,21 +268,126 @@ def relative_transform(lax: LinkAxesModel, phi: float, derivative: int = 0) -> n
     return np.ascontiguousarray(rows.T)  # C order, as the products with it expect
 
 
+@dataclass(frozen=True, eq=False)
+class RelativeOperators:
+    """T(φ) of the relative coordinates of an arm of N links at its relative angles, and its derivatives in the
+    links' absolute angles (module docstring, *N links*), dense (n, n)."""
+
+    T: np.ndarray
+    first: tuple  #: T_[i] = ∂T/∂ψ_i, link 1 first
+    second: dict  #: (i, j) -> T_[ij] = ∂²T/∂ψ_i∂ψ_j, i <= j (0-based links)
+
+
+def relative_operators(model: ArmModel, phi) -> RelativeOperators:
+    """:class:`RelativeOperators` at the relative angles ``phi`` (θ3 for two links, or q2..qN; rad):
+    T = I + Σ_(k<i) (link i's node pairs <- link k's end pair) R(ψ_i - ψ_k), ψ_1 = 0, each term's derivatives
+    R'(Δ) in ψ_i, -R'(Δ) in ψ_k (R'' = -R for the second ones)."""
+    lay = model.layout
+    n, links = lay.n_dofs, lay.n_links
+    pairs = lay.node_pairs()
+    psi = [0.0]
+    for q in np.atleast_1d(np.asarray(phi, float)):
+        psi.append(psi[-1] + float(q))
+    T = np.eye(n)
+    first = [np.zeros((n, n)) for _ in range(links)]
+    second = {(i, j): np.zeros((n, n)) for i in range(links) for j in range(i, links)}
+    for i in range(1, links):
+        rows = pairs[i]
+        for k in range(i):
+            delta = psi[i] - psi[k]
+            R0, R1, R2 = (rotation(np.cos(delta), np.sin(delta), d) for d in range(3))
+            src = pairs[k][-1]
+
+            def place(out, R, sign=1.0):
+                for a in range(2):
+                    for b in range(2):
+                        out[rows[:, a], src[b]] += sign * R[a, b]
+
+            place(T, R0)
+            place(first[i], R1)
+            place(first[k], R1, -1.0)
+            place(second[(i, i)], R2)
+            place(second[(k, k)], R2)
+            place(second[(k, i)], R2, -1.0)
+    return RelativeOperators(T, tuple(first), second)
+
+
+@dataclass(frozen=True, eq=False)
+class RelativeFrame:
+    """The link-axes data the relative coordinates of an arm need at any relative angles: M_h, K_h, the links'
+    rotation generators and the rigid-acceleration patterns — for two links those of
+    :class:`~taperarm.model.link_axes.LinkAxesModel` (its Fourier components), for N links the banded pencil of
+    :func:`~taperarm.model.link_axes.banded_pencil` and :func:`~taperarm.model.link_axes.rigid_patterns`."""
+
+    arm: ArmModel
+
+    @property
+    def links(self) -> int:
+        return self.arm.layout.n_links
+
+    @functools.cached_property
+    def two_link(self) -> LinkAxesModel | None:
+        return link_axes_model(self.arm) if self.links == 2 else None
+
+    @property
+    def rayleigh(self) -> tuple[float, float]:
+        return self.arm.system.rayleigh_alpha, self.arm.system.rayleigh_beta
+
+    def matrices(self, phi) -> tuple[np.ndarray, np.ndarray]:
+        """(M_h, K_h) at the relative angles, dense."""
+        if self.two_link is not None:
+            return self.two_link.mass(phi), self.two_link.stiffness(phi)
+        M, K = link_axes.banded_pencil(self.arm, np.atleast_1d(np.asarray(phi, float)))
+        return banded_to_dense(M), banded_to_dense(K)
+
+    @functools.cached_property
+    def generators(self) -> tuple[np.ndarray, ...]:
+        """J_i, the skew generator of link i's axes on its node translations (link 1 first)."""
+        n = self.arm.n_dofs
+        out = []
+        for pairs in self.arm.layout.node_pairs():
+            J = np.zeros((n, n))
+            for u, v in pairs:
+                J[u, v], J[v, u] = -1.0, 1.0
+            out.append(J)
+        return tuple(out)
+
+    def translations(self, i: int) -> np.ndarray:
+        """E_i = -J_i²: identity on link i's node translations (0-based)."""
+        J = self.generators[i]
+        return -J @ J
+
+    def rigid(self, phi) -> dict:
+        """Load monomial -> the rigid nodal accelerations (link axes) of a unit value of it at φ."""
+        load = monomial_names(self.links)[2]
+        if self.two_link is not None:
+            return dict(zip(load, _rigid_patterns(self.two_link, phi)))
+        return dict(zip(load, link_axes.rigid_patterns(self.arm, np.atleast_1d(np.asarray(phi, float)))))
+
+    def relative_matrices(self, phi) -> tuple[np.ndarray, np.ndarray]:
+        """(K_z, M_z(φ)) = Tᵀ (K_h, M_h) T."""
+        T = relative_operators(self.arm, phi).T if self.two_link is None else relative_transform(self.two_link, phi)
+        M, K = self.matrices(phi)
+        return T.T @ K @ T, T.T @ M @ T
+
+
 def relative_matrices(lax: LinkAxesModel, phi: float) -> tuple[np.ndarray, np.ndarray]:
-    """(K_z, M_z(φ)) = Tᵀ (K_h, M_h) T."""
+    """(K_z, M_z(φ)) = Tᵀ (K_h, M_h) T of a two-link arm."""
     T = relative_transform(lax, phi)
     return T.T @ lax.stiffness(phi) @ T, T.T @ lax.mass(phi) @ T
 
 
 def ritz_basis(arm: ArmModel, phis, modes: int = 3, drop: float = 1e-9, static: bool = False) -> np.ndarray:
-    """X (n, r) in relative coordinates: ``modes`` natural modes at each φ in ``phis`` (last: the target);
-    with ``static`` also the static responses K_z⁻¹ Tᵀ M_h r_m to the rigid-acceleration loads at each φ
-    (:func:`static_responses`)."""
-    lax = link_axes_model(arm)
-    mats = [relative_matrices(lax, float(p)) for p in phis]
+    """X (n, r) in relative coordinates: ``modes`` natural modes at each relative angle (two links) or row of
+    relative angles (N links) in ``phis`` (last: the target); with ``static`` also the static responses
+    K_z⁻¹ Tᵀ M_h r_m to the rigid-acceleration loads at each φ (:func:`static_responses`)."""
+    frame = RelativeFrame(arm)
+    if frame.two_link is not None:
+        phis = [float(p) for p in phis]
+    mats = [frame.relative_matrices(p) for p in phis]
     Kz, Mt = mats[-1]  # K_z is the same at every φ
     V = np.hstack([sla.eigh(Kz, M, subset_by_index=[0, modes - 1])[1] for _, M in mats]
-                  + ([static_responses(lax, Kz, float(p)) for p in phis] if static else []))
+                  + ([static_responses(frame, Kz, p) for p in phis] if static else []))
     V = V / np.sqrt(np.einsum("ni,nm,mi->i", V, Mt, V))  # unit M-norm: the drop test compares directions
     G = V.T @ Mt @ V
     g, U = np.linalg.eigh(G)
@@ -172,76 +397,110 @@ def ritz_basis(arm: ArmModel, phis, modes: int = 3, drop: float = 1e-9, static: 
     return W @ Z
 
 
-def static_responses(lax: LinkAxesModel, Kz: np.ndarray, phi: float) -> np.ndarray:
-    """(n, 4): the static deflections z = K_z⁻¹ T(φ)ᵀ M_h(φ) r_m(φ) under the inertia loads of a unit ω2², α2,
-    ω3², α3 (the rigid patterns of :func:`_rigid_patterns`) — the load-dependent Ritz vectors (Wilson, Yuan and
-    Dickens 1982) that a basis of natural modes lacks: the quasi-static part of the truncated modes (for sy1's
-    move FF it is what a basis of 3 or 5 modes misses, 5e-4 of the RMS at k = 4)."""
-    T = relative_transform(lax, phi)
-    F = T.T @ lax.mass(phi) @ np.column_stack(_rigid_patterns(lax, phi))
+def static_responses(frame, Kz: np.ndarray, phi) -> np.ndarray:
+    """(n, 2N): the static deflections z = K_z⁻¹ T(φ)ᵀ M_h(φ) r_m(φ) under the inertia loads of a unit ω2², α2,
+    ω3², α3 (the rigid patterns of :meth:`RelativeFrame.rigid`) — the load-dependent Ritz vectors (Wilson, Yuan
+    and Dickens 1982) that a basis of natural modes lacks: the quasi-static part of the truncated modes (for
+    sy1's move FF it is what a basis of 3 or 5 modes misses, 5e-4 of the RMS at k = 4).  ``frame``: a
+    :class:`RelativeFrame`, or a two-link :class:`~taperarm.model.link_axes.LinkAxesModel`."""
+    if isinstance(frame, LinkAxesModel):
+        T, M, patterns = relative_transform(frame, phi), frame.mass(phi), _rigid_patterns(frame, phi)
+    else:
+        T = relative_transform(frame.two_link, phi) if frame.two_link is not None else \
+            relative_operators(frame.arm, phi).T
+        M, patterns = frame.matrices(phi)[0], list(frame.rigid(phi).values())
+    F = T.T @ M @ np.column_stack(patterns)
     return np.linalg.solve(Kz, F)
 
 
-def _projected_terms(lax: LinkAxesModel, X: np.ndarray, phi: float) -> dict:
-    """Every matrix of the reduced equation at one φ (the substitution in the module docstring)."""
-    T, Tp, Tpp = (relative_transform(lax, phi, d) @ X for d in range(3))
-    M, K = lax.mass(phi), lax.stiffness(phi)
-    a, b = lax.rayleigh
+def _projected_terms(frame: RelativeFrame, X: np.ndarray, phi) -> dict:
+    """Every matrix of the reduced equation at the relative angles φ (the substitution in the module
+    docstring, *N links*; for two links, term by term, that of the first paragraphs)."""
+    ops = relative_operators(frame.arm, phi)
+    T = ops.T @ X
+    dT = [D @ X for D in ops.first]
+    ddT = {key: D @ X for key, D in ops.second.items()}
+    M, K = frame.matrices(phi)
+    a, b = frame.rayleigh
     C = a * M + b * K
-    J1, J2 = lax.generator(1), lax.generator(2)
-    E1, E2 = lax.translations(1), lax.translations(2)
+    J = frame.generators
     MT, CT = T.T @ M, T.T @ C
-    rho = dict(zip(LOAD, _rigid_patterns(lax, phi)))
-    return {
-        "mass": MT @ T,
-        "v:1": CT @ T,
-        "v:w2": 2 * MT @ (J1 @ T - Tp),
-        "v:w3": 2 * MT @ (J2 @ T + Tp),
-        "p:1": T.T @ K @ T,
-        "p:w2": CT @ (J1 @ T - Tp),
-        "p:w3": CT @ (J2 @ T + Tp),
-        "p:a2": MT @ (J1 @ T - Tp),
-        "p:a3": MT @ (J2 @ T + Tp),
-        "p:w2w2": MT @ (-E1 @ T - 2 * J1 @ Tp + Tpp),
-        "p:w3w3": MT @ (-E2 @ T + 2 * J2 @ Tp + Tpp),
-        "p:w2w3": MT @ (2 * (J1 - J2) @ Tp - 2 * Tpp),
-        **{f"f:{m}": -MT @ rho[m] for m in LOAD},
-    }
+    n = frame.links
+    w, al = rate_names(n)
+    spin = [J[i] @ T + dT[i] for i in range(n)]  # T_[i] + J_i T: the rate of link i's axes
+    out = {"mass": MT @ T, "v:1": CT @ T, "p:1": T.T @ K @ T}
+    for i in range(n):
+        out[f"v:{w[i]}"] = 2 * MT @ spin[i]
+        out[f"p:{w[i]}"] = CT @ spin[i]
+        out[f"p:{al[i]}"] = MT @ spin[i]
+    for i in range(n):
+        out[f"p:{w[i]}{w[i]}"] = MT @ (-frame.translations(i) @ T + 2 * J[i] @ dT[i] + ddT[(i, i)])
+    for i in range(n):
+        for j in range(i + 1, n):
+            out[f"p:{w[i]}{w[j]}"] = MT @ (2 * (J[i] @ dT[j] + J[j] @ dT[i]) + 2 * ddT[(i, j)])
+    for m, r in frame.rigid(phi).items():
+        out[f"f:{m}"] = -MT @ r
+    return out
 
 
-def _geometric_terms(arm: ArmModel, lax: LinkAxesModel, X: np.ndarray, phi: float) -> dict:
-    """(T X)ᵀ K_G,m(φ) (T X) per monomial m of :data:`GEOMETRIC` ("p:m"): the projected geometric stiffness of
-    a unit ω2², α2, ω3², α3 (link axes, :func:`taperarm.model.geometric.link_axes_geometric_stiffness`)."""
+def _geometric_terms(frame: RelativeFrame, X: np.ndarray, phi) -> dict:
+    """(T X)ᵀ K_G,m(φ) (T X) per load monomial m ("p:m"): the projected geometric stiffness of a unit ω_i², α_i
+    (link axes, :func:`taperarm.model.geometric.link_axes_geometric_stiffness_at`)."""
     # imported here: the unstiffened reduced model does not touch the geometric stiffness
-    from taperarm.model.geometric import link_axes_geometric_stiffness
+    from taperarm.model.geometric import link_axes_geometric_stiffness, link_axes_geometric_stiffness_at
 
-    T = relative_transform(lax, phi) @ X
-    return {f"p:{m}": T.T @ link_axes_geometric_stiffness(arm, phi, *unit) @ T for m, unit in GEOMETRIC.items()}
+    arm, n = frame.arm, frame.links
+    if frame.two_link is not None:
+        T = relative_transform(frame.two_link, phi) @ X
+        return {f"p:{m}": T.T @ link_axes_geometric_stiffness(arm, phi, *unit) @ T for m, unit in GEOMETRIC.items()}
+    T = relative_operators(arm, phi).T @ X
+    relative = np.atleast_1d(np.asarray(phi, float))
+    out = {}
+    for i, (w, a) in enumerate(zip(*rate_names(n))):
+        for name, rates in ((w + w, (np.eye(n)[i], np.zeros(n))), (a, (np.zeros(n), np.eye(n)[i]))):
+            out[f"p:{name}"] = T.T @ link_axes_geometric_stiffness_at(arm, relative, *rates) @ T
+    return out
 
 
 def _rigid_patterns(lax: LinkAxesModel, phi: float):
-    """Rigid nodal accelerations (link axes) per unit ω2², α2, ω3², α3 at φ (the order of :data:`LOAD`):
-    the rigid-acceleration coefficients of :mod:`taperarm.model.link_axes` are linear in those four."""
+    """Rigid nodal accelerations (link axes) per unit ω2², α2, ω3², α3 at φ (the order of :data:`LOAD`) of a
+    two-link arm: the rigid-acceleration coefficients of :mod:`taperarm.model.link_axes` are linear in those
+    four."""
     return [lax.patterns.T @ rigid_coefficients(phi, *unit) for unit in np.eye(4)]
 
 
-def reduce(arm: ArmModel, phi_start: float, phi_target: float, modes: int = 3, poses: int = 3,
+def reduce(arm: ArmModel, phi_start, phi_target, modes: int = 3, poses: int = 3,
            stiffening: bool = True, static: bool = False) -> ReducedModel:
-    """Reduced model for a move from relative angle ``phi_start`` to ``phi_target`` (rad): ``modes`` modes
-    at each of ``poses`` equispaced relative angles from the start to the target (1: the target alone), with
-    ``static`` also the static responses to the rigid loads at those angles (:func:`static_responses`).
-    ``stiffening`` (default True, as the full model's default; False: the thesis formulation's physics): with
-    the projected geometric stiffness of the rigid motion (module docstring; the basis is the same)."""
-    lax = link_axes_model(arm)
+    """Reduced model for a move from the relative angle ``phi_start`` to ``phi_target`` (rad; θ3 of a two-link
+    arm, or the sequences q2..qN of N links): ``modes`` modes at each of ``poses`` equispaced relative poses from
+    the start to the target (1: the target alone), with ``static`` also the static responses to the rigid loads
+    at those poses (:func:`static_responses`).  ``stiffening`` (default True, as the full model's default;
+    False: the thesis formulation's physics): with the projected geometric stiffness of the rigid motion
+    (module docstring; the basis is the same)."""
+    frame = RelativeFrame(arm)
+    links = frame.links
+    if links == 2:
+        phi_start, phi_target = float(phi_start), float(phi_target)
+    else:
+        phi_start, phi_target = (np.asarray(p, float).reshape(links - 1) for p in (phi_start, phi_target))
     phis = np.linspace(phi_start, phi_target, poses) if poses > 1 else np.array([phi_target])
     X = ritz_basis(arm, list(phis), modes, static=static)
-    parts = fourier_components(lambda p: _projected_terms(lax, X, p))
-    position = {m: parts[f"p:{m}"] for m in POSITION}
+    frequencies = frequencies_of(links)
+    if links == 2:
+        def components(fn):
+            return fourier_components(fn)
+    else:
+        def components(fn):
+            return pose_components(fn, frequencies, links - 1)
+    parts = components(lambda p: _projected_terms(frame, X, p))
+    velocity, position, load = monomial_names(links)
+    position = {m: parts[f"p:{m}"] for m in position}
     if stiffening:
-        geo = fourier_components(lambda p: _geometric_terms(arm, lax, X, p))
+        geo = components(lambda p: _geometric_terms(frame, X, p))
         position = {m: A + geo[f"p:{m}"] if f"p:{m}" in geo else A for m, A in position.items()}
-    return ReducedModel(X, parts["mass"], {m: parts[f"v:{m}"] for m in VELOCITY}, position,
-                        {m: parts[f"f:{m}"] for m in LOAD}, float(phi_target), bool(stiffening))
+    target = float(phi_target) if links == 2 else np.array(phi_target)
+    return ReducedModel(X, parts["mass"], {m: parts[f"v:{m}"] for m in velocity}, position,
+                        {m: parts[f"f:{m}"] for m in load}, target, bool(stiffening), frequencies, links)
 
 
 def with_frequencies_scaled(red: ReducedModel, factor: float) -> ReducedModel:
@@ -251,25 +510,44 @@ def with_frequencies_scaled(red: ReducedModel, factor: float) -> ReducedModel:
     return dataclasses.replace(red, position=dict(red.position, **{"1": red.position["1"] * factor**2}))
 
 
-#: the joint values the reduced equation's coefficients depend on, in this order: the relative angle φ (θ3) and
-#: the links' absolute rates and accelerations ω2, α2, ω3, α3
-KINEMATICS = ("phi", "w2", "a2", "w3", "a3")
+#: the joint values the two-link reduced equation's coefficients depend on, in this order: the relative angle φ
+#: (θ3) and the links' absolute rates and accelerations ω2, α2, ω3, α3 (N links: :func:`kinematics_names`)
+KINEMATICS = kinematics_names(2)
+
+
+def link_monomial_rates(omegas, alphas) -> dict:
+    """∂m/∂(ω2, α2, ω3, α3, ...) of every monomial of :func:`link_monomials` (numpy arrays: (2N, …), the rates
+    of link 1 first, each link's ω before its α)."""
+    n = len(omegas)
+    values = np.broadcast_arrays(*(np.asarray(v, float) for v in (*omegas, *alphas)))
+    om, al = values[:n], values[n:]
+    zero, one = np.zeros_like(om[0]), np.ones_like(om[0])
+    w, a = rate_names(n)
+
+    def rows(entries):  # {rate index: value} -> (2N, …)
+        return np.stack([entries.get(q, zero) for q in range(2 * n)])
+
+    out = {"1": rows({})}
+    for i in range(n):
+        out[w[i]] = rows({2 * i: one})
+        out[a[i]] = rows({2 * i + 1: one})
+    for i in range(n):
+        out[w[i] + w[i]] = rows({2 * i: 2 * om[i]})
+        for j in range(i + 1, n):
+            out[w[i] + w[j]] = rows({2 * i: om[j], 2 * j: om[i]})
+    return out
 
 
 def monomial_rates(w2, a2, w3, a3) -> dict:
     """∂m/∂(ω2, α2, ω3, α3) of every monomial of :func:`monomials` (numpy arrays: (4, …))."""
-    w2, a2, w3, a3 = np.broadcast_arrays(*(np.asarray(v, float) for v in (w2, a2, w3, a3)))
-    zero, one = np.zeros_like(w2), np.ones_like(w2)
-    return {"1": np.stack([zero, zero, zero, zero]), "w2": np.stack([one, zero, zero, zero]),
-            "a2": np.stack([zero, one, zero, zero]), "w3": np.stack([zero, zero, one, zero]),
-            "a3": np.stack([zero, zero, zero, one]), "w2w2": np.stack([2 * w2, zero, zero, zero]),
-            "w3w3": np.stack([zero, zero, 2 * w3, zero]), "w2w3": np.stack([w3, zero, w2, zero])}
+    return link_monomial_rates((w2, w3), (a2, a3))
 
 
 @dataclass(frozen=True, eq=False)
 class PointTerms:
     """The reduced equation Mr η̈ + Dv η̇ + S η = F at P points (one joint state each), and with
-    ``derivatives`` the same four terms' derivatives in the :data:`KINEMATICS` (an axis of 5 after P)."""
+    ``derivatives`` the same four terms' derivatives in the joint values (:attr:`ReducedModel.kinematics`: an axis
+    of 5 after P for two links, 3N - 1 for N)."""
 
     mass: np.ndarray  #: (P, r, r) Mr(φ)
     damping: np.ndarray  #: (P, r, r) Dv = Σ_m m D_m(φ): Rayleigh damping and gyroscopic terms
@@ -295,19 +573,39 @@ def _stacked(red: ReducedModel) -> list:
 
 
 def terms_at(red: ReducedModel, phi, w2, a2, w3, a3, derivatives: bool = False):
-    """The :class:`PointTerms` at P points (arrays (P,) of φ and the links' absolute rates and accelerations),
-    every matrix Σ_m m Σ_b basis_b(φ) X_m,b of its exact Fourier components (:func:`trig`); with
-    ``derivatives`` also the :class:`PointTerms` of their derivatives in the :data:`KINEMATICS` (shapes
-    (P, 5, …)): in φ through the basis, in the rates through the monomials (:func:`monomial_rates`)."""
+    """The :class:`PointTerms` of a two-link reduced model at P points (arrays (P,) of φ and the links' absolute
+    rates and accelerations): :func:`terms_at_joints` of the rows (φ, ω2, α2, ω3, α3)."""
     phi = np.atleast_1d(np.asarray(phi, float))
-    P = phi.size
-    H = np.arange(1, HARMONICS + 1)[None, :]
-    c, s = np.cos(H * phi[:, None]), np.sin(H * phi[:, None])
+    rows = [phi] + [np.broadcast_to(np.asarray(v, float), phi.shape) for v in (w2, a2, w3, a3)]
+    return terms_at_joints(red, rows, derivatives)
+
+
+def terms_at_joints(red: ReducedModel, kin, derivatives: bool = False):
+    """The :class:`PointTerms` at P points, ``kin`` the rows (P,) of the joint values :attr:`ReducedModel.kinematics`
+    (the relative angles, then each link's absolute rate and acceleration), every matrix Σ_m m Σ_b basis_b(φ) X_m,b
+    of its exact Fourier components (:func:`basis_values`); with ``derivatives`` also the :class:`PointTerms` of
+    their derivatives in those joint values (shapes (P, K, …), K of them): in the angles through the basis, in the
+    rates through the monomials (:func:`link_monomial_rates`)."""
+    n = red.links
+    angles = np.stack([np.atleast_1d(np.asarray(v, float)) for v in kin[:n - 1]]) if n > 1 else None
+    rates = [np.atleast_1d(np.asarray(v, float)) for v in kin[n - 1:]]
+    P = rates[0].size
+    omegas, alphas = rates[0::2], rates[1::2]
+    F = np.asarray(red.frequencies, float).reshape(len(red.frequencies), n - 1)
+    if n - 1 == 1:
+        phase = F[:, 0][None, :] * angles[0][:, None]
+    elif n > 1:
+        phase = angles.T @ F.T
+    else:
+        phase = np.zeros((P, 0))
+    c, s = np.cos(phase), np.sin(phase)
     B = np.concatenate([np.ones((P, 1)), np.stack([c, s], axis=2).reshape(P, -1)], axis=1)
-    mono = {m: np.broadcast_to(np.asarray(v, float), phi.shape) for m, v in monomials(w2, a2, w3, a3).items()}
+    mono = {m: np.broadcast_to(np.asarray(v, float), (P,)) for m, v in link_monomials(omegas, alphas).items()}
     if derivatives:
-        dB = np.concatenate([np.zeros((P, 1)), np.stack([-H * s, H * c], axis=2).reshape(P, -1)], axis=1)
-        rates = monomial_rates(w2, a2, w3, a3)
+        dB = [np.concatenate([np.zeros((P, 1)), np.stack([-F[:, j] * s, F[:, j] * c], axis=2).reshape(P, -1)],
+                             axis=1) for j in range(n - 1)]
+        slopes_of_rates = link_monomial_rates(omegas, alphas)
+    K = n - 1 + 2 * n
     values, slopes = [], []
     for names, X, shape in _stacked(red):
         nm = len(names)
@@ -315,9 +613,9 @@ def terms_at(red: ReducedModel, phi, w2, a2, w3, a3, derivatives: bool = False):
         mm = np.stack([mono[m] for m in names], axis=1)[:, None, :]  # (P, 1, monomials)
         values.append((mm @ vals).reshape((P,) + shape))
         if derivatives:
-            d_phi = mm @ (dB @ X).reshape(P, nm, -1)  # (P, 1, size)
-            dr = np.stack([np.broadcast_to(rates[m], (4, P)) for m in names], axis=2).transpose(1, 0, 2)
-            slopes.append(np.concatenate([d_phi, dr @ vals], axis=1).reshape((P, 5) + shape))
+            d_phi = [mm @ (d @ X).reshape(P, nm, -1) for d in dB]  # (P, 1, size) per angle
+            dr = np.stack([np.broadcast_to(slopes_of_rates[m], (2 * n, P)) for m in names], axis=2).transpose(1, 0, 2)
+            slopes.append(np.concatenate([*d_phi, dr @ vals], axis=1).reshape((P, K) + shape))
     value = PointTerms(*values)
     return (value, PointTerms(*slopes)) if derivatives else value
 

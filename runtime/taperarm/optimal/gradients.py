@@ -33,20 +33,23 @@ def _energy_and_slope(red: reduced.ReducedModel, end: np.ndarray) -> tuple[float
     return float(reduced.terminal_energy(red, eta, rate)), np.concatenate([red.stiffness @ eta, red.target_mass @ rate])
 
 
-def jerk_energy_gradient(red: reduced.ReducedModel, tm: float, jerks, start_theta3: float = 0.0,
+def jerk_energy_gradient(red: reduced.ReducedModel, tm: float, jerks, start_relative=0.0,
                          intervals_per_control: int = 4, degree: int = 3) -> tuple[float, np.ndarray]:
-    """(E, ∂E/∂jerks (2, Nc)) of the piecewise-constant-jerk motion from rest with ``jerks`` (2, Nc: joint 2,
-    joint 3 relative; rad/s³) on Nc equal control intervals of [0, tm], each ``intervals_per_control`` Radau
-    intervals (the OCP's grid, :class:`shooting.Grid`), from the relative angle ``start_theta3`` (rad)."""
+    """(E, ∂E/∂jerks (J, Nc)) of the piecewise-constant-jerk motion from rest with ``jerks`` (J, Nc), one row per
+    joint (two links: joint 2, joint 3 relative; rad/s³) on Nc equal control intervals of [0, tm], each
+    ``intervals_per_control`` Radau intervals (the OCP's grid, :class:`shooting.Grid`), from the relative angles
+    ``start_relative`` (θ3 of a two-link arm, or q2..qJ; rad)."""
     check_positive("tm", tm)
     jerks = np.asarray(jerks, float)
-    if jerks.ndim != 2 or jerks.shape[0] != 2 or not np.all(np.isfinite(jerks)):
-        raise TaperarmError(f"jerks must be a finite (2, Nc) array, got shape {jerks.shape}")
+    joints = red.links
+    if jerks.ndim != 2 or jerks.shape[0] != joints or not np.all(np.isfinite(jerks)):
+        raise TaperarmError(f"jerks must be a finite ({joints}, Nc) array, got shape {jerks.shape}")
     Nc = jerks.shape[1]
     grid = shooting.Grid(float(tm), Nc * intervals_per_control, intervals_per_control, degree)
-    end, D = shooting.JerkEndState(red, grid, float(start_theta3))(jerks.ravel(), jacobian=True)
+    start = float(start_relative) if joints == 2 else np.asarray(start_relative, float) * np.ones(joints - 1)
+    end, D = shooting.JerkEndState(red, grid, start)(jerks.ravel(), jacobian=True)
     E, slope = _energy_and_slope(red, end)
-    return E, (slope @ D).reshape(2, Nc)
+    return E, (slope @ D).reshape(joints, Nc)
 
 
 def trapezoid_intervals(profile: TrapezoidalProfile, rate: float = 100.0) -> tuple[int, ...]:

@@ -4,14 +4,14 @@ shapers.
 
 Problem (per move: start pose, joint rotations, motion time tm, joint speed/acceleration limits)::
 
-    minimise   E(tm) / E_ref + w ∫ (j2² + j3²) dt / J_ref
+    minimise   E(tm) / E_ref + w ∫ Σ_i j_i² dt / J_ref      (two links: j2² + j3²)
     subject to the arm's equations of motion (reduced, :mod:`taperarm.model.reduced`) driven by the joints,
                θ̈⃛_i = j_i (piecewise-constant jerk),  rest to rest: θ(0) = start, θ(tm) = target,
                θ̇ = θ̈ = 0 at both ends, zero elastic state at t = 0,
                |θ̇_i| <= speed_i, |θ̈_i| <= accel_i (optionally |j_i| <= jerk_i) at every grid point,
 
 with E(tm) = ½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η the elastic energy left when the motors stop — the energy of the
-residual vibration.  Transcription (:mod:`taperarm.optimal.shooting`): the 2 x intervals/control_every jerks are
+residual vibration.  Transcription (:mod:`taperarm.optimal.shooting`): the N x intervals/control_every jerks are
 the only unknowns, the joint motion is exact and linear in them (so limits and end conditions are linear
 constraints), and the reduced arm (:mod:`taperarm.model.reduced`: Ritz basis of 3 modes at the start, middle
 and target pose in relative link coordinates, 6 vectors for sy1) is integrated from rest by Radau IIA
@@ -53,21 +53,34 @@ LIMIT_MARGIN = 0.999  #: the OCP keeps 0.1% inside the limits: the speed between
 WITHIN_SLACK = 1e-6
 
 
+def joint_number(q: int, joints: int) -> int:
+    """The number a message gives joint ``q`` (0-based) of an arm of ``joints`` joints: the thesis's 2 and 3 for
+    two links (θ2, θ3), 1..N otherwise (q1..qN)."""
+    return q + 2 if joints == 2 else q + 1
+
+
 @dataclass(frozen=True)
 class Limits:
-    """Per-joint limits (joint 2, joint 3): speed (rad/s), acceleration (rad/s²), jerk (rad/s³) or None."""
+    """Per-joint limits, one value per joint (two links: joint 2, joint 3): speed (rad/s), acceleration
+    (rad/s²), jerk (rad/s³) or None."""
 
-    speed: tuple[float, float]
-    accel: tuple[float, float]
-    jerk: tuple[float, float] | None = None
+    speed: tuple[float, ...]
+    accel: tuple[float, ...]
+    jerk: tuple[float, ...] | None = None
 
     def __post_init__(self):
+        joints = len(self.speed)
         for name in ("speed", "accel", "jerk"):
             v = getattr(self, name)
             if v is None:
                 continue
-            if len(v) != 2 or not all(np.isfinite(x) and x >= 0 for x in v):
-                raise TaperarmError(f"joint {name} limits must be two finite values >= 0, got {v!r}")
+            if len(v) != joints or joints < 1 or not all(np.isfinite(x) and x >= 0 for x in v):
+                count = "two" if joints == 2 else f"{joints}"
+                raise TaperarmError(f"joint {name} limits must be {count} finite values >= 0, got {v!r}")
+
+    @property
+    def joints(self) -> int:
+        return len(self.speed)
 
     def admit(self, peak_speed, peak_accel) -> bool:
         """Whether per-joint peak |speed| and |acceleration| respect the limits (to :data:`WITHIN_SLACK`)."""
@@ -158,16 +171,16 @@ class _NumpyFunction(ca.Callback):
         return [ca.DM(np.reshape(v, shape)) for v, shape in zip(self._fn(np.asarray(arg[0]).ravel()), self._shapes)]
 
 
-def scenarios(red, grid: shooting.Grid, start_theta3: float, settings: OcpSettings) -> "_TerminalEnergy":
+def scenarios(red, grid: shooting.Grid, start_relative, settings: OcpSettings) -> "_TerminalEnergy":
     """The end-state maps whose mean terminal energy the OCP minimises: the reduced model on the move (the
     nominal one); with ``robust`` = δ the models with every frequency x 1 ± δ beside it; with
     ``robust_amplitude`` = δa the move scaled by 1 ± δa (:class:`shooting.JerkEndState`'s ``amplitude``)."""
     delta, amp = settings.robust, settings.robust_amplitude
     models = [red] if delta == 0 else [reduced.with_frequencies_scaled(red, f) for f in (1 - delta, 1.0, 1 + delta)]
-    maps = [shooting.JerkEndState(m, grid, start_theta3) for m in models]
+    maps = [shooting.JerkEndState(m, grid, start_relative) for m in models]
     nominal = len(maps) // 2
     if amp:
-        maps += [shooting.JerkEndState(red, grid, start_theta3, amplitude=a) for a in (1 - amp, 1 + amp)]
+        maps += [shooting.JerkEndState(red, grid, start_relative, amplitude=a) for a in (1 - amp, 1 + amp)]
     return _TerminalEnergy(maps, nominal)
 
 
@@ -209,7 +222,8 @@ class _TerminalEnergy:
 
 @dataclass(eq=False)
 class _JerkProblem:
-    """The condensed problem of :mod:`taperarm.optimal.shooting`: unknowns x = (jerks of joint 2, of joint 3),
+    """The condensed problem of :mod:`taperarm.optimal.shooting`: unknowns x = (jerks of each joint, joint 1's
+    first; two links: of joint 2, of joint 3),
     linear constraints g = G x (speeds and accelerations at every node and collocation point, the end
     state), objective p0 E(x) + p1 J(x) with E the reduced model's terminal energy (with ``robust`` = δ > 0:
     the mean over the models with every frequency x 1-δ, 1, 1+δ — the optimal-control analogue of ZVD/EI
@@ -240,25 +254,28 @@ class _JerkProblem:
         Kend = shooting.kinematic_map(grid, [tm])[:, 0, :]  # (3, Nc)
         # the acceleration is linear between control nodes: bounded there, it is bounded everywhere
         Kacc = shooting.kinematic_map(grid, grid.control_nodes())[2]
-        jerk = np.asarray(limits.jerk if limits.jerk is not None else (np.inf, np.inf), float)
-        lbx = np.concatenate([np.full(Nc, -jerk[0]), np.full(Nc, -jerk[1])])
+        joints = len(move)
+        if limits.joints != joints:
+            raise TaperarmError(f"the limits are for {limits.joints} joints, the move has {joints}")
+        jerk = np.asarray(limits.jerk if limits.jerk is not None else (np.inf,) * joints, float)
+        lbx = np.concatenate([np.full(Nc, -jerk[q]) for q in range(joints)])
         rows, lo, hi = [], [], []
-        for q in (0, 1):  # joint 2, joint 3 (relative rotation)
+        for q in range(joints):  # each joint's rotation, relative to the previous link (two links: joint 2, 3)
             speed, accel = LIMIT_MARGIN * limits.speed[q], LIMIT_MARGIN * limits.accel[q]
             if speed == 0 or accel == 0:  # a joint held still: its jerks are zero
                 if move[q] != 0:
-                    raise TaperarmError(f"joint {q + 2} must move {np.rad2deg(move[q]):g} deg but its speed or "
-                                        "acceleration limit is 0")
+                    raise TaperarmError(f"joint {joint_number(q, joints)} must move {np.rad2deg(move[q]):g} deg but "
+                                        "its speed or acceleration limit is 0")
                 lbx[q * Nc:(q + 1) * Nc] = 0.0
                 continue
             for A, bound in ((K[1], speed), (Kacc, accel)):
-                rows.append(_on_joint(A, q))
+                rows.append(_on_joint(A, q, joints))
                 lo.append(np.full(A.shape[0], -bound))
                 hi.append(np.full(A.shape[0], bound))
-            rows.append(_on_joint(Kend, q))  # rest to rest: φ(tm) = move, ω(tm) = α(tm) = 0
+            rows.append(_on_joint(Kend, q, joints))  # rest to rest: φ(tm) = move, ω(tm) = α(tm) = 0
             lo.append(np.array([move[q], 0.0, 0.0]))
             hi.append(lo[-1])
-        energy = scenarios(red, grid, float(start[1]), settings)
+        energy = scenarios(red, grid, relative_start(start), settings)
         return cls(grid, np.vstack(rows), np.concatenate(lo), np.concatenate(hi), lbx, np.abs(lbx), energy)
 
     def jerk_cost(self, xv) -> float:
@@ -307,22 +324,30 @@ class _JerkProblem:
 
     def motion(self, xv: np.ndarray) -> JointMotion:
         grid, Nc = self.grid, self.grid.controls
-        J = np.vstack([xv[:Nc], xv[Nc:]])
+        J = xv.reshape(-1, Nc)
         K = shooting.kinematic_map(grid, grid.control_nodes())  # (3, Nc+1, Nc)
-        phi, omega, alpha = (np.stack([K[i] @ J[0], K[i] @ J[1]]) for i in range(3))
+        phi, omega, alpha = (np.stack([K[i] @ j for j in J]) for i in range(3))
         return motions.piecewise_jerk_motion(grid.control_nodes(), phi, omega, alpha, J, name="optimal")
 
 
-def _on_joint(A: np.ndarray, q: int) -> np.ndarray:
+def relative_start(start):
+    """The relative angles the reduced model takes from a start pose (rad): θ3 of a two-link arm, a number, or
+    (q2, ..., qN) — q1 enters no matrix in link axes."""
+    start = np.asarray(start, float)
+    return float(start[1]) if start.size == 2 else start[1:]
+
+
+def _on_joint(A: np.ndarray, q: int, joints: int = 2) -> np.ndarray:
     """Rows acting on joint q's jerks (columns q Nc .. (q+1) Nc of x)."""
-    out = np.zeros((A.shape[0], 2 * A.shape[1]))
+    out = np.zeros((A.shape[0], joints * A.shape[1]))
     out[:, q * A.shape[1]:(q + 1) * A.shape[1]] = A
     return out
 
 
 def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings = OcpSettings(),
               red: reduced.ReducedModel | None = None) -> OcpSolution:
-    """Energy-optimal profile for the move ``start`` (θ2, θ3 rel; rad) + ``move`` in ``tm`` seconds.
+    """Energy-optimal profile for the move ``start`` (θ2, θ3 rel; or q1..qN of an arm of N links; rad) + ``move``
+    in ``tm`` seconds.
 
     Stage 1: the minimum-jerk joint profile, whose residual energy E_ref and jerk integral J_ref scale
     stage 2: minimise E/E_ref + w J/J_ref from there.  ``red`` (default: :func:`taperarm.model.reduced.reduce`
@@ -331,7 +356,8 @@ def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings
     start = np.asarray(start, float)
     move = np.asarray(move, float)
     if red is None:
-        red = reduced.reduce(arm, start[1], start[1] + move[1], settings.modes, stiffening=settings.stiffening)
+        rel = relative_start(start)
+        red = reduced.reduce(arm, rel, rel + relative_start(move), settings.modes, stiffening=settings.stiffening)
     t0 = time.perf_counter()
     prob = _JerkProblem.build(red, start, move, tm, limits, settings)
     x_mj, st1 = prob.minimum_jerk(settings)

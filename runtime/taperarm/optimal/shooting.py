@@ -134,7 +134,7 @@ class Collocation:
 class Sensitivity:
     """Derivatives of the end state (η, η̇)(t_end) (2r) of :func:`simulate`."""
 
-    kinematics: np.ndarray  #: (2r, 5, P): in the joint values at the P collocation points (:data:`reduced.KINEMATICS`)
+    kinematics: np.ndarray  #: (2r, K, P): in the K joint values at the P collocation points (:attr:`reduced.ReducedModel.kinematics`)
     start: np.ndarray  #: (2r, 2r): in the start state
     step: np.ndarray  #: (2r,): in the interval length h (the points' joint values held)
 
@@ -142,7 +142,8 @@ class Sensitivity:
 def simulate(red: reduced.ReducedModel, kin: np.ndarray, h: float, degree: int = 3, start=None,
              sensitivity: bool = False):
     """(η, η̇) at the end of n Radau intervals of length ``h`` from ``start`` (default rest), the joint values
-    ``kin`` (5, n d) (:data:`taperarm.model.reduced.KINEMATICS`) at their collocation points (time-major);
+    ``kin`` (K, n d) (:attr:`taperarm.model.reduced.ReducedModel.kinematics`: 5 for two links) at their
+    collocation points (time-major);
     with ``sensitivity`` also its :class:`Sensitivity`.
 
     The equation is linear in the elastic state, so each interval is an affine map of its start state,
@@ -156,7 +157,7 @@ def simulate(red: reduced.ReducedModel, kin: np.ndarray, h: float, degree: int =
     col = Collocation(degree, float(h))
     n = kin.shape[1] // degree
     E0, E1 = col.end_maps(r)
-    terms = reduced.terms_at(red, *kin, derivatives=sensitivity)
+    terms = reduced.terms_at_joints(red, kin, derivatives=sensitivity)
     if sensitivity:
         terms, dterms = terms
     A, B, g = col.system(terms)
@@ -172,7 +173,7 @@ def simulate(red: reduced.ReducedModel, kin: np.ndarray, h: float, degree: int =
         return e[n]
     y = -((T[:, :, :2 * r] @ e[:-1, :, None])[..., 0] + T[:, :, 2 * r])
     eta, rate, acc = col.point_values(e[:-1], y)  # (n, d, r)
-    d = degree
+    d, nk = degree, kin.shape[0]
 
     def per_point(x):
         return x.reshape((n, d) + x.shape[1:])
@@ -181,8 +182,8 @@ def simulate(red: reduced.ReducedModel, kin: np.ndarray, h: float, degree: int =
     def times(X, v):  # X (n, d, …, r, r) times the point vectors v (n, d, r)
         return (X @ v.reshape(v.shape[:2] + (1,) * (X.ndim - 4) + (v.shape[2], 1)))[..., 0]
 
-    R = times(dM, acc) + times(dD, rate) + times(dS, eta) - dF  # (n, d, 5, r)
-    Rhat = np.zeros((n, d, r, d, 5))
+    R = times(dM, acc) + times(dD, rate) + times(dS, eta) - dF  # (n, d, K, r)
+    Rhat = np.zeros((n, d, r, d, nk))
     for j in range(d):
         Rhat[:, j, :, j, :] = R[:, j].transpose(0, 2, 1)
     M, Dv = (per_point(x) for x in (terms.mass, terms.damping))
@@ -190,47 +191,59 @@ def simulate(red: reduced.ReducedModel, kin: np.ndarray, h: float, degree: int =
     Q = col.Q
     lin_acc = (Q[0, 1:, None] * e[:-1, None, :r] + np.einsum("lj,kla->kja", Q[1:, 1:], eta)) / h**2
     Rh = times(M, -(acc + lin_acc) / h) + times(Dv, -rate / h)
-    rhs = np.concatenate([Rhat.reshape(n, d * r, d * 5), Rh.reshape(n, d * r, 1)], axis=2)
-    G = -(E1 @ np.linalg.solve(A, rhs))  # (n, 2r, 5 d + 1): ∂e_k+1 / ∂(interval k's joint values, h)
+    rhs = np.concatenate([Rhat.reshape(n, d * r, d * nk), Rh.reshape(n, d * r, 1)], axis=2)
+    G = -(E1 @ np.linalg.solve(A, rhs))  # (n, 2r, K d + 1): ∂e_k+1 / ∂(interval k's joint values, h)
     G[:, r:, -1] -= (e[1:, r:] - (E0[r:, r:] @ e[:-1, r:].T).T) / h  # the end map's own 1/h
     lam = np.empty((n + 1, 2 * r, 2 * r))
     lam[n] = np.eye(2 * r)
     for k in range(n - 1, -1, -1):
         lam[k] = lam[k + 1] @ P[k]
-    dk = np.einsum("kab,kbc->akc", lam[1:], G)  # (2r, n, 5 d + 1)
-    d_kin = dk[:, :, :-1].reshape(2 * r, n, d, 5).transpose(0, 3, 1, 2).reshape(2 * r, 5, n * d)
+    dk = np.einsum("kab,kbc->akc", lam[1:], G)  # (2r, n, K d + 1)
+    d_kin = dk[:, :, :-1].reshape(2 * r, n, d, nk).transpose(0, 3, 1, 2).reshape(2 * r, nk, n * d)
     return e[n], Sensitivity(d_kin, lam[0], dk[:, :, -1].sum(axis=1))
 
 
-def point_kinematics(grid: Grid, start_theta3: float) -> tuple[np.ndarray, np.ndarray]:
-    """(offset (5, N d), map (5, N d, 2 Nc)): the joint values (:data:`taperarm.model.reduced.KINEMATICS`) at
-    the grid's collocation points (time-major), offset + map @ x for the jerks x = (joint 2's, joint 3's),
-    from rest at the relative angle ``start_theta3`` (θ3): φ = θ3, ω2, α2 of joint 2 and link 2's absolute
-    ω3 = ω2 + ω3,rel, α3 = α2 + α3,rel."""
+def point_kinematics(grid: Grid, start_relative) -> tuple[np.ndarray, np.ndarray]:
+    """(offset (K, N d), map (K, N d, J Nc)): the joint values (:func:`taperarm.model.reduced.kinematics_names`)
+    at the grid's collocation points (time-major), offset + map @ x for the jerks x of the J joints (joint 1's
+    first), from rest at the relative angles ``start_relative`` (θ3 of a two-link arm, a number; or q2..qJ):
+    each relative angle is its start plus its joint's rotation, link i's absolute rate and acceleration the sums
+    of joints 1..i (two links: φ = θ3, ω2, α2 of joint 2 and link 2's ω3 = ω2 + ω3,rel, α3 = α2 + α3,rel)."""
     A = kinematic_map(grid, grid.collocation_times())  # (3, N d, Nc)
+    start = np.atleast_1d(np.asarray(start_relative, float))
+    joints = start.size + 1
     P, Nc = A.shape[1], A.shape[2]
     zero = np.zeros((P, Nc))
-    rows = [(zero, A[0]), (A[1], zero), (A[2], zero), (A[1], A[1]), (A[2], A[2])]
-    K = np.stack([np.hstack(pair) for pair in rows])
-    offset = np.zeros((5, P))
-    offset[0] = start_theta3
+
+    def on(blocks):  # {joint: block} -> (P, J Nc)
+        return np.hstack([blocks.get(j, zero) for j in range(joints)])
+
+    rows = [on({j: A[0]}) for j in range(1, joints)]
+    for i in range(joints):
+        rows += [on({j: A[1] for j in range(i + 1)}), on({j: A[2] for j in range(i + 1)})]
+    K = np.stack(rows)
+    offset = np.zeros((K.shape[0], P))
+    offset[:joints - 1] = start[:, None]
     return offset, K
 
 
-def elastic_end_state(red: reduced.ReducedModel, grid: Grid, start_theta3: float, jerks) -> tuple:
-    """(η, η̇) at tm for the joint jerks (2, Nc) from rest at the relative angle ``start_theta3`` (θ3, rad)."""
-    end = JerkEndState(red, grid, start_theta3)(np.asarray(jerks, float).reshape(2, -1).ravel())
+def elastic_end_state(red: reduced.ReducedModel, grid: Grid, start_relative, jerks) -> tuple:
+    """(η, η̇) at tm for the joint jerks (J, Nc) from rest at the relative angles ``start_relative`` (θ3 of a
+    two-link arm, rad; or q2..qJ)."""
+    end = JerkEndState(red, grid, start_relative)(np.asarray(jerks, float).reshape(red.links, -1).ravel())
     return end[:red.size], end[red.size:]
 
 
-def motion_end_state(red: reduced.ReducedModel, motion, start_theta3: float, rate: float = 100.0,
+def motion_end_state(red: reduced.ReducedModel, motion, start_relative, rate: float = 100.0,
                      degree: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """(η, η̇) at the motion's tm for any :class:`~taperarm.transient.motions.JointMotion` (numbers; from rest at
-    the relative angle ``start_theta3``): the same Radau collocation, on each smooth piece between the motion's
-    breakpoints separately (uniform intervals, ``rate`` per second: :func:`piece_intervals`), each piece's formulas at its
-    collocation points — so a trapezoid's acceleration jumps fall on interval ends (for checking the reduced
-    model against the full one with profiles other than the OCP's)."""
+    the relative angles ``start_relative``, θ3 of a two-link arm or q2..qJ): the same Radau collocation, on each
+    smooth piece between the motion's breakpoints separately (uniform intervals, ``rate`` per second:
+    :func:`piece_intervals`), each piece's formulas at its collocation points — so a trapezoid's acceleration
+    jumps fall on interval ends (for checking the reduced model against the full one with profiles other than the
+    OCP's)."""
     state = np.zeros(2 * red.size)
+    start = np.atleast_1d(np.asarray(start_relative, float))
     for k, (a, b, _) in enumerate(motion.pieces()):
         if b <= a:
             continue
@@ -238,26 +251,30 @@ def motion_end_state(red: reduced.ReducedModel, motion, start_theta3: float, rat
         grid = Grid(b - a, n, 1, degree)
         t = (a + grid.collocation_times()).ravel()  # time-major: interval after interval, d points each
         phi, w, al = motion.evaluate_pieces(t, np.full(t.size, k))
-        kin = np.vstack([start_theta3 + phi[1], w[0], al[0], w[0] + w[1], al[0] + al[1]])
-        state = simulate(red, kin, grid.h, degree, state)
+        w_links, a_links = np.cumsum(w, axis=0), np.cumsum(al, axis=0)  # the links' absolute rates
+        rows = [start[j - 1] + phi[j] for j in range(1, phi.shape[0])]
+        for i in range(phi.shape[0]):
+            rows += [w_links[i], a_links[i]]
+        state = simulate(red, np.vstack(rows), grid.h, degree, state)
     return state[:red.size], state[red.size:]
 
 
 @dataclass(eq=False)
 class JerkEndState:
-    """e(x) = (η, η̇)(tm) (2r) of the jerks x = (joint 2's, joint 3's) on ``grid``, from rest at the relative
-    angle ``start_theta3``, and its Jacobian ∂e/∂x (2r, 2 Nc): :func:`simulate`'s sensitivity in the joint
-    values times their (constant) map from the jerks (:func:`point_kinematics`)."""
+    """e(x) = (η, η̇)(tm) (2r) of the jerks x = (joint 1's, ..., joint J's: for two links joint 2's and joint 3's)
+    on ``grid``, from rest at the relative angles ``start_relative`` (θ3 of a two-link arm; q2..qJ), and its
+    Jacobian ∂e/∂x (2r, J Nc): :func:`simulate`'s sensitivity in the joint values times their (constant) map from
+    the jerks (:func:`point_kinematics`)."""
 
     red: reduced.ReducedModel
     grid: Grid
-    start_theta3: float
+    start_relative: float | np.ndarray
     #: a: the end state of the move scaled by a (jerks a x, the same start), divided by a — e(a x)/a, whose
     #: Jacobian in x is ∂e/∂x at a x (a = 1: the move itself)
     amplitude: float = 1.0
 
     def __post_init__(self):
-        self.offset, self.map = point_kinematics(self.grid, self.start_theta3)
+        self.offset, self.map = point_kinematics(self.grid, self.start_relative)
 
     def __call__(self, x, jacobian: bool = False):
         a = self.amplitude

@@ -64,11 +64,21 @@ class CaseResult:
                 "candidates": [c.as_dict() for c in self.candidates]}
 
 
-def verification_options(settings: OcpSettings, stiffening: bool | None = None, backend: str | None = None) -> dict:
+def default_backend(arm) -> str:
+    """The verification's default full-model backend: "fast" (the compiled step loop, with the stiffening too)
+    for two links; the dense global-axes "reference" on any other arm, the backend the transient analysis of N
+    links steps on."""
+    return "fast" if arm.layout.n_links == 2 else "reference"
+
+
+def verification_options(settings: OcpSettings, stiffening: bool | None = None, backend: str | None = None,
+                         arm=None) -> dict:
     """The full-model options of the verification: ``stiffening`` (default: the OCP's ``settings.stiffening``)
-    and ``backend`` (default "fast", which has the stiffening too)."""
+    and ``backend`` (default :func:`default_backend` of ``arm``; "fast" without one)."""
     stiffening = settings.stiffening if stiffening is None else bool(stiffening)
-    return {"backend": "fast" if backend is None else backend, "stiffening": stiffening}
+    if backend is None:
+        backend = "fast" if arm is None else default_backend(arm)
+    return {"backend": backend, "stiffening": stiffening}
 
 
 def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = None, tres: float = 5.0,
@@ -76,18 +86,19 @@ def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = Non
                   stiffening: bool | None = None) -> CaseResult:
     """Optimal profile and baselines for one move, every candidate verified with the full model
     (:func:`verification_options`: with the geometric stiffening iff ``stiffening``, default the OCP's, on
-    ``backend``, default "fast")."""
+    ``backend``, default :func:`default_backend`).  ``start`` and ``move``: (θ2, θ3 relative), or N joint angles
+    (q1..qN, each relative to the previous link) of an arm of N links (rad)."""
     start = tuple(float(x) for x in start)
     move = tuple(float(x) for x in move)
-    target = (start[0] + move[0], start[1] + move[1])
-    f1 = first_natural_frequency(arm, *target)
+    target = tuple(s + m for s, m in zip(start, move))
+    f1 = first_natural_frequency(arm, *(target if len(target) == 2 else (target,)))
     base = baseline_motions(arm, start, move, tm, f1)
     if limits is None:
         limits = default_limits(base)
     sol = solve_ocp(arm, start, move, tm, limits, settings)
     result = CaseResult(tm, limits, sol)
     todo = {"optimal": sol.motion, **(base if baselines else {})}
-    verify = verification_options(settings, stiffening, backend)
+    verify = verification_options(settings, stiffening, backend, arm)
     for name, m in todo.items():
         result.candidates.append(Candidate(name, simulate_motion(arm, m, start, tres, **verify)))
     return result

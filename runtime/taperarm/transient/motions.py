@@ -166,9 +166,9 @@ def poly7_motion(tm: float, move, name: str = "poly7") -> JointMotion:
         s = tau**4 * (35 - 84 * tau + 70 * tau**2 - 20 * tau**3)
         ds = 140 * tau**3 * (1 - tau) ** 3 / tm
         dds = 420 * tau**2 * (1 - tau) ** 2 * (1 - 2 * tau) / tm**2
-        return tuple(x.reshape(2, *shape) for x in (move * s, move * ds, move * dds))
+        return tuple(x.reshape(move.shape[0], *shape) for x in (move * s, move * ds, move * dds))
 
-    return JointMotion(name, tm, sample)
+    return JointMotion(name, tm, sample, joints=move.shape[0])
 
 
 def shaped_motion(base: JointMotion, amplitudes, times, name: str) -> JointMotion:
@@ -180,7 +180,7 @@ def shaped_motion(base: JointMotion, amplitudes, times, name: str) -> JointMotio
 
     def combine(samplers, t: ArrayLike):
         t = np.asarray(t, float)
-        out = [np.zeros((2, *t.shape)) for _ in range(3)]
+        out = [np.zeros((base.joints, *t.shape)) for _ in range(3)]
         for A, ti, sampler in zip(amplitudes, times, samplers):
             for o, part in zip(out, sampler(t - ti)):
                 o += A * part
@@ -194,14 +194,15 @@ def shaped_motion(base: JointMotion, amplitudes, times, name: str) -> JointMotio
         return functools.partial(combine, [base.piece_at(t_mid - ti) for ti in times])
 
     edges = [ti + b for ti in times for b in (0.0, *base.breakpoints, base.tm)]
-    return JointMotion(name, tm, functools.partial(combine, [shifted] * len(times)), _interior(edges, tm), piece)
+    return JointMotion(name, tm, functools.partial(combine, [shifted] * len(times)), _interior(edges, tm), piece,
+                       joints=base.joints)
 
 
-def _piece_sampler(formula, k: int) -> JointSampler:
-    """The sampler of piece ``k`` of a piecewise polynomial ``formula(t (1, m), k (m,))`` -> 3 x (2, m)."""
+def _piece_sampler(formula, k: int, joints: int) -> JointSampler:
+    """The sampler of piece ``k`` of a piecewise polynomial ``formula(t (1, m), k (m,))`` -> 3 x (joints, m)."""
     def sample(t: ArrayLike):
         t = np.asarray(t, float)
-        return tuple(x.reshape(2, *t.shape) for x in formula(t.reshape(1, -1), np.full(t.size, k)))
+        return tuple(x.reshape(joints, *t.shape) for x in formula(t.reshape(1, -1), np.full(t.size, k)))
 
     return sample
 
@@ -212,6 +213,7 @@ def _piecewise(formula, nodes: np.ndarray, final_phi: np.ndarray) -> tuple[Joint
     closer than the 1e-12 s of :func:`_interior`, which then merges breakpoints, so that pieces and node
     intervals differ)."""
     tm = float(nodes[-1])
+    joints = final_phi.shape[0]
 
     def sample(t: ArrayLike):
         t = np.asarray(t, float)
@@ -220,11 +222,11 @@ def _piecewise(formula, nodes: np.ndarray, final_phi: np.ndarray) -> tuple[Joint
         p, w, a = formula(np.clip(flat, 0.0, tm), k)
         after = flat >= tm
         out = (np.where(after, final_phi[:, None], p), np.where(after, 0.0, w), np.where(after, 0.0, a))
-        return tuple(x.reshape(2, *t.shape) for x in out)
+        return tuple(x.reshape(joints, *t.shape) for x in out)
 
     def piece(t_mid: ArrayLike):
         return _piece_sampler(formula, int(np.clip(np.searchsorted(nodes, t_mid, side="right") - 1, 0,
-                                                   nodes.size - 2)))
+                                                   nodes.size - 2)), joints)
 
     def by_piece(t: ArrayLike, k: ArrayLike):
         return formula(np.asarray(t, float)[None, :], np.asarray(k, int))
@@ -236,7 +238,8 @@ def _piecewise(formula, nodes: np.ndarray, final_phi: np.ndarray) -> tuple[Joint
 def piecewise_jerk_motion(t_nodes, phi, omega, alpha: ArrayLike, jerk, name: str = "optimal") -> JointMotion:
     """Exact motion of a piecewise-constant jerk: on [t_k, t_k+1) with τ = t - t_k,
     α = α_k + j τ, ω = ω_k + α_k τ + j τ²/2, φ = φ_k + ω_k τ + α_k τ²/2 + j τ³/6.
-    ``phi``, ``omega``, ``alpha`` (2, N+1) at the nodes; ``jerk`` (2, N).  The nodes are the breakpoints."""
+    ``phi``, ``omega``, ``alpha`` (joints, N+1) at the nodes; ``jerk`` (joints, N).  The nodes are the
+    breakpoints."""
     t_nodes = np.asarray(t_nodes, float)
     phi, omega, alpha, jerk = (np.asarray(x, float) for x in (phi, omega, alpha, jerk))
 
@@ -246,7 +249,8 @@ def piecewise_jerk_motion(t_nodes, phi, omega, alpha: ArrayLike, jerk, name: str
                 omega[:, k] + alpha[:, k] * tau + jerk[:, k] * tau**2 / 2, alpha[:, k] + jerk[:, k] * tau)
 
     sample, piece, by_piece = _piecewise(cubic, t_nodes, phi[:, -1])
-    return JointMotion(name, float(t_nodes[-1]), sample, _interior(t_nodes[1:-1], t_nodes[-1]), piece, by_piece)
+    return JointMotion(name, float(t_nodes[-1]), sample, _interior(t_nodes[1:-1], t_nodes[-1]), piece, by_piece,
+                       joints=phi.shape[0])
 
 
 #: the largest |∫ω dt - φ| over a sampled profile's samples, as a fraction of its largest |φ|
@@ -266,14 +270,15 @@ def sampled_motion(t: ArrayLike, phi, omega, name: str = "profile") -> JointMoti
     if abs(t[0]) > 1e-12:
         raise TaperarmError(f"profile must start at t = 0, got t = {t[0]!r}")
     h = np.diff(t)
-    alpha = np.diff(omega, axis=1) / h  # (2, N-1): constant on each interval
+    alpha = np.diff(omega, axis=1) / h  # (joints, N-1): constant on each interval
     steps = np.cumsum(0.5 * h * (omega[:, 1:] + omega[:, :-1]), axis=1)
-    phi_int = phi[:, :1] + np.concatenate([np.zeros((2, 1)), steps], axis=1)
+    phi_int = phi[:, :1] + np.concatenate([np.zeros((phi.shape[0], 1)), steps], axis=1)
     dev = np.abs(phi_int - phi)
     j, i = np.unravel_index(int(np.argmax(dev)), dev.shape)
     if dev[j, i] > max(INTEGRATION_TOLERANCE * float(np.max(np.abs(phi))), 1e-12):
         raise TaperarmError(
-            f"profile speeds do not integrate to its poses: at t = {t[i]:g} s omega{j + 2} integrates to "
+            f"profile speeds do not integrate to its poses: at t = {t[i]:g} s omega{j + 2 if phi.shape[0] == 2 else j + 1} "
+            f"integrates to "
             f"{np.rad2deg(phi_int[j, i]):.6g} deg from the start, the pose column says {np.rad2deg(phi[j, i]):.6g} deg "
             f"(tolerance {INTEGRATION_TOLERANCE:g} of the largest rotation)")
 
@@ -283,7 +288,7 @@ def sampled_motion(t: ArrayLike, phi, omega, name: str = "profile") -> JointMoti
                 alpha[:, k] + 0.0 * tau)
 
     sample, piece, by_piece = _piecewise(quadratic, t, phi_int[:, -1])
-    return JointMotion(name, float(t[-1]), sample, _interior(t[1:-1], t[-1]), piece, by_piece)
+    return JointMotion(name, float(t[-1]), sample, _interior(t[1:-1], t[-1]), piece, by_piece, joints=phi.shape[0])
 
 
 # ------------------------------------------------------------------------------------------------ input shapers
