@@ -125,7 +125,11 @@ def test_a_map_over_joint_3_is_the_modes_pose_by_pose(arm3):
     (["map", "--system", "arm3", "--joint", "4"], "--joint must be one of 1..3 (the arm has 3 links), got 4"),
     (["simulate", "--system", "arm3"], "a move of an arm of 3 links needs --move 'd1,...,d3' (degrees)"),
     (["table", "--system", "arm3"], "the transient analysis (table) is built for two-link arms only"),
-    (["optimize", "--system", "arm3"], "the optimal motion profiles (optimize) is built for two-link arms only"),
+    (["optimize", "--system", "arm3"], "a move of an arm of 3 links needs --move 'd1,...,d3' (degrees)"),
+    (["optimize", "--system", "arm3", "--case", "FR", "--move", "1,2,3"], "--case names a move of the thesis's "
+                                                                          "two-link arm; this arm has 3 links"),
+    (["optimize", "--system", "arm3", "--move", "10,20,30", "--limits", "speed=1:2"],
+     "--limits: speed='1:2' must be one value or 3 'joint1:...:joint3'"),
     (["calibrate", "--system", "arm3", "--fit", "E", "--measured", "F=3.0"],
      "calibration (calibrate) is built for two-link arms only"),
 ])

@@ -49,7 +49,7 @@ def test_relative_transform_derivatives_are_the_derivatives(arm):
 def test_fourier_components_reproduce_the_projection_at_any_angle(arm, red_fr):
     lax = link_axes_model(arm)
     for phi in (0.123, 2.5, -1.1):
-        direct = reduced._projected_terms(lax, red_fr.basis, phi)
+        direct = reduced._projected_terms(reduced.RelativeFrame(arm), red_fr.basis, phi)
         B = reduced.trig(phi)
         M = reduced.combine(red_fr.mass, B)
         np.testing.assert_allclose(M, direct["mass"], atol=1e-12 * np.abs(M).max())

@@ -47,7 +47,6 @@ TWO_LINK_ONLY = {
     "table": "the transient analysis (table)",
     "compare": "the transient analysis (compare)",
     "identify": "identification against a model (identify)",
-    "optimize": "the optimal motion profiles (optimize)",
     "calibrate": "calibration (calibrate)",
     "sweep": "sweeps (sweep)",
 }

@@ -3,10 +3,13 @@ trapezoids k = 1..4, the 7th-order polynomial and the ZV / ZVD / EI shapers, eac
 full model; or, with ``--min-time --rms B``, the shortest motion time whose optimal profile leaves RMS <= B.
 
 Units at the command line are degrees: ``--limits speed=V,accel=A[,jerk=J]`` in deg/s, deg/s², deg/s³ (one
-value for both joints, or ``V2:V3`` per joint), converted to rad at this boundary; peak speeds and accelerations
-are printed (and written in ``--json``) in deg/s and deg/s².  ``--save`` writes the optimal profile in the
-:mod:`taperarm.transient.motion_file` format sampled at dt/8 (dt the system's time step), so that
-``taperarm simulate --profile`` replays it.
+value for every joint, or ``V2:V3`` per joint; ``V1:...:VN`` on an arm of N links), converted to rad at this
+boundary; peak speeds and accelerations are printed (and written in ``--json``) in deg/s and deg/s².  ``--save``
+writes the optimal profile in the :mod:`taperarm.transient.motion_file` format sampled at dt/8 (dt the system's
+time step), so that ``taperarm simulate --profile`` replays it (N joint columns on an arm of N links).
+
+An arm of N != 2 links takes its move as ``--from q1,...,qN --move d1,...,dN`` (no named cases) and is verified
+on the dense reference backend (:func:`taperarm.optimal.studies.default_backend`).
 
 The geometric stiffening of the rigid motion is on by default: in the OCP's reduced model
 (:mod:`taperarm.model.reduced`) and in the full model that verifies every candidate; ``--no-stiffening`` leaves it
@@ -23,6 +26,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_cap, check_finite, check_transient_size
 from taperarm.modal.analysis import first_natural_frequency
 from taperarm.model.poses import make_case
+from taperarm.model.system import load_system
 from taperarm.transient.export import SUFFIXES, add_export_arguments, check_rate, write_export
 from taperarm.transient.motion_file import save_motion
 from taperarm.transient.simulation import BACKENDS, simulate_motion
@@ -60,13 +64,16 @@ def result_settings(args):
 def add_arguments(p):
     add_model_arguments(p, thesis_help="not supported: the appendix code has no optimiser; refused with an error")
     p.add_argument("--case", default=None, help=f"{CASES_TEXT} (default FF; with --from/--move the base move)")
-    p.add_argument("--from", dest="start", default=None, help="start pose 'theta2,theta3' (degrees)")
-    p.add_argument("--move", default=None, help="motor rotations 'phi2,phi3' (degrees)")
+    p.add_argument("--from", dest="start", default=None,
+                   help="start pose 'theta2,theta3' (degrees; 'q1,...,qN' on an arm of N links, default all 0)")
+    p.add_argument("--move", default=None,
+                   help="motor rotations 'phi2,phi3' (degrees; 'd1,...,dN' on an arm of N links)")
     p.add_argument("--tm", type=float, default=3.0,
                    help="motion time (s, default 3); with --min-time the upper end of the search")
     p.add_argument("--tres", type=float, default=5.0, help="residual window after the stop (s, default 5)")
     p.add_argument("--limits", default=None, metavar="speed=V,accel=A[,jerk=J]",
-                   help="joint limits in deg/s, deg/s^2, deg/s^3; one value for both joints or V2:V3 per joint; "
+                   help="joint limits in deg/s, deg/s^2, deg/s^3; one value for every joint or V2:V3 per joint "
+                        "(V1:...:VN on an arm of N links); "
                         "keys left out (and the whole option) default to the largest trapezoid peaks at --tm "
                         "(no jerk limit)")
     p.add_argument("--min-time", action="store_true",
@@ -94,13 +101,14 @@ def add_arguments(p):
                    help="joint speeds and sensor signals of the optimal profile, the best baseline and trapezoid k=1")
     add_export_arguments(p)
     p.add_argument("--save", default=None, metavar="PROFILE.CSV",
-                   help="write the optimal profile (t,theta2,theta3,omega2,omega3; s, deg, deg/s; sampled at dt/8) "
-                        "for taperarm simulate --profile")
+                   help="write the optimal profile (t,theta2,theta3,omega2,omega3, or t,theta1..thetaN,omega1..omegaN "
+                        "on an arm of N links; s, deg, deg/s; sampled at dt/8) for taperarm simulate --profile")
 
 
 # ------------------------------------------------------------------------------------------------ parsing
-def parse_limits(text: str) -> dict[str, tuple[float, float]]:
-    """``speed=V,accel=A[,jerk=J]`` (each V or V2:V3) -> {key: (joint 2, joint 3)} in the CLI's degree units.
+def parse_limits(text: str, joints: int = 2) -> dict[str, tuple[float, ...]]:
+    """``speed=V,accel=A[,jerk=J]`` (each V, or one value per joint: V2:V3 for two links, V1:...:VN for N)
+    -> {key: (one value per joint)} in the CLI's degree units.
 
     Only the keys given are returned; every problem is one TaperarmError naming the item."""
     out: dict[str, tuple[float, float]] = {}
@@ -116,8 +124,9 @@ def parse_limits(text: str) -> dict[str, tuple[float, float]]:
         if key in out:
             raise TaperarmError(f"--limits: {key} given twice")
         parts = [s.strip() for s in value.split(":")]
-        if len(parts) not in (1, 2):
-            raise TaperarmError(f"--limits: {key}={value!r} must be one value or two 'joint2:joint3'")
+        if len(parts) not in (1, joints):
+            form = "two 'joint2:joint3'" if joints == 2 else f"{joints} 'joint1:...:joint{joints}'"
+            raise TaperarmError(f"--limits: {key}={value!r} must be one value or {form}")
         try:
             vals = [float(s) for s in parts]
         except ValueError:
@@ -125,8 +134,19 @@ def parse_limits(text: str) -> dict[str, tuple[float, float]]:
         for v in vals:
             if not math.isfinite(v) or v < 0:
                 raise TaperarmError(f"--limits: {key} must be finite and >= 0 {LIMIT_UNITS[key]}, got {v:g}")
-        out[key] = (vals[0], vals[-1])
+        out[key] = tuple(vals) if len(vals) == joints else (vals[0],) * joints
     return out
+
+
+def _pose_arguments(pose) -> tuple:
+    """The pose as :func:`first_natural_frequency` takes it: (θ2, θ3) of two links, or one sequence of N."""
+    pose = tuple(float(x) for x in pose)
+    return pose if len(pose) == 2 else (pose,)
+
+
+def _joint_labels(joints: int) -> list[int]:
+    """The joints' numbers in the output: 2, 3 for two links (θ2, θ3), 1..N otherwise."""
+    return [j + 2 for j in range(joints)] if joints == 2 else [j + 1 for j in range(joints)]
 
 
 def _limits_deg(limits) -> dict:
@@ -146,7 +166,7 @@ def _resolve_limits(given, arm, case, tm):
     defaulted = [k for k in ("speed", "accel") if k not in given]
     rad = {k: tuple(float(x) for x in np.deg2rad(v)) for k, v in given.items()}
     if defaulted:
-        f1 = first_natural_frequency(arm, *case.target)
+        f1 = first_natural_frequency(arm, *_pose_arguments(case.target))
         default = optimal.default_limits(optimal.baseline_motions(arm, case.start, case.move, tm, f1))
         for k in defaulted:
             rad[k] = tuple(float(x) for x in getattr(default, k))
@@ -158,14 +178,18 @@ def _check_feasible(limits, case, tm):
     # imported here: keeps casadi off the CLI start-up path
     from taperarm.optimal import rigid_min_time
 
+    from taperarm.optimal.problem import joint_number
+
+    joints = len(case.move)
     for j, (m, s, a) in enumerate(zip(case.move, limits.speed, limits.accel)):
         if m == 0:
             continue
+        name = joint_number(j, joints)
         if s <= 0 or a <= 0 or (limits.jerk is not None and limits.jerk[j] <= 0):
-            raise TaperarmError(f"joint {j + 2} must move {np.rad2deg(m):g} deg but a --limits value for it is 0")
+            raise TaperarmError(f"joint {name} must move {np.rad2deg(m):g} deg but a --limits value for it is 0")
         t_min = rigid_min_time(m, s, a)
         if t_min > tm:
-            raise TaperarmError(f"joint {j + 2} cannot move {abs(np.rad2deg(m)):g} deg in tm = {tm:g} s under speed "
+            raise TaperarmError(f"joint {name} cannot move {abs(np.rad2deg(m)):g} deg in tm = {tm:g} s under speed "
                                 f"{np.rad2deg(s):g} deg/s, accel {np.rad2deg(a):g} deg/s^2 (a rigid arm needs "
                                 f"{t_min:.4g} s)")
 
@@ -212,8 +236,9 @@ def plot_result(path, result, title: str) -> None:
         t = np.linspace(0.0, m.tm, 2001)
         _, w, _ = m.sample(t)
         w = np.rad2deg(w)
-        for j, ls in ((0, "-"), (1, "--")):
-            ax1.plot(t, w[j], color=colors[name], ls=ls, lw=1.2, label=f"{name}, joint {j + 2}", zorder=3 - rank)
+        for j, label in enumerate(_joint_labels(w.shape[0])):
+            ax1.plot(t, w[j], color=colors[name], ls=("-", "--", ":", "-.")[j % 4], lw=1.2,
+                     label=f"{name}, joint {label}", zorder=3 - rank)
         ax2.plot(c.t, c.signal, color=colors[name], lw=0.9, label=f"{name} (RMS {c.rms_residual:.4g} m/s$^2$)",
                  zorder=3 - rank)  # the optimal profile drawn on top
     ax1.set_xlabel("time (s)")
@@ -228,8 +253,15 @@ def plot_result(path, result, title: str) -> None:
 
 
 def _print_text(s: dict) -> None:
-    print(f"{s['system']} {s['model']} case {s['case']} (from {s['start_deg'][0]:g},{s['start_deg'][1]:g} deg, move "
-          f"{s['move_deg'][0]:g},{s['move_deg'][1]:g} deg), tm = {s['tm']:.6g} s: IPOPT {s['solver_status']} in "
+    def angles(values):
+        return ",".join(f"{v:g}" for v in values)
+
+    def per_joint(values, fmt):
+        return ", ".join(format(v, fmt) for v in values)
+
+    labels = ", ".join(str(j) for j in _joint_labels(len(s["move_deg"])))
+    print(f"{s['system']} {s['model']} case {s['case']} (from {angles(s['start_deg'])} deg, move "
+          f"{angles(s['move_deg'])} deg), tm = {s['tm']:.6g} s: IPOPT {s['solver_status']} in "
           f"{s['solve_time_s']:.1f} s")
     if not s.get("stiffening", True):
         print("--no-stiffening: no geometric stiffening in the OCP's reduced model nor in the verification")
@@ -238,17 +270,19 @@ def _print_text(s: dict) -> None:
               f"{s['min_time']['tm']:.4g} s (to {s['min_time']['tolerance_s']:g} s)")
     lim = s["limits"]
     src = lim["default"]
-    text = (f"limits: speed {lim['speed'][0]:.4g}, {lim['speed'][1]:.4g} deg/s; accel {lim['accel'][0]:.4g}, "
-            f"{lim['accel'][1]:.4g} deg/s^2; jerk "
-            + ("none" if lim["jerk"] is None else f"{lim['jerk'][0]:.4g}, {lim['jerk'][1]:.4g} deg/s^3"))
+    text = (f"limits: speed {per_joint(lim['speed'], '.4g')} deg/s; accel {per_joint(lim['accel'], '.4g')} "
+            f"deg/s^2; jerk " + ("none" if lim["jerk"] is None else f"{per_joint(lim['jerk'], '.4g')} deg/s^3"))
     if src:
         text += f" ({', '.join(src)}: default, the largest trapezoid peaks)"
     print(text)
-    print(f"{'profile':<14} {'RMS (m/s^2)':>12} {'peak speed 2, 3 (deg/s)':>24} {'peak accel 2, 3 (deg/s^2)':>26}")
+    joints = len(s["move_deg"])
+    speed_head, accel_head = f"peak speed {labels} (deg/s)", f"peak accel {labels} (deg/s^2)"
+    print(f"{'profile':<14} {'RMS (m/s^2)':>12} {speed_head:>{12 * joints}} {accel_head:>{13 * joints + 1}}")
     for c in s["candidates"]:
         flag = "" if c["within_limits"] else "  exceeds limits"
-        print(f"{c['name']:<14} {c['rms_residual']:>12.5g} {c['peak_speed'][0]:>11.4g} {c['peak_speed'][1]:>11.4g}  "
-              f"{c['peak_accel'][0]:>12.4g} {c['peak_accel'][1]:>12.4g}{flag}")
+        speeds = " ".join(f"{v:>11.4g}" for v in c["peak_speed"])
+        accels = " ".join(f"{v:>12.4g}" for v in c["peak_accel"])
+        print(f"{c['name']:<14} {c['rms_residual']:>12.5g} {speeds}  {accels}{flag}")
 
 
 # ------------------------------------------------------------------------------------------------ run
@@ -258,8 +292,6 @@ def run(args) -> int:
 
     # everything that can be checked without a model first
     stiffening = stiffening_of(args)
-    backend = args.backend if args.backend is not None else "fast"
-    verify = {"backend": backend, "stiffening": stiffening}
     if args.thesis:
         raise TaperarmError("optimize does not support --thesis: the appendix code has no optimiser, and the "
                             "optimal-control problem uses the corrected model only")
@@ -279,16 +311,27 @@ def run(args) -> int:
                                                   and 0 <= args.robust_amplitude < 0.5):
         raise TaperarmError(f"--robust-amplitude must be in [0, 0.5) (a relative amplitude), got "
                             f"{args.robust_amplitude:g}")
-    given = parse_limits(args.limits) if args.limits is not None else None
+    n_links = load_system(args.system).n_links
+    given = parse_limits(args.limits, n_links) if args.limits is not None else None
     plot = plot_path(args.plot, args, (".png",))
     output_path(args, args.save, "--save profile", (".csv",))
     output_path(args, args.export, "--export trajectory", SUFFIXES)
     check_rate(args.rate)
-    case = make_case(args.case if args.case is not None else ("FF" if args.start is None and args.move is None
-                                                                else None), args.start, args.move)
+    if n_links == 2:
+        case = make_case(args.case if args.case is not None else ("FF" if args.start is None and args.move is None
+                                                                    else None), args.start, args.move)
+    else:
+        if args.case is not None:
+            raise TaperarmError(f"{args.system}: --case names a move of the thesis's two-link arm; this arm has "
+                                f"{n_links} links (give the move with --from and --move)")
+        case = make_case(None, args.start, args.move, n_links)
     if not any(case.move_deg):
-        raise TaperarmError(f"--move must rotate at least one joint, got {case.move_deg[0]:g},{case.move_deg[1]:g} deg")
+        raise TaperarmError(f"--move must rotate at least one joint, got "
+                            f"{','.join(f'{v:g}' for v in case.move_deg)} deg")
     arm = model_of(args)
+    from taperarm.optimal.studies import verification_options
+
+    verify = verification_options(optimal.OcpSettings(stiffening=stiffening), stiffening, args.backend, arm)
     check_transient_size(args.tm, args.tres, arm.system.dt, arm.n_dofs)
     limits, defaulted = _resolve_limits(given, arm, case, args.tm)
     _check_feasible(limits, case, args.tm)
@@ -303,7 +346,7 @@ def run(args) -> int:
                                               tolerance=tolerance, tres=args.tres, settings=settings)
             min_time = {"rms_bound": float(args.rms), "tm": float(tm), "tolerance_s": tolerance}
             # the baselines at the minimum time, for comparison (no solve: simulations only)
-            f1 = first_natural_frequency(arm, *case.target)
+            f1 = first_natural_frequency(arm, *_pose_arguments(case.target))
             for name, m in optimal.baseline_motions(arm, case.start, case.move, result.tm, f1).items():
                 result.candidates.append(optimal.Candidate(name, simulate_motion(arm, m, case.start, args.tres,
                                                                                  **verify)))

@@ -6,7 +6,8 @@ sampled at the controller's rate, SI units (rad, rad/s, rad/s^2, rad/s^3).
   and ``points`` of positions, velocities, accelerations and ``time_from_start`` {sec, nanosec}.
 
 The joints: ``shoulder`` (θ2, the absolute angle of link 1) and ``elbow`` (θ3, link 2 relative to link 1,
-the elbow motor's angle).  The samples run from t = 0 every 1/rate s; the last one is the stop tm (appended
+the elbow motor's angle); on an arm of N links ``joint1`` .. ``jointN`` (q1 absolute, each further qi relative
+to the previous link; :func:`joint_names`).  The samples run from t = 0 every 1/rate s; the last one is the stop tm (appended
 when tm is not a tick).  Positions, velocities and accelerations are the motion's own values at the ticks;
 the jerk of a tick is the change of acceleration since the previous tick over the step (the mean jerk of the
 step; 0 at t = 0): a trapezoid's jerk is impulsive, no sample could hold it.  Files are written atomically.
@@ -36,13 +37,26 @@ CSV_COLUMNS = ("t_s", "shoulder_rad", "elbow_rad", "shoulder_rad_s", "elbow_rad_
 SUFFIXES = (".csv", ".json")
 
 
+def joint_names(joints: int) -> tuple[str, ...]:
+    """The joints' names: :data:`JOINT_NAMES` for two links, ``joint1`` .. ``jointN`` otherwise."""
+    return JOINT_NAMES if joints == 2 else tuple(f"joint{i}" for i in range(1, joints + 1))
+
+
+def csv_columns(joints: int) -> tuple[str, ...]:
+    """The CSV header of ``joints`` joints: :data:`CSV_COLUMNS` for two links."""
+    if joints == 2:
+        return CSV_COLUMNS
+    names = joint_names(joints)
+    return ("t_s", *(f"{n}_{unit}" for unit in ("rad", "rad_s", "rad_s2", "rad_s3") for n in names))
+
+
 @dataclass(frozen=True)
 class Trajectory:
     t: np.ndarray  #: (N,) s
-    position: np.ndarray  #: (2, N) rad: shoulder θ2, elbow θ3 (relative)
-    velocity: np.ndarray  #: (2, N) rad/s
-    acceleration: np.ndarray  #: (2, N) rad/s^2
-    jerk: np.ndarray  #: (2, N) rad/s^3, the mean over the step ending at the sample
+    position: np.ndarray  #: (J, N) rad: shoulder θ2, elbow θ3 (relative); q1..qJ of J joints
+    velocity: np.ndarray  #: (J, N) rad/s
+    acceleration: np.ndarray  #: (J, N) rad/s^2
+    jerk: np.ndarray  #: (J, N) rad/s^3, the mean over the step ending at the sample
 
 
 def check_rate(rate: float) -> float:
@@ -70,7 +84,8 @@ def sample_trajectory(motion: JointMotion, start: tuple[float, float], rate: flo
 
 def _csv(tr: Trajectory) -> str:
     data = np.column_stack([tr.t, tr.position.T, tr.velocity.T, tr.acceleration.T, tr.jerk.T])
-    return "\n".join([",".join(CSV_COLUMNS)] + [",".join(f"{x:.17g}" for x in row) for row in data]) + "\n"
+    rows = [",".join(f"{x:.17g}" for x in row) for row in data]
+    return "\n".join([",".join(csv_columns(tr.position.shape[0]))] + rows) + "\n"
 
 
 def _duration(t: float) -> dict:
@@ -83,7 +98,7 @@ def _joint_trajectory(tr: Trajectory) -> str:
                "accelerations": tr.acceleration[:, i].tolist(), "effort": [],
                "time_from_start": _duration(float(tr.t[i]))} for i in range(tr.t.size)]
     return json.dumps({"header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
-                       "joint_names": list(JOINT_NAMES), "points": points}) + "\n"
+                       "joint_names": list(joint_names(tr.position.shape[0])), "points": points}) + "\n"
 
 
 def write_export(path: str | os.PathLike, motion: JointMotion, start: tuple[float, float], rate: float) -> Trajectory:
@@ -98,10 +113,12 @@ def read_export_csv(path: str | os.PathLike) -> Trajectory:
     """A ``.csv`` export read back (for replays and checks)."""
     with open(path) as f:
         header = f.readline().strip().split(",")
-    if tuple(header) != CSV_COLUMNS:
+    joints = (len(header) - 1) // 4
+    if joints < 1 or tuple(header) != csv_columns(joints):
         raise TaperarmError(f"{path}: not a taperarm export (header {','.join(header)!r})")
     d = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2).T
-    return Trajectory(d[0], d[1:3], d[3:5], d[5:7], d[7:9])
+    J = joints
+    return Trajectory(d[0], d[1:1 + J], d[1 + J:1 + 2 * J], d[1 + 2 * J:1 + 3 * J], d[1 + 3 * J:1 + 4 * J])
 
 
 def add_export_arguments(p: ArrayLike) -> None:

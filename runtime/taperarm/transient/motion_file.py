@@ -15,6 +15,11 @@ Format (one header line, then one row per sample; extra columns are ignored)::
   the poses to :data:`taperarm.transient.motions.INTEGRATION_TOLERANCE` of the largest rotation at every row.
 * At most ``limits.MAX_PROFILE_SAMPLES`` rows and ``limits.MAX_ANGLE_DEG`` degrees (:mod:`taperarm.core.limits`).
 
+An arm of N links has the columns ``t,theta1,...,thetaN,omega1,...,omegaN`` (:func:`profile_columns`): q1 the
+absolute angle of link 1, each further qi relative to the previous link (as ``--from``), and their speeds; a
+header with ``theta1`` is read in that form, with as many joints as it has consecutive ``theta1``, ``theta2``, ...
+columns.
+
 :func:`read_profile` turns it into the motor rotations φ_i = θ_i - θ_i(0) (rad) of a
 :func:`taperarm.transient.motions.sampled_motion` (ω linear between the samples, its slope the acceleration) and
 the start pose; :func:`write_profile` / :func:`save_motion` write the format atomically.
@@ -41,6 +46,24 @@ if TYPE_CHECKING:
 
 COLUMNS = ("t", "theta2", "theta3", "omega2", "omega3")
 
+
+def profile_columns(joints: int) -> tuple[str, ...]:
+    """The columns of a profile of ``joints`` joints: :data:`COLUMNS` (the thesis's names) for two links,
+    ``t, theta1..thetaN, omega1..omegaN`` otherwise."""
+    if joints == 2:
+        return COLUMNS
+    return ("t", *(f"theta{i}" for i in range(1, joints + 1)), *(f"omega{i}" for i in range(1, joints + 1)))
+
+
+def _columns_of(header: list[str]) -> tuple[str, ...]:
+    """The columns a header asks for: the N-joint form when it has ``theta1`` (N = its consecutive thetas)."""
+    if "theta1" not in header:
+        return COLUMNS
+    joints = 1
+    while f"theta{joints + 1}" in header:
+        joints += 1
+    return profile_columns(joints)
+
 #: end speeds up to this fraction of the peak speed count as rest
 REST_TOLERANCE = 1e-6
 
@@ -51,47 +74,49 @@ class SavedProfile:
 
     path: str
     t: np.ndarray  #: (N,) s
-    pose_deg: np.ndarray  #: (2, N) θ2 absolute, θ3 relative, degrees
-    omega_deg: np.ndarray  #: (2, N) deg/s
+    pose_deg: np.ndarray  #: (J, N) θ2 absolute, θ3 relative (q1..qJ for J joints), degrees
+    omega_deg: np.ndarray  #: (J, N) deg/s
     motion: JointMotion  #: φ = pose - first pose and ω, in rad and rad/s
 
     @property
-    def start_deg(self) -> tuple[float, float]:
-        return (float(self.pose_deg[0, 0]), float(self.pose_deg[1, 0]))
+    def start_deg(self) -> tuple[float, ...]:
+        return tuple(float(x) for x in self.pose_deg[:, 0])
 
     @property
-    def move_deg(self) -> tuple[float, float]:
+    def move_deg(self) -> tuple[float, ...]:
         """Motor rotations of the whole move (last pose - first pose), degrees."""
-        return (float(self.pose_deg[0, -1] - self.pose_deg[0, 0]), float(self.pose_deg[1, -1] - self.pose_deg[1, 0]))
+        return tuple(float(row[-1] - row[0]) for row in self.pose_deg)
 
     @property
-    def start(self) -> tuple[float, float]:
+    def start(self) -> tuple[float, ...]:
         """Start pose (rad)."""
-        return (float(np.deg2rad(self.pose_deg[0, 0])), float(np.deg2rad(self.pose_deg[1, 0])))
+        return tuple(float(np.deg2rad(x)) for x in self.pose_deg[:, 0])
 
 
-def _parse(path: Path, text: str) -> np.ndarray:
-    """(N, 5) floats of the columns in :data:`COLUMNS`, or a one-line error naming the problem."""
+def _parse(path: Path, text: str) -> tuple[tuple[str, ...], np.ndarray]:
+    """(the columns, (N, columns) floats of them): :data:`COLUMNS` or the N-joint form of the header
+    (:func:`_columns_of`), or a one-line error naming the problem."""
     rows = list(csv.reader(_io.StringIO(text)))
     while rows and not any(c.strip() for c in rows[-1]):
         rows.pop()
     if not rows:
         raise TaperarmError(f"{path}: empty profile (expected the header {','.join(COLUMNS)})")
     header = [c.strip() for c in rows[0]]
-    missing = [c for c in COLUMNS if c not in header]
+    columns = _columns_of(header)
+    missing = [c for c in columns if c not in header]
     if missing:
         raise TaperarmError(f"{path}: missing column(s) {', '.join(missing)} in the header "
-                            f"(expected {','.join(COLUMNS)}, got {','.join(header)})")
-    dupes = sorted({c for c in COLUMNS if header.count(c) > 1})
+                            f"(expected {','.join(columns)}, got {','.join(header)})")
+    dupes = sorted({c for c in columns if header.count(c) > 1})
     if dupes:
         raise TaperarmError(f"{path}: duplicate column(s) {', '.join(dupes)} in the header")
-    idx = [header.index(c) for c in COLUMNS]
-    data = np.empty((len(rows) - 1, len(COLUMNS)))
+    idx = [header.index(c) for c in columns]
+    data = np.empty((len(rows) - 1, len(columns)))
     for r, row in enumerate(rows[1:]):
         line = r + 2
         if len(row) != len(header):
             raise TaperarmError(f"{path}: line {line} has {len(row)} values, the header {len(header)}")
-        for j, (name, i) in enumerate(zip(COLUMNS, idx)):
+        for j, (name, i) in enumerate(zip(columns, idx)):
             try:
                 x = float(row[i])
             except ValueError:
@@ -99,14 +124,15 @@ def _parse(path: Path, text: str) -> np.ndarray:
             if not np.isfinite(x):
                 raise TaperarmError(f"{path}: line {line}, column {name}: {row[i].strip()} is not a finite number")
             data[r, j] = x
-    return data
+    return columns, data
 
 
 def read_profile(path: str | os.PathLike) -> SavedProfile:
     """Read and check a saved profile (see the module docstring); every problem is one TaperarmError."""
     path = Path(path)
     text = read_capped_text(path, "profile", "PROFILE")
-    data = _parse(path, text)
+    columns, data = _parse(path, text)
+    joints = (len(columns) - 1) // 2
     if data.shape[0] < 2:
         raise TaperarmError(f"{path}: a profile needs at least two rows, got {data.shape[0]}")
     t = data[:, 0]
@@ -117,14 +143,14 @@ def read_profile(path: str | os.PathLike) -> SavedProfile:
         i = int(bad[0]) + 1
         raise TaperarmError(f"{path}: t must increase strictly: line {i + 2} has t = {t[i]:g} after "
                             f"t = {t[i - 1]:g}")
-    pose, omega = data[:, 1:3].T.copy(), data[:, 3:5].T.copy()
+    pose, omega = data[:, 1:1 + joints].T.copy(), data[:, 1 + joints:].T.copy()
     tol = REST_TOLERANCE * float(np.max(np.abs(omega)))
     for row, where in ((0, "start"), (-1, "end")):
-        for j, name in enumerate(("omega2", "omega3")):
+        for j, name in enumerate(columns[1 + joints:]):
             if abs(omega[j, row]) > tol:
                 raise TaperarmError(f"{path}: the move must {where} at rest, but {name} = {omega[j, row]:g} "
                                     f"deg/s in the {'first' if row == 0 else 'last'} row")
-    check_angles(f"{path}: theta2, theta3", [np.max(np.abs(pose))])
+    check_angles(f"{path}: {', '.join(columns[1:1 + joints])}", [np.max(np.abs(pose))])
     phi = np.deg2rad(pose - pose[:, :1])
     try:
         motion = sampled_motion(t, phi, np.deg2rad(omega), name=path.name)
@@ -134,18 +160,19 @@ def read_profile(path: str | os.PathLike) -> SavedProfile:
 
 
 def write_profile(path: str | os.PathLike, t: ArrayLike, pose_deg: ArrayLike, omega_deg: ArrayLike) -> None:
-    """Write ``t`` (N,) s, ``pose_deg`` (2, N) and ``omega_deg`` (2, N) in the format of the module
-    docstring (17 significant digits: a round trip is exact), atomically."""
+    """Write ``t`` (N,) s, ``pose_deg`` (J, N) and ``omega_deg`` (J, N) of J joints in the format of the module
+    docstring (:func:`profile_columns`; 17 significant digits: a round trip is exact), atomically."""
     t = np.asarray(t, float)
     pose_deg, omega_deg = np.asarray(pose_deg, float), np.asarray(omega_deg, float)
-    if pose_deg.shape != (2, t.size) or omega_deg.shape != (2, t.size):
-        raise ValueError(f"pose and speeds must be (2, {t.size}), got {pose_deg.shape} and {omega_deg.shape}")
+    joints = pose_deg.shape[0] if pose_deg.ndim == 2 else 0
+    if joints < 1 or pose_deg.shape != (joints, t.size) or omega_deg.shape != (joints, t.size):
+        raise ValueError(f"pose and speeds must be (joints, {t.size}), got {pose_deg.shape} and {omega_deg.shape}")
     data = np.column_stack([t, pose_deg.T, omega_deg.T])
-    lines = [",".join(COLUMNS)] + [",".join(f"{x:.17g}" for x in row) for row in data]
+    lines = [",".join(profile_columns(joints))] + [",".join(f"{x:.17g}" for x in row) for row in data]
     write_text_atomic(path, "\n".join(lines) + "\n")
 
 
-def save_motion(path: str | os.PathLike, motion: JointMotion, start: tuple[float, float], dt: float) -> None:
+def save_motion(path: str | os.PathLike, motion: JointMotion, start: tuple[float, ...], dt: float) -> None:
     """Sample ``motion`` from the pose ``start`` (rad) every ``dt`` s from 0, plus t = tm, and write it."""
     if not (np.isfinite(dt) and dt > 0):
         raise TaperarmError(f"profile sample step must be > 0 s, got {dt!r}")
