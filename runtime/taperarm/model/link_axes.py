@@ -273,7 +273,7 @@ def rigid_patterns(model: ArmModel, relative) -> list[np.ndarray]:
     out = []
     for unit in range(2 * links):
         r = np.zeros(lay.n_dofs)
-        root = np.zeros(2)
+        root = end = np.zeros(2)
         for i in range(links):
             w2 = 1.0 if unit == 2 * i else 0.0
             a = 1.0 if unit == 2 * i + 1 else 0.0

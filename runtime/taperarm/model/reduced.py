@@ -398,8 +398,8 @@ def ritz_basis(arm: ArmModel, phis, modes: int = 3, drop: float = 1e-9, static: 
 
 
 def static_responses(frame, Kz: np.ndarray, phi) -> np.ndarray:
-    """(n, 2N): the static deflections z = K_z⁻¹ T(φ)ᵀ M_h(φ) r_m(φ) under the inertia loads of a unit ω2², α2,
-    ω3², α3 (the rigid patterns of :meth:`RelativeFrame.rigid`) — the load-dependent Ritz vectors (Wilson, Yuan
+    """(n, 2N): the static deflections z = K_z⁻¹ T(φ)ᵀ M_h(φ) r_m(φ) under the inertia loads of a unit ω², α of
+    each link (two links ω2², α2, ω3², α3) (the rigid patterns of :meth:`RelativeFrame.rigid`) — the load-dependent Ritz vectors (Wilson, Yuan
     and Dickens 1982) that a basis of natural modes lacks: the quasi-static part of the truncated modes (for
     sy1's move FF it is what a basis of 3 or 5 modes misses, 5e-4 of the RMS at k = 4).  ``frame``: a
     :class:`RelativeFrame`, or a two-link :class:`~taperarm.model.link_axes.LinkAxesModel`."""
@@ -520,7 +520,7 @@ def link_monomial_rates(omegas, alphas) -> dict:
     of link 1 first, each link's ω before its α)."""
     n = len(omegas)
     values = np.broadcast_arrays(*(np.asarray(v, float) for v in (*omegas, *alphas)))
-    om, al = values[:n], values[n:]
+    om = values[:n]
     zero, one = np.zeros_like(om[0]), np.ones_like(om[0])
     w, a = rate_names(n)
 

@@ -276,9 +276,9 @@ def sampled_motion(t: ArrayLike, phi, omega, name: str = "profile") -> JointMoti
     dev = np.abs(phi_int - phi)
     j, i = np.unravel_index(int(np.argmax(dev)), dev.shape)
     if dev[j, i] > max(INTEGRATION_TOLERANCE * float(np.max(np.abs(phi))), 1e-12):
+        joint = j + 2 if phi.shape[0] == 2 else j + 1  # the thesis's omega2, omega3 for two links
         raise TaperarmError(
-            f"profile speeds do not integrate to its poses: at t = {t[i]:g} s omega{j + 2 if phi.shape[0] == 2 else j + 1} "
-            f"integrates to "
+            f"profile speeds do not integrate to its poses: at t = {t[i]:g} s omega{joint} integrates to "
             f"{np.rad2deg(phi_int[j, i]):.6g} deg from the start, the pose column says {np.rad2deg(phi[j, i]):.6g} deg "
             f"(tolerance {INTEGRATION_TOLERANCE:g} of the largest rotation)")
 
