@@ -364,9 +364,14 @@ class RelativeFrame:
             return dict(zip(load, _rigid_patterns(self.two_link, phi)))
         return dict(zip(load, link_axes.rigid_patterns(self.arm, np.atleast_1d(np.asarray(phi, float)))))
 
+    def transform(self, phi) -> np.ndarray:
+        """T(φ): link-axes q = T z (:func:`relative_operators`; for two links :func:`relative_transform`, the same
+        matrix)."""
+        return relative_operators(self.arm, phi).T
+
     def relative_matrices(self, phi) -> tuple[np.ndarray, np.ndarray]:
         """(K_z, M_z(φ)) = Tᵀ (K_h, M_h) T."""
-        T = relative_operators(self.arm, phi).T if self.two_link is None else relative_transform(self.two_link, phi)
+        T = self.transform(phi)
         M, K = self.matrices(phi)
         return T.T @ K @ T, T.T @ M @ T
 
@@ -397,18 +402,12 @@ def ritz_basis(arm: ArmModel, phis, modes: int = 3, drop: float = 1e-9, static: 
     return W @ Z
 
 
-def static_responses(frame, Kz: np.ndarray, phi) -> np.ndarray:
+def static_responses(frame: RelativeFrame, Kz: np.ndarray, phi) -> np.ndarray:
     """(n, 2N): the static deflections z = K_z⁻¹ T(φ)ᵀ M_h(φ) r_m(φ) under the inertia loads of a unit ω², α of
     each link (two links ω2², α2, ω3², α3) (the rigid patterns of :meth:`RelativeFrame.rigid`) — the load-dependent Ritz vectors (Wilson, Yuan
     and Dickens 1982) that a basis of natural modes lacks: the quasi-static part of the truncated modes (for
-    sy1's move FF it is what a basis of 3 or 5 modes misses, 5e-4 of the RMS at k = 4).  ``frame``: a
-    :class:`RelativeFrame`, or a two-link :class:`~taperarm.model.link_axes.LinkAxesModel`."""
-    if isinstance(frame, LinkAxesModel):
-        T, M, patterns = relative_transform(frame, phi), frame.mass(phi), _rigid_patterns(frame, phi)
-    else:
-        T = relative_transform(frame.two_link, phi) if frame.two_link is not None else \
-            relative_operators(frame.arm, phi).T
-        M, patterns = frame.matrices(phi)[0], list(frame.rigid(phi).values())
+    sy1's move FF it is what a basis of 3 or 5 modes misses, 5e-4 of the RMS at k = 4)."""
+    T, M, patterns = frame.transform(phi), frame.matrices(phi)[0], list(frame.rigid(phi).values())
     F = T.T @ M @ np.column_stack(patterns)
     return np.linalg.solve(Kz, F)
 
@@ -450,10 +449,9 @@ def _geometric_terms(frame: RelativeFrame, X: np.ndarray, phi) -> dict:
     from taperarm.model.geometric import link_axes_geometric_stiffness, link_axes_geometric_stiffness_at
 
     arm, n = frame.arm, frame.links
+    T = frame.transform(phi) @ X
     if frame.two_link is not None:
-        T = relative_transform(frame.two_link, phi) @ X
         return {f"p:{m}": T.T @ link_axes_geometric_stiffness(arm, phi, *unit) @ T for m, unit in GEOMETRIC.items()}
-    T = relative_operators(arm, phi).T @ X
     relative = np.atleast_1d(np.asarray(phi, float))
     out = {}
     for i, (w, a) in enumerate(zip(*rate_names(n))):
