@@ -1,6 +1,6 @@
 """Sweeps of an arm of N links: axes per link and joint (taperarm.model.system_edit names, taperI, thickness),
-poses of N angles, the modal outputs against the model solved directly, the rms rows on the dense reference
-(opt-in: refused in one line without it), and the grid's one-line refusals."""
+poses of N angles, the modal outputs against the model solved directly, the rms rows on the compiled path and on
+the dense reference (the reduced engine refused in one line), and the grid's one-line refusals."""
 import math
 
 import pytest
@@ -52,18 +52,18 @@ def test_the_rows_are_the_design_systems_solved_directly(results):
     assert (folder / "v_f1mass.png").is_file()  # one line per target pose along links[2].height_tip
 
 
-def test_rms_rows_run_on_the_dense_reference_when_the_grid_says_so():
+def test_rms_rows_run_on_the_compiled_path_and_on_the_dense_reference_when_the_grid_says_so():
     data = {"system": "arm3", "model": "exact", "elements": [2, 2, 2], "tres": 1.0,
             "axes": {"start": [[0, 0, 0]], "target": [[60, 90, 45]], "k": [2], "tm": [1.0]}}
-    with pytest.raises(TaperarmError, match="the rms output: arm3: on an arm of 3 links the compiled fast path of the "
-                                            "transient analysis is not built yet; use backend='reference'"):
-        grid_from_dict(data, "g.toml")
-    grid = grid_from_dict({**data, "backend": "reference"}, "g.toml")
-    row = evaluate_row(grid.settings(), next(grid.rows()), grid.design_names)
-    direct = simulate("arm3", "exact", None, 2, tm=1.0, tres=1.0, start=(0, 0, 0), move=(60, 90, 45),
-                      elements=(2, 2, 2), backend="reference")
-    assert row["status"] == "ok" and row["rms_residual"] == direct.rms_residual
-    assert [row[f"peak_speed_{i}"] for i in (1, 2, 3)] == list(direct.peak_speeds)
+    for backend in ("fast", "reference"):
+        grid = grid_from_dict({**data, "backend": backend}, "g.toml")
+        row = evaluate_row(grid.settings(), next(grid.rows()), grid.design_names)
+        direct = simulate("arm3", "exact", None, 2, tm=1.0, tres=1.0, start=(0, 0, 0), move=(60, 90, 45),
+                          elements=(2, 2, 2), backend=backend)
+        assert row["status"] == "ok" and row["rms_residual"] == direct.rms_residual
+        assert [row[f"peak_speed_{i}"] for i in (1, 2, 3)] == list(direct.peak_speeds)
+    with pytest.raises(TaperarmError, match="the rms output: arm3: on an arm of 3 links"):
+        grid_from_dict({**data, "engine": "reduced"}, "g.toml")
 
 
 BASE = {"system": "arm3", "outputs": ["f1"], "axes": {"target": [[0, 0, 0]]}}

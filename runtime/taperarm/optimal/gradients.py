@@ -53,6 +53,7 @@ def sensor_rms_measure(arm: ArmModel, red: reduced.ReducedModel, tres: float = 5
     :func:`taperarm.transient.simulation.simulate`), the arm at rest at ``red``'s target pose.  The signal is the
     acceleration normal to link 2's final direction, so Q does not depend on link 1's angle (tested): it is
     built at θ2 = 0."""
+    arm.system.require_two_links("the gradient of the sensor RMS (the reduced engine's closed form)")
     check_positive("tres", tres)
     rate = check_positive("sample_rate", 1.0 / arm.system.dt if sample_rate is None else sample_rate)
     count = int(np.floor(tres * rate + 1e-9)) + 1
@@ -68,12 +69,13 @@ def sensor_rms_measure(arm: ArmModel, red: reduced.ReducedModel, tres: float = 5
     return measure
 
 
-def jerk_energy_gradient(red: reduced.ReducedModel, tm: float, jerks, start_theta3: float = 0.0,
+def jerk_energy_gradient(red: reduced.ReducedModel, tm: float, jerks, start_relative=0.0,
                          intervals_per_control: int = 4, degree: int = 3) -> tuple[float, np.ndarray]:
-    """(E, ∂E/∂jerks (2, Nc)) of the piecewise-constant-jerk motion from rest with ``jerks`` (2, Nc: joint 2,
-    joint 3 relative; rad/s³) on Nc equal control intervals of [0, tm], each ``intervals_per_control`` Radau
-    intervals (the OCP's grid, :class:`shooting.Grid`), from the relative angle ``start_theta3`` (rad)."""
-    return _jerk_gradient(red, tm, jerks, start_theta3, intervals_per_control, degree,
+    """(E, ∂E/∂jerks (J, Nc)) of the piecewise-constant-jerk motion from rest with ``jerks`` (J, Nc), one row per
+    joint (two links: joint 2, joint 3 relative; rad/s³) on Nc equal control intervals of [0, tm], each
+    ``intervals_per_control`` Radau intervals (the OCP's grid, :class:`shooting.Grid`), from the relative angles
+    ``start_relative`` (θ3 of a two-link arm, or q2..qJ; rad)."""
+    return _jerk_gradient(red, tm, jerks, start_relative, intervals_per_control, degree,
                           lambda end: _energy_and_slope(red, end))
 
 
@@ -81,21 +83,23 @@ def jerk_rms_gradient(arm: ArmModel, red: reduced.ReducedModel, tm: float, jerks
                       tres: float = 5.0, sample_rate: float | None = None, intervals_per_control: int = 4,
                       degree: int = 3) -> tuple[float, np.ndarray]:
     """(ρ, ∂ρ/∂jerks (2, Nc)): :func:`jerk_energy_gradient` for the residual RMS of the sensor signal
-    (:func:`sensor_rms_measure`, m/s²; ``arm`` the model ``red`` reduces)."""
+    (:func:`sensor_rms_measure`, m/s²; ``arm`` the two-link model ``red`` reduces)."""
     return _jerk_gradient(red, tm, jerks, start_theta3, intervals_per_control, degree,
                           sensor_rms_measure(arm, red, tres, sample_rate))
 
 
-def _jerk_gradient(red, tm, jerks, start_theta3, intervals_per_control, degree, measure):
+def _jerk_gradient(red, tm, jerks, start_relative, intervals_per_control, degree, measure):
     check_positive("tm", tm)
     jerks = np.asarray(jerks, float)
-    if jerks.ndim != 2 or jerks.shape[0] != 2 or not np.all(np.isfinite(jerks)):
-        raise TaperarmError(f"jerks must be a finite (2, Nc) array, got shape {jerks.shape}")
+    joints = red.links
+    if jerks.ndim != 2 or jerks.shape[0] != joints or not np.all(np.isfinite(jerks)):
+        raise TaperarmError(f"jerks must be a finite ({joints}, Nc) array, got shape {jerks.shape}")
     Nc = jerks.shape[1]
     grid = shooting.Grid(float(tm), Nc * intervals_per_control, intervals_per_control, degree)
-    end, D = shooting.JerkEndState(red, grid, float(start_theta3))(jerks.ravel(), jacobian=True)
+    start = float(start_relative) if joints == 2 else np.asarray(start_relative, float) * np.ones(joints - 1)
+    end, D = shooting.JerkEndState(red, grid, start)(jerks.ravel(), jacobian=True)
     value, slope = measure(end)
-    return value, (slope @ D).reshape(2, Nc)
+    return value, (slope @ D).reshape(joints, Nc)
 
 
 def trapezoid_intervals(profile: TrapezoidalProfile, rate: float = 100.0) -> tuple[int, ...]:

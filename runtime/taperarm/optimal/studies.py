@@ -66,7 +66,8 @@ class CaseResult:
 
 def verification_options(settings: OcpSettings, stiffening: bool | None = None, backend: str | None = None) -> dict:
     """The full-model options of the verification: ``stiffening`` (default: the OCP's ``settings.stiffening``)
-    and ``backend`` (default "fast", which has the stiffening too)."""
+    and ``backend`` (default "fast", the compiled step loop for any number of links, which has the stiffening
+    too)."""
     stiffening = settings.stiffening if stiffening is None else bool(stiffening)
     return {"backend": "fast" if backend is None else backend, "stiffening": stiffening}
 
@@ -76,11 +77,12 @@ def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = Non
                   stiffening: bool | None = None) -> CaseResult:
     """Optimal profile and baselines for one move, every candidate verified with the full model
     (:func:`verification_options`: with the geometric stiffening iff ``stiffening``, default the OCP's, on
-    ``backend``, default "fast")."""
+    ``backend``, default the compiled step loop).  ``start`` and ``move``: (θ2, θ3 relative), or N joint angles
+    (q1..qN, each relative to the previous link) of an arm of N links (rad)."""
     start = tuple(float(x) for x in start)
     move = tuple(float(x) for x in move)
-    target = (start[0] + move[0], start[1] + move[1])
-    f1 = first_natural_frequency(arm, *target)
+    target = tuple(s + m for s, m in zip(start, move))
+    f1 = first_natural_frequency(arm, *(target if len(target) == 2 else (target,)))
     base = baseline_motions(arm, start, move, tm, f1)
     if limits is None:
         limits = default_limits(base)

@@ -179,9 +179,9 @@ def poly7_motion(tm: float, move, name: str = "poly7") -> JointMotion:
         s = tau**4 * (35 - 84 * tau + 70 * tau**2 - 20 * tau**3)
         ds = 140 * tau**3 * (1 - tau) ** 3 / tm
         dds = 420 * tau**2 * (1 - tau) ** 2 * (1 - 2 * tau) / tm**2
-        return tuple(x.reshape(2, *shape) for x in (move * s, move * ds, move * dds))
+        return tuple(x.reshape(move.shape[0], *shape) for x in (move * s, move * ds, move * dds))
 
-    return JointMotion(name, tm, sample)
+    return JointMotion(name, tm, sample, joints=move.shape[0])
 
 
 def shaped_motion(base: JointMotion, amplitudes, times, name: str) -> JointMotion:
@@ -193,7 +193,7 @@ def shaped_motion(base: JointMotion, amplitudes, times, name: str) -> JointMotio
 
     def combine(samplers, t: ArrayLike):
         t = np.asarray(t, float)
-        out = [np.zeros((2, *t.shape)) for _ in range(3)]
+        out = [np.zeros((base.joints, *t.shape)) for _ in range(3)]
         for A, ti, sampler in zip(amplitudes, times, samplers):
             for o, part in zip(out, sampler(t - ti)):
                 o += A * part
@@ -207,7 +207,8 @@ def shaped_motion(base: JointMotion, amplitudes, times, name: str) -> JointMotio
         return functools.partial(combine, [base.piece_at(t_mid - ti) for ti in times])
 
     edges = [ti + b for ti in times for b in (0.0, *base.breakpoints, base.tm)]
-    return JointMotion(name, tm, functools.partial(combine, [shifted] * len(times)), _interior(edges, tm), piece)
+    return JointMotion(name, tm, functools.partial(combine, [shifted] * len(times)), _interior(edges, tm), piece,
+                       joints=base.joints)
 
 
 def _piece_sampler(formula, k: int, joints: int) -> JointSampler:

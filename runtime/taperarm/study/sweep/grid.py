@@ -29,9 +29,9 @@ Angles in degrees here (SI inside).  The names, poses and element counts are che
 when the grid is read (one line naming the axis).  Each row of the product is one task; its index in the product
 (axes in the order of the file, the last varying fastest) is the ``row`` column of the results.
 
-The transient (rms) rows of an arm of N != 2 links run where the transient analysis of N links runs: today the
-dense reference, ``backend = "reference"`` (seconds to tens of seconds a row); without it they are refused in one
-line before the first row, as ``simulate`` refuses them.
+The transient (rms) rows of an arm of N != 2 links take what the transient analysis of N links takes: the
+compiled step loop (the default) or the dense reference; the reduced engine and the newmark scheme are refused in
+one line before the first row, as ``simulate`` refuses them.
 """
 from __future__ import annotations
 
