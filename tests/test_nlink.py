@@ -172,3 +172,23 @@ def test_identify_overlays_a_three_link_models_frequencies(arm3, tmp_path, capsy
     assert found.size == 3 and np.allclose(np.sort(found), f, rtol=1e-4)
     assert main(["identify", str(path), "--system", "arm3", "--pose", "F"]) == 2
     assert "names a location of the thesis's two-link arm" in capsys.readouterr().err
+
+
+def test_compare_a_three_link_record_with_its_simulated_move(tmp_path, capsys):
+    """``compare`` on arm3: a record that is the simulated residual itself (400 Hz from the stop on) agrees with
+    the simulated move to round-off; the move is given as N angles."""
+    import json
+    from taperarm.transient.simulation import simulate
+    r = simulate("arm3", "exact", None, 2, tm=1.5, tres=2.0, start=(0, 0, 0), move=(30, 45, 20), elements=(4, 4, 4))
+    first = r.window[0]
+    path = tmp_path / "arm3_record.csv"
+    path.write_text("t,a\n" + "\n".join(f"{x:.17g},{y:.17g}" for x, y in zip(r.t[first:], r.signal[first:])) + "\n")
+    argv = ["compare", str(path), "--system", "arm3", "--model", "exact", "--elements", "4,4,4", "--from", "0,0,0",
+            "--move", "30,45,20", "--k", "2", "--tm", "1.5", "--tres", "2", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["rms_simulated"] == pytest.approx(r.rms_residual, rel=1e-12)
+    assert out["rms_difference"] < 1e-9 * r.rms_residual
+    assert main(["compare", str(path), "--system", "arm3", "--case", "FF"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--case is built for two-link arms only; this arm has 3 links" in err and "\n" not in err

@@ -45,7 +45,6 @@ def add_model_arguments(p, default_model: str = "stepped", thesis_help: str = TH
 #: what each command that is built for two-link arms only computes (its refusal on any other arm names it)
 TWO_LINK_ONLY = {
     "table": "the transient analysis (table)",
-    "compare": "the transient analysis (compare)",
 }
 
 
@@ -55,6 +54,14 @@ def require_two_links(system, args) -> None:
     command = getattr(args, "command", None)
     if command in TWO_LINK_ONLY:
         system.require_two_links(TWO_LINK_ONLY[command])
+
+
+def check_named_case(args, n_links: int) -> None:
+    """A one-line error when ``--case`` is given on an arm of N != 2 links: the named cases are moves of the
+    thesis's two-link arm (F, S, R its poses); such an arm takes its move from --from and --move."""
+    if n_links != 2 and getattr(args, "case", None) is not None:
+        raise TaperarmError(f"{args.system}: --case is built for two-link arms only; this arm has {n_links} "
+                            f"links (give the move with --from and --move)")
 
 
 def model_of(args):

@@ -12,7 +12,7 @@ from taperarm.model.poses import MotionCase
 from taperarm.transient.motion_file import read_profile
 from taperarm.transient.simulation import simulate, simulate_motion
 
-from ._common import CASES_TEXT, add_transient_arguments, model_of, plot_path, scheme_options
+from ._common import CASES_TEXT, add_transient_arguments, check_named_case, model_of, plot_path, scheme_options
 
 NAME = "compare"
 HELP = "compare a measured record with the simulated move: residual RMS of each and of their difference"
@@ -26,8 +26,8 @@ def add_arguments(p):
     add_transient_arguments(p)
     p.add_argument("--case", default=None, help=f"{CASES_TEXT} (default FF)")
     p.add_argument("--k", type=float, default=None, help="tdec = k * T1h (default 1)")
-    p.add_argument("--from", dest="start", default=None, help="start pose 'theta2,theta3' (degrees)")
-    p.add_argument("--move", default=None, help="motor rotations 'phi2,phi3' (degrees)")
+    p.add_argument("--from", dest="start", default=None, help="start pose 'theta2,theta3' (degrees); q1,...,qN on an arm of N links")
+    p.add_argument("--move", default=None, help="motor rotations 'phi2,phi3' (degrees); d1,...,dN on an arm of N links")
     p.add_argument("--profile", default=None, metavar="PROFILE.CSV", help="the move as a saved profile instead")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", default=None, metavar="OUT.png", help="the two signals and their spectra")
@@ -38,6 +38,7 @@ def run(args) -> int:
     plot = plot_path(args.plot, args, (".png",))
     record = read_record(args.record, args.channel)
     arm = model_of(args)
+    check_named_case(args, arm.layout.n_links)
     options = scheme_options(args)
     if options["scheme"] == "converged":
         options["sample_rate"] = OVERSAMPLING * record.sample_rate
