@@ -57,6 +57,14 @@ def require_two_links(system, args) -> None:
         system.require_two_links(TWO_LINK_ONLY[command])
 
 
+def refuse_named_case(args, n_links: int) -> None:
+    """A one-line error (exit 2) when ``args`` name a thesis case (--case) for an arm of ``n_links`` other than
+    two: its move is given with --from and --move (or a saved profile)."""
+    if n_links != 2 and getattr(args, "case", None) is not None:
+        raise TaperarmError(f"{args.system}: --case names a move of the thesis's two-link arm; this arm has "
+                            f"{n_links} links (give the move with --from and --move)")
+
+
 def model_of(args):
     """The :class:`taperarm.model.arm.ArmModel` of the options of :func:`add_model_arguments` (a command without
     --thesis or --elements: neither); ``--elements`` is read by :func:`taperarm.model.arm.parse_element_counts`, the

@@ -24,6 +24,7 @@ import numpy as np
 from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_cap, check_finite, check_transient_size
 from taperarm.modal.analysis import first_natural_frequency
+from taperarm.model.joint_names import joint_numbers
 from taperarm.model.poses import make_case
 from taperarm.model.system import load_system
 from taperarm.transient.export import SUFFIXES, add_export_arguments, check_rate, write_export
@@ -31,7 +32,7 @@ from taperarm.transient.motion_file import save_motion
 from taperarm.transient.simulation import BACKENDS, simulate_motion
 
 from ._common import (CASES_TEXT, STIFFENING_HELP, add_model_arguments, add_stiffening_argument, model_of, output_path,
-                      plot_path, stiffening_of)
+                      plot_path, refuse_named_case, stiffening_of)
 
 NAME = "optimize"
 HELP = ("optimal rest-to-rest motion profile of a move (CasADi/IPOPT) against trapezoids and input shapers, "
@@ -143,11 +144,6 @@ def _pose_arguments(pose) -> tuple:
     return pose if len(pose) == 2 else (pose,)
 
 
-def _joint_labels(joints: int) -> list[int]:
-    """The joints' numbers in the output: 2, 3 for two links (θ2, θ3), 1..N otherwise."""
-    return [j + 2 for j in range(joints)] if joints == 2 else [j + 1 for j in range(joints)]
-
-
 def _limits_deg(limits) -> dict:
     def deg(v):
         return None if v is None else [float(x) for x in np.rad2deg(v)]
@@ -235,7 +231,7 @@ def plot_result(path, result, title: str) -> None:
         t = np.linspace(0.0, m.tm, 2001)
         _, w, _ = m.sample(t)
         w = np.rad2deg(w)
-        for j, label in enumerate(_joint_labels(w.shape[0])):
+        for j, label in enumerate(joint_numbers(w.shape[0])):
             ax1.plot(t, w[j], color=colors[name], ls=("-", "--", ":", "-.")[j % 4], lw=1.2,
                      label=f"{name}, joint {label}", zorder=3 - rank)
         ax2.plot(c.t, c.signal, color=colors[name], lw=0.9, label=f"{name} (RMS {c.rms_residual:.4g} m/s$^2$)",
@@ -258,7 +254,7 @@ def _print_text(s: dict) -> None:
     def per_joint(values, fmt):
         return ", ".join(format(v, fmt) for v in values)
 
-    labels = ", ".join(str(j) for j in _joint_labels(len(s["move_deg"])))
+    labels = ", ".join(str(j) for j in joint_numbers(len(s["move_deg"])))
     print(f"{s['system']} {s['model']} case {s['case']} (from {angles(s['start_deg'])} deg, move "
           f"{angles(s['move_deg'])} deg), tm = {s['tm']:.6g} s: IPOPT {s['solver_status']} in "
           f"{s['solve_time_s']:.1f} s")
@@ -320,9 +316,7 @@ def run(args) -> int:
         case = make_case(args.case if args.case is not None else ("FF" if args.start is None and args.move is None
                                                                     else None), args.start, args.move)
     else:
-        if args.case is not None:
-            raise TaperarmError(f"{args.system}: --case names a move of the thesis's two-link arm; this arm has "
-                                f"{n_links} links (give the move with --from and --move)")
+        refuse_named_case(args, n_links)
         case = make_case(None, args.start, args.move, n_links)
     if not any(case.move_deg):
         raise TaperarmError(f"--move must rotate at least one joint, got "

@@ -11,6 +11,7 @@ import numpy as np
 from taperarm.core.errors import TaperarmError
 from taperarm.core.files import atomic_path
 from taperarm.core.limits import check_finite, check_time_step, check_transient_size
+from taperarm.model.joint_names import joint_names
 from taperarm.model.poses import MotionCase, make_case
 from taperarm.model.system import load_system
 from taperarm.transient.export import SUFFIXES, add_export_arguments, check_rate, write_export
@@ -18,8 +19,8 @@ from taperarm.transient.motion_file import read_profile
 from taperarm.transient.profiles import explicit_profile
 from taperarm.transient.simulation import simulate, simulate_motion
 
-from ._common import (CASES_TEXT, add_transient_arguments, model_of, output_path, plot_path, scheme_options,
-                      terminal_progress)
+from ._common import (CASES_TEXT, add_transient_arguments, model_of, output_path, plot_path, refuse_named_case,
+                      scheme_options, terminal_progress)
 
 NAME = "simulate"
 HELP = "simulate a trapezoidal move (or replay a saved profile) and report the residual vibration"
@@ -53,19 +54,11 @@ def _option_name(dest: str) -> str:
     return {"start": "--from"}.get(dest, "--" + dest)
 
 
-def _check_n_link_arguments(args, n_links: int) -> None:
-    """The options of a move of an arm of N != 2 links: a trapezoid from --from by --move or a saved profile of
-    N joints, not a named case (F, S, R are poses of the thesis's two-link arm)."""
-    if args.case is not None:
-        raise TaperarmError(f"{args.system}: --case is built for two-link arms only; this arm has {n_links} "
-                            f"links (give the move with --from and --move)")
-
-
 def csv_header(n_links: int) -> str:
     """The --csv columns: t, the sensor signal, the tip deflection and every joint's spring torque (two links:
     shoulder and elbow; N links: joint1 ... jointN)."""
-    joints = ("shoulder", "elbow") if n_links == 2 else tuple(f"joint{i}" for i in range(1, n_links + 1))
-    return ",".join(["t_s", "sensor_acc_m_s2", "tip_deflection_m", *(f"{j}_torque_Nm" for j in joints)])
+    torques = (f"{j}_torque_Nm" for j in joint_names(n_links))
+    return ",".join(["t_s", "sensor_acc_m_s2", "tip_deflection_m", *torques])
 
 
 def run(args) -> int:
@@ -75,8 +68,7 @@ def run(args) -> int:
     check_rate(args.rate)
     given = [d for d, default in TRAPEZOID_OPTIONS.items() if getattr(args, d) not in (None, False)]
     n_links = load_system(args.system).n_links
-    if n_links != 2:
-        _check_n_link_arguments(args, n_links)
+    refuse_named_case(args, n_links)
     if args.profile is not None:
         if given:
             raise TaperarmError(f"--profile replays a saved move; it cannot be combined with "

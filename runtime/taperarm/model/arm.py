@@ -49,6 +49,7 @@ from taperarm.thesis.quirks import appendix_a2_sections
 from . import assembly
 from .discretize import ElementSet, element_grid, exact_elements, stepped_elements
 from .dofs import DofLayout
+from .joint_names import pose_names
 from .system import System, load_system
 
 
@@ -198,8 +199,7 @@ class ArmModel:
     def checked_link_angles(self, theta2, theta3=None) -> tuple[float, ...]:
         """:meth:`link_angles` of a pose whose angles are checked: finite numbers (rad), else a one-line error."""
         pose = self.pose(theta2, theta3)
-        names = ("theta2", "theta3") if len(pose) == 2 else tuple(f"q{i}" for i in range(1, len(pose) + 1))
-        for name, v in zip(names, pose):
+        for name, v in zip(pose_names(len(pose)), pose):
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) or not np.isfinite(v):
                 raise TaperarmError(f"pose angle {name} must be a finite number (rad), got {v!r}")
         return self.link_angles(pose)

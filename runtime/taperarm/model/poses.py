@@ -95,11 +95,26 @@ def parse_pair(text, what: str, form: str = "a,b", unit: str = "degrees",
     return vals
 
 
+def named_pose_deg(text, n_links: int, what: str = "pose", separator: str = ",") -> tuple[float, float] | None:
+    """The thesis's location F, S or R that ``text`` names (degrees), or None when it names none.  On an arm of
+    ``n_links`` other than two such a name is refused in one line asking for the N angles, written with
+    ``separator`` between them."""
+    key = str(text).strip()
+    if key.upper() not in THESIS_POSES_DEG:
+        return None
+    if n_links != 2:
+        form = separator.join(("q1", "...", f"q{n_links}"))
+        raise TaperarmError(f"{what} {key!r} names a location of the thesis's two-link arm; this arm has "
+                            f"{n_links} links: give {n_links} angles '{form}' in degrees")
+    return THESIS_POSES_DEG[key.upper()]
+
+
 def parse_pose_deg(text: str) -> tuple[float, float]:
     """``"theta2,theta3"`` in degrees, or a thesis location name F, S, R -> (theta2, theta3) in degrees."""
+    named = named_pose_deg(text, 2)
+    if named is not None:
+        return named
     key = text.strip()
-    if key.upper() in THESIS_POSES_DEG:
-        return THESIS_POSES_DEG[key.upper()]
     t2, t3 = parse_pair(key, "pose", "theta2,theta3", alternatives=f" or one of {', '.join(THESIS_POSES_DEG)}")
     check_angles(f"pose {text!r}", (t2, t3))
     return t2, t3
@@ -110,10 +125,8 @@ def parse_joint_angles_deg(text: str, n_links: int, what: str = "pose") -> tuple
     the previous link); for two links also the thesis's names F, S, R (:func:`parse_pose_deg`)."""
     if n_links == 2:
         return parse_pose_deg(text)
+    named_pose_deg(text, n_links, what)  # a thesis location is refused
     key = str(text).strip()
-    if key.upper() in THESIS_POSES_DEG:
-        raise TaperarmError(f"{what} {key!r} names a location of the thesis's two-link arm; this arm has "
-                            f"{n_links} links: give {n_links} angles 'q1,...,q{n_links}' in degrees")
     try:
         values = tuple(float(x) for x in key.split(","))
     except ValueError:

@@ -40,6 +40,7 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_positive
+from taperarm.model.joint_names import joint_numbers
 from taperarm.transient import motions
 from taperarm.transient.motions import JointMotion
 from taperarm.model import reduced
@@ -56,7 +57,7 @@ WITHIN_SLACK = 1e-6
 def joint_number(q: int, joints: int) -> int:
     """The number a message gives joint ``q`` (0-based) of an arm of ``joints`` joints: the thesis's 2 and 3 for
     two links (θ2, θ3), 1..N otherwise (q1..qN)."""
-    return q + 2 if joints == 2 else q + 1
+    return joint_numbers(joints)[q]
 
 
 @dataclass(frozen=True)

@@ -37,7 +37,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_angles
 from taperarm.modal.sensitivity import frequency_sensitivities, sensitivity_parameter, supported_parameters
 from taperarm.model.arm import build_model
-from taperarm.model.poses import THESIS_POSES_DEG
+from taperarm.model.poses import named_pose_deg
 from taperarm.model.system import System
 from taperarm.model.system_edit import parameter_value, parse_parameter, resolve, with_parameters
 
@@ -100,11 +100,9 @@ def far_residuals(result) -> list[str]:
 
 def _pose(text: str, n_links: int) -> tuple[float, ...]:
     """A measurement's pose in degrees: F, S, R (two links) or ``theta2:theta3`` / ``q1:...:qN``."""
-    if text.upper() in THESIS_POSES_DEG:
-        if n_links != 2:
-            raise TaperarmError(f"pose {text!r} names a location of the thesis's two-link arm; this arm has "
-                                f"{n_links} links: give {n_links} angles 'q1:...:q{n_links}' in degrees")
-        return THESIS_POSES_DEG[text.upper()]
+    named = named_pose_deg(text, n_links, separator=":")
+    if named is not None:
+        return named
     parts = text.split(":")
     if len(parts) != n_links:
         raise TaperarmError(f"pose must be F, S, R or 'theta2:theta3' in degrees, got {text!r}" if n_links == 2 else

@@ -25,6 +25,7 @@ import numpy as np
 from taperarm.core.errors import TaperarmError
 from taperarm.core.files import write_text_atomic
 from taperarm.core.limits import check_cap
+from taperarm.model.joint_names import joint_names
 from .motions import JointMotion
 
 if TYPE_CHECKING:
@@ -32,14 +33,8 @@ if TYPE_CHECKING:
     import os
 
 
-JOINT_NAMES = ("shoulder", "elbow")
 SUFFIXES = (".csv", ".json")
 _UNITS = ("rad", "rad_s", "rad_s2", "rad_s3")
-
-
-def joint_names(joints: int) -> tuple[str, ...]:
-    """The joints' names: :data:`JOINT_NAMES` for two, ``joint1`` … ``jointN`` otherwise."""
-    return JOINT_NAMES if joints == 2 else tuple(f"joint{i}" for i in range(1, joints + 1))
 
 
 def csv_columns(joints: int) -> tuple[str, ...]:

@@ -35,6 +35,7 @@ import numpy as np
 from taperarm.core.errors import TaperarmError
 from taperarm.core.files import read_capped_text, write_text_atomic
 from taperarm.core.limits import check_angles
+from taperarm.model.joint_names import joint_numbers
 from .motions import JointMotion, sampled_motion
 
 if TYPE_CHECKING:
@@ -49,11 +50,12 @@ COLUMNS = ("t", "theta2", "theta3", "omega2", "omega3")
 def columns(joints: int) -> tuple[str, ...]:
     """The header of a profile of ``joints`` joints: the thesis's :data:`COLUMNS` for two,
     ``t,theta1..thetaN,omega1..omegaN`` otherwise."""
-    return COLUMNS if joints == 2 else _numbered_columns(joints)
+    return _columns(joint_numbers(joints))
 
 
-def _numbered_columns(joints: int) -> tuple[str, ...]:
-    return ("t", *(f"theta{i}" for i in range(1, joints + 1)), *(f"omega{i}" for i in range(1, joints + 1)))
+def _columns(numbers) -> tuple[str, ...]:
+    """t, then theta and omega of every joint of ``numbers``."""
+    return ("t", *(f"theta{i}" for i in numbers), *(f"omega{i}" for i in numbers))
 
 #: end speeds up to this fraction of the peak speed count as rest
 REST_TOLERANCE = 1e-6
@@ -96,7 +98,7 @@ def _header_columns(path: Path, header: list[str]) -> tuple[str, ...]:
     joints = 1
     while f"theta{joints + 1}" in header:
         joints += 1
-    return _numbered_columns(joints)
+    return _columns(range(1, joints + 1))
 
 
 def _parse(path: Path, text: str) -> tuple[tuple[str, ...], np.ndarray]:

@@ -22,6 +22,7 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_positive
+from taperarm.model.joint_names import joint_numbers
 from .kinematics import RigidMotion
 from .profiles import TrapezoidalProfile, phase_at, phase_state, profile_state, switching_times
 
@@ -285,7 +286,7 @@ def sampled_motion(t: ArrayLike, phi, omega, name: str = "profile", speed_names=
         raise TaperarmError(f"profile must start at t = 0, got t = {t[0]!r}")
     joints = phi.shape[0]
     if speed_names is None:
-        speed_names = ("omega2", "omega3") if joints == 2 else tuple(f"omega{j + 1}" for j in range(joints))
+        speed_names = tuple(f"omega{j}" for j in joint_numbers(joints))
     h = np.diff(t)
     alpha = np.diff(omega, axis=1) / h  # (joints, m-1): constant on each interval
     steps = np.cumsum(0.5 * h * (omega[:, 1:] + omega[:, :-1]), axis=1)

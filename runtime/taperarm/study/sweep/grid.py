@@ -48,6 +48,7 @@ from taperarm.core.files import load_toml_file
 from taperarm.core.limits import check_angles, check_cap, check_positive, check_transient_size
 from taperarm.model.arm import MODELS, parse_element_counts
 from taperarm.model.dofs import DofLayout
+from taperarm.model.joint_names import joint_numbers, pose_names
 from taperarm.model.system import is_system_path, load_system
 from taperarm.model.system_edit import parse_parameter, resolve
 from taperarm.model.poses import CASE_NAMES
@@ -163,15 +164,13 @@ def design_meaning(name: str) -> str:
 def pose_columns(which: str, n_links: int) -> list[str]:
     """The columns of the ``which`` ("start" or "target") pose: ``start_theta2_deg``, ``start_theta3_deg`` for
     two links (the thesis's names), ``start_q1_deg`` ... ``start_qN_deg`` for N."""
-    if n_links == 2:
-        return [f"{which}_theta2_deg", f"{which}_theta3_deg"]
-    return [f"{which}_q{i}_deg" for i in range(1, n_links + 1)]
+    return [f"{which}_{name}_deg" for name in pose_names(n_links)]
 
 
 def speed_columns(n_links: int) -> list[str]:
     """The peak joint speeds of the rms rows: ``peak_speed_2``, ``peak_speed_3`` for two links (the thesis's
     members), ``peak_speed_1`` ... ``peak_speed_N`` for N."""
-    return ["peak_speed_2", "peak_speed_3"] if n_links == 2 else [f"peak_speed_{i}" for i in range(1, n_links + 1)]
+    return [f"peak_speed_{i}" for i in joint_numbers(n_links)]
 
 
 def _fail(where, message):
