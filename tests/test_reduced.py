@@ -30,12 +30,12 @@ def red_fr_stiffened(arm):
 
 
 def test_stiffness_in_relative_coordinates_does_not_depend_on_the_pose(arm):
-    lax = link_axes_model(arm)
-    K0 = reduced.relative_matrices(lax, 0.0)[0]
+    frame = reduced.RelativeFrame(arm)
+    K0 = frame.relative_matrices(0.0)[0]
     for phi in (0.3, 1.7, 2.97, -2.0):
-        K, M = reduced.relative_matrices(lax, phi)
+        K, M = frame.relative_matrices(phi)
         assert np.abs(K - K0).max() <= 1e-12 * np.abs(K0).max()
-        assert np.abs(M - reduced.relative_matrices(lax, 0.0)[1]).max() > 1e-3  # the mass does
+        assert np.abs(M - frame.relative_matrices(0.0)[1]).max() > 1e-3  # the mass does
 
 
 def test_relative_transform_derivatives_are_the_derivatives(arm):
@@ -122,9 +122,10 @@ def test_reduced_basis_has_no_stiff_directions_along_the_move(arm, red_fr):
     X = red_fr.basis
     Kr = red_fr.stiffness
     phis = [0.0, MOVE_FR[1] / 2, MOVE_FR[1]]
-    Kz = reduced.relative_matrices(lax, 0.0)[0]
+    frame = reduced.RelativeFrame(arm)
+    Kz = frame.relative_matrices(0.0)[0]
     plain = np.hstack([reduced.relative_transform(lax, p)
-                       @ sla.eigh(Kz, reduced.relative_matrices(lax, p)[1], subset_by_index=[0, 2])[1] for p in phis])
+                       @ sla.eigh(Kz, frame.relative_matrices(p)[1], subset_by_index=[0, 2])[1] for p in phis])
     worst_relative, worst_plain = 0.0, 0.0
     for phi in np.linspace(0.0, MOVE_FR[1], 7):
         Mr = reduced.combine(red_fr.mass, reduced.trig(phi))

@@ -65,6 +65,27 @@ def rotate_pairs(vectors: np.ndarray, pairs: np.ndarray, c: ArrayLike, s: ArrayL
     return out
 
 
+def spin(vectors: np.ndarray, pairs_rates, out: np.ndarray | None = None) -> np.ndarray:
+    """Ω x for the rows x of ``vectors`` (..., n): on each link's node pairs (m, 2) of ``pairs_rates`` [(pairs,
+    rate), ...] the rate times J (u, v) = (-v, u), J the skew generator of the link's axes (Ω = P Ṗᵀ =
+    Σ_i ω_i J_i in link axes, :mod:`taperarm.model.link_axes`); a rate broadcasts against ``vectors[..., :1]``.
+    The other columns are zero.  Written into ``out`` (default: zeros), which is returned."""
+    out = np.zeros_like(vectors) if out is None else out
+    for pairs, rate in pairs_rates:
+        out[..., pairs[:, 0]] = -rate * vectors[..., pairs[:, 1]]
+        out[..., pairs[:, 1]] = rate * vectors[..., pairs[:, 0]]
+    return out
+
+
+def generator(n: int, pairs: np.ndarray) -> np.ndarray:
+    """J (n, n): the matrix of :func:`spin` at unit rate on the node pairs ``pairs`` (J[u, v] = -1,
+    J[v, u] = 1), the skew generator of those nodes' axes."""
+    J = np.zeros((n, n))
+    for u, v in pairs:
+        J[u, v], J[v, u] = -1.0, 1.0
+    return J
+
+
 def _per_sample(angle) -> tuple:
     """(cos, sin) of the angles (one per row of the vectors) as columns; of a scalar angle, scalars."""
     angle = np.asarray(angle, float)

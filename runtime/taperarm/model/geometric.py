@@ -219,10 +219,8 @@ def geometric_stiffness(model: ArmModel, theta2: float, theta3: float, omega2: f
 def link_axes_geometric_stiffness(model: ArmModel, phi: float, omega2: float = 0.0, alpha2: float = 0.0,
                                   link2_omega: float = 0.0, link2_alpha: float = 0.0) -> np.ndarray:
     """K_G in the links' own axes (:mod:`taperarm.model.link_axes`: P K_G Pᵀ), dense; it depends on the pose
-    only through the relative angle φ (and the rates)."""
-    K = geometric_stiffness(model, 0.0, phi, omega2, alpha2, link2_omega, link2_alpha, "dense")
-    P = link_axes_matrix(model.layout, 0.0, float(phi))
-    return P @ K @ P.T
+    only through the relative angle φ (and the rates): :func:`link_axes_geometric_stiffness_at` of a two-link arm."""
+    return link_axes_geometric_stiffness_at(model, [phi], (omega2, link2_omega), (alpha2, link2_alpha))
 
 
 def link_axes_geometric_stiffness_at(model: ArmModel, relative: ArrayLike, omegas: ArrayLike,

@@ -36,7 +36,7 @@ import numpy as np
 from taperarm.core.errors import TaperarmError
 from . import element
 from .assembly import BandedAssembler, joint_springs, point_masses
-from .axes import rotation
+from .axes import generator, rotation
 from .dofs import FIXED
 
 if TYPE_CHECKING:
@@ -84,11 +84,9 @@ class LinkAxesModel:
         return a * self.M + b * self.K
 
     def generator(self, link: int) -> np.ndarray:
-        """J_link: the skew generator of the link-axes rotation on that link's node translations."""
-        J = np.zeros((self.n, self.n))
-        for u, v in (self.pairs1 if link == 1 else self.pairs2):
-            J[u, v], J[v, u] = -1.0, 1.0
-        return J
+        """J_link: the skew generator of the link-axes rotation on that link's node translations
+        (:func:`taperarm.model.axes.generator`)."""
+        return generator(self.n, self.pairs1 if link == 1 else self.pairs2)
 
     def translations(self, link: int) -> np.ndarray:
         """E_link = -J_link²: identity on that link's node translations."""

@@ -34,7 +34,7 @@ are the modal coordinates of the reduced problem at the target.
 **Geometric stiffening (the default, ``stiffening=True``; ``False``: without).**  The full model's default K_G of
 the rigid motion's axial forces (:mod:`taperarm.model.geometric`, added to K in :mod:`taperarm.transient.stiffening`; the Rayleigh damping
 keeps K alone) is, in link axes, K_G,h = P K_G Pᵀ, a function of φ and of the rates only.  The axial forces are
-linear in (ω2², α2, ω3², α3), so K_G,h = Σ_m m K_G,m(φ) over m in :data:`GEOMETRIC` (K_G,m: the unit rate),
+linear in (ω2², α2, ω3², α3), so K_G,h = Σ_m m K_G,m(φ) over m in :func:`geometric_units` (K_G,m: the unit rate),
 and its projection Tᵀ K_G,m T is added to S_m, the η term of the same monomial (:func:`_geometric_terms`).  In
 link axes K_G,m is of degree <= 3 in φ (link 2's forces carry the elbow's acceleration in link 2's axes, degree 1;
 link 1's carry link 2's root force projected on link 1's axis, degree 1; link 2's first element's elbow node is
@@ -76,7 +76,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.model import link_axes
 from taperarm.model.arm import ArmModel
 from taperarm.model.assembly import banded_to_dense
-from taperarm.model.axes import rotation
+from taperarm.model.axes import generator, rotation
 from taperarm.model.link_axes import LinkAxesModel, link_axes_model, rigid_coefficients
 
 
@@ -104,10 +104,21 @@ def monomial_names(n_links: int) -> tuple[tuple[str, ...], tuple[str, ...], tupl
 #: the monomials of the link rates multiplying η̇, η and the load of a two-link arm (ω, α of the links,
 #: absolute: "w3" is link 2's absolute rate ω3 = ω2 + φ̇)
 VELOCITY, POSITION, LOAD = monomial_names(2)
-#: the monomials the axial forces of the geometric stiffening are linear in, and the unit rates
-#: (ω2, α2, ω3, α3) that give each
-GEOMETRIC = {"w2w2": (1.0, 0.0, 0.0, 0.0), "a2": (0.0, 1.0, 0.0, 0.0), "w3w3": (0.0, 0.0, 1.0, 0.0),
-             "a3": (0.0, 0.0, 0.0, 1.0)}
+
+
+def geometric_units(n_links: int) -> dict:
+    """The monomials the axial forces of the geometric stiffening are linear in (each link's ω² and α), and
+    the links' unit rates (ω (N,), α (N,)) that give each."""
+    unit, zero = np.eye(n_links), np.zeros(n_links)
+    out = {}
+    for i, (w, a) in enumerate(zip(*rate_names(n_links))):
+        out[w + w] = (unit[i], zero)
+        out[a] = (zero, unit[i])
+    return out
+
+
+#: :func:`geometric_units` of a two-link arm as the rates (ω2, α2, ω3, α3)
+GEOMETRIC = {m: (w[0], a[0], w[1], a[1]) for m, (w, a) in geometric_units(2).items()}
 
 
 def link_monomials(omegas, alphas) -> dict:
@@ -342,15 +353,9 @@ class RelativeFrame:
 
     @functools.cached_property
     def generators(self) -> tuple[np.ndarray, ...]:
-        """J_i, the skew generator of link i's axes on its node translations (link 1 first)."""
-        n = self.arm.n_dofs
-        out = []
-        for pairs in self.arm.layout.node_pairs():
-            J = np.zeros((n, n))
-            for u, v in pairs:
-                J[u, v], J[v, u] = -1.0, 1.0
-            out.append(J)
-        return tuple(out)
+        """J_i, the skew generator of link i's axes on its node translations (link 1 first;
+        :func:`taperarm.model.axes.generator`)."""
+        return tuple(generator(self.arm.n_dofs, pairs) for pairs in self.arm.layout.node_pairs())
 
     def translations(self, i: int) -> np.ndarray:
         """E_i = -J_i²: identity on link i's node translations (0-based)."""
@@ -374,12 +379,6 @@ class RelativeFrame:
         T = self.transform(phi)
         M, K = self.matrices(phi)
         return T.T @ K @ T, T.T @ M @ T
-
-
-def relative_matrices(lax: LinkAxesModel, phi: float) -> tuple[np.ndarray, np.ndarray]:
-    """(K_z, M_z(φ)) = Tᵀ (K_h, M_h) T of a two-link arm."""
-    T = relative_transform(lax, phi)
-    return T.T @ lax.stiffness(phi) @ T, T.T @ lax.mass(phi) @ T
 
 
 def ritz_basis(arm: ArmModel, phis, modes: int = 3, drop: float = 1e-9, static: bool = False) -> np.ndarray:
@@ -446,18 +445,12 @@ def _geometric_terms(frame: RelativeFrame, X: np.ndarray, phi) -> dict:
     """(T X)ᵀ K_G,m(φ) (T X) per load monomial m ("p:m"): the projected geometric stiffness of a unit ω_i², α_i
     (link axes, :func:`taperarm.model.geometric.link_axes_geometric_stiffness_at`)."""
     # imported here: the unstiffened reduced model does not touch the geometric stiffness
-    from taperarm.model.geometric import link_axes_geometric_stiffness, link_axes_geometric_stiffness_at
+    from taperarm.model.geometric import link_axes_geometric_stiffness_at
 
-    arm, n = frame.arm, frame.links
     T = frame.transform(phi) @ X
-    if frame.two_link is not None:
-        return {f"p:{m}": T.T @ link_axes_geometric_stiffness(arm, phi, *unit) @ T for m, unit in GEOMETRIC.items()}
     relative = np.atleast_1d(np.asarray(phi, float))
-    out = {}
-    for i, (w, a) in enumerate(zip(*rate_names(n))):
-        for name, rates in ((w + w, (np.eye(n)[i], np.zeros(n))), (a, (np.zeros(n), np.eye(n)[i]))):
-            out[f"p:{name}"] = T.T @ link_axes_geometric_stiffness_at(arm, relative, *rates) @ T
-    return out
+    return {f"p:{m}": T.T @ link_axes_geometric_stiffness_at(frame.arm, relative, *rates) @ T
+            for m, rates in geometric_units(frame.links).items()}
 
 
 def _rigid_patterns(lax: LinkAxesModel, phi: float):

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from taperarm.model import reduced
-from taperarm.transient.reduced_engine import piece_intervals, radau
+from taperarm.transient.reduced_engine import joint_values, piece_intervals, radau
 
 
 @dataclass(frozen=True)
@@ -243,19 +243,13 @@ def motion_end_state(red: reduced.ReducedModel, motion, start_relative, rate: fl
     jumps fall on interval ends (for checking the reduced model against the full one with profiles other than the
     OCP's)."""
     state = np.zeros(2 * red.size)
-    start = np.atleast_1d(np.asarray(start_relative, float))
     for k, (a, b, _) in enumerate(motion.pieces()):
         if b <= a:
             continue
         n = piece_intervals(b - a, rate)
         grid = Grid(b - a, n, 1, degree)
         t = (a + grid.collocation_times()).ravel()  # time-major: interval after interval, d points each
-        phi, w, al = motion.evaluate_pieces(t, np.full(t.size, k))
-        w_links, a_links = np.cumsum(w, axis=0), np.cumsum(al, axis=0)  # the links' absolute rates
-        rows = [start[j - 1] + phi[j] for j in range(1, phi.shape[0])]
-        for i in range(phi.shape[0]):
-            rows += [w_links[i], a_links[i]]
-        state = simulate(red, np.vstack(rows), grid.h, degree, state)
+        state = simulate(red, joint_values(motion, start_relative, t, np.full(t.size, k)), grid.h, degree, state)
     return state[:red.size], state[red.size:]
 
 

@@ -56,7 +56,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.jit import load_library
 from taperarm.model import reduced
 from taperarm.model.arm import ArmModel
-from taperarm.model.axes import link_axes_matrix, link_axes_to_global
+from taperarm.model.axes import link_axes_matrix, link_axes_to_global, spin
 from taperarm.model.link_axes import link_axes_model
 from . import residual
 from .free_vibration import ModalBasis, free_responses, sampled_power_matrix
@@ -220,10 +220,18 @@ def _steps(motion: JointMotion, rate: float, d: int) -> _Steps:
     return _Steps(t, h, np.concatenate(pieces), t[:-1, None] + h[:, None] * tau[None, :])
 
 
-def _kinematics(motion: JointMotion, start, t: np.ndarray, piece: np.ndarray) -> tuple:
-    """(φ, ω2, α2, ω3, α3) of the pieces ``piece`` at the times ``t`` (ω3, α3: link 2's absolute ones)."""
+def joint_values(motion: JointMotion, start_relative, t: np.ndarray, piece: np.ndarray) -> np.ndarray:
+    """(K, len(t)): the joint values of the reduced equation (:func:`taperarm.model.reduced.kinematics_names`)
+    of the pieces ``piece`` of ``motion`` at the times ``t``, from the relative angles ``start_relative``
+    (q2..qN; θ3 of two links): each relative angle its start plus its joint's rotation, then each link's
+    absolute rate and acceleration, the sums over joints 1..i (two links: φ, ω2, α2, ω3, α3)."""
     p, w, a = motion.evaluate_pieces(t, piece)
-    return start[1] + p[1], w[0], a[0], w[0] + w[1], a[0] + a[1]
+    start = np.atleast_1d(np.asarray(start_relative, float))
+    w_links, a_links = np.cumsum(w, axis=0), np.cumsum(a, axis=0)
+    rows = [start[j - 1] + p[j] for j in range(1, p.shape[0])]
+    for i in range(p.shape[0]):
+        rows += [w_links[i], a_links[i]]
+    return np.array(rows)
 
 
 @functools.lru_cache(maxsize=1)
@@ -303,7 +311,7 @@ def integrate(rarm: ReducedArm, motion: JointMotion, start, rate: float, d: int 
     N = grid.h.size
     times = np.concatenate([[0.0], grid.points.ravel()])
     pieces = np.concatenate([[0], np.repeat(grid.piece, d)])
-    kin = np.array(_kinematics(motion, start, times, pieces))  # (5, 1 + N d): t = 0, then the points
+    kin = joint_values(motion, start[1:], times, pieces)  # (5, 1 + N d): t = 0, then the points
     A1, A2, c0, Ac0 = _collocation_constants(d)
     x = np.zeros((N + 1, 3 * r))
     fn = _library()
@@ -381,12 +389,8 @@ def _global_motion(arm: ArmModel, red: reduced.ReducedModel, rigid: RigidMotion,
     qdd = apply(zdd, 0) + 2 * phid[:, None] * apply(zd, 1) + phidd[:, None] * apply(z, 1) \
         + (phid**2)[:, None] * apply(z, 2)
 
-    def omega(x, w2, w3):  # Ω x = ω2 J1 x + ω3 J2 x (J (u, v) = (-v, u) on each link's translations)
-        out = np.zeros_like(x)
-        for pairs, w in ((lax.pairs1, w2), (lax.pairs2, w3)):
-            out[:, pairs[:, 0]] = -w[:, None] * x[:, pairs[:, 1]]
-            out[:, pairs[:, 1]] = w[:, None] * x[:, pairs[:, 0]]
-        return out
+    def omega(x, w2, w3):  # Ω x = ω2 J1 x + ω3 J2 x
+        return spin(x, ((lax.pairs1, w2[:, None]), (lax.pairs2, w3[:, None])))
 
     w2, w3, a2, a3 = rigid.omega2, rigid.link2_omega, rigid.alpha2, rigid.link2_alpha
     Oq = omega(q, w2, w3)
