@@ -138,12 +138,6 @@ def parse_limits(text: str, joints: int = 2) -> dict[str, tuple[float, ...]]:
     return out
 
 
-def _pose_arguments(pose) -> tuple:
-    """The pose as :func:`first_natural_frequency` takes it: (θ2, θ3) of two links, or one sequence of N."""
-    pose = tuple(float(x) for x in pose)
-    return pose if len(pose) == 2 else (pose,)
-
-
 def _limits_deg(limits) -> dict:
     def deg(v):
         return None if v is None else [float(x) for x in np.rad2deg(v)]
@@ -161,7 +155,7 @@ def _resolve_limits(given, arm, case, tm):
     defaulted = [k for k in ("speed", "accel") if k not in given]
     rad = {k: tuple(float(x) for x in np.deg2rad(v)) for k, v in given.items()}
     if defaulted:
-        f1 = first_natural_frequency(arm, *_pose_arguments(case.target))
+        f1 = first_natural_frequency(arm, case.target)
         default = optimal.default_limits(optimal.baseline_motions(arm, case.start, case.move, tm, f1))
         for k in defaulted:
             rad[k] = tuple(float(x) for x in getattr(default, k))
@@ -339,7 +333,7 @@ def run(args) -> int:
                                               tolerance=tolerance, tres=args.tres, settings=settings)
             min_time = {"rms_bound": float(args.rms), "tm": float(tm), "tolerance_s": tolerance}
             # the baselines at the minimum time, for comparison (no solve: simulations only)
-            f1 = first_natural_frequency(arm, *_pose_arguments(case.target))
+            f1 = first_natural_frequency(arm, case.target)
             for name, m in optimal.baseline_motions(arm, case.start, case.move, result.tm, f1).items():
                 result.candidates.append(optimal.Candidate(name, simulate_motion(arm, m, case.start, args.tres,
                                                                                  **verify)))

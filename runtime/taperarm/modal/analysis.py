@@ -85,7 +85,7 @@ def natural_modes(model: ArmModel, theta2, theta3=None, n_modes: int = 5, shapes
         return rotating_modes(model, *model.pose(theta2, theta3), speeds, n_modes, stiffening=on)
     angles = model.checked_link_angles(theta2, theta3)
     pose = tuple(float(q) for q in model.pose(theta2, theta3))
-    Mb, Kb = banded_pencil(model, pose[1] if len(pose) == 2 else pose[1:])
+    Mb, Kb = banded_pencil(model, pose[1:])
     if start is not None:
         start = global_to_link_axes(model.layout, np.asarray(start, float).T, *angles).T
     elif method == "auto":

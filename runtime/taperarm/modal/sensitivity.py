@@ -135,8 +135,7 @@ def frequency_sensitivities(model: ArmModel, names: Sequence[str], poses_rad: Se
     J = np.empty((len(poses_rad), len(params)))
     for i, (pose, mode) in enumerate(zip(poses_rad, modes)):
         pose = tuple(pose)
-        res = natural_modes(model, *pose, n_modes=mode + 1, shapes=True) if len(pose) == 2 else \
-            natural_modes(model, pose, n_modes=mode + 1, shapes=True)
+        res = natural_modes(model, pose, n_modes=mode + 1, shapes=True)
         lam = (2 * np.pi * res.frequencies_hz[mode - 1]) ** 2
         if abs(res.frequencies_hz[mode] / res.frequencies_hz[mode - 1] - 1) < 1e-6:
             raise TaperarmError(f"mode {mode} is (nearly) repeated at the pose: no sensitivity of a single mode")

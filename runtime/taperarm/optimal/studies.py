@@ -82,7 +82,7 @@ def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = Non
     start = tuple(float(x) for x in start)
     move = tuple(float(x) for x in move)
     target = tuple(s + m for s, m in zip(start, move))
-    f1 = first_natural_frequency(arm, *(target if len(target) == 2 else (target,)))
+    f1 = first_natural_frequency(arm, target)
     base = baseline_motions(arm, start, move, tm, f1)
     if limits is None:
         limits = default_limits(base)

@@ -162,8 +162,7 @@ def identify_records(specs, system: System, model: str = "exact", thesis: bool =
     out = []
     for spec in specs:
         pose = tuple(math.radians(q) for q in spec.pose_deg)
-        modes = natural_modes(arm, *pose, n_modes=2, shapes=False) if len(pose) == 2 else \
-            natural_modes(arm, pose, n_modes=2, shapes=False)
+        modes = natural_modes(arm, pose, n_modes=2, shapes=False)
         model_hz = tuple(float(f) for f in modes.frequencies_hz[:2])
         try:
             record = read_record(spec.path, spec.channel)

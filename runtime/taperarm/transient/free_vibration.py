@@ -58,7 +58,7 @@ def modal_basis(model: ArmModel, theta2, theta3: float | None = None) -> ModalBa
 
 
 def _all_modes(model, pose: tuple[float, ...]) -> ModalBasis:
-    M, K, _ = model.matrices(*pose) if len(pose) == 2 else model.matrices(pose)
+    M, K, _ = model.matrices(pose)
     try:
         mu, X = scipy.linalg.eigh(M, K)
     except (np.linalg.LinAlgError, ValueError) as exc:

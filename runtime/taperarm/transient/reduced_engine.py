@@ -145,13 +145,17 @@ class _Coefficients:
 
 
 def _coefficients(red: reduced.ReducedModel) -> _Coefficients:
+    """The :class:`_Coefficients` of ``red``: a component is dropped as round-off when it is <= 1e-13 of the
+    largest of its whole group (mass, velocity, position or load), so a monomial whose every component is
+    round-off is dropped whole (:func:`taperarm.model.reduced.combine` and ``terms_at`` compare with the
+    largest component of the same monomial instead)."""
     groups, tables = [], []
     for terms in ({"1": red.mass}, red.velocity, red.position, red.load):
         scale = max(np.abs(A).max() for A in terms.values())
         features, rows = [], []
         for m, A in terms.items():
             for b, Ab in enumerate(A):
-                if np.abs(Ab).max() > 1e-13 * scale:  # the round-off components, as reduced.combine
+                if np.abs(Ab).max() > 1e-13 * scale:
                     features.append((m, b))
                     rows.append(Ab.ravel())
         coef = np.ascontiguousarray(np.array(rows))

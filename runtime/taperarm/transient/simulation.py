@@ -77,8 +77,7 @@ def target_f1(arm: ArmModel, case: MotionCase, thesis: bool = False) -> float:
         if typed is not None:
             return typed
     pose = tuple(float(x) for x in case.target)
-    args = pose if len(pose) == 2 else (pose,)
-    return arm.derived(("target_f1", pose), lambda: first_natural_frequency(arm, *args))
+    return arm.derived(("target_f1", pose), lambda: first_natural_frequency(arm, pose))
 
 
 @dataclass(frozen=True, eq=False)

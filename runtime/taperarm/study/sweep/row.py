@@ -91,7 +91,7 @@ def evaluate_row(settings: dict, row: dict, design_names) -> dict:
     try:
         arm = _model(json.dumps(settings, sort_keys=True), json.dumps(design, sort_keys=True))
         pose = [math.radians(q) for q in target]
-        f1 = first_natural_frequency(arm, *pose) if n_links == 2 else first_natural_frequency(arm, pose)
+        f1 = first_natural_frequency(arm, pose)
         out.update(f1_target_hz=f1, mass_kg=arm_mass(arm))
         if rms:
             move = [b - a for a, b in zip(start, target)]
