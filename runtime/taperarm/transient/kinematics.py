@@ -90,14 +90,9 @@ class RigidMotion:
 
 
 def link1_point_acceleration(motion: RigidMotion, x: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-    """Global (ax, ay) of points at distance ``x`` from O on link 1 (Eq. 2.17); shape broadcast(t, x)."""
-    x = np.asarray(x, float)
-    w2 = motion.omega2[..., None] ** 2
-    al = motion.alpha2[..., None]
-    c, s = np.cos(motion.theta2)[..., None], np.sin(motion.theta2)[..., None]
-    ax = -x * (w2 * c + al * s)
-    ay = x * (-w2 * s + al * c)
-    return ax, ay
+    """Global (ax, ay) of points at distance ``x`` from O on link 1 (Eq. 2.17); shape broadcast(t, x):
+    :func:`link_point_acceleration` of link 1."""
+    return link_point_acceleration(motion, (), 0, x)
 
 
 def elbow_acceleration(motion: RigidMotion, l2: float) -> tuple[np.ndarray, np.ndarray]:
@@ -107,13 +102,9 @@ def elbow_acceleration(motion: RigidMotion, l2: float) -> tuple[np.ndarray, np.n
 
 
 def link2_point_acceleration(motion: RigidMotion, l2: float, x: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-    """Global (ax, ay) of points at distance ``x`` from A on link 2 (Eq. 2.17, second form)."""
-    x = np.asarray(x, float)
-    ex, ey = elbow_acceleration(motion, l2)
-    w3 = motion.link2_omega[..., None] ** 2
-    al = motion.link2_alpha[..., None]
-    c, s = np.cos(motion.link2_angle)[..., None], np.sin(motion.link2_angle)[..., None]
-    return ex[..., None] - x * (w3 * c + al * s), ey[..., None] + x * (-w3 * s + al * c)
+    """Global (ax, ay) of points at distance ``x`` from A on link 2 (Eq. 2.17, second form):
+    :func:`link_point_acceleration` of link 2 (``l2`` link 1's length)."""
+    return link_point_acceleration(motion, (l2,), 1, x)
 
 
 def joint_accelerations(motion: RigidMotion, lengths) -> tuple[np.ndarray, np.ndarray]:
@@ -129,8 +120,8 @@ def joint_accelerations(motion: RigidMotion, lengths) -> tuple[np.ndarray, np.nd
 
 def link_point_acceleration(motion: RigidMotion, lengths, link: int, x: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Global (ax, ay) of points at distance ``x`` from the root joint of link ``link`` (0-based) of an arm of
-    link lengths ``lengths`` (Eq. 2.17 summed over the inboard links); shape broadcast(t, x).  Link 0 is
-    :func:`link1_point_acceleration`, link 1 :func:`link2_point_acceleration` (the same arithmetic)."""
+    link lengths ``lengths`` (Eq. 2.17 summed over the inboard links; the lengths of the links before
+    ``link``); shape broadcast(t, x)."""
     x = np.asarray(x, float)
     w = motion.omegas[link][..., None] ** 2
     al = motion.alphas[link][..., None]

@@ -414,7 +414,6 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
         check_n_link_options(arm.system.name, n_links, backend, scheme, engine)
     stiffening = geometric.check_options(stiffening, thesis, backend)
     sysm = arm.system
-    tm = motion.tm  # checked by the JointMotion
     start = tuple(float(x) for x in start)
     if n_links == 2 and (len(start) != 2 or not all(np.isfinite(start))):
         raise TaperarmError(f"start pose must be two finite angles (theta2, theta3) in rad, got {start!r}")
