@@ -35,7 +35,7 @@ from dataclasses import replace
 
 from taperarm.core.errors import TaperarmError
 from taperarm.model.arm import ArmModel
-from taperarm.model.assembly import BandedAssembler, joint_springs, point_masses
+from taperarm.model.assembly import joint_springs, point_masses
 from taperarm.model.system import PointMass, System
 from taperarm.model.system_edit import TWO_LINK_NAMES, Parameter, resolve
 from .analysis import natural_modes
@@ -79,7 +79,7 @@ def matrix_derivatives(model: ArmModel, name, theta2, theta3=None) -> tuple[np.n
     theta3) or one sequence of N joint angles."""
     p = name if isinstance(name, Parameter) else sensitivity_parameter(model.system, name)
     angles = model.link_angles(theta2, theta3)
-    asm = _assembler(model)
+    asm = model.assembler
     if p.table == "links" and p.key == "length":
         on = (model.elements.link == p.link)[:, None, None]
         length = model.system.links[p.link - 1].length
@@ -104,11 +104,6 @@ def banded_quadratic(ab: np.ndarray, x: np.ndarray) -> float:
     for d in range(1, kd + 1):
         q += 2.0 * float(ab[kd - d, d:] @ (x[:-d] * x[d:]))
     return q
-
-
-def _assembler(model: ArmModel) -> BandedAssembler:
-    """One banded assembler per model (its scatter tables cost more than an assembly)."""
-    return model.derived("sensitivity_assembler", lambda: BandedAssembler(model.layout, model.elements.link))
 
 
 def _unit_system(system: System, p: Parameter) -> System:

@@ -215,6 +215,12 @@ class ArmModel:
     def n_dofs(self) -> int:
         return self.layout.n_dofs
 
+    @property
+    def assembler(self) -> assembly.BandedAssembler:
+        """The model's banded assembler (its scatter tables cost more than an assembly): every assembly of
+        element matrices of this model goes through it."""
+        return self._assembler
+
     def _form(self, ab: np.ndarray, form: str) -> Matrix:
         if form == "banded":
             return ab

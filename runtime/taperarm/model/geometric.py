@@ -143,8 +143,8 @@ def link_axial_forces(model: ArmModel, relative: ArrayLike, omegas: ArrayLike, a
     links' absolute rates and accelerations ``omegas``, ``alphas`` (N, *shape).
 
     Outward, each link's root acceleration in its own axes is the previous link's end acceleration rotated by
-    the joint angle, ``(p, q)_{i+1} = R(q_{i+1})^T (p_i - ω_i² l_i, q_i + α_i l_i)``.  Inward, from the tip,
-    each link's end carries the force of everything outboard of it: on the last link the tip mass,
+    the joint angle, ``(p, q)_{i+1} = R(q_{i+1}) (p_i - ω_i² l_i, q_i + α_i l_i)`` (:func:`link_root_accelerations`,
+    R of Eq. 2.12 as in :mod:`taperarm.model.axes`).  Inward, from the tip, each link's end carries the force of everything outboard of it: on the last link the tip mass,
     ``-m_tip a(l)``; on link i the mass of the next joint's motor, ``-m a(l_i)``, and the inertia resultant of
     link i+1 and beyond, ``F = E_{i+1} - ∫ ρ A a dξ`` (axial *and* shear), rotated into link i's axes.  The
     axial part at each element's node 2 enters Eq. 1.  For two links this is the arithmetic of the thesis's

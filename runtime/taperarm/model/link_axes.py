@@ -35,7 +35,7 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError
 from . import element
-from .assembly import BandedAssembler, joint_springs, point_masses
+from .assembly import joint_springs, point_masses
 from .axes import generator, rotation
 from .dofs import FIXED
 
@@ -205,7 +205,7 @@ _IDENTITY6 = np.eye(6)
 def _banded_pencil_data(model: ArmModel) -> BandedPencil:
     lay = model.layout
     firsts = [lay.first_element(i) for i in range(2, lay.n_links + 1)]
-    assembler = BandedAssembler(lay, model.elements.link)
+    assembler = model.assembler
     parts = []
     for local, constant in ((model.m_local, point_masses), (model.k_local, joint_springs)):
         others = np.array(local)
