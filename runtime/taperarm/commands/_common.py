@@ -137,9 +137,10 @@ def terminal_progress(total: int, label: str) -> Progress:
 
 def option_message(exc: TaperarmError, args) -> str:
     """The message of ``exc`` in the words of the command line: a value the domain's check names by its symbol
-    (:class:`taperarm.core.limits.OutOfDomain`, e.g. ``tm``) is called by the option that gave it (``--tm``)."""
+    (:class:`taperarm.core.limits.OutOfDomain`, e.g. ``tm``, ``sample_rate``) is called by the option that gave it
+    (``--tm``, ``--sample-rate``)."""
     if isinstance(exc, OutOfDomain) and getattr(args, exc.symbol, None) is not None:
-        return exc.named("--" + exc.symbol)
+        return exc.named("--" + exc.symbol.replace("_", "-"))
     return str(exc)
 
 

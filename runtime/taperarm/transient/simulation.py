@@ -249,13 +249,6 @@ def _check_run_options(backend: str, tres: float, scheme: str = "converged") -> 
     check_positive("tres", tres)
 
 
-def _positive(value, what: str) -> float:
-    value = float(value)
-    if not (np.isfinite(value) and value > 0):
-        raise TaperarmError(f"{what} must be > 0, got {value!r}")
-    return value
-
-
 def _sampled_peaks(motion: JointMotion, t: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:
     """(signed peak speeds, peak |accelerations|) per joint of ``motion`` on the samples t <= tm."""
     _, w, a = motion.sample(t[t <= motion.tm])
@@ -435,7 +428,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
         for x in (*start, *motion.final_rotation):
             final_link2_angle += x
     if engine == "reduced":
-        rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
+        rate = check_positive("sample_rate", 1.0 / sysm.dt if sample_rate is None else sample_rate)
         run = run_reduced(arm, motion, start, tres, dofs, final_link2_angle, rate, stiffening)
         rms = run.rms
     else:
@@ -443,7 +436,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
             if gamma is not None:
                 raise TaperarmError("gamma (numerical damping) belongs to the newmark scheme; the converged scheme "
                                     "has none")
-            rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
+            rate = check_positive("sample_rate", 1.0 / sysm.dt if sample_rate is None else sample_rate)
             run = _run_converged(arm, motion, start, tres, backend, dofs, final_link2_angle, dt, rate, progress,
                                  stiffening)
         else:
