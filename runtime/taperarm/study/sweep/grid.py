@@ -190,8 +190,14 @@ def _numbers(where, name, values, positive=False):
     return out
 
 
+def _pose_form(n_links: int) -> str:
+    """How a pose of the grid is written: ``[theta2, theta3]`` for two links, ``[q1, ..., qN]`` for N."""
+    names = pose_names(n_links)
+    return f"[{', '.join(names)}]" if n_links <= 2 else f"[{names[0]}, ..., {names[-1]}]"
+
+
 def _poses(where, name, values, n_links: int):
-    form = "[theta2, theta3]" if n_links == 2 else f"[q1, ..., q{n_links}]"
+    form = _pose_form(n_links)
     if not isinstance(values, list) or not values:
         _fail(where, f"axes.{name} must be a non-empty list of {form} {'pairs' if n_links == 2 else 'poses'} "
                      f"(degrees), got {values!r}")
@@ -310,8 +316,7 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     if "case" in axes and ("start" in axes or "target" in axes):
         _fail(where, "give either axes.case or axes.start/axes.target, not both")
     if "case" not in axes and "target" not in axes:
-        pose = "[theta2, theta3]" if n_links == 2 else f"[q1, ..., q{n_links}]"
-        _fail(where, f"axes need case = [...] or target = [{pose}, ...] (degrees)")
+        _fail(where, f"axes need case = [...] or target = [{_pose_form(n_links)}, ...] (degrees)")
     if "target" in axes and "start" not in axes:
         axes = {"start": [[0.0] * n_links], **axes}
     if "rms" in outputs:
