@@ -125,7 +125,8 @@ def parse_limits(text: str, joints: int = 2) -> dict[str, tuple[float, ...]]:
             raise TaperarmError(f"--limits: {key} given twice")
         parts = [s.strip() for s in value.split(":")]
         if len(parts) not in (1, joints):
-            form = "two 'joint2:joint3'" if joints == 2 else f"{joints} 'joint1:...:joint{joints}'"
+            first, last = joint_numbers(joints)[0], joint_numbers(joints)[-1]
+            form = f"two 'joint{first}:joint{last}'" if joints == 2 else f"{joints} 'joint{first}:...:joint{last}'"
             raise TaperarmError(f"--limits: {key}={value!r} must be one value or {form}")
         try:
             vals = [float(s) for s in parts]
