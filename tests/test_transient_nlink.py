@@ -118,7 +118,7 @@ def test_three_link_k2_within_the_issue_target(arm3_moves):
     (["--thesis"], "--thesis (the appendix code's reading of the two-link arm) is built for two-link arms only"),
     (["--scheme", "newmark"], "the 'newmark' time scheme is not built yet"),
     (["--backend", "reference", "--scheme", "newmark"], "the 'newmark' time scheme is not built yet"),
-    (["--case", "FF"], "arm3: --case is built for two-link arms only"),
+    (["--case", "FF"], "arm3: --case names a move of the thesis's two-link arm; this arm has 3 links"),
     (["--move", "10,20"], "move must be 3 numbers 'q1,...,q3' in degrees"),
 ])
 def test_unbuilt_n_link_transient_requests_are_refused_in_one_line(capsys, extra, message):
