@@ -191,4 +191,4 @@ def test_compare_a_three_link_record_with_its_simulated_move(tmp_path, capsys):
     assert out["rms_difference"] < 1e-9 * r.rms_residual
     assert main(["compare", str(path), "--system", "arm3", "--case", "FF"]) == 2
     err = capsys.readouterr().err.strip()
-    assert "--case is built for two-link arms only; this arm has 3 links" in err and "\n" not in err
+    assert "--case names a move of the thesis's two-link arm; this arm has 3 links" in err and "\n" not in err

@@ -56,12 +56,12 @@ def require_two_links(system, args) -> None:
         system.require_two_links(TWO_LINK_ONLY[command])
 
 
-def check_named_case(args, n_links: int) -> None:
-    """A one-line error when ``--case`` is given on an arm of N != 2 links: the named cases are moves of the
-    thesis's two-link arm (F, S, R its poses); such an arm takes its move from --from and --move."""
+def refuse_named_case(args, n_links: int) -> None:
+    """A one-line error (exit 2) when ``args`` name a thesis case (--case) for an arm of ``n_links`` other than
+    two: its move is given with --from and --move (or a saved profile)."""
     if n_links != 2 and getattr(args, "case", None) is not None:
-        raise TaperarmError(f"{args.system}: --case is built for two-link arms only; this arm has {n_links} "
-                            f"links (give the move with --from and --move)")
+        raise TaperarmError(f"{args.system}: --case names a move of the thesis's two-link arm; this arm has "
+                            f"{n_links} links (give the move with --from and --move)")
 
 
 def model_of(args):
@@ -136,9 +136,10 @@ def terminal_progress(total: int, label: str) -> Progress:
 
 def option_message(exc: TaperarmError, args) -> str:
     """The message of ``exc`` in the words of the command line: a value the domain's check names by its symbol
-    (:class:`taperarm.core.limits.OutOfDomain`, e.g. ``tm``) is called by the option that gave it (``--tm``)."""
+    (:class:`taperarm.core.limits.OutOfDomain`, e.g. ``tm``, ``sample_rate``) is called by the option that gave it
+    (``--tm``, ``--sample-rate``)."""
     if isinstance(exc, OutOfDomain) and getattr(args, exc.symbol, None) is not None:
-        return exc.named("--" + exc.symbol)
+        return exc.named("--" + exc.symbol.replace("_", "-"))
     return str(exc)
 
 

@@ -12,7 +12,7 @@ from taperarm.model.poses import MotionCase
 from taperarm.transient.motion_file import read_profile
 from taperarm.transient.simulation import simulate, simulate_motion
 
-from ._common import CASES_TEXT, add_transient_arguments, check_named_case, model_of, plot_path, scheme_options
+from ._common import CASES_TEXT, add_transient_arguments, model_of, plot_path, refuse_named_case, scheme_options
 
 NAME = "compare"
 HELP = "compare a measured record with the simulated move: residual RMS of each and of their difference"
@@ -38,7 +38,7 @@ def run(args) -> int:
     plot = plot_path(args.plot, args, (".png",))
     record = read_record(args.record, args.channel)
     arm = model_of(args)
-    check_named_case(args, arm.layout.n_links)
+    refuse_named_case(args, arm.layout.n_links)
     options = scheme_options(args)
     if options["scheme"] == "converged":
         options["sample_rate"] = OVERSAMPLING * record.sample_rate

@@ -24,6 +24,7 @@ import numpy as np
 from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_cap, check_finite, check_transient_size
 from taperarm.modal.analysis import first_natural_frequency
+from taperarm.model.joint_names import joint_numbers
 from taperarm.model.poses import make_case
 from taperarm.model.system import load_system
 from taperarm.transient.export import SUFFIXES, add_export_arguments, check_rate, write_export
@@ -31,7 +32,7 @@ from taperarm.transient.motion_file import save_motion
 from taperarm.transient.simulation import BACKENDS, simulate_motion
 
 from ._common import (CASES_TEXT, STIFFENING_HELP, add_model_arguments, add_stiffening_argument, model_of, output_path,
-                      plot_path, stiffening_of)
+                      plot_path, refuse_named_case, stiffening_of)
 
 NAME = "optimize"
 HELP = ("optimal rest-to-rest motion profile of a move (CasADi/IPOPT) against trapezoids and input shapers, "
@@ -124,7 +125,8 @@ def parse_limits(text: str, joints: int = 2) -> dict[str, tuple[float, ...]]:
             raise TaperarmError(f"--limits: {key} given twice")
         parts = [s.strip() for s in value.split(":")]
         if len(parts) not in (1, joints):
-            form = "two 'joint2:joint3'" if joints == 2 else f"{joints} 'joint1:...:joint{joints}'"
+            first, last = joint_numbers(joints)[0], joint_numbers(joints)[-1]
+            form = f"two 'joint{first}:joint{last}'" if joints == 2 else f"{joints} 'joint{first}:...:joint{last}'"
             raise TaperarmError(f"--limits: {key}={value!r} must be one value or {form}")
         try:
             vals = [float(s) for s in parts]
@@ -135,17 +137,6 @@ def parse_limits(text: str, joints: int = 2) -> dict[str, tuple[float, ...]]:
                 raise TaperarmError(f"--limits: {key} must be finite and >= 0 {LIMIT_UNITS[key]}, got {v:g}")
         out[key] = tuple(vals) if len(vals) == joints else (vals[0],) * joints
     return out
-
-
-def _pose_arguments(pose) -> tuple:
-    """The pose as :func:`first_natural_frequency` takes it: (θ2, θ3) of two links, or one sequence of N."""
-    pose = tuple(float(x) for x in pose)
-    return pose if len(pose) == 2 else (pose,)
-
-
-def _joint_labels(joints: int) -> list[int]:
-    """The joints' numbers in the output: 2, 3 for two links (θ2, θ3), 1..N otherwise."""
-    return [j + 2 for j in range(joints)] if joints == 2 else [j + 1 for j in range(joints)]
 
 
 def _limits_deg(limits) -> dict:
@@ -165,7 +156,7 @@ def _resolve_limits(given, arm, case, tm):
     defaulted = [k for k in ("speed", "accel") if k not in given]
     rad = {k: tuple(float(x) for x in np.deg2rad(v)) for k, v in given.items()}
     if defaulted:
-        f1 = first_natural_frequency(arm, *_pose_arguments(case.target))
+        f1 = first_natural_frequency(arm, case.target)
         default = optimal.default_limits(optimal.baseline_motions(arm, case.start, case.move, tm, f1))
         for k in defaulted:
             rad[k] = tuple(float(x) for x in getattr(default, k))
@@ -235,7 +226,7 @@ def plot_result(path, result, title: str) -> None:
         t = np.linspace(0.0, m.tm, 2001)
         _, w, _ = m.sample(t)
         w = np.rad2deg(w)
-        for j, label in enumerate(_joint_labels(w.shape[0])):
+        for j, label in enumerate(joint_numbers(w.shape[0])):
             ax1.plot(t, w[j], color=colors[name], ls=("-", "--", ":", "-.")[j % 4], lw=1.2,
                      label=f"{name}, joint {label}", zorder=3 - rank)
         ax2.plot(c.t, c.signal, color=colors[name], lw=0.9, label=f"{name} (RMS {c.rms_residual:.4g} m/s$^2$)",
@@ -258,7 +249,7 @@ def _print_text(s: dict) -> None:
     def per_joint(values, fmt):
         return ", ".join(format(v, fmt) for v in values)
 
-    labels = ", ".join(str(j) for j in _joint_labels(len(s["move_deg"])))
+    labels = ", ".join(str(j) for j in joint_numbers(len(s["move_deg"])))
     print(f"{s['system']} {s['model']} case {s['case']} (from {angles(s['start_deg'])} deg, move "
           f"{angles(s['move_deg'])} deg), tm = {s['tm']:.6g} s: IPOPT {s['solver_status']} in "
           f"{s['solve_time_s']:.1f} s")
@@ -320,9 +311,7 @@ def run(args) -> int:
         case = make_case(args.case if args.case is not None else ("FF" if args.start is None and args.move is None
                                                                     else None), args.start, args.move)
     else:
-        if args.case is not None:
-            raise TaperarmError(f"{args.system}: --case names a move of the thesis's two-link arm; this arm has "
-                                f"{n_links} links (give the move with --from and --move)")
+        refuse_named_case(args, n_links)
         case = make_case(None, args.start, args.move, n_links)
     if not any(case.move_deg):
         raise TaperarmError(f"--move must rotate at least one joint, got "
@@ -345,7 +334,7 @@ def run(args) -> int:
                                               tolerance=tolerance, tres=args.tres, settings=settings)
             min_time = {"rms_bound": float(args.rms), "tm": float(tm), "tolerance_s": tolerance}
             # the baselines at the minimum time, for comparison (no solve: simulations only)
-            f1 = first_natural_frequency(arm, *_pose_arguments(case.target))
+            f1 = first_natural_frequency(arm, case.target)
             for name, m in optimal.baseline_motions(arm, case.start, case.move, result.tm, f1).items():
                 result.candidates.append(optimal.Candidate(name, simulate_motion(arm, m, case.start, args.tres,
                                                                                  **verify)))

@@ -35,7 +35,7 @@ from dataclasses import replace
 
 from taperarm.core.errors import TaperarmError
 from taperarm.model.arm import ArmModel
-from taperarm.model.assembly import BandedAssembler, joint_springs, point_masses
+from taperarm.model.assembly import joint_springs, point_masses
 from taperarm.model.system import PointMass, System
 from taperarm.model.system_edit import TWO_LINK_NAMES, Parameter, resolve
 from .analysis import natural_modes
@@ -79,7 +79,7 @@ def matrix_derivatives(model: ArmModel, name, theta2, theta3=None) -> tuple[np.n
     theta3) or one sequence of N joint angles."""
     p = name if isinstance(name, Parameter) else sensitivity_parameter(model.system, name)
     angles = model.link_angles(theta2, theta3)
-    asm = _assembler(model)
+    asm = model.assembler
     if p.table == "links" and p.key == "length":
         on = (model.elements.link == p.link)[:, None, None]
         length = model.system.links[p.link - 1].length
@@ -106,11 +106,6 @@ def banded_quadratic(ab: np.ndarray, x: np.ndarray) -> float:
     return q
 
 
-def _assembler(model: ArmModel) -> BandedAssembler:
-    """One banded assembler per model (its scatter tables cost more than an assembly)."""
-    return model.derived("sensitivity_assembler", lambda: BandedAssembler(model.layout, model.elements.link))
-
-
 def _unit_system(system: System, p: Parameter) -> System:
     """The system with the joint or point value ``p`` = 1 and every other joint spring, motor and payload value
     0: its joint-spring or point-mass entries are d(K or M)/dp."""
@@ -135,8 +130,7 @@ def frequency_sensitivities(model: ArmModel, names: Sequence[str], poses_rad: Se
     J = np.empty((len(poses_rad), len(params)))
     for i, (pose, mode) in enumerate(zip(poses_rad, modes)):
         pose = tuple(pose)
-        res = natural_modes(model, *pose, n_modes=mode + 1, shapes=True) if len(pose) == 2 else \
-            natural_modes(model, pose, n_modes=mode + 1, shapes=True)
+        res = natural_modes(model, pose, n_modes=mode + 1, shapes=True)
         lam = (2 * np.pi * res.frequencies_hz[mode - 1]) ** 2
         if abs(res.frequencies_hz[mode] / res.frequencies_hz[mode - 1] - 1) < 1e-6:
             raise TaperarmError(f"mode {mode} is (nearly) repeated at the pose: no sensitivity of a single mode")

@@ -143,8 +143,8 @@ def link_axial_forces(model: ArmModel, relative: ArrayLike, omegas: ArrayLike, a
     links' absolute rates and accelerations ``omegas``, ``alphas`` (N, *shape).
 
     Outward, each link's root acceleration in its own axes is the previous link's end acceleration rotated by
-    the joint angle, ``(p, q)_{i+1} = R(q_{i+1})^T (p_i - ω_i² l_i, q_i + α_i l_i)``.  Inward, from the tip,
-    each link's end carries the force of everything outboard of it: on the last link the tip mass,
+    the joint angle, ``(p, q)_{i+1} = R(q_{i+1}) (p_i - ω_i² l_i, q_i + α_i l_i)`` (:func:`link_root_accelerations`,
+    R of Eq. 2.12 as in :mod:`taperarm.model.axes`).  Inward, from the tip, each link's end carries the force of everything outboard of it: on the last link the tip mass,
     ``-m_tip a(l)``; on link i the mass of the next joint's motor, ``-m a(l_i)``, and the inertia resultant of
     link i+1 and beyond, ``F = E_{i+1} - ∫ ρ A a dξ`` (axial *and* shear), rotated into link i's axes.  The
     axial part at each element's node 2 enters Eq. 1.  For two links this is the arithmetic of the thesis's
@@ -219,10 +219,8 @@ def geometric_stiffness(model: ArmModel, theta2: float, theta3: float, omega2: f
 def link_axes_geometric_stiffness(model: ArmModel, phi: float, omega2: float = 0.0, alpha2: float = 0.0,
                                   link2_omega: float = 0.0, link2_alpha: float = 0.0) -> np.ndarray:
     """K_G in the links' own axes (:mod:`taperarm.model.link_axes`: P K_G Pᵀ), dense; it depends on the pose
-    only through the relative angle φ (and the rates)."""
-    K = geometric_stiffness(model, 0.0, phi, omega2, alpha2, link2_omega, link2_alpha, "dense")
-    P = link_axes_matrix(model.layout, 0.0, float(phi))
-    return P @ K @ P.T
+    only through the relative angle φ (and the rates): :func:`link_axes_geometric_stiffness_at` of a two-link arm."""
+    return link_axes_geometric_stiffness_at(model, [phi], (omega2, link2_omega), (alpha2, link2_alpha))
 
 
 def link_axes_geometric_stiffness_at(model: ArmModel, relative: ArrayLike, omegas: ArrayLike,

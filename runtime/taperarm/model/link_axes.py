@@ -35,8 +35,8 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError
 from . import element
-from .assembly import BandedAssembler, joint_springs, point_masses
-from .axes import rotation
+from .assembly import joint_springs, point_masses
+from .axes import generator, rotation
 from .dofs import FIXED
 
 if TYPE_CHECKING:
@@ -84,11 +84,9 @@ class LinkAxesModel:
         return a * self.M + b * self.K
 
     def generator(self, link: int) -> np.ndarray:
-        """J_link: the skew generator of the link-axes rotation on that link's node translations."""
-        J = np.zeros((self.n, self.n))
-        for u, v in (self.pairs1 if link == 1 else self.pairs2):
-            J[u, v], J[v, u] = -1.0, 1.0
-        return J
+        """J_link: the skew generator of the link-axes rotation on that link's node translations
+        (:func:`taperarm.model.axes.generator`)."""
+        return generator(self.n, self.pairs1 if link == 1 else self.pairs2)
 
     def translations(self, link: int) -> np.ndarray:
         """E_link = -J_link²: identity on that link's node translations."""
@@ -207,7 +205,7 @@ _IDENTITY6 = np.eye(6)
 def _banded_pencil_data(model: ArmModel) -> BandedPencil:
     lay = model.layout
     firsts = [lay.first_element(i) for i in range(2, lay.n_links + 1)]
-    assembler = BandedAssembler(lay, model.elements.link)
+    assembler = model.assembler
     parts = []
     for local, constant in ((model.m_local, point_masses), (model.k_local, joint_springs)):
         others = np.array(local)

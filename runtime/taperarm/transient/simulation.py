@@ -77,8 +77,7 @@ def target_f1(arm: ArmModel, case: MotionCase, thesis: bool = False) -> float:
         if typed is not None:
             return typed
     pose = tuple(float(x) for x in case.target)
-    args = pose if len(pose) == 2 else (pose,)
-    return arm.derived(("target_f1", pose), lambda: first_natural_frequency(arm, *args))
+    return arm.derived(("target_f1", pose), lambda: first_natural_frequency(arm, pose))
 
 
 @dataclass(frozen=True, eq=False)
@@ -250,13 +249,6 @@ def _check_run_options(backend: str, tres: float, scheme: str = "converged") -> 
     check_positive("tres", tres)
 
 
-def _positive(value, what: str) -> float:
-    value = float(value)
-    if not (np.isfinite(value) and value > 0):
-        raise TaperarmError(f"{what} must be > 0, got {value!r}")
-    return value
-
-
 def _sampled_peaks(motion: JointMotion, t: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:
     """(signed peak speeds, peak |accelerations|) per joint of ``motion`` on the samples t <= tm."""
     _, w, a = motion.sample(t[t <= motion.tm])
@@ -415,7 +407,6 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
         check_n_link_options(arm.system.name, n_links, backend, scheme, engine)
     stiffening = geometric.check_options(stiffening, thesis, backend)
     sysm = arm.system
-    tm = motion.tm  # checked by the JointMotion
     start = tuple(float(x) for x in start)
     if n_links == 2 and (len(start) != 2 or not all(np.isfinite(start))):
         raise TaperarmError(f"start pose must be two finite angles (theta2, theta3) in rad, got {start!r}")
@@ -437,7 +428,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
         for x in (*start, *motion.final_rotation):
             final_link2_angle += x
     if engine == "reduced":
-        rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
+        rate = check_positive("sample_rate", 1.0 / sysm.dt if sample_rate is None else sample_rate)
         run = run_reduced(arm, motion, start, tres, dofs, final_link2_angle, rate, stiffening)
         rms = run.rms
     else:
@@ -445,7 +436,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
             if gamma is not None:
                 raise TaperarmError("gamma (numerical damping) belongs to the newmark scheme; the converged scheme "
                                     "has none")
-            rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
+            rate = check_positive("sample_rate", 1.0 / sysm.dt if sample_rate is None else sample_rate)
             run = _run_converged(arm, motion, start, tres, backend, dofs, final_link2_angle, dt, rate, progress,
                                  stiffening)
         else:
