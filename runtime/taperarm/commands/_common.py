@@ -15,6 +15,7 @@ from taperarm.model.poses import CASE_NAMES
 from taperarm.model.system import is_system_path, load_system
 from taperarm.transient.reduced_engine import ENGINES, check_engine
 from taperarm.transient.simulation import BACKENDS, SCHEMES
+from taperarm.transient.strain_rate import DAMPINGS, check_damping
 
 
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
@@ -108,6 +109,10 @@ def add_transient_arguments(p) -> None:
                    help="full (default: the finite-element model) or reduced (the Ritz-reduced arm, the converged "
                         "scheme's time treatment, with an error estimate against the full model; not with --thesis)")
     add_stiffening_argument(p)
+    p.add_argument("--damping", default="rayleigh", choices=DAMPINGS,
+                   help="rayleigh (default: the thesis's C u', which also damps the deformed shape turning with "
+                        "the links) or strain-rate (its frame-indifferent form: beta K on the strain rate; the "
+                        "converged scheme of the full engine, not with --thesis)")
 
 
 def scheme_options(args) -> dict:
@@ -119,7 +124,19 @@ def scheme_options(args) -> dict:
     out["stiffening"] = stiffening_of(args)
     if engine != "full":
         out["engine"] = engine
+    damping = getattr(args, "damping", "rayleigh")
+    if check_damping(damping, args.thesis, out["scheme"], engine):
+        out["damping"] = damping
     return out
+
+
+def mode_flags(result) -> str:
+    """The options that name a run's formulation, as the command line gives them: ``--thesis``, or the
+    departures from the default model (``--no-stiffening``, ``--damping strain-rate``)."""
+    if result.thesis:
+        return " --thesis"
+    return ("" if result.stiffening else " --no-stiffening") + \
+        ("" if result.damping == "rayleigh" else f" --damping {result.damping}")
 
 
 def terminal_progress(total: int, label: str) -> Progress:

@@ -18,8 +18,8 @@ from taperarm.transient.motion_file import read_profile
 from taperarm.transient.profiles import explicit_profile
 from taperarm.transient.simulation import simulate, simulate_motion
 
-from ._common import (CASES_TEXT, add_transient_arguments, model_of, output_path, plot_path, scheme_options,
-                      terminal_progress)
+from ._common import (CASES_TEXT, add_transient_arguments, mode_flags, model_of, output_path, plot_path,
+                      scheme_options, terminal_progress)
 
 NAME = "simulate"
 HELP = "simulate a trapezoidal move (or replay a saved profile) and report the residual vibration"
@@ -124,7 +124,7 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(s, sort_keys=True))
         return 0
-    mode = f"{s['system']} {s['model']}{' --thesis' if s['thesis'] else ''}{'' if r.stiffening or s['thesis'] else ' --no-stiffening'}"
+    mode = f"{s['system']} {s['model']}{mode_flags(r)}"
     if r.engine == "reduced":
         scheme = (f"reduced engine ({r.basis_size} Ritz vectors): RMS to +-{r.reduction_error_estimate:.1e} m/s^2 of "
                   f"the full model (basis and step-halving estimate), residual sampled at {r.sample_rate:g} Hz")

@@ -7,6 +7,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.study.sweep.grid import load_grid
 from taperarm.study.sweep.run import run_sweep
 from taperarm.study.sweep.store import read_results
+from taperarm.transient.strain_rate import DAMPINGS, check_damping
 
 from ._common import output_path
 
@@ -28,6 +29,8 @@ def add_arguments(p):
     p.add_argument("--no-stiffening", dest="no_stiffening", action="store_true",
                    help="rms rows without the geometric stiffening (as the grid key stiffening = false; the default "
                         "has it, a thesis = true grid never)")
+    p.add_argument("--damping", default=None, choices=DAMPINGS,
+                   help="the damping of the rms rows (as the grid key damping; default the grid's, rayleigh)")
 
 
 def run(args) -> int:
@@ -43,6 +46,9 @@ def run(args) -> int:
         grid = load_grid(args.grid)
         if args.no_stiffening:
             grid = dataclasses.replace(grid, stiffening=False)
+        if args.damping is not None:
+            check_damping(args.damping, grid.thesis, grid.scheme, grid.engine)
+            grid = dataclasses.replace(grid, damping=args.damping)
         s = run_sweep(grid, args.out, workers=args.workers, scheduler=args.scheduler, chunk=args.chunk,
                       quiet=args.quiet)
         print(f"{args.out}: {s.total} rows ({s.skipped} already present, {s.computed} computed, "

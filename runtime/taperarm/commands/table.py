@@ -7,7 +7,7 @@ from taperarm.core.limits import check_finite, check_transient_size
 from taperarm.model.poses import CASE_NAMES
 from taperarm.transient.simulation import residual_results
 
-from ._common import add_transient_arguments, model_of, plot_path, scheme_options, terminal_progress
+from ._common import add_transient_arguments, mode_flags, model_of, plot_path, scheme_options, terminal_progress
 
 
 NAME = "table"
@@ -34,9 +34,8 @@ def run(args) -> int:
     first = next(iter(runs.values()))[0]
     scheme, engine = first.scheme, first.engine
     reduction = {case: [r.reduction_error_estimate for r in row] for case, row in runs.items()}
-    stiffening = next(iter(runs.values()))[0].stiffening
-    flag = " --thesis" if args.thesis else ("" if stiffening else " --no-stiffening")
-    mode = f"{args.system} {args.model}{flag}"
+    stiffening, damping = first.stiffening, first.damping
+    mode = f"{args.system} {args.model}{mode_flags(first)}"
     check_finite("the residual RMS table", list(table.values()))
     if args.plot:
         # imported here: keeps matplotlib off the CLI start-up path
@@ -46,7 +45,7 @@ def run(args) -> int:
     if args.json:
         print(json.dumps({"cases": table, "system": args.system, "model": args.model, "thesis": args.thesis,
                           "tm": args.tm, "tres": args.tres, "k": [1, 2, 3, 4], "scheme": scheme,
-                          "stiffening": stiffening, "engine": engine,
+                          "stiffening": stiffening, "engine": engine, "damping": damping,
                           "time_error_estimate": errors if scheme == "converged" else None,
                           "reduction_error_estimate": reduction if engine == "reduced" else None}, sort_keys=True))
     else:

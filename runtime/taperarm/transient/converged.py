@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from taperarm.model.axes import global_to_link_axes, link_axes_to_global
-from . import newmark_fast, stiffening as geometric
+from . import newmark_fast, stiffening as geometric, strain_rate as damping
 from .kinematics import RigidMotion
 from .loads import inertia_loads_direct, link_axes_inertia_loads
 from .motions import JointMotion, rigid_motion_from
@@ -105,7 +105,8 @@ def _group_samples(motion: JointMotion, start, edges: np.ndarray, counts: np.nda
 
 
 def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
-                     backend: str = "fast", refine: int = 1, stiffening: bool = False) -> MotionPhase:
+                     backend: str = "fast", refine: int = 1, stiffening: bool = False,
+                     strain_rate: bool = False) -> MotionPhase:
     """Integrate the motion phase with steps of at most ``h / refine`` landing on every breakpoint of
     ``motion`` (:func:`step_counts`; see the module docstring), from rest with the consistent initial
     acceleration ``M^-1 f(0)``.  Consecutive pieces of equal step run in one step loop, the acceleration
@@ -113,12 +114,14 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     ``backend="reference"`` steps with the dense oracle of :mod:`taperarm.transient.newmark` instead;
     ``stiffening`` adds the geometric stiffness of the rigid motion at every step time
     (:mod:`taperarm.transient.stiffening`), its jump at the switching instants included (on the fast path
-    the loop's fixed-point iteration; its solve counts are the result's ``stiffening_solves``).  The fast path
-    takes any number of links; the dense reference of an arm of N != 2 links steps in global axes
-    (:func:`_integrate_global`)."""
+    the loop's fixed-point iteration; its solve counts are the result's ``stiffening_solves``);
+    ``strain_rate`` the strain-rate damping's K_D of the rigid motion at every step time
+    (:mod:`taperarm.transient.strain_rate`: in the same iteration on the fast path, continuous, so nothing at
+    the switching instants).  The fast path takes any number of links; the dense reference of an arm of N != 2
+    links steps in global axes (:func:`_integrate_global`)."""
 
     if backend == "reference" and not link_axes_path(model):
-        return _integrate_global(model, motion, start, h, dofs, refine, stiffening)
+        return _integrate_global(model, motion, start, h, dofs, refine, stiffening, strain_rate)
     n = model.n_dofs
     dofs = np.asarray(dofs, int)
     edges = np.array([0.0, *motion.breakpoints, motion.tm])
@@ -132,7 +135,7 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     f_prev = None  # the load at the end of the previous group (link axes, global DOF order)
     kg_prev = None  # with stiffening: K_G at the end of the previous group (global axes)
     coef_prev = None  # ... its axial-force coefficients (fast path)
-    solves = np.zeros(3, np.int64)  # fast path with stiffening: total solves, most in a step, stiffened steps
+    solves = np.zeros(3, np.int64)  # fast path with K_G or K_D: total solves, most in a step, stiffened steps
     for g, (p0, p1) in enumerate(_groups(lengths, steps)):
         t, grid, at, right = _group_samples(motion, start, edges, counts, p0, p1)
         F = link_axes_inertia_loads(model, grid)
@@ -146,19 +149,21 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
             kg = None
             if stiffening:
                 kg = (geometric.stiffness_of(model, grid), geometric.stiffness_of(model, right), kg_prev)
-            hist, state = _reference_steps(model, grid, F, coeffs, state, perm, dofs, at, da[1:], kg)
+            kd = damping.correction_of(model, grid) if strain_rate else None
+            hist, state = _reference_steps(model, grid, F, coeffs, state, perm, dofs, at, da[1:], kg, kd)
             if stiffening:
                 kg_prev = geometric.sample_stiffness(model, grid, t.size - 1)
         else:
             plan = newmark_fast.plan_for(model, coeffs)
             rec = newmark_fast.recording_for(plan, model, dofs)
             kgs = None
+            if stiffening or strain_rate:
+                kgs = geometric.step_stiffening(model, mplan.pos, grid, right, at, stiffening, strain_rate)
             if stiffening:
-                kgs = geometric.step_stiffening(model, mplan.pos, grid, right, at)
                 state, coef_prev = _stiffness_jump_at_start(model, mplan, kgs, grid, state, coef_prev)
             U, V, A, state = newmark_fast.run_steps(model, plan, grid.angles, F, state, rec.rec,
                                                     jumps=(at, da[1:]), stiffening=kgs)
-            if stiffening:
+            if kgs is not None:
                 solves += (kgs.stats[0], 0, kgs.stats[2])
                 solves[1] = max(solves[1], kgs.stats[1])
             hist = newmark_fast.from_link_axes(rec, (U, V, A), grid.angles)
@@ -173,7 +178,8 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     f_rate = _load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1], direct=False)
     history = NewmarkHistory(dofs, *(np.concatenate([getattr(r, f) for r in records]) for f in ("u", "v", "a")))
     return MotionPhase(np.concatenate(ts), RigidMotion.concatenate(rigids), history, u_end, v_end, f_end, f_rate,
-                       tuple(int(x) for x in solves) if stiffening and backend != "reference" else None)
+                       tuple(int(x) for x in solves) if (stiffening or strain_rate) and backend != "reference"
+                       else None)
 
 
 def _stiffness_jump_at_start(model, mplan, kgs, grid: RigidMotion, state, coef_prev):
@@ -206,14 +212,15 @@ def _global_loads(model, rigid: RigidMotion, direct: bool) -> np.ndarray:
 
 
 def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndarray, refine: int,
-                      stiffening: bool = False) -> MotionPhase:
+                      stiffening: bool = False, strain_rate: bool = False) -> MotionPhase:
     """:func:`integrate_motion` on the dense reference in global axes, for an arm of any number of links: the
     same pieces, step counts and nested grids, M(q), K(q), C(q) rebuilt at every step
     (:func:`taperarm.transient.newmark.integrate_reference`), the loads assembled element by element
     (:func:`taperarm.transient.loads.inertia_loads_direct`), from rest with ``M^-1 f(0)``, the acceleration
     jumping by ``M^-1 (f+ - f-)`` at every switching instant.  ``stiffening`` adds K_G of the rigid motion at
     every step (:func:`taperarm.transient.stiffening.sample_stiffness`) and its jump, ``M^-1 (-ΔK_G u)``, at
-    every switching instant (as :func:`_reference_steps`)."""
+    every switching instant (as :func:`_reference_steps`); ``strain_rate`` adds K_D of the rigid motion at every
+    step (:func:`taperarm.transient.strain_rate.dense_correction`; continuous, no jump)."""
     n = model.n_dofs
     dofs = np.asarray(dofs, int)
     edges = np.array([0.0, *motion.breakpoints, motion.tm])
@@ -227,6 +234,7 @@ def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndar
     for g, (p0, p1) in enumerate(_groups(lengths, steps)):
         t, grid, at, right = _group_samples(motion, start, edges, counts, p0, p1)
         kg = None if not stiffening else (lambda i, grid=grid: geometric.sample_stiffness(model, grid, i))
+        kd = damping.correction_of(model, grid) if strain_rate else None
         F = inertia_loads_direct(model, grid)
         jumps = [F[0] if f_prev is None else F[0] - f_prev, *(inertia_loads_direct(model, right) - F[at])]
         q = grid.joint_angles
@@ -241,9 +249,8 @@ def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndar
                 jump = jump + geometric.jump(before, after, u)
             a = a + np.linalg.solve(model.mass(tuple(q[:, i0])), jump)
             sl = slice(i0, i1 + 1)
-            extra = None if not stiffening else (lambda j, i0=i0: kg(i0 + j))
             hist = integrate_reference(model, tuple(q[:, sl]), F[sl], coeffs, a, None, u_initial=u, v_initial=v,
-                                       extra_stiffness=extra)
+                                       extra_stiffness=_added_stiffness(kg, kd, i0))
             u, v, a = hist.u[-1], hist.v[-1], hist.a[-1]
             parts.append(hist if k == 0 else NewmarkHistory(hist.dofs, hist.u[1:], hist.v[1:], hist.a[1:]))
         f_prev = F[-1]
@@ -279,13 +286,26 @@ def _unpermute(x: np.ndarray, perm: np.ndarray) -> np.ndarray:
     return out
 
 
+def _added_stiffness(kg, kd, i0: int):
+    """The ``extra_stiffness`` of :func:`taperarm.transient.newmark.integrate_reference` over the samples from
+    ``i0`` on: j -> K_G + K_D of sample i0 + j (``kg``, ``kd``: i -> matrix or None each, or None), or None."""
+    if kg is None and kd is None:
+        return None
+
+    def extra(j):
+        parts = [m for m in (kg(i0 + j) if kg else None, kd(i0 + j) if kd else None) if m is not None]
+        return None if not parts else parts[0] if len(parts) == 1 else parts[0] + parts[1]
+    return extra
+
+
 def _reference_steps(model, rigid: RigidMotion, F: np.ndarray, coeffs: NewmarkCoefficients, state, perm, dofs,
-                     at: np.ndarray, da: np.ndarray, stiffening=None):
+                     at: np.ndarray, da: np.ndarray, stiffening=None, strain_rate=None):
     """The dense oracle over one group, stepping between its breakpoints (the acceleration jumps there).
 
     ``stiffening`` = (K_G of the group's samples, K_G of the right limits at its inner breakpoints, K_G at the
     end of the previous group or None), i -> matrix or None each: the geometric stiffness is added at every
-    step and its jump enters the acceleration jumps, M⁻¹ (-ΔK_G u)."""
+    step and its jump enters the acceleration jumps, M⁻¹ (-ΔK_G u).  ``strain_rate`` (i -> K_D or None, of the
+    group's samples) adds the strain-rate damping's K_D at every step (continuous: no jump)."""
     def glob(x_perm, i):
         return _to_global(model, _unpermute(x_perm, perm), rigid, i)
 
@@ -311,7 +331,7 @@ def _reference_steps(model, rigid: RigidMotion, F: np.ndarray, coeffs: NewmarkCo
             a = a + glob(da[k - 1], i0)
             if stiffening is not None:
                 a = a + stiffness_jump(samples(i0), right(k - 1), i0, u)
-        extra = None if stiffening is None else (lambda j, i0=i0: samples(i0 + j))
+        extra = _added_stiffness(None if stiffening is None else samples, strain_rate, i0)
         hist = integrate_reference(model, (rigid.theta2[sl], rigid.relative_angle[sl]),
                                    link_axes_to_global(model.layout, F[sl], rigid.theta2[sl], rigid.link2_angle[sl]),
                                    coeffs,
@@ -340,13 +360,14 @@ def _extrapolate(fine: np.ndarray, coarse: np.ndarray) -> np.ndarray:
 
 def converged_motion(model: ArmModel, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
                      backend: str = "fast", progress: Progress | None = None,
-                     stiffening: bool = False) -> ConvergedMotion:
+                     stiffening: bool = False, strain_rate: bool = False) -> ConvergedMotion:
     """The motion phase at the steps h, h/2, h/4 and the Richardson-extrapolated states (module docstring);
     every piece's step count doubles from one run to the next, so the three grids are nested.  ``progress``
-    (a :class:`taperarm.core.progress.Progress`) advances after each step size."""
+    (a :class:`taperarm.core.progress.Progress`) advances after each step size; ``stiffening``, ``strain_rate``:
+    :func:`integrate_motion`."""
     runs = []
     for refine in (1, 2, 4):
-        runs.append(integrate_motion(model, motion, start, h, dofs, backend, refine, stiffening))
+        runs.append(integrate_motion(model, motion, start, h, dofs, backend, refine, stiffening, strain_rate))
         if progress is not None:
             progress.advance(f"motion phase at dt/{refine}")
     (u2, v2), (u1, v1), (u0, v0) = ((r.u_end, r.v_end) for r in runs)

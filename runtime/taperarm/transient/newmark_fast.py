@@ -53,6 +53,7 @@ from taperarm.model import assembly
 from taperarm.model.axes import global_to_link_axes, rotate_pairs, rotation
 from taperarm.model.dofs import FIXED
 from .newmark import NewmarkCoefficients, NewmarkHistory
+from . import strain_rate
 from .stiffening import link_axes_product
 
 if TYPE_CHECKING:
@@ -400,7 +401,7 @@ def _run_numpy(plan: LinkAxesPlan, F: np.ndarray, nload: int, nt: int, cphi, sph
         if row < 0:
             a = bordered_solve(plan, cphi[i:i + 1], sphi[i:i + 1], r[None, :])[0]
         else:
-            a = _stiffened_solve(plan, stiffening[0], stiffening[0].coef[row], r, ut, a, cphi[i], sphi[i], i)
+            a = _stiffened_solve(plan, stiffening[0], row, r, ut, a, cphi[i], sphi[i], i)
         u = ut + al * dt * dt * a
         v = vt + de * dt * a
         U[i], V[i], A[i] = u[rec], v[rec], a[rec]
@@ -414,15 +415,24 @@ def _run_numpy(plan: LinkAxesPlan, F: np.ndarray, nload: int, nt: int, cphi, sph
     return U, V, A, (u, v, a)
 
 
-def _stiffened_solve(plan: LinkAxesPlan, kg, coef: np.ndarray, r: np.ndarray, ut: np.ndarray, a: np.ndarray,
+def _stiffened_solve(plan: LinkAxesPlan, kg, row: int, r: np.ndarray, ut: np.ndarray, a: np.ndarray,
                      c: np.ndarray, s: np.ndarray, step: int) -> np.ndarray:
-    """The fixed-point iteration of a stiffened step (``newmark_step.c``), in numpy; (c, s) of the joints (J,)."""
+    """The fixed-point iteration of a stiffened step (``newmark_step.c``), in numpy: the added stiffness
+    K_G + K_D of the row ``row`` of ``kg`` (a :class:`taperarm.transient.stiffening.StepStiffening`); (c, s) of
+    the joints (J,)."""
+    def added(x):
+        y = np.zeros_like(x)
+        if kg.coef is not None:
+            y += link_axes_product(kg.elements, kg.coef[row], x, c, s)
+        if kg.damping is not None:
+            y += strain_rate.link_axes_product(kg.elements, kg.damping, kg.rates[row], x, c, s)
+        return y
+
     c3 = plan.coeffs.alpha * plan.coeffs.dt ** 2
-    r0 = r - link_axes_product(kg.elements, coef, ut, c, s)
+    r0 = r - added(ut)
     x = a
     for it in range(1, STIFFENING_MAXIT + 1):
-        xn = bordered_solve(plan, c[None], s[None],
-                            (r0 - c3 * link_axes_product(kg.elements, coef, x, c, s))[None, :])[0]
+        xn = bordered_solve(plan, c[None], s[None], (r0 - c3 * added(x))[None, :])[0]
         done = np.max(np.abs(xn - x)) <= STIFFENING_TOL * np.max(np.abs(xn))
         x = xn
         if done:
@@ -469,12 +479,13 @@ class _Args(ctypes.Structure):
 
 
 class _Stiff(ctypes.Structure):
-    """``struct Stiff`` of ``newmark_step.c``: the geometric stiffening of a run."""
+    """``struct Stiff`` of ``newmark_step.c``: the stiffness added in a run, K_G and (with the strain-rate
+    damping) K_D."""
     _fields_ = [(name, ctypes.c_void_p) for name in (
         "bdofs", "G", "row", "coef", "jump_coef", "mLp", "mLi", "mLx", "mD", "msupport", "mY0", "mY1", "mDe0",
         "mse", "stats", "kg", "rot", "rot_uv")] + [
         ("ne", ctypes.c_long), ("msupport_n", ctypes.c_long), ("maxit", ctypes.c_long), ("nc", ctypes.c_long),
-        ("tol", ctypes.c_double)]
+        ("tol", ctypes.c_double)] + [(name, ctypes.c_void_p) for name in ("kd_rate", "kd_k", "kd_dofs", "kd_link")]
 
 
 #: the fixed-point iteration of a stiffened step (``newmark_step.c``): stop when the last increment is at most
@@ -532,13 +543,17 @@ def _run_c(fn, plan: LinkAxesPlan, F, nload, nt, cphi, sphi, inc, state, rec, ju
         kg, mplan = stiffening
         el = kg.elements
         stiff = _Stiff(
-            arr(el.bending_dofs, np.int64), arr(el.bending_G), arr(kg.row, np.int64), arr(kg.coef),
+            arr(el.bending_dofs, np.int64), arr(el.bending_G), arr(kg.row, np.int64),
+            arr(kg.coef) if kg.coef is not None else None,
             arr(kg.jump_coef) if kg.jump_coef is not None else None,
             arr(mplan.L[0], np.int64), arr(mplan.L[1], np.int64), arr(mplan.L[2]), arr(mplan.D),
             arr(mplan.support, np.int64), arr(mplan.Y0), arr(mplan.Y1), arr(mplan.De0), arr(mplan.se),
             _ptr(kg.stats), arr(np.empty((el.dofs.shape[0], 16))), arr(el.rotated, np.int64),
             arr(el.rotated_uv, np.int64), el.dofs.shape[0], mplan.support.size, STIFFENING_MAXIT, el.G.shape[1],
             STIFFENING_TOL)
+        if kg.damping is not None:
+            stiff.kd_rate, stiff.kd_k = arr(kg.rates), arr(kg.damping.kj)
+            stiff.kd_dofs, stiff.kd_link = arr(el.dofs, np.int64), arr(kg.damping.link, np.int64)
 
     U, V, A = (np.empty((nt, rec.size)) for _ in range(3))
     work = np.empty(8 * n + 64)

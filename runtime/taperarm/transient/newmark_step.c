@@ -24,6 +24,10 @@
  * solve.  At a jump the acceleration also jumps by M^-1 (-dK_G u) (dK_G of stiff->jump_coef[k], M from the
  * mass plan's factorisation).  Steps with row[i] < 0 (at rest) and every step without stiffening run the
  * plain path, unchanged.
+ *
+ * With the strain-rate damping (stiff->kd_rate != NULL; transient/strain_rate.py) the added stiffness is
+ * K_G + K_D, K_D = -sum_l (beta omega_l) K_l J (non-symmetric, on all six DOFs of every element; continuous in
+ * time, so nothing at the jumps), beta omega_l = kd_rate[row[i], l]; stiff->coef == NULL: K_D alone.
  */
 #include <math.h>
 #include <stddef.h>
@@ -70,6 +74,11 @@ typedef struct Stiff {
     long ne, msupport_n, maxit;
     long nc;                 /* coefficients per element: 4 (a cubic axial force) or 5 (a quartic) */
     double tol;
+    /* the strain-rate damping's K_D, or kd_rate == NULL */
+    const double *kd_rate;   /* (rows, nlinks) beta omega_l of every link */
+    const double *kd_k;      /* (ne, 6, 6) k_e J_e (element axes) */
+    const long *kd_dofs;     /* (ne, 6) permuted link-axes positions of every element's DOFs, -1: fixed */
+    const long *kd_link;     /* (ne) the element's link, 0-based */
 } Stiff;
 
 /* A bordered factorisation (a plan of taperarm/transient/newmark_fast.py). */
@@ -228,6 +237,39 @@ static void kg_sub(REAL *r, const Stiff *g, const REAL *x, const double *cp, con
     }
 }
 
+/* r -= K_D x = r + sum_e (beta omega_l(e)) (k_e J_e) x_e in link axes (rate = kd_rate's row of the step).
+ * A joint element (rot[e] = j >= 0) sees its root (u, v), in the previous link's axes, through R(phi_j) (as
+ * element_sub); J commutes with that rotation.  Products in double, accumulated in REAL (as kg_sub). */
+static void kd_sub(REAL *r, const Stiff *g, const double *rate, const REAL *x, const double *cp,
+                   const double *sp) {
+    for (long e = 0; e < g->ne; ++e) {
+        const double w = rate[g->kd_link[e]];
+        if (w == 0.0) continue;
+        const long *ed = g->kd_dofs + 6 * e;
+        const double *k = g->kd_k + 36 * e;
+        const long j = g->rot[e];
+        double xe[6], ye[6];
+        for (int m = 0; m < 6; ++m) xe[m] = ed[m] >= 0 ? (double)x[ed[m]] : 0.0;
+        if (j >= 0) {
+            double x0 = xe[0], x1 = xe[1];
+            xe[0] = cp[j] * x0 + sp[j] * x1;
+            xe[1] = -sp[j] * x0 + cp[j] * x1;
+        }
+        for (int i = 0; i < 6; ++i) {
+            double acc = 0.0;
+            for (int m = 0; m < 6; ++m) acc += k[6 * i + m] * xe[m];
+            ye[i] = w * acc;
+        }
+        if (j >= 0) {
+            r[ed[0]] += cp[j] * ye[0] - sp[j] * ye[1];
+            r[ed[1]] += sp[j] * ye[0] + cp[j] * ye[1];
+        } else {
+            for (int m = 0; m < 2; ++m) if (ed[m] >= 0) r[ed[m]] += ye[m];
+        }
+        for (int m = 2; m < 6; ++m) if (ed[m] >= 0) r[ed[m]] += ye[m];
+    }
+}
+
 static void rotate_pairs(REAL *x, const long *pairs, long m, double c, double s) {
     for (long k = 0; k < m; ++k) {
         long iu = pairs[2 * k], iv = pairs[2 * k + 1];
@@ -327,15 +369,16 @@ int newmark_link_axes(Args *p) {
         }
         const long krow = g != NULL ? g->row[i] : -1;
         if (krow >= 0) {
-            /* the geometric stiffening: the fixed-point iteration of the header */
-            form_kg(g, g->coef + krow * g->nc * g->ne);
+            /* the geometric stiffening (and K_D): the fixed-point iteration of the header */
+            if (g->coef != NULL) form_kg(g, g->coef + krow * g->nc * g->ne);
             for (long j = 0; j < n; ++j) { r0[j] = r[j]; xi[j] = a[j]; }
             long it = 0;
             int done = 0;
             while (!done && it < g->maxit) {
                 /* r = r0 - K_G (u~ + alpha dt^2 a_k): the step's u(n+1) for the iterate */
                 for (long j = 0; j < n; ++j) { r[j] = r0[j]; xk[j] = ut[j] + c3 * xi[j]; }
-                kg_sub(r, g, xk, cp, sp);
+                if (g->coef != NULL) kg_sub(r, g, xk, cp, sp);
+                if (g->kd_rate != NULL) kd_sub(r, g, g->kd_rate + krow * p->nlinks, xk, cp, sp);
                 for (long j = 0; j < n; ++j) rs[j] = (double)r[j];
                 bordered_solve(&step, &border, n, cp, sp, rs, w, xs);
                 ++it;

@@ -56,6 +56,7 @@ from .motions import JointMotion, grid_rigid_motion, trapezoid_motion
 from .newmark import NewmarkCoefficients, NewmarkHistory, integrate_reference
 from .newmark_fast import integrate_fast
 from .reduced_engine import check_engine, run_reduced
+from .strain_rate import check_damping
 from .profiles import TrapezoidalProfile, deceleration_time_profile
 
 if TYPE_CHECKING:
@@ -104,6 +105,8 @@ class TransientResult:
     scheme: str = "converged"  #: the time scheme: "converged" (default) or "newmark" (the thesis scheme)
     stiffening: bool = False  #: with the geometric stiffening of the rigid motion's axial forces
     engine: str = "full"  #: "full" (the finite-element model) or "reduced" (:mod:`taperarm.transient.reduced_engine`)
+    #: "rayleigh" (the thesis's C u̇) or "strain-rate" (:mod:`taperarm.transient.strain_rate`)
+    damping: str = "rayleigh"
 
     @property
     def t(self) -> np.ndarray:
@@ -194,7 +197,7 @@ class TransientResult:
             "residual_window_s": [float(self.t[first]), float(self.t[last])],
             "scheme": self.scheme, "time_error_estimate": self.time_error_estimate,
             "dt": self.step, "sample_rate_hz": self.sample_rate, "n_samples": int(self.t.size),
-            "stiffening": self.stiffening, "engine": self.engine,
+            "stiffening": self.stiffening, "engine": self.engine, "damping": self.damping,
             "reduction_error_estimate": self.reduction_error_estimate, "basis_size": self.basis_size,
         }
 
@@ -290,7 +293,7 @@ class _Run:
 
 def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, dofs: np.ndarray,
                    final_link2_angle: float, dt: float, sample_rate: float, progress=None,
-                   stiffening: bool = False) -> _Run:
+                   stiffening: bool = False, strain_rate: bool = False) -> _Run:
     """The default scheme: the time-converged motion phase (:func:`taperarm.transient.converged.converged_motion`:
     steps dt, dt/2, dt/4; the state at tm extrapolated from dt/2 and dt/4, the one from dt and dt/2 giving
     the error estimate), then the residual phase in closed form (:mod:`taperarm.transient.free_vibration`) sampled at
@@ -301,7 +304,7 @@ def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, d
     sysm = arm.system
     point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.links[-1].length)
     cols = np.searchsorted(dofs, point.dofs)
-    run = converged_motion(arm, motion, start, dt, dofs, backend, progress, stiffening)
+    run = converged_motion(arm, motion, start, dt, dofs, backend, progress, stiffening, strain_rate)
     phase = run.fine
     last = phase.t.size - 1
     if arm.layout.n_links == 2:
@@ -375,7 +378,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
                     case: MotionCase | None = None, profile: TrapezoidalProfile | None = None,
                     scheme: str = "converged", sample_rate: float | None = None,
                     progress: Progress | None = None, stiffening: bool | None = None,
-                    engine: str = "full") -> TransientResult:
+                    engine: str = "full", damping: str = "rayleigh") -> TransientResult:
     """Simulate the joint motion ``motion`` from the pose ``start`` = (theta2, theta3 relative; rad) with the
     model ``arm`` and measure the residual vibration after its stop (see the module docstring).
 
@@ -399,7 +402,11 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
 
     ``engine="reduced"`` runs the move on the Ritz-reduced arm (:mod:`taperarm.transient.reduced_engine`: the
     converged scheme's time treatment, its own step; not with ``thesis``, the newmark scheme, ``dt`` or
-    ``gamma``) and reports ``reduction_error_estimate``; ``"full"`` (default) the finite-element model."""
+    ``gamma``) and reports ``reduction_error_estimate``; ``"full"`` (default) the finite-element model.
+
+    ``damping``: ``"rayleigh"`` (default) the thesis's damping force C u̇; ``"strain-rate"`` its
+    frame-indifferent form, βK acting on the strain rate (:mod:`taperarm.transient.strain_rate`; the full
+    engine's converged scheme, either backend; not with ``thesis``)."""
     check_engine(engine, thesis)
     if engine == "reduced":
         for given, what in ((scheme != "converged", f"the {scheme!r} scheme"), (dt is not None, "dt"),
@@ -414,6 +421,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     if n_links != 2:
         check_n_link_options(arm.system.name, n_links, backend, scheme, engine)
     stiffening = geometric.check_options(stiffening, thesis, backend)
+    strain_rate = check_damping(damping, thesis, scheme, engine)
     sysm = arm.system
     tm = motion.tm  # checked by the JointMotion
     start = tuple(float(x) for x in start)
@@ -447,14 +455,14 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
                                     "has none")
             rate = _positive(1.0 / sysm.dt if sample_rate is None else sample_rate, "sample rate (Hz)")
             run = _run_converged(arm, motion, start, tres, backend, dofs, final_link2_angle, dt, rate, progress,
-                                 stiffening)
+                                 stiffening, strain_rate)
         else:
             run = _run_newmark(arm, motion, start, tres, thesis, backend, dofs, final_link2_angle, dt,
                                sysm.newmark_gamma if gamma is None else float(gamma), stiffening)
         rms = residual.residual_rms(run.signal, run.window)
     speeds, accels = _trapezoid_peaks(profile, case.move) if profile is not None else _sampled_peaks(motion, run.t)
     return TransientResult(rms, run.window, float(f1), 0.5 / float(f1), profile, speeds, accels, case, bool(thesis),
-                           run, arm, motion, scheme=scheme, stiffening=stiffening, engine=engine)
+                           run, arm, motion, scheme=scheme, stiffening=stiffening, engine=engine, damping=damping)
 
 
 def simulate(system, model: str = "stepped", case: str | None = "FF", k: float = 1.0, thesis: bool = False,
@@ -463,18 +471,19 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
              gamma: float | None = None, elements=None, backend: str = "fast", full_history: bool = False,
              arm: ArmModel | None = None, scheme: str = "converged", sample_rate: float | None = None,
              progress: Progress | None = None, stiffening: bool | None = None,
-             engine: str = "full") -> TransientResult:
+             engine: str = "full", damping: str = "rayleigh") -> TransientResult:
     """Simulate one trapezoidal move and measure its residual vibration (see the module docstring).
 
     The profile follows the deceleration-time rule (§2.8: tcon = T1h, tdec = k T1h, T1h = 0.5/f1 at the
     target pose, :func:`target_f1`); ``profile`` overrides it (explicit times; then ``tm`` is the
     profile's); ``f1`` overrides the target-pose frequency; ``arm`` passes a prebuilt
-    :class:`~taperarm.model.arm.ArmModel`; ``stiffening``, ``engine``: see :func:`simulate_motion`.  The run
-    itself is :func:`simulate_motion`."""
+    :class:`~taperarm.model.arm.ArmModel`; ``stiffening``, ``engine``, ``damping``: see :func:`simulate_motion`.
+    The run itself is :func:`simulate_motion`."""
 
     check_engine(engine, thesis)
     _check_run_options(backend, tres, "newmark" if thesis else scheme)
     geometric.check_options(stiffening, thesis, backend)
+    check_damping(damping, thesis, "newmark" if thesis else scheme, engine)
     arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
     n_links = arm.layout.n_links
     if n_links != 2:
@@ -487,7 +496,7 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
     motion = trapezoid_motion(profile, mcase.move)
     return simulate_motion(arm, motion, mcase.start, tres, thesis, backend, full_history, f1=f1, dt=dt,
                            gamma=gamma, case=mcase, profile=profile, scheme=scheme, sample_rate=sample_rate,
-                           progress=progress, stiffening=stiffening, engine=engine)
+                           progress=progress, stiffening=stiffening, engine=engine, damping=damping)
 
 
 def residual_results(system, model: str = "stepped", thesis: bool = False, tm: float = 3.0, tres: float = 5.0,
@@ -496,8 +505,8 @@ def residual_results(system, model: str = "stepped", thesis: bool = False, tm: f
                      **kw) -> dict:
     """Table 5.10-style grid of runs: {case: [TransientResult for k in ks]} (one model built, shared by all; ``arm``
     passes a prebuilt one); ``progress`` (a :class:`taperarm.core.progress.Progress`) advances after each run; ``kw``
-    go to :func:`simulate` (e.g. ``stiffening=False``, ``engine="reduced"``; by default the runs have the geometric
-    stiffening, except with ``thesis``)."""
+    go to :func:`simulate` (e.g. ``stiffening=False``, ``engine="reduced"``, ``damping="strain-rate"``; by default
+    the runs have the geometric stiffening, except with ``thesis``)."""
 
     arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
     out = {}

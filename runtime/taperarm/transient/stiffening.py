@@ -30,6 +30,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.model.dofs import FIXED
 from taperarm.model.geometric import components, geometric_stiffness, link_axial_forces, local_geometric_stiffness
 from .kinematics import RigidMotion
+from .strain_rate import LinkAxesDamping, link_axes_damping, step_rates
 
 if TYPE_CHECKING:
     from taperarm.model.arm import ArmModel
@@ -157,28 +158,37 @@ def link_axes_product(elements: LinkAxesElements, coef: np.ndarray, x: np.ndarra
 
 @dataclass(frozen=True, eq=False)
 class StepStiffening:
-    """The geometric stiffness of one run of the compiled step loop: step i (sample i) uses the
-    coefficients ``coef[row[i]]`` (``row[i] = -1``: at rest, K_G = 0, the plain step); after the sample
-    ``jumps[k]`` of the run's acceleration jumps its coefficients jump by ``jump_coef[k]`` (right limit -
-    left limit)."""
+    """The stiffness added to K in one run of the compiled step loop: the geometric stiffness K_G(t) and, with
+    the strain-rate damping, its K_D(t) (:mod:`taperarm.transient.strain_rate`).  Step i (sample i) uses the
+    row ``row[i]`` of ``coef`` and ``rates`` (``row[i] = -1``: at rest, K_G = K_D = 0, the plain step); after
+    the sample ``jumps[k]`` of the run's acceleration jumps the coefficients jump by ``jump_coef[k]`` (right
+    limit - left limit; K_D is continuous)."""
 
     elements: LinkAxesElements
     row: np.ndarray  #: (nt,) int64
-    coef: np.ndarray  #: (rows, n_elements, nc), nc = 4 or 5 (:func:`coefficients`)
-    jump_coef: np.ndarray | None  #: (n_jumps, n_elements, nc) or None (no jumps)
+    coef: np.ndarray | None  #: (rows, n_elements, nc), nc = 4 or 5 (:func:`coefficients`); None: no K_G
+    jump_coef: np.ndarray | None  #: (n_jumps, n_elements, nc) or None (no jumps, or no K_G)
     #: written by the step loop: total solves, most solves in one step, stiffened steps (and a failing step)
     stats: np.ndarray = field(default_factory=lambda: np.zeros(4, np.int64))
+    damping: LinkAxesDamping | None = None  #: K_D's element data; None: the thesis's damping (no K_D)
+    rates: np.ndarray | None = None  #: (rows, N) β ω_l of every link (:func:`strain_rate.step_rates`)
 
 
 def step_stiffening(model: ArmModel, pos: np.ndarray, rigid: RigidMotion,
-                    right: RigidMotion | None = None, at: np.ndarray | None = None) -> StepStiffening:
+                    right: RigidMotion | None = None, at: np.ndarray | None = None, geometric: bool = True,
+                    strain_rate: bool = False) -> StepStiffening:
     """The :class:`StepStiffening` of the samples of ``rigid`` (the step times; at a switching instant the
-    limit from the left), with the right limits ``right`` at the samples ``at`` (the acceleration jumps)."""
+    limit from the left), with the right limits ``right`` at the samples ``at`` (the acceleration jumps):
+    K_G unless ``geometric`` is False, K_D with ``strain_rate``."""
     live = moving(rigid)
     row = np.full(live.size, -1, np.int64)
     row[live] = np.arange(int(live.sum()))
-    coef = np.ascontiguousarray(coefficients(model, rigid.at(live)))
-    jump_coef = None
-    if right is not None and at is not None and at.size:
-        jump_coef = np.ascontiguousarray(coefficients(model, right) - coefficients(model, rigid.at(at)))
-    return StepStiffening(link_axes_elements(model, pos), row, coef, jump_coef)
+    coef = jump_coef = None
+    if geometric:
+        coef = np.ascontiguousarray(coefficients(model, rigid.at(live)))
+        if right is not None and at is not None and at.size:
+            jump_coef = np.ascontiguousarray(coefficients(model, right) - coefficients(model, rigid.at(at)))
+    damping = rates = None
+    if strain_rate:
+        damping, rates = link_axes_damping(model), step_rates(model, rigid.at(live))
+    return StepStiffening(link_axes_elements(model, pos), row, coef, jump_coef, damping=damping, rates=rates)

@@ -8,6 +8,7 @@
     scheme = "converged"        # time scheme of the rms rows: converged (default) | newmark (the thesis's)
     # stiffening = false        # rms rows without the geometric stiffening (default true; always false with thesis)
     # engine = "reduced"        # rms rows on the Ritz-reduced arm (default "full"; not with thesis)
+    # damping = "strain-rate"   # rms rows with the strain-rate damping (default "rayleigh", the thesis's C u')
 
     # backend = "reference"   # rms rows on the dense reference (default "fast", the compiled step loop)
     outputs = ["f1", "rms"]     # f1: first natural frequency at the target pose; rms: simulate the move
@@ -53,6 +54,7 @@ from taperarm.model.system_edit import parse_parameter, resolve
 from taperarm.model.poses import CASE_NAMES
 from taperarm.transient.reduced_engine import ENGINES
 from taperarm.transient.simulation import BACKENDS, check_n_link_options
+from taperarm.transient.strain_rate import check_damping
 
 
 OUTPUTS = ("f1", "rms")
@@ -66,8 +68,8 @@ DESIGN_DERIVED = {
 }
 #: ``taperI``: link I's tip/root section height ratio, on an arm of any number of links
 TAPER_AXIS = re.compile(r"^taper(?P<i>[1-9][0-9]*)$")
-_TOP = {"system", "model", "thesis", "scheme", "stiffening", "engine", "backend", "outputs", "tres", "elements",
-        "axes"}
+_TOP = {"system", "model", "thesis", "scheme", "stiffening", "engine", "backend", "damping", "outputs", "tres",
+        "elements", "axes"}
 SCHEMES = ("converged", "newmark")
 
 
@@ -87,6 +89,8 @@ class Grid:
     engine: str = "full"  #: the engine of the rms rows: "full" or "reduced" (:mod:`taperarm.transient.reduced_engine`)
     backend: str = "fast"  #: the backend of the rms rows (:data:`taperarm.transient.simulation.BACKENDS`)
     n_links: int = 2  #: of the grid's system
+    #: the damping of the rms rows (:data:`taperarm.transient.strain_rate.DAMPINGS`)
+    damping: str = "rayleigh"
 
     @property
     def design_names(self) -> list[str]:
@@ -97,7 +101,8 @@ class Grid:
                 "stiffening": self.stiffening, "outputs": list(self.outputs), "tres": self.tres,
                 "elements": list(self.elements) if self.elements else None,
                 **({"engine": self.engine} if self.engine != "full" else {}),
-                **({"backend": self.backend} if self.backend != "fast" else {})}
+                **({"backend": self.backend} if self.backend != "fast" else {}),
+                **({"damping": self.damping} if self.damping != "rayleigh" else {})}
 
     def digest(self) -> str:
         """sha256 of the grid's content: a results file belongs to exactly one grid."""
@@ -264,6 +269,11 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     backend = data.get("backend", "fast")
     if backend not in BACKENDS:
         _fail(where, f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    damping = data.get("damping", "rayleigh")
+    try:
+        check_damping(damping, thesis, scheme, engine)
+    except TaperarmError as exc:
+        _fail(where, str(exc))
     arm = load_system(system)
     n_links = arm.n_links
     if thesis and n_links != 2:
@@ -329,7 +339,7 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
         for pose in axes.get(name, []):
             check_angles(f"{where}: axes.{name}", pose)
     return Grid(system, model, thesis, tuple(outputs), float(tres), elements, axes, where, scheme, stiffening,
-                engine, backend, n_links)
+                engine, backend, n_links, damping)
 
 
 def load_grid(path: str | Path) -> Grid:

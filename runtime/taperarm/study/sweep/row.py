@@ -99,7 +99,8 @@ def evaluate_row(settings: dict, row: dict, design_names) -> dict:
             r = simulate(arm.system, settings["model"], None, row["k"], settings["thesis"], row["tm"],
                          settings["tres"], start=start, move=move, arm=arm, scheme=settings["scheme"],
                          stiffening=settings.get("stiffening", not settings["thesis"]),
-                         engine=settings.get("engine", "full"), backend=settings.get("backend", "fast"))
+                         engine=settings.get("engine", "full"), backend=settings.get("backend", "fast"),
+                         damping=settings.get("damping", "rayleigh"))
             check_time_step(arm.system.dt, r.t1h, r.profile, r.scheme)
             check_finite("the residual RMS", r.rms_residual)
             error = nan if r.time_error_estimate is None else r.time_error_estimate
