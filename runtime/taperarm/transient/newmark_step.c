@@ -239,7 +239,10 @@ static void kg_sub(REAL *r, const Stiff *g, const REAL *x, const double *cp, con
 
 /* r -= K_D x = r + sum_e (beta omega_l(e)) (k_e J_e) x_e in link axes (rate = kd_rate's row of the step).
  * A joint element (rot[e] = j >= 0) sees its root (u, v), in the previous link's axes, through R(phi_j) (as
- * element_sub); J commutes with that rotation.  Products in double, accumulated in REAL (as kg_sub). */
+ * element_sub); J commutes with that rotation.  In REAL, unlike kg_sub: k_e J_e carries the axial stiffness
+ * (its axial rows are EA/L times differences of transverse displacements), and with its products in double the
+ * fixed-point iteration was measured to stall at round-off a little above its tolerance (a two-cycle at 1.5e-12
+ * of max|a| on arm3). */
 static void kd_sub(REAL *r, const Stiff *g, const double *rate, const REAL *x, const double *cp,
                    const double *sp) {
     for (long e = 0; e < g->ne; ++e) {
@@ -248,15 +251,15 @@ static void kd_sub(REAL *r, const Stiff *g, const double *rate, const REAL *x, c
         const long *ed = g->kd_dofs + 6 * e;
         const double *k = g->kd_k + 36 * e;
         const long j = g->rot[e];
-        double xe[6], ye[6];
-        for (int m = 0; m < 6; ++m) xe[m] = ed[m] >= 0 ? (double)x[ed[m]] : 0.0;
+        REAL xe[6], ye[6];
+        for (int m = 0; m < 6; ++m) xe[m] = ed[m] >= 0 ? x[ed[m]] : 0.0L;
         if (j >= 0) {
-            double x0 = xe[0], x1 = xe[1];
+            REAL x0 = xe[0], x1 = xe[1];
             xe[0] = cp[j] * x0 + sp[j] * x1;
             xe[1] = -sp[j] * x0 + cp[j] * x1;
         }
         for (int i = 0; i < 6; ++i) {
-            double acc = 0.0;
+            REAL acc = 0.0L;
             for (int m = 0; m < 6; ++m) acc += k[6 * i + m] * xe[m];
             ye[i] = w * acc;
         }
