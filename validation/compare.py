@@ -4,6 +4,7 @@
     PYTHONPATH=runtime:. python -m validation.compare convergence     # the reference's dt and element series
     PYTHONPATH=runtime:. python -m validation.compare table           # Table 5.10 (sy1 exact, 32 cells)
     PYTHONPATH=runtime:. python -m validation.compare scaling         # FF k = 2 with the move x 1, 1/2, 1/4, 1/8
+    PYTHONPATH=runtime:. python -m validation.compare strain-rate     # both dampings against the stored cells
     PYTHONPATH=runtime:. python -m validation.compare all --json out.json
 
 The reference value of a cell is Richardson-extrapolated in the element count and the time step from three
@@ -169,6 +170,33 @@ def stiffened_table(results: str = "validation/results.json") -> list[dict]:
     return rows
 
 
+def strain_rate_table(results: str = "validation/results.json",
+                      nlink: str = "validation/results_nlink.json") -> list[dict]:
+    """taperarm's default model (stiffened, fast path, converged scheme) with the thesis's damping and with the
+    strain-rate damping (``damping="strain-rate"``) against the stored reference cells (no Exudyn run): sy1's
+    Table 5.10 (exact, tm = 3 s) and the three-link example's move (arm3, 20 elements per link, the reference's
+    own f1)."""
+    from taperarm import build_model
+    arm = build_model(load_system(SYSTEM), model="exact")
+    rows = []
+    for r in json.loads(open(results).read())["table"]:
+        got = [ta_simulate(SYSTEM, model="exact", case=r["case"], k=r["k"], arm=arm, damping=d).rms_residual
+               for d in ("rayleigh", "strain-rate")]
+        rows.append({"arm": SYSTEM, "case": r["case"], "k": r["k"], "rayleigh": got[0], "strain_rate": got[1],
+                     "reference": r["exudyn"]})
+    move = json.loads(open(nlink).read())["transient"]
+    arm3 = build_model("arm3", model="exact")
+    for cell in move["cells"]:
+        got = [ta_simulate("arm3", arm=arm3, case=None, k=cell["k"], damping=d, f1=move["f1_target_hz"],
+                           **move["move"]).rms_residual for d in ("rayleigh", "strain-rate")]
+        rows.append({"arm": "arm3", "case": "60,90,45", "k": cell["k"], "rayleigh": got[0], "strain_rate": got[1],
+                     "reference": cell["rms"]})
+    for row in rows:
+        row["rel_diff_rayleigh"] = row["rayleigh"] / row["reference"] - 1
+        row["rel_diff_strain_rate"] = row["strain_rate"] / row["reference"] - 1
+    return rows
+
+
 def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffening: bool = True,
              robust_amplitude: float | None = None, verify_stiffened: bool = True,
              trapezoids: dict | None = None) -> list[dict]:
@@ -215,7 +243,7 @@ def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffen
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m validation.compare")
     p.add_argument("what", choices=["frequencies", "convergence", "table", "scaling", "stiffened", "profiles",
-                                    "all"])
+                                    "strain-rate", "all"])
     p.add_argument("--plain-ocp", action="store_true", help="profiles: the OCP without the stiffening")
     p.add_argument("--robust-amplitude", type=float, default=None,
                    help="profiles: the OCP's robust_amplitude (default the OCP's; 0: the nominal optimum)")
@@ -266,6 +294,15 @@ def main(argv=None):
         for r in rows:
             print(f"| {r['case']} | {r['k']:g} | {r['plain']:.5f} | {r['stiffened']:.5f} | {r['exudyn']:.5f} | "
                   f"{100 * r['rel_diff_plain']:+.3f} % | {100 * r['rel_diff_stiffened']:+.3f} % |")
+    if a.what == "strain-rate":
+        out["strain_rate"] = rows = strain_rate_table()
+        print("| arm | case | k | rayleigh (m/s²) | strain-rate | reference | rayleigh vs reference | strain-rate vs "
+              "reference |")
+        print("|---|---|---:|---:|---:|---:|---:|---:|")
+        for r in rows:
+            print(f"| {r['arm']} | {r['case']} | {r['k']:g} | {r['rayleigh']:.5f} | {r['strain_rate']:.5f} | "
+                  f"{r['reference']:.5f} | {100 * r['rel_diff_rayleigh']:+.3f} % | "
+                  f"{100 * r['rel_diff_strain_rate']:+.3f} % |")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(out, f, indent=1, default=float)

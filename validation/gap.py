@@ -15,8 +15,8 @@ case, README).
 
 ``damping`` replaces the thesis's damping force C(θ) u̇ (global axes: it also damps the rigid rotation of the
 deformed shape with the links) by the frame-indifferent strain-rate damping of the reference,
-C u̇ − Σ_l ω_l C_l J u (C_l: link l's elements, J: the 90° rotation of every node's translation), on taperarm's
-dense reference step (``backend="reference"``), patched here for the measurement only.
+C u̇ − Σ_l ω_l C_l J u (C_l: link l's elements, J: the 90° rotation of every node's translation): taperarm's
+``damping="strain-rate"`` (:mod:`taperarm.transient.strain_rate`).
 """
 from __future__ import annotations
 
@@ -109,49 +109,21 @@ def factor(trial: float = 1.5) -> dict:
     return {"best_factor": 1.0 + c, "e": _rms(e), "e_after_best_factor": _rms(e - c * d)}
 
 
-def _objective_damping(arm):
-    """i -> K_G(i) + K_D(i): the frame-indifferent damping's correction K_D = −β Σ_l ω_l K_l J as a stiffness."""
-    el, n, beta = arm.elements, arm.n_dofs, arm.system.rayleigh_beta
-    if arm.system.rayleigh_alpha:
-        raise ValueError("the measurement assumes alpha = 0 (mass-proportional damping is not a strain rate)")
-    J = np.zeros((n, n))
-    for row in arm.element_dofs:
-        for iu, iv in ((row[0], row[1]), (row[3], row[4])):
-            if iu >= 0 and iv >= 0:
-                J[iu, iv], J[iv, iu] = -1.0, 1.0
-    per_link = {link: (el.link == link)[:, None, None] * arm.k_local for link in (1, 2)}
-    geometric = stiffening.sample_stiffness
-
-    def extra(model, rigid, i):
-        kg = geometric(model, rigid, i)
-        if stiffening.at_rest(rigid, i):
-            return kg
-        th2, th3 = float(rigid.theta2[i]), float(rigid.relative_angle[i])
-        kd = -beta * sum(float(w) * arm.assemble(per_link[link], th2, th3) @ J
-                         for link, w in ((1, rigid.omega2[i]), (2, rigid.link2_omega[i])))
-        return kd if kg is None else kg + kd
-    return geometric, extra
-
-
 def damping() -> list[dict]:
+    """FR k = 4 and the nominal stiffened optimum at tm = 1.5 s with the thesis's damping and the strain-rate one
+    (``damping="strain-rate"``, :mod:`taperarm.transient.strain_rate`), against the reference."""
     system, case = load_system(SYSTEM), load_case(CASE)
     arm = build_model(system, model="exact")
     thesis_k4 = simulate(SYSTEM, model="exact", case=CASE, k=K, tm=TM)
+    motion = _optimum(arm, case, case.move)
     motions = {f"trapezoid k{K:g}": (thesis_k4.joint_motion,
                                      ea.simulate(system, case.start, case.move, tm=TM, k=K, tres=5.0,
                                                  f1=thesis_k4.f1_target_hz)),
-               "stiffened optimum": None}
-    motion = _optimum(arm, case, case.move)
-    motions["stiffened optimum"] = (motion, ea.simulate_joint_motion(system, motion, case.start, tres=5.0))
-    original, objective = _objective_damping(arm)
+               "stiffened optimum": (motion, ea.simulate_joint_motion(system, motion, case.start, tres=5.0))}
     rows = []
     for name, (m, ref) in motions.items():
-        for label, patch in (("thesis C u'", original), ("strain-rate", objective)):
-            stiffening.sample_stiffness = patch
-            try:
-                r = simulate_motion(arm, m, case.start, tres=5.0, stiffening=True, backend="reference")
-            finally:
-                stiffening.sample_stiffness = original
+        for label in ("rayleigh", "strain-rate"):
+            r = simulate_motion(arm, m, case.start, tres=5.0, stiffening=True, damping=label)
             rows.append({"motion": name, "damping": label, "taperarm": r.rms_residual, "exudyn": ref.rms,
                          "e": difference(r, ref)})
     return rows
@@ -160,7 +132,8 @@ def damping() -> list[dict]:
 def arm3(k: float = 2.0, scales=(1.0, 0.25), f1: float = 3.4909053) -> list[dict]:
     """The three-link example (arm3, exact, 6 elements per link, the dense reference backend) against the N-link
     reference (``validation.exudyn_nlink``, 12 elements per link): the move 60, 90, 45 deg from 0, 0, 0 in 3 s,
-    scaled by a, with and without the stiffening; ``e_rel``: RMS of the difference signal over the reference's."""
+    scaled by a, with and without the stiffening, and stiffened with the strain-rate damping; ``e_rel``: RMS of
+    the difference signal over the reference's."""
     from pathlib import Path
 
     from taperarm.transient.motions import trapezoid_motion
@@ -176,8 +149,10 @@ def arm3(k: float = 2.0, scales=(1.0, 0.25), f1: float = 3.4909053) -> list[dict
         motion = trapezoid_motion(deceleration_time_profile(3.0, f1, k), np.deg2rad(move_deg))
         ref = en.simulate(str(path), (0, 0, 0), move_deg, tm=3.0, k=k, f1=f1, elements=12)
         row = {"a": a, "exudyn": ref.rms}
-        for label, st in (("stiffened", True), ("plain", False)):
-            r = simulate_motion(arm, motion, (0.0, 0.0, 0.0), tres=5.0, backend="reference", stiffening=st, f1=f1)
+        for label, st, d in (("stiffened", True, "rayleigh"), ("plain", False, "rayleigh"),
+                             ("strain_rate", True, "strain-rate")):
+            r = simulate_motion(arm, motion, (0.0, 0.0, 0.0), tres=5.0, backend="reference", stiffening=st, f1=f1,
+                                damping=d)
             s = _window(r)
             row[label] = r.rms_residual
             row[f"{label}_rel"] = r.rms_residual / ref.rms - 1

@@ -12,6 +12,10 @@
 * ``transient_stiffening_ms``: the same case with the geometric stiffening (the default: the compiled
   loop's fixed-point iteration, about 3 solves per step, and the axial forces of every step time);
   ``transient_stiffening_ratio`` is its ratio to ``transient_case_ms``.
+* ``transient_strain_rate_ms``: the same case with the stiffening and the strain-rate damping
+  (``damping="strain-rate"``, :mod:`taperarm.transient.strain_rate`: K_D beside K_G in the fixed-point iteration,
+  about 4 solves per step); ``transient_strain_rate_ratio`` is its ratio to ``transient_stiffening_ms`` (the
+  default it would replace, same run).
 * ``transient_newmark_ms``: the same case in the thesis scheme (Newmark, gamma and dt of the system file,
   2,800 steps; first order, not converged).
 * ``transient_case_ref_ms``: the dense reference (rebuild and dense solve at every step) timed per step on a
@@ -68,6 +72,9 @@ def transient_benchmarks(quick: bool) -> dict:
     cold = median_time(uncached, repeat=3 if quick else 11)
     simulate("sy1", arm=arm, **dict(CASE, stiffening=True))
     stiff = median_time(lambda: simulate("sy1", arm=arm, **dict(CASE, stiffening=True)), repeat=3 if quick else 11)
+    strain = dict(CASE, stiffening=True, damping="strain-rate")
+    simulate("sy1", arm=arm, **strain)
+    strain_s = median_time(lambda: simulate("sy1", arm=arm, **strain), repeat=3 if quick else 11)
     newmark = median_time(lambda: simulate("sy1", arm=arm, scheme="newmark", **CASE), repeat=3 if quick else 11)
     steps = 7 * int(round(CASE["tm"] / arm.system.dt))  # the steps dt, dt/2 and dt/4 over the motion
     t0 = time.perf_counter()
@@ -76,6 +83,7 @@ def transient_benchmarks(quick: bool) -> dict:
     out = {"transient_case_ms": fast * 1e3, "transient_case_error_estimate": result.time_error_estimate,
            "transient_case_uncached_ms": cold * 1e3, "transient_newmark_ms": newmark * 1e3,
            "transient_stiffening_ms": stiff * 1e3, "transient_stiffening_ratio": stiff / fast,
+           "transient_strain_rate_ms": strain_s * 1e3, "transient_strain_rate_ratio": strain_s / stiff,
            "transient_case_ref_ms": ref * 1e3, "transient_speedup": ref / fast,
            "transient_backend": backend_name()}
     red = simulate("sy1", arm=arm, engine="reduced", **CASE)
