@@ -72,7 +72,8 @@ class MotionPhase:
     v_end: np.ndarray
     f_end: np.ndarray  #: (n,) the load at tm (the limit from the left), global axes
     f_rate: np.ndarray  #: (n,) its rate there (:func:`_load_rate`)
-    #: with the stiffening on the fast path: (total solves, most solves in one step, stiffened steps)
+    #: with the stiffening or the strain-rate damping on the fast path: (total solves, most solves in one step,
+    #: stiffened steps)
     stiffening_solves: tuple[int, int, int] | None = None
 
 

@@ -31,6 +31,9 @@ Why it is cheap
   by a fixed-point iteration (about 3 solves; :data:`STIFFENING_TOL`, :data:`STIFFENING_MAXIT`), K_G built per
   step from the elements' axial-force coefficients; the stiffness part of the acceleration jumps is solved with
   the mass plan.  Without it (and on the steps at rest) the loop runs its plain path unchanged.
+* **Strain-rate damping** (the option ``damping="strain-rate"``, :mod:`taperarm.transient.strain_rate`).  Its
+  K_D(t) = -β Σ_l ω_l K_l J is added to K_G in the same iteration (non-symmetric, on all six DOFs of an element;
+  about 4 solves per step).
 
 The step loop is C (``newmark_step.c``, compiled once into the cache of :mod:`taperarm.core.jit`); without a
 compiler the same algorithm runs in numpy (slower) — :func:`backend_name` says which.

@@ -17,7 +17,9 @@ solves each step by a fixed-point (defect-correction) iteration (``newmark_step.
 the inputs in the links' own axes: the per-element axial-force coefficients n0..n3 of every step time
 (:func:`step_coefficients`; K_G = Σ_k n_k G_k per element, :func:`taperarm.model.geometric.components`), the
 elements' permuted link-axes DOFs (:func:`link_axes_elements`) and a numpy product K_G x in link axes
-(:func:`link_axes_product`, the numpy fallback and the acceleration jump at a group's first sample).
+(:func:`link_axes_product`, the numpy fallback and the acceleration jump at a group's first sample).  The
+loop's added stiffness (:class:`StepStiffening`) also carries the strain-rate damping's K_D when that option is
+on (:mod:`taperarm.transient.strain_rate`), with or without K_G.
 """
 from __future__ import annotations
 
