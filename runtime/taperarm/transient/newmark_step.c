@@ -258,10 +258,9 @@ static void kd_sub(REAL *r, const Stiff *g, const double *rate, const REAL *x, c
             xe[0] = cp[j] * x0 + sp[j] * x1;
             xe[1] = -sp[j] * x0 + cp[j] * x1;
         }
-        for (int i = 0; i < 6; ++i) {
-            REAL acc = 0.0L;
-            for (int m = 0; m < 6; ++m) acc += k[6 * i + m] * xe[m];
-            ye[i] = w * acc;
+        for (int i = 0; i < 6; ++i) {  /* J has no rotation columns: k_e J_e's columns 2 and 5 are zero */
+            const double *ki = k + 6 * i;
+            ye[i] = w * (ki[0] * xe[0] + ki[1] * xe[1] + ki[3] * xe[3] + ki[4] * xe[4]);
         }
         if (j >= 0) {
             r[ed[0]] += cp[j] * ye[0] - sp[j] * ye[1];
