@@ -294,8 +294,11 @@ def _added_stiffness(kg, kd, i0: int):
         return None
 
     def extra(j):
-        parts = [m for m in (kg(i0 + j) if kg else None, kd(i0 + j) if kd else None) if m is not None]
-        return None if not parts else parts[0] if len(parts) == 1 else parts[0] + parts[1]
+        geometric_part = None if kg is None else kg(i0 + j)
+        damping_part = None if kd is None else kd(i0 + j)
+        if geometric_part is None:
+            return damping_part
+        return geometric_part if damping_part is None else geometric_part + damping_part
     return extra
 
 
