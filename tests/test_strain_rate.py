@@ -220,3 +220,23 @@ def test_a_sweep_grid_takes_the_damping(tmp_path):
     path.write_text('damping = "viscous"\n[axes]\ncase = ["FR"]\n')
     with pytest.raises(TaperarmError, match="unknown damping 'viscous'"):
         load_grid(path)
+
+
+def test_the_iteration_with_k_d_takes_about_four_solves_a_step():
+    """sy1 exact FR k = 1 (20 + 40 elements), stiffening and strain-rate damping: the spectral radius of
+    α dt² S⁻¹ (K_G + K_D) is ~4e-4 at the peak rates (K_G alone ~4e-5), one solve more per step than K_G alone.
+    Measured at dt, dt/2, dt/4: 4.45, 4.19, 4.01 solves per step, at most 5 (K_G alone 3.77, 3.51, 3.07)."""
+    from taperarm.model.poses import load_case
+    from taperarm.transient.converged import integrate_motion
+    from taperarm.transient.motions import trapezoid_motion
+    from taperarm.transient.profiles import deceleration_time_profile
+    from taperarm.transient.simulation import recorded_dofs, target_f1
+    arm = build_model("sy1", model="exact")
+    case = load_case("FR")
+    motion = trapezoid_motion(deceleration_time_profile(3.0, target_f1(arm, case), 1), case.move)
+    for refine in (1, 4):
+        counts = {sr: integrate_motion(arm, motion, case.start, arm.system.dt, recorded_dofs(arm), refine=refine,
+                                       stiffening=True, strain_rate=sr).stiffening_solves for sr in (False, True)}
+        (plain, _, steps), (total, most, steps_kd) = counts[False], counts[True]
+        assert steps == steps_kd and total / steps <= 4.6 and most <= 5
+        assert total > plain
