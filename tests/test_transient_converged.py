@@ -1,8 +1,8 @@
 """The default (converged) time scheme: the dt -> 0 answer of the model, robust to round-off in the times.
 
-Reference: the same scheme with every step halved (steps dt/2, dt/4, dt/8 instead of dt, dt/2, dt/4); its
-error is 16 times smaller than the default's (fourth order after the extrapolation: measured 15-35 per
-halving), so the difference to it is the default's error to within a few per cent.
+Reference: the same scheme with every step halved (``dt=dt/2``: steps of at most 0.625 dt, dt/2 and dt/4 instead
+of 1.25 dt, dt and dt/2); its error is ~16 times smaller than the default's (fourth order after the
+extrapolation), so the difference to it is the default's error to within several per cent.
 """
 import dataclasses
 
@@ -20,12 +20,16 @@ from taperarm.transient.simulation import simulate, target_f1
 
 #: the accuracy the default scheme promises against the dt -> 0 limit: 1e-3 relative plus 1e-4 m/s^2
 RTOL, ATOL = 1e-3, 1e-4
-#: regression gates beside that promise, ~2x the worst of the 32 cells below (measured: error 4.0e-6 of the RMS and
-#: estimate 7.2e-5 of the RMS, both SR k = 4 at 3 s; error / estimate 0.30, FS k = 2).  Measure:
+#: the default's error is within a tenth of that promise in every cell (measured against a sixth-order limit of the
+#: steps dt/4, dt/8, dt/16: at most 4.6e-2 of it, SR k = 4; docs/performance.md)
+MARGIN = 0.1
+#: regression gates beside that promise, ~2x the worst of the 40 cells below (measured: error 7.3e-5 of the RMS and
+#: estimate 4.2e-4 of the RMS, both SR k = 4 at 3 s; error / estimate 0.63, FF k = 1: the bound has a factor
+#: 1.6 to spare there, so this gate is set at 0.9, not twice it).  Measure:
 #: ``pytest tests/test_transient_converged.py -rP | grep "gate "``.  (The +-1e-12 s shift test is not gated: what it
 #: moves is round-off, 1e-12 typically and 9.6e-11 at worst, and a scheme that does not land on the switching
 #: instants moves the RMS by ~dt, far above its 1e-9.)
-ERROR_GATE, ESTIMATE_GATE, SHARPNESS_GATE = 8e-6, 1.5e-4, 0.6
+ERROR_GATE, ESTIMATE_GATE, SHARPNESS_GATE = 1.5e-4, 8e-4, 0.9
 
 #: Table 5.10 (tm = 3 s) and Table 5.11 (FR, tm = 2 s), both models
 CELLS = [(m, c, k, 3.0) for m in ("stepped", "exact") for c in ("FF", "FS", "FR", "SR") for k in (1, 2, 3, 4)] + \
@@ -39,8 +43,9 @@ def arms():
 
 @pytest.fixture(scope="module")
 def defaults():
-    """The default (full-order) runs of the cells, filled by the test that computes them, for the reduced engine's
-    comparison at the end of the module (a cell missing when that test runs alone is computed there)."""
+    """The full-order runs of the cells with every step halved (the reference of the first test, ~16 times more
+    accurate than the default), filled by the test that computes them, for the reduced engine's comparison at the
+    end of the module (a cell missing when that test runs alone is computed there)."""
     return {}
 
 
@@ -50,16 +55,16 @@ def _cell_profile(arm, case, k, tm):
 
 @pytest.mark.parametrize("model,case,k,tm", CELLS)
 def test_default_is_the_time_converged_answer(arms, defaults, gate, model, case, k, tm):
-    """Within 1e-3 relative + 1e-4 m/s^2 of the limit; the reported estimate bounds the true error and is
-    itself within that tolerance; shifting every switching time by +-1e-12 s moves the RMS by < 1e-9."""
+    """Within 1e-3 relative + 1e-4 m/s^2 of the limit, with a margin of 10; the reported estimate bounds the
+    true error and is itself within that tolerance; shifting every switching time by +-1e-12 s moves the RMS by < 1e-9."""
     arm = arms[model]
     dt = arm.system.dt
     profile = _cell_profile(arm, case, k, tm)
     r = simulate("sy1", arm=arm, case=case, k=k, profile=profile)
-    defaults[model, case, k, tm] = r
     ref = simulate("sy1", arm=arm, case=case, k=k, profile=profile, dt=dt / 2)
+    defaults[model, case, k, tm] = ref
     error = abs(r.rms_residual - ref.rms_residual)
-    assert error <= RTOL * ref.rms_residual + ATOL
+    assert error <= MARGIN * (RTOL * ref.rms_residual + ATOL)
     assert error <= r.time_error_estimate
     assert r.time_error_estimate <= RTOL * r.rms_residual + ATOL
     gate("error / RMS", error / ref.rms_residual, ERROR_GATE)
@@ -151,7 +156,7 @@ def test_reduced_engine_matches_the_full_order_model(arms, defaults):
         model, case, k, tm = cell
         arm = arms[model]
         profile = _cell_profile(arm, case, k, tm)
-        full = defaults.get(cell) or simulate("sy1", arm=arm, case=case, k=k, profile=profile)
+        full = defaults.get(cell) or simulate("sy1", arm=arm, case=case, k=k, profile=profile, dt=arm.system.dt / 2)
         red = simulate("sy1", arm=arm, case=case, k=k, profile=profile, engine="reduced")
         assert red.engine == "reduced" and red.summary()["reduction_error_estimate"] == red.reduction_error_estimate
         error = abs(red.rms_residual - full.rms_residual)

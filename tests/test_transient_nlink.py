@@ -95,7 +95,9 @@ def test_the_deceleration_time_rule_works_on_three_links(arm3_moves):
     assert k2.rms_residual < 0.1 * k1.rms_residual
     assert k1.stiffening and len(k1.peak_speeds) == 3
     assert k1.peak_speeds == pytest.approx([k1.profile.peak_speed(math.radians(d)) for d in MOVE["move"]])
-    assert max(r.time_error_estimate / r.rms_residual for r in arm3_moves) < 1e-4
+    # the converged scheme's estimate within a tenth of its tolerance, 1e-3 relative + 1e-4 m/s^2 (measured: at
+    # most 0.073 of it, k = 2; the error against a run at dt/4 0.012 of it)
+    assert max(r.time_error_estimate / (1e-3 * r.rms_residual + 1e-4) for r in arm3_moves) < 0.1
 
 
 @pytest.mark.parametrize("k, tolerance", [(1, 0.01), (2, 0.05), (3, 0.01), (4, 0.03)])

@@ -2,8 +2,9 @@
 
 * ``transient_case_ms``: median time of one sy1 transient case in the default (converged) scheme — 60
   elements, the exact model, case FR (both joints move, so the link-2 coupling changes every step), k = 1,
-  tm = 3 s, tres = 4 s, without the geometric stiffening (``stiffening=False``): the motion phase at the steps dt, dt/2, dt/4 (8,400 steps in all), the residual in
-  closed form; the whole :func:`taperarm.transient.simulation.simulate` call with the model already built and f1 at the
+  tm = 3 s, tres = 4 s, without the geometric stiffening (``stiffening=False``): the motion phase in the three runs of
+  :func:`taperarm.transient.converged.schedule` (steps of at most 1.25 dt, dt and dt/2: 4,560 steps in all), the
+  residual in closed form; the whole :func:`taperarm.transient.simulation.simulate` call with the model already built and f1 at the
   target pose cached (:func:`taperarm.transient.simulation.target_f1`) after the warm-up call, as in a table or a sweep.
   ``transient_case_error_estimate`` is the run's own time-error estimate (m/s^2), beside it so that a fast but
   unconverged run would show.
@@ -40,7 +41,10 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+
 from taperarm.model.arm import build_model
+from taperarm.transient.converged import schedule, step_counts
 from taperarm.transient.newmark_fast import backend_name
 from taperarm.transient.simulation import residual_table, simulate
 from .harness import median_time, register
@@ -52,6 +56,14 @@ CASE = dict(model="exact", case="FR", k=1, tm=3.0, tres=4.0, stiffening=False)
 #: the three-link example's move (degrees), on the compiled step loop like ``CASE``
 NLINK_CASE = dict(model="exact", case=None, start=(0.0, 0.0, 0.0), move=(60.0, 90.0, 45.0), k=1, tm=3.0, tres=4.0,
                   stiffening=False)
+
+
+def converged_steps(arm, result) -> int:
+    """The steps of the converged scheme's three runs over the motion of ``result``."""
+    motion = result.joint_motion
+    lengths = np.diff([0.0, *motion.breakpoints, motion.tm])
+    plan = schedule(lengths, arm.system.dt)
+    return sum(plan.levels) * int(step_counts(lengths, plan.unit).sum())
 
 
 @register
@@ -69,7 +81,7 @@ def transient_benchmarks(quick: bool) -> dict:
     simulate("sy1", arm=arm, **dict(CASE, stiffening=True))
     stiff = median_time(lambda: simulate("sy1", arm=arm, **dict(CASE, stiffening=True)), repeat=3 if quick else 11)
     newmark = median_time(lambda: simulate("sy1", arm=arm, scheme="newmark", **CASE), repeat=3 if quick else 11)
-    steps = 7 * int(round(CASE["tm"] / arm.system.dt))  # the steps dt, dt/2 and dt/4 over the motion
+    steps = converged_steps(arm, result)  # the converged scheme's steps over the motion
     t0 = time.perf_counter()
     r = simulate("sy1", arm=arm, backend="reference", scheme="newmark", **dict(CASE, tm=0.5, tres=0.25))
     ref = (time.perf_counter() - t0) / (r.t.size - 1) * steps
@@ -97,7 +109,7 @@ def transient_benchmarks(quick: bool) -> dict:
     nlink = dict(NLINK_CASE, arm=arm3)
     r3 = simulate("arm3", **nlink)
     nlink_s = median_time(lambda: simulate("arm3", **nlink), repeat=3 if quick else 11)
-    # the motion phase's reported steps (the converged scheme steps 7 times as many in both)
+    # the motion phase's reported steps (the same multiple of the three runs' steps in both)
     steps3, steps1 = (int((x.t <= x.tm).sum()) - 1 for x in (r3, result))
     out["transient_nlink_ms"] = nlink_s * 1e3
     out["transient_nlink_element_step_ratio"] = ((nlink_s / (arm3.elements.count * steps3))

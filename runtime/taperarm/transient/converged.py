@@ -11,10 +11,18 @@ instants of the trapezoid) is first order and flips with the last bit of a time.
 * **A second-order scheme without numerical damping**: Newmark's average acceleration (gamma = 0, the
   trapezoidal rule), on the compiled link-axes step loop of :mod:`taperarm.transient.newmark_fast`.  Its error has an
   expansion in even powers of the step, so
-* **Richardson extrapolation** of the state at tm from the steps h/2 and h/4, ``x = (4 x_h/4 - x_h/2) / 3``,
-  removes the h^2 term.  The same extrapolation from the steps h and h/2 gives a second value; their
-  difference in the RMS is the reported error estimate (the error of the coarser of the two, so a
-  conservative bound for the reported one).
+* **Richardson extrapolation** of the state at tm from two runs whose steps differ by 2 in every piece,
+  ``x = (4 x_fine - x_mid) / 3``, removes the h^2 term.  A third, coarser run gives the error estimate: the
+  same extrapolation from it and the middle run (ratio rho of their steps, ``(rho^2 x_mid - x_coarse) /
+  (rho^2 - 1)``); its difference to the reported value in the RMS is the reported estimate (the error of the
+  coarser pair, so a conservative bound for the reported one).  The three runs follow a :class:`Schedule`:
+  every piece has ``q = max(1, ceil(T / unit))`` step units of (4, 5, 10) steps (unit 5 h: middle steps of at
+  most h, the check at 1.25 h, the reported pair h and h/2) or, where that is cheaper (motions of pieces
+  shorter than h, such as a sampled profile), of (1, 2, 4) steps (unit h: h, h/2, h/4).  The (4, 5, 10)
+  schedule was chosen by measurement on Tables 5.10 (sy1, sy2) and 5.11 (``docs/performance.md``): its
+  reported value is within a twentieth of the tolerance of the dt -> 0 limit there and the estimate bounds
+  its error, where a check at 2 h (the steps 2h, h, h/2) overestimates by up to 35 times, past the tolerance,
+  or falls short where the two pairs' errors happen to agree.
 * **Extended precision** in the step loop (:mod:`taperarm.transient.newmark_fast`): the residual of a move is what is
   left after large responses cancel, and the double-precision round-off of thousands of steps would reach
   1e-9 of it.
@@ -49,9 +57,44 @@ SLACK = 1e-6
 
 
 def step_counts(lengths: np.ndarray, h: float, refine: int = 1) -> np.ndarray:
-    """The equal steps of each piece: ``refine * max(1, ceil(T / h))`` for a piece of length T (``refine`` =
-    1, 2, 4 halves every step of every piece, also of pieces shorter than h: the grids are nested)."""
+    """The equal steps of each piece: ``refine * max(1, ceil(T / h))`` for a piece of length T (the grids of
+    different ``refine`` share their step units, also in pieces shorter than h)."""
     return refine * np.maximum(1, np.ceil(np.asarray(lengths) / h - SLACK).astype(int))
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """The three runs of the converged scheme: every piece of length T has ``q = max(1, ceil(T / unit))`` step
+    units, of ``levels[i]`` equal steps in run i (coarse, middle, fine; the fine run has twice the middle's
+    steps: the reported extrapolation; the coarse one gives the estimate)."""
+
+    levels: tuple[int, int, int]
+    unit: float  #: s
+
+    @property
+    def check_ratio(self) -> float:
+        """The ratio of the coarse run's steps to the middle run's."""
+        return self.levels[1] / self.levels[0]
+
+    @property
+    def step(self) -> float:
+        """The fine run's nominal step (unit / levels[2]; shorter in a piece shorter than the unit)."""
+        return self.unit / self.levels[2]
+
+
+#: the schedules (levels, unit in steps h): middle steps <= h and the check at 1.25 h; or, for pieces shorter
+#: than h, the steps h, h/2, h/4 (module docstring)
+SCHEDULES = (((4, 5, 10), 5), ((1, 2, 4), 1))
+
+
+def schedule(lengths: np.ndarray, h: float) -> Schedule:
+    """The :data:`SCHEDULES` entry with the fewest steps over the pieces ``lengths`` (the first on a tie)."""
+    best = None
+    for levels, unit in SCHEDULES:
+        steps = sum(levels) * int(step_counts(lengths, unit * h).sum())
+        if best is None or steps < best[0]:
+            best = (steps, Schedule(levels, unit * h))
+    return best[1]
 
 
 def _coefficients(dt: float) -> NewmarkCoefficients:
@@ -325,30 +368,36 @@ def _reference_steps(model, rigid: RigidMotion, F: np.ndarray, coeffs: NewmarkCo
 
 @dataclass(frozen=True, eq=False)
 class ConvergedMotion:
-    """The motion phase at the steps h, h/2 and h/4 and the extrapolated states at tm."""
+    """The motion phase's three runs of a :class:`Schedule` and the extrapolated states at tm."""
 
-    fine: MotionPhase  #: the h/4 run (its samples are the reported history of the motion phase)
-    u_end: np.ndarray  #: extrapolated from h/2 and h/4, (4 x_h/4 - x_h/2) / 3, global axes
+    fine: MotionPhase  #: the fine run (its samples are the reported history of the motion phase)
+    u_end: np.ndarray  #: extrapolated from the middle and fine runs, (4 x_fine - x_mid) / 3, global axes
     v_end: np.ndarray
-    u_check: np.ndarray  #: extrapolated from h and h/2: the error estimate is the difference it makes
+    u_check: np.ndarray  #: extrapolated from the coarse and middle runs: the error estimate is the difference
     v_check: np.ndarray
+    schedule: Schedule
+    steps: int  #: the steps of the three runs
 
 
-def _extrapolate(fine: np.ndarray, coarse: np.ndarray) -> np.ndarray:
-    return (4 * fine - coarse) / 3
+def _extrapolate(fine: np.ndarray, coarse: np.ndarray, ratio: float = 2.0) -> np.ndarray:
+    """Richardson extrapolation of a second-order result from the steps h (``fine``) and ratio * h."""
+    r2 = ratio * ratio
+    return (r2 * fine - coarse) / (r2 - 1)
 
 
 def converged_motion(model: ArmModel, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
                      backend: str = "fast", progress: Progress | None = None,
                      stiffening: bool = False) -> ConvergedMotion:
-    """The motion phase at the steps h, h/2, h/4 and the Richardson-extrapolated states (module docstring);
-    every piece's step count doubles from one run to the next, so the three grids are nested.  ``progress``
-    (a :class:`taperarm.core.progress.Progress`) advances after each step size."""
+    """The motion phase in the three runs of :func:`schedule` and the Richardson-extrapolated states (module
+    docstring); every piece's step units are the same in the three runs, so the step ratios are exact.
+    ``progress`` (a :class:`taperarm.core.progress.Progress`) advances after each run."""
+    plan = schedule(np.diff([0.0, *motion.breakpoints, motion.tm]), h)
     runs = []
-    for refine in (1, 2, 4):
-        runs.append(integrate_motion(model, motion, start, h, dofs, backend, refine, stiffening))
+    for level in plan.levels:
+        runs.append(integrate_motion(model, motion, start, plan.unit, dofs, backend, level, stiffening))
         if progress is not None:
-            progress.advance(f"motion phase at dt/{refine}")
+            progress.advance(f"motion phase at {level} steps per {plan.unit:g} s")
     (u2, v2), (u1, v1), (u0, v0) = ((r.u_end, r.v_end) for r in runs)
-    return ConvergedMotion(runs[2], _extrapolate(u0, u1), _extrapolate(v0, v1), _extrapolate(u1, u2),
-                           _extrapolate(v1, v2))
+    rho = plan.check_ratio
+    return ConvergedMotion(runs[2], _extrapolate(u0, u1), _extrapolate(v0, v1), _extrapolate(u1, u2, rho),
+                           _extrapolate(v1, v2, rho), plan, sum(r.t.size - 1 for r in runs))

@@ -292,8 +292,8 @@ def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, d
                    final_link2_angle: float, dt: float, sample_rate: float, progress=None,
                    stiffening: bool = False) -> _Run:
     """The default scheme: the time-converged motion phase (:func:`taperarm.transient.converged.converged_motion`:
-    steps dt, dt/2, dt/4; the state at tm extrapolated from dt/2 and dt/4, the one from dt and dt/2 giving
-    the error estimate), then the residual phase in closed form (:mod:`taperarm.transient.free_vibration`) sampled at
+    three runs of :func:`taperarm.transient.converged.schedule`, the state at tm extrapolated from the middle and fine
+    ones, the one from the coarse and middle ones giving the error estimate), then the residual phase in closed form (:mod:`taperarm.transient.free_vibration`) sampled at
     ``sample_rate`` from tm on, the modes far beyond the finest step starting from their quasi-static state
     (:data:`QUASI_STATIC_CUT`); the sensor at its stated distance
     (:func:`taperarm.transient.residual.point_signal`)."""
@@ -326,7 +326,7 @@ def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, d
     rigid = RigidMotion.concatenate([phase.rigid.at(moving), RigidMotion.at_rest(
         phase.t[last] + s, *(float(x) for x in phase.rigid.angles[:, last]))])
     return _Run(t, np.concatenate([signal_moving, signal_rest]), (last, t.size - 1), hist, rigid,
-                abs(rms - rms_check), dt / 4, sample_rate)
+                abs(rms - rms_check), run.schedule.step, sample_rate)
 
 
 def _run_newmark(arm, motion: JointMotion, start, tres: float, thesis: bool, backend: str, dofs: np.ndarray,
@@ -380,8 +380,9 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     model ``arm`` and measure the residual vibration after its stop (see the module docstring).
 
     ``scheme="converged"`` (default; not with ``thesis``): the answer of the continuous problem — the motion
-    phase with steps landing on every switching instant, Richardson-extrapolated (steps dt, dt/2, dt/4;
-    ``dt`` defaults to the system's), the residual phase in closed form sampled at
+    phase with steps landing on every switching instant, Richardson-extrapolated (steps of at most dt and
+    dt/2, the estimate from a third run: :func:`taperarm.transient.converged.schedule`; ``dt`` defaults to the
+    system's), the residual phase in closed form sampled at
     ``sample_rate`` (default 1/dt of the system) from tm on, the sensor at its stated distance;
     ``time_error_estimate`` is reported.  ``scheme="newmark"`` (always with ``thesis``): the thesis scheme,
     Newmark (``gamma``, default the system's) on t = i dt, the sensor at the nearest node.
