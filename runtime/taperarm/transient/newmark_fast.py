@@ -28,8 +28,9 @@ Why it is cheap
 
 * **Geometric stiffening** (the default, :mod:`taperarm.transient.stiffening`).  K + K_G(t) with K_G ~1e-3 of K:
   the factorisation stays the constant one and each step solves ``(S + alpha dt^2 K_G) u''[n+1] = r - K_G u~``
-  by a fixed-point iteration (about 3 solves; :data:`STIFFENING_TOL`, :data:`STIFFENING_MAXIT`), K_G built per
-  step from the elements' axial-force coefficients; the stiffness part of the acceleration jumps is solved with
+  by a fixed-point iteration (about 3 solves, the ones after the first on the increments in double;
+  :data:`STIFFENING_TOL`, :data:`STIFFENING_MAXIT`), K_G built per step from the elements' axial-force
+  coefficients; the stiffness part of the acceleration jumps is solved with
   the mass plan.  Without it (and on the steps at rest) the loop runs its plain path unchanged.
 
 The step loop is C (``newmark_step.c``, compiled once into the cache of :mod:`taperarm.core.jit`); without a
@@ -416,22 +417,32 @@ def _run_numpy(plan: LinkAxesPlan, F: np.ndarray, nload: int, nt: int, cphi, sph
 
 def _stiffened_solve(plan: LinkAxesPlan, kg, coef: np.ndarray, r: np.ndarray, ut: np.ndarray, a: np.ndarray,
                      c: np.ndarray, s: np.ndarray, step: int) -> np.ndarray:
-    """The fixed-point iteration of a stiffened step (``newmark_step.c``), in numpy; (c, s) of the joints (J,)."""
+    """The fixed-point iteration of a stiffened step (``newmark_step.c``: the first solve from the previous
+    acceleration, then the increments, the test against a lower bound of max|a|), in numpy; (c, s) of the
+    joints (J,)."""
     c3 = plan.coeffs.alpha * plan.coeffs.dt ** 2
-    r0 = r - link_axes_product(kg.elements, coef, ut, c, s)
-    x = a
-    for it in range(1, STIFFENING_MAXIT + 1):
-        xn = bordered_solve(plan, c[None], s[None],
-                            (r0 - c3 * link_axes_product(kg.elements, coef, x, c, s))[None, :])[0]
-        done = np.max(np.abs(xn - x)) <= STIFFENING_TOL * np.max(np.abs(xn))
-        x = xn
-        if done:
-            kg.stats[0] += it
-            kg.stats[1] = max(kg.stats[1], it)
-            kg.stats[2] += 1
-            return x
-    kg.stats[3] = step
-    raise StiffeningNotConverged(_not_converged(step, plan.coeffs.dt))
+
+    def solve(rhs):
+        return bordered_solve(plan, c[None], s[None], rhs[None, :])[0]
+
+    first = solve(r - link_axes_product(kg.elements, coef, ut + c3 * a, c, s))
+    inc = first - a
+    total = np.zeros_like(first)
+    dmax, low = np.max(np.abs(inc)), np.max(np.abs(first))
+    it = 1
+    while dmax > STIFFENING_TOL * low:
+        if it == STIFFENING_MAXIT:
+            kg.stats[3] = step
+            raise StiffeningNotConverged(_not_converged(step, plan.coeffs.dt))
+        inc = solve(-c3 * link_axes_product(kg.elements, coef, inc, c, s))
+        total += inc
+        dmax = np.max(np.abs(inc))
+        low -= dmax
+        it += 1
+    kg.stats[0] += it
+    kg.stats[1] = max(kg.stats[1], it)
+    kg.stats[2] += 1
+    return first + total
 
 
 # ---------------------------------------------------------------------------------------------- C path

@@ -21,7 +21,8 @@
  *   a_(k+1) = S^-1 (r - K_G (u~ + alpha dt^2 a_k)),   a_0 = the previous acceleration,
  * with the constant factorisation of S, until max|a_(k+1) - a_k| <= tol max|a_(k+1)| (at most maxit solves;
  * else status 3, the step in stats[3]).  K_G is ~1e-3 of K, so it contracts by that factor or better per
- * solve.  At a jump the acceleration also jumps by M^-1 (-dK_G u) (dK_G of stiff->jump_coef[k], M from the
+ * solve.  After the first solve the iteration runs on the increments, in double (they are ~1e-4 of a and
+ * shrink):  a_(k+1) - a_k = -alpha dt^2 S^-1 K_G (a_k - a_(k-1)), the same iterates.  At a jump the acceleration also jumps by M^-1 (-dK_G u) (dK_G of stiff->jump_coef[k], M from the
  * mass plan's factorisation).  Steps with row[i] < 0 (at rest) and every step without stiffening run the
  * plain path, unchanged.
  */
@@ -204,6 +205,13 @@ static void form_kg(const Stiff *g, const double *coef) {
     }
 }
 
+/* ye = kg_e xe on element e's bending DOFs (v1, theta1, v2, theta2) */
+static void kg_element(const Stiff *g, long e, const double *xe, double *ye) {
+    const double *k = g->kg + 16 * e;
+    for (int i = 0; i < 4; ++i)
+        ye[i] = k[4 * i] * xe[0] + k[4 * i + 1] * xe[1] + k[4 * i + 2] * xe[2] + k[4 * i + 3] * xe[3];
+}
+
 /* r -= K_G x in link axes.  The element products are in double (K_G is ~1e-3 of K: their round-off is far
  * below that of K x), accumulated into r in REAL.  A joint element (rot[e] = j >= 0) has its node 1's (u, v)
  * in the previous link's axes: its transverse v1 = -s_j u + c_j v, and its force on v1 goes back as
@@ -211,13 +219,11 @@ static void form_kg(const Stiff *g, const double *coef) {
 static void kg_sub(REAL *r, const Stiff *g, const REAL *x, const double *cp, const double *sp) {
     for (long e = 0; e < g->ne; ++e) {
         const long *bd = g->bdofs + 4 * e;
-        const double *k = g->kg + 16 * e;
         const long j = g->rot[e];
         double xe[4], ye[4];
         for (int m = 0; m < 4; ++m) xe[m] = bd[m] >= 0 ? (double)x[bd[m]] : 0.0;
         if (j >= 0) xe[0] = (double)(-sp[j] * x[g->rot_uv[2 * e]] + cp[j] * x[g->rot_uv[2 * e + 1]]);
-        for (int i = 0; i < 4; ++i)
-            ye[i] = k[4 * i] * xe[0] + k[4 * i + 1] * xe[1] + k[4 * i + 2] * xe[2] + k[4 * i + 3] * xe[3];
+        kg_element(g, e, xe, ye);
         if (j >= 0) {
             r[g->rot_uv[2 * e]] += sp[j] * (REAL)ye[0];
             r[g->rot_uv[2 * e + 1]] -= cp[j] * (REAL)ye[0];
@@ -225,6 +231,27 @@ static void kg_sub(REAL *r, const Stiff *g, const REAL *x, const double *cp, con
             r[bd[0]] -= ye[0];
         }
         for (int m = 1; m < 4; ++m) if (bd[m] >= 0) r[bd[m]] -= ye[m];
+    }
+}
+
+/* y = scale K_G x in link axes, all in double (the iteration's increments): kg_sub's product */
+static void kg_mul(double *y, const Stiff *g, const double *x, const double *cp, const double *sp, double scale,
+                   long n) {
+    for (long i = 0; i < n; ++i) y[i] = 0.0;
+    for (long e = 0; e < g->ne; ++e) {
+        const long *bd = g->bdofs + 4 * e;
+        const long j = g->rot[e];
+        double xe[4], ye[4];
+        for (int m = 0; m < 4; ++m) xe[m] = bd[m] >= 0 ? x[bd[m]] : 0.0;
+        if (j >= 0) xe[0] = -sp[j] * x[g->rot_uv[2 * e]] + cp[j] * x[g->rot_uv[2 * e + 1]];
+        kg_element(g, e, xe, ye);
+        if (j >= 0) {
+            y[g->rot_uv[2 * e]] -= scale * sp[j] * ye[0];
+            y[g->rot_uv[2 * e + 1]] += scale * cp[j] * ye[0];
+        } else if (bd[0] >= 0) {
+            y[bd[0]] += scale * ye[0];
+        }
+        for (int m = 1; m < 4; ++m) if (bd[m] >= 0) y[bd[m]] += scale * ye[m];
     }
 }
 
@@ -280,15 +307,16 @@ int newmark_link_axes(Args *p) {
     const long n = p->n, ns = p->nsupport, J = p->njoints, nb = 2 * J;
     const Stiff *g = p->stiff;
     const long ns_max = g != NULL && g->msupport_n > ns ? g->msupport_n : ns;
-    REAL *buf = malloc((g != NULL ? 9 : 7) * (size_t)n * sizeof(REAL));
+    REAL *buf = malloc((g != NULL ? 8 : 7) * (size_t)n * sizeof(REAL));
     double *scratch = malloc(((size_t)(ns_max * nb + nb * nb + nb) + 1) * sizeof(double));
     if (buf == NULL || scratch == NULL) { free(buf); free(scratch); return 2; }
     Border border = {J, p->next, scratch, scratch + ns_max * nb, scratch + ns_max * nb + nb * nb};
     REAL *u = buf, *v = u + n, *a = v + n, *ut = a + n, *vt = ut + n, *xk = vt + n, *r = xk + n;
     double *rs = p->work + 3 * n, *w = rs + n;  /* the solve, in double */
-    /* with the stiffening: r - K_G u~, the iterate, the solve's result */
-    REAL *r0 = r + n, *xi = r0 + n;
-    double *xs = w + n;
+    /* with the stiffening: the iterate (REAL); the first solve's result, the iteration's increment and their
+     * sum since (double) */
+    REAL *xi = r + n;
+    double *xs = w + n, *incr = xs + n, *sum = incr + n;
     Factor step = {p->Lp, p->Li, p->Lx, p->D, p->support, p->Y0, p->Y1, p->De0, p->se, ns};
     Factor mass = {0};
     if (g != NULL) {
@@ -327,27 +355,40 @@ int newmark_link_axes(Args *p) {
         }
         const long krow = g != NULL ? g->row[i] : -1;
         if (krow >= 0) {
-            /* the geometric stiffening: the fixed-point iteration of the header */
+            /* the geometric stiffening: the fixed-point iteration of the header; first
+             * a_1 = S^-1 (r - K_G (u~ + alpha dt^2 a_0)) */
             form_kg(g, g->coef + krow * g->nc * g->ne);
-            for (long j = 0; j < n; ++j) { r0[j] = r[j]; xi[j] = a[j]; }
-            long it = 0;
-            int done = 0;
-            while (!done && it < g->maxit) {
-                /* r = r0 - K_G (u~ + alpha dt^2 a_k): the step's u(n+1) for the iterate */
-                for (long j = 0; j < n; ++j) { r[j] = r0[j]; xk[j] = ut[j] + c3 * xi[j]; }
-                kg_sub(r, g, xk, cp, sp);
-                for (long j = 0; j < n; ++j) rs[j] = (double)r[j];
-                bordered_solve(&step, &border, n, cp, sp, rs, w, xs);
-                ++it;
-                double dmax = 0.0, xmax = 0.0;
-                for (long j = 0; j < n; ++j) {
-                    double d = fabs(xs[j] - (double)xi[j]), x = fabs(xs[j]);
-                    if (d > dmax) dmax = d;
-                    if (x > xmax) xmax = x;
-                    xi[j] = xs[j];
-                }
-                done = dmax <= g->tol * xmax;
+            for (long j = 0; j < n; ++j) xk[j] = ut[j] + c3 * a[j];
+            kg_sub(r, g, xk, cp, sp);
+            for (long j = 0; j < n; ++j) rs[j] = (double)r[j];
+            bordered_solve(&step, &border, n, cp, sp, rs, w, xs);
+            long it = 1;
+            double dmax = 0.0, xmax = 0.0;
+            for (long j = 0; j < n; ++j) {
+                double d = (double)(xs[j] - a[j]), x = fabs(xs[j]);
+                incr[j] = d;
+                sum[j] = 0.0;
+                if (fabs(d) > dmax) dmax = fabs(d);
+                if (x > xmax) xmax = x;
             }
+            /* max|a_k| >= max|a_1| - (the increments' max norms since): a lower bound, so the test is never looser */
+            double xlow = xmax;
+            int done = dmax <= g->tol * xmax;
+            while (!done && it < g->maxit) {
+                /* the next increment, S^-1 (-alpha dt^2 K_G (a_k - a_(k-1))) */
+                kg_mul(rs, g, incr, cp, sp, -(double)c3, n);
+                bordered_solve(&step, &border, n, cp, sp, rs, w, incr);
+                ++it;
+                dmax = 0.0;
+                for (long j = 0; j < n; ++j) {
+                    sum[j] += incr[j];
+                    double d = fabs(incr[j]);
+                    if (d > dmax) dmax = d;
+                }
+                xlow -= dmax;
+                done = dmax <= g->tol * xlow;
+            }
+            for (long j = 0; j < n; ++j) xi[j] = (REAL)xs[j] + sum[j];
             if (!done) { g->stats[3] = i; free(buf); free(scratch); return 3; }
             g->stats[0] += it; if (it > g->stats[1]) g->stats[1] = it; g->stats[2] += 1;
             for (long j = 0; j < n; ++j) correct_and_predict(u, v, a, ut, vt, j, xi[j], dt, c1, c2, c3, c4);
