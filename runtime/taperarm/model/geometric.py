@@ -44,6 +44,7 @@ broadcasts over a leading shape of samples.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -148,29 +149,25 @@ def link_axial_forces(model: ArmModel, relative: ArrayLike, omegas: ArrayLike, a
     ``-m_tip a(l)``; on link i the mass of the next joint's motor, ``-m a(l_i)``, and the inertia resultant of
     link i+1 and beyond, ``F = E_{i+1} - ∫ ρ A a dξ`` (axial *and* shear), rotated into link i's axes.  The
     axial part at each element's node 2 enters Eq. 1.  For two links this is the arithmetic of the thesis's
-    elbow (``p_A``, ``q_A``, ``N_elbow``), term by term."""
-    el, sysm = model.elements, model.system
+    elbow (``p_A``, ``q_A``, ``N_elbow``).
+
+    Eq. 1 is linear in a link's root acceleration along it, p, and ω² (a_p = p - ω² x) and in its end force
+    E_p: per element ``n = P p + W ω² + E_p e_0`` with constant P, W (:func:`_axial_force_basis`), and the link's
+    resultants are linear in (p, ω²) and (q, α); so only the joints' scalars are computed per sample (the
+    elementwise products keep every coefficient independent of the memory layout: the result is the same to
+    the bit for any batch of samples)."""
+    basis = _axial_force_basis(model)
+    sysm = model.system
     n = model.layout.n_links
     relative, omegas, alphas = (np.asarray(x, float) for x in (relative, omegas, alphas))
     shape = omegas.shape[1:]
     lengths = [link.length for link in sysm.links]
-    cs = [(np.cos(relative[i - 1])[..., None], np.sin(relative[i - 1])[..., None]) for i in range(1, n)]
-    ws = [(w * w)[..., None] for w in omegas]
-    al = [a[..., None] for a in alphas]
-    rho = el.rho
-
-    def part(idx):
-        return el.A1[idx], el.length[idx], el.alpha[idx], el.x_start[idx], None if el.beta is None else el.beta[idx]
-
-    root = link_root_accelerations(lengths, cs, ws, al, np.zeros((*shape, 1)))
-    out = np.empty((*shape, el.count, 4 if el.beta is None else 5))
-    Ep = Eq = None  # the force on the current link's end from everything outboard, its axes
+    cs = [(np.cos(relative[i - 1]), np.sin(relative[i - 1])) for i in range(1, n)]
+    ws = [w * w for w in omegas]
+    root = link_root_accelerations(lengths, cs, ws, alphas, np.zeros(shape))
+    out = np.empty((*shape, *basis.shape))
     for i in range(n - 1, -1, -1):
-        idx = np.flatnonzero(el.link == i + 1)  # from the link's root to its end
-        A1, L, a_, x0, be = part(idx)
-        (p, q), w, a, l = root[i], ws[i], al[i], lengths[i]
-        a0x, a1x = p - w * x0, -w * L
-        Rp = element_resultant(rho, A1, L, a_, a0x, a1x, be)
+        (p, q), w, a, l = root[i], ws[i], alphas[i], lengths[i]
         if i == n - 1:
             m = sysm.tip.mass
             Ep, Eq = -m * (p - w * l), -m * (q + a * l)
@@ -178,12 +175,59 @@ def link_axial_forces(model: ArmModel, relative: ArrayLike, omegas: ArrayLike, a
             c, s = cs[i]
             m = sysm.links[i + 1].motor_mass
             Ep, Eq = m * w * l - m * p + c * Fp - s * Fq, -m * (q + a * l) + s * Fp + c * Fq
-        out[..., idx, :] = axial_force_coefficients(rho, A1, L, a_, a0x, a1x, Ep - _suffix_sums(Rp), be)
+        sl, P, W = basis.links[i], *basis.unit[i]
+        part = out[..., sl, :]
+        np.multiply(p[..., None, None], P, out=part)
+        part += w[..., None, None] * W
+        part[..., 0] += Ep[..., None]
         if i > 0:
-            Rq = element_resultant(rho, A1, L, a_, q + a * x0, a * L, be)
-            Fp = Ep - Rp.sum(axis=-1, keepdims=True)  # the link's root axial force
-            Fq = -Rq.sum(axis=-1, keepdims=True) + Eq  # and its root shear force
+            (rp, rw), (rq, ra) = basis.axial[i], basis.shear[i]
+            Fp = Ep - (rp * p + rw * w)  # the link's root axial force
+            Fq = Eq - (rq * q + ra * a)  # and its root shear force
     return out
+
+
+@dataclass(frozen=True, eq=False)
+class _AxialForceBasis:
+    """Eq. 1 per unit root acceleration: link i's elements ``links[i]`` have the coefficients
+    ``P p + W ω² + E_p e_0``, ``unit[i] = (P, W)`` (p the root acceleration along the link, ω² the link's, E_p
+    its end force); the link's inertia resultant along it, ``axial[i] = (rp, rw)``: ∫ ρ A a_p dx = rp p + rw ω²,
+    and across it, ``shear[i] = (rq, ra)``: ∫ ρ A a_q dx = rq q + ra α."""
+
+    shape: tuple[int, int]  #: (n_elements, nc), nc = 4 (5 for links tapering in width)
+    links: tuple  #: per link, the slice of its elements (root to end)
+    unit: tuple  #: per link, (P, W) (its elements, nc)
+    axial: tuple
+    shear: tuple
+
+
+def _axial_force_basis(model: ArmModel) -> _AxialForceBasis:
+    """The :class:`_AxialForceBasis` of ``model`` from :func:`axial_force_coefficients` and
+    :func:`element_resultant` at unit inputs, once per model."""
+    def build():
+        el, n = model.elements, model.layout.n_links
+        links, unit, axial, shear = [], [], [], []
+        for i in range(n):
+            idx = np.flatnonzero(el.link == i + 1)  # from the link's root to its end
+            sl = slice(int(idx[0]), int(idx[-1]) + 1)
+            assert np.array_equal(idx, np.arange(sl.start, sl.stop)), "a link's elements are consecutive"
+            A1, L, al, x0 = el.A1[sl], el.length[sl], el.alpha[sl], el.x_start[sl]
+            be = None if el.beta is None else el.beta[sl]
+            one, zero = np.ones_like(L), np.zeros_like(L)
+            PW = []
+            for a0x, a1x in ((one, zero), (-x0, -L)):  # unit p, unit ω²
+                R = element_resultant(el.rho, A1, L, al, a0x, a1x, be)
+                PW.append(axial_force_coefficients(el.rho, A1, L, al, a0x, a1x, -_suffix_sums(R), be))
+                PW[-1].flags.writeable = False
+            links.append(sl)
+            unit.append(tuple(PW))
+            axial.append(tuple(float(element_resultant(el.rho, A1, L, al, a0, a1, be).sum())
+                               for a0, a1 in ((one, zero), (-x0, -L))))
+            shear.append(tuple(float(element_resultant(el.rho, A1, L, al, a0, a1, be).sum())
+                               for a0, a1 in ((one, zero), (x0, L))))  # unit q, unit α
+        return _AxialForceBasis((el.count, 4 if el.beta is None else 5), tuple(links), tuple(unit), tuple(axial),
+                                tuple(shear))
+    return model.derived("geometric_axial_force_basis", build)
 
 
 def components(model: ArmModel) -> np.ndarray:
