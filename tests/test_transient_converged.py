@@ -167,3 +167,20 @@ def test_reduced_engine_matches_the_full_order_model(arms, defaults):
     print(f"reduced vs full: max {max(errors):.3g}, median {np.median(errors):.3g}; not bounded: {sorted(unbounded)}")
     assert max(errors) <= 1e-2 and np.median(errors) <= 2e-3
     assert unbounded == REDUCED_UNBOUNDED
+
+
+def test_schedule_takes_the_fewer_steps():
+    """The trapezoid's long pieces get 4, 5 and 10 steps per 5 dt (steps of at most 1.25 dt, dt, dt/2); a motion
+    of pieces shorter than dt (a sampled profile) 1, 2 and 4 per dt, fewer there; the fine run has twice the
+    middle run's steps in every piece, so the reported extrapolation's ratio is exact."""
+    from taperarm.transient.converged import schedule, step_counts
+
+    dt = 0.0025
+    trapezoid = np.array([2.4, 0.2, 0.4])
+    plan = schedule(trapezoid, dt)
+    assert plan.levels == (4, 5, 10) and plan.unit == pytest.approx(5 * dt) and plan.check_ratio == 1.25
+    coarse, mid, fine = (step_counts(trapezoid, plan.unit, level) for level in plan.levels)
+    assert np.all(trapezoid / mid <= dt * (1 + 1e-9)) and np.array_equal(fine, 2 * mid)
+    assert np.all(trapezoid / coarse <= 1.25 * dt * (1 + 1e-9))
+    sampled = schedule(np.full(200, dt / 8), dt)
+    assert sampled.levels == (1, 2, 4) and sampled.unit == dt and sampled.step == dt / 4

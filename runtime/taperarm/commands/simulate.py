@@ -129,7 +129,7 @@ def run(args) -> int:
         scheme = (f"reduced engine ({r.basis_size} Ritz vectors): RMS to +-{r.reduction_error_estimate:.1e} m/s^2 of "
                   f"the full model (basis and step-halving estimate), residual sampled at {r.sample_rate:g} Hz")
     elif r.time_error_estimate is not None:
-        scheme = (f"converged scheme: RMS to +-{r.time_error_estimate:.1e} m/s^2 (step-halving estimate), "
+        scheme = (f"converged scheme: RMS to +-{r.time_error_estimate:.1e} m/s^2 (estimate against a 1.25x coarser run), "
                   f"residual sampled at {r.sample_rate:g} Hz")
     else:
         scheme = f"newmark scheme: dt = {r.step:g} s, gamma = {r.model.system.newmark_gamma:g}"

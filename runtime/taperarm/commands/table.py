@@ -62,5 +62,5 @@ def run(args) -> int:
                   f"halving)")
         elif scheme == "converged":
             worst = max(e for row in errors.values() for e in row)
-            print(f"largest time-error estimate {worst:.1e} m/s^2 (step halving)")
+            print(f"largest time-error estimate {worst:.1e} m/s^2 (against a run at 1.25 dt)")
     return 0

@@ -5,7 +5,7 @@ instants of the trapezoid) is first order and flips with the last bit of a time.
 
 * **Steps that land on every switching instant.**  Each smooth piece of the joint motion
   (:meth:`taperarm.transient.motions.JointMotion.pieces`: the trapezoid's phases, the knots of a piecewise-jerk or
-  sampled profile) gets ``n = ceil(T / h)`` equal steps (at least one), so no step straddles a kink, and the loads are
+  sampled profile) gets equal steps (at least one; :class:`Schedule`), so no step straddles a kink, and the loads are
   evaluated with the piece's own formulas (the limits from inside the piece).  At a switching instant the
   state (u, u') is continuous and the acceleration jumps with the load: ``u''+ = u''- + M^-1 (f+ - f-)``.
 * **A second-order scheme without numerical damping**: Newmark's average acceleration (gamma = 0, the
@@ -19,10 +19,10 @@ instants of the trapezoid) is first order and flips with the last bit of a time.
   every piece has ``q = max(1, ceil(T / unit))`` step units of (4, 5, 10) steps (unit 5 h: middle steps of at
   most h, the check at 1.25 h, the reported pair h and h/2) or, where that is cheaper (motions of pieces
   shorter than h, such as a sampled profile), of (1, 2, 4) steps (unit h: h, h/2, h/4).  The (4, 5, 10)
-  schedule was chosen by measurement on Tables 5.10 (sy1, sy2) and 5.11 (``docs/performance.md``): its
-  reported value is within a twentieth of the tolerance of the dt -> 0 limit there and the estimate bounds
-  its error, where a check at 2 h (the steps 2h, h, h/2) overestimates by up to 35 times, past the tolerance,
-  or falls short where the two pairs' errors happen to agree.
+  schedule is the cheapest measured that keeps the reported value within a tenth of the promised accuracy
+  (1e-3 relative + 1e-4 m/s^2 of the dt -> 0 limit) on Tables 5.10 (sy1, sy2) and 5.11 with an estimate that
+  bounds its error there (:mod:`taperarm.bench.converged_steps`); a check at 2 h (the steps 2 h, h, h/2)
+  overestimates up to 35 times, past the promise, or falls short where the two pairs' errors agree.
 * **Extended precision** in the step loop (:mod:`taperarm.transient.newmark_fast`): the residual of a move is what is
   left after large responses cancel, and the double-precision round-off of thousands of steps would reach
   1e-9 of it.

@@ -137,9 +137,9 @@ def render(report, data: dict) -> None:
     odd, even = (change[1] + change[3]), (change[2] + change[4])
     worst = max(e for m in ("stepped", "exact") for case in CASE_NAMES for _, e, _ in data["schemes"][m][case])
     report.text("The default columns above are the time-converged answer of each model: steps landing on the "
-                "trapezoid's switching instants, Richardson-extrapolated from dt/2 and dt/4, the residual in closed "
-                "form, the sensor at its stated distance from the tip (85 mm); the estimate is the step-halving "
-                f"difference (largest {worst:.1e} m/s²).  `newmark`: the same models, loads and profiles in the "
+                "trapezoid's switching instants, Richardson-extrapolated from the steps dt and dt/2, the residual in "
+                "closed form, the sensor at its stated distance from the tip (85 mm); the estimate is the difference "
+                f"the same extrapolation from 1.25 dt and dt makes (largest {worst:.1e} m/s²).  `newmark`: the same models, loads and profiles in the "
                 "thesis's time scheme — Newmark with the system file's gamma = 0.005 and dt = 2.5 ms, the sensor at "
                 "the nearest node (86.25 mm).  The difference is that scheme's error: for k = 1, 3 "
                 f"{min(odd):+.2f} … {max(odd):+.2f} % (numerical damping, first-order accuracy), for k = 2, 4 — "
