@@ -155,8 +155,8 @@ def sy1_cells():
                    for d in strain_rate.DAMPINGS] for cell in (("FS", 2.0), ("FR", 4.0), ("SR", 4.0))}
 
 
-@pytest.mark.parametrize("cell, measured", [(("FS", 2.0), (-1.040, -1.007)), (("FR", 4.0), (-0.294, -0.182)),
-                                            (("SR", 4.0), (0.282, 0.225))])
+@pytest.mark.parametrize("cell, measured", [(("FS", 2.0), (-1.040, -1.008)), (("FR", 4.0), (-0.293, -0.181)),
+                                            (("SR", 4.0), (0.290, 0.233))])
 def test_the_strain_rate_damping_moves_sy1_cells_toward_the_nonlinear_reference(sy1_cells, cell, measured):
     """Against Exudyn (validation/results.json, its strain-rate damping): the relative differences in per cent
     (rayleigh, strain-rate), measured; every cell of Table 5.10 moves by at most 0.11 % (docs/validation.md)."""

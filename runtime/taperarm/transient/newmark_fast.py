@@ -28,8 +28,9 @@ Why it is cheap
 
 * **Geometric stiffening** (the default, :mod:`taperarm.transient.stiffening`).  K + K_G(t) with K_G ~1e-3 of K:
   the factorisation stays the constant one and each step solves ``(S + alpha dt^2 K_G) u''[n+1] = r - K_G u~``
-  by a fixed-point iteration (about 3 solves; :data:`STIFFENING_TOL`, :data:`STIFFENING_MAXIT`), K_G built per
-  step from the elements' axial-force coefficients; the stiffness part of the acceleration jumps is solved with
+  by a fixed-point iteration (about 3 solves, the ones after the first on the increments in double;
+  :data:`STIFFENING_TOL`, :data:`STIFFENING_MAXIT`), K_G built per step from the elements' axial-force
+  coefficients; the stiffness part of the acceleration jumps is solved with
   the mass plan.  Without it (and on the steps at rest) the loop runs its plain path unchanged.
 * **Strain-rate damping** (the option ``damping="strain-rate"``, :mod:`taperarm.transient.strain_rate`).  Its
   K_D(t) = -β Σ_l ω_l K_l J is added to K_G in the same iteration (non-symmetric, on all six DOFs of an element;
@@ -420,7 +421,8 @@ def _run_numpy(plan: LinkAxesPlan, F: np.ndarray, nload: int, nt: int, cphi, sph
 
 def _stiffened_solve(plan: LinkAxesPlan, kg, row: int, r: np.ndarray, ut: np.ndarray, a: np.ndarray,
                      c: np.ndarray, s: np.ndarray, step: int) -> np.ndarray:
-    """The fixed-point iteration of a stiffened step (``newmark_step.c``), in numpy: the added stiffness
+    """The fixed-point iteration of a stiffened step (``newmark_step.c``: the first solve from the previous
+    acceleration, then the increments, the test against a lower bound of max|a|), in numpy: the added stiffness
     K_G + K_D of the row ``row`` of ``kg`` (a :class:`taperarm.transient.stiffening.StepStiffening`); (c, s) of
     the joints (J,)."""
     def added(x):
@@ -432,19 +434,28 @@ def _stiffened_solve(plan: LinkAxesPlan, kg, row: int, r: np.ndarray, ut: np.nda
         return y
 
     c3 = plan.coeffs.alpha * plan.coeffs.dt ** 2
-    r0 = r - added(ut)
-    x = a
-    for it in range(1, STIFFENING_MAXIT + 1):
-        xn = bordered_solve(plan, c[None], s[None], (r0 - c3 * added(x))[None, :])[0]
-        done = np.max(np.abs(xn - x)) <= STIFFENING_TOL * np.max(np.abs(xn))
-        x = xn
-        if done:
-            kg.stats[0] += it
-            kg.stats[1] = max(kg.stats[1], it)
-            kg.stats[2] += 1
-            return x
-    kg.stats[3] = step
-    raise StiffeningNotConverged(_not_converged(step, plan.coeffs.dt))
+
+    def solve(rhs):
+        return bordered_solve(plan, c[None], s[None], rhs[None, :])[0]
+
+    first = solve(r - added(ut + c3 * a))
+    inc = first - a
+    total = np.zeros_like(first)
+    dmax, low = np.max(np.abs(inc)), np.max(np.abs(first))
+    it = 1
+    while dmax > STIFFENING_TOL * low:
+        if it == STIFFENING_MAXIT:
+            kg.stats[3] = step
+            raise StiffeningNotConverged(_not_converged(step, plan.coeffs.dt))
+        inc = solve(-c3 * added(inc))
+        total += inc
+        dmax = np.max(np.abs(inc))
+        low -= dmax
+        it += 1
+    kg.stats[0] += it
+    kg.stats[1] = max(kg.stats[1], it)
+    kg.stats[2] += 1
+    return first + total
 
 
 # ---------------------------------------------------------------------------------------------- C path
