@@ -2,7 +2,7 @@
 # missing from the nav fails the build).  docs/report/ is written by `make reproduce`; docs/sweeps/ holds
 # example grids.  Neither is edited by hand.
 site_name: taperarm
-site_description: Dynamics of planar two-link manipulators with flexible joints and tapered flexible links
+site_description: Dynamics of planar serial manipulators (two links or N) with flexible joints and tapered flexible links
 docs_dir: docs
 site_dir: site
 strict: true
