@@ -119,7 +119,7 @@ def add_transient_arguments(p) -> None:
     p.add_argument("--damping", default="rayleigh", choices=DAMPINGS,
                    help="rayleigh (default: the thesis's C u', which also damps the deformed shape turning with "
                         "the links) or strain-rate (its frame-indifferent form: beta K on the strain rate; the "
-                        "converged scheme of the full engine, not with --thesis)")
+                        "converged scheme of either engine, not with --thesis)")
 
 
 def scheme_options(args) -> dict:
@@ -132,7 +132,7 @@ def scheme_options(args) -> dict:
     if engine != "full":
         out["engine"] = engine
     damping = getattr(args, "damping", "rayleigh")
-    if check_damping(damping, args.thesis, out["scheme"], engine):
+    if check_damping(damping, args.thesis, out["scheme"]):
         out["damping"] = damping
     return out
 

@@ -47,7 +47,7 @@ def run(args) -> int:
         if args.no_stiffening:
             grid = dataclasses.replace(grid, stiffening=False)
         if args.damping is not None:
-            check_damping(args.damping, grid.thesis, grid.scheme, grid.engine)
+            check_damping(args.damping, grid.thesis, grid.scheme)
             grid = dataclasses.replace(grid, damping=args.damping)
         s = run_sweep(grid, args.out, workers=args.workers, scheduler=args.scheduler, chunk=args.chunk,
                       quiet=args.quiet)

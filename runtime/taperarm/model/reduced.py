@@ -42,6 +42,18 @@ in link 1's axes, degree 2), and in z the link-2 elements see R(φ) d_A on both 
 <= 3: inside :data:`HARMONICS`, its Fourier components are exact like the other terms' (checked by the tests at
 random angles).  At rest K_G = 0, so the terminal energy is unchanged.
 
+**Strain-rate damping (``strain_rate=True``; default False: the thesis's C u̇).**  The frame-indifferent form
+of the stiffness-proportional damping (:mod:`taperarm.transient.strain_rate`) adds the stiffness
+K_D = -β Σ_l ω_l K_l J of the link rates ω_l (K_l: link l's element stiffness, its joint element included; J the
+90° rotation of every node's translations).  J commutes with each node's rotation, so in link axes
+K_D,h = P K_D Pᵀ = -β Σ_l ω_l K_l,h(φ) J, and its projection -β Tᵀ K_l,h J T is added to S_(ω_l), the η term of
+link l's rate (:func:`_strain_rate_terms`); the mass-proportional part αM u̇ is unchanged.  K_l,h is constant
+but for the joint element, of degree 2 in φ (its root node in the previous link's axes), and in z a link's
+elements see its root translation as a rigid translation, which J keeps rigid and K_l,h strains not: the
+projection is inside :data:`HARMONICS` (two links) and the pair-angle basis (N links), exact like the other
+terms (checked by the tests at random angles against the projected full-order K_D).  At rest K_D = 0: the
+terminal energy and the residual phase are unchanged.
+
 **N links.**  The same construction on an arm of N links (:class:`RelativeFrame`): link i's nodes in link i's
 axes (absolute angle ψ_i = q1 + ... + qi), and in z each link's node translations relative to its root joint,
 whose translation is the previous link's end seen in link i's axes::
@@ -76,7 +88,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.model import link_axes
 from taperarm.model.arm import ArmModel
 from taperarm.model.assembly import banded_to_dense
-from taperarm.model.axes import generator, rotation
+from taperarm.model.axes import generator, link_axes_matrix, rotation
 from taperarm.model.link_axes import LinkAxesModel, link_axes_model, rigid_coefficients
 
 
@@ -162,6 +174,7 @@ class ReducedModel:
     #: the Fourier frequencies of the components, one integer per relative angle (:func:`frequencies_of`)
     frequencies: tuple = TWO_LINK_FREQUENCIES
     links: int = 2  #: the arm's number of links
+    strain_rate: bool = False  #: S_m of the link rates include the projected K_D of the strain-rate damping
 
     @property
     def size(self) -> int:
@@ -374,6 +387,24 @@ class RelativeFrame:
         matrix)."""
         return relative_operators(self.arm, phi).T
 
+    @functools.cached_property
+    def node_rotation(self) -> np.ndarray:
+        """J = Σ_i J_i: the 90° rotation of every node's translations, the same matrix in link and global axes
+        (it commutes with each node's rotation)."""
+        return sum(self.generators)
+
+    def link_stiffnesses(self, phi) -> tuple[np.ndarray, ...]:
+        """K_l,h(φ) (n, n) per link, link 1 first: the stiffness of link l's elements (its first element, the
+        joint element of links 2..N, included; no joint springs) in link axes, P K_l Pᵀ at the relative angles
+        (K_h without the springs is their sum).  Only the joint elements depend on φ."""
+        relative = tuple(float(q) for q in np.atleast_1d(np.asarray(phi, float)))
+        pose = (0.0, *relative)  # q1 enters no link-axes matrix
+        P = link_axes_matrix(self.arm.layout, *np.cumsum(pose))
+        link = self.arm.elements.link
+        local = self.arm.k_local
+        return tuple(P @ self.arm.assemble(np.where((link == i + 1)[:, None, None], local, 0.0), pose) @ P.T
+                     for i in range(self.links))
+
     def relative_matrices(self, phi) -> tuple[np.ndarray, np.ndarray]:
         """(K_z, M_z(φ)) = Tᵀ (K_h, M_h) T."""
         T = self.transform(phi)
@@ -453,6 +484,16 @@ def _geometric_terms(frame: RelativeFrame, X: np.ndarray, phi) -> dict:
             for m, rates in geometric_units(frame.links).items()}
 
 
+def _strain_rate_terms(frame: RelativeFrame, X: np.ndarray, phi) -> dict:
+    """-β (T X)ᵀ K_l,h(φ) J (T X) per link rate ω_l ("p:w2", ...): the projected K_D of the strain-rate damping
+    (module docstring), link l's element stiffness in link axes (:meth:`RelativeFrame.link_stiffnesses`)."""
+    T = frame.transform(phi) @ X
+    JT = frame.node_rotation @ T
+    beta = frame.rayleigh[1]
+    w = rate_names(frame.links)[0]
+    return {f"p:{w[i]}": -beta * (T.T @ K @ JT) for i, K in enumerate(frame.link_stiffnesses(phi))}
+
+
 def _rigid_patterns(lax: LinkAxesModel, phi: float):
     """Rigid nodal accelerations (link axes) per unit ω2², α2, ω3², α3 at φ (the order of :data:`LOAD`) of a
     two-link arm: the rigid-acceleration coefficients of :mod:`taperarm.model.link_axes` are linear in those
@@ -461,13 +502,14 @@ def _rigid_patterns(lax: LinkAxesModel, phi: float):
 
 
 def reduce(arm: ArmModel, phi_start, phi_target, modes: int = 3, poses: int = 3,
-           stiffening: bool = True, static: bool = False) -> ReducedModel:
+           stiffening: bool = True, static: bool = False, strain_rate: bool = False) -> ReducedModel:
     """Reduced model for a move from the relative angle ``phi_start`` to ``phi_target`` (rad; θ3 of a two-link
     arm, or the sequences q2..qN of N links): ``modes`` modes at each of ``poses`` equispaced relative poses from
     the start to the target (1: the target alone), with ``static`` also the static responses to the rigid loads
     at those poses (:func:`static_responses`).  ``stiffening`` (default True, as the full model's default;
     False: the thesis formulation's physics): with the projected geometric stiffness of the rigid motion
-    (module docstring; the basis is the same)."""
+    (module docstring; the basis is the same).  ``strain_rate`` (default False: the thesis's C u̇): with the
+    projected K_D of the strain-rate damping in the η term of each link rate (module docstring)."""
     frame = RelativeFrame(arm)
     links = frame.links
     if links == 2:
@@ -489,9 +531,13 @@ def reduce(arm: ArmModel, phi_start, phi_target, modes: int = 3, poses: int = 3,
     if stiffening:
         geo = components(lambda p: _geometric_terms(frame, X, p))
         position = {m: A + geo[f"p:{m}"] if f"p:{m}" in geo else A for m, A in position.items()}
+    if strain_rate:
+        kd = components(lambda p: _strain_rate_terms(frame, X, p))
+        position = {m: A + kd[f"p:{m}"] if f"p:{m}" in kd else A for m, A in position.items()}
     target = float(phi_target) if links == 2 else np.array(phi_target)
     return ReducedModel(X, parts["mass"], {m: parts[f"v:{m}"] for m in velocity}, position,
-                        {m: parts[f"f:{m}"] for m in load}, target, bool(stiffening), frequencies, links)
+                        {m: parts[f"f:{m}"] for m in load}, target, bool(stiffening), frequencies, links,
+                        bool(strain_rate))
 
 
 def with_frequencies_scaled(red: ReducedModel, factor: float) -> ReducedModel:

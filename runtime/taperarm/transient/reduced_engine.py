@@ -6,7 +6,8 @@
       Mr(φ) η̈ + Σ_m m D_m(φ) η̇ + Σ_m m S_m(φ) η = Σ_m m F_m(φ),     z = X η,   q = T(φ) z,   u = Pᵀ q,
 
   its matrices exact trigonometric polynomials in the joint angle φ = θ3 times the monomials m of the link
-  rates, the geometric stiffening (default) in S_m.  The reported basis (:data:`BASIS`) is 5 natural modes at
+  rates, the geometric stiffening (default) and, with ``damping="strain-rate"``, the projected K_D of the
+  strain-rate damping (:mod:`taperarm.transient.strain_rate`) in S_m.  The reported basis (:data:`BASIS`) is 5 natural modes at
   the start, middle and target φ plus the static responses to the rigid loads at those angles
   (:func:`taperarm.model.reduced.static_responses`): 7 to 10 vectors for sy1's moves.
 * **Motion phase.**  Each smooth piece of the joint motion (:meth:`taperarm.transient.motions.JointMotion.pieces`)
@@ -177,16 +178,19 @@ class ReducedArm:
 
 
 def reduced_arm(arm: ArmModel, phi_start: float, phi_target: float, basis=BASIS,
-                stiffening: bool = True) -> ReducedArm:
-    """The :class:`ReducedArm` of a move, built once per model, move and basis."""
+                stiffening: bool = True, strain_rate: bool = False) -> ReducedArm:
+    """The :class:`ReducedArm` of a move, built once per model, move, basis and physics (``stiffening``,
+    ``strain_rate``: the options of :func:`taperarm.model.reduced.reduce`)."""
     modes, poses, static = basis
-    key = ("reduced_arm", float(phi_start), float(phi_target), int(modes), int(poses), bool(static), bool(stiffening))
-    return arm.derived(key, lambda: _build(arm, phi_start, phi_target, basis, stiffening))
+    key = ("reduced_arm", float(phi_start), float(phi_target), int(modes), int(poses), bool(static), bool(stiffening),
+           bool(strain_rate))
+    return arm.derived(key, lambda: _build(arm, phi_start, phi_target, basis, stiffening, strain_rate))
 
 
-def _build(arm, phi_start, phi_target, basis, stiffening) -> ReducedArm:
+def _build(arm, phi_start, phi_target, basis, stiffening, strain_rate) -> ReducedArm:
     modes, poses, static = basis
-    red = reduced.reduce(arm, phi_start, phi_target, modes, poses, stiffening=stiffening, static=static)
+    red = reduced.reduce(arm, phi_start, phi_target, modes, poses, stiffening=stiffening, static=static,
+                         strain_rate=strain_rate)
     return ReducedArm(red, _coefficients(red), *target_modes(arm, red))
 
 
@@ -413,14 +417,16 @@ class ReducedRun:
     ``dofs`` as the full engine's, the rigid motion) on first access, each once."""
 
     def __init__(self, arm: ArmModel, motion: JointMotion, start, tres: float, dofs: np.ndarray,
-                 final_link2_angle: float, sample_rate: float, stiffening: bool = True, rate: float = RATE):
+                 final_link2_angle: float, sample_rate: float, stiffening: bool = True, rate: float = RATE,
+                 strain_rate: bool = False):
         self._arm, self._motion, self._start, self._dofs = arm, motion, start, dofs
         self._final, self._stiffening, self._rate = final_link2_angle, stiffening, rate
+        self._strain_rate = strain_rate
         end = motion.final_rotation
         self._theta2, self._phi_target = start[0] + end[0], start[1] + end[1]
         self.sample_rate = sample_rate
         self.count = int(np.floor(tres * sample_rate + 1e-9)) + 1  #: residual samples, tm included
-        self.rarm = reduced_arm(arm, start[1], self._phi_target, BASIS, stiffening)
+        self.rarm = reduced_arm(arm, start[1], self._phi_target, BASIS, stiffening, strain_rate)
         self.phase = integrate(self.rarm, motion, start, rate)
         self.rms = self._rms(self.rarm, self.phase)
         last = self.phase.t.size - 1
@@ -446,7 +452,8 @@ class ReducedRun:
     def _errors(self) -> tuple[float, float]:
         """(|RMS - RMS at the steps 1/(2 rate)|, |RMS - RMS of the CHECK_BASIS model at 1/rate|)."""
         halved = integrate(self.rarm, self._motion, self._start, 2 * self._rate)
-        check = reduced_arm(self._arm, self._start[1], self._phi_target, CHECK_BASIS, self._stiffening)
+        check = reduced_arm(self._arm, self._start[1], self._phi_target, CHECK_BASIS, self._stiffening,
+                            self._strain_rate)
         return (abs(self.rms - self._rms(self.rarm, halved)),
                 abs(self.rms - self._rms(check, integrate(check, self._motion, self._start, self._rate))))
 
@@ -509,9 +516,9 @@ class ReducedRun:
 
 def run_reduced(arm: ArmModel, motion: JointMotion, start, tres: float, dofs: np.ndarray,
                 final_link2_angle: float, sample_rate: float, stiffening: bool = True,
-                rate: float = RATE) -> ReducedRun:
-    """The :class:`ReducedRun` of ``motion`` from ``start``."""
-    return ReducedRun(arm, motion, start, tres, dofs, final_link2_angle, sample_rate, stiffening, rate)
+                rate: float = RATE, strain_rate: bool = False) -> ReducedRun:
+    """The :class:`ReducedRun` of ``motion`` from ``start`` (``strain_rate``: with the strain-rate damping)."""
+    return ReducedRun(arm, motion, start, tres, dofs, final_link2_angle, sample_rate, stiffening, rate, strain_rate)
 
 
 def _head(run: MotionRun, n: int) -> MotionRun:

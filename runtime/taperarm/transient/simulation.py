@@ -398,7 +398,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
 
     ``damping``: ``"rayleigh"`` (default) the thesis's damping force C u̇; ``"strain-rate"`` its
     frame-indifferent form, βK acting on the strain rate (:mod:`taperarm.transient.strain_rate`; the full
-    engine's converged scheme, either backend; not with ``thesis``)."""
+    converged scheme, either backend, and the reduced engine; not with ``thesis``)."""
     check_engine(engine, thesis)
     if engine == "reduced":
         for given, what in ((scheme != "converged", f"the {scheme!r} scheme"), (dt is not None, "dt"),
@@ -413,7 +413,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     if n_links != 2:
         check_n_link_options(arm.system.name, n_links, backend, scheme, engine)
     stiffening = geometric.check_options(stiffening, thesis, backend)
-    strain_rate = check_damping(damping, thesis, scheme, engine)
+    strain_rate = check_damping(damping, thesis, scheme)
     sysm = arm.system
     start = tuple(float(x) for x in start)
     if n_links == 2 and (len(start) != 2 or not all(np.isfinite(start))):
@@ -437,7 +437,8 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
             final_link2_angle += x
     if engine == "reduced":
         rate = check_positive("sample_rate", 1.0 / sysm.dt if sample_rate is None else sample_rate)
-        run = run_reduced(arm, motion, start, tres, dofs, final_link2_angle, rate, stiffening)
+        run = run_reduced(arm, motion, start, tres, dofs, final_link2_angle, rate, stiffening,
+                          strain_rate=strain_rate)
         rms = run.rms
     else:
         if scheme == "converged":
@@ -474,7 +475,7 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
     check_engine(engine, thesis)
     _check_run_options(backend, tres, "newmark" if thesis else scheme)
     geometric.check_options(stiffening, thesis, backend)
-    check_damping(damping, thesis, "newmark" if thesis else scheme, engine)
+    check_damping(damping, thesis, "newmark" if thesis else scheme)
     arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
     n_links = arm.layout.n_links
     if n_links != 2:

@@ -50,10 +50,10 @@ ELEMENT_J = np.zeros((6, 6))
 ELEMENT_J[0, 1], ELEMENT_J[1, 0], ELEMENT_J[3, 4], ELEMENT_J[4, 3] = -1.0, 1.0, -1.0, 1.0
 
 
-def check_damping(damping: str, thesis: bool = False, scheme: str = "converged", engine: str = "full") -> bool:
+def check_damping(damping: str, thesis: bool = False, scheme: str = "converged") -> bool:
     """Whether ``damping`` is the strain-rate form; a one-line error for an unknown name, and for the strain-rate
-    form where it is not built: with ``thesis`` (the thesis formulation is C u̇), the newmark scheme, the reduced
-    engine."""
+    form where it is not built: with ``thesis`` (the thesis formulation is C u̇), the newmark scheme.  Both
+    engines have it (the reduced one projected: :mod:`taperarm.model.reduced`)."""
     if damping not in DAMPINGS:
         raise TaperarmError(f"unknown damping {damping!r} (choose from {', '.join(DAMPINGS)})")
     if damping == "rayleigh":
@@ -61,9 +61,6 @@ def check_damping(damping: str, thesis: bool = False, scheme: str = "converged",
     if thesis:
         raise TaperarmError("the strain-rate damping is not part of the thesis formulation (damping "
                             "'strain-rate' cannot be combined with thesis)")
-    if engine != "full":
-        raise TaperarmError("the strain-rate damping is built in the full engine; the reduced engine has the "
-                            "thesis's damping (rayleigh)")
     if scheme != "converged":
         raise TaperarmError(f"the strain-rate damping is built in the converged scheme, not the {scheme!r} scheme")
     return True

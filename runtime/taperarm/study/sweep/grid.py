@@ -276,7 +276,7 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
         _fail(where, f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     damping = data.get("damping", "rayleigh")
     try:
-        check_damping(damping, thesis, scheme, engine)
+        check_damping(damping, thesis, scheme)
     except TaperarmError as exc:
         _fail(where, str(exc))
     arm = load_system(system)
