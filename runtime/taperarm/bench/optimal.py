@@ -24,10 +24,10 @@ import statistics
 import numpy as np
 
 from taperarm.model.arm import build_model
-from taperarm.model import reduced
 from taperarm.model.poses import CASE_NAMES, load_case
 from taperarm.transient.simulation import simulate_motion
 import taperarm.optimal as optimal
+from taperarm.optimal.problem import reduced_model
 from taperarm.modal.analysis import first_natural_frequency
 from .harness import register
 
@@ -42,7 +42,7 @@ def _case(arm, move_deg, start_deg=(0.0, 0.0), tm: float = 3.0):
 
 
 def _solve_time(arm, start, move, tm, limits, settings=optimal.OcpSettings(), repeat: int = 1):
-    red = reduced.reduce(arm, start[1], start[1] + move[1], settings.modes, stiffening=settings.stiffening)
+    red = reduced_model(arm, start, move, settings)
     sols = [optimal.solve_ocp(arm, start, move, tm, limits, settings, red=red) for _ in range(repeat)]
     return statistics.median(s.solve_time_s for s in sols), sols[-1]
 

@@ -12,7 +12,8 @@ An arm of N != 2 links takes its move as ``--from q1,...,qN --move d1,...,dN`` (
 
 The geometric stiffening of the rigid motion is on by default: in the OCP's reduced model
 (:mod:`taperarm.model.reduced`) and in the full model that verifies every candidate; ``--no-stiffening`` leaves it
-out of both (for comparison)."""
+out of both (for comparison).  ``--damping strain-rate`` (default rayleigh, the thesis's) likewise takes the
+frame-indifferent damping (:mod:`taperarm.transient.strain_rate`) into both."""
 from __future__ import annotations
 
 import dataclasses
@@ -30,6 +31,7 @@ from taperarm.model.system import load_system
 from taperarm.transient.export import SUFFIXES, add_export_arguments, check_rate, write_export
 from taperarm.transient.motion_file import save_motion
 from taperarm.transient.simulation import BACKENDS, simulate_motion
+from taperarm.transient.strain_rate import DAMPINGS
 
 from ._common import (CASES_TEXT, STIFFENING_HELP, add_model_arguments, add_stiffening_argument, model_of, output_path,
                       plot_path, refuse_named_case, stiffening_of)
@@ -58,7 +60,7 @@ def result_settings(args):
     from taperarm.optimal.problem import OcpSettings
 
     amp = {} if args.robust_amplitude is None else {"robust_amplitude": args.robust_amplitude}
-    return OcpSettings(robust=args.robust, **amp)
+    return OcpSettings(robust=args.robust, damping=args.damping, **amp)
 
 
 def add_arguments(p):
@@ -95,6 +97,9 @@ def add_arguments(p):
                    help="verification simulator (default fast)")
     add_stiffening_argument(p, STIFFENING_HELP + "; in the OCP's reduced model and in the verification, which then "
                                "simulates every candidate with the unstiffened full model")
+    p.add_argument("--damping", default="rayleigh", choices=DAMPINGS,
+                   help="rayleigh (default: the thesis's C u') or strain-rate (its frame-indifferent form, beta K on "
+                        "the strain rate): in the OCP's reduced model and in the verification of every candidate")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (peak_speed in deg/s, peak_accel in deg/s^2, limits in degrees)")
     p.add_argument("--plot", default=None, metavar="OUT.PNG",
@@ -202,6 +207,7 @@ def summary(args, arm, case, result, limits_source, settings, min_time=None) -> 
     if min_time is not None:
         out["min_time"] = min_time
     out["stiffening"] = stiffening_of(args)
+    out["damping"] = settings.damping
     return out
 
 
@@ -255,6 +261,8 @@ def _print_text(s: dict) -> None:
           f"{s['solve_time_s']:.1f} s")
     if not s.get("stiffening", True):
         print("--no-stiffening: no geometric stiffening in the OCP's reduced model nor in the verification")
+    if s.get("damping", "rayleigh") != "rayleigh":
+        print(f"--damping {s['damping']}: in the OCP's reduced model and in the verification")
     if "min_time" in s:
         print(f"minimum motion time for RMS <= {s['min_time']['rms_bound']:g} m/s^2: tm = "
               f"{s['min_time']['tm']:.4g} s (to {s['min_time']['tolerance_s']:g} s)")
@@ -319,7 +327,8 @@ def run(args) -> int:
     arm = model_of(args)
     from taperarm.optimal.studies import verification_options
 
-    verify = verification_options(optimal.OcpSettings(stiffening=stiffening), stiffening, args.backend)
+    verify = verification_options(optimal.OcpSettings(stiffening=stiffening, damping=args.damping), stiffening,
+                                  args.backend)
     check_transient_size(args.tm, args.tres, arm.system.dt, arm.n_dofs)
     limits, defaulted = _resolve_limits(given, arm, case, args.tm)
     _check_feasible(limits, case, args.tm)
@@ -340,7 +349,7 @@ def run(args) -> int:
                                                                                  **verify)))
         else:
             result = optimal.optimize_case(arm, case.start, case.move, args.tm, limits, args.tres, settings,
-                                           **verify)
+                                           backend=verify["backend"], stiffening=verify["stiffening"])
     except RuntimeError as exc:  # CasADi/IPOPT errors that are not a solver status
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[-1]
         raise TaperarmError(f"optimal-control solve failed: {first}") from None

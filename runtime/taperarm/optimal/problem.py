@@ -21,7 +21,10 @@ full model (:func:`taperarm.transient.simulation.simulate_motion`).
 
 ``OcpSettings(stiffening=True)`` (the default, as the full model's; ``False``: without): the reduced model has the
 projected geometric stiffening of the rigid motion (:mod:`taperarm.model.reduced`), and
-:func:`taperarm.optimal.studies.optimize_case` verifies with the stiffened full model.
+:func:`taperarm.optimal.studies.optimize_case` verifies with the stiffened full model.  Likewise
+``OcpSettings(damping="strain-rate")`` (default "rayleigh", the thesis's C u̇): the reduced model has the
+projected K_D of the frame-indifferent damping (:mod:`taperarm.transient.strain_rate`), and the verification
+simulates with it.
 
 Stages: the minimum-jerk joint profile fixes the scales E_ref, J_ref and starts the energy-optimal solve.
 ``w`` = 1e-3: the smoothness term regularises the otherwise degenerate optimum (many profiles leave almost
@@ -43,6 +46,7 @@ from taperarm.core.limits import check_positive
 from taperarm.model.joint_names import joint_numbers
 from taperarm.transient import motions
 from taperarm.transient.motions import JointMotion
+from taperarm.transient.strain_rate import check_damping
 from taperarm.model import reduced
 from . import shooting
 
@@ -115,8 +119,13 @@ class OcpSettings:
     #: default, as the full model's); :func:`taperarm.optimal.studies.optimize_case` verifies with the full model
     #: stiffened or not alike (``False``: both without)
     stiffening: bool = True
+    #: the damping form (:data:`taperarm.transient.strain_rate.DAMPINGS`): "rayleigh" (the default, the thesis's
+    #: C u̇) or "strain-rate" (its frame-indifferent form, projected into the reduced model,
+    #: :mod:`taperarm.model.reduced`); :func:`taperarm.optimal.studies.optimize_case` verifies with the same
+    damping: str = "rayleigh"
 
     def __post_init__(self):
+        check_damping(self.damping)
         if self.intervals % self.control_every:
             raise TaperarmError(f"OCP intervals ({self.intervals}) must be a multiple of control_every "
                                 f"({self.control_every})")
@@ -345,6 +354,14 @@ def _on_joint(A: np.ndarray, q: int, joints: int = 2) -> np.ndarray:
     return out
 
 
+def reduced_model(arm, start, move, settings: OcpSettings = OcpSettings()) -> reduced.ReducedModel:
+    """The reduced model of the OCP of the move ``start`` + ``move`` (rad): :func:`taperarm.model.reduced.reduce`
+    with ``settings.modes`` and the physics of ``settings`` (``stiffening``, ``damping``)."""
+    rel = relative_start(np.asarray(start, float))
+    return reduced.reduce(arm, rel, rel + relative_start(np.asarray(move, float)), settings.modes,
+                          stiffening=settings.stiffening, strain_rate=settings.damping == "strain-rate")
+
+
 def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings = OcpSettings(),
               red: reduced.ReducedModel | None = None) -> OcpSolution:
     """Energy-optimal profile for the move ``start`` (θ2, θ3 rel; or q1..qN of an arm of N links; rad) + ``move``
@@ -352,13 +369,12 @@ def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings
 
     Stage 1: the minimum-jerk joint profile, whose residual energy E_ref and jerk integral J_ref scale
     stage 2: minimise E/E_ref + w J/J_ref from there.  ``red`` (default: :func:`taperarm.model.reduced.reduce`
-    of the move, with ``settings.stiffening``) is used as given."""
+    of the move, with ``settings.stiffening`` and ``settings.damping``: :func:`reduced_model`) is used as given."""
     check_positive("tm", tm)
     start = np.asarray(start, float)
     move = np.asarray(move, float)
     if red is None:
-        rel = relative_start(start)
-        red = reduced.reduce(arm, rel, rel + relative_start(move), settings.modes, stiffening=settings.stiffening)
+        red = reduced_model(arm, start, move, settings)
     t0 = time.perf_counter()
     prob = _JerkProblem.build(red, start, move, tm, limits, settings)
     x_mj, st1 = prob.minimum_jerk(settings)

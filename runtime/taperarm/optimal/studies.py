@@ -65,11 +65,14 @@ class CaseResult:
 
 
 def verification_options(settings: OcpSettings, stiffening: bool | None = None, backend: str | None = None) -> dict:
-    """The full-model options of the verification: ``stiffening`` (default: the OCP's ``settings.stiffening``)
-    and ``backend`` (default "fast", the compiled step loop for any number of links, which has the stiffening
-    too)."""
+    """The full-model options of the verification: ``stiffening`` (default: the OCP's ``settings.stiffening``),
+    ``backend`` (default "fast", the compiled step loop for any number of links, which has the stiffening
+    too) and, when it is not the default, the OCP's ``settings.damping``."""
     stiffening = settings.stiffening if stiffening is None else bool(stiffening)
-    return {"backend": "fast" if backend is None else backend, "stiffening": stiffening}
+    out = {"backend": "fast" if backend is None else backend, "stiffening": stiffening}
+    if settings.damping != "rayleigh":
+        out["damping"] = settings.damping
+    return out
 
 
 def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = None, tres: float = 5.0,
