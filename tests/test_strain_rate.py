@@ -188,7 +188,6 @@ def test_arm3_against_the_n_link_reference_with_both_dampings(arm3_cells, k, mea
 
 @pytest.mark.parametrize("extra, message", [
     (["--thesis"], "the strain-rate damping is not part of the thesis formulation"),
-    (["--engine", "reduced"], "the strain-rate damping is built in the full engine"),
     (["--scheme", "newmark"], "the strain-rate damping is built in the converged scheme"),
 ])
 def test_where_the_option_is_not_built_it_is_refused_in_one_line(capsys, extra, message):

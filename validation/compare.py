@@ -199,14 +199,14 @@ def strain_rate_table(results: str = "validation/results.json",
 
 def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffening: bool = True,
              robust_amplitude: float | None = None, verify_stiffened: bool = True,
-             trapezoids: dict | None = None) -> list[dict]:
+             trapezoids: dict | None = None, damping: str = "rayleigh") -> list[dict]:
     """The optimal profiles of ``taperarm optimize`` (sy1 exact, default limits; the OCP with or without the
     stiffening) replayed in the reference, beside the trapezoids k = 1..4 replayed there: the optimum's RMS, its
     ratio to the best within-limit baseline there (the trapezoids: they define the limits) and to what taperarm
     (stiffened full model; ``verify_stiffened=False``: the thesis formulation's, the prediction of an OCP without the
     stiffening in its own model) predicts for it.  ``robust_amplitude`` (default: the OCP's) 0 gives the nominal
     optimum.  ``trapezoids`` (a dict, filled here) keeps the trapezoids' replays between calls: they do not depend
-    on the OCP."""
+    on the OCP.  ``damping`` (``OcpSettings.damping``): the OCP's and the prediction's damping form."""
     import taperarm.optimal as optimal
     from taperarm import build_model
     from taperarm.modal.analysis import first_natural_frequency
@@ -217,7 +217,7 @@ def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffen
         case = load_case(name)
         f1 = first_natural_frequency(arm, *case.target)
         amp = {} if robust_amplitude is None else {"robust_amplitude": robust_amplitude}
-        settings = optimal.OcpSettings(stiffening=stiffening, **amp)
+        settings = optimal.OcpSettings(stiffening=stiffening, damping=damping, **amp)
         res = optimal.optimize_case(arm, case.start, case.move, tm, settings=settings, baselines=False,
                                     stiffening=verify_stiffened)
         predicted = res.candidate("optimal").rms_residual
@@ -232,6 +232,7 @@ def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffen
                 continue
         kbest = min(traps, key=traps.get)
         rows.append({"case": name, "tm": tm, "stiffened_ocp": stiffening, "stiffened_prediction": verify_stiffened,
+                     "damping": damping,
                      "robust_amplitude": settings.robust_amplitude, "taperarm_predicted": predicted,
                      "exudyn": ref, "best_trapezoid": f"k{kbest}", "best_trapezoid_exudyn": traps[kbest],
                      "of_best": ref / traps[kbest], "of_predicted": ref / predicted})
@@ -247,6 +248,8 @@ def main(argv=None):
     p.add_argument("--plain-ocp", action="store_true", help="profiles: the OCP without the stiffening")
     p.add_argument("--robust-amplitude", type=float, default=None,
                    help="profiles: the OCP's robust_amplitude (default the OCP's; 0: the nominal optimum)")
+    p.add_argument("--damping", default="rayleigh", choices=("rayleigh", "strain-rate"),
+                   help="profiles: the OCP's and the prediction's damping (default rayleigh, the thesis's)")
     p.add_argument("--json", help="write the results to this file")
     p.add_argument("--cases", default="FF,FS,FR,SR")
     p.add_argument("--ks", default="1,2,3,4")
@@ -278,7 +281,8 @@ def main(argv=None):
               f"{sc['slope_all']:.3f} (all); rel. diff = {sc['fit']['c2']:+.4g} a^2 {sc['fit']['c1']:+.4g} a "
               f"{sc['fit']['c0']:+.3g}")
     if a.what == "profiles":
-        out["profiles"] = rows = profiles(stiffening=not a.plain_ocp, robust_amplitude=a.robust_amplitude)
+        out["profiles"] = rows = profiles(stiffening=not a.plain_ocp, robust_amplitude=a.robust_amplitude,
+                                          damping=a.damping)
         print("| case | tm (s) | OCP | robust amplitude | Exudyn RMS (m/s²) | taperarm predicts | best trapezoid in Exudyn | of the best "
               "| of the prediction |")
         print("|---|---:|---|---:|---:|---:|---|---:|---:|")
