@@ -22,6 +22,7 @@ from taperarm.model.system import with_frequencies_scaled
 from taperarm.model.poses import load_case
 from taperarm.transient.simulation import simulate_motion
 import taperarm.optimal as optimal
+from taperarm.optimal.studies import verification_options
 
 
 def _label(tm: float) -> str:
@@ -96,7 +97,7 @@ def _min_time(task, arm, case, settings, t0) -> dict:
         raise TaperarmError(f"minimum time: no baseline {task['rms_of']!r} at tm = {tm:g} s (have {sorted(base)})")
     limits = optimal.default_limits(base)
     bound = float(simulate_motion(arm, base[task["rms_of"]], case.start, task["tres"],
-                                  stiffening=settings.stiffening).rms_residual)
+                                  **verification_options(settings)).rms_residual)
     t1 = time.perf_counter()
     tm_min, res = optimal.minimum_time(arm, case.start, case.move, bound, limits, tm_high=tm,
                                        tolerance=task["tolerance"], tres=task["tres"], settings=settings)
@@ -122,7 +123,7 @@ def _robust(task, arm, case, settings, t0) -> dict:
     profiles = {"optimal": nominal.motion, f"optimal_robust_{delta:g}": robust.motion, **base}
     factors = (1 - delta, 1.0, 1 + delta)
     arms = [arm if f == 1 else build_model(with_frequencies_scaled(arm.system, f), arm.model) for f in factors]
-    rms = {name: [float(simulate_motion(a, m, case.start, task["tres"], stiffening=settings.stiffening).rms_residual)
+    rms = {name: [float(simulate_motion(a, m, case.start, task["tres"], **verification_options(settings)).rms_residual)
                   for a in arms] for name, m in profiles.items()}
     within = {name: limits.admit(*m.peaks(1e-4)) for name, m in profiles.items()}
     return {"kind": "robust", "model": task["model"], "case": task["case"], "tm": tm, "delta": delta,
