@@ -78,7 +78,7 @@ def test_replay_of_a_joint_motion(sy1):
 def test_table_5_10_with_stiffening_against_the_stored_reference(gate):
     """taperarm with the geometric stiffening (fast path) against the Exudyn cells of validation/results.json
     (``python -m validation.compare table``): k = 1, 3 within 0.5 %, k = 2, 4 within 5 % (the targets).  Measured
-    (``python -m validation.compare stiffened``): 0.035 % and 1.04 % (FS k = 2); without the stiffening 1.19 %
+    (``python -m validation.compare stiffened``): 0.034 % and 1.04 % (FS k = 2); without the stiffening 1.19 %
     (FR k = 3) and 6.0 % (FF k = 4)."""
     from pathlib import Path
 

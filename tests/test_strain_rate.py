@@ -156,7 +156,7 @@ def sy1_cells():
 
 
 @pytest.mark.parametrize("cell, measured", [(("FS", 2.0), (-1.040, -1.008)), (("FR", 4.0), (-0.293, -0.181)),
-                                            (("SR", 4.0), (0.290, 0.233))])
+                                            (("SR", 4.0), (0.282, 0.225))])
 def test_the_strain_rate_damping_moves_sy1_cells_toward_the_nonlinear_reference(sy1_cells, cell, measured):
     """Against Exudyn (validation/results.json, its strain-rate damping): the relative differences in per cent
     (rayleigh, strain-rate), measured; every cell of Table 5.10 moves by at most 0.11 % (docs/validation.md)."""

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+import taperarm.transient.converged as converged
 import taperarm.transient.residual as residual
 from taperarm.transient.free_vibration import ModalBasis, free_response
 from taperarm.model.arm import build_model
@@ -23,13 +24,14 @@ RTOL, ATOL = 1e-3, 1e-4
 #: the default's error is within a tenth of that promise in every cell (measured against a sixth-order limit of the
 #: steps dt/4, dt/8, dt/16: at most 4.6e-2 of it, SR k = 4; docs/performance.md)
 MARGIN = 0.1
-#: regression gates beside that promise, ~2x the worst of the 40 cells below (measured: error 7.3e-5 of the RMS and
-#: estimate 4.2e-4 of the RMS, both SR k = 4 at 3 s; error / estimate 0.63, FF k = 1: the bound has a factor
-#: 1.6 to spare there, so this gate is set at 0.9, not twice it).  Measure:
+#: regression gates beside that promise, ~2x the worst of the 40 cells below (measured: error 1.5e-5 of the RMS and
+#: estimate 9.6e-5 of the RMS — the cells whose cheap-schedule estimate exceeds converged.RELATIVE_TARGET = 1e-4 of
+#: the RMS are repeated on finer steps; error / estimate 0.63, FF k = 1: the bound has a factor 1.6 to spare
+#: there, so this gate is set at 0.9, not twice it).  Measure:
 #: ``pytest tests/test_transient_converged.py -rP | grep "gate "``.  (The +-1e-12 s shift test is not gated: what it
 #: moves is round-off, 1e-12 typically and 9.6e-11 at worst, and a scheme that does not land on the switching
 #: instants moves the RMS by ~dt, far above its 1e-9.)
-ERROR_GATE, ESTIMATE_GATE, SHARPNESS_GATE = 1.5e-4, 8e-4, 0.9
+ERROR_GATE, ESTIMATE_GATE, SHARPNESS_GATE = 3e-5, 2e-4, 0.9
 
 #: Table 5.10 (tm = 3 s) and Table 5.11 (FR, tm = 2 s), both models
 CELLS = [(m, c, k, 3.0) for m in ("stepped", "exact") for c in ("FF", "FS", "FR", "SR") for k in (1, 2, 3, 4)] + \
@@ -184,3 +186,21 @@ def test_schedule_takes_the_fewer_steps():
     assert np.all(trapezoid / coarse <= 1.25 * dt * (1 + 1e-9))
     sampled = schedule(np.full(200, dt / 8), dt)
     assert sampled.levels == (1, 2, 4) and sampled.unit == dt and sampled.step == dt / 4
+
+
+def test_a_residual_far_below_the_absolute_tolerance_is_refined_to_the_relative_target():
+    """The cheap schedule's estimate of FF k = 2 (RMS 0.20 m/s²) is 3.4e-4 of its RMS — inside the issue's 1e-3
+    relative + 1e-4 m/s² but above :data:`converged.RELATIVE_TARGET`: the run is repeated on the steps dt, dt/2,
+    dt/4 (reported step dt/4) and gives the fine schedule's answer; FF k = 1 (estimate 3.6e-7 of its RMS) is not."""
+    from taperarm import build_model
+
+    arm = build_model("sy1", model="exact")
+    dt = arm.system.dt
+    small, large = (simulate("sy1", arm=arm, case="FF", k=k) for k in (2, 1))
+    assert small.step == pytest.approx(dt / 4) and large.step == pytest.approx(dt / 2)
+    assert large.time_error_estimate < converged.RELATIVE_TARGET * large.rms_residual
+    motion = small.joint_motion
+    plain = converged.converged_motion(arm, motion, small.case.start, dt, np.arange(3), stiffening=True)
+    assert plain.schedule.step == pytest.approx(dt / 2)
+    fine = converged.finer(plain.schedule, dt)
+    assert fine.step == pytest.approx(dt / 4) and converged.finer(fine, dt) is None

@@ -141,6 +141,10 @@ def test_the_closed_form_residual_keeps_the_energy_of_the_state_at_tm(undamped):
     assert np.max(np.abs(energy - energy[0])) < 1e-9 * energy[0]
     run = converged.converged_motion(arm, r.joint_motion, r.case.start, system.dt, np.arange(arm.n_dofs),
                                      stiffening=True)
+    if run.schedule.step != r.step:  # the result was refined (its estimate above RELATIVE_TARGET of the RMS)
+        run = converged.converged_motion(arm, r.joint_motion, r.case.start, system.dt, np.arange(arm.n_dofs),
+                                         stiffening=True, plan=converged.finer(run.schedule, system.dt))
+    assert run.schedule.step == r.step
     at_tm = 0.5 * run.v_end @ M @ run.v_end + 0.5 * run.u_end @ K @ run.u_end
     assert energy[0] == pytest.approx(at_tm, rel=1e-9)
 

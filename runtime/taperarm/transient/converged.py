@@ -23,6 +23,10 @@ instants of the trapezoid) is first order and flips with the last bit of a time.
   (1e-3 relative + 1e-4 m/s^2 of the dt -> 0 limit) on Tables 5.10 (sy1, sy2) and 5.11 with an estimate that
   bounds its error there (:mod:`taperarm.bench.converged_steps`); a check at 2 h (the steps 2 h, h, h/2)
   overestimates up to 35 times, past the promise, or falls short where the two pairs' errors agree.
+  The promise's absolute part lets a residual far below 0.1 m/s^2 (an optimal profile's, 2e-4 m/s^2) be off by
+  percents; so a run whose estimate exceeds :data:`RELATIVE_TARGET` (1e-4) of its RMS is repeated on the
+  :func:`finer` steps h, h/2, h/4 (:func:`taperarm.transient.simulation.simulate_motion` decides, where the RMS is
+  known): the relative part alone, with a tenfold margin.
 * **Extended precision** in the step loop (:mod:`taperarm.transient.newmark_fast`): the residual of a move is what is
   left after large responses cancel, and the double-precision round-off of thousands of steps would reach
   1e-9 of it.
@@ -85,6 +89,19 @@ class Schedule:
 #: the schedules (levels, unit in steps h): middle steps <= h and the check at 1.25 h; or, for pieces shorter
 #: than h, the steps h, h/2, h/4 (module docstring)
 SCHEDULES = (((4, 5, 10), 5), ((1, 2, 4), 1))
+
+
+#: the run is repeated on :func:`finer` steps when its estimate exceeds this fraction of the RMS: the issue's
+#: tolerance, 1e-3 relative + 1e-4 m/s², lets a residual far below 0.1 m/s² (an optimum's) be off by percents,
+#: so the scheme holds the relative part alone, with a tenfold margin
+RELATIVE_TARGET = 1e-4
+
+
+def finer(plan: Schedule, h: float) -> Schedule | None:
+    """The steps h, h/2, h/4 (the last of :data:`SCHEDULES`) when ``plan`` is the coarser schedule, else None."""
+    levels, unit = SCHEDULES[-1]
+    fine = Schedule(levels, unit * h)
+    return None if plan == fine else fine
 
 
 def schedule(lengths: np.ndarray, h: float) -> Schedule:
@@ -411,12 +428,14 @@ def _extrapolate(fine: np.ndarray, coarse: np.ndarray, ratio: float = 2.0) -> np
 
 def converged_motion(model: ArmModel, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
                      backend: str = "fast", progress: Progress | None = None,
-                     stiffening: bool = False, strain_rate: bool = False) -> ConvergedMotion:
-    """The motion phase in the three runs of :func:`schedule` and the Richardson-extrapolated states (module
-    docstring); every piece's step units are the same in the three runs, so the step ratios are exact.
-    ``progress`` (a :class:`taperarm.core.progress.Progress`) advances after each run; ``stiffening``,
+                     stiffening: bool = False, strain_rate: bool = False,
+                     plan: Schedule | None = None) -> ConvergedMotion:
+    """The motion phase in the three runs of ``plan`` (default :func:`schedule`) and the Richardson-extrapolated
+    states (module docstring); every piece's step units are the same in the three runs, so the step ratios are
+    exact.  ``progress`` (a :class:`taperarm.core.progress.Progress`) advances after each run; ``stiffening``,
     ``strain_rate``: :func:`integrate_motion`."""
-    plan = schedule(np.diff([0.0, *motion.breakpoints, motion.tm]), h)
+    if plan is None:
+        plan = schedule(np.diff([0.0, *motion.breakpoints, motion.tm]), h)
     runs = []
     for level in plan.levels:
         runs.append(integrate_motion(model, motion, start, plan.unit, dofs, backend, level, stiffening, strain_rate))

@@ -48,7 +48,7 @@ from taperarm.model.axes import link_axes_to_global, to_link_axes
 from taperarm.model.poses import CASE_NAMES, MotionCase, load_case, make_case, pose_name
 from taperarm.thesis.quirks import typed_f1, appendix_loads, thesis_residual_indices
 from . import newmark_fast, residual, stiffening as geometric
-from .converged import converged_motion
+from .converged import RELATIVE_TARGET, converged_motion, finer
 from .free_vibration import free_responses, modal_basis, quasi_static
 from .kinematics import RigidMotion
 from .loads import link_axes_inertia_loads
@@ -288,7 +288,9 @@ def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, d
                    stiffening: bool = False, strain_rate: bool = False) -> _Run:
     """The default scheme: the time-converged motion phase (:func:`taperarm.transient.converged.converged_motion`:
     three runs of :func:`taperarm.transient.converged.schedule`, the state at tm extrapolated from the middle and fine
-    ones, the one from the coarse and middle ones giving the error estimate), then the residual phase in closed form (:mod:`taperarm.transient.free_vibration`) sampled at
+    ones, the one from the coarse and middle ones giving the error estimate; repeated on the
+    :func:`~taperarm.transient.converged.finer` steps when the estimate exceeds
+    :data:`~taperarm.transient.converged.RELATIVE_TARGET` of the RMS), then the residual phase in closed form (:mod:`taperarm.transient.free_vibration`) sampled at
     ``sample_rate`` from tm on, the modes far beyond the finest step starting from their quasi-static state
     (:data:`QUASI_STATIC_CUT`); the sensor at its stated distance
     (:func:`taperarm.transient.residual.point_signal`)."""
@@ -296,22 +298,33 @@ def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, d
     sysm = arm.system
     point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.links[-1].length)
     cols = np.searchsorted(dofs, point.dofs)
-    run = converged_motion(arm, motion, start, dt, dofs, backend, progress, stiffening, strain_rate)
+    s = np.arange(int(np.floor(tres * sample_rate + 1e-9)) + 1) / sample_rate
+    omega_cut = QUASI_STATIC_CUT / (sysm.dt / 4)  # the system's step, not the run's: the same modes at every dt
+
+    def residual_phase(plan=None, bar=progress):
+        """(run, (U, V, A), the sensor signal at rest, its RMS, the check state's RMS)."""
+        run = converged_motion(arm, motion, start, dt, dofs, backend, bar, stiffening, strain_rate, plan)
+        phase = run.fine
+        last = phase.t.size - 1
+        if arm.layout.n_links == 2:
+            basis = modal_basis(arm, float(phase.rigid.theta2[last]), float(phase.rigid.relative_angle[last]))
+        else:
+            basis = modal_basis(arm, tuple(float(q) for q in phase.rigid.joint_angles[:, last]))
+        at_rest = np.full(s.size, phase.rigid.angles[-1][last])
+        states = [quasi_static(basis, basis.modal_state(u, v), phase.f_end, phase.f_rate, omega_cut)
+                  for u, v in ((run.u_end, run.v_end), (run.u_check, run.v_check))]
+        (U, V, A), (_, _, A_check) = free_responses(basis, states, s, dofs)
+        signal = residual.point_signal(point, A[:, cols], at_rest, final_link2_angle)
+        check = residual.point_signal(point, A_check[:, cols], at_rest, final_link2_angle)
+        rms, rms_check = (float(np.sqrt(np.mean(x * x))) for x in (signal, check))
+        return run, (U, V, A), signal, rms, rms_check
+
+    run, (U, V, A), signal_rest, rms, rms_check = residual_phase()
+    fine = finer(run.schedule, dt)
+    if fine is not None and abs(rms - rms_check) > RELATIVE_TARGET * rms:
+        run, (U, V, A), signal_rest, rms, rms_check = residual_phase(fine, None)
     phase = run.fine
     last = phase.t.size - 1
-    if arm.layout.n_links == 2:
-        basis = modal_basis(arm, float(phase.rigid.theta2[last]), float(phase.rigid.relative_angle[last]))
-    else:
-        basis = modal_basis(arm, tuple(float(q) for q in phase.rigid.joint_angles[:, last]))
-    s = np.arange(int(np.floor(tres * sample_rate + 1e-9)) + 1) / sample_rate
-    at_rest = np.full(s.size, phase.rigid.angles[-1][last])
-    omega_cut = QUASI_STATIC_CUT / (sysm.dt / 4)  # the system's step, not the run's: the same modes at every dt
-    states = [quasi_static(basis, basis.modal_state(u, v), phase.f_end, phase.f_rate, omega_cut)
-              for u, v in ((run.u_end, run.v_end), (run.u_check, run.v_check))]
-    (U, V, A), (_, _, A_check) = free_responses(basis, states, s, dofs)
-    signal_rest = residual.point_signal(point, A[:, cols], at_rest, final_link2_angle)
-    check = residual.point_signal(point, A_check[:, cols], at_rest, final_link2_angle)
-    rms, rms_check = (float(np.sqrt(np.mean(x * x))) for x in (signal_rest, check))
     moving = slice(0, last)  # the motion phase's samples before tm; tm itself is the residual's first sample
     signal_moving = residual.point_signal(point, phase.history.a[moving][:, cols], phase.rigid.angles[-1][moving],
                                           final_link2_angle)
