@@ -263,71 +263,44 @@ static void kg_mul(double *y, const Stiff *g, const double *x, const double *cp,
     }
 }
 
-/* r -= K_D x = r + sum_e (beta omega_l(e)) (k_e J_e) x_e in link axes (rate = kd_rate's row of the step).
- * A joint element (rot[e] = j >= 0) sees its root (u, v), in the previous link's axes, through R(phi_j) (as
- * element_sub); J commutes with that rotation.  In REAL, unlike kg_sub: k_e J_e carries the axial stiffness
- * (its axial rows are EA/L times differences of transverse displacements): the first solve's right-hand side
- * carries it in extended precision (with its products in double the iteration was measured to stall at
- * round-off a little above its tolerance on arm3); the increments after it are small, kd_mul in double. */
-static void kd_sub(REAL *r, const Stiff *g, const double *rate, const REAL *x, const double *cp,
-                   const double *sp) {
-    for (long e = 0; e < g->ne; ++e) {
-        const double w = rate[g->kd_link[e]];
-        if (w == 0.0) continue;
-        const long *ed = g->kd_dofs + 6 * e;
-        const double *k = g->kd_k + 36 * e;
-        const long j = g->rot[e];
-        REAL xe[6], ye[6];
-        for (int m = 0; m < 6; ++m) xe[m] = ed[m] >= 0 ? x[ed[m]] : 0.0L;
-        if (j >= 0) {
-            REAL x0 = xe[0], x1 = xe[1];
-            xe[0] = cp[j] * x0 + sp[j] * x1;
-            xe[1] = -sp[j] * x0 + cp[j] * x1;
-        }
-        for (int i = 0; i < 6; ++i) {  /* J has no rotation columns: k_e J_e's columns 2 and 5 are zero */
-            const double *ki = k + 6 * i;
-            ye[i] = w * (ki[0] * xe[0] + ki[1] * xe[1] + ki[3] * xe[3] + ki[4] * xe[4]);
-        }
-        if (j >= 0) {
-            r[ed[0]] += cp[j] * ye[0] - sp[j] * ye[1];
-            r[ed[1]] += sp[j] * ye[0] + cp[j] * ye[1];
-        } else {
-            for (int m = 0; m < 2; ++m) if (ed[m] >= 0) r[ed[m]] += ye[m];
-        }
-        for (int m = 2; m < 6; ++m) if (ed[m] >= 0) r[ed[m]] += ye[m];
+/* out += sigma sum_e (beta omega_l(e)) (k_e J_e) x_e in link axes (rate = kd_rate's row of the step), so
+ * sigma = 1 is "out -= K_D x" and sigma = -scale is "out += scale K_D x".  A joint element (rot[e] = j >= 0)
+ * sees its root (u, v), in the previous link's axes, through R(phi_j) (as element_sub); J commutes with that
+ * rotation.  One body in two precisions: REAL for the first solve's right-hand side — k_e J_e carries the axial
+ * stiffness (its axial rows are EA/L times differences of transverse displacements), and with these products
+ * in double the iteration was measured to stall at round-off a little above its tolerance on arm3 — and double
+ * for the iteration's increments after it, which are small. */
+#define KD_ACCUMULATE(NAME, T)                                                                                 \
+    static void NAME(T *out, const Stiff *g, const double *rate, const T *x, const double *cp,              \
+                     const double *sp, double sigma) {                                                       \
+        for (long e = 0; e < g->ne; ++e) {                                                                   \
+            const double w = rate[g->kd_link[e]];                                                            \
+            if (w == 0.0) continue;                                                                          \
+            const long *ed = g->kd_dofs + 6 * e;                                                             \
+            const double *k = g->kd_k + 36 * e;                                                              \
+            const long j = g->rot[e];                                                                        \
+            T xe[6], ye[6];                                                                                  \
+            for (int m = 0; m < 6; ++m) xe[m] = ed[m] >= 0 ? x[ed[m]] : (T)0;                               \
+            if (j >= 0) {                                                                                    \
+                T x0 = xe[0], x1 = xe[1];                                                                    \
+                xe[0] = cp[j] * x0 + sp[j] * x1;                                                             \
+                xe[1] = -sp[j] * x0 + cp[j] * x1;                                                            \
+            }                                                                                                \
+            for (int i = 0; i < 6; ++i) { /* J has no rotation columns: k_e J_e's columns 2 and 5 are zero */ \
+                const double *ki = k + 6 * i;                                                                \
+                ye[i] = (sigma * w) * (ki[0] * xe[0] + ki[1] * xe[1] + ki[3] * xe[3] + ki[4] * xe[4]);        \
+            }                                                                                                \
+            if (j >= 0) {                                                                                    \
+                out[ed[0]] += cp[j] * ye[0] - sp[j] * ye[1];                                                 \
+                out[ed[1]] += sp[j] * ye[0] + cp[j] * ye[1];                                                 \
+            } else {                                                                                         \
+                for (int m = 0; m < 2; ++m) if (ed[m] >= 0) out[ed[m]] += ye[m];                             \
+            }                                                                                                \
+            for (int m = 2; m < 6; ++m) if (ed[m] >= 0) out[ed[m]] += ye[m];                                 \
+        }                                                                                                    \
     }
-}
-
-/* y += scale K_D x = y - scale sum_e (beta omega_l(e)) (k_e J_e) x_e, all in double (the iteration's increments):
- * kd_sub's product */
-static void kd_mul(double *y, const Stiff *g, const double *rate, const double *x, const double *cp,
-                   const double *sp, double scale) {
-    for (long e = 0; e < g->ne; ++e) {
-        const double w = rate[g->kd_link[e]];
-        if (w == 0.0) continue;
-        const long *ed = g->kd_dofs + 6 * e;
-        const double *k = g->kd_k + 36 * e;
-        const long j = g->rot[e];
-        double xe[6], ye[6];
-        for (int m = 0; m < 6; ++m) xe[m] = ed[m] >= 0 ? x[ed[m]] : 0.0;
-        if (j >= 0) {
-            double x0 = xe[0], x1 = xe[1];
-            xe[0] = cp[j] * x0 + sp[j] * x1;
-            xe[1] = -sp[j] * x0 + cp[j] * x1;
-        }
-        for (int i = 0; i < 6; ++i) {  /* k_e J_e's columns 2 and 5 are zero */
-            const double *ki = k + 6 * i;
-            ye[i] = -scale * w * (ki[0] * xe[0] + ki[1] * xe[1] + ki[3] * xe[3] + ki[4] * xe[4]);
-        }
-        if (j >= 0) {
-            y[ed[0]] += cp[j] * ye[0] - sp[j] * ye[1];
-            y[ed[1]] += sp[j] * ye[0] + cp[j] * ye[1];
-        } else {
-            for (int m = 0; m < 2; ++m) if (ed[m] >= 0) y[ed[m]] += ye[m];
-        }
-        for (int m = 2; m < 6; ++m) if (ed[m] >= 0) y[ed[m]] += ye[m];
-    }
-}
+KD_ACCUMULATE(kd_accumulate, REAL)
+KD_ACCUMULATE(kd_accumulate_double, double)
 
 static void rotate_pairs(REAL *x, const long *pairs, long m, double c, double s) {
     for (long k = 0; k < m; ++k) {
@@ -435,7 +408,7 @@ int newmark_link_axes(Args *p) {
             if (g->coef != NULL) form_kg(g, g->coef + krow * g->nc * g->ne);
             for (long j = 0; j < n; ++j) xk[j] = ut[j] + c3 * a[j];
             if (g->coef != NULL) kg_sub(r, g, xk, cp, sp);
-            if (kd_rate != NULL) kd_sub(r, g, kd_rate, xk, cp, sp);
+            if (kd_rate != NULL) kd_accumulate(r, g, kd_rate, xk, cp, sp, 1.0);
             for (long j = 0; j < n; ++j) rs[j] = (double)r[j];
             bordered_solve(&step, &border, n, cp, sp, rs, w, xs);
             long it = 1;
@@ -454,7 +427,7 @@ int newmark_link_axes(Args *p) {
                 /* the next increment, S^-1 (-alpha dt^2 (K_G + K_D) (a_k - a_(k-1))) */
                 if (g->coef != NULL) kg_mul(rs, g, incr, cp, sp, -(double)c3, n);
                 else for (long j = 0; j < n; ++j) rs[j] = 0.0;
-                if (kd_rate != NULL) kd_mul(rs, g, kd_rate, incr, cp, sp, -(double)c3);
+                if (kd_rate != NULL) kd_accumulate_double(rs, g, kd_rate, incr, cp, sp, (double)c3);
                 bordered_solve(&step, &border, n, cp, sp, rs, w, incr);
                 ++it;
                 dmax = 0.0;

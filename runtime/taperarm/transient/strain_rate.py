@@ -122,17 +122,8 @@ def link_axes_product(elements, damping: LinkAxesDamping, rate: np.ndarray, x: n
     :class:`taperarm.transient.stiffening.LinkAxesElements` (the permuted DOFs and the joint elements, whose root
     (u, v) are in the previous link's axes, rotated by R(φ_j) into the element's), ``rate`` (N,) the β ω_l of
     the step, (c, s) = (cos, sin) of the joints' relative angles ((J,), or scalars for two links)."""
-    idx = np.where(elements.dofs < 0, 0, elements.dofs)
-    live = elements.dofs >= 0
-    xe = np.where(live, x[idx], 0.0)
-    e = np.flatnonzero(elements.rotated >= 0)
-    c, s = (np.atleast_1d(np.asarray(v, float))[elements.rotated[e]] for v in (c, s))
-    x0, x1 = xe[e, 0], xe[e, 1]
-    xe[e, 0], xe[e, 1] = c * x0 + s * x1, -s * x0 + c * x1
-    ye = -np.asarray(rate, float)[damping.link][:, None] * np.einsum("eij,ej->ei", damping.kj, xe)
-    y0, y1 = ye[e, 0], ye[e, 1]
-    ye[e, 0], ye[e, 1] = c * y0 - s * y1, s * y0 + c * y1
-    out = np.zeros_like(x)
-    np.add.at(out, idx[live], ye[live])
-    return out
+    from .stiffening import element_product  # stiffening imports this module: the shared product, imported here
+
+    rates = np.asarray(rate, float)[damping.link][:, None]
+    return element_product(elements, x, c, s, lambda xe: -rates * np.einsum("eij,ej->ei", damping.kj, xe))
 
