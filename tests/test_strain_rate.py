@@ -178,7 +178,7 @@ def arm3_cells():
 def test_arm3_against_the_n_link_reference_with_both_dampings(arm3_cells, k, measured):
     """The three-link move (4 elements per link; 20 per link: -4.628 % and -4.627 % at k = 2) against the N-link
     reference: the strain-rate term moves k = 4 by +0.14 % toward it and leaves k = 2 where it was, 4.6 % low:
-    it does not explain that cell's gap (the issue's 3 %, the xfail of tests/test_transient_nlink.py)."""
+    it does not explain that cell's gap (the 3 % target, the xfail of tests/test_transient_nlink.py)."""
     ref = NLINK["cells"][k - 1]["rms"]
     got = [100 * (x / ref - 1) for x in arm3_cells[k - 1]]
     assert got == pytest.approx(measured, abs=0.002)

@@ -189,7 +189,7 @@ def test_schedule_takes_the_fewer_steps():
 
 
 def test_a_residual_far_below_the_absolute_tolerance_is_refined_to_the_relative_target():
-    """The cheap schedule's estimate of FF k = 2 (RMS 0.20 m/s²) is 3.4e-4 of its RMS — inside the issue's 1e-3
+    """The cheap schedule's estimate of FF k = 2 (RMS 0.20 m/s²) is 3.4e-4 of its RMS — inside the promised 1e-3
     relative + 1e-4 m/s² but above :data:`converged.RELATIVE_TARGET`: the run is repeated on the steps dt, dt/2,
     dt/4 (reported step dt/4) and gives the fine schedule's answer; FF k = 1 (estimate 3.6e-7 of its RMS) is not."""
     from taperarm import build_model

@@ -91,7 +91,7 @@ class Schedule:
 SCHEDULES = (((4, 5, 10), 5), ((1, 2, 4), 1))
 
 
-#: the run is repeated on :func:`finer` steps when its estimate exceeds this fraction of the RMS: the issue's
+#: the run is repeated on :func:`finer` steps when its estimate exceeds this fraction of the RMS: the promised
 #: tolerance, 1e-3 relative + 1e-4 m/s², lets a residual far below 0.1 m/s² (an optimum's) be off by percents,
 #: so the scheme holds the relative part alone, with a tenfold margin
 RELATIVE_TARGET = 1e-4
