@@ -166,6 +166,7 @@ def link_axial_forces(model: ArmModel, relative: ArrayLike, omegas: ArrayLike, a
     ws = [w * w for w in omegas]
     root = link_root_accelerations(lengths, cs, ws, alphas, np.zeros(shape))
     out = np.empty((*shape, *basis.shape))
+    Fp = Fq = None  # the root forces of the link outboard (set by the previous pass, from the tip inward)
     for i in range(n - 1, -1, -1):
         (p, q), w, a, l = root[i], ws[i], alphas[i], lengths[i]
         if i == n - 1:
