@@ -47,7 +47,6 @@ def test_relative_transform_derivatives_are_the_derivatives(arm):
 
 
 def test_fourier_components_reproduce_the_projection_at_any_angle(arm, red_fr):
-    lax = link_axes_model(arm)
     for phi in (0.123, 2.5, -1.1):
         direct = reduced._projected_terms(reduced.RelativeFrame(arm), red_fr.basis, phi)
         B = reduced.trig(phi)
@@ -119,7 +118,6 @@ def test_reduced_basis_has_no_stiff_directions_along_the_move(arm, red_fr):
     """In relative coordinates the 3-pose basis stays below 1 kHz over the whole move FR; the same shapes
     in plain link axes (q = T(φ_pose) z) reach several kHz (link 2's axial stiffness through the elbow)."""
     lax = link_axes_model(arm)
-    X = red_fr.basis
     Kr = red_fr.stiffness
     phis = [0.0, MOVE_FR[1] / 2, MOVE_FR[1]]
     frame = reduced.RelativeFrame(arm)
