@@ -86,6 +86,27 @@ def generator(n: int, pairs: np.ndarray) -> np.ndarray:
     return J
 
 
+def link_axes_element_product(dofs: np.ndarray, rotated: np.ndarray, x: np.ndarray, c, s, multiply) -> np.ndarray:
+    """Σ_e (element e's matrix) x_e in (permuted) link axes: every element's six DOFs ``dofs`` (n_elements, 6;
+    < 0: fixed) gathered from ``x``, a joint element's root (u, v) — in the previous link's axes — rotated by
+    R(φ_j) into the element's (``rotated[e]`` = j, the joint, or < 0), ``multiply`` (xe (n_elements, 6) -> ye)
+    applied, rotated back and scattered; (c, s) = (cos, sin) of the joints' relative angles ((J,), or scalars for
+    two links).  The geometric stiffness and the strain-rate damping's products in the numpy step loop."""
+    idx = np.where(dofs < 0, 0, dofs)
+    live = dofs >= 0
+    xe = np.where(live, x[idx], 0.0)
+    e = np.flatnonzero(rotated >= 0)
+    c, s = (np.atleast_1d(np.asarray(v, float))[rotated[e]] for v in (c, s))
+    x0, x1 = xe[e, 0], xe[e, 1]
+    xe[e, 0], xe[e, 1] = c * x0 + s * x1, -s * x0 + c * x1
+    ye = multiply(xe)
+    y0, y1 = ye[e, 0], ye[e, 1]
+    ye[e, 0], ye[e, 1] = c * y0 - s * y1, s * y0 + c * y1
+    out = np.zeros_like(x)
+    np.add.at(out, idx[live], ye[live])
+    return out
+
+
 def _per_sample(angle) -> tuple:
     """(cos, sin) of the angles (one per row of the vectors) as columns; of a scalar angle, scalars."""
     angle = np.asarray(angle, float)

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
+from taperarm.model.axes import link_axes_element_product
 from taperarm.model.dofs import FIXED
 from taperarm.model.geometric import components, geometric_stiffness, link_axial_forces, local_geometric_stiffness
 from .kinematics import RigidMotion
@@ -143,26 +144,9 @@ def link_axes_product(elements: LinkAxesElements, coef: np.ndarray, x: np.ndarra
     the joints' relative angles ((J,), or scalars for two links; numpy: ``newmark_step.c`` computes the same
     on the bending DOFs only)."""
     kg = np.einsum("ek,ekij->eij", coef, elements.G)
-    return element_product(elements, x, c, s, lambda xe: np.einsum("eij,ej->ei", kg, xe))
+    return link_axes_element_product(elements.dofs, elements.rotated, x, c, s,
+                                     lambda xe: np.einsum("eij,ej->ei", kg, xe))
 
-
-def element_product(elements: LinkAxesElements, x: np.ndarray, c, s, multiply) -> np.ndarray:
-    """Σ_e (element e's matrix) x_e in permuted link axes: every element's six DOFs gathered from ``x``, a joint
-    element's root (u, v) — in the previous link's axes — rotated by R(φ_j) into the element's, ``multiply``
-    (xe (n_elements, 6) -> ye) applied, rotated back and scattered; (c, s) as :func:`link_axes_product`."""
-    idx = np.where(elements.dofs < 0, 0, elements.dofs)
-    live = elements.dofs >= 0
-    xe = np.where(live, x[idx], 0.0)
-    e = np.flatnonzero(elements.rotated >= 0)
-    c, s = (np.atleast_1d(np.asarray(v, float))[elements.rotated[e]] for v in (c, s))
-    x0, x1 = xe[e, 0], xe[e, 1]
-    xe[e, 0], xe[e, 1] = c * x0 + s * x1, -s * x0 + c * x1
-    ye = multiply(xe)
-    y0, y1 = ye[e, 0], ye[e, 1]
-    ye[e, 0], ye[e, 1] = c * y0 - s * y1, s * y0 + c * y1
-    out = np.zeros_like(x)
-    np.add.at(out, idx[live], ye[live])
-    return out
 
 
 @dataclass(frozen=True, eq=False)

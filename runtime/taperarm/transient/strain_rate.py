@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
+from taperarm.model.axes import link_axes_element_product
 from .kinematics import RigidMotion
 
 if TYPE_CHECKING:
@@ -122,8 +123,7 @@ def link_axes_product(elements, damping: LinkAxesDamping, rate: np.ndarray, x: n
     :class:`taperarm.transient.stiffening.LinkAxesElements` (the permuted DOFs and the joint elements, whose root
     (u, v) are in the previous link's axes, rotated by R(φ_j) into the element's), ``rate`` (N,) the β ω_l of
     the step, (c, s) = (cos, sin) of the joints' relative angles ((J,), or scalars for two links)."""
-    from .stiffening import element_product  # stiffening imports this module: the shared product, imported here
-
     rates = np.asarray(rate, float)[damping.link][:, None]
-    return element_product(elements, x, c, s, lambda xe: -rates * np.einsum("eij,ej->ei", damping.kj, xe))
+    return link_axes_element_product(elements.dofs, elements.rotated, x, c, s,
+                                     lambda xe: -rates * np.einsum("eij,ej->ei", damping.kj, xe))
 
