@@ -31,7 +31,7 @@ import numpy as np
 from taperarm.core.errors import TaperarmError
 from taperarm.model.axes import link_axes_element_product
 from taperarm.model.dofs import FIXED
-from taperarm.model.geometric import components, geometric_stiffness, link_axial_forces, local_geometric_stiffness
+from taperarm.model.geometric import components, link_axial_forces, local_geometric_stiffness
 from .kinematics import RigidMotion
 from .strain_rate import LinkAxesDamping, link_axes_damping, step_rates
 
@@ -61,13 +61,9 @@ def sample_stiffness(model: ArmModel, rigid: RigidMotion, i: int) -> np.ndarray 
     links (:func:`taperarm.model.geometric.link_axial_forces`)."""
     if at_rest(rigid, i):
         return None
-    if rigid.n_links != 2:
-        q = rigid.joint_angles[:, i]
-        coef = link_axial_forces(model, q[1:], rigid.omegas[:, i], rigid.alphas[:, i])
-        return model.assemble(local_geometric_stiffness(model, coef), tuple(float(x) for x in q))
-    return geometric_stiffness(model, float(rigid.theta2[i]), float(rigid.relative_angle[i]),
-                               float(rigid.omega2[i]), float(rigid.alpha2[i]), float(rigid.link2_omega[i]),
-                               float(rigid.link2_alpha[i]))
+    q = rigid.joint_angles[:, i]
+    coef = link_axial_forces(model, q[1:], rigid.omegas[:, i], rigid.alphas[:, i])
+    return model.assemble(local_geometric_stiffness(model, coef), tuple(float(x) for x in q))
 
 
 def stiffness_of(model: ArmModel, rigid: RigidMotion) -> Callable[[int], np.ndarray | None]:
