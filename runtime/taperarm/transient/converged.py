@@ -141,6 +141,15 @@ def _to_global(model, x_link: np.ndarray, rigid: RigidMotion, i: int) -> np.ndar
     return link_axes_to_global(model.layout, x_link[None, :], *rigid.angles[:, i:i + 1])[0]
 
 
+def _piece_grid(motion: JointMotion, h: float, refine: int = 1) -> tuple[np.ndarray, ...]:
+    """(edges, lengths, counts, steps) of the smooth pieces of ``motion``: the edges 0, its breakpoints and tm,
+    the pieces' lengths, their :func:`step_counts` at the step ``h / refine`` and the equal steps of each."""
+    edges = np.array([0.0, *motion.breakpoints, motion.tm])
+    lengths = np.diff(edges)
+    counts = step_counts(lengths, h, refine)
+    return edges, lengths, counts, lengths / counts
+
+
 def _groups(lengths: np.ndarray, steps: np.ndarray) -> list[tuple[int, int]]:
     """Runs [p0, p1) of consecutive pieces with the same step (to 1e-12 relative): one step loop each."""
     out, p0 = [], 0
@@ -185,10 +194,7 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
         return _integrate_global(model, motion, start, h, dofs, refine, stiffening, strain_rate)
     n = model.n_dofs
     dofs = np.asarray(dofs, int)
-    edges = np.array([0.0, *motion.breakpoints, motion.tm])
-    lengths = np.diff(edges)
-    counts = step_counts(lengths, h, refine)
-    steps = lengths / counts
+    edges, lengths, counts, steps = _piece_grid(motion, h, refine)
     mplan = newmark_fast.mass_plan(model)
     perm = mplan.perm
     ts, rigids, records = [], [], []
@@ -284,17 +290,14 @@ def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndar
     step (:func:`taperarm.transient.strain_rate.dense_correction`; continuous, no jump)."""
     n = model.n_dofs
     dofs = np.asarray(dofs, int)
-    edges = np.array([0.0, *motion.breakpoints, motion.tm])
-    lengths = np.diff(edges)
-    counts = step_counts(lengths, h, refine)
-    steps = lengths / counts
+    edges, lengths, counts, steps = _piece_grid(motion, h, refine)
     u, v, a = np.zeros(n), np.zeros(n), np.zeros(n)
     ts, rigids, records = [], [], []
     f_prev = None
     kg_prev = None  # with stiffening: K_G at the end of the previous group
     for g, (p0, p1) in enumerate(_groups(lengths, steps)):
         t, grid, at, right = _group_samples(motion, start, edges, counts, p0, p1)
-        kg = None if not stiffening else (lambda i, grid=grid: geometric.sample_stiffness(model, grid, i))
+        kg = geometric.stiffness_of(model, grid) if stiffening else None
         kd = damping.correction_of(model, grid) if strain_rate else None
         F = inertia_loads_direct(model, grid)
         jumps = [F[0] if f_prev is None else F[0] - f_prev, *(inertia_loads_direct(model, right) - F[at])]
@@ -435,7 +438,7 @@ def converged_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     exact.  ``progress`` (a :class:`taperarm.core.progress.Progress`) advances after each run; ``stiffening``,
     ``strain_rate``: :func:`integrate_motion`."""
     if plan is None:
-        plan = schedule(np.diff([0.0, *motion.breakpoints, motion.tm]), h)
+        plan = schedule(_piece_grid(motion, h)[1], h)
     runs = []
     for level in plan.levels:
         runs.append(integrate_motion(model, motion, start, plan.unit, dofs, backend, level, stiffening, strain_rate))
