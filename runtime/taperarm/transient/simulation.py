@@ -306,10 +306,7 @@ def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, d
         run = converged_motion(arm, motion, start, dt, dofs, backend, bar, stiffening, strain_rate, plan)
         phase = run.fine
         last = phase.t.size - 1
-        if arm.layout.n_links == 2:
-            basis = modal_basis(arm, float(phase.rigid.theta2[last]), float(phase.rigid.relative_angle[last]))
-        else:
-            basis = modal_basis(arm, tuple(float(q) for q in phase.rigid.joint_angles[:, last]))
+        basis = modal_basis(arm, tuple(float(q) for q in phase.rigid.joint_angles[:, last]))
         at_rest = np.full(s.size, phase.rigid.angles[-1][last])
         states = [quasi_static(basis, basis.modal_state(u, v), phase.f_end, phase.f_rate, omega_cut)
                   for u, v in ((run.u_end, run.v_end), (run.u_check, run.v_check))]
