@@ -102,17 +102,10 @@ def test_the_deceleration_time_rule_works_on_three_links(arm3_moves):
 
 @pytest.mark.parametrize("k, tolerance", [(1, 0.01), (2, 0.05), (3, 0.01), (4, 0.03)])
 def test_three_link_residual_rms_against_the_exudyn_n_link_reference(arm3_moves, k, tolerance):
-    """Measured: -0.29 %, -4.6 %, -0.03 %, -2.1 % (stiffening on); the 3 % target is not met at k = 2 (the
-    next test)."""
+    """Measured: -0.29 %, -4.6 %, -0.03 %, -2.1 % (stiffening on): the linear model misses the 3 % of the
+    issue at k = 2; its second-order correction meets it in every cell (tests/test_second_order.py)."""
     ref = REFERENCE["transient"]["cells"][k - 1]["rms"]
     assert arm3_moves[k - 1].rms_residual == pytest.approx(ref, rel=tolerance)
-
-
-@pytest.mark.xfail(strict=True, reason="k = 2 is -4.6 % from the Exudyn reference with the stiffening, -3.3 % "
-                                       "without: the 3 % target is open")
-def test_three_link_k2_within_the_issue_target(arm3_moves):
-    ref = REFERENCE["transient"]["cells"][1]["rms"]
-    assert arm3_moves[1].rms_residual == pytest.approx(ref, rel=0.03)
 
 
 @pytest.mark.parametrize("extra, message", [

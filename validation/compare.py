@@ -5,6 +5,7 @@
     PYTHONPATH=runtime:. python -m validation.compare table           # Table 5.10 (sy1 exact, 32 cells)
     PYTHONPATH=runtime:. python -m validation.compare scaling         # FF k = 2 with the move x 1, 1/2, 1/4, 1/8
     PYTHONPATH=runtime:. python -m validation.compare strain-rate     # both dampings against the stored cells
+    PYTHONPATH=runtime:. python -m validation.compare second-order    # the second-order correction, stored cells
     PYTHONPATH=runtime:. python -m validation.compare all --json out.json
 
 The reference value of a cell is Richardson-extrapolated in the element count and the time step from three
@@ -197,6 +198,41 @@ def strain_rate_table(results: str = "validation/results.json",
     return rows
 
 
+def second_order_table(results: str = "validation/results.json", nlink: str = "validation/results_nlink.json",
+                       arms=("arm3", SYSTEM)) -> list[dict]:
+    """The second-order (von Kármán) correction (:mod:`taperarm.transient.second_order`) against the stored
+    reference cells (no Exudyn run): the three-link example's move (arm3, 20 elements per link, the reference's
+    own f1) and sy1's Table 5.10 (exact, tm = 3 s).  Each row: the default model (stiffened, thesis damping),
+    the same with the strain-rate damping (the linear part of the correction's dense run) and corrected."""
+    from taperarm import build_model
+    from taperarm.transient.second_order import second_order_residual
+    rows = []
+
+    def row(arm_name, arm, case, k, reference, **kw):
+        default = ta_simulate(arm_name, arm=arm, k=k, case=case, **kw)
+        linear = ta_simulate(arm_name, arm=arm, k=k, case=case, damping="strain-rate", **kw)
+        so = second_order_residual(arm, linear.joint_motion, linear.case.start, 5.0)
+        _log(f"{arm_name} {case} k={k:g}: {default.rms_residual:.6f} {so.rms_linear:.6f} {so.rms_residual:.6f} "
+             f"(reference {reference:.6f})")
+        rows.append({"arm": arm_name, "case": case or "60,90,45", "k": k, "default": default.rms_residual,
+                     "strain_rate": linear.rms_residual, "strain_rate_dense": so.rms_linear,
+                     "second_order": so.rms_residual, "second_order_time_error": so.time_error_estimate,
+                     "reference": reference})
+    if "arm3" in arms:
+        move = json.loads(open(nlink).read())["transient"]
+        arm3 = build_model("arm3", model="exact")
+        for cell in move["cells"]:
+            row("arm3", arm3, None, cell["k"], cell["rms"], f1=move["f1_target_hz"], **move["move"])
+    if SYSTEM in arms:
+        arm = build_model(load_system(SYSTEM), model="exact")
+        for r in json.loads(open(results).read())["table"]:
+            row(SYSTEM, arm, r["case"], r["k"], r["exudyn"])
+    for r in rows:
+        for key in ("default", "strain_rate", "second_order"):
+            r[f"rel_diff_{key}"] = r[key] / r["reference"] - 1
+    return rows
+
+
 def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffening: bool = True,
              robust_amplitude: float | None = None, verify_stiffened: bool = True,
              trapezoids: dict | None = None, damping: str = "rayleigh") -> list[dict]:
@@ -244,7 +280,8 @@ def profiles(cases=(("FF", 3.0), ("FR", 3.0), ("FF", 1.5), ("FR", 1.5)), stiffen
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m validation.compare")
     p.add_argument("what", choices=["frequencies", "convergence", "table", "scaling", "stiffened", "profiles",
-                                    "strain-rate", "all"])
+                                    "strain-rate", "second-order", "all"])
+    p.add_argument("--arms", default="arm3,sy1", help="second-order: the arms (arm3, sy1)")
     p.add_argument("--plain-ocp", action="store_true", help="profiles: the OCP without the stiffening")
     p.add_argument("--robust-amplitude", type=float, default=None,
                    help="profiles: the OCP's robust_amplitude (default the OCP's; 0: the nominal optimum)")
@@ -307,6 +344,15 @@ def main(argv=None):
             print(f"| {r['arm']} | {r['case']} | {r['k']:g} | {r['rayleigh']:.5f} | {r['strain_rate']:.5f} | "
                   f"{r['reference']:.5f} | {100 * r['rel_diff_rayleigh']:+.3f} % | "
                   f"{100 * r['rel_diff_strain_rate']:+.3f} % |")
+    if a.what == "second-order":
+        out["second_order"] = rows = second_order_table(arms=tuple(a.arms.split(",")))
+        print("| arm | case | k | default (m/s²) | strain-rate | second-order | reference | default vs reference | "
+              "strain-rate vs reference | second-order vs reference |")
+        print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+        for r in rows:
+            print(f"| {r['arm']} | {r['case']} | {r['k']:g} | {r['default']:.5f} | {r['strain_rate']:.5f} | "
+                  f"{r['second_order']:.5f} | {r['reference']:.5f} | {100 * r['rel_diff_default']:+.3f} % | "
+                  f"{100 * r['rel_diff_strain_rate']:+.3f} % | {100 * r['rel_diff_second_order']:+.3f} % |")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(out, f, indent=1, default=float)

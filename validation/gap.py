@@ -5,6 +5,7 @@
     PYTHONPATH=runtime:. python -m validation.gap factor        # is it a stiffening-factor error? (~20 s)
     PYTHONPATH=runtime:. python -m validation.gap damping       # the objective (strain-rate) damping (~2 min)
     PYTHONPATH=runtime:. python -m validation.gap arm3          # the three-link example, k = 2, move x 1 and 1/4 (~1 min)
+    PYTHONPATH=runtime:. python -m validation.gap second-order  # FR k = 4 with the second-order correction (~10 s)
 
 The measure is the RMS of the *difference signal* e(t) = reference − taperarm over the residual window (both at
 the system's 400 Hz from tm on), not the difference of the two RMS values: it separates the orders in the move's
@@ -161,6 +162,24 @@ def arm3(k: float = 2.0, scales=(1.0, 0.25), f1: float = 3.4909053) -> list[dict
     return rows
 
 
+def second_order() -> list[dict]:
+    """FR k = 4 at tm = 1.5 s with the strain-rate damping, linear and with the second-order correction
+    (:mod:`taperarm.transient.second_order`), against the reference at its default mesh and step."""
+    from taperarm.transient.second_order import second_order_residual
+    system, case = load_system(SYSTEM), load_case(CASE)
+    arm = build_model(SYSTEM, model="exact")
+    linear = simulate(SYSTEM, model="exact", case=CASE, k=K, tm=TM, arm=arm, damping="strain-rate")
+    ref = ea.simulate(system, case.start, case.move, tm=TM, k=K, tres=5.0, f1=linear.f1_target_hz)
+    so = second_order_residual(arm, linear.joint_motion, linear.case.start, 5.0)
+    if not np.allclose(ref.t[:so.t.size], so.t, atol=1e-9):
+        raise RuntimeError("the two residual windows are not sampled at the same times")
+    rows = [{"model": "strain-rate", "taperarm": linear.rms_residual, "exudyn": ref.rms,
+             "rel": linear.rms_residual / ref.rms - 1, "e": difference(linear, ref)}]
+    rows.append({"model": "second-order", "taperarm": so.rms_residual, "exudyn": ref.rms,
+                 "rel": so.rms_residual / ref.rms - 1, "e": _rms(ref.signal[:so.signal.size] - so.signal)})
+    return rows
+
+
 def _print(rows) -> None:
     keys = list(rows[0])
     print("| " + " | ".join(keys) + " |")
@@ -171,9 +190,10 @@ def _print(rows) -> None:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m validation.gap")
-    p.add_argument("what", choices=["trapezoid", "optimum", "factor", "damping", "arm3"])
+    p.add_argument("what", choices=["trapezoid", "optimum", "factor", "damping", "arm3", "second-order"])
     a = p.parse_args(argv)
-    out = {"trapezoid": trapezoid, "optimum": optimum, "factor": factor, "damping": damping, "arm3": arm3}[a.what]()
+    out = {"trapezoid": trapezoid, "optimum": optimum, "factor": factor, "damping": damping, "arm3": arm3,
+           "second-order": second_order}[a.what]()
     _print(out if isinstance(out, list) else [out])
     return 0
 

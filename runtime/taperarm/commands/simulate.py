@@ -44,6 +44,10 @@ def add_arguments(p):
     p.add_argument("--csv", default=None, help="write t, signal, tip deflection, joint torques (every joint's)")
     p.add_argument("--plot", default=None, help="write the signal plot (PNG)")
     add_export_arguments(p)
+    p.add_argument("--second-order", action="store_true",
+                   help="also report the residual with the second-order (von Karman) correction: the geometric "
+                        "stiffness of the response's own axial force and the foreshortening (needs --damping "
+                        "strain-rate; dense, slow: seconds to minutes)")
     p.add_argument("--profile", default=None, metavar="PROFILE.CSV",
                    help="replay a saved profile (CSV t,theta2,theta3,omega2,omega3, or t,theta1..thetaN,"
                         "omega1..omegaN on an arm of N links: s, deg, deg/s) instead of a trapezoid")
@@ -61,7 +65,23 @@ def csv_header(n_links: int) -> str:
     return ",".join(["t_s", "sensor_acc_m_s2", "tip_deflection_m", *torques])
 
 
+def _check_second_order(args) -> None:
+    """--second-order is built on the default model with the strain-rate damping (:mod:`taperarm.transient.second_order`)."""
+    if not args.second_order:
+        return
+    if args.damping != "strain-rate":
+        raise TaperarmError("--second-order needs --damping strain-rate (with the thesis damping the linear "
+                            "response's axial force is not the physical one)")
+    for flag, bad in (("--thesis", args.thesis), ("--no-stiffening", args.stiffening is False),
+                      ("--engine reduced", args.engine == "reduced"),
+                      ("--scheme newmark", getattr(args, "scheme", "converged") == "newmark"),
+                      ("--sample-rate", args.sample_rate is not None)):
+        if bad:
+            raise TaperarmError(f"--second-order corrects the default model; it cannot be combined with {flag}")
+
+
 def run(args) -> int:
+    _check_second_order(args)
     output_path(args, args.csv, "csv file", (".csv",))
     plot_path(args.plot, args, (".png",))
     output_path(args, args.export, "--export trajectory", SUFFIXES)
@@ -113,6 +133,13 @@ def run(args) -> int:
 
         plot_signal(r, args.plot)
     s = r.summary()
+    if args.second_order:
+        from taperarm.transient.second_order import second_order_residual
+
+        so = second_order_residual(arm, r.joint_motion, r.case.start, args.tres)
+        check_finite("the second-order sensor signal", so.signal, so.rms_residual)
+        s.update(rms_second_order=so.rms_residual, rms_second_order_linear=so.rms_linear,
+                 second_order_time_error_estimate=so.time_error_estimate)
     if args.json:
         print(json.dumps(s, sort_keys=True))
         return 0
@@ -152,4 +179,9 @@ def run(args) -> int:
               f"{s['peak_speed_3']:.4f} rad/s; peak accelerations {s['peak_accel_2']:.4f}, "
               f"{s['peak_accel_3']:.4f} rad/s^2")
     print(scheme)
+    if args.second_order:
+        change = s["rms_second_order"] / s["rms_second_order_linear"] - 1
+        print(f"second-order correction: RMS residual = {s['rms_second_order']:.4f} m/s^2 ({change:+.2%} on the "
+              f"linear {s['rms_second_order_linear']:.4f} of the same dense run; to "
+              f"+-{s['second_order_time_error_estimate']:.1e} m/s^2 in the step)")
     return 0

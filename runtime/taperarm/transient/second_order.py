@@ -1,0 +1,250 @@
+"""The second-order (von Kármán) correction of a move: the terms of the links' strain energy that are cubic in
+the elastic response, applied as a load computed from the linear response.
+
+**Why.**  taperarm's transient model is linear in the elastic displacements u about the rigid motion, plus the
+geometric stiffness K_G of the rigid motion's own axial forces (:mod:`taperarm.transient.stiffening`).  What a
+geometrically exact beam adds at the next order comes from its axial strain, to second order in the local
+displacements (p along the element, q across it; ' = d/dx)
+
+    ε = p' + ½ q'²,     U = ∫ ½ EA ε² dx + ∫ ½ EI q''² dx,                                            (1)
+
+whose cubic part U₃ = ∫ EA p' · ½ q'² dx gives two forces, both of second order in the response:
+
+* **the geometric stiffness of the response's own axial force**, -K_G(N - N₀) u with N = EA p' the axial force
+  of the linear response (N₀, the rigid motion's, is already in K_G);
+* **the foreshortening**, the axial pair ∓ ∫ ½ EA q'² dx / L at each element's ends: a bent element draws its
+  ends together, and through the joints that moves the next link sideways.
+
+Each alone moves the result away from a geometrically exact reference; together, as (1) has them, they close
+most of the gap the linear model leaves on the small residuals of the k = 2, 4 moves (measured:
+``docs/validation.md``, "The second-order correction").
+
+**Why only with the strain-rate damping.**  The thesis's damping force β K(θ) u̇ acts on the global velocity
+of the elastic displacements, so a deflected link that turns with the arm feels an axial damping force
+β EA ω q' (up to 2 kN on sy1's link 2 at FR) that the axial strain balances: N = EA p' of the linear response
+is then not the physical axial force.  With the frame-indifferent damping
+(:mod:`taperarm.transient.strain_rate`) it is (≤ 15 N on the same move).
+
+**The scheme.**  The correction is one Picard pass: the linear response u₀(t) (the strain-rate damping and
+the rigid motion's K_G, both phases), then the same linear system loaded by F + f₂(u₀(t)); the error is of
+third order in the response.  Both runs step in global axes (the dense reference's matrices,
+:meth:`taperarm.model.arm.ArmModel.matrices`) with the trapezoidal rule (Newmark γ = 0) on steps that land on
+every switching instant of the motion and on every residual sample; the residual phase is stepped too (the
+load f₂ keeps acting while the arm vibrates), on the matrices of the final pose factored once.  The signal is
+Richardson-extrapolated from the steps dt/2 and dt/4, (4 s_fine - s_coarse) / 3, and
+``time_error_estimate`` is the change from the fine run's RMS (the error of the extrapolation is smaller).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import scipy.linalg as sla
+
+from taperarm.core.errors import TaperarmError
+from taperarm.model.axes import rotate_pairs
+from taperarm.model.geometric import components, link_axial_forces
+from . import residual, stiffening, strain_rate
+from .loads import inertia_loads_direct
+from .motions import JointMotion, rigid_motion_from
+
+if TYPE_CHECKING:
+    from taperarm.model.arm import ArmModel
+
+#: Gauss-Legendre points on [0, 1] for ∫ ½ EA q'² dx (the integrand is a polynomial of degree 4 + the taper's 2)
+_GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(6)
+_GAUSS_X, _GAUSS_W = (_GAUSS_X + 1) / 2, _GAUSS_W / 2
+#: an element's two (u, v) pairs among its six DOFs (u1, v1, θ1, u2, v2, θ2)
+_NODE_PAIRS = np.array([[0, 1], [3, 4]])
+#: the steps of the two runs, as fractions of the system's dt (the residual samples are multiples of dt)
+LEVELS = (2, 4)
+
+
+@dataclass(frozen=True)
+class _Elements:
+    """Per element: the global DOFs (-1 fixed), the link (0-based), the length, EA(x) at the Gauss points and
+    the coefficients of EA(s) = Σ e_k s^k (s = x / L; the section law A = A1 (1 + α s)(1 + β s))."""
+
+    dofs: np.ndarray
+    link: np.ndarray
+    length: np.ndarray
+    EA: np.ndarray
+    EA_coefficients: np.ndarray  #: (n_elements, 4 or 5): the layout of the axial-force coefficients of K_G
+
+
+def _elements(model: ArmModel) -> _Elements:
+    def build():
+        els, layout = model.elements, model.layout
+        dofs = np.array([layout.element_dofs(e) for e in range(els.count)])
+        beta = np.zeros(els.count) if els.beta is None else els.beta
+        x = _GAUSS_X[None, :]
+        EA1 = els.E * els.A1
+        EA = EA1[:, None] * (1 + els.alpha[:, None] * x) * (1 + beta[:, None] * x)
+        coef = np.zeros((els.count, 4 if els.beta is None else 5))
+        coef[:, 0], coef[:, 1], coef[:, 2] = EA1, EA1 * (els.alpha + beta), EA1 * els.alpha * beta
+        return _Elements(dofs, np.asarray(els.link) - 1, els.length, EA, coef)
+    return model.derived("second_order_elements", build)
+
+
+def _local(model: ArmModel, u: np.ndarray, link_angles) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(n_elements, 6) element-axes displacements (p1, q1, θ1, p2, q2, θ2) of the global ``u``, and each
+    element's (cos, sin)."""
+    el = _elements(model)
+    angle = np.asarray(link_angles)[el.link]
+    c, s = np.cos(angle), np.sin(angle)
+    d = np.where(el.dofs >= 0, u[np.maximum(el.dofs, 0)], 0.0)
+    return rotate_pairs(d, _NODE_PAIRS, c[:, None], s[:, None]), c, s
+
+
+def _foreshortening(model: ArmModel, d: np.ndarray) -> np.ndarray:
+    """P = ∫ ½ EA q'² dx / L of each element, q' from its Hermite interpolation of (q1, θ1, q2, θ2)."""
+    el = _elements(model)
+    L, x = el.length[:, None], _GAUSS_X[None, :]
+    slope = ((-6 * x + 6 * x * x) / L * d[:, 1:2] + (1 - 4 * x + 3 * x * x) * d[:, 2:3]
+             + (6 * x - 6 * x * x) / L * d[:, 4:5] + (-2 * x + 3 * x * x) * d[:, 5:6])
+    return (0.5 * el.EA * slope**2) @ _GAUSS_W
+
+
+def _to_global(model: ArmModel, f_local: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Element-axes nodal forces (n_elements, 6) rotated to global axes and summed into the DOF vector."""
+    el = _elements(model)
+    f = rotate_pairs(f_local, _NODE_PAIRS, c[:, None], s[:, None], to_global=True)
+    ok = el.dofs >= 0
+    out = np.zeros(model.n_dofs)
+    np.add.at(out, el.dofs[ok], f[ok])
+    return out
+
+
+def foreshortening_load(model: ArmModel, u: np.ndarray, link_angles) -> np.ndarray:
+    """-∂U₃/∂(axial DOFs) of Eq. (1) (global axes): the pair (+P, -P) on each element's (p1, p2),
+    P = ∫ ½ EA q'² dx / L."""
+    d, c, s = _local(model, u, link_angles)
+    f = np.zeros_like(d)
+    P = _foreshortening(model, d)
+    f[:, 0], f[:, 3] = P, -P
+    return _to_global(model, f, c, s)
+
+
+def second_order_load(model: ArmModel, u: np.ndarray, pose, rigid_coefficients: np.ndarray | None) -> np.ndarray:
+    """f₂(u) = -∂U₃/∂u of Eq. (1) at the pose ``pose`` (joint angles, rad), global axes: -K_G(N - N₀) u plus
+    the foreshortening load, element by element in element axes (K_G = Σ_k n_k G_k,
+    :func:`taperarm.model.geometric.components`).  ``rigid_coefficients``: N₀, the rigid motion's
+    axial-force coefficients at this instant (:func:`taperarm.model.geometric.link_axial_forces`), whose K_G
+    the linear model already has; None at rest."""
+    el = _elements(model)
+    d, c, s = _local(model, u, np.cumsum(np.asarray(pose, float)))
+    coef = el.EA_coefficients * ((d[:, 3] - d[:, 0]) / el.length)[:, None]
+    if rigid_coefficients is not None:
+        coef = coef - rigid_coefficients
+    f = -np.einsum("ek,ekij,ej->ei", coef, components(model), d)
+    P = _foreshortening(model, d)
+    f[:, 0] += P
+    f[:, 3] -= P
+    return _to_global(model, f, c, s)
+
+
+def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: float) -> tuple[np.ndarray, np.ndarray]:
+    """The linear and the corrected run together (see the module docstring): steps of at most ``h`` landing on
+    every switching instant, the residual phase on steps of exactly ``h``.  Both share each step's matrix and
+    factorisation; the corrected run's load at a step is F + f₂ of the linear run's displacements there.
+    Returns the sensor signal of both, (2, n_samples), at the residual samples (tm on, the system's dt)."""
+    n = model.n_dofs
+    edges = np.array([0.0, *motion.breakpoints, motion.tm])
+    u, v, a = np.zeros((2, n)), np.zeros((2, n)), None
+    jump_from = None
+
+    def advance(factor, step, load_linear, load_correction, C, K):
+        """One trapezoidal step of both runs; ``load_correction(u_linear)`` the corrected run's load."""
+        nonlocal u, v, a
+        new = np.empty_like(a)
+        for row, load in ((0, load_linear), (1, None)):
+            f = load if row == 0 else load_correction(u[0])
+            rhs = f - C @ (v[row] + step / 2 * a[row]) - K @ (u[row] + step * v[row] + step**2 / 4 * a[row])
+            new[row] = sla.lu_solve(factor, rhs)
+            u[row] = u[row] + step * v[row] + step**2 / 4 * (a[row] + new[row])
+            v[row] = v[row] + step / 2 * (a[row] + new[row])
+        a = new
+
+    for piece in range(edges.size - 1):
+        length = edges[piece + 1] - edges[piece]
+        m = max(1, int(np.ceil(length / h * (1 - 1e-12))))
+        t = edges[piece] + length * np.arange(m + 1) / m
+        rigid = rigid_motion_from(lambda tt, p=piece: motion.evaluate_pieces(tt, np.full(np.size(tt), p)), start, t)
+        F, q = inertia_loads_direct(model, rigid), rigid.joint_angles
+
+        def stiffness(i):
+            K = np.zeros((n, n))
+            for part in (stiffening.sample_stiffness(model, rigid, i), strain_rate.dense_correction(model, rigid, i)):
+                if part is not None:
+                    K = K + part
+            return K
+
+        def correction(i):
+            coef = None if stiffening.at_rest(rigid, i) else \
+                link_axial_forces(model, q[1:, i], rigid.omegas[:, i], rigid.alphas[:, i])
+            return lambda u_linear: F[i] + second_order_load(model, u_linear, q[:, i], coef)
+
+        loads, k0 = np.stack([F[0], correction(0)(u[0])]), stiffness(0)
+        M0 = model.mass(tuple(q[:, 0]))
+        if a is None:
+            a = np.linalg.solve(M0, (loads - u @ k0.T).T).T
+        else:
+            a = a + np.linalg.solve(M0, ((loads - jump_from[0]) - u @ (k0 - jump_from[1]).T).T).T
+        step = length / m
+        for i in range(1, m + 1):
+            M, K, C = model.matrices(tuple(q[:, i]))
+            K = K + stiffness(i)
+            advance(sla.lu_factor(M + step / 2 * C + step**2 / 4 * K), step, F[i], correction(i), C, K)
+        jump_from = (np.stack([F[m], correction(m)(u[0])]), stiffness(m))
+    pose = tuple(q[:, -1])
+    M, K, C = model.matrices(pose)
+
+    def at_rest(u_linear):
+        return second_order_load(model, u_linear, pose, None)
+
+    loads = np.stack([np.zeros(n), at_rest(u[0])])
+    a = a + np.linalg.solve(M, ((loads - jump_from[0]) + u @ jump_from[1].T).T).T
+    per_sample = int(round(model.system.dt / h))
+    factor = sla.lu_factor(M + h / 2 * C + h * h / 4 * K)
+    samples = [a.copy()]
+    for j in range(1, int(round(tres / h)) + 1):
+        advance(factor, h, np.zeros(n), at_rest, C, K)
+        if j % per_sample == 0:
+            samples.append(a.copy())
+    A = np.array(samples)  # (n_samples, 2, n)
+    sysm = model.system
+    point = residual.sensor_point(model.layout, sysm.sensor_distance, sysm.links[-1].length)
+    final = float(np.sum(pose))
+    return np.array([residual.point_signal(point, A[:, row, list(point.dofs)], np.full(A.shape[0], final), final)
+                     for row in (0, 1)])
+
+
+@dataclass(frozen=True)
+class SecondOrderResult:
+    """The residual of a move with and without the second-order correction (both with the strain-rate damping
+    and the rigid motion's K_G), extrapolated in the step."""
+
+    t: np.ndarray  #: residual sample times (s), tm .. tm + tres at the system's dt
+    signal: np.ndarray  #: the corrected sensor acceleration (m/s^2)
+    linear_signal: np.ndarray  #: the linear model's, same samples
+    rms_residual: float  #: RMS of ``signal``
+    rms_linear: float  #: RMS of ``linear_signal`` (the default model with ``damping="strain-rate"``)
+    time_error_estimate: float  #: |RMS - the fine run's RMS| (m/s^2)
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+def second_order_residual(model: ArmModel, motion: JointMotion, start, tres: float) -> SecondOrderResult:
+    """The move ``motion`` from the joint angles ``start`` (rad) with the second-order correction (module
+    docstring), its residual over [tm, tm + tres] at the system's dt."""
+    if not np.isfinite(tres) or tres <= 0:
+        raise TaperarmError(f"tres must be a positive number of seconds, got {tres!r}")
+    dt = model.system.dt
+    coarse, fine = (_integrate(model, motion, start, dt / level, tres) for level in LEVELS)
+    linear_signal, signal = (4 * fine - coarse) / 3
+    rms = _rms(signal)
+    t = motion.tm + dt * np.arange(signal.size)
+    return SecondOrderResult(t, signal, linear_signal, rms, _rms(linear_signal), abs(rms - _rms(fine[1])))
