@@ -132,3 +132,7 @@ def test_the_cli_reports_the_corrected_rms(capsys):
     assert s["rms_second_order"] > 0 and s["second_order_time_error_estimate"] < 1e-2 * s["rms_second_order"]
     assert main(argv) == 0
     assert "second-order correction: RMS residual =" in capsys.readouterr().out
+    # every switching time shifted by -1e-12 s (tm = 1 - 1e-12): the same RMS to round-off
+    assert main([*[x if x != "1" else "0.999999999999" for x in argv], "--json"]) == 0
+    shifted = json.loads(capsys.readouterr().out)
+    assert shifted["rms_second_order"] == pytest.approx(s["rms_second_order"], rel=1e-9)
