@@ -108,7 +108,7 @@ def test_residual_phase_is_the_reduced_modes_closed_form(sy1):
     assert np.abs(M - np.eye(r)).max() <= 1e-12
     a, b = sy1.system.rayleigh_alpha, sy1.system.rayleigh_beta
     np.testing.assert_allclose(C, a * np.eye(r) + b * np.diag(rarm.omega**2), atol=1e-9 * np.abs(C).max())
-    modes = engine._target_records(sy1, rarm, np.arange(3), c.target[0], sum(c.target), sum(c.target))
+    modes = engine._target_records(sy1, rarm, np.arange(3), (c.target[0], sum(c.target)), sum(c.target))
     rng = np.random.default_rng(0)
     eta0, etad0 = rng.normal(size=(2, r))
     s = np.linspace(0.0, 0.05, 11)
@@ -145,7 +145,7 @@ def test_closed_form_power_is_the_sampled_sum(sy1):
 
     c = load_case("FR")
     rarm = engine.reduced_arm(sy1, c.start[1], c.target[1])
-    modes = engine._target_records(sy1, rarm, np.arange(3), c.target[0], sum(c.target), sum(c.target))
+    modes = engine._target_records(sy1, rarm, np.arange(3), (c.target[0], sum(c.target)), sum(c.target))
     assert (modes.zeta > 1).any() and (modes.zeta < 1).any()
     rng = np.random.default_rng(2)
     state = tuple(rng.normal(size=(2, rarm.red.size)))

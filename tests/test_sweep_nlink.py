@@ -1,6 +1,6 @@
 """Sweeps of an arm of N links: axes per link and joint (taperarm.model.system_edit names, taperI, thickness),
 poses of N angles, the modal outputs against the model solved directly, the rms rows on the compiled path and on
-the dense reference (the reduced engine refused in one line), and the grid's one-line refusals."""
+the dense reference and on the reduced engine, and the grid's one-line refusals."""
 import math
 
 import pytest
@@ -52,7 +52,7 @@ def test_the_rows_are_the_design_systems_solved_directly(results):
     assert (folder / "v_f1mass.png").is_file()  # one line per target pose along links[2].height_tip
 
 
-def test_rms_rows_run_on_the_compiled_path_and_on_the_dense_reference_when_the_grid_says_so():
+def test_rms_rows_run_on_the_compiled_path_the_dense_reference_or_the_reduced_engine_as_the_grid_says():
     data = {"system": "arm3", "model": "exact", "elements": [2, 2, 2], "tres": 1.0,
             "axes": {"start": [[0, 0, 0]], "target": [[60, 90, 45]], "k": [2], "tm": [1.0]}}
     for backend in ("fast", "reference"):
@@ -62,8 +62,11 @@ def test_rms_rows_run_on_the_compiled_path_and_on_the_dense_reference_when_the_g
                           elements=(2, 2, 2), backend=backend)
         assert row["status"] == "ok" and row["rms_residual"] == direct.rms_residual
         assert [row[f"peak_speed_{i}"] for i in (1, 2, 3)] == list(direct.peak_speeds)
-    with pytest.raises(TaperarmError, match="the rms output: arm3: on an arm of 3 links"):
-        grid_from_dict({**data, "engine": "reduced"}, "g.toml")
+    grid = grid_from_dict({**data, "engine": "reduced"}, "g.toml")
+    row = evaluate_row(grid.settings(), next(grid.rows()), grid.design_names)
+    direct = simulate("arm3", "exact", None, 2, tm=1.0, tres=1.0, start=(0, 0, 0), move=(60, 90, 45),
+                      elements=(2, 2, 2), engine="reduced")
+    assert row["status"] == "ok" and row["rms_residual"] == direct.rms_residual
 
 
 BASE = {"system": "arm3", "outputs": ["f1"], "axes": {"target": [[0, 0, 0]]}}

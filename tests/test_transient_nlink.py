@@ -109,7 +109,6 @@ def test_three_link_residual_rms_against_the_exudyn_n_link_reference(arm3_moves,
 
 
 @pytest.mark.parametrize("extra, message", [
-    (["--engine", "reduced"], "arm3: on an arm of 3 links the reduced engine is not built yet"),
     (["--thesis"], "--thesis (the appendix code's reading of the two-link arm) is built for two-link arms only"),
     (["--scheme", "newmark"], "the 'newmark' time scheme is not built yet"),
     (["--backend", "reference", "--scheme", "newmark"], "the 'newmark' time scheme is not built yet"),

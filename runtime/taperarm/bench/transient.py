@@ -38,6 +38,9 @@
   ``transient_case_ms`` is: the model built and f1 at the target cached after a warm-up call;
   ``transient_nlink_element_step_ratio`` its cost per element and step over ``transient_case_ms``'s (sy1's 60
   elements, same run; the target is 1.5).
+* ``transient_nlink_reduced_ms``: the same move with ``engine="reduced"`` (the reduced model of the move cached
+  after a warm-up call, as ``transient_reduced_us``; N links step in numpy, the model evaluated by
+  :func:`taperarm.model.reduced.terms_at_joints`); ``nlink_reduced_speedup`` is ``transient_nlink_ms`` over it.
 * ``table_5_10_s``: the whole Table 5.10 in the default scheme (16 cases x both models = 32 runs), models
   built inside the timing; ``table_5_10_thesis_s`` the same with ``--thesis``.
 """
@@ -122,6 +125,11 @@ def transient_benchmarks(quick: bool) -> dict:
     out["transient_nlink_ms"] = nlink_s * 1e3
     out["transient_nlink_element_step_ratio"] = ((nlink_s / (arm3.elements.count * steps3))
                                                  / (fast / (arm.elements.count * steps1)))
+    red3 = dict(nlink, engine="reduced")
+    simulate("arm3", **red3).rms_residual  # builds and caches the reduced model of the move
+    out["transient_nlink_reduced_ms"] = median_time(lambda: simulate("arm3", **red3).rms_residual,
+                                                    repeat=3 if quick else 11) * 1e3
+    out["nlink_reduced_speedup"] = nlink_s * 1e3 / out["transient_nlink_reduced_ms"]
     for key, thesis in (("table_5_10_s", False), ("table_5_10_thesis_s", True)):
         t0 = time.perf_counter()
         for model in ("stepped", "exact"):

@@ -57,7 +57,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.jit import load_library
 from taperarm.model import reduced
 from taperarm.model.arm import ArmModel
-from taperarm.model.axes import link_axes_matrix, link_axes_to_global, spin
+from taperarm.model.axes import link_axes_matrix, link_axes_to_global, rotation, spin
 from taperarm.model.link_axes import link_axes_model
 from . import residual
 from .free_vibration import ModalBasis, free_responses, sampled_power_matrix
@@ -172,7 +172,7 @@ class ReducedArm:
     closed-form data of the target pose."""
 
     red: reduced.ReducedModel
-    coefficients: _Coefficients
+    coefficients: _Coefficients | None  #: two links; None for N links (:func:`taperarm.model.reduced.terms_at_joints`)
     omega: np.ndarray  #: (r,) natural frequencies at the target (rad/s)
     zeta: np.ndarray  #: (r,) Rayleigh damping ratios
 
@@ -182,16 +182,22 @@ def reduced_arm(arm: ArmModel, phi_start: float, phi_target: float, basis=BASIS,
     """The :class:`ReducedArm` of a move, built once per model, move, basis and physics (``stiffening``,
     ``strain_rate``: the options of :func:`taperarm.model.reduced.reduce`)."""
     modes, poses, static = basis
-    key = ("reduced_arm", float(phi_start), float(phi_target), int(modes), int(poses), bool(static), bool(stiffening),
-           bool(strain_rate))
+    key = ("reduced_arm", _angles_key(phi_start), _angles_key(phi_target), int(modes), int(poses), bool(static),
+           bool(stiffening), bool(strain_rate))
     return arm.derived(key, lambda: _build(arm, phi_start, phi_target, basis, stiffening, strain_rate))
+
+
+def _angles_key(phi):
+    """A relative angle (two links) or the tuple q2..qN, as a cache key."""
+    return float(phi) if np.ndim(phi) == 0 else tuple(float(q) for q in phi)
 
 
 def _build(arm, phi_start, phi_target, basis, stiffening, strain_rate) -> ReducedArm:
     modes, poses, static = basis
     red = reduced.reduce(arm, phi_start, phi_target, modes, poses, stiffening=stiffening, static=static,
                          strain_rate=strain_rate)
-    return ReducedArm(red, _coefficients(red), *target_modes(arm, red))
+    # the compiled loop's tables are the two-link monomials (MONOMIALS); N links evaluate the model in numpy
+    return ReducedArm(red, _coefficients(red) if red.links == 2 else None, *target_modes(arm, red))
 
 
 def target_modes(arm: ArmModel, red: reduced.ReducedModel) -> tuple[np.ndarray, np.ndarray]:
@@ -308,24 +314,29 @@ class MotionRun:
 
 
 def integrate(rarm: ReducedArm, motion: JointMotion, start, rate: float, d: int = DEGREE) -> MotionRun:
-    """The motion phase from rest at ``start`` = (θ2, θ3 relative; rad) with ``ceil(T rate)`` Radau steps per
-    smooth piece (module docstring): the kinematics of every collocation point from the pieces' formulas in
-    one call, then the matrices, the steps and the state at the step ends in one compiled call (or the same
-    algorithm in numpy).  The start is at rest with the consistent acceleration η̈(0) = Mr⁻¹ F of the first
-    piece's formulas at t = 0."""
+    """The motion phase from rest at ``start`` = (θ2, θ3 relative; or q1..qN; rad) with ``ceil(T rate)`` Radau
+    steps per smooth piece (module docstring): the kinematics of every collocation point from the pieces'
+    formulas in one call, then the matrices, the steps and the state at the step ends in one compiled call (or
+    the same algorithm in numpy; for N links always, the matrices from
+    :func:`taperarm.model.reduced.terms_at_joints`).  The start is at rest with the consistent acceleration
+    η̈(0) = Mr⁻¹ F of the first piece's formulas at t = 0."""
     red = rarm.red
     r = red.size
     grid = _steps(motion, rate, d)
     N = grid.h.size
     times = np.concatenate([[0.0], grid.points.ravel()])
     pieces = np.concatenate([[0], np.repeat(grid.piece, d)])
-    kin = joint_values(motion, start[1:], times, pieces)  # (5, 1 + N d): t = 0, then the points
+    kin = joint_values(motion, start[1:], times, pieces)  # (3N - 1, 1 + N d): t = 0, then the points
     A1, A2, c0, Ac0 = _collocation_constants(d)
     x = np.zeros((N + 1, 3 * r))
-    fn = _library()
+    fn = _library() if rarm.coefficients is not None else None
     h = grid.h
     if fn is None:
-        M, D, S, F = rarm.coefficients.evaluate(*kin)
+        if rarm.coefficients is not None:
+            M, D, S, F = rarm.coefficients.evaluate(*kin)
+        else:
+            terms = reduced.terms_at_joints(red, kin)
+            M, D, S, F = terms.mass, terms.damping, terms.stiffness, terms.load
         try:
             x[0, 2 * r:] = np.linalg.solve(M[0], F[0])
         except np.linalg.LinAlgError:
@@ -345,15 +356,15 @@ def integrate(rarm: ReducedArm, motion: JointMotion, start, rate: float, d: int 
 
 
 # ------------------------------------------------------------------------------------------------ outputs
-def _target_records(arm: ArmModel, rarm: ReducedArm, dofs: np.ndarray, theta2: float, link2_angle: float,
+def _target_records(arm: ArmModel, rarm: ReducedArm, dofs: np.ndarray, angles: tuple[float, ...],
                     final_link2_angle: float) -> ModalBasis:
-    """The reduced modes at the target pose with, as shapes, the global-axes values of ``dofs`` per unit η
-    (u = Pᵀ T X η) and, as a last row, the sensor signal per unit η (:func:`taperarm.transient.residual.point_signal`
-    of the sensor element's rows); built once per model, move, pose and DOFs."""
-    key = ("reduced_records", id(rarm), tuple(int(d) for d in dofs), float(theta2), float(link2_angle),
+    """The reduced modes at the target pose (the links' absolute ``angles``) with, as shapes, the global-axes
+    values of ``dofs`` per unit η (u = Pᵀ T X η) and, as a last row, the sensor signal per unit η
+    (:func:`taperarm.transient.residual.point_signal` of the sensor element's rows); built once per model,
+    move, pose and DOFs."""
+    key = ("reduced_records", id(rarm), tuple(int(d) for d in dofs), tuple(float(a) for a in angles),
            float(final_link2_angle))
-    return arm.derived(key, lambda: _records(arm, rarm.red, rarm.omega, rarm.zeta, dofs, theta2, link2_angle,
-                                             final_link2_angle))
+    return arm.derived(key, lambda: _records(arm, rarm.red, rarm.omega, rarm.zeta, dofs, angles, final_link2_angle))
 
 
 def sensor_power_matrix(arm: ArmModel, red: reduced.ReducedModel, theta2: float, sample_rate: float,
@@ -364,24 +375,29 @@ def sensor_power_matrix(arm: ArmModel, red: reduced.ReducedModel, theta2: float,
     of the reduced modes, the sensor as :func:`_target_records` reads it): the residual RMS is
     sqrt(xᵀ Q x / count), as :class:`ReducedRun` reports it."""
     link2 = float(theta2) + float(red.phi_target)
-    modes = _records(arm, red, *target_modes(arm, red), np.zeros(0, int), float(theta2), link2, link2)
+    modes = _records(arm, red, *target_modes(arm, red), np.zeros(0, int), (float(theta2), link2), link2)
     return sampled_power_matrix(modes, 0, sample_rate, count)
 
 
-def _records(arm, red, omega, zeta, dofs, theta2, link2_angle, final_link2_angle) -> ModalBasis:
-    lax = link_axes_model(arm)
-    q = reduced.relative_transform(lax, red.phi_target) @ red.basis
-    G = link_axes_matrix(arm.layout, theta2, link2_angle).T @ q  # u = Pᵀ q (n, r)
+def _records(arm, red, omega, zeta, dofs, angles, final_link2_angle) -> ModalBasis:
+    if red.links == 2:
+        T = reduced.relative_transform(link_axes_model(arm), red.phi_target)
+    else:
+        T = reduced.RelativeFrame(arm).transform(red.phi_target)
+    q = T @ red.basis
+    G = link_axes_matrix(arm.layout, *angles).T @ q  # u = Pᵀ q (n, r)
     sysm = arm.system
-    point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.link2.length)
+    point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.links[-1].length)
     r = red.size
-    weights = residual.point_signal(point, G[list(point.dofs)].T, np.full(r, link2_angle), final_link2_angle)
+    weights = residual.point_signal(point, G[list(point.dofs)].T, np.full(r, angles[-1]), final_link2_angle)
     return ModalBasis(omega, zeta, np.ascontiguousarray(np.vstack([G[dofs], weights])), np.eye(r))
 
 
 def _global_motion(arm: ArmModel, red: reduced.ReducedModel, rigid: RigidMotion, run: MotionRun,
                    dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(u, u̇, ü) global axes at ``dofs`` of the motion-phase samples (module docstring)."""
+    if red.links != 2:
+        return global_motion_links(arm, red, rigid, run, dofs)
     lax = link_axes_model(arm)
     X = red.basis
     z, zd, zdd = run.eta @ X.T, run.etad @ X.T, run.etadd @ X.T
@@ -408,6 +424,42 @@ def _global_motion(arm: ArmModel, red: reduced.ReducedModel, rigid: RigidMotion,
     return tuple(link_axes_to_global(arm.layout, x, th2, l2)[:, dofs] for x in (q, ud, udd))
 
 
+def global_motion_links(arm: ArmModel, red: reduced.ReducedModel, rigid: RigidMotion, run: MotionRun,
+                        dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_global_motion` for any number of links: q = T(ψ) z with T = I + Σ_(k<i) (link i's node pairs <-
+    link k's end pair) R(ψ_i - ψ_k) (:func:`taperarm.model.reduced.relative_operators`), so with Δ = ψ_i - ψ_k
+    each term adds R z_k, R ż_k + Δ̇ R' z_k and R z̈_k + 2 Δ̇ R' ż_k + Δ̈ R' z_k + Δ̇² R'' z_k to q, q̇, q̈;
+    then u̇ = q̇ + Ω q, ü = q̈ + 2 Ω q̇ + Ω̇ q + Ω² q with Ω = Σ_i ω_i J_i, and u = Pᵀ q."""
+    X = red.basis
+    z, zd, zdd = run.eta @ X.T, run.etad @ X.T, run.etadd @ X.T
+    q, qd, qdd = z.copy(), zd.copy(), zdd.copy()
+    pairs = arm.layout.node_pairs()
+    psi, w, al = rigid.angles, rigid.omegas, rigid.alphas
+    for i in range(1, len(pairs)):
+        rows = pairs[i]
+        for k in range(i):
+            src = list(pairs[k][-1])
+            delta = psi[i] - psi[k]
+            rate, accel = (w[i] - w[k])[:, None], (al[i] - al[k])[:, None]
+            R0, R1, R2 = (rotation(np.cos(delta), np.sin(delta), d) for d in range(3))
+
+            def turn(R, x):
+                return np.einsum("nab,nb->na", R, x[:, src])
+            for out, e in ((q, turn(R0, z)), (qd, turn(R0, zd) + rate * turn(R1, z)),
+                           (qdd, turn(R0, zdd) + 2 * rate * turn(R1, zd) + accel * turn(R1, z)
+                            + rate**2 * turn(R2, z))):
+                out[:, rows[:, 0]] += e[:, :1]
+                out[:, rows[:, 1]] += e[:, 1:]
+
+    def omega(x, rates):  # Ω x = Σ_i ω_i J_i x
+        return spin(x, tuple((pairs[i], rates[i][:, None]) for i in range(len(pairs))))
+
+    Oq = omega(q, w)
+    ud = qd + Oq
+    udd = qdd + 2 * omega(qd, w) + omega(q, al) + omega(Oq, w)
+    return tuple(link_axes_to_global(arm.layout, x, *rigid.angles)[:, dofs] for x in (q, ud, udd))
+
+
 class ReducedRun:
     """The move ``motion`` from ``start`` on the reduced arm (module docstring), what
     :func:`taperarm.transient.simulation.simulate_motion` reports: the :data:`BASIS` model at the steps
@@ -423,10 +475,15 @@ class ReducedRun:
         self._final, self._stiffening, self._rate = final_link2_angle, stiffening, rate
         self._strain_rate = strain_rate
         end = motion.final_rotation
-        self._theta2, self._phi_target = start[0] + end[0], start[1] + end[1]
+        final = [s_ + e for s_, e in zip(start, end)]  # the target pose: q1, then the relative angles
+        self._theta2 = final[0]
+        #: the relative angles of the start and the target: θ3 for two links, q2..qN for N
+        self._phi_start, self._phi_target = (start[1], final[1]) if len(final) == 2 else \
+            (tuple(start[1:]), tuple(final[1:]))
+        self._angles = tuple(float(a) for a in np.cumsum(final))  #: the links' absolute angles at the target
         self.sample_rate = sample_rate
         self.count = int(np.floor(tres * sample_rate + 1e-9)) + 1  #: residual samples, tm included
-        self.rarm = reduced_arm(arm, start[1], self._phi_target, BASIS, stiffening, strain_rate)
+        self.rarm = reduced_arm(arm, self._phi_start, self._phi_target, BASIS, stiffening, strain_rate)
         self.phase = integrate(self.rarm, motion, start, rate)
         self.rms = self._rms(self.rarm, self.phase)
         last = self.phase.t.size - 1
@@ -435,14 +492,13 @@ class ReducedRun:
         self.basis_size = self.rarm.red.size
 
     def _records(self, rarm: ReducedArm) -> ModalBasis:
-        th2, phi = self._theta2, self._phi_target
-        return _target_records(self._arm, rarm, self._dofs, th2, th2 + phi, self._final)
+        return _target_records(self._arm, rarm, self._dofs, self._angles, self._final)
 
     def _rms(self, rarm: ReducedArm, run: MotionRun) -> float:
         """The residual RMS of the run's state at tm: xᵀ Q x of the closed form, Q kept per model, move, pose
         and sampling."""
-        th2, phi = float(self._theta2), float(self._phi_target)
-        key = ("reduced_power", id(rarm), self._dofs.size, th2, phi, float(self._final), self.sample_rate, self.count)
+        key = ("reduced_power", id(rarm), self._dofs.size, self._angles, float(self._final), self.sample_rate,
+               self.count)
         Q = self._arm.derived(key, lambda: sampled_power_matrix(self._records(rarm), self._dofs.size,
                                                                 self.sample_rate, self.count))
         x = np.concatenate([run.eta[-1], run.etad[-1]])
@@ -452,7 +508,7 @@ class ReducedRun:
     def _errors(self) -> tuple[float, float]:
         """(|RMS - RMS at the steps 1/(2 rate)|, |RMS - RMS of the CHECK_BASIS model at 1/rate|)."""
         halved = integrate(self.rarm, self._motion, self._start, 2 * self._rate)
-        check = reduced_arm(self._arm, self._start[1], self._phi_target, CHECK_BASIS, self._stiffening,
+        check = reduced_arm(self._arm, self._phi_start, self._phi_target, CHECK_BASIS, self._stiffening,
                             self._strain_rate)
         return (abs(self.rms - self._rms(self.rarm, halved)),
                 abs(self.rms - self._rms(check, integrate(check, self._motion, self._start, self._rate))))
@@ -490,12 +546,10 @@ class ReducedRun:
                                          run.t[:last])
         um, vm, am = _global_motion(arm, self.rarm.red, rigid_moving, _head(run, last), dofs)
         sysm = arm.system
-        point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.link2.length)
+        point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.links[-1].length)
         cols = np.searchsorted(dofs, point.dofs)
-        sig_moving = residual.point_signal(point, am[:, cols], rigid_moving.link2_angle, self._final)
-        th2 = float(self._theta2)
-        rigid = RigidMotion.concatenate([rigid_moving, RigidMotion.at_rest(motion.tm + s, th2,
-                                                                           th2 + float(self._phi_target))])
+        sig_moving = residual.point_signal(point, am[:, cols], rigid_moving.angles[-1], self._final)
+        rigid = RigidMotion.concatenate([rigid_moving, RigidMotion.at_rest(motion.tm + s, *self._angles)])
         return (np.concatenate([sig_moving, A[:, -1]]), np.concatenate([um, U[:, :-1]]),
                 np.concatenate([vm, V[:, :-1]]), np.concatenate([am, A[:, :-1]]), rigid)
 

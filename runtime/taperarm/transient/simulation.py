@@ -233,13 +233,11 @@ QUASI_STATIC_CUT = 100.0
 
 
 def check_n_link_options(name: str, n_links: int, backend: str, scheme: str, engine: str) -> None:
-    """On an arm of N != 2 links the transient analysis is the converged scheme of the full engine, on either
-    backend (the compiled link-axes step loop, or the dense global-axes reference), with or without the
-    geometric stiffening: a one-line error names any other choice (the newmark scheme and the reduced engine
-    are built for two links; nothing falls back silently)."""
+    """On an arm of N != 2 links the transient analysis is the converged scheme, of the full engine on either
+    backend (the compiled link-axes step loop, or the dense global-axes reference) or of the reduced engine,
+    with or without the geometric stiffening: a one-line error names any other choice (the newmark scheme is
+    built for two links; nothing falls back silently)."""
     arm = f"{name}: on an arm of {n_links} links"
-    if engine != "full":
-        raise TaperarmError(f"{arm} the reduced engine is not built yet; use the full engine")
     if scheme != "converged":
         raise TaperarmError(f"{arm} the {scheme!r} time scheme is not built yet; use the converged scheme")
 

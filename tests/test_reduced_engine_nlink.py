@@ -1,0 +1,89 @@
+"""The reduced-order engine on arms of N links (taperarm.transient.reduced_engine): the three-link move against
+the full model (the accuracy the two-link engine is held to: max 1 %, and its estimate bounding the error), the
+N-link motion-phase mapping against the two-link one on sy1, a one-link arm, and the CLI."""
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from taperarm import build_model
+from taperarm.cli import main
+from taperarm.transient import reduced_engine as engine
+from taperarm.transient.motions import rigid_motion_from
+from taperarm.transient.simulation import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+REFERENCE = json.loads((ROOT / "validation" / "results_nlink.json").read_text())["transient"]
+MOVE = REFERENCE["move"]
+
+
+@pytest.fixture(scope="module")
+def arm3_pairs():
+    """The three-link move k = 1..4 (4 elements per link), full and reduced."""
+    arm = build_model("arm3", model="exact", elements=(4, 4, 4))
+    out = []
+    for k in (1, 2, 3, 4):
+        kw = dict(k=k, start=MOVE["start"], move=MOVE["move"], tm=MOVE["tm"], tres=MOVE["tres"],
+                  f1=REFERENCE["f1_target_hz"], arm=arm)
+        out.append((simulate("arm3", **kw), simulate("arm3", engine="reduced", **kw)))
+    return out
+
+
+def test_three_link_reduced_engine_against_the_full_model(arm3_pairs):
+    """Measured at 4 elements per link (and 20): |relative error| ≤ 8.2e-5 (k = 4), each at most 0.37 of its
+    estimate."""
+    for full, red in arm3_pairs:
+        error = abs(red.rms_residual - full.rms_residual)
+        assert error <= 1e-3 * full.rms_residual
+        assert error <= red.reduction_error_estimate
+        assert red.run.basis_size >= 7 and red.engine == "reduced"
+
+
+def test_three_link_reduced_signal_follows_the_full_one(arm3_pairs):
+    """The residual window sample by sample (RMS of the difference: the high modes the basis leaves out) and
+    the motion phase at the reduced run's step ends."""
+    for full, red in arm3_pairs:
+        a = full.signal[full.window[0]:full.window[1] + 1]
+        b = red.signal[red.window[0]:red.window[1] + 1]
+        assert a.size == b.size
+        assert np.sqrt(np.mean((a - b) ** 2)) < 0.01 * np.sqrt(np.mean(a**2)) + 1e-3
+        tf, tr = full.t[:full.window[0]], red.t[:red.window[0]]
+        moving = np.interp(tr, tf, full.signal[:full.window[0]])
+        assert np.max(np.abs(moving - red.signal[:red.window[0]])) < 0.02 * np.abs(moving).max()
+
+
+def test_the_n_link_motion_mapping_is_the_two_link_one_on_sy1():
+    arm = build_model("sy1", model="exact", elements=(4, 6))
+    r = simulate("sy1", case="FR", k=2, arm=arm, engine="reduced").run
+    last = r.window[0]
+    phase = engine._head(r.phase, last)
+    rigid = rigid_motion_from(lambda tt: r._motion.evaluate_pieces(tt, phase.piece), r._start, phase.t)
+    dofs = np.arange(arm.n_dofs)
+    two = engine._global_motion(arm, r.rarm.red, rigid, phase, dofs)
+    general = engine.global_motion_links(arm, r.rarm.red, rigid, phase, dofs)
+    for x, y in zip(two, general):
+        assert np.max(np.abs(x - y)) <= 1e-12 * np.abs(x).max()
+
+
+def test_a_one_link_arm_on_the_reduced_engine():
+    sys.path.insert(0, str(ROOT / "tests"))
+    from test_nlink import _cantilever
+
+    system, _ = _cantilever(elements=12, joint=2000.0)
+    arm = build_model(system, "exact")
+    kw = dict(arm=arm, start=(0.0,), move=(40.0,), k=1, tm=2.0, tres=3.0, case=None)
+    full, red = simulate(system, **kw), simulate(system, engine="reduced", **kw)
+    assert abs(red.rms_residual - full.rms_residual) <= red.reduction_error_estimate
+    assert red.rms_residual == pytest.approx(full.rms_residual, rel=1e-4)
+
+
+def test_the_cli_runs_the_reduced_engine_on_three_links(capsys):
+    argv = ["simulate", "--system", "arm3", "--from", "0,0,0", "--move", "60,90,45", "--k", "2", "--elements",
+            "3,3,3", "--engine", "reduced"]
+    assert main([*argv, "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["engine"] == "reduced" and s["reduction_error_estimate"] < 0.01 * s["rms_residual"]
+    assert main(argv) == 0
+    assert "reduced engine (" in capsys.readouterr().out
