@@ -120,8 +120,7 @@ def test_a_map_over_joint_3_is_the_modes_pose_by_pose(arm3):
     (["modal", "--system", "arm3", "--elements", "3,0,3"], "element count n2 must be an integer >= 1, got 0"),
     (["modal", "--system", "arm3", "--thesis"], "--thesis (the appendix code's reading of the two-link arm) is "
                                                 "built for two-link arms only; this arm has 3 links"),
-    (["modal", "--system", "arm3", "--speed", "10,10"], "the modes of the spinning arm (--speed) is built for "
-                                                        "two-link arms only"),
+    (["modal", "--system", "arm3", "--speed", "10,10"], "--speed must be 3 finite numbers 'w1,...,w3' in deg/s"),
     (["map", "--system", "arm3", "--joint", "4"], "--joint must be one of 1..3 (the arm has 3 links), got 4"),
     (["simulate", "--system", "arm3"], "a move of an arm of 3 links needs --move 'd1,...,d3' (degrees)"),
     (["table", "--system", "arm3"], "the transient analysis (table) is built for two-link arms only"),

@@ -27,24 +27,33 @@ def add_arguments(p):
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", default=None, metavar="FILE.png", help="write a mode-shape plot")
     p.add_argument("--speed", default=None, metavar="W2,W3",
-                   help="constant joint speeds in deg/s (w3 of the elbow, relative): the instantaneous frequencies "
-                        "of the arm spinning through the pose, with the centrifugal stiffening (unless "
-                        "--no-stiffening)")
+                   help="constant joint speeds in deg/s (w3 of the elbow, relative; on an arm of N links w1,...,wN, "
+                        "each relative to the previous link): the instantaneous frequencies of the arm spinning "
+                        "through the pose, with the centrifugal stiffening (unless --no-stiffening)")
     add_stiffening_argument(p, "with --speed: the rotating modes without the centrifugal stiffening (the spin "
                                "softening only, as the thesis formulation has it); at rest it changes nothing")
 
 
-def parse_speeds_deg(text: str | None) -> tuple[float, float]:
-    """'w2,w3' (deg/s) -> (w2, w3) in deg/s; None -> (0, 0)."""
+def parse_speeds_deg(text: str | None, n_links: int = 2) -> tuple[float, ...]:
+    """'w2,w3' (deg/s) -> (w2, w3) in deg/s, or 'w1,...,wN' on an arm of N links; None -> zeros."""
     if text is None:
-        return 0.0, 0.0
-    return parse_pair(text, "--speed", "w2,w3", "deg/s")
+        return (0.0,) * n_links
+    if n_links == 2:
+        return parse_pair(text, "--speed", "w2,w3", "deg/s")
+    try:
+        values = tuple(float(x) for x in str(text).split(","))
+    except ValueError:
+        values = ()
+    if len(values) != n_links or not all(math.isfinite(v) for v in values):
+        raise TaperarmError(f"--speed must be {n_links} finite numbers 'w1,...,w{n_links}' in deg/s (one per joint), "
+                            f"got {text!r}")
+    return values
 
 
 def run(args) -> int:
     n_links = load_system(args.system).n_links
     pose_deg = parse_joint_angles_deg(",".join(["0"] * n_links) if args.pose is None else args.pose, n_links)
-    speeds_deg = parse_speeds_deg(args.speed)
+    speeds_deg = parse_speeds_deg(args.speed, n_links)
     if args.speed is not None and args.thesis:
         raise TaperarmError("--speed (the modes of the spinning arm) is not part of the thesis's analysis; it cannot "
                             "be combined with --thesis")
@@ -71,7 +80,12 @@ def run(args) -> int:
             data.update({"speeds_deg_s": list(speeds_deg), "stiffening": stiffening})
         print(json.dumps({**data, "frequencies_hz": freqs}))
     else:
-        spin = (f", spinning at w2 = {speeds_deg[0]:g}, w3 = {speeds_deg[1]:g} deg/s" if spinning else "")
+        if not spinning:
+            spin = ""
+        elif n_links == 2:
+            spin = f", spinning at w2 = {speeds_deg[0]:g}, w3 = {speeds_deg[1]:g} deg/s"
+        else:
+            spin = ", spinning at w = (" + ", ".join(f"{w:g}" for w in speeds_deg) + ") deg/s"
         extra = " (with the centrifugal stiffening)" if stiffening and spinning else ""
         at = (f"theta2 = {pose_deg[0]:g} deg, theta3 = {pose_deg[1]:g} deg" if n_links == 2 else
               "q = (" + ", ".join(f"{q:g}" for q in pose_deg) + ") deg")

@@ -5,8 +5,8 @@ Only the modes asked for are computed, on the banded M and K in the links' own a
 iteration of :mod:`taperarm.modal.subspace` (:mod:`taperarm.modal.banded_eig`); a workspace map continues each
 pose from its neighbours (:mod:`taperarm.modal.continuation`).  Angles in radians; frequencies in Hz.
 
-:func:`rotating_modes` (``natural_modes(..., speeds=(w2, w3))``): the instantaneous frequencies of the arm
-spinning at constant joint speeds, with the centrifugal stiffening of :mod:`taperarm.model.geometric`.
+:func:`rotating_modes` (``natural_modes(..., speeds=(w2, w3))``, or one speed per joint of N links): the
+instantaneous frequencies of the arm spinning at constant joint speeds, with the centrifugal stiffening of :mod:`taperarm.model.geometric`.
 """
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ import scipy.linalg
 from taperarm.core.errors import TaperarmError
 from taperarm.model.arm import ArmModel
 from taperarm.model.axes import global_to_link_axes, link_axes_matrix, link_axes_to_global
-from taperarm.model.geometric import geometric_stiffness
+from taperarm.model.geometric import link_axial_forces, local_geometric_stiffness
 from taperarm.model.link_axes import banded_pencil, banded_pencils
 from .banded_eig import banded_generalized_eigh, block_size, subspace_block
 from .continuation import Continuation, continuation_block, continued_map
@@ -70,19 +70,18 @@ def natural_modes(model: ArmModel, theta2, theta3=None, n_modes: int = 5, shapes
     not entering), the shapes rotated back to global axes.  ``start`` optionally seeds the iterative solver
     with modes of a nearby pose (same model, global axes); without it the solver starts from the modes of the
     stretched pose (:func:`stretched_block`).  ``speeds`` = (w2, w3), constant joint speeds (rad/s; w3
-    relative): the frequencies of the spinning arm, :func:`rotating_modes` (no shapes), with the geometric
+    relative; one per joint on N links): the frequencies of the spinning arm, :func:`rotating_modes` (no shapes), with the geometric
     stiffening unless ``stiffening=False`` (default None: on, except for a ``thesis`` model, whose
     formulation has none).  At rest (no speeds, or both zero) the axial forces are zero and ``stiffening``
     changes nothing.
     """
     n_modes = _check_count(model, n_modes)
-    if speeds is not None and any(float(w) != 0.0 for w in _speeds(speeds)):
+    if speeds is not None and any(w != 0.0 for w in _speeds(speeds, model.layout.n_links)):
         if shapes and method != "auto":
             raise TaperarmError("the modes of the spinning arm come from the dense quadratic eigenproblem: "
                                 "no method choice")
-        model.system.require_two_links("the modes of the spinning arm (--speed)")
         on = (not model.thesis) if stiffening is None else bool(stiffening)
-        return rotating_modes(model, *model.pose(theta2, theta3), speeds, n_modes, stiffening=on)
+        return rotating_modes(model, theta2, theta3, speeds, n_modes, stiffening=on)
     angles = model.checked_link_angles(theta2, theta3)
     pose = tuple(float(q) for q in model.pose(theta2, theta3))
     Mb, Kb = banded_pencil(model, pose[1:])
@@ -97,49 +96,59 @@ def natural_modes(model: ArmModel, theta2, theta3=None, n_modes: int = 5, shapes
                        pose if len(pose) != 2 else ())
 
 
-def _speeds(speeds) -> tuple[float, float]:
+def _speeds(speeds, n_links: int) -> tuple[float, ...]:
+    """The joint speeds (rad/s) of an arm of ``n_links`` links: one finite number per joint."""
+    names = "(w2, w3)" if n_links == 2 else f"(w1, ..., w{n_links})"
     try:
-        w2, w3 = (float(w) for w in speeds)
+        values = tuple(float(w) for w in speeds)
     except (TypeError, ValueError):
-        raise TaperarmError(f"speeds must be two joint speeds (w2, w3) in rad/s, got {speeds!r}") from None
-    if not (np.isfinite(w2) and np.isfinite(w3)):
+        values = ()
+    if len(values) != n_links:
+        raise TaperarmError(f"speeds must be {n_links} joint speeds {names} in rad/s, got {speeds!r}")
+    if not all(np.isfinite(values)):
         raise TaperarmError(f"joint speeds must be finite (rad/s), got {speeds!r}")
-    return w2, w3
+    return values
 
 
-def rotating_modes(model: ArmModel, theta2: float, theta3: float, speeds: tuple[float, float], n_modes: int = 5,
+def rotating_modes(model: ArmModel, theta2, theta3, speeds, n_modes: int = 5,
                    stiffening: bool = True) -> ModalResult:
     """The lowest ``n_modes`` instantaneous natural frequencies (Hz) of the arm spinning at the constant
-    joint speeds ``speeds`` = (w2, w3) (rad/s; w3 of the elbow, relative to link 1) through the pose
-    (theta2, theta3): no joint accelerations.
+    joint speeds ``speeds`` through the pose (theta2, theta3), or the pose ``theta2`` = (q1, ..., qN) of an arm
+    of N links (theta3 None): (w2, w3), or (w1, ..., wN), rad/s, each joint's speed relative to the previous
+    link as its angle is; no joint accelerations.
 
     The equations are the thesis's (M(θ) ü + K(θ) u = 0 in global axes, undamped) written exactly in the links'
-    own axes (:mod:`taperarm.model.link_axes`), with Ω = ω2 J1 + ω3 J2 (ω3 = w2 + w3, link 2's absolute rate)::
+    own axes (:mod:`taperarm.model.link_axes`), with Ω = Σ_i ω_i J_i (ω_i = w1 + ... + wi, link i's absolute
+    rate; two links: ω2 J1 + ω3 J2, ω3 = w2 + w3)::
 
-        M_h q̈ + 2 M_h Ω q̇ + (K_h + K_G + M_h Ω²) q = 0,           Ω² = -(ω2² E1 + ω3² E2),
+        M_h q̈ + 2 M_h Ω q̇ + (K_h + K_G + M_h Ω²) q = 0,           Ω² = -Σ_i ω_i² E_i,
 
     i.e. the spin softening M_h Ω² and the Coriolis (gyroscopic) term 2 M_h Ω that the thesis's model already
     has, plus (``stiffening``) the geometric stiffness K_G of the centrifugal axial forces
-    (:mod:`taperarm.model.geometric`, with zero accelerations).  For w3 != 0 the pose turns in time (M_h and
-    K_h depend on θ3): these are the frequencies of the equations frozen at this pose.  Solved in the inverse
-    form (the eigenvalues 1/λ of the first-order system, largest first, so the lowest modes keep their
-    accuracy; dense, O(n³)); λ = ±iω.  A real λ among the lowest modes (a speed beyond the divergence of the
-    spin-softened arm) is an error.  ``stiffening=False`` is the thesis formulation: the softening only.
+    (:func:`taperarm.model.geometric.link_axial_forces`, with zero accelerations).  When a relative speed is
+    nonzero the pose turns in time (M_h and K_h depend on the relative angles): these are the frequencies of the
+    equations frozen at this pose.  Solved in the inverse form (the eigenvalues 1/λ of the first-order system,
+    largest first, so the lowest modes keep their accuracy; dense, O(n³)); λ = ±iω, with a small real part
+    when the links turn at different rates (the frozen equations are not conservative then).  A real λ among
+    the lowest modes (a speed beyond the divergence of the spin-softened arm) is an error.  ``stiffening=False``
+    is the thesis formulation: the softening only.
     """
     n_modes = _check_count(model, n_modes)
-    w2, w3 = _speeds(speeds)
-    o2, o3 = w2, w2 + w3
-    M = model.mass(theta2, theta3)
-    K = model.stiffness(theta2, theta3)
+    pose = tuple(float(q) for q in model.pose(theta2, theta3))
+    speeds = _speeds(speeds, len(pose))
+    rates = np.cumsum(speeds)
+    M = model.mass(pose)
+    K = model.stiffness(pose)
     if stiffening:
-        K = K + geometric_stiffness(model, theta2, theta3, o2, 0.0, o3, 0.0)
-    P = link_axes_matrix(model.layout, *model.link_angles(theta2, theta3))
+        coef = link_axial_forces(model, pose[1:], rates, np.zeros_like(rates))
+        K = K + model.assemble(local_geometric_stiffness(model, coef), pose)
+    P = link_axes_matrix(model.layout, *model.link_angles(pose))
     Mh, Kh = P @ M @ P.T, P @ K @ P.T
     n = model.n_dofs
     Omega = np.zeros((n, n))
-    for (u, v), rate in [(pair, o2) for pair in model.layout.node_pairs()[0]] + \
-                        [(pair, o3) for pair in model.layout.node_pairs()[1]]:
-        Omega[u, v], Omega[v, u] = -rate, rate
+    for pairs, rate in zip(model.layout.node_pairs(), rates):
+        for u, v in pairs:
+            Omega[u, v], Omega[v, u] = -rate, rate
     G = 2.0 * Mh @ Omega
     Keff = Kh + Mh @ (Omega @ Omega)
     lu = scipy.linalg.lu_factor(Keff)
@@ -151,12 +160,16 @@ def rotating_modes(model: ArmModel, theta2: float, theta3: float, speeds: tuple[
     mu = mu[np.argsort(-np.abs(mu))][:2 * n_modes]  # the lowest |λ| (conjugate pairs)
     lam = 1.0 / mu
     lowest = lam[np.argsort(np.abs(lam))]
-    real = np.abs(lowest.real) > 1e-6 * np.abs(lowest)
+    # a non-oscillating pair (λ real: the spin softening beyond the stiffness) is a divergence; a small real part
+    # of an oscillating pair is not (with the links turning at different rates, 2 M_h Ω is not skew-symmetric,
+    # so the frozen equations are not conservative: sy1 at 0.5, -0.8 rad/s has λ = -3.2e-4 ± 19.8i 1/s)
+    real = np.abs(lowest.imag) <= 1e-6 * np.abs(lowest)
     if np.any(real):
-        raise TaperarmError(f"the arm spinning at {w2:g}, {w3:g} rad/s is unstable at this pose (a real "
-                            f"eigenvalue {lowest[real][0].real:.4g} 1/s among the lowest modes)")
+        raise TaperarmError(f"the arm spinning at {', '.join(f'{w:g}' for w in speeds)} rad/s is unstable at this "
+                            f"pose (a real eigenvalue {lowest[real][0].real:.4g} 1/s among the lowest modes)")
     omega = np.sort(np.abs(lowest.imag[lowest.imag > 0]))[:n_modes]
-    return ModalResult(float(theta2), float(theta3), omega / (2.0 * np.pi), None)
+    return ModalResult(pose[0], pose[1] if len(pose) > 1 else 0.0, omega / (2.0 * np.pi), None,
+                       pose if len(pose) != 2 else ())
 
 
 def stretched_block(model: ArmModel, n_modes: int) -> np.ndarray | None:
