@@ -125,10 +125,20 @@ def integrate_reference(model: ArmModel, relative_angles: tuple[np.ndarray, np.n
             v = v + a6 * a + a7 * an
             u, a = un, an
         else:
-            ut = u + dt * v + (0.5 - al) * dt * dt * a
-            vt = v + (1.0 - de) * dt * a
-            a = np.linalg.solve(M + de * dt * C + al * dt * dt * K, f - C @ vt - K @ ut)
-            u = ut + al * dt * dt * a
-            v = vt + de * dt * a
+            S = M + de * dt * C + al * dt * dt * K
+            u, v, a = acceleration_step(lambda rhs: np.linalg.solve(S, rhs), C, K, f, u, v, a, coeffs)
         U[i], V[i], A[i] = u[dofs], v[dofs], a[dofs]
     return NewmarkHistory(dofs, U, V, A)
+
+
+def acceleration_step(solve: Callable[[np.ndarray], np.ndarray], C: np.ndarray, K: np.ndarray, f: np.ndarray,
+                      u: np.ndarray, v: np.ndarray, a: np.ndarray, coeffs: NewmarkCoefficients):
+    """One step of the acceleration form (:func:`integrate_reference`): the predictors
+    ``u~ = u + dt u' + (1/2 - alpha) dt^2 u''``, ``v~ = u' + (1 - delta) dt u''``, the solve
+    ``solve(f - C v~ - K u~)`` of ``(M + delta dt C + alpha dt^2 K) u''[n+1]`` and the correctors; returns
+    (u, u', u'') at the step's end."""
+    al, de, dt = coeffs.alpha, coeffs.delta, coeffs.dt
+    ut = u + dt * v + (0.5 - al) * dt * dt * a
+    vt = v + (1.0 - de) * dt * a
+    a = solve(f - C @ vt - K @ ut)
+    return ut + al * dt * dt * a, vt + de * dt * a, a

@@ -48,6 +48,7 @@ from taperarm.model.geometric import components, link_axial_forces
 from . import residual, stiffening, strain_rate
 from .loads import inertia_loads_direct
 from .motions import JointMotion, rigid_motion_from
+from .newmark import NewmarkCoefficients, acceleration_step
 
 if TYPE_CHECKING:
     from taperarm.model.arm import ArmModel
@@ -155,16 +156,13 @@ def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: floa
     jump_from = None
 
     def advance(factor, step, load_linear, load_correction, C, K):
-        """One trapezoidal step of both runs; ``load_correction(u_linear)`` the corrected run's load."""
-        nonlocal u, v, a
-        new = np.empty_like(a)
-        for row, load in ((0, load_linear), (1, None)):
-            f = load if row == 0 else load_correction(u[0])
-            rhs = f - C @ (v[row] + step / 2 * a[row]) - K @ (u[row] + step * v[row] + step**2 / 4 * a[row])
-            new[row] = sla.lu_solve(factor, rhs)
-            u[row] = u[row] + step * v[row] + step**2 / 4 * (a[row] + new[row])
-            v[row] = v[row] + step / 2 * (a[row] + new[row])
-        a = new
+        """One trapezoidal step of both runs (:func:`taperarm.transient.newmark.acceleration_step`);
+        ``load_correction(u_linear)`` the corrected run's load."""
+        coeffs = NewmarkCoefficients(0.0, step)
+        for row in (0, 1):
+            f = load_linear if row == 0 else load_correction(u[0])
+            u[row], v[row], a[row] = acceleration_step(lambda rhs: sla.lu_solve(factor, rhs), C, K, f, u[row],
+                                                       v[row], a[row], coeffs)
 
     for piece in range(edges.size - 1):
         length = edges[piece + 1] - edges[piece]
@@ -195,7 +193,7 @@ def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: floa
         for i in range(1, m + 1):
             M, K, C = model.matrices(tuple(q[:, i]))
             K = K + stiffness(i)
-            advance(sla.lu_factor(M + step / 2 * C + step**2 / 4 * K), step, F[i], correction(i), C, K)
+            advance(sla.lu_factor(M + step / 2 * C + step**2 / 4 * K), step, F[i], correction(i), C, K)  # γ = 0
         jump_from = (np.stack([F[m], correction(m)(u[0])]), stiffness(m))
     pose = tuple(q[:, -1])
     M, K, C = model.matrices(pose)
