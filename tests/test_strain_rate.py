@@ -107,7 +107,7 @@ def sy1_small():
 def test_fast_path_with_the_strain_rate_damping_is_the_dense_reference(sy1_small):
     """sy1 FR k = 2 (the cancelling move), stiffening and strain-rate damping: the compiled loop (K_G + K_D in its
     fixed-point iteration) against the dense reference, which adds K_D to K and solves.  RMS within 1e-9
-    (measured 2.8e-11); the option itself moves the RMS by 5.5e-4 here."""
+    (measured 2.6e-11); the option itself moves the RMS by 5.5e-4 here."""
     run = functools.partial(simulate, "sy1", arm=sy1_small, case="FR", k=2)
     fast, ref = run(damping="strain-rate"), run(damping="strain-rate", backend="reference")
     assert fast.rms_residual == pytest.approx(ref.rms_residual, rel=1e-9)

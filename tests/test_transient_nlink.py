@@ -1,5 +1,5 @@
-"""The transient analysis of an arm of N links (the converged scheme): the dense global-axes reference against
-the two-link path on sy1, the N-link axial forces against a free body and a split link, the loads against the
+"""The transient analysis of an arm of N links (the converged scheme): the N-link axial forces against a free
+body and a split link, the loads against the
 consistent mass matrix, the deceleration-time rule on a three-link move and the independent Exudyn N-link
 reference (validation/results_nlink.json) on the compiled fast path, and the one-line refusals.  The fast path
 against the reference: tests/test_transient_nlink_fast.py."""
@@ -13,7 +13,6 @@ import pytest
 from taperarm import build_model, load_system
 from taperarm.cli import main
 from taperarm.model.geometric import axial_forces, element_resultant, link_axial_forces
-from taperarm.transient import converged
 from taperarm.transient.kinematics import RigidMotion, joint_accelerations, link_point_acceleration
 from taperarm.transient.loads import inertia_loads_direct, rigid_nodal_accelerations
 from taperarm.transient.simulation import simulate
@@ -28,16 +27,6 @@ def _random_motion(n, seed):
     rng = np.random.default_rng(seed)
     q, w, a = rng.normal(size=(3, n))
     return q, RigidMotion(np.zeros(1), np.cumsum(q)[:, None], w[:, None], a[:, None])
-
-
-def test_the_global_axes_path_on_sy1_is_the_two_link_path(monkeypatch):
-    """The N-link stepping (global axes, element-by-element loads) on the two-link arm, stiffening on."""
-    arm = build_model("sy1", model="exact", elements=(4, 4))
-    two = simulate("sy1", case="FS", k=1, arm=arm, backend="reference")
-    monkeypatch.setattr(converged, "link_axes_path", lambda model: False)
-    general = simulate("sy1", case="FS", k=1, arm=build_model("sy1", model="exact", elements=(4, 4)),
-                       backend="reference")
-    assert general.rms_residual == pytest.approx(two.rms_residual, rel=1e-11)
 
 
 def test_n_link_axial_forces_are_the_free_body_of_everything_outboard():

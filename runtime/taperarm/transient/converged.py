@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from taperarm.model.axes import global_to_link_axes, link_axes_to_global
+from taperarm.model.axes import link_axes_to_global
 from . import newmark_fast, stiffening as geometric, strain_rate as damping
 from .kinematics import RigidMotion
 from .loads import inertia_loads_direct, link_axes_inertia_loads
@@ -187,10 +187,10 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     the loop's fixed-point iteration; its solve counts are the result's ``stiffening_solves``);
     ``strain_rate`` the strain-rate damping's K_D of the rigid motion at every step time
     (:mod:`taperarm.transient.strain_rate`: in the same iteration on the fast path, continuous, so nothing at
-    the switching instants).  The fast path takes any number of links; the dense reference of an arm of N != 2
-    links steps in global axes (:func:`_integrate_global`)."""
+    the switching instants).  Both take any number of links; the dense reference steps in global axes
+    (:func:`_integrate_global`)."""
 
-    if backend == "reference" and not link_axes_path(model):
+    if backend == "reference":
         return _integrate_global(model, motion, start, h, dofs, refine, stiffening, strain_rate)
     n = model.n_dofs
     dofs = np.asarray(dofs, int)
@@ -200,8 +200,7 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     ts, rigids, records = [], [], []
     state = None  # (u, v, a) permuted link axes at the current group's start
     f_prev = None  # the load at the end of the previous group (link axes, global DOF order)
-    kg_prev = None  # with stiffening: K_G at the end of the previous group (global axes)
-    coef_prev = None  # ... its axial-force coefficients (fast path)
+    coef_prev = None  # with stiffening: the axial-force coefficients at the end of the previous group
     solves = np.zeros(3, np.int64)  # fast path with K_G or K_D: total solves, most in a step, stiffened steps
     for g, (p0, p1) in enumerate(_groups(lengths, steps)):
         t, grid, at, right = _group_samples(motion, start, edges, counts, p0, p1)
@@ -212,28 +211,19 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
         da = newmark_fast.bordered_solve(mplan, np.cos(at_jumps), np.sin(at_jumps), np.array(jumps)[:, perm])
         state = (np.zeros(n), np.zeros(n), da[0]) if state is None else (state[0], state[1], state[2] + da[0])
         coeffs = _coefficients(steps[p0])
-        if backend == "reference":
-            kg = None
-            if stiffening:
-                kg = (geometric.stiffness_of(model, grid), geometric.stiffness_of(model, right), kg_prev)
-            kd = damping.correction_of(model, grid) if strain_rate else None
-            hist, state = _reference_steps(model, grid, F, coeffs, state, perm, dofs, at, da[1:], kg, kd)
-            if stiffening:
-                kg_prev = geometric.sample_stiffness(model, grid, t.size - 1)
-        else:
-            plan = newmark_fast.plan_for(model, coeffs)
-            rec = newmark_fast.recording_for(plan, model, dofs)
-            kgs = None
-            if stiffening or strain_rate:
-                kgs = geometric.step_stiffening(model, mplan.pos, grid, right, at, stiffening, strain_rate)
-            if stiffening:
-                state, coef_prev = _stiffness_jump_at_start(model, mplan, kgs, grid, state, coef_prev)
-            U, V, A, state = newmark_fast.run_steps(model, plan, grid.angles, F, state, rec.rec,
-                                                    jumps=(at, da[1:]), stiffening=kgs)
-            if kgs is not None:
-                solves += (kgs.stats[0], 0, kgs.stats[2])
-                solves[1] = max(solves[1], kgs.stats[1])
-            hist = newmark_fast.from_link_axes(rec, (U, V, A), grid.angles)
+        plan = newmark_fast.plan_for(model, coeffs)
+        rec = newmark_fast.recording_for(plan, model, dofs)
+        kgs = None
+        if stiffening or strain_rate:
+            kgs = geometric.step_stiffening(model, mplan.pos, grid, right, at, stiffening, strain_rate)
+        if stiffening:
+            state, coef_prev = _stiffness_jump_at_start(model, mplan, kgs, grid, state, coef_prev)
+        U, V, A, state = newmark_fast.run_steps(model, plan, grid.angles, F, state, rec.rec,
+                                                jumps=(at, da[1:]), stiffening=kgs)
+        if kgs is not None:
+            solves += (kgs.stats[0], 0, kgs.stats[2])
+            solves[1] = max(solves[1], kgs.stats[1])
+        hist = newmark_fast.from_link_axes(rec, (U, V, A), grid.angles)
         f_prev = F[-1]
         keep = slice(0 if g == 0 else 1, None)  # a group's first sample is the previous group's last
         ts.append(t[keep])
@@ -245,8 +235,7 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     f_rate = _load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1], direct=False)
     history = NewmarkHistory(dofs, *(np.concatenate([getattr(r, f) for r in records]) for f in ("u", "v", "a")))
     return MotionPhase(np.concatenate(ts), RigidMotion.concatenate(rigids), history, u_end, v_end, f_end, f_rate,
-                       tuple(int(x) for x in solves) if (stiffening or strain_rate) and backend != "reference"
-                       else None)
+                       tuple(int(x) for x in solves) if (stiffening or strain_rate) else None)
 
 
 def _stiffness_jump_at_start(model, mplan, kgs, grid: RigidMotion, state, coef_prev):
@@ -261,13 +250,6 @@ def _stiffness_jump_at_start(model, mplan, kgs, grid: RigidMotion, state, coef_p
         y = -geometric.link_axes_product(kgs.elements, delta, state[0], c[0], s[0])
         state = (state[0], state[1], state[2] + newmark_fast.bordered_solve(mplan, c, s, y[None, :])[0])
     return state, coef[1]
-
-
-def link_axes_path(model) -> bool:
-    """Whether the dense reference (``backend="reference"``) steps in the links' axes, fed with link-axes loads
-    (two links, :func:`_reference_steps`), rather than in global axes (:func:`_integrate_global`, any number
-    of links).  The compiled fast path is in link axes for any number of links."""
-    return model.layout.n_links == 2
 
 
 def _global_loads(model, rigid: RigidMotion, direct: bool) -> np.ndarray:
@@ -286,7 +268,7 @@ def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndar
     (:func:`taperarm.transient.loads.inertia_loads_direct`), from rest with ``M^-1 f(0)``, the acceleration
     jumping by ``M^-1 (f+ - f-)`` at every switching instant.  ``stiffening`` adds K_G of the rigid motion at
     every step (:func:`taperarm.transient.stiffening.sample_stiffness`) and its jump, ``M^-1 (-ΔK_G u)``, at
-    every switching instant (as :func:`_reference_steps`); ``strain_rate`` adds K_D of the rigid motion at every
+    every switching instant; ``strain_rate`` adds K_D of the rigid motion at every
     step (:func:`taperarm.transient.strain_rate.dense_correction`; continuous, no jump)."""
     n = model.n_dofs
     dofs = np.asarray(dofs, int)
@@ -363,51 +345,6 @@ def _added_stiffness(kg, kd, i0: int):
             return damping_part
         return geometric_part if damping_part is None else geometric_part + damping_part
     return extra
-
-
-def _reference_steps(model, rigid: RigidMotion, F: np.ndarray, coeffs: NewmarkCoefficients, state, perm, dofs,
-                     at: np.ndarray, da: np.ndarray, stiffening=None, strain_rate=None):
-    """The dense oracle over one group, stepping between its breakpoints (the acceleration jumps there).
-
-    ``stiffening`` = (K_G of the group's samples, K_G of the right limits at its inner breakpoints, K_G at the
-    end of the previous group or None), i -> matrix or None each: the geometric stiffness is added at every
-    step and its jump enters the acceleration jumps, M⁻¹ (-ΔK_G u).  ``strain_rate`` (i -> K_D or None, of the
-    group's samples) adds the strain-rate damping's K_D at every step (continuous: no jump)."""
-    def glob(x_perm, i):
-        return _to_global(model, _unpermute(x_perm, perm), rigid, i)
-
-    def link(x_global, i):
-        return global_to_link_axes(model.layout, x_global[None, :], rigid.theta2[i:i + 1],
-                                   rigid.link2_angle[i:i + 1])[0][perm]
-
-    def stiffness_jump(before, after, i, u):
-        if before is None and after is None:
-            return 0.0
-        M = model.mass(rigid.theta2[i], rigid.relative_angle[i])
-        return np.linalg.solve(M, geometric.jump(before, after, u))
-
-    bounds = [0, *at.tolist(), rigid.t.size - 1]
-    u, v, a = (glob(x, 0) for x in state)
-    if stiffening is not None:
-        samples, right, before = stiffening
-        a = a + stiffness_jump(before, samples(0), 0, u)
-    parts = []
-    for k, (i0, i1) in enumerate(zip(bounds[:-1], bounds[1:])):
-        sl = slice(i0, i1 + 1)
-        if k > 0:
-            a = a + glob(da[k - 1], i0)
-            if stiffening is not None:
-                a = a + stiffness_jump(samples(i0), right(k - 1), i0, u)
-        extra = _added_stiffness(None if stiffening is None else samples, strain_rate, i0)
-        hist = integrate_reference(model, (rigid.theta2[sl], rigid.relative_angle[sl]),
-                                   link_axes_to_global(model.layout, F[sl], rigid.theta2[sl], rigid.link2_angle[sl]),
-                                   coeffs,
-                                   a, None, u_initial=u, v_initial=v, extra_stiffness=extra)
-        u, v, a = hist.u[-1], hist.v[-1], hist.a[-1]
-        parts.append(hist if k == 0 else NewmarkHistory(hist.dofs, hist.u[1:], hist.v[1:], hist.a[1:]))
-    out = NewmarkHistory(dofs, *(np.concatenate([getattr(p, f)[:, dofs] for p in parts]) for f in ("u", "v", "a")))
-    last = rigid.t.size - 1
-    return out, tuple(link(x, last) for x in (u, v, a))
 
 
 @dataclass(frozen=True, eq=False)
