@@ -116,6 +116,7 @@ def test_the_correction_is_what_closes_the_k2_gap(arm3_second_order):
     ([], "--second-order needs --damping strain-rate"),
     (["--damping", "strain-rate", "--no-stiffening"], "cannot be combined with --no-stiffening"),
     (["--damping", "strain-rate", "--sample-rate", "800"], "cannot be combined with --sample-rate"),
+    (["--damping", "strain-rate", "--csv", "out.csv"], "--csv writes the linear model's signal"),
 ])
 def test_second_order_option_refusals_are_one_line(capsys, extra, message):
     code = main(["simulate", "--system", "arm3", "--from", "0,0,0", "--move", "60,90,45", "--second-order", *extra])

@@ -78,6 +78,10 @@ def _check_second_order(args) -> None:
                       ("--sample-rate", args.sample_rate is not None)):
         if bad:
             raise TaperarmError(f"--second-order corrects the default model; it cannot be combined with {flag}")
+    for flag, given in (("--csv", args.csv), ("--plot", args.plot)):
+        if given:
+            raise TaperarmError(f"--second-order reports the corrected RMS only; {flag} writes the linear model's "
+                                f"signal (run it without --second-order)")
 
 
 def run(args) -> int:
