@@ -67,6 +67,18 @@ def test_the_n_link_motion_mapping_is_the_two_link_one_on_sy1():
         assert np.max(np.abs(x - y)) <= 1e-12 * np.abs(x).max()
 
 
+def test_the_compiled_n_link_steps_are_the_numpy_twin(monkeypatch, arm3_pairs):
+    """reduced_steps (the matrices evaluated in numpy, the steps compiled) against the numpy loop."""
+    _, red = arm3_pairs[1]
+    run = red.run
+    compiled = engine.integrate(run.rarm, run._motion, run._start, run._rate)
+    monkeypatch.setattr(engine, "_steps_library", lambda: None)
+    twin = engine.integrate(run.rarm, run._motion, run._start, run._rate)
+    for field in ("eta", "etad", "etadd"):
+        x, y = getattr(compiled, field), getattr(twin, field)
+        assert np.max(np.abs(x - y)) <= 1e-10 * np.abs(x).max()
+
+
 def test_a_one_link_arm_on_the_reduced_engine():
     sys.path.insert(0, str(ROOT / "tests"))
     from test_nlink import _cantilever

@@ -260,6 +260,18 @@ def _library():
     return fn
 
 
+@functools.lru_cache(maxsize=1)
+def _steps_library():
+    """The compiled steps with the matrices given at every point (``reduced_steps``, N links), or None."""
+    if _library() is None:
+        return None
+    handle = load_library("taperarm.transient", C_SOURCE, CFLAGS, "the numpy step loop")
+    fn = handle.reduced_steps
+    fn.restype = ctypes.c_int
+    fn.argtypes = [ctypes.c_int] * 3 + [ctypes.c_void_p] * 11
+    return fn
+
+
 def piece_intervals(duration: float, rate: float) -> int:
     """The number of uniform collocation intervals of a piece of ``duration`` s at ``rate`` per second:
     ceil(duration rate), at least one, with a 1e-9 tolerance — a phase time given as 0.9 s with the rate 100
@@ -317,8 +329,8 @@ def integrate(rarm: ReducedArm, motion: JointMotion, start, rate: float, d: int 
     """The motion phase from rest at ``start`` = (θ2, θ3 relative; or q1..qN; rad) with ``ceil(T rate)`` Radau
     steps per smooth piece (module docstring): the kinematics of every collocation point from the pieces'
     formulas in one call, then the matrices, the steps and the state at the step ends in one compiled call (or
-    the same algorithm in numpy; for N links always, the matrices from
-    :func:`taperarm.model.reduced.terms_at_joints`).  The start is at rest with the consistent acceleration
+    the same algorithm in numpy); for N links the matrices come from
+    :func:`taperarm.model.reduced.terms_at_joints` and the steps from the compiled ``reduced_steps``.  The start is at rest with the consistent acceleration
     η̈(0) = Mr⁻¹ F of the first piece's formulas at t = 0."""
     red = rarm.red
     r = red.size
@@ -329,26 +341,30 @@ def integrate(rarm: ReducedArm, motion: JointMotion, start, rate: float, d: int 
     kin = joint_values(motion, start[1:], times, pieces)  # (3N - 1, 1 + N d): t = 0, then the points
     A1, A2, c0, Ac0 = _collocation_constants(d)
     x = np.zeros((N + 1, 3 * r))
-    fn = _library() if rarm.coefficients is not None else None
+    two_link = rarm.coefficients is not None
+    fn = _library() if two_link else _steps_library()
     h = grid.h
-    if fn is None:
-        if rarm.coefficients is not None:
-            M, D, S, F = rarm.coefficients.evaluate(*kin)
-        else:
-            terms = reduced.terms_at_joints(red, kin)
-            M, D, S, F = terms.mass, terms.damping, terms.stiffness, terms.load
-        try:
-            x[0, 2 * r:] = np.linalg.solve(M[0], F[0])
-        except np.linalg.LinAlgError:
-            status = -1
-        else:
-            status = _run_numpy(r, d, h, M[1:], D[1:], S[1:], F[1:], A1, A2, c0, Ac0, x)
-    else:
+    work = np.empty((d * r) ** 2 + 2 * d * r + d * (3 * r * r + r))
+    if fn is not None and two_link:
         tables = rarm.coefficients.tables
-        work = np.empty((d * r) ** 2 + 2 * d * r + d * (3 * r * r + r))
         status = fn(r, d, N, h.ctypes.data, kin.ctypes.data, tables[4].ctypes.data,
                     *(a.ctypes.data for table in tables[:4] for a in table),
                     *(a.ctypes.data for a in (A1, A2, c0, Ac0, x, work)))
+    else:
+        if two_link:
+            M, D, S, F = rarm.coefficients.evaluate(*kin)
+        else:
+            terms = reduced.terms_at_joints(red, kin)
+            M, D, S, F = (np.ascontiguousarray(a) for a in (terms.mass, terms.damping, terms.stiffness, terms.load))
+        if fn is not None:
+            status = fn(r, d, N, h.ctypes.data, *(a.ctypes.data for a in (M, D, S, F, A1, A2, c0, Ac0, x, work)))
+        else:
+            try:
+                x[0, 2 * r:] = np.linalg.solve(M[0], F[0])
+            except np.linalg.LinAlgError:
+                status = -1
+            else:
+                status = _run_numpy(r, d, h, M[1:], D[1:], S[1:], F[1:], A1, A2, c0, Ac0, x)
     if status:
         where = "the start (t = 0)" if status < 0 else f"t = {grid.t[status - 1]:.6g} s"
         raise TaperarmError(f"the reduced {'mass' if status < 0 else 'step'} matrix is singular at {where}")

@@ -18,8 +18,10 @@
  * arithmetic in both: no FMA contraction, -ffp-contract=off, and no reordered sums) */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define CLONES __attribute__((target_clones("avx2", "default")))
+#define INLINE static inline __attribute__((always_inline))
 #else
 #define CLONES
+#define INLINE static inline
 #endif
 
 #define HARMONICS 4
@@ -97,6 +99,54 @@ static inline void assemble(size_t p, size_t npts, const double *kin, int r, con
  * A2 = A1 A1, c0 (d), Ac0 = A1 c0; x (nsteps+1, 3r): eta, etad, etadd at the step ends, row 0 holds the
  * initial (eta, etad) on entry; work: (d r)^2 + 2 d r + d (3 r^2 + r) doubles.  Returns 0, -1 when Mr is
  * singular at the start, or 1 + the step whose system is singular. */
+/* One step of length hs from x_in = (eta0, etad0, .) to out = (eta, etad, etadd) at its end, the matrices at
+ * its d points in mats (per point j: M, D, S (r*r each) and F (r)). */
+INLINE int radau_step(int r, int d, double hs, const double *mats, const double *A1, const double *A2,
+                             const double *c0, const double *Ac0, const double *x_in, double *out, double *L,
+                             double *b, double *rate)
+{
+    const int n = d * r, rr = r * r;
+    const double h1 = 1.0 / hs, h2 = h1 * h1;
+    const double *eta0 = x_in, *etad0 = x_in + r;
+    for (int j = 0; j < d; j++) {
+        const double *Mj = mats + (size_t)j * (3 * rr + r), *Dj = Mj + rr, *Sj = Dj + rr, *Fj = Sj + rr;
+        for (int i = 0; i < d; i++) {
+            const double m = A2[j * d + i] * h2, c = A1[j * d + i] * h1;
+            for (int a = 0; a < r; a++) {
+                double *row = L + (size_t)(j * r + a) * n + i * r;
+                const double *ma = Mj + a * r, *da = Dj + a * r;
+                for (int q = 0; q < r; q++) row[q] = ma[q] * m + da[q] * c;
+                if (i == j) {
+                    const double *sa = Sj + a * r;
+                    for (int q = 0; q < r; q++) row[q] += sa[q];
+                }
+            }
+        }
+        const double me = c0[j] * h1, mq = Ac0[j] * h2, de = c0[j] * h1;
+        for (int a = 0; a < r; a++) {
+            double acc = Fj[a];
+            for (int q = 0; q < r; q++)
+                acc -= Mj[a * r + q] * (me * etad0[q] + mq * eta0[q]) + Dj[a * r + q] * de * eta0[q];
+            b[j * r + a] = acc;
+        }
+    }
+    if (solve(n, L, b)) return 1;
+    for (int j = 0; j < d; j++)
+        for (int a = 0; a < r; a++) {
+            double v = c0[j] * eta0[a];
+            for (int i = 0; i < d; i++) v += A1[j * d + i] * b[i * r + a];
+            rate[j * r + a] = v * h1;
+        }
+    for (int a = 0; a < r; a++) {
+        double acc = c0[d - 1] * etad0[a];
+        for (int i = 0; i < d; i++) acc += A1[(d - 1) * d + i] * rate[i * r + a];
+        out[a] = b[(d - 1) * r + a];
+        out[r + a] = rate[(d - 1) * r + a];
+        out[2 * r + a] = acc * h1;
+    }
+    return 0;
+}
+
 CLONES int reduced_run(int r, int d, int nsteps, const double *h, const double *kin, const int *count,
                 const int *fm, const double *cm, const int *fd, const double *cd, const int *fs,
                 const double *cs, const int *ff, const double *cf, const double *A1, const double *A2,
@@ -108,46 +158,41 @@ CLONES int reduced_run(int r, int d, int nsteps, const double *h, const double *
     assemble(0, npts, kin, r, count, fm, cm, fd, cd, fs, cs, ff, cf, L, NULL, NULL, x + 2 * r);
     if (solve(r, L, x + 2 * r)) return -1;
     for (int s = 0; s < nsteps; s++) {
-        const double hs = h[s], h1 = 1.0 / hs, h2 = h1 * h1;
-        const double *eta0 = x + (size_t)s * 3 * r, *etad0 = eta0 + r;
-        double *out = x + (size_t)(s + 1) * 3 * r;
         for (int j = 0; j < d; j++) {
             double *Mj = mats + (size_t)j * (3 * rr + r), *Dj = Mj + rr, *Sj = Dj + rr, *Fj = Sj + rr;
             assemble(1 + (size_t)s * d + j, npts, kin, r, count, fm, cm, fd, cd, fs, cs, ff, cf, Mj, Dj, Sj, Fj);
-            for (int i = 0; i < d; i++) {
-                const double m = A2[j * d + i] * h2, c = A1[j * d + i] * h1;
-                for (int a = 0; a < r; a++) {
-                    double *row = L + (size_t)(j * r + a) * n + i * r;
-                    const double *ma = Mj + a * r, *da = Dj + a * r;
-                    for (int q = 0; q < r; q++) row[q] = ma[q] * m + da[q] * c;
-                    if (i == j) {
-                        const double *sa = Sj + a * r;
-                        for (int q = 0; q < r; q++) row[q] += sa[q];
-                    }
-                }
-            }
-            const double me = c0[j] * h1, mq = Ac0[j] * h2, de = c0[j] * h1;
-            for (int a = 0; a < r; a++) {
-                double acc = Fj[a];
-                for (int q = 0; q < r; q++)
-                    acc -= Mj[a * r + q] * (me * etad0[q] + mq * eta0[q]) + Dj[a * r + q] * de * eta0[q];
-                b[j * r + a] = acc;
-            }
         }
-        if (solve(n, L, b)) return 1 + s;
-        for (int j = 0; j < d; j++)
-            for (int a = 0; a < r; a++) {
-                double v = c0[j] * eta0[a];
-                for (int i = 0; i < d; i++) v += A1[j * d + i] * b[i * r + a];
-                rate[j * r + a] = v * h1;
-            }
-        for (int a = 0; a < r; a++) {
-            double acc = c0[d - 1] * etad0[a];
-            for (int i = 0; i < d; i++) acc += A1[(d - 1) * d + i] * rate[i * r + a];
-            out[a] = b[(d - 1) * r + a];
-            out[r + a] = rate[(d - 1) * r + a];
-            out[2 * r + a] = acc * h1;
+        if (radau_step(r, d, h[s], mats, A1, A2, c0, Ac0, x + (size_t)s * 3 * r, x + (size_t)(s + 1) * 3 * r, L, b,
+                       rate))
+            return 1 + s;
+    }
+    return 0;
+}
+
+/* The same steps with the matrices given at every point (any number of links: the N-link reduced model is
+ * evaluated in numpy, taperarm.model.reduced.terms_at_joints): M, D, S (npts, r, r) and F (npts, r), point 0
+ * the start (t = 0), then the collocation points step after step; the rest as reduced_run. */
+CLONES int reduced_steps(int r, int d, int nsteps, const double *h, const double *M, const double *D,
+                         const double *S, const double *F, const double *A1, const double *A2, const double *c0,
+                         const double *Ac0, double *x, double *work)
+{
+    const int n = d * r, rr = r * r;
+    double *L = work, *b = work + (size_t)n * n, *rate = b + n, *mats = rate + n;
+    memcpy(L, M, (size_t)rr * sizeof(double));
+    memcpy(x + 2 * r, F, (size_t)r * sizeof(double));
+    if (solve(r, L, x + 2 * r)) return -1;
+    for (int s = 0; s < nsteps; s++) {
+        for (int j = 0; j < d; j++) {
+            const size_t p = 1 + (size_t)s * d + j;
+            double *Mj = mats + (size_t)j * (3 * rr + r), *Dj = Mj + rr, *Sj = Dj + rr, *Fj = Sj + rr;
+            memcpy(Mj, M + p * rr, (size_t)rr * sizeof(double));
+            memcpy(Dj, D + p * rr, (size_t)rr * sizeof(double));
+            memcpy(Sj, S + p * rr, (size_t)rr * sizeof(double));
+            memcpy(Fj, F + p * r, (size_t)r * sizeof(double));
         }
+        if (radau_step(r, d, h[s], mats, A1, A2, c0, Ac0, x + (size_t)s * 3 * r, x + (size_t)(s + 1) * 3 * r, L, b,
+                       rate))
+            return 1 + s;
     }
     return 0;
 }
