@@ -54,15 +54,40 @@ def test_three_link_reduced_signal_follows_the_full_one(arm3_pairs):
         assert np.max(np.abs(moving - red.signal[:red.window[0]])) < 0.02 * np.abs(moving).max()
 
 
-def test_the_n_link_motion_mapping_is_the_two_link_one_on_sy1():
+def test_the_motion_mapping_of_sy1_is_the_two_link_link_axes_equation():
+    """The N-link mapping on sy1 against the two-link form written out: q = T(φ) z with T of
+    :func:`taperarm.model.reduced.apply_relative_transform` and its φ-derivatives, Ω = ω2 J1 + ω3 J2."""
+    from taperarm.model import reduced
+    from taperarm.model.axes import link_axes_to_global, spin
+    from taperarm.model.link_axes import link_axes_model
+
     arm = build_model("sy1", model="exact", elements=(4, 6))
     r = simulate("sy1", case="FR", k=2, arm=arm, engine="reduced").run
     last = r.window[0]
-    phase = engine._head(r.phase, last)
-    rigid = rigid_motion_from(lambda tt: r._motion.evaluate_pieces(tt, phase.piece), r._start, phase.t)
+    run = engine._head(r.phase, last)
+    rigid = rigid_motion_from(lambda tt: r._motion.evaluate_pieces(tt, run.piece), r._start, run.t)
     dofs = np.arange(arm.n_dofs)
-    two = engine._global_motion(arm, r.rarm.red, rigid, phase, dofs)
-    general = engine.global_motion_links(arm, r.rarm.red, rigid, phase, dofs)
+    lax, X = link_axes_model(arm), r.rarm.red.basis
+    z, zd, zdd = run.eta @ X.T, run.etad @ X.T, run.etadd @ X.T
+    phi = rigid.relative_angle
+    phid, phidd = rigid.link2_omega - rigid.omega2, rigid.link2_alpha - rigid.alpha2
+    c, s = np.cos(phi), np.sin(phi)
+
+    def apply(x, k):
+        return reduced.apply_relative_transform(lax, c, s, x, k)
+
+    def omega(x, w2, w3):
+        return spin(x, ((lax.pairs1, w2[:, None]), (lax.pairs2, w3[:, None])))
+
+    q = apply(z, 0)
+    qd = apply(zd, 0) + phid[:, None] * apply(z, 1)
+    qdd = apply(zdd, 0) + 2 * phid[:, None] * apply(zd, 1) + phidd[:, None] * apply(z, 1) \
+        + (phid**2)[:, None] * apply(z, 2)
+    w2, w3, a2, a3 = rigid.omega2, rigid.link2_omega, rigid.alpha2, rigid.link2_alpha
+    Oq = omega(q, w2, w3)
+    two = [link_axes_to_global(arm.layout, x, rigid.theta2, rigid.link2_angle)
+           for x in (q, qd + Oq, qdd + 2 * omega(qd, w2, w3) + omega(q, a2, a3) + omega(Oq, w2, w3))]
+    general = engine._global_motion(arm, r.rarm.red, rigid, run, dofs)
     for x, y in zip(two, general):
         assert np.max(np.abs(x - y)) <= 1e-12 * np.abs(x).max()
 

@@ -58,7 +58,6 @@ from taperarm.core.jit import load_library
 from taperarm.model import reduced
 from taperarm.model.arm import ArmModel
 from taperarm.model.axes import link_axes_matrix, link_axes_to_global, rotation, spin
-from taperarm.model.link_axes import link_axes_model
 from . import residual
 from .free_vibration import ModalBasis, free_responses, sampled_power_matrix
 from .kinematics import RigidMotion
@@ -396,11 +395,7 @@ def sensor_power_matrix(arm: ArmModel, red: reduced.ReducedModel, theta2: float,
 
 
 def _records(arm, red, omega, zeta, dofs, angles, final_link2_angle) -> ModalBasis:
-    if red.links == 2:
-        T = reduced.relative_transform(link_axes_model(arm), red.phi_target)
-    else:
-        T = reduced.RelativeFrame(arm).transform(red.phi_target)
-    q = T @ red.basis
+    q = reduced.RelativeFrame(arm).transform(red.phi_target) @ red.basis
     G = link_axes_matrix(arm.layout, *angles).T @ q  # u = Pᵀ q (n, r)
     sysm = arm.system
     point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.links[-1].length)
@@ -411,39 +406,8 @@ def _records(arm, red, omega, zeta, dofs, angles, final_link2_angle) -> ModalBas
 
 def _global_motion(arm: ArmModel, red: reduced.ReducedModel, rigid: RigidMotion, run: MotionRun,
                    dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(u, u̇, ü) global axes at ``dofs`` of the motion-phase samples (module docstring)."""
-    if red.links != 2:
-        return global_motion_links(arm, red, rigid, run, dofs)
-    lax = link_axes_model(arm)
-    X = red.basis
-    z, zd, zdd = run.eta @ X.T, run.etad @ X.T, run.etadd @ X.T
-    phi = rigid.relative_angle
-    phid, phidd = rigid.link2_omega - rigid.omega2, rigid.link2_alpha - rigid.alpha2
-    c, s = np.cos(phi), np.sin(phi)
-
-    def apply(zz, derivative):  # T^(derivative)(φ) zz
-        return reduced.apply_relative_transform(lax, c, s, zz, derivative)
-
-    q = apply(z, 0)
-    qd = apply(zd, 0) + phid[:, None] * apply(z, 1)
-    qdd = apply(zdd, 0) + 2 * phid[:, None] * apply(zd, 1) + phidd[:, None] * apply(z, 1) \
-        + (phid**2)[:, None] * apply(z, 2)
-
-    def omega(x, w2, w3):  # Ω x = ω2 J1 x + ω3 J2 x
-        return spin(x, ((lax.pairs1, w2[:, None]), (lax.pairs2, w3[:, None])))
-
-    w2, w3, a2, a3 = rigid.omega2, rigid.link2_omega, rigid.alpha2, rigid.link2_alpha
-    Oq = omega(q, w2, w3)
-    ud = qd + Oq
-    udd = qdd + 2 * omega(qd, w2, w3) + omega(q, a2, a3) + omega(Oq, w2, w3)
-    th2, l2 = rigid.theta2, rigid.link2_angle
-    return tuple(link_axes_to_global(arm.layout, x, th2, l2)[:, dofs] for x in (q, ud, udd))
-
-
-def global_motion_links(arm: ArmModel, red: reduced.ReducedModel, rigid: RigidMotion, run: MotionRun,
-                        dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`_global_motion` for any number of links: q = T(ψ) z with T = I + Σ_(k<i) (link i's node pairs <-
-    link k's end pair) R(ψ_i - ψ_k) (:func:`taperarm.model.reduced.relative_operators`), so with Δ = ψ_i - ψ_k
+    """(u, u̇, ü) global axes at ``dofs`` of the motion-phase samples (module docstring), any number of links:
+    q = T(ψ) z with T = I + Σ_(k<i) (link i's node pairs <- link k's end pair) R(ψ_i - ψ_k) (:func:`taperarm.model.reduced.relative_operators`), so with Δ = ψ_i - ψ_k
     each term adds R z_k, R ż_k + Δ̇ R' z_k and R z̈_k + 2 Δ̇ R' ż_k + Δ̈ R' z_k + Δ̇² R'' z_k to q, q̇, q̈;
     then u̇ = q̇ + Ω q, ü = q̈ + 2 Ω q̇ + Ω̇ q + Ω² q with Ω = Σ_i ω_i J_i, and u = Pᵀ q."""
     X = red.basis
