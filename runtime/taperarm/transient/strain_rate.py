@@ -67,18 +67,6 @@ def check_damping(damping: str, thesis: bool = False, scheme: str = "converged")
     return True
 
 
-def _node_rotation(model: ArmModel) -> np.ndarray:
-    """J (n, n) on the global DOFs: (J x)_u = -x_v, (J x)_v = x_u at every node, 0 on the rotations."""
-    def build():
-        n = model.n_dofs
-        J = np.zeros((n, n))
-        for pairs in model.layout.node_pairs():
-            J[pairs[:, 0], pairs[:, 1]] = -1.0
-            J[pairs[:, 1], pairs[:, 0]] = 1.0
-        return J
-    return model.derived("strain_rate_node_rotation", build)
-
-
 def dense_correction(model: ArmModel, rigid: RigidMotion, i: int) -> np.ndarray | None:
     """K_D of (1) (dense, global axes) at the rigid motion's sample ``i``, any number of links; None at rest.
     One assembly: K_D = -β assemble(ω_l(e) k_e) J."""
@@ -88,7 +76,19 @@ def dense_correction(model: ArmModel, rigid: RigidMotion, i: int) -> np.ndarray 
     rate = np.asarray(omegas, float)[model.elements.link - 1]
     pose = tuple(float(q) for q in rigid.joint_angles[:, i])
     weighted = model.assemble(rate[:, None, None] * model.k_local, pose)
-    return -model.system.rayleigh_beta * (weighted @ _node_rotation(model))
+    return -model.system.rayleigh_beta * times_node_rotation(model, weighted)
+
+
+def times_node_rotation(model: ArmModel, A: np.ndarray) -> np.ndarray:
+    """A J, J (n, n) the 90° rotation of every node's translations on the global DOFs ((J x)_u = -x_v,
+    (J x)_v = x_u, 0 on the rotations): a signed permutation of the translation columns, so column v of every
+    node's pair is -A[:, u], column u is A[:, v] and the rotation columns are zero — the product without its
+    O(n³) sums of zeros (the same numbers)."""
+    out = np.zeros_like(A)
+    for pairs in model.layout.node_pairs():
+        out[:, pairs[:, 1]] = -A[:, pairs[:, 0]]
+        out[:, pairs[:, 0]] = A[:, pairs[:, 1]]
+    return out
 
 
 def correction_of(model: ArmModel, rigid: RigidMotion) -> Callable[[int], np.ndarray | None]:
