@@ -15,7 +15,7 @@ from test_nlink import _split_last_link
 @pytest.mark.parametrize("stiffening", [True, False])
 def test_sy1_split_by_a_stiff_joint_spins_like_sy1(stiffening):
     """At 0.5, -0.8 rad/s the lowest pair is λ = -3.2e-4 ± 19.8i 1/s (the frozen equations of links turning at
-    different rates are not conservative): an oscillating mode, not the divergence it was once reported as."""
+    different rates are not conservative): an oscillating mode, not a divergence."""
     sy1 = load_system("sy1")
     whole = build_model(sy1, "exact", elements=(6, 8))
     split = build_model(_split_last_link(sy1), "exact", elements=(6, 4, 4))

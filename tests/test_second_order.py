@@ -75,6 +75,22 @@ def test_the_load_is_quadratic_and_vanishes_without_bending():
     assert np.max(np.abs(second_order_load(model, stretch, (0.3, 0.0, 0.0), None))) < 1e-9
 
 
+def test_the_two_terms_add_up_and_an_unknown_term_is_refused():
+    from taperarm import TaperarmError
+    from taperarm.transient.motions import trapezoid_motion
+    from taperarm.transient.profiles import deceleration_time_profile
+
+    model = build_model("arm3", model="exact", elements=(2, 2, 2))
+    pose = (0.1, 0.9, -0.4)
+    u = 1e-3 * np.random.default_rng(5).normal(size=model.n_dofs)
+    parts = [second_order_load(model, u, pose, None, (term,)) for term in ("stiffness", "foreshortening")]
+    both = second_order_load(model, u, pose, None)
+    assert np.allclose(parts[0] + parts[1], both, rtol=0, atol=1e-12 * np.abs(both).max())
+    motion = trapezoid_motion(deceleration_time_profile(1.0, 3.0, 1.0), np.deg2rad((10.0, 10.0, 10.0)))
+    with pytest.raises(TaperarmError, match="terms must be among stiffness, foreshortening"):
+        second_order_residual(model, motion, (0.0, 0.0, 0.0), 0.5, ("bogus",))
+
+
 @pytest.fixture(scope="module")
 def arm3_second_order():
     """The reference's three-link move at k = 1..4, 4 elements per link (the reference's own f1)."""

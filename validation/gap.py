@@ -5,7 +5,8 @@
     PYTHONPATH=runtime:. python -m validation.gap factor        # is it a stiffening-factor error? (~20 s)
     PYTHONPATH=runtime:. python -m validation.gap damping       # the objective (strain-rate) damping (~2 min)
     PYTHONPATH=runtime:. python -m validation.gap arm3          # the three-link example, k = 2, move x 1 and 1/4 (~1 min)
-    PYTHONPATH=runtime:. python -m validation.gap second-order  # FR k = 4 with the second-order correction (~10 s)
+    PYTHONPATH=runtime:. python -m validation.gap second-order  # FR k = 4 with the second-order correction, and each term alone (~30 s)
+    PYTHONPATH=runtime:. python -m validation.gap axial-force   # the linear response's axial force EA p' (~5 s)
 
 The measure is the RMS of the *difference signal* e(t) = reference − taperarm over the residual window (both at
 the system's 400 Hz from tm on), not the difference of the two RMS values: it separates the orders in the move's
@@ -165,18 +166,47 @@ def arm3(k: float = 2.0, scales=(1.0, 0.25), f1: float = 3.4909053) -> list[dict
 def second_order() -> list[dict]:
     """FR k = 4 at tm = 1.5 s with the strain-rate damping, linear and with the second-order correction
     (:mod:`taperarm.transient.second_order`), against the reference at its default mesh and step."""
-    from taperarm.transient.second_order import second_order_residual
+    from taperarm.transient.second_order import TERMS, second_order_residual
     system, case = load_system(SYSTEM), load_case(CASE)
     arm = build_model(SYSTEM, model="exact")
     linear = simulate(SYSTEM, model="exact", case=CASE, k=K, tm=TM, arm=arm, damping="strain-rate")
     ref = ea.simulate(system, case.start, case.move, tm=TM, k=K, tres=5.0, f1=linear.f1_target_hz)
-    so = second_order_residual(arm, linear.joint_motion, linear.case.start, 5.0)
-    if not np.allclose(ref.t[:so.t.size], so.t, atol=1e-9):
-        raise RuntimeError("the two residual windows are not sampled at the same times")
     rows = [{"model": "strain-rate", "taperarm": linear.rms_residual, "exudyn": ref.rms,
              "rel": linear.rms_residual / ref.rms - 1, "e": difference(linear, ref)}]
-    rows.append({"model": "second-order", "taperarm": so.rms_residual, "exudyn": ref.rms,
-                 "rel": so.rms_residual / ref.rms - 1, "e": _rms(ref.signal[:so.signal.size] - so.signal)})
+    for label, terms in (("second-order", TERMS), ("its stiffness term alone", ("stiffness",)),
+                         ("its foreshortening alone", ("foreshortening",))):
+        so = second_order_residual(arm, linear.joint_motion, linear.case.start, 5.0, terms)
+        if not np.allclose(ref.t[:so.t.size], so.t, atol=1e-9):
+            raise RuntimeError("the two residual windows are not sampled at the same times")
+        rows.append({"model": label, "taperarm": so.rms_residual, "exudyn": ref.rms,
+                     "rel": so.rms_residual / ref.rms - 1, "e": _rms(ref.signal[:so.signal.size] - so.signal)})
+    return rows
+
+
+def axial_force() -> list[dict]:
+    """The largest axial force N = E A1 p' (per element, A1 its root section, p' = (p2 - p1) / L of the
+    element-axes axial displacements) of the linear response over the motion phase of FR k = 4 at tm = 1.5 s, per link, with the
+    thesis's damping and with the strain-rate damping (the fast path, every DOF recorded): the force the
+    second-order correction builds on (:mod:`taperarm.transient.second_order`)."""
+    arm = build_model(SYSTEM, model="exact")
+    els, layout = arm.elements, arm.layout
+    dofs = np.array([layout.element_dofs(e) for e in range(els.count)])
+    rows = []
+    for label in ("rayleigh", "strain-rate"):
+        r = simulate(SYSTEM, model="exact", case=CASE, k=K, tm=TM, arm=arm, damping=label, full_history=True)
+        moving = r.t < r.joint_motion.tm
+        u = r.run.history.u[moving]
+        angle = r.run.rigid.angles[:, moving][els.link - 1]  # (n_elements, samples)
+        c, s_ = np.cos(angle), np.sin(angle)
+        def axial(node):
+            ux = np.where(dofs[:, node, None] >= 0, u[:, np.maximum(dofs[:, node], 0)].T, 0.0)
+            uy = np.where(dofs[:, node + 1, None] >= 0, u[:, np.maximum(dofs[:, node + 1], 0)].T, 0.0)
+            return c * ux + s_ * uy
+        N = (els.E * els.A1)[:, None] * (axial(3) - axial(0)) / els.length[:, None]
+        row = {"damping": label}
+        for link in range(1, layout.n_links + 1):
+            row[f"max |N| link {link} (N)"] = float(np.abs(N[els.link == link]).max())
+        rows.append(row)
     return rows
 
 
@@ -190,10 +220,11 @@ def _print(rows) -> None:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m validation.gap")
-    p.add_argument("what", choices=["trapezoid", "optimum", "factor", "damping", "arm3", "second-order"])
+    p.add_argument("what", choices=["trapezoid", "optimum", "factor", "damping", "arm3", "second-order",
+                                    "axial-force"])
     a = p.parse_args(argv)
     out = {"trapezoid": trapezoid, "optimum": optimum, "factor": factor, "damping": damping, "arm3": arm3,
-           "second-order": second_order}[a.what]()
+           "second-order": second_order, "axial-force": axial_force}[a.what]()
     _print(out if isinstance(out, list) else [out])
     return 0
 

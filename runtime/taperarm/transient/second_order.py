@@ -127,25 +127,35 @@ def foreshortening_load(model: ArmModel, u: np.ndarray, link_angles) -> np.ndarr
     return _to_global(model, f, c, s)
 
 
-def second_order_load(model: ArmModel, u: np.ndarray, pose, rigid_coefficients: np.ndarray | None) -> np.ndarray:
+#: the two forces of U₃ (module docstring); ``terms`` of :func:`second_order_residual` takes one of them alone
+#: to measure it (each alone is not a consistent model)
+TERMS = ("stiffness", "foreshortening")
+
+
+def second_order_load(model: ArmModel, u: np.ndarray, pose, rigid_coefficients: np.ndarray | None,
+                      terms=TERMS) -> np.ndarray:
     """f₂(u) = -∂U₃/∂u of Eq. (1) at the pose ``pose`` (joint angles, rad), global axes: -K_G(N - N₀) u plus
     the foreshortening load, element by element in element axes (K_G = Σ_k n_k G_k,
     :func:`taperarm.model.geometric.components`).  ``rigid_coefficients``: N₀, the rigid motion's
     axial-force coefficients at this instant (:func:`taperarm.model.geometric.link_axial_forces`), whose K_G
-    the linear model already has; None at rest."""
+    the linear model already has; None at rest.  ``terms``: which of :data:`TERMS`."""
     el = _elements(model)
     d, c, s = _local(model, u, np.cumsum(np.asarray(pose, float)))
-    coef = el.EA_coefficients * ((d[:, 3] - d[:, 0]) / el.length)[:, None]
-    if rigid_coefficients is not None:
-        coef = coef - rigid_coefficients
-    f = -np.einsum("ek,ekij,ej->ei", coef, components(model), d)
-    P = _foreshortening(model, d)
-    f[:, 0] += P
-    f[:, 3] -= P
+    f = np.zeros_like(d)
+    if "stiffness" in terms:
+        coef = el.EA_coefficients * ((d[:, 3] - d[:, 0]) / el.length)[:, None]
+        if rigid_coefficients is not None:
+            coef = coef - rigid_coefficients
+        f -= np.einsum("ek,ekij,ej->ei", coef, components(model), d)
+    if "foreshortening" in terms:
+        P = _foreshortening(model, d)
+        f[:, 0] += P
+        f[:, 3] -= P
     return _to_global(model, f, c, s)
 
 
-def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: float) -> tuple[np.ndarray, np.ndarray]:
+def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: float,
+               terms=TERMS) -> tuple[np.ndarray, np.ndarray]:
     """The linear and the corrected run together (see the module docstring): steps of at most ``h`` landing on
     every switching instant, the residual phase on steps of exactly ``h``.  Both share each step's matrix and
     factorisation; the corrected run's load at a step is F + f₂ of the linear run's displacements there.
@@ -181,7 +191,7 @@ def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: floa
         def correction(i):
             coef = None if stiffening.at_rest(rigid, i) else \
                 link_axial_forces(model, q[1:, i], rigid.omegas[:, i], rigid.alphas[:, i])
-            return lambda u_linear: F[i] + second_order_load(model, u_linear, q[:, i], coef)
+            return lambda u_linear: F[i] + second_order_load(model, u_linear, q[:, i], coef, terms)
 
         loads, k0 = np.stack([F[0], correction(0)(u[0])]), stiffness(0)
         M0 = model.mass(tuple(q[:, 0]))
@@ -199,7 +209,7 @@ def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: floa
     M, K, C = model.matrices(pose)
 
     def at_rest(u_linear):
-        return second_order_load(model, u_linear, pose, None)
+        return second_order_load(model, u_linear, pose, None, terms)
 
     loads = np.stack([np.zeros(n), at_rest(u[0])])
     a = a + np.linalg.solve(M, ((loads - jump_from[0]) + u @ jump_from[1].T).T).T
@@ -235,13 +245,18 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x))))
 
 
-def second_order_residual(model: ArmModel, motion: JointMotion, start, tres: float) -> SecondOrderResult:
+def second_order_residual(model: ArmModel, motion: JointMotion, start, tres: float,
+                          terms=TERMS) -> SecondOrderResult:
     """The move ``motion`` from the joint angles ``start`` (rad) with the second-order correction (module
-    docstring), its residual over [tm, tm + tres] at the system's dt."""
+    docstring), its residual over [tm, tm + tres] at the system's dt; ``terms`` (default both of
+    :data:`TERMS`) for a measurement of one force alone."""
     if not np.isfinite(tres) or tres <= 0:
         raise TaperarmError(f"tres must be a positive number of seconds, got {tres!r}")
     dt = model.system.dt
-    coarse, fine = (_integrate(model, motion, start, dt / level, tres) for level in LEVELS)
+    unknown = [t for t in terms if t not in TERMS]
+    if unknown or not terms:
+        raise TaperarmError(f"terms must be among {', '.join(TERMS)}, got {tuple(terms)!r}")
+    coarse, fine = (_integrate(model, motion, start, dt / level, tres, terms) for level in LEVELS)
     linear_signal, signal = (4 * fine - coarse) / 3
     rms = _rms(signal)
     t = motion.tm + dt * np.arange(signal.size)
