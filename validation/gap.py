@@ -30,6 +30,7 @@ import numpy as np
 import taperarm.optimal as optimal
 import taperarm.transient.stiffening as stiffening
 from taperarm import build_model, load_system
+from taperarm.model.geometric import link_axial_forces
 from taperarm.model.poses import load_case
 from taperarm.transient.simulation import simulate, simulate_motion
 
@@ -207,6 +208,14 @@ def axial_force() -> list[dict]:
         for link in range(1, layout.n_links + 1):
             row[f"max |N| link {link} (N)"] = float(np.abs(N[els.link == link]).max())
         rows.append(row)
+    # the rigid motion's own axial force (each element's mean), for scale
+    rigid = r.run.rigid.at(np.flatnonzero(moving))
+    coef = link_axial_forces(arm, rigid.joint_angles[1:], rigid.omegas, rigid.alphas)
+    N0 = coef @ (1.0 / np.arange(1, coef.shape[-1] + 1))  # (samples, elements)
+    row = {"damping": "the rigid motion's"}
+    for link in range(1, layout.n_links + 1):
+        row[f"max |N| link {link} (N)"] = float(np.abs(N0[:, els.link == link]).max())
+    rows.append(row)
     return rows
 
 
