@@ -40,7 +40,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.linalg as sla
+from scipy.linalg.lapack import dgetrf as getrf, dgetrs as getrs
 
 from taperarm.core.errors import TaperarmError
 from taperarm.model.axes import rotate_pairs
@@ -167,12 +167,19 @@ def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: floa
 
     def advance(factor, step, load_linear, load_correction, C, K):
         """One trapezoidal step of both runs (:func:`taperarm.transient.newmark.acceleration_step`);
-        ``load_correction(u_linear)`` the corrected run's load."""
+        ``load_correction(u_linear)`` the corrected run's load; ``factor`` LAPACK's (LU, pivots) of the step's
+        matrix (called directly: scipy's checking wrappers cost more than these small solves)."""
         coeffs = NewmarkCoefficients(0.0, step)
         for row in (0, 1):
             f = load_linear if row == 0 else load_correction(u[0])
-            u[row], v[row], a[row] = acceleration_step(lambda rhs: sla.lu_solve(factor, rhs), C, K, f, u[row],
+            u[row], v[row], a[row] = acceleration_step(lambda rhs: getrs(*factor, rhs)[0], C, K, f, u[row],
                                                        v[row], a[row], coeffs)
+
+    def factorised(S):
+        lu, piv, info = getrf(S)
+        if info != 0:
+            raise TaperarmError(f"the second-order run's step matrix is singular (LAPACK getrf info {info})")
+        return lu, piv
 
     for piece in range(edges.size - 1):
         length = edges[piece + 1] - edges[piece]
@@ -188,9 +195,10 @@ def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: floa
                     K = K + part
             return K
 
+        rigid_coefficients = link_axial_forces(model, q[1:], rigid.omegas, rigid.alphas)  # every sample at once
+
         def correction(i):
-            coef = None if stiffening.at_rest(rigid, i) else \
-                link_axial_forces(model, q[1:, i], rigid.omegas[:, i], rigid.alphas[:, i])
+            coef = None if stiffening.at_rest(rigid, i) else rigid_coefficients[i]
             return lambda u_linear: F[i] + second_order_load(model, u_linear, q[:, i], coef, terms)
 
         loads, k0 = np.stack([F[0], correction(0)(u[0])]), stiffness(0)
@@ -203,7 +211,7 @@ def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: floa
         for i in range(1, m + 1):
             M, K, C = model.matrices(tuple(q[:, i]))
             K = K + stiffness(i)
-            advance(sla.lu_factor(M + step / 2 * C + step**2 / 4 * K), step, F[i], correction(i), C, K)  # γ = 0
+            advance(factorised(M + step / 2 * C + step**2 / 4 * K), step, F[i], correction(i), C, K)  # γ = 0
         jump_from = (np.stack([F[m], correction(m)(u[0])]), stiffness(m))
     pose = tuple(q[:, -1])
     M, K, C = model.matrices(pose)
@@ -214,7 +222,7 @@ def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: floa
     loads = np.stack([np.zeros(n), at_rest(u[0])])
     a = a + np.linalg.solve(M, ((loads - jump_from[0]) + u @ jump_from[1].T).T).T
     per_sample = int(round(model.system.dt / h))
-    factor = sla.lu_factor(M + h / 2 * C + h * h / 4 * K)
+    factor = factorised(M + h / 2 * C + h * h / 4 * K)
     samples = [a.copy()]
     for j in range(1, int(round(tres / h)) + 1):
         advance(factor, h, np.zeros(n), at_rest, C, K)
