@@ -5,7 +5,7 @@
     PYTHONPATH=runtime:. python -m validation.gap factor        # is it a stiffening-factor error? (~20 s)
     PYTHONPATH=runtime:. python -m validation.gap damping       # the objective (strain-rate) damping (~2 min)
     PYTHONPATH=runtime:. python -m validation.gap arm3          # the three-link example, k = 2, move x 1 and 1/4 (~1 min)
-    PYTHONPATH=runtime:. python -m validation.gap second-order  # FR k = 4 with the second-order correction, and each term alone (~30 s)
+    PYTHONPATH=runtime:. python -m validation.gap second-order  # FR k = 4: the second-order correction (~30 s)
     PYTHONPATH=runtime:. python -m validation.gap axial-force   # the linear response's axial force EA p' (~5 s)
 
 The measure is the RMS of the *difference signal* e(t) = reference − taperarm over the residual window (both at
@@ -186,9 +186,9 @@ def second_order() -> list[dict]:
 
 def axial_force() -> list[dict]:
     """The largest axial force N = E A1 p' (per element, A1 its root section, p' = (p2 - p1) / L of the
-    element-axes axial displacements) of the linear response over the motion phase of FR k = 4 at tm = 1.5 s, per link, with the
-    thesis's damping and with the strain-rate damping (the fast path, every DOF recorded): the force the
-    second-order correction builds on (:mod:`taperarm.transient.second_order`)."""
+    element-axes axial displacements) of the linear response over the motion phase of FR k = 4 at tm = 1.5 s,
+    per link, with the thesis's damping and with the strain-rate damping (the fast path, every DOF recorded):
+    the force the second-order correction builds on (:mod:`taperarm.transient.second_order`)."""
     arm = build_model(SYSTEM, model="exact")
     els, layout = arm.elements, arm.layout
     dofs = np.array([layout.element_dofs(e) for e in range(els.count)])

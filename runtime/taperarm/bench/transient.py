@@ -40,7 +40,8 @@
   elements, same run; the target is 1.5).
 * ``transient_nlink_reduced_ms``: the same move with ``engine="reduced"`` (the reduced model of the move cached
   after a warm-up call, as ``transient_reduced_us``; on N links the model is evaluated by
-  :func:`taperarm.model.reduced.terms_at_joints`, the steps compiled); ``nlink_reduced_speedup`` is ``transient_nlink_ms`` over it.
+  :func:`taperarm.model.reduced.terms_at_joints`, the steps compiled); ``nlink_reduced_speedup`` is
+  ``transient_nlink_ms`` over it.
 * ``table_5_10_s``: the whole Table 5.10 in the default scheme (16 cases x both models = 32 runs), models
   built inside the timing; ``table_5_10_thesis_s`` the same with ``--thesis``.
 """

@@ -66,7 +66,8 @@ def csv_header(n_links: int) -> str:
 
 
 def _check_second_order(args) -> None:
-    """--second-order is built on the default model with the strain-rate damping (:mod:`taperarm.transient.second_order`)."""
+    """--second-order is built on the default model with the strain-rate damping
+    (:mod:`taperarm.transient.second_order`)."""
     if not args.second_order:
         return
     if args.damping != "strain-rate":

@@ -6,7 +6,8 @@ iteration of :mod:`taperarm.modal.subspace` (:mod:`taperarm.modal.banded_eig`); 
 pose from its neighbours (:mod:`taperarm.modal.continuation`).  Angles in radians; frequencies in Hz.
 
 :func:`rotating_modes` (``natural_modes(..., speeds=(w2, w3))``, or one speed per joint of N links): the
-instantaneous frequencies of the arm spinning at constant joint speeds, with the centrifugal stiffening of :mod:`taperarm.model.geometric`.
+instantaneous frequencies of the arm spinning at constant joint speeds, with the centrifugal stiffening of
+:mod:`taperarm.model.geometric`.
 """
 from __future__ import annotations
 
@@ -70,9 +71,9 @@ def natural_modes(model: ArmModel, theta2, theta3=None, n_modes: int = 5, shapes
     not entering), the shapes rotated back to global axes.  ``start`` optionally seeds the iterative solver
     with modes of a nearby pose (same model, global axes); without it the solver starts from the modes of the
     stretched pose (:func:`stretched_block`).  ``speeds`` = (w2, w3), constant joint speeds (rad/s; w3
-    relative; one per joint on N links): the frequencies of the spinning arm, :func:`rotating_modes` (no shapes), with the geometric
-    stiffening unless ``stiffening=False`` (default None: on, except for a ``thesis`` model, whose
-    formulation has none).  At rest (no speeds, or both zero) the axial forces are zero and ``stiffening``
+    relative; one per joint on N links): the frequencies of the spinning arm, :func:`rotating_modes` (no
+    shapes), with the geometric stiffening unless ``stiffening=False`` (default None: on, except for a
+    ``thesis`` model, whose formulation has none).  At rest (no speeds, or both zero) the axial forces are zero and ``stiffening``
     changes nothing.
     """
     n_modes = _check_count(model, n_modes)

@@ -329,8 +329,8 @@ def integrate(rarm: ReducedArm, motion: JointMotion, start, rate: float, d: int 
     steps per smooth piece (module docstring): the kinematics of every collocation point from the pieces'
     formulas in one call, then the matrices, the steps and the state at the step ends in one compiled call (or
     the same algorithm in numpy); for N links the matrices come from
-    :func:`taperarm.model.reduced.terms_at_joints` and the steps from the compiled ``reduced_steps``.  The start is at rest with the consistent acceleration
-    η̈(0) = Mr⁻¹ F of the first piece's formulas at t = 0."""
+    :func:`taperarm.model.reduced.terms_at_joints` and the steps from the compiled ``reduced_steps``.  The start
+    is at rest with the consistent acceleration η̈(0) = Mr⁻¹ F of the first piece's formulas at t = 0."""
     red = rarm.red
     r = red.size
     grid = _steps(motion, rate, d)
@@ -407,9 +407,10 @@ def _records(arm, red, omega, zeta, dofs, angles, final_link2_angle) -> ModalBas
 def _global_motion(arm: ArmModel, red: reduced.ReducedModel, rigid: RigidMotion, run: MotionRun,
                    dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(u, u̇, ü) global axes at ``dofs`` of the motion-phase samples (module docstring), any number of links:
-    q = T(ψ) z with T = I + Σ_(k<i) (link i's node pairs <- link k's end pair) R(ψ_i - ψ_k) (:func:`taperarm.model.reduced.relative_operators`), so with Δ = ψ_i - ψ_k
-    each term adds R z_k, R ż_k + Δ̇ R' z_k and R z̈_k + 2 Δ̇ R' ż_k + Δ̈ R' z_k + Δ̇² R'' z_k to q, q̇, q̈;
-    then u̇ = q̇ + Ω q, ü = q̈ + 2 Ω q̇ + Ω̇ q + Ω² q with Ω = Σ_i ω_i J_i, and u = Pᵀ q."""
+    q = T(ψ) z with T = I + Σ_(k<i) (link i's node pairs <- link k's end pair) R(ψ_i - ψ_k)
+    (:func:`taperarm.model.reduced.relative_operators`), so with Δ = ψ_i - ψ_k each term adds R z_k,
+    R ż_k + Δ̇ R' z_k and R z̈_k + 2 Δ̇ R' ż_k + Δ̈ R' z_k + Δ̇² R'' z_k to q, q̇, q̈; then u̇ = q̇ + Ω q,
+    ü = q̈ + 2 Ω q̇ + Ω̇ q + Ω² q with Ω = Σ_i ω_i J_i, and u = Pᵀ q."""
     X = red.basis
     z, zd, zdd = run.eta @ X.T, run.etad @ X.T, run.etadd @ X.T
     q, qd, qdd = z.copy(), zd.copy(), zdd.copy()
