@@ -12,7 +12,7 @@ import pytest
 from taperarm import build_model
 from taperarm.cli import main
 from taperarm.model.axes import element_rotation
-from taperarm.transient.second_order import foreshortening_load, second_order_load, second_order_residual
+from taperarm.transient.second_order import second_order_load, second_order_residual
 from taperarm.transient.simulation import simulate
 
 REFERENCE = json.loads((Path(__file__).resolve().parents[1] / "validation" / "results_nlink.json").read_text())

@@ -191,7 +191,7 @@ def axial_force() -> list[dict]:
     the force the second-order correction builds on (:mod:`taperarm.transient.second_order`)."""
     arm = build_model(SYSTEM, model="exact")
     els, layout = arm.elements, arm.layout
-    dofs = np.array([layout.element_dofs(e) for e in range(els.count)])
+    dofs = layout.element_dof_table()
     rows = []
     for label in ("rayleigh", "strain-rate"):
         r = simulate(SYSTEM, model="exact", case=CASE, k=K, tm=TM, arm=arm, damping=label, full_history=True)

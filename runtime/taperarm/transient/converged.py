@@ -141,7 +141,7 @@ def _to_global(model, x_link: np.ndarray, rigid: RigidMotion, i: int) -> np.ndar
     return link_axes_to_global(model.layout, x_link[None, :], *rigid.angles[:, i:i + 1])[0]
 
 
-def _piece_grid(motion: JointMotion, h: float, refine: int = 1) -> tuple[np.ndarray, ...]:
+def piece_grid(motion: JointMotion, h: float, refine: int = 1) -> tuple[np.ndarray, ...]:
     """(edges, lengths, counts, steps) of the smooth pieces of ``motion``: the edges 0, its breakpoints and tm,
     the pieces' lengths, their :func:`step_counts` at the step ``h / refine`` and the equal steps of each."""
     edges = np.array([0.0, *motion.breakpoints, motion.tm])
@@ -194,7 +194,7 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
         return _integrate_global(model, motion, start, h, dofs, refine, stiffening, strain_rate)
     n = model.n_dofs
     dofs = np.asarray(dofs, int)
-    edges, lengths, counts, steps = _piece_grid(motion, h, refine)
+    edges, lengths, counts, steps = piece_grid(motion, h, refine)
     mplan = newmark_fast.mass_plan(model)
     perm = mplan.perm
     ts, rigids, records = [], [], []
@@ -272,7 +272,7 @@ def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndar
     step (:func:`taperarm.transient.strain_rate.dense_correction`; continuous, no jump)."""
     n = model.n_dofs
     dofs = np.asarray(dofs, int)
-    edges, lengths, counts, steps = _piece_grid(motion, h, refine)
+    edges, lengths, counts, steps = piece_grid(motion, h, refine)
     u, v, a = np.zeros(n), np.zeros(n), np.zeros(n)
     ts, rigids, records = [], [], []
     f_prev = None
@@ -360,7 +360,7 @@ class ConvergedMotion:
     steps: int  #: the steps of the three runs
 
 
-def _extrapolate(fine: np.ndarray, coarse: np.ndarray, ratio: float = 2.0) -> np.ndarray:
+def extrapolate(fine: np.ndarray, coarse: np.ndarray, ratio: float = 2.0) -> np.ndarray:
     """Richardson extrapolation of a second-order result from the steps h (``fine``) and ratio * h."""
     r2 = ratio * ratio
     return (r2 * fine - coarse) / (r2 - 1)
@@ -375,7 +375,7 @@ def converged_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     exact.  ``progress`` (a :class:`taperarm.core.progress.Progress`) advances after each run; ``stiffening``,
     ``strain_rate``: :func:`integrate_motion`."""
     if plan is None:
-        plan = schedule(_piece_grid(motion, h)[1], h)
+        plan = schedule(piece_grid(motion, h)[1], h)
     runs = []
     for level in plan.levels:
         runs.append(integrate_motion(model, motion, start, plan.unit, dofs, backend, level, stiffening, strain_rate))
@@ -383,5 +383,5 @@ def converged_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
             progress.advance(f"motion phase at {level} steps per {plan.unit:g} s")
     (u2, v2), (u1, v1), (u0, v0) = ((r.u_end, r.v_end) for r in runs)
     rho = plan.check_ratio
-    return ConvergedMotion(runs[2], _extrapolate(u0, u1), _extrapolate(v0, v1), _extrapolate(u1, u2, rho),
-                           _extrapolate(v1, v2, rho), plan, sum(r.t.size - 1 for r in runs))
+    return ConvergedMotion(runs[2], extrapolate(u0, u1), extrapolate(v0, v1), extrapolate(u1, u2, rho),
+                           extrapolate(v1, v2, rho), plan, sum(r.t.size - 1 for r in runs))

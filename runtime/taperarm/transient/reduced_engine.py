@@ -248,27 +248,32 @@ def joint_values(motion: JointMotion, start_relative, t: np.ndarray, piece: np.n
 
 
 @functools.lru_cache(maxsize=1)
-def _library():
-    """ctypes handle of the compiled motion-phase loop, or None (no compiler / TAPERARM_NO_COMPILE=1)."""
-    handle = load_library("taperarm.transient", C_SOURCE, CFLAGS, "the numpy step loop")
+def _handle():
+    """ctypes handle of the compiled motion-phase loops, or None (no compiler / TAPERARM_NO_COMPILE=1)."""
+    return load_library("taperarm.transient", C_SOURCE, CFLAGS, "the numpy step loop")
+
+
+def _function(name: str, pointers: int):
+    """The compiled ``name`` (three int arguments, then ``pointers`` pointers), or None without the library."""
+    handle = _handle()
     if handle is None:
         return None
-    fn = handle.reduced_run
+    fn = getattr(handle, name)
     fn.restype = ctypes.c_int
-    fn.argtypes = [ctypes.c_int] * 3 + [ctypes.c_void_p] * 17
+    fn.argtypes = [ctypes.c_int] * 3 + [ctypes.c_void_p] * pointers
     return fn
+
+
+@functools.lru_cache(maxsize=1)
+def _library():
+    """The compiled two-link loop (``reduced_run``: the matrices assembled in C), or None."""
+    return _function("reduced_run", 17)
 
 
 @functools.lru_cache(maxsize=1)
 def _steps_library():
     """The compiled steps with the matrices given at every point (``reduced_steps``, N links), or None."""
-    if _library() is None:
-        return None
-    handle = load_library("taperarm.transient", C_SOURCE, CFLAGS, "the numpy step loop")
-    fn = handle.reduced_steps
-    fn.restype = ctypes.c_int
-    fn.argtypes = [ctypes.c_int] * 3 + [ctypes.c_void_p] * 11
-    return fn
+    return _function("reduced_steps", 11)
 
 
 def piece_intervals(duration: float, rate: float) -> int:
@@ -457,7 +462,6 @@ class ReducedRun:
         self._strain_rate = strain_rate
         end = motion.final_rotation
         final = [s_ + e for s_, e in zip(start, end)]  # the target pose: q1, then the relative angles
-        self._theta2 = final[0]
         #: the relative angles of the start and the target: θ3 for two links, q2..qN for N
         self._phi_start, self._phi_target = (start[1], final[1]) if len(final) == 2 else \
             (tuple(start[1:]), tuple(final[1:]))

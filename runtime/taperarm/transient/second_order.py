@@ -46,6 +46,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.model.axes import rotate_pairs
 from taperarm.model.geometric import components, link_axial_forces
 from . import residual, stiffening, strain_rate
+from .converged import extrapolate, piece_grid
 from .loads import inertia_loads_direct
 from .motions import JointMotion, rigid_motion_from
 from .newmark import NewmarkCoefficients, acceleration_step
@@ -76,15 +77,14 @@ class _Elements:
 
 def _elements(model: ArmModel) -> _Elements:
     def build():
-        els, layout = model.elements, model.layout
-        dofs = np.array([layout.element_dofs(e) for e in range(els.count)])
+        els = model.elements
         beta = np.zeros(els.count) if els.beta is None else els.beta
         x = _GAUSS_X[None, :]
         EA1 = els.E * els.A1
         EA = EA1[:, None] * (1 + els.alpha[:, None] * x) * (1 + beta[:, None] * x)
         coef = np.zeros((els.count, 4 if els.beta is None else 5))
         coef[:, 0], coef[:, 1], coef[:, 2] = EA1, EA1 * (els.alpha + beta), EA1 * els.alpha * beta
-        return _Elements(dofs, np.asarray(els.link) - 1, els.length, EA, coef)
+        return _Elements(model.layout.element_dof_table(), np.asarray(els.link) - 1, els.length, EA, coef)
     return model.derived("second_order_elements", build)
 
 
@@ -115,16 +115,6 @@ def _to_global(model: ArmModel, f_local: np.ndarray, c: np.ndarray, s: np.ndarra
     out = np.zeros(model.n_dofs)
     np.add.at(out, el.dofs[ok], f[ok])
     return out
-
-
-def foreshortening_load(model: ArmModel, u: np.ndarray, link_angles) -> np.ndarray:
-    """-∂U₃/∂(axial DOFs) of Eq. (1) (global axes): the pair (+P, -P) on each element's (p1, p2),
-    P = ∫ ½ EA q'² dx / L."""
-    d, c, s = _local(model, u, link_angles)
-    f = np.zeros_like(d)
-    P = _foreshortening(model, d)
-    f[:, 0], f[:, 3] = P, -P
-    return _to_global(model, f, c, s)
 
 
 #: the two forces of U₃ (module docstring); ``terms`` of :func:`second_order_residual` takes one of them alone
@@ -161,7 +151,7 @@ def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: floa
     factorisation; the corrected run's load at a step is F + f₂ of the linear run's displacements there.
     Returns the sensor signal of both, (2, n_samples), at the residual samples (tm on, the system's dt)."""
     n = model.n_dofs
-    edges = np.array([0.0, *motion.breakpoints, motion.tm])
+    edges, lengths, counts, _ = piece_grid(motion, h)
     u, v, a = np.zeros((2, n)), np.zeros((2, n)), None
     jump_from = None
 
@@ -181,21 +171,20 @@ def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: floa
             raise TaperarmError(f"the second-order run's step matrix is singular (LAPACK getrf info {info})")
         return lu, piv
 
-    for piece in range(edges.size - 1):
-        length = edges[piece + 1] - edges[piece]
-        m = max(1, int(np.ceil(length / h * (1 - 1e-12))))
+    for piece, (length, m) in enumerate(zip(lengths, counts)):
         t = edges[piece] + length * np.arange(m + 1) / m
         rigid = rigid_motion_from(lambda tt, p=piece: motion.evaluate_pieces(tt, np.full(np.size(tt), p)), start, t)
         F, q = inertia_loads_direct(model, rigid), rigid.joint_angles
 
+        rigid_coefficients = link_axial_forces(model, q[1:], rigid.omegas, rigid.alphas)  # every sample at once
+
         def stiffness(i):
             K = np.zeros((n, n))
-            for part in (stiffening.sample_stiffness(model, rigid, i), strain_rate.dense_correction(model, rigid, i)):
+            for part in (stiffening.sample_stiffness(model, rigid, i, rigid_coefficients[i]),
+                         strain_rate.dense_correction(model, rigid, i)):
                 if part is not None:
                     K = K + part
             return K
-
-        rigid_coefficients = link_axial_forces(model, q[1:], rigid.omegas, rigid.alphas)  # every sample at once
 
         def correction(i):
             coef = None if stiffening.at_rest(rigid, i) else rigid_coefficients[i]
@@ -265,7 +254,7 @@ def second_order_residual(model: ArmModel, motion: JointMotion, start, tres: flo
     if unknown or not terms:
         raise TaperarmError(f"terms must be among {', '.join(TERMS)}, got {tuple(terms)!r}")
     coarse, fine = (_integrate(model, motion, start, dt / level, tres, terms) for level in LEVELS)
-    linear_signal, signal = (4 * fine - coarse) / 3
+    linear_signal, signal = extrapolate(fine, coarse)
     rms = _rms(signal)
     t = motion.tm + dt * np.arange(signal.size)
     return SecondOrderResult(t, signal, linear_signal, rms, _rms(linear_signal), abs(rms - _rms(fine[1])))

@@ -56,13 +56,15 @@ def at_rest(rigid: RigidMotion, i: int) -> bool:
     return not (np.any(rigid.omegas[:, i]) or np.any(rigid.alphas[:, i]))
 
 
-def sample_stiffness(model: ArmModel, rigid: RigidMotion, i: int) -> np.ndarray | None:
+def sample_stiffness(model: ArmModel, rigid: RigidMotion, i: int,
+                     axial: np.ndarray | None = None) -> np.ndarray | None:
     """K_G (dense, global axes) of the rigid motion's sample ``i``; None at rest (K_G = 0); any number of
-    links (:func:`taperarm.model.geometric.link_axial_forces`)."""
+    links (:func:`taperarm.model.geometric.link_axial_forces`; ``axial``: those coefficients of the sample when
+    the caller has them already)."""
     if at_rest(rigid, i):
         return None
     q = rigid.joint_angles[:, i]
-    coef = link_axial_forces(model, q[1:], rigid.omegas[:, i], rigid.alphas[:, i])
+    coef = link_axial_forces(model, q[1:], rigid.omegas[:, i], rigid.alphas[:, i]) if axial is None else axial
     return model.assemble(local_geometric_stiffness(model, coef), tuple(float(x) for x in q))
 
 

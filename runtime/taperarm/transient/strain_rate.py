@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
-from taperarm.model.axes import link_axes_element_product
+from taperarm.model.axes import link_axes_element_product, spin
 from .kinematics import RigidMotion
 
 if TYPE_CHECKING:
@@ -83,12 +83,8 @@ def times_node_rotation(model: ArmModel, A: np.ndarray) -> np.ndarray:
     """A J, J (n, n) the 90° rotation of every node's translations on the global DOFs ((J x)_u = -x_v,
     (J x)_v = x_u, 0 on the rotations): a signed permutation of the translation columns, so column v of every
     node's pair is -A[:, u], column u is A[:, v] and the rotation columns are zero — the product without its
-    O(n³) sums of zeros (the same numbers)."""
-    out = np.zeros_like(A)
-    for pairs in model.layout.node_pairs():
-        out[:, pairs[:, 1]] = -A[:, pairs[:, 0]]
-        out[:, pairs[:, 0]] = A[:, pairs[:, 1]]
-    return out
+    O(n³) sums of zeros (the same numbers): :func:`taperarm.model.axes.spin` of the rows of A at the rate -1."""
+    return spin(A, tuple((pairs, -1.0) for pairs in model.layout.node_pairs()))
 
 
 def correction_of(model: ArmModel, rigid: RigidMotion) -> Callable[[int], np.ndarray | None]:
