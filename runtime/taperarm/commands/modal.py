@@ -10,7 +10,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_finite
 from taperarm.modal.analysis import natural_modes
 from taperarm.model.system import load_system
-from taperarm.model.poses import parse_joint_angles_deg, parse_pair
+from taperarm.model.poses import parse_joint_angles_deg, parse_pair, split_numbers
 
 from ._common import add_model_arguments, add_stiffening_argument, model_of, plot_path, stiffening_of
 
@@ -40,10 +40,7 @@ def parse_speeds_deg(text: str | None, n_links: int = 2) -> tuple[float, ...]:
         return (0.0,) * n_links
     if n_links == 2:
         return parse_pair(text, "--speed", "w2,w3", "deg/s")
-    try:
-        values = tuple(float(x) for x in str(text).split(","))
-    except ValueError:
-        values = ()
+    values = split_numbers(text)
     if len(values) != n_links or not all(math.isfinite(v) for v in values):
         raise TaperarmError(f"--speed must be {n_links} finite numbers 'w1,...,w{n_links}' in deg/s (one per joint), "
                             f"got {text!r}")

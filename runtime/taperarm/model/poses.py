@@ -120,17 +120,21 @@ def parse_pose_deg(text: str) -> tuple[float, float]:
     return t2, t3
 
 
+def split_numbers(text) -> tuple[float, ...]:
+    """The numbers of ``"a,b,..."`` (any count), or () when one of them is not a number."""
+    try:
+        return tuple(float(x) for x in str(text).strip().split(","))
+    except ValueError:
+        return ()
+
+
 def parse_joint_angles_deg(text: str, n_links: int, what: str = "pose") -> tuple[float, ...]:
     """The pose of an arm of ``n_links`` links from ``"q1,...,qN"`` in degrees (q1 absolute, each qi relative to
     the previous link); for two links also the thesis's names F, S, R (:func:`parse_pose_deg`)."""
     if n_links == 2:
         return parse_pose_deg(text)
     named_pose_deg(text, n_links, what)  # a thesis location is refused
-    key = str(text).strip()
-    try:
-        values = tuple(float(x) for x in key.split(","))
-    except ValueError:
-        values = ()
+    values = split_numbers(text)
     if len(values) != n_links:
         raise TaperarmError(f"{what} must be {n_links} numbers 'q1,...,q{n_links}' in degrees (one per joint), "
                             f"got {text!r}")
