@@ -232,7 +232,7 @@ SCHEMES = ("converged", "newmark")
 QUASI_STATIC_CUT = 100.0
 
 
-def check_n_link_options(name: str, n_links: int, backend: str, scheme: str, engine: str) -> None:
+def check_n_link_options(name: str, n_links: int, scheme: str) -> None:
     """On an arm of N != 2 links the transient analysis is the converged scheme, of the full engine on either
     backend (the compiled link-axes step loop, or the dense global-axes reference) or of the reduced engine,
     with or without the geometric stiffening: a one-line error names any other choice (the newmark scheme is
@@ -420,7 +420,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     _check_run_options(backend, tres, scheme)
     n_links = arm.layout.n_links
     if n_links != 2:
-        check_n_link_options(arm.system.name, n_links, backend, scheme, engine)
+        check_n_link_options(arm.system.name, n_links, scheme)
     stiffening = geometric.check_options(stiffening, thesis, backend)
     strain_rate = check_damping(damping, thesis, scheme)
     sysm = arm.system
@@ -488,7 +488,7 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
     arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
     n_links = arm.layout.n_links
     if n_links != 2:
-        check_n_link_options(arm.system.name, n_links, backend, scheme, engine)
+        check_n_link_options(arm.system.name, n_links, scheme)
     mcase = make_case(case, start, move, n_links)
     if f1 is None:
         f1 = target_f1(arm, mcase, thesis)

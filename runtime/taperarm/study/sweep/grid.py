@@ -31,8 +31,8 @@ when the grid is read (one line naming the axis).  Each row of the product is on
 (axes in the order of the file, the last varying fastest) is the ``row`` column of the results.
 
 The transient (rms) rows of an arm of N != 2 links take what the transient analysis of N links takes: the
-compiled step loop (the default) or the dense reference; the reduced engine and the newmark scheme are refused in
-one line before the first row, as ``simulate`` refuses them.
+compiled step loop (the default), the dense reference or the reduced engine; the newmark scheme is refused in one
+line before the first row, as ``simulate`` refuses it.
 """
 from __future__ import annotations
 
@@ -334,7 +334,7 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
         axes.setdefault("tm", [3.0])
         if n_links != 2:
             try:  # the transient analysis's own check of what it runs on N links
-                check_n_link_options(arm.name, n_links, backend, scheme, engine)
+                check_n_link_options(arm.name, n_links, scheme)
             except TaperarmError as exc:
                 _fail(where, f"the rms output: {exc}")
     rows = math.prod(len(v) for v in axes.values())
