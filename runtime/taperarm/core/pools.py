@@ -1,11 +1,14 @@
-"""Local process pools for reproduce and sweep, the one place they are made: forked workers (they inherit the
-imported modules) with single-threaded BLAS (they run side by side), which leave Ctrl-C to the main process --
-it stops them, so an interrupt is one line, not a traceback from every worker.
+"""The package's pools, the one place they are made.
 
-:func:`worker_count` resolves ``workers`` (None: all cores); :func:`executor` is a concurrent.futures pool
-(:class:`Inline` for one worker: each task runs at submission, in this process); :func:`task_pool` a
-multiprocessing.Pool (terminated at once by ``terminate()``); :func:`stop` ends an executor without waiting for
-its running tasks.
+* Local process pools for reproduce and sweep: forked workers (they inherit the imported modules) with
+  single-threaded BLAS (they run side by side), which leave Ctrl-C to the main process -- it stops them, so an
+  interrupt is one line, not a traceback from every worker.  :func:`worker_count` resolves ``workers`` (None:
+  all cores); :func:`executor` is a concurrent.futures pool (:class:`Inline` for one worker: each task runs at
+  submission, in this process); :func:`task_pool` a multiprocessing.Pool (terminated at once by
+  ``terminate()``); :func:`stop` ends an executor without waiting for its running tasks.
+* Threads for the independent parts of one computation (:func:`thread_map`: the converged scheme's three runs
+  of a move), which overlap because the compiled step loops release the GIL.  A process of a pool above runs
+  them one after the other: its siblings already use every core.
 """
 from __future__ import annotations
 
@@ -13,6 +16,12 @@ import concurrent.futures as cf
 import multiprocessing
 import os
 import signal
+from typing import Callable, Sequence
+
+#: this process's thread pool, by process id (a forked child makes its own), and whether this process is a worker
+#: of a process pool (then :func:`thread_map` is serial)
+_THREADS: dict[int, cf.ThreadPoolExecutor] = {}
+_IN_POOL_WORKER = False
 
 
 def worker_count(workers: int | None) -> int:
@@ -27,8 +36,25 @@ def fork_context():
 
 
 def quiet_worker() -> None:
-    """Pool initializer: SIGINT is ignored in the worker (the main process handles it)."""
+    """Pool initializer: SIGINT is ignored in the worker (the main process handles it); :func:`thread_map` runs
+    serially there."""
+    global _IN_POOL_WORKER
+    _IN_POOL_WORKER = True
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def thread_map(fn: Callable, calls: Sequence[tuple]) -> list:
+    """``[fn(*args) for args in calls]``, on this process's threads (one per core) when there are several cores
+    and this is not a process-pool worker.  The calls must be independent and must not share mutable state
+    (each result is then the same as in the serial order); pass the longest first, since they start in order."""
+    threads = min(len(calls), os.cpu_count() or 1)
+    if _IN_POOL_WORKER or threads <= 1:
+        return [fn(*args) for args in calls]
+    pool = _THREADS.get(os.getpid())
+    if pool is None:
+        pool = _THREADS[os.getpid()] = cf.ThreadPoolExecutor(os.cpu_count() or 1, thread_name_prefix="taperarm")
+    futures = [pool.submit(fn, *args) for args in calls]
+    return [f.result() for f in futures]
 
 
 class Inline:

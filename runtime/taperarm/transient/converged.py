@@ -40,6 +40,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from taperarm.core.pools import thread_map
 from taperarm.model.axes import link_axes_to_global
 from . import newmark_fast, stiffening as geometric, strain_rate as damping
 from .kinematics import RigidMotion
@@ -372,14 +373,21 @@ def converged_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
                      plan: Schedule | None = None) -> ConvergedMotion:
     """The motion phase in the three runs of ``plan`` (default :func:`schedule`) and the Richardson-extrapolated
     states (module docstring); every piece's step units are the same in the three runs, so the step ratios are
-    exact.  ``progress`` (a :class:`taperarm.core.progress.Progress`) advances after each run; ``stiffening``,
+    exact.  On the fast backend the runs go on threads (:func:`taperarm.core.pools.thread_map`: the compiled loops
+    release the GIL; the numbers are those of the serial order).  ``progress`` (a
+    :class:`taperarm.core.progress.Progress`) advances by the three runs when they are done; ``stiffening``,
     ``strain_rate``: :func:`integrate_motion`."""
     if plan is None:
         plan = schedule(piece_grid(motion, h)[1], h)
-    runs = []
-    for level in plan.levels:
-        runs.append(integrate_motion(model, motion, start, plan.unit, dofs, backend, level, stiffening, strain_rate))
-        if progress is not None:
+    calls = [(model, motion, start, plan.unit, dofs, backend, level, stiffening, strain_rate) for level in plan.levels]
+    if backend == "fast":  # on threads, the finest (longest) run first
+        order = sorted(range(3), key=lambda i: -plan.levels[i])
+        done = thread_map(integrate_motion, [calls[i] for i in order])
+        runs = [done[order.index(i)] for i in range(3)]
+    else:  # the dense reference holds the GIL: one run after the other
+        runs = [integrate_motion(*call) for call in calls]
+    if progress is not None:
+        for level in plan.levels:
             progress.advance(f"motion phase at {level} steps per {plan.unit:g} s")
     (u2, v2), (u1, v1), (u0, v0) = ((r.u_end, r.v_end) for r in runs)
     rho = plan.check_ratio

@@ -47,6 +47,8 @@ import functools
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
+import threading
+
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
@@ -299,9 +301,15 @@ def _dense_unit_lower(plan: LinkAxesPlan) -> np.ndarray:
     return plan.dense_L
 
 
+#: guards the plan caches and a plan's C arguments: the converged scheme's runs call the step loop from threads
+#: (:func:`taperarm.core.pools.thread_map`), and two runs may share a plan
+_PLANS_LOCK = threading.RLock()
+
+
 def mass_plan(model: ArmModel) -> LinkAxesPlan:
     """The plan of S = M (link axes, permuted), built once per model."""
-    return model.derived("newmark_mass_plan", lambda: build_plan(model, None))
+    with _PLANS_LOCK:
+        return model.derived("newmark_mass_plan", lambda: build_plan(model, None))
 
 
 #: plans kept per model (the converged scheme makes a few per move; a sweep makes many distinct steps)
@@ -311,14 +319,15 @@ PLANS_PER_MODEL = 64
 def plan_for(model: ArmModel, coeffs: NewmarkCoefficients) -> LinkAxesPlan:
     """The cached :class:`LinkAxesPlan` of ``model`` for ``coeffs`` (the most recent
     :data:`PLANS_PER_MODEL` are kept)."""
-    per_model = model.derived("newmark_plans", collections.OrderedDict)
-    if coeffs in per_model:
-        per_model.move_to_end(coeffs)
-    else:
-        per_model[coeffs] = build_plan(model, coeffs)
-        while len(per_model) > PLANS_PER_MODEL:
-            per_model.popitem(last=False)
-    return per_model[coeffs]
+    with _PLANS_LOCK:
+        per_model = model.derived("newmark_plans", collections.OrderedDict)
+        if coeffs in per_model:
+            per_model.move_to_end(coeffs)
+        else:
+            per_model[coeffs] = build_plan(model, coeffs)
+            while len(per_model) > PLANS_PER_MODEL:
+                per_model.popitem(last=False)
+        return per_model[coeffs]
 
 
 # ---------------------------------------------------------------------------------------------- inputs
@@ -525,17 +534,18 @@ def _nonempty(a: np.ndarray, dtype) -> np.ndarray:
 def _constant_c_args(plan: LinkAxesPlan) -> tuple:
     """Pointers to the plan's constant arrays (:data:`_CONSTANT_FIELDS`), built once per plan; the arrays are
     kept alive with the plan."""
-    if plan.c_args is None:
-        M = plan.M if plan.M is not None else (np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros(1))
-        i, f = np.int64, np.float64
-        pair_start = np.cumsum([0] + [p.shape[0] for p in plan.pairs])
-        arrays = [_nonempty(x, t) for x, t in (
-            (plan.K[0], i), (plan.K[1], i), (plan.K[2], f), (M[0], i), (M[1], i), (M[2], f),
-            (plan.L[0], i), (plan.L[1], i), (plan.L[2], f), (plan.D, f), (plan.edofs, i), (plan.ke, f),
-            (plan.me, f), (plan.se, f), (plan.De0, f), (plan.next, i), (plan.support, i), (plan.Y0, f),
-            (plan.Y1, f), (np.concatenate(plan.pairs), i), (pair_start, i), (plan.perm, i))]
-        plan.c_args = (tuple(_ptr(x) for x in arrays), arrays)
-    return plan.c_args[0]
+    with _PLANS_LOCK:
+        if plan.c_args is None:
+            M = plan.M if plan.M is not None else (np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros(1))
+            i, f = np.int64, np.float64
+            pair_start = np.cumsum([0] + [p.shape[0] for p in plan.pairs])
+            arrays = [_nonempty(x, t) for x, t in (
+                (plan.K[0], i), (plan.K[1], i), (plan.K[2], f), (M[0], i), (M[1], i), (M[2], f),
+                (plan.L[0], i), (plan.L[1], i), (plan.L[2], f), (plan.D, f), (plan.edofs, i), (plan.ke, f),
+                (plan.me, f), (plan.se, f), (plan.De0, f), (plan.next, i), (plan.support, i), (plan.Y0, f),
+                (plan.Y1, f), (np.concatenate(plan.pairs), i), (pair_start, i), (plan.perm, i))]
+            plan.c_args = (tuple(_ptr(x) for x in arrays), arrays)
+        return plan.c_args[0]
 
 
 def _run_c(fn, plan: LinkAxesPlan, F, nload, nt, cphi, sphi, inc, state, rec, jumps, stiffening=None):

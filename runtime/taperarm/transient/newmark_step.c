@@ -33,11 +33,13 @@
 #include <stddef.h>
 #include <stdlib.h>
 
-/* The state (u, v, a and the predictors) and the elastic forces r = f - K x are carried in REAL (long double:
- * 80-bit extended precision on x86-64): the residual of a move is what is left after large responses cancel,
- * K x is a small difference of large terms, and in double precision the round-off of thousands of steps
- * reaches 1e-9 of the residual.  The solve S a = r works in double on r once the cancellation is done (its
- * error is relative to r, hence to the acceleration); the matrices and the inputs are double. */
+/* The displacements and velocities (u, v and their predictors) and the elastic forces r = f - K x are carried in
+ * REAL (long double: 80-bit extended precision on x86-64): the residual of a move is what is left after large
+ * responses cancel, K x is a small difference of large terms, and in double precision the round-off of
+ * thousands of steps reaches 1e-9 of the residual (measured: a +-1e-12 s shift of the switching times then moves
+ * the RMS by up to 4.5e-9 on Table 5.10).  The solve S a = r works in double on r once the cancellation is done
+ * (its error is relative to r, hence to the acceleration), so the acceleration is kept in double; the matrices
+ * and the inputs are double. */
 typedef long double REAL;
 
 typedef struct {
@@ -337,32 +339,39 @@ static void element_sub(REAL *r, const long *ed, const double *k, const REAL *ve
     for (int j = 2; j < 6; ++j) r[ed[j]] -= ye[j];
 }
 
-/* The loop fuses passes without changing a single operation or its order (the numbers are bit-identical
- * to the plain sequence above): the division by D is done as each forward row is final (w = z / D, kept
- * beside z), and the corrector u = u~ + alpha dt^2 a, v = v~ + delta dt a and the next step's predictors are
- * done as each backward row is final. */
-static void correct_and_predict(REAL *u, REAL *v, REAL *a, REAL *ut, REAL *vt, long j, REAL x,
-                                REAL dt, REAL c1, REAL c2, REAL c3, REAL c4) {
+/* The corrector and the next step's predictors in one: with u = u~ + alpha dt^2 a and v = v~ + delta dt a,
+ *   u~' = u + dt v + (1/2 - alpha) dt^2 a = u~ + dt v~ + (1/2 + delta) dt^2 a,   v~' = v + (1 - delta) dt a = v~ + dt a,
+ * so the loop carries only the predictors and a (k1 = (1/2 + delta) dt^2, k2 = dt); u and v are formed where
+ * they are read (the recorded DOFs, a jump's K_G u, the final state). */
+static void advance(double *a, REAL *ut, REAL *vt, long j, double x, REAL dt, REAL k1, REAL k2) {
     a[j] = x;
-    u[j] = ut[j] + c3 * x;
-    v[j] = vt[j] + c4 * x;
-    ut[j] = u[j] + dt * v[j] + c1 * a[j];
-    vt[j] = v[j] + c2 * a[j];
+    ut[j] = ut[j] + dt * vt[j] + k1 * x;
+    vt[j] = vt[j] + k2 * x;
+}
+
+/* r = f - scale K x row by row, f gathered from the step's load in global DOF order (F == NULL: no load) */
+static void load_minus_csr(REAL *r, const double *F, const long *perm, const long *p, const long *ix,
+                           const double *x, const REAL *vec, long n) {
+    for (long i = 0; i < n; ++i) {
+        REAL acc = 0.0;
+        for (long q = p[i]; q < p[i + 1]; ++q) acc += x[q] * vec[ix[q]];
+        r[i] = (F != NULL ? (REAL)F[perm[i]] : (REAL)0.0) - acc;
+    }
 }
 
 int newmark_link_axes(Args *p) {
     const long n = p->n, ns = p->nsupport, J = p->njoints, nb = 2 * J;
     const Stiff *g = p->stiff;
     const long ns_max = g != NULL && g->msupport_n > ns ? g->msupport_n : ns;
-    REAL *buf = malloc((g != NULL ? 8 : 7) * (size_t)n * sizeof(REAL));
-    double *scratch = malloc(((size_t)(ns_max * nb + nb * nb + nb) + 1) * sizeof(double));
+    REAL *buf = malloc(6 * (size_t)n * sizeof(REAL));
+    double *scratch = malloc(((size_t)(ns_max * nb + nb * nb + nb + n) + 1) * sizeof(double));
     if (buf == NULL || scratch == NULL) { free(buf); free(scratch); return 2; }
     Border border = {J, p->next, scratch, scratch + ns_max * nb, scratch + ns_max * nb + nb * nb};
-    REAL *u = buf, *v = u + n, *a = v + n, *ut = a + n, *vt = ut + n, *xk = vt + n, *r = xk + n;
+    REAL *u = buf, *v = u + n, *ut = v + n, *vt = ut + n, *xk = vt + n, *r = xk + n;
+    double *a = scratch + ns_max * nb + nb * nb + nb;  /* the acceleration: a solve's result, in double */
     double *rs = p->work + 3 * n, *w = rs + n;  /* the solve, in double */
-    /* with the stiffening: the iterate (REAL); the first solve's result, the iteration's increment and their
-     * sum since (double) */
-    REAL *xi = r + n;
+    /* the step's acceleration; with the stiffening the first solve's result plus the iteration's increments (their
+     * sum in sum) */
     double *xs = w + n, *incr = xs + n, *sum = incr + n;
     Factor step = {p->Lp, p->Li, p->Lx, p->D, p->support, p->Y0, p->Y1, p->De0, p->se, ns};
     Factor mass = {0};
@@ -373,6 +382,7 @@ int newmark_link_axes(Args *p) {
     }
     const REAL dt = p->dt, al = p->alpha, de = p->delta;
     const REAL c1 = (0.5L - al) * dt * dt, c2 = (1.0L - de) * dt, c3 = al * dt * dt, c4 = de * dt;
+    const REAL k1 = (0.5L + de) * dt * dt, k2 = dt;
     long jn = 0;
     for (long j = 0; j < n; ++j) {
         u[j] = p->u_init[j]; v[j] = p->v_init[j]; a[j] = p->a_init[j];
@@ -388,13 +398,8 @@ int newmark_link_axes(Args *p) {
             const long m = p->pair_start[l + 1] - p->pair_start[l];
             if (s != 0.0 || c != 1.0) { rotate_pairs(ut, pairs, m, c, s); rotate_pairs(vt, pairs, m, c, s); }
         }
-        if (i < p->nload) {
-            const double *Fi = p->F + i * n;  /* F in global DOF order */
-            for (long j = 0; j < n; ++j) { xk[j] = ut[j] + p->rb * vt[j]; r[j] = Fi[p->perm[j]]; }
-        } else {
-            for (long j = 0; j < n; ++j) { xk[j] = ut[j] + p->rb * vt[j]; r[j] = 0.0; }
-        }
-        csr_sub(r, p->Kp, p->Ki, p->Kx, xk, 1.0, n);
+        for (long j = 0; j < n; ++j) xk[j] = ut[j] + p->rb * vt[j];
+        load_minus_csr(r, i < p->nload ? p->F + i * n : NULL, p->perm, p->Kp, p->Ki, p->Kx, xk, n);
         for (long j = 0; j < J; ++j) element_sub(r, p->edofs + 6 * j, p->ke + 36 * j, xk, cp[j], sp[j], 1.0);
         if (p->has_mass) {
             csr_sub(r, p->Mp, p->Mi, p->Mx, vt, p->ra, n);
@@ -439,17 +444,24 @@ int newmark_link_axes(Args *p) {
                 xlow -= dmax;
                 done = dmax <= g->tol * xlow;
             }
-            for (long j = 0; j < n; ++j) xi[j] = (REAL)xs[j] + sum[j];
+            for (long j = 0; j < n; ++j) xs[j] += sum[j];
             if (!done) { g->stats[3] = i; free(buf); free(scratch); return 3; }
             g->stats[0] += it; if (it > g->stats[1]) g->stats[1] = it; g->stats[2] += 1;
-            for (long j = 0; j < n; ++j) correct_and_predict(u, v, a, ut, vt, j, xi[j], dt, c1, c2, c3, c4);
         } else {
             for (long j = 0; j < n; ++j) rs[j] = (double)r[j];
             bordered_solve(&step, &border, n, cp, sp, rs, w, xs);
-            for (long j = 0; j < n; ++j) correct_and_predict(u, v, a, ut, vt, j, xs[j], dt, c1, c2, c3, c4);
         }
+        /* the state of step i where it is read: the recorded DOFs, and all of it at the last step and at a jump
+         * whose K_G jump needs u */
+        const int full = i == p->nt - 1 || (g != NULL && g->jump_coef != NULL && jn < p->njump && p->jump_at[jn] == i);
+        if (full)
+            for (long j = 0; j < n; ++j) { u[j] = ut[j] + c3 * xs[j]; v[j] = vt[j] + c4 * xs[j]; }
         double *Ui = p->U + i * p->nrec, *Vi = p->V + i * p->nrec, *Ai = p->A + i * p->nrec;
-        for (long j = 0; j < p->nrec; ++j) { long q = p->rec[j]; Ui[j] = u[q]; Vi[j] = v[q]; Ai[j] = a[q]; }
+        for (long j = 0; j < p->nrec; ++j) {
+            long q = p->rec[j];
+            Ui[j] = ut[q] + c3 * xs[q]; Vi[j] = vt[q] + c4 * xs[q]; Ai[j] = xs[q];
+        }
+        for (long j = 0; j < n; ++j) advance(a, ut, vt, j, xs[j], dt, k1, k2);
         /* a switching instant: the acceleration jumps with the load (recorded above: the limit from the left) */
         if (jn < p->njump && p->jump_at[jn] == i) {
             const double *da = p->jump_da + jn * n;
@@ -465,6 +477,7 @@ int newmark_link_axes(Args *p) {
             ++jn;
         }
     }
+    if (p->nt == 1) for (long j = 0; j < n; ++j) { u[j] = p->u_init[j]; v[j] = p->v_init[j]; }
     for (long j = 0; j < n; ++j) { p->work[j] = u[j]; p->work[n + j] = v[j]; p->work[2 * n + j] = a[j]; }
     free(buf);
     free(scratch);
