@@ -16,12 +16,14 @@ import concurrent.futures as cf
 import multiprocessing
 import os
 import signal
+import threading
 from typing import Callable, Sequence
 
 #: this process's thread pool, by process id (a forked child makes its own), and whether this process is a worker
 #: of a process pool (then :func:`thread_map` is serial)
 _THREADS: dict[int, cf.ThreadPoolExecutor] = {}
 _IN_POOL_WORKER = False
+_THREAD_PREFIX = "taperarm-thread"
 
 
 def worker_count(workers: int | None) -> int:
@@ -46,13 +48,15 @@ def quiet_worker() -> None:
 def thread_map(fn: Callable, calls: Sequence[tuple]) -> list:
     """``[fn(*args) for args in calls]``, on this process's threads (one per core) when there are several cores
     and this is not a process-pool worker.  The calls must be independent and must not share mutable state
-    (each result is then the same as in the serial order); pass the longest first, since they start in order."""
+    (each result is then the same as in the serial order); pass the longest first, since they start in order.
+    A call made from one of these threads runs serially (a task waiting for tasks queued behind it on the same
+    threads would never finish)."""
     threads = min(len(calls), os.cpu_count() or 1)
-    if _IN_POOL_WORKER or threads <= 1:
+    if _IN_POOL_WORKER or threads <= 1 or threading.current_thread().name.startswith(_THREAD_PREFIX):
         return [fn(*args) for args in calls]
     pool = _THREADS.get(os.getpid())
     if pool is None:
-        pool = _THREADS[os.getpid()] = cf.ThreadPoolExecutor(os.cpu_count() or 1, thread_name_prefix="taperarm")
+        pool = _THREADS[os.getpid()] = cf.ThreadPoolExecutor(os.cpu_count() or 1, thread_name_prefix=_THREAD_PREFIX)
     futures = [pool.submit(fn, *args) for args in calls]
     return [f.result() for f in futures]
 
