@@ -59,3 +59,11 @@ def test_threaded_runs_give_the_serial_numbers(monkeypatch):
     assert threaded.rms_residual == serial.rms_residual
     assert threaded.time_error_estimate == serial.time_error_estimate
     assert np.array_equal(threaded.signal, serial.signal)
+
+
+def test_the_threads_do_not_hold_the_process_at_exit():
+    """Daemon threads: after Ctrl-C the process ends without waiting for the runs still queued or running (the
+    interpreter joins a ThreadPoolExecutor's threads at exit)."""
+    pools.thread_map(_where, [(0,), (1,)])
+    ours = [t for t in threading.enumerate() if t.name.startswith(pools._THREAD_PREFIX)]
+    assert ours and all(t.daemon for t in ours)

@@ -15,13 +15,14 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing
 import os
+import queue
 import signal
 import threading
 from typing import Callable, Sequence
 
 #: this process's thread pool, by process id (a forked child makes its own), and whether this process is a worker
 #: of a process pool (then :func:`thread_map` is serial)
-_THREADS: dict[int, cf.ThreadPoolExecutor] = {}
+_THREADS: dict[int, "_Threads"] = {}
 _IN_POOL_WORKER = False
 _THREAD_PREFIX = "taperarm-thread"
 
@@ -45,20 +46,50 @@ def quiet_worker() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+class _Threads:
+    """Daemon worker threads with a concurrent.futures interface (``submit``).  Not a ThreadPoolExecutor: the
+    interpreter joins those at exit, so after Ctrl-C the process would wait for every queued run to finish; a
+    daemon thread ends with the process."""
+
+    def __init__(self, count: int):
+        self._tasks = queue.SimpleQueue()
+        for i in range(count):
+            threading.Thread(target=self._work, name=f"{_THREAD_PREFIX}-{i}", daemon=True).start()
+
+    def _work(self) -> None:
+        while True:
+            future, fn, args = self._tasks.get()
+            if future.set_running_or_notify_cancel():
+                try:
+                    future.set_result(fn(*args))
+                except BaseException as exc:  # noqa: BLE001 - re-raised by future.result()
+                    future.set_exception(exc)
+
+    def submit(self, fn: Callable, *args) -> cf.Future:
+        future = cf.Future()
+        self._tasks.put((future, fn, args))
+        return future
+
+
 def thread_map(fn: Callable, calls: Sequence[tuple]) -> list:
     """``[fn(*args) for args in calls]``, on this process's threads (one per core) when there are several cores
     and this is not a process-pool worker.  The calls must be independent and must not share mutable state
     (each result is then the same as in the serial order); pass the longest first, since they start in order.
     A call made from one of these threads runs serially (a task waiting for tasks queued behind it on the same
-    threads would never finish)."""
+    threads would never finish).  On an error or Ctrl-C the calls not yet started are dropped."""
     threads = min(len(calls), os.cpu_count() or 1)
     if _IN_POOL_WORKER or threads <= 1 or threading.current_thread().name.startswith(_THREAD_PREFIX):
         return [fn(*args) for args in calls]
     pool = _THREADS.get(os.getpid())
     if pool is None:
-        pool = _THREADS[os.getpid()] = cf.ThreadPoolExecutor(os.cpu_count() or 1, thread_name_prefix=_THREAD_PREFIX)
+        pool = _THREADS[os.getpid()] = _Threads(os.cpu_count() or 1)
     futures = [pool.submit(fn, *args) for args in calls]
-    return [f.result() for f in futures]
+    try:
+        return [f.result() for f in futures]
+    except BaseException:
+        for f in futures:
+            f.cancel()
+        raise
 
 
 class Inline:
