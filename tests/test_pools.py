@@ -61,6 +61,7 @@ def test_threaded_runs_give_the_serial_numbers(monkeypatch):
     assert np.array_equal(threaded.signal, serial.signal)
 
 
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="one core: thread_map is serial")
 def test_the_threads_do_not_hold_the_process_at_exit():
     """Daemon threads: after Ctrl-C the process ends without waiting for the runs still queued or running (the
     interpreter joins a ThreadPoolExecutor's threads at exit)."""
