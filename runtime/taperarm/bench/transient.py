@@ -6,6 +6,8 @@
   :func:`taperarm.transient.converged.schedule` (steps of at most 1.25 dt, dt and dt/2: 4,560 steps in all), the
   residual in closed form; the whole :func:`taperarm.transient.simulation.simulate` call with the model already built and f1 at the
   target pose cached (:func:`taperarm.transient.simulation.target_f1`) after the warm-up call, as in a table or a sweep.
+  The three runs go on the machine's cores (:func:`taperarm.core.pools.thread_map`): a wall time, like every
+  converged row below; the references are single-threaded.
   ``transient_case_error_estimate`` is the run's own time-error estimate (m/s^2), beside it so that a fast but
   unconverged run would show.
 * ``transient_case_uncached_ms``: the same with the f1 cache emptied before every call (one modal analysis
