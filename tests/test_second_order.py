@@ -91,6 +91,39 @@ def test_the_two_terms_add_up_and_an_unknown_term_is_refused():
         second_order_residual(model, motion, (0.0, 0.0, 0.0), 0.5, ("bogus",))
 
 
+def test_the_batched_load_is_the_load_of_each_sample():
+    """(nt, n) displacements with per-sample poses and axial forces, across the batch's blocks, against one
+    call per sample (the same element arithmetic: equal to round-off)."""
+    from taperarm.transient import second_order
+
+    model = build_model("arm3", model="exact", elements=(2, 3, 2))
+    rng = np.random.default_rng(11)
+    nt = second_order._BLOCK + 5
+    u = 1e-3 * rng.normal(size=(nt, model.n_dofs))
+    poses = rng.uniform(-1, 1, size=(3, nt))
+    N0 = rng.normal(size=(nt, model.elements.count, 5))
+    batched = second_order_load(model, u, poses, N0)
+    single = np.array([second_order_load(model, u[i], poses[:, i], N0[i]) for i in range(nt)])
+    assert np.allclose(batched, single, rtol=0, atol=1e-13 * np.abs(single).max())
+
+
+@pytest.mark.parametrize("system, elements, case", [("sy1", (4, 8), "FR"), ("arm3", (2, 2, 2), None)])
+def test_the_compiled_loop_gives_the_dense_loops_answer(system, elements, case):
+    """The same steps, jumps and samples on the compiled link-axes loop and on the dense global-axes one (each
+    step's matrices rebuilt and factored): the same linear and corrected RMS to round-off.  Measured on sy1 at
+    4 + 8 elements: 4.7925004232 against …4237 (1.1e-10), and 1.8e-10 on arm3 at 4 per link (0.29 s against
+    7.6 s)."""
+    arm = build_model(system, model="exact", elements=elements)
+    move = dict(case=case) if case else dict(start=(0.0, 0.0, 0.0), move=(60.0, 90.0, 45.0))
+    linear = simulate(system, arm=arm, k=2, tm=1.0, tres=0.5, damping="strain-rate", **move)
+    fast, dense = (second_order_residual(arm, linear.joint_motion, linear.case.start, 0.5, backend=b)
+                   for b in ("fast", "reference"))
+    assert fast.rms_residual == pytest.approx(dense.rms_residual, rel=1e-8)
+    assert fast.rms_linear == pytest.approx(dense.rms_linear, rel=1e-8)
+    assert np.allclose(fast.signal, dense.signal, rtol=0, atol=1e-8 * np.abs(dense.signal).max())
+    assert abs(fast.rms_residual / fast.rms_linear - 1) > 1e-4  # the correction is there to be compared
+
+
 @pytest.fixture(scope="module")
 def arm3_second_order():
     """The reference's three-link move at k = 1..4, 4 elements per link (the reference's own f1)."""

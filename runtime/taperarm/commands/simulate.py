@@ -141,7 +141,7 @@ def run(args) -> int:
     if args.second_order:
         from taperarm.transient.second_order import second_order_residual
 
-        so = second_order_residual(arm, r.joint_motion, r.case.start, args.tres)
+        so = second_order_residual(arm, r.joint_motion, r.case.start, args.tres, backend=args.backend)
         check_finite("the second-order sensor signal", so.signal, so.rms_residual)
         s.update(rms_second_order=so.rms_residual, rms_second_order_linear=so.rms_linear,
                  second_order_time_error_estimate=so.time_error_estimate)

@@ -653,14 +653,16 @@ def link_angles(joint_angles) -> np.ndarray:
 
 def integrate_fast(model: ArmModel, relative_angles, loads: np.ndarray,
                    coeffs: NewmarkCoefficients, a_initial: np.ndarray | None = None, dofs: ArrayLike | None = None,
-                   force_numpy: bool = False, link_axes_loads: bool = False, stiffening=None) -> NewmarkHistory:
+                   force_numpy: bool = False, link_axes_loads: bool = False, stiffening=None,
+                   u_initial: np.ndarray | None = None, v_initial: np.ndarray | None = None) -> NewmarkHistory:
     """Same inputs and result as :func:`taperarm.transient.newmark.integrate_reference`, computed in link axes:
     ``relative_angles`` = (theta2, theta3 relative) per sample, or (q1, ..., qN) of an arm of N links.
 
     ``loads`` may have fewer rows than there are samples (the rest is zero); with ``link_axes_loads`` they
     are already in link axes (:func:`taperarm.transient.loads.link_axes_inertia_loads`); ``stiffening`` (a
     :class:`taperarm.transient.stiffening.StepStiffening` of the samples, no jumps) is the reference's
-    ``extra_stiffness`` of :func:`taperarm.transient.stiffening.stiffness_of`."""
+    ``extra_stiffness`` of :func:`taperarm.transient.stiffening.stiffness_of`.  The initial state (global axes)
+    is ``u_initial``, ``v_initial`` (default rest) and ``a_initial`` (default zero)."""
     angles = link_angles(relative_angles)
     n = loads.shape[1]
     dofs = np.arange(n) if dofs is None else np.asarray(dofs, int)
@@ -669,10 +671,9 @@ def integrate_fast(model: ArmModel, relative_angles, loads: np.ndarray,
     nload = _last_load_row(loads)
     lay = model.layout
     F = loads[:nload] if link_axes_loads else global_to_link_axes(lay, loads[:nload], *angles[:, :nload])
-    a0 = np.zeros(n) if a_initial is None else np.asarray(a_initial, float)
-    a0 = global_to_link_axes(lay, a0[None, :], *angles[:, :1])[0][plan.perm]
-    U, V, A, _ = run_steps(model, plan, angles, F, (np.zeros(n), np.zeros(n), a0), recording.rec,
-                           force_numpy, stiffening=stiffening)
+    state = tuple(global_to_link_axes(lay, (np.zeros(n) if x is None else np.asarray(x, float))[None, :],
+                                      *angles[:, :1])[0][plan.perm] for x in (u_initial, v_initial, a_initial))
+    U, V, A, _ = run_steps(model, plan, angles, F, state, recording.rec, force_numpy, stiffening=stiffening)
     return from_link_axes(recording, (U, V, A), angles)
 
 

@@ -27,12 +27,15 @@ is then not the physical axial force.  With the frame-indifferent damping
 
 **The scheme.**  The correction is one Picard pass: the linear response u₀(t) (the strain-rate damping and
 the rigid motion's K_G, both phases), then the same linear system loaded by F + f₂(u₀(t)); the error is of
-third order in the response.  Both runs step in global axes (the dense reference's matrices,
-:meth:`taperarm.model.arm.ArmModel.matrices`) with the trapezoidal rule (Newmark γ = 0) on steps that land on
+third order in the response.  Both runs step with the trapezoidal rule (Newmark γ = 0) on steps that land on
 every switching instant of the motion and on every residual sample; the residual phase is stepped too (the
-load f₂ keeps acting while the arm vibrates), on the matrices of the final pose factored once.  The signal is
-Richardson-extrapolated from the steps dt/2 and dt/4, (4 s_fine - s_coarse) / 3, and
-``time_error_estimate`` is the change from the fine run's RMS (the error of the extrapolation is smaller).
+load f₂ keeps acting while the arm vibrates).  They run on the compiled link-axes loop
+(:func:`taperarm.transient.newmark_fast.integrate_fast`, :func:`_integrate_fast`: piece by piece, the linear run
+first with every DOF recorded, then f₂ of it at every step as the corrected run's added load); the dense
+global-axes loop (:meth:`taperarm.model.arm.ArmModel.matrices` rebuilt and factored at every step,
+:func:`_integrate`) is the check, ``backend="reference"``.  The signal is Richardson-extrapolated from the steps
+dt/2 and dt/4, (4 s_fine - s_coarse) / 3, and ``time_error_estimate`` is the change from the fine run's RMS (the
+error of the extrapolation is smaller).
 """
 from __future__ import annotations
 
@@ -40,14 +43,15 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy import sparse
 from scipy.linalg.lapack import dgetrf as getrf, dgetrs as getrs
 
 from taperarm.core.errors import TaperarmError
-from taperarm.model.axes import rotate_pairs
+from taperarm.model.axes import global_to_link_axes, link_axes_to_global, rotate_pairs
 from taperarm.model.geometric import components, link_axial_forces
-from . import residual, stiffening, strain_rate
+from . import newmark_fast, residual, stiffening, strain_rate
 from .converged import extrapolate, piece_grid
-from .loads import inertia_loads_direct
+from .loads import inertia_loads_direct, link_axes_inertia_loads
 from .motions import JointMotion, rigid_motion_from
 from .newmark import NewmarkCoefficients, acceleration_step
 
@@ -89,37 +93,50 @@ def _elements(model: ArmModel) -> _Elements:
 
 
 def _local(model: ArmModel, u: np.ndarray, link_angles) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(n_elements, 6) element-axes displacements (p1, q1, θ1, p2, q2, θ2) of the global ``u``, and each
-    element's (cos, sin)."""
+    """(..., n_elements, 6) element-axes displacements (p1, q1, θ1, p2, q2, θ2) of the global ``u`` (..., n),
+    and each element's (cos, sin) (..., n_elements); ``link_angles`` (N, ...) the links' absolute angles."""
     el = _elements(model)
-    angle = np.asarray(link_angles)[el.link]
+    angle = np.moveaxis(np.asarray(link_angles, float)[el.link], 0, -1)
     c, s = np.cos(angle), np.sin(angle)
-    d = np.where(el.dofs >= 0, u[np.maximum(el.dofs, 0)], 0.0)
-    return rotate_pairs(d, _NODE_PAIRS, c[:, None], s[:, None]), c, s
+    d = np.where(el.dofs >= 0, u[..., np.maximum(el.dofs, 0)], 0.0)
+    return rotate_pairs(d, _NODE_PAIRS, c[..., None], s[..., None]), c, s
 
 
 def _foreshortening(model: ArmModel, d: np.ndarray) -> np.ndarray:
     """P = ∫ ½ EA q'² dx / L of each element, q' from its Hermite interpolation of (q1, θ1, q2, θ2)."""
     el = _elements(model)
     L, x = el.length[:, None], _GAUSS_X[None, :]
-    slope = ((-6 * x + 6 * x * x) / L * d[:, 1:2] + (1 - 4 * x + 3 * x * x) * d[:, 2:3]
-             + (6 * x - 6 * x * x) / L * d[:, 4:5] + (-2 * x + 3 * x * x) * d[:, 5:6])
+    slope = ((-6 * x + 6 * x * x) / L * d[..., 1:2] + (1 - 4 * x + 3 * x * x) * d[..., 2:3]
+             + (6 * x - 6 * x * x) / L * d[..., 4:5] + (-2 * x + 3 * x * x) * d[..., 5:6])
     return (0.5 * el.EA * slope**2) @ _GAUSS_W
 
 
+def _scatter(model: ArmModel):
+    """The sparse (n_elements * 6, n) map that sums element DOF values into the global DOF vector."""
+    def build():
+        el = _elements(model)
+        rows = np.flatnonzero(el.dofs.ravel() >= 0)
+        return sparse.csr_matrix((np.ones(rows.size), (rows, el.dofs.ravel()[rows])),
+                                 shape=(el.dofs.size, model.n_dofs))
+    return model.derived("second_order_scatter", build)
+
+
 def _to_global(model: ArmModel, f_local: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Element-axes nodal forces (n_elements, 6) rotated to global axes and summed into the DOF vector."""
-    el = _elements(model)
-    f = rotate_pairs(f_local, _NODE_PAIRS, c[:, None], s[:, None], to_global=True)
-    ok = el.dofs >= 0
-    out = np.zeros(model.n_dofs)
-    np.add.at(out, el.dofs[ok], f[ok])
-    return out
+    """Element-axes nodal forces (..., n_elements, 6) rotated to global axes and summed into the DOF vectors
+    (..., n)."""
+    f = rotate_pairs(f_local, _NODE_PAIRS, c[..., None], s[..., None], to_global=True)
+    lead = f.shape[:-2]
+    flat = f.reshape(-1, f.shape[-2] * 6)
+    return np.asarray((_scatter(model).T @ flat.T).T).reshape(*lead, model.n_dofs)
 
 
 #: the two forces of U₃ (module docstring); ``terms`` of :func:`second_order_residual` takes one of them alone
 #: to measure it (each alone is not a consistent model)
 TERMS = ("stiffness", "foreshortening")
+
+
+#: samples per block of the batched load (bounds its work arrays to a few MB)
+_BLOCK = 256
 
 
 def second_order_load(model: ArmModel, u: np.ndarray, pose, rigid_coefficients: np.ndarray | None,
@@ -128,20 +145,60 @@ def second_order_load(model: ArmModel, u: np.ndarray, pose, rigid_coefficients: 
     the foreshortening load, element by element in element axes (K_G = Σ_k n_k G_k,
     :func:`taperarm.model.geometric.components`).  ``rigid_coefficients``: N₀, the rigid motion's
     axial-force coefficients at this instant (:func:`taperarm.model.geometric.link_axial_forces`), whose K_G
-    the linear model already has; None at rest.  ``terms``: which of :data:`TERMS`."""
+    the linear model already has; None at rest.  ``terms``: which of :data:`TERMS`.
+
+    Batched: ``u`` (nt, n) with ``pose`` (N, nt) and ``rigid_coefficients`` (nt, n_elements, m) give (nt, n)."""
+    u = np.asarray(u, float)
+    if u.ndim == 2 and u.shape[0] > _BLOCK:
+        pose = np.asarray(pose, float)
+        return np.concatenate([second_order_load(model, u[i:i + _BLOCK], pose[:, i:i + _BLOCK],
+                                                 None if rigid_coefficients is None
+                                                 else rigid_coefficients[i:i + _BLOCK], terms)
+                               for i in range(0, u.shape[0], _BLOCK)])
     el = _elements(model)
-    d, c, s = _local(model, u, np.cumsum(np.asarray(pose, float)))
+    d, c, s = _local(model, u, np.cumsum(np.asarray(pose, float), axis=0))
     f = np.zeros_like(d)
     if "stiffness" in terms:
-        coef = el.EA_coefficients * ((d[:, 3] - d[:, 0]) / el.length)[:, None]
+        coef = el.EA_coefficients * ((d[..., 3] - d[..., 0]) / el.length)[..., None]
         if rigid_coefficients is not None:
             coef = coef - rigid_coefficients
-        f -= np.einsum("ek,ekij,ej->ei", coef, components(model), d)
+        Gd = np.einsum("ekij,...ej->...eki", components(model), d)
+        f -= np.einsum("...ek,...eki->...ei", coef, Gd)
     if "foreshortening" in terms:
         P = _foreshortening(model, d)
-        f[:, 0] += P
-        f[:, 3] -= P
+        f[..., 0] += P
+        f[..., 3] -= P
     return _to_global(model, f, c, s)
+
+
+def _added_stiffness(model: ArmModel, rigid, i: int, coefficients) -> np.ndarray:
+    """K_G + K_D of sample ``i`` of ``rigid`` (dense, global axes; ``coefficients`` its axial forces): what the
+    linear operator adds to K there."""
+    K = np.zeros((model.n_dofs, model.n_dofs))
+    for part in (stiffening.sample_stiffness(model, rigid, i, coefficients),
+                 strain_rate.dense_correction(model, rigid, i)):
+        if part is not None:
+            K = K + part
+    return K
+
+
+def _after_switch(M: np.ndarray, a, u: np.ndarray, before, after) -> np.ndarray:
+    """The accelerations (2, n) of both runs after a switching instant, where the loads (2, n) and the added
+    stiffness step from ``before`` = (loads, K) to ``after`` (``a`` None: the start, from rest)."""
+    loads, K = after
+    if a is None:
+        return np.linalg.solve(M, (loads - u @ K.T).T).T
+    return a + np.linalg.solve(M, ((loads - before[0]) - u @ (K - before[1]).T).T).T
+
+
+def _sensor_signals(model: ArmModel, pose, accelerations) -> np.ndarray:
+    """(2, n_samples) sensor signals of the two runs from their accelerations (n_samples, n) at the residual
+    samples, the arm at rest at ``pose``."""
+    sysm = model.system
+    point = residual.sensor_point(model.layout, sysm.sensor_distance, sysm.links[-1].length)
+    final = float(np.sum(pose))
+    return np.array([residual.point_signal(point, A[:, list(point.dofs)], np.full(A.shape[0], final), final)
+                     for A in accelerations])
 
 
 def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: float,
@@ -179,23 +236,14 @@ def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: floa
         rigid_coefficients = link_axial_forces(model, q[1:], rigid.omegas, rigid.alphas)  # every sample at once
 
         def stiffness(i):
-            K = np.zeros((n, n))
-            for part in (stiffening.sample_stiffness(model, rigid, i, rigid_coefficients[i]),
-                         strain_rate.dense_correction(model, rigid, i)):
-                if part is not None:
-                    K = K + part
-            return K
+            return _added_stiffness(model, rigid, i, rigid_coefficients[i])
 
         def correction(i):
             coef = None if stiffening.at_rest(rigid, i) else rigid_coefficients[i]
             return lambda u_linear: F[i] + second_order_load(model, u_linear, q[:, i], coef, terms)
 
-        loads, k0 = np.stack([F[0], correction(0)(u[0])]), stiffness(0)
-        M0 = model.mass(tuple(q[:, 0]))
-        if a is None:
-            a = np.linalg.solve(M0, (loads - u @ k0.T).T).T
-        else:
-            a = a + np.linalg.solve(M0, ((loads - jump_from[0]) - u @ (k0 - jump_from[1]).T).T).T
+        a = _after_switch(model.mass(tuple(q[:, 0])), a, u, jump_from,
+                          (np.stack([F[0], correction(0)(u[0])]), stiffness(0)))
         step = length / m
         for i in range(1, m + 1):
             M, K, C = model.matrices(tuple(q[:, i]))
@@ -208,8 +256,7 @@ def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: floa
     def at_rest(u_linear):
         return second_order_load(model, u_linear, pose, None, terms)
 
-    loads = np.stack([np.zeros(n), at_rest(u[0])])
-    a = a + np.linalg.solve(M, ((loads - jump_from[0]) + u @ jump_from[1].T).T).T
+    a = _after_switch(M, a, u, jump_from, (np.stack([np.zeros(n), at_rest(u[0])]), np.zeros((n, n))))
     per_sample = int(round(model.system.dt / h))
     factor = factorised(M + h / 2 * C + h * h / 4 * K)
     samples = [a.copy()]
@@ -218,11 +265,62 @@ def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: floa
         if j % per_sample == 0:
             samples.append(a.copy())
     A = np.array(samples)  # (n_samples, 2, n)
-    sysm = model.system
-    point = residual.sensor_point(model.layout, sysm.sensor_distance, sysm.links[-1].length)
-    final = float(np.sum(pose))
-    return np.array([residual.point_signal(point, A[:, row, list(point.dofs)], np.full(A.shape[0], final), final)
-                     for row in (0, 1)])
+    return _sensor_signals(model, pose, (A[:, 0], A[:, 1]))
+
+
+def _integrate_fast(model: ArmModel, motion: JointMotion, start, h: float, tres: float,
+                    terms=TERMS) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_integrate` on the compiled link-axes step loop (:func:`taperarm.transient.newmark_fast.integrate_fast`,
+    the stiffening and the strain-rate damping in its fixed-point iteration): the same steps, jumps and
+    residual samples.  Piece by piece, and then over the residual phase, the linear run comes first, with every
+    DOF recorded; f₂ of its displacements at every step (batched) is then the corrected run's added load."""
+    n = model.n_dofs
+    lay = model.layout
+    everything = np.arange(n)
+    pos = newmark_fast.mass_plan(model).pos
+    edges, lengths, counts, _ = piece_grid(motion, h)
+    u, v, a = np.zeros((2, n)), np.zeros((2, n)), None
+    jump_from = None
+    for piece, (length, m) in enumerate(zip(lengths, counts)):
+        t = edges[piece] + length * np.arange(m + 1) / m
+        rigid = rigid_motion_from(lambda tt, p=piece: motion.evaluate_pieces(tt, np.full(np.size(tt), p)), start, t)
+        q = rigid.joint_angles
+        angles = newmark_fast.link_angles(q)
+        F_link = link_axes_inertia_loads(model, rigid)
+        F = link_axes_to_global(lay, F_link[[0, m]], *angles[:, [0, m]])  # the piece's ends, global axes
+        moving = stiffening.moving(rigid)
+        N0 = link_axial_forces(model, q[1:], rigid.omegas, rigid.alphas) * moving[:, None, None]
+        ends = [N0[i] if moving[i] else None for i in (0, m)]
+        f2_start = second_order_load(model, u[0], q[:, 0], ends[0], terms)
+        a = _after_switch(model.mass(tuple(q[:, 0])), a, u, jump_from,
+                          (np.stack([F[0], F[0] + f2_start]), _added_stiffness(model, rigid, 0, ends[0])))
+        coeffs = NewmarkCoefficients(0.0, length / m)
+        kgs = stiffening.step_stiffening(model, pos, rigid, geometric=True, strain_rate=True)
+        linear = newmark_fast.integrate_fast(model, q, F_link, coeffs, a[0], everything, link_axes_loads=True,
+                                             stiffening=kgs, u_initial=u[0], v_initial=v[0])
+        f2 = second_order_load(model, linear.u, q, N0, terms)
+        corrected = newmark_fast.integrate_fast(model, q, F_link + global_to_link_axes(lay, f2, *angles), coeffs,
+                                                a[1], everything, link_axes_loads=True, stiffening=kgs,
+                                                u_initial=u[1], v_initial=v[1])
+        u, v, a = (np.stack([getattr(linear, x)[-1], getattr(corrected, x)[-1]]) for x in ("u", "v", "a"))
+        jump_from = (np.stack([F[1], F[1] + f2[-1]]), _added_stiffness(model, rigid, m, ends[1]))
+    pose = tuple(q[:, -1])
+    a = _after_switch(model.mass(pose), a, u, jump_from,
+                      (np.stack([np.zeros(n), second_order_load(model, u[0], pose, None, terms)]), np.zeros((n, n))))
+    steps = int(round(tres / h))
+    per_sample = int(round(model.system.dt / h))
+    at_rest = np.repeat(np.asarray(pose, float)[:, None], steps + 1, axis=1)
+    coeffs = NewmarkCoefficients(0.0, h)
+    linear = newmark_fast.integrate_fast(model, at_rest, np.zeros((0, n)), coeffs, a[0], everything,
+                                         u_initial=u[0], v_initial=v[0])
+    f2 = second_order_load(model, linear.u, at_rest, None, terms)
+    corrected = newmark_fast.integrate_fast(model, at_rest, f2, coeffs, a[1], everything, u_initial=u[1],
+                                            v_initial=v[1])
+    return _sensor_signals(model, pose, (linear.a[::per_sample], corrected.a[::per_sample]))
+
+
+#: the step loops of :func:`second_order_residual`: the compiled link-axes loop, or the dense global-axes one
+BACKENDS = {"fast": _integrate_fast, "reference": _integrate}
 
 
 @dataclass(frozen=True)
@@ -243,17 +341,20 @@ def _rms(x: np.ndarray) -> float:
 
 
 def second_order_residual(model: ArmModel, motion: JointMotion, start, tres: float,
-                          terms=TERMS) -> SecondOrderResult:
+                          terms=TERMS, backend: str = "fast") -> SecondOrderResult:
     """The move ``motion`` from the joint angles ``start`` (rad) with the second-order correction (module
     docstring), its residual over [tm, tm + tres] at the system's dt; ``terms`` (default both of
-    :data:`TERMS`) for a measurement of one force alone."""
+    :data:`TERMS`) for a measurement of one force alone; ``backend`` one of :data:`BACKENDS` (the dense
+    global-axes loop is the check of the compiled one)."""
     if not np.isfinite(tres) or tres <= 0:
         raise TaperarmError(f"tres must be a positive number of seconds, got {tres!r}")
     dt = model.system.dt
     unknown = [t for t in terms if t not in TERMS]
     if unknown or not terms:
         raise TaperarmError(f"terms must be among {', '.join(TERMS)}, got {tuple(terms)!r}")
-    coarse, fine = (_integrate(model, motion, start, dt / level, tres, terms) for level in LEVELS)
+    if backend not in BACKENDS:
+        raise TaperarmError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
+    coarse, fine = (BACKENDS[backend](model, motion, start, dt / level, tres, terms) for level in LEVELS)
     linear_signal, signal = extrapolate(fine, coarse)
     rms = _rms(signal)
     t = motion.tm + dt * np.arange(signal.size)
