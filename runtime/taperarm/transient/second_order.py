@@ -268,55 +268,85 @@ def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: floa
     return _sensor_signals(model, pose, (A[:, 0], A[:, 1]))
 
 
+#: steps per call of the compiled loop: a piece or the residual phase is run in segments of at most this many steps,
+#: so that the histories of every DOF (and f₂ of them) take a few MB whatever the move's and the residual's length
+SEGMENT = 2048
+
+
+def _two_runs(model: ArmModel, q: np.ndarray, F_link: np.ndarray, N0, step: float, kgs, state, terms):
+    """The linear and the corrected run over the samples of the joint angles ``q`` (N, m+1) from ``state`` =
+    (u, v, a), (2, n) each (global axes; row 0 linear, row 1 corrected): the linear run with every DOF recorded,
+    then f₂ of its displacements (``N0``: the rigid motion's axial forces per sample, or None at rest) added to
+    the link-axes loads ``F_link`` of the corrected run.  Returns the state at the last sample, the two runs'
+    accelerations at every sample (2, m+1, n) and f₂ there (n)."""
+    n = model.n_dofs
+    everything = np.arange(n)
+    angles = newmark_fast.link_angles(q)
+    coeffs = NewmarkCoefficients(0.0, step)
+    u, v, a = state
+    linear = newmark_fast.integrate_fast(model, q, F_link, coeffs, a[0], everything, link_axes_loads=True,
+                                         stiffening=kgs, u_initial=u[0], v_initial=v[0])
+    f2 = second_order_load(model, linear.u, q, N0, terms)
+    corrected = newmark_fast.integrate_fast(model, q, F_link + global_to_link_axes(model.layout, f2, *angles), coeffs,
+                                            a[1], everything, link_axes_loads=True, stiffening=kgs,
+                                            u_initial=u[1], v_initial=v[1])
+    end = tuple(np.stack([getattr(linear, x)[-1], getattr(corrected, x)[-1]]) for x in ("u", "v", "a"))
+    return end, np.stack([linear.a, corrected.a]), f2[-1]
+
+
+def _segments(m: int) -> list[tuple[int, int]]:
+    """[(i0, i1)]: the sample ranges of at most :data:`SEGMENT` steps covering the samples 0..m."""
+    bounds = list(range(0, m, SEGMENT)) + [m]
+    return list(zip(bounds[:-1], bounds[1:]))
+
+
 def _integrate_fast(model: ArmModel, motion: JointMotion, start, h: float, tres: float,
                     terms=TERMS) -> tuple[np.ndarray, np.ndarray]:
     """:func:`_integrate` on the compiled link-axes step loop (:func:`taperarm.transient.newmark_fast.integrate_fast`,
     the stiffening and the strain-rate damping in its fixed-point iteration): the same steps, jumps and
-    residual samples.  Piece by piece, and then over the residual phase, the linear run comes first, with every
-    DOF recorded; f₂ of its displacements at every step (batched) is then the corrected run's added load."""
+    residual samples.  Piece by piece, and then over the residual phase, in segments of at most :data:`SEGMENT`
+    steps (:func:`_two_runs`): the linear run with every DOF recorded, then f₂ of it at every step (batched) as
+    the corrected run's added load."""
     n = model.n_dofs
     lay = model.layout
-    everything = np.arange(n)
     pos = newmark_fast.mass_plan(model).pos
     edges, lengths, counts, _ = piece_grid(motion, h)
-    u, v, a = np.zeros((2, n)), np.zeros((2, n)), None
-    jump_from = None
+    state, jump_from = (np.zeros((2, n)), np.zeros((2, n)), None), None
     for piece, (length, m) in enumerate(zip(lengths, counts)):
-        t = edges[piece] + length * np.arange(m + 1) / m
-        rigid = rigid_motion_from(lambda tt, p=piece: motion.evaluate_pieces(tt, np.full(np.size(tt), p)), start, t)
-        q = rigid.joint_angles
-        angles = newmark_fast.link_angles(q)
-        F_link = link_axes_inertia_loads(model, rigid)
-        F = link_axes_to_global(lay, F_link[[0, m]], *angles[:, [0, m]])  # the piece's ends, global axes
-        moving = stiffening.moving(rigid)
-        N0 = link_axial_forces(model, q[1:], rigid.omegas, rigid.alphas) * moving[:, None, None]
-        ends = [N0[i] if moving[i] else None for i in (0, m)]
-        f2_start = second_order_load(model, u[0], q[:, 0], ends[0], terms)
-        a = _after_switch(model.mass(tuple(q[:, 0])), a, u, jump_from,
-                          (np.stack([F[0], F[0] + f2_start]), _added_stiffness(model, rigid, 0, ends[0])))
-        coeffs = NewmarkCoefficients(0.0, length / m)
-        kgs = stiffening.step_stiffening(model, pos, rigid, geometric=True, strain_rate=True)
-        linear = newmark_fast.integrate_fast(model, q, F_link, coeffs, a[0], everything, link_axes_loads=True,
-                                             stiffening=kgs, u_initial=u[0], v_initial=v[0])
-        f2 = second_order_load(model, linear.u, q, N0, terms)
-        corrected = newmark_fast.integrate_fast(model, q, F_link + global_to_link_axes(lay, f2, *angles), coeffs,
-                                                a[1], everything, link_axes_loads=True, stiffening=kgs,
-                                                u_initial=u[1], v_initial=v[1])
-        u, v, a = (np.stack([getattr(linear, x)[-1], getattr(corrected, x)[-1]]) for x in ("u", "v", "a"))
-        jump_from = (np.stack([F[1], F[1] + f2[-1]]), _added_stiffness(model, rigid, m, ends[1]))
+        for i0, i1 in _segments(m):
+            t = edges[piece] + length * np.arange(i0, i1 + 1) / m
+            rigid = rigid_motion_from(lambda tt, p=piece: motion.evaluate_pieces(tt, np.full(np.size(tt), p)), start,
+                                      t)
+            q = rigid.joint_angles
+            F_link = link_axes_inertia_loads(model, rigid)
+            moving = stiffening.moving(rigid)
+            N0 = link_axial_forces(model, q[1:], rigid.omegas, rigid.alphas) * moving[:, None, None]
+            if i0 == 0:  # the switching instant at the piece's start: the accelerations jump
+                u = state[0]
+                F0 = link_axes_to_global(lay, F_link[:1], *newmark_fast.link_angles(q[:, :1]))[0]
+                N0_start = N0[0] if moving[0] else None
+                after = (np.stack([F0, F0 + second_order_load(model, u[0], q[:, 0], N0_start, terms)]),
+                         _added_stiffness(model, rigid, 0, N0_start))
+                state = (state[0], state[1], _after_switch(model.mass(tuple(q[:, 0])), state[2], u, jump_from, after))
+            kgs = stiffening.step_stiffening(model, pos, rigid, geometric=True, strain_rate=True)
+            state, _, f2_end = _two_runs(model, q, F_link, N0, length / m, kgs, state, terms)
+        F_end = link_axes_to_global(lay, F_link[-1:], *newmark_fast.link_angles(q[:, -1:]))[0]
+        jump_from = (np.stack([F_end, F_end + f2_end]), _added_stiffness(model, rigid, rigid.t.size - 1,
+                                                                          N0[-1] if moving[-1] else None))
     pose = tuple(q[:, -1])
-    a = _after_switch(model.mass(pose), a, u, jump_from,
-                      (np.stack([np.zeros(n), second_order_load(model, u[0], pose, None, terms)]), np.zeros((n, n))))
+    u = state[0]
+    after = (np.stack([np.zeros(n), second_order_load(model, u[0], pose, None, terms)]), np.zeros((n, n)))
+    state = (state[0], state[1], _after_switch(model.mass(pose), state[2], u, jump_from, after))
     steps = int(round(tres / h))
     per_sample = int(round(model.system.dt / h))
-    at_rest = np.repeat(np.asarray(pose, float)[:, None], steps + 1, axis=1)
-    coeffs = NewmarkCoefficients(0.0, h)
-    linear = newmark_fast.integrate_fast(model, at_rest, np.zeros((0, n)), coeffs, a[0], everything,
-                                         u_initial=u[0], v_initial=v[0])
-    f2 = second_order_load(model, linear.u, at_rest, None, terms)
-    corrected = newmark_fast.integrate_fast(model, at_rest, f2, coeffs, a[1], everything, u_initial=u[1],
-                                            v_initial=v[1])
-    return _sensor_signals(model, pose, (linear.a[::per_sample], corrected.a[::per_sample]))
+    samples = [state[2]]  # (2, n) per residual sample: the accelerations of both runs
+    for i0, i1 in _segments(steps):
+        at_rest = np.repeat(np.asarray(pose, float)[:, None], i1 - i0 + 1, axis=1)
+        state, A, _ = _two_runs(model, at_rest, np.zeros((i1 - i0 + 1, n)), None, h, None, state, terms)
+        first = -i0 % per_sample or per_sample  # the segment's first residual sample after its start
+        samples.extend(A[:, j].copy() for j in range(first, i1 - i0 + 1, per_sample))
+    A = np.array(samples)  # (n_samples, 2, n)
+    return _sensor_signals(model, pose, (A[:, 0], A[:, 1]))
 
 
 #: the step loops of :func:`second_order_residual`: the compiled link-axes loop, or the dense global-axes one
