@@ -187,6 +187,6 @@ def run(args) -> int:
     if args.second_order:
         change = s["rms_second_order"] / s["rms_second_order_linear"] - 1
         print(f"second-order correction: RMS residual = {s['rms_second_order']:.4f} m/s^2 ({change:+.2%} on the "
-              f"linear {s['rms_second_order_linear']:.4f} of the same dense run; to "
+              f"linear {s['rms_second_order_linear']:.4f} of the same run without it; to "
               f"+-{s['second_order_time_error_estimate']:.1e} m/s^2 in the step)")
     return 0

@@ -191,14 +191,18 @@ def _after_switch(M: np.ndarray, a, u: np.ndarray, before, after) -> np.ndarray:
     return a + np.linalg.solve(M, ((loads - before[0]) - u @ (K - before[1]).T).T).T
 
 
-def _sensor_signals(model: ArmModel, pose, accelerations) -> np.ndarray:
-    """(2, n_samples) sensor signals of the two runs from their accelerations (n_samples, n) at the residual
-    samples, the arm at rest at ``pose``."""
+def _sensor(model: ArmModel):
     sysm = model.system
-    point = residual.sensor_point(model.layout, sysm.sensor_distance, sysm.links[-1].length)
+    return residual.sensor_point(model.layout, sysm.sensor_distance, sysm.links[-1].length)
+
+
+def _sensor_signals(model: ArmModel, pose, accelerations, on_sensor: bool = False) -> np.ndarray:
+    """(2, n_samples) sensor signals of the two runs from their accelerations (n_samples, n; ``on_sensor``: only
+    the sensor's DOFs) at the residual samples, the arm at rest at ``pose``."""
+    point = _sensor(model)
     final = float(np.sum(pose))
-    return np.array([residual.point_signal(point, A[:, list(point.dofs)], np.full(A.shape[0], final), final)
-                     for A in accelerations])
+    return np.array([residual.point_signal(point, A if on_sensor else A[:, list(point.dofs)],
+                                           np.full(A.shape[0], final), final) for A in accelerations])
 
 
 def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: float,
@@ -339,14 +343,15 @@ def _integrate_fast(model: ArmModel, motion: JointMotion, start, h: float, tres:
     state = (state[0], state[1], _after_switch(model.mass(pose), state[2], u, jump_from, after))
     steps = int(round(tres / h))
     per_sample = int(round(model.system.dt / h))
-    samples = [state[2]]  # (2, n) per residual sample: the accelerations of both runs
+    sensor = list(_sensor(model).dofs)
+    samples = [state[2][:, sensor]]  # (2, the sensor's DOFs) per residual sample: both runs' accelerations
     for i0, i1 in _segments(steps):
         at_rest = np.repeat(np.asarray(pose, float)[:, None], i1 - i0 + 1, axis=1)
         state, A, _ = _two_runs(model, at_rest, np.zeros((i1 - i0 + 1, n)), None, h, None, state, terms)
         first = -i0 % per_sample or per_sample  # the segment's first residual sample after its start
-        samples.extend(A[:, j].copy() for j in range(first, i1 - i0 + 1, per_sample))
-    A = np.array(samples)  # (n_samples, 2, n)
-    return _sensor_signals(model, pose, (A[:, 0], A[:, 1]))
+        samples.extend(A[:, j][:, sensor] for j in range(first, i1 - i0 + 1, per_sample))
+    A = np.array(samples)  # (n_samples, 2, the sensor's DOFs)
+    return _sensor_signals(model, pose, (A[:, 0], A[:, 1]), on_sensor=True)
 
 
 #: the step loops of :func:`second_order_residual`: the compiled link-axes loop, or the dense global-axes one
