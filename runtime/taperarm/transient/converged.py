@@ -384,7 +384,7 @@ def converged_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
         order = sorted(range(3), key=lambda i: -plan.levels[i])
         done = thread_map(integrate_motion, [calls[i] for i in order])
         runs = [done[order.index(i)] for i in range(3)]
-    else:  # the dense reference holds the GIL: one run after the other
+    else:  # the dense reference is mostly Python, under the GIL: one run after the other
         runs = [integrate_motion(*call) for call in calls]
     if progress is not None:
         for level in plan.levels:

@@ -282,7 +282,7 @@ def _two_runs(model: ArmModel, q: np.ndarray, F_link: np.ndarray, N0, step: floa
     (u, v, a), (2, n) each (global axes; row 0 linear, row 1 corrected): the linear run with every DOF recorded,
     then f₂ of its displacements (``N0``: the rigid motion's axial forces per sample, or None at rest) added to
     the link-axes loads ``F_link`` of the corrected run.  Returns the state at the last sample, the two runs'
-    accelerations at every sample (2, m+1, n) and f₂ there (n)."""
+    accelerations at every sample (2, m+1, n) and f₂ at the last sample (n)."""
     n = model.n_dofs
     everything = np.arange(n)
     angles = newmark_fast.link_angles(q)
