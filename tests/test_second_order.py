@@ -111,8 +111,7 @@ def test_the_batched_load_is_the_load_of_each_sample():
 def test_the_compiled_loop_gives_the_dense_loops_answer(system, elements, case):
     """The same steps, jumps and samples on the compiled link-axes loop and on the dense global-axes one (each
     step's matrices rebuilt and factored): the same linear and corrected RMS to round-off.  Measured on sy1 at
-    4 + 8 elements: 4.7925004232 against …4237 (1.1e-10), and 1.8e-10 on arm3 at 4 per link (0.29 s against
-    7.6 s)."""
+    4 + 8 elements: 1.2e-10, and 5e-12 on arm3 at 4 per link (0.24 s against 5.4 s)."""
     arm = build_model(system, model="exact", elements=elements)
     move = dict(case=case) if case else dict(start=(0.0, 0.0, 0.0), move=(60.0, 90.0, 45.0))
     linear = simulate(system, arm=arm, k=2, tm=1.0, tres=0.5, damping="strain-rate", **move)
@@ -139,6 +138,25 @@ def test_segments_of_the_compiled_runs_change_nothing_but_round_off(monkeypatch)
     assert cut.rms_linear == pytest.approx(whole.rms_linear, rel=1e-10)
 
 
+def test_a_sampled_motion_is_refined_too():
+    """A motion sampled at 5 kHz has pieces of 0.2 ms, shorter than dt/4: the two runs' grids still differ by 2 in
+    every piece, and the linear run gives the converged scheme's RMS (measured 2.7e-8 relative).  With steps of
+    at most dt/2 and dt/4 both runs had one step per piece: 1.9e-5 here, and 0.45 % with an estimate of 8e-8 on a
+    saved sy1 optimum (4e-4 m/s², a residual left after large responses cancel)."""
+    from taperarm.transient.motions import sampled_motion
+    from taperarm.transient.simulation import simulate_motion
+
+    arm = build_model("sy1", model="exact", elements=(4, 8))
+    tm, rate = 1.0, 5000
+    t = np.arange(int(tm * rate) + 1) / rate
+    omega = np.outer(2 * np.radians([90.0, 120.0]) / tm, np.sin(np.pi * t / tm) ** 2)
+    phi = np.concatenate([np.zeros((2, 1)), np.cumsum((omega[:, 1:] + omega[:, :-1]) / 2 / rate, axis=1)], axis=1)
+    motion = sampled_motion(t, phi, omega)
+    linear = simulate_motion(arm, motion, (0.0, 0.0), 0.5, damping="strain-rate")
+    so = second_order_residual(arm, motion, (0.0, 0.0), 0.5)
+    assert so.rms_linear == pytest.approx(linear.rms_residual, rel=1e-6)
+
+
 @pytest.fixture(scope="module")
 def arm3_second_order():
     """The reference's three-link move at k = 1..4, 4 elements per link (the reference's own f1)."""
@@ -152,17 +170,17 @@ def arm3_second_order():
 
 
 def test_the_dense_runs_reproduce_the_converged_linear_model(arm3_second_order):
-    """The correction's linear run (trapezoidal rule, dt/2 and dt/4, extrapolated; the residual phase stepped)
-    against the converged scheme's (fast path, closed-form residual).  Measured: ≤ 2.6e-5 of the RMS."""
+    """The correction's linear run (trapezoidal rule on the nested grids of its two levels, extrapolated; the
+    residual in closed form) against the converged scheme's (its own schedule).  Measured: ≤ 1.9e-5 of the RMS."""
     for linear, so in arm3_second_order:
-        assert so.rms_linear == pytest.approx(linear.rms_residual, rel=2e-4)
+        assert so.rms_linear == pytest.approx(linear.rms_residual, rel=1e-4)
 
 
 @pytest.mark.parametrize("k", [1, 2, 3, 4])
 def test_three_link_residual_rms_within_3_percent_of_the_exudyn_reference_with_the_correction(
         arm3_second_order, k):
-    """Measured at 4 elements per link: +0.145 %, -0.041 %, +0.019 %, +0.070 % (the linear model with the same
-    damping: -0.31 %, -4.6 %, -0.04 %, -1.9 %).  The correction's step error is far below it (≤ 5.6e-5 m/s²)."""
+    """Measured at 4 elements per link: +0.145 %, -0.039 %, +0.019 %, +0.070 % (the linear model with the same
+    damping: -0.31 %, -4.6 %, -0.04 %, -1.9 %).  The correction's step error is far below it (≤ 6.7e-5 m/s²)."""
     ref = REFERENCE["transient"]["cells"][k - 1]["rms"]
     _, so = arm3_second_order[k - 1]
     assert so.rms_residual == pytest.approx(ref, rel=0.03)

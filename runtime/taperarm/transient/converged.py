@@ -115,7 +115,7 @@ def schedule(lengths: np.ndarray, h: float) -> Schedule:
     return best[1]
 
 
-def _coefficients(dt: float) -> NewmarkCoefficients:
+def step_coefficients(dt: float) -> NewmarkCoefficients:
     """Newmark coefficients of a step; the step is rounded to 12 digits so that the pieces of equal length
     share one factorisation (a change of 1e-12 relative in a step, far below the scheme's error)."""
     return NewmarkCoefficients(GAMMA, float(f"{dt:.12g}"))
@@ -132,7 +132,7 @@ class MotionPhase:
     u_end: np.ndarray  #: (n,) global axes
     v_end: np.ndarray
     f_end: np.ndarray  #: (n,) the load at tm (the limit from the left), global axes
-    f_rate: np.ndarray  #: (n,) its rate there (:func:`_load_rate`)
+    f_rate: np.ndarray  #: (n,) its rate there (:func:`load_rate`)
     #: with the stiffening or the strain-rate damping on the fast path: (total solves, most solves in one step,
     #: stiffened steps)
     stiffening_solves: tuple[int, int, int] | None = None
@@ -151,7 +151,7 @@ def piece_grid(motion: JointMotion, h: float, refine: int = 1) -> tuple[np.ndarr
     return edges, lengths, counts, lengths / counts
 
 
-def _groups(lengths: np.ndarray, steps: np.ndarray) -> list[tuple[int, int]]:
+def step_groups(lengths: np.ndarray, steps: np.ndarray) -> list[tuple[int, int]]:
     """Runs [p0, p1) of consecutive pieces with the same step (to 1e-12 relative): one step loop each."""
     out, p0 = [], 0
     for p in range(1, lengths.size + 1):
@@ -161,7 +161,7 @@ def _groups(lengths: np.ndarray, steps: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
-def _group_samples(motion: JointMotion, start, edges: np.ndarray, counts: np.ndarray, p0: int, p1: int):
+def group_samples(motion: JointMotion, start, edges: np.ndarray, counts: np.ndarray, p0: int, p1: int):
     """(t, rigid motion at t, sample indices of the inner breakpoints, the right limits there) of the group of
     pieces [p0, p1): every piece's equal steps, a breakpoint's sample holding the limit from the left (each
     sample evaluated with the formulas of the piece of (t[i-1], t[i]])."""
@@ -203,22 +203,19 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     f_prev = None  # the load at the end of the previous group (link axes, global DOF order)
     coef_prev = None  # with stiffening: the axial-force coefficients at the end of the previous group
     solves = np.zeros(3, np.int64)  # fast path with K_G or K_D: total solves, most in a step, stiffened steps
-    for g, (p0, p1) in enumerate(_groups(lengths, steps)):
-        t, grid, at, right = _group_samples(motion, start, edges, counts, p0, p1)
+    for g, (p0, p1) in enumerate(step_groups(lengths, steps)):
+        t, grid, at, right = group_samples(motion, start, edges, counts, p0, p1)
         F = link_axes_inertia_loads(model, grid)
-        jumps = [F[0] if f_prev is None else F[0] - f_prev, *(link_axes_inertia_loads(model, right) - F[at])]
-        phi = grid.joint_angles[1:]  # (J, nt): the joints' relative angles
-        at_jumps = np.concatenate([phi[:, :1], phi[:, at]], axis=1).T
-        da = newmark_fast.bordered_solve(mplan, np.cos(at_jumps), np.sin(at_jumps), np.array(jumps)[:, perm])
+        da = load_jumps(mplan, grid, at, F, link_axes_inertia_loads(model, right), f_prev)
         state = (np.zeros(n), np.zeros(n), da[0]) if state is None else (state[0], state[1], state[2] + da[0])
-        coeffs = _coefficients(steps[p0])
+        coeffs = step_coefficients(steps[p0])
         plan = newmark_fast.plan_for(model, coeffs)
         rec = newmark_fast.recording_for(plan, model, dofs)
         kgs = None
         if stiffening or strain_rate:
             kgs = geometric.step_stiffening(model, mplan.pos, grid, right, at, stiffening, strain_rate)
         if stiffening:
-            state, coef_prev = _stiffness_jump_at_start(model, mplan, kgs, grid, state, coef_prev)
+            state, coef_prev = stiffness_jump_at_start(model, mplan, kgs, grid, state, coef_prev)
         U, V, A, state = newmark_fast.run_steps(model, plan, grid.angles, F, state, rec.rec,
                                                 jumps=(at, da[1:]), stiffening=kgs)
         if kgs is not None:
@@ -233,13 +230,24 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     j = t.size - 1
     u_end, v_end = (_to_global(model, _unpermute(x, perm), grid, j) for x in state[:2])
     f_end = _to_global(model, F[j], grid, j)
-    f_rate = _load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1], direct=False)
+    f_rate = load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1], direct=False)
     history = NewmarkHistory(dofs, *(np.concatenate([getattr(r, f) for r in records]) for f in ("u", "v", "a")))
     return MotionPhase(np.concatenate(ts), RigidMotion.concatenate(rigids), history, u_end, v_end, f_end, f_rate,
                        tuple(int(x) for x in solves) if (stiffening or strain_rate) else None)
 
 
-def _stiffness_jump_at_start(model, mplan, kgs, grid: RigidMotion, state, coef_prev):
+def load_jumps(mplan, grid: RigidMotion, at: np.ndarray, F: np.ndarray, F_right: np.ndarray, f_prev) -> np.ndarray:
+    """The acceleration jumps M⁻¹ (f+ - f-) of a step loop over the samples of ``grid`` (permuted link axes, (1 +
+    len(at), n)): first at its start (``f_prev``, the load at the end of the previous loop, None: from rest),
+    then at the inner breakpoints ``at``; ``F`` the loads at the samples (the limits from the left) and
+    ``F_right`` the right limits at ``at`` (link axes, global DOF order); ``mplan`` the mass plan."""
+    jumps = [F[0] if f_prev is None else F[0] - f_prev, *(F_right - F[at])]
+    phi = grid.joint_angles[1:]  # (J, nt): the joints' relative angles
+    at_jumps = np.concatenate([phi[:, :1], phi[:, at]], axis=1).T
+    return newmark_fast.bordered_solve(mplan, np.cos(at_jumps), np.sin(at_jumps), np.array(jumps)[:, mplan.perm])
+
+
+def stiffness_jump_at_start(model, mplan, kgs, grid: RigidMotion, state, coef_prev):
     """With the stiffening on the fast path: the state at a group's first sample with the acceleration jump
     M⁻¹ (-(K_G(0+) - K_G(0-)) u) of the stiffness (K_G(0-): the previous group's last sample, ``coef_prev``;
     none before the first group), and the coefficients at the group's last sample (the next ``coef_prev``)."""
@@ -278,14 +286,14 @@ def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndar
     ts, rigids, records = [], [], []
     f_prev = None
     kg_prev = None  # with stiffening: K_G at the end of the previous group
-    for g, (p0, p1) in enumerate(_groups(lengths, steps)):
-        t, grid, at, right = _group_samples(motion, start, edges, counts, p0, p1)
+    for g, (p0, p1) in enumerate(step_groups(lengths, steps)):
+        t, grid, at, right = group_samples(motion, start, edges, counts, p0, p1)
         kg = geometric.stiffness_of(model, grid) if stiffening else None
         kd = damping.correction_of(model, grid) if strain_rate else None
         F = inertia_loads_direct(model, grid)
         jumps = [F[0] if f_prev is None else F[0] - f_prev, *(inertia_loads_direct(model, right) - F[at])]
         q = grid.joint_angles
-        coeffs = _coefficients(steps[p0])
+        coeffs = step_coefficients(steps[p0])
         bounds = [0, *at.tolist(), t.size - 1]
         parts = []
         for k, (i0, i1) in enumerate(zip(bounds[:-1], bounds[1:])):
@@ -308,7 +316,7 @@ def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndar
         rigids.append(grid.at(keep))
         records.append(NewmarkHistory(dofs, *(np.concatenate([getattr(p, f)[:, dofs] for p in parts])[keep]
                                               for f in ("u", "v", "a"))))
-    f_rate = _load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1], direct=True)
+    f_rate = load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1], direct=True)
     history = NewmarkHistory(dofs, *(np.concatenate([getattr(r, f) for r in records]) for f in ("u", "v", "a")))
     return MotionPhase(np.concatenate(ts), RigidMotion.concatenate(rigids), history, u, v, F[-1], f_rate)
 
@@ -318,7 +326,7 @@ def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndar
 RATE_STEP = 1e-3
 
 
-def _load_rate(model, motion: JointMotion, start, piece: int, t: float, delta: float, direct: bool) -> np.ndarray:
+def load_rate(model, motion: JointMotion, start, piece: int, t: float, delta: float, direct: bool) -> np.ndarray:
     """df/dt (global axes) at ``t`` from piece ``piece``'s formulas (valid beyond its ends; ``direct``: see
     :func:`_global_loads`)."""
     times = np.array([t - delta, t + delta])

@@ -27,15 +27,15 @@ is then not the physical axial force.  With the frame-indifferent damping
 
 **The scheme.**  The correction is one Picard pass: the linear response u₀(t) (the strain-rate damping and
 the rigid motion's K_G, both phases), then the same linear system loaded by F + f₂(u₀(t)); the error is of
-third order in the response.  Both runs step with the trapezoidal rule (Newmark γ = 0) on steps that land on
-every switching instant of the motion and on every residual sample; the residual phase is stepped too (the
-load f₂ keeps acting while the arm vibrates).  They run on the compiled link-axes loop
-(:func:`taperarm.transient.newmark_fast.integrate_fast`, :func:`_integrate_fast`: piece by piece, the linear run
-first with every DOF recorded, then f₂ of it at every step as the corrected run's added load); the dense
-global-axes loop (:meth:`taperarm.model.arm.ArmModel.matrices` rebuilt and factored at every step,
-:func:`_integrate`) is the check, ``backend="reference"``.  The signal is Richardson-extrapolated from the steps
-dt/2 and dt/4, (4 s_fine - s_coarse) / 3, and ``time_error_estimate`` is the change from the fine run's RMS (the
-error of the extrapolation is smaller).
+third order in the response.  The motion phase of both runs steps with the trapezoidal rule (Newmark γ = 0) on
+the nested grids of :data:`LEVELS`, landing on every switching instant, on the compiled link-axes loop of the
+converged scheme (:func:`_motion_phase`: its step groups, the linear run first with every DOF recorded, then f₂
+of it as the corrected run's added load).  In the residual phase (:func:`_residual`) the linear run's free
+vibration is in closed form, as the converged scheme's, and the correction u₁ - u₀, which f₂ keeps driving
+while the arm vibrates, is stepped.  The dense global-axes loop (:meth:`taperarm.model.arm.ArmModel.matrices`
+rebuilt and factored at every step, :func:`_integrate`) is the check, ``backend="reference"``.  The signal is
+Richardson-extrapolated from the two grids, (4 s_fine - s_coarse) / 3, and ``time_error_estimate`` is the change
+from the fine run's RMS (the error of the extrapolation is smaller).
 """
 from __future__ import annotations
 
@@ -49,8 +49,9 @@ from scipy.linalg.lapack import dgetrf as getrf, dgetrs as getrs
 from taperarm.core.errors import TaperarmError
 from taperarm.model.axes import global_to_link_axes, link_axes_to_global, rotate_pairs
 from taperarm.model.geometric import components, link_axial_forces
-from . import newmark_fast, residual, stiffening, strain_rate
+from . import converged, newmark_fast, residual, stiffening, strain_rate
 from .converged import extrapolate, piece_grid
+from .free_vibration import free_responses, modal_basis, quasi_static
 from .loads import inertia_loads_direct, link_axes_inertia_loads
 from .motions import JointMotion, rigid_motion_from
 from .newmark import NewmarkCoefficients, acceleration_step
@@ -63,8 +64,11 @@ _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(6)
 _GAUSS_X, _GAUSS_W = (_GAUSS_X + 1) / 2, _GAUSS_W / 2
 #: an element's two (u, v) pairs among its six DOFs (u1, v1, θ1, u2, v2, θ2)
 _NODE_PAIRS = np.array([[0, 1], [3, 4]])
-#: the steps of the two runs, as fractions of the system's dt (the residual samples are multiples of dt)
-LEVELS = (2, 4)
+#: the step unit, a fraction of the system's dt, and the two runs' refinements of it: a piece of length T gets
+#: refine * max(1, ceil(T / unit)) equal steps (nested grids: the step ratio is exactly 2 also in a piece shorter
+#: than the unit, such as a sampled profile's), the residual phase steps of unit / refine (the residual samples
+#: are multiples of dt)
+STEP_UNIT, LEVELS = 0.5, (1, 2)
 
 
 @dataclass(frozen=True)
@@ -205,14 +209,16 @@ def _sensor_signals(model: ArmModel, pose, accelerations, on_sensor: bool = Fals
                                            np.full(A.shape[0], final), final) for A in accelerations])
 
 
-def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: float,
+def _integrate(model: ArmModel, motion: JointMotion, start, unit: float, refine: int, tres: float,
                terms=TERMS) -> tuple[np.ndarray, np.ndarray]:
-    """The linear and the corrected run together (see the module docstring): steps of at most ``h`` landing on
-    every switching instant, the residual phase on steps of exactly ``h``.  Both share each step's matrix and
+    """The linear and the corrected run together (see the module docstring): steps of at most ``unit / refine``
+    landing on every switching instant (:func:`taperarm.transient.converged.piece_grid`), the residual phase in
+    :func:`_residual` on steps of exactly h = ``unit / refine``.  Both share each step's matrix and
     factorisation; the corrected run's load at a step is F + f₂ of the linear run's displacements there.
     Returns the sensor signal of both, (2, n_samples), at the residual samples (tm on, the system's dt)."""
     n = model.n_dofs
-    edges, lengths, counts, _ = piece_grid(motion, h)
+    h = unit / refine
+    edges, lengths, counts, _ = piece_grid(motion, unit, refine)
     u, v, a = np.zeros((2, n)), np.zeros((2, n)), None
     jump_from = None
 
@@ -254,48 +260,29 @@ def _integrate(model: ArmModel, motion: JointMotion, start, h: float, tres: floa
             K = K + stiffness(i)
             advance(factorised(M + step / 2 * C + step**2 / 4 * K), step, F[i], correction(i), C, K)  # γ = 0
         jump_from = (np.stack([F[m], correction(m)(u[0])]), stiffness(m))
-    pose = tuple(q[:, -1])
-    M, K, C = model.matrices(pose)
-
-    def at_rest(u_linear):
-        return second_order_load(model, u_linear, pose, None, terms)
-
-    a = _after_switch(M, a, u, jump_from, (np.stack([np.zeros(n), at_rest(u[0])]), np.zeros((n, n))))
-    per_sample = int(round(model.system.dt / h))
+    f_rate = converged.load_rate(model, motion, start, lengths.size - 1, motion.tm,
+                                 converged.RATE_STEP * lengths[-1], direct=True)
+    M, K, C = model.matrices(tuple(q[:, -1]))
     factor = factorised(M + h / 2 * C + h * h / 4 * K)
-    samples = [a.copy()]
-    for j in range(1, int(round(tres / h)) + 1):
-        advance(factor, h, np.zeros(n), at_rest, C, K)
-        if j % per_sample == 0:
-            samples.append(a.copy())
-    A = np.array(samples)  # (n_samples, 2, n)
-    return _sensor_signals(model, pose, (A[:, 0], A[:, 1]))
+    coeffs = NewmarkCoefficients(0.0, h)
+
+    def step_correction(f2, w):
+        """The correction's trapezoidal steps at rest over the loads f2 (k+1, n) from w = (u, v, a): its
+        accelerations at the k+1 samples and the final state."""
+        w = [x.copy() for x in w]
+        out = [w[2].copy()]
+        for f in f2[1:]:
+            w = list(acceleration_step(lambda rhs: getrs(*factor, rhs)[0], C, K, f, *w, coeffs))
+            out.append(w[2])
+        return np.array(out), tuple(w)
+
+    return _residual(model, tuple(q[:, -1]), (u, v), F[-1], f_rate, h, tres, terms, step_correction)
 
 
-#: steps per call of the compiled loop: a piece or the residual phase is run in segments of at most this many steps,
-#: so that the histories of every DOF (and f₂ of them) take a few MB whatever the move's and the residual's length
+#: steps per call of the compiled loop: a group of pieces or the residual phase is run in segments of at most this
+#: many steps, so that the histories of every DOF (and f₂ of them) take a few MB whatever the move's and the
+#: residual's length
 SEGMENT = 2048
-
-
-def _two_runs(model: ArmModel, q: np.ndarray, F_link: np.ndarray, N0, step: float, kgs, state, terms):
-    """The linear and the corrected run over the samples of the joint angles ``q`` (N, m+1) from ``state`` =
-    (u, v, a), (2, n) each (global axes; row 0 linear, row 1 corrected): the linear run with every DOF recorded,
-    then f₂ of its displacements (``N0``: the rigid motion's axial forces per sample, or None at rest) added to
-    the link-axes loads ``F_link`` of the corrected run.  Returns the state at the last sample, the two runs'
-    accelerations at every sample (2, m+1, n) and f₂ at the last sample (n)."""
-    n = model.n_dofs
-    everything = np.arange(n)
-    angles = newmark_fast.link_angles(q)
-    coeffs = NewmarkCoefficients(0.0, step)
-    u, v, a = state
-    linear = newmark_fast.integrate_fast(model, q, F_link, coeffs, a[0], everything, link_axes_loads=True,
-                                         stiffening=kgs, u_initial=u[0], v_initial=v[0])
-    f2 = second_order_load(model, linear.u, q, N0, terms)
-    corrected = newmark_fast.integrate_fast(model, q, F_link + global_to_link_axes(model.layout, f2, *angles), coeffs,
-                                            a[1], everything, link_axes_loads=True, stiffening=kgs,
-                                            u_initial=u[1], v_initial=v[1])
-    end = tuple(np.stack([getattr(linear, x)[-1], getattr(corrected, x)[-1]]) for x in ("u", "v", "a"))
-    return end, np.stack([linear.a, corrected.a]), f2[-1]
 
 
 def _segments(m: int) -> list[tuple[int, int]]:
@@ -304,54 +291,125 @@ def _segments(m: int) -> list[tuple[int, int]]:
     return list(zip(bounds[:-1], bounds[1:]))
 
 
-def _integrate_fast(model: ArmModel, motion: JointMotion, start, h: float, tres: float,
-                    terms=TERMS) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`_integrate` on the compiled link-axes step loop (:func:`taperarm.transient.newmark_fast.integrate_fast`,
-    the stiffening and the strain-rate damping in its fixed-point iteration): the same steps, jumps and
-    residual samples.  Piece by piece, and then over the residual phase, in segments of at most :data:`SEGMENT`
-    steps (:func:`_two_runs`): the linear run with every DOF recorded, then f₂ of it at every step (batched) as
-    the corrected run's added load."""
+def _motion_phase(model: ArmModel, motion: JointMotion, start, unit: float, refine: int, terms):
+    """The motion phase of both runs on the compiled loop, in the step groups of the converged scheme
+    (:func:`taperarm.transient.converged.step_groups`: consecutive pieces of equal step, the jumps at their
+    breakpoints inside the loop), each group in segments of at most :data:`SEGMENT` steps.  In a segment the
+    linear run goes first with every DOF recorded; f₂ of its displacements, at the samples and at the right
+    limits of the breakpoints, is added to the corrected run's loads.  Returns the state at tm of both runs (u,
+    v: (2, n) each, global axes), the linear run's load there (n) and the rigid motion of the last group (its last
+    sample is tm)."""
     n = model.n_dofs
     lay = model.layout
-    pos = newmark_fast.mass_plan(model).pos
-    edges, lengths, counts, _ = piece_grid(motion, h)
-    state, jump_from = (np.zeros((2, n)), np.zeros((2, n)), None), None
-    for piece, (length, m) in enumerate(zip(lengths, counts)):
-        for i0, i1 in _segments(m):
-            t = edges[piece] + length * np.arange(i0, i1 + 1) / m
-            rigid = rigid_motion_from(lambda tt, p=piece: motion.evaluate_pieces(tt, np.full(np.size(tt), p)), start,
-                                      t)
-            q = rigid.joint_angles
-            F_link = link_axes_inertia_loads(model, rigid)
-            moving = stiffening.moving(rigid)
-            N0 = link_axial_forces(model, q[1:], rigid.omegas, rigid.alphas) * moving[:, None, None]
-            if i0 == 0:  # the switching instant at the piece's start: the accelerations jump
-                u = state[0]
-                F0 = link_axes_to_global(lay, F_link[:1], *newmark_fast.link_angles(q[:, :1]))[0]
-                N0_start = N0[0] if moving[0] else None
-                after = (np.stack([F0, F0 + second_order_load(model, u[0], q[:, 0], N0_start, terms)]),
-                         _added_stiffness(model, rigid, 0, N0_start))
-                state = (state[0], state[1], _after_switch(model.mass(tuple(q[:, 0])), state[2], u, jump_from, after))
-            kgs = stiffening.step_stiffening(model, pos, rigid, geometric=True, strain_rate=True)
-            state, _, f2_end = _two_runs(model, q, F_link, N0, length / m, kgs, state, terms)
-        F_end = link_axes_to_global(lay, F_link[-1:], *newmark_fast.link_angles(q[:, -1:]))[0]
-        jump_from = (np.stack([F_end, F_end + f2_end]), _added_stiffness(model, rigid, rigid.t.size - 1,
-                                                                          N0[-1] if moving[-1] else None))
-    pose = tuple(q[:, -1])
-    u = state[0]
-    after = (np.stack([np.zeros(n), second_order_load(model, u[0], pose, None, terms)]), np.zeros((n, n)))
-    state = (state[0], state[1], _after_switch(model.mass(pose), state[2], u, jump_from, after))
+    mplan = newmark_fast.mass_plan(model)
+    everything = np.arange(n)
+    edges, lengths, counts, steps = piece_grid(motion, unit, refine)
+    state = [None, None]  # per run: (u, v, a) in permuted link axes at the segment's start
+    f_prev = [None, None]  # per run: the load at the previous segment's last sample (link axes, global DOF order)
+    coef_prev = [None, None]  # per run: the axial-force coefficients there
+    for p0, p1 in converged.step_groups(lengths, steps):
+        t, grid, at, right = converged.group_samples(motion, start, edges, counts, p0, p1)
+        plan = newmark_fast.plan_for(model, converged.step_coefficients(steps[p0]))
+        rec = newmark_fast.recording_for(plan, model, everything)
+        for i0, i1 in _segments(t.size - 1):
+            part = grid.at(slice(i0, i1 + 1))
+            inner = (at > i0) & (at <= i1)
+            at_part, right_part = at[inner] - i0, right.at(inner)
+            kgs = stiffening.step_stiffening(model, mplan.pos, part, right_part, at_part, geometric=True,
+                                             strain_rate=True)
+            F = link_axes_inertia_loads(model, part)
+            F_right = link_axes_inertia_loads(model, right_part)
+            for run in (0, 1):
+                if run == 1:  # the corrected run: + f₂ of the linear run's displacements
+                    f2 = second_order_load(model, linear_u, part.joint_angles, stiffening.coefficients(model, part),
+                                           terms)
+                    F = F + global_to_link_axes(lay, f2, *part.angles)
+                    if at_part.size:
+                        f2_right = second_order_load(model, linear_u[at_part], right_part.joint_angles,
+                                                     stiffening.coefficients(model, right_part), terms)
+                        F_right = F_right + global_to_link_axes(lay, f2_right, *right_part.angles)
+                da = converged.load_jumps(mplan, part, at_part, F, F_right, f_prev[run])
+                x = state[run]
+                x = (np.zeros(n), np.zeros(n), da[0]) if x is None else (x[0], x[1], x[2] + da[0])
+                x, coef_prev[run] = converged.stiffness_jump_at_start(model, mplan, kgs, part, x, coef_prev[run])
+                U, V, A, state[run] = newmark_fast.run_steps(model, plan, part.angles, F, x, rec.rec,
+                                                             jumps=(at_part, da[1:]), stiffening=kgs)
+                if run == 0:
+                    linear_u = newmark_fast.from_link_axes(rec, (U, V, A), part.angles).u
+                f_prev[run] = F[-1]
+    end = grid.angles[:, -1:]
+    inverse = np.argsort(mplan.perm)
+    tm_state = tuple(np.stack([link_axes_to_global(lay, x[i][inverse][None, :], *end)[0] for x in state])
+                     for i in range(2))
+    return tm_state, link_axes_to_global(lay, f_prev[0][None, :], *end)[0], grid
+
+
+def _integrate_fast(model: ArmModel, motion: JointMotion, start, unit: float, refine: int, tres: float,
+                    terms=TERMS) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_integrate` on the compiled link-axes step loop of the converged scheme (the stiffening and the
+    strain-rate damping in its fixed-point iteration): the motion phase in :func:`_motion_phase`, the residual
+    phase in :func:`_residual` with the correction stepped at rest by
+    :func:`taperarm.transient.newmark_fast.integrate_fast`."""
+    n = model.n_dofs
+    h = unit / refine
+    (u, v), load, rigid = _motion_phase(model, motion, start, unit, refine, terms)
+    lengths = piece_grid(motion, unit)[1]
+    f_rate = converged.load_rate(model, motion, start, lengths.size - 1, motion.tm,
+                                 converged.RATE_STEP * lengths[-1], direct=False)
+    pose = tuple(rigid.joint_angles[:, -1])
+    coeffs = NewmarkCoefficients(0.0, h)
+
+    def step_correction(f2, w):
+        at_rest = np.repeat(np.asarray(pose, float)[:, None], f2.shape[0], axis=1)
+        run = newmark_fast.integrate_fast(model, at_rest, f2, coeffs, w[2], np.arange(n), u_initial=w[0],
+                                          v_initial=w[1])
+        return run.a, (run.u[-1], run.v[-1], run.a[-1])
+
+    return _residual(model, pose, (u, v), load, f_rate, h, tres, terms, step_correction)
+
+
+def _residual(model: ArmModel, pose, state, load: np.ndarray, load_rate: np.ndarray, h: float, tres: float, terms,
+              step_correction) -> np.ndarray:
+    """The residual phase of both runs, the arm at rest at ``pose`` from ``state`` = (u, v) at tm, (2, n) each
+    (row 0 linear, row 1 corrected; global axes).
+
+    The linear run's free vibration is in closed form, as the converged scheme's
+    (:mod:`taperarm.transient.free_vibration`: the modes of the final pose with their Rayleigh damping, the modes
+    beyond any step at their quasi-static state of the load at tm, ``load``, and its rate).  Stepped with the
+    trapezoidal rule instead, the modes of a few hundred hertz and up, which a step of dt/4 does not resolve,
+    leave an error of ~1e-6 m/s² in the residual, the size of an optimal profile's.  The correction
+    w = u₁ - u₀ obeys the same equations loaded by f₂(u₀(t)); it is stepped (``step_correction(f2, (w, w', w''))``
+    -> its accelerations at the steps and its final state) in segments of at most :data:`SEGMENT` steps, from
+    the difference of the two runs at tm and the acceleration of the equations at rest there, so its step error
+    is that of the correction, not of the whole residual.  Returns the sensor signals (2, n_samples) of the
+    linear and the corrected run at the samples tm + j dt."""
+    from .simulation import QUASI_STATIC_CUT  # the converged scheme's cut (simulation imports this layer's peers)
+
+    n = model.n_dofs
+    everything = np.arange(n)
+    u, v = state
+    basis = modal_basis(model, pose)
+    linear = quasi_static(basis, basis.modal_state(u[0], v[0]), load, load_rate,
+                          QUASI_STATIC_CUT / (model.system.dt / 4))
+    M, K, C = model.matrices(pose)
+    rest = np.asarray(pose, float)[:, None]
+    u0_start = free_responses(basis, [linear], np.zeros(1), everything)[0][0]
+    w = (u[1] - u[0], v[1] - v[0])
+    w = (*w, np.linalg.solve(M, second_order_load(model, u0_start, rest, None, terms)[0] - C @ w[1] - K @ w[0]))
     steps = int(round(tres / h))
     per_sample = int(round(model.system.dt / h))
     sensor = list(_sensor(model).dofs)
-    samples = [state[2][:, sensor]]  # (2, the sensor's DOFs) per residual sample: both runs' accelerations
+    linear_samples, corrected_samples = [], []  # the sensor's accelerations at the samples
     for i0, i1 in _segments(steps):
-        at_rest = np.repeat(np.asarray(pose, float)[:, None], i1 - i0 + 1, axis=1)
-        state, A, _ = _two_runs(model, at_rest, np.zeros((i1 - i0 + 1, n)), None, h, None, state, terms)
-        first = -i0 % per_sample or per_sample  # the segment's first residual sample after its start
-        samples.extend(A[:, j][:, sensor] for j in range(first, i1 - i0 + 1, per_sample))
-    A = np.array(samples)  # (n_samples, 2, the sensor's DOFs)
-    return _sensor_signals(model, pose, (A[:, 0], A[:, 1]), on_sensor=True)
+        times = h * np.arange(i0, i1 + 1)
+        U0, _, A0 = free_responses(basis, [linear], times, everything)[0]
+        Aw, w = step_correction(second_order_load(model, U0, np.repeat(rest, times.size, axis=1), None, terms), w)
+        first = 0 if i0 == 0 else (-i0 % per_sample or per_sample)  # the segment's first sample not yet taken
+        picks = np.arange(first, i1 - i0 + 1, per_sample)
+        linear_samples.append(A0[picks][:, sensor])
+        corrected_samples.append(A0[picks][:, sensor] + Aw[picks][:, sensor])
+    return _sensor_signals(model, pose, (np.concatenate(linear_samples), np.concatenate(corrected_samples)),
+                           on_sensor=True)
 
 
 #: the step loops of :func:`second_order_residual`: the compiled link-axes loop, or the dense global-axes one
@@ -389,7 +447,7 @@ def second_order_residual(model: ArmModel, motion: JointMotion, start, tres: flo
         raise TaperarmError(f"terms must be among {', '.join(TERMS)}, got {tuple(terms)!r}")
     if backend not in BACKENDS:
         raise TaperarmError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
-    coarse, fine = (BACKENDS[backend](model, motion, start, dt / level, tres, terms) for level in LEVELS)
+    coarse, fine = (BACKENDS[backend](model, motion, start, STEP_UNIT * dt, level, tres, terms) for level in LEVELS)
     linear_signal, signal = extrapolate(fine, coarse)
     rms = _rms(signal)
     t = motion.tm + dt * np.arange(signal.size)
