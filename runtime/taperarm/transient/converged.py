@@ -132,7 +132,7 @@ class MotionPhase:
     u_end: np.ndarray  #: (n,) global axes
     v_end: np.ndarray
     f_end: np.ndarray  #: (n,) the load at tm (the limit from the left), global axes
-    f_rate: np.ndarray  #: (n,) its rate there (:func:`load_rate`)
+    f_rate: np.ndarray  #: (n,) its rate there (:func:`load_rate_at_tm`)
     #: with the stiffening or the strain-rate damping on the fast path: (total solves, most solves in one step,
     #: stiffened steps)
     stiffening_solves: tuple[int, int, int] | None = None
@@ -193,7 +193,6 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
 
     if backend == "reference":
         return _integrate_global(model, motion, start, h, dofs, refine, stiffening, strain_rate)
-    n = model.n_dofs
     dofs = np.asarray(dofs, int)
     edges, lengths, counts, steps = piece_grid(motion, h, refine)
     mplan = newmark_fast.mass_plan(model)
@@ -206,18 +205,14 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     for g, (p0, p1) in enumerate(step_groups(lengths, steps)):
         t, grid, at, right = group_samples(motion, start, edges, counts, p0, p1)
         F = link_axes_inertia_loads(model, grid)
-        da = load_jumps(mplan, grid, at, F, link_axes_inertia_loads(model, right), f_prev)
-        state = (np.zeros(n), np.zeros(n), da[0]) if state is None else (state[0], state[1], state[2] + da[0])
-        coeffs = step_coefficients(steps[p0])
-        plan = newmark_fast.plan_for(model, coeffs)
+        plan = newmark_fast.plan_for(model, step_coefficients(steps[p0]))
         rec = newmark_fast.recording_for(plan, model, dofs)
         kgs = None
         if stiffening or strain_rate:
             kgs = geometric.step_stiffening(model, mplan.pos, grid, right, at, stiffening, strain_rate)
-        if stiffening:
-            state, coef_prev = stiffness_jump_at_start(model, mplan, kgs, grid, state, coef_prev)
-        U, V, A, state = newmark_fast.run_steps(model, plan, grid.angles, F, state, rec.rec,
-                                                jumps=(at, da[1:]), stiffening=kgs)
+        (U, V, A), state, coef_prev = run_group(model, mplan, plan, rec, grid, at, F,
+                                                link_axes_inertia_loads(model, right), kgs, stiffening, state,
+                                                f_prev, coef_prev)
         if kgs is not None:
             solves += (kgs.stats[0], 0, kgs.stats[2])
             solves[1] = max(solves[1], kgs.stats[1])
@@ -230,7 +225,7 @@ def integrate_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     j = t.size - 1
     u_end, v_end = (_to_global(model, _unpermute(x, perm), grid, j) for x in state[:2])
     f_end = _to_global(model, F[j], grid, j)
-    f_rate = load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1], direct=False)
+    f_rate = load_rate_at_tm(model, motion, start, direct=False)
     history = NewmarkHistory(dofs, *(np.concatenate([getattr(r, f) for r in records]) for f in ("u", "v", "a")))
     return MotionPhase(np.concatenate(ts), RigidMotion.concatenate(rigids), history, u_end, v_end, f_end, f_rate,
                        tuple(int(x) for x in solves) if (stiffening or strain_rate) else None)
@@ -245,6 +240,25 @@ def load_jumps(mplan, grid: RigidMotion, at: np.ndarray, F: np.ndarray, F_right:
     phi = grid.joint_angles[1:]  # (J, nt): the joints' relative angles
     at_jumps = np.concatenate([phi[:, :1], phi[:, at]], axis=1).T
     return newmark_fast.bordered_solve(mplan, np.cos(at_jumps), np.sin(at_jumps), np.array(jumps)[:, mplan.perm])
+
+
+def run_group(model, mplan, plan, rec, grid: RigidMotion, at: np.ndarray, F: np.ndarray, F_right: np.ndarray, kgs,
+              stiffening: bool, state, f_prev, coef_prev):
+    """One compiled step loop over the samples of ``grid`` (the plan ``plan``, recording ``rec``): the
+    accelerations jump at its start and at the inner breakpoints ``at`` with the loads (:func:`load_jumps`: ``F``
+    at the samples, ``F_right`` the right limits at ``at``, ``f_prev`` the previous loop's last load) and, with
+    ``stiffening``, at its start with K_G (:func:`stiffness_jump_at_start`; ``kgs`` the loop's
+    :class:`taperarm.transient.stiffening.StepStiffening` or None).  ``state`` (u, v, a) in permuted link axes at
+    its first sample, None from rest.  Returns the records (U, V, A), the state at its last sample and the
+    axial-force coefficients there (the next ``coef_prev``; unchanged without ``stiffening``)."""
+    da = load_jumps(mplan, grid, at, F, F_right, f_prev)
+    n = plan.n
+    state = (np.zeros(n), np.zeros(n), da[0]) if state is None else (state[0], state[1], state[2] + da[0])
+    if stiffening:
+        state, coef_prev = stiffness_jump_at_start(model, mplan, kgs, grid, state, coef_prev)
+    U, V, A, state = newmark_fast.run_steps(model, plan, grid.angles, F, state, rec.rec, jumps=(at, da[1:]),
+                                            stiffening=kgs)
+    return (U, V, A), state, coef_prev
 
 
 def stiffness_jump_at_start(model, mplan, kgs, grid: RigidMotion, state, coef_prev):
@@ -316,7 +330,7 @@ def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndar
         rigids.append(grid.at(keep))
         records.append(NewmarkHistory(dofs, *(np.concatenate([getattr(p, f)[:, dofs] for p in parts])[keep]
                                               for f in ("u", "v", "a"))))
-    f_rate = load_rate(model, motion, start, lengths.size - 1, motion.tm, RATE_STEP * lengths[-1], direct=True)
+    f_rate = load_rate_at_tm(model, motion, start, direct=True)
     history = NewmarkHistory(dofs, *(np.concatenate([getattr(r, f) for r in records]) for f in ("u", "v", "a")))
     return MotionPhase(np.concatenate(ts), RigidMotion.concatenate(rigids), history, u, v, F[-1], f_rate)
 
@@ -326,11 +340,14 @@ def _integrate_global(model, motion: JointMotion, start, h: float, dofs: np.ndar
 RATE_STEP = 1e-3
 
 
-def load_rate(model, motion: JointMotion, start, piece: int, t: float, delta: float, direct: bool) -> np.ndarray:
-    """df/dt (global axes) at ``t`` from piece ``piece``'s formulas (valid beyond its ends; ``direct``: see
-    :func:`_global_loads`)."""
-    times = np.array([t - delta, t + delta])
-    rigid = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, np.full(2, piece)), start, times)
+def load_rate_at_tm(model, motion: JointMotion, start, direct: bool) -> np.ndarray:
+    """df/dt (global axes) at tm, the limit from the left: the central difference of the last piece's own formulas
+    (valid beyond its ends) over +-:data:`RATE_STEP` of its length (``direct``: see :func:`_global_loads`)."""
+    last = motion.tm - (motion.breakpoints[-1] if len(motion.breakpoints) else 0.0)
+    delta = RATE_STEP * last
+    times = np.array([motion.tm - delta, motion.tm + delta])
+    pieces = np.full(2, len(motion.breakpoints))
+    rigid = rigid_motion_from(lambda tt: motion.evaluate_pieces(tt, pieces), start, times)
     f = _global_loads(model, rigid, direct)
     return (f[1] - f[0]) / (2 * delta)
 

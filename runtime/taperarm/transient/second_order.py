@@ -55,6 +55,7 @@ from .free_vibration import free_responses, modal_basis, quasi_static
 from .loads import inertia_loads_direct, link_axes_inertia_loads
 from .motions import JointMotion, rigid_motion_from
 from .newmark import NewmarkCoefficients, acceleration_step
+from .simulation import quasi_static_cut
 
 if TYPE_CHECKING:
     from taperarm.model.arm import ArmModel
@@ -200,13 +201,12 @@ def _sensor(model: ArmModel):
     return residual.sensor_point(model.layout, sysm.sensor_distance, sysm.links[-1].length)
 
 
-def _sensor_signals(model: ArmModel, pose, accelerations, on_sensor: bool = False) -> np.ndarray:
-    """(2, n_samples) sensor signals of the two runs from their accelerations (n_samples, n; ``on_sensor``: only
-    the sensor's DOFs) at the residual samples, the arm at rest at ``pose``."""
+def _sensor_signals(model: ArmModel, pose, accelerations) -> np.ndarray:
+    """(2, n_samples) sensor signals of the two runs from their accelerations at the sensor's DOFs
+    (n_samples, len(dofs)) at the residual samples, the arm at rest at ``pose``."""
     point = _sensor(model)
     final = float(np.sum(pose))
-    return np.array([residual.point_signal(point, A if on_sensor else A[:, list(point.dofs)],
-                                           np.full(A.shape[0], final), final) for A in accelerations])
+    return np.array([residual.point_signal(point, A, np.full(A.shape[0], final), final) for A in accelerations])
 
 
 def _integrate(model: ArmModel, motion: JointMotion, start, unit: float, refine: int, tres: float,
@@ -260,8 +260,7 @@ def _integrate(model: ArmModel, motion: JointMotion, start, unit: float, refine:
             K = K + stiffness(i)
             advance(factorised(M + step / 2 * C + step**2 / 4 * K), step, F[i], correction(i), C, K)  # γ = 0
         jump_from = (np.stack([F[m], correction(m)(u[0])]), stiffness(m))
-    f_rate = converged.load_rate(model, motion, start, lengths.size - 1, motion.tm,
-                                 converged.RATE_STEP * lengths[-1], direct=True)
+    f_rate = converged.load_rate_at_tm(model, motion, start, direct=True)
     M, K, C = model.matrices(tuple(q[:, -1]))
     factor = factorised(M + h / 2 * C + h * h / 4 * K)
     coeffs = NewmarkCoefficients(0.0, h)
@@ -319,24 +318,21 @@ def _motion_phase(model: ArmModel, motion: JointMotion, start, unit: float, refi
                                              strain_rate=True)
             F = link_axes_inertia_loads(model, part)
             F_right = link_axes_inertia_loads(model, right_part)
-            for run in (0, 1):
-                if run == 1:  # the corrected run: + f₂ of the linear run's displacements
-                    f2 = second_order_load(model, linear_u, part.joint_angles, stiffening.coefficients(model, part),
-                                           terms)
-                    F = F + global_to_link_axes(lay, f2, *part.angles)
-                    if at_part.size:
-                        f2_right = second_order_load(model, linear_u[at_part], right_part.joint_angles,
-                                                     stiffening.coefficients(model, right_part), terms)
-                        F_right = F_right + global_to_link_axes(lay, f2_right, *right_part.angles)
-                da = converged.load_jumps(mplan, part, at_part, F, F_right, f_prev[run])
-                x = state[run]
-                x = (np.zeros(n), np.zeros(n), da[0]) if x is None else (x[0], x[1], x[2] + da[0])
-                x, coef_prev[run] = converged.stiffness_jump_at_start(model, mplan, kgs, part, x, coef_prev[run])
-                U, V, A, state[run] = newmark_fast.run_steps(model, plan, part.angles, F, x, rec.rec,
-                                                             jumps=(at_part, da[1:]), stiffening=kgs)
-                if run == 0:
-                    linear_u = newmark_fast.from_link_axes(rec, (U, V, A), part.angles).u
-                f_prev[run] = F[-1]
+            records, state[0], coef_prev[0] = converged.run_group(model, mplan, plan, rec, part, at_part, F, F_right,
+                                                                  kgs, True, state[0], f_prev[0], coef_prev[0])
+            linear_u = newmark_fast.from_link_axes(rec, records, part.angles).u
+            # the corrected run: + f₂ of the linear run's displacements, at the samples and the right limits
+            f2 = second_order_load(model, linear_u, part.joint_angles, stiffening.coefficients(model, part), terms)
+            F_corrected = F + global_to_link_axes(lay, f2, *part.angles)
+            F_right_corrected = F_right
+            if at_part.size:
+                f2_right = second_order_load(model, linear_u[at_part], right_part.joint_angles,
+                                             stiffening.coefficients(model, right_part), terms)
+                F_right_corrected = F_right + global_to_link_axes(lay, f2_right, *right_part.angles)
+            _, state[1], coef_prev[1] = converged.run_group(model, mplan, plan, rec, part, at_part, F_corrected,
+                                                            F_right_corrected, kgs, True, state[1], f_prev[1],
+                                                            coef_prev[1])
+            f_prev = [F[-1], F_corrected[-1]]
     end = grid.angles[:, -1:]
     inverse = np.argsort(mplan.perm)
     tm_state = tuple(np.stack([link_axes_to_global(lay, x[i][inverse][None, :], *end)[0] for x in state])
@@ -353,9 +349,7 @@ def _integrate_fast(model: ArmModel, motion: JointMotion, start, unit: float, re
     n = model.n_dofs
     h = unit / refine
     (u, v), load, rigid = _motion_phase(model, motion, start, unit, refine, terms)
-    lengths = piece_grid(motion, unit)[1]
-    f_rate = converged.load_rate(model, motion, start, lengths.size - 1, motion.tm,
-                                 converged.RATE_STEP * lengths[-1], direct=False)
+    f_rate = converged.load_rate_at_tm(model, motion, start, direct=False)
     pose = tuple(rigid.joint_angles[:, -1])
     coeffs = NewmarkCoefficients(0.0, h)
 
@@ -383,14 +377,11 @@ def _residual(model: ArmModel, pose, state, load: np.ndarray, load_rate: np.ndar
     the difference of the two runs at tm and the acceleration of the equations at rest there, so its step error
     is that of the correction, not of the whole residual.  Returns the sensor signals (2, n_samples) of the
     linear and the corrected run at the samples tm + j dt."""
-    from .simulation import QUASI_STATIC_CUT  # the converged scheme's cut (simulation imports this layer's peers)
-
     n = model.n_dofs
     everything = np.arange(n)
     u, v = state
     basis = modal_basis(model, pose)
-    linear = quasi_static(basis, basis.modal_state(u[0], v[0]), load, load_rate,
-                          QUASI_STATIC_CUT / (model.system.dt / 4))
+    linear = quasi_static(basis, basis.modal_state(u[0], v[0]), load, load_rate, quasi_static_cut(model.system))
     M, K, C = model.matrices(pose)
     rest = np.asarray(pose, float)[:, None]
     u0_start = free_responses(basis, [linear], np.zeros(1), everything)[0][0]
@@ -408,8 +399,7 @@ def _residual(model: ArmModel, pose, state, load: np.ndarray, load_rate: np.ndar
         picks = np.arange(first, i1 - i0 + 1, per_sample)
         linear_samples.append(A0[picks][:, sensor])
         corrected_samples.append(A0[picks][:, sensor] + Aw[picks][:, sensor])
-    return _sensor_signals(model, pose, (np.concatenate(linear_samples), np.concatenate(corrected_samples)),
-                           on_sensor=True)
+    return _sensor_signals(model, pose, (np.concatenate(linear_samples), np.concatenate(corrected_samples)))
 
 
 #: the step loops of :func:`second_order_residual`: the compiled link-axes loop, or the dense global-axes one

@@ -232,6 +232,12 @@ SCHEMES = ("converged", "newmark")
 QUASI_STATIC_CUT = 100.0
 
 
+def quasi_static_cut(system) -> float:
+    """The angular frequency (rad/s) above which a mode enters the residual phase quasi-statically:
+    :data:`QUASI_STATIC_CUT` over dt/4 of the system file's dt."""
+    return QUASI_STATIC_CUT / (system.dt / 4)
+
+
 def check_n_link_options(name: str, n_links: int, scheme: str) -> None:
     """On an arm of N != 2 links the transient analysis is the converged scheme, of the full engine on either
     backend (the compiled link-axes step loop, or the dense global-axes reference) or of the reduced engine,
@@ -297,7 +303,7 @@ def _run_converged(arm, motion: JointMotion, start, tres: float, backend: str, d
     point = residual.sensor_point(arm.layout, sysm.sensor_distance, sysm.links[-1].length)
     cols = np.searchsorted(dofs, point.dofs)
     s = np.arange(int(np.floor(tres * sample_rate + 1e-9)) + 1) / sample_rate
-    omega_cut = QUASI_STATIC_CUT / (sysm.dt / 4)  # the system's step, not the run's: the same modes at every dt
+    omega_cut = quasi_static_cut(sysm)  # the system's step, not the run's: the same modes at every dt
 
     def residual_phase(plan=None, bar=progress):
         """(run, (U, V, A), the sensor signal at rest, its RMS, the check state's RMS)."""
