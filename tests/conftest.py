@@ -3,6 +3,10 @@ import os
 # Single-threaded BLAS: the dense reference solves of 182x182 systems thrash with OpenBLAS threads on
 # this 2-core machine; set before numpy is first imported.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+# the journal of the files taperarm wrote (core.files) in a folder of this test session, not the user's
+if "TAPERARM_STATE_DIR" not in os.environ:
+    import tempfile
+    os.environ["TAPERARM_STATE_DIR"] = tempfile.mkdtemp(prefix="taperarm-test-state.")
 
 import sys
 from pathlib import Path

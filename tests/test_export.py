@@ -73,3 +73,29 @@ def test_bad_exports_are_refused_before_any_work(tmp_path, capsys, argv, words, 
     out, err = capsys.readouterr()
     assert out == "" and words in err and err.count("\n") == 1
     assert not any(tmp_path.iterdir())
+
+
+def test_the_last_point_is_never_a_rounding_error_after_the_previous():
+    from taperarm.transient.export import TICK_SNAP, sample_trajectory
+    from taperarm.transient.motions import trapezoid_motion
+    from taperarm.transient.profiles import explicit_profile
+
+    for tm in (1.0, 1.0000000004, 0.9999999996, 1.0004):
+        motion = trapezoid_motion(explicit_profile(0.3, None, 0.3, tm=tm), (np.pi / 2, 0.0))
+        t = sample_trajectory(motion, (0.0, 0.0), 1000.0).t
+        # no step a rounding error long (the ROS points of 1.0000000004 s were 0 ns apart): a tm within
+        # TICK_SNAP of a tick moves that tick, a later one (1.0004 s) gets its own point
+        assert t[-1] == tm and np.diff(t).min() > TICK_SNAP / 1000.0, tm
+        assert t.size == (1002 if tm == 1.0004 else 1001)
+
+
+@pytest.mark.parametrize("start", [(np.nan, 0.0), (0.5,)])
+def test_an_export_refuses_a_bad_start_pose(start):
+    from taperarm.core.errors import TaperarmError
+    from taperarm.transient.export import sample_trajectory
+    from taperarm.transient.motions import trapezoid_motion
+    from taperarm.transient.profiles import explicit_profile
+
+    motion = trapezoid_motion(explicit_profile(0.3, 0.4, 0.3), (np.pi / 2, 0.0))
+    with pytest.raises(TaperarmError, match="start pose must be 2 finite joint angles"):
+        sample_trajectory(motion, start, 1000.0)

@@ -4,6 +4,7 @@ changed.  The oversized requests are also measured: refused in under a second, a
 
 Rows run in-process (``taperarm.cli.main``) in a scratch directory holding the files they refer to; the
 ones that need a real process (a closed pipe, Ctrl-C) run ``python -m taperarm.cli``."""
+import math
 import os
 import signal
 import stat
@@ -17,7 +18,8 @@ import pytest
 
 from taperarm.cli import main
 
-SY1 = (Path(__file__).parents[1] / "runtime" / "taperarm" / "data" / "systems" / "sy1.toml").read_text()
+SY1_FILE = Path(__file__).parents[1] / "runtime" / "taperarm" / "data" / "systems" / "sy1.toml"
+SY1 = SY1_FILE.read_text()
 
 
 def _system(**changes) -> str:
@@ -43,6 +45,9 @@ STILL_SPEEDS = _profile([(0, 0, 0, 0, 0), (1, 45, 0, 0, 0), (2, 90, 0, 0, 0)])
 HUGE_ANGLES = _profile([(0, 0, 0, 0, 0), (1, 5e8, 0, 1e9, 0), (2, 1e9, 0, 0, 0)])
 LONG_PROFILE = _profile([(0, 0, 0, 0, 0), (5e5, 45, 0, 1.8e-4, 0), (1e6, 90, 0, 0, 0)])
 GOOD_PROFILE = _profile([(0, 0, 0, 0, 0), (1, 45, 0, 90, 0), (2, 90, 0, 0, 0)])
+TINY_STEPS = "t,theta2,theta3,omega2,omega3\n0,0,0,0,0\n1e-200,45,0,9e201,0\n2e-200,90,0,0,0\n"
+#: a free vibration recorded at 500 Hz for 4 s (t, a)
+RECORD = "t,a\n" + "\n".join(f"{i / 500:.6f},{2.0 * 0.99 ** i * math.sin(0.04 * i):.9g}" for i in range(2000)) + "\n"
 
 GRID = 'system = "sy1"\nmodel = "stepped"\n{top}\n[axes]\ncase = ["FF"]\n{axes}\n'
 BIG_AXIS = "[" + ", ".join(str(1 + i) for i in range(1000)) + "]"
@@ -67,6 +72,18 @@ FILES = {
     "grid_elements.toml": GRID.format(top="", axes='"link1.elements" = [1.5]'),
     "grid_gamma.toml": GRID.format(top="", axes='"newmark.gamma" = [1e6]'),
     "grid_inf.toml": GRID.format(top="tres = inf", axes=""),
+    "width_tiny.toml": _system(width=["1e-300"]),
+    "name_lines.toml": _system(name='"sy1\\nINJECT"'),
+    "tiny.csv": TINY_STEPS,
+    "rec.csv": RECORD,
+    "rec.png": RECORD,
+    "mine.csv": "my own data, not taperarm's\n1,2,3\n",
+    "j.parquet.partial.csv": "my,important\ndata,1\nlast line without a newline",
+    "grid_f1.toml": GRID.format(top='outputs = ["f1"]', axes=""),
+    "grid_f1_elements.toml": GRID.format(top='outputs = ["f1"]', axes='"link1.elements" = [100000]'),
+    "grid_thin.toml": GRID.format(top='outputs = ["f1"]', axes="thickness = [1e-120]"),
+    "grid_thesis.toml": GRID.format(top='thesis = true\nscheme = "converged"', axes=""),
+    "grid_reduced.toml": GRID.format(top='engine = "reduced"\nbackend = "reference"', axes=""),
     "cfg_missing.toml": '[transient]\nsignal_system = "sy1"\nsignal_k = [1]\n',
     "cfg_unknown.toml": '[errata]\ncolour = "red"\n',
     "cfg_calibration.toml": '[[calibration]]\nsystem = "sy1"\nfit = ["m2"]\n',
@@ -87,6 +104,8 @@ OVERSIZED = [
     (["map", "--step", "1e-4"], 2, "step = 0.0001 deg"),
     (["converge", "--counts", "200000"], 2, "200000 exceeds the cap"),
     (["table", "--tres", "1e7"], 2, "TAPERARM_MAX_STEPS"),
+    (["simulate", "--sample-rate", "1e308"], 2, "residual samples tres x sample rate = 5 x 1e+308"),
+    (["sweep", "grid_f1_elements.toml", "--out", "r.csv", "--quiet"], 2, "elements on link 1 = 100000 exceeds"),
 ]
 ROWS = OVERSIZED + [
     (["modal", "--modes", "100000"], 2, "100000"),
@@ -112,6 +131,14 @@ ROWS = OVERSIZED + [
     (["calibrate", "--system", "x.toml", "--measured", "F=2.9", "--fit", "m2", "--out", "./x.toml"], 2,
      "is an input of this command"),
     (["reproduce", "--out", "."], 2, "is not a taperarm report folder"),
+    (["map", "--csv", "mine.csv"], 2, "'mine.csv' exists and was not written by taperarm"),
+    (["calibrate", "--measured", "F=2.9374", "--fit", "m2", "--out", str(SY1_FILE)], 2,
+     "is an input of this command"),  # the packaged system the command reads
+    (["identify", "rec.png", "--plot", "./rec.png"], 2, "is an input of this command"),  # a record named .png
+    (["simulate", "--csv", "e.csv", "--export", "e.csv"], 2, "--export trajectory 'e.csv' is also the csv file"),
+    (["optimize", "--save", "p.csv", "--export", "./p.csv"], 2, "is also the --save profile"),
+    (["sweep", "grid_f1.toml", "--out", "j.parquet", "--quiet"], 2,
+     "j.parquet.partial.csv exists but was not written by taperarm sweep"),
     # 5. garbage with exit 0
     (["simulate", "--profile", "still.csv"], 2, "profile speeds do not integrate to its poses"),
     (["simulate", "--move", "1e9,0"], 2, "1000000000 exceeds the cap of 3600"),
@@ -134,12 +161,32 @@ ROWS = OVERSIZED + [
     (["calibrate", "--measured", "1e9:0=2.9", "--fit", "m2"], 2, "pose '1e9:0'"),
     (["simulate", "--profile", "/dev/zero"], 2, "cannot read profile '/dev/zero': not a regular file"),
     (["simulate", "--tres", "nan"], 2, "got nan"),
+    (["simulate", "--sample-rate", "1e-3"], 2, "--sample-rate must be at least twice f1"),
+    (["simulate", "--profile", "tiny.csv"], 2, "rows must be at least 1e-09 s apart"),
+    (["simulate", "--tacc", "0.2", "--tdec", "0.2", "--tm", "nan"], 2, "--tm must be > 0 s, got nan"),
+    # 6. options that would be silently ignored
+    (["simulate", "--thesis", "--scheme", "converged"], 2, "cannot be combined with --scheme converged"),
+    (["simulate", "--tacc", "0.2", "--tcon", "0.2", "--tdec", "0.2", "--k", "4"], 2, "--k shapes the trapezoid"),
+    (["simulate", "--tacc", "0.3", "--tdec", "0.2", "--tm", "0.6", "--triangular"], 2, "--triangular shapes"),
+    (["simulate", "--engine", "reduced", "--backend", "reference"], 2, "--backend reference selects the full"),
+    (["simulate", "--rate", "500"], 2, "--rate is the controller rate of --export"),
+    (["optimize", "--rate", "500"], 2, "--rate is the controller rate of --export"),
+    (["compare", "rec.csv", "--sample-rate", "50"], 2, "--sample-rate cannot be given"),
+    (["compare", "rec.csv", "--profile", "good.csv", "--triangular"], 2, "cannot be combined with --triangular"),
+    (["map", "--joint", "1", "--theta2", "30"], 2, "which --joint 1 maps"),
+    (["simulate", "--elements", "5_0,5"], 2, "elements must be two integers"),
+    (["modal", "--system", "name_lines.toml"], 2, "name must be printable on one line"),
+    (["sweep", "grid_thin.toml", "--out", "r.csv"], 2, "axes.thickness must be in [1e-06, 1000]"),
+    (["sweep", "grid_thesis.toml", "--out", "r.csv"], 2, 'thesis = true runs the thesis\'s Newmark scheme'),
+    (["sweep", "grid_reduced.toml", "--out", "r.csv"], 2, "backend = 'reference' selects the full engine"),
     # 8. tracebacks in ordinary use
     (["optimize", "--from", "0,0", "--move", "0,0"], 2, "--move must rotate at least one joint, got 0,0"),
     (["modal", "--system", "e_huge.toml"], 2, "material.E must be in [1e+06, 1e+13] (its physical range), got 1e+300"),
     (["modal", "--system", "rho_tiny.toml"], 2, "material.rho must be in [10, 100000]"),
     (["modal", "--system", "nosuch"], 2, "unknown system 'nosuch'"),
     (["modal", "--system", "./nosuch"], 2, "system file not found: ./nosuch"),
+    (["modal", "--speed", "1e308,0"], 2, "their centrifugal stiffness overflows"),
+    (["modal", "--system", "width_tiny.toml"], 2, "link1.width must be in [1e-06, 1000] (its physical range)"),
 ]
 
 def _tree(root: Path) -> dict:
@@ -204,6 +251,28 @@ def test_a_cap_can_be_raised_for_one_run(scratch, capsys, monkeypatch):
     # with it (the default) the stiffened step's iteration cannot converge at such speeds: one line too
     code, out, err = _run(capsys, ["simulate", "--move", "1e9,0"])
     assert code == 2 and "did not converge" in err and err.count("\n") == 1 and out == ""
+
+
+def test_an_output_replaces_only_a_file_taperarm_wrote(scratch, capsys):
+    argv = ["map", "--step", "90", "--csv", "m.csv"]
+    assert _run(capsys, argv)[0] == 0
+    code, _, err = _run(capsys, argv)  # a rerun replaces its own output
+    assert code == 0, err
+    mine = (scratch / "m.csv").read_text() + "my note\n"
+    (scratch / "m.csv").write_text(mine)  # changed by the user since: theirs now
+    code, out, err = _run(capsys, argv)
+    assert code == 2 and "was not written by taperarm (or was changed since)" in err and out == ""
+    assert (scratch / "m.csv").read_text() == mine
+
+
+def test_explicit_phase_times_need_no_tm(scratch, capsys):
+    code, out, err = _run(capsys, ["simulate", "--tacc", "0.2", "--tcon", "0.2", "--tdec", "0.2", "--tres", "0.5"])
+    assert code == 0 and "case FF explicit times" in out and "tacc = 0.20000 s" in out, err
+
+
+def test_a_custom_move_is_not_named_after_a_case(scratch, capsys):
+    code, out, err = _run(capsys, ["simulate", "--move", "10,10", "--tm", "1", "--tres", "0.5", "--json"])
+    assert code == 0 and '"case": "custom"' in out, err
 
 
 def test_calibrating_to_an_absurd_frequency_warns(scratch, capsys):
@@ -288,3 +357,12 @@ def test_ctrl_c_is_one_line_and_exit_130(tmp_path):
     assert proc.returncode == 130, err.decode()
     assert lines == ["taperarm: interrupted"], err.decode()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cfg.toml"]
+
+
+@pytest.mark.parametrize("dt,words", [(1.0, "too long for the first mode"), (1e-9, "TAPERARM_MAX_STEPS")])
+def test_the_api_checks_the_step_before_it_runs(dt, words):
+    from taperarm import simulate
+    from taperarm.core.errors import TaperarmError
+
+    with pytest.raises(TaperarmError, match=words):
+        simulate("sy1", dt=dt, tm=1.0, tres=0.5)

@@ -7,14 +7,14 @@ import sys
 from pathlib import Path
 
 from taperarm.core.errors import TaperarmError
-from taperarm.core.files import check_output_path
+from taperarm.core.files import check_output_path, same_file
 from taperarm.core.limits import OutOfDomain
 from taperarm.core.progress import Progress
 from taperarm.model.arm import MODELS, build_model
 from taperarm.model.poses import CASE_NAMES
-from taperarm.model.system import is_system_path, load_system
+from taperarm.model.system import is_system_path, load_system, packaged_system_file
 from taperarm.transient.reduced_engine import ENGINES, check_engine
-from taperarm.transient.simulation import BACKENDS, SCHEMES
+from taperarm.transient.simulation import BACKENDS, SCHEMES, check_scheme
 from taperarm.transient.strain_rate import DAMPINGS, check_damping
 
 
@@ -107,7 +107,7 @@ def add_transient_arguments(p) -> None:
     p.add_argument("--tres", type=float, default=5.0, help="residual window after the stop (s, default 5)")
     p.add_argument("--triangular", action="store_true", help="triangular profile (tcon = 0)")
     p.add_argument("--backend", default="fast", choices=BACKENDS)
-    p.add_argument("--scheme", default="converged", choices=SCHEMES,
+    p.add_argument("--scheme", default=None, choices=SCHEMES,
                    help="time scheme: converged (default: the dt -> 0 answer, with an error estimate) or newmark "
                         "(the thesis's fixed-step scheme; always with --thesis)")
     p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
@@ -124,10 +124,11 @@ def add_transient_arguments(p) -> None:
 
 def scheme_options(args) -> dict:
     """The time-scheme keywords of :func:`taperarm.transient.simulation.simulate` from the parsed options."""
-    if args.sample_rate is not None and (args.thesis or args.scheme == "newmark"):
+    scheme = check_scheme(args.scheme, args.thesis)
+    if args.sample_rate is not None and scheme == "newmark":
         raise TaperarmError("--sample-rate belongs to the converged scheme (the newmark scheme samples every dt)")
-    engine = check_engine(getattr(args, "engine", "full"), args.thesis)
-    out = {"scheme": "newmark" if args.thesis else args.scheme, "sample_rate": args.sample_rate}
+    engine = check_engine(getattr(args, "engine", "full"), args.thesis, getattr(args, "backend", "fast"))
+    out = {"scheme": scheme, "sample_rate": args.sample_rate}
     out["stiffening"] = stiffening_of(args)
     if engine != "full":
         out["engine"] = engine
@@ -161,23 +162,31 @@ def option_message(exc: TaperarmError, args) -> str:
 
 
 def input_files(args) -> list[str]:
-    """The files a command reads (its system file, profile, grid, settings): an output must never be one."""
+    """The files a command reads (its system file, packaged or not, profile, record, grid, settings): an output must
+    never be one."""
     found = []
     system = getattr(args, "system", None)
-    if isinstance(system, str) and is_system_path(system):
-        found.append(system)
-    for name in ("profile", "grid", "config", "records"):
+    if isinstance(system, str):
+        found.append(system if is_system_path(system) else str(packaged_system_file(system)))
+    for name in ("profile", "record", "grid", "config", "records"):
         value = getattr(args, name, None)
         if isinstance(value, str):
             found.append(value)
     return found
 
 
-def output_path(args, text: str | None, what: str, suffixes=None) -> Path | None:
-    """``text`` checked as an output of the command ``args`` (:func:`taperarm.core.files.check_output_path`), or None."""
+def output_path(args, text: str | None, what: str, suffixes=None, foreign: bool = True) -> Path | None:
+    """``text`` checked as an output of the command ``args`` (:func:`taperarm.core.files.check_output_path`; ``foreign``
+    there), or None.  Two outputs of one command at the same path are refused (the second would replace the first)."""
     if text is None:
         return None
-    return check_output_path(text, what, inputs=input_files(args), suffixes=suffixes)
+    path = check_output_path(text, what, inputs=input_files(args), suffixes=suffixes, foreign=foreign)
+    outputs = vars(args).setdefault("_outputs", {}) if args is not None else {}
+    for other, other_what in outputs.items():
+        if same_file(path, other):
+            raise TaperarmError(f"{what} {text!r} is also the {other_what}: give each output its own path")
+    outputs[path] = what
+    return path
 
 
 def plot_path(text: str | None, args=None, suffixes=PLOT_SUFFIXES) -> Path | None:

@@ -39,12 +39,15 @@ def run(args) -> int:
     record = read_record(args.record, args.channel)
     arm = model_of(args)
     refuse_named_case(args, arm.layout.n_links)
+    if args.sample_rate is not None:
+        raise TaperarmError("compare samples the simulated residual at the record's times (at "
+                            f"{OVERSAMPLING} x its rate); --sample-rate cannot be given")
     options = scheme_options(args)
     if options["scheme"] == "converged":
         options["sample_rate"] = OVERSAMPLING * record.sample_rate
     if args.profile is not None:
         given = [o for o, v in (("--case", args.case), ("--k", args.k), ("--tm", args.tm), ("--from", args.start),
-                                ("--move", args.move)) if v is not None]
+                                ("--move", args.move), ("--triangular", args.triangular or None)) if v is not None]
         if given:
             raise TaperarmError(f"--profile gives the move; it cannot be combined with {', '.join(given)}")
         saved = read_profile(args.profile)

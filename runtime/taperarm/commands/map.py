@@ -25,7 +25,7 @@ HELP = ("first two natural frequencies over theta3 in [-180, 180] deg (theta2 do
 def add_arguments(p):
     add_model_arguments(p, default_model="exact")
     p.add_argument("--step", type=float, default=5.0, help="theta3 step in degrees, dividing 360 (default 5)")
-    p.add_argument("--theta2", type=float, default=0.0, help="link-1 angle in degrees (default 0)")
+    p.add_argument("--theta2", type=float, default=None, help="link-1 angle in degrees (default 0)")
     p.add_argument("--joint", type=int, default=None, metavar="I",
                    help="the joint whose angle the map runs over (default 2, the elbow's theta3)")
     p.add_argument("--pose", default=None, metavar="Q1,...,QN",
@@ -48,19 +48,24 @@ def theta3_grid_deg(step: float):
 
 def _held_pose_deg(args, n_links: int) -> tuple[tuple[float, ...], int]:
     """(the pose of the other joints in degrees, the mapped joint) of the options."""
+    if n_links == 1:
+        raise TaperarmError(f"{args.system}: the natural frequencies of an arm of one link do not change with its "
+                            "angle; there is nothing to map")
     joint = 2 if args.joint is None else args.joint
     if not 1 <= joint <= n_links:
         raise TaperarmError(f"--joint must be one of 1..{n_links} (the arm has {n_links} links), got {joint}")
+    if args.theta2 is not None and joint == 1:
+        raise TaperarmError("--theta2 is the angle of joint 1, which --joint 1 maps; give one of them")
     if args.pose is None:
-        return (args.theta2,) + (0.0,) * (n_links - 1), joint
-    if args.theta2 != 0.0:
+        return (args.theta2 or 0.0,) + (0.0,) * (n_links - 1), joint
+    if args.theta2 is not None:
         raise TaperarmError("--theta2 is the first angle of --pose; give one of them")
     return parse_joint_angles_deg(args.pose, n_links, "--pose"), joint
 
 
 def run(args) -> int:
     grid = theta3_grid_deg(args.step)
-    check_angles("--theta2", [args.theta2])
+    check_angles("--theta2", [args.theta2 or 0.0])
     n_links = load_system(args.system).n_links
     held, joint = _held_pose_deg(args, n_links)
     thesis_form = n_links == 2 and joint == 2 and args.pose is None  # the two-link map over theta3
@@ -88,12 +93,12 @@ def run(args) -> int:
     if args.json:
         head = {"system": model.system.name, "model": model.model, "thesis": model.thesis,
                 "elements": list(model.layout.counts)}
-        where = ({"theta2_deg": args.theta2, "theta3_deg": grid.tolist()} if thesis_form else
+        where = ({"theta2_deg": held[0], "theta3_deg": grid.tolist()} if thesis_form else
                  {"joint": joint, "pose_deg": list(held), f"{angle}_deg": grid.tolist()})
         print(json.dumps({**head, **where, "f1_hz": freqs[:, 0].tolist(), "f2_hz": freqs[:, 1].tolist()}))
     else:
         if thesis_form:
-            print(f"{model.describe()}, theta2 = {args.theta2:g} deg")
+            print(f"{model.describe()}, theta2 = {held[0]:g} deg")
         else:
             others = ", ".join(f"q{i} = {q:g}" for i, q in enumerate(held, start=1) if i != joint)
             print(f"{model.describe()}, over q{joint}{', ' + others + ' deg' if others else ''}")

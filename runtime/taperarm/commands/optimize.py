@@ -28,7 +28,7 @@ from taperarm.modal.analysis import first_natural_frequency
 from taperarm.model.joint_names import joint_numbers
 from taperarm.model.poses import make_case
 from taperarm.model.system import load_system
-from taperarm.transient.export import SUFFIXES, add_export_arguments, check_rate, write_export
+from taperarm.transient.export import SUFFIXES, add_export_arguments, export_rate, write_export
 from taperarm.transient.motion_file import save_motion
 from taperarm.transient.simulation import BACKENDS, simulate_motion
 from taperarm.transient.strain_rate import DAMPINGS
@@ -314,7 +314,7 @@ def run(args) -> int:
     plot = plot_path(args.plot, args, (".png",))
     output_path(args, args.save, "--save profile", (".csv",))
     output_path(args, args.export, "--export trajectory", SUFFIXES)
-    check_rate(args.rate)
+    rate = export_rate(args)
     if n_links == 2:
         case = make_case(args.case if args.case is not None else ("FF" if args.start is None and args.move is None
                                                                     else None), args.start, args.move)
@@ -358,7 +358,7 @@ def run(args) -> int:
     if args.save:
         save_motion(args.save, result.solution.motion, case.start, arm.system.dt / SAVE_SUBSTEPS)
     if args.export:
-        write_export(args.export, result.solution.motion, case.start, args.rate)
+        write_export(args.export, result.solution.motion, case.start, rate)
     if plot is not None:
         title = (f"system {arm.system.name}, model {arm.model}, case {case.name}, tm = {result.tm:.4g} s"
                  + (f" (minimum time for RMS <= {args.rms:g} m/s$^2$)" if args.min_time else ""))

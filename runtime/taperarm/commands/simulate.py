@@ -10,11 +10,11 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.files import atomic_path
-from taperarm.core.limits import check_finite, check_time_step, check_transient_size
+from taperarm.core.limits import check_finite, check_positive, check_transient_size
 from taperarm.model.joint_names import joint_names
 from taperarm.model.poses import MotionCase, make_case
 from taperarm.model.system import load_system
-from taperarm.transient.export import SUFFIXES, add_export_arguments, check_rate, write_export
+from taperarm.transient.export import SUFFIXES, add_export_arguments, export_rate, write_export
 from taperarm.transient.motion_file import read_profile
 from taperarm.transient.profiles import explicit_profile
 from taperarm.transient.simulation import simulate, simulate_motion
@@ -90,7 +90,7 @@ def run(args) -> int:
     output_path(args, args.csv, "csv file", (".csv",))
     plot_path(args.plot, args, (".png",))
     output_path(args, args.export, "--export trajectory", SUFFIXES)
-    check_rate(args.rate)
+    rate = export_rate(args)
     given = [d for d, default in TRAPEZOID_OPTIONS.items() if getattr(args, d) not in (None, False)]
     n_links = load_system(args.system).n_links
     refuse_named_case(args, n_links)
@@ -110,12 +110,18 @@ def run(args) -> int:
             r = simulate_motion(arm, saved.motion, saved.start, args.tres, thesis=args.thesis, backend=args.backend,
                                 case=case, progress=bar, **scheme_options(args))
     else:
+        profile = None
+        if any(x is not None for x in (args.tacc, args.tcon, args.tdec)):
+            for flag, bad in (("--k", args.k is not None), ("--triangular", args.triangular)):
+                if bad:
+                    raise TaperarmError(f"{flag} shapes the trapezoid of the deceleration-time rule; the explicit "
+                                        f"times --tacc, --tcon, --tdec give the trapezoid itself")
+            if args.tm is not None:
+                check_positive("tm", args.tm)
+            profile = explicit_profile(args.tacc, args.tcon, args.tdec, tm=args.tm)
         for d, default in TRAPEZOID_OPTIONS.items():
             if getattr(args, d) is None:
                 setattr(args, d, default)
-        profile = None
-        if any(x is not None for x in (args.tacc, args.tcon, args.tdec)):
-            profile = explicit_profile(args.tacc, args.tcon, args.tdec, tm=args.tm)
         make_case(args.case, args.start, args.move, n_links)  # a bad move is refused before the model is built
         arm = model_of(args)
         check_transient_size(profile.tm if profile is not None else args.tm, args.tres, arm.system.dt, arm.n_dofs)
@@ -124,14 +130,13 @@ def run(args) -> int:
                          tres=args.tres, start=args.start, move=args.move, profile=profile,
                          triangular=args.triangular, elements=args.elements, backend=args.backend, arm=arm,
                          progress=bar, **scheme_options(args))
-    check_time_step(arm.system.dt, r.t1h, r.profile, r.scheme)
     check_finite("the simulated sensor signal", r.signal, r.rms_residual)
     if args.csv:
         data = np.column_stack([r.t, r.signal, r.tip_deflection, *r.joint_torques])
         with atomic_path(args.csv) as tmp:
             np.savetxt(tmp, data, delimiter=",", header=csv_header(n_links), comments="")
     if args.export:
-        write_export(args.export, r.joint_motion, r.case.start, args.rate)
+        write_export(args.export, r.joint_motion, r.case.start, rate)
     if args.plot:
         # imported here: keeps matplotlib off the CLI start-up path
         from taperarm.plots.figures import plot_signal
@@ -149,6 +154,8 @@ def run(args) -> int:
         print(json.dumps(s, sort_keys=True))
         return 0
     mode = f"{s['system']} {s['model']}{mode_flags(r)}"
+    explicit = any(x is not None for x in (args.tacc, args.tcon, args.tdec))
+    rule = "explicit times" if explicit or args.k is None else f"k = {args.k:g}"
     if r.engine == "reduced":
         scheme = (f"reduced engine ({r.basis_size} Ritz vectors): RMS to +-{r.reduction_error_estimate:.1e} m/s^2 of "
                   f"the full model (basis and step-halving estimate), residual sampled at {r.sample_rate:g} Hz")
@@ -166,13 +173,13 @@ def run(args) -> int:
               f"{', '.join(f'{w:.4f}' for w in s['peak_accels'])} rad/s^2")
     elif n_links != 2:
         print(f"{mode} move {','.join(f'{x:g}' for x in s['move_deg'])} deg from "
-              f"{','.join(f'{x:g}' for x in s['start_deg'])} k = {args.k:g}: RMS residual = "
+              f"{','.join(f'{x:g}' for x in s['start_deg'])} {rule}: RMS residual = "
               f"{s['rms_residual']:.4f} m/s^2")
         print(f"f1(target) = {s['f1_target_hz']:.4f} Hz, T1h = {s['t1h']:.5f} s; tacc = {s['tacc']:.5f} s, "
               f"tcon = {s['tcon']:.5f} s, tdec = {s['tdec']:.5f} s; peak speeds "
               f"{', '.join(f'{w:.4f}' for w in s['peak_speeds'])} rad/s")
     elif r.profile is not None:
-        print(f"{mode} case {s['case']} k = {args.k:g}: RMS residual = {s['rms_residual']:.4f} m/s^2")
+        print(f"{mode} case {s['case']} {rule}: RMS residual = {s['rms_residual']:.4f} m/s^2")
         print(f"f1(target) = {s['f1_target_hz']:.4f} Hz, T1h = {s['t1h']:.5f} s; tacc = {s['tacc']:.5f} s, "
               f"tcon = {s['tcon']:.5f} s, tdec = {s['tdec']:.5f} s; peak speeds "
               f"{s['peak_speed_2']:.4f}, {s['peak_speed_3']:.4f} rad/s")

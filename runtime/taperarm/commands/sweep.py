@@ -39,9 +39,12 @@ def run(args) -> int:
     if args.grid is None and args.plot is None:
         raise TaperarmError("give a grid file to run, or --plot PREFIX to draw the views of --out")
     if args.grid is not None:
-        output_path(args, args.out, "results file", (".csv", ".parquet"))
-    if args.plot is not None:
-        output_path(args, f"{args.plot}_rms.png", "plot file")
+        output_path(args, args.out, "results file", (".csv", ".parquet"), foreign=False)  # the store's own rule
+    if args.plot is not None:  # every view it may draw, before the sweep runs
+        from taperarm.study.sweep.plots import VIEWS, view_path
+
+        for view in VIEWS:
+            output_path(args, view_path(args.plot, view), "plot file")
     if args.grid is not None:
         grid = load_grid(args.grid)
         if args.no_stiffening:

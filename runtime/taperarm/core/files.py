@@ -1,9 +1,20 @@
 """File output: atomic writes (a failed run never leaves a half-written file behind), the permissions the
 umask gives (0644 files, 0755 folders under umask 022), and the checks every command runs on its output paths
-before it computes anything (:func:`check_output_path`)."""
+before it computes anything (:func:`check_output_path`).
+
+**Files taperarm wrote.**  An existing file at an output path is replaced only when taperarm wrote it: every
+atomic write is recorded (its resolved path and the sha256 of its content) in a small journal,
+``written.json`` in the state folder (``$TAPERARM_STATE_DIR``, else ``$XDG_STATE_HOME/taperarm``, else
+``~/.local/state/taperarm``), and a file whose content is not the recorded one — a user's own file, or one of
+ours edited since — is refused, so a rerun replaces its own outputs and nothing else.  The formats stay as
+they are (no mark inside a CSV a controller reads); a file written where the journal cannot be kept is
+refused on the next run, which says so."""
 from __future__ import annotations
 
 import contextlib
+import fcntl
+import hashlib
+import json
 import os
 import tempfile
 from pathlib import Path
@@ -29,20 +40,98 @@ def new_dir_mode() -> int:
     return 0o777 & ~_umask()
 
 
-def _same_file(a: Path, b: Path) -> bool:
+def same_file(a: Path, b: Path) -> bool:
+    """``a`` and ``b`` name one file (the same resolved path, or an existing file under two names)."""
     try:
         return a.resolve() == b.resolve() or (a.exists() and b.exists() and os.path.samefile(a, b))
     except OSError:
         return False
 
 
-def check_output_path(path, what: str = "output", inputs=(), suffixes=None, directory: bool = False) -> Path:
+#: entries kept in the journal of written files (the oldest are dropped first)
+JOURNAL_ENTRIES = 10_000
+#: a file larger than this is never taken for one of ours (its digest is not computed)
+JOURNAL_MAX_BYTES = 1 << 30
+
+
+def _state_dir() -> Path:
+    if os.environ.get("TAPERARM_STATE_DIR"):
+        return Path(os.environ["TAPERARM_STATE_DIR"])
+    base = os.environ.get("XDG_STATE_HOME") or os.path.join(os.path.expanduser("~"), ".local", "state")
+    return Path(base) / "taperarm"
+
+
+def _digest(path: Path) -> str | None:
+    try:
+        if path.stat().st_size > JOURNAL_MAX_BYTES:
+            return None
+        h = hashlib.sha256()
+        with open(path, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                h.update(block)
+        return h.hexdigest()
+    except OSError:
+        return None
+
+
+@contextlib.contextmanager
+def _journal(update: bool):
+    """The journal's entries {resolved path: sha256} (module docstring), under an exclusive lock; with ``update``
+    the dict as left by the block is written back (atomically).  An unusable state folder gives an empty,
+    unsaved journal."""
+    folder = _state_dir()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        lock = open(folder / "written.lock", "a")
+    except OSError:
+        yield {}
+        return
+    with lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        path = folder / "written.json"
+        try:
+            entries = json.loads(path.read_text())
+            entries = entries if isinstance(entries, dict) else {}
+        except (OSError, ValueError):
+            entries = {}
+        yield entries
+        if update:
+            keep = dict(list(entries.items())[-JOURNAL_ENTRIES:])
+            with contextlib.suppress(OSError):
+                fd, tmp = tempfile.mkstemp(dir=folder, prefix=".written.")
+                with os.fdopen(fd, "w") as fh:
+                    json.dump(keep, fh)
+                os.replace(tmp, path)
+
+
+def record_written(path) -> None:
+    """Note ``path`` (just written) as a file of taperarm's: a later run may replace it."""
+    path = Path(path).resolve()
+    digest = _digest(path)
+    if digest is None:
+        return
+    with _journal(update=True) as entries:
+        entries.pop(str(path), None)  # re-inserted last: the newest entries are kept
+        entries[str(path)] = digest
+
+
+def written_by_taperarm(path) -> bool:
+    """True if the file ``path`` holds what taperarm last wrote there (:func:`record_written`)."""
+    path = Path(path).resolve()
+    with _journal(update=False) as entries:
+        recorded = entries.get(str(path))
+    return recorded is not None and recorded == _digest(path)
+
+
+def check_output_path(path, what: str = "output", inputs=(), suffixes=None, directory: bool = False,
+                      foreign: bool = True) -> Path:
     """Refuse, before any work, an output path that cannot be written: one line naming the path.
 
     ``path`` must not be an existing directory (unless ``directory``: then it must not be a file), its nearest
     existing parent must be a writable directory (a parent that is a file, /proc, a read-only place are refused),
-    it must not be one of ``inputs`` (the command's own input files: an output never overwrites them) and, with
-    ``suffixes``, must end in one of them.  Nothing is created."""
+    it must not be one of ``inputs`` (the command's own input files: an output never overwrites them), with
+    ``suffixes`` must end in one of them, and an existing file there must be one taperarm wrote (module
+    docstring; ``foreign=False``: the caller has its own rule, as a sweep's results file).  Nothing is created."""
     text = str(path)
     path = Path(text)
     if suffixes and path.suffix.lower() not in suffixes:
@@ -52,8 +141,11 @@ def check_output_path(path, what: str = "output", inputs=(), suffixes=None, dire
     if directory and path.exists() and not path.is_dir():
         raise TaperarmError(f"{what} {text!r} exists and is not a directory")
     for item in inputs:
-        if item is not None and _same_file(path, Path(str(item))):
+        if item is not None and same_file(path, Path(str(item))):
             raise TaperarmError(f"{what} {text!r} is an input of this command: refusing to overwrite it")
+    if foreign and not directory and path.is_file() and not written_by_taperarm(path):
+        raise TaperarmError(f"{what} {text!r} exists and was not written by taperarm (or was changed since): "
+                            f"refusing to replace it; remove it or choose another path")
     parent = path.absolute().parent
     while not parent.exists():
         if parent.is_symlink():
@@ -88,6 +180,8 @@ def atomic_path(path: str | os.PathLike):
         yield Path(tmp)
         os.chmod(tmp, new_file_mode())
         os.replace(tmp, path)
+        with contextlib.suppress(OSError):  # an unusable journal: the file is still written (module docstring)
+            record_written(path)
     except BaseException as exc:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
@@ -110,7 +204,7 @@ def read_capped_text(path: Path, what: str, cap_name: str) -> str:
         if path.exists() and not path.is_file():
             raise TaperarmError(f"cannot read {what} {str(path)!r}: not a regular file")
         check_cap(f"{cap_name}_BYTES", path.stat().st_size, f"{path}: size in bytes")
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8-sig")  # a byte-order mark (Excel's "CSV UTF-8") is not text
     except OSError as exc:
         raise TaperarmError(f"cannot read {what} {str(path)!r}: {exc.strerror or exc}") from None
     except UnicodeDecodeError:

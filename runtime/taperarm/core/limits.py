@@ -142,6 +142,21 @@ def check_transient_size(tm: float, tres: float, dt: float, n_dofs: int) -> int:
     return int(steps) + 1
 
 
+def check_sample_rate(rate, tres: float, f1: float, n_dofs: int) -> float:
+    """The residual window's sampling rate (Hz), refused unless finite and > 0, at least twice the first natural
+    frequency ``f1`` at the target pose (fewer samples per period alias the mode the RMS measures: a rate of
+    1e-3 Hz gives one sample) and within the caps of the samples it makes over the window ``tres``
+    (``STEPS``, and ``STEP_DOFS`` with the model's ``n_dofs``)."""
+    rate = check_positive("sample_rate", rate)
+    if not rate >= 2.0 * f1:
+        raise OutOfDomain("sample_rate", f"sample rate {{}} must be at least twice f1 = {f1:.4g} Hz (the first mode "
+                                         f"at the target pose, which the residual RMS measures), got {rate:g} Hz")
+    samples = tres * rate + 1
+    check_cap("STEPS", samples, f"residual samples tres x sample rate = {tres:g} x {rate:g}")
+    check_cap("STEP_DOFS", samples * n_dofs, f"residual samples x DOFs = {samples:.4g} x {n_dofs}")
+    return rate
+
+
 def check_time_step(dt: float, t1h: float, profile=None, scheme: str = "newmark") -> None:
     """Refuse a time step that cannot resolve the first mode (T1h = half its period) or, in the thesis's
     fixed-step ``scheme`` "newmark", a phase of the trapezoid ``profile`` (its ``tacc``, ``tcon``, ``tdec``;

@@ -152,6 +152,9 @@ def rotating_modes(model: ArmModel, theta2, theta3, speeds, n_modes: int = 5,
             Omega[u, v], Omega[v, u] = -rate, rate
     G = 2.0 * Mh @ Omega
     Keff = Kh + Mh @ (Omega @ Omega)
+    if not (np.all(np.isfinite(Keff)) and np.all(np.isfinite(G))):
+        raise TaperarmError(f"joint speeds {', '.join(f'{w:g}' for w in speeds)} rad/s are beyond any spinning arm: "
+                            "their centrifugal stiffness overflows")
     lu = scipy.linalg.lu_factor(Keff)
     C = np.zeros((2 * n, 2 * n))  # z = (q, λ q): C z = z / λ
     C[:n, :n] = -scipy.linalg.lu_solve(lu, G)

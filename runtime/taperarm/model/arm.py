@@ -88,7 +88,7 @@ def parse_element_counts(elements: tuple[int, ...] | str | None, n_links: int = 
     if isinstance(elements, str):
         parts = elements.split(",")
         try:
-            if len(parts) != n_links:
+            if len(parts) != n_links or not all(p.strip().isdigit() for p in parts):  # no "5_0", no "+5"
                 raise ValueError
             elements = tuple(int(p) for p in parts)
         except ValueError:

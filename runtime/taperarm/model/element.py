@@ -31,6 +31,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from taperarm.core.errors import TaperarmError
+
 from . import kernels as _kernels
 
 if TYPE_CHECKING:
@@ -45,12 +47,13 @@ def _validated(extra_shapes=(), **named) -> tuple[tuple[int, ...], list[np.ndarr
     arrays = {k: np.asarray(v, dtype=float) for k, v in named.items()}
     for key, arr in arrays.items():
         if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{key} must be finite, got {_show(arr)}")
+            raise TaperarmError(f"{key} must be finite, got {_show(arr)}")
         if key in ("alpha", "beta"):
             if np.any(arr <= -1.0):
-                raise ValueError(f"taper ratio {key} must be > -1 (section must stay positive), got {_show(arr, arr <= -1)}")
+                raise TaperarmError(f"taper ratio {key} must be > -1 (section must stay positive), got "
+                                    f"{_show(arr, arr <= -1)}")
         elif np.any(arr <= 0.0):
-            raise ValueError(f"{key} must be > 0, got {_show(arr, arr <= 0)}")
+            raise TaperarmError(f"{key} must be > 0, got {_show(arr, arr <= 0)}")
     shape = np.broadcast_shapes(*(a.shape for a in arrays.values()), *extra_shapes)
     return shape, [np.broadcast_to(a, shape).ravel() for a in arrays.values()]
 

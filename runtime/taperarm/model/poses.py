@@ -177,7 +177,8 @@ def make_case(case: str | None = None, start=None, move=None, n_links: int = 2) 
         m = parse_pair(move, "move")
     check_angles("start pose", s)
     check_angles("move", m)
-    return MotionCase(case or "custom", s, m)
+    same = base is not None and tuple(s) == tuple(base.start_deg) and tuple(m) == tuple(base.move_deg)
+    return MotionCase(case if same else "custom", s, m)  # a named case's move changed is a custom move
 
 
 def pose_rad(pose_deg: tuple[float, float]) -> tuple[float, float]:

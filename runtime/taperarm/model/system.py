@@ -247,6 +247,9 @@ PHYSICAL_RANGES: dict[str, tuple[float, float]] = {
     "damping.rayleigh_beta": (0.0, 0.1),  # s
     "newmark.gamma": (0.0, 0.5),
     "newmark.dt": (1e-7, 0.1),  # s
+    # m: a micrometre to a kilometre; beyond, the section's h w^3 / 12 leaves the range of floating point
+    **{f"link{i}.{key}": (1e-6, 1e3) for i in (1, 2)
+       for key in ("length", "height_root", "height_tip", "width", "width_root", "width_tip")},
 }
 
 
@@ -307,6 +310,8 @@ def system_from_dict(data: dict, where: str = "system") -> System:
     else:
         v, links, labels = _tables_layout(data, where)
     top = {k: _value(where, k, data.get(k, ""), r) for k, r in _TOP.items()}
+    if any(not c.isprintable() for c in top["name"]):  # a name is printed on one line, in every report
+        _fail(where, f"name must be printable on one line, got {top['name']!r}")
     links = [Link(**link) for link in links]
     for link, label in zip(links, labels):
         check_cap("ELEMENTS", link.elements, f"{where}: {label}.elements")
@@ -444,6 +449,11 @@ def packaged_systems() -> list[str]:
     return system_file_names()
 
 
+def packaged_system_file(name: str) -> Path:
+    """The file of the packaged system ``name`` (it may not exist: an unknown name is refused where it is loaded)."""
+    return Path(str(data_file(f"systems/{name}.toml")))
+
+
 def is_system_path(text: str) -> bool:
     """True if ``text`` names a system file (it has a ``/`` or ends in ``.toml``), False for a packaged name."""
     text = str(text)
@@ -471,7 +481,7 @@ def load_system(name_or_path: str | Path) -> System:
                 f"unknown system {text_name!r} (packaged: {', '.join(packaged_systems())}; or pass a .toml path)"
             )
         where = f"{text_name}.toml"
-        raw = data_file(f"systems/{where}").read_bytes()
+        raw = packaged_system_file(text_name).read_bytes()
     try:
         data = tomllib.loads(raw.decode("utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:

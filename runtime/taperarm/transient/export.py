@@ -54,6 +54,13 @@ class Trajectory:
     jerk: np.ndarray  #: (joints, m) rad/s^3, the mean over the step ending at the sample
 
 
+#: the controller rate of an export when --rate is not given (Hz)
+DEFAULT_RATE = 1000.0
+#: tm closer than this fraction of a controller step to the last tick ends the export on that tick (moved to tm)
+#: instead of adding a point: two points a rounding error apart would give a controller a zero-length step
+TICK_SNAP = 1e-3
+
+
 def check_rate(rate: float) -> float:
     """A controller rate (Hz): finite, > 0, and within the profile sample cap for the motion."""
     if not (math.isfinite(rate) and rate > 0):
@@ -61,13 +68,24 @@ def check_rate(rate: float) -> float:
     return float(rate)
 
 
+def export_rate(args) -> float:
+    """The controller rate of the options ``--export`` / ``--rate`` (:func:`add_export_arguments`): ``--rate``
+    without ``--export`` is refused (it would be silently unused)."""
+    if args.rate is not None and args.export is None:
+        raise TaperarmError("--rate is the controller rate of --export; give --export TRAJ.csv|TRAJ.json with it")
+    return check_rate(DEFAULT_RATE if args.rate is None else args.rate)
+
+
 def sample_trajectory(motion: JointMotion, start: tuple[float, ...], rate: float) -> Trajectory:
     """``motion`` from the pose ``start`` (rad) at the controller ticks k / ``rate`` (plus tm)."""
     rate = check_rate(rate)
+    start = tuple(float(x) for x in start)
+    if len(start) != motion.joints or not all(math.isfinite(x) for x in start):
+        raise TaperarmError(f"the start pose must be {motion.joints} finite joint angles (rad), got {start!r}")
     check_cap("PROFILE_SAMPLES", motion.tm * rate, f"export samples tm x rate = {motion.tm:g} x {rate:g}")
     n = int(math.floor(motion.tm * rate * (1 + 1e-12)))
     t = np.arange(n + 1) / rate
-    if motion.tm - t[-1] > 1e-9 / rate:
+    if motion.tm - t[-1] > TICK_SNAP / rate or n == 0:
         t = np.append(t, motion.tm)
     else:
         t[-1] = motion.tm
@@ -120,5 +138,5 @@ def add_export_arguments(p: ArrayLike) -> None:
     p.add_argument("--export", default=None, metavar="TRAJ.csv|TRAJ.json",
                    help="write the joint trajectory for a controller: CSV with units, or a ROS 2 JointTrajectory "
                         "JSON (rad, rad/s, rad/s^2; CSV also jerk)")
-    p.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
-                   help="controller rate of --export (Hz, default 1000)")
+    p.add_argument("--rate", type=float, default=None, metavar="HZ",
+                   help=f"controller rate of --export (Hz, default {DEFAULT_RATE:g})")

@@ -57,6 +57,9 @@ def _columns(numbers) -> tuple[str, ...]:
     """t, then theta and omega of every joint of ``numbers``."""
     return ("t", *(f"theta{i}" for i in numbers), *(f"omega{i}" for i in numbers))
 
+#: the shortest time between two rows (s): no controller or sensor samples faster, and on shorter pieces the
+#: speeds that integrate to a pose leave the range of floating point
+MIN_ROW_STEP = 1e-9
 #: end speeds up to this fraction of the peak speed count as rest
 REST_TOLERANCE = 1e-6
 
@@ -151,6 +154,11 @@ def read_profile(path: str | os.PathLike) -> SavedProfile:
         i = int(bad[0]) + 1
         raise TaperarmError(f"{path}: t must increase strictly: line {i + 2} has t = {t[i]:g} after "
                             f"t = {t[i - 1]:g}")
+    short = np.flatnonzero(np.diff(t) < MIN_ROW_STEP)
+    if short.size:
+        i = int(short[0]) + 1
+        raise TaperarmError(f"{path}: rows must be at least {MIN_ROW_STEP:g} s apart: line {i + 2} has t = "
+                            f"{t[i]:g} after t = {t[i - 1]:g}")
     pose, omega = data[:, 1:1 + joints].T.copy(), data[:, 1 + joints:].T.copy()
     tol = REST_TOLERANCE * float(np.max(np.abs(omega)))
     for row, where in ((0, "start"), (-1, "end")):

@@ -79,13 +79,17 @@ C_SOURCE = "reduced_step.c"
 CFLAGS = ["-O3", "-fPIC", "-shared", "-fno-fast-math", "-ffp-contract=off"]
 
 
-def check_engine(engine: str, thesis: bool = False) -> str:
-    """``engine`` if it is one of :data:`ENGINES`; the reduced engine has no thesis scheme."""
+def check_engine(engine: str, thesis: bool = False, backend: str = "fast") -> str:
+    """``engine`` if it is one of :data:`ENGINES`; the reduced engine has no thesis scheme and its own compiled
+    steps (no ``backend`` other than the default "fast")."""
     if engine not in ENGINES:
         raise TaperarmError(f"unknown engine {engine!r} (choose from {', '.join(ENGINES)})")
     if engine == "reduced" and thesis:
         raise TaperarmError("--thesis runs the thesis's full-order Newmark scheme; it cannot be combined with "
                             "--engine reduced")
+    if engine == "reduced" and backend != "fast":
+        raise TaperarmError(f"--backend {backend} selects the full engine's step loop; the reduced engine has its "
+                            f"own (it cannot be combined with --engine reduced)")
     return engine
 
 

@@ -41,7 +41,7 @@ import numpy as np
 import scipy.linalg
 
 from taperarm.core.errors import TaperarmError
-from taperarm.core.limits import check_positive
+from taperarm.core.limits import check_positive, check_sample_rate, check_time_step, check_transient_size
 from taperarm.modal.analysis import first_natural_frequency
 from taperarm.model.arm import ArmModel, build_model
 from taperarm.model.axes import link_axes_to_global, to_link_axes
@@ -248,6 +248,19 @@ def check_n_link_options(name: str, n_links: int, scheme: str) -> None:
         raise TaperarmError(f"{arm} the {scheme!r} time scheme is not built yet; use the converged scheme")
 
 
+def check_scheme(scheme: str | None, thesis: bool, names: tuple[str, str] = ("--thesis", "--scheme converged")) -> str:
+    """The time scheme of a run: ``scheme`` (None: the default, "converged"; with ``thesis`` always "newmark",
+    the thesis's scheme, and an explicit "converged" is refused rather than ignored; ``names``: how the refusal
+    calls the two settings)."""
+    if scheme is not None and scheme not in SCHEMES:
+        raise TaperarmError(f"unknown time scheme {scheme!r} (choose from {', '.join(SCHEMES)})")
+    if thesis:
+        if scheme == "converged":
+            raise TaperarmError(f"{names[0]} runs the thesis's Newmark scheme; it cannot be combined with {names[1]}")
+        return "newmark"
+    return scheme or "converged"
+
+
 def _check_run_options(backend: str, tres: float, scheme: str = "converged") -> None:
     if backend not in BACKENDS:
         raise TaperarmError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
@@ -382,13 +395,13 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
                     thesis: bool = False, backend: str = "fast", full_history: bool = False,
                     f1: float | None = None, dt: float | None = None, gamma: float | None = None,
                     case: MotionCase | None = None, profile: TrapezoidalProfile | None = None,
-                    scheme: str = "converged", sample_rate: float | None = None,
+                    scheme: str | None = None, sample_rate: float | None = None,
                     progress: Progress | None = None, stiffening: bool | None = None,
                     engine: str = "full", damping: str = "rayleigh") -> TransientResult:
     """Simulate the joint motion ``motion`` from the pose ``start`` = (theta2, theta3 relative; rad) with the
     model ``arm`` and measure the residual vibration after its stop (see the module docstring).
 
-    ``scheme="converged"`` (default; not with ``thesis``): the answer of the continuous problem — the motion
+    ``scheme="converged"`` (the default, None, without ``thesis``; :func:`check_scheme`): the answer of the continuous problem — the motion
     phase with steps landing on every switching instant, Richardson-extrapolated (steps of at most dt and
     dt/2, the estimate from a third run: :func:`taperarm.transient.converged.schedule`; ``dt`` defaults to the
     system's), the residual phase in closed form sampled at
@@ -414,15 +427,14 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     ``damping``: ``"rayleigh"`` (default) the thesis's damping force C u̇; ``"strain-rate"`` its
     frame-indifferent form, βK acting on the strain rate (:mod:`taperarm.transient.strain_rate`; the full
     converged scheme, either backend, and the reduced engine; not with ``thesis``)."""
-    check_engine(engine, thesis)
+    check_engine(engine, thesis, backend)
+    scheme = check_scheme(scheme, thesis)
     if engine == "reduced":
         for given, what in ((scheme != "converged", f"the {scheme!r} scheme"), (dt is not None, "dt"),
                             (gamma is not None, "gamma")):
             if given:
                 raise TaperarmError(f"{what} belongs to the full engine; the reduced engine has the converged "
                                     f"scheme's time treatment with its own step")
-    if thesis:
-        scheme = "newmark"
     _check_run_options(backend, tres, scheme)
     n_links = arm.layout.n_links
     if n_links != 2:
@@ -443,6 +455,8 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     if f1 is None:
         f1 = target_f1(arm, case, thesis)
     dt = check_positive("dt", sysm.dt if dt is None else dt)
+    check_transient_size(motion.tm, tres, dt, arm.n_dofs)  # before any allocation, as at the command line
+    check_time_step(dt, 0.5 / float(f1), profile, scheme)
     dofs = np.arange(arm.n_dofs) if full_history else recorded_dofs(arm)
     if thesis:  # the listings project on the final direction of the case's typed angles
         final_link2_angle = case.target[0] + case.target[1]
@@ -451,7 +465,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
         for x in (*start, *motion.final_rotation):
             final_link2_angle += x
     if engine == "reduced":
-        rate = check_positive("sample_rate", 1.0 / sysm.dt if sample_rate is None else sample_rate)
+        rate = check_sample_rate(1.0 / sysm.dt if sample_rate is None else sample_rate, tres, f1, arm.n_dofs)
         run = run_reduced(arm, motion, start, tres, dofs, final_link2_angle, rate, stiffening,
                           strain_rate=strain_rate)
         rms = run.rms
@@ -460,7 +474,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
             if gamma is not None:
                 raise TaperarmError("gamma (numerical damping) belongs to the newmark scheme; the converged scheme "
                                     "has none")
-            rate = check_positive("sample_rate", 1.0 / sysm.dt if sample_rate is None else sample_rate)
+            rate = check_sample_rate(1.0 / sysm.dt if sample_rate is None else sample_rate, tres, f1, arm.n_dofs)
             run = _run_converged(arm, motion, start, tres, backend, dofs, final_link2_angle, dt, rate, progress,
                                  stiffening, strain_rate)
         else:
@@ -476,7 +490,7 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
              tm: float = 3.0, tres: float = 5.0, start=None, move=None, profile: TrapezoidalProfile | None = None,
              triangular: bool = False, f1: float | None = None, dt: float | None = None,
              gamma: float | None = None, elements=None, backend: str = "fast", full_history: bool = False,
-             arm: ArmModel | None = None, scheme: str = "converged", sample_rate: float | None = None,
+             arm: ArmModel | None = None, scheme: str | None = None, sample_rate: float | None = None,
              progress: Progress | None = None, stiffening: bool | None = None,
              engine: str = "full", damping: str = "rayleigh") -> TransientResult:
     """Simulate one trapezoidal move and measure its residual vibration (see the module docstring).
@@ -487,14 +501,15 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
     :class:`~taperarm.model.arm.ArmModel`; ``stiffening``, ``engine``, ``damping``: see :func:`simulate_motion`.
     The run itself is :func:`simulate_motion`."""
 
-    check_engine(engine, thesis)
-    _check_run_options(backend, tres, "newmark" if thesis else scheme)
+    check_engine(engine, thesis, backend)
+    resolved = check_scheme(scheme, thesis)
+    _check_run_options(backend, tres, resolved)
     geometric.check_options(stiffening, thesis, backend)
-    check_damping(damping, thesis, "newmark" if thesis else scheme)
+    check_damping(damping, thesis, resolved)
     arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
     n_links = arm.layout.n_links
     if n_links != 2:
-        check_n_link_options(arm.system.name, n_links, scheme)
+        check_n_link_options(arm.system.name, n_links, resolved)
     mcase = make_case(case, start, move, n_links)
     if f1 is None:
         f1 = target_f1(arm, mcase, thesis)

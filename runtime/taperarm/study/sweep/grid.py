@@ -50,11 +50,11 @@ from taperarm.core.limits import check_angles, check_cap, check_positive, check_
 from taperarm.model.arm import MODELS, parse_element_counts
 from taperarm.model.dofs import DofLayout
 from taperarm.model.joint_names import joint_numbers, pose_names
-from taperarm.model.system import is_system_path, load_system
+from taperarm.model.system import check_parameter, is_system_path, load_system
 from taperarm.model.system_edit import parse_parameter, resolve
 from taperarm.model.poses import CASE_NAMES
 from taperarm.transient.reduced_engine import ENGINES
-from taperarm.transient.simulation import BACKENDS, check_n_link_options
+from taperarm.transient.simulation import BACKENDS, SCHEMES, check_n_link_options, check_scheme
 from taperarm.transient.strain_rate import check_damping
 
 
@@ -71,7 +71,6 @@ DESIGN_DERIVED = {
 TAPER_AXIS = re.compile(r"^taper(?P<i>[1-9][0-9]*)$")
 _TOP = {"system", "model", "thesis", "scheme", "stiffening", "engine", "backend", "damping", "outputs", "tres",
         "elements", "axes"}
-SCHEMES = ("converged", "newmark")
 
 
 @dataclass(frozen=True)
@@ -116,11 +115,9 @@ class Grid:
         return load_system(self.system)
 
     def check_size(self, system) -> None:
-        """Refuse, before the first row, a grid whose largest transient run exceeds the caps of
-        :mod:`taperarm.core.limits` (largest tm, smallest dt, most elements over the axes)."""
+        """Refuse, before the first row, a grid whose largest model or transient run exceeds the caps of
+        :mod:`taperarm.core.limits` (most elements over the axes, whatever the outputs; largest tm, smallest dt)."""
 
-        if "rms" not in self.outputs:
-            return
         ne = list(self.elements or system.element_counts)
         dt = [system.dt]
         for name, values in self.axes.items():
@@ -131,6 +128,10 @@ class Grid:
                 ne[p.link - 1] = max([ne[p.link - 1], *values])
             elif p.path == "newmark.dt":
                 dt += values
+        for i, n in enumerate(ne, start=1):
+            check_cap("ELEMENTS", n, f"{self.source}: elements on link {i}")
+        if "rms" not in self.outputs:
+            return
         check_transient_size(max(self.axes["tm"]), self.tres, min(dt), DofLayout(*(int(n) for n in ne)).n_dofs)
 
     def __len__(self) -> int:
@@ -244,8 +245,8 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     thesis = data.get("thesis", False)
     if not isinstance(thesis, bool):
         _fail(where, f"thesis must be true or false, got {thesis!r}")
-    scheme = data.get("scheme", "converged")
-    if scheme not in SCHEMES:
+    scheme = data.get("scheme")
+    if scheme is not None and scheme not in SCHEMES:
         _fail(where, f"scheme must be one of {', '.join(SCHEMES)}, got {scheme!r}")
     stiffening = data.get("stiffening")
     if stiffening is not None and not isinstance(stiffening, bool):
@@ -256,11 +257,13 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     engine = data.get("engine", "full")
     if engine not in ENGINES:
         _fail(where, f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
-    if engine == "reduced" and (thesis or "scheme" in data and scheme != "converged"):
+    if engine == "reduced" and (thesis or scheme not in (None, "converged")):
         _fail(where, "engine = \"reduced\" has the converged scheme's time treatment; it cannot be combined with "
                      f"{'thesis = true' if thesis else 'scheme = ' + repr(scheme)}")
-    if thesis:
-        scheme = "newmark"
+    try:
+        scheme = check_scheme(scheme, thesis, ("thesis = true", 'scheme = "converged"'))
+    except TaperarmError as exc:
+        _fail(where, str(exc))
     outputs = data.get("outputs", ["f1", "rms"])
     if not isinstance(outputs, list) or not outputs or any(o not in OUTPUTS for o in outputs):
         _fail(where, f"outputs must be a non-empty list of {', '.join(OUTPUTS)}, got {outputs!r}")
@@ -274,6 +277,9 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     backend = data.get("backend", "fast")
     if backend not in BACKENDS:
         _fail(where, f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    if engine == "reduced" and backend != "fast":
+        _fail(where, f"backend = {backend!r} selects the full engine's step loop; it cannot be combined with "
+                     f"engine = \"reduced\"")
     damping = data.get("damping", "rayleigh")
     try:
         check_damping(damping, thesis, scheme)
@@ -310,6 +316,9 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
             if TAPER_AXIS.match(name) and int(TAPER_AXIS.match(name)["i"]) > n_links:
                 _fail(where, f"axes.{name}: {arm.name} has {n_links} link{'s' if n_links != 1 else ''}")
             axes[name] = _numbers(where, name, values, positive=True)
+            if name == "thickness":  # a width: the system loader's check of one
+                for v in axes[name]:
+                    check_parameter(where, "link1", "width", v, f"axes.{name}")
         else:
             try:
                 p = parse_parameter(name)

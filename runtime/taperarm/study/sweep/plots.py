@@ -54,14 +54,23 @@ def _save(fig, path: Path, plt) -> Path:
     return path
 
 
+#: the views, in the order they are drawn: the file of view v is <prefix>_<v>.png (:func:`view_path`)
+VIEWS = ("rms", "f1map", "f1mass")
+
+
+def view_path(prefix, view: str) -> Path:
+    """The file of ``view`` (one of :data:`VIEWS`) for the prefix ``prefix`` (a trailing .png is dropped)."""
+    prefix = Path(prefix)
+    stem = prefix.with_suffix("") if prefix.suffix == ".png" else prefix
+    return stem.with_name(f"{stem.name}_{view}.png")
+
+
 def plot_views(rows: list[dict], prefix) -> list[Path]:
     """Write the views the rows support; returns the files written."""
     ok = [r for r in rows if r.get("status") == "ok"]
     if not ok:
         raise TaperarmError("no finished rows with status ok to plot")
     plt = pyplot()
-    prefix = Path(prefix)
-    stem = prefix.with_suffix("") if prefix.suffix == ".png" else prefix
     written = []
     design = [c for c in ok[0] if c not in _FIXED and not _POSE_OR_SPEED.match(c)]
     relative = _relative_targets(ok[0])
@@ -88,7 +97,7 @@ def plot_views(rows: list[dict], prefix) -> list[Path]:
             ax.set_xlabel("k (tdec = k T1h)")
             ax.set_ylabel("RMS residual (m/s$^2$)")
             ax.legend(fontsize=8)
-        written.append(_save(fig, stem.with_name(stem.name + "_rms.png"), plt))
+        written.append(_save(fig, view_path(prefix, "rms"), plt))
     if varied:
         mapped = varied[-1]
         fixed = [c for c in relative if c != mapped]  # the other relative angles tell the lines apart
@@ -106,7 +115,7 @@ def plot_views(rows: list[dict], prefix) -> list[Path]:
         ax.grid(True, alpha=0.3)
         if design or fixed:
             ax.legend(fontsize=8)
-        written.append(_save(fig, stem.with_name(stem.name + "_f1map.png"), plt))
+        written.append(_save(fig, view_path(prefix, "f1map"), plt))
     if design and len({tuple(r[d] for d in design) for r in ok}) > 1:
         # one line per target pose and combination of the other design values, tracing the first design axis
         fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -131,7 +140,7 @@ def plot_views(rows: list[dict], prefix) -> list[Path]:
         ax.set_ylabel("f1 (Hz)")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
-        written.append(_save(fig, stem.with_name(stem.name + "_f1mass.png"), plt))
+        written.append(_save(fig, view_path(prefix, "f1mass"), plt))
     if not written:
         raise TaperarmError("the results vary along no axis of a standard view (k, target theta3, design)")
     return written

@@ -71,14 +71,15 @@ def read_results(path) -> list[dict]:
 class _CsvAppender:
     def __init__(self, path: Path, columns: list[str]):
         self.path, self.columns = path, columns
-        if path.exists():
-            self._cut_partial_line()
+        if path.exists():  # the header is checked before anything is changed
             with open(path, newline="") as fh:
                 header = next(csv.reader(fh), None)
             if header is not None and header != columns:
                 raise TaperarmError(f"{path}: columns differ from this grid's; remove it or choose another --out")
             if header is None:
                 path.unlink()
+            else:
+                self._cut_partial_line()
         self.fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         if os.fstat(self.fd).st_size == 0:
             self._write(columns)
@@ -133,12 +134,16 @@ class ResultStore:
         meta = {"grid_sha256": grid.digest(), "system_sha256": system_digest(system),
                 "taperarm": taperarm.__version__,
                 "grid": grid.source, "system": system.source, "rows": len(grid), "columns": self.columns}
+        self.journal = self.out if self.out.suffix == ".csv" else self.out.with_name(self.out.name + ".partial.csv")
         if self.meta_path.exists():
             try:
                 old = json.loads(self.meta_path.read_text())
             except (OSError, ValueError):
                 raise TaperarmError(f"{self.meta_path}: unreadable; remove it with {self.out} or choose another "
                                     "--out") from None
+            if not isinstance(old, dict) or not {"grid_sha256", "system_sha256", "taperarm"} <= old.keys():
+                raise TaperarmError(f"{self.meta_path} exists but was not written by taperarm sweep; choose another "
+                                    "--out")
             for key, what in (("grid_sha256", f"another grid ({old.get('grid')})"),
                               ("system_sha256", f"another content of the system {old.get('system') or grid.system} "
                                                 "(the system file changed since)"),
@@ -147,17 +152,18 @@ class ResultStore:
                 if old.get(key) != meta[key]:
                     raise TaperarmError(f"{self.out} holds the results of {what}: its rows would not be this "
                                         "run's; remove it or choose another --out")
-        elif self.out.exists():
-            raise TaperarmError(f"{self.out} exists but was not written by taperarm sweep; choose another --out")
+        else:
+            for path in {self.out, self.journal}:
+                if path.exists():
+                    raise TaperarmError(f"{path} exists but was not written by taperarm sweep; choose another --out")
         self.out.parent.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(self.meta_path, json.dumps(meta, indent=1) + "\n")
-        self.journal = self.out if self.out.suffix == ".csv" else self.out.with_name(self.out.name + ".partial.csv")
         if self.out.suffix == ".parquet" and self.out.exists():  # complete: written only at the end
             self.done = {int(r["row"]) for r in read_results(self.out)}
             self._appender = None
-        else:
+        else:  # its checks come before the record of this run is written
             self._appender = _CsvAppender(self.journal, self.columns)
             self.done = self._appender.done_rows()
+        write_text_atomic(self.meta_path, json.dumps(meta, indent=1) + "\n")
 
     def append(self, row: dict) -> None:
         self._appender.append(row)
