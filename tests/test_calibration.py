@@ -84,9 +84,10 @@ def test_joint_stiffness_cannot_explain_exp1():
     assert max(r.identifiability.values()) < 1e-4
 
 
-def test_more_parameters_than_measurements_are_not_identifiable():
-    r = calibrate(load_system("sy1"), parse_measurements(EXP1), ["m2", "m3", "ig2", "l3"])
-    assert max(r.identifiability.values()) < 1e-8
+def test_more_parameters_than_measurements_are_refused():
+    """Three frequencies cannot determine four parameters: no unique answer, so no fit."""
+    with pytest.raises(TaperarmError, match=r"3 independent measurements \(F, S, R\) for 4 fitted parameters"):
+        calibrate(load_system("sy1"), parse_measurements(EXP1), ["m2", "m3", "ig2", "l3"])
 
 
 @pytest.mark.parametrize("text", ["F", "F=abc", "X=2.9", "45=2.9", "F=-1", "F/0=2.9", "F{m3}=2.9", ""])
@@ -120,7 +121,8 @@ def test_cli_json_and_fitted_file(tmp_path, capsys):
     out = tmp_path / "fitted.toml"
     code = main(["calibrate", "--system", "sy1", "--measured", EXP1, "--fit", "m2,m3", "--out", str(out), "--json"])
     data = json.loads(capsys.readouterr().out)
-    assert code == 0 and set(data) == {"fitted", "residuals_hz", "identifiability"}
+    assert code == 0 and set(data) == {"fitted", "residuals_hz", "identifiability", "undetermined"}
+    assert data["undetermined"] == []  # three frequencies determine two masses
     assert set(data["fitted"]) == set(data["identifiability"]) == {"m2", "m3"} and len(data["residuals_hz"]) == 3
     fitted = load_system(out)
     assert fitted.elbow.mass == pytest.approx(data["fitted"]["m2"], rel=1e-12)

@@ -359,10 +359,11 @@ def test_ctrl_c_is_one_line_and_exit_130(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cfg.toml"]
 
 
-@pytest.mark.parametrize("dt,words", [(1.0, "too long for the first mode"), (1e-9, "TAPERARM_MAX_STEPS")])
-def test_the_api_checks_the_step_before_it_runs(dt, words):
+@pytest.mark.parametrize("dt,scheme,words", [(1.0, "newmark", "too long for the first mode"),
+                                             (1e-9, "converged", "TAPERARM_MAX_STEPS")])
+def test_the_api_checks_the_step_before_it_runs(dt, scheme, words):
     from taperarm import simulate
     from taperarm.core.errors import TaperarmError
 
     with pytest.raises(TaperarmError, match=words):
-        simulate("sy1", dt=dt, tm=1.0, tres=0.5)
+        simulate("sy1", dt=dt, tm=1.0, tres=0.5, scheme=scheme)

@@ -30,16 +30,18 @@ def add_arguments(p):
                         "links[i].motor_inertia, tip.mass, tip.inertia, E, rho (on two-link arms also kmot2, kmot3, "
                         "m2, ig2, m3, ig3, l2, l3); with --records also rayleigh_alpha, rayleigh_beta")
     p.add_argument("--bounds", default=None, metavar="NAME=LO:HI,...",
-                   help="absolute SI bounds (default: factors of calibration.toml times the file's value)")
+                   help="absolute SI bounds, each name once (default: factors of calibration.toml times the file's "
+                        "value, within the physical range; rayleigh_alpha 0:100, rayleigh_beta 0:0.1)")
     p.add_argument("--out", default=None, metavar="FITTED.toml", help="write the fitted system file")
     p.add_argument("--json", action="store_true",
-                   help='print {"fitted": {...}, "residuals_hz": [...], "identifiability": {...}} (with --records also '
-                        '"residuals_damping" and "records")')
+                   help='print {"fitted": {...}, "residuals_hz": [...], "identifiability": {...}, "undetermined": [...]} '
+                        '(with --records also "residuals_damping" and "records")')
 
 
 def run(args) -> int:
     # imported here: keeps scipy.optimize and scipy.signal off the CLI start-up path (they double it)
-    from taperarm.study.calibration import calibrate, far_residuals, parse_bounds, parse_measurements
+    from taperarm.study.calibration import calibrate, far_residuals, parse_bounds, parse_measurements, \
+        undetermined_warnings
     from taperarm.study.record_calibration import calibrate_from_records
 
     if (args.measured is None) == (args.records is None):
@@ -59,7 +61,7 @@ def run(args) -> int:
         source = f"measured: {args.measured}"
     if args.out is not None:
         _write_fitted(args, system, r, source)
-    for line in far_residuals(r):
+    for line in far_residuals(r) + undetermined_warnings(r):
         print(f"taperarm: warning: {line}", file=sys.stderr)
     if args.json:
         print(json.dumps(r.as_json()))
@@ -74,6 +76,8 @@ def run(args) -> int:
     for n in r.names:
         lo, hi = r.bounds[n]
         note = f"  at {bounds[n]} bound" if n in bounds else ""
+        if n in r.undetermined:
+            note += "  undetermined"
         print(f"{n:<{name_width}} {r.initial[n]:14.7g} {r.fitted[n]:14.7g} {f'[{lo:.4g}, {hi:.4g}]':>27} "
               f"{r.identifiability[n]:16.3g}{note}")
     width = max(16, *(len(m.label) + 2 for m in r.measurements))

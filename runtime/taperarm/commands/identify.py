@@ -87,7 +87,7 @@ def run(args) -> int:
         print(json.dumps(out))
         return 0
     print(f"{record.path} ({record.channel}): {record.t.size} samples at {r.sample_rate:g} Hz; free vibration "
-          f"{r.window[0]:g} to {r.window[1]:g} s; noise RMS {r.noise_rms:.4g} m/s^2, bias {r.bias:.4g} m/s^2")
+          f"{r.window[0]:.13g} to {r.window[1]:.13g} s; noise RMS {r.noise_rms:.4g} m/s^2, bias {r.bias:.4g} m/s^2")
     print(f"{'mode':>4} {'f (Hz)':>12} {'+-':>10} {'zeta':>10} {'+-':>10}" + ("  model f (Hz)" if model_hz else ""))
     for j, m in enumerate(r.modes):
         extra = ""

@@ -10,7 +10,7 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.files import atomic_path
-from taperarm.core.limits import check_finite, check_positive, check_transient_size
+from taperarm.core.limits import check_finite, check_positive, check_time_step, check_transient_size
 from taperarm.model.joint_names import joint_names
 from taperarm.model.poses import MotionCase, make_case
 from taperarm.model.system import load_system
@@ -130,6 +130,7 @@ def run(args) -> int:
                          tres=args.tres, start=args.start, move=args.move, profile=profile,
                          triangular=args.triangular, elements=args.elements, backend=args.backend, arm=arm,
                          progress=bar, **scheme_options(args))
+    check_time_step(arm.system.dt, r.t1h, r.profile, r.scheme)  # the system file's step, whatever the scheme
     check_finite("the simulated sensor signal", r.signal, r.rms_residual)
     if args.csv:
         data = np.column_stack([r.t, r.signal, r.tip_deflection, *r.joint_torques])

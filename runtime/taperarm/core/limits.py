@@ -142,13 +142,15 @@ def check_transient_size(tm: float, tres: float, dt: float, n_dofs: int) -> int:
     return int(steps) + 1
 
 
-def check_sample_rate(rate, tres: float, f1: float, n_dofs: int) -> float:
-    """The residual window's sampling rate (Hz), refused unless finite and > 0, at least twice the first natural
-    frequency ``f1`` at the target pose (fewer samples per period alias the mode the RMS measures: a rate of
-    1e-3 Hz gives one sample) and within the caps of the samples it makes over the window ``tres``
-    (``STEPS``, and ``STEP_DOFS`` with the model's ``n_dofs``)."""
-    rate = check_positive("sample_rate", rate)
-    if not rate >= 2.0 * f1:
+def check_sample_rate(rate, default: float, tres: float, f1: float, n_dofs: int) -> float:
+    """The residual window's sampling rate (Hz): ``rate``, or ``default`` (the system's 1/dt) when it is None.
+    A rate given is refused unless finite and > 0 and at least twice the first natural frequency ``f1`` at the
+    target pose (fewer samples per period do not resolve the mode the RMS measures: a rate of 1e-3 Hz gave one
+    sample); either is refused beyond the caps of the samples it makes over the window ``tres`` (``STEPS``,
+    and ``STEP_DOFS`` with the model's ``n_dofs``)."""
+    given = rate is not None
+    rate = check_positive("sample_rate", rate if given else default)
+    if given and not rate >= 2.0 * f1:
         raise OutOfDomain("sample_rate", f"sample rate {{}} must be at least twice f1 = {f1:.4g} Hz (the first mode "
                                          f"at the target pose, which the residual RMS measures), got {rate:g} Hz")
     samples = tres * rate + 1

@@ -11,7 +11,16 @@ sensor's bias and noise::
 analytic Jacobian), one mode at a time: the strongest peak of the Welch spectrum (:func:`scipy.signal.welch`)
 of what the fitted modes leave unexplained starts a new mode, then all modes are refitted together, until no
 peak stands above the residual's noise floor.  Each estimate's standard deviation is the linearised one:
-the covariance s^2 (J^T J)^-1 of the fitted parameters (s^2 the residual variance), carried to f and zeta.
+the covariance s^2 (J^T J)^-1 of the fitted parameters (s^2 the residual variance), carried to f and zeta; it
+is computed from the singular values of J with an explicit rank tolerance, so a parameter the data do not
+determine gets an infinite variance (and its mode is dropped), never a zero one.  The signal is divided by its
+largest magnitude before the fit (the results do not depend on its units or scale) and evaluated at the uniform
+times i/rate from the window's start (absolute, e.g. Unix-epoch, times carry only their float rounding).
+
+A record is only accepted as a free vibration when the fitted modes explain at least
+:data:`MIN_EXPLAINED` of the window's variance about its mean: a ringing arm is mostly its decaying modes,
+while a damped sinusoid fitted to coloured noise (whose spectrum has peaks high above its median) explains
+a small part of it (measured: docs/identify.md).
 
 Why this and not a modal-analysis library: pyOMA2 (SSI-cov/SSI-dat) and koma (cov-SSI) are operational
 modal analysis for ambient (random-input) multi-channel data; on one free-decay channel their
@@ -30,6 +39,7 @@ import scipy.optimize
 import scipy.signal
 
 from taperarm.core.errors import TaperarmError
+from taperarm.measured.records import MIN_SAMPLES, check_uniform
 
 
 #: a spectral peak counts as a mode when it stands this many times above the noise floor (the median PSD)
@@ -40,6 +50,13 @@ MAX_MODES = 8
 MIN_PERIODS = 3.0
 #: a fitted mode is kept when its amplitude is this many standard deviations above zero
 MIN_AMPLITUDE_SIGMAS = 5.0
+#: float precision of a signal divided by its largest magnitude (rms of the rounding of its numbers, generous)
+PRECISION = 4 * np.finfo(float).eps
+#: least fraction of the window's variance (about its mean) the fitted modes must explain
+MIN_EXPLAINED = 0.5
+#: singular values of the column-scaled Jacobian below this fraction of the largest are directions the data do
+#: not determine (numpy's default rank tolerance for a matrix of up to 10^4 rows)
+RANK_RCOND = 1e4 * np.finfo(float).eps
 
 
 @dataclass(frozen=True)
@@ -121,8 +138,7 @@ def _mode_estimates(p: np.ndarray, s: np.ndarray, y: np.ndarray, keep: np.ndarra
     r = _model(p, s[keep]) - y[keep]
     dof = max(r.size - p.size, 1)
     var = float(r @ r) / dof
-    J = _jacobian(p, s[keep])
-    cov = var * np.linalg.pinv(J.T @ J)
+    cov = var * _parameter_covariance(_jacobian(p, s[keep]))
     out = []
     for j in range(m):
         w, sig = p[1 + j], p[1 + m + j]
@@ -136,16 +152,47 @@ def _mode_estimates(p: np.ndarray, s: np.ndarray, y: np.ndarray, keep: np.ndarra
         ia, ib = 1 + 2 * m + 2 * j, 2 + 2 * m + 2 * j
         Ca = cov[np.ix_([ia, ib], [ia, ib])]
         g_a = np.array([a, b]) / max(amp, 1e-300)
-        out.append((wn / (2 * np.pi), sig / wn, float(np.sqrt(max(g_f @ C @ g_f, 0.0))),
-                    float(np.sqrt(max(g_z @ C @ g_z, 0.0))), amp, float(np.sqrt(max(g_a @ Ca @ g_a, 0.0)))))
+        out.append((wn / (2 * np.pi), sig / wn, _std(g_f, C), _std(g_z, C), amp, _std(g_a, Ca)))
     return out, float(np.sqrt(np.mean(r**2)))
 
 
+def _parameter_covariance(J: np.ndarray) -> np.ndarray:
+    """(J^T J)^-1 from the SVD of J with its columns scaled to unit norm (the rank decision then does not depend
+    on the parameters' units), with +inf on the diagonal of every parameter the data do not determine: a zero
+    column, or a component along a singular direction below :data:`RANK_RCOND` (a pseudo-inverse would give
+    such a parameter a variance of 0, i.e. report it as exactly known)."""
+    norms = np.sqrt(np.sum(J**2, axis=0))
+    _, S, Vt = np.linalg.svd(J / np.where(norms > 0, norms, 1.0), full_matrices=False)
+    determined = S > RANK_RCOND * S[0]
+    V = Vt.T
+    cov = (V[:, determined] / S[determined] ** 2) @ V[:, determined].T / np.outer(
+        np.where(norms > 0, norms, 1.0), np.where(norms > 0, norms, 1.0))
+    in_null = np.sqrt(np.sum(V[:, ~determined] ** 2, axis=1)) > np.sqrt(np.finfo(float).eps)
+    undetermined = in_null | (norms == 0)
+    cov[undetermined, :] = 0.0
+    cov[:, undetermined] = 0.0
+    cov[undetermined, undetermined] = np.inf
+    return cov
+
+
+def _std(g: np.ndarray, C: np.ndarray) -> float:
+    """sqrt(g^T C g); +inf when g involves a parameter of infinite variance."""
+    inf = np.isinf(np.diag(C))
+    if np.any(inf & (g != 0)):
+        return float("inf")
+    ok = ~inf
+    return float(np.sqrt(max(g[ok] @ C[np.ix_(ok, ok)] @ g[ok], 0.0)))
+
+
 def _strongest_peak(residual: np.ndarray, rate: float, fmax: float, taken: np.ndarray, spacing: float):
-    """Frequency (Hz) of the strongest Welch peak above the noise floor, away from ``taken``; or None."""
+    """Frequency (Hz) of the strongest Welch peak above the noise floor, away from ``taken``; or None.
+
+    ``residual`` is in units of the signal's largest magnitude; the floor is the median PSD, or the PSD of
+    white noise at the float precision of such a signal (:data:`PRECISION`) when that is higher: a residual at
+    the rounding of the numbers holds no mode."""
     f, P = welch_spectrum(residual, rate)
     band = (f > 0) & (f <= fmax)
-    floor = float(np.median(P[band]))
+    floor = max(float(np.median(P[band])), 2 * PRECISION**2 / rate)
     peaks, _ = scipy.signal.find_peaks(np.where(band, P, 0.0))
     peaks = [i for i in peaks if P[i] > PEAK_FACTOR * floor and np.all(np.abs(taken - f[i]) > spacing)]
     if not peaks:
@@ -163,14 +210,30 @@ def identify_modes(t: np.ndarray, signal: np.ndarray, max_modes: int = MAX_MODES
     """Modes in the free vibration ``signal`` sampled at the uniform times ``t`` (the window after the stop).
 
     ``fmax``: the highest frequency searched (default 0.45 x the sampling rate); ``keep``: the samples that
-    enter the fit (default all; the clipped ones are left out)."""
-    t = np.asarray(t, float)
-    y = np.asarray(signal, float)
-    rate = (t.size - 1) / (t[-1] - t[0])
-    s = t - t[0]
+    enter the fit (default all; the clipped ones are left out).  Refuses (TaperarmError) samples that are not
+    finite, uniform and at least :data:`~taperarm.measured.records.MIN_SAMPLES`, a constant signal, and a
+    window whose fitted modes do not explain :data:`MIN_EXPLAINED` of its variance."""
+    t, y = check_samples(t, signal)
+    max_modes = _check_max_modes(max_modes)
+    fmax = _check_positive(fmax, "fmax")
+    rate = sample_rate(t)
+    s = np.arange(t.size) / rate  # the uniform times (t is checked uniform); t - t[0] keeps t's float rounding
     keep = np.ones(t.size, bool) if keep is None else np.asarray(keep, bool)
-    fmax = 0.45 * rate if fmax is None else min(float(fmax), 0.5 * rate)
-    spacing = 2.0 * rate / max(welch_spectrum(y, rate)[0].size * 2 - 2, 1)  # two Welch bins
+    if keep.shape != t.shape:
+        raise TaperarmError(f"keep has {keep.size} entries for {t.size} samples")
+    if keep.sum() < MIN_SAMPLES:
+        raise TaperarmError(f"{int(keep.sum())} of {keep.size} samples enter the fit: at least {MIN_SAMPLES} needed")
+    if np.ptp(y[keep]) == 0:
+        raise TaperarmError(f"the signal is constant ({y[keep][0]:.6g} m/s^2) over its {int(keep.sum())} samples: "
+                            "no vibration to identify")
+    scale = float(np.max(np.abs(y[keep])))
+    y = y / scale  # every step below is then free of the signal's units and scale (no overflow of y^2)
+    fmax = 0.45 * rate if fmax is None else min(fmax, 0.5 * rate)
+    freqs = welch_spectrum(y, rate)[0]
+    if not np.any((freqs > 0) & (freqs <= fmax)):
+        raise TaperarmError(f"fmax {fmax:.4g} Hz is below the window's frequency resolution ({freqs[1]:.4g} Hz, "
+                            f"{t[-1] - t[0]:.4g} s): no frequency to search; a longer window or a higher fmax")
+    spacing = 2.0 * rate / max(freqs.size * 2 - 2, 1)  # two Welch bins
     omega, sigma = np.empty(0), np.empty(0)
     p = np.array([np.mean(y[keep])])
     while omega.size < max_modes:
@@ -186,20 +249,87 @@ def identify_modes(t: np.ndarray, signal: np.ndarray, max_modes: int = MAX_MODES
     if omega.size == 0:
         raise TaperarmError("no free vibration found in the window: no spectral peak stands above the noise "
                             f"floor below {fmax:.4g} Hz")
-    # drop modes the data do not support (amplitude within noise, growing or not oscillating), refit the rest
+    # drop modes the data do not support (amplitude within noise or undetermined, growing or not oscillating),
+    # refit the rest
     while True:
         est, rms = _mode_estimates(p, s, y, keep)
         m = len(est)
         good = [j for j, e in enumerate(est) if e[4] > MIN_AMPLITUDE_SIGMAS * e[5] and 0 < e[1] < 1
-                and 0 < p[1 + j] < np.pi * rate]
+                and np.isfinite(e[2]) and np.isfinite(e[3]) and 0 < p[1 + j] < np.pi * rate]
         if len(good) == m or not good:
             break
         p = _fit(s, y, p[1:1 + m][good], p[1 + m:1 + 2 * m][good], keep)
     if not good:
         raise TaperarmError("no free vibration found in the window: no fitted mode stands above the noise")
     order = np.argsort([e[0] for e in est])
-    modes = [Mode(*est[j][:5]) for j in order]
-    return Identification(modes, float(p[0]), rms, (float(t[0]), float(t[-1])), rate, _model(p, s))
+    r = (_model(p, s) - y)[keep]
+    centred = y[keep] - np.mean(y[keep])
+    explained = 1.0 - float(r @ r) / float(centred @ centred)
+    if explained < MIN_EXPLAINED:
+        found = ", ".join(f"{est[j][0]:.4g}" for j in order)
+        raise TaperarmError(f"no free vibration found in the window: the damped sinusoids fitted ({found} Hz) "
+                            f"explain {100 * explained:.3g} % of its variance, a free vibration at least "
+                            f"{100 * MIN_EXPLAINED:g} %: noise, not an arm ringing after a stop")
+    modes = [Mode(est[j][0], est[j][1], est[j][2], est[j][3], est[j][4] * scale) for j in order]
+    return Identification(modes, float(p[0]) * scale, rms * scale, (float(t[0]), float(t[-1])), rate,
+                          _model(p, s) * scale)
+
+
+def check_samples(t, signal) -> tuple[np.ndarray, np.ndarray]:
+    """``t`` (s) and ``signal`` as float arrays, refused in one line unless they are two 1-D arrays of the same
+    length, of at least :data:`~taperarm.measured.records.MIN_SAMPLES` finite values, ``t`` uniformly sampled
+    (:func:`taperarm.measured.records.check_uniform`, the check of the record reader)."""
+    arrays = []
+    for name, x in (("t", t), ("signal", signal)):
+        try:
+            a = np.asarray(x, float)
+        except (TypeError, ValueError):
+            raise TaperarmError(f"{name} must be an array of numbers, got {_short(x)}") from None
+        if a.ndim != 1:
+            raise TaperarmError(f"{name} must be a 1-D array, got shape {a.shape}")
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            raise TaperarmError(f"{name}[{int(bad[0])}] = {a[bad[0]]} is not a finite number "
+                                f"({bad.size} such samples)")
+        arrays.append(a)
+    t, y = arrays
+    if t.size != y.size:
+        raise TaperarmError(f"t has {t.size} samples and signal {y.size}: they must be the same length")
+    if t.size < MIN_SAMPLES:
+        raise TaperarmError(f"{t.size} samples: a record needs at least {MIN_SAMPLES}")
+    check_uniform(None, t)
+    return t, y
+
+
+def sample_rate(t: np.ndarray) -> float:
+    """Hz: 1 / the slope of the least-squares line through the uniform times ``t``, which averages out their
+    rounding (on absolute times it is most of the end-to-end step's error)."""
+    i = np.arange(t.size) - 0.5 * (t.size - 1)
+    return float((i @ i) / (i @ (t - t[0])))
+
+
+def _short(x) -> str:
+    text = repr(x)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _check_positive(value, name: str) -> float | None:
+    """None, or ``value`` as a finite float > 0 (refused in one line naming ``name``)."""
+    if value is None:
+        return None
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise TaperarmError(f"{name} must be a finite number > 0, got {_short(value)}") from None
+    if not (np.isfinite(v) and v > 0):
+        raise TaperarmError(f"{name} must be a finite number > 0, got {_short(value)}")
+    return v
+
+
+def _check_max_modes(value) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 1 <= value <= MAX_MODES:
+        raise TaperarmError(f"max_modes must be an integer 1 to {MAX_MODES}, got {_short(value)}")
+    return int(value)
 
 
 def dominant_frequency(signal: np.ndarray, sample_rate: float) -> float:
@@ -214,8 +344,10 @@ def find_free_vibration(t: np.ndarray, signal: np.ndarray) -> float:
     After the stop the vibration only decays; while the joints move it is driven.  The envelope (the RMS over
     one period of the dominant mode of the record's second half) therefore peaks about half a period after the
     stop; the free vibration is taken from one period after the stop on (the envelope's peak plus half a
-    period), which leaves the settling of the fast modes out."""
+    period), which leaves the settling of the fast modes out.  The signal is scaled by its largest magnitude
+    first, so that its squares neither overflow nor underflow."""
     rate = (t.size - 1) / (t[-1] - t[0])
+    signal = np.asarray(signal, float) / max(float(np.max(np.abs(signal))), np.finfo(float).tiny)
     half = signal[signal.size // 2:]
     period = max(3, int(round(rate / dominant_frequency(half, rate))))
     centred = signal - np.median(half)
@@ -247,7 +379,7 @@ def check_window_length(window: tuple[float, float], lowest_hz: float) -> None:
     """Refuse a window shorter than :data:`MIN_PERIODS` periods of the lowest mode."""
     length = window[1] - window[0]
     if length * lowest_hz < MIN_PERIODS:
-        raise TaperarmError(f"window {window[0]:g}:{window[1]:g} s ({length:.4g} s) is shorter than "
+        raise TaperarmError(f"window {_time(window[0])}:{_time(window[1])} s ({length:.4g} s) is shorter than "
                             f"{MIN_PERIODS:g} periods of the lowest mode ({lowest_hz:.4g} Hz: "
                             f"{MIN_PERIODS / lowest_hz:.4g} s): record longer after the stop")
 
@@ -278,26 +410,47 @@ def identify_record(t: np.ndarray, signal: np.ndarray, window: tuple[float, floa
     """:func:`identify_modes` on the free vibration of a whole record: the samples in ``window`` (s, both
     ends included), or from ``after`` on, or from :func:`find_free_vibration` on.  ``lowest_hz``: the lowest
     mode expected (from a model), for the window-length check before the fit.  Clipped samples are left out of
-    the fit and reported in the warnings."""
-    t = np.asarray(t, float)
-    signal = np.asarray(signal, float)
-    rate = (t.size - 1) / (t[-1] - t[0])
+    the fit and reported in the warnings.  Bad arguments (see :func:`check_samples`; ``window`` not two finite
+    times A < B, ``after`` not finite, ``fmax`` or ``lowest_hz`` not finite and > 0, ``max_modes`` not 1 to
+    :data:`MAX_MODES`) are one-line TaperarmErrors naming the value."""
+    t, signal = check_samples(t, signal)
+    max_modes = _check_max_modes(max_modes)
+    fmax = _check_positive(fmax, "fmax")
+    lowest_hz = _check_positive(lowest_hz, "lowest_hz")
+    window = _check_window(window)
+    if after is not None:
+        try:
+            after = float(after)
+        except (TypeError, ValueError):
+            raise TaperarmError(f"after must be a finite time (s), got {_short(after)}") from None
+        if not np.isfinite(after):
+            raise TaperarmError(f"after must be a finite time (s), got {after!r}")
+    if np.ptp(signal) == 0:
+        raise TaperarmError(f"the record is constant ({signal[0]:.6g} m/s^2): no vibration to identify")
+    rate = sample_rate(t)
     if fmax is not None:
         check_sample_rate(rate, fmax, "--fmax")
     if window is None:
-        start = find_free_vibration(t, signal) if after is None else float(after)
+        start = find_free_vibration(t, signal) if after is None else after
+        if after is None and start >= t[-1]:
+            raise TaperarmError("no free vibration found in the record: its vibration envelope peaks at its end "
+                                f"(t = {_time(t[-1])} s); give the window after the stop with --window/--after")
         window = (start, float(t[-1]))
     a, b = window
     if not (t[0] <= a < b <= t[-1] + 0.5 / rate):
-        raise TaperarmError(f"window {a:g}:{b:g} s is not inside the record ({t[0]:g} to {t[-1]:g} s)")
+        raise TaperarmError(f"window {_time(a)}:{_time(b)} s is not inside the record ({_time(t[0])} to "
+                            f"{_time(t[-1])} s)")
     sel = (t >= a - 1e-9 / rate) & (t <= b + 1e-9 / rate)
     tw, yw = t[sel], signal[sel]
     if tw.size < 16:
-        raise TaperarmError(f"window {a:g}:{b:g} s holds {tw.size} samples: no free vibration after the stop "
-                            "to identify")
+        raise TaperarmError(f"window {_time(a)}:{_time(b)} s holds {tw.size} samples: no free vibration after the "
+                            "stop to identify")
     span = (float(tw[0]), float(tw[-1]))
     if lowest_hz is not None:
         check_window_length(span, lowest_hz)
+    if np.ptp(yw) == 0:
+        raise TaperarmError(f"the signal is constant ({yw[0]:.6g} m/s^2) over the window {_time(span[0])}:"
+                            f"{_time(span[1])} s: no vibration to identify")
     keep = ~clipped_samples(yw)
     warnings = []
     if not keep.all():
@@ -310,3 +463,24 @@ def identify_record(t: np.ndarray, signal: np.ndarray, window: tuple[float, floa
     check_window_length(span, result.modes[0].frequency_hz)
     return Identification(result.modes, result.bias, result.noise_rms, span, rate, result.fitted,
                           tuple(warnings))
+
+
+def _check_window(window) -> tuple[float, float] | None:
+    """None, or ``window`` as two finite times A < B (s); text 'A:B' is :func:`parse_window`'s."""
+    if window is None:
+        return None
+    if isinstance(window, str):
+        raise TaperarmError(f"window must be two times (A, B) in s, got the text {window!r} "
+                            "(parse_window turns 'A:B' into them)")
+    try:
+        a, b = (float(x) for x in window)
+    except (TypeError, ValueError):
+        raise TaperarmError(f"window must be two times (A, B) in s, got {_short(window)}") from None
+    if not (np.isfinite(a) and np.isfinite(b) and a < b):
+        raise TaperarmError(f"window must be two finite times A < B (s), got {_short(window)}")
+    return (a, b)
+
+
+def _time(x: float) -> str:
+    """A time (s) with enough digits to tell samples apart also on absolute (e.g. Unix-epoch) times."""
+    return f"{float(x):.13g}"

@@ -12,8 +12,8 @@ Format (one header line, then one row per sample)::
   (a record with a single non-``t`` column needs no ``--channel``).
 * At most ``limits.MAX_RECORD_SAMPLES`` rows and ``limits.MAX_RECORD_BYTES`` bytes (:mod:`taperarm.core.limits`).
 
-Every problem (empty file, one column, text or NaN in a number field, uneven sampling) is one
-TaperarmError naming the file, line and column.
+A UTF-8 byte-order mark before the header is ignored.  Every problem (empty file, one column, text or NaN in a
+number field, uneven sampling) is one TaperarmError naming the file, line and column.
 """
 from __future__ import annotations
 
@@ -98,19 +98,29 @@ def _numbers(path: Path, rows: list[list[str]], header: list[str], columns: list
 
 
 def check_uniform(path, t: np.ndarray) -> None:
-    """Refuse a time column that is not strictly increasing or not uniformly sampled."""
+    """Refuse a time column that is not strictly increasing or not uniformly sampled.
+
+    ``path`` names the file in the message (its rows are then CSV lines, the header being line 1); None for
+    arrays (the rows are then sample indices).  The step may vary by :data:`UNIFORM_TOLERANCE` of itself, or
+    by the float rounding of times as large as the record's (absolute, e.g. Unix-epoch, times carry only about
+    16 significant digits), whichever is larger."""
+    t = np.asarray(t, float)
+    where = (lambda i: f"line {i + 2}") if path is not None else (lambda i: f"sample {i}")
+    prefix = f"{path}: " if path is not None else ""
     dt = np.diff(t)
-    bad = np.flatnonzero(dt <= 0)
+    bad = np.flatnonzero(~(dt > 0))
     if bad.size:
         i = int(bad[0]) + 1
-        raise TaperarmError(f"{path}: t must increase strictly: line {i + 2} has t = {t[i]:g} s after "
-                            f"t = {t[i - 1]:g} s")
-    step = (t[-1] - t[0]) / (t.size - 1)
-    off = np.flatnonzero(np.abs(dt - step) > UNIFORM_TOLERANCE * step)
+        raise TaperarmError(f"{prefix}t must increase strictly: {where(i)} has t = {float(t[i])!r} s after "
+                            f"t = {float(t[i - 1])!r} s")
+    step = float(np.median(dt))  # the typical step: a gap or a drift then shows where it is
+    rounding = 8 * np.finfo(float).eps * float(np.max(np.abs(t)))
+    off = np.flatnonzero(np.abs(dt - step) > max(UNIFORM_TOLERANCE * step, rounding))
     if off.size:
         i = int(off[0]) + 1
-        raise TaperarmError(f"{path}: non-uniform sampling: line {i + 2} is {dt[i - 1]:.6g} s after the previous "
-                            f"row, the mean step is {step:.6g} s (resample the record to a uniform rate)")
+        raise TaperarmError(f"{prefix}non-uniform sampling: {where(i)} is {dt[i - 1]:.6g} s after the previous "
+                            f"{'row' if path is not None else 'sample'}, the typical (median) step is {step:.6g} s "
+                            "(resample the record to a uniform rate)")
 
 
 def read_record(path, channel: str | None = None) -> Record:

@@ -17,9 +17,14 @@ S_ij = (df_i/dp_j) p_j / f_i (p_j replaced by its scale when the fit puts it at 
 column j orthogonal to the columns of the other fitted parameters, ||(I - P_others) S_j||_2: the relative change
 of the measured frequencies (2-norm over the measurements) per relative change of p_j that no change of the other
 fitted parameters can compensate (identifiability 0.1: a 1 % change of p_j moves the frequencies by 0.1 % in a way
-the others cannot undo).  0 means the data cannot tell p_j apart from the others (always the case when more
-parameters than measurements are fitted); compare it with the measurement precision (four digits of a ~3 Hz
-frequency: ~3e-5 relative).
+the others cannot undo).  0 means the data cannot tell p_j apart from the others; compare it with the measurement
+precision (four digits of a ~3 Hz frequency: ~3e-5 relative).  A parameter whose identifiability is below the
+measurements' relative precision (the 2-norm of precision_i / f_i, at least :data:`IDENTIFIABILITY_ROUNDOFF`) is
+reported as *undetermined* (``CalibrationResult.undetermined``): even a 100 % change of it moves the
+frequencies by less than they are known to, so its fitted value is one of many that fit as well.
+
+A fit with fewer independent measurements (distinct pose, mode and test condition) than fitted parameters has
+no unique answer and is refused; so is a measurement or a setting given twice.
 """
 from __future__ import annotations
 
@@ -38,7 +43,7 @@ from taperarm.core.limits import check_angles
 from taperarm.modal.sensitivity import frequency_sensitivities, sensitivity_parameter, supported_parameters
 from taperarm.model.arm import build_model
 from taperarm.model.poses import named_pose_deg
-from taperarm.model.system import System
+from taperarm.model.system import PHYSICAL_RANGES, System
 from taperarm.model.system_edit import parameter_value, parse_parameter, resolve, with_parameters
 
 
@@ -78,6 +83,11 @@ def _precision(text: str) -> float:
         return 0.0
     return 0.5 * 10.0 ** exponent if isinstance(exponent, int) else 0.0
 
+
+#: an identifiability below this is numerically 0: the sensitivities are exact to ~1e-12 relative and the projection
+#: onto the other columns leaves round-off of ~1e-16 x their norm, while no measured frequency is known to better
+#: than ~1e-9 relative (a parameter below it cannot be told apart from the others by any measurement)
+IDENTIFIABILITY_ROUNDOFF = 1e-9
 
 #: a fitted residual beyond this many times the measurement's precision is reported (``far_residuals``) ...
 FAR_RESIDUAL = 100.0
@@ -124,7 +134,7 @@ def parse_measurements(text: str, n_links: int = 2) -> list[Measurement]:
         pose_deg = _pose(m["pose"].strip(), n_links)
         mode = int(m["mode"]) if m["mode"] else 1
         if mode < 1:
-            raise TaperarmError(f"mode number must be >= 1, got {mode}")
+            raise TaperarmError(f"mode number must be >= 1, got {m['mode']!r} in {item!r}")
         f = _number(m["f"], f"frequency of {item!r}")
         if f <= 0:
             raise TaperarmError(f"measured frequency must be > 0 Hz, got {f!r}")
@@ -155,17 +165,96 @@ def default_factors(p) -> tuple[float, float]:
 
 
 def parse_bounds(text: str | None) -> dict[str, tuple[float, float]]:
-    """``"m2=0:5,l3=0.5:0.8"`` -> {name: (low, high)} (SI)."""
+    """``"m2=0:5,l3=0.5:0.8"`` -> {name: (low, high)} (SI).  A name given twice is refused (a dict would keep
+    the last one); two names of one parameter (``m2``, ``elbow.mass``) are refused by :func:`checked_bounds`."""
     out: dict[str, tuple[float, float]] = {}
     for item in filter(None, (s.strip() for s in (text or "").split(","))):
         name, eq, rng = item.partition("=")
         lo, colon, hi = rng.partition(":")
         if not eq or not colon:
             raise TaperarmError(f"bounds must be name=low:high, got {item!r}")
+        name = name.strip()
         lo, hi = _number(lo, f"lower bound of {name}"), _number(hi, f"upper bound of {name}")
         if not lo < hi:
             raise TaperarmError(f"bounds of {name} must have low < high, got {lo!r}:{hi!r}")
-        out[name.strip()] = (lo, hi)
+        if name in out:
+            raise TaperarmError(f"--bounds {name} given twice ({name}={out[name][0]:g}:{out[name][1]:g} and {item})")
+        out[name] = (lo, hi)
+    return out
+
+
+def _bound_pair(name, value) -> tuple[float, float]:
+    """``value`` as the (low, high) bounds of ``name``: two finite numbers, low < high."""
+    try:
+        lo, hi = value
+    except (TypeError, ValueError):
+        raise TaperarmError(f"bounds of {name} must be a pair (low, high), got {value!r}") from None
+    for v in (lo, hi):
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
+            raise TaperarmError(f"bounds of {name} must be two finite numbers (low, high), got {value!r}")
+    if not lo < hi:
+        raise TaperarmError(f"bounds of {name} must have low < high, got {value!r}")
+    return float(lo), float(hi)
+
+
+def checked_bounds(system: System, bounds: dict | None, fit) -> dict[str, tuple[float, float]]:
+    """The absolute bounds ``bounds`` ({name: (low, high)}, SI) checked before any work and keyed by the name
+    of ``fit`` they bound: each a pair low < high, of a fitted parameter, given once (aliases resolved: ``m2``
+    and ``elbow.mass`` are one parameter), and both ends valid values of it (sign, physical range), the
+    message naming the option ``--bounds NAME=LO:HI``."""
+    fitted = {}
+    for n in fit:
+        try:
+            fitted.setdefault(resolve(system, n).path, n)
+        except TaperarmError:
+            continue  # not a parameter: refused with the fittable names by the fit itself
+    out: dict[str, tuple[float, float]] = {}
+    seen: dict[str, str] = {}
+    for n, value in (bounds or {}).items():
+        lo, hi = _bound_pair(n, value)
+        p = resolve(system, n)
+        if p.path in seen:
+            raise TaperarmError(f"bounds of {p.path} given twice (as {seen[p.path]} and {n})")
+        seen[p.path] = n
+        if p.path not in fitted:
+            raise TaperarmError(f"bounds given for {n!r}, which is not fitted")
+        for v, end in ((lo, "lower"), (hi, "upper")):
+            p.check(v, f"--bounds {n}={lo:g}:{hi:g}", f"{end} bound of {n}")
+        out[fitted[p.path]] = (lo, hi)
+    return out
+
+
+def physical_range(p) -> tuple[float, float]:
+    """The values the system file accepts for the parameter ``p`` (a
+    :class:`~taperarm.model.system_edit.Parameter`): its physical range, else [0, inf] (every fittable value
+    is non-negative)."""
+    return PHYSICAL_RANGES.get(p.path, (0.0, math.inf))
+
+
+def relative_precision(values, precisions) -> float:
+    """The 2-norm of precision_i / value_i over the non-zero values: the relative change of the measurements
+    within their precision."""
+    v, e = np.asarray(values, float), np.asarray(precisions, float)
+    keep = (v != 0) & np.isfinite(v) & np.isfinite(e)
+    return float(np.linalg.norm(e[keep] / np.abs(v[keep])))
+
+
+def identifiability_floor(values, precisions) -> float:
+    """The identifiability below which a parameter is undetermined by measurements ``values`` +- ``precisions``:
+    their relative precision, at least :data:`IDENTIFIABILITY_ROUNDOFF` (see the module docstring)."""
+    return max(IDENTIFIABILITY_ROUNDOFF, relative_precision(values, precisions))
+
+
+def undetermined_warnings(result) -> list[str]:
+    """One line per fitted parameter of ``result`` that its measurements do not determine (its identifiability
+    below ``result.identifiability_floor``): its fitted value is one of many that fit as well."""
+    out = []
+    for n in result.undetermined:
+        floor = result.identifiability_floor[n]
+        why = (f"below the measurements' relative precision {floor:.2g}: even a 100 % change of it moves them by "
+               f"less" if floor > IDENTIFIABILITY_ROUNDOFF else f"numerically 0 (below {floor:g})")
+        out.append(f"{n}: identifiability {result.identifiability[n]:.2g} is {why}; the measurements do not "
+                   f"determine {n} (other values of it fit as well)")
     return out
 
 
@@ -183,6 +272,8 @@ class CalibrationResult:
     log_sensitivity: np.ndarray = field(repr=False)  #: S at the fitted point (n_measurements, n_params)
     message: str = ""
     evaluations: int = 0
+    #: per parameter, the identifiability below which the measurements do not determine it
+    identifiability_floor: dict[str, float] = field(default_factory=dict)
 
     @property
     def measured_hz(self) -> np.ndarray:
@@ -197,9 +288,19 @@ class CalibrationResult:
     def at_bound(self) -> dict[str, str]:
         return bounds_hit(self.names, self.fitted, self.bounds)
 
+    @property
+    def undetermined(self) -> tuple[str, ...]:
+        """The fitted parameters the measurements do not determine (identifiability below its floor)."""
+        return undetermined(self.names, self.identifiability, self.identifiability_floor)
+
     def as_json(self) -> dict:
         return {"fitted": dict(self.fitted), "residuals_hz": self.residuals_hz.tolist(),
-                "identifiability": dict(self.identifiability)}
+                "identifiability": dict(self.identifiability), "undetermined": list(self.undetermined)}
+
+
+def undetermined(names, identifiability: dict, floor: dict) -> tuple[str, ...]:
+    """The ``names`` whose identifiability is below their ``floor`` (or not a number)."""
+    return tuple(n for n in names if not identifiability[n] >= floor.get(n, IDENTIFIABILITY_ROUNDOFF))
 
 
 def bounds_hit(names, fitted: dict, bounds: dict) -> dict[str, str]:
@@ -230,14 +331,65 @@ def identifiability(S: np.ndarray, names) -> dict[str, float]:
     return out
 
 
+def _condition(system: System, m, paths: dict) -> tuple:
+    """The test condition of the measurement ``m`` checked against ``system`` (one line naming ``m``): its pose
+    of one finite angle per joint, its frequency, its mode, and its test conditions (each a valid value of a
+    parameter that is not fitted, given once).  Returned as (pose, mode, the parameters changed from the
+    file's values): two measurements with equal conditions measure the same frequency."""
+    if not isinstance(m, Measurement):
+        raise TaperarmError(f"a measurement must be a Measurement (see parse_measurements), got {m!r}")
+    if not isinstance(m.pose_deg, (tuple, list)):
+        raise TaperarmError(f"{m.label}: the pose must be a sequence of joint angles (degrees), got {m.pose_deg!r}")
+    if len(m.pose_deg) != system.n_links:
+        raise TaperarmError(f"{m.label}: a pose of {system.name} has {system.n_links} joint angles, got "
+                            f"{len(m.pose_deg)}")
+    if any(isinstance(q, bool) or not isinstance(q, (int, float, np.integer, np.floating)) for q in m.pose_deg):
+        raise TaperarmError(f"{m.label}: the pose must be numbers (degrees), got {m.pose_deg!r}")
+    check_angles(f"pose of {m.label}", tuple(m.pose_deg))
+    f = m.frequency_hz
+    if isinstance(f, bool) or not isinstance(f, (int, float, np.integer, np.floating)) or not (
+            math.isfinite(f) and f > 0):
+        raise TaperarmError(f"{m.label}: measured frequency must be a finite number > 0 Hz, got {f!r}")
+    if isinstance(m.mode, bool) or not isinstance(m.mode, (int, np.integer)) or m.mode < 1:
+        raise TaperarmError(f"{m.label}: mode number must be an integer >= 1, got {m.mode!r}")
+    changed = {}
+    seen: dict[str, str] = {}
+    for pair in m.overrides:
+        if not isinstance(pair, tuple) or len(pair) != 2:
+            raise TaperarmError(f"{m.label}: a test condition must be a (name, value) pair, got {pair!r}")
+        n, value = pair
+        try:
+            p = resolve(system, n)
+        except TaperarmError as exc:
+            raise TaperarmError(f"{m.label}: test condition: {exc}") from None
+        if p.path in paths:
+            raise TaperarmError(f"{m.label}: {n} is fitted, it cannot also be a test condition")
+        if p.path in seen:
+            both = n if seen[p.path] == n else f"{p.path} (as {seen[p.path]} and {n})"
+            raise TaperarmError(f"{m.label}: test condition {both} given twice")
+        seen[p.path] = n
+        value = p.check(value, m.label, f"test condition {n}")
+        if value != parameter_value(system, p.path):
+            changed[p.path] = value
+    return tuple(float(q) for q in m.pose_deg), int(m.mode), tuple(sorted(changed.items()))
+
+
 def calibrate(system: System, measurements, fit, model: str = "exact", thesis: bool = False, elements=None,
-              bounds: dict | None = None) -> CalibrationResult:
-    """Fit the parameters ``fit`` (names of :mod:`taperarm.model.system_edit`) of ``system`` to ``measurements``."""
-    names = tuple(fit)
+              bounds: dict | None = None, *, repeated: bool = False) -> CalibrationResult:
+    """Fit the parameters ``fit`` (names of :mod:`taperarm.model.system_edit`) of ``system`` to ``measurements``
+    (:class:`Measurement`), within ``bounds`` ({name: (low, high)}, SI; default: ``calibration.toml``'s factors
+    of the file's values, within the physical ranges).
+
+    Refused in one line before any fit: no measurements, fewer independent measurements (distinct pose, mode
+    and test condition) than fitted parameters (no unique answer), a measurement, test condition or bound
+    given twice, a mode the model does not have.  ``repeated=True`` accepts repeated measurements of one
+    condition (two records ringing at one pose); they count once towards the independent measurements."""
+    names = (fit,) if isinstance(fit, str) else tuple(fit)  # one name, not its letters
     if not names:
         raise TaperarmError("nothing to fit: give --fit name[,name...]")
-    if len(set(names)) != len(names):
-        raise TaperarmError(f"each parameter may be fitted once, got {','.join(names)}")
+    for n in names:
+        if names.count(n) > 1:
+            raise TaperarmError(f"each parameter may be fitted once: {n} given twice (got {','.join(map(str, names))})")
     params = []
     for n in names:
         cannot = TaperarmError(f"cannot fit {n!r} (fittable: {', '.join(supported_parameters(system))})")
@@ -256,20 +408,26 @@ def calibrate(system: System, measurements, fit, model: str = "exact", thesis: b
             raise TaperarmError(f"{paths[p.path]} and {n} are the same parameter ({p.path}): fit it once")
         paths[p.path] = n
     measurements = tuple(measurements)
+    if not measurements:
+        raise TaperarmError(f"no measurements given: fitting {', '.join(names)} needs at least {len(names)} "
+                            f"measured frequenc{'ies' if len(names) > 1 else 'y'}")
+    conditions: dict[tuple, Measurement] = {}
     for m in measurements:
-        if len(m.pose_deg) != system.n_links:
-            raise TaperarmError(f"{m.label}: a pose of {system.name} has {system.n_links} joint angles, got "
-                                f"{len(m.pose_deg)}")
-        for n, _ in m.overrides:
-            if resolve(system, n).path in paths:
-                raise TaperarmError(f"{m.label}: {n} is fitted, it cannot also be a test condition")
-    bounds = dict(bounds or {})
-    given = {}
-    for n in bounds:
-        path = resolve(system, n).path
-        if path not in paths:
-            raise TaperarmError(f"bounds given for {n!r}, which is not fitted")
-        given[paths[path]] = bounds[n]
+        key = _condition(system, m, paths)
+        if key in conditions and not repeated:
+            first = conditions[key]
+            what = (f"{m.label} given twice" if first.label == m.label else
+                    f"{first.label} and {m.label} are the same measurement (pose {':'.join(f'{q:g}' for q in key[0])}, "
+                    f"mode {key[1]}) given twice")
+            raise TaperarmError(f"{what}: give each measurement once (the mean of repeated ones)")
+        conditions.setdefault(key, m)
+    if len(conditions) < len(names):
+        raise TaperarmError(
+            f"{len(conditions)} independent measurement{'s' if len(conditions) != 1 else ''} "
+            f"({', '.join(m.label for m in conditions.values())}) for {len(names)} fitted parameters "
+            f"({', '.join(names)}): the fit has no unique answer; fit at most {len(conditions)} of them or measure "
+            f"at more poses, modes or test conditions")
+    given = checked_bounds(system, bounds, names)
     p0 = np.array([parameter_value(system, n) for n in names], float)
     lo, hi = np.empty(len(names)), np.empty(len(names))
     for j, (n, p) in enumerate(zip(names, params)):
@@ -279,14 +437,12 @@ def calibrate(system: System, measurements, fit, model: str = "exact", thesis: b
             raise TaperarmError(f"{n} is 0 in the system file: give absolute bounds, e.g. --bounds {n}=0:1")
         else:
             a, b = default_factors(p)
-            lo[j], hi[j] = a * p0[j], b * p0[j]
+            low, high = physical_range(p)
+            lo[j], hi[j] = max(a * p0[j], low), min(b * p0[j], high)
 
-    for n, p, a, b in zip(names, params, lo, hi):
-        for value, end in ((a, "lower"), (b, "upper")):
-            p.check(float(value), "--bounds", f"{end} bound of {n}")
     scale = np.where(p0 != 0, np.abs(p0), np.maximum(np.abs(lo), np.abs(hi)))
     x0 = np.clip(p0, lo, hi) / scale
-    f_meas = np.array([m.frequency_hz for m in measurements])
+    f_meas = np.array([m.frequency_hz for m in measurements], float)
     groups: dict[tuple, list[int]] = {}
     for i, m in enumerate(measurements):
         groups.setdefault(m.overrides, []).append(i)
@@ -301,6 +457,11 @@ def calibrate(system: System, measurements, fit, model: str = "exact", thesis: b
             for overrides, idx in groups.items():
                 arm = build_model(with_parameters(system, {**values, **dict(overrides)}), model, thesis, elements)
                 sub = [measurements[i] for i in idx]
+                for m in sub:
+                    if m.mode >= arm.n_dofs:  # the sensitivity of mode n compares it with mode n + 1
+                        raise TaperarmError(f"{m.label}: mode {m.mode} is beyond the model ({system.name}, {model}: "
+                                            f"{arm.n_dofs} degrees of freedom, modes 1..{arm.n_dofs - 1} can be "
+                                            f"fitted)")
                 fi, Ji = frequency_sensitivities(arm, names, [m.pose_rad for m in sub], [m.mode for m in sub])
                 f[idx], J[idx] = fi, Ji
             cache.clear()  # the solver asks for fun and jac at the same point, one point at a time
@@ -317,6 +478,8 @@ def calibrate(system: System, measurements, fit, model: str = "exact", thesis: b
     s_log = np.where(p > 0, p, scale)
     S = J * s_log[None, :] / f[:, None]
     fitted_system = with_parameters(system, dict(zip(names, p)), name=f"{system.name}-calibrated")
+    floor = identifiability_floor(f_meas, [m.precision_hz for m in measurements])
     return CalibrationResult(fitted_system, names, dict(zip(names, p0.tolist())), dict(zip(names, p.tolist())),
                              {n: (float(a), float(b)) for n, a, b in zip(names, lo, hi)}, measurements,
-                             f.copy(), f_init, identifiability(S, names), S, str(sol.message), int(sol.nfev))
+                             f.copy(), f_init, identifiability(S, names), S, str(sol.message), int(sol.nfev),
+                             {n: floor for n in names})

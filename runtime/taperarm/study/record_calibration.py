@@ -17,11 +17,17 @@ frequency-changing parameters.
 
 Rayleigh damping C = alpha M + beta K gives every mode the damping ratio zeta_i = alpha / (2 w_i) + beta w_i / 2,
 linear in (alpha, beta) at the fitted model's natural frequencies w_i, so the damping parameters named in
-``--fit`` are a bounded linear least-squares fit (``scipy.optimize.lsq_linear``, alpha, beta >= 0 unless
-``--bounds`` says otherwise) to the identified ratios, each weighted by 1 / its standard deviation; the damping
-parameters not fitted keep the system file's values.  Their identifiability is the frequency fit's measure
+``--fit`` are a bounded linear least-squares fit (``scipy.optimize.lsq_linear``, within the physical ranges of
+the system file, alpha in [0, 100] 1/s and beta in [0, 0.1] s, unless ``--bounds`` narrows them) to the
+identified ratios, each weighted by 1 / its standard deviation; the damping parameters not fitted keep the system
+file's values.  Their identifiability is the frequency fit's measure
 (:func:`taperarm.study.calibration.identifiability`) on the log-sensitivities d ln zeta_i / d ln p_j (a parameter at 0
-scaled by the value that alone would explain the identified ratios).
+scaled by the value that alone would explain the identified ratios); below the ratios' relative precision (the
+2-norm of std_i / zeta_i) it is reported undetermined, as in the frequency fit.
+
+All bounds are checked before any record is read; fewer modes at distinct poses than fitted damping parameters
+is refused like an underdetermined frequency fit.  Two records at one pose are two measurements of the same
+frequency: accepted, counting once towards the independent measurements.
 """
 from __future__ import annotations
 
@@ -41,8 +47,9 @@ from taperarm.modal.sensitivity import frequency_sensitivities
 from taperarm.model.arm import build_model
 from taperarm.model.poses import parse_joint_angles_deg
 from taperarm.model.system import System
-from taperarm.model.system_edit import parameter_value, with_parameters
-from .calibration import CalibrationResult, Measurement, bounds_hit, calibrate, identifiability
+from taperarm.model.system_edit import parameter_value, resolve, with_parameters
+from .calibration import CalibrationResult, Measurement, bounds_hit, calibrate, checked_bounds, identifiability, \
+    identifiability_floor, physical_range, undetermined
 
 
 #: the Rayleigh damping parameters (system_edit names): fitted to damping ratios, not to frequencies
@@ -202,21 +209,28 @@ class DampingFit:
     std: np.ndarray  #: their standard deviations
     model: np.ndarray  #: zeta of the fitted model
     identifiability: dict[str, float]
+    #: per parameter, the identifiability below which the damping ratios do not determine it
+    identifiability_floor: dict[str, float]
+
+    @property
+    def undetermined(self) -> tuple[str, ...]:
+        return undetermined(self.names, self.identifiability, self.identifiability_floor)
 
 
 def fit_rayleigh(system: System, omega: np.ndarray, zeta: np.ndarray, std: np.ndarray, names,
                  bounds: dict | None = None) -> DampingFit:
     """The Rayleigh parameters ``names`` fitted to the damping ratios ``zeta`` (+- ``std``) of modes at the
-    circular natural frequencies ``omega`` (rad/s); the others stay at ``system``'s values."""
+    circular natural frequencies ``omega`` (rad/s); the others stay at ``system``'s values.  ``bounds``
+    ({name: (low, high)}) default to the physical ranges of the system file."""
     names = tuple(names)
-    bounds = dict(bounds or {})
+    bounds = {n: physical_range(resolve(system, n)) for n in names} | dict(bounds or {})
     initial = {n: float(parameter_value(system, n)) for n in DAMPING}
     fixed = [n for n in DAMPING if n not in names]
     rest = zeta - _damping_columns(omega, fixed) @ np.array([initial[n] for n in fixed])
     A = _damping_columns(omega, names)
     w = 1.0 / np.maximum(std, 1e-6 * np.abs(zeta))
-    lo = np.array([bounds.get(n, (0.0, np.inf))[0] for n in names])
-    hi = np.array([bounds.get(n, (0.0, np.inf))[1] for n in names])
+    lo = np.array([bounds[n][0] for n in names], float)
+    hi = np.array([bounds[n][1] for n in names], float)
     if names:
         p = scipy.optimize.lsq_linear(A * w[:, None], rest * w, bounds=(lo, hi), method="bvls").x
     else:
@@ -228,7 +242,7 @@ def fit_rayleigh(system: System, omega: np.ndarray, zeta: np.ndarray, std: np.nd
     S = A * scale[None, :] / model[:, None] if names else A
     return DampingFit(names, {n: initial[n] for n in names}, dict(zip(names, p.tolist())),
                       {n: (float(a), float(b)) for n, a, b in zip(names, lo, hi)}, zeta, std, model,
-                      identifiability(S, names))
+                      identifiability(S, names), {n: identifiability_floor(zeta, std) for n in names})
 
 
 @dataclass(frozen=True, eq=False)
@@ -257,6 +271,17 @@ class RecordCalibration:
         return {n: merged[n] for n in self.names}
 
     @property
+    def identifiability_floor(self) -> dict[str, float]:
+        merged = {**(self.frequency.identifiability_floor if self.frequency else {}),
+                  **self.damping.identifiability_floor}
+        return {n: merged[n] for n in self.names}
+
+    @property
+    def undetermined(self) -> tuple[str, ...]:
+        """The fitted parameters the identified frequencies or damping ratios do not determine."""
+        return undetermined(self.names, self.identifiability, self.identifiability_floor)
+
+    @property
     def bounds(self) -> dict[str, tuple[float, float]]:
         merged = {**(self.frequency.bounds if self.frequency else {}), **self.damping.bounds}
         return {n: merged[n] for n in self.names}
@@ -283,6 +308,7 @@ class RecordCalibration:
     def as_json(self) -> dict:
         return {"fitted": self.fitted, "residuals_hz": self.residuals_hz.tolist(),
                 "residuals_damping": self.residuals_damping.tolist(), "identifiability": self.identifiability,
+                "undetermined": list(self.undetermined),
                 "records": [{"file": str(r.spec.path), "pose": r.spec.pose,
                              "modes": [m.as_json() for m in r.identification.modes],
                              "fitted_modes": [mode for mode, _ in r.matched]} for r in self.records]}
@@ -292,26 +318,26 @@ def calibrate_from_records(system: System, records_file, fit, model: str = "exac
                            elements=None, bounds: dict | None = None) -> RecordCalibration:
     """Identify the records of ``records_file`` and fit the parameters ``fit`` to their frequencies and
     damping ratios (see the module docstring)."""
-    names = tuple(fit)
+    names = (fit,) if isinstance(fit, str) else tuple(fit)  # one name, not its letters
     if not names:
         raise TaperarmError("nothing to fit: give --fit name[,name...]")
-    if len(set(names)) != len(names):
-        raise TaperarmError(f"each parameter may be fitted once, got {','.join(names)}")
-    bounds = dict(bounds or {})
-    unknown = sorted(set(bounds) - set(names))
-    if unknown:
-        raise TaperarmError(f"bounds given for {unknown[0]!r}, which is not fitted")
-    for n, (lo, _) in bounds.items():
-        if n in DAMPING and lo < 0:
-            raise TaperarmError(f"bounds of {n} must be >= 0 (Rayleigh damping is not negative), got {lo!r}")
+    for n in names:
+        if names.count(n) > 1:
+            raise TaperarmError(f"each parameter may be fitted once: {n} given twice (got {','.join(map(str, names))})")
+    bounds = checked_bounds(system, bounds, names)  # before any record is read
     frequency_names = [n for n in names if n not in DAMPING]
     damping_names = [n for n in names if n in DAMPING]
     specs = load_records_file(records_file, system.n_links)
     records = identify_records(specs, system, model, thesis, elements)
     measurements = measurements_of(records)
+    distinct = {(m.pose_deg, m.mode) for m in measurements}
+    if len(distinct) < len(damping_names):
+        raise TaperarmError(f"{len(distinct)} identified mode{'s' if len(distinct) != 1 else ''} at distinct poses "
+                            f"for {len(damping_names)} fitted damping parameters ({', '.join(damping_names)}): the "
+                            f"fit has no unique answer; fit one of them or add records at other poses")
     if frequency_names:
         result = calibrate(system, measurements, frequency_names, model, thesis, elements,
-                           {n: b for n, b in bounds.items() if n not in DAMPING})
+                           {n: b for n, b in bounds.items() if n not in DAMPING}, repeated=True)
         fitted_system, model_hz = result.system, result.model_hz
     else:
 

@@ -456,7 +456,8 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
         f1 = target_f1(arm, case, thesis)
     dt = check_positive("dt", sysm.dt if dt is None else dt)
     check_transient_size(motion.tm, tres, dt, arm.n_dofs)  # before any allocation, as at the command line
-    check_time_step(dt, 0.5 / float(f1), profile, scheme)
+    if scheme == "newmark":  # a fixed step must resolve the first mode (the converged scheme estimates its error)
+        check_time_step(dt, 0.5 / float(f1), profile, scheme)
     dofs = np.arange(arm.n_dofs) if full_history else recorded_dofs(arm)
     if thesis:  # the listings project on the final direction of the case's typed angles
         final_link2_angle = case.target[0] + case.target[1]
@@ -465,7 +466,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
         for x in (*start, *motion.final_rotation):
             final_link2_angle += x
     if engine == "reduced":
-        rate = check_sample_rate(1.0 / sysm.dt if sample_rate is None else sample_rate, tres, f1, arm.n_dofs)
+        rate = check_sample_rate(sample_rate, 1.0 / sysm.dt, tres, f1, arm.n_dofs)
         run = run_reduced(arm, motion, start, tres, dofs, final_link2_angle, rate, stiffening,
                           strain_rate=strain_rate)
         rms = run.rms
@@ -474,7 +475,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
             if gamma is not None:
                 raise TaperarmError("gamma (numerical damping) belongs to the newmark scheme; the converged scheme "
                                     "has none")
-            rate = check_sample_rate(1.0 / sysm.dt if sample_rate is None else sample_rate, tres, f1, arm.n_dofs)
+            rate = check_sample_rate(sample_rate, 1.0 / sysm.dt, tres, f1, arm.n_dofs)
             run = _run_converged(arm, motion, start, tres, backend, dofs, final_link2_angle, dt, rate, progress,
                                  stiffening, strain_rate)
         else:

@@ -8,7 +8,7 @@ import json
 import math
 
 from taperarm.core.errors import TaperarmError
-from taperarm.core.limits import check_finite
+from taperarm.core.limits import check_finite, check_time_step
 from taperarm.modal.analysis import first_natural_frequency
 from taperarm.model.arm import build_model
 from taperarm.model.system import load_system
@@ -100,6 +100,7 @@ def evaluate_row(settings: dict, row: dict, design_names) -> dict:
                          stiffening=settings.get("stiffening", not settings["thesis"]),
                          engine=settings.get("engine", "full"), backend=settings.get("backend", "fast"),
                          damping=settings.get("damping", "rayleigh"))
+            check_time_step(arm.system.dt, r.t1h, r.profile, r.scheme)
             check_finite("the residual RMS", r.rms_residual)
             error = nan if r.time_error_estimate is None else r.time_error_estimate
             out.update(rms_residual=r.rms_residual, time_error_estimate=error,
