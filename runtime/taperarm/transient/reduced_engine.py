@@ -178,6 +178,9 @@ class ReducedArm:
     coefficients: _Coefficients | None  #: two links; None for N links (:func:`taperarm.model.reduced.terms_at_joints`)
     omega: np.ndarray  #: (r,) natural frequencies at the target (rad/s)
     zeta: np.ndarray  #: (r,) Rayleigh damping ratios
+    #: its key in the model's cache (:func:`reduced_arm`): the data derived from it are keyed by it, not by id(),
+    #: which a later object may reuse
+    key: tuple = ()
 
 
 def reduced_arm(arm: ArmModel, phi_start: float, phi_target: float, basis=BASIS,
@@ -187,7 +190,7 @@ def reduced_arm(arm: ArmModel, phi_start: float, phi_target: float, basis=BASIS,
     modes, poses, static = basis
     key = ("reduced_arm", _angles_key(phi_start), _angles_key(phi_target), int(modes), int(poses), bool(static),
            bool(stiffening), bool(strain_rate))
-    return arm.derived(key, lambda: _build(arm, phi_start, phi_target, basis, stiffening, strain_rate))
+    return arm.derived(key, lambda: _build(arm, phi_start, phi_target, basis, stiffening, strain_rate, key))
 
 
 def _angles_key(phi):
@@ -195,12 +198,12 @@ def _angles_key(phi):
     return float(phi) if np.ndim(phi) == 0 else tuple(float(q) for q in phi)
 
 
-def _build(arm, phi_start, phi_target, basis, stiffening, strain_rate) -> ReducedArm:
+def _build(arm, phi_start, phi_target, basis, stiffening, strain_rate, key) -> ReducedArm:
     modes, poses, static = basis
     red = reduced.reduce(arm, phi_start, phi_target, modes, poses, stiffening=stiffening, static=static,
                          strain_rate=strain_rate)
     # the compiled loop's tables are the two-link monomials (MONOMIALS); N links evaluate the model in numpy
-    return ReducedArm(red, _coefficients(red) if red.links == 2 else None, *target_modes(arm, red))
+    return ReducedArm(red, _coefficients(red) if red.links == 2 else None, *target_modes(arm, red), key=key)
 
 
 def target_modes(arm: ArmModel, red: reduced.ReducedModel) -> tuple[np.ndarray, np.ndarray]:
@@ -386,7 +389,7 @@ def _target_records(arm: ArmModel, rarm: ReducedArm, dofs: np.ndarray, angles: t
     values of ``dofs`` per unit η (u = Pᵀ T X η) and, as a last row, the sensor signal per unit η
     (:func:`taperarm.transient.residual.point_signal` of the sensor element's rows); built once per model,
     move, pose and DOFs."""
-    key = ("reduced_records", id(rarm), tuple(int(d) for d in dofs), tuple(float(a) for a in angles),
+    key = ("reduced_records", rarm.key, tuple(int(d) for d in dofs), tuple(float(a) for a in angles),
            float(final_link2_angle))
     return arm.derived(key, lambda: _records(arm, rarm.red, rarm.omega, rarm.zeta, dofs, angles, final_link2_angle))
 
@@ -486,7 +489,7 @@ class ReducedRun:
     def _rms(self, rarm: ReducedArm, run: MotionRun) -> float:
         """The residual RMS of the run's state at tm: xᵀ Q x of the closed form, Q kept per model, move, pose
         and sampling."""
-        key = ("reduced_power", id(rarm), self._dofs.size, self._angles, float(self._final), self.sample_rate,
+        key = ("reduced_power", rarm.key, self._dofs.size, self._angles, float(self._final), self.sample_rate,
                self.count)
         Q = self._arm.derived(key, lambda: sampled_power_matrix(self._records(rarm), self._dofs.size,
                                                                 self.sample_rate, self.count))
