@@ -45,6 +45,10 @@ STILL_SPEEDS = _profile([(0, 0, 0, 0, 0), (1, 45, 0, 0, 0), (2, 90, 0, 0, 0)])
 HUGE_ANGLES = _profile([(0, 0, 0, 0, 0), (1, 5e8, 0, 1e9, 0), (2, 1e9, 0, 0, 0)])
 LONG_PROFILE = _profile([(0, 0, 0, 0, 0), (5e5, 45, 0, 1.8e-4, 0), (1e6, 90, 0, 0, 0)])
 GOOD_PROFILE = _profile([(0, 0, 0, 0, 0), (1, 45, 0, 90, 0), (2, 90, 0, 0, 0)])
+#: 20 000 rows of a smooth 90 deg move in 3 s: four steps a row in the converged scheme's finest run
+MANY_ROWS = _profile([(3 * i / 19999, 90 * (10 * (i / 19999) ** 3 - 15 * (i / 19999) ** 4 + 6 * (i / 19999) ** 5),
+                       0, 30 * ((i / 19999) ** 2 - 2 * (i / 19999) ** 3 + (i / 19999) ** 4) * 90 / 3, 0)
+                      for i in range(20000)])
 TINY_STEPS = "t,theta2,theta3,omega2,omega3\n0,0,0,0,0\n1e-200,45,0,9e201,0\n2e-200,90,0,0,0\n"
 #: a free vibration recorded at 500 Hz for 4 s (t, a)
 RECORD = "t,a\n" + "\n".join(f"{i / 500:.6f},{2.0 * 0.99 ** i * math.sin(0.04 * i):.9g}" for i in range(2000)) + "\n"
@@ -75,6 +79,7 @@ FILES = {
     "width_tiny.toml": _system(width=["1e-300"]),
     "name_lines.toml": _system(name='"sy1\\nINJECT"'),
     "tiny.csv": TINY_STEPS,
+    "many_rows.csv": MANY_ROWS,
     "rec.csv": RECORD,
     "rec.png": RECORD,
     "mine.csv": "my own data, not taperarm's\n1,2,3\n",
@@ -163,6 +168,7 @@ ROWS = OVERSIZED + [
     (["simulate", "--tres", "nan"], 2, "got nan"),
     (["simulate", "--sample-rate", "1e-3"], 2, "--sample-rate must be at least twice f1"),
     (["simulate", "--profile", "tiny.csv"], 2, "rows must be at least 1e-09 s apart"),
+    (["simulate", "--profile", "many_rows.csv"], 2, "steps of the converged scheme's finest run x DOFs = 79996"),
     (["simulate", "--tacc", "0.2", "--tdec", "0.2", "--tm", "nan"], 2, "--tm must be > 0 s, got nan"),
     # 6. options that would be silently ignored
     (["simulate", "--thesis", "--scheme", "converged"], 2, "cannot be combined with --scheme converged"),

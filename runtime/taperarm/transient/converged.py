@@ -40,6 +40,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from taperarm.core.limits import check_cap
 from taperarm.core.pools import thread_map
 from taperarm.model.axes import link_axes_to_global
 from . import newmark_fast, stiffening as geometric, strain_rate as damping
@@ -403,7 +404,14 @@ def converged_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     :class:`taperarm.core.progress.Progress`) advances by the three runs when they are done; ``stiffening``,
     ``strain_rate``: :func:`integrate_motion`."""
     if plan is None:
-        plan = schedule(piece_grid(motion, h)[1], h)
+        lengths = piece_grid(motion, h)[1]
+        plan = schedule(lengths, h)
+        # the memory of the finest run (its loads and records), also on the finer steps a repeat may take:
+        # refused before any step (a saved profile of many short rows gets four steps per row)
+        for p in filter(None, (plan, finer(plan, h))):
+            steps = int(step_counts(lengths, p.unit, p.levels[2]).sum())
+            check_cap("LOAD_STEP_DOFS", steps * model.n_dofs,
+                      f"steps of the converged scheme's finest run x DOFs = {steps} x {model.n_dofs}")
     calls = [(model, motion, start, plan.unit, dofs, backend, level, stiffening, strain_rate) for level in plan.levels]
     if backend == "fast":  # on threads, the finest (longest) run first
         order = sorted(range(3), key=lambda i: -plan.levels[i])
