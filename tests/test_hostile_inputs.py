@@ -271,6 +271,15 @@ def test_an_output_replaces_only_a_file_taperarm_wrote(scratch, capsys):
     assert (scratch / "m.csv").read_text() == mine
 
 
+def test_a_profile_of_many_rows_is_refused_by_the_reduced_engine_too(scratch, capsys):
+    rows = 60000
+    s = [i / (rows - 1) for i in range(rows)]
+    (scratch / "rows.csv").write_text(_profile([(3 * x, 90 * (10 * x**3 - 15 * x**4 + 6 * x**5), 0,
+                                                 900 * (x**2 - 2 * x**3 + x**4), 0) for x in s]))
+    code, out, err = _run(capsys, ["simulate", "--profile", "rows.csv", "--engine", "reduced"])
+    assert code == 2 and "steps of the reduced engine's finest run x DOFs = 59999 x 182" in err and out == ""
+
+
 def test_explicit_phase_times_need_no_tm(scratch, capsys):
     code, out, err = _run(capsys, ["simulate", "--tacc", "0.2", "--tcon", "0.2", "--tdec", "0.2", "--tres", "0.5"])
     assert code == 0 and "case FF explicit times" in out and "tacc = 0.20000 s" in out, err

@@ -55,6 +55,7 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.jit import load_library
+from taperarm.core.limits import check_cap
 from taperarm.model import reduced
 from taperarm.model.arm import ArmModel
 from taperarm.model.axes import link_axes_matrix, link_axes_to_global, rotation, spin
@@ -563,7 +564,12 @@ class ReducedRun:
 def run_reduced(arm: ArmModel, motion: JointMotion, start, tres: float, dofs: np.ndarray,
                 final_link2_angle: float, sample_rate: float, stiffening: bool = True,
                 rate: float = RATE, strain_rate: bool = False) -> ReducedRun:
-    """The :class:`ReducedRun` of ``motion`` from ``start`` (``strain_rate``: with the strain-rate damping)."""
+    """The :class:`ReducedRun` of ``motion`` from ``start`` (``strain_rate``: with the strain-rate damping).  The
+    history it reports holds every step end of its finest run (the estimate's, at twice ``rate``) for ``dofs``:
+    refused before any step when that exceeds the cap ``LOAD_STEP_DOFS`` (a saved profile gets a step a row)."""
+    steps = sum(piece_intervals(b - a, 2 * rate) for a, b, _ in motion.pieces())
+    check_cap("LOAD_STEP_DOFS", steps * arm.n_dofs,
+              f"steps of the reduced engine's finest run x DOFs = {steps} x {arm.n_dofs}")
     return ReducedRun(arm, motion, start, tres, dofs, final_link2_angle, sample_rate, stiffening, rate, strain_rate)
 
 
