@@ -47,7 +47,7 @@ def add_arguments(p):
     p.add_argument("--second-order", action="store_true",
                    help="also report the residual with the second-order (von Karman) correction: the geometric "
                         "stiffness of the response's own axial force and the foreshortening (needs --damping "
-                        "strain-rate; dense, slow: seconds to minutes)")
+                        "strain-rate; about a second a move, several for a saved profile)")
     p.add_argument("--profile", default=None, metavar="PROFILE.CSV",
                    help="replay a saved profile (CSV t,theta2,theta3,omega2,omega3, or t,theta1..thetaN,"
                         "omega1..omegaN on an arm of N links: s, deg, deg/s) instead of a trapezoid")
