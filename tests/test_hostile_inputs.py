@@ -91,6 +91,9 @@ FILES = {
     "grid_reduced.toml": GRID.format(top='engine = "reduced"\nbackend = "reference"', axes=""),
     "cfg_missing.toml": '[transient]\nsignal_system = "sy1"\nsignal_k = [1]\n',
     "cfg_unknown.toml": '[errata]\ncolour = "red"\n',
+    "cfg_step.toml": '[modal]\nsystems = ["sy1"]\ncontinuum_elements = [4, 4]\nmap_system = "sy1"\nmap_step_deg = 7.0\n',
+    "cfg_system.toml": '[modal]\nsystems = ["sy9"]\ncontinuum_elements = [4, 4]\nmap_system = "sy1"\nmap_step_deg = 5.0\n',
+    "cfg_kind.toml": '[transient]\nsignal_system = "sy1"\nsignal_model = "exact"\nsignal_k = [1, "2"]\nstiffening = true\n',
     "cfg_calibration.toml": '[[calibration]]\nsystem = "sy1"\nfit = ["m2"]\n',
 }
 
@@ -117,6 +120,10 @@ ROWS = OVERSIZED + [
     (["reproduce", "--out", "rep", "--workers", "100000"], 2, "--workers = 100000 exceeds the cap of 64"),
     (["reproduce", "--out", "rep", "--config", "cfg_missing.toml"], 2, "[transient]: missing key 'signal_model'"),
     (["reproduce", "--out", "rep", "--config", "cfg_unknown.toml"], 2, "[errata]: unknown key 'colour'"),
+    (["reproduce", "--out", "rep", "--config", "cfg_step.toml"], 2, "map_step_deg: step must divide 360 degrees"),
+    (["reproduce", "--out", "rep", "--config", "cfg_system.toml"], 2, "[modal]: systems: unknown system 'sy9'"),
+    (["reproduce", "--out", "rep", "--config", "cfg_kind.toml"], 2,
+     "[transient]: signal_k must be a finite number > 0 (each), got [1, '2']"),
     (["reproduce", "--out", "rep", "--config", "cfg_calibration.toml"], 2,
      "[[calibration]] entry 1: missing key 'measured'"),
     (["sweep", "grid_tres.toml", "--out", "r.csv", "--workers", "100000"], 2, "--workers = 100000 exceeds the cap"),
@@ -278,6 +285,14 @@ def test_a_profile_of_many_rows_is_refused_by_the_reduced_engine_too(scratch, ca
                                                  900 * (x**2 - 2 * x**3 + x**4), 0) for x in s]))
     code, out, err = _run(capsys, ["simulate", "--profile", "rows.csv", "--engine", "reduced"])
     assert code == 2 and "steps of the reduced engine's finest run x DOFs = 59999 x 182" in err and out == ""
+
+
+def test_the_packaged_report_settings_pass_their_own_checks(tmp_path):
+    from taperarm.study.reproduce import load_config
+
+    copy = tmp_path / "reproduce.toml"
+    copy.write_text((SY1_FILE.parents[1] / "reproduce.toml").read_text())
+    assert load_config(copy) == load_config()
 
 
 def test_explicit_phase_times_need_no_tm(scratch, capsys):

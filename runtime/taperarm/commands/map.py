@@ -11,7 +11,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.files import write_text_atomic
 from taperarm.core.limits import check_angles, check_cap, check_finite
 from taperarm.core.progress import Progress
-from taperarm.modal.analysis import frequency_map
+from taperarm.modal.analysis import frequency_map, map_grid_deg
 from taperarm.model.poses import parse_joint_angles_deg
 from taperarm.model.system import load_system
 
@@ -36,16 +36,6 @@ def add_arguments(p):
     p.add_argument("--plot", default=None, metavar="FILE.png", help="write a plot of f1 and f2 against theta3")
 
 
-def theta3_grid_deg(step: float):
-    if not (math.isfinite(step) and 0 < step <= 360):
-        raise TaperarmError(f"step must be in (0, 360] degrees, got {step!r}")
-    count = 360.0 / step
-    check_cap("POSES", count + 1, f"poses of the map (360 / step + 1, step = {step:g} deg)")
-    if abs(count - round(count)) > 1e-9:
-        raise TaperarmError(f"step must divide 360 degrees, got {step!r}")
-    return np.linspace(-180.0, 180.0, int(round(count)) + 1)
-
-
 def _held_pose_deg(args, n_links: int) -> tuple[tuple[float, ...], int]:
     """(the pose of the other joints in degrees, the mapped joint) of the options."""
     if n_links == 1:
@@ -64,7 +54,7 @@ def _held_pose_deg(args, n_links: int) -> tuple[tuple[float, ...], int]:
 
 
 def run(args) -> int:
-    grid = theta3_grid_deg(args.step)
+    grid = map_grid_deg(args.step)
     check_angles("--theta2", [args.theta2 or 0.0])
     n_links = load_system(args.system).n_links
     held, joint = _held_pose_deg(args, n_links)

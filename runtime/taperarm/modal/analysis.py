@@ -11,6 +11,7 @@ instantaneous frequencies of the arm spinning at constant joint speeds, with the
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -18,6 +19,7 @@ import numpy as np
 import scipy.linalg
 
 from taperarm.core.errors import TaperarmError
+from taperarm.core.limits import check_cap
 from taperarm.model.arm import ArmModel
 from taperarm.model.axes import global_to_link_axes, link_axes_matrix, link_axes_to_global
 from taperarm.model.geometric import link_axial_forces, local_geometric_stiffness
@@ -213,6 +215,22 @@ def natural_frequencies_dense(model: ArmModel, theta2, theta3=None, n_modes: int
     K = model.stiffness(theta2, theta3)
     mu = scipy.linalg.eigh(M, K, eigvals_only=True)
     return _to_hz(1.0 / mu[::-1][:n_modes])
+
+
+def map_grid_deg(step: float) -> np.ndarray:
+    """The angles of a frequency map, -180 to 180 degrees every ``step`` degrees (which must divide 360: the map
+    holds both 0 and ±180, the stretched and folded arm), within the ``POSES`` cap."""
+    try:
+        step = float(step)
+    except (TypeError, ValueError):
+        step = math.nan
+    if not (math.isfinite(step) and 0 < step <= 360):
+        raise TaperarmError(f"step must be in (0, 360] degrees, got {step!r}")
+    count = 360.0 / step
+    check_cap("POSES", count + 1, f"poses of the map (360 / step + 1, step = {step:g} deg)")
+    if abs(count - round(count)) > 1e-9:
+        raise TaperarmError(f"step must divide 360 degrees, got {step!r}")
+    return np.linspace(-180.0, 180.0, int(round(count)) + 1)
 
 
 def frequency_map(model: ArmModel, theta3_values: ArrayLike, theta2: float = 0.0, n_modes: int = 2,

@@ -62,7 +62,71 @@ def load_config(path=None) -> dict:
     packaged = load_config()
     for name, section in cfg.items():
         _check_layout(path, name, section, packaged[name])
+        _check_values(path, name, section, packaged[name])
     return cfg
+
+
+#: the settings whose values name a system, a model, a case, a step of the frequency map or a seed: checked as the
+#: commands check them (the other values: by their kind, below)
+_SYSTEM_KEYS = {"system", "systems", "map_system", "signal_system"}
+_MODEL_KEYS = {"model", "models", "signal_model", "figure_models"}
+_CASE_KEYS = {"case", "cases", "record_cases"}
+
+
+def _check_values(path, where: str, given, packaged) -> None:
+    """Refuse, before any work, a settings value of another kind than the packaged one's (a number, a string, true
+    or false, a list of them), a number that is not finite, not positive where the packaged one is (not
+    negative for a seed), and a system, model, case or map step the commands would refuse."""
+    from taperarm.modal.analysis import map_grid_deg
+    from taperarm.model.arm import MODELS
+    from taperarm.model.poses import CASE_NAMES
+    from taperarm.model.system import load_system
+
+    if isinstance(packaged, list) and packaged and isinstance(packaged[0], dict):  # [[calibration]]
+        for i, entry in enumerate(given, 1):
+            _check_values(path, f"[{where}]] entry {i}", entry, packaged[0])
+        return
+    for key, value in given.items():
+        ref = packaged.get(key)
+        name = f"{path}: [{where}]: {key}"
+        if isinstance(ref, dict):
+            if key != "settings":
+                _check_values(path, f"{where}.{key}", value, ref)
+            continue
+        items, refs = (value, ref) if isinstance(ref, list) else ([value], [ref])
+        if isinstance(ref, list) and not isinstance(value, list):
+            raise TaperarmError(f"{name} must be a list, got {value!r}")
+        kind = refs[0] if refs else None
+        for item in items:
+            if isinstance(kind, bool):
+                ok = isinstance(item, bool)
+            elif isinstance(kind, (int, float)):
+                ok = isinstance(item, (int, float)) and not isinstance(item, bool) and item == item \
+                    and abs(item) != float("inf") and (item > 0 if kind > 0 and key != "seed" else item >= 0)
+            elif isinstance(kind, str):
+                ok = isinstance(item, str)
+            else:
+                ok = True
+            if not ok:
+                what = ("true or false" if isinstance(kind, bool) else "a string" if isinstance(kind, str) else
+                        "a finite number" + (" > 0" if isinstance(kind, (int, float)) and kind > 0 and key != "seed"
+                                             else " >= 0"))
+                raise TaperarmError(f"{name} must be {what}{' (each)' if isinstance(ref, list) else ''}, "
+                                    f"got {value!r}")
+            if key in _SYSTEM_KEYS:
+                try:
+                    load_system(item)
+                except TaperarmError as exc:
+                    raise TaperarmError(f"{name}: {exc}") from None
+            elif key in _MODEL_KEYS and item not in MODELS:
+                raise TaperarmError(f"{name}: unknown model {item!r} (choose from {', '.join(MODELS)})")
+            elif key in _CASE_KEYS and item not in CASE_NAMES:
+                raise TaperarmError(f"{name}: unknown case {item!r} (choose from {', '.join(CASE_NAMES)})")
+        if key == "map_step_deg":
+            try:
+                map_grid_deg(value)
+            except TaperarmError as exc:
+                raise TaperarmError(f"{name}: {exc}") from None
 
 
 def _check_layout(path, where: str, given, packaged) -> None:

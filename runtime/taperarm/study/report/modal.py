@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from taperarm.modal.analysis import first_natural_frequency, frequency_map
+from taperarm.modal.analysis import first_natural_frequency, frequency_map, map_grid_deg
 from taperarm.model.arm import build_model
 from taperarm.model.poses import THESIS_POSES_DEG
 from taperarm.model.system import load_system
@@ -34,8 +34,7 @@ def compute(cfg: dict) -> dict:
                          published["Exp"].get(pose)])
     msys = load_system(cfg["map_system"])
     arm = build_model(msys, "exact")
-    step = float(cfg["map_step_deg"])
-    grid = np.linspace(-180.0, 180.0, int(round(360.0 / step)) + 1)
+    grid = map_grid_deg(cfg["map_step_deg"])
     freqs = frequency_map(arm, np.radians(grid), n_modes=2)
     return {"rows": rows, "continuum_elements": list(cfg["continuum_elements"]), "map_system": msys.name,
             "map_deg": grid.tolist(), "map_hz": freqs.tolist()}
