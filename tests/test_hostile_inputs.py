@@ -108,7 +108,7 @@ OVERSIZED = [
     (["sweep", "grid_tres.toml", "--out", "r.csv", "--quiet"], 2, "(3 + 1e+07) / 0.0025"),
     (["sweep", "grid_rows.toml", "--out", "r.csv", "--quiet"], 2, "rows of the grid (1 x 1000 x 1000 x 1000)"),
     (["modal", "--system", "elements.toml"], 2, "link1.elements = 1000000 exceeds the cap"),
-    (["modal", "--elements", "100000,100000"], 2, "link1.elements = 100000 exceeds the cap of 2000"),
+    (["modal", "--elements", "100000,100000"], 2, "link1.elements = 100000 exceeds the cap of 500"),
     (["map", "--step", "1e-4"], 2, "step = 0.0001 deg"),
     (["converge", "--counts", "200000"], 2, "200000 exceeds the cap"),
     (["table", "--tres", "1e7"], 2, "TAPERARM_MAX_STEPS"),

@@ -15,8 +15,10 @@ import numpy as np
 from .errors import TaperarmError
 
 
-#: elements on one link: beyond ~2000 the banded eigen solve loses accuracy on f1 and a model takes seconds
-MAX_ELEMENTS = 2000
+#: elements on one link: the round-off of the short elements' stiffness (EI / L^3) grows with the count, and
+#: measured on sy1 (exact model, converged to 1e-9 at 50 per link) f1 is off by 1.5e-8 at 200, 1.9e-6 at 500,
+#: 8.7e-6 at 1200 and 1.1e-4 at 2000 per link; the stepped model converges as h^2, within 7e-7 at 500
+MAX_ELEMENTS = 500
 #: links of one arm: each adds a joint and its elements to one banded model
 MAX_LINKS = 50
 #: time samples of one transient run, (tm + tres) / dt: the recorded history grows with it

@@ -233,30 +233,48 @@ def fourier_components(fn, harmonics: int = HARMONICS) -> dict:
 
 
 #: the relative misfit above which :func:`pose_components` refuses its fit (the terms are exact trigonometric
-#: polynomials of its frequencies: round-off only)
+#: polynomials of its frequencies: round-off only), relative to the larger of the term's largest entry and the
+#: size of the factors it is a product of (:func:`factor_size`)
 FIT_TOLERANCE = 1e-9
+
+
+def factor_size(A: np.ndarray, B: np.ndarray) -> float:
+    """max_i |A_i,:| · max_j |B_:,j| (Euclidean norms; B a matrix or a vector): the size of the entries of A @ B
+    before any cancellation, by which the round-off of the product is bounded (n ε of it).  A product that cancels
+    (a reduced term near zero: e.g. the Rayleigh term of a link rate in the basis of one pose's modes, 1e-10 of
+    these factors) carries the round-off of its factors, not of its own entries."""
+    B = B.reshape(B.shape[0], -1)
+    return float(np.sqrt((A * A).sum(axis=-1).max() * (B * B).sum(axis=0).max()))
 
 
 def pose_components(fn, frequencies, angles: int, seed: int = 0) -> dict:
     """The coefficients (in :func:`basis_values` order) of every array of the dict fn(φ), φ the ``angles``
     relative angles, as trigonometric polynomials of the Fourier ``frequencies``: least squares on
-    2 (1 + 2 F) + 4 poses drawn uniformly (fixed ``seed``), checked at 3 more (a misfit above
-    :data:`FIT_TOLERANCE` of the largest entry is an error: the frequencies do not hold the terms)."""
+    2 (1 + 2 F) + 4 poses drawn uniformly over all the relative angles (fixed ``seed``; not along a move: the
+    basis functions are independent there whatever the move), checked at 3 more.  fn may return a pair
+    (arrays, sizes), sizes the :func:`factor_size` of each array's product; a misfit above :data:`FIT_TOLERANCE`
+    of the larger of the array's largest entry and that size is an error (the frequencies do not hold the terms),
+    a smaller one is round-off (a term that cancels to near zero is fitted to its round-off, harmlessly)."""
     size = 1 + 2 * len(frequencies)
     poses = np.random.default_rng(seed).uniform(-np.pi, np.pi, (2 * size + 7, angles))
     design = np.array([basis_values(frequencies, p) for p in poses])
     fit, check = slice(0, 2 * size + 4), slice(2 * size + 4, None)
-    samples = [fn(p) for p in poses]
+    samples, sizes = [], []
+    for p in poses:
+        value = fn(p)
+        arrays, factors = value if isinstance(value, tuple) else (value, {})
+        samples.append(arrays)
+        sizes.append(factors)
     out = {}
     for key in samples[0]:
         Y = np.stack([s[key] for s in samples])
         flat = Y.reshape(len(poses), -1)
         coef = np.linalg.lstsq(design[fit], flat[fit], rcond=None)[0]
         misfit = np.abs(design[check] @ coef - flat[check]).max()
-        scale = max(np.abs(flat).max(), 1e-300)
+        scale = max(np.abs(flat).max(), max(f.get(key, 0.0) for f in sizes), 1e-300)
         if misfit > FIT_TOLERANCE * scale:
             raise TaperarmError(f"the reduced term {key} is not a trigonometric polynomial of the pair angles "
-                                f"(misfit {misfit / scale:.2e} of its largest entry)")
+                                f"(misfit {misfit / scale:.2e} of its largest entry or factors)")
         out[key] = coef.reshape((size,) + Y.shape[1:])
     return out
 
@@ -442,9 +460,10 @@ def static_responses(frame: RelativeFrame, Kz: np.ndarray, phi) -> np.ndarray:
     return np.linalg.solve(Kz, F)
 
 
-def _projected_terms(frame: RelativeFrame, X: np.ndarray, phi) -> dict:
+def _projected_terms(frame: RelativeFrame, X: np.ndarray, phi, sizes: bool = False):
     """Every matrix of the reduced equation at the relative angles φ (the substitution in the module
-    docstring, *N links*; for two links, term by term, that of the first paragraphs)."""
+    docstring, *N links*; for two links, term by term, that of the first paragraphs); with ``sizes`` the pair
+    (matrices, the :func:`factor_size` of each: the scale of its round-off, for :func:`pose_components`)."""
     ops = relative_operators(frame.arm, phi)
     T = ops.T @ X
     dT = [D @ X for D in ops.first]
@@ -457,41 +476,49 @@ def _projected_terms(frame: RelativeFrame, X: np.ndarray, phi) -> dict:
     n = frame.links
     w, al = rate_names(n)
     spin = [J[i] @ T + dT[i] for i in range(n)]  # T_[i] + J_i T: the rate of link i's axes
-    out = {"mass": MT @ T, "v:1": CT @ T, "p:1": T.T @ K @ T}
+    KT = T.T @ K
+    factors = {"mass": (MT, T), "v:1": (CT, T), "p:1": (KT, T)}  # key -> (A, B): the term is c A @ B
     for i in range(n):
-        out[f"v:{w[i]}"] = 2 * MT @ spin[i]
-        out[f"p:{w[i]}"] = CT @ spin[i]
-        out[f"p:{al[i]}"] = MT @ spin[i]
+        factors[f"v:{w[i]}"] = (MT, 2 * spin[i])
+        factors[f"p:{w[i]}"] = (CT, spin[i])
+        factors[f"p:{al[i]}"] = (MT, spin[i])
     for i in range(n):
-        out[f"p:{w[i]}{w[i]}"] = MT @ (-frame.translations(i) @ T + 2 * J[i] @ dT[i] + ddT[(i, i)])
+        factors[f"p:{w[i]}{w[i]}"] = (MT, -frame.translations(i) @ T + 2 * J[i] @ dT[i] + ddT[(i, i)])
     for i in range(n):
         for j in range(i + 1, n):
-            out[f"p:{w[i]}{w[j]}"] = MT @ (2 * (J[i] @ dT[j] + J[j] @ dT[i]) + 2 * ddT[(i, j)])
+            factors[f"p:{w[i]}{w[j]}"] = (MT, 2 * (J[i] @ dT[j] + J[j] @ dT[i]) + 2 * ddT[(i, j)])
     for m, r in frame.rigid(phi).items():
-        out[f"f:{m}"] = -MT @ r
-    return out
+        factors[f"f:{m}"] = (MT, -r)
+    out = {key: A @ B for key, (A, B) in factors.items()}
+    return (out, {key: factor_size(A, B) for key, (A, B) in factors.items()}) if sizes else out
 
 
-def _geometric_terms(frame: RelativeFrame, X: np.ndarray, phi) -> dict:
+def _geometric_terms(frame: RelativeFrame, X: np.ndarray, phi, sizes: bool = False):
     """(T X)ᵀ K_G,m(φ) (T X) per load monomial m ("p:m"): the projected geometric stiffness of a unit ω_i², α_i
-    (link axes, :func:`taperarm.model.geometric.link_axes_geometric_stiffness_at`)."""
+    (link axes, :func:`taperarm.model.geometric.link_axes_geometric_stiffness_at`); with ``sizes`` also the
+    :func:`factor_size` of each (:func:`_projected_terms`)."""
     # imported here: the unstiffened reduced model does not touch the geometric stiffness
     from taperarm.model.geometric import link_axes_geometric_stiffness_at
 
     T = frame.transform(phi) @ X
     relative = np.atleast_1d(np.asarray(phi, float))
-    return {f"p:{m}": T.T @ link_axes_geometric_stiffness_at(frame.arm, relative, *rates) @ T
-            for m, rates in geometric_units(frame.links).items()}
+    factors = {f"p:{m}": (T.T @ link_axes_geometric_stiffness_at(frame.arm, relative, *rates), T)
+               for m, rates in geometric_units(frame.links).items()}
+    out = {key: A @ B for key, (A, B) in factors.items()}
+    return (out, {key: factor_size(A, B) for key, (A, B) in factors.items()}) if sizes else out
 
 
-def _strain_rate_terms(frame: RelativeFrame, X: np.ndarray, phi) -> dict:
+def _strain_rate_terms(frame: RelativeFrame, X: np.ndarray, phi, sizes: bool = False):
     """-β (T X)ᵀ K_l,h(φ) J (T X) per link rate ω_l ("p:w2", ...): the projected K_D of the strain-rate damping
-    (module docstring), link l's element stiffness in link axes (:meth:`RelativeFrame.link_stiffnesses`)."""
+    (module docstring), link l's element stiffness in link axes (:meth:`RelativeFrame.link_stiffnesses`); with
+    ``sizes`` also the :func:`factor_size` of each (:func:`_projected_terms`)."""
     T = frame.transform(phi) @ X
     JT = frame.node_rotation @ T
     beta = frame.rayleigh[1]
     w = rate_names(frame.links)[0]
-    return {f"p:{w[i]}": -beta * (T.T @ K @ JT) for i, K in enumerate(frame.link_stiffnesses(phi))}
+    factors = {f"p:{w[i]}": (T.T @ K, JT) for i, K in enumerate(frame.link_stiffnesses(phi))}
+    out = {key: -beta * (A @ B) for key, (A, B) in factors.items()}
+    return (out, {key: abs(beta) * factor_size(A, B) for key, (A, B) in factors.items()}) if sizes else out
 
 
 def _rigid_patterns(lax: LinkAxesModel, phi: float):
@@ -520,19 +547,19 @@ def reduce(arm: ArmModel, phi_start, phi_target, modes: int = 3, poses: int = 3,
     X = ritz_basis(arm, list(phis), modes, static=static)
     frequencies = frequencies_of(links)
     if links == 2:
-        def components(fn):
-            return fourier_components(fn)
-    else:
-        def components(fn):
-            return pose_components(fn, frequencies, links - 1)
-    parts = components(lambda p: _projected_terms(frame, X, p))
+        def components(terms):
+            return fourier_components(lambda p: terms(frame, X, p))
+    else:  # with the factors' sizes: a term that cancels to near zero is fitted to round-off, not refused
+        def components(terms):
+            return pose_components(lambda p: terms(frame, X, p, sizes=True), frequencies, links - 1)
+    parts = components(_projected_terms)
     velocity, position, load = monomial_names(links)
     position = {m: parts[f"p:{m}"] for m in position}
     if stiffening:
-        geo = components(lambda p: _geometric_terms(frame, X, p))
+        geo = components(_geometric_terms)
         position = {m: A + geo[f"p:{m}"] if f"p:{m}" in geo else A for m, A in position.items()}
     if strain_rate:
-        kd = components(lambda p: _strain_rate_terms(frame, X, p))
+        kd = components(_strain_rate_terms)
         position = {m: A + kd[f"p:{m}"] if f"p:{m}" in kd else A for m, A in position.items()}
     target = float(phi_target) if links == 2 else np.array(phi_target)
     return ReducedModel(X, parts["mass"], {m: parts[f"v:{m}"] for m in velocity}, position,
