@@ -187,6 +187,8 @@ ROWS = OVERSIZED + [
     (["compare", "rec.csv", "--sample-rate", "50"], 2, "--sample-rate cannot be given"),
     (["compare", "rec.csv", "--profile", "good.csv", "--triangular"], 2, "cannot be combined with --triangular"),
     (["map", "--joint", "1", "--theta2", "30"], 2, "which --joint 1 maps"),
+    (["simulate", "--case", "SR", "--from", "10,10", "--move", "30,40"], 2, "--case SR gives a start pose and a move"),
+    (["simulate", "--tm", "1", "--tres", "1e-9"], 2, "--tres = 1e-09 s is shorter than T1h = 0.1757 s"),
     (["simulate", "--elements", "5_0,5"], 2, "elements must be two integers"),
     (["modal", "--system", "name_lines.toml"], 2, "name must be printable on one line"),
     (["sweep", "grid_thin.toml", "--out", "r.csv"], 2, "axes.thickness must be in [1e-06, 1000]"),

@@ -373,7 +373,7 @@ def test_iteration_that_does_not_converge_is_an_error(small_arm, monkeypatch, fo
     if force_numpy:
         monkeypatch.setattr(newmark_fast, "_library", lambda: None)
     with pytest.raises(TaperarmError, match="step 1 .*did not converge in 1 solves"):
-        simulate("sy1", model="exact", case="FF", k=2, arm=small_arm, stiffening=True, scheme="newmark", tres=0.1)
+        simulate("sy1", model="exact", case="FF", k=2, arm=small_arm, stiffening=True, scheme="newmark", tres=0.5)
 
 
 def test_default_is_on_except_with_thesis(small_arm):

@@ -57,6 +57,15 @@ def require_two_links(system, args) -> None:
         system.require_two_links(TWO_LINK_ONLY[command])
 
 
+def refuse_unused_case(args) -> None:
+    """A one-line error (exit 2) when ``args`` name a case (--case) and give its start and move too (--from,
+    --move): the case would name nothing of the move."""
+    if getattr(args, "case", None) is not None and getattr(args, "start", None) is not None \
+            and getattr(args, "move", None) is not None:
+        raise TaperarmError(f"--case {args.case} gives a start pose and a move; with --from and --move both given it "
+                            "would be ignored (give one of them)")
+
+
 def refuse_named_case(args, n_links: int) -> None:
     """A one-line error (exit 2) when ``args`` name a thesis case (--case) for an arm of ``n_links`` other than
     two: its move is given with --from and --move (or a saved profile)."""

@@ -12,7 +12,8 @@ from taperarm.model.poses import MotionCase
 from taperarm.transient.motion_file import read_profile
 from taperarm.transient.simulation import simulate, simulate_motion
 
-from ._common import CASES_TEXT, add_transient_arguments, model_of, plot_path, refuse_named_case, scheme_options
+from ._common import (CASES_TEXT, add_transient_arguments, model_of, plot_path, refuse_named_case, refuse_unused_case,
+                      scheme_options)
 
 NAME = "compare"
 HELP = "compare a measured record with the simulated move: residual RMS of each and of their difference"
@@ -39,6 +40,7 @@ def run(args) -> int:
     record = read_record(args.record, args.channel)
     arm = model_of(args)
     refuse_named_case(args, arm.layout.n_links)
+    refuse_unused_case(args)
     if args.sample_rate is not None:
         raise TaperarmError("compare samples the simulated residual at the record's times (at "
                             f"{OVERSAMPLING} x its rate); --sample-rate cannot be given")

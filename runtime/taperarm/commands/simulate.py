@@ -20,7 +20,7 @@ from taperarm.transient.profiles import explicit_profile
 from taperarm.transient.simulation import simulate, simulate_motion
 
 from ._common import (CASES_TEXT, add_transient_arguments, mode_flags, model_of, output_path, plot_path,
-                      refuse_named_case, scheme_options, terminal_progress)
+                      refuse_named_case, refuse_unused_case, scheme_options, terminal_progress)
 
 NAME = "simulate"
 HELP = "simulate a trapezoidal move (or replay a saved profile) and report the residual vibration"
@@ -94,6 +94,7 @@ def run(args) -> int:
     given = [d for d, default in TRAPEZOID_OPTIONS.items() if getattr(args, d) not in (None, False)]
     n_links = load_system(args.system).n_links
     refuse_named_case(args, n_links)
+    refuse_unused_case(args)
     if args.profile is not None:
         if given:
             raise TaperarmError(f"--profile replays a saved move; it cannot be combined with "

@@ -161,6 +161,15 @@ def check_sample_rate(rate, default: float, tres: float, f1: float, n_dofs: int)
     return rate
 
 
+def check_residual_window(tres: float, t1h: float) -> None:
+    """Refuse a residual window shorter than T1h (half a period of the first mode at the target pose): its RMS
+    would be the value of one instant of an oscillation (tres = 1e-9 s gave |a(tm)|), not the residual
+    vibration."""
+    if not tres >= t1h:
+        raise OutOfDomain("tres", f"residual window {{}} = {tres:g} s is shorter than T1h = {t1h:.4g} s, half a period "
+                                  "of the first mode at the target pose: its RMS would not measure the vibration")
+
+
 def check_time_step(dt: float, t1h: float, profile=None, scheme: str = "newmark") -> None:
     """Refuse a time step that cannot resolve the first mode (T1h = half its period) or, in the thesis's
     fixed-step ``scheme`` "newmark", a phase of the trapezoid ``profile`` (its ``tacc``, ``tcon``, ``tdec``;

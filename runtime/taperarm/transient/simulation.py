@@ -41,7 +41,8 @@ import numpy as np
 import scipy.linalg
 
 from taperarm.core.errors import TaperarmError
-from taperarm.core.limits import check_positive, check_sample_rate, check_time_step, check_transient_size
+from taperarm.core.limits import (check_positive, check_residual_window, check_sample_rate, check_time_step,
+                                  check_transient_size)
 from taperarm.modal.analysis import first_natural_frequency
 from taperarm.model.arm import ArmModel, build_model
 from taperarm.model.axes import link_axes_to_global, to_link_axes
@@ -456,6 +457,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
         f1 = target_f1(arm, case, thesis)
     dt = check_positive("dt", sysm.dt if dt is None else dt)
     check_transient_size(motion.tm, tres, dt, arm.n_dofs)  # before any allocation, as at the command line
+    check_residual_window(tres, 0.5 / float(f1))
     if scheme == "newmark":  # a fixed step must resolve the first mode (the converged scheme estimates its error)
         check_time_step(dt, 0.5 / float(f1), profile, scheme)
     dofs = np.arange(arm.n_dofs) if full_history else recorded_dofs(arm)
