@@ -70,8 +70,9 @@ its member, "w2" ... "w{N+1}", as for two links).  Each link's elements see its 
 translation in its own axes (no strain, no geometric stiffness), its consistent mass is isotropic on it, and two
 rotations compose, R(ψ_i - ψ_k)ᵀ R(ψ_i - ψ_l) = R(ψ_k - ψ_l): so every matrix is a trigonometric polynomial of
 degree 1 in the pair angles ψ_l - ψ_k = q_(k+1) + ... + q_l (:func:`frequencies_of`: 1 + N(N-1) basis
-functions), whose coefficients :func:`fourier_components` fits by least squares on sampled poses and checks at
-others (exact to round-off, else an error).  For two links the stored basis stays φ's harmonics up to
+functions), whose coefficients :func:`pose_components` fits by least squares on sampled poses and checks at
+others (exact to round-off, else an error; the round-off judged against the size of each term's factors, as a
+term can cancel to near zero: :func:`factor_size`).  For two links the stored basis stays φ's harmonics up to
 :data:`HARMONICS` (a superset, fitted by the equispaced formula): the two-link numbers are those of the two-link
 construction.
 """
@@ -238,13 +239,14 @@ def fourier_components(fn, harmonics: int = HARMONICS) -> dict:
 FIT_TOLERANCE = 1e-9
 
 
-def factor_size(A: np.ndarray, B: np.ndarray) -> float:
-    """max_i |A_i,:| · max_j |B_:,j| (Euclidean norms; B a matrix or a vector): the size of the entries of A @ B
-    before any cancellation, by which the round-off of the product is bounded (n ε of it).  A product that cancels
-    (a reduced term near zero: e.g. the Rayleigh term of a link rate in the basis of one pose's modes, 1e-10 of
-    these factors) carries the round-off of its factors, not of its own entries."""
+def factor_size(L: np.ndarray, G: np.ndarray, B: np.ndarray) -> float:
+    """max_i |L_:,i| · ‖G‖∞ · max_j |B_:,j| (Euclidean column norms; B a matrix or a vector): a bound of the
+    entries of Lᵀ G B before any cancellation, and so the scale of its round-off (a few n ε of it).  A product
+    that cancels (a reduced term near zero, e.g. the Rayleigh term (T X)ᵀ C (J_i T + T_[i]) X of a link rate in
+    the basis of one pose's modes, whose K T X cancels to ω² M T X) carries the round-off of its factors, not a
+    round-off relative to its own entries."""
     B = B.reshape(B.shape[0], -1)
-    return float(np.sqrt((A * A).sum(axis=-1).max() * (B * B).sum(axis=0).max()))
+    return float(np.sqrt((L * L).sum(axis=0).max() * (B * B).sum(axis=0).max()) * np.abs(G).sum(axis=1).max())
 
 
 def pose_components(fn, frequencies, angles: int, seed: int = 0) -> dict:
@@ -476,21 +478,24 @@ def _projected_terms(frame: RelativeFrame, X: np.ndarray, phi, sizes: bool = Fal
     n = frame.links
     w, al = rate_names(n)
     spin = [J[i] @ T + dT[i] for i in range(n)]  # T_[i] + J_i T: the rate of link i's axes
-    KT = T.T @ K
-    factors = {"mass": (MT, T), "v:1": (CT, T), "p:1": (KT, T)}  # key -> (A, B): the term is c A @ B
+    left = {"M": MT, "C": CT, "K": T.T @ K}  # (T X)ᵀ G of the link-axes matrices G
+    factors = {"mass": ("M", T), "v:1": ("C", T), "p:1": ("K", T)}  # key -> (G, B): the term is (T X)ᵀ G B
     for i in range(n):
-        factors[f"v:{w[i]}"] = (MT, 2 * spin[i])
-        factors[f"p:{w[i]}"] = (CT, spin[i])
-        factors[f"p:{al[i]}"] = (MT, spin[i])
+        factors[f"v:{w[i]}"] = ("M", 2 * spin[i])
+        factors[f"p:{w[i]}"] = ("C", spin[i])
+        factors[f"p:{al[i]}"] = ("M", spin[i])
     for i in range(n):
-        factors[f"p:{w[i]}{w[i]}"] = (MT, -frame.translations(i) @ T + 2 * J[i] @ dT[i] + ddT[(i, i)])
+        factors[f"p:{w[i]}{w[i]}"] = ("M", -frame.translations(i) @ T + 2 * J[i] @ dT[i] + ddT[(i, i)])
     for i in range(n):
         for j in range(i + 1, n):
-            factors[f"p:{w[i]}{w[j]}"] = (MT, 2 * (J[i] @ dT[j] + J[j] @ dT[i]) + 2 * ddT[(i, j)])
+            factors[f"p:{w[i]}{w[j]}"] = ("M", 2 * (J[i] @ dT[j] + J[j] @ dT[i]) + 2 * ddT[(i, j)])
     for m, r in frame.rigid(phi).items():
-        factors[f"f:{m}"] = (MT, -r)
-    out = {key: A @ B for key, (A, B) in factors.items()}
-    return (out, {key: factor_size(A, B) for key, (A, B) in factors.items()}) if sizes else out
+        factors[f"f:{m}"] = ("M", -r)
+    out = {key: left[G] @ B for key, (G, B) in factors.items()}
+    if not sizes:
+        return out
+    full = {"M": M, "C": C, "K": K}
+    return out, {key: factor_size(T, full[G], B) for key, (G, B) in factors.items()}
 
 
 def _geometric_terms(frame: RelativeFrame, X: np.ndarray, phi, sizes: bool = False):
@@ -502,10 +507,10 @@ def _geometric_terms(frame: RelativeFrame, X: np.ndarray, phi, sizes: bool = Fal
 
     T = frame.transform(phi) @ X
     relative = np.atleast_1d(np.asarray(phi, float))
-    factors = {f"p:{m}": (T.T @ link_axes_geometric_stiffness_at(frame.arm, relative, *rates), T)
-               for m, rates in geometric_units(frame.links).items()}
-    out = {key: A @ B for key, (A, B) in factors.items()}
-    return (out, {key: factor_size(A, B) for key, (A, B) in factors.items()}) if sizes else out
+    KG = {f"p:{m}": link_axes_geometric_stiffness_at(frame.arm, relative, *rates)
+          for m, rates in geometric_units(frame.links).items()}
+    out = {key: T.T @ G @ T for key, G in KG.items()}
+    return (out, {key: factor_size(T, G, T) for key, G in KG.items()}) if sizes else out
 
 
 def _strain_rate_terms(frame: RelativeFrame, X: np.ndarray, phi, sizes: bool = False):
@@ -516,9 +521,9 @@ def _strain_rate_terms(frame: RelativeFrame, X: np.ndarray, phi, sizes: bool = F
     JT = frame.node_rotation @ T
     beta = frame.rayleigh[1]
     w = rate_names(frame.links)[0]
-    factors = {f"p:{w[i]}": (T.T @ K, JT) for i, K in enumerate(frame.link_stiffnesses(phi))}
-    out = {key: -beta * (A @ B) for key, (A, B) in factors.items()}
-    return (out, {key: abs(beta) * factor_size(A, B) for key, (A, B) in factors.items()}) if sizes else out
+    Kl = {f"p:{w[i]}": K for i, K in enumerate(frame.link_stiffnesses(phi))}
+    out = {key: -beta * (T.T @ K @ JT) for key, K in Kl.items()}
+    return (out, {key: abs(beta) * factor_size(T, K, JT) for key, K in Kl.items()}) if sizes else out
 
 
 def _rigid_patterns(lax: LinkAxesModel, phi: float):
