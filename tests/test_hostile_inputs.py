@@ -188,6 +188,7 @@ ROWS = OVERSIZED + [
     (["compare", "rec.csv", "--profile", "good.csv", "--triangular"], 2, "cannot be combined with --triangular"),
     (["map", "--joint", "1", "--theta2", "30"], 2, "which --joint 1 maps"),
     (["simulate", "--case", "SR", "--from", "10,10", "--move", "30,40"], 2, "--case SR gives a start pose and a move"),
+    (["optimize", "--case", "SR", "--from", "10,10", "--move", "30,40"], 2, "--case SR gives a start pose and a move"),
     (["simulate", "--tm", "1", "--tres", "1e-9"], 2, "--tres = 1e-09 s is shorter than T1h = 0.1757 s"),
     (["simulate", "--elements", "5_0,5"], 2, "elements must be two integers"),
     (["modal", "--system", "name_lines.toml"], 2, "name must be printable on one line"),

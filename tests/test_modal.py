@@ -155,10 +155,12 @@ def test_exact_with_2_plus_3_elements_within_0_01_percent(sy1, converged):
         assert abs(f1[p] / converged[p] - 1) <= 1e-4, (p, f1[p], converged[p])
 
 
-def test_exact_stays_correct_at_400_plus_800_elements(sy1, converged):
-    f1 = _f1(build_model(sy1, "exact", elements=(400, 800)))
+def test_exact_stays_correct_at_the_element_cap(sy1, converged):
+    """At 250 + 500 elements (the ELEMENTS cap on link 2) the round-off of the short elements costs f1 at most
+    ~2e-6 (measured 1.9e-6 at F); the cap is set where it stays so."""
+    f1 = _f1(build_model(sy1, "exact", elements=(250, 500)))
     for p in POSES:
-        assert abs(f1[p] / converged[p] - 1) <= 1e-4, (p, f1[p], converged[p])
+        assert abs(f1[p] / converged[p] - 1) <= 1e-5, (p, f1[p], converged[p])
 
 
 def test_thesis_exact_is_stiffer_than_the_real_taper(sy1, converged):

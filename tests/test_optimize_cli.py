@@ -135,7 +135,7 @@ def test_limits_converted_to_rad_and_json_in_degrees(monkeypatch, capsys, tmp_pa
     monkeypatch.setattr(optimal, "optimize_case", _stand_in(calls))
     png = tmp_path / "opt.png"
     assert main(["optimize", "--system", SYSTEM, "--model", MODEL, "--elements", ELEMENTS, "--case", "FR",
-                 "--tm", "2.5", "--tres", "2", "--intervals", "12", "--limits", "speed=60:120,accel=600,jerk=9000",
+                 "--tm", "2.5", "--tres", "2", "--intervals", "20", "--limits", "speed=60:120,accel=600,jerk=9000",
                  "--robust", "0.1", "--json", "--plot", str(png)]) == 0
     out = json.loads(capsys.readouterr().out)
     (call,) = calls
@@ -143,7 +143,7 @@ def test_limits_converted_to_rad_and_json_in_degrees(monkeypatch, capsys, tmp_pa
     assert lim.speed == pytest.approx(np.deg2rad([60, 120]), rel=1e-15)
     assert lim.accel == pytest.approx(np.deg2rad([600, 600]), rel=1e-15)
     assert lim.jerk == pytest.approx(np.deg2rad([9000, 9000]), rel=1e-15)
-    assert call["tm"] == 2.5 and call["tres"] == 2.0 and call["settings"].intervals == 12
+    assert call["tm"] == 2.5 and call["tres"] == 2.0 and call["settings"].intervals == 20
     assert call["settings"].robust == 0.1 and out["robust"] == 0.1
     # --robust-amplitude not given: the solver's default, named in the help and in the JSON
     default = optimal.OcpSettings().robust_amplitude
@@ -193,8 +193,9 @@ def test_save_replays_and_min_time_plumbing(monkeypatch, capsys, tmp_path):
     fake_case = _stand_in(calls)
 
     def fake_min_time(arm, start, move, rms_bound, limits, tm_high, tm_low=None, tolerance=0.02, tres=5.0,
-                      settings=optimal.OcpSettings()):
-        seen.update(rms_bound=rms_bound, tm_high=tm_high, limits=limits, tres=tres)
+                      settings=optimal.OcpSettings(), backend=None, stiffening=None):
+        seen.update(rms_bound=rms_bound, tm_high=tm_high, limits=limits, tres=tres, backend=backend,
+                    stiffening=stiffening)
         return 2.125, fake_case(arm, start, move, 2.125, limits, tres, settings, baselines=False)
 
     monkeypatch.setattr(optimal, "minimum_time", fake_min_time)
@@ -203,6 +204,7 @@ def test_save_replays_and_min_time_plumbing(monkeypatch, capsys, tmp_path):
                  "--tres", "1", "--min-time", "--rms", "0.3", "--tm", "2.75", "--save", str(prof), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert seen["rms_bound"] == 0.3 and seen["tm_high"] == 2.75 and seen["tres"] == 1.0
+    assert seen["backend"] == "fast" and seen["stiffening"] is True  # the verification's, as without --min-time
     assert out["min_time"] == {"rms_bound": 0.3, "tm": 2.125, "tolerance_s": 0.02} and out["tm"] == 2.125
     # the default limits are the trapezoid peaks at the upper end --tm
     arm, case = _arm(), load_case("FF")

@@ -4,7 +4,8 @@ full model; or, with ``--min-time --rms B``, the shortest motion time whose opti
 
 Units at the command line are degrees: ``--limits speed=V,accel=A[,jerk=J]`` in deg/s, deg/s², deg/s³ (one
 value for every joint, or ``V2:V3`` per joint; ``V1:...:VN`` on an arm of N links), converted to rad at this
-boundary; peak speeds and accelerations are printed (and written in ``--json``) in deg/s and deg/s².  ``--save``
+boundary; peak speeds, accelerations and jerks are printed (and written in ``--json``) in deg/s, deg/s² and
+deg/s³ (a jerk is unbounded, "inf" and JSON null, where the acceleration jumps, as a trapezoid's does).  ``--save``
 writes the optimal profile in the :mod:`taperarm.transient.motion_file` format sampled at dt/8 (dt the system's
 time step), so that ``taperarm simulate --profile`` replays it (N joint columns on an arm of N links).
 
@@ -19,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import sys
 
 import numpy as np
 
@@ -34,7 +36,7 @@ from taperarm.transient.simulation import BACKENDS, simulate_motion
 from taperarm.transient.strain_rate import DAMPINGS
 
 from ._common import (CASES_TEXT, STIFFENING_HELP, add_model_arguments, add_stiffening_argument, model_of, output_path,
-                      plot_path, refuse_named_case, stiffening_of)
+                      plot_path, refuse_named_case, refuse_unused_case, stiffening_of)
 
 NAME = "optimize"
 HELP = ("optimal rest-to-rest motion profile of a move (CasADi/IPOPT) against trapezoids and input shapers, "
@@ -52,6 +54,14 @@ def _control_every() -> int:
     from taperarm.optimal.problem import OcpSettings
 
     return OcpSettings().control_every
+
+
+def _min_intervals() -> int:
+    """The fewest OCP intervals --intervals accepts (:data:`taperarm.optimal.problem.MIN_INTERVALS`)."""
+    # imported here: keeps casadi off the CLI start-up path
+    from taperarm.optimal.problem import MIN_INTERVALS
+
+    return MIN_INTERVALS
 
 
 def result_settings(args):
@@ -92,7 +102,7 @@ def add_arguments(p):
                         "OcpSettings.robust_amplitude, 0.03; 0: the nominal move alone)")
     p.add_argument("--intervals", type=int, default=None,
                    help="OCP Radau intervals (a multiple of the solver's intervals per constant-jerk control "
-                        "interval, 4; default the solver's)")
+                        "interval, 4, and at least 20; default the solver's, 80)")
     p.add_argument("--backend", default=None, choices=BACKENDS,
                    help="verification simulator (default fast)")
     add_stiffening_argument(p, STIFFENING_HELP + "; in the OCP's reduced model and in the verification, which then "
@@ -162,14 +172,16 @@ def _resolve_limits(given, arm, case, tm):
     rad = {k: tuple(float(x) for x in np.deg2rad(v)) for k, v in given.items()}
     if defaulted:
         f1 = first_natural_frequency(arm, case.target)
-        default = optimal.default_limits(optimal.baseline_motions(arm, case.start, case.move, tm, f1))
+        default = optimal.default_limits(optimal.baseline_motions(arm, case.start, case.move, tm, f1), tm)
         for k in defaulted:
             rad[k] = tuple(float(x) for x in getattr(default, k))
     return optimal.Limits(rad["speed"], rad["accel"], rad.get("jerk")), defaulted
 
 
 def _check_feasible(limits, case, tm):
-    """Refuse a move the limits cannot make in ``tm`` even for a rigid arm (IPOPT would only fail slowly)."""
+    """Refuse a move the limits cannot make in ``tm`` even for a rigid arm (IPOPT would only fail slowly): the
+    rigid minimum time under the speed, acceleration and jerk limits (:func:`taperarm.optimal.rigid_min_time`;
+    the jerk alone needs 32 |move| / tm³)."""
     # imported here: keeps casadi off the CLI start-up path
     from taperarm.optimal import rigid_min_time
 
@@ -182,10 +194,12 @@ def _check_feasible(limits, case, tm):
         name = joint_number(j, joints)
         if s <= 0 or a <= 0 or (limits.jerk is not None and limits.jerk[j] <= 0):
             raise TaperarmError(f"joint {name} must move {np.rad2deg(m):g} deg but a --limits value for it is 0")
-        t_min = rigid_min_time(m, s, a)
+        j_lim = None if limits.jerk is None else limits.jerk[j]
+        t_min = rigid_min_time(m, s, a, j_lim)
         if t_min > tm:
+            jerk = "" if j_lim is None else f", jerk {np.rad2deg(j_lim):g} deg/s^3"
             raise TaperarmError(f"joint {name} cannot move {abs(np.rad2deg(m)):g} deg in tm = {tm:g} s under speed "
-                                f"{np.rad2deg(s):g} deg/s, accel {np.rad2deg(a):g} deg/s^2 (a rigid arm needs "
+                                f"{np.rad2deg(s):g} deg/s, accel {np.rad2deg(a):g} deg/s^2{jerk} (a rigid arm needs "
                                 f"{t_min:.4g} s)")
 
 
@@ -199,16 +213,31 @@ def summary(args, arm, case, result, limits_source, settings, min_time=None) -> 
         "robust_amplitude": float(settings.robust_amplitude),
         "solve_time_s": float(result.solution.solve_time_s), "solver_status": str(result.solution.status),
         "limits": {**_limits_deg(result.limits), "units": "deg/s, deg/s^2, deg/s^3", "default": limits_source},
-        "candidates": [{"name": c.name, "rms_residual": float(c.rms_residual),
-                        "peak_speed": [float(x) for x in np.rad2deg(c.peak_speed)],
-                        "peak_accel": [float(x) for x in np.rad2deg(c.peak_accel)],
-                        "within_limits": result.limits.admit(c.peak_speed, c.peak_accel)} for c in result.candidates],
+        "candidates": [_candidate(c, result.limits) for c in result.candidates],
+        "dropped": dict(result.dropped),
     }
     if min_time is not None:
         out["min_time"] = min_time
     out["stiffening"] = stiffening_of(args)
     out["damping"] = settings.damping
     return out
+
+
+def _candidate(c, limits) -> dict:
+    """A candidate's JSON entry: its peaks in degrees (a jerk that is unbounded, where the acceleration jumps, is
+    null) and whether they are within ``limits`` (the jerk counted when a jerk limit is set)."""
+    jerk = c.peak_jerk
+    return {"name": c.name, "rms_residual": float(c.rms_residual),
+            "peak_speed": [float(x) for x in np.rad2deg(c.peak_speed)],
+            "peak_accel": [float(x) for x in np.rad2deg(c.peak_accel)],
+            "peak_jerk": [float(x) if np.isfinite(x) else None for x in np.rad2deg(jerk)],
+            "within_limits": limits.admit(c.peak_speed, c.peak_accel, jerk)}
+
+
+def _warn_dropped(dropped: dict) -> None:
+    """One stderr line per baseline left out (infeasible at the motion time), naming it and why."""
+    for name, why in dropped.items():
+        print(f"taperarm: warning: baseline {name} dropped: {why}", file=sys.stderr)
 
 
 def plot_result(path, result, title: str) -> None:
@@ -275,12 +304,17 @@ def _print_text(s: dict) -> None:
     print(text)
     joints = len(s["move_deg"])
     speed_head, accel_head = f"peak speed {labels} (deg/s)", f"peak accel {labels} (deg/s^2)"
-    print(f"{'profile':<14} {'RMS (m/s^2)':>12} {speed_head:>{12 * joints}} {accel_head:>{13 * joints + 1}}")
+    jerk_head = f"peak jerk {labels} (deg/s^3)"
+    print(f"{'profile':<14} {'RMS (m/s^2)':>12} {speed_head:>{12 * joints}} {accel_head:>{13 * joints + 1}} "
+          f"{jerk_head:>{13 * joints + 1}}")
     for c in s["candidates"]:
         flag = "" if c["within_limits"] else "  exceeds limits"
         speeds = " ".join(f"{v:>11.4g}" for v in c["peak_speed"])
         accels = " ".join(f"{v:>12.4g}" for v in c["peak_accel"])
-        print(f"{c['name']:<14} {c['rms_residual']:>12.5g} {speeds}  {accels}{flag}")
+        jerks = " ".join(f"{'inf' if v is None else format(v, '.4g'):>12}" for v in c["peak_jerk"])
+        print(f"{c['name']:<14} {c['rms_residual']:>12.5g} {speeds}  {accels}  {jerks}{flag}")
+    for name, why in s.get("dropped", {}).items():
+        print(f"{name}: dropped ({why})")
 
 
 # ------------------------------------------------------------------------------------------------ run
@@ -299,9 +333,10 @@ def run(args) -> int:
         raise TaperarmError("--rms is the bound of --min-time; give --min-time too")
     if args.rms is not None and not (math.isfinite(args.rms) and args.rms > 0):
         raise TaperarmError(f"--rms must be > 0 m/s^2, got {args.rms:g}")
-    if args.intervals is not None and (args.intervals < _control_every() or args.intervals % _control_every()):
-        raise TaperarmError(f"--intervals must be a positive multiple of {_control_every()}, got {args.intervals}")
     if args.intervals is not None:
+        from taperarm.optimal.problem import check_intervals
+
+        check_intervals(args.intervals, _control_every(), "--intervals")
         check_cap("INTERVALS", args.intervals, "--intervals")
     if not (math.isfinite(args.robust) and 0 <= args.robust < 0.5):
         raise TaperarmError(f"--robust must be in [0, 0.5) (a relative frequency error), got {args.robust:g}")
@@ -315,6 +350,7 @@ def run(args) -> int:
     output_path(args, args.save, "--save profile", (".csv",))
     output_path(args, args.export, "--export trajectory", SUFFIXES)
     rate = export_rate(args)
+    refuse_unused_case(args)
     if n_links == 2:
         case = make_case(args.case if args.case is not None else ("FF" if args.start is None and args.move is None
                                                                     else None), args.start, args.move)
@@ -325,7 +361,7 @@ def run(args) -> int:
         raise TaperarmError(f"--move must rotate at least one joint, got "
                             f"{','.join(f'{v:g}' for v in case.move_deg)} deg")
     arm = model_of(args)
-    from taperarm.optimal.studies import verification_options
+    from taperarm.optimal.studies import check_verification_size, verification_options
 
     verify = verification_options(optimal.OcpSettings(stiffening=stiffening, damping=args.damping), stiffening,
                                   args.backend)
@@ -334,22 +370,30 @@ def run(args) -> int:
     _check_feasible(limits, case, args.tm)
     grid = {"intervals": args.intervals, "control_every": _control_every()} if args.intervals is not None else {}
     settings = dataclasses.replace(result_settings(args), stiffening=stiffening, **grid)
+    # the verification runs (at most --tm long, also under --min-time) against the caps, before any solve
+    f1 = first_natural_frequency(arm, case.target)
+    dropped: dict[str, str] = {}  # the baselines infeasible at --tm, reported with the result
+    check_verification_size(arm, args.tm, args.tres, settings,
+                            optimal.baseline_motions(arm, case.start, case.move, args.tm, f1, dropped).values())
 
     min_time = None
     try:
         if args.min_time:
             tolerance = 0.02
             tm, result = optimal.minimum_time(arm, case.start, case.move, args.rms, limits, args.tm,
-                                              tolerance=tolerance, tres=args.tres, settings=settings)
+                                              tolerance=tolerance, tres=args.tres, settings=settings,
+                                              backend=verify["backend"], stiffening=verify["stiffening"])
             min_time = {"rms_bound": float(args.rms), "tm": float(tm), "tolerance_s": tolerance}
             # the baselines at the minimum time, for comparison (no solve: simulations only)
-            f1 = first_natural_frequency(arm, case.target)
-            for name, m in optimal.baseline_motions(arm, case.start, case.move, result.tm, f1).items():
+            result.dropped = {}
+            for name, m in optimal.baseline_motions(arm, case.start, case.move, result.tm, f1,
+                                                    result.dropped).items():
                 result.candidates.append(optimal.Candidate(name, simulate_motion(arm, m, case.start, args.tres,
                                                                                  **verify)))
         else:
             result = optimal.optimize_case(arm, case.start, case.move, args.tm, limits, args.tres, settings,
                                            backend=verify["backend"], stiffening=verify["stiffening"])
+            result.dropped = dropped
     except RuntimeError as exc:  # CasADi/IPOPT errors that are not a solver status
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[-1]
         raise TaperarmError(f"optimal-control solve failed: {first}") from None
@@ -364,6 +408,7 @@ def run(args) -> int:
                  + (f" (minimum time for RMS <= {args.rms:g} m/s$^2$)" if args.min_time else ""))
         plot_result(plot, result, title)
     s = summary(args, arm, case, result, defaulted, settings, min_time)
+    _warn_dropped(s["dropped"])
     if args.json:
         print(json.dumps(s, sort_keys=True))
     else:

@@ -1,6 +1,6 @@
 """The baselines an optimal profile is judged against (thesis §5; input shapers after Singer & Seering): the
 trapezoids k = 1..4 of the deceleration-time rule, the 7th-order rest-to-rest polynomial and the ZV/ZVD/EI-shaped
-trapezoids, and the default joint limits they define (the largest trapezoid peaks)."""
+trapezoids, the default joint limits they define (the largest trapezoid peaks), and a profile's peak jerk."""
 from __future__ import annotations
 
 import numpy as np
@@ -18,14 +18,20 @@ def mode1_damping_ratio(arm, f1_hz: float) -> float:
     return arm.system.rayleigh_alpha / (2 * w) + arm.system.rayleigh_beta * w / 2
 
 
-def baseline_motions(arm, start, move, tm: float, f1_hz: float) -> dict[str, JointMotion]:
+def baseline_motions(arm, start, move, tm: float, f1_hz: float,
+                     dropped: dict[str, str] | None = None) -> dict[str, JointMotion]:
     """Trapezoids k = 1..4 (the deceleration-time rule, where feasible), the 7th-order polynomial, and
-    ZV/ZVD/EI-shaped trapezoids (k = 1 rule on tm shortened by the shaper's duration)."""
+    ZV/ZVD/EI-shaped trapezoids (k = 1 rule on tm shortened by the shaper's duration).
+
+    A baseline infeasible at ``tm`` is left out; ``dropped`` (a dict, if given) receives its name and why, so
+    that a caller can report it rather than lose it silently."""
     out: dict[str, JointMotion] = {}
+    why = {} if dropped is None else dropped
     for k in (1, 2, 3, 4):
         try:
             prof = deceleration_time_profile(tm, f1_hz, k)
-        except TaperarmError:
+        except TaperarmError as exc:
+            why[f"trapezoid_k{k}"] = _reason(exc)
             continue
         out[f"trapezoid_k{k}"] = motions.trapezoid_motion(prof, move, f"trapezoid_k{k}")
     out["poly7"] = motions.poly7_motion(tm, move)
@@ -34,19 +40,62 @@ def baseline_motions(arm, start, move, tm: float, f1_hz: float) -> dict[str, Joi
         amps, times = motions.shaper_impulses(kind, f1_hz, zeta)
         try:
             prof = deceleration_time_profile(tm - times[-1], f1_hz, 1)
-        except TaperarmError:
+        except TaperarmError as exc:
+            why[kind] = f"the shaper takes {times[-1]:.4g} s of tm = {tm:g} s, leaving its k = 1 trapezoid: " \
+                        + _reason(exc)
             continue
         base = motions.trapezoid_motion(prof, move, f"{kind}_base")
         out[kind] = motions.shaped_motion(base, amps, times, kind)
     return out
 
 
-def default_limits(baselines: dict[str, JointMotion]) -> Limits:
-    """The largest peak speed and acceleration among the trapezoids, per joint."""
+def _reason(exc: TaperarmError) -> str:
+    """The profile rule's refusal without its advice (the baseline is reported as dropped, not refused)."""
+    return str(exc).split(";")[0]
+
+
+def default_limits(baselines: dict[str, JointMotion], tm: float | None = None) -> Limits:
+    """The largest peak speed and acceleration among the trapezoids, per joint (``tm``: the motion time the
+    baselines are of, named in the refusal when none is feasible)."""
     traps = [m for n, m in baselines.items() if n.startswith("trapezoid")]
     if not traps:
-        raise TaperarmError("no feasible trapezoid at this motion time: give --limits explicitly")
+        at = "this motion time" if tm is None else f"tm = {tm:g} s"
+        raise TaperarmError(f"no feasible trapezoid at {at} (the deceleration-time rule needs tm > tcon + tdec): "
+                            "give --limits explicitly or a longer --tm")
     peaks = [m.peaks(1e-4) for m in traps]
     speed = np.max([p[0] for p in peaks], axis=0)
     accel = np.max([p[1] for p in peaks], axis=0)
     return Limits(tuple(speed), tuple(accel))
+
+
+#: an acceleration step larger than this fraction of the motion's peak |acceleration| (at a breakpoint, or from
+#: rest at 0 and tm) is a jump: unbounded jerk.  The optimum's acceleration is continuous to round-off and meets
+#: α(tm) = 0 to ~1e-15 of its peak
+JUMP_TOLERANCE = 1e-6
+#: samples of the jerk (a centred difference of the acceleration) over a motion, spread over its smooth pieces
+JERK_SAMPLES = 4000
+
+
+def peak_jerk(motion: JointMotion) -> np.ndarray:
+    """Peak |jerk| per joint (rad/s³): inf for a joint whose acceleration jumps (a trapezoid's, at every phase
+    change, and so the shaped trapezoids'), else the largest centred difference of the acceleration inside the
+    smooth pieces (exact for the optimum's constant jerks; ~1e-7 relative for the 7th-order polynomial)."""
+    edges = np.array([0.0, *motion.breakpoints, motion.tm])
+    n = edges.size - 1
+    k = np.arange(n)
+    left = motion.evaluate_pieces(edges[1:], k)[2]  # α at each piece's end, from inside it
+    right = motion.evaluate_pieces(edges[:-1], k)[2]  # α at each piece's start
+    jumps = np.abs(np.concatenate([right[:, :1], right[:, 1:] - left[:, :-1], left[:, -1:]], axis=1))
+    per = max(8, int(np.ceil(JERK_SAMPLES / n)))
+    out = np.zeros(motion.joints)
+    peak_alpha = np.zeros(motion.joints)
+    for p in range(n):
+        a, b = edges[p], edges[p + 1]
+        t = np.linspace(a, b, per + 1)
+        alpha = motion.evaluate_pieces(t, np.full(t.size, p))[2]
+        peak_alpha = np.maximum(peak_alpha, np.max(np.abs(alpha), axis=1))
+        if b > a:
+            out = np.maximum(out, np.max(np.abs(np.gradient(alpha, t, axis=1, edge_order=2)), axis=1))
+    jumped = np.max(jumps, axis=1) > JUMP_TOLERANCE * peak_alpha
+    out[jumped] = np.inf
+    return out

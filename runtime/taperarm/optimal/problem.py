@@ -13,7 +13,9 @@ Problem (per move: start pose, joint rotations, motion time tm, joint speed/acce
 with E(tm) = ½ η̇ᵀ Mr η̇ + ½ ηᵀ Kr η the elastic energy left when the motors stop — the energy of the
 residual vibration.  Transcription (:mod:`taperarm.optimal.shooting`): the N x intervals/control_every jerks are
 the only unknowns, the joint motion is exact and linear in them (so limits and end conditions are linear
-constraints), and the reduced arm (:mod:`taperarm.model.reduced`: Ritz basis of 3 modes at the start, middle
+constraints: the acceleration, linear between control nodes, is bounded everywhere; the speed, quadratic
+between the grid points, only at the nodes and collocation points, 0.1 % inside the limit — it may peak slightly
+higher between them, by up to ~0.1 % on coarse grids, which the verification flags), and the reduced arm (:mod:`taperarm.model.reduced`: Ritz basis of 3 modes at the start, middle
 and target pose in relative link coordinates, 6 vectors for sy1) is integrated from rest by Radau IIA
 collocation (degree 3, 80 intervals); IPOPT with a Gauss-Newton Hessian.  The reduced model is the full
 model's equation projected, not a different model; every profile is judged by simulating it with the
@@ -26,6 +28,12 @@ projected geometric stiffening of the rigid motion (:mod:`taperarm.model.reduced
 projected K_D of the frame-indifferent damping (:mod:`taperarm.transient.strain_rate`), and the verification
 simulates with it.
 
+Scaling: a move of amplitude (its largest joint rotation) below 1 rad is solved as one of amplitude 1 — the NLP's
+unknowns are the jerks divided by the amplitude, its constraints divided by it: IPOPT's tolerances are absolute,
+and a move of 1e-6 deg (2e-8 rad) would otherwise meet them at zero jerk, a profile that does not move.  A larger
+move is solved unscaled, as it always was.  The optimum must then end at rest
+at the target to :data:`REST_TOLERANCE` of the move (:func:`check_rest_to_rest`), or the solve is refused.
+
 Stages: the minimum-jerk joint profile fixes the scales E_ref, J_ref and starts the energy-optimal solve.
 ``w`` = 1e-3: the smoothness term regularises the otherwise degenerate optimum (many profiles leave almost
 no energy) and keeps the jerk from chattering on the grid.
@@ -34,7 +42,10 @@ Diagnostics: ``TAPERARM_IPOPT_PRINT=5`` prints IPOPT's log; ``TAPERARM_OCP_DEBUG
 """
 from __future__ import annotations
 
+import contextlib
+import io
 import os
+import sys
 import time
 from dataclasses import dataclass
 
@@ -53,6 +64,13 @@ from . import shooting
 
 CANDIDATES = ("optimal", "trapezoid_k1", "trapezoid_k2", "trapezoid_k3", "trapezoid_k4", "poly7", "zv", "zvd", "ei")
 LIMIT_MARGIN = 0.999  #: the OCP keeps 0.1% inside the limits: the speed between grid points may peak slightly higher
+#: the optimum's end state (rotation, speed, acceleration at tm) must match rest at the target to this fraction of
+#: the move's amplitude (over 1, tm, tm² for the three): IPOPT meets the linear end conditions to ~1e-15 of it
+REST_TOLERANCE = 1e-6
+#: the fewest OCP intervals accepted (:func:`check_intervals`): 16 (4 jerks per joint) leaves every one of the 16
+#: acceptance cases (sy1 exact and stepped, FF / FS / FR / SR, tm = 3 and 1.5 s, the default limits)
+#: Infeasible_Problem_Detected, fewer also Not_Enough_Degrees_Of_Freedom; 20 solves them all
+MIN_INTERVALS = 20
 #: slack of :meth:`Limits.admit`, relative and absolute (rad/s, rad/s²): IPOPT meets bounds to ~1e-8, which matters
 #: for a zero limit (a joint that does not move), and the trapezoids that define the default limits meet them exactly
 WITHIN_SLACK = 1e-6
@@ -87,12 +105,16 @@ class Limits:
     def joints(self) -> int:
         return len(self.speed)
 
-    def admit(self, peak_speed, peak_accel) -> bool:
-        """Whether per-joint peak |speed| and |acceleration| respect the limits (to :data:`WITHIN_SLACK`)."""
+    def admit(self, peak_speed, peak_accel, peak_jerk=None) -> bool:
+        """Whether per-joint peak |speed|, |acceleration| and, where a jerk limit is set, |jerk| respect the
+        limits (to :data:`WITHIN_SLACK`).  With a jerk limit, ``peak_jerk`` must be given (inf where the
+        acceleration jumps, as a trapezoid's does): a profile whose jerk is unknown is not admitted."""
         def ok(peak, limit):
             limit = np.asarray(limit, float)
-            return bool(np.all(np.asarray(peak) <= limit * (1 + WITHIN_SLACK) + WITHIN_SLACK))
+            return bool(np.all(np.asarray(peak, float) <= limit * (1 + WITHIN_SLACK) + WITHIN_SLACK))
 
+        if self.jerk is not None and (peak_jerk is None or not ok(peak_jerk, self.jerk)):
+            return False
         return ok(peak_speed, self.speed) and ok(peak_accel, self.accel)
 
 
@@ -253,6 +275,7 @@ class _JerkProblem:
     lbx: np.ndarray
     ubx: np.ndarray
     energy: _TerminalEnergy
+    scale: float = 1.0  #: the move's amplitude (rad), at most 1: the NLP's unknowns are x / scale (module docstring)
 
     @classmethod
     def build(cls, red, start, move, tm, limits: Limits, settings: OcpSettings) -> "_JerkProblem":
@@ -286,47 +309,62 @@ class _JerkProblem:
             lo.append(np.array([move[q], 0.0, 0.0]))
             hi.append(lo[-1])
         energy = scenarios(red, grid, relative_start(start), settings)
-        return cls(grid, np.vstack(rows), np.concatenate(lo), np.concatenate(hi), lbx, np.abs(lbx), energy)
+        return cls(grid, np.vstack(rows), np.concatenate(lo), np.concatenate(hi), lbx, np.abs(lbx), energy,
+                   min(1.0, float(np.max(np.abs(move)))))
 
     def jerk_cost(self, xv) -> float:
         return self.grid.h * self.grid.control_every * float(np.sum(np.square(xv)))
 
     def solve(self, weights, x0, settings: OcpSettings, name: str):
-        """Minimise weights[0] E + weights[1] J from x0 (weights[0] = 0: J alone, a QP)."""
+        """Minimise weights[0] E + weights[1] J from x0 (weights[0] = 0: J alone, a QP).
+
+        The NLP's unknowns are y = x / :attr:`scale` and its constraints are divided by it: a move of amplitude at
+        least 1 for IPOPT's absolute tolerances; J is written in y as well (J / scale²), the weights scaling it back.
+        CasADi's warnings (e.g. an overconstrained NLP) are kept off stderr, the failure being reported as one
+        line; ``TAPERARM_OCP_DEBUG`` prints them."""
+        a = self.scale
         n = self.G.shape[1]
-        x, p = ca.MX.sym("jerk", n), ca.MX.sym("p", 2)
+        y, p = ca.MX.sym("jerk", n), ca.MX.sym("p", 2)
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.G.shape[0])
-        hc = self.grid.h * self.grid.control_every
-        f = f_at_grad = p[1] * hc * ca.sumsqr(x)
-        grad, H = p[1] * 2 * hc * x, p[1] * 2 * hc * ca.DM.eye(n)
+        hc = self.grid.h * self.grid.control_every  # J(y) = hc |y|^2 = J(x) / a^2
+        f = f_at_grad = p[1] * hc * ca.sumsqr(y)
+        grad, H = p[1] * 2 * hc * y, p[1] * 2 * hc * ca.DM.eye(n)
         callbacks = []  # alive until the solve returns
         if weights[0]:
-            value = _NumpyFunction(f"{name}_energy", n, [(1, 1)], lambda xv: [self.energy.value(xv)])
-            derivs = _NumpyFunction(f"{name}_energy_derivatives", n, [(1, 1), (n, 1), (n, n)],
-                                    self.energy.derivatives)
+            value = _NumpyFunction(f"{name}_energy", n, [(1, 1)], lambda yv: [self.energy.value(a * yv)])
+
+            def derivatives(yv):
+                E, gE, HE = self.energy.derivatives(a * yv)
+                return E, a * gE, (a * a) * HE
+
+            derivs = _NumpyFunction(f"{name}_energy_derivatives", n, [(1, 1), (n, 1), (n, n)], derivatives)
             callbacks += [value, derivs]
-            E, gE, HE = derivs(x)
-            f, f_at_grad = f + p[0] * value(x), f_at_grad + p[0] * E
+            E, gE, HE = derivs(y)
+            f, f_at_grad = f + p[0] * value(y), f_at_grad + p[0] * E
             grad, H = grad + p[0] * gE, H + p[0] * HE
         opts = {"print_time": False, "ipopt.print_level": int(os.environ.get("TAPERARM_IPOPT_PRINT", "0")),
                 "ipopt.sb": "yes", "ipopt.max_iter": settings.max_iter, "ipopt.tol": settings.tol,
                 "ipopt.bound_relax_factor": 0.0, "ipopt.mu_strategy": settings.mu_strategy, **_ACCEPTABLE,
                 "no_nlp_grad": True, "calc_lam_p": False,  # CasADi does not differentiate the callbacks
-                "grad_f": ca.Function("grad_f", [x, p], [f_at_grad, grad]),
-                "hess_lag": ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(lam_f * H)])}
+                "grad_f": ca.Function("grad_f", [y, p], [f_at_grad, grad]),
+                "hess_lag": ca.Function("hess_lag", [y, p, lam_f, lam_g], [ca.triu(lam_f * H)])}
         if settings.hessian == "limited-memory" and weights[0]:
             opts["ipopt.hessian_approximation"] = "limited-memory"
             del opts["hess_lag"]
-        prob = {"x": x, "f": f, "g": ca.mtimes(ca.DM(self.G), x), "p": p}
-        solver = ca.nlpsol(name, "ipopt", prob, opts)
-        sol = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg, p=list(weights))
+        prob = {"x": y, "f": f, "g": ca.mtimes(ca.DM(self.G), y), "p": p}
+        warnings = io.StringIO()
+        with contextlib.redirect_stderr(warnings):
+            solver = ca.nlpsol(name, "ipopt", prob, opts)
+            sol = solver(x0=np.asarray(x0, float) / a, lbx=self.lbx / a, ubx=self.ubx / a, lbg=self.lbg / a,
+                         ubg=self.ubg / a, p=list(weights))
         stats = solver.stats()
         if os.environ.get("TAPERARM_OCP_DEBUG"):
+            sys.stderr.write(warnings.getvalue())
             print("ipopt", name, stats["return_status"], stats["iter_count"],
                   {k: round(v, 3) for k, v in stats.items() if k.startswith("t_wall") and v > 0.01})
         if not stats["success"]:
             raise TaperarmError(f"IPOPT failed ({name}): {stats['return_status']}")
-        return np.asarray(sol["x"]).ravel(), stats
+        return a * np.asarray(sol["x"]).ravel(), stats
 
     def minimum_jerk(self, settings: OcpSettings):
         """Stage 1: the minimum-jerk rest-to-rest profile within the limits (a convex QP)."""
@@ -338,6 +376,39 @@ class _JerkProblem:
         K = shooting.kinematic_map(grid, grid.control_nodes())  # (3, Nc+1, Nc)
         phi, omega, alpha = (np.stack([K[i] @ j for j in J]) for i in range(3))
         return motions.piecewise_jerk_motion(grid.control_nodes(), phi, omega, alpha, J, name="optimal")
+
+
+def check_intervals(intervals: int, control_every: int = 4, what: str = "OCP intervals") -> None:
+    """Refuse a grid IPOPT cannot solve: ``intervals`` not a positive multiple of ``control_every``, or fewer
+    than :data:`MIN_INTERVALS` (too few jerks for the rest-to-rest conditions under the limits)."""
+    if intervals < control_every or intervals % control_every:
+        raise TaperarmError(f"{what} must be a positive multiple of {control_every}, got {intervals}")
+    if intervals < MIN_INTERVALS:
+        raise TaperarmError(f"{what} must be at least {MIN_INTERVALS}, got {intervals}: fewer leave too few jerks "
+                            "(one per joint per control interval) for a rest-to-rest move within the limits")
+
+
+def check_rest_to_rest(motion: JointMotion, move, tm: float) -> None:
+    """Refuse an optimum that does not end at rest at the target: its rotation at tm must equal ``move`` (rad)
+    and its speed and acceleration there be zero, each to :data:`REST_TOLERANCE` of the move's amplitude (over
+    1, tm, tm²).  The verification of the optimum; a solver that stops short (e.g. at tolerances the move
+    meets without moving) would otherwise hand back a profile that does not make the move."""
+    move = np.asarray(move, float)
+    amp = float(np.max(np.abs(move)))
+    phi, omega, alpha = (x[:, 0] for x in motion.evaluate_pieces(np.array([tm]),
+                                                                 np.array([len(motion.breakpoints)])))
+    for what, got, want, scale, unit in (("rotation", phi, move, amp, "deg"), ("speed", omega, 0 * move, amp / tm,
+                                                                              "deg/s"),
+                                         ("acceleration", alpha, 0 * move, amp / tm**2, "deg/s^2")):
+        err = np.abs(got - want)
+        if not np.all(err <= REST_TOLERANCE * scale):
+            q = int(np.argmax(err))
+            target = f"{np.rad2deg(want[q]):g} {unit}"
+            raise TaperarmError(f"the optimal profile does not end at rest at the target: joint "
+                                f"{joint_number(q, move.size)}'s {what} at tm = {tm:g} s is "
+                                f"{np.rad2deg(got[q]):.6g} {unit}, not {target} (IPOPT stopped at "
+                                f"{np.rad2deg(err[q]):.3g} {unit} off, more than {REST_TOLERANCE:g} of the move's "
+                                f"{np.rad2deg(amp):g} deg)")
 
 
 def relative_start(start):
@@ -378,12 +449,14 @@ def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings
     t0 = time.perf_counter()
     prob = _JerkProblem.build(red, start, move, tm, limits, settings)
     x_mj, st1 = prob.minimum_jerk(settings)
-    J_ref = max(prob.jerk_cost(x_mj), 1e-300)
+    J_ref = max(prob.jerk_cost(x_mj / prob.scale), 1e-300)  # in the NLP's unknowns (_JerkProblem.solve)
     E_ref = max(prob.energy.value(x_mj), 1e-300)
     xv, st2 = prob.solve((1.0 / E_ref, settings.smooth_weight / J_ref), x_mj, settings, "min_energy")
     elapsed = time.perf_counter() - t0
     iters = sum(int(s["iter_count"]) for s in (st1, st2))
-    return OcpSolution(prob.motion(xv), st2["return_status"], elapsed, prob.energy.nominal_value(xv),
+    motion = prob.motion(xv)
+    check_rest_to_rest(motion, move, tm)
+    return OcpSolution(motion, st2["return_status"], elapsed, prob.energy.nominal_value(xv),
                        prob.energy.nominal_value(x_mj), iters)
 
 

@@ -7,9 +7,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
+from taperarm.core.limits import check_cap, check_transient_size
 from taperarm.modal.analysis import first_natural_frequency
+from taperarm.transient.converged import finer, schedule, step_counts
 from taperarm.transient.simulation import TransientResult, simulate_motion
-from .baselines import baseline_motions, default_limits
+from .baselines import baseline_motions, default_limits, peak_jerk
 from .problem import Limits, OcpSettings, OcpSolution, solve_ocp
 
 
@@ -33,6 +35,11 @@ class Candidate:
         return np.asarray(self.verified.peak_accels, float)
 
     @property
+    def peak_jerk(self) -> np.ndarray:
+        """Peak |jerk| per joint (rad/s³; inf where the acceleration jumps): :func:`baselines.peak_jerk`."""
+        return peak_jerk(self.verified.joint_motion)
+
+    @property
     def t(self) -> np.ndarray:
         return self.verified.t
 
@@ -51,6 +58,8 @@ class CaseResult:
     limits: Limits
     solution: OcpSolution
     candidates: list[Candidate] = field(default_factory=list)
+    #: the baselines infeasible at tm, each with why (:func:`baseline_motions`'s ``dropped``)
+    dropped: dict[str, str] = field(default_factory=dict)
 
     def candidate(self, name: str) -> Candidate:
         return next(c for c in self.candidates if c.name == name)
@@ -61,7 +70,7 @@ class CaseResult:
     def as_dict(self) -> dict:
         return {"tm": self.tm, "solve_time_s": self.solution.solve_time_s, "solver_status": self.solution.status,
                 "limits": {"speed": list(self.limits.speed), "accel": list(self.limits.accel)},
-                "candidates": [c.as_dict() for c in self.candidates]}
+                "candidates": [c.as_dict() for c in self.candidates], "dropped": dict(self.dropped)}
 
 
 def verification_options(settings: OcpSettings, stiffening: bool | None = None, backend: str | None = None) -> dict:
@@ -75,22 +84,46 @@ def verification_options(settings: OcpSettings, stiffening: bool | None = None, 
     return out
 
 
+def check_verification_size(arm, tm: float, tres: float, settings: OcpSettings = OcpSettings(),
+                            baselines=()) -> None:
+    """Refuse, before any solve, a verification the transient caps would refuse after it: the motion and
+    residual window (:func:`taperarm.core.limits.check_transient_size`) and the finest run of the converged
+    scheme (:func:`taperarm.transient.converged.converged_motion`'s ``LOAD_STEP_DOFS`` check, also on the
+    finer steps a repeat may take) of the optimum — ``settings.intervals / settings.control_every`` equal
+    constant-jerk pieces — and of every motion in ``baselines``."""
+    dt = arm.system.dt
+    check_transient_size(tm, tres, dt, arm.n_dofs)
+    controls = settings.intervals // settings.control_every
+    pieces = [np.full(controls, tm / controls)]
+    pieces += [np.diff([0.0, *m.breakpoints, m.tm]) for m in baselines]
+    for lengths in pieces:
+        plan = schedule(lengths, dt)
+        for p in filter(None, (plan, finer(plan, dt))):
+            steps = int(step_counts(lengths, p.unit, p.levels[2]).sum())
+            check_cap("LOAD_STEP_DOFS", steps * arm.n_dofs,
+                      f"steps of the verification's finest run at tm = {tm:g} s x DOFs = {steps} x {arm.n_dofs}")
+
+
 def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = None, tres: float = 5.0,
                   settings: OcpSettings = OcpSettings(), baselines: bool = True, backend: str | None = None,
                   stiffening: bool | None = None) -> CaseResult:
     """Optimal profile and baselines for one move, every candidate verified with the full model
     (:func:`verification_options`: with the geometric stiffening iff ``stiffening``, default the OCP's, on
     ``backend``, default the compiled step loop).  ``start`` and ``move``: (θ2, θ3 relative), or N joint angles
-    (q1..qN, each relative to the previous link) of an arm of N links (rad)."""
+    (q1..qN, each relative to the previous link) of an arm of N links (rad).  The verification's size is
+    checked before the solve (:func:`check_verification_size`); the baselines infeasible at ``tm`` are in the
+    result's ``dropped``."""
     start = tuple(float(x) for x in start)
     move = tuple(float(x) for x in move)
     target = tuple(s + m for s, m in zip(start, move))
     f1 = first_natural_frequency(arm, target)
-    base = baseline_motions(arm, start, move, tm, f1)
+    dropped: dict[str, str] = {}
+    base = baseline_motions(arm, start, move, tm, f1, dropped)
     if limits is None:
-        limits = default_limits(base)
+        limits = default_limits(base, tm)
+    check_verification_size(arm, tm, tres, settings, base.values() if baselines else ())
     sol = solve_ocp(arm, start, move, tm, limits, settings)
-    result = CaseResult(tm, limits, sol)
+    result = CaseResult(tm, limits, sol, dropped=dropped if baselines else {})
     todo = {"optimal": sol.motion, **(base if baselines else {})}
     verify = verification_options(settings, stiffening, backend)
     for name, m in todo.items():
@@ -99,21 +132,25 @@ def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = Non
 
 
 def minimum_time(arm, start, move, rms_bound: float, limits: Limits, tm_high: float, tm_low: float | None = None,
-                 tolerance: float = 0.02, tres: float = 5.0, settings: OcpSettings = OcpSettings()) -> tuple[float, CaseResult]:
+                 tolerance: float = 0.02, tres: float = 5.0, settings: OcpSettings = OcpSettings(),
+                 backend: str | None = None, stiffening: bool | None = None) -> tuple[float, CaseResult]:
     """The shortest tm (to ``tolerance`` s) whose optimal profile, verified with the full model, has a
     residual RMS <= ``rms_bound`` under ``limits`` (bisection; infeasible OCPs count as failures).
 
-    The lower end defaults to the rigid-body bound: the time a bang-bang acceleration profile needs for the
-    largest move under the speed and acceleration limits.  The verification is :func:`optimize_case`'s default
-    (with ``settings.stiffening``: the stiffened full model)."""
+    The lower end defaults to the rigid-body bound: the time the largest move needs under the speed,
+    acceleration and (if any) jerk limits (:func:`rigid_min_time`).  The verification is
+    :func:`optimize_case`'s, on ``backend`` with ``stiffening`` (defaults: the compiled step loop, and
+    ``settings.stiffening``)."""
     if not (np.isfinite(rms_bound) and rms_bound > 0):
         raise TaperarmError(f"RMS bound must be > 0 m/s^2, got {rms_bound!r}")
     if tm_low is None:
-        tm_low = max(rigid_min_time(m, s, a) for m, s, a in zip(move, limits.speed, limits.accel))
+        jerk = limits.jerk if limits.jerk is not None else (None,) * len(move)
+        tm_low = max(rigid_min_time(m, s, a, j) for m, s, a, j in zip(move, limits.speed, limits.accel, jerk))
 
     def ok(tm):
         try:
-            res = optimize_case(arm, start, move, tm, limits, tres, settings, baselines=False)
+            res = optimize_case(arm, start, move, tm, limits, tres, settings, baselines=False, backend=backend,
+                                stiffening=stiffening)
         except TaperarmError:
             return None
         return res if res.candidate("optimal").rms_residual <= rms_bound else None
@@ -132,20 +169,38 @@ def minimum_time(arm, start, move, rms_bound: float, limits: Limits, tm_high: fl
     return hi, best
 
 
-def rigid_min_time(move: float, speed: float, accel: float) -> float:
-    """Shortest time a rigid joint needs for ``move`` rad under speed/acceleration limits (bang-coast-bang).
+def rigid_min_time(move: float, speed: float, accel: float, jerk: float | None = None) -> float:
+    """Shortest time a rigid joint needs for ``move`` rad under speed/acceleration limits (bang-coast-bang)
+    and, if ``jerk`` is given, a jerk limit (the 7-segment profile; the jerk alone needs 32 |move| / T³ <= jerk).
 
     >>> rigid_min_time(1.0, speed=2.0, accel=1.0)      # never reaches the speed: 2 sqrt(move/accel)
     2.0
     >>> rigid_min_time(4.0, speed=1.0, accel=1.0)      # 1 s up, 3 s at speed, 1 s down
     5.0
+    >>> round(rigid_min_time(4.0, speed=1e9, accel=1e9, jerk=1.0), 12) == round((32 * 4.0) ** (1 / 3), 12)
+    True
     """
     move = abs(move)
     if move == 0:
         return 0.0
-    if speed <= 0 or accel <= 0:
-        raise TaperarmError("a joint that must move has a zero speed or acceleration limit")
-    t_acc = speed / accel
-    if accel * t_acc**2 >= move:  # never reaches the speed limit
-        return float(2 * np.sqrt(move / accel))
-    return float(2 * t_acc + (move - accel * t_acc**2) / speed)
+    if speed <= 0 or accel <= 0 or (jerk is not None and jerk <= 0):
+        raise TaperarmError("a joint that must move has a zero speed, acceleration or jerk limit")
+    if jerk is None:
+        t_acc = speed / accel
+        if accel * t_acc**2 >= move:  # never reaches the speed limit
+            return float(2 * np.sqrt(move / accel))
+        return float(2 * t_acc + (move - accel * t_acc**2) / speed)
+
+    def ramp(v):  # the time from rest to the speed v at the fastest (jerk, then acceleration limited)
+        return v / accel + accel / jerk if v * jerk >= accel * accel else 2 * np.sqrt(v / jerk)
+
+    # with the peak speed v the move takes ramp(v) + move / v (up, coast, down), decreasing in v while the
+    # ramps fit (v ramp(v) <= move): v is the speed limit or the largest v whose ramps fill the move
+    v = speed
+    if v * ramp(v) > move:
+        lo, hi = 0.0, v
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if mid * ramp(mid) <= move else (lo, mid)
+        v = lo
+    return float(ramp(v) + move / v)
