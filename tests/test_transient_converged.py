@@ -82,7 +82,7 @@ def test_default_is_the_time_converged_answer(arms, defaults, gate, model, case,
 def test_thesis_scheme_decides_the_stop_sample_by_step_index(arms, thesis):
     """The thesis scheme's sample on t = tm is at rest whatever the last bit of tm: FS k = 2 with tm
     3 - 1e-12, 3 and 3 + 1e-12 (the float sum tacc + tcon + tdec lands on either side of 3) agree to 1e-9."""
-    arm = arms["stepped"]
+    arm = build_model("sy1", "stepped", thesis=True) if thesis else arms["stepped"]
     f1 = target_f1(arm, load_case("FS"))
     base = deceleration_time_profile(3.0, f1, 2)
     values = [simulate("sy1", arm=arm, case="FS", k=2, thesis=thesis, scheme="newmark",

@@ -117,7 +117,7 @@ class OutOfDomain(TaperarmError):
 #: the values that must be finite and > 0 (:func:`check_positive`): symbol -> (what it is, unit)
 POSITIVE = {"tm": ("motion time", " s"), "tres": ("residual window", " s"), "dt": ("time step", " s"),
             "k": ("deceleration multiple", ""), "rate": ("collocation rate", " intervals/s"),
-            "sample_rate": ("sample rate", " Hz")}
+            "sample_rate": ("sample rate", " Hz"), "f1": ("first natural frequency", " Hz")}
 
 
 def check_positive(symbol: str, value) -> float:

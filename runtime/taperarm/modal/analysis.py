@@ -243,8 +243,12 @@ def frequency_map(model: ArmModel, theta3_values: ArrayLike, theta2: float = 0.0
     (:mod:`taperarm.modal.continuation`): each pose starts the subspace iteration from the previous poses'
     blocks, so that it usually passes its convergence test after one iteration; every pose is still solved to
     the same bound, and checked by the same Sturm count, as an independent one.  ``progress`` (a
-    :class:`taperarm.core.progress.Progress`, optional) advances by the poses solved.
+    :class:`taperarm.core.progress.Progress`, optional) advances by the poses solved.  The poses are capped as
+    the ``map`` command's (``POSES``, ``POSE_DOFS``).
     """
+    count = np.size(theta3_values)
+    check_cap("POSES", count, "poses of the frequency map")
+    check_cap("POSE_DOFS", count * model.n_dofs, f"poses x DOFs of the frequency map = {count} x {model.n_dofs}")
     return continued_frequency_map(model, theta3_values, theta2, n_modes, progress, pose, joint)[0]
 
 

@@ -302,4 +302,6 @@ def build_model(system: System | str, model: str = "stepped", thesis: bool = Fal
     ((ne2, ne3) for two links) or None (the system's)."""
     if not isinstance(system, System):
         system = load_system(system)
+    if not isinstance(thesis, (bool, np.bool_)):  # "no" is truthy
+        raise TaperarmError(f"thesis must be True or False, got {thesis!r}")
     return ArmModel(system, model=model, thesis=thesis, elements=elements)

@@ -493,8 +493,16 @@ def with_frequencies_scaled(system: System, factor: float) -> System:
     """The system with every natural frequency x ``factor``: Young's modulus and every joint stiffness x
     factor², masses and geometry unchanged (a model whose frequencies are off by a known ratio, for checking
     how robust a motion profile is)."""
+    try:
+        factor = float(factor)
+    except (TypeError, ValueError):
+        raise TaperarmError(f"frequency scale factor must be a number > 0, got {factor!r}") from None
     if not (math.isfinite(factor) and factor > 0):
         raise TaperarmError(f"frequency scale factor must be > 0, got {factor!r}")
     f2 = factor * factor
+    where = f"{system.name} with its frequencies x {factor:g}"
+    check_parameter(where, "material", "E", system.E * f2)  # the system file's ranges hold for the scaled one too
+    for i, link in enumerate(system.links, start=1):
+        check_link_parameter(where, "joint_stiffness", link.joint_stiffness * f2, f"links[{i}].joint_stiffness")
     links = tuple(replace(link, joint_stiffness=link.joint_stiffness * f2) for link in system.links)
     return replace(system, name=f"{system.name}@f x{factor:g}", E=system.E * f2, links=links)

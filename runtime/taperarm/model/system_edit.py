@@ -214,6 +214,18 @@ def system_to_dict(system: System) -> dict:
     return _tables_layout(system) if system.n_links == 2 else links_layout(system)
 
 
+def is_packaged(system: System) -> bool:
+    """True if ``system`` is a packaged system as shipped: its name is one, and every value (its file's tables,
+    name and description aside) is the packaged file's — a copy with a parameter changed keeps the name but is not
+    (the thesis's typed values belong to the shipped system only)."""
+    from .system import load_system, packaged_systems
+
+    if system.name not in packaged_systems():
+        return False
+    strip = lambda d: {k: v for k, v in d.items() if k not in ("name", "description")}  # noqa: E731
+    return strip(system_to_dict(system)) == strip(system_to_dict(load_system(system.name)))
+
+
 # ------------------------------------------------------------------------------------- read and replace
 
 def parameter_value(system: System, name) -> float:

@@ -53,7 +53,7 @@ import casadi as ca
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
-from taperarm.core.limits import check_positive
+from taperarm.core.limits import check_cap, check_positive
 from taperarm.model.joint_names import joint_numbers
 from taperarm.transient import motions
 from taperarm.transient.motions import JointMotion
@@ -148,6 +148,21 @@ class OcpSettings:
 
     def __post_init__(self):
         check_damping(self.damping)
+        for name in ("intervals", "control_every", "degree", "modes", "max_iter"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise TaperarmError(f"OCP {name} must be an integer >= 1, got {value!r}")
+        check_cap("INTERVALS", self.intervals, "OCP intervals")  # the NLP grows with them (the CLI's cap)
+        for name in ("smooth_weight", "tol"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (np.isfinite(value) and value > 0):
+                raise TaperarmError(f"OCP {name} must be a finite number > 0, got {value!r}")
+        if not isinstance(self.stiffening, bool):
+            raise TaperarmError(f"OCP stiffening must be True or False, got {self.stiffening!r}")
+        for name in ("robust", "robust_amplitude"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise TaperarmError(f"OCP {name} must be a number, got {value!r}")
         if self.intervals % self.control_every:
             raise TaperarmError(f"OCP intervals ({self.intervals}) must be a multiple of control_every "
                                 f"({self.control_every})")

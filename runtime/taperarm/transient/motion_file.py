@@ -34,7 +34,7 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.files import read_capped_text, write_text_atomic
-from taperarm.core.limits import check_angles
+from taperarm.core.limits import check_angles, check_cap
 from taperarm.model.joint_names import joint_numbers
 from .motions import JointMotion, sampled_motion
 
@@ -188,9 +188,14 @@ def write_profile(path: str | os.PathLike, t: ArrayLike, pose_deg: ArrayLike, om
 
 
 def save_motion(path: str | os.PathLike, motion: JointMotion, start: tuple[float, ...], dt: float) -> None:
-    """Sample ``motion`` from the pose ``start`` (rad) every ``dt`` s from 0, plus t = tm, and write it."""
+    """Sample ``motion`` from the pose ``start`` (rad) every ``dt`` s from 0, plus t = tm, and write it (within the
+    profile reader's caps: a file it writes it can read back)."""
     if not (np.isfinite(dt) and dt > 0):
         raise TaperarmError(f"profile sample step must be > 0 s, got {dt!r}")
+    start = tuple(float(x) for x in start)
+    if len(start) != motion.joints or not all(np.isfinite(start)):
+        raise TaperarmError(f"the start pose must be {motion.joints} finite joint angles (rad), got {start!r}")
+    check_cap("PROFILE_SAMPLES", motion.tm / dt + 2, f"profile rows tm / dt = {motion.tm:g} / {dt:g}")
     n = int(np.ceil(motion.tm / dt - 1e-9))
     t = np.append(np.arange(n) * dt, motion.tm)
     phi, omega, _ = motion.sample(t)

@@ -140,10 +140,25 @@ def rigid_motion_from(sampler: JointSampler, start: tuple[float, ...], t: ArrayL
 
 
 # ------------------------------------------------------------------------------------------------ shapes
+def _own(x, what: str, ndim: int) -> np.ndarray:
+    """``x`` as a read-only float copy of ``ndim`` dimensions with finite entries: a motion keeps its own inputs
+    (the caller's array, changed later, would otherwise change the motion under its cached values)."""
+    try:
+        a = np.array(x, dtype=float)
+    except (TypeError, ValueError):
+        raise TaperarmError(f"{what} must be numbers, got {x!r}") from None
+    if a.ndim != ndim or a.size == 0:
+        raise TaperarmError(f"{what} must be a non-empty array of {ndim} dimension(s), got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise TaperarmError(f"{what} must be finite, got {x!r}" if a.size <= 8 else f"{what} must be finite")
+    a.flags.writeable = False
+    return a
+
+
 def trapezoid_motion(profile: TrapezoidalProfile, move, name: str = "trapezoid") -> JointMotion:
     """Every joint on one trapezoidal profile (Table 2.2), joint i moving by ``move[i]`` rad; its phases are
     the smooth pieces."""
-    move = np.asarray(move, float)
+    move = _own(move, "the joint rotations (rad)", 1)
     breakpoints = switching_times(profile)
     edges = (0.0, *breakpoints, profile.tm)
     phases = [phase_at(profile, 0.5 * (a + b)) for a, b in zip(edges[:-1], edges[1:])]  # the pieces' phases
@@ -171,7 +186,8 @@ def trapezoid_motion(profile: TrapezoidalProfile, move, name: str = "trapezoid")
 def poly7_motion(tm: float, move, name: str = "poly7") -> JointMotion:
     """Rest-to-rest 7th-order polynomial s(τ) = 35τ⁴ - 84τ⁵ + 70τ⁶ - 20τ⁷: zero speed, acceleration and
     jerk at both ends (smooth inside: no breakpoints)."""
-    move = np.asarray(move, float)[:, None]
+    tm = check_positive("tm", tm)
+    move = _own(move, "the joint rotations (rad)", 1)[:, None]
 
     def sample(t: ArrayLike):
         t = np.asarray(t, float)
@@ -187,9 +203,16 @@ def poly7_motion(tm: float, move, name: str = "poly7") -> JointMotion:
 
 def shaped_motion(base: JointMotion, amplitudes, times, name: str) -> JointMotion:
     """The command ``base`` convolved with the impulse train (amplitudes, times) of an input shaper; its
-    breakpoints are every impulse's copy of the base's start, breakpoints and end."""
-    amplitudes = np.asarray(amplitudes, float)
-    times = np.asarray(times, float)
+    breakpoints are every impulse's copy of the base's start, breakpoints and end.  The impulses: one or more,
+    as many amplitudes as times, the times increasing from >= 0 (the motion then ends at the last one plus the
+    base's tm)."""
+    amplitudes = _own(amplitudes, "shaper amplitudes", 1)
+    times = _own(times, "shaper times (s)", 1)
+    if amplitudes.size != times.size:
+        raise TaperarmError(f"a shaper needs one time per amplitude, got {amplitudes.size} amplitudes and "
+                            f"{times.size} times")
+    if times[0] < 0 or np.any(np.diff(times) < 0):
+        raise TaperarmError(f"shaper times must increase from t >= 0 s, got {times.tolist()}")
     tm = base.tm + float(times[-1])
 
     def combine(samplers, t: ArrayLike):
@@ -277,9 +300,12 @@ def sampled_motion(t: ArrayLike, phi, omega, name: str = "profile", speed_names=
     acceleration agree.  The samples of φ must match that integral to :data:`INTEGRATION_TOLERANCE` of the
     largest |φ| (speeds that contradict the poses are refused, naming the speed by ``speed_names``, default
     omega2, omega3 for two joints and omega1..omegaN otherwise).  The samples are the breakpoints."""
-    t = np.asarray(t, float)
-    phi = np.asarray(phi, float)
-    omega = np.asarray(omega, float)
+    t = _own(t, "profile times (s)", 1)
+    phi = _own(phi, "profile angles (rad)", 2)
+    omega = _own(omega, "profile speeds (rad/s)", 2)
+    if phi.shape != omega.shape or phi.shape[1] != t.size:
+        raise TaperarmError(f"profile angles and speeds must be (joints, {t.size}) each, got {phi.shape} and "
+                            f"{omega.shape}")
     if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0):
         raise TaperarmError("profile times must be strictly increasing (at least two samples)")
     if abs(t[0]) > 1e-12:

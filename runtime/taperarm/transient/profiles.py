@@ -81,6 +81,8 @@ def deceleration_time_profile(tm: float, f1: float, k: float, triangular: bool =
     """
     check_positive("tm", tm)
     check_positive("k", k)
+    if not isinstance(triangular, (bool, np.bool_)):  # "no" is truthy
+        raise TaperarmError(f"triangular must be True or False, got {triangular!r}")
     t1h = half_period(f1)
     tcon = 0.0 if triangular else t1h
     tdec = k * t1h

@@ -41,12 +41,13 @@ import numpy as np
 import scipy.linalg
 
 from taperarm.core.errors import TaperarmError
-from taperarm.core.limits import (check_positive, check_residual_window, check_sample_rate, check_time_step,
-                                  check_transient_size)
+from taperarm.core.limits import (check_angles, check_finite, check_positive, check_residual_window,
+                                  check_sample_rate, check_time_step, check_transient_size)
 from taperarm.modal.analysis import first_natural_frequency
 from taperarm.model.arm import ArmModel, build_model
 from taperarm.model.axes import link_axes_to_global, to_link_axes
 from taperarm.model.poses import CASE_NAMES, MotionCase, load_case, make_case, pose_name
+from taperarm.model.system_edit import is_packaged
 from taperarm.thesis.quirks import typed_f1, appendix_loads, thesis_residual_indices
 from . import newmark_fast, residual, stiffening as geometric
 from .converged import RELATIVE_TARGET, converged_motion, finer
@@ -75,7 +76,8 @@ def target_f1(arm: ArmModel, case: MotionCase, thesis: bool = False) -> float:
     if thesis:
 
         name = pose_name(case.target_deg)
-        typed = typed_f1(arm.model, name, arm.system.name) if name is not None else None
+        # the typed values belong to the shipped sy1 only, not to a copy with a parameter changed
+        typed = typed_f1(arm.model, name, arm.system.name) if name is not None and is_packaged(arm.system) else None
         if typed is not None:
             return typed
     pose = tuple(float(x) for x in case.target)
@@ -443,7 +445,12 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     stiffening = geometric.check_options(stiffening, thesis, backend)
     strain_rate = check_damping(damping, thesis, scheme)
     sysm = arm.system
-    start = tuple(float(x) for x in start)
+    try:
+        start = tuple(float(x) for x in start)
+    except (TypeError, ValueError):
+        raise TaperarmError(f"start pose must be {n_links} joint angles (rad), got {start!r}") from None
+    if sample_rate is not None and scheme == "newmark":
+        raise TaperarmError("sample_rate belongs to the converged scheme (the newmark scheme samples every dt)")
     if n_links == 2 and (len(start) != 2 or not all(np.isfinite(start))):
         raise TaperarmError(f"start pose must be two finite angles (theta2, theta3) in rad, got {start!r}")
     if len(start) != n_links or not all(np.isfinite(start)) or motion.joints != n_links:
@@ -453,8 +460,9 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
         move = motion.final_rotation
         case = MotionCase(motion.name, tuple(float(x) for x in np.rad2deg(start)),
                           tuple(float(x) for x in np.rad2deg(move)))
-    if f1 is None:
-        f1 = target_f1(arm, case, thesis)
+    check_angles("start pose (deg)", np.rad2deg(start))  # the caps of the command line, in radians here
+    check_angles("the motion's joint rotations (deg)", np.rad2deg(motion.final_rotation))
+    f1 = target_f1(arm, case, thesis) if f1 is None else check_positive("f1", f1)
     dt = check_positive("dt", sysm.dt if dt is None else dt)
     check_transient_size(motion.tm, tres, dt, arm.n_dofs)  # before any allocation, as at the command line
     check_residual_window(tres, 0.5 / float(f1))
@@ -484,12 +492,13 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
             run = _run_newmark(arm, motion, start, tres, thesis, backend, dofs, final_link2_angle, dt,
                                sysm.newmark_gamma if gamma is None else float(gamma), stiffening)
         rms = residual.residual_rms(run.signal, run.window)
+    check_finite("the residual RMS", rms)  # a number that is not one is an error, never returned
     speeds, accels = _trapezoid_peaks(profile, case.move) if profile is not None else _sampled_peaks(motion, run.t)
     return TransientResult(rms, run.window, float(f1), 0.5 / float(f1), profile, speeds, accels, case, bool(thesis),
                            run, arm, motion, scheme=scheme, stiffening=stiffening, engine=engine, damping=damping)
 
 
-def simulate(system, model: str = "stepped", case: str | None = "FF", k: float = 1.0, thesis: bool = False,
+def simulate(system, model: str | None = None, case: str | None = "FF", k: float = 1.0, thesis: bool = False,
              tm: float = 3.0, tres: float = 5.0, start=None, move=None, profile: TrapezoidalProfile | None = None,
              triangular: bool = False, f1: float | None = None, dt: float | None = None,
              gamma: float | None = None, elements=None, backend: str = "fast", full_history: bool = False,
@@ -501,7 +510,8 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
     The profile follows the deceleration-time rule (§2.8: tcon = T1h, tdec = k T1h, T1h = 0.5/f1 at the
     target pose, :func:`target_f1`); ``profile`` overrides it (explicit times; then ``tm`` is the
     profile's); ``f1`` overrides the target-pose frequency; ``arm`` passes a prebuilt
-    :class:`~taperarm.model.arm.ArmModel`; ``stiffening``, ``engine``, ``damping``: see :func:`simulate_motion`.
+    :class:`~taperarm.model.arm.ArmModel`, which must be the ``model`` (default: the arm's; "stepped" when built
+    here), ``thesis`` and ``elements`` asked for (:func:`check_prebuilt`); ``stiffening``, ``engine``, ``damping``: see :func:`simulate_motion`.
     The run itself is :func:`simulate_motion`."""
 
     check_engine(engine, thesis, backend)
@@ -509,7 +519,10 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
     _check_run_options(backend, tres, resolved)
     geometric.check_options(stiffening, thesis, backend)
     check_damping(damping, thesis, resolved)
-    arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
+    if arm is None:
+        arm = build_model(system, model=model or "stepped", thesis=thesis, elements=elements)
+    else:
+        check_prebuilt(arm, model, thesis, elements)
     n_links = arm.layout.n_links
     if n_links != 2:
         check_n_link_options(arm.system.name, n_links, resolved)
@@ -524,6 +537,19 @@ def simulate(system, model: str = "stepped", case: str | None = "FF", k: float =
                            progress=progress, stiffening=stiffening, engine=engine, damping=damping)
 
 
+def check_prebuilt(arm: ArmModel, model: str, thesis: bool, elements) -> None:
+    """Refuse a prebuilt ``arm`` that is not the model asked for (``model``, ``thesis``, ``elements``): its numbers
+    would be reported under the names asked for."""
+    from taperarm.model.arm import parse_element_counts
+
+    asked = None if elements is None else parse_element_counts(elements, arm.layout.n_links)
+    for what, has, want in (("model", arm.model, model), ("thesis", bool(arm.thesis), bool(thesis)),
+                            ("elements", tuple(arm.layout.counts), asked)):
+        if want is not None and has != want:
+            raise TaperarmError(f"the prebuilt arm has {what} = {has!r}, but {what} = {want!r} was asked for: "
+                                "pass the arm built so, or leave it out")
+
+
 def residual_results(system, model: str = "stepped", thesis: bool = False, tm: float = 3.0, tres: float = 5.0,
                      ks=(1, 2, 3, 4), cases=CASE_NAMES, backend: str = "fast", elements=None,
                      progress: Progress | None = None, arm: ArmModel | None = None,
@@ -533,6 +559,9 @@ def residual_results(system, model: str = "stepped", thesis: bool = False, tm: f
     go to :func:`simulate` (e.g. ``stiffening=False``, ``engine="reduced"``, ``damping="strain-rate"``; by default
     the runs have the geometric stiffening, except with ``thesis``)."""
 
+    for key in ("case", "start", "move"):
+        if key in kw:
+            raise TaperarmError(f"residual_table runs the cases {', '.join(cases)} themselves; {key} cannot be given")
     arm = arm if arm is not None else build_model(system, model=model, thesis=thesis, elements=elements)
     out = {}
     for name in cases:

@@ -44,6 +44,8 @@ def check_options(stiffening: bool | None, thesis: bool, backend: str) -> bool:
     formulation has none); an explicit True with ``thesis`` is refused.  Both backends take it."""
     if stiffening is None:
         return not thesis
+    if not isinstance(stiffening, (bool, np.bool_)):  # "no" is truthy: a flag is a bool or nothing
+        raise TaperarmError(f"stiffening must be True, False or None, got {stiffening!r}")
     if not stiffening:
         return False
     if thesis:
