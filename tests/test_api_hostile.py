@@ -143,3 +143,15 @@ def test_scaled_frequencies_stay_in_the_physical_range():
 def test_a_flag_is_a_bool_not_a_truthy_string(call):
     with pytest.raises(TaperarmError, match="must be True"):
         call()
+
+
+def test_an_override_of_the_scheme_stays_in_the_system_files_range():
+    with pytest.raises(TaperarmError, match=r"gamma must be in \[0, 0.5\]"):
+        simulate("sy1", tm=1.0, tres=0.5, scheme="newmark", gamma=5.0)
+    with pytest.raises(TaperarmError, match=r"dt must be in \[1e-07, 0.1\]"):
+        simulate("sy1", tm=1.0, tres=0.5, dt=0.5)
+
+
+def test_one_parameter_under_two_names_is_refused():
+    with pytest.raises(TaperarmError, match="tip.mass given twice"):
+        with_parameters(load_system("sy1"), {"m3": 0.5, "tip.mass": 0.7})

@@ -392,8 +392,9 @@ def test_ctrl_c_is_one_line_and_exit_130(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cfg.toml"]
 
 
-@pytest.mark.parametrize("dt,scheme,words", [(1.0, "newmark", "too long for the first mode"),
-                                             (1e-9, "converged", "TAPERARM_MAX_STEPS")])
+@pytest.mark.parametrize("dt,scheme,words", [(0.05, "newmark", "too long for the first mode"),
+                                             (1e-7, "converged", "TAPERARM_MAX_STEPS"),
+                                             (1e-9, "converged", r"dt must be in \[1e-07, 0.1\]")])
 def test_the_api_checks_the_step_before_it_runs(dt, scheme, words):
     from taperarm import simulate
     from taperarm.core.errors import TaperarmError

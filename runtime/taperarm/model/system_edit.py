@@ -254,6 +254,12 @@ def with_parameters(system: System, values: dict, name: str | None = None) -> Sy
     """A copy of ``system`` with the named parameters replaced, validated like a system file (a one-line error
     names the key).  ``links[i].width`` makes link i one width; ``width_root`` or ``width_tip`` sets that end."""
     data = links_layout(system)
+    seen: dict[str, str] = {}
+    for pname in values:  # two names of one parameter (m3, tip.mass): the last would silently win
+        path = resolve(system, pname).path
+        if path in seen:
+            raise TaperarmError(f"{path} given twice (as {seen[path]} and {pname})")
+        seen[path] = pname
     for pname, value in values.items():
         p = resolve(system, pname)
         value = _number(value)

@@ -47,6 +47,7 @@ from taperarm.modal.analysis import first_natural_frequency
 from taperarm.model.arm import ArmModel, build_model
 from taperarm.model.axes import link_axes_to_global, to_link_axes
 from taperarm.model.poses import CASE_NAMES, MotionCase, load_case, make_case, pose_name
+from taperarm.model.system import check_parameter
 from taperarm.model.system_edit import is_packaged
 from taperarm.thesis.quirks import typed_f1, appendix_loads, thesis_residual_indices
 from . import newmark_fast, residual, stiffening as geometric
@@ -464,6 +465,9 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     check_angles("the motion's joint rotations (deg)", np.rad2deg(motion.final_rotation))
     f1 = target_f1(arm, case, thesis) if f1 is None else check_positive("f1", f1)
     dt = check_positive("dt", sysm.dt if dt is None else dt)
+    for key, value in (("dt", dt), ("gamma", gamma)):  # an override within the system file's range of it
+        if value is not None:
+            check_parameter("the run's override", "newmark", key, value, key)
     check_transient_size(motion.tm, tres, dt, arm.n_dofs)  # before any allocation, as at the command line
     check_residual_window(tres, 0.5 / float(f1))
     if scheme == "newmark":  # a fixed step must resolve the first mode (the converged scheme estimates its error)
