@@ -155,3 +155,15 @@ def test_an_override_of_the_scheme_stays_in_the_system_files_range():
 def test_one_parameter_under_two_names_is_refused():
     with pytest.raises(TaperarmError, match="tip.mass given twice"):
         with_parameters(load_system("sy1"), {"m3": 0.5, "tip.mass": 0.7})
+
+
+def test_wrong_types_are_one_line_errors(arm):
+    from taperarm.model.element import stiffness
+
+    with pytest.raises(TaperarmError, match="takes an ArmModel and a JointMotion"):
+        simulate_motion(arm, None, (0.0, 0.0))
+    with pytest.raises(TaperarmError, match="start pose must be 2 joint angles"):
+        simulate_motion(arm, poly7_motion(1.0, (0.5, 0.3)), "0,0", tres=0.5)
+    assert np.array_equal(stiffness(7e10, 1e-4, 1e-9, 0.1, 0.2, n=1.0), stiffness(7e10, 1e-4, 1e-9, 0.1, 0.2, n=1))
+    with pytest.raises(TaperarmError, match="section exponent n must be one of"):
+        stiffness(7e10, 1e-4, 1e-9, 0.1, 0.2, n=1.5)

@@ -87,10 +87,12 @@ def stiffness(E: ArrayLike, A1: ArrayLike, I1: ArrayLike, L: ArrayLike, alpha: A
               beta: ArrayLike | None = None) -> np.ndarray:
     """Exact 6x6 local stiffness of the tapered element (Eqs. 3.21-3.27 for n = 1); with ``beta`` the
     height-and-width taper (n must then be 1: I = I1 (1 + alpha s)(1 + beta s)³)."""
-    if n not in SECTION_EXPONENTS:
-        raise ValueError(f"section exponent n must be one of {SECTION_EXPONENTS}, got {n!r}")
+    if isinstance(n, float) and n.is_integer():
+        n = int(n)  # 1.0 is the exponent 1
+    if isinstance(n, bool) or n not in SECTION_EXPONENTS:
+        raise TaperarmError(f"section exponent n must be one of {SECTION_EXPONENTS}, got {n!r}")
     if beta is not None and n != 1:
-        raise ValueError(f"a width taper beta has the section law I ~ (1 + alpha s)(1 + beta s)^3: n must be 1, "
+        raise TaperarmError(f"a width taper beta has the section law I ~ (1 + alpha s)(1 + beta s)^3: n must be 1, "
                          f"got {n!r}")
     shape, cols = _validated(E=E, A1=A1, I1=I1, L=L, **_section(alpha, beta))
     return _evaluate(f"stiffness_n{n}" if beta is None else "stiffness_hw", shape, cols, 6, 6)

@@ -62,7 +62,10 @@ class CaseResult:
     dropped: dict[str, str] = field(default_factory=dict)
 
     def candidate(self, name: str) -> Candidate:
-        return next(c for c in self.candidates if c.name == name)
+        for c in self.candidates:
+            if c.name == name:
+                return c
+        raise TaperarmError(f"no candidate {name!r} (this case has {', '.join(c.name for c in self.candidates)})")
 
     def best_baseline(self) -> Candidate:
         return min((c for c in self.candidates if c.name != "optimal"), key=lambda c: c.rms_residual)

@@ -431,6 +431,9 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
     ``damping``: ``"rayleigh"`` (default) the thesis's damping force C u̇; ``"strain-rate"`` its
     frame-indifferent form, βK acting on the strain rate (:mod:`taperarm.transient.strain_rate`; the full
     converged scheme, either backend, and the reduced engine; not with ``thesis``)."""
+    if not isinstance(arm, ArmModel) or not isinstance(motion, JointMotion):
+        raise TaperarmError(f"simulate_motion takes an ArmModel and a JointMotion, got {type(arm).__name__} and "
+                            f"{type(motion).__name__}")
     check_engine(engine, thesis, backend)
     scheme = check_scheme(scheme, thesis)
     if engine == "reduced":
