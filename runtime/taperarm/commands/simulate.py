@@ -91,6 +91,7 @@ def run(args) -> int:
     plot_path(args.plot, args, (".png",))
     output_path(args, args.export, "--export trajectory", SUFFIXES)
     rate = export_rate(args)
+    explicit = any(x is not None for x in (args.tacc, args.tcon, args.tdec))  # the trapezoid's own times
     given = [d for d, default in TRAPEZOID_OPTIONS.items() if getattr(args, d) not in (None, False)]
     n_links = load_system(args.system).n_links
     refuse_named_case(args, n_links)
@@ -112,7 +113,7 @@ def run(args) -> int:
                                 case=case, progress=bar, **scheme_options(args))
     else:
         profile = None
-        if any(x is not None for x in (args.tacc, args.tcon, args.tdec)):
+        if explicit:
             for flag, bad in (("--k", args.k is not None), ("--triangular", args.triangular)):
                 if bad:
                     raise TaperarmError(f"{flag} shapes the trapezoid of the deceleration-time rule; the explicit "
@@ -156,7 +157,6 @@ def run(args) -> int:
         print(json.dumps(s, sort_keys=True))
         return 0
     mode = f"{s['system']} {s['model']}{mode_flags(r)}"
-    explicit = any(x is not None for x in (args.tacc, args.tcon, args.tdec))
     rule = "explicit times" if explicit or args.k is None else f"k = {args.k:g}"
     if r.engine == "reduced":
         scheme = (f"reduced engine ({r.basis_size} Ritz vectors): RMS to +-{r.reduction_error_estimate:.1e} m/s^2 of "

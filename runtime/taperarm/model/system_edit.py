@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 from taperarm.core.errors import TaperarmError
 from .system import _LINK_KEYS, _SCHEMA, GEOMETRY_KEYS, System, check_link_parameter, check_parameter, \
-    system_from_dict
+    load_system, packaged_systems, system_from_dict
 
 
 #: the tables of the system file whose keys are parameters (besides ``[[links]]``)
@@ -218,8 +218,6 @@ def is_packaged(system: System) -> bool:
     """True if ``system`` is a packaged system as shipped: its name is one, and every value (its file's tables,
     name and description aside) is the packaged file's — a copy with a parameter changed keeps the name but is not
     (the thesis's typed values belong to the shipped system only)."""
-    from .system import load_system, packaged_systems
-
     if system.name not in packaged_systems():
         return False
     strip = lambda d: {k: v for k, v in d.items() if k not in ("name", "description")}  # noqa: E731

@@ -7,9 +7,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
-from taperarm.core.limits import check_cap, check_transient_size
+from taperarm.core.limits import check_transient_size
 from taperarm.modal.analysis import first_natural_frequency
-from taperarm.transient.converged import finer, schedule, step_counts
+from taperarm.transient.converged import check_finest_run
 from taperarm.transient.simulation import TransientResult, simulate_motion
 from .baselines import baseline_motions, default_limits, peak_jerk
 from .problem import Limits, OcpSettings, OcpSolution, solve_ocp
@@ -100,11 +100,7 @@ def check_verification_size(arm, tm: float, tres: float, settings: OcpSettings =
     pieces = [np.full(controls, tm / controls)]
     pieces += [np.diff([0.0, *m.breakpoints, m.tm]) for m in baselines]
     for lengths in pieces:
-        plan = schedule(lengths, dt)
-        for p in filter(None, (plan, finer(plan, dt))):
-            steps = int(step_counts(lengths, p.unit, p.levels[2]).sum())
-            check_cap("LOAD_STEP_DOFS", steps * arm.n_dofs,
-                      f"steps of the verification's finest run at tm = {tm:g} s x DOFs = {steps} x {arm.n_dofs}")
+        check_finest_run(lengths, dt, arm.n_dofs, f"steps of the verification's finest run at tm = {tm:g} s")
 
 
 def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = None, tres: float = 5.0,

@@ -29,6 +29,10 @@ from taperarm.core.data import read_toml
 from taperarm.core.errors import TaperarmError
 from taperarm.core.pools import executor, stop, task_pool, worker_count
 from taperarm.core.progress import Progress
+from taperarm.modal.analysis import map_grid_deg
+from taperarm.model.arm import MODELS
+from taperarm.model.poses import CASE_NAMES
+from taperarm.model.system import load_system
 from taperarm.study.report.document import Report, check_output_directory, staged_directory
 import taperarm.study.report.calibration as report_calibration
 import taperarm.study.report.errata as report_errata
@@ -77,11 +81,6 @@ def _check_values(path, where: str, given, packaged) -> None:
     """Refuse, before any work, a settings value of another kind than the packaged one's (a number, a string, true
     or false, a list of them), a number that is not finite, not positive where the packaged one is (not
     negative for a seed), and a system, model, case or map step the commands would refuse."""
-    from taperarm.modal.analysis import map_grid_deg
-    from taperarm.model.arm import MODELS
-    from taperarm.model.poses import CASE_NAMES
-    from taperarm.model.system import load_system
-
     if isinstance(packaged, list) and packaged and isinstance(packaged[0], dict):  # [[calibration]]
         for i, entry in enumerate(given, 1):
             _check_values(path, f"[{where}]] entry {i}", entry, packaged[0])

@@ -393,6 +393,17 @@ def extrapolate(fine: np.ndarray, coarse: np.ndarray, ratio: float = 2.0) -> np.
     return (r2 * fine - coarse) / (r2 - 1)
 
 
+def check_finest_run(lengths: np.ndarray, h: float, n_dofs: int,
+                     what: str = "steps of the converged scheme's finest run") -> None:
+    """Refuse, before any step, a motion of smooth pieces ``lengths`` whose finest run (its loads and records:
+    steps x DOFs, also on the :func:`finer` steps a repeat may take) exceeds the cap ``LOAD_STEP_DOFS``: a saved
+    profile of many short rows gets four steps a row.  ``what`` names the run in the message."""
+    plan = schedule(lengths, h)
+    for p in filter(None, (plan, finer(plan, h))):
+        steps = int(step_counts(lengths, p.unit, p.levels[2]).sum())
+        check_cap("LOAD_STEP_DOFS", steps * n_dofs, f"{what} x DOFs = {steps} x {n_dofs}")
+
+
 def converged_motion(model: ArmModel, motion: JointMotion, start: tuple[float, float], h: float, dofs: np.ndarray,
                      backend: str = "fast", progress: Progress | None = None,
                      stiffening: bool = False, strain_rate: bool = False,
@@ -405,13 +416,8 @@ def converged_motion(model: ArmModel, motion: JointMotion, start: tuple[float, f
     ``strain_rate``: :func:`integrate_motion`."""
     if plan is None:
         lengths = piece_grid(motion, h)[1]
+        check_finest_run(lengths, h, model.n_dofs)
         plan = schedule(lengths, h)
-        # the memory of the finest run (its loads and records), also on the finer steps a repeat may take:
-        # refused before any step (a saved profile of many short rows gets four steps per row)
-        for p in filter(None, (plan, finer(plan, h))):
-            steps = int(step_counts(lengths, p.unit, p.levels[2]).sum())
-            check_cap("LOAD_STEP_DOFS", steps * model.n_dofs,
-                      f"steps of the converged scheme's finest run x DOFs = {steps} x {model.n_dofs}")
     calls = [(model, motion, start, plan.unit, dofs, backend, level, stiffening, strain_rate) for level in plan.levels]
     if backend == "fast":  # on threads, the finest (longest) run first
         order = sorted(range(3), key=lambda i: -plan.levels[i])

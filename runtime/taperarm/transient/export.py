@@ -26,7 +26,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.files import write_text_atomic
 from taperarm.core.limits import check_cap
 from taperarm.model.joint_names import joint_names
-from .motions import JointMotion
+from .motions import JointMotion, start_pose
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -79,9 +79,7 @@ def export_rate(args) -> float:
 def sample_trajectory(motion: JointMotion, start: tuple[float, ...], rate: float) -> Trajectory:
     """``motion`` from the pose ``start`` (rad) at the controller ticks k / ``rate`` (plus tm)."""
     rate = check_rate(rate)
-    start = tuple(float(x) for x in start)
-    if len(start) != motion.joints or not all(math.isfinite(x) for x in start):
-        raise TaperarmError(f"the start pose must be {motion.joints} finite joint angles (rad), got {start!r}")
+    start = start_pose(motion, start)
     check_cap("PROFILE_SAMPLES", motion.tm * rate, f"export samples tm x rate = {motion.tm:g} x {rate:g}")
     n = int(math.floor(motion.tm * rate * (1 + 1e-12)))
     t = np.arange(n + 1) / rate

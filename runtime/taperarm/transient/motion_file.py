@@ -36,7 +36,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.files import read_capped_text, write_text_atomic
 from taperarm.core.limits import check_angles, check_cap
 from taperarm.model.joint_names import joint_numbers
-from .motions import JointMotion, sampled_motion
+from .motions import JointMotion, sampled_motion, start_pose
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -192,9 +192,7 @@ def save_motion(path: str | os.PathLike, motion: JointMotion, start: tuple[float
     profile reader's caps: a file it writes it can read back)."""
     if not (np.isfinite(dt) and dt > 0):
         raise TaperarmError(f"profile sample step must be > 0 s, got {dt!r}")
-    start = tuple(float(x) for x in start)
-    if len(start) != motion.joints or not all(np.isfinite(start)):
-        raise TaperarmError(f"the start pose must be {motion.joints} finite joint angles (rad), got {start!r}")
+    start = start_pose(motion, start)
     check_cap("PROFILE_SAMPLES", motion.tm / dt + 2, f"profile rows tm / dt = {motion.tm:g} / {dt:g}")
     n = int(np.ceil(motion.tm / dt - 1e-9))
     t = np.append(np.arange(n) * dt, motion.tm)

@@ -155,6 +155,15 @@ def _own(x, what: str, ndim: int) -> np.ndarray:
     return a
 
 
+def start_pose(motion: "JointMotion", start) -> tuple[float, ...]:
+    """``start`` as the start pose of ``motion``: one finite joint angle (rad) per joint, refused in one line
+    otherwise (a pose of the wrong length would be broadcast, a NaN written)."""
+    start = tuple(float(x) for x in start)
+    if len(start) != motion.joints or not all(np.isfinite(start)):
+        raise TaperarmError(f"the start pose must be {motion.joints} finite joint angles (rad), got {start!r}")
+    return start
+
+
 def trapezoid_motion(profile: TrapezoidalProfile, move, name: str = "trapezoid") -> JointMotion:
     """Every joint on one trapezoidal profile (Table 2.2), joint i moving by ``move[i]`` rad; its phases are
     the smooth pieces."""

@@ -44,7 +44,7 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import (check_angles, check_finite, check_positive, check_residual_window,
                                   check_sample_rate, check_time_step, check_transient_size)
 from taperarm.modal.analysis import first_natural_frequency
-from taperarm.model.arm import ArmModel, build_model
+from taperarm.model.arm import ArmModel, build_model, parse_element_counts
 from taperarm.model.axes import link_axes_to_global, to_link_axes
 from taperarm.model.poses import CASE_NAMES, MotionCase, load_case, make_case, pose_name
 from taperarm.model.system import check_parameter
@@ -547,8 +547,6 @@ def simulate(system, model: str | None = None, case: str | None = "FF", k: float
 def check_prebuilt(arm: ArmModel, model: str, thesis: bool, elements) -> None:
     """Refuse a prebuilt ``arm`` that is not the model asked for (``model``, ``thesis``, ``elements``): its numbers
     would be reported under the names asked for."""
-    from taperarm.model.arm import parse_element_counts
-
     asked = None if elements is None else parse_element_counts(elements, arm.layout.n_links)
     for what, has, want in (("model", arm.model, model), ("thesis", bool(arm.thesis), bool(thesis)),
                             ("elements", tuple(arm.layout.counts), asked)):
