@@ -63,6 +63,14 @@ def test_a_result_that_is_not_a_number_is_an_error(arm):
         simulate_motion(arm, trapezoid_motion(profile, (0.5, 0.3)), (0.0, 0.0), tres=0.5)
 
 
+def test_a_polynomial_motion_too_short_for_its_move_is_refused_not_nan():
+    with pytest.raises(TaperarmError, match=r"tm = 1e-300 s is too short for the move \[0.5, 0.3\] rad"):
+        poly7_motion(1e-300, (0.5, 0.3))
+    # a short motion's peaks are sampled inside it, not only at its ends (where the acceleration is zero)
+    speed, accel = poly7_motion(1e-4, (0.5, 0.3)).peaks()
+    assert np.allclose(accel, 7.5132 * np.array([0.5, 0.3]) / 1e-8, rtol=1e-4)
+
+
 @pytest.mark.parametrize("start,move", [((1e300, 0.0), (0.5, 0.3)), ((0.0, 0.0), (90.0, 170.0))])
 def test_the_api_caps_angles_as_the_command_line(arm, start, move):
     # (90, 170) "degrees" passed as radians: 5157 deg and more, beyond ten turns
@@ -241,6 +249,9 @@ def test_natural_modes_checks_its_arguments(arm, kw, words):
     (dict(triangular=True), "triangular has tcon = 0, not the explicit profile's tcon = 0.2 s"),
     (dict(triangular="no"), "triangular must be True or False, got 'no'"),
     (dict(tm=2.0), "tm = 2.0 is not the explicit profile's motion time tacc [+] tcon [+] tdec = 1 s"),
+    # the rule's default values given explicitly are checked too
+    (dict(k=1), r"k = 1 gives tdec = k T1h = 0.17.* s \(T1h = 0.17.* s\), not the explicit profile's tdec = 0.3 s"),
+    (dict(tm=3.0), "tm = 3.0 is not the explicit profile's motion time tacc [+] tcon [+] tdec = 1 s"),
     (dict(profile=poly7_motion(1.0, (0.5, 0.3))), "profile must be a TrapezoidalProfile .*, got JointMotion"),
     (dict(profile=None, k=True), "deceleration multiple k must be a number > 0, got True"),
     (dict(profile=None, k="2"), "deceleration multiple k must be a number > 0, got '2'"),

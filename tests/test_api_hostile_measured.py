@@ -9,14 +9,15 @@ import pytest
 from taperarm import build_model, load_system, simulate
 from taperarm.core.errors import TaperarmError
 from taperarm.measured.compare import compare_record
-from taperarm.measured.identify import check_sample_rate, check_window_length, clipped_samples, \
-    dominant_frequency, find_free_vibration, identify_modes, identify_record, sample_rate
+from taperarm.measured.identify import Mode, check_sample_rate, check_window_length, clipped_samples, \
+    dominant_frequency, find_free_vibration, identify_modes, identify_record, sample_rate, welch_spectrum
 from taperarm.measured.records import Record, read_record
 from taperarm.measured.synthetic import perturbed_system, sensor_reading, synthetic_record
 from taperarm.model.system_edit import parameter_value, parse_parameter, system_to_toml, with_parameters
 from taperarm.study.calibration import Measurement, calibrate, parse_bounds, parse_measurements, \
     relative_precision
-from taperarm.study.record_calibration import calibrate_from_records, fit_rayleigh, load_records_file
+from taperarm.study.record_calibration import calibrate_from_records, fit_rayleigh, identify_records, \
+    load_records_file, match_modes, measurements_of
 from taperarm.study.reproduce import load_config, reproduce
 from taperarm.study.sweep.grid import Grid, grid_from_dict, load_grid
 from taperarm.study.sweep.run import run_sweep
@@ -29,6 +30,7 @@ Y = np.exp(-0.05 * T) * np.sin(2 * np.pi * 3 * T) + 1e-3 * np.random.default_rng
 SY1 = load_system("sy1")
 MEASURED = parse_measurements("F=2.9374,S=3.6152,R=4.7450")
 SMALL = {"model": "stepped", "elements": (4, 4)}
+MODE = Mode(3.0, 0.01, 1e-4, 1e-4, 1.0)
 
 
 def one_line(exc_info) -> str:
@@ -87,6 +89,30 @@ def test_no_clipping_in_an_empty_signal():
     assert clipped_samples(np.array([])).size == 0
 
 
+@pytest.mark.parametrize("call,words", [
+    (lambda: sample_rate(np.array([1.0, 1.0, 1.0])), "t must increase strictly"),  # was inf
+    (lambda: sample_rate(np.array([3.0, 2.0, 1.0])), "t must increase strictly"),  # was -1 Hz
+    (lambda: sample_rate(["a", "b"]), "at least 2 sample times"),
+    (lambda: clipped_samples("abc"), "signal must be a 1-D array of numbers"),
+    (lambda: clipped_samples(None), "signal must be a 1-D array of numbers"),
+    (lambda: clipped_samples(np.ones((3, 3))), "signal must be a 1-D array of numbers"),
+    (lambda: welch_spectrum("abc", RATE), "signal must be a 1-D array"),
+    (lambda: welch_spectrum(Y, math.nan), "sample_rate must be a finite number > 0"),
+    (lambda: identify_record(T, Y, after="1"), "after must be a finite time"),
+    (lambda: identify_record(T, Y, window=("1", "5")), "window must be two finite times"),
+    (lambda: identify_record(T, Y, window=(False, True)), "window must be two finite times"),
+])
+def test_the_helpers_of_identify_refuse_what_is_no_array_of_times_or_numbers(call, words):
+    with pytest.raises(TaperarmError, match=words) as e:
+        call()
+    one_line(e)
+
+
+def test_a_numpy_time_is_a_time():
+    assert identify_record(T, Y, after=np.float32(1.0)).window[0] == pytest.approx(1.0)
+    assert identify_record(T, Y, window=np.array([1.0, 9.0])).window == (1.0, 9.0)
+
+
 # ----------------------------------------------------------------------------------------- records
 
 @pytest.mark.parametrize("path", [None, 3])
@@ -135,6 +161,14 @@ def test_blank_lines_at_the_end_are_no_samples_and_in_the_middle_an_error(tmp_pa
         read_record(_write(tmp_path, "mid.csv", "t,a\n" + _rows().replace("\n0.1,", "\n\n0.1,", 1)))
 
 
+@pytest.mark.parametrize("path,channel,words", [(5, "a", "path must be a text or a path"),
+                                                 ("r", None, "channel must be a column name"),
+                                                 ("r", "", "channel must be a column name")])
+def test_a_record_names_its_file_and_channel(path, channel, words):
+    with pytest.raises(TaperarmError, match=words):
+        Record(path, channel, T, Y)
+
+
 def test_a_record_built_in_python_is_checked_and_copied():
     with pytest.raises(TaperarmError, match=r"signal\[751\] = nan is not a finite number"):
         Record("r", "a", np.arange(1000) * 0.002, np.where(np.arange(1000) > 750, np.nan, 1.0))
@@ -162,6 +196,40 @@ def record(result):
 def test_the_offset_is_a_finite_time(record, result, offset):
     with pytest.raises(TaperarmError, match="--offset must be a finite time"):
         compare_record(record, result, offset=offset)
+
+
+@pytest.mark.parametrize("args,words", [
+    (("rec", "ident"), "record must be a Record"),
+    ((None, "ident"), "record must be a Record"),
+    (("record", None), "plot_identification takes an Identification"),
+    (("record", "ident", "text"), "model_hz must be a list of frequencies"),
+    (("record", "ident", [3.0, math.nan]), "model_hz must be frequencies"),
+    (("record", "ident", [True]), "model_hz must be frequencies"),
+])
+def test_plot_identification_takes_a_record_and_its_identification(tmp_path, args, words):
+    from taperarm.plots.figures import plot_identification
+
+    record, ident = Record("r", "a", T, Y), identify_record(T, Y, after=1.0)
+    args = [record if a == "record" else ident if a == "ident" else a for a in args]
+    with pytest.raises(TaperarmError, match=words) as e:
+        plot_identification(args[0], args[1], tmp_path / "i.png", *args[2:])
+    one_line(e)
+    assert not (tmp_path / "i.png").exists()
+    plot_identification(record, ident, tmp_path / "i.png", (3.0, 8.0))
+    assert (tmp_path / "i.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("which", ["record", "comparison"])
+def test_plot_comparison_takes_a_record_and_its_comparison(record, result, tmp_path, which):
+    from taperarm.plots.figures import plot_comparison
+
+    c = compare_record(record, result)
+    args = ("rec", c) if which == "record" else (record, None)
+    with pytest.raises(TaperarmError, match=f"{which} must be a Record|takes a Comparison") as e:
+        plot_comparison(*args, tmp_path / "c.png")
+    one_line(e)
+    plot_comparison(record, c, tmp_path / "c.png")
+    assert (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_compare_takes_a_record_and_a_result(record, result):
@@ -206,10 +274,36 @@ def test_a_perturbed_system_is_validated_like_a_file():
     assert p.tip.mass == 2.0 * SY1.tip.mass and p.tip.inertia == 2.0 * SY1.tip.inertia
 
 
-@pytest.mark.parametrize("clean,rms,words", [(np.zeros(5), 1.0, "not all 0"), (np.ones(5), math.nan, "window_rms")])
-def test_a_sensor_reading_is_never_nan(clean, rms, words):
+@pytest.mark.parametrize("clean,rms,kwargs,words", [
+    (np.zeros(5), 1.0, {}, "not all 0"),
+    (np.ones(5), math.nan, {}, "window_rms"),
+    ("abc", 1.0, {}, "clean must be a 1-D array"),
+    (np.ones(5), 1.0, {"snr_db": -1e6}, "not a finite noise"),  # was ZeroDivisionError
+    (np.ones(5), 1.0, {"snr_db": -1e4}, "not a finite noise"),  # was OverflowError
+    (np.ones(5), 1.0, {"bias": 1e3}, "would clip at the quantiser's range"),  # was every sample at the range
+    (np.array([1e308, -1e308]), 1.0, {"headroom": 2.0}, "is not a finite number"),  # was NaN
+])
+def test_a_sensor_reading_is_never_nan(clean, rms, kwargs, words):
+    with pytest.raises(TaperarmError, match=words) as e:
+        sensor_reading(clean, rms, **kwargs)
+    one_line(e)
+
+
+def test_a_sensor_reading_at_the_largest_floats_is_no_nan():
+    reading = sensor_reading(np.array([1e308, -1e308]), 1.0)[0]
+    assert np.all(np.isfinite(reading)) and reading[0] > 9e307
+
+
+@pytest.mark.parametrize("args,words", [((5,), "record file must be a file path"),
+                                        (("r.csv", 5), "column must be a channel name"),
+                                        (("r.csv", "t"), "column must be a channel name"),
+                                        (("r.csv", "a,b"), "column must be a channel name")])
+def test_a_synthetic_record_is_written_to_a_path_under_a_channel_name(tmp_path, monkeypatch, args, words):
+    monkeypatch.chdir(tmp_path)
+    rec = synthetic_record(tm=1.0, tres=1.0, sample_rate=200.0)
     with pytest.raises(TaperarmError, match=words):
-        sensor_reading(clean, rms)
+        rec.write_csv(*args)
+    assert not (tmp_path / "r.csv").exists()
 
 
 # ----------------------------------------------------------------------------------------- calibration
@@ -310,6 +404,30 @@ def test_fit_rayleigh_checks_its_arrays_names_and_bounds(args, kwargs, words):
     kwargs = {"names": ["rayleigh_beta"], **kwargs}
     with pytest.raises(TaperarmError, match=words):
         fit_rayleigh(SY1, *args, **kwargs)
+
+
+@pytest.mark.parametrize("args,words", [
+    (([True, True], ZETA, STD), "omega must be an array of numbers"),
+    ((OMEGA, np.array([0.0, 0.0]), np.array([0.0, 0.0])), "zeta must be damping ratios > 0"),  # was NaN
+    ((OMEGA, np.array([-0.01, 0.01]), STD), "zeta must be damping ratios > 0"),
+])
+def test_fit_rayleigh_takes_damping_ratios_and_numbers(args, words):
+    with pytest.raises(TaperarmError, match=words):
+        fit_rayleigh(SY1, *args, ["rayleigh_beta"])
+
+
+@pytest.mark.parametrize("call,words", [
+    (lambda: match_modes("abc", (3.0, 10.0)), "modes must be a list of identified Mode"),
+    (lambda: match_modes([MODE], "ab"), "model_hz must be the model's natural frequencies"),
+    (lambda: match_modes([MODE], (0.0, 10.0)), "model_hz must be the model's natural frequencies"),  # was 1/0
+    (lambda: match_modes([MODE], (math.nan, 10.0)), "model_hz must be the model's natural frequencies"),
+    (lambda: identify_records("abc", SY1), "specs must be a list of RecordSpec"),
+    (lambda: measurements_of("abc"), "records must be a list of IdentifiedRecord"),
+])
+def test_the_record_matching_helpers_check_their_arguments(call, words):
+    with pytest.raises(TaperarmError, match=words):
+        call()
+    assert match_modes([MODE], (3.1, 10.0))[0][0] == 1
 
 
 def test_fit_rayleigh_takes_lists():

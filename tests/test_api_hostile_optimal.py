@@ -11,13 +11,13 @@ pytest.importorskip("casadi")
 from taperarm import build_model
 from taperarm.core.errors import TaperarmError
 from taperarm.optimal import Limits, OcpSettings, baseline_motions, default_limits, minimum_time, optimize_case
-from taperarm.optimal import rigid_min_time, solve_ocp
-from taperarm.optimal import gradients, shooting, studies
+from taperarm.optimal import check_feasible, mode1_damping_ratio, reduced_energy_of, rigid_min_time, solve_ocp
+from taperarm.optimal import gradients, problem, shooting, studies
 from taperarm.optimal.baselines import peak_jerk
 from taperarm.optimal.problem import check_rest_to_rest, reduced_model
 from taperarm.transient.export import read_export_csv, sample_trajectory, write_export
 from taperarm.transient.motion_file import read_profile, save_motion, write_profile
-from taperarm.transient.motions import poly7_motion
+from taperarm.transient.motions import JointMotion, poly7_motion
 from taperarm.transient.profiles import TrapezoidalProfile
 
 LIMITS = Limits((2.0, 2.0), (4.0, 4.0))
@@ -155,7 +155,9 @@ def test_optimize_case_checks_its_arguments_before_any_solve(arm, no_solve, kw, 
     (lambda arm: default_limits({"trapezoid_k1": poly7_motion(1.0, (0.5, 0.3)),
                                  "trapezoid_k2": poly7_motion(1.0, (0.5, 0.3, 0.1))}), "different joint counts"),
     (lambda arm: peak_jerk(None), "peak_jerk takes a JointMotion"),
-    (lambda arm: peak_jerk(poly7_motion(1e-300, (0.5, 0.0))), "peak jerk of the motion 'poly7' .* is not a number"),
+    (lambda arm: peak_jerk(JointMotion("nan", 1.0, lambda t: (np.zeros((2, np.size(t))),) * 2
+                                       + (np.full((2, np.size(t)), np.nan),))),
+     "peak jerk of the motion 'nan' .* is not a number"),
 ])
 def test_the_baselines_check_their_arguments(arm, call, words):
     with pytest.raises(TaperarmError, match=words):
@@ -194,6 +196,198 @@ def test_the_gradients_check_their_arguments(arm, call, words):
     red = reduced_model(arm, (0.0, 0.0), (0.5, 0.3), FAST)
     with pytest.raises(TaperarmError, match=words):
         call(red)
+
+
+# ------------------------------------------------------------------------------------------------ feasibility
+#: a rigid arm needs 2 sqrt(pi/2 / (10 deg/s^2)) = 6 s for joint 2's 90 deg: infeasible in 1 s
+SLOW = Limits(tuple(np.deg2rad((100.0, 100.0))), tuple(np.deg2rad((10.0, 10.0))))
+QUARTER = (np.pi / 2, 0.3)
+
+
+@pytest.fixture
+def no_work(monkeypatch):
+    """Any OCP solve, reduced model or NLP fails the test: the refusal must come before them."""
+    def boom(*a, **k):
+        raise AssertionError("the OCP was set up before the refusal")
+
+    for module, name in ((studies, "solve_ocp"), (problem, "reduced_model"), (problem._JerkProblem, "build")):
+        monkeypatch.setattr(module, name, boom)
+
+
+INFEASIBLE = [
+    (QUARTER, SLOW, r"joint 2 cannot move 90 deg in tm = 1 s under speed 100 deg/s, accel 10 deg/s\^2 "
+                    r"\(a rigid arm needs 6 s\)"),
+    ((0.5, 0.3), Limits((2.0, 0.0), (4.0, 4.0)), "joint 3 must move 17.1887 deg but its speed limit is 0"),
+    ((0.5, 0.3), Limits((2.0, 2.0), (4.0, 4.0), (0.0, 10.0)), "joint 2 must move 28.6479 deg but its jerk limit is 0"),
+    ((0.5, 0.3), Limits((2.0, 2.0), (4.0, 4.0), (np.deg2rad(1e-9),) * 2), r"joint 2 cannot move 28.6479 deg in tm = 1 s .*jerk 1e-09 deg/s\^3 \(a rigid arm needs 9714 s\)"),
+]
+
+
+@pytest.mark.parametrize("move,limits,words", INFEASIBLE)
+def test_the_api_refuses_a_move_the_limits_cannot_make(arm, no_work, move, limits, words):
+    """The rigid-motion check of the command line is the library's: every entry point refuses in one line."""
+    calls = [lambda: check_feasible(limits, move, 1.0),
+             lambda: solve_ocp(arm, (0.0, 0.0), move, 1.0, limits, FAST),
+             lambda: optimize_case(arm, (0.0, 0.0), move, 1.0, limits, 0.5, FAST),
+             lambda: minimum_time(arm, (0.0, 0.0), move, 100.0, limits, 1.0, tres=0.5, settings=FAST)]
+    for call in calls:
+        with pytest.raises(TaperarmError, match=words):
+            call()
+
+
+@pytest.mark.parametrize("move,limits,words", INFEASIBLE)
+def test_reduced_energy_of_refuses_a_move_the_limits_cannot_make(arm, move, limits, words, monkeypatch):
+    red = reduced_model(arm, (0.0, 0.0), move, FAST)
+    monkeypatch.setattr(problem._JerkProblem, "build", lambda *a, **k: pytest.fail("built before the refusal"))
+    with pytest.raises(TaperarmError, match=words):
+        reduced_energy_of(red, (0.0, 0.0), move, 1.0, limits, FAST)
+
+
+def test_a_feasible_move_passes_and_a_held_joint_may_have_zero_limits():
+    check_feasible(LIMITS, (0.5, 0.3), 1.0)
+    check_feasible(Limits((2.0, 0.0), (4.0, 0.0), (100.0, 0.0)), (0.5, 0.0), 1.0)
+    check_feasible(SLOW, QUARTER, 6.0 + 1e-9)
+
+
+@pytest.mark.parametrize("args,words", [((None, (0.5, 0.3), 1.0), "limits must be a taperarm.optimal.Limits"),
+                                        ((LIMITS, (0.5, 0.3, 0.1), 1.0), "move must be 2 finite joint angles"),
+                                        ((LIMITS, (0.5, "0.3"), 1.0), "move must be 2 finite joint angles"),
+                                        ((LIMITS, (0.5, 0.3), math.nan), "motion time tm must be > 0 s"),
+                                        ((LIMITS, (0.5, 0.3), True), "motion time tm must be > 0 s")])
+def test_check_feasible_checks_its_arguments(args, words):
+    with pytest.raises(TaperarmError, match=words):
+        check_feasible(*args)
+
+
+@pytest.mark.parametrize("args,words", [((1.0, -1.0, 1.0), "the speed limit of a joint that must move must be > 0, "
+                                                           "got -1.0"),
+                                        ((1.0, 1.0, 0.0), "the acceleration limit .* must be > 0, got 0.0"),
+                                        ((1.0, 1.0, 1.0, -2.0), "the jerk limit .* must be > 0, got -2.0")])
+def test_rigid_min_time_names_a_limit_that_is_not_positive(args, words):
+    with pytest.raises(TaperarmError, match=words):
+        rigid_min_time(*args)
+
+
+# ------------------------------------------------------------------------------------------------ settings
+@pytest.mark.parametrize("kw,words", [
+    (dict(tol=1e300), r"OCP tol must be a finite number in \(0, 1\) .*got 1e\+300"),
+    (dict(tol=1.0), r"OCP tol must be a finite number in \(0, 1\)"),
+    (dict(tol=0.0), "OCP tol must be"), (dict(tol=-1e-6), "OCP tol must be"), (dict(tol=math.nan), "OCP tol"),
+    (dict(tol=math.inf), "OCP tol"), (dict(tol=True), "OCP tol .*got True"), (dict(tol="1e-6"), "OCP tol .*'1e-6'"),
+    (dict(smooth_weight=1e300), "OCP smooth_weight must be a finite number > 0 and at most 1"),
+    (dict(smooth_weight=2.0), "OCP smooth_weight .*got 2.0"), (dict(smooth_weight=math.nan), "OCP smooth_weight"),
+    (dict(smooth_weight=math.inf), "OCP smooth_weight"), (dict(smooth_weight=True), "OCP smooth_weight .*True"),
+    (dict(max_iter=True), "OCP max_iter must be an integer >= 1"), (dict(max_iter=0), "OCP max_iter"),
+    (dict(max_iter=100.0), "OCP max_iter"), (dict(intervals=np.float64(80)), "OCP intervals must be an integer"),
+    (dict(degree=False), "OCP degree"), (dict(modes=-3), "OCP modes"), (dict(control_every="4"), "OCP control_every"),
+    (dict(robust=math.nan), "robust frequency error"), (dict(robust_amplitude=True), "OCP robust_amplitude must be"),
+    (dict(hessian=np.array(["gauss-newton", "x"])), "OCP hessian must be one of 'gauss-newton', 'limited-memory'"),
+    (dict(hessian="exact"), "OCP hessian must be one of"), (dict(mu_strategy=None), "OCP mu_strategy must be one of"),
+    (dict(mu_strategy=["adaptive"]), "OCP mu_strategy"), (dict(damping=np.array([1, 2])), "OCP damping must be one of"),
+    (dict(damping=None), "OCP damping"), (dict(stiffening=np.float64(1.0)), "OCP stiffening must be True or False"),
+])
+def test_ocp_settings_refuse_absurd_values_in_one_line(kw, words):
+    with pytest.raises(TaperarmError, match=words):
+        OcpSettings(**kw)
+
+
+@pytest.mark.parametrize("kw", [{}, dict(intervals=40), dict(intervals=4), dict(intervals=640, control_every=32),
+                                dict(tol=1e-10), dict(tol=0.5), dict(smooth_weight=1.0), dict(smooth_weight=1e-9),
+                                dict(max_iter=1), dict(degree=9), dict(robust=0.1), dict(robust_amplitude=0.0),
+                                dict(hessian="limited-memory"), dict(mu_strategy="monotone"),
+                                dict(damping="strain-rate"), dict(stiffening=False), dict(tol=np.float64(1e-8)),
+                                dict(max_iter=np.int64(50))])
+def test_ocp_settings_keep_every_meaningful_value(kw):
+    s = OcpSettings(**kw)
+    for name, value in kw.items():
+        assert getattr(s, name) == value
+
+
+# ------------------------------------------------------------------------------------------------ other numbers
+@pytest.mark.parametrize("call,words", [
+    (lambda arm: mode1_damping_ratio(arm, 0.0), "first natural frequency f1 must be > 0 Hz, got 0.0"),
+    (lambda arm: mode1_damping_ratio(arm, math.nan), "f1 must be > 0 Hz, got nan"),
+    (lambda arm: mode1_damping_ratio(arm, "3"), "f1 must be > 0 Hz, got '3'"),
+    (lambda arm: mode1_damping_ratio(arm, True), "f1 must be > 0 Hz, got True"),
+    (lambda arm: mode1_damping_ratio(None, 3.0), "the arm must be an ArmModel"),
+    (lambda arm: default_limits({}, "1"), "motion time tm must be > 0 s, got '1'"),
+    (lambda arm: LIMITS.admit(("1", 1.0), (1.0, 1.0)), r"peak speed must be 2 real numbers .*got \('1', 1.0\)"),
+    (lambda arm: LIMITS.admit((1.0, 1.0), (True, 1.0)), "peak acceleration must be 2 real numbers"),
+    (lambda arm: LIMITS.admit((math.nan, 1.0), (1.0, 1.0)), "peak speed must be 2 real numbers"),
+    (lambda arm: LIMITS.admit((1.0, 1.0, 1.0), (1.0, 1.0)), "peak speed must be 2 real numbers"),
+    (lambda arm: Limits((2.0, 2.0), (4.0, 4.0), (9.0, 9.0)).admit((1, 1), (1, 1), ("x", 1)), "peak jerk must be"),
+    (lambda arm: studies.verification_options(FAST, "no"), "stiffening must be True or False, got 'no'"),
+    (lambda arm: studies.verification_options(FAST, None, "fastest"),
+     "backend must be one of 'fast', 'reference' .*got 'fastest'"),
+    (lambda arm: studies.verification_options(None), "settings must be an OcpSettings"),
+    (lambda arm: studies.check_verification_size(None, 1.0, 0.5), "the arm must be an ArmModel"),
+    (lambda arm: studies.check_verification_size(arm, 1.0, 0.5, None), "settings must be an OcpSettings"),
+    (lambda arm: studies.check_verification_size(arm, 1.0, 0.5, FAST, [1.0]), "baselines must be JointMotions"),
+])
+def test_numbers_flags_and_names_of_the_optimal_api_are_checked(arm, call, words):
+    with pytest.raises(TaperarmError, match=words):
+        call(arm)
+
+
+def test_admit_still_reads_an_unbounded_jerk():
+    lim = Limits((2.0, 2.0), (4.0, 4.0), (9.0, 9.0))
+    assert lim.admit((1, 1), (1, 1), (1, 1)) and not lim.admit((1, 1), (1, 1), (math.inf, 1))
+    assert LIMITS.admit(np.array([2.0, 2.0]), np.float64(4.0) * np.ones(2)) and not LIMITS.admit((3, 1), (1, 1))
+
+
+@pytest.mark.parametrize("kw,words", [(dict(backend="fastest"), "backend must be one of"),
+                                      (dict(stiffening="no"), "stiffening must be True or False")])
+def test_the_verification_options_are_refused_before_any_solve(arm, no_solve, kw, words):
+    """Once checked only after the solve: a bad backend, or a stiffening "no" read as yes."""
+    with pytest.raises(TaperarmError, match=words):
+        optimize_case(arm, (0.0, 0.0), (0.5, 0.3), 1.0, LIMITS, 0.5, FAST, **kw)
+    with pytest.raises(TaperarmError, match=words):
+        minimum_time(arm, (0.0, 0.0), (0.5, 0.3), 100.0, LIMITS, 1.0, tres=0.5, settings=FAST, **kw)
+
+
+@pytest.mark.parametrize("call,words", [
+    (lambda red: reduced_energy_of(red, (0.0, math.nan), (0.5, 0.3), 1.0, LIMITS, FAST), "start pose must be 2 finite"),
+    (lambda red: reduced_energy_of(red, (0.0, 0.0), (0.5, True), 1.0, LIMITS, FAST), "move must be 2 finite"),
+    (lambda red: reduced_energy_of(red, (0.0, 0.0), (0.0, 0.0), 1.0, LIMITS, FAST), "move must turn at least one"),
+    (lambda red: reduced_energy_of(red, (0.0, 0.0, 0.0), (0.5, 0.3), 1.0, LIMITS, FAST), "start pose must be 2"),
+    (lambda red: reduced_energy_of(None, (0.0, 0.0), (0.5, 0.3), 1.0, LIMITS, FAST), "red must be a reduced model"),
+    (lambda red: gradients.jerk_energy_gradient(red, 1.0, np.ones((2, 10)), start_relative=True),
+     "start_relative must be 1 finite relative angle"),
+    (lambda red: gradients.jerk_energy_gradient(red, 1.0, np.ones((2, 10)), start_relative="0.1"),
+     "start_relative must be"),
+    (lambda red: gradients.jerk_energy_gradient(red, 1.0, np.ones((2, 10), bool)), "jerks must be a finite .* real"),
+    (lambda red: gradients.jerk_energy_gradient(red, 1.0, [["1"] * 10] * 2), "jerks must be a finite .* real"),
+    (lambda red: gradients.jerk_energy_gradient(red, 1.0, [[1.0] * 10, [1.0] * 9]), "jerks must be a finite"),
+    (lambda red: gradients.trapezoid_energy_gradient(red, TrapezoidalProfile(0.3, 0.4, 0.3), (0.5, True)),
+     "move must be 2 finite joint angles"),
+    (lambda red: gradients.trapezoid_energy_gradient(red, TrapezoidalProfile(0.3, 0.4, 0.3), ("0.5", "0.3")),
+     "move must be 2 finite joint angles"),
+    (lambda red: gradients.trapezoid_energy_gradient(red, TrapezoidalProfile(0.3, 0.4, 0.3), (0.5, 0.3),
+                                                     start_theta3="0"), "start_relative must be"),
+    (lambda red: gradients.trapezoid_intervals(None), "profile must be a TrapezoidalProfile, got NoneType"),
+    (lambda red: gradients.sensor_rms_measure(None, red), "the arm must be an ArmModel"),
+    (lambda red: gradients.sensor_rms_measure(build_model("sy1", "stepped", elements=(4, 8)), "x"),
+     "red must be a reduced model"),
+    # one sample a window, or fewer than two a period of the first mode, measures no vibration
+    (lambda red: gradients.sensor_rms_measure(build_model("sy1", "stepped", elements=(4, 8)), red, sample_rate=1e-9),
+     "sample rate sample_rate must be at least twice f1 = .* got 1e-09 Hz"),
+])
+def test_the_reduced_energy_and_gradients_take_only_real_numbers(arm, call, words):
+    red = reduced_model(arm, (0.0, 0.0), (0.5, 0.3), FAST)
+    with pytest.raises(TaperarmError, match=words):
+        call(red)
+
+
+def test_the_gradients_still_take_numpy_numbers(arm):
+    red = reduced_model(arm, (0.0, 0.0), (0.5, 0.3), FAST)
+    jerks = np.linspace(-1.0, 1.0, 20).reshape(2, 10)
+    ref = gradients.jerk_energy_gradient(red, 1.0, jerks, start_relative=0.1)
+    for start in (np.float64(0.1), np.array(0.1), [0.1], np.array([0.1])):
+        value, grad = gradients.jerk_energy_gradient(red, 1.0, jerks,
+                                                     start_relative=start)
+        assert value == ref[0] and np.array_equal(grad, ref[1])
+    assert gradients.jerk_energy_gradient(red, 1.0, jerks.tolist(), start_relative=0.1)[0] == ref[0]
+    assert gradients.jerk_energy_gradient(red, 1.0, (jerks * 2).astype(int), 0.1)[0] > 0
 
 
 # ------------------------------------------------------------------------------------------------ export, profiles

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from taperarm import load_system
 from taperarm.cli import main
-from taperarm.study.record_calibration import calibrate_from_records
+from taperarm.core.errors import TaperarmError
+from taperarm.study.record_calibration import calibrate_from_records, check_fit, record_spec
 from taperarm.measured.synthetic import synthetic_record
 
 #: the truth: elbow motor lighter, payload heavier, beta higher than sy1's
@@ -123,3 +125,35 @@ def test_measured_and_records_exclude_each_other(folder, tmp_path, fails):
            ">= 0")
     fails(["calibrate", "--measured", "F=2.9", "--fit", "rayleigh_beta"], "cannot fit 'rayleigh_beta'")
     fails(["calibrate", "--records", records, "--fit", "m2", "--out", records])
+
+
+@pytest.mark.parametrize("after,ok", [(np.float32(3.5), True), (np.int64(3), True), (3.5, True), (True, False),
+                                      ("3.5", False), (float("nan"), False)])
+def test_after_is_any_real_number_but_a_flag(tmp_path, after, ok):
+    entry = {"file": "r.csv", "pose": "F", "after": after}
+    if ok:
+        assert record_spec(entry, 1, tmp_path, "records.toml").after == float(after)
+    else:
+        with pytest.raises(TaperarmError, match="after must be a finite number"):
+            record_spec(entry, 1, tmp_path, "records.toml")
+
+
+def test_a_bad_fit_name_is_refused_before_any_record_is_read(tmp_path):
+    path = tmp_path / "records.toml"
+    path.write_text('[[records]]\nfile = "missing.csv"\npose = "F"\n')  # reading it would fail: not found
+    with pytest.raises(TaperarmError, match=r"cannot fit 'bogus' \(fittable: .*rayleigh_alpha, rayleigh_beta\)"):
+        calibrate_from_records(load_system("sy1"), path, ["m2", "bogus"])
+    with pytest.raises(TaperarmError, match="m2 and elbow.mass are the same parameter"):
+        calibrate_from_records(load_system("sy1"), path, ["m2", "elbow.mass"])
+    assert check_fit("sy1", ["rayleigh_beta", "m2"]) == ("rayleigh_beta", "m2")
+    with pytest.raises(TaperarmError, match="cannot fit 'rayleigh_beta'"):
+        check_fit("sy1", ["rayleigh_beta"], damping=False)
+
+
+def test_a_record_sampled_below_the_model_s_first_mode_is_refused(tmp_path):
+    t = np.arange(40) / 5.0  # Nyquist 2.5 Hz, below sy1's 2.85 Hz at F
+    (tmp_path / "slow.csv").write_text("t,a\n" + "\n".join(f"{x:.3f},{np.sin(4 * np.pi * x):.6f}" for x in t) + "\n")
+    (tmp_path / "records.toml").write_text('[[records]]\nfile = "slow.csv"\npose = "F"\n')
+    with pytest.raises(TaperarmError, match=r"record 1 \(slow.csv\): the model's first natural frequency at pose F "
+                                            r"= 2.84\d+ Hz is not below the record's Nyquist frequency 2.5 Hz"):
+        calibrate_from_records(load_system("sy1"), tmp_path / "records.toml", ["m2"])

@@ -4,6 +4,8 @@
   error is even in dt on grids that land on every switching instant);
 * the trapezoidal rule itself (Newmark gamma = 0) on a smooth move: second order;
 * the stepped model's f1 in the element size: second order (a uniform element per step of a linear taper);
+* the residual RMS of a move in the element size: second order for the stepped model, and the exact model's
+  converged at the system file's mesh;
 * the OCP's transcription (:mod:`taperarm.optimal.shooting`: Radau IIA collocation of degree 3 on the reduced
   model): order 2d - 1 = 5 in the interval length, for the elastic state at tm.
 """
@@ -65,6 +67,23 @@ def test_stepped_f1_is_second_order_in_the_element_size():
     f1 = [first_natural_frequency(build_model("sy1", "stepped", elements=(n, 2 * n)), 0.0, 0.0) for n in counts]
     slope = _slope([1.0 / n for n in counts], [abs(f - ref) for f in f1])
     assert 1.7 < slope < 2.3, slope
+
+
+def test_residual_rms_converges_in_the_element_size():
+    """FF k = 4 (tm = 3 s, the default scheme and stiffening), the Table 5.10 cell that moves most with the mesh:
+    the stepped model at (n, 2n) elements, n = 10, 20, 40, against the exact model at 80 + 160 is second order
+    (measured slope 1.98); the exact model at the system file's 20 + 40 is within 1e-4 of its 80 + 160 value
+    (measured 1.6e-6)."""
+    from taperarm.transient.simulation import simulate
+
+    def rms(model, n):
+        return simulate("sy1", arm=build_model("sy1", model, elements=(n, 2 * n)), case="FF", k=4).rms_residual
+
+    ref = rms("exact", 80)
+    counts = [10, 20, 40]
+    slope = _slope([1.0 / n for n in counts], [abs(rms("stepped", n) - ref) for n in counts])
+    assert 1.8 < slope < 2.2, slope
+    assert abs(rms("exact", 20) / ref - 1) < 1e-4
 
 
 def test_radau_transcription_is_fifth_order_in_the_elastic_state():

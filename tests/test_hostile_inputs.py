@@ -201,7 +201,8 @@ ROWS = OVERSIZED + [
     (["modal", "--system", "rho_tiny.toml"], 2, "material.rho must be in [10, 100000]"),
     (["modal", "--system", "nosuch"], 2, "unknown system 'nosuch'"),
     (["modal", "--system", "./nosuch"], 2, "system file not found: ./nosuch"),
-    (["modal", "--speed", "1e308,0"], 2, "their centrifugal stiffness overflows"),
+    (["modal", "--speed", "1e308,0"], 2, "(1e+308, 0 deg/s): the turn of link 1 during one period of the first "
+                                          "mode at rest"),
     (["modal", "--system", "width_tiny.toml"], 2, "link1.width must be in [1e-06, 1000] (its physical range)"),
 ]
 
@@ -267,6 +268,12 @@ def test_a_cap_can_be_raised_for_one_run(scratch, capsys, monkeypatch):
     # with it (the default) the stiffened step's iteration cannot converge at such speeds: one line too
     code, out, err = _run(capsys, ["simulate", "--move", "1e9,0"])
     assert code == 2 and "did not converge" in err and err.count("\n") == 1 and out == ""
+
+
+def test_a_spin_past_the_raised_cap_is_still_refused_when_it_overflows(scratch, capsys, monkeypatch):
+    monkeypatch.setenv("TAPERARM_MAX_ANGLE_DEG", "inf")
+    code, out, err = _run(capsys, ["modal", "--speed", "1e308,0"])
+    assert code == 2 and "their centrifugal stiffness overflows" in err and err.count("\n") == 1 and out == ""
 
 
 def test_an_output_replaces_only_a_file_taperarm_wrote(scratch, capsys):

@@ -143,3 +143,19 @@ def test_a_byte_order_mark_before_the_header_is_accepted(tmp_path, capsys):
 
     assert main(["identify", _csv(tmp_path, T, DECAY, prefix="\ufeff"), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["modes"][0]["frequency_hz"] == pytest.approx(F_TRUE, rel=1e-6)
+
+
+def test_a_lowest_mode_above_nyquist_is_refused_naming_both():
+    with pytest.raises(TaperarmError) as e:
+        identify_record(T, DECAY, lowest_hz=300.0)  # RATE 500 Hz: Nyquist 250 Hz
+    assert "lowest_hz = 300 Hz" in str(e.value) and "Nyquist frequency 250 Hz" in str(e.value)
+    assert "\n" not in str(e.value)
+    assert identify_record(T, DECAY, lowest_hz=3.0).modes[0].frequency_hz == pytest.approx(F_TRUE, rel=1e-6)
+
+
+def test_a_model_mode_above_the_record_s_nyquist_is_refused_by_the_cli(tmp_path, fails):
+    # 5 Hz sampling: Nyquist 2.5 Hz, below sy1's first natural frequency at F (2.846 Hz, stepped model)
+    t = np.arange(40) / 5.0
+    path = _csv(tmp_path, t, np.exp(-0.1 * t) * np.sin(2 * np.pi * 2.0 * t))
+    fails(["identify", path, "--system", "sy1", "--pose", "F"], "first natural frequency at --pose F = 2.846",
+          "Nyquist frequency 2.5 Hz")

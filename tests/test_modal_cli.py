@@ -1,6 +1,9 @@
 """CLI: modal, map, converge; plots; bad input is one line and exit 2; the modal benchmark keys."""
 import json
+import re
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from taperarm.cli import main
@@ -114,3 +117,78 @@ def test_a_two_link_map_with_a_pose_keeps_the_thesis_names(tmp_path, capsys):
     csv = tmp_path / "m.csv"
     assert main(["map", "--system", "sy1", "--step", "90", "--pose", "0,0", "--joint", "1", "--csv", str(csv)]) == 0
     assert csv.read_text().splitlines()[0] == "theta2_deg,f1_hz,f2_hz"
+
+
+# ------------------------------------------------------------------------------------------ the spinning arm
+
+@pytest.mark.parametrize("speed, words", [
+    ("0,1e9", ("(0, 1e+09 deg/s)", "link 2", "exceeds the cap of 3600", "TAPERARM_MAX_ANGLE_DEG")),
+    ("1e9,0", ("(1e+09, 0 deg/s)", "link 1", "exceeds the cap of 3600")),
+    ("-1e5,0", ("(-100000, 0 deg/s)", "exceeds the cap of 3600")),
+])
+def test_an_absurd_spin_is_refused_by_the_cap(fails, speed, words):
+    """w3 = 1e9 deg/s printed f1 = 4621.66 Hz: the arm turned 3.5e8 degrees during one period of its first mode.
+    A link may turn at most ten turns (MAX_ANGLE_DEG) in one period of the first mode at rest."""
+    fails(["modal", f"--speed={speed}"], *words)
+
+
+def test_a_spin_within_the_cap_still_gives_its_modes(capsys):
+    code, out, _ = _run(capsys, "modal", "--speed", "1000,0", "--modes", "1", "--json")
+    assert code == 0 and 2.85 < json.loads(out)["frequencies_hz"][0] < 3.2  # stiffened above 2.846 Hz at rest
+
+
+def test_a_spin_softening_beyond_the_stiffness_is_refused(fails):
+    """sy1 folded at theta3 = 90 deg spinning at 5730 deg/s without the stiffening: K - M Ω² is indefinite, yet the
+    frozen equations' eigenvalues came out imaginary (gyroscopic), printed as f1 = f2 = 6.196 Hz."""
+    fails(["modal", "--no-stiffening", "--pose", "0,90", "--speed", "5730,0"], "unstable", "(5730, 0 deg/s)",
+          "not positive definite")
+
+
+def test_the_spinning_arm_api_refuses_an_indefinite_stiffness():
+    from taperarm import TaperarmError, build_model
+    from taperarm.modal.analysis import rotating_modes
+
+    with pytest.raises(TaperarmError, match=r"unstable at this pose: the spin softening"):
+        rotating_modes(build_model("sy1"), 0.0, np.pi / 2, (100.0, 0.0), 2, stiffening=False)
+
+
+# ------------------------------------------------------------------------------------------ extreme joint springs
+
+SY1 = (Path(__file__).parents[1] / "runtime" / "taperarm" / "data" / "systems" / "sy1.toml").read_text()
+ARM3 = (Path(__file__).parents[1] / "runtime" / "taperarm" / "data" / "systems" / "arm3.toml").read_text()
+
+
+def _spring(tmp_path, key: str, value: str, text: str = SY1, count: int = 1) -> str:
+    path = tmp_path / "arm.toml"
+    new, n = re.subn(rf"(?m)^{re.escape(key)} = [0-9.e+]+", f"{key} = {value}", text, count=count)
+    assert n == count
+    path.write_text(new)
+    return str(path)
+
+
+@pytest.mark.parametrize("key, value, words", [
+    ("kmot2", "1e-30", ("kmot2 = 1e-30 N m/rad", "too soft", "not positive definite")),
+    ("kmot3", "1e-30", ("kmot3 = 1e-30 N m/rad", "too soft")),
+    ("kmot3", "1e30", ("kmot3 = 1e+30 N m/rad", "too stiff", "at most 4.5e+13 times")),
+    ("kmot3", "1e100", ("kmot3 = 1e+100 N m/rad", "too stiff")),  # printed f1 = 7.02 Hz (the limit: 2.85 Hz)
+    ("kmot3", "1e17", ("kmot3 = 1e+17 N m/rad", "round-off", "too stiff")),
+])
+def test_an_extreme_joint_spring_is_one_line_naming_it(tmp_path, fails, key, value, words):
+    """Ran into the banded Cholesky's failure (exit 1, "numerical failure", no name) or, for a stiff elbow,
+    printed the frequencies of the arm with a clamped elbow."""
+    fails(["modal", "--system", _spring(tmp_path, key, value)], *words)
+
+
+def test_an_extreme_spring_of_an_n_link_arm_is_named(tmp_path, fails):
+    path = _spring(tmp_path, "joint_stiffness", "1e30", ARM3, count=2)  # links[1] and links[2]
+    fails(["modal", "--system", path], "links[2].joint_stiffness = 1e+30 N m/rad", "too stiff")
+
+
+def test_a_stiff_spring_to_the_ground_is_a_clamp(tmp_path, capsys):
+    """A shoulder spring only adds to one diagonal entry of K: 1e30 N m/rad is the clamped shoulder, exactly."""
+    f = []
+    for value in ("1e12", "1e30"):
+        code, out, err = _run(capsys, "modal", "--system", _spring(tmp_path, "kmot2", value), "--json")
+        assert code == 0, err
+        f.append(json.loads(out)["frequencies_hz"])
+    assert np.allclose(f[0], f[1], rtol=1e-9)

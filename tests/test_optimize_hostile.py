@@ -214,6 +214,28 @@ def test_refused_before_solving(monkeypatch, capsys, argv, words):
     _refused(capsys, argv, words)
 
 
+@pytest.mark.parametrize("name,limits", [("FF", "speed=100,accel=10"), ("FF", "speed=60,accel=600,jerk=0:1000"),
+                                         ("FR", "speed=60:0,accel=600"), ("FR", "speed=60,accel=600,jerk=1e-3")])
+def test_the_rigid_motion_refusal_is_the_librarys(monkeypatch, capsys, name, limits):
+    """The command line refuses a move its limits cannot make in --tm with the library's one check
+    (optimal.check_feasible, which solve_ocp, optimize_case and minimum_time make too): the same line."""
+    from taperarm.commands.optimize import parse_limits
+    from taperarm.model.poses import make_case
+
+    _no_solve(monkeypatch)
+    case = make_case(name, None, None)
+    rad = {k: tuple(np.deg2rad(v)) for k, v in parse_limits(limits).items()}
+    with pytest.raises(TaperarmError) as exc:
+        optimal.check_feasible(optimal.Limits(rad["speed"], rad["accel"], rad.get("jerk")), case.move, 3.0)
+    code, out, err = _run(capsys, ["--case", name, "--tm", "3", *FAST, "--limits", limits])
+    assert code == 2 and out == "" and err == f"taperarm: {exc.value}\n", err
+
+
+def test_a_zero_jerk_limit_on_a_moving_joint_is_named():
+    with pytest.raises(TaperarmError, match="joint 2 must move 90 deg but its jerk limit is 0"):
+        optimal.check_feasible(optimal.Limits((1.0, 1.0), (10.0, 10.0), (0.0, 5.0)), (np.pi / 2, 0.0), 3.0)
+
+
 def test_rigid_min_time_with_a_jerk_limit():
     # the jerk alone: 32 move / T^3 = jerk
     assert optimal.rigid_min_time(2.0, 1e9, 1e9, 4.0) == pytest.approx((32 * 2.0 / 4.0) ** (1 / 3), rel=1e-9)

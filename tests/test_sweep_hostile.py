@@ -5,6 +5,7 @@ import json
 import os
 import time
 
+import numpy as np
 import pytest
 
 from taperarm import TaperarmError
@@ -14,7 +15,7 @@ from taperarm.model.system import load_system, packaged_system_file
 from taperarm.model.system_edit import system_to_dict
 from taperarm.study.sweep.grid import grid_from_dict, load_grid
 from taperarm.study.sweep.row import evaluate_row
-from taperarm.study.sweep.store import ResultStore
+from taperarm.study.sweep.store import ResultStore, read_results
 
 #: a grid of four f1 rows (well under a second)
 F1_GRID = 'outputs = ["f1"]\n[axes]\ntarget = [[0, 0], [0, 90]]\nm3 = [0.0, 0.4]\n'
@@ -60,6 +61,67 @@ def test_thickness_of_an_arm_tapering_in_width_is_refused_when_read():
     with pytest.raises(TaperarmError, match="axes.thickness: links.2..width: link 2 tapers in width"):
         grid_from_dict({"system": "arm3", "outputs": ["f1"], "axes": {"target": [[0, 0, 0]], "thickness": [0.01]}},
                        "g.toml")
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    (dict(where=5), ("where must be a text", "5")),
+    (dict(where=None), ("where must be a text", "None")),
+    (dict(base=5), ("base", "must be a file path, got 5")),
+    (dict(base=b"/tmp"), ("base", "b'/tmp'")),
+    (dict(data={5: 1, "colour": 2}), ("unknown key",)),
+    (dict(data={"axes": {5: [1.0]}}), ("axis names must be text, got 5",)),
+    (dict(data={"axes": {"tip": {}}}), ("axes.tip is an empty table",)),
+])
+def test_wrongly_typed_grid_arguments_are_one_line(kwargs, words):
+    """A number as ``where`` was taken as the grid's name (``5: ...``), a number as ``base`` and keys of mixed
+    types were a TypeError, an empty table of axes vanished."""
+    data = {"outputs": ["f1"], "axes": {"target": [[0, 0]]}}
+    if "data" in kwargs:
+        data = {**data, **kwargs.pop("data")}
+        data["axes"] = {**data["axes"], "target": [[0, 0]]}
+    with pytest.raises(TaperarmError) as exc:
+        grid_from_dict(data, **{"where": "g.toml", **kwargs})
+    assert "\n" not in str(exc.value)
+    for w in words:
+        assert w in str(exc.value), str(exc.value)
+
+
+@pytest.mark.parametrize("axes, words", [
+    ({"case": ["FF"], "k": [1, 2, 2]}, ("axes.k gives the value 2 twice",)),
+    ({"case": ["FF"], "tm": [3, 3.0]}, ("axes.tm gives the value 3.0 twice",)),
+    ({"case": ["FF", "FR", "FF"]}, ("axes.case gives the value 'FF' twice",)),
+    ({"target": [[90, 0], [0, 0], [90.0, 0]]}, ("axes.target gives the value [90.0, 0] twice",)),
+    ({"target": [[0, 0]], "taper2": [0.5, 0.5]}, ("axes.taper2 gives the value 0.5 twice",)),
+    ({"target": [[0, 0]], "tip.mass": [0.0, 0.1, 0.0]}, ("axes.tip.mass gives the value 0.0 twice",)),
+    ({"target": [[0, 0]], "link1.elements": [10, 10]}, ("axes.link1.elements gives the value 10 twice",)),
+])
+def test_an_axis_giving_a_value_twice_is_refused(axes, words):
+    """Each row of the repeated value would be computed twice and written as two rows with the same labels."""
+    with pytest.raises(TaperarmError) as exc:
+        grid_from_dict({"axes": axes}, "g.toml")
+    assert "\n" not in str(exc.value)
+    for w in words:
+        assert w in str(exc.value), str(exc.value)
+
+
+def test_a_grid_file_with_a_repeated_value_is_refused_before_any_row(tmp_path, fails):
+    grid = tmp_path / "g.toml"
+    grid.write_text('[axes]\ncase = ["FF"]\nk = [1, 2, 2]\n')
+    fails(["sweep", str(grid), "--out", str(tmp_path / "r.csv"), "--workers", "1", "--quiet"], "axes.k", "2 twice")
+    assert not (tmp_path / "r.csv").exists()
+
+
+def test_numpy_numbers_are_numbers_of_a_grid():
+    """The grid's values are checked by core.limits (a Python or numpy number, not a bool): a Grid built in
+    Python from numpy arrays is a grid."""
+    g = _grid({"target": [[np.int64(0), np.float32(90.0)]], "taper2": [np.float32(0.5), np.float64(0.6)],
+               "m3": [np.int64(0)]}, tres=np.float64(2.0))
+    assert g.axes["target"] == [[0.0, 90.0]] and g.axes["taper2"] == [0.5, pytest.approx(0.6)] and g.tres == 2.0
+    for bad in (np.bool_(True), True):
+        with pytest.raises(TaperarmError, match="axes.taper2 values must be finite numbers"):
+            _grid({"taper2": [bad]})
+        with pytest.raises(TaperarmError, match="tres must be a number"):
+            _grid({}, tres=bad)
 
 
 def test_the_rows_use_the_system_as_the_sweep_read_it(tmp_path):
@@ -177,6 +239,47 @@ def test_views_of_a_foreign_or_edited_results_file_are_one_line(tmp_path, fails,
     path.write_text(text)
     fails(["sweep", "--out", str(path), "--plot", str(tmp_path / "v")], *words)
     assert not list(tmp_path.glob("v_*.png"))
+
+
+#: five target poses x two tip masses (f1 rows): rows 0 to 3 support the f1mass view only, all ten the f1map too
+VIEWS_GRID = 'outputs = ["f1"]\n[axes]\ntarget = [[0, -90], [0, -45], [0, 0], [0, 90], [0, 180]]\nm3 = [0.0, 0.4]\n'
+
+
+def _keep_rows(out, below):
+    lines = out.read_text().splitlines(keepends=True)
+    out.write_text(lines[0] + "".join(line for line in lines[1:] if int(line.split(",")[0]) < below))
+
+
+def test_views_are_never_left_stale(tmp_path, capsys):
+    """The views of a prefix are of one set of rows: a view the rows no longer support is removed when the others
+    are drawn, and a run that appends rows to the results removes the views drawn from them (they would show
+    fewer rows than the file); --plot with the run draws them again."""
+    grid, out = tmp_path / "g.toml", tmp_path / "r.csv"
+    grid.write_text(VIEWS_GRID)
+    prefix, run = tmp_path / "v", ["sweep", str(grid), "--out", str(out), "--workers", "1", "--quiet"]
+    f1map, f1mass = tmp_path / "v_f1map.png", tmp_path / "v_f1mass.png"
+    assert main([*run, "--plot", str(prefix)]) == 0 and f1map.is_file() and f1mass.is_file()
+    _keep_rows(out, 4)  # as a killed sweep leaves them
+    assert main(["sweep", "--out", str(out), "--plot", str(prefix)]) == 0
+    assert f1mass.is_file() and not f1map.exists()  # the map of ten rows beside a view of four
+    assert main(run) == 0
+    assert not f1mass.exists() and len(read_results(out)) == 10  # a view of four rows beside ten
+    _keep_rows(out, 4)
+    assert main(["sweep", "--out", str(out), "--plot", str(prefix)]) == 0
+    assert main([*run, "--plot", str(prefix)]) == 0 and f1map.is_file() and f1mass.is_file()
+    capsys.readouterr()
+
+
+def test_a_view_replaced_by_another_file_is_kept(tmp_path, capsys):
+    grid, out = tmp_path / "g.toml", tmp_path / "r.csv"
+    grid.write_text(VIEWS_GRID)
+    run = ["sweep", str(grid), "--out", str(out), "--workers", "1", "--quiet"]
+    assert main([*run, "--plot", str(tmp_path / "v")]) == 0
+    (tmp_path / "v_f1map.png").write_bytes(b"mine")
+    _keep_rows(out, 4)
+    assert main(run) == 0
+    assert (tmp_path / "v_f1map.png").read_bytes() == b"mine" and not (tmp_path / "v_f1mass.png").exists()
+    capsys.readouterr()
 
 
 def test_views_of_a_binary_file_are_one_line(tmp_path, fails):

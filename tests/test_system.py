@@ -146,3 +146,21 @@ def test_cli_process_exit_code_and_no_traceback(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "link1.elements" in proc.stderr
+
+
+def test_numpy_numbers_are_numbers_of_a_system():
+    """The values are checked by core.limits (a Python or numpy number, not a bool): a system built in Python
+    from numpy values loads as its file does."""
+    import numpy as np
+
+    from taperarm.model.system import system_from_dict
+
+    data = tomllib.loads((SYSTEMS_DIR / "sy1.toml").read_text())
+    data["link1"] = {**data["link1"], "elements": np.int64(20), "length": np.float32(0.5)}
+    data["joints"] = {**data["joints"], "kmot2": np.float64(16000.0)}
+    s = system_from_dict(data)
+    assert s.link1.elements == 20 and type(s.link1.elements) is int and s.link1.length == 0.5 and s.kmot2 == 16000.0
+    for key, bad in (("length", np.bool_(True)), ("length", True), ("elements", True), ("elements", np.bool_(True)),
+                     ("elements", 20.0)):
+        with pytest.raises(TaperarmError, match=f"link1.{key} must be"):
+            system_from_dict({**data, "link1": {**data["link1"], key: bad}})

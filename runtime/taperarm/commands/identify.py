@@ -7,6 +7,7 @@ import math
 import sys
 
 from taperarm.core.errors import TaperarmError
+from taperarm.core.limits import finite_number, positive_number
 from taperarm.measured.records import read_record
 from taperarm.modal.analysis import natural_modes
 from taperarm.model.arm import MODELS
@@ -52,17 +53,20 @@ def _model_frequencies(args, n: int):
 
 def run(args) -> int:
     # imported here: keeps scipy.optimize and scipy.signal off the CLI start-up path (they double it)
-    from taperarm.measured.identify import MAX_MODES, check_sample_rate, identify_record, parse_window
+    from taperarm.measured.identify import MAX_MODES, check_lowest_mode, check_sample_rate, identify_record, \
+        parse_window
 
     plot = plot_path(args.plot, args, (".png",))
     window = parse_window(args.window)
     for name, v in (("--after", args.after), ("--fmax", args.fmax)):
-        if v is not None and not (v == v and abs(v) != float("inf") and (v > 0 or name == "--after")):
+        if v is not None and (finite_number(v) if name == "--after" else positive_number(v)) is None:
             raise TaperarmError(f"{name} must be a finite number{' > 0' if name == '--fmax' else ''}, got {v!r}")
     if args.modes is not None and not 1 <= args.modes <= MAX_MODES:
         raise TaperarmError(f"--modes must be 1 to {MAX_MODES}, got {args.modes}")
     record = read_record(args.record, args.channel)
     model_hz = _model_frequencies(args, args.modes or 4)
+    if model_hz is not None:
+        check_lowest_mode(record.sample_rate, model_hz[0], f"the model's first natural frequency at --pose {args.pose}")
     if model_hz is not None and args.modes is not None:
         check_sample_rate(record.sample_rate, model_hz[args.modes - 1], f"the model's mode {args.modes}")
     r = identify_record(record.t, record.acceleration, window=window, after=args.after,

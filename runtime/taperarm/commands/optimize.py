@@ -178,31 +178,6 @@ def _resolve_limits(given, arm, case, tm):
     return optimal.Limits(rad["speed"], rad["accel"], rad.get("jerk")), defaulted
 
 
-def _check_feasible(limits, case, tm):
-    """Refuse a move the limits cannot make in ``tm`` even for a rigid arm (IPOPT would only fail slowly): the
-    rigid minimum time under the speed, acceleration and jerk limits (:func:`taperarm.optimal.rigid_min_time`;
-    the jerk alone needs 32 |move| / tm³)."""
-    # imported here: keeps casadi off the CLI start-up path
-    from taperarm.optimal import rigid_min_time
-
-    from taperarm.optimal.problem import joint_number
-
-    joints = len(case.move)
-    for j, (m, s, a) in enumerate(zip(case.move, limits.speed, limits.accel)):
-        if m == 0:
-            continue
-        name = joint_number(j, joints)
-        if s <= 0 or a <= 0 or (limits.jerk is not None and limits.jerk[j] <= 0):
-            raise TaperarmError(f"joint {name} must move {np.rad2deg(m):g} deg but a --limits value for it is 0")
-        j_lim = None if limits.jerk is None else limits.jerk[j]
-        t_min = rigid_min_time(m, s, a, j_lim)
-        if t_min > tm:
-            jerk = "" if j_lim is None else f", jerk {np.rad2deg(j_lim):g} deg/s^3"
-            raise TaperarmError(f"joint {name} cannot move {abs(np.rad2deg(m)):g} deg in tm = {tm:g} s under speed "
-                                f"{np.rad2deg(s):g} deg/s, accel {np.rad2deg(a):g} deg/s^2{jerk} (a rigid arm needs "
-                                f"{t_min:.4g} s)")
-
-
 # ------------------------------------------------------------------------------------------------ output
 def summary(args, arm, case, result, limits_source, settings, min_time=None) -> dict:
     """The JSON object of the command: units deg, deg/s, deg/s^2, m/s^2, s."""
@@ -367,7 +342,9 @@ def run(args) -> int:
                                   args.backend)
     check_transient_size(args.tm, args.tres, arm.system.dt, arm.n_dofs)
     limits, defaulted = _resolve_limits(given, arm, case, args.tm)
-    _check_feasible(limits, case, args.tm)
+    # the library's rigid-motion check (optimize_case and minimum_time make it too), made here before the
+    # baselines and the verification-size check below so that it is the first refusal, as in the API
+    optimal.check_feasible(limits, case.move, args.tm)
     grid = {"intervals": args.intervals, "control_every": _control_every()} if args.intervals is not None else {}
     settings = dataclasses.replace(result_settings(args), stiffening=stiffening, **grid)
     # the verification runs (at most --tm long, also under --min-time) against the caps, before any solve

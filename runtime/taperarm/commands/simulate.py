@@ -128,7 +128,8 @@ def run(args) -> int:
         arm = model_of(args)
         check_transient_size(profile.tm if profile is not None else args.tm, args.tres, arm.system.dt, arm.n_dofs)
         with terminal_progress(3 if scheme_options(args)["scheme"] == "converged" else 0, "simulate") as bar:
-            r = simulate(arm.system, model=args.model, case=args.case, k=args.k, thesis=args.thesis, tm=args.tm,
+            rule = (None, None) if explicit else (args.k, args.tm)  # an explicit profile carries its own
+            r = simulate(arm.system, model=args.model, case=args.case, k=rule[0], thesis=args.thesis, tm=rule[1],
                          tres=args.tres, start=args.start, move=args.move, profile=profile,
                          triangular=args.triangular, elements=args.elements, backend=args.backend, arm=arm,
                          progress=bar, **scheme_options(args))

@@ -6,7 +6,7 @@ import dataclasses
 from taperarm.core.errors import TaperarmError
 from taperarm.study.sweep.grid import load_grid
 from taperarm.study.sweep.run import run_sweep
-from taperarm.study.sweep.store import read_results
+from taperarm.study.sweep.store import read_results, record_views
 from taperarm.transient.strain_rate import DAMPINGS, check_damping
 
 from ._common import output_path
@@ -24,7 +24,8 @@ def add_arguments(p):
     p.add_argument("--chunk", type=int, default=None, help=f"rows per task (default {CHUNK})")
     p.add_argument("--plot", default=None, metavar="PREFIX",
                    help="draw the standard views as PREFIX_rms.png, PREFIX_f1map.png, PREFIX_f1mass.png "
-                        "(after the run; without a grid, from the --out results file)")
+                        "(after the run; without a grid, from the --out results file); a view the results do "
+                        "not support is removed, and a later run adding rows to --out removes the views")
     p.add_argument("--quiet", action="store_true", help="no progress display")
     p.add_argument("--no-stiffening", dest="no_stiffening", action="store_true",
                    help="rms rows without the geometric stiffening (as the grid key stiffening = false; the default "
@@ -88,6 +89,8 @@ def run(args) -> int:
         # imported here: keeps matplotlib off the CLI start-up path
         from taperarm.study.sweep.plots import plot_views
 
-        for path in plot_views(read_results(args.out), args.plot, args.out):
+        written = plot_views(read_results(args.out), args.plot, args.out)
+        record_views(args.out, written)  # removed by a run that appends rows to --out (they would be stale)
+        for path in written:
             print(f"wrote {path}")
     return 0

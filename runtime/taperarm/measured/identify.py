@@ -39,8 +39,8 @@ import scipy.optimize
 import scipy.signal
 
 from taperarm.core.errors import TaperarmError, counted
-from taperarm.core.limits import positive_number
-from taperarm.measured.records import MIN_SAMPLES, check_samples, short_repr as _short
+from taperarm.core.limits import finite_number, positive_number
+from taperarm.measured.records import MIN_SAMPLES, check_samples, check_uniform, short_repr as _short
 
 
 #: a spectral peak counts as a mode when it stands this many times above the noise floor (the median PSD)
@@ -85,10 +85,29 @@ class Identification:
 
 
 def welch_spectrum(signal: np.ndarray, sample_rate: float) -> tuple[np.ndarray, np.ndarray]:
-    """Welch PSD ((m/s^2)^2/Hz) with segments of about a quarter of the record (a power of two)."""
+    """Welch PSD ((m/s^2)^2/Hz) with segments of about a quarter of the record (a power of two); ``signal`` a 1-D
+    array of at least 2 finite numbers, ``sample_rate`` (Hz) finite and > 0."""
+    rate = positive_number(sample_rate)
+    if rate is None:
+        raise TaperarmError(f"sample_rate must be a finite number > 0 Hz, got {_short(sample_rate)}")
+    signal = _signal_array(signal)
     n = signal.size
     nperseg = int(min(n, max(256, 2 ** int(np.floor(np.log2(max(n // 4, 1)))))))
-    return scipy.signal.welch(signal - np.mean(signal), fs=sample_rate, nperseg=nperseg)
+    return scipy.signal.welch(signal - np.mean(signal), fs=rate, nperseg=nperseg)
+
+
+def _signal_array(signal) -> np.ndarray:
+    """``signal`` as a 1-D float array of at least 2 finite numbers, refused in one line otherwise."""
+    if isinstance(signal, (str, bytes)) or np.iscomplexobj(signal):
+        signal = None
+    else:
+        try:
+            signal = np.asarray(signal, float)
+        except (TypeError, ValueError):
+            signal = None
+    if signal is None or signal.ndim != 1 or signal.size < 2 or not np.all(np.isfinite(signal)):
+        raise TaperarmError("signal must be a 1-D array of at least 2 finite numbers")
+    return signal
 
 
 def _basis(s: np.ndarray, omega: np.ndarray, sigma: np.ndarray) -> np.ndarray:
@@ -282,10 +301,15 @@ def identify_modes(t: np.ndarray, signal: np.ndarray, max_modes: int = MAX_MODES
 
 def sample_rate(t: np.ndarray) -> float:
     """Hz: 1 / the slope of the least-squares line through the uniform times ``t``, which averages out their
-    rounding (on absolute times it is most of the end-to-end step's error)."""
-    t = np.asarray(t, float)
-    if t.ndim != 1 or t.size < 2:
-        raise TaperarmError(f"a sampling rate needs at least 2 sample times, got {_short(t)}")
+    rounding (on absolute times it is most of the end-to-end step's error).  ``t``: at least 2 finite times,
+    strictly increasing and uniform (:func:`~taperarm.measured.records.check_uniform`)."""
+    try:
+        t = None if isinstance(t, (str, bytes)) or np.iscomplexobj(t) else np.asarray(t, float)
+    except (TypeError, ValueError):
+        t = None
+    if t is None or t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)):
+        raise TaperarmError("a sampling rate needs at least 2 sample times, finite numbers in a 1-D array")
+    check_uniform(None, t)
     i = np.arange(t.size) - 0.5 * (t.size - 1)
     return float((i @ i) / (i @ (t - t[0])))
 
@@ -309,16 +333,7 @@ def _check_max_modes(value) -> int:
 
 def dominant_frequency(signal: np.ndarray, sample_rate: float) -> float:
     """Frequency (Hz) of the largest Welch peak of ``signal``."""
-    rate = positive_number(sample_rate)
-    if rate is None:
-        raise TaperarmError(f"sample_rate must be a finite number > 0, got {_short(sample_rate)}")
-    try:
-        signal = np.asarray(signal, float)
-    except (TypeError, ValueError):
-        signal = None
-    if signal is None or signal.ndim != 1 or signal.size < 2 or not np.all(np.isfinite(signal)):
-        raise TaperarmError("signal must be a 1-D array of at least 2 finite numbers")
-    f, P = welch_spectrum(signal, rate)
+    f, P = welch_spectrum(signal, sample_rate)
     return float(f[1 + int(np.argmax(P[1:]))])
 
 
@@ -346,8 +361,14 @@ def find_free_vibration(t: np.ndarray, signal: np.ndarray) -> float:
 
 def clipped_samples(signal: np.ndarray) -> np.ndarray:
     """Mask of the samples at a flat top: the record's extreme value held in runs at two or more peaks, or in
-    one run of :data:`CLIP_RUN` samples (a sensor at the end of its range); all False when there is none."""
-    signal = np.asarray(signal)
+    one run of :data:`CLIP_RUN` samples (a sensor at the end of its range); all False when there is none.
+    ``signal``: a 1-D array of numbers (NaN is no extreme value: refused)."""
+    try:
+        signal = None if isinstance(signal, (str, bytes)) or np.iscomplexobj(signal) else np.asarray(signal, float)
+    except (TypeError, ValueError):
+        signal = None
+    if signal is None or signal.ndim != 1 or np.any(np.isnan(signal)):
+        raise TaperarmError("signal must be a 1-D array of numbers, none of them NaN")
     mask = np.zeros(signal.size, bool)
     if signal.size == 0:
         return mask
@@ -392,6 +413,20 @@ def check_sample_rate(sample_rate: float, highest_hz: float, what: str) -> None:
                             f"({what} = {highest_hz:.6g} Hz): it aliases; record at least {2 * highest_hz:.6g} Hz")
 
 
+def check_lowest_mode(sample_rate: float, lowest_hz: float, what: str) -> None:
+    """Refuse a lowest expected mode ``lowest_hz`` (``what`` names it) at or above the Nyquist frequency of a
+    record sampled at ``sample_rate``: the record cannot show that mode, and what it does show is another one
+    or an alias.  Both finite and > 0."""
+    if positive_number(sample_rate) is None:
+        raise TaperarmError(f"sampling rate must be a finite number > 0 Hz, got {_short(sample_rate)}")
+    if positive_number(lowest_hz) is None:
+        raise TaperarmError(f"{what} must be a finite number > 0 Hz, got {_short(lowest_hz)}")
+    nyquist = 0.5 * float(sample_rate)
+    if not lowest_hz < nyquist:
+        raise TaperarmError(f"{what} = {lowest_hz:.6g} Hz is not below the record's Nyquist frequency {nyquist:.6g} Hz "
+                            f"(sampled at {float(sample_rate):.6g} Hz): the record cannot show that mode")
+
+
 def parse_window(text: str | None, what: str = "--window") -> tuple[float, float] | None:
     """``"A:B"`` (s) -> (A, B), two finite times A < B; None stays None (no window given)."""
     if text is None:
@@ -410,7 +445,8 @@ def identify_record(t: np.ndarray, signal: np.ndarray, window: tuple[float, floa
                     lowest_hz: float | None = None) -> Identification:
     """:func:`identify_modes` on the free vibration of a whole record: the samples in ``window`` (s, both
     ends included), or from ``after`` on, or from :func:`find_free_vibration` on.  ``lowest_hz``: the lowest
-    mode expected (from a model), for the window-length check before the fit.  Clipped samples are left out of
+    mode expected (from a model), for the window-length check before the fit; refused at or above the record's
+    Nyquist frequency (:func:`check_lowest_mode`).  Clipped samples are left out of
     the fit and reported in the warnings.  Bad arguments (see :func:`check_samples`; ``window`` not two finite
     times A < B, ``after`` not finite, ``fmax`` or ``lowest_hz`` not finite and > 0, ``max_modes`` not 1 to
     :data:`MAX_MODES`) are one-line TaperarmErrors naming the value."""
@@ -420,19 +456,16 @@ def identify_record(t: np.ndarray, signal: np.ndarray, window: tuple[float, floa
     lowest_hz = _check_positive(lowest_hz, "lowest_hz")
     window = _check_window(window)
     if after is not None:
-        if isinstance(after, (bool, np.bool_)):
-            raise TaperarmError(f"after must be a finite time (s), got {after!r}")
-        try:
-            after = float(after)
-        except (TypeError, ValueError):
-            raise TaperarmError(f"after must be a finite time (s), got {_short(after)}") from None
-        if not np.isfinite(after):
-            raise TaperarmError(f"after must be a finite time (s), got {after!r}")
+        value, after = after, finite_number(after)
+        if after is None:
+            raise TaperarmError(f"after must be a finite time (s), got {_short(value)}")
     if np.ptp(signal) == 0:
         raise TaperarmError(f"the record is constant ({signal[0]:.6g} m/s^2): no vibration to identify")
     rate = sample_rate(t)
     if fmax is not None:
         check_sample_rate(rate, fmax, "--fmax")
+    if lowest_hz is not None:
+        check_lowest_mode(rate, lowest_hz, "lowest_hz")
     if window is None:
         start = find_free_vibration(t, signal) if after is None else after
         if after is None and start >= t[-1]:
@@ -476,10 +509,10 @@ def _check_window(window) -> tuple[float, float] | None:
         raise TaperarmError(f"window must be two times (A, B) in s, got the text {window!r} "
                             "(parse_window turns 'A:B' into them)")
     try:
-        a, b = (float(x) for x in window)
+        a, b = (finite_number(x) for x in window)
     except (TypeError, ValueError):
         raise TaperarmError(f"window must be two times (A, B) in s, got {_short(window)}") from None
-    if not (np.isfinite(a) and np.isfinite(b) and a < b):
+    if not (a is not None and b is not None and a < b):
         raise TaperarmError(f"window must be two finite times A < B (s), got {_short(window)}")
     return (a, b)
 

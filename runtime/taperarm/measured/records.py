@@ -17,6 +17,7 @@ number field, uneven sampling) is one TaperarmError naming the file, line and co
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -45,7 +46,13 @@ class Record:
     def __post_init__(self):
         """``t`` and ``acceleration`` as :func:`check_samples` takes them (float arrays of one length, finite, ``t``
         uniform), so that a record built in Python is one the reader would return; copies of them (changing the
-        caller's arrays later changes nothing)."""
+        caller's arrays later changes nothing); ``path`` a text or path (kept as text), ``channel`` a column name."""
+        if not isinstance(self.path, (str, os.PathLike)):
+            raise TaperarmError(f"a record's path must be a text or a path (it names the record), got "
+                                f"{short_repr(self.path)}")
+        if not isinstance(self.channel, str) or not self.channel.strip():
+            raise TaperarmError(f"a record's channel must be a column name, got {short_repr(self.channel)}")
+        object.__setattr__(self, "path", str(self.path))
         t, a = check_samples(self.t, self.acceleration)
         object.__setattr__(self, "t", np.array(t))
         object.__setattr__(self, "acceleration", np.array(a))

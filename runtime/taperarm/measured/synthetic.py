@@ -12,7 +12,7 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.files import write_text_atomic
-from taperarm.core.limits import check_integer, finite_number
+from taperarm.core.limits import check_integer, file_path, finite_number
 from taperarm.model.system import System, load_system
 from taperarm.model.system_edit import parameter_value, with_parameters
 from taperarm.transient.free_vibration import modal_basis
@@ -39,8 +39,13 @@ class SyntheticRecord:
     sensor_range: float  #: +-range of the quantiser (m/s^2)
 
     def write_csv(self, path, column: str = "a") -> None:
-        """The record as the CSV ``taperarm identify`` reads: a header ``t,<column>``, 17 digits."""
-
+        """The record as the CSV ``taperarm identify`` reads: a header ``t,<column>``, 17 digits; ``path`` a file
+        path, ``column`` a name other than ``t`` that the header can hold (no comma, quote or line break)."""
+        path = file_path("record file", path)
+        if not isinstance(column, str) or not column.strip() or column.strip() == "t" \
+                or any(c in column for c in ',"\r\n'):
+            raise TaperarmError(f"column must be a channel name other than 't', without a comma, quote or line "
+                                f"break, got {column!r}")
         lines = [f"t,{column}"] + [f"{t:.17g},{a:.17g}" for t, a in zip(self.t, self.acceleration)]
         write_text_atomic(path, "\n".join(lines) + "\n")
 
@@ -109,20 +114,40 @@ def sensor_reading(clean: np.ndarray, window_rms: float, snr_db: float = 40.0, b
                    headroom: float = 1.25, seed: int = 15) -> tuple[np.ndarray, float, float]:
     """What a sensor reports for the acceleration ``clean``: plus white noise of RMS ``window_rms`` /
     10^(snr_db / 20) and a constant ``bias``, quantised with ``bits`` over +-``headroom`` x max|clean| (no sample
-    clips).  Returns (reading, noise RMS, the quantiser's range)."""
+    clips).  Returns (reading, noise RMS, the quantiser's range).  Refused in one line: a setting of
+    :func:`check_sensor`, ``clean`` not a 1-D array of finite numbers (not all 0) whose range x ``headroom`` is a
+    finite number, a noise RMS that is not (an SNR of -1e6 dB), and a reading that would clip at the range
+    (a bias or noise beyond the headroom): the reading would not be the signal's."""
     check_sensor(snr_db, bias, bits, headroom, seed)
-    clean = np.asarray(clean, float)
-    if clean.ndim != 1 or not np.all(np.isfinite(clean)) or not np.any(clean):
+    try:
+        clean = None if isinstance(clean, (str, bytes)) or np.iscomplexobj(clean) else np.asarray(clean, float)
+    except (TypeError, ValueError):
+        clean = None
+    if clean is None or clean.ndim != 1 or not np.all(np.isfinite(clean)) or not np.any(clean):
         raise TaperarmError("clean must be a 1-D array of finite accelerations, not all 0 (the quantiser's range "
                             "is headroom x their largest magnitude)")
     if finite_number(window_rms) is None or window_rms < 0:
         raise TaperarmError(f"window_rms must be a finite number >= 0 (m/s^2), got {window_rms!r}")
+    with np.errstate(over="ignore"):
+        noise_rms = float(window_rms * np.power(10.0, -float(snr_db) / 20))
+        full = float(headroom) * float(np.max(np.abs(clean)))
+    if not np.isfinite(noise_rms):
+        raise TaperarmError(f"snr_db = {snr_db!r} dB gives a noise RMS of {noise_rms!r} m/s^2 for the window RMS "
+                            f"{window_rms:g} m/s^2: not a finite noise")
+    if not np.isfinite(full):
+        raise TaperarmError(f"the quantiser's range headroom x max|clean| = {headroom!r} x "
+                            f"{float(np.max(np.abs(clean))):g} m/s^2 is not a finite number")
     rng = np.random.default_rng(seed)
-    noise_rms = window_rms / 10 ** (snr_db / 20)
-    measured = clean + bias + noise_rms * rng.standard_normal(clean.size)
-    full = headroom * float(np.max(np.abs(clean)))
-    step = 2 * full / 2**bits
-    return np.clip(np.round(measured / step) * step, -full, full - step), noise_rms, full
+    step = full / 2 ** (bits - 1)  # 2 full / 2^bits, without overflowing 2 full
+    with np.errstate(over="ignore", invalid="ignore"):  # a reading beyond the floats clips: refused below
+        measured = clean + bias + noise_rms * rng.standard_normal(clean.size)
+        levels = np.round(measured / step) * step
+    clipped = int(np.count_nonzero(~((levels >= -full) & (levels <= full - step))))
+    if clipped:
+        raise TaperarmError(f"{clipped} of {clean.size} samples would clip at the quantiser's range +-{full:.6g} m/s^2 "
+                            f"(bias {bias:g} m/s^2, noise RMS {noise_rms:.4g} m/s^2, headroom {headroom:g}): raise "
+                            "the headroom or lower the bias or the noise")
+    return levels, noise_rms, full
 
 
 #: most bits of a quantiser (a double holds 53)

@@ -26,7 +26,7 @@ from taperarm.model.axes import global_to_link_axes, link_axes_matrix, link_axes
 from taperarm.core.grid_counts import snapped_integer
 from taperarm.model.geometric import link_axial_forces, local_geometric_stiffness
 from taperarm.model.link_axes import banded_pencil, banded_pencils
-from .banded_eig import RoundOffError, banded_generalized_eigh, block_size, subspace_block
+from .banded_eig import ROUND_OFF, EigenError, RoundOffError, banded_generalized_eigh, block_size, subspace_block
 from .continuation import Continuation, continuation_block, continued_map
 
 if TYPE_CHECKING:
@@ -111,15 +111,70 @@ def _joint_spring_key(model: ArmModel, joint: int) -> str:
     return f"kmot{joint + 1}" if model.layout.n_links == 2 else f"links[{joint}].joint_stiffness"
 
 
+def joint_bending_stiffness(model: ArmModel) -> np.ndarray:
+    """(N,) the bending stiffness of the links beside each joint (N m/rad), the scale its spring is rounded
+    against in K: 4 E I / le, the rotation entry of the element end the joint holds (link 1's root for the
+    shoulder; for joint i >= 2 the smaller of link i-1's end and link i's root)."""
+    E, links, counts = model.system.E, model.system.links, model.layout.counts
+
+    def end(i: int, x: float) -> float:  # link i (1-based) at x along it
+        link = links[i - 1]
+        return 4.0 * E * float(link.second_moment(x)) / (link.length / counts[i - 1])
+
+    return np.array([end(1, 0.0)] + [min(end(i - 1, links[i - 2].length), end(i, 0.0))
+                                      for i in range(2, len(links) + 1)])
+
+
+#: the largest ratio of a joint spring between two links to the bending stiffness beside it
+#: (:func:`joint_bending_stiffness`): eliminating one of the joint's rotations in the factorisation of K leaves
+#: the other with the rounding of k - k² / k, an error of eps k, which is :data:`ROUND_OFF` of the links'
+#: stiffness s there at k / s = ROUND_OFF / eps (4.5e13).  Beyond it the joint is solved as clamped, not as
+#: the spring (sy1 with kmot3 = 1e100 N m/rad gave f1 = 7.02 Hz; the stiff-joint limit is 2.85 Hz).  A stiff
+#: spring to the ground only adds to one diagonal entry of K: that is a clamp, exactly, and is not capped.
+MAX_JOINT_RATIO = ROUND_OFF / np.finfo(float).eps
+#: a joint spring between links this many times the bending stiffness beside it keeps less than half the digits
+#: of double precision in its joint's Schur complement: named when a frequency is lost in the round-off of K
+STIFF_JOINT_RATIO = 1e8
+#: a joint spring this small a fraction of the bending stiffness beside it is named when K is no longer positive
+#: definite in double precision (the round-off of the links' terms exceeds the spring)
+SOFT_JOINT_RATIO = 1e-6
+
+
+def _spring_text(model: ArmModel, joint: int, ratio: float, scale: float) -> str:
+    k = model.system.links[joint - 1].joint_stiffness
+    return (f"{_joint_spring_key(model, joint)} = {k:g} N m/rad is {ratio:.2g} times the bending stiffness of the "
+            f"links beside it (4 E I / le = {scale:.3g} N m/rad)")
+
+
+def check_joint_springs(model: ArmModel) -> None:
+    """Refuse, in one line naming the spring and its value, a joint spring between two links more than
+    :data:`MAX_JOINT_RATIO` times stiffer than the links beside it: K's factorisation would round it into a
+    clamp and every frequency would be that of another arm."""
+    scale = joint_bending_stiffness(model)
+    ratios = np.array(model.system.joint_stiffnesses) / scale
+    for joint in range(2, len(ratios) + 1):
+        if not ratios[joint - 1] <= MAX_JOINT_RATIO:
+            spring = _spring_text(model, joint, ratios[joint - 1], scale[joint - 1])
+            raise TaperarmError(f"{model.system.name}: {spring}: too stiff for double precision (at most "
+                                f"{MAX_JOINT_RATIO:.2g} times; a rigid joint is one link)")
+
+
 def round_off_message(model: ArmModel, exc: RoundOffError) -> str:
     """The refusal of a frequency lost in the round-off of K, naming the joint spring that holds most of the
-    mode's strain energy (the soft spring beside stiff links that such a mode turns)."""
+    mode's strain energy (the soft spring beside stiff links that such a mode turns), or else the stiffest spring
+    between links (:data:`STIFF_JOINT_RATIO`), whose joint the mode turns rigidly."""
     f = math.sqrt(max(exc.eigenvalue, 0.0)) / (2.0 * np.pi)
     head = (f"{model.system.name}: f{exc.mode} = {f:.3g} Hz is within the round-off of the stiffness matrix (its "
             f"relative error may reach {exc.bound:.2g})")
     shares = joint_spring_energies(model, exc.vector) / exc.eigenvalue
     joint = int(np.argmax(shares)) + 1
     if not shares[joint - 1] >= 0.5:
+        scale = joint_bending_stiffness(model)
+        ratios = np.array(model.system.joint_stiffnesses) / scale
+        stiff = int(np.argmax(ratios[1:])) + 2 if len(ratios) > 1 else 0
+        if stiff and ratios[stiff - 1] >= STIFF_JOINT_RATIO:
+            return (head + f": {_spring_text(model, stiff, ratios[stiff - 1], scale[stiff - 1])}, too stiff for "
+                    "double precision")
         return head + ": the system's stiffnesses span too many orders of magnitude for double precision"
     k = model.system.links[joint - 1].joint_stiffness
     return (head + f": {_joint_spring_key(model, joint)} = {k:g} N m/rad, which holds "
@@ -127,13 +182,36 @@ def round_off_message(model: ArmModel, exc: RoundOffError) -> str:
             "stiffness for double precision")
 
 
+def not_definite_message(model: ArmModel) -> str | None:
+    """The refusal of a K that is no longer positive definite in double precision (the banded Cholesky failed),
+    naming the softest joint spring when it is below :data:`SOFT_JOINT_RATIO` of the links beside it (the
+    rounding of the links' terms exceeds it); None when no spring explains the failure."""
+    scale = joint_bending_stiffness(model)
+    ratios = np.array(model.system.joint_stiffnesses) / scale
+    joint = int(np.argmin(ratios)) + 1
+    if not ratios[joint - 1] < SOFT_JOINT_RATIO:
+        return None
+    return (f"{model.system.name}: the stiffness matrix is not positive definite in double precision (its "
+            f"Cholesky factorisation failed): "
+            f"{_spring_text(model, joint, ratios[joint - 1], scale[joint - 1])}, too soft for double precision")
+
+
 @contextmanager
 def named_round_off(model: ArmModel):
-    """Turn the eigen solver's :class:`RoundOffError` into a one-line :class:`TaperarmError` naming the spring."""
+    """Refuse in one line, naming the joint spring and its value, what double precision cannot solve: a spring
+    between links too stiff for it (:func:`check_joint_springs`, before the solve), and turn the eigen solver's
+    :class:`RoundOffError` (a frequency lost in the round-off of K) or failed Cholesky factorisation (K no
+    longer positive definite: a spring too soft) into a :class:`TaperarmError`."""
+    check_joint_springs(model)
     try:
         yield
     except RoundOffError as exc:
         raise TaperarmError(round_off_message(model, exc)) from None
+    except EigenError:
+        text = not_definite_message(model)
+        if text is None:
+            raise
+        raise TaperarmError(text) from None
 
 
 def natural_modes(model: ArmModel, theta2, theta3=None, n_modes: int = 5, shapes: bool = True,
@@ -197,6 +275,31 @@ def _speeds(speeds, n_links: int) -> tuple[float, ...]:
     return values
 
 
+def _speeds_text(speeds: tuple[float, ...]) -> str:
+    """The joint speeds (rad/s) as the messages name them, in rad/s and in the command line's deg/s."""
+    names = "(w2, w3)" if len(speeds) == 2 else f"({numbered('w', len(speeds), ', ')})"
+    return (f"joint speeds {names} = ({', '.join(f'{w:g}' for w in speeds)}) rad/s "
+            f"({', '.join(f'{w:g}' for w in np.rad2deg(speeds))} deg/s)")
+
+
+def _check_spin(model: ArmModel, pose: tuple[float, ...], rates: np.ndarray, named: str) -> None:
+    """Refuse a spin too fast for the modes of the arm spinning through a pose to mean anything: a link turning
+    by more than :data:`taperarm.core.limits.MAX_ANGLE_DEG` during one period of the first mode at rest at this
+    pose (one banded solve).  ``rates``: the links' absolute rates (rad/s); ``named``: the speeds as the message
+    names them."""
+    # The cap of every rotation (ten turns) within one period 1/f1: |w| <= 10 x 2π f1, ten times the first
+    # natural frequency.  Beyond it the pose the equations are frozen at is gone long before one vibration (with
+    # a relative speed they hold at this pose only), and the centrifugal terms (~ w²) are a hundred times the
+    # elastic stiffness of the first mode (~ (2π f1)²): the arm is no longer a vibrating arm but a spinning
+    # string.  Physical spinning beams stay well inside it (rotor blades run at a few times their first
+    # frequency; the Southwell check of the stiffening is at twice it).
+    f1 = float(natural_modes(model, pose, n_modes=1, shapes=False).frequencies_hz[0])
+    for i, rate in enumerate(np.abs(rates), start=1):
+        check_cap("ANGLE_DEG", float(np.rad2deg(rate)) / f1,
+                  f"{named}: the turn of link {i} during one period of the first mode at rest (1/f1 = "
+                  f"{1.0 / f1:.3g} s), in degrees")
+
+
 def rotating_modes(model: ArmModel, theta2, theta3, speeds, n_modes: int = 5,
                    stiffening: bool = True) -> ModalResult:
     """The lowest ``n_modes`` instantaneous natural frequencies (Hz) of the arm spinning at the constant
@@ -217,8 +320,10 @@ def rotating_modes(model: ArmModel, theta2, theta3, speeds, n_modes: int = 5,
     equations frozen at this pose.  Solved in the inverse form (the eigenvalues 1/λ of the first-order system,
     largest first, so the lowest modes keep their accuracy; dense, O(n³)); λ = ±iω, with a small real part
     when the links turn at different rates (the frozen equations are not conservative then).  A real λ among
-    the lowest modes (a speed beyond the divergence of the spin-softened arm) is an error.  ``stiffening=False``
-    is the thesis formulation: the softening only.
+    the lowest modes, or K_h + K_G + M_h Ω² not positive definite (a speed beyond the divergence of the
+    spin-softened arm), is an error, and so is a link turning more than ten turns (the cap ``ANGLE_DEG`` of
+    :mod:`taperarm.core.limits`) during one period of the first mode at rest (:func:`_check_spin`).
+    ``stiffening=False`` is the thesis formulation: the softening only.
     """
     n_modes = _check_count(model, n_modes)
     _check_flag("stiffening", stiffening)
@@ -226,7 +331,9 @@ def rotating_modes(model: ArmModel, theta2, theta3, speeds, n_modes: int = 5,
     pose = tuple(float(q) for q in model.pose(theta2, theta3))
     check_angles("pose (deg)", np.rad2deg(pose))
     speeds = _speeds(speeds, len(pose))
+    named = _speeds_text(speeds)
     rates = np.cumsum(speeds)
+    _check_spin(model, pose, rates, named)
     M = model.mass(pose)
     K = model.stiffness(pose)
     if stiffening:
@@ -242,8 +349,19 @@ def rotating_modes(model: ArmModel, theta2, theta3, speeds, n_modes: int = 5,
     G = 2.0 * Mh @ Omega
     Keff = Kh + Mh @ (Omega @ Omega)
     if not (np.all(np.isfinite(Keff)) and np.all(np.isfinite(G))):
-        raise TaperarmError(f"joint speeds {', '.join(f'{w:g}' for w in speeds)} rad/s are beyond any spinning arm: "
-                            "their centrifugal stiffness overflows")
+        raise TaperarmError(f"{named} are beyond any spinning arm: their centrifugal stiffness overflows")
+    # K_h + K_G + M_h Ω² indefinite: the spin softening beats the stiffness.  With the arm's Rayleigh damping
+    # (complete: a M + b K is positive definite when a or b > 0) that is unstable whatever the gyroscopic terms
+    # (the Kelvin-Tait-Chetaev theorem: damping destroys gyroscopic stabilisation); an undamped arm may be
+    # stabilised by them, and is left to the eigenvalues' test below
+    damped = model.system.rayleigh_alpha > 0 or model.system.rayleigh_beta > 0
+    try:
+        if damped:
+            scipy.linalg.cholesky(0.5 * (Keff + Keff.T), lower=True, check_finite=False)
+    except np.linalg.LinAlgError:
+        raise TaperarmError(f"the arm spinning at {named} is unstable at this pose: the spin softening of the "
+                            "centrifugal forces exceeds its stiffness (K + K_G + M Ω² is not positive definite), "
+                            "so it has no modes") from None
     lu = scipy.linalg.lu_factor(Keff)
     C = np.zeros((2 * n, 2 * n))  # z = (q, λ q): C z = z / λ
     C[:n, :n] = -scipy.linalg.lu_solve(lu, G)
@@ -258,8 +376,8 @@ def rotating_modes(model: ArmModel, theta2, theta3, speeds, n_modes: int = 5,
     # so the frozen equations are not conservative: sy1 at 0.5, -0.8 rad/s has λ = -3.2e-4 ± 19.8i 1/s)
     real = np.abs(lowest.imag) <= 1e-6 * np.abs(lowest)
     if np.any(real):
-        raise TaperarmError(f"the arm spinning at {', '.join(f'{w:g}' for w in speeds)} rad/s is unstable at this "
-                            f"pose (a real eigenvalue {lowest[real][0].real:.4g} 1/s among the lowest modes)")
+        raise TaperarmError(f"the arm spinning at {named} is unstable at this pose (a real eigenvalue "
+                            f"{lowest[real][0].real:.4g} 1/s among the lowest modes)")
     omega = np.sort(np.abs(lowest.imag[lowest.imag > 0]))[:n_modes]
     return ModalResult(pose[0], pose[1] if len(pose) > 1 else 0.0, omega / (2.0 * np.pi), None,
                        pose if len(pose) != 2 else ())

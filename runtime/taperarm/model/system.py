@@ -32,7 +32,7 @@ from pathlib import Path
 
 from taperarm.core.data import data_file, system_file_names
 from taperarm.core.errors import TaperarmError, counted
-from taperarm.core.limits import check_cap
+from taperarm.core.limits import check_cap, check_integer, finite_number
 
 if TYPE_CHECKING:
     import numpy as np
@@ -266,12 +266,14 @@ def _value(where: str, key: str, value, rule: str, label: str | None = None):
             _fail(where, f"{name} must be a string, got {value!r}")
         return value
     if rule == "int1":
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            _fail(where, f"{name} must be an integer >= 1, got {value!r}")
-        return int(value)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        try:
+            return check_integer(name, value)
+        except TaperarmError as exc:
+            _fail(where, str(exc))
+    number = finite_number(value)
+    if number is None:
         _fail(where, f"{name} must be a finite number, got {value!r}")
-    value = float(value)
+    value = number
     if rule == "pos" and not value > 0:
         _fail(where, f"{name} must be > 0, got {value!r}")
     if rule == "nonneg" and not value >= 0:

@@ -10,13 +10,14 @@ from taperarm.core.limits import check_positive
 from taperarm.transient import motions
 from taperarm.transient.motions import JointMotion
 from taperarm.transient.profiles import deceleration_time_profile
-from .problem import Limits, check_move
+from .problem import Limits, check_arm, check_move
 
 
 def mode1_damping_ratio(arm, f1_hz: float) -> float:
-    """ζ1 of Rayleigh damping C = a M + b K at ω1: a/(2ω1) + b ω1/2."""
-    w = 2 * np.pi * f1_hz
-    return arm.system.rayleigh_alpha / (2 * w) + arm.system.rayleigh_beta * w / 2
+    """ζ1 of Rayleigh damping C = a M + b K at ω1 = 2π ``f1_hz``: a/(2ω1) + b ω1/2 (``f1_hz`` finite and > 0)."""
+    system = check_arm(arm).system
+    w = 2 * np.pi * check_positive("f1", f1_hz)
+    return system.rayleigh_alpha / (2 * w) + system.rayleigh_beta * w / 2
 
 
 def baseline_motions(arm, start, move, tm: float, f1_hz: float,
@@ -65,7 +66,8 @@ def _reason(exc: TaperarmError) -> str:
 
 def default_limits(baselines: dict[str, JointMotion], tm: float | None = None) -> Limits:
     """The largest peak speed and acceleration among the trapezoids, per joint (``tm``: the motion time the
-    baselines are of, named in the refusal when none is feasible)."""
+    baselines are of, named in the refusal when none is feasible; None or finite and > 0)."""
+    tm = None if tm is None else check_positive("tm", tm)
     if not isinstance(baselines, dict) or not all(isinstance(m, JointMotion) for m in baselines.values()):
         raise TaperarmError("default_limits takes the dict {name: JointMotion} of baseline_motions, got "
                             f"{type(baselines).__name__}")

@@ -27,17 +27,20 @@ slope differs.
 """
 from __future__ import annotations
 
+import reprlib
+
 import casadi as ca
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
-from taperarm.core.limits import check_cap, check_integer, check_positive
+from taperarm.core.limits import check_cap, check_integer, check_positive, check_sample_rate
 from taperarm.model import reduced
 from taperarm.model.arm import ArmModel
 from taperarm.core.grid_counts import floor_count
 from taperarm.transient.profiles import TrapezoidalProfile
-from taperarm.transient.reduced_engine import sensor_power_matrix
+from taperarm.transient.reduced_engine import sensor_power_matrix, target_modes
 from . import shooting
+from .problem import check_arm, check_reduced, joint_angles, real_array
 
 
 def _energy_and_slope(red: reduced.ReducedModel, end: np.ndarray) -> tuple[float, np.ndarray]:
@@ -51,12 +54,15 @@ def sensor_rms_measure(arm: ArmModel, red: reduced.ReducedModel, tres: float = 5
                        sample_rate: float | None = None):
     """The terminal measure end -> (ρ, ∂ρ/∂(η, η̇)) of the residual RMS of the sensor signal: the samples
     tm + n / ``sample_rate`` (default the system's 1 / dt), n = 0 … floor(tres · rate) (the window of
-    :func:`taperarm.transient.simulation.simulate`), the arm at rest at ``red``'s target pose.  The signal is the
+    :func:`taperarm.transient.simulation.simulate`; a rate given at least twice the reduced model's f1 there,
+    :func:`taperarm.core.limits.check_sample_rate`), the arm at rest at ``red``'s target pose.  The signal is the
     acceleration normal to link 2's final direction, so Q does not depend on link 1's angle (tested): it is
     built at θ2 = 0."""
-    arm.system.require_two_links("the gradient of the sensor RMS (the reduced engine's closed form)")
+    check_reduced(red)
+    check_arm(arm).system.require_two_links("the gradient of the sensor RMS (the reduced engine's closed form)")
     check_positive("tres", tres)
-    rate = check_positive("sample_rate", 1.0 / arm.system.dt if sample_rate is None else sample_rate)
+    f1 = float(np.min(target_modes(arm, red)[0])) / (2 * np.pi)
+    rate = check_sample_rate(sample_rate, 1.0 / arm.system.dt, tres, f1, arm.n_dofs)
     count = floor_count(tres * rate) + 1
     Q = sensor_power_matrix(arm, red, 0.0, rate, count)
 
@@ -89,16 +95,12 @@ def jerk_rms_gradient(arm: ArmModel, red: reduced.ReducedModel, tm: float, jerks
                           sensor_rms_measure(arm, red, tres, sample_rate))
 
 
-def _check_reduced(red) -> None:
-    if not isinstance(red, reduced.ReducedModel):
-        raise TaperarmError(f"red must be a reduced model (taperarm.model.reduced.reduce), got {type(red).__name__}")
-
-
 def _start_angles(start_relative, joints: int):
     """The relative start angles: θ3 of a two-link arm (a number), or q2..qJ (one number for all, or J - 1)."""
+    start = real_array(start_relative)
     try:
-        start = np.asarray(start_relative, float) * np.ones(joints - 1)
-    except (TypeError, ValueError):
+        start = None if start is None else start * np.ones(joints - 1)
+    except ValueError:  # a count that does not broadcast
         start = None
     if start is None or start.shape != (joints - 1,) or not np.all(np.isfinite(start)):
         raise TaperarmError(f"start_relative must be {joints - 1} finite relative angle(s) (rad), "
@@ -108,10 +110,14 @@ def _start_angles(start_relative, joints: int):
 
 def _jerk_gradient(red, tm, jerks, start_relative, intervals_per_control, degree, measure):
     check_positive("tm", tm)
-    _check_reduced(red)
+    check_reduced(red)
     check_integer("intervals_per_control", intervals_per_control)
-    jerks = np.asarray(jerks, float)
     joints = red.links
+    values = real_array(jerks)
+    if values is None:
+        raise TaperarmError(f"jerks must be a finite ({joints}, Nc) array of real numbers (not bools or texts), got "
+                            f"{reprlib.repr(jerks)}")
+    jerks = values
     if jerks.ndim != 2 or jerks.shape[0] != joints or not np.all(np.isfinite(jerks)):
         raise TaperarmError(f"jerks must be a finite ({joints}, Nc) array, got shape {jerks.shape}")
     Nc = jerks.shape[1]
@@ -125,6 +131,7 @@ def _jerk_gradient(red, tm, jerks, start_relative, intervals_per_control, degree
 def trapezoid_intervals(profile: TrapezoidalProfile, rate: float = 100.0) -> tuple[int, ...]:
     """The Radau interval counts of the trapezoid's phases (the constant-speed one only if tcon > 0) at ``rate``
     per second (:func:`shooting.piece_intervals`)."""
+    _check_profile(profile)
     check_positive("rate", rate)
     return tuple(shooting.piece_intervals(T, rate) for T in (profile.tacc, profile.tcon, profile.tdec) if T > 0)
 
@@ -179,19 +186,21 @@ def trapezoid_rms_gradient(arm: ArmModel, red: reduced.ReducedModel, profile: Tr
                                sensor_rms_measure(arm, red, tres, sample_rate))
 
 
-def _trapezoid_gradient(red, profile, move, start_theta3, rate, intervals, degree, measure):
-    _check_reduced(red)
+def _check_profile(profile) -> None:
     if not isinstance(profile, TrapezoidalProfile):
         raise TaperarmError(f"profile must be a TrapezoidalProfile, got {type(profile).__name__}")
+
+
+def _trapezoid_gradient(red, profile, move, start_theta3, rate, intervals, degree, measure):
+    check_reduced(red)
+    _check_profile(profile)
     intervals = trapezoid_intervals(profile, rate) if intervals is None else tuple(intervals)
     for n in intervals:
         check_integer("interval count of a phase", n)
     check_cap("STEPS", sum(intervals), "collocation intervals of the trapezoid")
     shooting.Grid(profile.tm, 1, 1, degree)  # refuses a degree outside Radau collocation's range
     start_theta3 = _start_angles(start_theta3, 2)
-    move = np.asarray(move, float)
-    if move.shape != (2,) or not np.all(np.isfinite(move)):
-        raise TaperarmError(f"move must be two finite joint rotations (rad), got {move!r}")
+    move = joint_angles("move", move, 2)
     fn, count = _trapezoid_kinematics(profile, move, float(start_theta3), intervals, degree)
     out = fn([profile.tacc, profile.tcon, profile.tdec])
     values, jacobians = out[:2 * count], out[2 * count:]

@@ -54,12 +54,12 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError, counted
 from taperarm.core.limits import (check_angles, check_cap, check_flag, check_integer, check_positive, check_real,
-                                  is_real_number)
+                                  finite_number, is_real_number)
 from taperarm.model.arm import ArmModel
 from taperarm.model.joint_names import joint_numbers
 from taperarm.transient import motions
 from taperarm.transient.motions import JointMotion
-from taperarm.transient.strain_rate import check_damping
+from taperarm.transient.strain_rate import DAMPINGS, check_damping
 from taperarm.model import reduced
 from . import shooting
 
@@ -79,6 +79,25 @@ MAX_ITER = 2**31 - 1
 #: slack of :meth:`Limits.admit`, relative and absolute (rad/s, rad/s²): IPOPT meets bounds to ~1e-8, which matters
 #: for a zero limit (a joint that does not move), and the trapezoids that define the default limits meet them exactly
 WITHIN_SLACK = 1e-6
+#: the largest smoothness weight w of the objective E / E_ref + w J / J_ref: at w = 1 the jerk term weighs as
+#: much as the residual energy at the minimum-jerk start; beyond, the optimum tends to the minimum-jerk profile
+#: itself (measured on sy1 FR at tm = 1 s: w = 10 leaves 1/128 of E_ref, w = 1e6 all of it, w = 1e300 fails)
+MAX_SMOOTH_WEIGHT = 1.0
+#: IPOPT's Hessian options of :class:`OcpSettings` and its barrier-parameter updates
+HESSIANS = ("gauss-newton", "limited-memory")
+MU_STRATEGIES = ("adaptive", "monotone")
+
+
+def real_array(value) -> np.ndarray | None:
+    """``value`` (a number or a nested sequence of them) as a float array when every entry is a real number
+    (:func:`taperarm.core.limits.is_real_number`: not a bool, a text or None), else None."""
+    if isinstance(value, (str, bytes)):
+        return None
+    try:
+        entries = np.asarray(value, dtype=object)
+    except (TypeError, ValueError):
+        return None
+    return entries.astype(float) if all(is_real_number(x) for x in entries.ravel()) else None
 
 
 def joint_number(q: int, joints: int) -> int:
@@ -124,23 +143,30 @@ class Limits:
     def admit(self, peak_speed, peak_accel, peak_jerk=None) -> bool:
         """Whether per-joint peak |speed|, |acceleration| and, where a jerk limit is set, |jerk| respect the
         limits (to :data:`WITHIN_SLACK`).  With a jerk limit, ``peak_jerk`` must be given (inf where the
-        acceleration jumps, as a trapezoid's does): a profile whose jerk is unknown is not admitted."""
-        def ok(peak, limit):
-            limit = np.asarray(limit, float)
-            return bool(np.all(np.asarray(peak, float) <= limit * (1 + WITHIN_SLACK) + WITHIN_SLACK))
+        acceleration jumps, as a trapezoid's does): a profile whose jerk is unknown is not admitted.  A peak
+        that is not one real number per joint (or is NaN) is refused in one line, not read as a verdict."""
+        def ok(what, peak, limit):
+            values = real_array(peak)
+            if values is None or values.shape != (self.joints,) or np.isnan(values).any():
+                raise TaperarmError(f"peak {what} must be {self.joints} real numbers (one per joint), got {peak!r}")
+            return bool(np.all(values <= np.asarray(limit, float) * (1 + WITHIN_SLACK) + WITHIN_SLACK))
 
-        if self.jerk is not None and (peak_jerk is None or not ok(peak_jerk, self.jerk)):
+        speed_ok, accel_ok = ok("speed", peak_speed, self.speed), ok("acceleration", peak_accel, self.accel)
+        if self.jerk is not None and (peak_jerk is None or not ok("jerk", peak_jerk, self.jerk)):
             return False
-        return ok(peak_speed, self.speed) and ok(peak_accel, self.accel)
+        return speed_ok and accel_ok
 
 
 @dataclass(frozen=True)
 class OcpSettings:
+    """The transcription's grid, the objective's weights and IPOPT's options of :func:`solve_ocp`, each refused in
+    one line naming the field where the settings are made (:meth:`__post_init__`)."""
+
     intervals: int = 80  #: Radau intervals of the reduced simulation
     control_every: int = 4  #: Radau intervals per constant-jerk control interval (20 jerks per joint)
     degree: int = 3
     modes: int = 3  #: natural modes per sampled pose in the Ritz basis
-    smooth_weight: float = 1e-3
+    smooth_weight: float = 1e-3  #: w of the objective, in (0, :data:`MAX_SMOOTH_WEIGHT`]
     robust: float = 0.0  #: δ > 0: minimise the mean residual energy of models with all frequencies x (1-δ, 1, 1+δ)
     #: δa > 0 (the default 0.03): the mean also takes the move scaled by 1 - δa and 1 + δa (each energy divided
     #: by the amplitude squared) — a profile whose residual is stationary in the move's amplitude.  What the
@@ -163,6 +189,11 @@ class OcpSettings:
     damping: str = "rayleigh"
 
     def __post_init__(self):
+        for name, allowed in (("damping", DAMPINGS), ("hessian", HESSIANS), ("mu_strategy", MU_STRATEGIES)):
+            value = getattr(self, name)
+            # a damping name is checked by check_damping (its own message); any other text here
+            if not (isinstance(value, str) and (name == "damping" or value in allowed)):
+                raise TaperarmError(f"OCP {name} must be one of {', '.join(map(repr, allowed))}, got {value!r}")
         check_damping(self.damping)
         for name in ("intervals", "control_every", "degree", "modes", "max_iter"):
             check_integer(f"OCP {name}", getattr(self, name))
@@ -171,10 +202,14 @@ class OcpSettings:
             raise TaperarmError(f"OCP degree must be at most {MAX_DEGREE} (Radau collocation), got {self.degree!r}")
         if self.max_iter > MAX_ITER:
             raise TaperarmError(f"OCP max_iter must be at most {MAX_ITER} (IPOPT's integer), got {self.max_iter!r}")
-        for name in ("smooth_weight", "tol"):
-            value = getattr(self, name)
-            if not (is_real_number(value) and np.isfinite(value) and value > 0):
-                raise TaperarmError(f"OCP {name} must be a finite number > 0, got {value!r}")
+        weight = finite_number(self.smooth_weight)
+        if weight is None or not 0 < weight <= MAX_SMOOTH_WEIGHT:
+            raise TaperarmError(f"OCP smooth_weight must be a finite number > 0 and at most {MAX_SMOOTH_WEIGHT:g} "
+                                f"(the jerk term would outweigh the residual energy), got {self.smooth_weight!r}")
+        tol = finite_number(self.tol)
+        if tol is None or not 0 < tol < 1:
+            raise TaperarmError(f"OCP tol must be a finite number in (0, 1) (IPOPT's relative convergence "
+                                f"tolerance), got {self.tol!r}")
         check_flag("OCP stiffening", self.stiffening)
         for name in ("robust", "robust_amplitude"):
             check_real(f"OCP {name}", getattr(self, name))
@@ -185,12 +220,8 @@ class OcpSettings:
             raise TaperarmError(f"robust frequency error must be in [0, 0.5), got {self.robust!r}")
         if not (0.0 <= self.robust_amplitude < 0.5):
             raise TaperarmError(f"robust amplitude must be in [0, 0.5), got {self.robust_amplitude!r}")
-        if self.mu_strategy not in ("adaptive", "monotone"):
-            raise TaperarmError(f"OCP mu_strategy must be 'adaptive' or 'monotone', got {self.mu_strategy!r}")
-        if self.hessian not in ("gauss-newton", "limited-memory"):
-            raise TaperarmError(f"OCP Hessian must be 'gauss-newton' or 'limited-memory', got {self.hessian!r}")
-    max_iter: int = 3000
-    tol: float = 1e-6
+    max_iter: int = 3000  #: IPOPT's iteration limit per stage, from 1 to :data:`MAX_ITER`
+    tol: float = 1e-6  #: IPOPT's relative convergence tolerance, in (0, 1)
 
 
 @dataclass(eq=False)
@@ -323,10 +354,7 @@ class _JerkProblem:
         rows, lo, hi = [], [], []
         for q in range(joints):  # each joint's rotation, relative to the previous link (two links: joint 2, 3)
             speed, accel = LIMIT_MARGIN * limits.speed[q], LIMIT_MARGIN * limits.accel[q]
-            if speed == 0 or accel == 0:  # a joint held still: its jerks are zero
-                if move[q] != 0:
-                    raise TaperarmError(f"joint {joint_number(q, joints)} must move {np.rad2deg(move[q]):g} deg but "
-                                        "its speed or acceleration limit is 0")
+            if speed == 0 or accel == 0:  # a joint held still (one that must move is refused by check_feasible)
                 lbx[q * Nc:(q + 1) * Nc] = 0.0
                 continue
             for A, bound in ((K[1], speed), (Kacc, accel)):
@@ -458,17 +486,109 @@ def joint_angles(what: str, values, joints: int) -> np.ndarray:
     return out
 
 
-def check_move(arm, start, move) -> tuple[np.ndarray, np.ndarray]:
-    """(start, move) of a move of ``arm`` (rad): ``arm`` an :class:`~taperarm.model.arm.ArmModel`, each one finite
-    angle per link within the angle cap, the move turning at least one joint (a move of 0 has no profile: its
-    residual energy is 0 whatever the jerks), refused in one line otherwise."""
+def check_arm(arm) -> ArmModel:
+    """``arm``, refused in one line unless it is an :class:`~taperarm.model.arm.ArmModel`."""
     if not isinstance(arm, ArmModel):
         raise TaperarmError(f"the arm must be an ArmModel (taperarm.build_model), got {type(arm).__name__}")
-    joints = arm.layout.n_links
+    return arm
+
+
+def check_settings(settings) -> OcpSettings:
+    """``settings``, refused in one line unless they are an :class:`OcpSettings`."""
+    if not isinstance(settings, OcpSettings):
+        raise TaperarmError(f"settings must be an OcpSettings, got {type(settings).__name__}")
+    return settings
+
+
+def check_reduced(red) -> reduced.ReducedModel:
+    """``red``, refused in one line unless it is a :class:`~taperarm.model.reduced.ReducedModel`."""
+    if not isinstance(red, reduced.ReducedModel):
+        raise TaperarmError(f"red must be a reduced model (taperarm.model.reduced.reduce), got {type(red).__name__}")
+    return red
+
+
+def move_angles(joints: int, start, move) -> tuple[np.ndarray, np.ndarray]:
+    """(start, move) of a move of ``joints`` joints (rad): each one finite angle per joint within the angle cap,
+    the move turning at least one joint (a move of 0 has no profile: its residual energy is 0 whatever the
+    jerks), refused in one line otherwise."""
     start, move = joint_angles("start pose", start, joints), joint_angles("move", move, joints)
     if not np.any(move):
         raise TaperarmError(f"move must turn at least one joint, got {tuple(float(x) for x in move)!r}")
     return start, move
+
+
+def check_move(arm, start, move) -> tuple[np.ndarray, np.ndarray]:
+    """(start, move) of a move of ``arm`` (rad): ``arm`` an :class:`~taperarm.model.arm.ArmModel`
+    (:func:`check_arm`), the angles one per link (:func:`move_angles`)."""
+    return move_angles(check_arm(arm).layout.n_links, start, move)
+
+
+def rigid_min_time(move: float, speed: float, accel: float, jerk: float | None = None) -> float:
+    """Shortest time a rigid joint needs for ``move`` rad under speed/acceleration limits (bang-coast-bang)
+    and, if ``jerk`` is given, a jerk limit (the 7-segment profile; the jerk alone needs 32 |move| / T³ <= jerk).
+
+    >>> rigid_min_time(1.0, speed=2.0, accel=1.0)      # never reaches the speed: 2 sqrt(move/accel)
+    2.0
+    >>> rigid_min_time(4.0, speed=1.0, accel=1.0)      # 1 s up, 3 s at speed, 1 s down
+    5.0
+    >>> round(rigid_min_time(4.0, speed=1e9, accel=1e9, jerk=1.0), 12) == round((32 * 4.0) ** (1 / 3), 12)
+    True
+    """
+    for what, value in (("move", move), ("speed limit", speed), ("acceleration limit", accel),
+                        ("jerk limit", 0.0 if jerk is None else jerk)):
+        if finite_number(value) is None:
+            raise TaperarmError(f"rigid_min_time: the {what} must be a finite number, got {value!r}")
+    move = abs(move)
+    if move == 0:
+        return 0.0
+    for what, value in (("speed limit", speed), ("acceleration limit", accel), ("jerk limit", jerk)):
+        if value is not None and not value > 0:
+            raise TaperarmError(f"rigid_min_time: the {what} of a joint that must move must be > 0, got {value!r}")
+    if jerk is None:
+        t_acc = speed / accel
+        if accel * t_acc**2 >= move:  # never reaches the speed limit
+            return float(2 * np.sqrt(move / accel))
+        return float(2 * t_acc + (move - accel * t_acc**2) / speed)
+
+    def ramp(v):  # the time from rest to the speed v at the fastest (jerk, then acceleration limited)
+        return v / accel + accel / jerk if v * jerk >= accel * accel else 2 * np.sqrt(v / jerk)
+
+    # with the peak speed v the move takes ramp(v) + move / v (up, coast, down), decreasing in v while the
+    # ramps fit (v ramp(v) <= move): v is the speed limit or the largest v whose ramps fill the move
+    v = speed
+    if v * ramp(v) > move:
+        lo, hi = 0.0, v
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if mid * ramp(mid) <= move else (lo, mid)
+        v = lo
+    return float(ramp(v) + move / v)
+
+
+def check_feasible(limits, move, tm: float) -> None:
+    """Refuse a ``move`` (rad, one rotation per joint) that ``limits`` cannot make in ``tm`` seconds even on a rigid
+    arm: a joint that must move with a zero speed, acceleration or jerk limit, or one whose rigid minimum time
+    under its limits (:func:`rigid_min_time`; the jerk alone needs 32 |move| / tm³) exceeds ``tm``.  Checked
+    before any solve, which IPOPT would only fail slowly (Infeasible_Problem_Detected)."""
+    if not isinstance(limits, Limits):
+        raise TaperarmError(f"limits must be a taperarm.optimal.Limits, got {type(limits).__name__}")
+    move = joint_angles("move", move, limits.joints)
+    tm = check_positive("tm", tm)
+    joints = move.size
+    jerks = limits.jerk if limits.jerk is not None else (None,) * joints
+    for q, (m, s, a, j) in enumerate(zip(move, limits.speed, limits.accel, jerks)):
+        if m == 0:
+            continue
+        name = joint_number(q, joints)
+        zero = next((what for what, v in (("speed", s), ("acceleration", a), ("jerk", j)) if v == 0), None)
+        if zero is not None:
+            raise TaperarmError(f"joint {name} must move {np.rad2deg(m):g} deg but its {zero} limit is 0")
+        t_min = rigid_min_time(m, s, a, j)
+        if t_min > tm:
+            jerk = "" if j is None else f", jerk {np.rad2deg(j):g} deg/s^3"
+            raise TaperarmError(f"joint {name} cannot move {abs(np.rad2deg(m)):g} deg in tm = {tm:g} s under speed "
+                                f"{np.rad2deg(s):g} deg/s, accel {np.rad2deg(a):g} deg/s^2{jerk} (a rigid arm needs "
+                                f"{t_min:.4g} s)")
 
 
 def relative_start(start):
@@ -489,8 +609,7 @@ def reduced_model(arm, start, move, settings: OcpSettings = OcpSettings()) -> re
     """The reduced model of the OCP of the move ``start`` + ``move`` (rad): :func:`taperarm.model.reduced.reduce`
     with ``settings.modes`` and the physics of ``settings`` (``stiffening``, ``damping``)."""
     start, move = check_move(arm, start, move)
-    if not isinstance(settings, OcpSettings):
-        raise TaperarmError(f"settings must be an OcpSettings, got {type(settings).__name__}")
+    check_settings(settings)
     if settings.modes > arm.n_dofs:
         raise TaperarmError(f"OCP modes = {settings.modes} exceeds the arm's {arm.n_dofs} DOFs")
     rel = relative_start(start)
@@ -505,8 +624,7 @@ def check_problem(limits, settings, red, joints: int) -> None:
         raise TaperarmError(f"limits must be a taperarm.optimal.Limits, got {type(limits).__name__}")
     if limits.joints != joints:
         raise TaperarmError(f"the limits are for {counted(limits.joints, 'joint')}, the move has {joints}")
-    if not isinstance(settings, OcpSettings):
-        raise TaperarmError(f"settings must be an OcpSettings, got {type(settings).__name__}")
+    check_settings(settings)
     if red is not None and (not isinstance(red, reduced.ReducedModel) or red.links != joints):
         what = f"one of {counted(red.links, 'link')}" if isinstance(red, reduced.ReducedModel) else type(red).__name__
         raise TaperarmError(f"red must be the reduced model of the move's arm ({counted(joints, 'link')}), got {what}")
@@ -519,10 +637,12 @@ def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings
 
     Stage 1: the minimum-jerk joint profile, whose residual energy E_ref and jerk integral J_ref scale
     stage 2: minimise E/E_ref + w J/J_ref from there.  ``red`` (default: :func:`taperarm.model.reduced.reduce`
-    of the move, with ``settings.stiffening`` and ``settings.damping``: :func:`reduced_model`) is used as given."""
+    of the move, with ``settings.stiffening`` and ``settings.damping``: :func:`reduced_model`) is used as given.
+    A move the limits cannot make in ``tm`` even on a rigid arm is refused before any work (:func:`check_feasible`)."""
     tm = check_positive("tm", tm)
     start, move = check_move(arm, start, move)
     check_problem(limits, settings, red, move.size)
+    check_feasible(limits, move, tm)
     if red is None:
         red = reduced_model(arm, start, move, settings)
     t0 = time.perf_counter()
@@ -540,9 +660,12 @@ def solve_ocp(arm, start, move, tm: float, limits: Limits, settings: OcpSettings
 
 
 def reduced_energy_of(red, start, move, tm, limits, settings: OcpSettings = OcpSettings()):
-    """(minimum-jerk motion, E(tm) of the reduced model for it): stage 1 alone (for tests)."""
-    move = np.asarray(move, float)
+    """(minimum-jerk motion, E(tm) of the reduced model for it): stage 1 alone (for tests), its arguments checked
+    as :func:`solve_ocp`'s."""
+    tm = check_positive("tm", tm)
+    start, move = move_angles(check_reduced(red).links, start, move)
     check_problem(limits, settings, red, move.size)
-    prob = _JerkProblem.build(red, np.asarray(start, float), move, check_positive("tm", tm), limits, settings)
+    check_feasible(limits, move, tm)
+    prob = _JerkProblem.build(red, start, move, tm, limits, settings)
     x_mj, _ = prob.minimum_jerk(settings)
     return prob.motion(x_mj), prob.energy.nominal_value(x_mj)

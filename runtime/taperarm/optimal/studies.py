@@ -10,9 +10,11 @@ from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import check_flag, check_positive, check_transient_size, finite_number
 from taperarm.modal.analysis import first_natural_frequency
 from taperarm.transient.converged import check_finest_run
-from taperarm.transient.simulation import TransientResult, simulate_motion
+from taperarm.transient.motions import JointMotion
+from taperarm.transient.simulation import BACKENDS, TransientResult, simulate_motion
 from .baselines import baseline_motions, default_limits, peak_jerk
-from .problem import Limits, OcpSettings, OcpSolution, check_move, check_problem, solve_ocp
+from .problem import (Limits, OcpSettings, OcpSolution, check_arm, check_feasible, check_move, check_problem,
+                      check_settings, rigid_min_time, solve_ocp)
 
 
 #: baselines whose residual RMS are within this relative distance are tied in :meth:`CaseResult.best_baseline`:
@@ -91,8 +93,14 @@ class CaseResult:
 def verification_options(settings: OcpSettings, stiffening: bool | None = None, backend: str | None = None) -> dict:
     """The full-model options of the verification: ``stiffening`` (default: the OCP's ``settings.stiffening``),
     ``backend`` (default "fast", the compiled step loop for any number of links, which has the stiffening
-    too) and, when it is not the default, the OCP's ``settings.damping``."""
-    stiffening = settings.stiffening if stiffening is None else bool(stiffening)
+    too) and, when it is not the default, the OCP's ``settings.damping``; refused in one line when ``settings``
+    are not an :class:`OcpSettings`, ``stiffening`` is not None, True or False, or ``backend`` is not None or one
+    of :data:`taperarm.transient.simulation.BACKENDS`."""
+    check_settings(settings)
+    stiffening = settings.stiffening if stiffening is None else check_flag("stiffening", stiffening)
+    if backend is not None and not (isinstance(backend, str) and backend in BACKENDS):
+        raise TaperarmError(f"backend must be one of {', '.join(map(repr, BACKENDS))} (or None: 'fast'), "
+                            f"got {backend!r}")
     out = {"backend": "fast" if backend is None else backend, "stiffening": stiffening}
     if settings.damping != "rayleigh":
         out["damping"] = settings.damping
@@ -106,7 +114,12 @@ def check_verification_size(arm, tm: float, tres: float, settings: OcpSettings =
     scheme (:func:`taperarm.transient.converged.converged_motion`'s ``LOAD_STEP_DOFS`` check, also on the
     finer steps a repeat may take) of the optimum — ``settings.intervals / settings.control_every`` equal
     constant-jerk pieces — and of every motion in ``baselines``."""
-    dt = arm.system.dt
+    check_settings(settings)
+    baselines = list(baselines)
+    if not all(isinstance(m, JointMotion) for m in baselines):
+        raise TaperarmError("baselines must be JointMotions (the values of baseline_motions), got "
+                            f"{', '.join(sorted({type(m).__name__ for m in baselines}))}")
+    dt = check_arm(arm).system.dt
     check_transient_size(tm, tres, dt, arm.n_dofs)
     controls = settings.intervals // settings.control_every
     pieces = [np.full(controls, tm / controls)]
@@ -122,24 +135,26 @@ def optimize_case(arm, start, move, tm: float = 3.0, limits: Limits | None = Non
     (:func:`verification_options`: with the geometric stiffening iff ``stiffening``, default the OCP's, on
     ``backend``, default the compiled step loop).  ``start`` and ``move``: (θ2, θ3 relative), or N joint angles
     (q1..qN, each relative to the previous link) of an arm of N links (rad).  The verification's size is
-    checked before the solve (:func:`check_verification_size`); the baselines infeasible at ``tm`` are in the
-    result's ``dropped``."""
+    checked before the solve (:func:`check_verification_size`), and so is a move the limits cannot make in ``tm``
+    even on a rigid arm (:func:`taperarm.optimal.problem.check_feasible`); the baselines infeasible at ``tm`` are in
+    the result's ``dropped``."""
     start, move = (tuple(float(x) for x in v) for v in check_move(arm, start, move))
     tm = check_positive("tm", tm)
     baselines = check_flag("baselines", baselines)
     if limits is not None:
         check_problem(limits, settings, None, len(move))
+    verify = verification_options(settings, stiffening, backend)
     target = tuple(s + m for s, m in zip(start, move))
     f1 = first_natural_frequency(arm, target)
     dropped: dict[str, str] = {}
     base = baseline_motions(arm, start, move, tm, f1, dropped)
     if limits is None:
         limits = default_limits(base, tm)
+    check_feasible(limits, move, tm)
     check_verification_size(arm, tm, tres, settings, base.values() if baselines else ())
     sol = solve_ocp(arm, start, move, tm, limits, settings)
     result = CaseResult(tm, limits, sol, dropped=dropped if baselines else {})
     todo = {"optimal": sol.motion, **(base if baselines else {})}
-    verify = verification_options(settings, stiffening, backend)
     for name, m in todo.items():
         result.candidates.append(Candidate(name, simulate_motion(arm, m, start, tres, **verify)))
     return result
@@ -154,7 +169,8 @@ def minimum_time(arm, start, move, rms_bound: float, limits: Limits, tm_high: fl
     The lower end defaults to the rigid-body bound: the time the largest move needs under the speed,
     acceleration and (if any) jerk limits (:func:`rigid_min_time`).  The verification is
     :func:`optimize_case`'s, on ``backend`` with ``stiffening`` (defaults: the compiled step loop, and
-    ``settings.stiffening``)."""
+    ``settings.stiffening``).  A move the limits cannot make in ``tm_high`` even on a rigid arm is refused before
+    any solve (:func:`taperarm.optimal.problem.check_feasible`)."""
     if not (finite_number(rms_bound) or 0) > 0:
         raise TaperarmError(f"RMS bound must be > 0 m/s^2, got {rms_bound!r}")
     if not (finite_number(tolerance) or 0) > 0:
@@ -163,6 +179,8 @@ def minimum_time(arm, start, move, rms_bound: float, limits: Limits, tm_high: fl
     check_problem(limits, settings, None, len(move))
     tm_high = check_positive("tm", tm_high)
     # a bad input would make every solve fail and read as "no profile meets the bound": refused here instead
+    check_feasible(limits, move, tm_high)
+    verification_options(settings, stiffening, backend)
     check_verification_size(arm, tm_high, tres, settings)
     if tm_low is not None and not (finite_number(tm_low) is not None and 0 <= tm_low < tm_high):
         raise TaperarmError(f"tm_low must be a number from 0 to below tm_high = {tm_high:g} s, got {tm_low!r}")
@@ -190,44 +208,3 @@ def minimum_time(arm, start, move, rms_bound: float, limits: Limits, tm_high: fl
         else:
             hi, best = mid, res
     return hi, best
-
-
-def rigid_min_time(move: float, speed: float, accel: float, jerk: float | None = None) -> float:
-    """Shortest time a rigid joint needs for ``move`` rad under speed/acceleration limits (bang-coast-bang)
-    and, if ``jerk`` is given, a jerk limit (the 7-segment profile; the jerk alone needs 32 |move| / T³ <= jerk).
-
-    >>> rigid_min_time(1.0, speed=2.0, accel=1.0)      # never reaches the speed: 2 sqrt(move/accel)
-    2.0
-    >>> rigid_min_time(4.0, speed=1.0, accel=1.0)      # 1 s up, 3 s at speed, 1 s down
-    5.0
-    >>> round(rigid_min_time(4.0, speed=1e9, accel=1e9, jerk=1.0), 12) == round((32 * 4.0) ** (1 / 3), 12)
-    True
-    """
-    for what, value in (("move", move), ("speed limit", speed), ("acceleration limit", accel),
-                        ("jerk limit", 0.0 if jerk is None else jerk)):
-        if finite_number(value) is None:
-            raise TaperarmError(f"rigid_min_time: the {what} must be a finite number, got {value!r}")
-    move = abs(move)
-    if move == 0:
-        return 0.0
-    if speed <= 0 or accel <= 0 or (jerk is not None and jerk <= 0):
-        raise TaperarmError("a joint that must move has a zero speed, acceleration or jerk limit")
-    if jerk is None:
-        t_acc = speed / accel
-        if accel * t_acc**2 >= move:  # never reaches the speed limit
-            return float(2 * np.sqrt(move / accel))
-        return float(2 * t_acc + (move - accel * t_acc**2) / speed)
-
-    def ramp(v):  # the time from rest to the speed v at the fastest (jerk, then acceleration limited)
-        return v / accel + accel / jerk if v * jerk >= accel * accel else 2 * np.sqrt(v / jerk)
-
-    # with the peak speed v the move takes ramp(v) + move / v (up, coast, down), decreasing in v while the
-    # ramps fit (v ramp(v) <= move): v is the speed limit or the largest v whose ramps fill the move
-    v = speed
-    if v * ramp(v) > move:
-        lo, hi = 0.0, v
-        for _ in range(200):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if mid * ramp(mid) <= move else (lo, mid)
-        v = lo
-    return float(ramp(v) + move / v)

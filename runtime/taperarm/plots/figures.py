@@ -5,8 +5,10 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.files import atomic_path, check_output_path
-from taperarm.core.limits import check_finite, file_path
-from taperarm.measured.identify import welch_spectrum
+from taperarm.core.limits import check_finite, file_path, positive_number
+from taperarm.measured.compare import Comparison
+from taperarm.measured.identify import Identification, welch_spectrum
+from taperarm.measured.records import Record, short_repr
 from taperarm.transient.simulation import TransientResult
 
 #: the figure formats, from the path's suffix
@@ -80,10 +82,29 @@ def plot_table(table: dict, path, title: str = "") -> None:
     save_figure(fig, path)
 
 
+def _check_record(record) -> None:
+    if not isinstance(record, Record):
+        raise TaperarmError(f"record must be a Record (taperarm.measured.records.read_record), got "
+                            f"{short_repr(record)}")
+
+
 def plot_identification(record, result, path, model_hz=None) -> None:
     """Above: the record with the analysed window shaded; below: the window's Welch PSD with the identified
-    modes (and, given ``model_hz``, the model's frequencies) marked."""
-
+    modes (and, given ``model_hz``, the model's frequencies) marked.  ``record``: a
+    :class:`~taperarm.measured.records.Record`, ``result``: its :class:`~taperarm.measured.identify.Identification`,
+    ``model_hz``: None or frequencies (Hz), each finite and > 0."""
+    _check_record(record)
+    if not isinstance(result, Identification):
+        raise TaperarmError(f"plot_identification takes an Identification (taperarm.measured.identify."
+                            f"identify_record) as result, got {short_repr(result)}")
+    if model_hz is not None:
+        if isinstance(model_hz, (str, bytes)) or not np.iterable(model_hz):
+            raise TaperarmError(f"model_hz must be a list of frequencies (Hz), got {short_repr(model_hz)}")
+        model_hz = list(model_hz)
+        bad = [f for f in model_hz if positive_number(f) is None]
+        if bad:
+            raise TaperarmError(f"model_hz must be frequencies, finite numbers > 0 Hz, got {short_repr(bad[0])}")
+        model_hz = [float(f) for f in model_hz]
     plt = pyplot()
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6.5))
     ax1.plot(record.t, record.acceleration, color="k", lw=0.6)
@@ -101,7 +122,7 @@ def plot_identification(record, result, path, model_hz=None) -> None:
     for j, fm in enumerate(model_hz or []):
         ax2.axvline(fm, color="tab:green", ls="--", lw=1, label="model" if j == 0 else None)
     ax2.legend(loc="upper right", fontsize=8)
-    top = max([m.frequency_hz for m in result.modes] + list(model_hz or [])) * 1.5
+    top = max([m.frequency_hz for m in result.modes] + list(model_hz or []), default=result.sample_rate) * 1.5
     ax2.set_xlim(0, min(top, result.sample_rate / 2))
     ax2.set_xlabel("frequency (Hz)")
     ax2.set_ylabel("PSD ((m/s$^2$)$^2$/Hz)")
@@ -110,8 +131,12 @@ def plot_identification(record, result, path, model_hz=None) -> None:
 
 def plot_comparison(record, comparison, path) -> None:
     """Above: the measured and the simulated residual signals over the comparison window; below: their Welch
-    PSDs."""
-
+    PSDs.  ``record``: a :class:`~taperarm.measured.records.Record`, ``comparison``: its
+    :class:`~taperarm.measured.compare.Comparison` (:func:`taperarm.measured.compare.compare_record`)."""
+    _check_record(record)
+    if not isinstance(comparison, Comparison):
+        raise TaperarmError(f"plot_comparison takes a Comparison (taperarm.measured.compare.compare_record) as "
+                            f"comparison, got {short_repr(comparison)}")
     plt = pyplot()
     c = comparison
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6.5))

@@ -442,6 +442,36 @@ def fit_names(fit) -> tuple:
     return names
 
 
+def fit_parameters(system: System, fit, extra: tuple[str, ...] = ()) -> tuple[tuple[str, ...], list]:
+    """(names, parameters) of the names ``fit`` (:func:`fit_names`) on ``system``: each a parameter with an exact
+    frequency sensitivity (:func:`taperarm.modal.sensitivity.sensitivity_parameter`) or one of ``extra`` (the
+    Rayleigh parameters a fit to records adds: their :func:`taperarm.model.system_edit.resolve` path), each
+    parameter once; refused in one line naming the name and the fittable ones."""
+    names = fit_names(fit)
+    fittable = (*supported_parameters(system), *extra)
+    params = []
+    for n in names:
+        if n in extra:
+            params.append(resolve(system, n))
+            continue
+        cannot = TaperarmError(f"cannot fit {n!r} (fittable: {', '.join(fittable)})")
+        try:
+            parse_parameter(n)
+        except TaperarmError:
+            raise cannot from None
+        resolve(system, n)  # a name of another arm, or of a link it does not have: that one line
+        try:
+            params.append(sensitivity_parameter(system, n))
+        except TaperarmError:
+            raise cannot from None
+    paths: dict[str, str] = {}
+    for n, p in zip(names, params):
+        if p.path in paths:
+            raise TaperarmError(f"{paths[p.path]} and {n} are the same parameter ({p.path}): fit it once")
+        paths[p.path] = n
+    return names, params
+
+
 def calibrate(system: System, measurements, fit, model: str = "exact", thesis: bool = False, elements=None,
               bounds: dict | None = None, *, repeated: bool = False) -> CalibrationResult:
     """Fit the parameters ``fit`` (names of :mod:`taperarm.model.system_edit`) of ``system`` to ``measurements``
@@ -456,24 +486,8 @@ def calibrate(system: System, measurements, fit, model: str = "exact", thesis: b
     if not isinstance(system, System):
         system = load_system(system)
     check_flag("repeated", repeated)
-    names = fit_names(fit)
-    params = []
-    for n in names:
-        cannot = TaperarmError(f"cannot fit {n!r} (fittable: {', '.join(supported_parameters(system))})")
-        try:
-            parse_parameter(n)
-        except TaperarmError:
-            raise cannot from None
-        resolve(system, n)  # a name of another arm, or of a link it does not have: that one line
-        try:
-            params.append(sensitivity_parameter(system, n))
-        except TaperarmError:
-            raise cannot from None
-    paths = {}
-    for n, p in zip(names, params):
-        if p.path in paths:
-            raise TaperarmError(f"{paths[p.path]} and {n} are the same parameter ({p.path}): fit it once")
-        paths[p.path] = n
+    names, params = fit_parameters(system, fit)
+    paths = {p.path: n for n, p in zip(names, params)}
     if isinstance(measurements, str):
         raise TaperarmError(f"measurements must be Measurement objects, got the text {measurements!r} "
                             "(parse_measurements turns 'POSE=HZ,...' into them)")

@@ -40,9 +40,9 @@ import scipy.optimize
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.files import load_toml_file
-from taperarm.core.limits import check_integer, file_path
-from taperarm.measured.identify import Identification, Mode, identify_record, parse_window
-from taperarm.measured.records import read_record
+from taperarm.core.limits import check_integer, file_path, finite_number, positive_number
+from taperarm.measured.identify import Identification, Mode, check_lowest_mode, identify_record, parse_window
+from taperarm.measured.records import read_record, short_repr as _short
 from taperarm.modal.analysis import natural_modes
 from taperarm.modal.sensitivity import frequency_sensitivities
 from taperarm.model.arm import build_model
@@ -50,7 +50,7 @@ from taperarm.model.poses import parse_joint_angles_deg
 from taperarm.model.system import System, load_system
 from taperarm.model.system_edit import parameter_value, resolve, with_parameters
 from .calibration import CalibrationResult, Measurement, _bound_pair, bounds_hit, calibrate, checked_bounds, \
-    fit_names, identifiability, identifiability_floor, physical_range, undetermined
+    fit_names, fit_parameters, identifiability, identifiability_floor, physical_range, undetermined
 
 
 #: the Rayleigh damping parameters (system_edit names): fitted to damping ratios, not to frequencies
@@ -79,9 +79,10 @@ class RecordSpec:
 
 
 def _finite(value, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    v = finite_number(value)
+    if v is None:
         raise TaperarmError(f"{what} must be a finite number, got {value!r}")
-    return float(value)
+    return v
 
 
 def record_spec(entry, index: int, base: Path, where: str, n_links: int = 2) -> RecordSpec:
@@ -146,7 +147,17 @@ class IdentifiedRecord:
 
 
 def match_modes(modes, model_hz) -> list[tuple[int, Mode]]:
-    """The identified modes matched to the model's first two (see the module docstring), mode 1 first."""
+    """The identified modes matched to the model's first two (see the module docstring), mode 1 first.
+    ``modes``: :class:`~taperarm.measured.identify.Mode` objects; ``model_hz``: the model's frequencies (Hz), each
+    finite and > 0 (a relative difference from 0 Hz or NaN Hz matches nothing meaningfully)."""
+    if isinstance(modes, (str, bytes)) or not np.iterable(modes) or not all(isinstance(m, Mode) for m in modes):
+        raise TaperarmError(f"modes must be a list of identified Mode objects (Identification.modes), got "
+                            f"{_short(modes)}")
+    if isinstance(model_hz, (str, bytes)) or not np.iterable(model_hz) \
+            or not all(positive_number(f) is not None for f in model_hz):
+        raise TaperarmError(f"model_hz must be the model's natural frequencies, finite numbers > 0 Hz, got "
+                            f"{_short(model_hz)}")
+    modes, model_hz = list(modes), [float(f) for f in model_hz]
     out = []
     for j, f_model in enumerate(model_hz):
         if not modes:
@@ -165,7 +176,10 @@ def match_modes(modes, model_hz) -> list[tuple[int, Mode]]:
 def identify_records(specs, system: System, model: str = "exact", thesis: bool = False,
                      elements=None) -> list[IdentifiedRecord]:
     """Each record read, identified and matched to the starting model's modes at its pose; a record that
-    cannot be read or identified, or shows no mode near the model's first, is refused naming it."""
+    cannot be read or identified, or shows no mode near the model's first, is refused naming it.  ``specs``:
+    :class:`RecordSpec` objects (:func:`load_records_file`)."""
+    if isinstance(specs, (str, bytes)) or not np.iterable(specs) or not all(isinstance(x, RecordSpec) for x in specs):
+        raise TaperarmError(f"specs must be a list of RecordSpec (load_records_file), got {_short(specs)}")
 
     arm = build_model(system, model, thesis, elements)
     out = []
@@ -175,6 +189,8 @@ def identify_records(specs, system: System, model: str = "exact", thesis: bool =
         model_hz = tuple(float(f) for f in modes.frequencies_hz[:2])
         try:
             record = read_record(spec.path, spec.channel)
+            check_lowest_mode(record.sample_rate, model_hz[0],
+                              f"the model's first natural frequency at pose {spec.pose}")
             ident = identify_record(record.t, record.acceleration, window=spec.window, after=spec.after,
                                     lowest_hz=model_hz[0])
         except TaperarmError as exc:
@@ -190,7 +206,10 @@ def identify_records(specs, system: System, model: str = "exact", thesis: bool =
 
 def measurements_of(records) -> list[Measurement]:
     """The matched frequencies as calibration measurements, labelled FILE@POSE[/MODE] (their precision: the
-    identified std)."""
+    identified std).  ``records``: :class:`IdentifiedRecord` objects (:func:`identify_records`)."""
+    if isinstance(records, (str, bytes)) or not np.iterable(records) \
+            or not all(isinstance(r, IdentifiedRecord) for r in records):
+        raise TaperarmError(f"records must be a list of IdentifiedRecord (identify_records), got {_short(records)}")
     return [Measurement(f"{r.spec.path.name}@{r.spec.pose}" + (f"/{mode}" if mode > 1 else ""), r.spec.pose_deg, float(m.frequency_hz), mode, (),
                         float(m.frequency_std_hz)) for r in records for mode, m in r.matched]
 
@@ -224,8 +243,9 @@ def fit_rayleigh(system: System, omega: np.ndarray, zeta: np.ndarray, std: np.nd
     """The Rayleigh parameters ``names`` fitted to the damping ratios ``zeta`` (+- ``std``) of modes at the
     circular natural frequencies ``omega`` (rad/s); the others stay at ``system``'s values.  ``bounds``
     ({name: (low, high)}) default to the physical ranges of the system file.  Refused in one line: arrays that
-    are not 1-D of one length, ``omega`` not finite and > 0, ``zeta`` not finite, ``std`` not finite and >= 0,
-    a name that is not a Rayleigh parameter, bounds not a finite pair low < high."""
+    are not 1-D of one length (or hold true or false, read as 1 or 0), ``omega`` not finite and > 0, ``zeta``
+    not finite and > 0, ``std`` not finite and >= 0, a name that is not a Rayleigh parameter, bounds not a finite
+    pair low < high."""
     names = fit_names(names) if names else ()
     for n in names:
         if n not in DAMPING:
@@ -233,9 +253,12 @@ def fit_rayleigh(system: System, omega: np.ndarray, zeta: np.ndarray, std: np.nd
     arrays = []
     for what, x in (("omega", omega), ("zeta", zeta), ("std", std)):
         try:
+            if isinstance(x, (str, bytes)) or any(isinstance(v, (bool, np.bool_)) for v in np.ravel(
+                    np.asarray(x, dtype=object))):
+                raise ValueError
             a = np.asarray(x, float)
         except (TypeError, ValueError):
-            raise TaperarmError(f"{what} must be an array of numbers, got {x!r}") from None
+            raise TaperarmError(f"{what} must be an array of numbers, got {_short(x)}") from None
         if a.ndim != 1 or a.size == 0 or a.size != np.size(omega) or not np.all(np.isfinite(a)):
             raise TaperarmError(f"{what} must be a 1-D array of finite numbers, one per mode (omega has "
                                 f"{np.size(omega)}), got {x!r}")
@@ -243,6 +266,8 @@ def fit_rayleigh(system: System, omega: np.ndarray, zeta: np.ndarray, std: np.nd
     omega, zeta, std = arrays
     if np.any(omega <= 0) or np.any(std < 0):
         raise TaperarmError(f"omega must be > 0 rad/s and std >= 0, got omega = {omega!r}, std = {std!r}")
+    if not np.all(zeta > 0):  # a ratio of 0 or below leaves the fit at 0 and its identifiability 0 / 0
+        raise TaperarmError(f"zeta must be damping ratios > 0, got {_short(zeta)}")
     if bounds is not None and not isinstance(bounds, dict):
         raise TaperarmError(f"bounds must be a dict {{name: (low, high)}}, got {bounds!r}")
     bounds = {n: physical_range(resolve(system, n)) for n in names} | {n: _bound_pair(n, b) for n, b in
@@ -337,14 +362,25 @@ class RecordCalibration:
                              "fitted_modes": [mode for mode, _ in r.matched]} for r in self.records]}
 
 
+def check_fit(system: System, fit, damping: bool = True) -> tuple[str, ...]:
+    """The parameter names ``fit`` checked against ``system`` as the fit would check them, but before any work:
+    each a parameter of the arm with an exact frequency sensitivity or, with ``damping``, a Rayleigh damping
+    parameter (:data:`DAMPING`, fitted by :func:`calibrate_from_records` to the damping ratios), each parameter
+    once (:func:`taperarm.study.calibration.fit_parameters`); refused in one line naming the name and the
+    fittable ones."""
+    if not isinstance(system, System):
+        system = load_system(system)
+    return fit_parameters(system, fit, DAMPING if damping else ())[0]
+
+
 def calibrate_from_records(system: System, records_file, fit, model: str = "exact", thesis: bool = False,
                            elements=None, bounds: dict | None = None) -> RecordCalibration:
     """Identify the records of ``records_file`` and fit the parameters ``fit`` to their frequencies and
     damping ratios (see the module docstring).  ``system``: a :class:`System` or a system name or path."""
     if not isinstance(system, System):
         system = load_system(system)
-    names = fit_names(fit)
-    bounds = checked_bounds(system, bounds, names)  # before any record is read
+    names = check_fit(system, fit)  # before any record is read
+    bounds = checked_bounds(system, bounds, names)
     frequency_names = [n for n in names if n not in DAMPING]
     damping_names = [n for n in names if n in DAMPING]
     specs = load_records_file(records_file, system.n_links)

@@ -27,19 +27,24 @@ import taperarm
 from taperarm.core.data import read_toml
 from taperarm.core.errors import TaperarmError
 from taperarm.core.files import load_toml_file
-from taperarm.core.limits import check_flag, check_transient_size, check_workers, file_path
+from taperarm.core.limits import (check_elements, check_flag, check_transient_size, check_workers, file_path,
+                                  finite_number)
 from taperarm.core.pools import executor, stop, task_pool, worker_count
 from taperarm.core.progress import Progress
 from taperarm.modal.analysis import map_grid_deg
-from taperarm.model.arm import MODELS, parse_element_counts
+from taperarm.model.arm import MODELS, build_model, parse_element_counts
 from taperarm.model.dofs import DofLayout
-from taperarm.model.poses import CASE_NAMES
+from taperarm.model.poses import CASE_NAMES, make_case
 from taperarm.model.system import load_system
 from taperarm.study.calibration import parse_measurements
+from taperarm.study.record_calibration import check_fit
+from taperarm.transient.profiles import deceleration_time_profile
+from taperarm.transient.simulation import DEFAULT_TM, target_f1
 from taperarm.study.report.document import Report, check_output_directory, staged_directory
 import taperarm.study.report.calibration as report_calibration
 import taperarm.study.report.errata as report_errata
 import taperarm.study.report.loop as report_loop
+import taperarm.study.report.mesh as report_mesh
 import taperarm.study.report.modal as report_modal
 import taperarm.study.report.optimal as report_optimal
 import taperarm.study.report.transient as report_transient
@@ -48,7 +53,7 @@ import taperarm.study.report.transient as report_transient
 #: the sections without the optimal profiles, in report order: (settings table, title)
 SECTIONS = {"modal": "Tables 5.1–5.3 and the f1 workspace map", "errata": "Thesis errata",
             "calibration": "Model updating", "transient": "Tables 5.10, 5.11, 5.13",
-            "loop": "The measured-data loop on synthetic records"}
+            "mesh": "Table 5.10: mesh convergence", "loop": "The measured-data loop on synthetic records"}
 
 
 def load_config(path=None) -> dict:
@@ -96,10 +101,92 @@ def _transient_size(name: str, system_name: str, tm, tres) -> None:
         raise TaperarmError(f"{name}: {exc}") from None
 
 
+def _fit(name: str, system_name: str, fit, damping: bool) -> None:
+    """The parameter names ``fit`` of a fit on ``system_name`` checked as the fit checks them
+    (:func:`taperarm.study.record_calibration.check_fit`; ``damping``: the Rayleigh parameters are fittable too)."""
+    try:
+        check_fit(load_system(system_name), fit, damping)
+    except TaperarmError as exc:
+        raise TaperarmError(f"{name}: fit: {exc}") from None
+
+
+def _signal_profiles(name: str, section) -> None:
+    """The trapezoids of the transient section's signal figures (every case at the default tm, each ``signal_k``)
+    built as the section builds them: a k for which the profile is infeasible at that tm is refused here, not
+    after the section's tables have run."""
+    arm = build_model(section["signal_system"], section["signal_model"])
+    for case in CASE_NAMES:
+        f1 = target_f1(arm, make_case(case))
+        for k in section["signal_k"]:
+            try:
+                deceleration_time_profile(DEFAULT_TM, f1, k)
+            except TaperarmError as exc:
+                raise TaperarmError(f"{name}: signal_k = {k!r}, case {case}: {exc}") from None
+
+
+def _trapezoid_feasible(name: str, system_name: str, model: str, case: str, tm) -> None:
+    """Refuse a motion time ``tm`` of ``case`` at which not even the k = 1 trapezoid of the deceleration-time rule
+    is feasible on ``system_name``'s ``model``: the optimal profiles' default limits are the trapezoids' peaks, and
+    without one the item would fail after the work before it."""
+    f1 = target_f1(build_model(system_name, model), make_case(case))
+    try:
+        deceleration_time_profile(tm, f1, 1)
+    except TaperarmError as exc:
+        raise TaperarmError(f"{name}: tm = {tm!r} for case {case} on {system_name} {model}: no feasible trapezoid "
+                            f"for the default limits: {exc}") from None
+
+
+def _check_optimal(path, section, settings: dict) -> None:
+    """The optimal section's work items checked as they would fail: a motion time without a feasible trapezoid
+    (:func:`_trapezoid_feasible`), a robust frequency error ``delta`` :class:`taperarm.optimal.OcpSettings` refuses,
+    a minimum-time RMS bound ``rms_of`` that names no baseline feasible at ``limits_tm``."""
+    import taperarm.optimal as optimal  # casadi's problems: imported only for an optimal section
+
+    system = section["system"]
+    for model in section["models"]:
+        for tm in section["tm"]:
+            for case in section["cases"]:
+                _trapezoid_feasible(f"{path}: [optimal]", system, model, case, tm)
+    rb = section.get("robust")
+    if rb:
+        try:
+            optimal.OcpSettings(**{**settings, "robust": rb["delta"]})
+        except TaperarmError as exc:
+            raise TaperarmError(f"{path}: [optimal.robust]: delta: {exc}") from None
+        for case in rb["cases"]:
+            _trapezoid_feasible(f"{path}: [optimal.robust]", system, rb["model"], case, rb["tm"])
+    mt = section.get("min_time")
+    if mt:
+        _trapezoid_feasible(f"{path}: [optimal.min_time]", system, mt["model"], mt["case"], mt["limits_tm"])
+        arm, case = build_model(system, mt["model"]), make_case(mt["case"])
+        dropped: dict[str, str] = {}
+        base = optimal.baseline_motions(arm, case.start, case.move, mt["limits_tm"], target_f1(arm, case), dropped)
+        if mt["rms_of"] not in base:
+            why = f" ({dropped[mt['rms_of']]})" if mt["rms_of"] in dropped else ""
+            raise TaperarmError(f"{path}: [optimal.min_time]: rms_of = {mt['rms_of']!r} is no baseline at limits_tm = "
+                                f"{mt['limits_tm']:g} s{why} (baselines: {', '.join([*base, *dropped])})")
+
+
+def _mesh_factors(name: str, system_name: str, factors) -> None:
+    """The mesh section's multiples of the system file's elements per link: integers increasing from 1, at least
+    two, every refined mesh within the element caps."""
+    if (not isinstance(factors, list) or len(factors) < 2 or factors[0] != 1
+            or not all(isinstance(f, int) and not isinstance(f, bool) for f in factors)
+            or any(b <= a for a, b in zip(factors, factors[1:]))):
+        raise TaperarmError(f"{name}: factors must be integers increasing from 1, at least two, got {factors!r}")
+    counts = load_system(system_name).element_counts
+    try:
+        check_elements(*(factors[-1] * n for n in counts), where="factors: ")
+    except TaperarmError as exc:
+        raise TaperarmError(f"{name}: {exc}") from None
+
+
 def _check_section(path, where: str, section) -> None:
     """Refuse, before any work, the settings the sections would fail on after it (or that would exhaust the
-    machine): a seed that is not an integer, element counts that are not a pair within the caps, a run
-    beyond the transient caps, optimal-control settings :class:`taperarm.optimal.OcpSettings` refuses."""
+    machine): a seed that is not an integer, element counts that are not a pair within the caps, a parameter
+    name a fit cannot fit, a signal trapezoid infeasible at its tm, a motion time with no feasible trapezoid for
+    an optimal profile's default limits, a run beyond the transient caps, optimal-control settings
+    :class:`taperarm.optimal.OcpSettings` refuses (:func:`_check_optimal`)."""
     name = f"{path}: [{where}]"
     if where == "modal":
         try:
@@ -110,7 +197,13 @@ def _check_section(path, where: str, section) -> None:
         seed = section["seed"]
         if isinstance(seed, bool) or not isinstance(seed, int):
             raise TaperarmError(f"{name}: seed must be an integer >= 0, got {seed!r}")
+        _fit(name, section["system"], section["fit"], damping=True)
         _transient_size(name, section["system"], section["tm"], section["tres"])
+        _trapezoid_feasible(name, section["system"], section["model"], section["case"], section["tm"])
+    elif where == "transient":
+        _signal_profiles(name, section)
+    elif where == "mesh":
+        _mesh_factors(name, section["system"], section["factors"])
     elif where == "optimal":
         from taperarm.optimal import OcpSettings  # casadi's problems: imported only for an optimal section
 
@@ -125,12 +218,14 @@ def _check_section(path, where: str, section) -> None:
         runs = [*section["tm"], section.get("min_time", {}).get("limits_tm"), section.get("robust", {}).get("tm")]
         for tm in (t for t in runs if t is not None):
             _transient_size(name, section["system"], tm, section["tres"])
+        _check_optimal(path, section, settings)
     elif where == "calibration":
         for i, entry in enumerate(section, 1):
             try:
                 parse_measurements(entry["measured"])
             except TaperarmError as exc:
                 raise TaperarmError(f"{path}: [[calibration]] entry {i}: measured: {exc}") from None
+            _fit(f"{path}: [[calibration]] entry {i}", entry["system"], entry["fit"], damping=False)
 
 
 #: the settings whose values name a system, a model, a case, a step of the frequency map or a seed: checked as the
@@ -148,11 +243,11 @@ def _check_values(path, where: str, given, packaged) -> None:
     negative for a seed), and a system, model, case or map step the commands would refuse."""
     if isinstance(packaged, list) and packaged and isinstance(packaged[0], dict):  # [[calibration]]
         for i, entry in enumerate(given, 1):
-            _check_values(path, f"[{where}]] entry {i}", entry, packaged[0])
+            _check_values(path, f"[[{where}]] entry {i}", entry, packaged[0])
         return
     for key, value in given.items():
         ref = packaged.get(key)
-        name = f"{path}: [{where}]: {key}"
+        name = f"{path}: {where if where.startswith('[') else f'[{where}]'}: {key}"
         if isinstance(ref, dict):
             if key != "settings":
                 _check_values(path, f"{where}.{key}", value, ref)
@@ -167,8 +262,7 @@ def _check_values(path, where: str, given, packaged) -> None:
             if isinstance(kind, bool):
                 ok = isinstance(item, bool)
             elif isinstance(kind, (int, float)):
-                ok = isinstance(item, (int, float)) and not isinstance(item, bool) and item == item \
-                    and abs(item) != float("inf") and (item > 0 if kind > 0 and key != "seed" else item >= 0)
+                ok = finite_number(item) is not None and (item > 0 if kind > 0 and key != "seed" else item >= 0)
             elif isinstance(kind, str):
                 ok = isinstance(item, str)
             else:
@@ -278,6 +372,8 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
             submit("errata", report_errata.compute)
         if "loop" in cfg:
             submit("loop", report_loop.compute, cfg["loop"])
+        if "mesh" in cfg:
+            submit("mesh", report_mesh.compute, cfg["mesh"])
         results: dict = {}
         total = len(futures) + ("transient" in cfg) + len(opt_tasks)
         with Progress(total, "reproduce", quiet=quiet) as bar:
@@ -323,7 +419,7 @@ def reproduce(out, workers: int | None = None, quiet: bool = False, optimal: boo
                 report.text(f"**INCOMPLETE: {len(failed)} item(s) FAILED** — " + "; ".join(f"`{f}`" for f in failed))
             for name, render in (("modal", report_modal.render), ("errata", report_errata.render),
                                  ("calibration", report_calibration.render), ("transient", report_transient.render),
-                                 ("loop", report_loop.render)):
+                                 ("mesh", report_mesh.render), ("loop", report_loop.render)):
                 if name not in cfg:
                     continue
                 if isinstance(results[name], BaseException):

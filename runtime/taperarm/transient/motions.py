@@ -35,6 +35,9 @@ if TYPE_CHECKING:
 #: (for two links joint 2 and joint 3)
 JointSampler = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
+#: the fewest steps of the grid of :meth:`JointMotion.peaks`
+PEAK_SAMPLES = 1000
+
 
 def _at_rest(value: np.ndarray) -> JointSampler:
     """The sampler of joints at rest at the rotations ``value`` (N,)."""
@@ -69,8 +72,9 @@ class JointMotion:
         check_positive("tm", self.tm)
 
     def peaks(self, dt: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
-        """(peak |speed|, peak |acceleration|) per joint on a grid of step ``dt`` (rad/s, rad/s²)."""
-        t = np.linspace(0.0, self.tm, max(ceil_count(self.tm / dt), 2) + 1)
+        """(peak |speed|, peak |acceleration|) per joint on a grid of step ``dt`` (rad/s, rad/s²), at least
+        :data:`PEAK_SAMPLES` steps over the motion (a short motion is sampled inside, not only at its ends)."""
+        t = np.linspace(0.0, self.tm, max(ceil_count(self.tm / dt), PEAK_SAMPLES) + 1)
         _, w, a = self.sample(t)
         return np.max(np.abs(w), axis=1), np.max(np.abs(a), axis=1)
 
@@ -202,6 +206,10 @@ def poly7_motion(tm: float, move, name: str = "poly7") -> JointMotion:
     jerk at both ends (smooth inside: no breakpoints)."""
     tm = check_positive("tm", tm)
     move = _own(move, "the joint rotations (rad)", 1)[:, None]
+    peak = 7.52 * float(np.max(np.abs(move))) / tm / tm  # max |dds| tm² / |move| = 7.513
+    if not np.isfinite(peak):
+        raise TaperarmError(f"tm = {tm!r} s is too short for the move {move[:, 0].tolist()} rad: its acceleration "
+                            "is not a finite number")
 
     def sample(t: ArrayLike):
         t = np.asarray(t, float)

@@ -68,6 +68,9 @@ if TYPE_CHECKING:
 
 
 BACKENDS = ("fast", "reference")
+#: the deceleration multiple and the motion time (s) of :func:`simulate` when neither they nor a profile are given
+DEFAULT_K = 1.0
+DEFAULT_TM = 3.0
 
 
 def target_f1(arm: ArmModel, case: MotionCase, thesis: bool = False) -> float:
@@ -506,8 +509,8 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
                            run, arm, motion, scheme=scheme, stiffening=stiffening, engine=engine, damping=damping)
 
 
-def simulate(system, model: str | None = None, case: str | None = "FF", k: float = 1.0, thesis: bool = False,
-             tm: float = 3.0, tres: float = 5.0, start=None, move=None, profile: TrapezoidalProfile | None = None,
+def simulate(system, model: str | None = None, case: str | None = "FF", k: float | None = None,
+             thesis: bool = False, tm: float | None = None, tres: float = 5.0, start=None, move=None, profile: TrapezoidalProfile | None = None,
              triangular: bool = False, f1: float | None = None, dt: float | None = None,
              gamma: float | None = None, elements=None, backend: str = "fast", full_history: bool = False,
              arm: ArmModel | None = None, scheme: str | None = None, sample_rate: float | None = None,
@@ -516,8 +519,9 @@ def simulate(system, model: str | None = None, case: str | None = "FF", k: float
     """Simulate one trapezoidal move and measure its residual vibration (see the module docstring).
 
     The profile follows the deceleration-time rule (§2.8: tcon = T1h, tdec = k T1h, T1h = 0.5/f1 at the
-    target pose, :func:`target_f1`); ``profile`` overrides it (explicit times; then ``tm`` is the
-    profile's); ``f1`` overrides the target-pose frequency; ``arm`` passes a prebuilt
+    target pose, :func:`target_f1`; ``k`` default :data:`DEFAULT_K`, ``tm`` default :data:`DEFAULT_TM` s);
+    ``profile`` overrides it (explicit times; then ``tm`` is the profile's, and a ``k`` or ``tm`` given must agree
+    with it); ``f1`` overrides the target-pose frequency; ``arm`` passes a prebuilt
     :class:`~taperarm.model.arm.ArmModel`, which must be the ``model`` (default: the arm's; "stepped" when built
     here), ``thesis`` and ``elements`` asked for (:func:`check_prebuilt`); ``stiffening``, ``engine``, ``damping``: see :func:`simulate_motion`.
     The run itself is :func:`simulate_motion`."""
@@ -546,27 +550,29 @@ def simulate(system, model: str | None = None, case: str | None = "FF", k: float
 
 def trapezoid_profile(profile, tm, f1: float, k, triangular) -> TrapezoidalProfile:
     """The trapezoid of :func:`simulate`: the deceleration-time rule's (``tm``, ``k``, ``triangular``, T1h of
-    ``f1``), or the explicit ``profile``, against which the rule's options given are checked, not ignored: a ``k``
-    other than its default 1 must be the profile's (tdec = k T1h, within 1e-4: the thesis's typed f1 has five
-    digits), ``triangular`` needs tcon = 0, and a ``tm`` other than its default 3 s must be the profile's
-    tacc + tcon + tdec (a default cannot be told from not given).  ``k`` is a number > 0 either way."""
-    if not is_real_number(k):
+    ``f1``; None: :data:`DEFAULT_TM`, :data:`DEFAULT_K`), or the explicit ``profile``, against which the rule's
+    options given are checked, not ignored: a ``k`` given must be the profile's (tdec = k T1h, within 1e-4: the
+    thesis's typed f1 has five digits), ``triangular`` needs tcon = 0, and a ``tm`` given must be the profile's
+    tacc + tcon + tdec.  ``k`` is a number > 0 either way."""
+    if k is not None and not is_real_number(k):
         raise TaperarmError(f"deceleration multiple k must be a number > 0, got {k!r}")
     if profile is None:
-        return deceleration_time_profile(tm, f1, k, triangular=triangular)
+        return deceleration_time_profile(DEFAULT_TM if tm is None else tm, f1, DEFAULT_K if k is None else k,
+                                         triangular=triangular)
     if not isinstance(profile, TrapezoidalProfile):
         raise TaperarmError(f"profile must be a TrapezoidalProfile (explicit tacc, tcon, tdec), got "
                             f"{type(profile).__name__}: a joint motion or a saved profile runs with simulate_motion")
     check_flag("triangular", triangular)
-    k = check_positive("k", k)
-    if k != 1.0 and not abs(profile.tdec - k * half_period(f1)) <= 1e-4 * profile.tdec:
+    if k is not None:
+        k = check_positive("k", k)
+    if k is not None and not abs(profile.tdec - k * half_period(f1)) <= 1e-4 * profile.tdec:
         raise TaperarmError(f"k = {k:g} gives tdec = k T1h = {k * half_period(f1):.6g} s (T1h = {half_period(f1):.6g} "
                             f"s), not the explicit profile's tdec = {profile.tdec:.6g} s: the profile gives the "
                             "trapezoid itself")
     if triangular and profile.tcon != 0:
         raise TaperarmError(f"triangular has tcon = 0, not the explicit profile's tcon = {profile.tcon:.6g} s: the "
                             "profile gives the trapezoid itself")
-    if not is_real_number(tm) or not (tm == 3.0 or abs(tm - profile.tm) <= 1e-12):
+    if tm is not None and (not is_real_number(tm) or not abs(tm - profile.tm) <= 1e-12):
         raise TaperarmError(f"tm = {tm!r} is not the explicit profile's motion time tacc + tcon + tdec = "
                             f"{profile.tm:.6g} s")
     return profile

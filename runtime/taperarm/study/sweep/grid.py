@@ -46,7 +46,8 @@ from pathlib import Path
 
 from taperarm.core.errors import TaperarmError
 from taperarm.core.files import load_toml_file
-from taperarm.core.limits import check_angles, check_cap, check_positive, check_transient_size, file_path
+from taperarm.core.limits import (check_angles, check_cap, check_positive, check_transient_size, file_path,
+                                  finite_number, is_real_number)
 from taperarm.model.arm import MODELS, parse_element_counts
 from taperarm.model.dofs import DofLayout
 from taperarm.model.joint_names import joint_numbers, pose_names
@@ -196,11 +197,12 @@ def _numbers(where, name, values, positive=False):
         _fail(where, f"axes.{name} must be a non-empty list, got {values!r}")
     out = []
     for v in values:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        number = finite_number(v)
+        if number is None:
             _fail(where, f"axes.{name} values must be finite numbers, got {v!r}")
-        if positive and not v > 0:
+        if positive and not number > 0:
             _fail(where, f"axes.{name} values must be > 0, got {v!r}")
-        out.append(float(v))
+        out.append(number)
     return out
 
 
@@ -217,8 +219,7 @@ def _poses(where, name, values, n_links: int):
                      f"(degrees), got {values!r}")
     out = []
     for v in values:
-        if (not isinstance(v, list) or len(v) != n_links
-                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
+        if not isinstance(v, list) or len(v) != n_links or any(finite_number(x) is None for x in v):
             _fail(where, f"axes.{name} entries must be {form} in degrees" + ("" if n_links == 2 else
                   f" (one angle per joint of the {n_links}-link arm)") + f", got {v!r}")
         out.append([float(x) for x in v])
@@ -231,6 +232,10 @@ def _flat_axes(raw: dict, where: str, prefix: str = "") -> dict:
     refused: TOML keeps both, and one of them would silently replace the other."""
     out = {}
     for name, values in raw.items():
+        if not isinstance(name, str):
+            _fail(where, f"axis names must be text, got {prefix}{name!r}")
+        if isinstance(values, dict) and not values:
+            _fail(where, f"axes.{prefix}{name} is an empty table, not a list of values")
         flat = _flat_axes(values, where, f"{prefix}{name}.") if isinstance(values, dict) else \
             {f"{prefix}{name}": values}
         for key, axis in flat.items():
@@ -238,6 +243,19 @@ def _flat_axes(raw: dict, where: str, prefix: str = "") -> dict:
                 _fail(where, f"axes.{key} is given twice (quoted and as a dotted key)")
             out[key] = axis
     return out
+
+
+def _check_distinct(where: str, name: str, values: list, checked: list) -> None:
+    """Refuse an axis that gives one value twice (``k = [1, 2, 2]``, or ``2`` and ``2.0``): the product would
+    hold every row of it twice, computed twice and written as two rows with the same labels.  ``checked`` are
+    the values as read (floats, poses as lists), ``values`` as written (for the message)."""
+    seen = set()
+    for original, value in zip(values, checked):
+        key = tuple(value) if isinstance(value, list) else value
+        if key in seen:
+            _fail(where, f"axes.{name} gives the value {original!r} twice: each of its rows would be computed "
+                         "and written twice")
+        seen.add(key)
 
 
 def design_values(system, design: dict) -> dict:
@@ -287,11 +305,14 @@ def _check_design_axes(where: str, arm, axes: dict) -> None:
 
 
 def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) -> Grid:
-    """Validate a parsed grid file (see the module docstring)."""
+    """Validate a parsed grid file (see the module docstring); ``where`` names it in the messages (its file
+    name: a text), ``base`` is the directory a relative system path is read from (None: the current one)."""
+    if not isinstance(where, str) or not where:
+        raise TaperarmError(f"where must be a text naming the grid (its file), got {where!r}")
     if not isinstance(data, dict):
         raise TaperarmError(f"{where}: a grid is a table of settings and [axes], got {data!r}")
-    base = None if base is None else Path(base)
-    unknown = sorted(set(data) - _TOP)
+    base = None if base is None else file_path(f"{where}: base (the directory of the grid file)", base)
+    unknown = sorted((key for key in data if key not in _TOP), key=repr)
     if unknown:
         _fail(where, f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted(_TOP))})")
     system = data.get("system", "sy1")
@@ -328,7 +349,7 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
     if not isinstance(outputs, list) or not outputs or any(o not in OUTPUTS for o in outputs):
         _fail(where, f"outputs must be a non-empty list of {', '.join(OUTPUTS)}, got {outputs!r}")
     tres = data.get("tres", 5.0)
-    if isinstance(tres, bool) or not isinstance(tres, (int, float)):
+    if not is_real_number(tres):
         _fail(where, f"tres must be a number (s), got {tres!r}")
     try:
         check_positive("tres", tres)
@@ -392,6 +413,7 @@ def grid_from_dict(data: dict, where: str = "grid", base: Path | None = None) ->
                 resolve(arm, name)
             except TaperarmError as exc:
                 _fail(where, f"axes.{exc}")
+        _check_distinct(where, name, values, axes[name])
     _check_design_axes(where, arm, axes)
     if "case" in axes and ("start" in axes or "target" in axes):
         _fail(where, "give either axes.case or axes.start/axes.target, not both")

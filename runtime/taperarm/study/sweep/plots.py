@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from taperarm.core.errors import TaperarmError
+from taperarm.core.files import written_by_taperarm
 from taperarm.plots.figures import pyplot, save_figure
 from .grid import design_meaning
 
@@ -89,13 +90,28 @@ def _check_rows(ok: list[dict], source: str) -> None:
 
 def plot_views(rows: list[dict], prefix, source: str = "the results") -> list[Path]:
     """Write the views the rows (of the results file ``source``, for the messages) support; returns the files
-    written."""
+    written.  Once one is written, the other views of ``prefix`` (the rows do not support them, or drawing
+    stopped) are removed when taperarm wrote them: they were drawn from other rows, and the prefix holds the
+    views of one set of rows only."""
     ok = [r for r in rows if r.get("status") == "ok"]
     if not ok:
         raise TaperarmError(f"{source}: no finished rows with status ok to plot")
     _check_rows(ok, source)
+    written: list[Path] = []
+    try:
+        _draw_views(ok, prefix, written)
+    finally:
+        for path in (view_path(prefix, view) for view in VIEWS) if written else ():
+            if path not in written and path.is_file() and written_by_taperarm(path):
+                path.unlink()
+    if not written:
+        raise TaperarmError("the results vary along no axis of a standard view (k, target theta3, design)")
+    return written
+
+
+def _draw_views(ok: list[dict], prefix, written: list[Path]) -> None:
+    """Draw the views that the finished rows ``ok`` support, appending each file to ``written`` once written."""
     plt = pyplot()
-    written = []
     design = [c for c in ok[0] if c not in _FIXED and not _POSE_OR_SPEED.match(c)]
     relative = _relative_targets(ok[0])
     varied = [c for c in relative if len({r[c] for r in ok}) >= 5]  # a map needs more than the thesis's three poses
@@ -165,6 +181,3 @@ def plot_views(rows: list[dict], prefix, source: str = "the results") -> list[Pa
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
         written.append(_save(fig, view_path(prefix, "f1mass"), plt))
-    if not written:
-        raise TaperarmError("the results vary along no axis of a standard view (k, target theta3, design)")
-    return written

@@ -148,6 +148,8 @@ def run_sweep(grid: Grid, out, workers: int | None = None, scheduler: str | None
         todo = sorted((r for r in grid.rows() if r["row"] not in store.done),
                       key=lambda r: tuple(r[n] for n in grid.design_names))
         skipped = len(grid) - len(todo)
+        if todo:  # the views drawn from fewer rows would be stale
+            store.drop_views()
         chunks = list(_chunks(todo, chunk))
         # the rows are computed on the system as read here (its content is in the store's record)
         system_json = json.dumps(system_to_dict(system), sort_keys=True)

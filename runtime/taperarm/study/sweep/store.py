@@ -14,6 +14,10 @@ changed (one line, no file touched), since the rows present would not be the row
 present are checked too: a ``row`` that is not an index of the grid, a row twice or a line of another length than
 the header is refused, and the journal is locked while a sweep appends to it (a second sweep into one ``--out``
 would append every missing row again).
+
+The record also lists the views drawn from the results (``taperarm sweep --plot``, :func:`record_views`): a run
+that appends rows removes them first (:meth:`ResultStore.drop_views`), since they would show fewer rows than the
+file; ``--plot`` draws them again once the run is complete.
 """
 from __future__ import annotations
 
@@ -30,7 +34,7 @@ import hashlib
 
 import taperarm
 from taperarm.core.errors import TaperarmError
-from taperarm.core.files import atomic_path, write_text_atomic
+from taperarm.core.files import atomic_path, write_text_atomic, written_by_taperarm
 from taperarm.core.limits import file_path
 from taperarm.model.system import System
 from .grid import Grid
@@ -196,6 +200,31 @@ def done_rows(rows: list[dict], n_rows: int, path) -> set[int]:
     return done
 
 
+def _meta_path(out: Path) -> Path:
+    """The record of the results file ``out``: ``<out>.sweep.json``."""
+    return out.with_name(out.name + ".sweep.json")
+
+
+def record_views(out, paths) -> None:
+    """Note the views ``paths`` just drawn from the results file ``out`` in its record, so that a sweep that
+    appends rows to it later removes them before the first row (:meth:`ResultStore.drop_views`).  Results
+    without a record (not a sweep's) keep none."""
+    meta_path = _meta_path(file_path("results file", out))
+    try:
+        meta = json.loads(meta_path.read_text())
+    except (OSError, ValueError):
+        return
+    if not isinstance(meta, dict):
+        return
+    views = meta.get("views")
+    views = [v for v in views if isinstance(v, str)] if isinstance(views, list) else []
+    for path in paths:
+        name = str(Path(path).resolve())
+        if name not in views:
+            views.append(name)
+    write_text_atomic(meta_path, json.dumps({**meta, "views": views}, indent=1) + "\n")
+
+
 def system_digest(system) -> str:
     """sha256 of a system's content (every value, as the model reads it): a results file belongs to one."""
 
@@ -222,7 +251,7 @@ class ResultStore:
                 raise TaperarmError("writing .parquet needs pyarrow: pip install 'taperarm[sweep]' (or use .csv)") \
                     from None
         self.columns = grid.columns()
-        self.meta_path = self.out.with_name(self.out.name + ".sweep.json")
+        self.meta_path = _meta_path(self.out)
         meta = {"grid_sha256": grid.digest(), "system_sha256": system_digest(system),
                 "taperarm": taperarm.__version__,
                 "grid": grid.source, "system": system.source, "rows": len(grid), "columns": self.columns}
@@ -244,6 +273,8 @@ class ResultStore:
                 if old.get(key) != meta[key]:
                     raise TaperarmError(f"{self.out} holds the results of {what}: its rows would not be this "
                                         "run's; remove it or choose another --out")
+            views = old.get("views", [])
+            meta["views"] = [v for v in views if isinstance(v, str)] if isinstance(views, list) else []
         else:
             for path in {self.out, self.journal}:
                 if path.exists():
@@ -259,7 +290,22 @@ class ResultStore:
             except BaseException:
                 self.close()
                 raise
+        self._meta = meta
         write_text_atomic(self.meta_path, json.dumps(meta, indent=1) + "\n")
+
+    def drop_views(self) -> None:
+        """Remove the views drawn from these results (:func:`record_views`) before rows are appended: each
+        would show fewer rows than the file.  The files are removed before the record forgets them (a kill in
+        between leaves names of missing files, never a view left behind); a file that taperarm did not write
+        there (put in its place since) is kept."""
+        views = self._meta.get("views") or []
+        for view in views:
+            if written_by_taperarm(view):
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(view)
+        if views:
+            self._meta = {**self._meta, "views": []}
+            write_text_atomic(self.meta_path, json.dumps(self._meta, indent=1) + "\n")
 
     def append(self, row: dict) -> None:
         self._appender.append(row)
