@@ -46,5 +46,5 @@ def test_the_calibrated_stiffened_optimum_holds_on_the_unseen_arm(calibration, g
     rows = ml.replay(ml.real_arm(), calibration.system, stiffening=True, models=("calibrated",), elements=ELEMENTS)
     ratio = rows[0]["of_best_trapezoid"]
     assert ratio <= 0.03, rows
-    # measured here (16 + 20 elements): 0.45 %; with the script's 32 + 40 (measured_loop --stiffening): 0.36 %
-    gate("unseen arm: calibrated stiffened optimum / best trapezoid", ratio, 0.009)
+    # measured here (16 + 20 elements): 0.30 %; with the script's 32 + 40 (measured_loop, stiffened): 0.23 %
+    gate("unseen arm: calibrated stiffened optimum / best trapezoid", ratio, 0.006)

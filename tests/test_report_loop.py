@@ -37,12 +37,12 @@ def test_calibrated_masses_are_within_3_percent(loop, gate):
 
 
 def test_the_calibrated_optimum_holds_on_the_real_arm(loop, gate):
-    """Measured: 0.71 % of the best trapezoid on the real arm, against 14.7 % for the nominal model's optimum
-    (calibrated / nominal: 4.8 %); gates at about twice those beside the 3 % and 20 % targets."""
+    """Measured: 0.18 % of the best trapezoid on the real arm, against 8.1 % for the nominal model's optimum
+    (calibrated / nominal: 2.3 %); gates at about twice those beside the 3 % and 20 % targets."""
     rows = {r[0]: r[2] for r in loop["replay"]}
     best_trapezoid = min(v for k, v in rows.items() if k.startswith("trapezoid") and v is not None)
     calibrated, nominal = rows["optimal on the calibrated model"], rows["optimal on the nominal model"]
     assert calibrated <= 0.03 * best_trapezoid
     assert calibrated < 0.2 * nominal
-    gate("calibrated optimum / best trapezoid RMS on the real arm", calibrated / best_trapezoid, 0.015)
-    gate("calibrated / nominal optimum RMS on the real arm", calibrated / nominal, 0.1)
+    gate("calibrated optimum / best trapezoid RMS on the real arm", calibrated / best_trapezoid, 0.004)
+    gate("calibrated / nominal optimum RMS on the real arm", calibrated / nominal, 0.05)

@@ -15,7 +15,7 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError, counted
 from taperarm.core.limits import finite_number
-from taperarm.measured.records import Record, short_repr
+from taperarm.measured.records import Record, short_repr, time_snap, window_samples
 from taperarm.transient.simulation import TransientResult
 
 
@@ -66,18 +66,20 @@ def compare_record(record, result, offset: float = 0.0) -> Comparison:
     if finite_number(offset) is None:
         raise TaperarmError(f"--offset must be a finite time (s), got {offset!r}")
     offset = float(offset)
-    first, last = result.window
-    a, b = result.t[first] + offset, result.t[last] + offset
-    if record.t[-1] <= a:
+    w0, w1 = result.window
+    a, b = result.t[w0] + offset, result.t[w1] + offset
+    # the record's samples in a <= t <= b, and whether it starts after the stop, with a sample within round-off of
+    # the stop on it (a record from the stop on, a stop typed in decimals): records.window_samples
+    first, last = window_samples(record.t, a, b)
+    if first >= record.t.size - 1:
         raise TaperarmError(f"{record.path}: the record ends at {record.t[-1]:g} s, before the stop at "
                             f"{a:g} s (tm = {result.tm:g} s, offset {offset:g} s)")
-    if record.t[0] > a:
+    if record.t[0] > a + time_snap(record.t, a):
         raise TaperarmError(f"{record.path}: the record starts at {record.t[0]:g} s, after the stop at {a:g} s")
-    inside = (record.t >= a) & (record.t <= b)
-    t = record.t[inside]
+    t = record.t[first:last + 1]
     if t.size < 16:
         raise TaperarmError(f"{record.path}: only {counted(t.size, 'sample')} between the stop and the window's end")
-    y = record.acceleration[inside]
-    simulated = np.interp(t - offset, result.t[first:last + 1], result.signal[first:last + 1])
+    y = record.acceleration[first:last + 1]
+    simulated = np.interp(t - offset, result.t[w0:w1 + 1], result.signal[w0:w1 + 1])
     bias = float(np.mean(y - simulated))
     return Comparison((float(t[0]), float(t[-1])), t, y - bias, simulated, bias)

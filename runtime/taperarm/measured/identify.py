@@ -8,14 +8,15 @@ sensor's bias and noise::
     f_j = sqrt(w_j^2 + sigma_j^2) / 2 pi,   zeta_j = sigma_j / sqrt(w_j^2 + sigma_j^2).
 
 :func:`identify_modes` fits that model by nonlinear least squares (:func:`scipy.optimize.least_squares`,
-analytic Jacobian), one mode at a time: the strongest peak of the Welch spectrum (:func:`scipy.signal.welch`)
-of what the fitted modes leave unexplained starts a new mode, then all modes are refitted together, until no
-peak stands above the residual's noise floor.  Each estimate's standard deviation is the linearised one:
-the covariance s^2 (J^T J)^-1 of the fitted parameters (s^2 the residual variance), carried to f and zeta; it
-is computed from the singular values of J with an explicit rank tolerance, so a parameter the data do not
-determine gets an infinite variance (and its mode is dropped), never a zero one.  The signal is divided by its
-largest magnitude before the fit (the results do not depend on its units or scale) and evaluated at the uniform
-times i/rate from the window's start (absolute, e.g. Unix-epoch, times carry only their float rounding).
+analytic Jacobian, polished by Gauss-Newton steps to the minimum itself: :func:`_polished`), one mode at a time:
+the strongest peak of the Welch spectrum (:func:`scipy.signal.welch`) of what the fitted modes leave unexplained
+starts a new mode, then all modes are refitted together, until no peak stands above the residual's noise floor.
+Each estimate's standard deviation is the linearised one: the covariance s^2 (J^T J)^-1 of the fitted
+parameters (s^2 the residual variance), carried to f and zeta; it is computed from the singular values of J
+with an explicit rank tolerance, so a parameter the data do not determine gets an infinite variance (and its
+mode is dropped), never a zero one.  The signal is divided by its largest magnitude before the fit (the results
+do not depend on its units or scale) and evaluated at the uniform times i/rate from the window's start
+(absolute, e.g. Unix-epoch, times carry only their float rounding).
 
 A record is only accepted as a free vibration when the fitted modes explain at least
 :data:`MIN_EXPLAINED` of the window's variance about its mean: a ringing arm is mostly its decaying modes,
@@ -39,8 +40,10 @@ import scipy.optimize
 import scipy.signal
 
 from taperarm.core.errors import TaperarmError, counted
+from taperarm.core.grid_counts import floor_count
 from taperarm.core.limits import finite_number, positive_number
-from taperarm.measured.records import MIN_SAMPLES, check_samples, check_uniform, short_repr as _short
+from taperarm.measured.records import MIN_SAMPLES, check_samples, check_uniform, short_repr as _short, \
+    window_samples
 
 
 #: a spectral peak counts as a mode when it stands this many times above the noise floor (the median PSD)
@@ -149,7 +152,39 @@ def _fit(s: np.ndarray, y: np.ndarray, omega: np.ndarray, sigma: np.ndarray, kee
     p0 = np.concatenate([[lin[0]], omega, sigma, lin[1:]])
     res = scipy.optimize.least_squares(lambda p: _model(p, s[keep]) - y[keep], p0,
                                        jac=lambda p: _jacobian(p, s[keep]), method="lm", x_scale="jac")
-    return res.x
+    return _polished(res.x, s[keep], y[keep])
+
+
+#: Gauss-Newton steps after the Levenberg-Marquardt solve (:func:`_polished`), at most
+POLISH_STEPS = 12
+#: ... the first at most this fraction of the parameters (of 1 for those below 1): a larger one means the solve
+#: had not converged, and the polish is not tried
+POLISH_LIMIT = 1e-4
+
+
+def _polished(p: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The least-squares parameters ``p`` refined by Gauss-Newton steps J d = -r while the steps contract, until
+    one is below 1e-14 of p.
+
+    Levenberg-Marquardt stops when a step changes the sum of squares or the parameters by less than 1e-8
+    relative, so where it stops depends on the path: started from another zeta the same record's damping ratios
+    came out 2e-7 apart, and a change of 1e-12 of the record that ends the iterations one step earlier or later
+    moves them by that much.  The Gauss-Newton equations J^T r = 0 are met to round-off instead, whatever the
+    path (the same fit from those starts agrees to ~1e-15).  A step that does not contract, or a first step
+    above :data:`POLISH_LIMIT`, ends the polish (the last point stands)."""
+    largest = POLISH_LIMIT
+    for _ in range(POLISH_STEPS):
+        J = _jacobian(p, s)
+        norms = np.sqrt(np.sum(J**2, axis=0))
+        norms = np.where(norms > 0, norms, 1.0)
+        step = -np.linalg.lstsq(J / norms, _model(p, s) - y, rcond=None)[0] / norms
+        size = float(np.max(np.abs(step) / np.maximum(1.0, np.abs(p))))
+        if not (np.isfinite(size) and size <= largest):
+            break
+        p, largest = p + step, size
+        if size <= 1e-14:
+            break
+    return p
 
 
 def _mode_estimates(p: np.ndarray, s: np.ndarray, y: np.ndarray, keep: np.ndarray):
@@ -204,6 +239,15 @@ def _std(g: np.ndarray, C: np.ndarray) -> float:
     return float(np.sqrt(max(g[ok] @ C[np.ix_(ok, ok)] @ g[ok], 0.0)))
 
 
+def _band(f: np.ndarray, fmax: float) -> np.ndarray:
+    """Mask of the Welch frequencies ``f`` (k times the resolution f[1]) in 0 < f <= ``fmax``.  The last bin
+    is a count, ``floor(fmax / f[1])`` of :mod:`taperarm.core.grid_counts`: an fmax typed on a bin (62.5 Hz at
+    1 kHz, 1024 samples a segment) keeps that bin under round-off, and the band's median (the noise floor)
+    with it."""
+    k = np.arange(f.size)
+    return (k > 0) & (k <= floor_count(fmax / f[1])) if f.size > 1 else np.zeros(f.size, bool)
+
+
 def _strongest_peak(residual: np.ndarray, rate: float, fmax: float, taken: np.ndarray, spacing: float):
     """Frequency (Hz) of the strongest Welch peak above the noise floor, away from ``taken``; or None.
 
@@ -211,7 +255,7 @@ def _strongest_peak(residual: np.ndarray, rate: float, fmax: float, taken: np.nd
     white noise at the float precision of such a signal (:data:`PRECISION`) when that is higher: a residual at
     the rounding of the numbers holds no mode."""
     f, P = welch_spectrum(residual, rate)
-    band = (f > 0) & (f <= fmax)
+    band = _band(f, fmax)
     floor = max(float(np.median(P[band])), 2 * PRECISION**2 / rate)
     peaks, _ = scipy.signal.find_peaks(np.where(band, P, 0.0))
     peaks = [i for i in peaks if P[i] > PEAK_FACTOR * floor and np.all(np.abs(taken - f[i]) > spacing)]
@@ -254,7 +298,7 @@ def identify_modes(t: np.ndarray, signal: np.ndarray, max_modes: int = MAX_MODES
     y = y / scale  # every step below is then free of the signal's units and scale (no overflow of y^2)
     fmax = 0.45 * rate if fmax is None else min(fmax, 0.5 * rate)
     freqs = welch_spectrum(y, rate)[0]
-    if not np.any((freqs > 0) & (freqs <= fmax)):
+    if not np.any(_band(freqs, fmax)):
         raise TaperarmError(f"fmax {fmax:.4g} Hz is below the window's frequency resolution ({freqs[1]:.4g} Hz, "
                             f"{t[-1] - t[0]:.4g} s): no frequency to search; a longer window or a higher fmax")
     spacing = 2.0 * rate / max(freqs.size * 2 - 2, 1)  # two Welch bins
@@ -444,7 +488,8 @@ def identify_record(t: np.ndarray, signal: np.ndarray, window: tuple[float, floa
                     after: float | None = None, max_modes: int = MAX_MODES, fmax: float | None = None,
                     lowest_hz: float | None = None) -> Identification:
     """:func:`identify_modes` on the free vibration of a whole record: the samples in ``window`` (s, both
-    ends included), or from ``after`` on, or from :func:`find_free_vibration` on.  ``lowest_hz``: the lowest
+    ends included, a sample within round-off of an end on it: :func:`~taperarm.measured.records.window_samples`),
+    or from ``after`` on, or from :func:`find_free_vibration` on.  ``lowest_hz``: the lowest
     mode expected (from a model), for the window-length check before the fit; refused at or above the record's
     Nyquist frequency (:func:`check_lowest_mode`).  Clipped samples are left out of
     the fit and reported in the warnings.  Bad arguments (see :func:`check_samples`; ``window`` not two finite
@@ -473,11 +518,14 @@ def identify_record(t: np.ndarray, signal: np.ndarray, window: tuple[float, floa
                                 f"(t = {_time(t[-1])} s); give the window after the stop with --window/--after")
         window = (start, float(t[-1]))
     a, b = window
-    if not (t[0] <= a < b <= t[-1] + 0.5 / rate):
+    # within half a step of the record at either end (a window typed to the record's first or last time, or
+    # 1e-12 beyond it, is inside); its samples by window_samples: an end on a sample keeps it under round-off
+    half = 0.5 * float(t[-1] - t[0]) / (t.size - 1)
+    if not (t[0] - half <= a < b <= t[-1] + half):
         raise TaperarmError(f"window {_time(a)}:{_time(b)} s is not inside the record ({_time(t[0])} to "
                             f"{_time(t[-1])} s)")
-    sel = (t >= a - 1e-9 / rate) & (t <= b + 1e-9 / rate)
-    tw, yw = t[sel], signal[sel]
+    first, last = window_samples(t, a, b)
+    tw, yw = t[first:last + 1], signal[first:last + 1]
     if tw.size < 16:
         raise TaperarmError(f"window {_time(a)}:{_time(b)} s holds {counted(tw.size, 'sample')}: no free vibration "
                             "after the stop to identify")

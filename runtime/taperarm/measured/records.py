@@ -25,6 +25,7 @@ import numpy as np
 
 from taperarm.core.errors import TaperarmError, counted
 from taperarm.core.files import read_capped_text, read_csv_columns
+from taperarm.core.grid_counts import COUNT_SNAP
 from taperarm.core.limits import check_cap, file_path
 
 
@@ -156,6 +157,31 @@ def check_samples(t, signal) -> tuple[np.ndarray, np.ndarray]:
         raise TaperarmError(f"{counted(t.size, 'sample')}: a record needs at least {MIN_SAMPLES}")
     check_uniform(None, t)
     return t, y
+
+
+def time_snap(t: np.ndarray, x: float) -> float:
+    """How near (s) a time ``x`` must be to a sample of ``t`` (increasing, at least 2) to be on it: the snap of
+    :mod:`taperarm.core.grid_counts` (:data:`~taperarm.core.grid_counts.COUNT_SNAP` relative) applied to the time
+    itself, at least that of one step, and at most :data:`UNIFORM_TOLERANCE` of a step (on absolute, e.g.
+    Unix-epoch, times 1e-9 relative is more than a sample, and a relative change of them is a real one).
+
+    A count of samples from the record's first one would not do: a record cut at the stop starts at 3 s, and its
+    window 3:7 is sample 0 there, where a relative snap has no magnitude to be relative to."""
+    step = float(t[-1] - t[0]) / (t.size - 1)
+    return min(COUNT_SNAP * max(abs(float(x)), step), UNIFORM_TOLERANCE * step)
+
+
+def window_samples(t: np.ndarray, a: float, b: float) -> tuple[int, int]:
+    """(first, last): the indices of the first and the last sample of ``t`` (increasing, at least 2) in
+    a <= t <= b, both ends included; first > last when none is.
+
+    A window typed in decimals often has its ends on samples (3.5 s on a 1 kHz record is sample 3500), and a
+    plain ``t >= a`` then decides by the last bits of a and of t whether that sample is in: a change of 1e-12 of
+    the window, of the stop it is computed from or of the time column dropped it (and moved an identified damping
+    ratio by 1e-3).  A sample within :func:`time_snap` of an end is on it, and in."""
+    first = int(np.searchsorted(t, a - time_snap(t, a), side="left"))
+    last = int(np.searchsorted(t, b + time_snap(t, b), side="right")) - 1
+    return first, last
 
 
 def short_repr(x) -> str:
