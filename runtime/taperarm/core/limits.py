@@ -29,6 +29,11 @@ MAX_STEPS = 1_000_000
 MAX_STEP_DOFS = 200_000_000
 #: samples during the move x DOFs: the inertia loads are held in memory (~120 bytes each)
 MAX_LOAD_STEP_DOFS = 10_000_000
+#: DOFs of an arm reduced to a Ritz basis (the reduced engine, the optimal-control problem): the basis comes from
+#: dense eigen solves in relative coordinates, O(n³) in time and O(n²) in memory (sy1 exact, one reduced move:
+#: 902 DOFs 6 s, 1,802 DOFs 37 s and 0.49 GB, 2,402 DOFs 98 s and 0.66 GB); the cap holds sy1 at 500 elements
+#: per link (3,002 DOFs)
+MAX_REDUCED_DOFS = 3_100
 #: poses of one frequency map (one eigen solve each)
 MAX_POSES = 10_000
 #: poses x DOFs of one frequency map (its run time)

@@ -159,10 +159,125 @@ def check_joint_springs(model: ArmModel) -> None:
                                 f"{MAX_JOINT_RATIO:.2g} times; a rigid joint is one link)")
 
 
+def point_mass_entries(model: ArmModel) -> list[tuple[str, float, str, tuple[int, ...]]]:
+    """(parameter name, value, unit, DOFs) of every point mass and rotary inertia of the arm: each joint's motor
+    on the previous link's end (its mass on the u, v there, its inertia on the rotation) and the payload on the
+    tip, named as calibrate and sweep name them (the thesis's m2, ig2, m3, ig3 on a two-link arm)."""
+    layout, system = model.layout, model.system
+    two = layout.n_links == 2
+    out = []
+    for i in range(2, layout.n_links + 1):
+        u, v, th = layout.link_end(i - 1)
+        link = system.links[i - 1]
+        out.append(("m2" if two else f"links[{i}].motor_mass", link.motor_mass, "kg", (u, v)))
+        out.append(("ig2" if two else f"links[{i}].motor_inertia", link.motor_inertia, "kg m^2", (th,)))
+    u, v, th = layout.tip
+    out.append(("m3" if two else "tip.mass", system.tip.mass, "kg", (u, v)))
+    out.append(("ig3" if two else "tip.inertia", system.tip.inertia, "kg m^2", (th,)))
+    return out
+
+
+def point_mass_ratios(model: ArmModel) -> np.ndarray:
+    """(len(:func:`point_mass_entries`),) each point mass over the mass of the links it joins (a motor: the links
+    on either side of its joint; the payload: the last link), each rotary inertia over their rotary inertia about
+    that point: how many times heavier than the links beside it (independent of the mesh)."""
+    e, layout = model.elements, model.layout
+    mass = e.element_mass
+    centre = e.x_start + 0.5 * e.length
+    lengths = [link.length for link in model.system.links]
+
+    def links_at(i: int) -> tuple[float, float]:  # (mass, rotary inertia) of the links at link i's end
+        on = [(e.link == i, lengths[i - 1] - centre)] + ([(e.link == i + 1, centre)] if i < layout.n_links else [])
+        return (sum(float(mass[sel].sum()) for sel, _ in on),
+                sum(float((mass[sel] * r[sel] ** 2).sum()) for sel, r in on))
+
+    out = []
+    for i in list(range(1, layout.n_links)) + [layout.n_links]:
+        m, j = links_at(i)
+        out += [m, j]
+    values = np.array([value for _, value, _, _ in point_mass_entries(model)])
+    return values / np.array(out)
+
+
+#: a point mass this many times the links' mass beside it (:func:`point_mass_ratios`) is named when the eigen
+#: solver fails in double precision (its mode is then as many times slower as the fast modes it must resolve)
+HEAVY_MASS_RATIO = 1e8
+
+
+#: a link whose elements' largest stiffness entry is this many times the other links' is named when K is
+#: rounded beyond use (a link of a micrometre in 50 elements: 12 E I / le^3 ~ 1e29 beside 1e9)
+STIFF_LINK_RATIO = 1e6
+
+
+def _stiffest_link_text(model: ArmModel) -> str | None:
+    """The link whose elements are far stiffer than every other link's (:data:`STIFF_LINK_RATIO`: the largest
+    diagonal entry of its element stiffness against the largest of the others), named with its length and
+    element length; None for one link or when no link stands out."""
+    if model.layout.n_links < 2:
+        return None
+    diag = np.abs(np.diagonal(model.k_local, axis1=1, axis2=2)).max(axis=1)
+    per_link = np.array([diag[model.elements.link == i].max() for i in range(1, model.layout.n_links + 1)])
+    order = np.argsort(per_link)
+    stiff, other = int(order[-1]), int(order[-2])
+    ratio = per_link[stiff] / per_link[other]
+    if not ratio >= STIFF_LINK_RATIO:
+        return None
+    i, n = stiff + 1, model.layout.counts[stiff]
+    length = model.system.links[stiff].length
+    key = f"link{i}.length" if model.layout.n_links == 2 else f"links[{i}].length"
+    return (f"{key} = {length:g} m in {counted(n, 'element')} of {length / n:.3g} m makes its stiffness entries "
+            f"{ratio:.2g} times the other links', too short for double precision")
+
+
+def _mass_text(model: ArmModel, index: int, share: float | None = None) -> str:
+    name, value, unit, _ = point_mass_entries(model)[index]
+    held = "" if share is None else f", which holds {min(share, 1.0):.0%} of the kinetic energy of mode 1,"
+    own = "mass of the links beside it" if unit == "kg" else "rotary inertia of the links beside it about that point"
+    return (f"{name} = {value:g} {unit}{held} is {point_mass_ratios(model)[index]:.2g} times the {own}, too heavy "
+            "for double precision")
+
+
+def _heaviest_text(model: ArmModel) -> str | None:
+    """The heaviest point mass against the links beside it, named, when it is beyond :data:`HEAVY_MASS_RATIO`."""
+    ratios = point_mass_ratios(model)
+    heaviest = int(np.argmax(ratios))
+    return _mass_text(model, heaviest) if ratios[heaviest] >= HEAVY_MASS_RATIO else None
+
+
+def _spread_message(model: ArmModel, exc: RoundOffError) -> str:
+    """The refusal of a mode whose digits the solver's arithmetic loses beside a far slower one
+    (:func:`taperarm.modal.banded_eig.spread_bounds`): it names the point mass that holds most of the slow mode's
+    kinetic energy, or the joint spring that holds most of its strain energy, else asks for fewer modes."""
+    f, f1 = (math.sqrt(max(x, 0.0)) / (2.0 * np.pi) for x in (exc.eigenvalue, exc.slowest))
+    head = (f"{model.system.name}: f{exc.mode} = {f:.3g} Hz is {f / f1:.2g} times f1 = {f1:.3g} Hz, more than "
+            f"double precision resolves in one solve (its relative error may reach {exc.bound:.2g})")
+    x = exc.slowest_vector
+    kinetic = np.array([value * sum(x[d] ** 2 for d in where) for _, value, _, where in point_mass_entries(model)])
+    heavy = int(np.argmax(kinetic))
+    if kinetic[heavy] >= 0.5:
+        return head + ": " + _mass_text(model, heavy, float(kinetic[heavy]))
+    strain = joint_spring_energies(model, x) / exc.slowest
+    joint = int(np.argmax(strain)) + 1
+    if strain[joint - 1] >= 0.5:
+        k = model.system.links[joint - 1].joint_stiffness
+        return (head + f": {_joint_spring_key(model, joint)} = {k:g} N m/rad, which holds "
+                f"{min(strain[joint - 1], 1.0):.0%} of the strain energy of mode 1, is too soft beside the links "
+                "for double precision")
+    return head + ": ask for fewer modes"
+
+
 def round_off_message(model: ArmModel, exc: RoundOffError) -> str:
     """The refusal of a frequency lost in the round-off of K, naming the joint spring that holds most of the
     mode's strain energy (the soft spring beside stiff links that such a mode turns), or else the stiffest spring
-    between links (:data:`STIFF_JOINT_RATIO`), whose joint the mode turns rigidly."""
+    between links (:data:`STIFF_JOINT_RATIO`), whose joint the mode turns rigidly; a frequency lost beside a far
+    slower mode by :func:`_spread_message`; one that is not even a number names the heaviest point mass
+    (:data:`HEAVY_MASS_RATIO`), if any, and prints no number."""
+    if not (math.isfinite(exc.eigenvalue) and math.isfinite(exc.bound) and exc.eigenvalue > 0):
+        cause = _heaviest_text(model)
+        return (f"{model.system.name}: f{exc.mode} cannot be computed in double precision: "
+                + (cause or "the system's stiffnesses and masses span too many orders of magnitude"))
+    if exc.spread >= 0.5 * exc.bound and exc.slowest_vector is not None:
+        return _spread_message(model, exc)
     f = math.sqrt(max(exc.eigenvalue, 0.0)) / (2.0 * np.pi)
     head = (f"{model.system.name}: f{exc.mode} = {f:.3g} Hz is within the round-off of the stiffness matrix (its "
             f"relative error may reach {exc.bound:.2g})")
@@ -175,43 +290,56 @@ def round_off_message(model: ArmModel, exc: RoundOffError) -> str:
         if stiff and ratios[stiff - 1] >= STIFF_JOINT_RATIO:
             return (head + f": {_spring_text(model, stiff, ratios[stiff - 1], scale[stiff - 1])}, too stiff for "
                     "double precision")
-        return head + ": the system's stiffnesses span too many orders of magnitude for double precision"
+        short = _stiffest_link_text(model)
+        return head + ": " + (short or "the system's stiffnesses span too many orders of magnitude for double "
+                              "precision")
     k = model.system.links[joint - 1].joint_stiffness
     return (head + f": {_joint_spring_key(model, joint)} = {k:g} N m/rad, which holds "
             f"{min(shares[joint - 1], 1.0):.0%} of the mode's strain energy, is too soft beside the links' "
             "stiffness for double precision")
 
 
-def not_definite_message(model: ArmModel) -> str | None:
-    """The refusal of a K that is no longer positive definite in double precision (the banded Cholesky failed),
-    naming the softest joint spring when it is below :data:`SOFT_JOINT_RATIO` of the links beside it (the
-    rounding of the links' terms exceeds it); None when no spring explains the failure."""
+def not_definite_message(model: ArmModel, exc: EigenError | None = None) -> str | None:
+    """The refusal of a pencil the eigen solver cannot factor in double precision (the banded Cholesky of K or
+    LAPACK failed, ``exc``): it names the softest joint spring when it is below :data:`SOFT_JOINT_RATIO` of the
+    links beside it (the rounding of the links' terms exceeds it), else the heaviest point mass beyond
+    :data:`HEAVY_MASS_RATIO` of the links' mass beside it, else a link far stiffer than the others
+    (:data:`STIFF_LINK_RATIO`: too short for its elements), else the arm's mesh (the round-off of K grows with the
+    elements of the chain); None when ``exc`` is not given and no spring, mass or link explains it."""
     scale = joint_bending_stiffness(model)
     ratios = np.array(model.system.joint_stiffnesses) / scale
     joint = int(np.argmin(ratios)) + 1
-    if not ratios[joint - 1] < SOFT_JOINT_RATIO:
+    head = f"{model.system.name}: the eigen solver failed in double precision ({exc or 'K is not positive definite'})"
+    if ratios[joint - 1] < SOFT_JOINT_RATIO:
+        return (f"{model.system.name}: the stiffness matrix is not positive definite in double precision (its "
+                f"Cholesky factorisation failed): "
+                f"{_spring_text(model, joint, ratios[joint - 1], scale[joint - 1])}, too soft for double precision")
+    named = _heaviest_text(model) or _stiffest_link_text(model)
+    if named is not None:
+        return f"{head}: {named}"
+    if exc is None:
         return None
-    return (f"{model.system.name}: the stiffness matrix is not positive definite in double precision (its "
-            f"Cholesky factorisation failed): "
-            f"{_spring_text(model, joint, ratios[joint - 1], scale[joint - 1])}, too soft for double precision")
+    counts = model.layout.counts
+    mesh = f"{counts[0]} per link" if len(set(counts)) == 1 else ",".join(str(n) for n in counts)
+    return (f"{head}: the system's stiffnesses and masses span too many orders of magnitude for double precision "
+            f"with {counted(sum(counts), 'element')} on {counted(len(counts), 'link')} (elements {mesh}; fewer "
+            "elements per link round K less)")
 
 
 @contextmanager
 def named_round_off(model: ArmModel):
     """Refuse in one line, naming the joint spring and its value, what double precision cannot solve: a spring
     between links too stiff for it (:func:`check_joint_springs`, before the solve), and turn the eigen solver's
-    :class:`RoundOffError` (a frequency lost in the round-off of K) or failed Cholesky factorisation (K no
-    longer positive definite: a spring too soft) into a :class:`TaperarmError`."""
+    :class:`RoundOffError` (a frequency lost in the round-off of K, or beside a far slower mode) or a failure of the
+    eigen solver (K no longer positive definite: a spring too soft; a point mass too heavy; a mesh too fine for
+    the chain) into a :class:`TaperarmError` (:func:`round_off_message`, :func:`not_definite_message`)."""
     check_joint_springs(model)
     try:
         yield
     except RoundOffError as exc:
         raise TaperarmError(round_off_message(model, exc)) from None
-    except EigenError:
-        text = not_definite_message(model)
-        if text is None:
-            raise
-        raise TaperarmError(text) from None
+    except EigenError as exc:
+        raise TaperarmError(not_definite_message(model, exc)) from None
 
 
 def natural_modes(model: ArmModel, theta2, theta3=None, n_modes: int = 5, shapes: bool = True,
@@ -282,22 +410,31 @@ def _speeds_text(speeds: tuple[float, ...]) -> str:
             f"({', '.join(f'{w:g}' for w in np.rad2deg(speeds))} deg/s)")
 
 
-def _check_spin(model: ArmModel, pose: tuple[float, ...], rates: np.ndarray, named: str) -> None:
-    """Refuse a spin too fast for the modes of the arm spinning through a pose to mean anything: a link turning
-    by more than :data:`taperarm.core.limits.MAX_ANGLE_DEG` during one period of the first mode at rest at this
-    pose (one banded solve).  ``rates``: the links' absolute rates (rad/s); ``named``: the speeds as the message
-    names them."""
+def check_link_rates(f1: float, rates, named: str) -> None:
+    """Refuse link rates (rad/s, absolute) too fast for the vibration of the arm to mean anything: a link turning
+    by more than :data:`taperarm.core.limits.MAX_ANGLE_DEG` during one period of the first mode (``f1``, Hz at
+    rest); ``named``: the rates as the message names them.  The one bound of the spinning arm's modes
+    (:func:`rotating_modes`) and of a move (:func:`taperarm.transient.simulation.simulate_motion`)."""
     # The cap of every rotation (ten turns) within one period 1/f1: |w| <= 10 x 2π f1, ten times the first
     # natural frequency.  Beyond it the pose the equations are frozen at is gone long before one vibration (with
     # a relative speed they hold at this pose only), and the centrifugal terms (~ w²) are a hundred times the
     # elastic stiffness of the first mode (~ (2π f1)²): the arm is no longer a vibrating arm but a spinning
     # string.  Physical spinning beams stay well inside it (rotor blades run at a few times their first
-    # frequency; the Southwell check of the stiffening is at twice it).
-    f1 = float(natural_modes(model, pose, n_modes=1, shapes=False).frequencies_hz[0])
-    for i, rate in enumerate(np.abs(rates), start=1):
+    # frequency; the Southwell check of the stiffening is at twice it).  A move that fast (10 degrees in 2 ns) has
+    # no residual the models can integrate: the reduced engine gives 3.6e7 m/s² and the full one without the
+    # stiffening 1e4 m/s², each with an error estimate of the size of the answer.
+    for i, rate in enumerate(np.abs(np.asarray(rates, float)), start=1):
         check_cap("ANGLE_DEG", float(np.rad2deg(rate)) / f1,
                   f"{named}: the turn of link {i} during one period of the first mode at rest (1/f1 = "
                   f"{1.0 / f1:.3g} s), in degrees")
+
+
+def _check_spin(model: ArmModel, pose: tuple[float, ...], rates: np.ndarray, named: str) -> None:
+    """Refuse a spin too fast for the modes of the arm spinning through a pose to mean anything
+    (:func:`check_link_rates` with f1 at rest at this pose: one banded solve).  ``rates``: the links' absolute
+    rates (rad/s); ``named``: the speeds as the message names them."""
+    f1 = float(natural_modes(model, pose, n_modes=1, shapes=False).frequencies_hz[0])
+    check_link_rates(f1, rates, named)
 
 
 def rotating_modes(model: ArmModel, theta2, theta3, speeds, n_modes: int = 5,

@@ -20,7 +20,9 @@ called here through that capsule.  If the capsule is unavailable, a dense ``scip
 
 The subspace path refuses a wanted eigenvalue that the rounding of K's entries may have moved by more than
 :data:`ROUND_OFF` of itself (:func:`taperarm.modal.subspace.round_off_bounds`, :class:`RoundOffError`): the frequency of a joint spring
-many orders of magnitude softer than the links is otherwise returned with few or none of its digits right.
+many orders of magnitude softer than the links is otherwise returned with few or none of its digits right; and
+one that the solver's arithmetic may have moved that far beside a far slower wanted mode (:func:`spread_bounds`:
+a point mass many orders of magnitude heavier than the links).
 """
 from __future__ import annotations
 
@@ -73,22 +75,44 @@ ROUND_OFF = 1e-2
 
 
 class RoundOffError(EigenError):
-    """A wanted eigenvalue is within the round-off of the stiffness matrix: its digits are not the model's.
+    """A wanted eigenvalue is within the round-off of the stiffness matrix, or of the solver's arithmetic beside
+    a far slower mode (:func:`spread_bounds`): its digits are not the model's.
 
-    ``mode`` (1-based), ``bound`` (:func:`taperarm.modal.subspace.round_off_bounds`), ``eigenvalue`` and ``vector`` (M-normalised, in
-    the coordinates of the pencil) let the caller name the part of the arm that holds the mode's energy."""
+    ``mode`` (1-based), ``bound`` (the sum of both parts), ``eigenvalue`` and ``vector`` (M-normalised, in the
+    coordinates of the pencil) let the caller name the part of the arm that holds the mode's energy; ``spread``
+    is the part of ``bound`` from :func:`spread_bounds`, ``slowest`` (the lowest eigenvalue) and
+    ``slowest_vector`` the mode that sets it."""
 
-    def __init__(self, mode: int, bound: float, eigenvalue: float, vector: np.ndarray):
+    def __init__(self, mode: int, bound: float, eigenvalue: float, vector: np.ndarray, spread: float = 0.0,
+                 slowest: float | None = None, slowest_vector: np.ndarray | None = None):
         super().__init__(f"eigenvalue {mode} ({eigenvalue:.3g}) is within the round-off of K: its relative "
                          f"error may reach {bound:.2g}")
         self.mode, self.bound, self.eigenvalue, self.vector = mode, bound, eigenvalue, vector
+        self.spread, self.slowest, self.slowest_vector = spread, slowest, slowest_vector
+
+
+def spread_bounds(w: np.ndarray) -> np.ndarray:
+    """eps λ_j / λ_1 for the ascending eigenvalues ``w``: the relative error the solver's own arithmetic may leave
+    in λ_j beside the lowest one.  The pencil is solved inverted, M x = μ K x (μ = 1/λ), and every step of it
+    (the solves with K, the products with M, the Ritz problem, LAPACK's reduction) rounds to eps times the
+    largest μ, that is eps λ_j / λ_1 of μ_j.  Beside a mode billions of times slower (a point mass many orders
+    of magnitude heavier than the links beside it) the faster wanted modes lose every digit: they come out of
+    order, at twice or a thousandth of their frequency."""
+    w = np.asarray(w, float)
+    return np.finfo(float).eps * np.abs(w / w[0])
 
 
 def check_round_off(bounds: np.ndarray, X: np.ndarray, w: np.ndarray) -> None:
-    """Raise :class:`RoundOffError` for the first eigenvalue of ``w`` (columns of ``X``) whose round-off bound in
-    ``bounds`` (:func:`taperarm.modal.subspace.round_off_bounds`) exceeds :data:`ROUND_OFF`."""
-    for c in np.flatnonzero(~(np.asarray(bounds) <= ROUND_OFF))[:1]:
-        raise RoundOffError(int(c) + 1, float(bounds[c]), float(w[c]), X[:, c].copy())
+    """Raise :class:`RoundOffError` for the first wanted eigenvalue of ``w`` (columns of ``X``; the
+    ``len(bounds)`` lowest) whose round-off bound in ``bounds``
+    (:func:`taperarm.modal.subspace.round_off_bounds`) plus :func:`spread_bounds` exceeds :data:`ROUND_OFF`
+    (a bound that is not a number, too)."""
+    bounds = np.asarray(bounds, float)
+    spread = spread_bounds(w[:bounds.size])
+    total = bounds + spread
+    for c in np.flatnonzero(~(total <= ROUND_OFF))[:1]:
+        raise RoundOffError(int(c) + 1, float(total[c]), float(w[c]), X[:, c].copy(), float(spread[c]),
+                            float(w[0]), X[:, 0].copy())
 
 
 def lapack_eigh(k_ab: np.ndarray, m_ab: np.ndarray, count: int, vectors: bool = True,

@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from . import subspace
-from .banded_eig import MAX_ITER, RTOL, subspace_block
+from .banded_eig import MAX_ITER, ROUND_OFF, RTOL, spread_bounds, subspace_block
 
 POSES = 4  #: blocks kept: a cubic in φ
 SAME_VECTOR = 0.9  #: |cos| between a column at neighbouring poses for it to be extrapolated
@@ -89,7 +89,10 @@ def continued_map(pencils: np.ndarray, phis: np.ndarray, count: int, initial: np
     at each relative angle of ``phis``), by continuation from ``continuation`` (updated) and, before its first
     block, from ``initial`` (n, p), and each pose's iterations (0: solved by the direct fallback).  Compiled
     when the kernel is there; a pose whose iteration fails is solved by
-    :func:`taperarm.modal.banded_eig.subspace_block` (its fallback) and the continuation goes on."""
+    :func:`taperarm.modal.banded_eig.subspace_block` (its fallback) and the continuation goes on.  A pose whose
+    eigenvalues span more than the solver's arithmetic resolves (:func:`taperarm.modal.banded_eig.spread_bounds`)
+    is solved again on its own with its vectors, which raises the
+    :class:`~taperarm.modal.banded_eig.RoundOffError` that names the mode."""
     phis = np.asarray(phis, dtype=float)
     out = np.empty((phis.size, count))
     iterations = np.zeros(phis.size, dtype=np.int64)
@@ -104,6 +107,8 @@ def continued_map(pencils: np.ndarray, phis: np.ndarray, count: int, initial: np
             iterations[j] = block.iterations if block.method == "subspace" else 0
             continuation.add(float(phis[j]), block.X)
             j += 1
+    for j in np.flatnonzero([not np.all(spread_bounds(w) <= ROUND_OFF) for w in out]):
+        out[j] = subspace_block(pencils[j, 1], pencils[j, 0], count, block=p).w[:count]
     return out, iterations
 
 

@@ -86,6 +86,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from taperarm.core.errors import TaperarmError
+from taperarm.core.limits import check_cap
 from taperarm.model import link_axes
 from taperarm.model.arm import ArmModel
 from taperarm.model.assembly import banded_to_dense
@@ -438,14 +439,15 @@ class RelativeFrame:
 
 
 def ritz_basis(arm: ArmModel, phis, modes: int = 3, drop: float = 1e-9, static: bool = False) -> np.ndarray:
-    """X (n, r) in relative coordinates: ``modes`` natural modes at each relative angle (two links) or row of
-    relative angles (N links) in ``phis`` (last: the target); with ``static`` also the static responses
-    K_z⁻¹ Tᵀ M_h r_m to the rigid-acceleration loads at each φ (:func:`static_responses`)."""
+    """X (n, r) in relative coordinates: ``modes`` natural modes (all n of an arm with fewer DOFs) at each relative
+    angle (two links) or row of relative angles (N links) in ``phis`` (last: the target); with ``static`` also the
+    static responses K_z⁻¹ Tᵀ M_h r_m to the rigid-acceleration loads at each φ (:func:`static_responses`)."""
     frame = RelativeFrame(arm)
     if frame.two_link is not None:
         phis = [float(p) for p in phis]
     mats = [frame.relative_matrices(p) for p in phis]
     Kz, Mt = mats[-1]  # K_z is the same at every φ
+    modes = min(int(modes), Kz.shape[0])  # an arm of fewer DOFs than modes asked: all of its modes
     V = np.hstack([sla.eigh(Kz, M, subset_by_index=[0, modes - 1])[1] for _, M in mats]
                   + ([static_responses(frame, Kz, p) for p in phis] if static else []))
     V = V / np.sqrt(np.einsum("ni,nm,mi->i", V, Mt, V))  # unit M-norm: the drop test compares directions
@@ -546,7 +548,9 @@ def reduce(arm: ArmModel, phi_start, phi_target, modes: int = 3, poses: int = 3,
     at those poses (:func:`static_responses`).  ``stiffening`` (default True, as the full model's default;
     False: the thesis formulation's physics): with the projected geometric stiffness of the rigid motion
     (module docstring; the basis is the same).  ``strain_rate`` (default False: the thesis's C u̇): with the
-    projected K_D of the strain-rate damping in the η term of each link rate (module docstring)."""
+    projected K_D of the strain-rate damping in the η term of each link rate (module docstring).  An arm of more
+    DOFs than the cap ``REDUCED_DOFS`` (dense eigen solves, O(n³)) is refused before any work."""
+    check_cap("REDUCED_DOFS", arm.n_dofs, f"DOFs of the arm reduced to a Ritz basis ({arm.system.name})")
     frame = RelativeFrame(arm)
     links = frame.links
     if links == 2:

@@ -78,6 +78,15 @@ class JointMotion:
         _, w, a = self.sample(t)
         return np.max(np.abs(w), axis=1), np.max(np.abs(a), axis=1)
 
+    def peak_link_speeds(self, samples: int = 200) -> np.ndarray:
+        """(N,) peak |absolute rate| of each link (rad/s), link i turning at the sum of the speeds of joints 1 .. i
+        (each joint's relative to the previous link), on ``samples`` equal steps and at every breakpoint: the
+        speed is continuous, so the peaks at the pieces' ends are exact and those inside within the grid's
+        resolution (what a bound of the move's speed needs, at a fraction of :meth:`peaks`' cost)."""
+        t = np.union1d(np.linspace(0.0, self.tm, samples + 1), self.breakpoints)
+        _, w, _ = self.sample(t)
+        return np.max(np.abs(np.cumsum(w, axis=0)), axis=1)
+
     @functools.cached_property
     def final_rotation(self) -> np.ndarray:
         """(N,) the joint rotations at tm (the motion's ``sample`` there), computed once per motion."""

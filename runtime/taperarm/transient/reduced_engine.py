@@ -33,7 +33,8 @@
   q̇ = T ż + φ̇ T' z, q̈ = T z̈ + 2 φ̇ T' ż + (φ̈ T' + φ̇² T'') z (:mod:`taperarm.model.link_axes`).
 
 **Error estimate** (``reduction_error_estimate``, m/s²): the reported RMS is the :data:`BASIS` model's at the
-step 1/rate (:data:`RATE`); the estimate is ``|RMS - RMS(2 rate)|`` (step halving: the time part, also reported
+step 1/rate (:data:`RATE`, more steps for an arm stiffer than those it was measured on: :func:`step_rate`); the
+estimate is ``|RMS - RMS(2 rate)|`` (step halving: the time part, also reported
 as ``time_error_estimate``; at order 11 the halved run's error is ~2⁻¹¹ of the reported one's, so this is the
 reported run's own time error) plus ``|RMS - RMS_check|`` with :data:`CHECK_BASIS` (the optimal-control
 problem's basis, 3 modes at 3 poses) at the same steps (the basis part: the error of the coarser basis, a
@@ -76,6 +77,10 @@ CHECK_BASIS = (3, 3, False)
 #: Tables 5.10 / 5.11 (docs/performance.md, the reduced engine)
 RATE = 15.0
 DEGREE = 6
+#: the first two natural frequencies (Hz) at the target pose up to which :data:`RATE` holds: those of the arms it
+#: was measured on (sy1-sy3 and arm3: f1 up to 4.35 Hz, f2 up to 11.5 Hz).  A stiffer arm gets as many more
+#: steps per second as its modes are faster (:func:`step_rate`)
+RATE_FREQUENCIES = (4.5, 12.0)
 
 C_SOURCE = "reduced_step.c"
 CFLAGS = ["-O3", "-fPIC", "-shared", "-fno-fast-math", "-ffp-contract=off"]
@@ -188,8 +193,17 @@ class ReducedArm:
 def reduced_arm(arm: ArmModel, phi_start: float, phi_target: float, basis=BASIS,
                 stiffening: bool = True, strain_rate: bool = False) -> ReducedArm:
     """The :class:`ReducedArm` of a move, built once per model, move, basis and physics (``stiffening``,
-    ``strain_rate``: the options of :func:`taperarm.model.reduced.reduce`)."""
+    ``strain_rate``: the options of :func:`taperarm.model.reduced.reduce`).
+
+    A one-link arm has no relative angle, so its poses from the start to the target are one: there the basis
+    takes modes x poses modes of that pose, as many vectors as the poses would give, and the check basis alike.
+    With 5 modes (6 vectors against the check's 3) the residual of a cancelling move of a tapered one-link arm is
+    3e-5 relative off the full model, three times its estimate (the modes 6 to 15 are missing from both bases);
+    with 15 and 9 the error is within 0.4 of the estimate."""
     modes, poses, static = basis
+    if arm.layout.n_links == 1:
+        modes, poses = modes * poses, 1
+        basis = (modes, poses, static)
     key = ("reduced_arm", _angles_key(phi_start), _angles_key(phi_target), int(modes), int(poses), bool(static),
            bool(stiffening), bool(strain_rate))
     return arm.derived(key, lambda: _build(arm, phi_start, phi_target, basis, stiffening, strain_rate, key))
@@ -217,6 +231,23 @@ def target_modes(arm: ArmModel, red: reduced.ReducedModel) -> tuple[np.ndarray, 
 
 
 # ------------------------------------------------------------------------------------------------ stepping
+def step_rate(rarm: ReducedArm, rate: float = RATE) -> float:
+    """The steps per second of a move of ``rarm``: ``rate`` times the integer c >= 1 that is the largest
+    f_j / :data:`RATE_FREQUENCIES` [j] rounded up, for the first two natural frequencies f1, f2 of the reduced arm
+    at the target pose.  An integer factor: a rate continuous in the frequencies would move a piece's step count
+    ceil(T rate) across an integer wherever T rate crosses one, so that the RMS of a parameter sweep would jump
+    (by the engine's time error) at a dense set of values; with c it can only at f_j = c x the reference.
+
+    A step is one collocation interval; an interval of more than a period of a mode does not resolve it (the
+    L-stable scheme damps it to its quasi-static response).  :data:`RATE` was measured on arms whose f1 and f2
+    stay below these references; an arm whose modes are c times faster makes the same move c times faster
+    (the same move is then the same problem in time c t), so it needs c times the steps.  At the fixed rate, a
+    one-link arm of f1 = 16.7 Hz, f2 = 82 Hz is 3.7e-3 m/s² off the full model with an estimate of 7.9e-4: both
+    runs of the step-halving estimate damp its second mode out."""
+    f = np.sort(rarm.omega)[:len(RATE_FREQUENCIES)] / (2.0 * np.pi)
+    return float(rate) * max(1, *(ceil_count(fj / ref) for fj, ref in zip(f, RATE_FREQUENCIES)))
+
+
 @dataclass(frozen=True, eq=False)
 class _Steps:
     """The step grid of one run: step ends t (N+1), step lengths, piece of each step, collocation times."""
@@ -456,7 +487,8 @@ def _global_motion(arm: ArmModel, red: reduced.ReducedModel, rigid: RigidMotion,
 class ReducedRun:
     """The move ``motion`` from ``start`` on the reduced arm (module docstring), what
     :func:`taperarm.transient.simulation.simulate_motion` reports: the :data:`BASIS` model at the steps
-    1/rate, its residual RMS over the ``count`` samples at ``sample_rate`` from tm on in closed form
+    1/:func:`step_rate` (``rate``, raised for a stiff arm), its residual RMS over the ``count`` samples at
+    ``sample_rate`` from tm on in closed form
     (:func:`taperarm.transient.free_vibration.sampled_power`: the same sampled RMS, no samples) — computed at
     once; the error estimate (two more runs) and the samples (sample times, sensor signal, the recorded
     ``dofs`` as the full engine's, the rigid motion) on first access, each once."""
@@ -475,7 +507,10 @@ class ReducedRun:
         self._angles = tuple(float(a) for a in np.cumsum(final))  #: the links' absolute angles at the target
         self.sample_rate = sample_rate
         self.count = floor_count(tres * sample_rate) + 1  #: residual samples, tm included
+        _check_steps(arm, motion, rate)  # before the basis is built: the fewest steps it can take
         self.rarm = reduced_arm(arm, self._phi_start, self._phi_target, BASIS, stiffening, strain_rate)
+        self.rate = self._rate = rate = step_rate(self.rarm, rate)  #: steps per second of the reported run
+        _check_steps(arm, motion, rate)
         self.phase = integrate(self.rarm, motion, start, rate)
         self.rms = self._rms(self.rarm, self.phase)
         last = self.phase.t.size - 1
@@ -560,15 +595,20 @@ class ReducedRun:
         return self._samples[4]
 
 
-def run_reduced(arm: ArmModel, motion: JointMotion, start, tres: float, dofs: np.ndarray,
-                final_link2_angle: float, sample_rate: float, stiffening: bool = True,
-                rate: float = RATE, strain_rate: bool = False) -> ReducedRun:
-    """The :class:`ReducedRun` of ``motion`` from ``start`` (``strain_rate``: with the strain-rate damping).  The
-    history it reports holds every step end of its finest run (the estimate's, at twice ``rate``) for ``dofs``:
-    refused before any step when that exceeds the cap ``LOAD_STEP_DOFS`` (a saved profile gets a step a row)."""
+def _check_steps(arm: ArmModel, motion: JointMotion, rate: float) -> None:
+    """Refuse a run whose finest steps (at twice ``rate``) times the DOFs exceed the cap ``LOAD_STEP_DOFS``."""
     steps = sum(piece_intervals(b - a, 2 * rate) for a, b, _ in motion.pieces())
     check_cap("LOAD_STEP_DOFS", steps * arm.n_dofs,
               f"steps of the reduced engine's finest run x DOFs = {steps} x {arm.n_dofs}")
+
+
+def run_reduced(arm: ArmModel, motion: JointMotion, start, tres: float, dofs: np.ndarray,
+                final_link2_angle: float, sample_rate: float, stiffening: bool = True,
+                rate: float = RATE, strain_rate: bool = False) -> ReducedRun:
+    """The :class:`ReducedRun` of ``motion`` from ``start`` (``strain_rate``: with the strain-rate damping) at
+    ``rate`` steps per second, raised for a stiff arm (:func:`step_rate`).  The history it reports holds every step
+    end of its finest run (the estimate's, at twice the rate) for ``dofs``: refused before any step when that
+    exceeds the cap ``LOAD_STEP_DOFS`` (a saved profile gets a step a row)."""
     return ReducedRun(arm, motion, start, tres, dofs, final_link2_angle, sample_rate, stiffening, rate, strain_rate)
 
 

@@ -43,7 +43,7 @@ import scipy.linalg
 from taperarm.core.errors import TaperarmError
 from taperarm.core.limits import (check_angles, check_finite, check_flag, check_positive, check_residual_window,
                                   check_sample_rate, check_time_step, check_transient_size, is_real_number)
-from taperarm.modal.analysis import first_natural_frequency
+from taperarm.modal.analysis import check_link_rates, first_natural_frequency
 from taperarm.model.arm import ArmModel, build_model, parse_element_counts
 from taperarm.model.axes import link_axes_to_global, to_link_axes
 from taperarm.core.grid_counts import floor_count
@@ -477,6 +477,7 @@ def simulate_motion(arm: ArmModel, motion: JointMotion, start: tuple[float, floa
             check_parameter("the run's override", "newmark", key, value, key)
     check_transient_size(motion.tm, tres, dt, arm.n_dofs)  # before any allocation, as at the command line
     check_residual_window(tres, 0.5 / float(f1))
+    check_link_rates(float(f1), motion.peak_link_speeds(), "the move's peak link speeds")
     if scheme == "newmark":  # a fixed step must resolve the first mode (the converged scheme estimates its error)
         check_time_step(dt, 0.5 / float(f1), profile, scheme)
     dofs = np.arange(arm.n_dofs) if full_history else recorded_dofs(arm)
