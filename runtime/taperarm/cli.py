@@ -3,7 +3,11 @@
 Every user error (:class:`taperarm.core.errors.TaperarmError`, ``ValueError`` from argument parsing) is a
 single line on stderr and exit code 2; never a traceback.  Exit codes (docs/limits-and-errors.md): 0 done,
 1 a run that could not finish (a file that cannot be written, a numerical failure, items that failed),
-2 bad input, 130 interrupted (Ctrl-C), 141 the reader of the output went away (``| head``).
+2 bad input, 130 interrupted (Ctrl-C), 141 the reader of the output went away (``| head``), 143 terminated
+(SIGTERM: raised as :class:`taperarm.core.errors.Terminated`, so the same clean-up as after Ctrl-C runs).
+
+Only the standard library and the light package modules are imported at module level: the sub-commands (numpy,
+the model) are imported inside :func:`main`, where an interrupt during the imports is the one-line message too.
 """
 from __future__ import annotations
 
@@ -11,12 +15,12 @@ import argparse
 import importlib
 import os
 import re
+import signal
 import sys
 
 from taperarm import __version__
 from taperarm.commands import COMMANDS
-from taperarm.commands._common import option_message
-from taperarm.core.errors import TaperarmError
+from taperarm.core.errors import TaperarmError, Terminated
 
 
 #: what argparse must read as a value, not an option: a negative number or a comma/colon list starting with one
@@ -64,23 +68,85 @@ def _silence_stdout() -> None:
         pass
 
 
+#: the process that installed the handlers below, and the signals (SIGINT, SIGTERM) it received during the command
+_HANDLER_PID = 0
+_RECEIVED: list[int] = []
+
+
+def _on_signal(signum, frame):
+    """The CLI process's handler of SIGINT and SIGTERM: note the signal, raise KeyboardInterrupt (SIGINT) or
+    :class:`Terminated` (SIGTERM).  A forked child that still has the handler (a pool worker before its
+    initializer ran) acts as it would without it."""
+    if os.getpid() != _HANDLER_PID:
+        if signum == signal.SIGINT:
+            signal.default_int_handler(signum, frame)
+        signal.signal(signum, signal.SIG_DFL)
+        os.kill(os.getpid(), signum)
+        return
+    _RECEIVED.append(signum)
+    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def _install_handlers() -> dict:
+    """Install :func:`_on_signal` for SIGINT and SIGTERM; the previous handlers (none where they cannot be set:
+    a thread other than the main one)."""
+    global _HANDLER_PID
+    previous = {}
+    _RECEIVED.clear()
+    _HANDLER_PID = os.getpid()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            handler = signal.getsignal(sig)
+            if handler is not None:
+                signal.signal(sig, _on_signal)
+                previous[sig] = handler
+        except ValueError:
+            break
+    return previous
+
+
+def _raise_if_signalled() -> None:
+    """Raise the exception of the first signal received during the command, if any: a library that turned it
+    into an error or a result of its own (CasADi turns the KeyboardInterrupt raised in a callback of IPOPT into
+    a failed solve) must not make an interrupt look like bad input, or like a run that finished."""
+    if _RECEIVED:
+        raise Terminated() if _RECEIVED[0] == signal.SIGTERM else KeyboardInterrupt()
+
+
 def main(argv: list[str] | None = None) -> int:
+    previous = _install_handlers()
+    try:
+        return _main(argv)
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM, also during the imports and the parsing
+        terminated = isinstance(exc, Terminated)
+        print(f"taperarm: {'terminated' if terminated else 'interrupted'}", file=sys.stderr)
+        return 143 if terminated else 130
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _main(argv: list[str] | None) -> int:
     import warnings  # noqa: PLC0415 - start-up path: stdlib only when the CLI runs
+
+    from taperarm.commands._common import option_message
 
     # overflow and the like are caught by the checks of non-finite results (taperarm.core.limits.check_finite)
     warnings.filterwarnings("ignore", category=RuntimeWarning, message="(overflow|invalid value|divide by zero)")
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        code = int(args._run(args) or 0)
+        try:
+            code = int(args._run(args) or 0)
+        except Exception:
+            _raise_if_signalled()
+            raise
+        _raise_if_signalled()
         sys.stdout.flush()
         return code
     except TaperarmError as exc:
         print(f"taperarm: {option_message(exc, args)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("taperarm: interrupted", file=sys.stderr)
-        return 130
     except BrokenPipeError:
         _silence_stdout()
         return 141

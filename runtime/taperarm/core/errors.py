@@ -17,3 +17,10 @@ def numbered(symbol: str, n: int, separator: str = ",") -> str:
     if n <= 2:
         return separator.join(f"{symbol}{i}" for i in range(1, n + 1))
     return separator.join((f"{symbol}1", "...", f"{symbol}{n}"))
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM received by the command-line process (:func:`taperarm.cli.main` turns the signal into this
+    exception).  A KeyboardInterrupt, so that every path that cleans up after Ctrl-C -- the temporary files of
+    an atomic write, a report's staging folder, a sweep's pool -- cleans up after ``kill`` too; the CLI prints
+    ``taperarm: terminated`` and exits 143."""

@@ -7,19 +7,36 @@ atomic write is recorded (its resolved path and the sha256 of its content) in a 
 ``written.json`` in the state folder (``$TAPERARM_STATE_DIR``, else ``$XDG_STATE_HOME/taperarm``, else
 ``~/.local/state/taperarm``), and a file whose content is not the recorded one — a user's own file, or one of
 ours edited since — is refused, so a rerun replaces its own outputs and nothing else.  The formats stay as
-they are (no mark inside a CSV a controller reads); a file written where the journal cannot be kept is
-refused on the next run, which says so."""
+they are (no mark inside a CSV a controller reads); a file written where the journal cannot be kept (no state
+folder: none of the variables set and no home directory) is refused on the next run, which says so.
+
+**Scratch next to an output.**  A file is written as ``.<name>.taperarm-tmp.<random><suffix>`` and renamed onto
+``<name>``; a report is staged in ``.<name>.taperarm-stage.<random>`` (:mod:`taperarm.study.report.document`).
+The process that writes one holds a lock on it (``flock`` on its descriptor) until it is renamed or removed, and
+removes it on any exception, Ctrl-C and SIGTERM included.  Only ``kill -9`` (or a crash) leaves one behind: the
+next write of the same output removes the scratch of that output whose lock is free -- its writer has ended --
+and that belongs to this user (:func:`remove_stale_scratch`, under a lock of the folder, so that a scratch
+being made is never taken for a stale one).  Nothing else in the folder is touched."""
 from __future__ import annotations
 
 import contextlib
 import csv
+import ctypes
+import errno
 import fcntl
 import hashlib
 import json
 import os
 import io
 import math
+import re
+import shutil
+import signal
+import stat
+import sys
 import tempfile
+import threading
+import time
 from pathlib import Path
 import tomllib
 
@@ -59,11 +76,17 @@ JOURNAL_ENTRIES = 10_000
 JOURNAL_MAX_BYTES = 1 << 30
 
 
-def _state_dir() -> Path:
+def _state_dir() -> Path | None:
+    """The state folder (module docstring); None when no variable names one and there is no home directory
+    (``~`` not expandable: a folder named ``~`` in the working directory is never made)."""
     if os.environ.get("TAPERARM_STATE_DIR"):
         return Path(os.environ["TAPERARM_STATE_DIR"])
-    base = os.environ.get("XDG_STATE_HOME") or os.path.join(os.path.expanduser("~"), ".local", "state")
-    return Path(base) / "taperarm"
+    if os.environ.get("XDG_STATE_HOME"):
+        return Path(os.environ["XDG_STATE_HOME"]) / "taperarm"
+    home = os.path.expanduser("~")
+    if not os.path.isabs(home):
+        return None
+    return Path(home) / ".local" / "state" / "taperarm"
 
 
 def _digest(path: Path) -> str | None:
@@ -86,6 +109,8 @@ def _journal(update: bool):
     unsaved journal."""
     folder = _state_dir()
     try:
+        if folder is None:
+            raise FileNotFoundError("no state folder")
         folder.mkdir(parents=True, exist_ok=True)
         lock = open(folder / "written.lock", "a")
     except OSError:
@@ -102,6 +127,9 @@ def _journal(update: bool):
         yield entries
         if update:
             keep = dict(list(entries.items())[-JOURNAL_ENTRIES:])
+            for stale in folder.glob(".written.*"):  # under the lock: left by a writer killed in mid-write
+                with contextlib.suppress(OSError):
+                    stale.unlink()
             with contextlib.suppress(OSError):
                 fd, tmp = tempfile.mkstemp(dir=folder, prefix=".written.")
                 with os.fdopen(fd, "w") as fh:
@@ -149,8 +177,10 @@ def check_output_path(path, what: str = "output", inputs=(), suffixes=None, dire
         if item is not None and same_file(path, Path(str(item))):
             raise TaperarmError(f"{what} {text!r} is an input of this command: refusing to overwrite it")
     if foreign and not directory and path.is_file() and not written_by_taperarm(path):
+        unkept = " (no record of taperarm's files is kept: no home directory; set TAPERARM_STATE_DIR)" \
+            if _state_dir() is None else ""
         raise TaperarmError(f"{what} {text!r} exists and was not written by taperarm (or was changed since): "
-                            f"refusing to replace it; remove it or choose another path")
+                            f"refusing to replace it; remove it or choose another path{unkept}")
     parent = path.absolute().parent
     while not parent.exists():
         if parent.is_symlink():
@@ -159,12 +189,192 @@ def check_output_path(path, what: str = "output", inputs=(), suffixes=None, dire
     if not parent.is_dir():
         raise TaperarmError(f"{what} {text!r}: {parent} is a file, not a directory")
     try:
-        fd, probe = tempfile.mkstemp(dir=parent, prefix=".taperarm-probe.")
+        _probe_writable(parent)
     except OSError as exc:
         raise TaperarmError(f"{what} {text!r}: cannot write in {parent}: {exc.strerror or exc}") from None
+    return path
+
+
+def _probe_writable(folder: Path) -> None:
+    """Raise the OSError of a file that cannot be made in ``folder``.  The probe is an unnamed file (O_TMPFILE)
+    where the system has them, so that no kill leaves it behind; elsewhere a named one, removed at once."""
+    if hasattr(os, "O_TMPFILE"):
+        try:
+            os.close(os.open(folder, os.O_TMPFILE | os.O_WRONLY, 0o600))
+            return
+        except OSError as exc:
+            if exc.errno not in (errno.EOPNOTSUPP, errno.EISDIR, errno.EINVAL):
+                raise
+    fd, probe = tempfile.mkstemp(dir=folder, prefix=".taperarm-probe.")
     os.close(fd)
     os.unlink(probe)
-    return path
+
+
+#: the mark of taperarm's scratch next to an output (module docstring)
+SCRATCH_MARK = "taperarm-"
+#: the random part of a name of ``tempfile.mkstemp`` / ``mkdtemp``
+_RANDOM = "[a-z0-9_]{8}"
+
+
+def scratch_prefix(path: Path, kind: str) -> str:
+    """The start of the names of the scratch of ``kind`` ("tmp", "stage", "old") for the output ``path``."""
+    return f".{Path(path).name}.{SCRATCH_MARK}{kind}."
+
+
+@contextlib.contextmanager
+def folder_lock(folder: Path, timeout: float | None = 5.0):
+    """Hold an exclusive lock of ``folder`` itself (``flock`` on its descriptor: no lock file is added to it);
+    yields whether it is held: False where the folder cannot be opened or locked, or when another holder keeps
+    it longer than ``timeout`` seconds (None: wait as long as it takes) -- then nothing that needs the lock is
+    done.  Re-entrant in one thread: a folder this thread holds already (or a staging folder this process
+    holds, :func:`lock_scratch`) is not locked a second time, which would wait for itself."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        yield False
+        return
+    key = None
+    try:
+        st = os.fstat(fd)
+        here = (st.st_dev, st.st_ino)
+        if here in _HELD_SCRATCH.values() or _HELD_FOLDERS.get(here) == threading.get_ident():
+            yield True
+            return
+        held = False
+        start = time.monotonic()
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | (0 if timeout is None else fcntl.LOCK_NB))
+                held = True
+                break
+            except BlockingIOError:
+                if time.monotonic() - start > timeout:
+                    break
+                time.sleep(0.01)
+            except OSError:
+                break
+        if held:
+            key = here
+            _HELD_FOLDERS[key] = threading.get_ident()
+        yield held
+    finally:
+        if key is not None:
+            _HELD_FOLDERS.pop(key, None)
+        os.close(fd)
+
+
+#: the folders that :func:`folder_lock` holds in this process: {(device, inode): thread}
+_HELD_FOLDERS: dict[tuple[int, int], int] = {}
+#: the scratch this process holds the lock of: {descriptor: (device, inode)}.  The lock of a staging folder is
+#: the one :func:`folder_lock` takes of it, so the atomic writes into it take no second one (which would wait
+#: for this process itself)
+_HELD_SCRATCH: dict[int, tuple[int, int]] = {}
+
+
+def lock_scratch(path) -> int:
+    """A descriptor of the new scratch file or folder ``path`` holding its lock (module docstring); give it to
+    :func:`release_scratch` when the scratch is renamed or removed."""
+    fd = os.open(path, os.O_RDONLY)
+    with contextlib.suppress(OSError):  # a file system without locks: the scratch is then never taken for stale
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    st = os.fstat(fd)
+    _HELD_SCRATCH[fd] = (st.st_dev, st.st_ino)
+    return fd
+
+
+def release_scratch(fd: int) -> None:
+    """Release the lock of :func:`lock_scratch`'s descriptor ``fd`` (and close it)."""
+    _HELD_SCRATCH.pop(fd, None)
+    os.close(fd)
+
+
+def remove_stale_scratch(path: Path, kind: str, suffix: str = "") -> list[str]:
+    """Remove the scratch of ``kind`` of the output ``path`` (``.<name>.taperarm-<kind>.<random><suffix>``) that
+    its writer left: a regular file (a folder, for "stage" and "old") of this user whose lock is free.  Call it
+    holding :func:`folder_lock` of the folder.  Returns the names removed."""
+    path = Path(path)
+    folder = path.parent
+    pattern = re.compile(re.escape(scratch_prefix(path, kind)) + _RANDOM + re.escape(suffix))
+    directory = kind != "tmp"
+    removed = []
+    try:
+        entries = [e.name for e in os.scandir(folder) if pattern.fullmatch(e.name)]
+    except OSError:
+        return removed
+    for name in entries:
+        try:
+            fd = os.open(folder / name, os.O_RDONLY | os.O_NOFOLLOW)
+        except OSError:
+            continue
+        try:
+            st = os.fstat(fd)
+            kind_ok = stat.S_ISDIR(st.st_mode) if directory else stat.S_ISREG(st.st_mode)
+            if not kind_ok or st.st_uid != os.getuid():
+                continue
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                continue  # its writer runs (or the file system has no locks: then it is kept)
+            if directory:
+                shutil.rmtree(folder / name, ignore_errors=True)
+            else:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(folder / name)
+            removed.append(name)
+        finally:
+            os.close(fd)
+    return removed
+
+
+#: renameat2's flag that swaps two paths (linux/fs.h), and the "current folder" of the *at calls
+_RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+
+
+def exchange_paths(a, b) -> bool:
+    """Swap the files or folders ``a`` and ``b`` in one step (Linux ``renameat2(RENAME_EXCHANGE)``): there is
+    no moment at which either name is missing.  False where the system or the file system has no such call
+    (then nothing is changed); another failure is its OSError."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        call = ctypes.CDLL(None, use_errno=True).renameat2
+    except (OSError, AttributeError):
+        return False
+    call.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    call.restype = ctypes.c_int
+    if call(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    code = ctypes.get_errno()
+    if code in (errno.ENOSYS, errno.EINVAL, errno.EOPNOTSUPP):
+        return False
+    raise OSError(code, os.strerror(code), str(a))
+
+
+@contextlib.contextmanager
+def signals_deferred():
+    """Ctrl-C and SIGTERM held back for the block, then acted on as if they came at its end: for a few steps
+    that must not be parted, as a rename and its journal entry.  Their handlers are swapped for one that notes
+    the signal (a signal mask would not do: another thread of the process, a pool's or BLAS's, would take the
+    signal and the main thread would still act on it at once).  In a thread other than the main one (where
+    handlers cannot be set) the block runs as it is."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        handler = signal.getsignal(sig)
+        if handler is not None:  # None: a handler set outside Python, left as it is
+            previous[sig] = handler
+            signal.signal(sig, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        if caught:
+            signal.raise_signal(caught[0])
 
 
 @contextlib.contextmanager
@@ -173,31 +383,86 @@ def atomic_path(path: str | os.PathLike):
 
     Use for writers that want a file name (``savefig``, ``np.savetxt``).  On any exception the
     temporary file is removed and ``path`` is left as it was.  The file gets the umask's mode (see
-    :func:`new_file_mode`), not the 0600 of a temporary file; an OSError is one line naming ``path``."""
+    :func:`new_file_mode`), not the 0600 of a temporary file; an OSError is one line naming ``path``.  The
+    temporary file is a scratch of ``path`` (module docstring): locked while it is written, and the scratch of
+    ``path`` that a killed run left is removed first."""
     path = Path(path)
+    suffix = path.suffix or ".tmp"
+    tmp, fd = None, None
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix or ".tmp")
-    except OSError as exc:
-        raise TaperarmError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
-    os.close(fd)
-    try:
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with folder_lock(path.parent) as held:
+                if held:
+                    remove_stale_scratch(path, "tmp", suffix)
+                made, tmp = tempfile.mkstemp(dir=path.parent, prefix=scratch_prefix(path, "tmp"), suffix=suffix)
+                os.close(made)
+                fd = lock_scratch(tmp)
+        except OSError as exc:
+            raise TaperarmError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
         yield Path(tmp)
         os.chmod(tmp, new_file_mode())
-        os.replace(tmp, path)
-        with contextlib.suppress(OSError):  # an unusable journal: the file is still written (module docstring)
-            record_written(path)
+        with signals_deferred():  # a file in place is in the journal too: else the next run would refuse it
+            os.replace(tmp, path)
+            tmp = None
+            with contextlib.suppress(OSError):  # an unusable journal: the file is still written (module docstring)
+                record_written(path)
     except BaseException as exc:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
+        if tmp is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
         if isinstance(exc, OSError) and not isinstance(exc, TaperarmError):
             raise TaperarmError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
         raise
+    finally:
+        if fd is not None:
+            release_scratch(fd)  # the scratch's lock, held until it is renamed or removed
 
 
 def write_text_atomic(path: str | os.PathLike, text: str) -> None:
     with atomic_path(path) as tmp:
         Path(tmp).write_text(text)
+
+
+def create_text_file(path: str | os.PathLike, text: str) -> bool:
+    """Make the new file ``path`` holding ``text`` whole in one step, as :func:`write_text_atomic` does, but
+    never over a file that is there: False, nothing changed, when one is (made by another process meanwhile:
+    two processes that both found no file get one file, the first one's, not one each).  The file is a hard link
+    of the written scratch; where the file system has none, it is made exclusively and then written."""
+    path = Path(path)
+    suffix = path.suffix or ".tmp"
+    tmp, fd = None, None
+    try:
+        with folder_lock(path.parent) as held:
+            if held:
+                remove_stale_scratch(path, "tmp", suffix)
+            made, tmp = tempfile.mkstemp(dir=path.parent, prefix=scratch_prefix(path, "tmp"), suffix=suffix)
+            os.close(made)
+            fd = lock_scratch(tmp)
+        Path(tmp).write_text(text)
+        os.chmod(tmp, new_file_mode())
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            return False
+        except OSError:  # no hard links here
+            try:
+                out = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+            except FileExistsError:
+                return False
+            with os.fdopen(out, "w") as fh:
+                fh.write(text)
+        with contextlib.suppress(OSError):
+            record_written(path)
+        return True
+    except OSError as exc:
+        raise TaperarmError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
+    finally:
+        if tmp is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+        if fd is not None:
+            release_scratch(fd)
 
 
 def read_capped_text(path: Path, what: str, cap_name: str) -> str:

@@ -2,10 +2,13 @@
 
 * Local process pools for reproduce and sweep: forked workers (they inherit the imported modules) with
   single-threaded BLAS (they run side by side), which leave Ctrl-C to the main process -- it stops them, so an
-  interrupt is one line, not a traceback from every worker.  :func:`worker_count` resolves ``workers`` (None:
-  all cores); :func:`executor` is a concurrent.futures pool (:class:`Inline` for one worker: each task runs at
-  submission, in this process); :func:`task_pool` a multiprocessing.Pool (terminated at once by
-  ``terminate()``); :func:`stop` ends an executor without waiting for its running tasks.
+  interrupt is one line, not a traceback from every worker.  A worker dies of SIGTERM (the main process's
+  handler of it is not inherited) and, on Linux, when the process that made the pool ends, however it ends
+  (``kill -9`` too): a worker never outlives its sweep, idle and holding the terminal's pipes.
+  :func:`worker_count` resolves ``workers`` (None: all cores); :func:`executor` is a concurrent.futures pool
+  (:class:`Inline` for one worker: each task runs at submission, in this process); :func:`task_pool` a
+  multiprocessing.Pool (terminated at once by ``terminate()``); :func:`stop` ends an executor without waiting
+  for its running tasks.
 * Threads for the independent parts of one computation (:func:`thread_map`: the converged scheme's three runs
   of a move), which overlap because the compiled step loops release the GIL.  A process of a pool above runs
   them one after the other: its siblings already use every core.
@@ -13,10 +16,12 @@
 from __future__ import annotations
 
 import concurrent.futures as cf
+import ctypes
 import multiprocessing
 import os
 import queue
 import signal
+import sys
 import threading
 from typing import Callable, Sequence
 
@@ -38,12 +43,33 @@ def fork_context():
     return multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
 
 
-def quiet_worker() -> None:
-    """Pool initializer: SIGINT is ignored in the worker (the main process handles it); :func:`thread_map` runs
-    serially there."""
+#: prctl's option that sends a signal to this process when its parent ends (linux/prctl.h)
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent(parent: int | None) -> None:
+    """Have SIGKILL sent to this process when its parent ends (Linux; elsewhere nothing), and end at once if
+    the parent ``parent`` (a process id) has ended already.  Linux sends it when the parent's thread that made
+    the worker ends: the pools here are made and fed by the thread that waits for their results."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):
+        return
+    if parent is not None and os.getppid() != parent:
+        os._exit(1)
+
+
+def quiet_worker(parent: int | None = None) -> None:
+    """Pool initializer: SIGINT is ignored in the worker (the main process handles it), SIGTERM ends it (not the
+    CLI's handler, which turns it into an exception in the main process), the worker ends with the process
+    ``parent`` that made the pool (:func:`_die_with_parent`); :func:`thread_map` runs serially there."""
     global _IN_POOL_WORKER
     _IN_POOL_WORKER = True
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _die_with_parent(parent)
 
 
 class _Threads:
@@ -113,12 +139,14 @@ def executor(workers: int):
     """A concurrent.futures process pool of ``workers`` quiet workers (:class:`Inline` for one)."""
     if workers <= 1:
         return Inline()
-    return cf.ProcessPoolExecutor(max_workers=workers, mp_context=fork_context(), initializer=quiet_worker)
+    return cf.ProcessPoolExecutor(max_workers=workers, mp_context=fork_context(), initializer=quiet_worker,
+                                  initargs=(os.getpid(),))
 
 
 def task_pool(workers: int):
     """A multiprocessing.Pool of ``workers`` (at least 1) quiet workers: ``terminate()`` ends it at once."""
-    return (fork_context() or multiprocessing).Pool(processes=max(1, workers), initializer=quiet_worker)
+    return (fork_context() or multiprocessing).Pool(processes=max(1, workers), initializer=quiet_worker,
+                                                    initargs=(os.getpid(),))
 
 
 def stop(pool) -> None:

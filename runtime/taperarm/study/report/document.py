@@ -14,7 +14,9 @@ from pathlib import Path
 import json
 
 from taperarm.core.errors import TaperarmError
-from taperarm.core.files import check_output_path, new_dir_mode, new_file_mode
+from taperarm.core.files import (check_output_path, exchange_paths, folder_lock, lock_scratch, new_dir_mode,
+                                 new_file_mode, release_scratch, remove_stale_scratch, scratch_prefix,
+                                 signals_deferred)
 from taperarm.plots.figures import pyplot
 
 
@@ -123,15 +125,25 @@ def read_manifest(directory) -> dict | None:
     return data
 
 
-def check_output_directory(out) -> dict | None:
+def check_output_directory(out, locked: bool = False) -> dict | None:
     """Refuse an output that is a file, or a directory holding anything but a report taperarm wrote.
 
     Allowed: an absent or empty directory (returns None), or a report folder: its stamp (:data:`MANIFEST`)
     lists every file in it (returns the stamp).  Anything else -- a folder without the stamp, a stamped folder
     with a file the stamp does not list -- is refused naming what was found, so ``--out .`` can never replace a
-    working directory."""
+    working directory.  The folder is read under the lock of its parent that :func:`staged_directory` replaces
+    it under (``locked``: the caller holds it), so a report being replaced by another run is never read half
+    old, half new."""
 
     out = check_output_path(out, "output directory", directory=True)
+    if locked:
+        return _check_report_folder(out)
+    with folder_lock(out.absolute().parent, timeout=None):
+        return _check_report_folder(out)
+
+
+def _check_report_folder(out: Path) -> dict | None:
+    """:func:`check_output_directory` of the checked path ``out``."""
     if not out.is_dir():
         return None
     try:
@@ -178,15 +190,29 @@ def _changed_files(out: Path, manifest: dict) -> list[str]:
 def staged_directory(out, manifest: dict | None = None):
     """Yield an empty staging directory next to ``out``; on success it replaces ``out``.
 
-    ``out`` must pass :func:`check_output_directory` (checked again here, before the first byte is written).
+    ``out`` must pass :func:`check_output_directory` (checked again here, before the first byte is written, and
+    once more just before the replacement: a folder filled by someone else during the run is never replaced).
     ``manifest`` (a dict, e.g. {"complete": bool, "failed": [...]}) is completed with the list of files and
-    written as the folder's stamp, last, so a folder is a report only once everything else is in it."""
+    written as the folder's stamp, last, so a folder is a report only once everything else is in it.
+
+    The staging folder is a scratch of ``out`` (:mod:`taperarm.core.files`: locked while it is filled, removed on
+    any exception, Ctrl-C and SIGTERM included; one that a killed run left is removed by the next).  The
+    replacement is one step where the system has one (:func:`taperarm.core.files.exchange_paths`: ``out`` is
+    never missing), else two renames with the signals held back; it runs under a lock of the parent folder, so
+    two runs into one ``out`` end with the complete report of one of them, never an error or a mix."""
 
     out = Path(out).resolve()
     check_output_directory(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    stage, lock = None, None
     try:
+        with folder_lock(out.parent) as held:
+            if held:
+                remove_stale_scratch(out, "stage")
+                if out.exists():  # the old report of a two-rename replacement that was killed: out is complete
+                    remove_stale_scratch(out, "old")
+            stage = Path(tempfile.mkdtemp(prefix=scratch_prefix(out, "stage"), dir=out.parent))
+            lock = lock_scratch(stage)
         yield stage
         files = sorted(p.name for p in stage.iterdir())
         stamp = {**(manifest or {}), "files": files,
@@ -197,13 +223,34 @@ def staged_directory(out, manifest: dict | None = None):
             if path.is_file():
                 os.chmod(path, new_file_mode())
         os.chmod(stage, new_dir_mode())
+        garbage = _replace_folder(stage, out)
     except BaseException:
-        shutil.rmtree(stage, ignore_errors=True)
+        if stage is not None:
+            shutil.rmtree(stage, ignore_errors=True)
         raise
-    old = None
-    if out.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
-        os.replace(out, old / out.name)
-    os.replace(stage, out)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+    finally:
+        if lock is not None:
+            release_scratch(lock)
+    if garbage is not None:
+        shutil.rmtree(garbage, ignore_errors=True)
+
+
+def _replace_folder(stage: Path, out: Path) -> Path | None:
+    """Put the complete folder ``stage`` at ``out`` (under the parent folder's lock, after a last
+    :func:`check_output_directory`); returns the folder now holding the previous report (to remove), if any."""
+    with folder_lock(out.parent, timeout=None):
+        check_output_directory(out, locked=True)
+        if not out.exists():
+            os.rename(stage, out)
+            return None
+        if exchange_paths(stage, out):
+            return stage
+        old = Path(tempfile.mkdtemp(prefix=scratch_prefix(out, "old"), dir=out.parent))
+        with signals_deferred():
+            os.rename(out, old / out.name)
+            try:
+                os.rename(stage, out)
+            except BaseException:
+                os.rename(old / out.name, out)
+                raise
+        return old

@@ -13,7 +13,9 @@ already present; a different grid, an edited system file or another taperarm ver
 changed (one line, no file touched), since the rows present would not be the rows this run computes.  The rows
 present are checked too: a ``row`` that is not an index of the grid, a row twice or a line of another length than
 the header is refused, and the journal is locked while a sweep appends to it (a second sweep into one ``--out``
-would append every missing row again).
+would append every missing row again).  A new journal starts as its header line, made whole in one step and never
+over another sweep's (:func:`taperarm.core.files.create_text_file`, which notes it as taperarm's) before the
+record: a sweep stopped in between leaves that line alone, which the next run takes as its own.
 
 The record also lists the views drawn from the results (``taperarm sweep --plot``, :func:`record_views`): a run
 that appends rows removes them first (:meth:`ResultStore.drop_views`), since they would show fewer rows than the
@@ -34,7 +36,7 @@ import hashlib
 
 import taperarm
 from taperarm.core.errors import TaperarmError
-from taperarm.core.files import atomic_path, write_text_atomic, written_by_taperarm
+from taperarm.core.files import atomic_path, create_text_file, write_text_atomic, written_by_taperarm
 from taperarm.core.limits import file_path
 from taperarm.model.system import System
 from .grid import Grid
@@ -145,9 +147,26 @@ def _open_locked(path: Path) -> int:
     return fd
 
 
+def _csv_line(values) -> str:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(values)
+    return buf.getvalue()
+
+
+def _started_here(path: Path, columns: list[str]) -> bool:
+    """True if ``path`` is the results file (or journal) of a sweep of these ``columns`` stopped before its
+    record was written: the header line alone, as taperarm wrote it.  It holds no row, so the sweep takes it."""
+    try:
+        return path.read_text() == _csv_line(columns) and written_by_taperarm(path)
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
 class _CsvAppender:
     def __init__(self, path: Path, columns: list[str]):
         self.path, self.columns = path, columns
+        if not path.exists():  # made whole, never over another sweep's, noted as taperarm's: see _started_here
+            create_text_file(path, _csv_line(columns))
         self.fd = _open_locked(path)
         try:  # the header is checked before anything is changed
             with open(path, newline="") as fh:
@@ -167,9 +186,7 @@ class _CsvAppender:
             os.ftruncate(self.fd, data.rfind(b"\n") + 1)
 
     def _write(self, values) -> None:
-        buf = io.StringIO()
-        csv.writer(buf, lineterminator="\n").writerow(values)
-        os.write(self.fd, buf.getvalue().encode())
+        os.write(self.fd, _csv_line(values).encode())
         os.fsync(self.fd)
 
     def done_rows(self) -> list[dict]:
@@ -277,7 +294,7 @@ class ResultStore:
             meta["views"] = [v for v in views if isinstance(v, str)] if isinstance(views, list) else []
         else:
             for path in {self.out, self.journal}:
-                if path.exists():
+                if path.exists() and not (path == self.journal and _started_here(path, self.columns)):
                     raise TaperarmError(f"{path} exists but was not written by taperarm sweep; choose another --out")
         self.out.parent.mkdir(parents=True, exist_ok=True)
         if self.out.suffix == ".parquet" and self.out.exists():  # complete: written only at the end
@@ -285,13 +302,14 @@ class ResultStore:
             self.done = done_rows(read_results(self.out), len(grid), self.out)
         else:  # its checks come before the record of this run is written
             self._appender = _CsvAppender(self.journal, self.columns)
-            try:
+        try:  # a failure or Ctrl-C from here on releases the journal's lock (a rerun in this process may take it)
+            if self._appender is not None:
                 self.done = done_rows(self._appender.done_rows(), len(grid), self.journal)
-            except BaseException:
-                self.close()
-                raise
-        self._meta = meta
-        write_text_atomic(self.meta_path, json.dumps(meta, indent=1) + "\n")
+            self._meta = meta
+            write_text_atomic(self.meta_path, json.dumps(meta, indent=1) + "\n")
+        except BaseException:
+            self.close()
+            raise
 
     def drop_views(self) -> None:
         """Remove the views drawn from these results (:func:`record_views`) before rows are appended: each
