@@ -1,16 +1,16 @@
 """Arms of any number of links, each link its own taper, mesh, joint spring and motor, written as ``[[links]]``
-files: the defects an audit of every N-link command found, each pinned here, and the consistency checks it ran.
+files: the consistency checks of every N-link command, and the cases each test pins:
 
-* a point mass many orders of magnitude heavier than the links: frequencies returned out of order and off by
-  factors with exit 0, or a LAPACK failure with exit 1, or ``nan`` printed; now one line naming the mass;
-* a pencil the solver cannot factor (a link of a micrometre in 50 elements, a chain of 25000 elements): exit 1
-  without naming anything; now one line naming the link or the mesh;
-* the reduced engine on a one-link arm of one element (fewer DOFs than its basis asks modes): a traceback;
-* the reduced engine on a stiff one-link arm: its fixed 15 steps per second damped the second mode out of both
-  runs of its step-halving estimate (error 4.7 times the estimate); on a tapered one-link arm its basis of one
-  pose missed the modes the poses of a two-link move supply (error 3 times the estimate);
-* a move far faster than the arm's first mode (10 degrees in 2 ns): a residual of 3.6e7 m/s² with exit 0 on
-  the reduced engine and without the stiffening; now refused as the spinning arm's modes are.
+* a point mass many orders of magnitude heavier than the links (whose faster modes the pencil's round-off would
+  return out of order, off by factors or as ``nan``) is refused in one line naming the mass;
+* a pencil the solver cannot factor (a link of a micrometre in 50 elements, a chain of 25000 elements) is refused
+  in one line naming the link or the mesh;
+* the reduced engine runs on a one-link arm of one element (fewer DOFs than its basis asks modes);
+* the reduced engine's error stays within its estimate on a stiff one-link arm (more steps per second than the
+  15 of the arms it was measured on, which would damp the second mode out of both runs of the step-halving
+  estimate) and on a tapered one-link arm (a basis of modes x poses modes of its single pose);
+* a move far faster than the arm's first mode (10 degrees in 2 ns, which the engines would integrate to a
+  residual of 3.6e7 m/s²) is refused as the spinning arm's modes are.
 """
 import json
 import math
