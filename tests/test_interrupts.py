@@ -19,17 +19,8 @@ from taperarm.core import files
 from taperarm.core.files import write_text_atomic, written_by_taperarm
 from taperarm.study.report.document import MANIFEST, staged_directory
 
-GRID = """
-system = "sy1"
-model = "exact"
-stiffening = false
-outputs = ["f1", "rms"]
-[axes]
-case = ["FF", "FR"]
-k = [1, 2]
-tm = [2.0, 3.0]
-taper2 = [0.5, 0.6]
-"""
+from test_sweep import GRID  # the sweep mechanics' grid
+
 
 
 def _child(code: str, cwd: Path, **popen):

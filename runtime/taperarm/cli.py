@@ -20,6 +20,7 @@ import sys
 
 from taperarm import __version__
 from taperarm.commands import COMMANDS
+from taperarm.core import signals
 from taperarm.core.errors import TaperarmError, Terminated
 
 
@@ -91,18 +92,9 @@ def _install_handlers() -> dict:
     """Install :func:`_on_signal` for SIGINT and SIGTERM; the previous handlers (none where they cannot be set:
     a thread other than the main one)."""
     global _HANDLER_PID
-    previous = {}
     _RECEIVED.clear()
     _HANDLER_PID = os.getpid()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        try:
-            handler = signal.getsignal(sig)
-            if handler is not None:
-                signal.signal(sig, _on_signal)
-                previous[sig] = handler
-        except ValueError:
-            break
-    return previous
+    return signals.swap_handlers(_on_signal)
 
 
 def _raise_if_signalled() -> None:
@@ -122,8 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"taperarm: {'terminated' if terminated else 'interrupted'}", file=sys.stderr)
         return 143 if terminated else 130
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+        signals.restore_handlers(previous)
 
 
 def _main(argv: list[str] | None) -> int:

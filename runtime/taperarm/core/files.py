@@ -31,7 +31,6 @@ import io
 import math
 import re
 import shutil
-import signal
 import stat
 import sys
 import tempfile
@@ -42,6 +41,7 @@ import tomllib
 
 import numpy as np
 
+from . import signals
 from .errors import TaperarmError, counted
 from .limits import check_cap
 
@@ -83,10 +83,15 @@ def _state_dir() -> Path | None:
         return Path(os.environ["TAPERARM_STATE_DIR"])
     if os.environ.get("XDG_STATE_HOME"):
         return Path(os.environ["XDG_STATE_HOME"]) / "taperarm"
+    home = home_folder()
+    return None if home is None else home / ".local" / "state" / "taperarm"
+
+
+def home_folder() -> Path | None:
+    """The user's home folder, or None when there is none (``~`` not expandable: a folder named ``~`` in the
+    working directory is never made in its place)."""
     home = os.path.expanduser("~")
-    if not os.path.isabs(home):
-        return None
-    return Path(home) / ".local" / "state" / "taperarm"
+    return Path(home) if os.path.isabs(home) else None
 
 
 def _digest(path: Path) -> str | None:
@@ -351,30 +356,19 @@ def exchange_paths(a, b) -> bool:
     raise OSError(code, os.strerror(code), str(a))
 
 
-@contextlib.contextmanager
-def signals_deferred():
-    """Ctrl-C and SIGTERM held back for the block, then acted on as if they came at its end: for a few steps
-    that must not be parted, as a rename and its journal entry.  Their handlers are swapped for one that notes
-    the signal (a signal mask would not do: another thread of the process, a pool's or BLAS's, would take the
-    signal and the main thread would still act on it at once).  In a thread other than the main one (where
-    handlers cannot be set) the block runs as it is."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught: list[int] = []
-    previous = {}
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        handler = signal.getsignal(sig)
-        if handler is not None:  # None: a handler set outside Python, left as it is
-            previous[sig] = handler
-            signal.signal(sig, lambda signum, frame: caught.append(signum))
-    try:
-        yield
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-        if caught:
-            signal.raise_signal(caught[0])
+def _new_scratch(path: Path, suffix: str) -> tuple[str, int]:
+    """(name, descriptor holding its lock) of a new scratch file ``.<name>.taperarm-tmp.<random><suffix>`` next
+    to the output ``path`` (module docstring), the scratch of ``path`` that a killed run left removed first."""
+    with folder_lock(path.parent) as held:
+        if held:
+            remove_stale_scratch(path, "tmp", suffix)
+        made, tmp = tempfile.mkstemp(dir=path.parent, prefix=scratch_prefix(path, "tmp"), suffix=suffix)
+        os.close(made)
+        try:
+            return tmp, lock_scratch(tmp)
+        except BaseException:
+            os.unlink(tmp)
+            raise
 
 
 @contextlib.contextmanager
@@ -392,17 +386,12 @@ def atomic_path(path: str | os.PathLike):
     try:
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            with folder_lock(path.parent) as held:
-                if held:
-                    remove_stale_scratch(path, "tmp", suffix)
-                made, tmp = tempfile.mkstemp(dir=path.parent, prefix=scratch_prefix(path, "tmp"), suffix=suffix)
-                os.close(made)
-                fd = lock_scratch(tmp)
+            tmp, fd = _new_scratch(path, suffix)
         except OSError as exc:
             raise TaperarmError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
         yield Path(tmp)
         os.chmod(tmp, new_file_mode())
-        with signals_deferred():  # a file in place is in the journal too: else the next run would refuse it
+        with signals.deferred():  # a file in place is in the journal too: else the next run would refuse it
             os.replace(tmp, path)
             tmp = None
             with contextlib.suppress(OSError):  # an unusable journal: the file is still written (module docstring)
@@ -433,12 +422,7 @@ def create_text_file(path: str | os.PathLike, text: str) -> bool:
     suffix = path.suffix or ".tmp"
     tmp, fd = None, None
     try:
-        with folder_lock(path.parent) as held:
-            if held:
-                remove_stale_scratch(path, "tmp", suffix)
-            made, tmp = tempfile.mkstemp(dir=path.parent, prefix=scratch_prefix(path, "tmp"), suffix=suffix)
-            os.close(made)
-            fd = lock_scratch(tmp)
+        tmp, fd = _new_scratch(path, suffix)
         Path(tmp).write_text(text)
         os.chmod(tmp, new_file_mode())
         try:

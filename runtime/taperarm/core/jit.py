@@ -31,6 +31,8 @@ import time
 from importlib import resources
 from pathlib import Path
 
+from .files import home_folder
+
 CFLAGS = ["-O2", "-fPIC", "-shared"]
 
 #: what precedes the sha256 (32 bytes) at the end of a cached library
@@ -43,10 +45,10 @@ def cache_dir() -> Path:
     """``$TAPERARM_CACHE``, else ``~/.cache/taperarm``; an OSError when neither names a folder (no home)."""
     if os.environ.get("TAPERARM_CACHE"):
         return Path(os.environ["TAPERARM_CACHE"])
-    home = os.path.expanduser("~")
-    if not os.path.isabs(home):
+    home = home_folder()
+    if home is None:
         raise OSError(errno.ENOENT, "no compile cache: no home directory (set TAPERARM_CACHE)")
-    return Path(home) / ".cache" / "taperarm"
+    return home / ".cache" / "taperarm"
 
 
 def compiler() -> str | None:

@@ -146,12 +146,18 @@ def _spring_text(model: ArmModel, joint: int, ratio: float, scale: float) -> str
             f"links beside it (4 E I / le = {scale:.3g} N m/rad)")
 
 
+def joint_spring_ratios(model: ArmModel) -> tuple[np.ndarray, np.ndarray]:
+    """(k / s, s) per joint: each joint spring k over the bending stiffness s of the links beside it
+    (:func:`joint_bending_stiffness`), the ratio the limits of double precision are stated in."""
+    scale = joint_bending_stiffness(model)
+    return np.array(model.system.joint_stiffnesses) / scale, scale
+
+
 def check_joint_springs(model: ArmModel) -> None:
     """Refuse, in one line naming the spring and its value, a joint spring between two links more than
     :data:`MAX_JOINT_RATIO` times stiffer than the links beside it: K's factorisation would round it into a
     clamp and every frequency would be that of another arm."""
-    scale = joint_bending_stiffness(model)
-    ratios = np.array(model.system.joint_stiffnesses) / scale
+    ratios, scale = joint_spring_ratios(model)
     for joint in range(2, len(ratios) + 1):
         if not ratios[joint - 1] <= MAX_JOINT_RATIO:
             spring = _spring_text(model, joint, ratios[joint - 1], scale[joint - 1])
@@ -284,8 +290,7 @@ def round_off_message(model: ArmModel, exc: RoundOffError) -> str:
     shares = joint_spring_energies(model, exc.vector) / exc.eigenvalue
     joint = int(np.argmax(shares)) + 1
     if not shares[joint - 1] >= 0.5:
-        scale = joint_bending_stiffness(model)
-        ratios = np.array(model.system.joint_stiffnesses) / scale
+        ratios, scale = joint_spring_ratios(model)
         stiff = int(np.argmax(ratios[1:])) + 2 if len(ratios) > 1 else 0
         if stiff and ratios[stiff - 1] >= STIFF_JOINT_RATIO:
             return (head + f": {_spring_text(model, stiff, ratios[stiff - 1], scale[stiff - 1])}, too stiff for "
@@ -306,8 +311,7 @@ def not_definite_message(model: ArmModel, exc: EigenError | None = None) -> str 
     :data:`HEAVY_MASS_RATIO` of the links' mass beside it, else a link far stiffer than the others
     (:data:`STIFF_LINK_RATIO`: too short for its elements), else the arm's mesh (the round-off of K grows with the
     elements of the chain); None when ``exc`` is not given and no spring, mass or link explains it."""
-    scale = joint_bending_stiffness(model)
-    ratios = np.array(model.system.joint_stiffnesses) / scale
+    ratios, scale = joint_spring_ratios(model)
     joint = int(np.argmin(ratios)) + 1
     head = f"{model.system.name}: the eigen solver failed in double precision ({exc or 'K is not positive definite'})"
     if ratios[joint - 1] < SOFT_JOINT_RATIO:

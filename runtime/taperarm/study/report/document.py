@@ -14,9 +14,9 @@ from pathlib import Path
 import json
 
 from taperarm.core.errors import TaperarmError
+from taperarm.core import signals
 from taperarm.core.files import (check_output_path, exchange_paths, folder_lock, lock_scratch, new_dir_mode,
-                                 new_file_mode, release_scratch, remove_stale_scratch, scratch_prefix,
-                                 signals_deferred)
+                                 new_file_mode, release_scratch, remove_stale_scratch, scratch_prefix)
 from taperarm.plots.figures import pyplot
 
 
@@ -246,7 +246,7 @@ def _replace_folder(stage: Path, out: Path) -> Path | None:
         if exchange_paths(stage, out):
             return stage
         old = Path(tempfile.mkdtemp(prefix=scratch_prefix(out, "old"), dir=out.parent))
-        with signals_deferred():
+        with signals.deferred():
             os.rename(out, old / out.name)
             try:
                 os.rename(stage, out)
